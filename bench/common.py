@@ -1,0 +1,156 @@
+"""Shared helpers for the peer-comparison scripts in bench/.
+
+Nothing here needs third-party packages at import time, so the scripts can
+import it from the system Python before re-executing themselves inside the
+benchmark virtual environment (bench/.venv).
+
+Layout (all relative to the repository root = parent of bench/):
+    bench/.venv/                  virtual environment (git-ignored)
+    bench/.venv/llvm/             Debian libLLVM 19 unpacked for Dr.Jit's LLVM backend
+    target/release/caustic        the renderer CLI
+    target/release/examples/      Rust example binaries (e.g. raycast)
+"""
+
+from __future__ import annotations
+
+import glob
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+BENCH_DIR = Path(__file__).resolve().parent
+REPO_ROOT = BENCH_DIR.parent
+VENV_DIR = BENCH_DIR / ".venv"
+LLVM_DIR = VENV_DIR / "llvm"
+REQUIREMENTS = BENCH_DIR / "requirements.txt"
+
+# Marker put into the environment when we re-exec, to avoid exec loops.
+_REEXEC_MARK = "CAUSTIC_BENCH_IN_VENV"
+
+
+def log(msg: str) -> None:
+    """Progress messages go to stderr so stdout stays machine-readable."""
+    print(f"[bench] {msg}", file=sys.stderr, flush=True)
+
+
+def venv_python() -> Path:
+    return VENV_DIR / "bin" / "python"
+
+
+def in_venv() -> bool:
+    try:
+        return Path(sys.prefix).resolve() == VENV_DIR.resolve()
+    except OSError:
+        return False
+
+
+def ensure_venv_and_reexec(script: str | os.PathLike) -> None:
+    """Create bench/.venv if missing and re-exec `script` with its interpreter.
+
+    Returns normally only when already running inside bench/.venv.
+    """
+    if in_venv():
+        return
+    if os.environ.get(_REEXEC_MARK):
+        log(f"warning: re-exec did not land in {VENV_DIR}; continuing with {sys.executable}")
+        return
+    if not venv_python().exists():
+        log(f"creating virtual environment {VENV_DIR.relative_to(REPO_ROOT)}")
+        subprocess.check_call([sys.executable, "-m", "venv", str(VENV_DIR)])
+    env = dict(os.environ)
+    env[_REEXEC_MARK] = "1"
+    py = str(venv_python())
+    os.execve(py, [py, str(script), *sys.argv[1:]], env)
+
+
+def ensure_packages(requirements: dict[str, str]) -> None:
+    """pip-install the missing ones of {import_name: pip_spec} into the running venv."""
+    import importlib.util
+
+    missing = [spec for mod, spec in requirements.items() if importlib.util.find_spec(mod) is None]
+    if not missing:
+        return
+    if not in_venv():
+        raise SystemExit(
+            f"missing Python packages {missing}; run inside {VENV_DIR} or install them yourself"
+        )
+    log(f"pip install {' '.join(missing)}")
+    subprocess.check_call([sys.executable, "-m", "pip", "install", "-q", *missing])
+    importlib.invalidate_caches()
+
+
+# ----------------------------------------------------------------------------
+# libLLVM for Dr.Jit's LLVM backend (llvm_ad_rgb)
+# ----------------------------------------------------------------------------
+
+def find_libllvm() -> Path | None:
+    hits = sorted(glob.glob(str(LLVM_DIR / "usr/lib/*/libLLVM.so.*")))
+    hits += sorted(glob.glob(str(LLVM_DIR / "usr/lib/*/libLLVM-*.so")))
+    return Path(hits[0]) if hits else None
+
+
+def ensure_libllvm(package: str = "libllvm19") -> Path | None:
+    """Return the path of a libLLVM >= 16 usable by Dr.Jit, fetching it if needed.
+
+    Honours an existing DRJIT_LIBLLVM_PATH. Otherwise unpacks Debian's
+    `package` (without installing it) into bench/.venv/llvm via
+    `apt-get download` + `dpkg -x`. Returns None (with a message) on failure.
+    """
+    env_path = os.environ.get("DRJIT_LIBLLVM_PATH")
+    if env_path and Path(env_path).exists():
+        return Path(env_path)
+    lib = find_libllvm()
+    if lib:
+        return lib
+    if not (shutil.which("apt-get") and shutil.which("dpkg")):
+        log("apt-get/dpkg not available: cannot fetch libLLVM for the llvm variant")
+        return None
+    log(f"fetching {package} (apt-get download + dpkg -x into {LLVM_DIR.relative_to(REPO_ROOT)})")
+    try:
+        with tempfile.TemporaryDirectory() as tmp:
+            subprocess.run(["apt-get", "download", package], cwd=tmp, check=True,
+                           stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+            debs = glob.glob(os.path.join(tmp, "*.deb"))
+            if not debs:
+                raise RuntimeError("apt-get download produced no .deb")
+            LLVM_DIR.mkdir(parents=True, exist_ok=True)
+            subprocess.run(["dpkg", "-x", debs[0], str(LLVM_DIR)], check=True)
+    except (subprocess.CalledProcessError, RuntimeError, OSError) as e:
+        err = getattr(e, "stderr", b"") or b""
+        log(f"could not fetch {package}: {e} {err.decode(errors='replace').strip()}")
+        return None
+    return find_libllvm()
+
+
+# ----------------------------------------------------------------------------
+# caustic binaries
+# ----------------------------------------------------------------------------
+
+def default_caustic_binary() -> Path:
+    return REPO_ROOT / "target" / "release" / "caustic"
+
+
+def ensure_caustic_binary(path: str | os.PathLike | None, build: bool = True) -> Path | None:
+    """Resolve the caustic CLI; build it with cargo if the default one is missing."""
+    if path:
+        p = Path(path)
+        return p if p.exists() else None
+    p = default_caustic_binary()
+    if not p.exists() and build:
+        log("target/release/caustic missing: cargo build --release -p caustic-cli")
+        r = subprocess.run(["cargo", "build", "--release", "-p", "caustic-cli"], cwd=REPO_ROOT)
+        if r.returncode != 0:
+            log("cargo build failed")
+            return None
+    return p if p.exists() else None
+
+
+def rel(p: str | os.PathLike) -> str:
+    """Path relative to the repository root when possible (for printing)."""
+    try:
+        return str(Path(p).resolve().relative_to(REPO_ROOT))
+    except ValueError:
+        return str(p)

@@ -1,0 +1,209 @@
+//! BSDFs: a closed enum with static dispatch. Conventions follow Mitsuba 3:
+//! * directions are unit vectors pointing away from the surface; `si.wi` (local, shading frame)
+//!   points towards where the path came from, `wo` is the other direction;
+//! * `eval` returns f(wi, wo)·|cos θo| (the cosine foreshortening is included);
+//! * `sample` returns the direction, its pdf (solid angle) and the weight f·|cos θo| / pdf;
+//! * delta lobes have `eval == 0` and `pdf == 0`; their sample has `pdf == 1` by convention and
+//!   `flags` containing a DELTA bit.
+//!
+//! [`TransportMode::Radiance`] is used for camera paths, [`TransportMode::Importance`] for light
+//! paths and photons. Refraction scales radiance by (η_i/η_t)² but not importance (Veach 1997,
+//! §5.2). The shading-normal correction (Veach 1997, §5.3) is applied here, once, for all BSDFs:
+//! see [`Bsdf::eval`], [`Bsdf::sample`].
+
+pub mod diffuse;
+
+pub use diffuse::Diffuse;
+
+use crate::geometry::SurfaceInteraction;
+use crate::math::Color;
+use glam::{Vec2, Vec3};
+
+/// Which quantity a path carries.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TransportMode {
+    /// Camera paths carry radiance.
+    Radiance,
+    /// Light paths and photons carry importance / flux.
+    Importance,
+}
+
+/// Lobe flags (a tiny bit set).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct BsdfFlags(pub u32);
+
+impl BsdfFlags {
+    pub const NONE: BsdfFlags = BsdfFlags(0);
+    pub const DIFFUSE_REFLECTION: BsdfFlags = BsdfFlags(1);
+    pub const DIFFUSE_TRANSMISSION: BsdfFlags = BsdfFlags(2);
+    pub const GLOSSY_REFLECTION: BsdfFlags = BsdfFlags(4);
+    pub const GLOSSY_TRANSMISSION: BsdfFlags = BsdfFlags(8);
+    pub const DELTA_REFLECTION: BsdfFlags = BsdfFlags(16);
+    pub const DELTA_TRANSMISSION: BsdfFlags = BsdfFlags(32);
+    /// Straight pass-through (e.g. the transparent part of `mask`): not a scattering event.
+    pub const NULL: BsdfFlags = BsdfFlags(64);
+
+    pub const DIFFUSE: BsdfFlags = BsdfFlags(1 | 2);
+    pub const GLOSSY: BsdfFlags = BsdfFlags(4 | 8);
+    pub const SMOOTH: BsdfFlags = BsdfFlags(1 | 2 | 4 | 8);
+    pub const DELTA: BsdfFlags = BsdfFlags(16 | 32 | 64);
+    pub const REFLECTION: BsdfFlags = BsdfFlags(1 | 4 | 16);
+    pub const TRANSMISSION: BsdfFlags = BsdfFlags(2 | 8 | 32 | 64);
+
+    #[inline]
+    pub fn contains(self, o: BsdfFlags) -> bool {
+        self.0 & o.0 == o.0
+    }
+    #[inline]
+    pub fn intersects(self, o: BsdfFlags) -> bool {
+        self.0 & o.0 != 0
+    }
+    /// True when the BSDF (or sampled lobe) has a non-delta component that NEE can evaluate.
+    #[inline]
+    pub fn has_smooth(self) -> bool {
+        self.intersects(BsdfFlags::SMOOTH)
+    }
+    #[inline]
+    pub fn is_delta(self) -> bool {
+        self.intersects(BsdfFlags::DELTA) && !self.has_smooth()
+    }
+}
+
+impl std::ops::BitOr for BsdfFlags {
+    type Output = BsdfFlags;
+    fn bitor(self, o: BsdfFlags) -> BsdfFlags {
+        BsdfFlags(self.0 | o.0)
+    }
+}
+
+/// Result of [`Bsdf::sample`].
+#[derive(Clone, Copy, Debug)]
+pub struct BsdfSample {
+    /// Sampled direction in world space.
+    pub wo: Vec3,
+    /// Solid-angle pdf (1 for delta lobes by convention).
+    pub pdf: f32,
+    /// f·|cos θo|/pdf, with the transport-mode factors and shading-normal correction applied.
+    pub weight: Color,
+    /// Relative index of refraction η_o/η_i of a transmission (1 for reflection).
+    pub eta: f32,
+    /// The lobe that was sampled.
+    pub flags: BsdfFlags,
+}
+
+/// Per-variant BSDF models work in the local shading frame and implement this contract.
+/// `wi` and `wo` are local; `eval` includes |cos θo|; `sample` returns (local wo, pdf, weight,
+/// eta, flags). The wrapper [`Bsdf`] handles world space, transport mode corrections common to
+/// all models, and the shading-normal correction.
+#[derive(Clone, Copy, Debug)]
+pub struct LocalSample {
+    pub wo: Vec3,
+    pub pdf: f32,
+    pub weight: Color,
+    pub eta: f32,
+    pub flags: BsdfFlags,
+}
+
+#[derive(Clone, Debug)]
+pub enum Bsdf {
+    Diffuse(Diffuse),
+}
+
+impl Bsdf {
+    /// Union of the lobes of this BSDF.
+    pub fn flags(&self) -> BsdfFlags {
+        match self {
+            Bsdf::Diffuse(b) => b.flags(),
+        }
+    }
+
+    #[inline]
+    fn eval_local(&self, mode: TransportMode, si: &SurfaceInteraction, wo: Vec3) -> Color {
+        match self {
+            Bsdf::Diffuse(b) => b.eval(mode, si, wo),
+        }
+    }
+
+    #[inline]
+    fn pdf_local(&self, mode: TransportMode, si: &SurfaceInteraction, wo: Vec3) -> f32 {
+        match self {
+            Bsdf::Diffuse(b) => b.pdf(mode, si, wo),
+        }
+    }
+
+    #[inline]
+    fn sample_local(&self, mode: TransportMode, si: &SurfaceInteraction, u1: f32, u2: Vec2) -> Option<LocalSample> {
+        match self {
+            Bsdf::Diffuse(b) => b.sample(mode, si, u1, u2),
+        }
+    }
+
+    /// f(wi, wo)·|cos θo| for the world-space direction `wo`, with the shading-normal
+    /// correction for [`TransportMode::Importance`].
+    #[inline]
+    pub fn eval(&self, mode: TransportMode, si: &SurfaceInteraction, wo: Vec3) -> Color {
+        let wo_local = si.to_local(wo);
+        let Some(corr) = shading_correction(mode, si, wo, wo_local) else {
+            return Color::BLACK;
+        };
+        let f = self.eval_local(mode, si, wo_local) * corr;
+        if f.is_valid() {
+            f
+        } else {
+            Color::BLACK
+        }
+    }
+
+    /// Solid-angle pdf of sampling world-space `wo`.
+    #[inline]
+    pub fn pdf(&self, mode: TransportMode, si: &SurfaceInteraction, wo: Vec3) -> f32 {
+        let wo_local = si.to_local(wo);
+        let p = self.pdf_local(mode, si, wo_local);
+        if p.is_finite() && p > 0.0 {
+            p
+        } else {
+            0.0
+        }
+    }
+
+    /// Samples a direction. Returns `None` for an absorbed sample or an invalid weight.
+    #[inline]
+    pub fn sample(&self, mode: TransportMode, si: &SurfaceInteraction, u1: f32, u2: Vec2) -> Option<BsdfSample> {
+        let ls = self.sample_local(mode, si, u1, u2)?;
+        let wo = si.to_world(ls.wo);
+        let corr = shading_correction(mode, si, wo, ls.wo)?;
+        let weight = ls.weight * corr;
+        if !(ls.pdf > 0.0) || !ls.pdf.is_finite() || !weight.is_valid() || weight.is_black() {
+            return None;
+        }
+        Some(BsdfSample { wo, pdf: ls.pdf, weight, eta: ls.eta, flags: ls.flags })
+    }
+}
+
+/// Shading-normal handling shared by every BSDF (Veach 1997, §5.3).
+/// * Both directions must lie on consistent sides of the geometric and the shading surface;
+///   otherwise the sample is discarded (prevents light leaks through shading normals).
+/// * For importance transport the adjoint BSDF needs the factor
+///   |wi·ns| |wo·ng| / (|wi·ng| |wo·ns|) (Veach 1997, eq. 5.19).
+/// Returns `None` when the pair must be rejected.
+#[inline]
+pub fn shading_correction(mode: TransportMode, si: &SurfaceInteraction, wo: Vec3, wo_local: Vec3) -> Option<f32> {
+    let wi = si.to_world(si.wi);
+    let wi_ng = wi.dot(si.ng);
+    let wo_ng = wo.dot(si.ng);
+    if wi_ng * si.wi.z <= 0.0 || wo_ng * wo_local.z <= 0.0 {
+        return None;
+    }
+    match mode {
+        TransportMode::Radiance => Some(1.0),
+        TransportMode::Importance => {
+            let num = si.wi.z.abs() * wo_ng.abs();
+            let den = wi_ng.abs() * wo_local.z.abs();
+            if den > 0.0 {
+                Some(num / den)
+            } else {
+                None
+            }
+        }
+    }
+}

@@ -1,0 +1,104 @@
+//! Cameras: Mitsuba's `perspective` and `thinlens`. Camera space: +z forward, +y up, +x left
+//! (Mitsuba's look_at); film position (0,0) is the top-left corner of the image.
+
+use crate::geometry::Ray;
+use crate::math::{warp, Transform};
+use glam::{Vec2, Vec3};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FovAxis {
+    X,
+    Y,
+    Diagonal,
+    Smaller,
+    Larger,
+}
+
+#[derive(Clone, Debug)]
+pub struct Camera {
+    pub to_world: Transform,
+    /// tan(fov_x/2) and tan(fov_y/2).
+    pub tan_half: Vec2,
+    pub near_clip: f32,
+    pub far_clip: f32,
+    /// Thin-lens parameters (aperture 0 = pinhole).
+    pub aperture_radius: f32,
+    pub focus_distance: f32,
+    pub width: u32,
+    pub height: u32,
+}
+
+impl Camera {
+    /// `fov_deg` is measured along `axis`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        to_world: Transform,
+        fov_deg: f32,
+        axis: FovAxis,
+        width: u32,
+        height: u32,
+        near_clip: f32,
+        far_clip: f32,
+        aperture_radius: f32,
+        focus_distance: f32,
+    ) -> Camera {
+        let aspect = width as f32 / height as f32;
+        let t = (0.5 * fov_deg.to_radians()).tan();
+        let axis = match axis {
+            FovAxis::Smaller => {
+                if aspect > 1.0 {
+                    FovAxis::Y
+                } else {
+                    FovAxis::X
+                }
+            }
+            FovAxis::Larger => {
+                if aspect > 1.0 {
+                    FovAxis::X
+                } else {
+                    FovAxis::Y
+                }
+            }
+            a => a,
+        };
+        let tan_half = match axis {
+            FovAxis::X => Vec2::new(t, t / aspect),
+            FovAxis::Y => Vec2::new(t * aspect, t),
+            _ => {
+                // diagonal
+                let d = (1.0 + 1.0 / (aspect * aspect)).sqrt();
+                let tx = t / d;
+                Vec2::new(tx, tx / aspect)
+            }
+        };
+        Camera { to_world, tan_half, near_clip, far_clip, aperture_radius, focus_distance, width, height }
+    }
+
+    /// Generates a primary ray through the film position `film` (pixels, (0,0) top-left) with
+    /// the lens sample `lens` in [0,1)^2.
+    #[inline]
+    pub fn generate_ray(&self, film: Vec2, lens: Vec2) -> Ray {
+        let x = film.x / self.width as f32;
+        let y = film.y / self.height as f32;
+        // Camera-space +x is left: the image's right edge is -x.
+        let d = Vec3::new((1.0 - 2.0 * x) * self.tan_half.x, (1.0 - 2.0 * y) * self.tan_half.y, 1.0);
+        let (o_cam, d_cam) = if self.aperture_radius > 0.0 {
+            let p_lens = warp::square_to_uniform_disk_concentric(lens) * self.aperture_radius;
+            let p_focus = d * self.focus_distance;
+            let o = Vec3::new(p_lens.x, p_lens.y, 0.0);
+            (o, (p_focus - o).normalize())
+        } else {
+            (Vec3::ZERO, d.normalize())
+        };
+        let inv_z = 1.0 / d_cam.z;
+        let tmin = self.near_clip * inv_z;
+        let o = self.to_world.point(o_cam);
+        let dir = self.to_world.vector(d_cam).normalize();
+        // Start at the near plane; far clip bounds tmax.
+        let mut ray = Ray::with_tmax(o + dir * tmin, dir, (self.far_clip - self.near_clip) * inv_z);
+        if !ray.tmax.is_finite() || ray.tmax <= 0.0 {
+            ray.tmax = f32::INFINITY;
+        }
+        ray
+    }
+}

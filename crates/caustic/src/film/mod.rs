@@ -1,0 +1,250 @@
+//! Film: Mitsuba-compatible pixel reconstruction. A sample at continuous film position `pos`
+//! (pixels, (0,0) the top-left corner, pixel centres at +0.5) is splatted to every pixel whose
+//! centre lies within the filter radius, with weight w(dx)·w(dy); a pixel's value is
+//! Σ w·L / Σ w. Tiles accumulate into private blocks that are merged in a fixed order, so the
+//! image does not depend on the thread count.
+
+use crate::math::Color;
+use glam::Vec2;
+
+/// Reconstruction filters with Mitsuba 3's definitions.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Filter {
+    /// Radius 0.5, weight 1: each sample lands in exactly one pixel.
+    Box,
+    /// Mitsuba's `gaussian`: radius 4σ, exp(−x²/2σ²) minus its value at the radius.
+    Gaussian { stddev: f32 },
+    /// Mitsuba's `tent`: radius 1 (configurable), 1 − |x|/r.
+    Tent { radius: f32 },
+}
+
+impl Filter {
+    #[inline]
+    pub fn radius(&self) -> f32 {
+        match *self {
+            Filter::Box => 0.5,
+            Filter::Gaussian { stddev } => 4.0 * stddev,
+            Filter::Tent { radius } => radius,
+        }
+    }
+
+    /// 1D weight; the 2D filter is separable.
+    #[inline]
+    pub fn eval(&self, x: f32) -> f32 {
+        match *self {
+            Filter::Box => {
+                if x.abs() <= 0.5 {
+                    1.0
+                } else {
+                    0.0
+                }
+            }
+            Filter::Gaussian { stddev } => {
+                let alpha = -1.0 / (2.0 * stddev * stddev);
+                let r = 4.0 * stddev;
+                let bias = (alpha * r * r).exp();
+                ((alpha * x * x).exp() - bias).max(0.0)
+            }
+            Filter::Tent { radius } => (1.0 - x.abs() / radius).max(0.0),
+        }
+    }
+}
+
+/// A rectangular accumulation block (a tile plus the filter's border).
+#[derive(Clone, Debug)]
+pub struct Block {
+    /// Pixel coordinates of the block's top-left corner (may be negative with the border).
+    pub x0: i32,
+    pub y0: i32,
+    pub width: u32,
+    pub height: u32,
+    /// (Σ w·r, Σ w·g, Σ w·b, Σ w) per pixel.
+    pub data: Vec<[f32; 4]>,
+    filter: Filter,
+    border: i32,
+}
+
+impl Block {
+    /// Block covering the pixels [x, x+w) × [y, y+h) of the image plus the filter border.
+    pub fn new(x: u32, y: u32, w: u32, h: u32, filter: Filter) -> Block {
+        let border = if filter == Filter::Box { 0 } else { (filter.radius() - 0.5).ceil().max(0.0) as i32 };
+        let width = w + 2 * border as u32;
+        let height = h + 2 * border as u32;
+        Block {
+            x0: x as i32 - border,
+            y0: y as i32 - border,
+            width,
+            height,
+            data: vec![[0.0; 4]; (width * height) as usize],
+            filter,
+            border,
+        }
+    }
+
+    pub fn clear(&mut self) {
+        self.data.iter_mut().for_each(|d| *d = [0.0; 4]);
+    }
+
+    /// Splats a sample at film position `pos` (image pixels).
+    #[inline]
+    pub fn put(&mut self, pos: Vec2, l: Color) {
+        if self.filter == Filter::Box {
+            let px = pos.x.floor() as i32 - self.x0;
+            let py = pos.y.floor() as i32 - self.y0;
+            if px >= 0 && py >= 0 && (px as u32) < self.width && (py as u32) < self.height {
+                let d = &mut self.data[(py as u32 * self.width + px as u32) as usize];
+                d[0] += l.r;
+                d[1] += l.g;
+                d[2] += l.b;
+                d[3] += 1.0;
+            }
+            return;
+        }
+        let r = self.filter.radius();
+        // Pixel i has its centre at i + 0.5.
+        let lo_x = (pos.x - 0.5 - r).ceil() as i32;
+        let hi_x = (pos.x - 0.5 + r).floor() as i32;
+        let lo_y = (pos.y - 0.5 - r).ceil() as i32;
+        let hi_y = (pos.y - 0.5 + r).floor() as i32;
+        const MAXW: usize = 16;
+        let mut wx = [0.0f32; MAXW];
+        let mut wy = [0.0f32; MAXW];
+        let nx = ((hi_x - lo_x + 1).max(0) as usize).min(MAXW);
+        let ny = ((hi_y - lo_y + 1).max(0) as usize).min(MAXW);
+        for (i, w) in wx.iter_mut().enumerate().take(nx) {
+            *w = self.filter.eval(lo_x as f32 + i as f32 + 0.5 - pos.x);
+        }
+        for (j, w) in wy.iter_mut().enumerate().take(ny) {
+            *w = self.filter.eval(lo_y as f32 + j as f32 + 0.5 - pos.y);
+        }
+        for (j, &wyj) in wy.iter().enumerate().take(ny) {
+            let py = lo_y + j as i32 - self.y0;
+            if py < 0 || py as u32 >= self.height || wyj == 0.0 {
+                continue;
+            }
+            for (i, &wxi) in wx.iter().enumerate().take(nx) {
+                let px = lo_x + i as i32 - self.x0;
+                if px < 0 || px as u32 >= self.width {
+                    continue;
+                }
+                let w = wxi * wyj;
+                if w == 0.0 {
+                    continue;
+                }
+                let d = &mut self.data[(py as u32 * self.width + px as u32) as usize];
+                d[0] += w * l.r;
+                d[1] += w * l.g;
+                d[2] += w * l.b;
+                d[3] += w;
+            }
+        }
+    }
+
+    pub fn border(&self) -> i32 {
+        self.border
+    }
+}
+
+/// The image being rendered: double-precision accumulators per pixel.
+#[derive(Clone, Debug)]
+pub struct Film {
+    pub width: u32,
+    pub height: u32,
+    pub filter: Filter,
+    /// (Σ w·r, Σ w·g, Σ w·b, Σ w) per pixel.
+    pub data: Vec<[f64; 4]>,
+}
+
+impl Film {
+    pub fn new(width: u32, height: u32, filter: Filter) -> Film {
+        Film { width, height, filter, data: vec![[0.0; 4]; (width as usize) * (height as usize)] }
+    }
+
+    pub fn clear(&mut self) {
+        self.data.iter_mut().for_each(|d| *d = [0.0; 4]);
+    }
+
+    pub fn block(&self, x: u32, y: u32, w: u32, h: u32) -> Block {
+        Block::new(x, y, w, h, self.filter)
+    }
+
+    /// Adds a block (pixels outside the image are dropped).
+    pub fn merge(&mut self, b: &Block) {
+        for by in 0..b.height {
+            let y = b.y0 + by as i32;
+            if y < 0 || y as u32 >= self.height {
+                continue;
+            }
+            for bx in 0..b.width {
+                let x = b.x0 + bx as i32;
+                if x < 0 || x as u32 >= self.width {
+                    continue;
+                }
+                let s = b.data[(by * b.width + bx) as usize];
+                let d = &mut self.data[(y as u32 * self.width + x as u32) as usize];
+                for k in 0..4 {
+                    d[k] += s[k] as f64;
+                }
+            }
+        }
+    }
+
+    /// Adds another film of the same size (for merging passes rendered elsewhere).
+    pub fn merge_film(&mut self, o: &Film) {
+        for (d, s) in self.data.iter_mut().zip(&o.data) {
+            for k in 0..4 {
+                d[k] += s[k];
+            }
+        }
+    }
+
+    /// The developed image, row-major from the top-left; pixels with no weight are black.
+    pub fn image(&self) -> Vec<Color> {
+        self.data
+            .iter()
+            .map(|d| {
+                if d[3] > 0.0 {
+                    Color::new((d[0] / d[3]) as f32, (d[1] / d[3]) as f32, (d[2] / d[3]) as f32).sanitized()
+                } else {
+                    Color::BLACK
+                }
+            })
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    #[test]
+    fn gaussian_matches_mitsuba_shape() {
+        let f = Filter::Gaussian { stddev: 0.5 };
+        assert_eq!(f.radius(), 2.0);
+        assert!(f.eval(2.0).abs() < 1e-7);
+        assert!(f.eval(0.0) > f.eval(0.5));
+    }
+    #[test]
+    fn constant_signal_is_reproduced_by_every_filter() {
+        for filter in [Filter::Box, Filter::Gaussian { stddev: 0.5 }, Filter::Tent { radius: 1.0 }] {
+            let mut film = Film::new(8, 8, filter);
+            let mut rng = crate::math::Sampler::new(0, 0, 0, 0);
+            for ty in 0..2 {
+                for tx in 0..2 {
+                    let mut b = film.block(tx * 4, ty * 4, 4, 4);
+                    for y in 0..4 {
+                        for x in 0..4 {
+                            for _ in 0..4 {
+                                let p = Vec2::new((tx * 4 + x) as f32, (ty * 4 + y) as f32) + rng.next_2d();
+                                b.put(p, Color::new(1.0, 2.0, 3.0));
+                            }
+                        }
+                    }
+                    film.merge(&b);
+                }
+            }
+            for c in film.image() {
+                assert!((c.r - 1.0).abs() < 1e-5 && (c.g - 2.0).abs() < 1e-5 && (c.b - 3.0).abs() < 1e-5);
+            }
+        }
+    }
+}

@@ -1,0 +1,22 @@
+//! caustic — a physically based renderer built around photon mapping.
+//!
+//! The library is organised as in `shared/STYLE.md`: closed enums with static dispatch for
+//! shapes, BSDFs, textures, lights and cameras; integrators are estimators over the same
+//! building blocks.
+
+pub mod accel;
+pub mod bsdf;
+pub mod camera;
+pub mod film;
+pub mod geometry;
+pub mod image_io;
+pub mod integrator;
+pub mod light;
+pub mod math;
+pub mod render;
+pub mod scene;
+pub mod shape;
+pub mod texture;
+
+pub use math::Color;
+pub use scene::Scene;

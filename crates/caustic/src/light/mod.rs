@@ -1,0 +1,377 @@
+//! Lights: a closed enum. Every light supports
+//! * next-event estimation: [`Light::sample_li`] (solid-angle pdf, for MIS) and [`Light::pdf_li`];
+//! * emission sampling for light paths and photons: [`Light::sample_emission`], which returns a
+//!   ray leaving the light with its positional and directional densities and the weight
+//!   Le·|cos θ| / (pdf_pos · pdf_dir) (the flux carried by one sample, before dividing by the
+//!   number of samples and by the light selection probability);
+//! * [`Light::power`], the total emitted flux (for light selection proportional to power).
+
+pub mod envmap;
+pub mod sampler;
+
+pub use envmap::Envmap;
+pub use sampler::LightSampler;
+
+use crate::geometry::Ray;
+use crate::math::{warp, Color, Frame, Transform, INV_4PI, PI};
+use crate::shape::Shape;
+use crate::texture::Texture;
+use glam::{Vec2, Vec3};
+
+/// Result of sampling a light from a reference point.
+#[derive(Clone, Copy, Debug)]
+pub struct LightSample {
+    /// Unit direction from the reference point towards the light.
+    pub wi: Vec3,
+    /// Distance to the light point (infinite for environment and directional lights).
+    pub dist: f32,
+    /// Emitted radiance arriving along -wi (intensity / dist² for point lights).
+    pub radiance: Color,
+    /// Solid-angle density (1 for delta lights by convention).
+    pub pdf: f32,
+    /// Delta in position or direction: cannot be hit by BSDF sampling.
+    pub is_delta: bool,
+}
+
+/// A ray leaving a light.
+#[derive(Clone, Copy, Debug)]
+pub struct EmissionSample {
+    pub ray: Ray,
+    /// Surface normal at the origin (zero for point and spot lights).
+    pub n: Vec3,
+    /// Le·|cos θ| / (pdf_pos · pdf_dir).
+    pub weight: Color,
+    pub pdf_pos: f32,
+    pub pdf_dir: f32,
+    pub delta_pos: bool,
+    pub delta_dir: bool,
+}
+
+#[derive(Clone, Debug)]
+pub struct AreaLight {
+    /// Index of the emitting shape.
+    pub shape: u32,
+    pub radiance: Texture,
+}
+
+#[derive(Clone, Debug)]
+pub struct PointLight {
+    pub position: Vec3,
+    pub intensity: Color,
+}
+
+/// Mitsuba's `spot`: emits along +z of `to_world`, full intensity inside `beam_width`, linear
+/// falloff in angle to zero at `cutoff_angle`.
+#[derive(Clone, Debug)]
+pub struct SpotLight {
+    pub position: Vec3,
+    pub frame: Frame,
+    pub intensity: Color,
+    pub cutoff_angle: f32,
+    pub beam_width: f32,
+    pub cos_cutoff: f32,
+    pub cos_beam: f32,
+}
+
+#[derive(Clone, Debug)]
+pub struct DirectionalLight {
+    /// Direction the light travels (unit).
+    pub direction: Vec3,
+    pub irradiance: Color,
+    pub scene_center: Vec3,
+    pub scene_radius: f32,
+}
+
+#[derive(Clone, Debug)]
+pub struct ConstantLight {
+    pub radiance: Color,
+    pub scene_center: Vec3,
+    pub scene_radius: f32,
+}
+
+#[derive(Clone, Debug)]
+pub enum Light {
+    Area(AreaLight),
+    Point(PointLight),
+    Spot(SpotLight),
+    Directional(DirectionalLight),
+    Constant(ConstantLight),
+    Envmap(Envmap),
+}
+
+impl SpotLight {
+    pub fn new(to_world: &Transform, intensity: Color, cutoff_deg: f32, beam_deg: f32) -> SpotLight {
+        let position = to_world.point(Vec3::ZERO);
+        let fwd = to_world.vector(Vec3::Z).normalize();
+        let cutoff_angle = cutoff_deg.to_radians();
+        let beam_width = beam_deg.to_radians().min(cutoff_angle);
+        SpotLight {
+            position,
+            frame: Frame::from_normal(fwd),
+            intensity,
+            cutoff_angle,
+            beam_width,
+            cos_cutoff: cutoff_angle.cos(),
+            cos_beam: beam_width.cos(),
+        }
+    }
+
+    #[inline]
+    pub fn falloff(&self, local_dir: Vec3) -> f32 {
+        let c = local_dir.z;
+        if c <= self.cos_cutoff {
+            return 0.0;
+        }
+        if c >= self.cos_beam {
+            return 1.0;
+        }
+        let w = self.cutoff_angle - self.beam_width;
+        if w <= 0.0 {
+            1.0
+        } else {
+            ((self.cutoff_angle - c.clamp(-1.0, 1.0).acos()) / w).clamp(0.0, 1.0)
+        }
+    }
+}
+
+/// Ray for an infinitely distant light: origin on a disk of the scene's bounding radius,
+/// perpendicular to the direction of travel `d`, in front of the scene.
+#[inline]
+fn infinite_emission_origin(center: Vec3, radius: f32, d: Vec3, u: Vec2) -> Vec3 {
+    let frame = Frame::from_normal(d);
+    let disk = warp::square_to_uniform_disk_concentric(u) * radius;
+    center - d * radius + frame.s * disk.x + frame.t * disk.y
+}
+
+impl Light {
+    /// Called once the scene bounds are known.
+    pub fn set_scene_bounds(&mut self, center: Vec3, radius: f32) {
+        let radius = radius.max(1e-4);
+        match self {
+            Light::Directional(l) => {
+                l.scene_center = center;
+                l.scene_radius = radius;
+            }
+            Light::Constant(l) => {
+                l.scene_center = center;
+                l.scene_radius = radius;
+            }
+            Light::Envmap(l) => l.set_scene_bounds(center, radius),
+            _ => {}
+        }
+    }
+
+    /// True for lights at infinity (hit by rays that escape the scene).
+    #[inline]
+    pub fn is_infinite(&self) -> bool {
+        matches!(self, Light::Constant(_) | Light::Envmap(_) | Light::Directional(_))
+    }
+
+    /// True when the light cannot be hit by a ray (delta position or direction).
+    #[inline]
+    pub fn is_delta(&self) -> bool {
+        matches!(self, Light::Point(_) | Light::Spot(_) | Light::Directional(_))
+    }
+
+    /// Samples a direction towards the light from `ref_p`.
+    #[inline]
+    pub fn sample_li(&self, shapes: &[Shape], ref_p: Vec3, u: Vec2) -> Option<LightSample> {
+        match self {
+            Light::Area(l) => {
+                let shape = &shapes[l.shape as usize];
+                let ds = shape.sample_direction(ref_p, u)?;
+                // One-sided: emits on the side of the (possibly flipped) normal.
+                if ds.n.dot(-ds.d) <= 0.0 {
+                    return None;
+                }
+                let radiance = l.radiance.eval(ds.uv);
+                Some(LightSample { wi: ds.d, dist: ds.dist, radiance, pdf: ds.pdf, is_delta: false })
+            }
+            Light::Point(l) => {
+                let to = l.position - ref_p;
+                let d2 = to.length_squared();
+                if !(d2 > 0.0) {
+                    return None;
+                }
+                let dist = d2.sqrt();
+                Some(LightSample { wi: to / dist, dist, radiance: l.intensity / d2, pdf: 1.0, is_delta: true })
+            }
+            Light::Spot(l) => {
+                let to = l.position - ref_p;
+                let d2 = to.length_squared();
+                if !(d2 > 0.0) {
+                    return None;
+                }
+                let dist = d2.sqrt();
+                let wi = to / dist;
+                let f = l.falloff(l.frame.to_local(-wi));
+                if f <= 0.0 {
+                    return None;
+                }
+                Some(LightSample { wi, dist, radiance: l.intensity * (f / d2), pdf: 1.0, is_delta: true })
+            }
+            Light::Directional(l) => Some(LightSample {
+                wi: -l.direction,
+                dist: f32::INFINITY,
+                radiance: l.irradiance,
+                pdf: 1.0,
+                is_delta: true,
+            }),
+            Light::Constant(l) => {
+                let wi = warp::square_to_uniform_sphere(u);
+                Some(LightSample { wi, dist: f32::INFINITY, radiance: l.radiance, pdf: INV_4PI, is_delta: false })
+            }
+            Light::Envmap(l) => l.sample_li(u),
+        }
+    }
+
+    /// Solid-angle pdf that [`Light::sample_li`] from `ref_p` yields the point `p` (normal `n`)
+    /// on an area light, or the direction `wi` for infinite lights.
+    #[inline]
+    pub fn pdf_li(&self, shapes: &[Shape], ref_p: Vec3, p: Vec3, n: Vec3, wi: Vec3) -> f32 {
+        match self {
+            Light::Area(l) => {
+                if n.dot(wi) >= 0.0 {
+                    return 0.0; // back side does not emit
+                }
+                shapes[l.shape as usize].pdf_direction(ref_p, p, n)
+            }
+            Light::Constant(_) => INV_4PI,
+            Light::Envmap(l) => l.pdf_li(wi),
+            _ => 0.0,
+        }
+    }
+
+    /// Radiance emitted by an area light at a surface point with normal `n` and uv, towards
+    /// the direction `w` (pointing away from the light).
+    #[inline]
+    pub fn radiance_area(&self, n: Vec3, uv: Vec2, w: Vec3) -> Color {
+        match self {
+            Light::Area(l) if n.dot(w) > 0.0 => l.radiance.eval(uv),
+            _ => Color::BLACK,
+        }
+    }
+
+    /// Radiance of an infinite light seen along the ray direction `d` (escaping the scene).
+    #[inline]
+    pub fn radiance_infinite(&self, d: Vec3) -> Color {
+        match self {
+            Light::Constant(l) => l.radiance,
+            Light::Envmap(l) => l.radiance(d),
+            _ => Color::BLACK,
+        }
+    }
+
+    /// Samples a ray leaving the light (for light tracing and photon emission).
+    pub fn sample_emission(&self, shapes: &[Shape], u_pos: Vec2, u_dir: Vec2) -> Option<EmissionSample> {
+        match self {
+            Light::Area(l) => {
+                let shape = &shapes[l.shape as usize];
+                let ps = shape.sample_position(u_pos);
+                let local = warp::square_to_cosine_hemisphere(u_dir);
+                let pdf_dir = warp::cosine_hemisphere_pdf(local);
+                if !(ps.pdf > 0.0) || !(pdf_dir > 0.0) {
+                    return None;
+                }
+                let frame = Frame::from_normal(ps.n);
+                let d = frame.to_world(local);
+                let le = l.radiance.eval(ps.uv);
+                // Le cosθ / (pdf_pos · cosθ/π) = Le · π · A
+                let weight = le * (local.z / (ps.pdf * pdf_dir));
+                let o = crate::geometry::offset_ray_origin(ps.p, ps.n, d);
+                Some(EmissionSample {
+                    ray: Ray::new(o, d),
+                    n: ps.n,
+                    weight,
+                    pdf_pos: ps.pdf,
+                    pdf_dir,
+                    delta_pos: false,
+                    delta_dir: false,
+                })
+            }
+            Light::Point(l) => {
+                let d = warp::square_to_uniform_sphere(u_dir);
+                Some(EmissionSample {
+                    ray: Ray::new(l.position, d),
+                    n: Vec3::ZERO,
+                    weight: l.intensity / INV_4PI,
+                    pdf_pos: 1.0,
+                    pdf_dir: INV_4PI,
+                    delta_pos: true,
+                    delta_dir: false,
+                })
+            }
+            Light::Spot(l) => {
+                let local = warp::square_to_uniform_cone(u_dir, l.cos_cutoff);
+                let pdf_dir = warp::uniform_cone_pdf(local, l.cos_cutoff);
+                if !(pdf_dir > 0.0) {
+                    return None;
+                }
+                let f = l.falloff(local);
+                let d = l.frame.to_world(local);
+                Some(EmissionSample {
+                    ray: Ray::new(l.position, d),
+                    n: Vec3::ZERO,
+                    weight: l.intensity * (f / pdf_dir),
+                    pdf_pos: 1.0,
+                    pdf_dir,
+                    delta_pos: true,
+                    delta_dir: false,
+                })
+            }
+            Light::Directional(l) => {
+                let d = l.direction;
+                let o = infinite_emission_origin(l.scene_center, l.scene_radius, d, u_pos);
+                let pdf_pos = 1.0 / (PI * l.scene_radius * l.scene_radius);
+                Some(EmissionSample {
+                    ray: Ray::new(o, d),
+                    n: d,
+                    weight: l.irradiance / pdf_pos,
+                    pdf_pos,
+                    pdf_dir: 1.0,
+                    delta_pos: false,
+                    delta_dir: true,
+                })
+            }
+            Light::Constant(l) => {
+                // Direction of travel is uniform; radiance arriving along -d is L.
+                let d = -warp::square_to_uniform_sphere(u_dir);
+                let o = infinite_emission_origin(l.scene_center, l.scene_radius, d, u_pos);
+                let pdf_pos = 1.0 / (PI * l.scene_radius * l.scene_radius);
+                let pdf_dir = INV_4PI;
+                Some(EmissionSample {
+                    ray: Ray::new(o, d),
+                    n: d,
+                    weight: l.radiance / (pdf_pos * pdf_dir),
+                    pdf_pos,
+                    pdf_dir,
+                    delta_pos: false,
+                    delta_dir: false,
+                })
+            }
+            Light::Envmap(l) => l.sample_emission(u_pos, u_dir),
+        }
+    }
+
+    /// Total emitted flux.
+    pub fn power(&self, shapes: &[Shape]) -> Color {
+        match self {
+            Light::Area(l) => l.radiance.mean() * (PI * shapes[l.shape as usize].surface_area()),
+            Light::Point(l) => l.intensity * (4.0 * PI),
+            Light::Spot(l) => {
+                // ∫ falloff dω: full cone to beam width plus the linear ramp (numerically).
+                let n = 256;
+                let mut sum = 0.0f32;
+                for i in 0..n {
+                    let theta = (i as f32 + 0.5) / n as f32 * l.cutoff_angle;
+                    let f = l.falloff(Vec3::new(theta.sin(), 0.0, theta.cos()));
+                    sum += f * theta.sin() * (l.cutoff_angle / n as f32);
+                }
+                l.intensity * (2.0 * PI * sum)
+            }
+            Light::Directional(l) => l.irradiance * (PI * l.scene_radius * l.scene_radius),
+            Light::Constant(l) => l.radiance * (4.0 * PI * PI * l.scene_radius * l.scene_radius),
+            Light::Envmap(l) => l.power(),
+        }
+    }
+}

@@ -1,0 +1,183 @@
+//! Piecewise-constant 1D and 2D distributions (for light selection and environment maps).
+
+use glam::Vec2;
+
+#[derive(Clone, Debug)]
+pub struct Distribution1D {
+    func: Vec<f32>,
+    cdf: Vec<f32>,
+    integral: f32,
+}
+
+impl Distribution1D {
+    /// Builds from non-negative weights. All-zero (or empty) input gives a uniform distribution
+    /// with `integral() == 0`, so callers can detect "nothing to sample".
+    pub fn new(weights: &[f32]) -> Distribution1D {
+        let n = weights.len().max(1);
+        let func: Vec<f32> = if weights.is_empty() {
+            vec![0.0]
+        } else {
+            weights
+                .iter()
+                .map(|&w| if w.is_finite() && w > 0.0 { w } else { 0.0 })
+                .collect()
+        };
+        let mut cdf = vec![0.0f32; n + 1];
+        let mut acc = 0.0f64;
+        for i in 0..n {
+            acc += func[i] as f64 / n as f64;
+            cdf[i + 1] = acc as f32;
+        }
+        let integral = acc as f32;
+        if integral > 0.0 {
+            for c in cdf.iter_mut().skip(1) {
+                *c /= integral;
+            }
+        } else {
+            for (i, c) in cdf.iter_mut().enumerate() {
+                *c = i as f32 / n as f32;
+            }
+        }
+        cdf[n] = 1.0;
+        Distribution1D { func, cdf, integral }
+    }
+
+    #[inline]
+    pub fn len(&self) -> usize {
+        self.func.len()
+    }
+    #[inline]
+    pub fn is_empty(&self) -> bool {
+        self.integral == 0.0
+    }
+    /// Integral of the function over [0,1] (mean of the weights).
+    #[inline]
+    pub fn integral(&self) -> f32 {
+        self.integral
+    }
+
+    #[inline]
+    fn find_interval(&self, u: f32) -> usize {
+        // Largest i with cdf[i] <= u, clamped to [0, n-1].
+        let n = self.func.len();
+        let idx = self.cdf.partition_point(|&c| c <= u);
+        idx.saturating_sub(1).min(n - 1)
+    }
+
+    /// Discrete sample: returns (index, probability of that index, u remapped to [0,1)).
+    #[inline]
+    pub fn sample_discrete(&self, u: f32) -> (usize, f32, f32) {
+        let i = self.find_interval(u);
+        let p = self.discrete_pdf(i);
+        let width = self.cdf[i + 1] - self.cdf[i];
+        let ur = if width > 0.0 { ((u - self.cdf[i]) / width).clamp(0.0, 0.99999994) } else { 0.0 };
+        (i, p, ur)
+    }
+
+    #[inline]
+    pub fn discrete_pdf(&self, i: usize) -> f32 {
+        if i >= self.func.len() {
+            return 0.0;
+        }
+        self.cdf[i + 1] - self.cdf[i]
+    }
+
+    /// Continuous sample in [0,1): returns (x, pdf(x), index).
+    #[inline]
+    pub fn sample_continuous(&self, u: f32) -> (f32, f32, usize) {
+        let i = self.find_interval(u);
+        let width = self.cdf[i + 1] - self.cdf[i];
+        let du = if width > 0.0 { (u - self.cdf[i]) / width } else { 0.0 };
+        let n = self.func.len() as f32;
+        let x = ((i as f32 + du) / n).min(0.99999994);
+        (x, self.pdf_continuous_index(i), i)
+    }
+
+    #[inline]
+    fn pdf_continuous_index(&self, i: usize) -> f32 {
+        if self.integral > 0.0 {
+            self.func[i] / self.integral
+        } else {
+            1.0
+        }
+    }
+
+    #[inline]
+    pub fn pdf_continuous(&self, x: f32) -> f32 {
+        let n = self.func.len();
+        let i = ((x * n as f32) as usize).min(n - 1);
+        self.pdf_continuous_index(i)
+    }
+}
+
+/// 2D piecewise-constant distribution over [0,1)^2; `weights` is row-major (`height` rows of
+/// `width` values), row index = v.
+#[derive(Clone, Debug)]
+pub struct Distribution2D {
+    conditional: Vec<Distribution1D>,
+    marginal: Distribution1D,
+}
+
+impl Distribution2D {
+    pub fn new(weights: &[f32], width: usize, height: usize) -> Distribution2D {
+        let conditional: Vec<Distribution1D> =
+            (0..height).map(|v| Distribution1D::new(&weights[v * width..(v + 1) * width])).collect();
+        let marg: Vec<f32> = conditional.iter().map(|d| d.integral()).collect();
+        Distribution2D { conditional, marginal: Distribution1D::new(&marg) }
+    }
+
+    pub fn integral(&self) -> f32 {
+        self.marginal.integral()
+    }
+
+    /// Returns ((u, v) in [0,1)^2, pdf with respect to area in [0,1)^2).
+    #[inline]
+    pub fn sample(&self, u: Vec2) -> (Vec2, f32) {
+        let (y, pdf_y, vi) = self.marginal.sample_continuous(u.y);
+        let (x, pdf_x, _) = self.conditional[vi].sample_continuous(u.x);
+        (Vec2::new(x, y), pdf_x * pdf_y)
+    }
+
+    #[inline]
+    pub fn pdf(&self, p: Vec2) -> f32 {
+        let h = self.conditional.len();
+        let vi = ((p.y * h as f32) as usize).min(h - 1);
+        let m = self.marginal.integral();
+        if m == 0.0 {
+            return 1.0;
+        }
+        let c = &self.conditional[vi];
+        let w = c.len();
+        let ui = ((p.x * w as f32) as usize).min(w - 1);
+        c.func[ui] / m
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    #[test]
+    fn discrete_probabilities_match_weights() {
+        let d = Distribution1D::new(&[1.0, 0.0, 3.0]);
+        assert!((d.discrete_pdf(0) - 0.25).abs() < 1e-6);
+        assert_eq!(d.discrete_pdf(1), 0.0);
+        assert!((d.discrete_pdf(2) - 0.75).abs() < 1e-6);
+        assert_eq!(d.sample_discrete(0.1).0, 0);
+        assert_eq!(d.sample_discrete(0.3).0, 2);
+        assert_eq!(d.sample_discrete(0.9999).0, 2);
+    }
+    #[test]
+    fn two_d_pdf_integrates_to_one() {
+        let w: Vec<f32> = (0..12).map(|i| (i % 5) as f32 + 0.5).collect();
+        let d = Distribution2D::new(&w, 4, 3);
+        let mut sum = 0.0;
+        for v in 0..3 {
+            for u in 0..4 {
+                sum += d.pdf(Vec2::new((u as f32 + 0.5) / 4.0, (v as f32 + 0.5) / 3.0)) / 12.0;
+            }
+        }
+        assert!((sum - 1.0).abs() < 1e-5, "{sum}");
+        let (p, pdf) = d.sample(Vec2::new(0.3, 0.7));
+        assert!((pdf - d.pdf(p)).abs() < 1e-4);
+    }
+}

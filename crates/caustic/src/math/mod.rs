@@ -1,0 +1,56 @@
+//! Math building blocks: colour, frames, transforms, random numbers and sampling warps.
+
+pub mod chi2;
+pub mod color;
+pub mod distribution;
+pub mod frame;
+pub mod rng;
+pub mod transform;
+pub mod warp;
+
+pub use color::Color;
+pub use distribution::{Distribution1D, Distribution2D};
+pub use frame::Frame;
+pub use glam::{Mat3, Mat4, Vec2, Vec3, Vec4};
+pub use rng::Sampler;
+pub use transform::Transform;
+
+pub const PI: f32 = std::f32::consts::PI;
+pub const INV_PI: f32 = std::f32::consts::FRAC_1_PI;
+pub const INV_2PI: f32 = 0.5 * std::f32::consts::FRAC_1_PI;
+pub const INV_4PI: f32 = 0.25 * std::f32::consts::FRAC_1_PI;
+
+/// Power heuristic with exponent 2 (Veach 1997, eq. 9.13), for one sample from each strategy.
+#[inline]
+pub fn power_heuristic(pdf_a: f32, pdf_b: f32) -> f32 {
+    let a = pdf_a * pdf_a;
+    let b = pdf_b * pdf_b;
+    if a + b > 0.0 && a.is_finite() {
+        a / (a + b)
+    } else if !a.is_finite() {
+        1.0
+    } else {
+        0.0
+    }
+}
+
+#[inline]
+pub fn safe_sqrt(x: f32) -> f32 {
+    x.max(0.0).sqrt()
+}
+
+#[inline]
+pub fn sqr(x: f32) -> f32 {
+    x * x
+}
+
+#[inline]
+pub fn lerp(t: f32, a: f32, b: f32) -> f32 {
+    a + t * (b - a)
+}
+
+/// Reflect `wi` about the normal `n` (both pointing away from the surface).
+#[inline]
+pub fn reflect(wi: Vec3, n: Vec3) -> Vec3 {
+    2.0 * wi.dot(n) * n - wi
+}

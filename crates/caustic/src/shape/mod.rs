@@ -1,0 +1,187 @@
+//! Shapes: triangle meshes (also used for `rectangle` and `cube`), analytic spheres and disks.
+//!
+//! The accelerator only needs bounds and a per-primitive intersection returning (t, u, v);
+//! [`Shape::interaction`] then builds the full [`SurfaceInteraction`] once, for the closest hit.
+
+pub mod disk;
+pub mod mesh;
+pub mod sphere;
+
+pub use disk::Disk;
+pub use mesh::TriangleMesh;
+pub use sphere::Sphere;
+
+use crate::geometry::{Aabb, Ray, SurfaceInteraction};
+use glam::{Vec2, Vec3};
+
+/// A point sampled on a shape's surface.
+#[derive(Clone, Copy, Debug)]
+pub struct PositionSample {
+    pub p: Vec3,
+    /// Geometric normal (respecting `flip_normals`).
+    pub n: Vec3,
+    pub uv: Vec2,
+    /// Density with respect to surface area.
+    pub pdf: f32,
+}
+
+/// A point sampled on a shape as seen from a reference point.
+#[derive(Clone, Copy, Debug)]
+pub struct DirectionSample {
+    pub p: Vec3,
+    pub n: Vec3,
+    pub uv: Vec2,
+    /// Unit direction from the reference point to `p`.
+    pub d: Vec3,
+    pub dist: f32,
+    /// Density with respect to solid angle at the reference point.
+    pub pdf: f32,
+}
+
+#[derive(Clone, Debug)]
+pub enum Geometry {
+    Mesh(TriangleMesh),
+    Sphere(Sphere),
+    Disk(Disk),
+}
+
+/// A shape in the scene: geometry plus the indices of what is attached to it.
+#[derive(Clone, Debug)]
+pub struct Shape {
+    pub geometry: Geometry,
+    /// Index into `Scene::bsdfs`.
+    pub bsdf: u32,
+    /// Index into `Scene::lights` when the shape is an area emitter.
+    pub light: Option<u32>,
+    /// The `id` from the scene file, or a generated name (for messages).
+    pub name: String,
+}
+
+impl Shape {
+    pub fn new(geometry: Geometry, bsdf: u32, name: impl Into<String>) -> Shape {
+        Shape { geometry, bsdf, light: None, name: name.into() }
+    }
+
+    #[inline]
+    pub fn primitive_count(&self) -> usize {
+        match &self.geometry {
+            Geometry::Mesh(m) => m.indices.len(),
+            Geometry::Sphere(_) | Geometry::Disk(_) => 1,
+        }
+    }
+
+    pub fn bounds(&self) -> Aabb {
+        match &self.geometry {
+            Geometry::Mesh(m) => m.bounds(),
+            Geometry::Sphere(s) => s.bounds(),
+            Geometry::Disk(d) => d.bounds(),
+        }
+    }
+
+    #[inline]
+    pub fn primitive_bounds(&self, prim: u32) -> Aabb {
+        match &self.geometry {
+            Geometry::Mesh(m) => m.triangle_bounds(prim),
+            Geometry::Sphere(s) => s.bounds(),
+            Geometry::Disk(d) => d.bounds(),
+        }
+    }
+
+    /// Intersects one primitive; returns (t, u, v) with `t` in (0, ray.tmax).
+    #[inline]
+    pub fn intersect_primitive(&self, prim: u32, ray: &Ray) -> Option<(f32, f32, f32)> {
+        match &self.geometry {
+            Geometry::Mesh(m) => m.intersect_triangle(prim, ray),
+            Geometry::Sphere(s) => s.intersect(ray),
+            Geometry::Disk(d) => d.intersect(ray),
+        }
+    }
+
+    /// Full interaction for a hit found by the accelerator.
+    #[inline]
+    pub fn interaction(&self, ray: &Ray, t: f32, prim: u32, u: f32, v: f32, shape_index: u32) -> SurfaceInteraction {
+        let mut si = match &self.geometry {
+            Geometry::Mesh(m) => m.interaction(ray, t, prim, u, v),
+            Geometry::Sphere(s) => s.interaction(ray, t, u, v),
+            Geometry::Disk(d) => d.interaction(ray, t, u, v),
+        };
+        si.shape = shape_index;
+        si.prim = prim;
+        si.wi = si.sh_frame.to_local(-ray.d);
+        si
+    }
+
+    pub fn surface_area(&self) -> f32 {
+        match &self.geometry {
+            Geometry::Mesh(m) => m.surface_area(),
+            Geometry::Sphere(s) => s.surface_area(),
+            Geometry::Disk(d) => d.surface_area(),
+        }
+    }
+
+    /// Uniform sample over the surface area. `u` is in [0,1)^2.
+    #[inline]
+    pub fn sample_position(&self, u: Vec2) -> PositionSample {
+        match &self.geometry {
+            Geometry::Mesh(m) => m.sample_position(u),
+            Geometry::Sphere(s) => s.sample_position(u),
+            Geometry::Disk(d) => d.sample_position(u),
+        }
+    }
+
+    #[inline]
+    pub fn pdf_position(&self) -> f32 {
+        let a = self.surface_area();
+        if a > 0.0 {
+            1.0 / a
+        } else {
+            0.0
+        }
+    }
+
+    /// Samples a point as seen from `ref_p`; the pdf is in solid angle. Spheres sample the
+    /// visible cone; other shapes sample area and convert.
+    #[inline]
+    pub fn sample_direction(&self, ref_p: Vec3, u: Vec2) -> Option<DirectionSample> {
+        if let Geometry::Sphere(s) = &self.geometry {
+            if let Some(ds) = s.sample_direction(ref_p, u) {
+                return Some(ds);
+            }
+        }
+        let ps = self.sample_position(u);
+        let to = ps.p - ref_p;
+        let dist2 = to.length_squared();
+        if !(dist2 > 0.0) {
+            return None;
+        }
+        let dist = dist2.sqrt();
+        let d = to / dist;
+        let cos = ps.n.dot(-d).abs();
+        if !(cos > 0.0) {
+            return None;
+        }
+        let pdf = ps.pdf * dist2 / cos;
+        if !pdf.is_finite() {
+            return None;
+        }
+        Some(DirectionSample { p: ps.p, n: ps.n, uv: ps.uv, d, dist, pdf })
+    }
+
+    /// Solid-angle density of [`Shape::sample_direction`] for the point `p` with geometric
+    /// normal `n` seen from `ref_p`.
+    #[inline]
+    pub fn pdf_direction(&self, ref_p: Vec3, p: Vec3, n: Vec3) -> f32 {
+        if let Geometry::Sphere(s) = &self.geometry {
+            if let Some(pdf) = s.pdf_direction(ref_p) {
+                return pdf;
+            }
+        }
+        let to = p - ref_p;
+        let dist2 = to.length_squared();
+        let cos = n.dot(to).abs() / dist2.sqrt();
+        if !(cos > 0.0) {
+            return 0.0;
+        }
+        self.pdf_position() * dist2 / cos
+    }
+}

@@ -1,0 +1,163 @@
+//! Analytic sphere.
+
+use super::{DirectionSample, PositionSample};
+use crate::geometry::{Aabb, Ray, SurfaceInteraction};
+use crate::math::{warp, Frame, PI};
+use glam::{Vec2, Vec3};
+
+#[derive(Clone, Debug)]
+pub struct Sphere {
+    pub center: Vec3,
+    pub radius: f32,
+    pub flip_normals: bool,
+}
+
+impl Sphere {
+    pub fn bounds(&self) -> Aabb {
+        Aabb { min: self.center - Vec3::splat(self.radius), max: self.center + Vec3::splat(self.radius) }
+    }
+
+    pub fn surface_area(&self) -> f32 {
+        4.0 * PI * self.radius * self.radius
+    }
+
+    #[inline]
+    pub fn intersect(&self, ray: &Ray) -> Option<(f32, f32, f32)> {
+        // Numerically robust quadratic (pbrt-v4 style: discriminant via the distance vector).
+        let f = ray.o - self.center;
+        let a = ray.d.length_squared();
+        let b_half = f.dot(ray.d);
+        let c = f.length_squared() - self.radius * self.radius;
+        let l = f - (b_half / a) * ray.d;
+        let disc = a * (self.radius * self.radius - l.length_squared());
+        if disc < 0.0 {
+            return None;
+        }
+        let root = disc.sqrt();
+        let q = if b_half < 0.0 { -b_half + root } else { -b_half - root };
+        let mut t0 = q / a;
+        let mut t1 = if q != 0.0 { c / q } else { t0 };
+        if t0 > t1 {
+            std::mem::swap(&mut t0, &mut t1);
+        }
+        let eps = 1e-5 * self.radius.max(1e-3);
+        let t = if t0 > eps && t0 < ray.tmax {
+            t0
+        } else if t1 > eps && t1 < ray.tmax {
+            t1
+        } else {
+            return None;
+        };
+        Some((t, 0.0, 0.0))
+    }
+
+    pub fn interaction(&self, ray: &Ray, t: f32, _u: f32, _v: f32) -> SurfaceInteraction {
+        let hit = ray.at(t);
+        let mut n = (hit - self.center).normalize();
+        // Re-project onto the surface for accuracy.
+        let p = self.center + n * self.radius;
+        let (uv, dp_du) = sphere_uv(n);
+        if self.flip_normals {
+            n = -n;
+        }
+        SurfaceInteraction {
+            p,
+            t,
+            ng: n,
+            sh_frame: Frame::from_normal_tangent(n, dp_du),
+            uv,
+            dp_du,
+            wi: Vec3::Z,
+            shape: 0,
+            prim: 0,
+        }
+    }
+
+    pub fn sample_position(&self, u: Vec2) -> PositionSample {
+        let d = warp::square_to_uniform_sphere(u);
+        let p = self.center + d * self.radius;
+        let n = if self.flip_normals { -d } else { d };
+        PositionSample { p, n, uv: sphere_uv(d).0, pdf: 1.0 / self.surface_area() }
+    }
+
+    /// Samples the cone of directions subtended by the sphere; `None` from inside.
+    pub fn sample_direction(&self, ref_p: Vec3, u: Vec2) -> Option<DirectionSample> {
+        let to_c = self.center - ref_p;
+        let dc2 = to_c.length_squared();
+        let r2 = self.radius * self.radius;
+        if dc2 <= r2 * 1.0001 {
+            return None;
+        }
+        let dc = dc2.sqrt();
+        let sin2_max = r2 / dc2;
+        let cos_max = (1.0 - sin2_max).max(0.0).sqrt();
+        if !(cos_max < 1.0) {
+            return None; // sphere too small to resolve as a cone; fall back to area sampling
+        }
+        let frame = Frame::from_normal(to_c / dc);
+        let local = warp::square_to_uniform_cone(u, cos_max);
+        let d = frame.to_world(local).normalize();
+        // Distance to the first intersection along d.
+        let b = to_c.dot(d);
+        let disc = (r2 - (dc2 - b * b)).max(0.0);
+        let dist = b - disc.sqrt();
+        let p = ref_p + d * dist;
+        let mut n = (p - self.center).normalize();
+        let uv = sphere_uv(n).0;
+        if self.flip_normals {
+            n = -n;
+        }
+        let pdf = 1.0 / (2.0 * PI * (1.0 - cos_max));
+        Some(DirectionSample { p, n, uv, d, dist, pdf })
+    }
+
+    /// Cone pdf when `ref_p` is outside (matches [`Sphere::sample_direction`]).
+    pub fn pdf_direction(&self, ref_p: Vec3) -> Option<f32> {
+        let dc2 = (self.center - ref_p).length_squared();
+        let r2 = self.radius * self.radius;
+        if dc2 <= r2 * 1.0001 {
+            return None;
+        }
+        let cos_max = (1.0 - r2 / dc2).max(0.0).sqrt();
+        if !(cos_max < 1.0) {
+            return None;
+        }
+        Some(1.0 / (2.0 * PI * (1.0 - cos_max)))
+    }
+}
+
+/// Mitsuba's sphere parameterisation: u = φ/2π, v = θ/π.
+fn sphere_uv(n: Vec3) -> (Vec2, Vec3) {
+    let mut phi = n.y.atan2(n.x);
+    if phi < 0.0 {
+        phi += 2.0 * PI;
+    }
+    let theta = n.z.clamp(-1.0, 1.0).acos();
+    let dp_du = Vec3::new(-n.y, n.x, 0.0) * (2.0 * PI);
+    let dp_du = if dp_du.length_squared() > 0.0 { dp_du } else { Vec3::X };
+    (Vec2::new(phi / (2.0 * PI), theta / PI), dp_du)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    #[test]
+    fn hits_from_outside_and_inside() {
+        let s = Sphere { center: Vec3::new(0.0, 0.0, 5.0), radius: 1.0, flip_normals: false };
+        let (t, _, _) = s.intersect(&Ray::new(Vec3::ZERO, Vec3::Z)).unwrap();
+        assert!((t - 4.0).abs() < 1e-5);
+        let (t, _, _) = s.intersect(&Ray::new(Vec3::new(0.0, 0.0, 5.0), Vec3::Z)).unwrap();
+        assert!((t - 1.0).abs() < 1e-5);
+        assert!(s.intersect(&Ray::new(Vec3::ZERO, -Vec3::Z)).is_none());
+    }
+    #[test]
+    fn cone_sample_lies_on_sphere() {
+        let s = Sphere { center: Vec3::new(1.0, 2.0, 5.0), radius: 0.7, flip_normals: false };
+        let mut rng = crate::math::Sampler::new(1, 0, 0, 0);
+        for _ in 0..1000 {
+            let ds = s.sample_direction(Vec3::ZERO, rng.next_2d()).unwrap();
+            assert!(((ds.p - s.center).length() - 0.7).abs() < 1e-4);
+            assert!(ds.n.dot(-ds.d) >= -1e-4, "sampled point must be on the visible side");
+        }
+    }
+}

@@ -1,0 +1,55 @@
+//! Textures: constant values and bitmaps (more variants may follow). Closed enum, static dispatch.
+
+use crate::math::Color;
+use glam::Vec2;
+use std::sync::Arc;
+
+pub mod bitmap;
+pub use bitmap::Bitmap;
+
+#[derive(Clone, Debug)]
+pub enum Texture {
+    Constant(Color),
+    Bitmap(Arc<Bitmap>),
+}
+
+impl Texture {
+    #[inline]
+    pub fn constant(v: f32) -> Texture {
+        Texture::Constant(Color::splat(v))
+    }
+
+    #[inline]
+    pub fn eval(&self, uv: Vec2) -> Color {
+        match self {
+            Texture::Constant(c) => *c,
+            Texture::Bitmap(b) => b.eval(uv),
+        }
+    }
+
+    /// Scalar lookup (channel average), e.g. for roughness.
+    #[inline]
+    pub fn eval_1(&self, uv: Vec2) -> f32 {
+        self.eval(uv).average()
+    }
+
+    /// Largest value over the texture (for albedo bounds, light power, specular thresholds).
+    pub fn max_value(&self) -> f32 {
+        match self {
+            Texture::Constant(c) => c.max_component(),
+            Texture::Bitmap(b) => b.max_value(),
+        }
+    }
+
+    /// Mean value over the texture domain.
+    pub fn mean(&self) -> Color {
+        match self {
+            Texture::Constant(c) => *c,
+            Texture::Bitmap(b) => b.mean(),
+        }
+    }
+
+    pub fn is_constant(&self) -> bool {
+        matches!(self, Texture::Constant(_))
+    }
+}

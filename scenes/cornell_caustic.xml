@@ -1,0 +1,97 @@
+<?xml version="1.0" encoding="utf-8"?>
+<!-- caustic's default scene: a Cornell box with a glass sphere lit by a small area light.
+     The light sits close above the sphere so that the sphere focuses a bright caustic on the
+     floor. Coordinates: y up, box [-1,1]^3, open towards the camera at +z. -->
+<scene version="3.0.0">
+    <default name="spp" value="64"/>
+    <default name="res" value="256"/>
+    <default name="max_depth" value="16"/>
+
+    <integrator type="path">
+        <integer name="max_depth" value="$max_depth"/>
+    </integrator>
+
+    <sensor type="perspective">
+        <float name="fov" value="39.3"/>
+        <transform name="to_world">
+            <lookat origin="0, 0, 3.9" target="0, 0, 0" up="0, 1, 0"/>
+        </transform>
+        <sampler type="independent">
+            <integer name="sample_count" value="$spp"/>
+        </sampler>
+        <film type="hdrfilm">
+            <integer name="width" value="$res"/>
+            <integer name="height" value="$res"/>
+            <rfilter type="gaussian"/>
+        </film>
+    </sensor>
+
+    <bsdf type="diffuse" id="white">
+        <rgb name="reflectance" value="0.725, 0.71, 0.68"/>
+    </bsdf>
+    <bsdf type="diffuse" id="red">
+        <rgb name="reflectance" value="0.63, 0.065, 0.05"/>
+    </bsdf>
+    <bsdf type="diffuse" id="green">
+        <rgb name="reflectance" value="0.14, 0.45, 0.091"/>
+    </bsdf>
+    <bsdf type="dielectric" id="glass">
+        <float name="int_ior" value="1.5"/>
+        <float name="ext_ior" value="1.0"/>
+    </bsdf>
+
+    <shape type="rectangle" id="floor">
+        <transform name="to_world">
+            <rotate x="1" angle="-90"/>
+            <translate y="-1"/>
+        </transform>
+        <ref id="white"/>
+    </shape>
+    <shape type="rectangle" id="ceiling">
+        <transform name="to_world">
+            <rotate x="1" angle="90"/>
+            <translate y="1"/>
+        </transform>
+        <ref id="white"/>
+    </shape>
+    <shape type="rectangle" id="back">
+        <transform name="to_world">
+            <translate z="-1"/>
+        </transform>
+        <ref id="white"/>
+    </shape>
+    <shape type="rectangle" id="left">
+        <transform name="to_world">
+            <rotate y="1" angle="90"/>
+            <translate x="-1"/>
+        </transform>
+        <ref id="red"/>
+    </shape>
+    <shape type="rectangle" id="right">
+        <transform name="to_world">
+            <rotate y="1" angle="-90"/>
+            <translate x="1"/>
+        </transform>
+        <ref id="green"/>
+    </shape>
+
+    <shape type="sphere" id="glass_sphere">
+        <point name="center" x="0.25" y="-0.6" z="0.1"/>
+        <float name="radius" value="0.4"/>
+        <ref id="glass"/>
+    </shape>
+
+    <shape type="rectangle" id="light">
+        <transform name="to_world">
+            <scale value="0.15"/>
+            <rotate x="1" angle="90"/>
+            <translate x="0.25" y="0.99" z="0.1"/>
+        </transform>
+        <bsdf type="diffuse">
+            <rgb name="reflectance" value="0"/>
+        </bsdf>
+        <emitter type="area">
+            <rgb name="radiance" value="60, 52, 40"/>
+        </emitter>
+    </shape>
+</scene>
