@@ -83,9 +83,9 @@ from common import log  # noqa: E402
 PACKAGES = {"mitsuba": "mitsuba==3.9.*", "numpy": "numpy"}
 LLVM_VARIANT = "llvm_ad_rgb"
 SCALAR_VARIANT = "scalar_rgb"
-# Upper bound on samples per mi.render call in JIT variants (the LLVM backend
-# traces the whole wavefront at once; this bounds its memory).
-MAX_JIT_WAVEFRONT = 1 << 22
+# Upper bound on samples per mi.render call in JIT variants (a safety net for
+# very large spp x resolution; 256x256x256 spp runs in ~120 MB RSS).
+MAX_JIT_WAVEFRONT = 1 << 26
 
 _PROBE = r"""
 import mitsuba as mi
@@ -193,7 +193,9 @@ def prepared_scene(src: Path, *, box: bool, width: int | None, height: int | Non
                 d.set("value", value)
                 break
         else:
-            root.insert(0, ET.Element("default", {"name": name, "value": value}))
+            el = ET.Element("default", {"name": name, "value": value})
+            el.tail = "\n    "
+            root.insert(0, el)
     films = list(root.iter("film"))
     if not films:
         log(f"warning: {src.name} has no <film>; film overrides not applied")
@@ -203,9 +205,15 @@ def prepared_scene(src: Path, *, box: bool, width: int | None, height: int | Non
         if height is not None:
             _set_named_child(film, "integer", "height", height)
         if box:
-            for rf in film.findall("rfilter"):
-                film.remove(rf)
-            ET.SubElement(film, "rfilter", {"type": "box"})
+            old = film.findall("rfilter")
+            box_el = ET.Element("rfilter", {"type": "box"})
+            if old:
+                box_el.tail = old[0].tail
+                film.insert(list(film).index(old[0]), box_el)
+                for rf in old:
+                    film.remove(rf)
+            else:
+                film.append(box_el)
     if spp is not None:
         for sampler in root.iter("sampler"):
             _set_named_child(sampler, "integer", "sample_count", spp)
@@ -303,7 +311,8 @@ def render_caustic(mi, binary: Path, xml: Path, spp: int, seed: int, workdir: Pa
     dt = time.perf_counter() - t0
     if r.returncode != 0 or not out.exists():
         msg = (r.stderr or r.stdout).strip()[-2000:]
-        raise RuntimeError(f"caustic failed (rc={r.returncode}): {' '.join(cmd)}\n{msg}")
+        why = "no output file" if r.returncode == 0 else f"rc={r.returncode}"
+        raise RuntimeError(f"caustic failed ({why}): {' '.join(cmd)}\n{msg}")
     img = read_exr_rgb(mi, out)
     out.unlink(missing_ok=True)
     tail = (r.stdout.strip() or r.stderr.strip()).splitlines()

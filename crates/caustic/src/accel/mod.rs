@@ -1,7 +1,17 @@
-//! Ray-scene acceleration (PLACEHOLDER: linear scan until the BVH lands).
+//! Ray-scene acceleration: a binned-SAH BVH over every primitive of every shape.
+//!
+//! Triangles are copied into the BVH in traversal order and tested with the watertight test;
+//! spheres and disks go through [`Shape::intersect_primitive`]. Hits are the same as a
+//! brute-force loop over [`Shape::intersect_primitive`] (bit-identical t and (u, v)), up to
+//! the choice among exactly tied primitives.
+
+mod build;
+mod bvh;
+mod triangle;
 
 use crate::geometry::{Aabb, Ray};
 use crate::shape::Shape;
+use bvh::Bvh;
 
 /// The closest hit found by the accelerator (full interaction is built afterwards).
 #[derive(Clone, Copy, Debug)]
@@ -15,40 +25,37 @@ pub struct Hit {
 
 #[derive(Clone, Debug, Default)]
 pub struct Accel {
-    prims: Vec<(u32, u32)>,
+    bvh: Bvh,
     bounds: Aabb,
 }
 
 impl Accel {
+    /// Builds the BVH (in parallel on the rayon pool for large scenes).
     pub fn build(shapes: &[Shape]) -> Accel {
-        let mut prims = Vec::new();
-        let mut bounds = Aabb::EMPTY;
-        for (s, shape) in shapes.iter().enumerate() {
-            bounds = bounds.union(&shape.bounds());
-            for p in 0..shape.primitive_count() {
-                prims.push((s as u32, p as u32));
-            }
-        }
-        Accel { prims, bounds }
+        let bounds = shapes.iter().fold(Aabb::EMPTY, |b, s| b.union(&s.bounds()));
+        Accel { bvh: Bvh::build(shapes), bounds }
     }
 
     pub fn bounds(&self) -> Aabb {
         self.bounds
     }
 
-    pub fn intersect(&self, shapes: &[Shape], ray: &Ray) -> Option<Hit> {
-        let mut r = *ray;
-        let mut best = None;
-        for &(s, p) in &self.prims {
-            if let Some((t, u, v)) = shapes[s as usize].intersect_primitive(p, &r) {
-                r.tmax = t;
-                best = Some(Hit { t, shape: s, prim: p, u, v });
-            }
-        }
-        best
+    /// Number of BVH nodes (for statistics).
+    pub fn node_count(&self) -> usize {
+        self.bvh.node_count()
     }
 
+    /// Closest hit with t in (0, ray.tmax). `shapes` must be the slice the BVH was built on.
+    #[inline]
+    pub fn intersect(&self, shapes: &[Shape], ray: &Ray) -> Option<Hit> {
+        let h = self.bvh.intersect(shapes, ray)?;
+        let (shape, prim) = self.bvh.prim_ref(h.index);
+        Some(Hit { t: h.t, shape, prim, u: h.u, v: h.v })
+    }
+
+    /// Whether anything is hit with t in (0, ray.tmax); stops at the first hit found.
+    #[inline]
     pub fn occluded(&self, shapes: &[Shape], ray: &Ray) -> bool {
-        self.prims.iter().any(|&(s, p)| shapes[s as usize].intersect_primitive(p, ray).is_some())
+        self.bvh.occluded(shapes, ray)
     }
 }

@@ -11,9 +11,31 @@
 //! §5.2). The shading-normal correction (Veach 1997, §5.3) is applied here, once, for all BSDFs:
 //! see [`Bsdf::eval`], [`Bsdf::sample`].
 
+pub mod conductor;
+pub mod dielectric;
 pub mod diffuse;
+pub mod mask;
+pub mod microfacet;
+pub mod normal_map;
+pub mod plastic;
+pub mod rough_conductor;
+pub mod rough_dielectric;
+pub mod rough_plastic;
+pub mod thin_dielectric;
+pub mod two_sided;
 
+pub use conductor::{named_conductor, Conductor};
+pub use dielectric::Dielectric;
 pub use diffuse::Diffuse;
+pub use mask::Mask;
+pub use microfacet::MicrofacetType;
+pub use normal_map::NormalMap;
+pub use plastic::Plastic;
+pub use rough_conductor::RoughConductor;
+pub use rough_dielectric::RoughDielectric;
+pub use rough_plastic::RoughPlastic;
+pub use thin_dielectric::ThinDielectric;
+pub use two_sided::TwoSided;
 
 use crate::geometry::SurfaceInteraction;
 use crate::math::Color;
@@ -107,35 +129,72 @@ pub struct LocalSample {
 #[derive(Clone, Debug)]
 pub enum Bsdf {
     Diffuse(Diffuse),
+    Dielectric(Dielectric),
+    ThinDielectric(ThinDielectric),
+    Conductor(Conductor),
+    RoughConductor(RoughConductor),
+    RoughDielectric(RoughDielectric),
+    Plastic(Plastic),
+    RoughPlastic(RoughPlastic),
+    TwoSided(TwoSided),
+    Mask(Mask),
+    NormalMap(NormalMap),
+}
+
+/// Static dispatch over every variant.
+macro_rules! dispatch {
+    ($self:expr, $b:ident => $e:expr) => {
+        match $self {
+            Bsdf::Diffuse($b) => $e,
+            Bsdf::Dielectric($b) => $e,
+            Bsdf::ThinDielectric($b) => $e,
+            Bsdf::Conductor($b) => $e,
+            Bsdf::RoughConductor($b) => $e,
+            Bsdf::RoughDielectric($b) => $e,
+            Bsdf::Plastic($b) => $e,
+            Bsdf::RoughPlastic($b) => $e,
+            Bsdf::TwoSided($b) => $e,
+            Bsdf::Mask($b) => $e,
+            Bsdf::NormalMap($b) => $e,
+        }
+    };
 }
 
 impl Bsdf {
+    /// Roughness used to decide "specular or not" (photon mapping): 0 for delta BSDFs, the
+    /// microfacet alpha for rough ones, infinity for diffuse.
+    pub fn roughness(&self) -> f32 {
+        match self {
+            Bsdf::Diffuse(_) => f32::INFINITY,
+            Bsdf::Dielectric(_) | Bsdf::ThinDielectric(_) | Bsdf::Conductor(_) => 0.0,
+            Bsdf::RoughConductor(b) => 0.5 * (b.alpha_u.max_value() + b.alpha_v.max_value()),
+            Bsdf::RoughDielectric(b) => 0.5 * (b.alpha_u.max_value() + b.alpha_v.max_value()),
+            Bsdf::Plastic(_) => f32::INFINITY,
+            Bsdf::RoughPlastic(_) => f32::INFINITY,
+            Bsdf::TwoSided(b) => b.front.roughness().min(b.back.roughness()),
+            Bsdf::Mask(b) => b.nested.roughness(),
+            Bsdf::NormalMap(b) => b.nested.roughness(),
+        }
+    }
+
     /// Union of the lobes of this BSDF.
     pub fn flags(&self) -> BsdfFlags {
-        match self {
-            Bsdf::Diffuse(b) => b.flags(),
-        }
+        dispatch!(self, b => b.flags())
     }
 
     #[inline]
-    fn eval_local(&self, mode: TransportMode, si: &SurfaceInteraction, wo: Vec3) -> Color {
-        match self {
-            Bsdf::Diffuse(b) => b.eval(mode, si, wo),
-        }
+    pub(crate) fn eval_local(&self, mode: TransportMode, si: &SurfaceInteraction, wo: Vec3) -> Color {
+        dispatch!(self, b => b.eval(mode, si, wo))
     }
 
     #[inline]
-    fn pdf_local(&self, mode: TransportMode, si: &SurfaceInteraction, wo: Vec3) -> f32 {
-        match self {
-            Bsdf::Diffuse(b) => b.pdf(mode, si, wo),
-        }
+    pub(crate) fn pdf_local(&self, mode: TransportMode, si: &SurfaceInteraction, wo: Vec3) -> f32 {
+        dispatch!(self, b => b.pdf(mode, si, wo))
     }
 
     #[inline]
-    fn sample_local(&self, mode: TransportMode, si: &SurfaceInteraction, u1: f32, u2: Vec2) -> Option<LocalSample> {
-        match self {
-            Bsdf::Diffuse(b) => b.sample(mode, si, u1, u2),
-        }
+    pub(crate) fn sample_local(&self, mode: TransportMode, si: &SurfaceInteraction, u1: f32, u2: Vec2) -> Option<LocalSample> {
+        dispatch!(self, b => b.sample(mode, si, u1, u2))
     }
 
     /// f(wi, wo)·|cos θo| for the world-space direction `wo`, with the shading-normal

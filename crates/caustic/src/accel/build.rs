@@ -1,0 +1,357 @@
+//! Binned SAH builder (Wald 2007, "On fast construction of SAH-based bounding volume
+//! hierarchies"): centroid bounds, 32 bins per axis, a sweep for the cheapest split, in-place
+//! partition. Large nodes bin in parallel and both children recurse in parallel (`rayon::join`).
+//! The result is a binary tree flattened depth-first (first child adjacent to its parent),
+//! which [`super::bvh`] packs into its compact traversal layout.
+
+use glam::Vec3A;
+use rayon::prelude::*;
+
+/// Number of bins per axis.
+const BINS: usize = 32;
+/// Largest leaf the builder makes; larger nodes are always split.
+pub const MAX_LEAF: usize = 8;
+/// Cost of one traversal step relative to one primitive test (SAH constants).
+const TRAVERSAL_COST: f32 = 1.0;
+/// Nodes with at least this many primitives are binned in parallel.
+const PARALLEL_BINNING: usize = 1 << 16;
+/// Subtrees with at least this many primitives are built in parallel.
+const PARALLEL_SPLIT: usize = 1 << 12;
+/// Beyond this depth only balanced (median) splits are made, which bounds the tree depth by
+/// `MAX_SAH_DEPTH + 32` and so the traversal stack.
+pub const MAX_SAH_DEPTH: usize = 48;
+
+/// One primitive during the build: its bounds and its index in the caller's primitive list.
+#[derive(Clone, Copy, Debug)]
+pub struct BuildPrim {
+    pub min: Vec3A,
+    pub max: Vec3A,
+    pub id: u32,
+}
+
+impl BuildPrim {
+    /// Twice the centroid (saves a multiply; only relative positions matter).
+    #[inline]
+    fn centroid2(&self) -> Vec3A {
+        self.min + self.max
+    }
+}
+
+/// A node of the binary build tree. Interior: `count == 0`, children `index + 1` and `second`.
+/// Leaf: primitives `first .. first + count` of the reordered [`BuildPrim`] slice.
+#[derive(Clone, Copy, Debug)]
+pub struct BinaryNode {
+    pub min: Vec3A,
+    pub max: Vec3A,
+    /// Leaf: first primitive; interior: index of the second child.
+    pub offset: u32,
+    pub count: u32,
+    /// Split axis of an interior node (its first child holds the lower centroids).
+    pub axis: u32,
+}
+
+#[derive(Clone, Copy)]
+struct Bin {
+    min: Vec3A,
+    max: Vec3A,
+    count: u32,
+}
+
+impl Bin {
+    const EMPTY: Bin = Bin { min: Vec3A::splat(f32::INFINITY), max: Vec3A::splat(f32::NEG_INFINITY), count: 0 };
+    #[inline]
+    fn merge(&mut self, o: &Bin) {
+        self.min = self.min.min(o.min);
+        self.max = self.max.max(o.max);
+        self.count += o.count;
+    }
+}
+
+#[inline]
+fn half_area(min: Vec3A, max: Vec3A) -> f32 {
+    let e = (max - min).max(Vec3A::ZERO);
+    e.x * e.y + e.y * e.z + e.z * e.x
+}
+
+/// Maps a doubled centroid to a bin on each axis.
+#[derive(Clone, Copy)]
+struct Binner {
+    origin: Vec3A,
+    scale: Vec3A,
+}
+
+impl Binner {
+    #[inline]
+    fn bin(&self, c2: Vec3A, axis: usize) -> usize {
+        // `as usize` saturates (NaN -> 0), so the index is always in 0..BINS.
+        (((c2[axis] - self.origin[axis]) * self.scale[axis]) as usize).min(BINS - 1)
+    }
+}
+
+type Bins = [[Bin; BINS]; 3];
+
+fn bin_prims(prims: &[BuildPrim], binner: &Binner) -> Bins {
+    let mut bins = [[Bin::EMPTY; BINS]; 3];
+    for p in prims {
+        let c2 = p.centroid2();
+        for (axis, axis_bins) in bins.iter_mut().enumerate() {
+            let b = &mut axis_bins[binner.bin(c2, axis)];
+            b.min = b.min.min(p.min);
+            b.max = b.max.max(p.max);
+            b.count += 1;
+        }
+    }
+    bins
+}
+
+fn merge_bins(mut a: Bins, b: Bins) -> Bins {
+    for (aa, bb) in a.iter_mut().zip(b.iter()) {
+        for (x, y) in aa.iter_mut().zip(bb.iter()) {
+            x.merge(y);
+        }
+    }
+    a
+}
+
+/// Bounds of the primitives and of their (doubled) centroids.
+fn bounds_of(prims: &[BuildPrim]) -> (Vec3A, Vec3A, Vec3A, Vec3A) {
+    let fold = |acc: (Vec3A, Vec3A, Vec3A, Vec3A), p: &BuildPrim| {
+        let c = p.centroid2();
+        (acc.0.min(p.min), acc.1.max(p.max), acc.2.min(c), acc.3.max(c))
+    };
+    let empty = (Vec3A::INFINITY, Vec3A::NEG_INFINITY, Vec3A::INFINITY, Vec3A::NEG_INFINITY);
+    if prims.len() >= PARALLEL_BINNING {
+        prims
+            .par_chunks(PARALLEL_BINNING / 4)
+            .map(|c| c.iter().fold(empty, fold))
+            .reduce(|| empty, |a, b| (a.0.min(b.0), a.1.max(b.1), a.2.min(b.2), a.3.max(b.3)))
+    } else {
+        prims.iter().fold(empty, fold)
+    }
+}
+
+/// Builds the binary tree over `prims` (reordered in place); node 0 is the root.
+pub fn build_binary(prims: &mut [BuildPrim]) -> Vec<BinaryNode> {
+    if prims.is_empty() {
+        return Vec::new();
+    }
+    let mut nodes = build_subtree(prims, 0, 0);
+    nodes.shrink_to_fit();
+    nodes
+}
+
+/// Builds the subtree over `prims` whose first primitive has global index `base`. Large
+/// subtrees recurse in parallel and concatenate (only near the root, so little is copied).
+fn build_subtree(prims: &mut [BuildPrim], base: u32, depth: usize) -> Vec<BinaryNode> {
+    if prims.len() < PARALLEL_SPLIT {
+        let mut nodes = Vec::with_capacity(prims.len());
+        build_serial(prims, base, depth, &mut nodes);
+        return nodes;
+    }
+    let (min, max, split, axis) = match choose_split(prims, depth) {
+        Split::Leaf { min, max } => return vec![leaf(min, max, base, prims.len())],
+        Split::At { min, max, mid, axis } => (min, max, mid, axis),
+    };
+    let (left, right) = prims.split_at_mut(split);
+    let (mut a, b) = rayon::join(
+        || build_subtree(left, base, depth + 1),
+        || build_subtree(right, base + split as u32, depth + 1),
+    );
+    let mut nodes = Vec::with_capacity(1 + a.len() + b.len());
+    let shift = 1 + a.len() as u32;
+    nodes.push(BinaryNode { min, max, offset: shift, count: 0, axis });
+    for n in a.iter_mut() {
+        if n.count == 0 {
+            n.offset += 1;
+        }
+    }
+    nodes.append(&mut a);
+    nodes.extend(b.into_iter().map(|mut n| {
+        if n.count == 0 {
+            n.offset += shift;
+        }
+        n
+    }));
+    nodes
+}
+
+fn build_serial(prims: &mut [BuildPrim], base: u32, depth: usize, nodes: &mut Vec<BinaryNode>) {
+    match choose_split(prims, depth) {
+        Split::Leaf { min, max } => nodes.push(leaf(min, max, base, prims.len())),
+        Split::At { min, max, mid, axis } => {
+            let me = nodes.len();
+            nodes.push(BinaryNode { min, max, offset: 0, count: 0, axis });
+            let (left, right) = prims.split_at_mut(mid);
+            build_serial(left, base, depth + 1, nodes);
+            nodes[me].offset = nodes.len() as u32;
+            build_serial(right, base + mid as u32, depth + 1, nodes);
+        }
+    }
+}
+
+fn leaf(min: Vec3A, max: Vec3A, first: u32, count: usize) -> BinaryNode {
+    BinaryNode { min, max, offset: first, count: count as u32, axis: 0 }
+}
+
+enum Split {
+    Leaf { min: Vec3A, max: Vec3A },
+    /// Split after `mid` primitives (the slice is already partitioned).
+    At { min: Vec3A, max: Vec3A, mid: usize, axis: u32 },
+}
+
+/// Decides between a leaf and the cheapest binned split, and partitions `prims` for a split.
+fn choose_split(prims: &mut [BuildPrim], depth: usize) -> Split {
+    let n = prims.len();
+    let (min, max, cmin, cmax) = bounds_of(prims);
+    if n == 1 {
+        return Split::Leaf { min, max };
+    }
+    let extent = cmax - cmin;
+    let leaf_cost = n as f32;
+    if depth < MAX_SAH_DEPTH && extent.max_element() > 0.0 {
+        // Slightly under BINS so the largest centroid maps to the last bin, not past it.
+        let scale = Vec3A::select(
+            extent.cmpgt(Vec3A::ZERO),
+            Vec3A::splat(BINS as f32 * (1.0 - 1e-5)) / extent,
+            Vec3A::ZERO,
+        );
+        let binner = Binner { origin: cmin, scale };
+        let bins = if n >= PARALLEL_BINNING {
+            prims
+                .par_chunks(PARALLEL_BINNING / 4)
+                .map(|c| bin_prims(c, &binner))
+                .reduce(|| [[Bin::EMPTY; BINS]; 3], merge_bins)
+        } else {
+            bin_prims(prims, &binner)
+        };
+        // Sweep: cost of splitting after bin i on each axis (SAH, MacDonald and Booth 1990).
+        let mut best = (f32::INFINITY, 0usize, 0usize);
+        for (axis, axis_bins) in bins.iter().enumerate() {
+            if extent[axis] <= 0.0 {
+                continue;
+            }
+            let mut right_area = [0.0f32; BINS];
+            let mut acc = Bin::EMPTY;
+            for i in (1..BINS).rev() {
+                acc.merge(&axis_bins[i]);
+                right_area[i] = half_area(acc.min, acc.max) * acc.count as f32;
+            }
+            let mut acc = Bin::EMPTY;
+            for i in 0..BINS - 1 {
+                acc.merge(&axis_bins[i]);
+                if acc.count == 0 || acc.count as usize == n {
+                    continue;
+                }
+                let cost = half_area(acc.min, acc.max) * acc.count as f32 + right_area[i + 1];
+                if cost < best.0 {
+                    best = (cost, axis, i);
+                }
+            }
+        }
+        let parent_area = half_area(min, max);
+        let split_cost = TRAVERSAL_COST + best.0 / parent_area;
+        if best.0.is_finite() && parent_area > 0.0 {
+            if n <= MAX_LEAF && leaf_cost <= split_cost {
+                return Split::Leaf { min, max };
+            }
+            let (axis, bin) = (best.1, best.2);
+            let mid = partition(prims, |p| binner.bin(p.centroid2(), axis) <= bin);
+            if mid > 0 && mid < n {
+                return Split::At { min, max, mid, axis: axis as u32 };
+            }
+        }
+    }
+    if n <= MAX_LEAF {
+        return Split::Leaf { min, max };
+    }
+    // No useful SAH split (coincident centroids, degenerate bounds, or too deep): split the
+    // list in the middle along the longest centroid axis.
+    let axis = if extent.x >= extent.y && extent.x >= extent.z {
+        0
+    } else if extent.y >= extent.z {
+        1
+    } else {
+        2
+    };
+    let mid = n / 2;
+    prims.select_nth_unstable_by(mid, |a, b| a.centroid2()[axis].total_cmp(&b.centroid2()[axis]));
+    Split::At { min, max, mid, axis: axis as u32 }
+}
+
+/// Moves the elements satisfying `left` to the front; returns their number.
+fn partition(prims: &mut [BuildPrim], left: impl Fn(&BuildPrim) -> bool) -> usize {
+    let mut i = 0;
+    let mut j = prims.len();
+    loop {
+        while i < j && left(&prims[i]) {
+            i += 1;
+        }
+        while i < j && !left(&prims[j - 1]) {
+            j -= 1;
+        }
+        if i >= j {
+            return i;
+        }
+        prims.swap(i, j - 1);
+        i += 1;
+        j -= 1;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn random_prims(n: usize) -> Vec<BuildPrim> {
+        let mut rng = crate::math::Sampler::new(7, 0, 0, 0);
+        (0..n)
+            .map(|i| {
+                let c = Vec3A::new(rng.next_1d(), rng.next_1d(), rng.next_1d()) * 10.0;
+                let h = Vec3A::splat(0.05);
+                BuildPrim { min: c - h, max: c + h, id: i as u32 }
+            })
+            .collect()
+    }
+
+    /// Every primitive lies in exactly one leaf, inside all the boxes on its path.
+    fn check_tree(nodes: &[BinaryNode], prims: &[BuildPrim]) {
+        let mut seen = vec![0u32; prims.len()];
+        let mut stack = vec![(0usize, 0usize)];
+        while let Some((i, depth)) = stack.pop() {
+            assert!(depth <= MAX_SAH_DEPTH + 40);
+            let n = nodes[i];
+            if n.count > 0 {
+                assert!(n.count as usize <= MAX_LEAF);
+                for p in &prims[n.offset as usize..(n.offset + n.count) as usize] {
+                    assert!(p.min.cmpge(n.min).all() && p.max.cmple(n.max).all());
+                    seen[p.id as usize] += 1;
+                }
+            } else {
+                let (a, b) = (i + 1, n.offset as usize);
+                assert!(b > a && b < nodes.len());
+                for c in [a, b] {
+                    assert!(nodes[c].min.cmpge(n.min).all() && nodes[c].max.cmple(n.max).all());
+                    stack.push((c, depth + 1));
+                }
+            }
+        }
+        assert!(seen.iter().all(|&s| s == 1));
+    }
+
+    #[test]
+    fn serial_and_parallel_trees_are_valid() {
+        for n in [1, 2, 9, 1000, 3 * PARALLEL_SPLIT + 17] {
+            let mut prims = random_prims(n);
+            let nodes = build_binary(&mut prims);
+            check_tree(&nodes, &prims);
+        }
+    }
+
+    #[test]
+    fn coincident_primitives_split_by_median() {
+        let mut prims: Vec<BuildPrim> =
+            (0..1000).map(|i| BuildPrim { min: Vec3A::ZERO, max: Vec3A::ONE, id: i }).collect();
+        let nodes = build_binary(&mut prims);
+        check_tree(&nodes, &prims);
+    }
+}
