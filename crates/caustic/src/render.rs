@@ -132,5 +132,11 @@ pub fn render(scene: &Scene, integrator: &Integrator, opts: &RenderOptions) -> R
             }
         }
     }
-    RenderResult { film, spp_done: done, elapsed: start.elapsed(), interrupted, invalid_samples: invalid.load(Ordering::Relaxed) }
+    RenderResult {
+        film,
+        spp_done: done,
+        elapsed: start.elapsed(),
+        interrupted,
+        invalid_samples: invalid.load(Ordering::Relaxed),
+    }
 }

@@ -11,7 +11,10 @@ use rayon::prelude::*;
 const BINS: usize = 32;
 /// Largest leaf the builder makes; larger nodes are always split.
 pub const MAX_LEAF: usize = 8;
-/// Cost of one traversal step relative to one primitive test (SAH constants).
+/// Leaves are tested in blocks of `1 << BLOCK_SHIFT` triangles (one SIMD test per block), so
+/// the SAH counts blocks, not primitives (as Embree's builders do).
+pub const BLOCK_SHIFT: u32 = 2;
+/// Cost of one traversal step relative to one block test (SAH constants).
 const TRAVERSAL_COST: f32 = 1.0;
 /// Nodes with at least this many primitives are binned in parallel.
 const PARALLEL_BINNING: usize = 1 << 16;
@@ -65,6 +68,12 @@ impl Bin {
         self.max = self.max.max(o.max);
         self.count += o.count;
     }
+}
+
+/// SAH cost of a leaf with `n` primitives, in block tests.
+#[inline]
+fn blocks(n: u32) -> f32 {
+    ((n + (1 << BLOCK_SHIFT) - 1) >> BLOCK_SHIFT) as f32
 }
 
 #[inline]
@@ -153,10 +162,8 @@ fn build_subtree(prims: &mut [BuildPrim], base: u32, depth: usize) -> Vec<Binary
         Split::At { min, max, mid, axis } => (min, max, mid, axis),
     };
     let (left, right) = prims.split_at_mut(split);
-    let (mut a, b) = rayon::join(
-        || build_subtree(left, base, depth + 1),
-        || build_subtree(right, base + split as u32, depth + 1),
-    );
+    let (mut a, b) =
+        rayon::join(|| build_subtree(left, base, depth + 1), || build_subtree(right, base + split as u32, depth + 1));
     let mut nodes = Vec::with_capacity(1 + a.len() + b.len());
     let shift = 1 + a.len() as u32;
     nodes.push(BinaryNode { min, max, offset: shift, count: 0, axis });
@@ -194,9 +201,17 @@ fn leaf(min: Vec3A, max: Vec3A, first: u32, count: usize) -> BinaryNode {
 }
 
 enum Split {
-    Leaf { min: Vec3A, max: Vec3A },
+    Leaf {
+        min: Vec3A,
+        max: Vec3A,
+    },
     /// Split after `mid` primitives (the slice is already partitioned).
-    At { min: Vec3A, max: Vec3A, mid: usize, axis: u32 },
+    At {
+        min: Vec3A,
+        max: Vec3A,
+        mid: usize,
+        axis: u32,
+    },
 }
 
 /// Decides between a leaf and the cheapest binned split, and partitions `prims` for a split.
@@ -207,14 +222,11 @@ fn choose_split(prims: &mut [BuildPrim], depth: usize) -> Split {
         return Split::Leaf { min, max };
     }
     let extent = cmax - cmin;
-    let leaf_cost = n as f32;
+    let leaf_cost = blocks(n as u32);
     if depth < MAX_SAH_DEPTH && extent.max_element() > 0.0 {
         // Slightly under BINS so the largest centroid maps to the last bin, not past it.
-        let scale = Vec3A::select(
-            extent.cmpgt(Vec3A::ZERO),
-            Vec3A::splat(BINS as f32 * (1.0 - 1e-5)) / extent,
-            Vec3A::ZERO,
-        );
+        let scale =
+            Vec3A::select(extent.cmpgt(Vec3A::ZERO), Vec3A::splat(BINS as f32 * (1.0 - 1e-5)) / extent, Vec3A::ZERO);
         let binner = Binner { origin: cmin, scale };
         let bins = if n >= PARALLEL_BINNING {
             prims
@@ -234,7 +246,7 @@ fn choose_split(prims: &mut [BuildPrim], depth: usize) -> Split {
             let mut acc = Bin::EMPTY;
             for i in (1..BINS).rev() {
                 acc.merge(&axis_bins[i]);
-                right_area[i] = half_area(acc.min, acc.max) * acc.count as f32;
+                right_area[i] = half_area(acc.min, acc.max) * blocks(acc.count);
             }
             let mut acc = Bin::EMPTY;
             for i in 0..BINS - 1 {
@@ -242,7 +254,7 @@ fn choose_split(prims: &mut [BuildPrim], depth: usize) -> Split {
                 if acc.count == 0 || acc.count as usize == n {
                     continue;
                 }
-                let cost = half_area(acc.min, acc.max) * acc.count as f32 + right_area[i + 1];
+                let cost = half_area(acc.min, acc.max) * blocks(acc.count) + right_area[i + 1];
                 if cost < best.0 {
                     best = (cost, axis, i);
                 }

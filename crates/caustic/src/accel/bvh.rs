@@ -1,15 +1,21 @@
-//! The BVH: compact 32-byte nodes in depth-first order (the first child follows its parent),
-//! triangles copied in BVH order, ordered traversal with a fixed-size stack.
+//! The BVH in its traversal layout: a 4-wide BVH (Wald et al. 2008, "Getting rid of packets";
+//! Embree's BVH4) with the four child boxes of a node stored as SoA lanes, so one ray is tested
+//! against all four with 4-wide SIMD (`glam::Vec4`, SSE2 on x86-64). Nodes are in depth-first
+//! order, each node's first interior child right after it. Triangle leaves are copied in BVH
+//! order into SoA blocks of four ([`Tri4`]) tested with one SIMD watertight test; leaves that
+//! hold spheres or disks keep a list of primitives tested through [`Shape::intersect_primitive`].
+//! Traversal is ordered (nearest child first, by entry distance) with a fixed-size stack.
 
 use super::build::{build_binary, BinaryNode, BuildPrim, MAX_SAH_DEPTH};
-use super::triangle::{dominant_axis, TriRay, TriVerts};
+use super::triangle::{dominant_axis, Tri4, TriRay};
 use crate::geometry::Ray;
 use crate::shape::{Geometry, Shape};
-use glam::Vec3A;
+use glam::{Vec3A, Vec4};
 use rayon::prelude::*;
 
-/// Traversal stack size; the tree depth is at most `MAX_SAH_DEPTH + 32` (see the builder).
-const STACK_SIZE: usize = MAX_SAH_DEPTH + 48;
+/// Traversal stack size: at most three entries are pushed per level and the tree is at most
+/// `MAX_SAH_DEPTH + 32` levels deep (see the builder).
+const STACK_SIZE: usize = 3 * (MAX_SAH_DEPTH + 32) + 1;
 
 /// Conservative slab test: exits are scaled by 1 + 2γ₃ so that rounding never culls a box the
 /// ray touches (Ize 2013, "Robust BVH ray traversal"; pbrt-v4's `Bounds3::IntersectP`).
@@ -19,32 +25,55 @@ const EXIT_SCALE: f32 = 1.0 + 2.0 * (3.0 * f32::EPSILON * 0.5) / (1.0 - 3.0 * f3
 /// the reciprocal, so that the slab test never computes 0 · ∞ (as Embree's `rcp_safe`).
 const MIN_DIRECTION: f32 = 1e-18;
 
-/// Marks a primitive that is not a triangle (tested through [`Shape::intersect_primitive`]).
-const ANALYTIC: u32 = 1 << 31;
+/// In a leaf's `count`: the leaf is a run of [`Bvh::mixed`] primitives, not of triangle blocks.
+const MIXED: u32 = 1 << 31;
 
-/// A 32-byte node. Interior: `count == 0`, children `self + 1` and `offset`, `axis` = split
-/// axis. Leaf: primitives `offset .. offset + count` in BVH order.
+/// A 4-wide node (128 bytes, two cache lines). Lane `i` describes child `i`:
+/// `bounds[2 * axis]` = min, `bounds[2 * axis + 1]` = max on `axis`; `count[i] == 0`: interior
+/// child `nodes[child[i]]`; otherwise a leaf: triangle blocks `child[i] .. child[i] + count[i]`,
+/// or with the [`MIXED`] bit, primitives `child[i] ..` of [`Bvh::mixed`].
+/// Unused lanes have an empty box (min = +∞, max = −∞), which no ray hits.
 #[derive(Clone, Copy, Debug)]
-#[repr(C, align(32))]
-pub struct Node {
-    min: [f32; 3],
-    offset: u32,
-    max: [f32; 3],
-    count: u16,
-    axis: u16,
+#[repr(C, align(64))]
+pub struct Node4 {
+    bounds: [[f32; 4]; 6],
+    child: [u32; 4],
+    count: [u32; 4],
 }
 
-/// Which shape and primitive a BVH-order primitive is; `shape` carries [`ANALYTIC`].
-#[derive(Clone, Copy, Debug)]
-struct PrimRef {
-    shape: u32,
-    prim: u32,
+impl Node4 {
+    const EMPTY: Node4 = Node4 {
+        bounds: [
+            [f32::INFINITY; 4],
+            [f32::NEG_INFINITY; 4],
+            [f32::INFINITY; 4],
+            [f32::NEG_INFINITY; 4],
+            [f32::INFINITY; 4],
+            [f32::NEG_INFINITY; 4],
+        ],
+        child: [0; 4],
+        count: [0; 4],
+    };
+
+    fn set_lane(&mut self, lane: usize, b: &BinaryNode) {
+        for axis in 0..3 {
+            self.bounds[2 * axis][lane] = b.min[axis];
+            self.bounds[2 * axis + 1][lane] = b.max[axis];
+        }
+    }
 }
 
-/// A hit in BVH terms: BVH-order primitive index, t and the shape's (u, v).
+/// A shape and one of its primitives.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct PrimRef {
+    pub shape: u32,
+    pub prim: u32,
+}
+
+/// A hit: the primitive, t and the shape's (u, v).
 #[derive(Clone, Copy, Debug)]
 pub struct BvhHit {
-    pub index: u32,
+    pub prim: PrimRef,
     pub t: f32,
     pub u: f32,
     pub v: f32,
@@ -52,37 +81,61 @@ pub struct BvhHit {
 
 #[derive(Clone, Debug, Default)]
 pub struct Bvh {
-    nodes: Vec<Node>,
-    /// Triangle vertices in BVH order (zeros for analytic primitives).
-    tris: Vec<TriVerts>,
-    refs: Vec<PrimRef>,
+    nodes: Vec<Node4>,
+    /// Triangle leaves, four triangles per block, in BVH order.
+    blocks: Vec<Tri4>,
+    /// The primitive of each block lane (read only on a hit).
+    block_prims: Vec<[PrimRef; 4]>,
+    /// Primitives of leaves that hold a sphere or disk.
+    mixed: Vec<PrimRef>,
 }
 
-/// Per-ray data for the box tests.
+/// A subtree still to visit: a node (`count == 0`) or a leaf, and the ray's entry distance.
+#[derive(Clone, Copy, Debug, Default)]
+struct Entry {
+    child: u32,
+    count: u32,
+    t_near: f32,
+}
+
+/// Per-ray data for the 4-wide box test.
 #[derive(Clone, Copy)]
 struct BoxRay {
-    o: Vec3A,
-    inv_d: Vec3A,
-    /// Per axis: 1 when the direction is negative (visit the second child first).
-    neg: [bool; 3],
+    o: [Vec4; 3],
+    inv_d: [Vec4; 3],
+    /// Per axis, the `bounds` row of the entry plane (min for a positive direction, else max)
+    /// and of the exit plane. Invariant: `near[a], far[a] ∈ {2a, 2a + 1}`, so both are < 6.
+    near: [usize; 3],
+    far: [usize; 3],
 }
 
 impl BoxRay {
     #[inline]
     fn new(ray: &Ray) -> BoxRay {
         let d = Vec3A::from(ray.d);
-        let safe = Vec3A::select(d.abs().cmplt(Vec3A::splat(MIN_DIRECTION)), Vec3A::splat(MIN_DIRECTION).copysign(d), d);
-        BoxRay { o: ray.o.into(), inv_d: safe.recip(), neg: [d.x < 0.0, d.y < 0.0, d.z < 0.0] }
+        let tiny = d.abs().cmplt(Vec3A::splat(MIN_DIRECTION));
+        let inv = Vec3A::select(tiny, Vec3A::splat(MIN_DIRECTION).copysign(d), d).recip();
+        let neg = [inv.x < 0.0, inv.y < 0.0, inv.z < 0.0].map(usize::from);
+        BoxRay {
+            o: [Vec4::splat(ray.o.x), Vec4::splat(ray.o.y), Vec4::splat(ray.o.z)],
+            inv_d: [Vec4::splat(inv.x), Vec4::splat(inv.y), Vec4::splat(inv.z)],
+            near: [neg[0], 2 + neg[1], 4 + neg[2]],
+            far: [1 - neg[0], 3 - neg[1], 5 - neg[2]],
+        }
     }
 
-    /// Whether the ray segment [0, tmax] overlaps the node's box.
+    /// Entry distances of the four child boxes and the mask of those the segment [0, tmax]
+    /// overlaps (bit i = lane i).
     #[inline(always)]
-    fn hits(&self, n: &Node, tmax: f32) -> bool {
-        let t0 = (Vec3A::from(n.min) - self.o) * self.inv_d;
-        let t1 = (Vec3A::from(n.max) - self.o) * self.inv_d;
-        let near = t0.min(t1).max_element().max(0.0);
-        let far = (t0.max(t1).min_element() * EXIT_SCALE).min(tmax);
-        near <= far
+    fn hits(&self, n: &Node4, tmax: f32) -> (Vec4, u32) {
+        // SAFETY: `near[a]` and `far[a]` are below 6 = `n.bounds.len()` (invariant above; the
+        // fields are private and only written by `BoxRay::new`).
+        let row = |i: usize| Vec4::from_array(unsafe { *n.bounds.get_unchecked(i) });
+        let tn = |a: usize| (row(self.near[a]) - self.o[a]) * self.inv_d[a];
+        let tf = |a: usize| (row(self.far[a]) - self.o[a]) * self.inv_d[a];
+        let t_near = tn(0).max(tn(1)).max(tn(2)).max(Vec4::ZERO);
+        let t_far = tf(0).min(tf(1)).min(tf(2)).min(Vec4::splat(tmax)) * EXIT_SCALE;
+        (t_near, t_near.cmple(t_far).bitmask())
     }
 }
 
@@ -90,39 +143,23 @@ impl Bvh {
     pub fn build(shapes: &[Shape]) -> Bvh {
         let mut refs = Vec::new();
         for (s, shape) in shapes.iter().enumerate() {
-            let tag = if matches!(shape.geometry, Geometry::Mesh(_)) { 0 } else { ANALYTIC };
-            for p in 0..shape.primitive_count() {
-                refs.push(PrimRef { shape: s as u32 | tag, prim: p as u32 });
-            }
+            refs.extend((0..shape.primitive_count() as u32).map(|prim| PrimRef { shape: s as u32, prim }));
         }
         let mut prims: Vec<BuildPrim> = refs
             .par_iter()
             .enumerate()
             .map(|(i, r)| {
-                let b = shapes[(r.shape & !ANALYTIC) as usize].primitive_bounds(r.prim);
+                let b = shapes[r.shape as usize].primitive_bounds(r.prim);
                 BuildPrim { min: b.min.into(), max: b.max.into(), id: i as u32 }
             })
             // NaN bounds come from NaN parameters; such primitives can never be hit.
             .filter(|p| !(p.min.is_nan_mask().any() || p.max.is_nan_mask().any()))
             .collect();
         let binary = build_binary(&mut prims);
-        let nodes = binary.iter().map(pack_node).collect();
-        let refs: Vec<PrimRef> = prims.iter().map(|p| refs[p.id as usize]).collect();
-        let tris = refs
-            .par_iter()
-            .map(|r| match &shapes[(r.shape & !ANALYTIC) as usize].geometry {
-                Geometry::Mesh(m) if r.shape & ANALYTIC == 0 => m.triangle(r.prim).map(|v| v.to_array()),
-                _ => [[0.0; 3]; 3],
-            })
-            .collect();
-        Bvh { nodes, tris, refs }
-    }
-
-    /// (shape, primitive) of a BVH-order primitive.
-    #[inline]
-    pub fn prim_ref(&self, index: u32) -> (u32, u32) {
-        let r = self.refs[index as usize];
-        (r.shape & !ANALYTIC, r.prim)
+        let mut bvh = Bvh::default();
+        let ordered: Vec<PrimRef> = prims.iter().map(|p| refs[p.id as usize]).collect();
+        Packer { binary: &binary, ordered: &ordered, shapes, bvh: &mut bvh }.pack();
+        bvh
     }
 
     pub fn node_count(&self) -> usize {
@@ -156,38 +193,68 @@ impl Bvh {
         .is_some()
     }
 
-    /// Depth-first traversal, nearer child first by the sign of the ray direction on the
-    /// split axis. `ANY`: stop at the first hit (shadow rays).
+    /// Depth-first traversal, nearest child first. `ANY`: stop at the first hit (shadow rays).
     #[inline(always)]
     fn traverse<const KZ: usize, const ANY: bool>(&self, shapes: &[Shape], ray: &Ray) -> Option<BvhHit> {
         let box_ray = BoxRay::new(ray);
         let tri_ray = TriRay::new::<KZ>(ray);
         let mut tmax = ray.tmax;
         let mut best: Option<BvhHit> = None;
-        let mut stack = [0u32; STACK_SIZE];
+        let mut stack = [Entry::default(); STACK_SIZE];
         let mut sp = 0usize;
-        let mut index = 0usize;
-        loop {
-            let node = &self.nodes[index];
-            if box_ray.hits(node, tmax) {
-                if node.count == 0 {
-                    let (near, far) =
-                        if box_ray.neg[node.axis as usize] { (node.offset as usize, index + 1) } else { (index + 1, node.offset as usize) };
-                    stack[sp] = far as u32;
+        let mut cur = Entry { child: 0, count: 0, t_near: 0.0 };
+        'visit: loop {
+            if cur.count == 0 {
+                let node = &self.nodes[cur.child as usize];
+                let (t_near, mut mask) = box_ray.hits(node, tmax);
+                if mask != 0 {
+                    let t_near = t_near.to_array();
+                    let entry = |lane: usize| Entry { child: node.child[lane], count: node.count[lane], t_near: t_near[lane] };
+                    let first = mask.trailing_zeros() as usize;
+                    mask &= mask - 1;
+                    if mask == 0 {
+                        cur = entry(first);
+                        continue 'visit;
+                    }
+                    // Push every hit child, then sort the pushed run by decreasing distance so
+                    // that the nearest is popped first (at most four, insertion sort).
+                    let base = sp;
+                    stack[sp] = entry(first);
                     sp += 1;
-                    index = near;
-                    continue;
+                    while mask != 0 {
+                        let lane = mask.trailing_zeros() as usize;
+                        mask &= mask - 1;
+                        let e = entry(lane);
+                        let mut j = sp;
+                        while j > base && stack[j - 1].t_near < e.t_near {
+                            stack[j] = stack[j - 1];
+                            j -= 1;
+                        }
+                        stack[j] = e;
+                        sp += 1;
+                    }
+                    sp -= 1;
+                    cur = stack[sp];
+                    continue 'visit;
                 }
-                let first = node.offset as usize;
-                for i in first..first + node.count as usize {
-                    let r = self.refs[i];
-                    let hit = if r.shape & ANALYTIC == 0 {
-                        tri_ray.intersect::<KZ>(&self.tris[i], tmax)
-                    } else {
-                        shapes[(r.shape & !ANALYTIC) as usize].intersect_primitive(r.prim, &Ray { tmax, ..*ray })
-                    };
-                    if let Some((t, u, v)) = hit {
-                        best = Some(BvhHit { index: i as u32, t, u, v });
+            } else if cur.count & MIXED == 0 {
+                let first = cur.child as usize;
+                for b in first..first + cur.count as usize {
+                    if let Some(h) = tri_ray.intersect4::<KZ>(&self.blocks[b], tmax) {
+                        let prim = self.block_prims[b][h.lane];
+                        best = Some(BvhHit { prim, t: h.t, u: h.b1, v: h.b2 });
+                        if ANY {
+                            return best;
+                        }
+                        tmax = h.t;
+                    }
+                }
+            } else {
+                let first = cur.child as usize;
+                for &prim in &self.mixed[first..first + (cur.count & !MIXED) as usize] {
+                    let r = Ray { tmax, ..*ray };
+                    if let Some((t, u, v)) = shapes[prim.shape as usize].intersect_primitive(prim.prim, &r) {
+                        best = Some(BvhHit { prim, t, u, v });
                         if ANY {
                             return best;
                         }
@@ -195,15 +262,108 @@ impl Bvh {
                     }
                 }
             }
-            if sp == 0 {
-                return best;
+            // Pop the nearest pending subtree that can still hold a closer hit.
+            loop {
+                if sp == 0 {
+                    return best;
+                }
+                sp -= 1;
+                cur = stack[sp];
+                if cur.t_near <= tmax * EXIT_SCALE {
+                    continue 'visit;
+                }
             }
-            sp -= 1;
-            index = stack[sp] as usize;
         }
     }
 }
 
-fn pack_node(b: &BinaryNode) -> Node {
-    Node { min: b.min.to_array(), offset: b.offset, max: b.max.to_array(), count: b.count as u16, axis: b.axis as u16 }
+/// Packs the binary tree into 4-wide nodes: each node takes its two children and keeps
+/// opening the interior child with the largest surface area until it has four (Wald et al.
+/// 2008). Depth-first output, so the first interior child follows its parent.
+struct Packer<'a> {
+    binary: &'a [BinaryNode],
+    /// Primitives in the order of the binary tree's leaves.
+    ordered: &'a [PrimRef],
+    shapes: &'a [Shape],
+    bvh: &'a mut Bvh,
+}
+
+impl Packer<'_> {
+    fn pack(&mut self) {
+        self.bvh.nodes.reserve(self.binary.len() / 3 + 1);
+        match self.binary.first() {
+            None => {}
+            Some(root) if root.count > 0 => {
+                let mut n = Node4::EMPTY;
+                n.set_lane(0, root);
+                (n.child[0], n.count[0]) = self.leaf(root);
+                self.bvh.nodes.push(n);
+            }
+            Some(_) => {
+                self.node(0);
+            }
+        }
+    }
+
+    /// Emits the 4-wide node for binary interior node `index` and its subtree.
+    fn node(&mut self, index: usize) -> u32 {
+        let binary = self.binary;
+        let me = self.bvh.nodes.len();
+        self.bvh.nodes.push(Node4::EMPTY);
+        let mut kids = [index + 1, binary[index].offset as usize, 0, 0];
+        let mut n = 2;
+        let area = |i: usize| {
+            let e = (binary[i].max - binary[i].min).max(Vec3A::ZERO);
+            e.x * e.y + e.y * e.z + e.z * e.x
+        };
+        while n < 4 {
+            let interior = (0..n).filter(|&k| binary[kids[k]].count == 0);
+            let Some(open) = interior.max_by(|&a, &b| area(kids[a]).total_cmp(&area(kids[b]))) else {
+                break;
+            };
+            let b = kids[open];
+            kids[open] = b + 1;
+            kids[n] = binary[b].offset as usize;
+            n += 1;
+        }
+        let mut node = Node4::EMPTY;
+        for (lane, &k) in kids[..n].iter().enumerate() {
+            let b = &binary[k];
+            node.set_lane(lane, b);
+            (node.child[lane], node.count[lane]) = if b.count > 0 { self.leaf(b) } else { (self.node(k), 0) };
+        }
+        self.bvh.nodes[me] = node;
+        me as u32
+    }
+
+    /// Emits a leaf's primitives; returns its (child, count) lane entry.
+    fn leaf(&mut self, b: &BinaryNode) -> (u32, u32) {
+        let prims = &self.ordered[b.offset as usize..(b.offset + b.count) as usize];
+        let shapes = self.shapes;
+        let mesh = |p: &PrimRef| match &shapes[p.shape as usize].geometry {
+            Geometry::Mesh(m) => Some(m),
+            _ => None,
+        };
+        let bvh = &mut *self.bvh;
+        if prims.iter().all(|p| mesh(p).is_some()) {
+            let first = bvh.blocks.len() as u32;
+            for chunk in prims.chunks(4) {
+                let mut block = Tri4::EMPTY;
+                let mut ids = [PrimRef::default(); 4];
+                for (lane, p) in chunk.iter().enumerate() {
+                    if let Some(m) = mesh(p) {
+                        block.set_lane(lane, m.triangle(p.prim));
+                    }
+                    ids[lane] = *p;
+                }
+                bvh.blocks.push(block);
+                bvh.block_prims.push(ids);
+            }
+            (first, bvh.blocks.len() as u32 - first)
+        } else {
+            let first = bvh.mixed.len() as u32;
+            bvh.mixed.extend_from_slice(prims);
+            (first, MIXED | prims.len() as u32)
+        }
+    }
 }

@@ -49,8 +49,7 @@ impl Accel {
     #[inline]
     pub fn intersect(&self, shapes: &[Shape], ray: &Ray) -> Option<Hit> {
         let h = self.bvh.intersect(shapes, ray)?;
-        let (shape, prim) = self.bvh.prim_ref(h.index);
-        Some(Hit { t: h.t, shape, prim, u: h.u, v: h.v })
+        Some(Hit { t: h.t, shape: h.prim.shape, prim: h.prim.prim, u: h.u, v: h.v })
     }
 
     /// Whether anything is hit with t in (0, ray.tmax); stops at the first hit found.

@@ -1,25 +1,53 @@
 //! Per-ray precomputation for the watertight ray–triangle test (Woop, Benthin, Wald 2013) and
-//! the test itself on triangles stored in BVH order. It performs exactly the floating-point
-//! operations of [`crate::shape::mesh::intersect_triangle_watertight`], so hits are bit-identical;
-//! only the axis permutation is hoisted out (a const generic, so vertex loads are direct).
+//! the test itself on four triangles at a time, stored in BVH order as SoA blocks. Each lane
+//! performs exactly the floating-point operations of
+//! [`crate::shape::mesh::intersect_triangle_watertight`], so hits are bit-identical; the axis
+//! permutation is hoisted out of the test (a const generic, so vertex loads are direct).
 //!
 //! The paper swaps kx and ky when `d[kz] < 0` to keep the winding; that only negates u, v, w,
 //! det and t·det (IEEE negation is exact), so t and the barycentrics are unchanged and the
 //! swap is dropped here.
 
 use crate::geometry::Ray;
+use glam::Vec4;
 
-/// A triangle's vertices `[p0, p1, p2]`, each `[x, y, z]`, in BVH order.
-pub type TriVerts = [[f32; 3]; 3];
+/// Four triangles in SoA layout: `v[vertex][axis][lane]`. Unused lanes are NaN, which never
+/// hits (every comparison that accepts a hit is false for NaN).
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(16))]
+pub struct Tri4 {
+    pub v: [[[f32; 4]; 3]; 3],
+}
 
-/// Ray data shared by every triangle test of one traversal.
+impl Tri4 {
+    pub const EMPTY: Tri4 = Tri4 { v: [[[f32::NAN; 4]; 3]; 3] };
+
+    pub fn set_lane(&mut self, lane: usize, p: [glam::Vec3; 3]) {
+        for (vertex, q) in p.iter().enumerate() {
+            for axis in 0..3 {
+                self.v[vertex][axis][lane] = q[axis];
+            }
+        }
+    }
+}
+
+/// Ray data shared by every triangle test of one traversal, splatted over four lanes.
 #[derive(Clone, Copy, Debug)]
 pub struct TriRay {
-    pub o: [f32; 3],
+    o: [Vec4; 3],
     /// Shear constants (paper, section 3): sx = d[kx]/d[kz], sy = d[ky]/d[kz], sz = 1/d[kz].
-    pub sx: f32,
-    pub sy: f32,
-    pub sz: f32,
+    sx: Vec4,
+    sy: Vec4,
+    sz: Vec4,
+}
+
+/// A hit in a [`Tri4`]: lane, t and the barycentrics (b1, b2) weighting p1 and p2.
+#[derive(Clone, Copy, Debug)]
+pub struct LaneHit {
+    pub lane: usize,
+    pub t: f32,
+    pub b1: f32,
+    pub b2: f32,
 }
 
 /// The axis along which the ray direction is largest (the paper's kz, same tie-breaking as
@@ -41,54 +69,77 @@ pub fn dominant_axis(ray: &Ray) -> usize {
 }
 
 impl TriRay {
+    /// `KZ` must be [`dominant_axis`] of the ray (any axis gives correct hits, but only that
+    /// one reproduces the reference test bit for bit).
     #[inline]
     pub fn new<const KZ: usize>(ray: &Ray) -> TriRay {
         let d = ray.d.to_array();
         let sz = 1.0 / d[KZ];
-        TriRay { o: ray.o.to_array(), sx: d[(KZ + 1) % 3] * sz, sy: d[(KZ + 2) % 3] * sz, sz }
+        TriRay {
+            o: [Vec4::splat(ray.o.x), Vec4::splat(ray.o.y), Vec4::splat(ray.o.z)],
+            sx: Vec4::splat(d[(KZ + 1) % 3] * sz),
+            sy: Vec4::splat(d[(KZ + 2) % 3] * sz),
+            sz: Vec4::splat(sz),
+        }
     }
 
-    /// Returns (t, b1, b2) for a hit with t in (0, tmax); b1 weights p1, b2 weights p2.
+    /// The watertight test on four triangles at once; returns the closest lane hit with t in
+    /// (0, tmax) (the lowest lane on a tie).
     #[inline(always)]
-    pub fn intersect<const KZ: usize>(&self, p: &TriVerts, tmax: f32) -> Option<(f32, f32, f32)> {
+    pub fn intersect4<const KZ: usize>(&self, tri: &Tri4, tmax: f32) -> Option<LaneHit> {
         let kx = (KZ + 1) % 3;
         let ky = (KZ + 2) % 3;
-        let o = &self.o;
+        let rel = |vertex: usize, axis: usize| Vec4::from_array(tri.v[vertex][axis]) - self.o[axis];
         // Vertices relative to the origin, sheared so that the ray is the +z axis.
-        let (a_x, a_y, a_z) = (p[0][kx] - o[kx], p[0][ky] - o[ky], p[0][KZ] - o[KZ]);
-        let (b_x, b_y, b_z) = (p[1][kx] - o[kx], p[1][ky] - o[ky], p[1][KZ] - o[KZ]);
-        let (c_x, c_y, c_z) = (p[2][kx] - o[kx], p[2][ky] - o[ky], p[2][KZ] - o[KZ]);
-        let ax = a_x - self.sx * a_z;
-        let ay = a_y - self.sy * a_z;
-        let bx = b_x - self.sx * b_z;
-        let by = b_y - self.sy * b_z;
-        let cx = c_x - self.sx * c_z;
-        let cy = c_y - self.sy * c_z;
+        let (a_z, b_z, c_z) = (rel(0, KZ), rel(1, KZ), rel(2, KZ));
+        let ax = rel(0, kx) - self.sx * a_z;
+        let ay = rel(0, ky) - self.sy * a_z;
+        let bx = rel(1, kx) - self.sx * b_z;
+        let by = rel(1, ky) - self.sy * b_z;
+        let cx = rel(2, kx) - self.sx * c_z;
+        let cy = rel(2, ky) - self.sy * c_z;
         // Scaled barycentrics: 2D edge functions (paper, eq. 4).
         let mut u = cx * by - cy * bx;
         let mut v = ax * cy - ay * cx;
         let mut w = bx * ay - by * ax;
-        if u == 0.0 || v == 0.0 || w == 0.0 {
-            // On an edge: recompute in double precision (paper, section 4.1).
-            let (axd, ayd, bxd, byd, cxd, cyd) = (ax as f64, ay as f64, bx as f64, by as f64, cx as f64, cy as f64);
-            u = (cxd * byd - cyd * bxd) as f32;
-            v = (axd * cyd - ayd * cxd) as f32;
-            w = (bxd * ayd - byd * axd) as f32;
+        let zero = u.cmpeq(Vec4::ZERO) | v.cmpeq(Vec4::ZERO) | w.cmpeq(Vec4::ZERO);
+        if zero.any() {
+            // On an edge: recompute those lanes in double precision (paper, section 4.1).
+            let [ax, ay, bx, by, cx, cy] = [ax, ay, bx, by, cx, cy].map(|x| x.to_array().map(f64::from));
+            let (mut ua, mut va, mut wa) = (u.to_array(), v.to_array(), w.to_array());
+            for l in 0..4 {
+                if ua[l] == 0.0 || va[l] == 0.0 || wa[l] == 0.0 {
+                    ua[l] = (cx[l] * by[l] - cy[l] * bx[l]) as f32;
+                    va[l] = (ax[l] * cy[l] - ay[l] * cx[l]) as f32;
+                    wa[l] = (bx[l] * ay[l] - by[l] * ax[l]) as f32;
+                }
+            }
+            (u, v, w) = (Vec4::from_array(ua), Vec4::from_array(va), Vec4::from_array(wa));
         }
-        if (u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0) {
-            return None;
-        }
+        let negative = u.cmplt(Vec4::ZERO) | v.cmplt(Vec4::ZERO) | w.cmplt(Vec4::ZERO);
+        let positive = u.cmpgt(Vec4::ZERO) | v.cmpgt(Vec4::ZERO) | w.cmpgt(Vec4::ZERO);
         let det = u + v + w;
-        if det == 0.0 {
-            return None;
-        }
         let t_scaled = u * (self.sz * a_z) + v * (self.sz * b_z) + w * (self.sz * c_z);
-        let inv_det = 1.0 / det;
+        let inv_det = det.recip();
         let t = t_scaled * inv_det;
-        if !(t > 0.0 && t < tmax) {
+        let inside = !(negative & positive) & det.cmpne(Vec4::ZERO);
+        let mut mask = (inside & t.cmpgt(Vec4::ZERO) & t.cmplt(Vec4::splat(tmax))).bitmask();
+        if mask == 0 {
             return None;
         }
-        Some((t, v * inv_det, w * inv_det))
+        let ts = t.to_array();
+        let mut lane = mask.trailing_zeros() as usize;
+        mask &= mask - 1;
+        while mask != 0 {
+            let l = mask.trailing_zeros() as usize;
+            mask &= mask - 1;
+            if ts[l] < ts[lane] {
+                lane = l;
+            }
+        }
+        let b1 = (v * inv_det).to_array()[lane];
+        let b2 = (w * inv_det).to_array()[lane];
+        Some(LaneHit { lane, t: ts[lane], b1, b2 })
     }
 }
 
@@ -99,12 +150,16 @@ mod tests {
     use crate::shape::mesh::intersect_triangle_watertight;
     use glam::Vec3;
 
-    fn test_one(ray: &Ray, p: &TriVerts) -> Option<(f32, f32, f32)> {
-        match dominant_axis(ray) {
-            0 => TriRay::new::<0>(ray).intersect::<0>(p, ray.tmax),
-            1 => TriRay::new::<1>(ray).intersect::<1>(p, ray.tmax),
-            _ => TriRay::new::<2>(ray).intersect::<2>(p, ray.tmax),
-        }
+    fn test_one(ray: &Ray, p: [Vec3; 3], lane: usize) -> Option<(f32, f32, f32)> {
+        let mut tri = Tri4::EMPTY;
+        tri.set_lane(lane, p);
+        let h = match dominant_axis(ray) {
+            0 => TriRay::new::<0>(ray).intersect4::<0>(&tri, ray.tmax),
+            1 => TriRay::new::<1>(ray).intersect4::<1>(&tri, ray.tmax),
+            _ => TriRay::new::<2>(ray).intersect4::<2>(&tri, ray.tmax),
+        }?;
+        assert_eq!(h.lane, lane);
+        Some((h.t, h.b1, h.b2))
     }
 
     /// Bitwise the same answers as the reference test, for all six axis permutations.
@@ -123,11 +178,10 @@ mod tests {
                 _ => (p0 + p1 + p2) / 3.0 + v3(0.5),
             };
             let ray = Ray::with_tmax(o, target - o, if i % 3 == 0 { 0.7 } else { f32::INFINITY });
-            let p = [p0.to_array(), p1.to_array(), p2.to_array()];
             let a = intersect_triangle_watertight(&ray, p0, p1, p2);
-            let b = test_one(&ray, &p);
+            let b = test_one(&ray, [p0, p1, p2], i % 4);
             let bits = |h: Option<(f32, f32, f32)>| h.map(|(t, u, v)| (t.to_bits(), u.to_bits(), v.to_bits()));
-            assert_eq!(bits(a), bits(b), "ray {ray:?} triangle {p:?}");
+            assert_eq!(bits(a), bits(b), "ray {ray:?} triangle {p0} {p1} {p2}");
             hits += a.is_some() as u32;
         }
         assert!(hits > 5000, "{hits}");

@@ -50,6 +50,12 @@ impl Diffuse {
         if pdf <= 0.0 {
             return None;
         }
-        Some(LocalSample { wo, pdf, weight: self.reflectance.eval(si.uv), eta: 1.0, flags: BsdfFlags::DIFFUSE_REFLECTION })
+        Some(LocalSample {
+            wo,
+            pdf,
+            weight: self.reflectance.eval(si.uv),
+            eta: 1.0,
+            flags: BsdfFlags::DIFFUSE_REFLECTION,
+        })
     }
 }

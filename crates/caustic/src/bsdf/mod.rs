@@ -14,8 +14,11 @@
 pub mod conductor;
 pub mod dielectric;
 pub mod diffuse;
+pub mod fresnel;
 pub mod mask;
 pub mod microfacet;
+#[cfg(test)]
+mod mitsuba_reference;
 pub mod normal_map;
 pub mod plastic;
 pub mod rough_conductor;
@@ -161,17 +164,18 @@ macro_rules! dispatch {
 }
 
 impl Bsdf {
-    /// Roughness used to decide "specular or not" (photon mapping): 0 for delta BSDFs, the
-    /// microfacet alpha for rough ones, infinity for diffuse.
+    /// Roughness for "specular or not" decisions (e.g. where photon mapping stores photons):
+    /// the largest roughness among the BSDF's lobes — 0 for delta lobes, the (largest)
+    /// microfacet alpha for glossy ones, infinity for diffuse ones. Plastics have a diffuse
+    /// lobe and report infinity; a mask reports its nested BSDF (the pass-through is not a
+    /// scattering event).
     pub fn roughness(&self) -> f32 {
         match self {
-            Bsdf::Diffuse(_) => f32::INFINITY,
+            Bsdf::Diffuse(_) | Bsdf::Plastic(_) | Bsdf::RoughPlastic(_) => f32::INFINITY,
             Bsdf::Dielectric(_) | Bsdf::ThinDielectric(_) | Bsdf::Conductor(_) => 0.0,
-            Bsdf::RoughConductor(b) => 0.5 * (b.alpha_u.max_value() + b.alpha_v.max_value()),
-            Bsdf::RoughDielectric(b) => 0.5 * (b.alpha_u.max_value() + b.alpha_v.max_value()),
-            Bsdf::Plastic(_) => f32::INFINITY,
-            Bsdf::RoughPlastic(_) => f32::INFINITY,
-            Bsdf::TwoSided(b) => b.front.roughness().min(b.back.roughness()),
+            Bsdf::RoughConductor(b) => b.alpha_u.max_value().max(b.alpha_v.max_value()),
+            Bsdf::RoughDielectric(b) => b.alpha_u.max_value().max(b.alpha_v.max_value()),
+            Bsdf::TwoSided(b) => b.front.roughness().max(b.back.roughness()),
             Bsdf::Mask(b) => b.nested.roughness(),
             Bsdf::NormalMap(b) => b.nested.roughness(),
         }
@@ -193,7 +197,13 @@ impl Bsdf {
     }
 
     #[inline]
-    pub(crate) fn sample_local(&self, mode: TransportMode, si: &SurfaceInteraction, u1: f32, u2: Vec2) -> Option<LocalSample> {
+    pub(crate) fn sample_local(
+        &self,
+        mode: TransportMode,
+        si: &SurfaceInteraction,
+        u1: f32,
+        u2: Vec2,
+    ) -> Option<LocalSample> {
         dispatch!(self, b => b.sample(mode, si, u1, u2))
     }
 
@@ -213,10 +223,14 @@ impl Bsdf {
         }
     }
 
-    /// Solid-angle pdf of sampling world-space `wo`.
+    /// Solid-angle pdf of [`Bsdf::sample`] producing the world-space `wo` (0 for pairs the
+    /// shading-normal check rejects, as `sample` discards them).
     #[inline]
     pub fn pdf(&self, mode: TransportMode, si: &SurfaceInteraction, wo: Vec3) -> f32 {
         let wo_local = si.to_local(wo);
+        if shading_correction(mode, si, wo, wo_local).is_none() {
+            return 0.0;
+        }
         let p = self.pdf_local(mode, si, wo_local);
         if p.is_finite() && p > 0.0 {
             p

@@ -108,7 +108,10 @@ pub fn read_image(path: &Path, raw: bool) -> Result<Bitmap, ImageError> {
         "hdr" | "png" | "jpg" | "jpeg" => {
             let img = image::open(path).map_err(|e| io_err(path, e))?;
             let is_float = ext == "hdr" || matches!(img.color(), image::ColorType::Rgb32F | image::ColorType::Rgba32F);
-            let is_16 = matches!(img.color(), image::ColorType::L16 | image::ColorType::La16 | image::ColorType::Rgb16 | image::ColorType::Rgba16);
+            let is_16 = matches!(
+                img.color(),
+                image::ColorType::L16 | image::ColorType::La16 | image::ColorType::Rgb16 | image::ColorType::Rgba16
+            );
             let rgb = img.to_rgb32f();
             let (w, h) = (rgb.width() as usize, rgb.height() as usize);
             let decode = !is_float && !raw;

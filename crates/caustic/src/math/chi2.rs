@@ -243,7 +243,14 @@ pub fn chi2_plane(
         let (ix, iy) = ((q.x as f64 * bins as f64) as isize, (q.y as f64 * bins as f64) as isize);
         if ix < 0 || iy < 0 || ix >= bins as isize || iy >= bins as isize {
             // Outside the declared domain: force a failure.
-            return ChiSquareResult { statistic: f64::INFINITY, dof: 1, p_value: 0.0, samples, pdf_integral: 0.0, sample_fraction: 0.0 };
+            return ChiSquareResult {
+                statistic: f64::INFINITY,
+                dof: 1,
+                p_value: 0.0,
+                samples,
+                pdf_integral: 0.0,
+                sample_fraction: 0.0,
+            };
         }
         observed[iy as usize * bins + ix as usize] += 1.0;
     }
@@ -268,7 +275,14 @@ pub fn chi2_plane(
         }
     }
     let (statistic, dof, p_value) = pearson(&observed, &expected, 5.0);
-    ChiSquareResult { statistic, dof, p_value, samples, pdf_integral: total, sample_fraction: produced as f64 / samples as f64 }
+    ChiSquareResult {
+        statistic,
+        dof,
+        p_value,
+        samples,
+        pdf_integral: total,
+        sample_fraction: produced as f64 / samples as f64,
+    }
 }
 
 #[cfg(test)]
@@ -285,19 +299,34 @@ mod tests {
     #[test]
     fn cosine_warp_passes_and_wrong_pdf_fails() {
         let alpha = sidak_alpha(0.01, 2);
-        let ok = chi2_sphere(10, 20, 200_000, 1, |s| Some(warp::square_to_cosine_hemisphere(s.next_2d())), |w| {
-            warp::cosine_hemisphere_pdf(w) as f64
-        });
+        let ok = chi2_sphere(
+            10,
+            20,
+            200_000,
+            1,
+            |s| Some(warp::square_to_cosine_hemisphere(s.next_2d())),
+            |w| warp::cosine_hemisphere_pdf(w) as f64,
+        );
         assert!(ok.passes(alpha), "{ok:?}");
         // A pdf that is off by a non-constant factor must be caught: uniform instead of cosine.
-        let bad = chi2_sphere(10, 20, 200_000, 1, |s| Some(warp::square_to_cosine_hemisphere(s.next_2d())), |w| {
-            warp::uniform_hemisphere_pdf(w) as f64
-        });
+        let bad = chi2_sphere(
+            10,
+            20,
+            200_000,
+            1,
+            |s| Some(warp::square_to_cosine_hemisphere(s.next_2d())),
+            |w| warp::uniform_hemisphere_pdf(w) as f64,
+        );
         assert!(!bad.passes(alpha), "{bad:?}");
         // A pdf off by a constant factor is caught by the integral check.
-        let scaled = chi2_sphere(10, 20, 200_000, 1, |s| Some(warp::square_to_cosine_hemisphere(s.next_2d())), |w| {
-            1.1 * warp::cosine_hemisphere_pdf(w) as f64
-        });
+        let scaled = chi2_sphere(
+            10,
+            20,
+            200_000,
+            1,
+            |s| Some(warp::square_to_cosine_hemisphere(s.next_2d())),
+            |w| 1.1 * warp::cosine_hemisphere_pdf(w) as f64,
+        );
         assert!(!scaled.passes(alpha), "{scaled:?}");
     }
 }

@@ -17,10 +17,7 @@ impl Distribution1D {
         let func: Vec<f32> = if weights.is_empty() {
             vec![0.0]
         } else {
-            weights
-                .iter()
-                .map(|&w| if w.is_finite() && w > 0.0 { w } else { 0.0 })
-                .collect()
+            weights.iter().map(|&w| if w.is_finite() && w > 0.0 { w } else { 0.0 }).collect()
         };
         let mut cdf = vec![0.0f32; n + 1];
         let mut acc = 0.0f64;
@@ -88,8 +85,7 @@ impl Distribution1D {
         let i = self.find_interval(u);
         let width = self.cdf[i + 1] - self.cdf[i];
         let du = if width > 0.0 { (u - self.cdf[i]) / width } else { 0.0 };
-        let n = self.func.len() as f32;
-        let x = ((i as f32 + du) / n).min(0.99999994);
+        let x = clamp_to_bin((i as f32 + du) / self.func.len() as f32, i, self.func.len());
         (x, self.pdf_continuous_index(i), i)
     }
 
@@ -104,10 +100,30 @@ impl Distribution1D {
 
     #[inline]
     pub fn pdf_continuous(&self, x: f32) -> f32 {
-        let n = self.func.len();
-        let i = ((x * n as f32) as usize).min(n - 1);
-        self.pdf_continuous_index(i)
+        self.pdf_continuous_index(bin_of(x, self.func.len()))
     }
+}
+
+/// Bin of `x` among `n` equal bins of [0,1), decided exactly (an f32 times n is exact in f64).
+#[inline]
+fn bin_of(x: f32, n: usize) -> usize {
+    ((x as f64 * n as f64) as usize).min(n - 1)
+}
+
+/// Moves `x` into bin `i` of `n`: `(i + du) / n` can round into a neighbour (whose pdf may be
+/// zero) when du is near 0 or 1.
+#[inline]
+fn clamp_to_bin(x: f32, i: usize, n: usize) -> f32 {
+    let nf = n as f64;
+    let mut lo = i as f32 / n as f32;
+    if (lo as f64) * nf < i as f64 {
+        lo = f32::from_bits(lo.to_bits() + 1);
+    }
+    let mut hi = (i + 1) as f32 / n as f32;
+    if (hi as f64) * nf >= (i + 1) as f64 {
+        hi = f32::from_bits(hi.to_bits() - 1); // hi > 0: one ulp down
+    }
+    x.max(lo).min(hi) // not clamp: bins narrower than an ulp (n > 2^24) give lo > hi
 }
 
 /// 2D piecewise-constant distribution over [0,1)^2; `weights` is row-major (`height` rows of
@@ -141,14 +157,14 @@ impl Distribution2D {
     #[inline]
     pub fn pdf(&self, p: Vec2) -> f32 {
         let h = self.conditional.len();
-        let vi = ((p.y * h as f32) as usize).min(h - 1);
+        let vi = bin_of(p.y, h);
         let m = self.marginal.integral();
         if m == 0.0 {
             return 1.0;
         }
         let c = &self.conditional[vi];
         let w = c.len();
-        let ui = ((p.x * w as f32) as usize).min(w - 1);
+        let ui = bin_of(p.x, w);
         c.func[ui] / m
     }
 }

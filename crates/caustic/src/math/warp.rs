@@ -11,11 +11,7 @@ pub fn square_to_uniform_disk_concentric(u: Vec2) -> Vec2 {
     if x == 0.0 && y == 0.0 {
         return Vec2::ZERO;
     }
-    let (r, phi) = if x.abs() > y.abs() {
-        (x, (PI / 4.0) * (y / x))
-    } else {
-        (y, PI / 2.0 - (PI / 4.0) * (x / y))
-    };
+    let (r, phi) = if x.abs() > y.abs() { (x, (PI / 4.0) * (y / x)) } else { (y, PI / 2.0 - (PI / 4.0) * (x / y)) };
     Vec2::new(r * phi.cos(), r * phi.sin())
 }
 

@@ -3,6 +3,8 @@
 
 pub mod builtin;
 pub mod error;
+pub mod mesh_io;
+pub mod xml;
 
 pub use error::SceneError;
 
@@ -70,7 +72,8 @@ impl Scene {
         for l in lights.iter_mut() {
             l.set_scene_bounds(center, radius);
         }
-        let infinite_lights = lights.iter().enumerate().filter(|(_, l)| l.is_infinite()).map(|(i, _)| i as u32).collect();
+        let infinite_lights =
+            lights.iter().enumerate().filter(|(_, l)| l.is_infinite()).map(|(i, _)| i as u32).collect();
         let light_sampler = LightSampler::power(&lights, &shapes);
         Ok(Scene {
             shapes,

@@ -360,7 +360,8 @@ mod tests {
     #[test]
     fn shared_edge_is_never_missed() {
         // Two triangles sharing the diagonal of a unit square; rays exactly along the diagonal.
-        let q = [Vec3::new(0.0, 0.0, 0.0), Vec3::new(1.0, 0.0, 0.0), Vec3::new(1.0, 1.0, 0.0), Vec3::new(0.0, 1.0, 0.0)];
+        let q =
+            [Vec3::new(0.0, 0.0, 0.0), Vec3::new(1.0, 0.0, 0.0), Vec3::new(1.0, 1.0, 0.0), Vec3::new(0.0, 1.0, 0.0)];
         for i in 0..=100 {
             let s = i as f32 / 100.0;
             let r = Ray::new(Vec3::new(s, s, 1.0), Vec3::new(0.0, 0.0, -1.0));
@@ -372,7 +373,16 @@ mod tests {
     #[test]
     fn degenerate_triangles_are_dropped_and_bad_indices_rejected() {
         let p = vec![Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::X * 2.0];
-        let b = TriangleMesh::new(p.clone(), vec![], vec![], vec![[0, 1, 2], [0, 1, 3]], &Transform::IDENTITY, false, false).unwrap();
+        let b = TriangleMesh::new(
+            p.clone(),
+            vec![],
+            vec![],
+            vec![[0, 1, 2], [0, 1, 3]],
+            &Transform::IDENTITY,
+            false,
+            false,
+        )
+        .unwrap();
         assert_eq!(b.degenerate_dropped, 1);
         assert_eq!(b.mesh.indices.len(), 1);
         assert!(matches!(

@@ -1,5 +1,9 @@
 //! Bitmap texture (PNG/JPEG/EXR/HDR), bilinear filtered, repeat wrap. 8-bit images are
 //! sRGB-decoded to linear unless `raw`.
+//!
+//! Lookup convention (checked against Mitsuba 3.9.1's `bitmap`): texel (x, y) with row 0 at the
+//! top of the image file is centred at uv = ((x + ½)/W, (y + ½)/H), i.e. v is *not* flipped;
+//! meshes that follow the OBJ convention flip v when they are loaded, as Mitsuba does.
 
 use crate::math::Color;
 use glam::Vec2;
@@ -29,14 +33,15 @@ impl Bitmap {
         self.data[y * self.width + x]
     }
 
-    /// Bilinear lookup; uv (0,0) is the bottom-left of the image as in Mitsuba (v flipped).
+    /// Bilinear lookup with repeat wrapping; uv (0, 0) is the top-left corner of the image
+    /// (row 0), as in Mitsuba 3.
     #[inline]
     pub fn eval(&self, uv: Vec2) -> Color {
-        if self.data.is_empty() {
+        if self.data.is_empty() || self.width == 0 || self.height == 0 || self.data.len() < self.width * self.height {
             return Color::BLACK;
         }
         let x = uv.x * self.width as f32 - 0.5;
-        let y = (1.0 - uv.y) * self.height as f32 - 0.5;
+        let y = uv.y * self.height as f32 - 0.5;
         if !x.is_finite() || !y.is_finite() {
             return self.data[0];
         }
@@ -56,5 +61,26 @@ impl Bitmap {
 
     pub fn mean(&self) -> Color {
         self.mean
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Values produced by Mitsuba 3.9.1 (`bitmap`, raw, bilinear, repeat) for this 2×2 image.
+    #[test]
+    fn lookup_matches_mitsuba() {
+        let (r, g, b, w) =
+            (Color::new(1.0, 0.0, 0.0), Color::new(0.0, 1.0, 0.0), Color::new(0.0, 0.0, 1.0), Color::WHITE);
+        let bm = Bitmap::new(2, 2, vec![r, g, b, w]);
+        let close = |a: Color, e: Color| (a - e).max_component().abs() < 1e-5 && (e - a).max_component().abs() < 1e-5;
+        assert!(close(bm.eval(Vec2::new(0.25, 0.25)), r));
+        assert!(close(bm.eval(Vec2::new(0.75, 0.25)), g));
+        assert!(close(bm.eval(Vec2::new(0.25, 0.75)), b));
+        assert!(close(bm.eval(Vec2::new(0.5, 0.5)), Color::splat(0.5)));
+        assert!(close(bm.eval(Vec2::new(0.0, 0.0)), Color::splat(0.5)));
+        assert!(close(bm.eval(Vec2::new(0.1, 0.9)), Color::new(0.42, 0.3, 0.7)), "{:?}", bm.eval(Vec2::new(0.1, 0.9)));
+        assert!(Bitmap::new(0, 0, vec![]).eval(Vec2::ZERO).is_black());
     }
 }

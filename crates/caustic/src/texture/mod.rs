@@ -27,10 +27,23 @@ impl Texture {
         }
     }
 
-    /// Scalar lookup (channel average), e.g. for roughness.
+    /// Scalar lookup, e.g. for roughness or opacity. As in Mitsuba 3: the channel average of a
+    /// constant, the luminance of a bitmap texel (both give v for grey values v).
     #[inline]
     pub fn eval_1(&self, uv: Vec2) -> f32 {
-        self.eval(uv).average()
+        match self {
+            Texture::Constant(c) => c.average(),
+            Texture::Bitmap(b) => b.eval(uv).luminance(),
+        }
+    }
+
+    /// Scalar mean over the texture domain, consistent with [`Texture::eval_1`] (Mitsuba 3's
+    /// `Texture::mean`, used e.g. for the plastic lobe-selection weights).
+    pub fn mean_1(&self) -> f32 {
+        match self {
+            Texture::Constant(c) => c.average(),
+            Texture::Bitmap(b) => b.mean().luminance(),
+        }
     }
 
     /// Largest value over the texture (for albedo bounds, light power, specular thresholds).

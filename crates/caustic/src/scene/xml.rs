@@ -1,0 +1,58 @@
+//! Mitsuba 3 XML scene loader.
+//!
+//! Two phases, as pbrt-v4: [`parse`] turns the XML (with `<default>`/`$name` substitution,
+//! `<include>`, `<ref>`, `<alias>` and transforms) into an untyped tree of objects that
+//! remember their file, line and element; [`build`] then constructs the typed scene, reading
+//! each plugin's parameters with Mitsuba 3's names and defaults. Every parameter that no
+//! plugin reads is an error naming the file, line and element (Mitsuba's "unreferenced
+//! property"), as are unknown plugin types, wrong value types, NaN/Inf values and singular
+//! transforms. Recoverable oddities (e.g. an unsupported sampler type) become warnings.
+//!
+//! Supported plugins: shapes `obj ply rectangle disk sphere cube shapegroup instance`; BSDFs
+//! `diffuse dielectric thindielectric conductor roughconductor roughdielectric plastic
+//! roughplastic twosided mask normalmap`; textures `bitmap`; emitters `area point spot
+//! directional constant envmap`; sensors `perspective thinlens`; film `hdrfilm`; rfilters
+//! `box gaussian tent`; sampler `independent`; integrator `path` (and the names of
+//! [`crate::integrator::IntegratorSettings::NAMES`] with default settings).
+
+mod bsdfs;
+mod build;
+mod parse;
+mod tree;
+mod values;
+
+pub use values::{ior_by_name, sampled_spectrum_to_rgb};
+
+use crate::scene::{Scene, SceneError};
+use std::path::Path;
+
+/// Options for loading a scene.
+#[derive(Clone, Debug, Default)]
+pub struct LoadOptions {
+    /// `-D name=value` overrides of `<default name=... value=...>` parameters.
+    pub defaults: Vec<(String, String)>,
+}
+
+/// A loaded scene with the loader's warnings (each names file, line and element).
+#[derive(Debug)]
+pub struct Loaded {
+    pub scene: Scene,
+    pub warnings: Vec<String>,
+}
+
+/// Loads a scene file; relative paths inside it resolve against its directory.
+pub fn load_file(path: &Path, opts: &LoadOptions) -> Result<Loaded, SceneError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| SceneError::File { file: path.to_path_buf(), message: format!("cannot read scene file: {e}") })?;
+    let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    load_str(&text, &path.to_string_lossy(), &dir, opts)
+}
+
+/// Loads a scene from a string. `name_for_messages` names it in errors and warnings;
+/// `base_dir` resolves relative paths (includes, meshes, textures).
+pub fn load_str(xml: &str, name_for_messages: &str, base_dir: &Path, opts: &LoadOptions) -> Result<Loaded, SceneError> {
+    let parsed = parse::parse(xml, Path::new(name_for_messages), base_dir, &opts.defaults)?;
+    let (parts, warnings) = build::build(&parsed.tree, base_dir, parsed.warnings)?;
+    let scene = Scene::new(parts)?;
+    Ok(Loaded { scene, warnings })
+}

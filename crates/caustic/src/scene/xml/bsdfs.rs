@@ -1,0 +1,229 @@
+//! BSDF plugins with Mitsuba 3's parameter names and defaults.
+//!
+//! | type            | parameters (defaults) |
+//! |-----------------|-----------------------|
+//! | diffuse         | reflectance (0.5) |
+//! | dielectric, thindielectric | int_ior (bk7 = 1.5046), ext_ior (air = 1.000277), specular_reflectance (1), specular_transmittance (1) |
+//! | conductor       | material (none) or eta (0) + k (1), specular_reflectance (1) |
+//! | roughconductor  | as conductor + distribution (beckmann), alpha (0.1) or alpha_u + alpha_v, sample_visible (true) |
+//! | roughdielectric | as dielectric + distribution, alpha / alpha_u + alpha_v, sample_visible |
+//! | plastic         | diffuse_reflectance (0.5), specular_reflectance (1), int_ior (polypropylene = 1.49), ext_ior (air), nonlinear (false) |
+//! | roughplastic    | as plastic + distribution (beckmann), alpha (0.1), sample_visible |
+//! | twosided        | one nested BSDF (both sides) or two (front, back) |
+//! | mask            | opacity (0.5), one nested BSDF |
+//! | normalmap       | normalmap (bitmap texture, raw), one nested BSDF |
+
+use super::build::Builder;
+use super::tree::{Kind, Params, Value};
+use super::values::{ior_by_name, IOR_TABLE};
+use crate::bsdf::{
+    named_conductor, Bsdf, Conductor, Dielectric, Diffuse, Mask, MicrofacetType, NormalMap, Plastic, RoughConductor,
+    RoughDielectric, RoughPlastic, ThinDielectric, TwoSided,
+};
+use crate::math::Color;
+use crate::scene::SceneError;
+use crate::texture::Texture;
+
+const BSDF_TYPES: &str =
+    "diffuse, dielectric, thindielectric, conductor, roughconductor, roughdielectric, plastic, roughplastic, twosided, mask, normalmap";
+
+impl Builder<'_> {
+    /// Index into the scene's BSDF list of the BSDF object `o` (built once, shared).
+    pub(super) fn bsdf_index(&mut self, o: usize) -> Result<u32, SceneError> {
+        if let Some(&i) = self.bsdf_index.get(&o) {
+            return Ok(i);
+        }
+        let b = self.bsdf_value(o)?;
+        let i = self.bsdfs.len() as u32;
+        self.bsdfs.push(b);
+        self.bsdf_index.insert(o, i);
+        Ok(i)
+    }
+
+    /// The BSDF object `o` as a value (nested BSDFs are held by value).
+    pub(super) fn bsdf_value(&mut self, o: usize) -> Result<Bsdf, SceneError> {
+        if let Some(b) = self.bsdf_values.get(&o) {
+            return Ok(b.clone());
+        }
+        self.enter(o)?;
+        let b = self.build_bsdf(o)?;
+        self.leave();
+        self.bsdf_values.insert(o, b.clone());
+        Ok(b)
+    }
+
+    fn build_bsdf(&mut self, o: usize) -> Result<Bsdf, SceneError> {
+        let tree = self.tree;
+        let obj = &tree.objects[o];
+        let p = Params::new(tree, o);
+        let b = match obj.ty.as_str() {
+            "diffuse" => Bsdf::Diffuse(Diffuse::new(self.texture_param(&p, "reflectance", 0.5)?)),
+            "dielectric" | "thindielectric" => {
+                let int_ior = ior(&p, "int_ior", 1.5046)?;
+                let ext_ior = ior(&p, "ext_ior", 1.000277)?;
+                let r = self.texture_param(&p, "specular_reflectance", 1.0)?;
+                let t = self.texture_param(&p, "specular_transmittance", 1.0)?;
+                if obj.ty == "dielectric" {
+                    Bsdf::Dielectric(Dielectric::new(int_ior, ext_ior, r, t))
+                } else {
+                    Bsdf::ThinDielectric(ThinDielectric::new(int_ior, ext_ior, r, t))
+                }
+            }
+            "conductor" => {
+                let (eta, k) = conductor_ior(&p)?;
+                let r = self.texture_param(&p, "specular_reflectance", 1.0)?;
+                Bsdf::Conductor(Conductor::new(eta, k, r))
+            }
+            "roughconductor" => {
+                let dist = self.distribution(&p)?;
+                let (au, av) = self.alphas(&p, true)?;
+                let (eta, k) = conductor_ior(&p)?;
+                let r = self.texture_param(&p, "specular_reflectance", 1.0)?;
+                Bsdf::RoughConductor(RoughConductor::new(dist, au, av, eta, k, r))
+            }
+            "roughdielectric" => {
+                let dist = self.distribution(&p)?;
+                let (au, av) = self.alphas(&p, true)?;
+                let int_ior = ior(&p, "int_ior", 1.5046)?;
+                let ext_ior = ior(&p, "ext_ior", 1.000277)?;
+                let r = self.texture_param(&p, "specular_reflectance", 1.0)?;
+                let t = self.texture_param(&p, "specular_transmittance", 1.0)?;
+                Bsdf::RoughDielectric(RoughDielectric::new(dist, au, av, int_ior, ext_ior, r, t))
+            }
+            "plastic" | "roughplastic" => {
+                let int_ior = ior(&p, "int_ior", 1.49)?;
+                let ext_ior = ior(&p, "ext_ior", 1.000277)?;
+                let d = self.texture_param(&p, "diffuse_reflectance", 0.5)?;
+                let s = self.texture_param(&p, "specular_reflectance", 1.0)?;
+                let nonlinear = p.bool("nonlinear", false)?;
+                if obj.ty == "plastic" {
+                    Bsdf::Plastic(Plastic::new(int_ior, ext_ior, d, s, nonlinear))
+                } else {
+                    let dist = self.distribution(&p)?;
+                    let (alpha, _) = self.alphas(&p, false)?;
+                    Bsdf::RoughPlastic(RoughPlastic::new(dist, alpha, int_ior, ext_ior, d, s, nonlinear))
+                }
+            }
+            "twosided" => {
+                let nested = p.nested(Kind::Bsdf);
+                let (front, back) = match nested.as_slice() {
+                    [(f, _)] => {
+                        let f = self.bsdf_value(*f)?;
+                        (f.clone(), f)
+                    }
+                    [(f, _), (b, _)] => (self.bsdf_value(*f)?, self.bsdf_value(*b)?),
+                    _ => {
+                        return Err(obj.loc.error(format!(
+                            "<bsdf type=\"twosided\"> needs one or two nested BSDFs, got {}",
+                            nested.len()
+                        )))
+                    }
+                };
+                Bsdf::TwoSided(TwoSided::new(front, back))
+            }
+            "mask" => {
+                let opacity = self.texture_param(&p, "opacity", 0.5)?;
+                let nested = self.one_nested_bsdf(&p)?;
+                Bsdf::Mask(Mask::new(opacity, nested))
+            }
+            "normalmap" => {
+                let Some(q) = p.get("normalmap") else {
+                    return Err(obj
+                        .loc
+                        .error("<bsdf type=\"normalmap\"> needs a <texture name=\"normalmap\" type=\"bitmap\">"));
+                };
+                let Value::Object(t) = q.value else { return Err(p.type_error(q, "a <texture type=\"bitmap\">")) };
+                if tree.objects[t].kind != Kind::Texture {
+                    return Err(p.type_error(q, "a <texture type=\"bitmap\">"));
+                }
+                let bitmap = self.bitmap_texture(t)?;
+                let raw = Params::new(tree, t).get("raw").is_some_and(|r| matches!(r.value, Value::Boolean(true)));
+                if !raw {
+                    self.warn(
+                        &q.loc,
+                        "normal maps should be loaded with <boolean name=\"raw\" value=\"true\"/> (no sRGB decoding)",
+                    );
+                }
+                let nested = self.one_nested_bsdf(&p)?;
+                Bsdf::NormalMap(NormalMap::new(bitmap, nested))
+            }
+            other => return Err(obj.loc.error(format!("unknown bsdf type '{other}' (supported: {BSDF_TYPES})"))),
+        };
+        p.finish()?;
+        Ok(b)
+    }
+
+    fn one_nested_bsdf(&mut self, p: &Params) -> Result<Bsdf, SceneError> {
+        let nested = p.nested(Kind::Bsdf);
+        match nested.as_slice() {
+            [(b, _)] => self.bsdf_value(*b),
+            _ => Err(p.loc().error(format!("{} needs exactly one nested BSDF, got {}", p.what(), nested.len()))),
+        }
+    }
+
+    fn distribution(&mut self, p: &Params) -> Result<MicrofacetType, SceneError> {
+        let d = match p.string("distribution", "beckmann")?.to_ascii_lowercase().as_str() {
+            "beckmann" => MicrofacetType::Beckmann,
+            "ggx" => MicrofacetType::Ggx,
+            other => {
+                let loc = p.get("distribution").map(|q| &q.loc).unwrap_or(p.loc());
+                return Err(loc.error(format!("unknown distribution '{other}' (expected beckmann or ggx)")));
+            }
+        };
+        if !p.bool("sample_visible", true)? {
+            let loc = p.get("sample_visible").map(|q| q.loc.clone()).unwrap_or_else(|| p.loc().clone());
+            self.warn(&loc, "sample_visible=false is ignored: visible normals are always sampled");
+        }
+        Ok(d)
+    }
+
+    /// `alpha`, or `alpha_u` and `alpha_v` when `anisotropic` is allowed (default 0.1).
+    fn alphas(&mut self, p: &Params, anisotropic: bool) -> Result<(Texture, Texture), SceneError> {
+        if anisotropic && (p.has("alpha_u") || p.has("alpha_v")) {
+            if !(p.has("alpha_u") && p.has("alpha_v")) {
+                return Err(p.loc().error(format!("{} needs both alpha_u and alpha_v", p.what())));
+            }
+            if p.has("alpha") {
+                return Err(p.loc().error(format!("{}: give either alpha or alpha_u and alpha_v, not both", p.what())));
+            }
+            return Ok((self.texture_param(p, "alpha_u", 0.1)?, self.texture_param(p, "alpha_v", 0.1)?));
+        }
+        let a = self.texture_param(p, "alpha", 0.1)?;
+        Ok((a.clone(), a))
+    }
+}
+
+/// An index of refraction: a number or one of Mitsuba's material names.
+fn ior(p: &Params, name: &'static str, default: f32) -> Result<f32, SceneError> {
+    let Some(q) = p.get(name) else { return Ok(default) };
+    let v = match &q.value {
+        Value::Float(f) => *f as f32,
+        Value::Integer(i) => *i as f32,
+        Value::String(s) => ior_by_name(s).ok_or_else(|| {
+            let names: Vec<&str> = IOR_TABLE.iter().map(|(n, _)| *n).collect();
+            q.loc.error(format!("unknown material '{s}' for {name} (known: {})", names.join(", ")))
+        })?,
+        _ => return Err(p.type_error(q, "a <float> or a material name <string>")),
+    };
+    if !(v > 0.0 && v.is_finite()) {
+        return Err(q.loc.error(format!("{name} is {v}; expected a positive index of refraction")));
+    }
+    Ok(v)
+}
+
+/// A conductor's complex IOR: `material` (default none = perfect mirror) or `eta` and `k`.
+fn conductor_ior(p: &Params) -> Result<(Color, Color), SceneError> {
+    let material = p.string("material", "none")?;
+    if p.has("eta") || p.has("k") || material == "none" {
+        if material != "none" {
+            return Err(p.loc().error(format!("{}: give either (eta, k) or material, not both", p.what())));
+        }
+        return Ok((p.color("eta", Color::BLACK)?, p.color("k", Color::WHITE)?));
+    }
+    named_conductor(material).ok_or_else(|| {
+        let loc = p.get("material").map(|q| &q.loc).unwrap_or(p.loc());
+        loc.error(format!(
+            "unknown conductor material '{material}' (see Mitsuba's conductor IOR list, e.g. Au, Ag, Al, Cu, Cr, none)"
+        ))
+    })
+}

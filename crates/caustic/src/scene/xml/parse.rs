@@ -1,0 +1,661 @@
+//! Phase one: XML text → [`Tree`]. Handles `<default>` and `$name` substitution (overrides
+//! from the command line win), `<include>` (relative to the including file, with cycle
+//! detection), `<ref>`, `<alias>`, `id=` on any object, typed property elements and
+//! `<transform>` operations (each new operation is left-multiplied, as in Mitsuba).
+
+use super::tree::{Kind, Loc, Object, Prop, Tree, Value};
+use super::values::sampled_spectrum_to_rgb;
+use crate::math::{Color, Frame, Transform};
+use crate::scene::SceneError;
+use glam::{Mat4, Vec3};
+use roxmltree::{Document, Node};
+use std::cell::Cell;
+use std::collections::{HashMap, HashSet};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// Result of phase one.
+pub struct Parsed {
+    pub tree: Tree,
+    pub warnings: Vec<String>,
+}
+
+struct Ctx<'d, 'i> {
+    doc: &'d Document<'i>,
+    file: Arc<PathBuf>,
+    dir: Arc<PathBuf>,
+}
+
+struct RefFixup {
+    object: usize,
+    prop: usize,
+    id: String,
+    loc: Loc,
+}
+
+struct Parser {
+    tree: Tree,
+    /// `$name` values: command-line overrides first, then `<default>`s as they appear.
+    params: HashMap<String, String>,
+    overrides: Vec<String>,
+    declared_defaults: HashSet<String>,
+    substituted: HashSet<String>,
+    /// Files being parsed, outermost first (for include cycles).
+    include_stack: Vec<PathBuf>,
+    fixups: Vec<RefFixup>,
+    aliases: Vec<(String, String, Loc)>,
+    warnings: Vec<String>,
+}
+
+/// Parses a scene document. `file` names it in messages, `dir` resolves relative paths.
+pub fn parse(text: &str, file: &Path, dir: &Path, defaults: &[(String, String)]) -> Result<Parsed, SceneError> {
+    let mut p = Parser {
+        tree: Tree::default(),
+        params: HashMap::new(),
+        overrides: Vec::new(),
+        declared_defaults: HashSet::new(),
+        substituted: HashSet::new(),
+        include_stack: vec![std::fs::canonicalize(file).unwrap_or_else(|_| file.to_path_buf())],
+        fixups: Vec::new(),
+        aliases: Vec::new(),
+        warnings: Vec::new(),
+    };
+    for (k, v) in defaults {
+        p.params.insert(k.clone(), v.clone());
+        p.overrides.push(k.clone());
+    }
+    p.parse_document(text, Arc::new(file.to_path_buf()), Arc::new(dir.to_path_buf()), None)?;
+    p.resolve()?;
+    for name in &p.overrides {
+        if !p.declared_defaults.contains(name) && !p.substituted.contains(name) {
+            p.warnings.push(format!(
+                "{}: parameter override '{name}' is not used: the scene has no <default name=\"{name}\"> and never writes ${name}",
+                file.display()
+            ));
+        }
+    }
+    Ok(Parsed { tree: p.tree, warnings: p.warnings })
+}
+
+/// Splits "1, 2 3" into numbers.
+fn numbers(s: &str) -> Result<Vec<f64>, String> {
+    s.split(|c: char| c == ',' || c.is_whitespace())
+        .filter(|t| !t.is_empty())
+        .map(|t| t.parse::<f64>().map_err(|_| format!("'{t}' is not a number")))
+        .collect()
+}
+
+fn finite(v: &[f64], what: &str) -> Result<(), String> {
+    if v.iter().all(|x| x.is_finite() && (*x as f32).is_finite()) {
+        Ok(())
+    } else {
+        Err(format!("{what} contains a NaN or infinite value"))
+    }
+}
+
+impl Parser {
+    fn parse_document(
+        &mut self,
+        text: &str,
+        file: Arc<PathBuf>,
+        dir: Arc<PathBuf>,
+        parent: Option<usize>,
+    ) -> Result<(), SceneError> {
+        let doc = Document::parse(text).map_err(|e| {
+            let pos = e.pos();
+            SceneError::File {
+                file: (*file).clone(),
+                message: format!("malformed XML (line {}, column {}): {e}", pos.row, pos.col),
+            }
+        })?;
+        let ctx = Ctx { doc: &doc, file, dir };
+        let root = doc.root_element();
+        let loc = self.loc(&ctx, root, root.tag_name().name().to_string());
+        if root.tag_name().name() != "scene" {
+            return match parent {
+                // An included file may hold a single object instead of a scene.
+                Some(parent) if Kind::from_tag(root.tag_name().name()).is_some() => {
+                    self.parse_child(&ctx, parent, root)
+                }
+                _ => Err(loc.error("the root element must be <scene version=\"3.x.y\">")),
+            };
+        }
+        let attrs = self.attrs(&ctx, root, &loc, &["version"])?;
+        self.check_version(attrs.get("version").map(String::as_str), &loc)?;
+        let index = match parent {
+            Some(p) => p,
+            None => {
+                self.tree.objects.push(Object {
+                    kind: Kind::Scene,
+                    ty: String::new(),
+                    id: None,
+                    loc,
+                    props: Vec::new(),
+                });
+                0
+            }
+        };
+        self.parse_children(&ctx, index, root)
+    }
+
+    fn check_version(&mut self, version: Option<&str>, loc: &Loc) -> Result<(), SceneError> {
+        let Some(v) = version else {
+            return Err(loc.error("missing version attribute; expected <scene version=\"3.0.0\">"));
+        };
+        let major = v.split('.').next().and_then(|m| m.trim().parse::<u32>().ok());
+        match major {
+            Some(3) => Ok(()),
+            Some(2) => {
+                self.warnings.push(loc.warning(format!("scene version {v} (Mitsuba 2): loading it with Mitsuba 3 semantics")));
+                Ok(())
+            }
+            Some(0) | Some(1) => Err(loc.error(format!(
+                "scene version {v}: Mitsuba 0.6-style scenes (camelCase names) are not supported; convert the scene to version 3 (snake_case names)"
+            ))),
+            _ => Err(loc.error(format!("unsupported scene version '{v}'; expected 3.x.y"))),
+        }
+    }
+
+    fn line(&self, ctx: &Ctx, node: Node) -> u32 {
+        ctx.doc.text_pos_at(node.range().start).row
+    }
+
+    fn loc(&self, ctx: &Ctx, node: Node, element: String) -> Loc {
+        Loc { file: ctx.file.clone(), dir: ctx.dir.clone(), line: self.line(ctx, node), element }
+    }
+
+    /// The element as written, with its identifying attributes (before substitution).
+    fn describe(node: Node) -> String {
+        let mut s = node.tag_name().name().to_string();
+        for key in ["name", "type", "id"] {
+            if let Some(v) = node.attribute(key) {
+                s.push_str(&format!(" {key}=\"{v}\""));
+            }
+        }
+        s
+    }
+
+    /// Substitutes `$name` parameters in an attribute value.
+    fn substitute(&mut self, value: &str, loc: &Loc) -> Result<String, SceneError> {
+        if !value.contains('$') {
+            return Ok(value.to_string());
+        }
+        let mut out = String::with_capacity(value.len());
+        let mut rest = value;
+        while let Some(i) = rest.find('$') {
+            out.push_str(&rest[..i]);
+            let after = &rest[i + 1..];
+            let n = after.find(|c: char| !(c.is_ascii_alphanumeric() || c == '_')).unwrap_or(after.len());
+            if n == 0 {
+                out.push('$');
+                rest = after;
+                continue;
+            }
+            let name = &after[..n];
+            match self.params.get(name) {
+                Some(v) => out.push_str(v),
+                None => {
+                    return Err(loc.error(format!(
+                        "undefined parameter '${name}': declare it with <default name=\"{name}\" value=\"...\"/> or set it with -D {name}=..."
+                    )))
+                }
+            }
+            self.substituted.insert(name.to_string());
+            rest = &after[n..];
+        }
+        out.push_str(rest);
+        Ok(out)
+    }
+
+    /// The element's attributes after substitution; any attribute not in `allowed` is an error.
+    fn attrs(
+        &mut self,
+        _ctx: &Ctx,
+        node: Node,
+        loc: &Loc,
+        allowed: &[&str],
+    ) -> Result<HashMap<String, String>, SceneError> {
+        let mut out = HashMap::new();
+        for a in node.attributes() {
+            if !allowed.contains(&a.name()) {
+                let list = if allowed.is_empty() { "none".to_string() } else { allowed.join(", ") };
+                return Err(loc.error(format!("unexpected attribute '{}' (allowed: {list})", a.name())));
+            }
+            let v = self.substitute(a.value(), loc)?;
+            out.insert(a.name().to_string(), v);
+        }
+        Ok(out)
+    }
+
+    fn parse_children(&mut self, ctx: &Ctx, parent: usize, node: Node) -> Result<(), SceneError> {
+        for child in node.children() {
+            if child.is_element() {
+                self.parse_child(ctx, parent, child)?;
+            } else if child.is_text() && child.text().is_some_and(|t| !t.trim().is_empty()) {
+                let loc = self.loc(ctx, child, Self::describe(node));
+                return Err(loc.error(format!("unexpected text '{}'", child.text().unwrap_or("").trim())));
+            }
+        }
+        Ok(())
+    }
+
+    fn parent_what(&self, parent: usize) -> String {
+        format!("<{}>", self.tree.objects[parent].loc.element)
+    }
+
+    fn add_prop(&mut self, parent: usize, name: Option<String>, value: Value, loc: Loc) -> Result<usize, SceneError> {
+        if let Some(n) = &name {
+            if let Some(first) = self.tree.objects[parent].props.iter().find(|p| p.name.as_ref() == Some(n)) {
+                return Err(loc.error(format!(
+                    "parameter '{n}' of {} is given twice (first at line {})",
+                    self.parent_what(parent),
+                    first.loc.line
+                )));
+            }
+        }
+        let props = &mut self.tree.objects[parent].props;
+        props.push(Prop { name, value, loc, used: Cell::new(false) });
+        Ok(props.len() - 1)
+    }
+
+    fn parse_child(&mut self, ctx: &Ctx, parent: usize, node: Node) -> Result<(), SceneError> {
+        let tag = node.tag_name().name();
+        let loc = self.loc(ctx, node, Self::describe(node));
+        match tag {
+            "default" => {
+                let a = self.attrs(ctx, node, &loc, &["name", "value"])?;
+                let (Some(name), Some(value)) = (a.get("name"), a.get("value")) else {
+                    return Err(loc.error("<default> needs name and value attributes"));
+                };
+                if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
+                    return Err(loc.error(format!("invalid parameter name '{name}' (use letters, digits and _)")));
+                }
+                self.declared_defaults.insert(name.clone());
+                self.params.entry(name.clone()).or_insert_with(|| value.clone());
+                no_children(node, &loc)
+            }
+            "include" => {
+                let a = self.attrs(ctx, node, &loc, &["filename"])?;
+                let name = a.get("filename").ok_or_else(|| loc.error("<include> needs a filename attribute"))?;
+                no_children(node, &loc)?;
+                self.include(ctx, parent, name, &loc)
+            }
+            "alias" => {
+                let a = self.attrs(ctx, node, &loc, &["id", "as"])?;
+                let (Some(id), Some(alias)) = (a.get("id"), a.get("as")) else {
+                    return Err(loc.error("<alias> needs id and as attributes"));
+                };
+                self.aliases.push((id.clone(), alias.clone(), loc.clone()));
+                no_children(node, &loc)
+            }
+            "ref" => {
+                let a = self.attrs(ctx, node, &loc, &["id", "name"])?;
+                let id = a.get("id").ok_or_else(|| loc.error("<ref> needs an id attribute"))?.clone();
+                no_children(node, &loc)?;
+                let prop = self.add_prop(parent, a.get("name").cloned(), Value::Object(usize::MAX), loc.clone())?;
+                self.fixups.push(RefFixup { object: parent, prop, id, loc });
+                Ok(())
+            }
+            "integer" | "float" | "boolean" | "string" | "rgb" | "spectrum" | "point" | "vector" | "transform" => {
+                let (name, value) = self.parse_property(ctx, parent, node, &loc)?;
+                self.add_prop(parent, Some(name), value, loc).map(|_| ())
+            }
+            "scene" => {
+                Err(loc.error("<scene> cannot be nested; use <include filename=\"...\"/> to merge another file"))
+            }
+            "medium" | "phase" | "volume" => {
+                Err(loc.error(format!("<{tag}> (participating media) is not supported yet")))
+            }
+            _ => {
+                let Some(kind) = Kind::from_tag(tag) else {
+                    let hint = if tag.chars().any(|c| c.is_ascii_uppercase()) {
+                        " (Mitsuba 0.6-style camelCase names are not supported; Mitsuba 3 uses snake_case)"
+                    } else {
+                        ""
+                    };
+                    return Err(loc.error(format!(
+                        "unknown element <{tag}> in {}{hint}; expected an object (shape, bsdf, texture, emitter, sensor, film, sampler, rfilter, integrator), a property (integer, float, boolean, string, rgb, spectrum, point, vector, transform), ref, default, include or alias",
+                        self.parent_what(parent)
+                    )));
+                };
+                let (index, name) = self.parse_object(ctx, kind, node, loc.clone())?;
+                self.add_prop(parent, name, Value::Object(index), loc).map(|_| ())
+            }
+        }
+    }
+
+    fn parse_object(
+        &mut self,
+        ctx: &Ctx,
+        kind: Kind,
+        node: Node,
+        loc: Loc,
+    ) -> Result<(usize, Option<String>), SceneError> {
+        let a = self.attrs(ctx, node, &loc, &["type", "id", "name"])?;
+        let ty = a.get("type").ok_or_else(|| loc.error(format!("<{}> needs a type attribute", kind.tag())))?.clone();
+        let id = a.get("id").cloned();
+        let index = self.tree.objects.len();
+        if let Some(id) = &id {
+            if let Some(&other) = self.tree.ids.get(id) {
+                let o = &self.tree.objects[other].loc;
+                return Err(loc.error(format!("duplicate id '{id}' (first used at {}:{})", o.file.display(), o.line)));
+            }
+            self.tree.ids.insert(id.clone(), index);
+        }
+        self.tree.objects.push(Object { kind, ty, id, loc, props: Vec::new() });
+        self.parse_children(ctx, index, node)?;
+        Ok((index, a.get("name").cloned()))
+    }
+
+    fn include(&mut self, ctx: &Ctx, parent: usize, name: &str, loc: &Loc) -> Result<(), SceneError> {
+        let path = {
+            let p = Path::new(name);
+            if p.is_absolute() {
+                p.to_path_buf()
+            } else {
+                ctx.dir.join(p)
+            }
+        };
+        let canonical = std::fs::canonicalize(&path)
+            .map_err(|e| loc.error(format!("cannot read included file '{}': {e}", path.display())))?;
+        if let Some(i) = self.include_stack.iter().position(|p| *p == canonical) {
+            let chain: Vec<String> = self.include_stack[i..]
+                .iter()
+                .chain(std::iter::once(&canonical))
+                .map(|p| p.file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default())
+                .collect();
+            return Err(loc.error(format!("include cycle: {}", chain.join(" -> "))));
+        }
+        let text = std::fs::read_to_string(&path)
+            .map_err(|e| loc.error(format!("cannot read included file '{}': {e}", path.display())))?;
+        let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        self.include_stack.push(canonical);
+        let r = self.parse_document(&text, Arc::new(path), Arc::new(dir), Some(parent));
+        self.include_stack.pop();
+        r
+    }
+
+    /// Parses a property element into (name, value).
+    fn parse_property(
+        &mut self,
+        ctx: &Ctx,
+        parent: usize,
+        node: Node,
+        loc: &Loc,
+    ) -> Result<(String, Value), SceneError> {
+        let tag = node.tag_name().name();
+        let allowed: &[&str] = match tag {
+            "point" | "vector" => &["name", "value", "x", "y", "z"],
+            "spectrum" => &["name", "value", "filename"],
+            "transform" => &["name"],
+            _ => &["name", "value"],
+        };
+        let a = self.attrs(ctx, node, loc, allowed)?;
+        let name = a.get("name").ok_or_else(|| loc.error(format!("<{tag}> needs a name attribute")))?.clone();
+        let in_parent = self.parent_what(parent);
+        let bad = |msg: String| loc.error(format!("{msg} (parameter '{name}' of {in_parent})"));
+        if tag == "transform" {
+            return Ok((name.clone(), Value::Transform(self.parse_transform(ctx, node, loc)?)));
+        }
+        no_children(node, loc)?;
+        if tag == "spectrum" && a.contains_key("filename") {
+            return Err(bad("spectra from files are not supported; give value=\"...\" instead".into()));
+        }
+        let value = |a: &HashMap<String, String>| -> Result<String, SceneError> {
+            a.get("value").cloned().ok_or_else(|| loc.error(format!("<{tag} name=\"{name}\"> needs a value attribute")))
+        };
+        let v = match tag {
+            "integer" => {
+                let s = value(&a)?;
+                Value::Integer(s.trim().parse::<i64>().map_err(|_| bad(format!("expected an integer, got '{s}'")))?)
+            }
+            "float" => {
+                let s = value(&a)?;
+                let f = s.trim().parse::<f64>().map_err(|_| bad(format!("expected a float, got '{s}'")))?;
+                if !f.is_finite() || !(f as f32).is_finite() {
+                    return Err(bad(format!("expected a finite float, got '{s}'")));
+                }
+                Value::Float(f)
+            }
+            "boolean" => {
+                let s = value(&a)?;
+                match s.trim().to_ascii_lowercase().as_str() {
+                    "true" => Value::Boolean(true),
+                    "false" => Value::Boolean(false),
+                    _ => return Err(bad(format!("expected a boolean (true or false), got '{s}'"))),
+                }
+            }
+            "string" => Value::String(value(&a)?),
+            "rgb" => {
+                let s = value(&a)?;
+                let v = numbers(&s).map_err(|e| bad(format!("expected 1 or 3 numbers, got '{s}': {e}")))?;
+                finite(&v, "the colour").map_err(bad)?;
+                match v.as_slice() {
+                    [g] => Value::Rgb(Color::splat(*g as f32)),
+                    [r, g, b] => Value::Rgb(Color::new(*r as f32, *g as f32, *b as f32)),
+                    _ => return Err(bad(format!("expected 1 or 3 numbers, got {}", v.len()))),
+                }
+            }
+            "spectrum" => {
+                let s = value(&a)?;
+                Value::Spectrum(parse_spectrum(&s).map_err(bad)?)
+            }
+            _ => {
+                // point / vector
+                let v = if let Some(s) = a.get("value") {
+                    if a.contains_key("x") || a.contains_key("y") || a.contains_key("z") {
+                        return Err(bad("give either value=\"x, y, z\" or x/y/z attributes, not both".into()));
+                    }
+                    let v = numbers(s).map_err(|e| bad(format!("expected 3 numbers, got '{s}': {e}")))?;
+                    match v.as_slice() {
+                        [x, y, z] => [*x, *y, *z],
+                        [x] => [*x; 3],
+                        _ => return Err(bad(format!("expected 3 numbers, got {}", v.len()))),
+                    }
+                } else {
+                    let mut v = [0.0; 3];
+                    for (i, k) in ["x", "y", "z"].iter().enumerate() {
+                        if let Some(s) = a.get(*k) {
+                            v[i] = s
+                                .trim()
+                                .parse::<f64>()
+                                .map_err(|_| bad(format!("expected a number for {k}, got '{s}'")))?;
+                        }
+                    }
+                    v
+                };
+                finite(&v, "the vector").map_err(bad)?;
+                let v = Vec3::new(v[0] as f32, v[1] as f32, v[2] as f32);
+                if tag == "point" {
+                    Value::Point(v)
+                } else {
+                    Value::Vector(v)
+                }
+            }
+        };
+        Ok((name, v))
+    }
+
+    fn parse_transform(&mut self, ctx: &Ctx, node: Node, loc: &Loc) -> Result<Transform, SceneError> {
+        let mut m = Transform::IDENTITY;
+        for child in node.children() {
+            if child.is_text() && child.text().is_some_and(|t| !t.trim().is_empty()) {
+                return Err(loc.error("unexpected text inside <transform>"));
+            }
+            if !child.is_element() {
+                continue;
+            }
+            let op_tag = child.tag_name().name();
+            let op_loc = self.loc(ctx, child, op_tag.to_string());
+            let bad = |msg: String| op_loc.error(format!("{msg} (in <{}>)", loc.element));
+            no_children(child, &op_loc)?;
+            let op = match op_tag {
+                "translate" => {
+                    let a = self.attrs(ctx, child, &op_loc, &["value", "x", "y", "z"])?;
+                    Transform::translate(vec3_attrs(&a, 0.0, false).map_err(bad)?)
+                }
+                "scale" => {
+                    let a = self.attrs(ctx, child, &op_loc, &["value", "x", "y", "z"])?;
+                    let v = vec3_attrs(&a, 1.0, true).map_err(bad)?;
+                    Transform::scale(v).ok_or_else(|| bad(format!("scale ({}, {}, {}) gives a singular transform", v.x, v.y, v.z)))?
+                }
+                "rotate" => {
+                    let a = self.attrs(ctx, child, &op_loc, &["value", "x", "y", "z", "angle"])?;
+                    let angle_s = a.get("angle").ok_or_else(|| bad("<rotate> needs an angle attribute (degrees)".into()))?;
+                    let angle = angle_s.trim().parse::<f64>().map_err(|_| bad(format!("expected a float angle, got '{angle_s}'")))?;
+                    finite(&[angle], "the angle").map_err(bad)?;
+                    let mut b = a.clone();
+                    b.remove("angle");
+                    let axis = vec3_attrs(&b, 0.0, false).map_err(bad)?;
+                    Transform::rotate(axis, angle as f32).ok_or_else(|| bad("the rotation axis is zero".into()))?
+                }
+                "matrix" => {
+                    let a = self.attrs(ctx, child, &op_loc, &["value"])?;
+                    let s = a.get("value").ok_or_else(|| bad("<matrix> needs a value attribute".into()))?;
+                    let v = numbers(s).map_err(|e| bad(format!("expected 16 or 9 numbers: {e}")))?;
+                    finite(&v, "the matrix").map_err(bad)?;
+                    let f: Vec<f32> = v.iter().map(|&x| x as f32).collect();
+                    // Row-major in the file; glam is column-major.
+                    let mat = match f.len() {
+                        16 => Mat4::from_cols_array(&[
+                            f[0], f[4], f[8], f[12], f[1], f[5], f[9], f[13], f[2], f[6], f[10], f[14], f[3], f[7], f[11], f[15],
+                        ]),
+                        9 => Mat4::from_cols_array(&[
+                            f[0], f[3], f[6], 0.0, f[1], f[4], f[7], 0.0, f[2], f[5], f[8], 0.0, 0.0, 0.0, 0.0, 1.0,
+                        ]),
+                        n => return Err(bad(format!("expected 16 or 9 numbers, got {n}"))),
+                    };
+                    Transform::from_matrix(mat).ok_or_else(|| bad("the matrix is singular".into()))?
+                }
+                "lookat" => {
+                    let a = self.attrs(ctx, child, &op_loc, &["origin", "target", "up"])?;
+                    let get = |k: &str| -> Result<Option<Vec3>, SceneError> {
+                        let Some(s) = a.get(k) else { return Ok(None) };
+                        let v = numbers(s).map_err(|e| bad(format!("{k}: expected 3 numbers: {e}")))?;
+                        finite(&v, k).map_err(bad)?;
+                        match v.as_slice() {
+                            [x, y, z] => Ok(Some(Vec3::new(*x as f32, *y as f32, *z as f32))),
+                            _ => Err(bad(format!("{k}: expected 3 numbers, got {}", v.len()))),
+                        }
+                    };
+                    let origin = get("origin")?.ok_or_else(|| bad("<lookat> needs origin".into()))?;
+                    let target = get("target")?.ok_or_else(|| bad("<lookat> needs target".into()))?;
+                    let dir = target - origin;
+                    if !(dir.length() > 0.0) {
+                        return Err(bad("origin and target coincide".into()));
+                    }
+                    // Without `up`, any vector perpendicular to the view direction (as Mitsuba).
+                    let up = get("up")?.unwrap_or_else(|| Frame::from_normal(dir.normalize()).s);
+                    Transform::look_at(origin, target, up).ok_or_else(|| bad("up is parallel to the view direction".into()))?
+                }
+                _ => {
+                    return Err(op_loc.error(format!(
+                        "unknown transform operation <{op_tag}> in <{}>; expected translate, rotate, scale, matrix or lookat",
+                        loc.element
+                    )))
+                }
+            };
+            // Mitsuba: each new operation is applied after the previous ones.
+            m = m.after(&op);
+        }
+        if !m.m.is_finite() || !m.inv.is_finite() {
+            return Err(loc.error("the transform is singular or not finite"));
+        }
+        Ok(m)
+    }
+
+    /// Resolves aliases and references once every id is known (forward references work).
+    fn resolve(&mut self) -> Result<(), SceneError> {
+        for (id, alias, loc) in std::mem::take(&mut self.aliases) {
+            let target = *self.tree.ids.get(&id).ok_or_else(|| loc.error(format!("<alias>: unknown id '{id}'")))?;
+            if self.tree.ids.contains_key(&alias) {
+                return Err(loc.error(format!("<alias>: id '{alias}' is already used")));
+            }
+            self.tree.ids.insert(alias, target);
+        }
+        for f in std::mem::take(&mut self.fixups) {
+            let target = *self
+                .tree
+                .ids
+                .get(&f.id)
+                .ok_or_else(|| f.loc.error(format!("unknown id '{}': no object has id=\"{}\"", f.id, f.id)))?;
+            if target == f.object {
+                return Err(f.loc.error(format!("object '{}' refers to itself", f.id)));
+            }
+            self.tree.objects[f.object].props[f.prop].value = Value::Object(target);
+        }
+        Ok(())
+    }
+}
+
+fn no_children(node: Node, loc: &Loc) -> Result<(), SceneError> {
+    for c in node.children() {
+        if c.is_element() {
+            return Err(loc.error(format!("unexpected nested <{}>", c.tag_name().name())));
+        }
+        if c.is_text() && c.text().is_some_and(|t| !t.trim().is_empty()) {
+            return Err(loc.error(format!("unexpected text '{}'", c.text().unwrap_or("").trim())));
+        }
+    }
+    Ok(())
+}
+
+/// `value="x, y, z"` (or a single number when `allow_single`) or x/y/z attributes.
+fn vec3_attrs(a: &HashMap<String, String>, default: f64, allow_single: bool) -> Result<Vec3, String> {
+    let v = if let Some(s) = a.get("value") {
+        if a.contains_key("x") || a.contains_key("y") || a.contains_key("z") {
+            return Err("give either value or x/y/z, not both".into());
+        }
+        let v = numbers(s)?;
+        match v.as_slice() {
+            [x, y, z] => [*x, *y, *z],
+            [x] if allow_single => [*x; 3],
+            _ => {
+                return Err(format!(
+                    "expected {} numbers in value, got {}",
+                    if allow_single { "1 or 3" } else { "3" },
+                    v.len()
+                ))
+            }
+        }
+    } else {
+        let mut v = [default; 3];
+        for (i, k) in ["x", "y", "z"].iter().enumerate() {
+            if let Some(s) = a.get(*k) {
+                v[i] = s.trim().parse::<f64>().map_err(|_| format!("expected a number for {k}, got '{s}'"))?;
+            }
+        }
+        v
+    };
+    finite(&v, "the vector")?;
+    Ok(Vec3::new(v[0] as f32, v[1] as f32, v[2] as f32))
+}
+
+/// `<spectrum value=...>`: one number (a grey value) or "wavelength:value" pairs.
+fn parse_spectrum(s: &str) -> Result<Color, String> {
+    if !s.contains(':') {
+        let v = numbers(s).map_err(|e| format!("expected a number or wavelength:value pairs, got '{s}': {e}"))?;
+        finite(&v, "the spectrum")?;
+        return match v.as_slice() {
+            [g] => Ok(Color::splat(*g as f32)),
+            _ => Err(format!("expected a single value or wavelength:value pairs, got '{s}'")),
+        };
+    }
+    let mut pairs = Vec::new();
+    for item in s.split(',').map(str::trim).filter(|t| !t.is_empty()) {
+        let (w, v) = item.split_once(':').ok_or_else(|| format!("expected wavelength:value, got '{item}'"))?;
+        let w: f64 = w.trim().parse().map_err(|_| format!("bad wavelength '{}'", w.trim()))?;
+        let v: f64 = v.trim().parse().map_err(|_| format!("bad value '{}'", v.trim()))?;
+        finite(&[w, v], "the spectrum")?;
+        if let Some(&(prev, _)) = pairs.last() {
+            if w <= prev {
+                return Err(format!("wavelengths must increase ({w} after {prev})"));
+            }
+        }
+        pairs.push((w, v));
+    }
+    if pairs.is_empty() {
+        return Err("empty spectrum".into());
+    }
+    Ok(sampled_spectrum_to_rgb(&pairs))
+}

@@ -1,0 +1,490 @@
+//! The Mitsuba XML loader on valid input: the built-in and shipped scenes, transform order,
+//! `$name` defaults and overrides, `<ref>`, includes, OBJ/PLY meshes, instances, emitters.
+
+use caustic::bsdf::Bsdf;
+use caustic::light::Light;
+use caustic::scene::builtin::{DEFAULT_SCENE_NAME, DEFAULT_SCENE_XML};
+use caustic::scene::xml::{load_file, load_str, LoadOptions, Loaded};
+use caustic::shape::Geometry;
+use glam::{Vec2, Vec3};
+use std::path::{Path, PathBuf};
+
+fn repo_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("caustic-scene-loading-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// A scene with a tiny camera around the given body.
+fn scene(body: &str) -> String {
+    format!(
+        r#"<scene version="3.0.0">
+    <sensor type="perspective">
+        <float name="fov" value="40"/>
+        <film type="hdrfilm"><integer name="width" value="8"/><integer name="height" value="6"/></film>
+    </sensor>
+{body}
+</scene>"#
+    )
+}
+
+fn load(xml: &str, dir: &Path) -> Loaded {
+    match load_str(xml, "test.xml", dir, &LoadOptions::default()) {
+        Ok(l) => l,
+        Err(e) => panic!("scene failed to load: {e}\n{xml}"),
+    }
+}
+
+fn close(a: Vec3, b: Vec3) -> bool {
+    (a - b).length() < 1e-5
+}
+
+fn disk_origin(l: &Loaded, i: usize) -> Vec3 {
+    match &l.scene.shapes[i].geometry {
+        Geometry::Disk(d) => d.to_world.point(Vec3::ZERO),
+        g => panic!("expected a disk, got {g:?}"),
+    }
+}
+
+#[test]
+fn default_scene_loads() {
+    let l = load_str(DEFAULT_SCENE_XML, DEFAULT_SCENE_NAME, &repo_root().join("scenes"), &LoadOptions::default())
+        .unwrap_or_else(|e| panic!("{e}"));
+    assert!(l.warnings.is_empty(), "{:?}", l.warnings);
+    let s = &l.scene;
+    assert_eq!(s.shapes.len(), 7);
+    assert_eq!(s.lights.len(), 1);
+    assert_eq!((s.camera.width, s.camera.height, s.spp), (256, 256, 64));
+    assert!(matches!(&s.integrator, caustic::integrator::IntegratorSettings::Path(p) if p.max_depth == 16 && p.rr_depth == 5));
+    let light_shape = s.shapes.iter().position(|sh| sh.light.is_some()).unwrap();
+    assert!(matches!(&s.lights[0], Light::Area(a) if a.shape as usize == light_shape));
+    // The light: a 0.3 × 0.3 rectangle (scale 0.15 of [-1,1]²) facing down at y = 0.99.
+    assert!((s.shapes[light_shape].surface_area() - 0.09).abs() < 1e-5);
+    let glass = s.shapes.iter().find(|sh| sh.name == "glass_sphere").unwrap();
+    assert!(matches!(s.bsdfs[glass.bsdf as usize], Bsdf::Dielectric(_)));
+    match &glass.geometry {
+        Geometry::Sphere(sp) => assert!(close(sp.center, Vec3::new(0.25, -0.6, 0.1)) && (sp.radius - 0.4).abs() < 1e-6),
+        g => panic!("{g:?}"),
+    }
+}
+
+#[test]
+fn defaults_and_overrides() {
+    let opts = LoadOptions { defaults: vec![("spp".into(), "16".into()), ("res".into(), "32".into())] };
+    let l = load_str(DEFAULT_SCENE_XML, DEFAULT_SCENE_NAME, &repo_root().join("scenes"), &opts).unwrap();
+    assert_eq!((l.scene.camera.width, l.scene.spp), (32, 16));
+    // An override nobody uses is a warning, not an error.
+    let opts = LoadOptions { defaults: vec![("nothing".into(), "1".into())] };
+    let l = load_str(DEFAULT_SCENE_XML, DEFAULT_SCENE_NAME, &repo_root().join("scenes"), &opts).unwrap();
+    assert!(l.warnings.iter().any(|w| w.contains("'nothing'")), "{:?}", l.warnings);
+    // $name inside a longer value, and a default that refers to an earlier one.
+    let xml = scene(
+        r#"<default name="r" value="0.25"/><default name="c" value="$r, 0, 1"/>
+        <shape type="sphere"><point name="center" value="$c"/><float name="radius" value="$r"/></shape>"#,
+    );
+    let l = load(&xml, Path::new("."));
+    match &l.scene.shapes[0].geometry {
+        Geometry::Sphere(s) => assert!(close(s.center, Vec3::new(0.25, 0.0, 1.0)) && s.radius == 0.25),
+        g => panic!("{g:?}"),
+    }
+}
+
+#[test]
+fn transforms_compose_in_mitsuba_order() {
+    let xml = scene(
+        r#"
+        <shape type="disk"><transform name="to_world"><translate x="1"/><scale value="2"/></transform></shape>
+        <shape type="disk"><transform name="to_world"><scale value="2"/><translate x="1"/></transform></shape>
+        <shape type="disk"><transform name="to_world"><translate value="1, 0, 0"/><rotate z="1" angle="90"/><translate y="3"/></transform></shape>
+        <shape type="disk"><transform name="to_world"><matrix value="1 0 0 5  0 1 0 6  0 0 1 7  0 0 0 1"/></transform></shape>
+        <shape type="disk"><transform name="to_world"><scale x="2" y="3"/><matrix value="0 -1 0  1 0 0  0 0 1"/></transform></shape>
+    "#,
+    );
+    let l = load(&xml, Path::new("."));
+    // translate then scale: (0,0,0) -> (1,0,0) -> (2,0,0).
+    assert!(close(disk_origin(&l, 0), Vec3::new(2.0, 0.0, 0.0)));
+    // scale then translate: (0,0,0) -> (0,0,0) -> (1,0,0).
+    assert!(close(disk_origin(&l, 1), Vec3::new(1.0, 0.0, 0.0)));
+    // (1,0,0) rotated 90° about z is (0,1,0), then +3 in y.
+    assert!(close(disk_origin(&l, 2), Vec3::new(0.0, 4.0, 0.0)));
+    // Row-major matrix: the translation is the last column.
+    assert!(close(disk_origin(&l, 3), Vec3::new(5.0, 6.0, 7.0)));
+    // 3x3 row-major after a scale: x = (1,0,0) -> (2,0,0) -> rotate: (0, 2, 0).
+    match &l.scene.shapes[4].geometry {
+        Geometry::Disk(d) => {
+            assert!(close(d.to_world.vector(Vec3::X), Vec3::new(0.0, 2.0, 0.0)));
+            assert!(close(d.to_world.vector(Vec3::Y), Vec3::new(-3.0, 0.0, 0.0)));
+        }
+        g => panic!("{g:?}"),
+    }
+}
+
+#[test]
+fn lookat_and_camera_parameters() {
+    let xml = r#"<scene version="3.0.0">
+        <sensor type="thinlens">
+            <float name="fov" value="30"/><string name="fov_axis" value="y"/>
+            <float name="aperture_radius" value="0.1"/><float name="focus_distance" value="4"/>
+            <transform name="to_world"><lookat origin="0, 0, 5" target="0, 0, 0" up="0, 1, 0"/></transform>
+            <sampler type="independent"><integer name="sample_count" value="7"/><integer name="seed" value="3"/></sampler>
+            <film type="hdrfilm"><integer name="width" value="20"/><integer name="height" value="10"/>
+                <rfilter type="tent"/><string name="pixel_format" value="rgb"/></film>
+        </sensor>
+    </scene>"#;
+    let l = load(xml, Path::new("."));
+    let c = &l.scene.camera;
+    assert!(close(c.to_world.point(Vec3::ZERO), Vec3::new(0.0, 0.0, 5.0)));
+    assert!(close(c.to_world.vector(Vec3::Z), Vec3::new(0.0, 0.0, -1.0)));
+    assert!((c.tan_half.y - 15f32.to_radians().tan()).abs() < 1e-5);
+    assert!((c.tan_half.x - 2.0 * c.tan_half.y).abs() < 1e-5);
+    assert_eq!((c.aperture_radius, c.focus_distance), (0.1, 4.0));
+    assert_eq!((l.scene.spp, l.scene.seed), (7, 3));
+    assert_eq!(l.scene.filter, caustic::film::Filter::Tent { radius: 1.0 });
+    assert!(l.warnings.is_empty(), "{:?}", l.warnings);
+    // focal_length: Mitsuba's diagonal fov on 36x24 mm film.
+    let xml = r#"<scene version="3.0.0"><sensor type="perspective"><string name="focal_length" value="50mm"/>
+        <film type="hdrfilm"><integer name="width" value="36"/><integer name="height" value="24"/></film></sensor></scene>"#;
+    let l = load(xml, Path::new("."));
+    assert!((l.scene.camera.tan_half.x - 36.0 / 100.0).abs() < 1e-4, "{:?}", l.scene.camera.tan_half);
+}
+
+#[test]
+fn refs_share_bsdfs_and_forward_refs_work() {
+    let xml = scene(
+        r#"
+        <shape type="sphere"><ref id="later"/></shape>
+        <bsdf type="roughconductor" id="metal"><string name="distribution" value="ggx"/><float name="alpha" value="0.2"/>
+            <string name="material" value="none"/></bsdf>
+        <shape type="rectangle"><ref id="metal"/></shape>
+        <shape type="cube"><ref name="bsdf" id="metal"/></shape>
+        <bsdf type="twosided" id="later"><bsdf type="plastic"><rgb name="diffuse_reflectance" value="0.1, 0.2, 0.3"/>
+            <string name="int_ior" value="acrylic glass"/></bsdf></bsdf>
+        <alias id="metal" as="metal2"/>
+        <shape type="disk"><ref id="metal2"/></shape>
+    "#,
+    );
+    let l = load(&xml, Path::new("."));
+    let s = &l.scene;
+    assert_eq!(s.shapes[1].bsdf, s.shapes[2].bsdf);
+    assert_eq!(s.shapes[1].bsdf, s.shapes[3].bsdf);
+    assert!(matches!(s.bsdfs[s.shapes[1].bsdf as usize], Bsdf::RoughConductor(_)));
+    assert!(matches!(s.bsdfs[s.shapes[0].bsdf as usize], Bsdf::TwoSided(_)));
+}
+
+#[test]
+fn every_bsdf_type_loads() {
+    let xml = scene(
+        r#"
+        <bsdf type="diffuse" id="a"><spectrum name="reflectance" value="400:0.5, 700:0.5"/></bsdf>
+        <bsdf type="dielectric" id="b"><string name="int_ior" value="water"/><float name="ext_ior" value="1"/></bsdf>
+        <bsdf type="thindielectric" id="c"/>
+        <bsdf type="conductor" id="d"><rgb name="eta" value="0.2, 0.9, 1.1"/><rgb name="k" value="3.9, 2.4, 2.2"/></bsdf>
+        <bsdf type="roughconductor" id="e"><float name="alpha_u" value="0.1"/><float name="alpha_v" value="0.3"/></bsdf>
+        <bsdf type="roughdielectric" id="f"><string name="distribution" value="ggx"/><float name="alpha" value="0.3"/></bsdf>
+        <bsdf type="plastic" id="g"><boolean name="nonlinear" value="true"/></bsdf>
+        <bsdf type="roughplastic" id="h"><float name="alpha" value="0.05"/></bsdf>
+        <bsdf type="twosided" id="i"><ref id="a"/><ref id="g"/></bsdf>
+        <bsdf type="mask" id="j"><float name="opacity" value="0.3"/><ref id="a"/></bsdf>
+    "#,
+    );
+    let l = load(&xml, Path::new("."));
+    assert_eq!(l.scene.bsdfs.len(), 10);
+    assert!(l.warnings.is_empty(), "{:?}", l.warnings);
+    match &l.scene.bsdfs[0] {
+        Bsdf::Diffuse(d) => {
+            let c = d.reflectance.eval(Vec2::ZERO);
+            assert!((c.r - 0.5).abs() < 0.05 && (c.g - 0.5).abs() < 0.05 && (c.b - 0.5).abs() < 0.05, "{c:?}");
+        }
+        b => panic!("{b:?}"),
+    }
+}
+
+#[test]
+fn includes_resolve_relative_to_the_including_file() {
+    let dir = temp_dir("include");
+    std::fs::create_dir_all(dir.join("sub")).unwrap();
+    std::fs::write(
+        dir.join("main.xml"),
+        scene(r#"<include filename="sub/a.xml"/><shape type="sphere"><ref id="red"/></shape>"#),
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("sub/a.xml"),
+        r#"<scene version="3.0.0"><include filename="b.xml"/><shape type="ply"><string name="filename" value="tri.ply"/></shape></scene>"#,
+    )
+    .unwrap();
+    std::fs::write(dir.join("sub/b.xml"), r#"<bsdf type="diffuse" id="red"><rgb name="reflectance" value="0.8, 0.1, 0.1"/></bsdf>"#).unwrap();
+    std::fs::write(
+        dir.join("sub/tri.ply"),
+        "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n",
+    )
+    .unwrap();
+    let l = load_file(&dir.join("main.xml"), &LoadOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(l.scene.shapes.len(), 2);
+    assert!(matches!(&l.scene.shapes[0].geometry, Geometry::Mesh(m) if m.indices.len() == 1));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+const PLY_HEADER_BODY: &str = "element vertex 4\nproperty float x\nproperty float y\nproperty float z\nproperty float nx\nproperty float ny\nproperty float nz\nproperty float u\nproperty float v\nelement face 2\nproperty list uchar int vertex_indices\nend_header\n";
+const QUAD: [[f32; 8]; 4] =
+    [[0., 0., 0., 0., 0., 1., 0., 0.], [1., 0., 0., 0., 0., 1., 1., 0.], [1., 1., 0., 0., 0., 1., 1., 1.], [0., 1., 0., 0., 0., 1., 0., 1.]];
+
+/// A quad as a triangle (0,1,2) plus a degenerate triangle (0,0,1).
+fn write_meshes(dir: &Path) {
+    let mut ascii = format!("ply\nformat ascii 1.0\n{PLY_HEADER_BODY}");
+    for v in QUAD {
+        ascii += &v.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(" ");
+        ascii += "\n";
+    }
+    ascii += "3 0 1 2\n3 0 0 1\n";
+    std::fs::write(dir.join("quad_ascii.ply"), ascii).unwrap();
+    for (name, be) in [("quad_le.ply", false), ("quad_be.ply", true)] {
+        let fmt = if be { "binary_big_endian" } else { "binary_little_endian" };
+        let mut b = format!("ply\nformat {fmt} 1.0\n{PLY_HEADER_BODY}").into_bytes();
+        for v in QUAD {
+            for x in v {
+                b.extend_from_slice(&if be { x.to_be_bytes() } else { x.to_le_bytes() });
+            }
+        }
+        for f in [[0i32, 1, 2], [0, 0, 1]] {
+            b.push(3);
+            for i in f {
+                b.extend_from_slice(&if be { i.to_be_bytes() } else { i.to_le_bytes() });
+            }
+        }
+        std::fs::write(dir.join(name), b).unwrap();
+    }
+    std::fs::write(
+        dir.join("quad.obj"),
+        "# quad\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvn 0 0 1\nf 1/1/1 2/2/1 3/3/1 4/4/1\nf 1/1/1 1/1/1 2/2/1\n",
+    )
+    .unwrap();
+}
+
+#[test]
+fn obj_and_ply_meshes_load_with_normals_and_uvs() {
+    let dir = temp_dir("meshes");
+    write_meshes(&dir);
+    let mut body = String::new();
+    for (ty, f) in [("ply", "quad_ascii.ply"), ("ply", "quad_le.ply"), ("ply", "quad_be.ply"), ("obj", "quad.obj")] {
+        body += &format!(
+            r#"<shape type="{ty}"><string name="filename" value="{f}"/><transform name="to_world"><translate z="2"/></transform></shape>"#
+        );
+    }
+    body += r#"<shape type="obj"><string name="filename" value="quad.obj"/><boolean name="face_normals" value="true"/>
+        <boolean name="flip_tex_coords" value="false"/></shape>"#;
+    let l = load(&scene(&body), &dir);
+    for (i, sh) in l.scene.shapes.iter().enumerate() {
+        let Geometry::Mesh(m) = &sh.geometry else { panic!("{:?}", sh.geometry) };
+        assert_eq!(m.indices.len(), if i < 3 { 1 } else { 2 }, "mesh {i}");
+        assert_eq!(m.uvs.len(), m.positions.len(), "mesh {i}");
+        if i < 4 {
+            assert_eq!(m.normals.len(), m.positions.len(), "mesh {i}");
+            assert!(m.normals.iter().all(|n| close(*n, Vec3::Z)), "mesh {i}");
+            assert!(m.positions.iter().all(|p| p.z == 2.0), "mesh {i}");
+        } else {
+            assert!(m.normals.is_empty(), "face_normals drops vertex normals");
+        }
+        let p1 = m.positions.iter().position(|p| close(*p, Vec3::new(1.0, 0.0, if i < 4 { 2.0 } else { 0.0 }))).unwrap();
+        // OBJ flips v by default (Mitsuba's flip_tex_coords); PLY keeps it.
+        let want = if i == 3 { Vec2::new(1.0, 1.0) } else { Vec2::new(1.0, 0.0) };
+        assert!((m.uvs[p1] - want).length() < 1e-6, "mesh {i}: {:?}", m.uvs[p1]);
+    }
+    // One warning per mesh counting its degenerate triangles.
+    let degenerate: Vec<_> = l.warnings.iter().filter(|w| w.contains("dropped 1 degenerate")).collect();
+    assert_eq!(degenerate.len(), 5, "{:?}", l.warnings);
+    assert!(degenerate[0].contains("test.xml:"), "{}", degenerate[0]);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn instances_are_flattened_into_world_copies() {
+    let xml = scene(
+        r#"
+        <shape type="shapegroup" id="pair">
+            <shape type="sphere"><float name="radius" value="0.5"/></shape>
+            <shape type="rectangle"><transform name="to_world"><translate z="1"/></transform></shape>
+        </shape>
+        <shape type="instance"><ref id="pair"/><transform name="to_world"><translate x="3"/></transform></shape>
+        <shape type="instance"><ref id="pair"/>
+            <transform name="to_world"><scale value="2"/><rotate y="1" angle="90"/></transform></shape>
+    "#,
+    );
+    let l = load(&xml, Path::new("."));
+    let s = &l.scene;
+    assert_eq!(s.shapes.len(), 4);
+    match (&s.shapes[0].geometry, &s.shapes[2].geometry) {
+        (Geometry::Sphere(a), Geometry::Sphere(b)) => {
+            assert!(close(a.center, Vec3::new(3.0, 0.0, 0.0)) && a.radius == 0.5);
+            assert!(close(b.center, Vec3::ZERO) && (b.radius - 1.0).abs() < 1e-6);
+        }
+        g => panic!("{g:?}"),
+    }
+    // Rectangle of the second instance: centre (0,0,1) -> scale 2 -> (0,0,2) -> rotate y 90° -> (2,0,0).
+    let Geometry::Mesh(m) = &s.shapes[3].geometry else { panic!() };
+    let c = m.positions.iter().copied().sum::<Vec3>() / m.positions.len() as f32;
+    assert!(close(c, Vec3::new(2.0, 0.0, 0.0)), "{c:?}");
+    assert!((s.shapes[3].surface_area() - 16.0).abs() < 1e-4);
+}
+
+#[test]
+fn emitters_load() {
+    let dir = temp_dir("emitters");
+    let sky: Vec<caustic::Color> = (0..8).map(|i| caustic::Color::splat(i as f32)).collect();
+    caustic::image_io::write_image(&dir.join("sky.exr"), 4, 2, &sky, 0.0).unwrap();
+    let xml = scene(
+        r#"
+        <emitter type="point"><point name="position" x="1" y="2" z="3"/><rgb name="intensity" value="5"/></emitter>
+        <emitter type="spot"><transform name="to_world"><lookat origin="0,1,0" target="0,0,0"/></transform>
+            <float name="cutoff_angle" value="30"/></emitter>
+        <emitter type="directional"><vector name="direction" x="0" y="-2" z="0"/><spectrum name="irradiance" value="2"/></emitter>
+        <emitter type="constant"><rgb name="radiance" value="0.5"/></emitter>
+        <emitter type="envmap"><string name="filename" value="sky.exr"/><float name="scale" value="2"/></emitter>
+        <shape type="sphere"><emitter type="area"><rgb name="radiance" value="1, 2, 3"/></emitter></shape>
+    "#,
+    );
+    let l = load(&xml, &dir);
+    let s = &l.scene;
+    assert_eq!(s.lights.len(), 6);
+    assert!(matches!(&s.lights[0], Light::Point(p) if close(p.position, Vec3::new(1.0, 2.0, 3.0))));
+    match &s.lights[1] {
+        Light::Spot(sp) => {
+            assert!((sp.cutoff_angle - 30f32.to_radians()).abs() < 1e-6);
+            assert!((sp.beam_width - 22.5f32.to_radians()).abs() < 1e-6);
+            assert!(close(sp.frame.n, Vec3::new(0.0, -1.0, 0.0)));
+        }
+        l => panic!("{l:?}"),
+    }
+    assert!(matches!(&s.lights[2], Light::Directional(d) if close(d.direction, Vec3::new(0.0, -1.0, 0.0))));
+    assert!(matches!(&s.lights[4], Light::Envmap(e) if e.scale == 2.0 && e.bitmap.width == 4));
+    assert_eq!(s.shapes[0].light, Some(5));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn bitmap_textures_and_normal_maps() {
+    let dir = temp_dir("textures");
+    let img = image::RgbImage::from_fn(2, 2, |x, _| if x == 0 { image::Rgb([255, 255, 255]) } else { image::Rgb([128, 128, 255]) });
+    img.save(dir.join("t.png")).unwrap();
+    let xml = scene(
+        r#"
+        <texture type="bitmap" id="tex"><string name="filename" value="t.png"/></texture>
+        <bsdf type="diffuse" id="d"><ref name="reflectance" id="tex"/></bsdf>
+        <bsdf type="normalmap" id="n">
+            <texture name="normalmap" type="bitmap"><string name="filename" value="t.png"/><boolean name="raw" value="true"/></texture>
+            <ref id="d"/>
+        </bsdf>
+        <bsdf type="roughplastic" id="r"><texture type="bitmap" name="alpha"><string name="filename" value="t.png"/>
+            <string name="filter_type" value="nearest"/></texture></bsdf>
+    "#,
+    );
+    let l = load(&xml, &dir);
+    assert_eq!(l.scene.bsdfs.len(), 3);
+    match &l.scene.bsdfs[0] {
+        Bsdf::Diffuse(d) => {
+            // sRGB-decoded: 128/255 -> about 0.216.
+            let caustic::texture::Texture::Bitmap(b) = &d.reflectance else { panic!() };
+            assert!((b.data[1].r - 0.2158).abs() < 1e-3, "{:?}", b.data[1]);
+        }
+        b => panic!("{b:?}"),
+    }
+    assert!(l.warnings.iter().any(|w| w.contains("nearest")), "{:?}", l.warnings);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn missing_sensor_gives_mitsubas_default_camera() {
+    let xml = r#"<scene version="3.0.0"><shape type="cube"/></scene>"#;
+    let l = load(xml, Path::new("."));
+    let c = &l.scene.camera;
+    assert_eq!((c.width, c.height), (768, 576));
+    let o = c.to_world.point(Vec3::ZERO);
+    assert!(o.z < -1.0 && o.x.abs() < 1e-6, "{o:?}");
+    assert!(l.warnings.iter().any(|w| w.contains("no <sensor>")));
+    // Mitsuba 2 scenes load with a warning.
+    let l = load(r#"<scene version="2.1.0"><shape type="cube"/></scene>"#, Path::new("."));
+    assert!(l.warnings.iter().any(|w| w.contains("Mitsuba 2")));
+}
+
+#[test]
+fn shipped_scenes_load() {
+    let dir = repo_root().join("scenes");
+    let mut n = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().and_then(|e| e.to_str()) != Some("xml") {
+            continue;
+        }
+        let text = std::fs::read_to_string(&path).unwrap();
+        if text.contains("mesh/bumpy_sphere.ply") && !dir.join("mesh/bumpy_sphere.ply").exists() {
+            eprintln!("skipping {}: run `python3 bench/gen_bumpy_sphere.py` to generate its mesh", path.display());
+            continue;
+        }
+        let opts = LoadOptions { defaults: vec![("res".into(), "16".into()), ("spp".into(), "1".into())] };
+        let l = load_file(&path, &opts).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        assert!(l.warnings.is_empty(), "{}: {:?}", path.display(), l.warnings);
+        assert!(!l.scene.lights.is_empty(), "{}", path.display());
+        n += 1;
+    }
+    assert!(n >= 4, "only {n} scenes found in {}", dir.display());
+}
+
+/// Regenerates the small textures committed under `scenes/textures/` (deterministic):
+/// `cargo test --release -p caustic --test scene_loading -- --ignored generate_shipped_textures`.
+#[test]
+#[ignore]
+fn generate_shipped_textures() {
+    use caustic::Color;
+    use std::f32::consts::PI;
+    let dir = repo_root().join("scenes/textures");
+    std::fs::create_dir_all(&dir).unwrap();
+    // sky.exr: lat-long as Mitsuba's envmap (row 0 is +y, the zenith); a blue gradient above the
+    // horizon, a dim ground below it, and a sun at 35° elevation.
+    let (w, h) = (64usize, 32usize);
+    let sun_dir = {
+        let (el, az) = (35f32.to_radians(), 0.3 * 2.0 * PI);
+        Vec3::new(el.cos() * az.sin(), el.sin(), -el.cos() * az.cos())
+    };
+    let mut sky = Vec::with_capacity(w * h);
+    for y in 0..h {
+        for x in 0..w {
+            let theta = PI * (y as f32 + 0.5) / h as f32;
+            let phi = 2.0 * PI * (x as f32 + 0.5) / w as f32;
+            let d = Vec3::new(theta.sin() * phi.sin(), theta.cos(), -theta.sin() * phi.cos());
+            let up = d.y;
+            let mut c = if up >= 0.0 {
+                let t = up.sqrt();
+                Color::new(0.9, 0.95, 1.0) * (1.0 - t) + Color::new(0.25, 0.45, 0.95) * t
+            } else {
+                Color::new(0.25, 0.2, 0.15)
+            };
+            let cos = d.dot(sun_dir);
+            c += Color::new(60.0, 55.0, 45.0) * (-(1.0 - cos) / 0.002).exp();
+            sky.push(c);
+        }
+    }
+    caustic::image_io::write_exr(&dir.join("sky.exr"), w as u32, h as u32, &sky).unwrap();
+    // checker.png: 16x16, 4x4-pixel squares.
+    let checker = image::RgbImage::from_fn(16, 16, |x, y| {
+        if (x / 4 + y / 4) % 2 == 0 {
+            image::Rgb([230, 225, 215])
+        } else {
+            image::Rgb([60, 70, 90])
+        }
+    });
+    checker.save(dir.join("checker.png")).unwrap();
+    // bumps.png: a tangent-space normal map of sinusoidal bumps, encoded as (n + 1) / 2.
+    let bumps = image::RgbImage::from_fn(16, 16, |x, y| {
+        let sx = 0.5 * (2.0 * PI * x as f32 / 8.0).sin();
+        let sy = 0.5 * (2.0 * PI * y as f32 / 8.0).sin();
+        let n = Vec3::new(sx, sy, 1.0).normalize();
+        let enc = |v: f32| ((v * 0.5 + 0.5) * 255.0).round().clamp(0.0, 255.0) as u8;
+        image::Rgb([enc(n.x), enc(n.y), enc(n.z)])
+    });
+    bumps.save(dir.join("bumps.png")).unwrap();
+}

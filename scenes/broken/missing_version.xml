@@ -1,0 +1,3 @@
+<scene>
+    <shape type="sphere"/>
+</scene>
