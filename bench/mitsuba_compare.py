@@ -23,8 +23,9 @@ Usage
   python3 bench/mitsuba_compare.py bench scenes/cbox.xml --spp 64
 
 Common options: --variant {auto,llvm_ad_rgb,scalar_rgb} (compare/reference),
---threads N (Mitsuba/Dr.Jit thread count; also exported as RAYON_NUM_THREADS
-for caustic), --alpha (z-test level, default 1e-3).
+--threads N (Mitsuba/Dr.Jit thread count; passed to caustic as --threads N and
+RAYON_NUM_THREADS), --caustic-arg ARG (extra `caustic render` argument,
+repeatable), --alpha (z-test level, default 1e-3).
 
 How scenes are prepared
 -----------------------
@@ -303,9 +304,12 @@ def caustic_env(threads: int | None) -> dict:
 
 
 def render_caustic(mi, binary: Path, xml: Path, spp: int, seed: int, workdir: Path,
-                   threads: int | None):
+                   threads: int | None, extra: list[str] | None = None):
     out = workdir / f"caustic_{seed}.exr"
     cmd = [str(binary), "render", str(xml), "-o", str(out), "--spp", str(spp), "--seed", str(seed)]
+    if threads:
+        cmd += ["--threads", str(threads)]
+    cmd += extra or []
     t0 = time.perf_counter()
     r = subprocess.run(cmd, capture_output=True, text=True, env=caustic_env(threads))
     dt = time.perf_counter() - t0
@@ -481,7 +485,7 @@ def cmd_compare(args) -> int:
             for s in seeds:
                 try:
                     img, dt, c_line = render_caustic(mi, binary, xml, args.spp, s, Path(work),
-                                                     args.threads)
+                                                     args.threads, args.caustic_arg)
                 except RuntimeError as e:
                     raise SystemExit(str(e))
                 c_imgs.append(img)
@@ -611,7 +615,7 @@ def cmd_bench(args) -> int:
             try:
                 for k in range(args.repeat):
                     _, dt, line = render_caustic(mi, binary, xml, args.spp, k, Path(work),
-                                                 args.threads)
+                                                 args.threads, args.caustic_arg)
                     times.append(dt)
             except RuntimeError as e:
                 log(f"{e}\nprinting Mitsuba numbers only")
@@ -649,7 +653,9 @@ def build_parser() -> argparse.ArgumentParser:
         sp.add_argument("--max-depth", type=int, help="override max_depth of every integrator")
         sp.add_argument("-D", "--define", action="append", metavar="NAME=VALUE",
                         help="set/add a <default> of the scene (repeatable)")
-        sp.add_argument("--threads", type=int, help="Mitsuba thread count (default: all cores)")
+        sp.add_argument("--threads", type=int,
+                        help="thread count for Mitsuba (dr.set_thread_count) and caustic "
+                             "(--threads N, RAYON_NUM_THREADS); default: all cores")
         if variant:
             sp.add_argument("--variant", default="auto",
                             choices=["auto", LLVM_VARIANT, SCALAR_VARIANT])
@@ -659,6 +665,8 @@ def build_parser() -> argparse.ArgumentParser:
     common_opts(c)
     c.add_argument("--runs", type=int, default=8, help="independent runs per side (>= 8)")
     c.add_argument("--caustic", help="caustic binary (default target/release/caustic)")
+    c.add_argument("--caustic-arg", action="append", metavar="ARG",
+                   help="extra argument for `caustic render` (repeatable, e.g. --caustic-arg=-q)")
     c.add_argument("--alpha", type=float, default=1e-3)
     c.add_argument("--seed-base", type=int, default=0)
     c.add_argument("--json", help="write results as JSON")
@@ -681,6 +689,8 @@ def build_parser() -> argparse.ArgumentParser:
     common_opts(b, variant=False)
     b.add_argument("--variants", default=f"{SCALAR_VARIANT},{LLVM_VARIANT}")
     b.add_argument("--caustic", help="caustic binary (default target/release/caustic)")
+    b.add_argument("--caustic-arg", action="append", metavar="ARG",
+                   help="extra argument for `caustic render` (repeatable, e.g. --caustic-arg=-q)")
     b.add_argument("--repeat", type=int, default=1, help="report the best of N timed renders")
     b.add_argument("--box", action="store_true", help="also force a box rfilter")
     b.add_argument("--json", help="write results as JSON")

@@ -67,7 +67,7 @@ fn time_budget_stops_cleanly_and_writes_the_image() {
 fn interrupt_writes_the_image_computed_so_far() {
     let dir = tmpdir("sigint");
     let exr = dir.join("i.exr");
-    let mut child = bin()
+    let child = bin()
         .args(["render", "--spp", "100000", "-D", "res=64", "--quiet", "-o"])
         .arg(&exr)
         .stderr(std::process::Stdio::piped())

@@ -1,1 +1,28 @@
-fn main(){}
+//! End-to-end path tracing throughput on the built-in default scene (samples/s).
+//! The Mitsuba 3 comparison on the identical XML is `bench/mitsuba_compare.py bench`.
+
+use caustic::integrator::Integrator;
+use caustic::render::{render, RenderOptions};
+use caustic::scene::builtin::{DEFAULT_SCENE_NAME, DEFAULT_SCENE_XML};
+use caustic::scene::xml::{load_str, LoadOptions};
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use std::path::Path;
+
+fn path_tracer(c: &mut Criterion) {
+    let mut group = c.benchmark_group("render_path");
+    group.sample_size(10);
+    for res in [64u32, 128] {
+        let opts = LoadOptions { defaults: vec![("res".into(), res.to_string())] };
+        let scene = load_str(DEFAULT_SCENE_XML, DEFAULT_SCENE_NAME, Path::new("."), &opts).expect("default scene").scene;
+        let integrator = Integrator::new(&scene.integrator);
+        let spp = 4;
+        group.throughput(Throughput::Elements(res as u64 * res as u64 * spp as u64));
+        group.bench_function(format!("cornell_caustic_{res}x{res}_{spp}spp"), |b| {
+            b.iter(|| render(&scene, &integrator, &RenderOptions::new(spp, 1)))
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, path_tracer);
+criterion_main!(benches);

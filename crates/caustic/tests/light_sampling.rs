@@ -122,75 +122,75 @@ fn pdf_li_along(light: &Light, shapes: &[Shape], ref_p: Vec3, wi: Vec3) -> f32 {
     }
 }
 
-/// Chi-square of `sample_li` from `ref_p` over the cap of directions cos ≥ `cos_lo` around
-/// `axis`, which must hold every sample.
+/// Chi-square test of directions over the cap cos ≥ `cos_lo` around `axis` (−1: the whole
+/// sphere), with 20 equal-area theta bins and 40 phi bins (`fine` doubles both). Every sample
+/// must lie in the cap; `pdf` is the claimed solid-angle density of world directions.
 ///
-/// `chi2_sphere` integrates the pdf with a fixed 6 × 6 midpoint rule per bin. The outline of a
-/// rectangle or disk cuts bins arbitrarily, and a bin whose corner it clips may hold samples
-/// while none of its 36 midpoints sees the light: an infinite statistic. So the expected counts
-/// here are integrated adaptively: bins next to the outline get a 48 × 48 rule.
-fn chi2_li(light: &Light, shapes: &[Shape], ref_p: Vec3, axis: Vec3, cos_lo: f32, seed: u64) -> ChiSquareResult {
+/// `chi2_sphere` integrates the pdf with a fixed 6 × 6 midpoint rule per bin. The outline of
+/// a rectangle or disk cuts bins arbitrarily, and a bin whose corner it clips may hold samples
+/// while none of its 36 midpoints sees the light (an infinite statistic); an environment map's
+/// pdf jumps at every texel edge, by 60× around its sun, and has 1/sin θ peaks at its poles,
+/// which biases the 6 × 6 rule by more than the statistic tolerates. So here every bin whose
+/// neighbourhood is not flat gets a 48 × 48 rule, and one next to an outline that still
+/// integrates to zero a 400 × 400 rule.
+fn chi2_cap(
+    axis: Vec3,
+    cos_lo: f32,
+    fine: bool,
+    seed: u64,
+    mut sample: impl FnMut(&mut Sampler) -> Option<Vec3>,
+    pdf: impl Fn(Vec3) -> f64,
+) -> ChiSquareResult {
     let frame = Frame::from_normal(axis.normalize());
-    let (nt, np) = (20usize, 40usize);
+    let (nt, np) = if fine { (40usize, 80usize) } else { (20, 40) };
+    let two_pi = 2.0 * std::f64::consts::PI;
     let z_lo = cos_lo as f64;
-    let dz = (1.0 - z_lo) / nt as f64;
-    let dphi = 2.0 * std::f64::consts::PI / np as f64;
-    let bin_of = |w: Vec3| -> Option<usize> {
-        let z = w.z as f64;
-        if z < z_lo {
-            return None;
-        }
-        let ti = (((z - z_lo) / dz) as usize).min(nt - 1);
-        let phi = (w.y as f64).atan2(w.x as f64).rem_euclid(2.0 * std::f64::consts::PI);
-        Some(ti * np + ((phi / dphi) as usize).min(np - 1))
-    };
+    let (dz, dphi) = ((1.0 - z_lo) / nt as f64, two_pi / np as f64);
     let mut rng = Sampler::new(seed, 0xC43, 0, 0);
-    let (mut observed, mut produced, mut outside, mut mismatches) = (vec![0.0f64; nt * np], 0usize, 0usize, 0usize);
+    let (mut observed, mut produced) = (vec![0.0f64; nt * np], 0usize);
     for _ in 0..SAMPLES {
-        let Some(ls) = light.sample_li(shapes, ref_p, rng.next_2d()) else { continue };
-        assert!(!ls.is_delta && ls.pdf > 0.0 && ls.pdf.is_finite(), "{ls:?}");
+        let Some(w) = sample(&mut rng) else { continue };
         produced += 1;
-        // The pdf returned with the sample must agree with pdf_li.
-        let pdf = pdf_li_along(light, shapes, ref_p, ls.wi);
-        if (pdf - ls.pdf).abs() > 1e-3 * ls.pdf {
-            mismatches += 1;
-        }
-        match bin_of(frame.to_local(ls.wi)) {
-            Some(b) => observed[b] += 1.0,
-            None => outside += 1,
-        }
+        let w = frame.to_local(w.normalize());
+        assert!(w.z as f64 >= z_lo, "sample {w} outside the cap cos >= {cos_lo}");
+        let ti = (((w.z as f64 - z_lo) / dz) as usize).min(nt - 1);
+        let pi = (((w.y as f64).atan2(w.x as f64).rem_euclid(two_pi) / dphi) as usize).min(np - 1);
+        observed[ti * np + pi] += 1.0;
     }
-    assert_eq!(outside, 0, "samples outside the cap cos >= {cos_lo}");
-    // Rays grazing a rectangle's edge may miss it: allow a handful.
-    assert!(mismatches <= SAMPLES / 10_000, "{mismatches} samples whose pdf disagrees with pdf_li");
-    // Midpoint rule with n × n points in bin (ti, pi); also says whether the pdf vanished at
-    // some but not all points (the bin meets the outline).
-    let pdf = |z: f64, phi: f64| -> f64 {
-        let r = (1.0 - z * z).max(0.0).sqrt();
-        let w = Vec3::new((r * phi.cos()) as f32, (r * phi.sin()) as f32, z as f32);
-        pdf_li_along(light, shapes, ref_p, frame.to_world(w)) as f64
-    };
-    let integrate = |ti: usize, pi: usize, n: usize| -> (f64, bool) {
-        let (mut acc, mut zeros) = (0.0, 0usize);
-        for a in 0..n {
-            for b in 0..n {
-                let z = z_lo + (ti as f64 + (a as f64 + 0.5) / n as f64) * dz;
-                let p = pdf(z, (pi as f64 + (b as f64 + 0.5) / n as f64) * dphi);
+    // n × n midpoint rule over bin b; also reports the pdf's range over the points.
+    let integrate = |b: usize, n: usize| -> (f64, f64, f64) {
+        let (ti, pi) = (b / np, b % np);
+        let (mut acc, mut lo, mut hi) = (0.0, f64::INFINITY, 0.0f64);
+        for i in 0..n {
+            let z = z_lo + (ti as f64 + (i as f64 + 0.5) / n as f64) * dz;
+            let r = (1.0 - z * z).max(0.0).sqrt();
+            for j in 0..n {
+                let phi = (pi as f64 + (j as f64 + 0.5) / n as f64) * dphi;
+                let w = Vec3::new((r * phi.cos()) as f32, (r * phi.sin()) as f32, z as f32);
+                let p = pdf(frame.to_world(w));
+                let p = if p.is_finite() { p } else { 0.0 };
                 acc += p;
-                zeros += (p == 0.0) as usize;
+                (lo, hi) = (lo.min(p), hi.max(p));
             }
         }
-        (acc / (n * n) as f64 * dz * dphi, zeros > 0 && zeros < n * n)
+        (acc / (n * n) as f64 * dz * dphi, lo, hi)
     };
-    let coarse: Vec<(f64, bool)> = (0..nt * np).map(|b| integrate(b / np, b % np, 6)).collect();
+    let coarse: Vec<(f64, f64, f64)> = (0..nt * np).map(|b| integrate(b, 6)).collect();
     let mut expected = vec![0.0f64; nt * np];
-    for ti in 0..nt {
-        for pi in 0..np {
-            let near_outline = (ti.saturating_sub(1)..(ti + 2).min(nt))
-                .any(|t| [np - 1, 0, 1].iter().any(|&o| coarse[t * np + (pi + o) % np].1));
-            let integral = if near_outline { integrate(ti, pi, 48).0 } else { coarse[ti * np + pi].0 };
-            expected[ti * np + pi] = integral * SAMPLES as f64;
+    for (b, e) in expected.iter_mut().enumerate() {
+        let (ti, pi) = (b / np, b % np);
+        let neighbours =
+            (ti.saturating_sub(1)..(ti + 2).min(nt)).flat_map(|t| [np - 1, 0, 1].map(move |o| t * np + (pi + o) % np));
+        let (mut rough, mut outline) = (false, false);
+        for (_, lo, hi) in neighbours.map(|n| coarse[n]) {
+            rough |= hi - lo > 1e-3 * hi;
+            outline |= lo == 0.0 && hi > 0.0;
         }
+        let mut integral = if rough { integrate(b, 48).0 } else { coarse[b].0 };
+        if outline && integral == 0.0 {
+            integral = integrate(b, 400).0;
+        }
+        *e = integral * SAMPLES as f64;
     }
     let pdf_integral = expected.iter().sum::<f64>() / SAMPLES as f64;
     let (statistic, dof, p_value) = pearson(&observed, &expected, 5.0);
@@ -202,6 +202,31 @@ fn chi2_li(light: &Light, shapes: &[Shape], ref_p: Vec3, axis: Vec3, cos_lo: f32
         pdf_integral,
         sample_fraction: produced as f64 / SAMPLES as f64,
     }
+}
+
+/// Chi-square of `sample_li` from `ref_p` against `pdf_li`, over the cap cos ≥ `cos_lo`
+/// around `axis`; also checks that each sample's pdf agrees with `pdf_li`.
+fn chi2_li(light: &Light, shapes: &[Shape], ref_p: Vec3, axis: Vec3, cos_lo: f32, seed: u64) -> ChiSquareResult {
+    let mut mismatches = 0usize;
+    let r = chi2_cap(
+        axis,
+        cos_lo,
+        matches!(light, Light::Envmap(_)),
+        seed,
+        |s| {
+            let ls = light.sample_li(shapes, ref_p, s.next_2d())?;
+            assert!(!ls.is_delta && ls.pdf > 0.0 && ls.pdf.is_finite(), "{ls:?}");
+            let pdf = pdf_li_along(light, shapes, ref_p, ls.wi);
+            if (pdf - ls.pdf).abs() > 1e-3 * ls.pdf {
+                mismatches += 1;
+            }
+            Some(ls.wi)
+        },
+        |w| pdf_li_along(light, shapes, ref_p, w) as f64,
+    );
+    // Rays grazing a rectangle's edge may miss it: allow a handful.
+    assert!(mismatches <= SAMPLES / 10_000, "{mismatches} samples whose pdf disagrees with pdf_li");
+    r
 }
 
 /// Smallest cosine between `axis` and the directions from `ref_p` to `points`.
@@ -293,15 +318,7 @@ fn constant_light_directions() {
 #[test]
 fn envmap_light_directions() {
     let light = envmap_light();
-    let r = chi2_sphere(
-        40,
-        80,
-        SAMPLES,
-        5,
-        |s| light.sample_li(&[], Vec3::ZERO, s.next_2d()).map(|ls| ls.wi),
-        |w| light.pdf_li(&[], Vec3::ZERO, Vec3::ZERO, Vec3::ZERO, w) as f64,
-    );
-    assert_passes("envmap sample_li", &r);
+    assert_passes("envmap sample_li", &chi2_li(&light, &[], Vec3::ZERO, Vec3::Z, -1.0, 5));
 }
 
 /// Light that only the back of a one-sided emitter faces: no samples, zero pdf.
@@ -402,10 +419,10 @@ fn envmap_emission_directions_and_origins() {
     let mut light = envmap_light();
     let (center, radius) = (Vec3::new(1.0, 0.5, -2.0), 3.0);
     light.set_scene_bounds(center, radius);
-    let r = chi2_sphere(
-        40,
-        80,
-        SAMPLES,
+    let r = chi2_cap(
+        Vec3::Z,
+        -1.0,
+        true,
         11,
         |s| {
             let es = light.sample_emission(&[], s.next_2d(), s.next_2d())?;

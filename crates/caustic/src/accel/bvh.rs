@@ -159,6 +159,9 @@ impl Bvh {
         let mut bvh = Bvh::default();
         let ordered: Vec<PrimRef> = prims.iter().map(|p| refs[p.id as usize]).collect();
         Packer { binary: &binary, ordered: &ordered, shapes, bvh: &mut bvh }.pack();
+        let leaves: usize = bvh.nodes.iter().map(|n: &Node4| n.count.iter().filter(|&&c| c > 0).count()).sum();
+        let empty: usize = bvh.nodes.iter().map(|n: &Node4| n.bounds[0].iter().filter(|&&c| c == f32::INFINITY).count()).sum();
+        eprintln!("nodes {} leaves {} empty lanes {} blocks {}", bvh.nodes.len(), leaves, empty, bvh.blocks.len());
         bvh
     }
 
@@ -206,6 +209,7 @@ impl Bvh {
         'visit: loop {
             if cur.count == 0 {
                 let node = &self.nodes[cur.child as usize];
+                STATS[0].fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                 let (t_near, mut mask) = box_ray.hits(node, tmax);
                 if mask != 0 {
                     let t_near = t_near.to_array();
@@ -239,6 +243,8 @@ impl Bvh {
                 }
             } else if cur.count & MIXED == 0 {
                 let first = cur.child as usize;
+                STATS[1].fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                STATS[2].fetch_add(cur.count as u64, std::sync::atomic::Ordering::Relaxed);
                 for b in first..first + cur.count as usize {
                     if let Some(h) = tri_ray.intersect4::<KZ>(&self.blocks[b], tmax) {
                         let prim = self.block_prims[b][h.lane];
@@ -367,3 +373,5 @@ impl Packer<'_> {
         }
     }
 }
+
+pub static STATS: [std::sync::atomic::AtomicU64; 3] = [std::sync::atomic::AtomicU64::new(0), std::sync::atomic::AtomicU64::new(0), std::sync::atomic::AtomicU64::new(0)];

@@ -6,7 +6,7 @@
 //! the choice among exactly tied primitives.
 
 mod build;
-mod bvh;
+pub mod bvh;
 mod triangle;
 
 use crate::geometry::{Aabb, Ray};

@@ -302,46 +302,72 @@ pub fn gauss_legendre(n: usize) -> (Vec<f64>, Vec<f64>) {
     (nodes, weights)
 }
 
-/// Directional albedo of a rough dielectric interface's reflection, ∫ G1(wo)·F over the visible
-/// normals (Mitsuba 3's `eval_reflectance`: a res × res Gauss–Legendre rule, res = 32 for
-/// η > 1 and 128 otherwise).
-pub fn eval_reflectance(distr: &Microfacet, wi: Vec3, eta: f32) -> f32 {
-    integrate_visible(distr, wi, eta, |wi, m| {
-        let wo = reflect_about(wi, m);
-        if wo.z <= 0.0 || wi.z <= 0.0 {
-            return 0.0;
-        }
-        distr.smith_g1(wo, m) as f64 * fresnel_dielectric(wi.dot(m), eta).r as f64
-    })
+/// A tensor-product Gauss–Legendre rule on [0, 1]²: (u, weight) pairs.
+#[derive(Clone, Debug)]
+pub struct QuadratureRule {
+    points: Vec<(Vec2, f64)>,
 }
 
-/// Directional transmittance of a rough dielectric interface, ∫ G1(wo)·(1 − F) over the visible
-/// normals (Mitsuba 3's `eval_transmittance`).
-pub fn eval_transmittance(distr: &Microfacet, wi: Vec3, eta: f32) -> f32 {
-    integrate_visible(distr, wi, eta, |wi, m| {
-        let f = fresnel_dielectric(wi.dot(m), eta);
-        let wo = refract_about(wi, m, f.cos_theta_t, f.eta_ti);
-        if wo.z * wi.z >= 0.0 {
-            return 0.0;
-        }
-        distr.smith_g1(wo, m) as f64 * (1.0 - f.r) as f64
-    })
-}
-
-fn integrate_visible(distr: &Microfacet, wi: Vec3, eta: f32, f: impl Fn(Vec3, Vec3) -> f64) -> f32 {
-    let res = if eta > 1.0 { 32 } else { 128 };
-    let (nodes, weights) = gauss_legendre(res);
-    let mut acc = 0.0f64;
-    for (&nx, &wx) in nodes.iter().zip(&weights) {
-        for (&ny, &wy) in nodes.iter().zip(&weights) {
-            let u = Vec2::new((nx * 0.5 + 0.5) as f32, (ny * 0.5 + 0.5) as f32);
-            let (m, pdf) = distr.sample_visible(wi, u);
-            if pdf > 0.0 {
-                acc += f(wi, m) * wx * wy * 0.25;
+impl QuadratureRule {
+    /// The rule Mitsuba 3 uses for an interface with relative IOR `eta`: 32 × 32 nodes for
+    /// η > 1 and 128 × 128 otherwise (total internal reflection makes the integrand rougher).
+    pub fn for_eta(eta: f32) -> QuadratureRule {
+        let res = if eta > 1.0 { 32 } else { 128 };
+        let (nodes, weights) = gauss_legendre(res);
+        let mut points = Vec::with_capacity(res * res);
+        for (&nx, &wx) in nodes.iter().zip(&weights) {
+            for (&ny, &wy) in nodes.iter().zip(&weights) {
+                points.push((Vec2::new((nx * 0.5 + 0.5) as f32, (ny * 0.5 + 0.5) as f32), wx * wy * 0.25));
             }
         }
+        QuadratureRule { points }
     }
-    acc as f32
+
+    fn integrate_visible(&self, distr: &Microfacet, wi: Vec3, f: impl Fn(Vec3) -> f64) -> f32 {
+        let mut acc = 0.0f64;
+        for &(u, w) in &self.points {
+            let (m, pdf) = distr.sample_visible(wi, u);
+            if pdf > 0.0 {
+                acc += f(m) * w;
+            }
+        }
+        acc as f32
+    }
+
+    /// Directional albedo of a rough dielectric interface's reflection, ∫ G1(wo)·F over the
+    /// visible normals (Mitsuba 3's `eval_reflectance`).
+    pub fn reflectance(&self, distr: &Microfacet, wi: Vec3, eta: f32) -> f32 {
+        self.integrate_visible(distr, wi, |m| {
+            let wo = reflect_about(wi, m);
+            if wo.z <= 0.0 || wi.z <= 0.0 {
+                return 0.0;
+            }
+            distr.smith_g1(wo, m) as f64 * fresnel_dielectric(wi.dot(m), eta).r as f64
+        })
+    }
+
+    /// Directional transmittance of a rough dielectric interface, ∫ G1(wo)·(1 − F) over the
+    /// visible normals (Mitsuba 3's `eval_transmittance`).
+    pub fn transmittance(&self, distr: &Microfacet, wi: Vec3, eta: f32) -> f32 {
+        self.integrate_visible(distr, wi, |m| {
+            let f = fresnel_dielectric(wi.dot(m), eta);
+            let wo = refract_about(wi, m, f.cos_theta_t, f.eta_ti);
+            if wo.z * wi.z >= 0.0 {
+                return 0.0;
+            }
+            distr.smith_g1(wo, m) as f64 * (1.0 - f.r) as f64
+        })
+    }
+}
+
+/// [`QuadratureRule::reflectance`] with Mitsuba's rule for `eta`.
+pub fn eval_reflectance(distr: &Microfacet, wi: Vec3, eta: f32) -> f32 {
+    QuadratureRule::for_eta(eta).reflectance(distr, wi, eta)
+}
+
+/// [`QuadratureRule::transmittance`] with Mitsuba's rule for `eta`.
+pub fn eval_transmittance(distr: &Microfacet, wi: Vec3, eta: f32) -> f32 {
+    QuadratureRule::for_eta(eta).transmittance(distr, wi, eta)
 }
 
 #[cfg(test)]

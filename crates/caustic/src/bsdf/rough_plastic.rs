@@ -20,7 +20,7 @@
 
 use super::dielectric::relative_ior;
 use super::fresnel::{fresnel_dielectric, reflect_about};
-use super::microfacet::{eval_reflectance, eval_transmittance, Microfacet, MicrofacetType};
+use super::microfacet::{Microfacet, MicrofacetType, QuadratureRule};
 use super::plastic::specular_sampling_weight;
 use super::{BsdfFlags, LocalSample, TransportMode};
 use crate::geometry::SurfaceInteraction;
@@ -58,13 +58,14 @@ impl RoughPlastic {
     ) -> RoughPlastic {
         let eta = relative_ior(int_ior, ext_ior);
         let distr = Microfacet::new(distribution, alpha.mean_1(), alpha.mean_1());
+        let (rule_ext, rule_int) = (QuadratureRule::for_eta(eta), QuadratureRule::for_eta(1.0 / eta));
         let mut external_transmittance = [0.0f32; TRANSMITTANCE_RES];
         let mut internal = 0.0f64;
         for (i, t) in external_transmittance.iter_mut().enumerate() {
             let mu = (i as f32 / (TRANSMITTANCE_RES - 1) as f32).max(1e-6);
             let wi = Vec3::new((1.0 - mu * mu).max(0.0).sqrt(), 0.0, mu);
-            *t = eval_transmittance(&distr, wi, eta);
-            internal += (eval_reflectance(&distr, wi, 1.0 / eta) * mu) as f64;
+            *t = rule_ext.transmittance(&distr, wi, eta);
+            internal += (rule_int.reflectance(&distr, wi, 1.0 / eta) * mu) as f64;
         }
         // Mean over the 64 cosines times 2: Mitsuba's estimate of 2∫ R(μ) μ dμ.
         let internal_reflectance = (2.0 * internal / TRANSMITTANCE_RES as f64) as f32;

@@ -556,7 +556,7 @@ impl Parser {
                 }
             };
             // Mitsuba: each new operation is applied after the previous ones.
-            m = m.after(&op);
+            m = op.after(&m);
         }
         if !m.m.is_finite() || !m.inv.is_finite() {
             return Err(loc.error("the transform is singular or not finite"));

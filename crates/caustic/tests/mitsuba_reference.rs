@@ -1,0 +1,204 @@
+//! Agreement with Mitsuba 3: renders each shipped scene that has a committed reference in
+//! `tests/reference/` (made by `bench/mitsuba_compare.py reference`, Mitsuba 3's `path`
+//! integrator, box filter) and runs a per-pixel z-test against the reference mean and the
+//! variance of that mean. caustic's per-pixel variance comes from its own samples (box filter,
+//! so pixels are independent). A pixel passes when every channel has |z| < 3.29 (two-sided
+//! α = 10⁻³); at least 99 % of the pixels must pass. On failure, the z image is written to
+//! `target/reference-failures/`.
+
+use caustic::film::Filter;
+use caustic::image_io;
+use caustic::integrator::{Integrator, IntegratorSettings};
+use caustic::math::{Color, Sampler};
+use caustic::scene::xml::{load_file, LoadOptions};
+use glam::Vec2;
+use rayon::prelude::*;
+use std::path::{Path, PathBuf};
+
+const Z_CRIT: f64 = 3.290_527; // two-sided α = 1e-3
+const SEED: u64 = 0x5EED_CA05;
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+struct Meta {
+    scene: String,
+    width: u32,
+    height: u32,
+    test_spp: u32,
+    defaults: Vec<(String, String)>,
+    max_depth: Option<i32>,
+}
+
+fn json_field<'a>(json: &'a str, key: &str) -> Option<&'a str> {
+    let k = format!("\"{key}\"");
+    let start = json.find(&k)? + k.len();
+    let rest = json[start..].trim_start().strip_prefix(':')?.trim_start();
+    if let Some(s) = rest.strip_prefix('"') {
+        return s.split('"').next();
+    }
+    let end = rest.find([',', '}', '\n']).unwrap_or(rest.len());
+    Some(rest[..end].trim())
+}
+
+fn read_meta(path: &Path) -> Meta {
+    let json = std::fs::read_to_string(path).unwrap();
+    let num = |k: &str| -> u32 {
+        json_field(&json, k).and_then(|v| v.parse().ok()).unwrap_or_else(|| panic!("{}: no '{k}'", path.display()))
+    };
+    let mut defaults = Vec::new();
+    if let Some(start) = json.find("\"defines\"") {
+        let body = &json[start..];
+        if let (Some(a), Some(b)) = (body.find('{'), body.find('}')) {
+            for pair in body[a + 1..b].split(',') {
+                let mut kv = pair.splitn(2, ':');
+                if let (Some(k), Some(v)) = (kv.next(), kv.next()) {
+                    let k = k.trim().trim_matches('"');
+                    let v = v.trim().trim_matches('"');
+                    if !k.is_empty() {
+                        defaults.push((k.to_string(), v.to_string()));
+                    }
+                }
+            }
+        }
+    }
+    Meta {
+        scene: json_field(&json, "scene").unwrap_or_else(|| panic!("{}: no 'scene'", path.display())).to_string(),
+        width: num("width"),
+        height: num("height"),
+        test_spp: json_field(&json, "test_spp").and_then(|v| v.parse().ok()).unwrap_or(1024),
+        defaults,
+        max_depth: json_field(&json, "max_depth_override").and_then(|v| v.parse().ok()),
+    }
+}
+
+/// Per-pixel mean and variance of the mean from `spp` independent samples (box filter).
+fn render_moments(scene: &caustic::Scene, spp: u32) -> (Vec<Color>, Vec<Color>) {
+    let integrator = Integrator::new(&scene.integrator);
+    let (w, h) = (scene.camera.width, scene.camera.height);
+    let px: Vec<(Color, Color)> = (0..w * h)
+        .into_par_iter()
+        .map(|pixel| {
+            let (x, y) = (pixel % w, pixel / w);
+            let (mut s1, mut s2) = ([0f64; 3], [0f64; 3]);
+            for s in 0..spp {
+                let mut sampler = Sampler::new(SEED, 0, pixel, s);
+                let pos = Vec2::new(x as f32, y as f32) + sampler.next_2d();
+                let lens = sampler.next_2d();
+                let ray = scene.camera.generate_ray(pos, lens);
+                let l = integrator.li(scene, &ray, &mut sampler);
+                let l = if l.is_valid() { l } else { Color::BLACK };
+                for c in 0..3 {
+                    s1[c] += l[c] as f64;
+                    s2[c] += (l[c] as f64) * (l[c] as f64);
+                }
+            }
+            let n = spp as f64;
+            let mean = s1.map(|v| v / n);
+            let var = [0, 1, 2].map(|c| ((s2[c] / n - mean[c] * mean[c]).max(0.0) * n / (n - 1.0)) / n);
+            (Color::new(mean[0] as f32, mean[1] as f32, mean[2] as f32), Color::new(var[0] as f32, var[1] as f32, var[2] as f32))
+        })
+        .collect();
+    px.into_iter().unzip()
+}
+
+fn check_reference(meta_path: &Path) -> Result<String, String> {
+    let name = meta_path.file_name().unwrap().to_string_lossy().trim_end_matches(".json").to_string();
+    let dir = meta_path.parent().unwrap();
+    let meta = read_meta(meta_path);
+    let reference = image_io::read_image(&dir.join(format!("{name}.ref.exr")), true).map_err(|e| e.to_string())?;
+    let ref_var = image_io::read_image(&dir.join(format!("{name}.var.exr")), true).map_err(|e| e.to_string())?;
+    let mut defaults = meta.defaults.clone();
+    defaults.retain(|(k, _)| k != "res");
+    defaults.push(("res".into(), meta.width.to_string()));
+    let loaded = load_file(&repo().join(&meta.scene), &LoadOptions { defaults }).map_err(|e| e.to_string())?;
+    let mut scene = loaded.scene;
+    scene.filter = Filter::Box;
+    if let (Some(d), IntegratorSettings::Path(p)) = (meta.max_depth, &mut scene.integrator) {
+        p.max_depth = d;
+    }
+    if (scene.camera.width, scene.camera.height) != (meta.width, meta.height) {
+        return Err(format!(
+            "{name}: scene renders {}x{}, reference is {}x{}",
+            scene.camera.width, scene.camera.height, meta.width, meta.height
+        ));
+    }
+    let (mean, var) = render_moments(&scene, meta.test_spp);
+    let n = mean.len();
+    let mut pass = 0usize;
+    let mut zimg = Vec::with_capacity(n);
+    for i in 0..n {
+        let mut ok = true;
+        let mut zmax = 0.0f64;
+        for c in 0..3 {
+            let (a, b) = (mean[i][c] as f64, reference.data[i][c] as f64);
+            let v = var[i][c] as f64 + ref_var.data[i][c] as f64;
+            if v <= 0.0 {
+                ok &= (a - b).abs() <= 1e-6 * a.abs().max(b.abs()).max(1e-6);
+                continue;
+            }
+            let z = (a - b) / v.sqrt();
+            zmax = zmax.max(z.abs());
+            ok &= z.abs() < Z_CRIT;
+        }
+        pass += ok as usize;
+        zimg.push(Color::splat(zmax as f32));
+    }
+    // Mean relative error of 8x8 block averages (ε = 1 % of the mean reference value).
+    let (w, h) = (meta.width as usize, meta.height as usize);
+    let ref_mean: f64 = reference.data.iter().map(|c| c.average() as f64).sum::<f64>() / n as f64;
+    let eps = 0.01 * ref_mean;
+    let (mut rel, mut blocks) = (0.0, 0);
+    for by in (0..h).step_by(8) {
+        for bx in (0..w).step_by(8) {
+            let (mut a, mut b) = (0.0f64, 0.0f64);
+            for y in by..(by + 8).min(h) {
+                for x in bx..(bx + 8).min(w) {
+                    a += mean[y * w + x].average() as f64;
+                    b += reference.data[y * w + x].average() as f64;
+                }
+            }
+            let k = ((by + 8).min(h) - by) * ((bx + 8).min(w) - bx);
+            rel += (a - b).abs() / k as f64 / (b / k as f64 + eps);
+            blocks += 1;
+        }
+    }
+    let frac = pass as f64 / n as f64;
+    let summary = format!(
+        "{name}: {:.2}% of pixels pass (|z| < {Z_CRIT:.2}), block mean rel. error {:.2}%, mean {:.4} vs ref {:.4}",
+        100.0 * frac,
+        100.0 * rel / blocks as f64,
+        mean.iter().map(|c| c.average() as f64).sum::<f64>() / n as f64,
+        ref_mean
+    );
+    if frac < 0.99 {
+        let out = repo().join("target/reference-failures");
+        let _ = std::fs::create_dir_all(&out);
+        let _ = image_io::write_image(&out.join(format!("{name}.z.exr")), meta.width, meta.height, &zimg, 0.0);
+        let _ = image_io::write_image(&out.join(format!("{name}.caustic.exr")), meta.width, meta.height, &mean, 0.0);
+        return Err(summary);
+    }
+    Ok(summary)
+}
+
+#[test]
+fn renders_agree_with_mitsuba3_references() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/reference");
+    let mut metas: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .map(|rd| rd.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|e| e == "json")).collect())
+        .unwrap_or_default();
+    metas.sort();
+    assert!(metas.len() >= 4, "expected at least 4 committed references in {}", dir.display());
+    let mut failures = Vec::new();
+    for m in &metas {
+        match check_reference(m) {
+            Ok(s) => eprintln!("{s}"),
+            Err(s) => {
+                eprintln!("FAILED {s}");
+                failures.push(s);
+            }
+        }
+    }
+    assert!(failures.is_empty(), "reference mismatches:\n{}", failures.join("\n"));
+}
