@@ -68,18 +68,24 @@ fn interrupt_writes_the_image_computed_so_far() {
     let dir = tmpdir("sigint");
     let exr = dir.join("i.exr");
     let child = bin()
-        .args(["render", "--spp", "100000", "-D", "res=64", "--quiet", "-o"])
+        .args(["render", "--spp", "1000000", "-D", "res=16", "--quiet", "-o"])
         .arg(&exr)
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    std::thread::sleep(std::time::Duration::from_millis(1500));
+    std::thread::sleep(std::time::Duration::from_millis(2500));
     let _ = Command::new("kill").args(["-INT", &child.id().to_string()]).status();
     let out = child.wait_with_output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("interrupted"));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("interrupted: "), "{stderr}");
+    // "interrupted: N spp in ..." — every completed pass is in the image.
+    let spp: u32 = stderr.split("interrupted: ").nth(1).and_then(|s| s.split(' ').next()).and_then(|n| n.parse().ok()).unwrap();
     let img = caustic::image_io::read_image(&exr, false).unwrap();
-    assert!(img.mean().average() > 0.0);
+    assert_eq!((img.width, img.height), (16, 16));
+    if spp > 0 {
+        assert!(img.mean().average() > 0.0);
+    }
 }
 
 #[test]

@@ -22,8 +22,16 @@ const CASES: &[(&str, &str, &[&str])] = &[
     ("empty.xml", "empty.xml", &["malformed XML"]),
     ("missing_version.xml", "missing_version.xml:1: <scene>", &["expected <scene version=\"3.0.0\">"]),
     ("old_version.xml", "old_version.xml:1: <scene>", &["version 0.6.0", "Mitsuba 0.6-style", "snake_case"]),
-    ("unknown_element.xml", "unknown_element.xml:3: <color name=\"reflectance\">", &["unknown element <color>", "expected an object"]),
-    ("unknown_plugin.xml", "unknown_plugin.xml:3: <bsdf type=\"velvet\">", &["unknown bsdf type 'velvet'", "supported: diffuse,"]),
+    (
+        "unknown_element.xml",
+        "unknown_element.xml:3: <color name=\"reflectance\">",
+        &["unknown element <color>", "expected an object"],
+    ),
+    (
+        "unknown_plugin.xml",
+        "unknown_plugin.xml:3: <bsdf type=\"velvet\">",
+        &["unknown bsdf type 'velvet'", "supported: diffuse,"],
+    ),
     (
         "unknown_integrator.xml",
         "unknown_integrator.xml:2: <integrator type=\"nonexistent\">",
@@ -32,7 +40,10 @@ const CASES: &[(&str, &str, &[&str])] = &[
     (
         "unknown_parameter.xml",
         "unknown_parameter.xml:3: <float name=\"radiuss\">",
-        &["unknown parameter 'radiuss' of <shape type=\"sphere\">", "known parameters: to_world, flip_normals, center, radius"],
+        &[
+            "unknown parameter 'radiuss' of <shape type=\"sphere\">",
+            "known parameters: to_world, flip_normals, center, radius",
+        ],
     ),
     (
         "wrong_type.xml",
@@ -44,15 +55,39 @@ const CASES: &[(&str, &str, &[&str])] = &[
         "bad_number.xml:3: <float name=\"radius\">",
         &["expected a float, got 'abc'", "parameter 'radius' of <shape type=\"sphere\">"],
     ),
-    ("bad_boolean.xml", "bad_boolean.xml:3: <boolean name=\"flip_normals\">", &["expected a boolean (true or false), got 'yes'"]),
-    ("negative_radius.xml", "negative_radius.xml:3: <float name=\"radius\">", &["sphere radius is -1; expected a positive value"]),
-    ("undefined_parameter.xml", "undefined_parameter.xml:3: <float name=\"radius\">", &["undefined parameter '$size'", "<default name=\"size\""]),
+    (
+        "bad_boolean.xml",
+        "bad_boolean.xml:3: <boolean name=\"flip_normals\">",
+        &["expected a boolean (true or false), got 'yes'"],
+    ),
+    (
+        "negative_radius.xml",
+        "negative_radius.xml:3: <float name=\"radius\">",
+        &["sphere radius is -1; expected a positive value"],
+    ),
+    (
+        "undefined_parameter.xml",
+        "undefined_parameter.xml:3: <float name=\"radius\">",
+        &["undefined parameter '$size'", "<default name=\"size\""],
+    ),
     ("nan_transform.xml", "nan_transform.xml:4: <translate>", &["NaN or infinite", "in <transform name=\"to_world\">"]),
     ("singular_transform.xml", "singular_transform.xml:4: <scale>", &["scale (1, 0, 1) gives a singular transform"]),
-    ("spectrum_file.xml", "spectrum_file.xml:4: <spectrum name=\"reflectance\">", &["spectra from files are not supported"]),
-    ("duplicate_id.xml", "duplicate_id.xml:3: <bsdf type=\"diffuse\" id=\"white\">", &["duplicate id 'white'", "duplicate_id.xml:2"]),
+    (
+        "spectrum_file.xml",
+        "spectrum_file.xml:4: <spectrum name=\"reflectance\">",
+        &["spectra from files are not supported"],
+    ),
+    (
+        "duplicate_id.xml",
+        "duplicate_id.xml:3: <bsdf type=\"diffuse\" id=\"white\">",
+        &["duplicate id 'white'", "duplicate_id.xml:2"],
+    ),
     ("unknown_ref.xml", "unknown_ref.xml:3: <ref id=\"nowhere\">", &["unknown id 'nowhere'"]),
-    ("reference_cycle.xml", "reference_cycle.xml:2: <bsdf type=\"twosided\" id=\"outer\">", &["reference cycle: outer -> inner -> outer"]),
+    (
+        "reference_cycle.xml",
+        "reference_cycle.xml:2: <bsdf type=\"twosided\" id=\"outer\">",
+        &["reference cycle: outer -> inner -> outer"],
+    ),
     (
         "include_cycle_a.xml",
         "include_cycle_b.xml:2: <include>",
@@ -64,15 +99,31 @@ const CASES: &[(&str, &str, &[&str])] = &[
         &["include cycle: include_cycle_b.xml -> include_cycle_a.xml -> include_cycle_b.xml"],
     ),
     ("missing_mesh.xml", "missing_mesh.xml:3: <string name=\"filename\">", &["cannot load mesh", "does_not_exist.obj"]),
-    ("missing_texture.xml", "missing_texture.xml:4: <string name=\"filename\">", &["cannot load image", "no_such_texture.png"]),
+    (
+        "missing_texture.xml",
+        "missing_texture.xml:4: <string name=\"filename\">",
+        &["cannot load image", "no_such_texture.png"],
+    ),
     (
         "bad_indices.xml",
         "bad_indices.xml:2: <shape type=\"ply\">",
         &["bad_indices.ply", "triangle 0 uses vertex index 7, but the mesh has only 3 vertices"],
     ),
-    ("bad_indices_obj.xml", "bad_indices_obj.xml:3: <string name=\"filename\">", &["bad_indices.obj", "face vertex index out of bounds"]),
-    ("nan_vertex.xml", "nan_vertex.xml:2: <shape type=\"ply\">", &["nan_vertex.ply", "vertex 1 has a NaN or infinite coordinate"]),
-    ("truncated_ply.xml", "truncated_ply.xml:3: <string name=\"filename\">", &["truncated.ply", "unexpected end of file"]),
+    (
+        "bad_indices_obj.xml",
+        "bad_indices_obj.xml:3: <string name=\"filename\">",
+        &["bad_indices.obj", "face vertex index out of bounds"],
+    ),
+    (
+        "nan_vertex.xml",
+        "nan_vertex.xml:2: <shape type=\"ply\">",
+        &["nan_vertex.ply", "vertex 1 has a NaN or infinite coordinate"],
+    ),
+    (
+        "truncated_ply.xml",
+        "truncated_ply.xml:3: <string name=\"filename\">",
+        &["truncated.ply", "unexpected end of file"],
+    ),
     ("zero_area_light.xml", "zero_area_light.xml:4: <emitter type=\"area\">", &["zero surface area"]),
     ("zero_film.xml", "zero_film.xml:4: <integer name=\"width\">", &["film width is 0; expected at least 1"]),
     ("crop_window.xml", "crop_window.xml:4: <integer name=\"crop_width\">", &["crop windows are not supported yet"]),
@@ -173,8 +224,15 @@ fn inline_bad_input_never_panics() {
         ("<bsdf type=\"diffuse\"/>", "root element must be <scene"),
         ("<scene version=\"three\"/>", "unsupported scene version"),
     ];
+    let deep =
+        format!("<scene version=\"3.0.0\">{}{}</scene>", "<bsdf type=\"twosided\">".repeat(100), "</bsdf>".repeat(100));
+    let bomb = format!(
+        "<scene version=\"3.0.0\"><default name=\"a0\" value=\"xxxxxxxxxxxxxxxx\"/>{}<string name=\"s\" value=\"$a24\"/></scene>",
+        (1..25).map(|i| format!("<default name=\"a{i}\" value=\"$a{0}$a{0}\"/>", i - 1)).collect::<String>()
+    );
+    let generated = [(deep.as_str(), "nested more than 64 levels"), (bomb.as_str(), "longer than")];
     let mut failures = Vec::new();
-    for (xml, want) in cases {
+    for (xml, want) in cases.iter().chain(generated.iter()) {
         match load_str(xml, "inline.xml", Path::new("."), &LoadOptions::default()) {
             Ok(_) => failures.push(format!("loaded but must fail: {xml}")),
             Err(e) => {

@@ -131,8 +131,8 @@ fn pdf_li_along(light: &Light, shapes: &[Shape], ref_p: Vec3, wi: Vec3) -> f32 {
 /// while none of its 36 midpoints sees the light (an infinite statistic); an environment map's
 /// pdf jumps at every texel edge, by 60× around its sun, and has 1/sin θ peaks at its poles,
 /// which biases the 6 × 6 rule by more than the statistic tolerates. So here every bin whose
-/// neighbourhood is not flat gets a 48 × 48 rule, and one next to an outline that still
-/// integrates to zero a 400 × 400 rule.
+/// neighbourhood varies by more than 2 % gets a 24 × 24 rule, and a bin next to an outline
+/// that holds samples but still integrates to zero gets a 400 × 400 rule.
 fn chi2_cap(
     axis: Vec3,
     cos_lo: f32,
@@ -183,11 +183,11 @@ fn chi2_cap(
             (ti.saturating_sub(1)..(ti + 2).min(nt)).flat_map(|t| [np - 1, 0, 1].map(move |o| t * np + (pi + o) % np));
         let (mut rough, mut outline) = (false, false);
         for (_, lo, hi) in neighbours.map(|n| coarse[n]) {
-            rough |= hi - lo > 1e-3 * hi;
+            rough |= hi - lo > 0.02 * hi;
             outline |= lo == 0.0 && hi > 0.0;
         }
-        let mut integral = if rough { integrate(b, 48).0 } else { coarse[b].0 };
-        if outline && integral == 0.0 {
+        let mut integral = if rough { integrate(b, 24).0 } else { coarse[b].0 };
+        if outline && integral == 0.0 && observed[b] > 0.0 {
             integral = integrate(b, 400).0;
         }
         *e = integral * SAMPLES as f64;

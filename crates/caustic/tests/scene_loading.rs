@@ -60,7 +60,9 @@ fn default_scene_loads() {
     assert_eq!(s.shapes.len(), 7);
     assert_eq!(s.lights.len(), 1);
     assert_eq!((s.camera.width, s.camera.height, s.spp), (256, 256, 64));
-    assert!(matches!(&s.integrator, caustic::integrator::IntegratorSettings::Path(p) if p.max_depth == 16 && p.rr_depth == 5));
+    assert!(
+        matches!(&s.integrator, caustic::integrator::IntegratorSettings::Path(p) if p.max_depth == 16 && p.rr_depth == 5)
+    );
     let light_shape = s.shapes.iter().position(|sh| sh.light.is_some()).unwrap();
     assert!(matches!(&s.lights[0], Light::Area(a) if a.shape as usize == light_shape));
     // The light: a 0.3 × 0.3 rectangle (scale 0.15 of [-1,1]²) facing down at y = 0.99.
@@ -218,7 +220,11 @@ fn includes_resolve_relative_to_the_including_file() {
         r#"<scene version="3.0.0"><include filename="b.xml"/><shape type="ply"><string name="filename" value="tri.ply"/></shape></scene>"#,
     )
     .unwrap();
-    std::fs::write(dir.join("sub/b.xml"), r#"<bsdf type="diffuse" id="red"><rgb name="reflectance" value="0.8, 0.1, 0.1"/></bsdf>"#).unwrap();
+    std::fs::write(
+        dir.join("sub/b.xml"),
+        r#"<bsdf type="diffuse" id="red"><rgb name="reflectance" value="0.8, 0.1, 0.1"/></bsdf>"#,
+    )
+    .unwrap();
     std::fs::write(
         dir.join("sub/tri.ply"),
         "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n",
@@ -231,8 +237,12 @@ fn includes_resolve_relative_to_the_including_file() {
 }
 
 const PLY_HEADER_BODY: &str = "element vertex 4\nproperty float x\nproperty float y\nproperty float z\nproperty float nx\nproperty float ny\nproperty float nz\nproperty float u\nproperty float v\nelement face 2\nproperty list uchar int vertex_indices\nend_header\n";
-const QUAD: [[f32; 8]; 4] =
-    [[0., 0., 0., 0., 0., 1., 0., 0.], [1., 0., 0., 0., 0., 1., 1., 0.], [1., 1., 0., 0., 0., 1., 1., 1.], [0., 1., 0., 0., 0., 1., 0., 1.]];
+const QUAD: [[f32; 8]; 4] = [
+    [0., 0., 0., 0., 0., 1., 0., 0.],
+    [1., 0., 0., 0., 0., 1., 1., 0.],
+    [1., 1., 0., 0., 0., 1., 1., 1.],
+    [0., 1., 0., 0., 0., 1., 0., 1.],
+];
 
 /// A quad as a triangle (0,1,2) plus a degenerate triangle (0,0,1).
 fn write_meshes(dir: &Path) {
@@ -290,7 +300,8 @@ fn obj_and_ply_meshes_load_with_normals_and_uvs() {
         } else {
             assert!(m.normals.is_empty(), "face_normals drops vertex normals");
         }
-        let p1 = m.positions.iter().position(|p| close(*p, Vec3::new(1.0, 0.0, if i < 4 { 2.0 } else { 0.0 }))).unwrap();
+        let p1 =
+            m.positions.iter().position(|p| close(*p, Vec3::new(1.0, 0.0, if i < 4 { 2.0 } else { 0.0 }))).unwrap();
         // OBJ flips v by default (Mitsuba's flip_tex_coords); PLY keeps it.
         let want = if i == 3 { Vec2::new(1.0, 1.0) } else { Vec2::new(1.0, 0.0) };
         assert!((m.uvs[p1] - want).length() < 1e-6, "mesh {i}: {:?}", m.uvs[p1]);
@@ -299,6 +310,23 @@ fn obj_and_ply_meshes_load_with_normals_and_uvs() {
     let degenerate: Vec<_> = l.warnings.iter().filter(|w| w.contains("dropped 1 degenerate")).collect();
     assert_eq!(degenerate.len(), 5, "{:?}", l.warnings);
     assert!(degenerate[0].contains("test.xml:"), "{}", degenerate[0]);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn non_manifold_meshes_load() {
+    // Three triangles share the edge (0,1); a fourth touches the mesh at a single vertex.
+    let dir = temp_dir("non_manifold");
+    std::fs::write(
+        dir.join("fan.obj"),
+        "v 0 0 0\nv 1 0 0\nv 0.5 1 0\nv 0.5 -1 0\nv 0.5 0 1\nv 2 0 0\nv 2 1 0\nf 1 2 3\nf 1 2 4\nf 2 1 5\nf 2 6 7\n",
+    )
+    .unwrap();
+    let l = load(&scene(r#"<shape type="obj"><string name="filename" value="fan.obj"/></shape>"#), &dir);
+    let Geometry::Mesh(m) = &l.scene.shapes[0].geometry else { panic!() };
+    assert_eq!(m.indices.len(), 4);
+    assert!(m.normals.iter().all(|n| n.is_finite()));
+    assert!(l.warnings.is_empty(), "{:?}", l.warnings);
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -369,7 +397,12 @@ fn emitters_load() {
 #[test]
 fn bitmap_textures_and_normal_maps() {
     let dir = temp_dir("textures");
-    let img = image::RgbImage::from_fn(2, 2, |x, _| if x == 0 { image::Rgb([255, 255, 255]) } else { image::Rgb([128, 128, 255]) });
+    let img =
+        image::RgbImage::from_fn(
+            2,
+            2,
+            |x, _| if x == 0 { image::Rgb([255, 255, 255]) } else { image::Rgb([128, 128, 255]) },
+        );
     img.save(dir.join("t.png")).unwrap();
     let xml = scene(
         r#"

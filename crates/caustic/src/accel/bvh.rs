@@ -6,16 +6,22 @@
 //! hold spheres or disks keep a list of primitives tested through [`Shape::intersect_primitive`].
 //! Traversal is ordered (nearest child first, by entry distance) with a fixed-size stack.
 
+use super::memory::with_huge_pages;
 use super::build::{build_binary, BinaryNode, BuildPrim, MAX_SAH_DEPTH};
 use super::triangle::{dominant_axis, Tri4, TriRay};
 use crate::geometry::Ray;
 use crate::shape::{Geometry, Shape};
 use glam::{Vec3A, Vec4};
 use rayon::prelude::*;
+use std::mem::MaybeUninit;
 
-/// Traversal stack size: at most three entries are pushed per level and the tree is at most
-/// `MAX_SAH_DEPTH + 32` levels deep (see the builder).
-const STACK_SIZE: usize = 3 * (MAX_SAH_DEPTH + 32) + 1;
+/// Children per node, a multiple of 4 (one `Vec4` per group of four).
+const WIDTH: usize = 4;
+const GROUPS: usize = WIDTH / 4;
+
+/// Traversal stack size: at most `WIDTH - 1` entries are pushed per level and the tree is at
+/// most `MAX_SAH_DEPTH + 32` levels deep (see the builder).
+const STACK_SIZE: usize = (WIDTH - 1) * (MAX_SAH_DEPTH + 32) + 1;
 
 /// Conservative slab test: exits are scaled by 1 + 2γ₃ so that rounding never culls a box the
 /// ray touches (Ize 2013, "Robust BVH ray traversal"; pbrt-v4's `Bounds3::IntersectP`).
@@ -35,30 +41,30 @@ const MIXED: u32 = 1 << 31;
 /// Unused lanes have an empty box (min = +∞, max = −∞), which no ray hits.
 #[derive(Clone, Copy, Debug)]
 #[repr(C, align(64))]
-pub struct Node4 {
-    bounds: [[f32; 4]; 6],
-    child: [u32; 4],
-    count: [u32; 4],
+pub struct Node {
+    bounds: [[[f32; 4]; GROUPS]; 6],
+    child: [u32; WIDTH],
+    count: [u32; WIDTH],
 }
 
-impl Node4 {
-    const EMPTY: Node4 = Node4 {
+impl Node {
+    const EMPTY: Node = Node {
         bounds: [
-            [f32::INFINITY; 4],
-            [f32::NEG_INFINITY; 4],
-            [f32::INFINITY; 4],
-            [f32::NEG_INFINITY; 4],
-            [f32::INFINITY; 4],
-            [f32::NEG_INFINITY; 4],
+            [[f32::INFINITY; 4]; GROUPS],
+            [[f32::NEG_INFINITY; 4]; GROUPS],
+            [[f32::INFINITY; 4]; GROUPS],
+            [[f32::NEG_INFINITY; 4]; GROUPS],
+            [[f32::INFINITY; 4]; GROUPS],
+            [[f32::NEG_INFINITY; 4]; GROUPS],
         ],
-        child: [0; 4],
-        count: [0; 4],
+        child: [0; WIDTH],
+        count: [0; WIDTH],
     };
 
     fn set_lane(&mut self, lane: usize, b: &BinaryNode) {
         for axis in 0..3 {
-            self.bounds[2 * axis][lane] = b.min[axis];
-            self.bounds[2 * axis + 1][lane] = b.max[axis];
+            self.bounds[2 * axis][lane / 4][lane % 4] = b.min[axis];
+            self.bounds[2 * axis + 1][lane / 4][lane % 4] = b.max[axis];
         }
     }
 }
@@ -81,7 +87,7 @@ pub struct BvhHit {
 
 #[derive(Clone, Debug, Default)]
 pub struct Bvh {
-    nodes: Vec<Node4>,
+    nodes: Vec<Node>,
     /// Triangle leaves, four triangles per block, in BVH order.
     blocks: Vec<Tri4>,
     /// The primitive of each block lane (read only on a hit).
@@ -124,18 +130,24 @@ impl BoxRay {
         }
     }
 
-    /// Entry distances of the four child boxes and the mask of those the segment [0, tmax]
+    /// Entry distances of the child boxes and the mask of those the segment [0, tmax]
     /// overlaps (bit i = lane i).
     #[inline(always)]
-    fn hits(&self, n: &Node4, tmax: f32) -> (Vec4, u32) {
-        // SAFETY: `near[a]` and `far[a]` are below 6 = `n.bounds.len()` (invariant above; the
-        // fields are private and only written by `BoxRay::new`).
-        let row = |i: usize| Vec4::from_array(unsafe { *n.bounds.get_unchecked(i) });
-        let tn = |a: usize| (row(self.near[a]) - self.o[a]) * self.inv_d[a];
-        let tf = |a: usize| (row(self.far[a]) - self.o[a]) * self.inv_d[a];
-        let t_near = tn(0).max(tn(1)).max(tn(2)).max(Vec4::ZERO);
-        let t_far = tf(0).min(tf(1)).min(tf(2)).min(Vec4::splat(tmax)) * EXIT_SCALE;
-        (t_near, t_near.cmple(t_far).bitmask())
+    fn hits(&self, n: &Node, tmax: f32) -> ([f32; WIDTH], u32) {
+        let mut t_near = [0.0; WIDTH];
+        let mut mask = 0;
+        for g in 0..GROUPS {
+            // SAFETY: `near[a]` and `far[a]` are below 6 = `n.bounds.len()` (invariant above;
+            // the fields are private and only written by `BoxRay::new`).
+            let row = |i: usize| Vec4::from_array(unsafe { n.bounds.get_unchecked(i) }[g]);
+            let tn = |a: usize| (row(self.near[a]) - self.o[a]) * self.inv_d[a];
+            let tf = |a: usize| (row(self.far[a]) - self.o[a]) * self.inv_d[a];
+            let near = tn(0).max(tn(1)).max(tn(2)).max(Vec4::ZERO);
+            let far = tf(0).min(tf(1)).min(tf(2)).min(Vec4::splat(tmax)) * EXIT_SCALE;
+            t_near[4 * g..4 * g + 4].copy_from_slice(&near.to_array());
+            mask |= near.cmple(far).bitmask() << (4 * g);
+        }
+        (t_near, mask)
     }
 }
 
@@ -159,9 +171,8 @@ impl Bvh {
         let mut bvh = Bvh::default();
         let ordered: Vec<PrimRef> = prims.iter().map(|p| refs[p.id as usize]).collect();
         Packer { binary: &binary, ordered: &ordered, shapes, bvh: &mut bvh }.pack();
-        let leaves: usize = bvh.nodes.iter().map(|n: &Node4| n.count.iter().filter(|&&c| c > 0).count()).sum();
-        let empty: usize = bvh.nodes.iter().map(|n: &Node4| n.bounds[0].iter().filter(|&&c| c == f32::INFINITY).count()).sum();
-        eprintln!("nodes {} leaves {} empty lanes {} blocks {}", bvh.nodes.len(), leaves, empty, bvh.blocks.len());
+        bvh.nodes = with_huge_pages(bvh.nodes);
+        bvh.blocks = with_huge_pages(bvh.blocks);
         bvh
     }
 
@@ -203,16 +214,15 @@ impl Bvh {
         let tri_ray = TriRay::new::<KZ>(ray);
         let mut tmax = ray.tmax;
         let mut best: Option<BvhHit> = None;
-        let mut stack = [Entry::default(); STACK_SIZE];
+        // Only `stack[..sp]` is ever read, and every entry below `sp` has been written.
+        let mut stack = [const { MaybeUninit::<Entry>::uninit() }; STACK_SIZE];
         let mut sp = 0usize;
         let mut cur = Entry { child: 0, count: 0, t_near: 0.0 };
         'visit: loop {
             if cur.count == 0 {
                 let node = &self.nodes[cur.child as usize];
-                STATS[0].fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                 let (t_near, mut mask) = box_ray.hits(node, tmax);
                 if mask != 0 {
-                    let t_near = t_near.to_array();
                     let entry = |lane: usize| Entry { child: node.child[lane], count: node.count[lane], t_near: t_near[lane] };
                     let first = mask.trailing_zeros() as usize;
                     mask &= mask - 1;
@@ -220,31 +230,35 @@ impl Bvh {
                         cur = entry(first);
                         continue 'visit;
                     }
-                    // Push every hit child, then sort the pushed run by decreasing distance so
-                    // that the nearest is popped first (at most four, insertion sort).
+                    // Push every hit child, sorting the pushed run by decreasing distance so
+                    // that the nearest is popped first (at most four: insertion sort), and
+                    // prefetch them so that their loads overlap.
                     let base = sp;
-                    stack[sp] = entry(first);
+                    let e = entry(first);
+                    self.prefetch(&e);
+                    stack[sp].write(e);
                     sp += 1;
                     while mask != 0 {
                         let lane = mask.trailing_zeros() as usize;
                         mask &= mask - 1;
                         let e = entry(lane);
+                        self.prefetch(&e);
                         let mut j = sp;
-                        while j > base && stack[j - 1].t_near < e.t_near {
+                        // SAFETY: base <= j - 1 < sp, written.
+                        while j > base && unsafe { stack[j - 1].assume_init() }.t_near < e.t_near {
                             stack[j] = stack[j - 1];
                             j -= 1;
                         }
-                        stack[j] = e;
+                        stack[j].write(e);
                         sp += 1;
                     }
                     sp -= 1;
-                    cur = stack[sp];
+                    // SAFETY: sp < the old sp, written.
+                    cur = unsafe { stack[sp].assume_init() };
                     continue 'visit;
                 }
             } else if cur.count & MIXED == 0 {
                 let first = cur.child as usize;
-                STATS[1].fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                STATS[2].fetch_add(cur.count as u64, std::sync::atomic::Ordering::Relaxed);
                 for b in first..first + cur.count as usize {
                     if let Some(h) = tri_ray.intersect4::<KZ>(&self.blocks[b], tmax) {
                         let prim = self.block_prims[b][h.lane];
@@ -274,10 +288,31 @@ impl Bvh {
                     return best;
                 }
                 sp -= 1;
-                cur = stack[sp];
+                // SAFETY: sp < the old sp, written.
+                cur = unsafe { stack[sp].assume_init() };
                 if cur.t_near <= tmax * EXIT_SCALE {
                     continue 'visit;
                 }
+            }
+        }
+    }
+
+    /// Asks the cache for the node or first triangle block of `e` (a hint; never faults).
+    #[inline(always)]
+    fn prefetch(&self, e: &Entry) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+            let p = if e.count == 0 {
+                self.nodes.as_ptr().wrapping_add(e.child as usize) as *const i8
+            } else {
+                self.blocks.as_ptr().wrapping_add(e.child as usize) as *const i8
+            };
+            // SAFETY: prefetching has no architectural effect and does not fault, whatever the
+            // address; `wrapping_add` keeps the pointer arithmetic defined.
+            unsafe {
+                _mm_prefetch::<_MM_HINT_T0>(p);
+                _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(64));
             }
         }
     }
@@ -300,7 +335,7 @@ impl Packer<'_> {
         match self.binary.first() {
             None => {}
             Some(root) if root.count > 0 => {
-                let mut n = Node4::EMPTY;
+                let mut n = Node::EMPTY;
                 n.set_lane(0, root);
                 (n.child[0], n.count[0]) = self.leaf(root);
                 self.bvh.nodes.push(n);
@@ -315,14 +350,15 @@ impl Packer<'_> {
     fn node(&mut self, index: usize) -> u32 {
         let binary = self.binary;
         let me = self.bvh.nodes.len();
-        self.bvh.nodes.push(Node4::EMPTY);
-        let mut kids = [index + 1, binary[index].offset as usize, 0, 0];
+        self.bvh.nodes.push(Node::EMPTY);
+        let mut kids = [0; WIDTH];
+        (kids[0], kids[1]) = (index + 1, binary[index].offset as usize);
         let mut n = 2;
         let area = |i: usize| {
             let e = (binary[i].max - binary[i].min).max(Vec3A::ZERO);
             e.x * e.y + e.y * e.z + e.z * e.x
         };
-        while n < 4 {
+        while n < WIDTH {
             let interior = (0..n).filter(|&k| binary[kids[k]].count == 0);
             let Some(open) = interior.max_by(|&a, &b| area(kids[a]).total_cmp(&area(kids[b]))) else {
                 break;
@@ -332,7 +368,7 @@ impl Packer<'_> {
             kids[n] = binary[b].offset as usize;
             n += 1;
         }
-        let mut node = Node4::EMPTY;
+        let mut node = Node::EMPTY;
         for (lane, &k) in kids[..n].iter().enumerate() {
             let b = &binary[k];
             node.set_lane(lane, b);
@@ -373,5 +409,3 @@ impl Packer<'_> {
         }
     }
 }
-
-pub static STATS: [std::sync::atomic::AtomicU64; 3] = [std::sync::atomic::AtomicU64::new(0), std::sync::atomic::AtomicU64::new(0), std::sync::atomic::AtomicU64::new(0)];

@@ -6,7 +6,8 @@
 //! the choice among exactly tied primitives.
 
 mod build;
-pub mod bvh;
+mod bvh;
+mod memory;
 mod triangle;
 
 use crate::geometry::{Aabb, Ray};

@@ -132,14 +132,20 @@ impl Microfacet {
     /// (`wi.z > 0`). Returns the normal and its density ([`Microfacet::pdf_visible`]).
     #[inline]
     pub fn sample_visible(&self, wi: Vec3, u: Vec2) -> (Vec3, f32) {
+        match self.sample_visible_normal(wi, u) {
+            Some(m) => (m, self.pdf_visible(wi, m)),
+            None => (Vec3::Z, 0.0),
+        }
+    }
+
+    /// [`Microfacet::sample_visible`] without the density.
+    #[inline]
+    fn sample_visible_normal(&self, wi: Vec3, u: Vec2) -> Option<Vec3> {
         let m = match self.kind {
             MicrofacetType::Ggx => self.sample_visible_ggx(wi, u),
             MicrofacetType::Beckmann => self.sample_visible_beckmann(wi, u),
         };
-        if !m.is_finite() {
-            return (Vec3::Z, 0.0);
-        }
-        (m, self.pdf_visible(wi, m))
+        (m.is_finite() && m.z > 0.0).then_some(m)
     }
 
     /// Heitz 2018, listing 1: sample the visible hemisphere of the stretched configuration.
@@ -224,8 +230,8 @@ pub fn erf(x: f64) -> f64 {
     }
 }
 
-/// Inverse error function on (−1, 1): Giles 2010, "Approximating the erfinv function", refined
-/// by two Newton steps on [`erf`].
+/// Inverse error function on (−1, 1): Giles 2010, "Approximating the erfinv function" (its
+/// single-precision rational approximation, relative error below 4e-7); ±6 outside.
 pub fn erfinv(x: f64) -> f64 {
     if !(x > -1.0) {
         return -6.0;
@@ -258,18 +264,7 @@ pub fn erfinv(x: f64) -> f64 {
         p = 1.001_674_06 + p * w;
         p = 2.832_976_82 + p * w;
     }
-    let mut y = p * x;
-    // Newton refinement: d erf(y)/dy = 2/√π e^{−y²}.
-    for _ in 0..2 {
-        let d = 2.0 / PI.sqrt() as f64 * (-y * y).exp();
-        if d > 1e-300 {
-            let step = (erf(y) - x) / d;
-            if step.is_finite() {
-                y -= step;
-            }
-        }
-    }
-    y
+    p * x
 }
 
 /// Gauss–Legendre nodes and weights on [−1, 1] (Newton iteration on P_n).
@@ -326,8 +321,7 @@ impl QuadratureRule {
     fn integrate_visible(&self, distr: &Microfacet, wi: Vec3, f: impl Fn(Vec3) -> f64) -> f32 {
         let mut acc = 0.0f64;
         for &(u, w) in &self.points {
-            let (m, pdf) = distr.sample_visible(wi, u);
-            if pdf > 0.0 {
+            if let Some(m) = distr.sample_visible_normal(wi, u) {
                 acc += f(m) * w;
             }
         }
@@ -381,7 +375,7 @@ mod tests {
         assert!((erf(-1.5) + 0.966_105_146_475_310_7).abs() < 2e-7);
         for &x in &[-0.999_999, -0.9, -0.3, 0.0, 0.2, 0.7, 0.99, 0.999_99] {
             let y = erfinv(x);
-            assert!((erf(y) - x).abs() < 1e-9, "{x}: {y}");
+            assert!((erf(y) - x).abs() < 1e-6, "{x}: {y}");
         }
     }
 

@@ -27,6 +27,7 @@ use crate::geometry::SurfaceInteraction;
 use crate::math::{warp, Color, INV_PI};
 use crate::texture::Texture;
 use glam::{Vec2, Vec3};
+use rayon::prelude::*;
 
 /// Resolution of the transmittance table (Mitsuba's `MI_ROUGH_TRANSMITTANCE_RES`).
 pub const TRANSMITTANCE_RES: usize = 64;
@@ -59,16 +60,21 @@ impl RoughPlastic {
         let eta = relative_ior(int_ior, ext_ior);
         let distr = Microfacet::new(distribution, alpha.mean_1(), alpha.mean_1());
         let (rule_ext, rule_int) = (QuadratureRule::for_eta(eta), QuadratureRule::for_eta(1.0 / eta));
+        // Per table entry: (T(μ), R_{1/η}(μ)·μ), in parallel (a few hundred ms for Beckmann).
+        let entries: Vec<(f32, f64)> = (0..TRANSMITTANCE_RES)
+            .into_par_iter()
+            .map(|i| {
+                let mu = (i as f32 / (TRANSMITTANCE_RES - 1) as f32).max(1e-6);
+                let wi = Vec3::new((1.0 - mu * mu).max(0.0).sqrt(), 0.0, mu);
+                (rule_ext.transmittance(&distr, wi, eta), (rule_int.reflectance(&distr, wi, 1.0 / eta) * mu) as f64)
+            })
+            .collect();
         let mut external_transmittance = [0.0f32; TRANSMITTANCE_RES];
-        let mut internal = 0.0f64;
-        for (i, t) in external_transmittance.iter_mut().enumerate() {
-            let mu = (i as f32 / (TRANSMITTANCE_RES - 1) as f32).max(1e-6);
-            let wi = Vec3::new((1.0 - mu * mu).max(0.0).sqrt(), 0.0, mu);
-            *t = rule_ext.transmittance(&distr, wi, eta);
-            internal += (rule_int.reflectance(&distr, wi, 1.0 / eta) * mu) as f64;
+        for (t, e) in external_transmittance.iter_mut().zip(&entries) {
+            *t = e.0;
         }
         // Mean over the 64 cosines times 2: Mitsuba's estimate of 2∫ R(μ) μ dμ.
-        let internal_reflectance = (2.0 * internal / TRANSMITTANCE_RES as f64) as f32;
+        let internal_reflectance = (2.0 * entries.iter().map(|e| e.1).sum::<f64>() / TRANSMITTANCE_RES as f64) as f32;
         RoughPlastic {
             distribution,
             eta,

@@ -49,6 +49,8 @@ pub fn parse_obj(
     path: &Path,
     flip_tex_coords: bool,
 ) -> Result<MeshData, MeshIoError> {
+    // The struct update covers fields that exist only with tobj's optional features.
+    #[allow(clippy::needless_update)]
     let opts = tobj::LoadOptions {
         single_index: true,
         triangulate: true,

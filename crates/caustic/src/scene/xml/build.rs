@@ -2,6 +2,9 @@
 //! Mitsuba 3's defaults through [`Params`]; whatever a plugin did not read is an error.
 //! BSDFs are in `bsdfs.rs`.
 
+// `!(x > 0.0)` is used on purpose: it also rejects NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 use super::tree::{Kind, Loc, Params, Tree, Value};
 use crate::bsdf::{Bsdf, Diffuse};
 use crate::camera::{Camera, FovAxis};
@@ -759,7 +762,7 @@ impl<'t> Builder<'t> {
         let width = p.int("width", 768)?;
         let height = p.int("height", 576)?;
         for (k, v) in [("width", width), ("height", height)] {
-            if v < 1 || v > 1 << 20 {
+            if !(1..=1 << 20).contains(&v) {
                 let loc = p.get(k).map(|q| &q.loc).unwrap_or(&obj.loc);
                 return Err(loc.error(format!("film {k} is {v}; expected at least 1 (film is {width}x{height})")));
             }

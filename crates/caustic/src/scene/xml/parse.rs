@@ -45,7 +45,14 @@ struct Parser {
     fixups: Vec<RefFixup>,
     aliases: Vec<(String, String, Loc)>,
     warnings: Vec<String>,
+    /// Current object nesting depth (bounded, so that hostile input cannot exhaust the stack).
+    depth: usize,
 }
+
+/// Deepest accepted nesting of objects.
+const MAX_DEPTH: usize = 64;
+/// Longest accepted attribute value after `$name` substitution.
+const MAX_VALUE_LEN: usize = 1 << 20;
 
 /// Parses a scene document. `file` names it in messages, `dir` resolves relative paths.
 pub fn parse(text: &str, file: &Path, dir: &Path, defaults: &[(String, String)]) -> Result<Parsed, SceneError> {
@@ -59,6 +66,7 @@ pub fn parse(text: &str, file: &Path, dir: &Path, defaults: &[(String, String)])
         fixups: Vec::new(),
         aliases: Vec::new(),
         warnings: Vec::new(),
+        depth: 0,
     };
     for (k, v) in defaults {
         p.params.insert(k.clone(), v.clone());
@@ -199,6 +207,11 @@ impl Parser {
                         "undefined parameter '${name}': declare it with <default name=\"{name}\" value=\"...\"/> or set it with -D {name}=..."
                     )))
                 }
+            }
+            if out.len() > MAX_VALUE_LEN {
+                return Err(
+                    loc.error(format!("the value is longer than {MAX_VALUE_LEN} bytes after substituting ${name}"))
+                );
             }
             self.substituted.insert(name.to_string());
             rest = &after[n..];
@@ -342,8 +355,14 @@ impl Parser {
             }
             self.tree.ids.insert(id.clone(), index);
         }
+        if self.depth >= MAX_DEPTH {
+            return Err(loc.error(format!("objects are nested more than {MAX_DEPTH} levels deep")));
+        }
         self.tree.objects.push(Object { kind, ty, id, loc, props: Vec::new() });
-        self.parse_children(ctx, index, node)?;
+        self.depth += 1;
+        let r = self.parse_children(ctx, index, node);
+        self.depth -= 1;
+        r?;
         Ok((index, a.get("name").cloned()))
     }
 
@@ -541,7 +560,7 @@ impl Parser {
                     let origin = get("origin")?.ok_or_else(|| bad("<lookat> needs origin".into()))?;
                     let target = get("target")?.ok_or_else(|| bad("<lookat> needs target".into()))?;
                     let dir = target - origin;
-                    if !(dir.length() > 0.0) {
+                    if dir.length() == 0.0 {
                         return Err(bad("origin and target coincide".into()));
                     }
                     // Without `up`, any vector perpendicular to the view direction (as Mitsuba).

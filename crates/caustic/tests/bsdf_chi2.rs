@@ -1,0 +1,262 @@
+//! Chi-square goodness-of-fit tests of every BSDF with smooth lobes: the directions `sample`
+//! draws are histogrammed on the sphere and compared with the density `pdf` claims
+//! (`caustic::math::chi2::chi2_sphere`). One Šidák-corrected family of tests at α = 0.01 over
+//! every case in this file. Delta samples (plastic's coating, mask's pass-through) are
+//! excluded from the histogram; `pdf` is the density of the remaining part including its
+//! selection probability, which the integral check of `chi2_sphere` verifies.
+
+use caustic::bsdf::*;
+use caustic::geometry::SurfaceInteraction;
+use caustic::math::chi2::{chi2_sphere, sidak_alpha, ChiSquareResult};
+use caustic::math::{Color, Frame};
+use caustic::texture::{Bitmap, Texture};
+use glam::{Vec2, Vec3};
+use std::sync::Arc;
+
+/// Local shading frame = world frame, ng = +z.
+fn interaction(wi: Vec3) -> SurfaceInteraction {
+    SurfaceInteraction {
+        p: Vec3::ZERO,
+        t: 1.0,
+        ng: Vec3::Z,
+        sh_frame: Frame { s: Vec3::X, t: Vec3::Y, n: Vec3::Z },
+        uv: Vec2::splat(0.5),
+        dp_du: Vec3::X,
+        wi,
+        shape: 0,
+        prim: 0,
+    }
+}
+
+/// Direction with polar angle `theta_deg` (measured from +z; > 90° is below) and azimuth
+/// `phi_deg`.
+fn dir(theta_deg: f32, phi_deg: f32) -> Vec3 {
+    let (t, p) = (theta_deg.to_radians(), phi_deg.to_radians());
+    Vec3::new(t.sin() * p.cos(), t.sin() * p.sin(), t.cos())
+}
+
+struct Case {
+    name: String,
+    bsdf: fn(f32, f32) -> Bsdf,
+    params: (f32, f32),
+    wi: Vec3,
+    mode: TransportMode,
+    bins: (usize, usize),
+    samples: usize,
+}
+
+fn case(name: &str, bsdf: fn(f32, f32) -> Bsdf, params: (f32, f32), wi: Vec3, bins: (usize, usize)) -> Case {
+    Case { name: name.to_string(), bsdf, params, wi, mode: TransportMode::Radiance, bins, samples: 100_000 }
+}
+
+fn constant(v: f32) -> Texture {
+    Texture::constant(v)
+}
+
+fn diffuse(_: f32, _: f32) -> Bsdf {
+    Bsdf::Diffuse(Diffuse::new(Texture::Constant(Color::new(0.2, 0.5, 0.8))))
+}
+fn conductor_beckmann(au: f32, av: f32) -> Bsdf {
+    let (eta, k) = named_conductor("Au").unwrap_or((Color::BLACK, Color::WHITE));
+    Bsdf::RoughConductor(RoughConductor::new(
+        MicrofacetType::Beckmann,
+        constant(au),
+        constant(av),
+        eta,
+        k,
+        constant(1.0),
+    ))
+}
+fn conductor_ggx(au: f32, av: f32) -> Bsdf {
+    let (eta, k) = named_conductor("Cu").unwrap_or((Color::BLACK, Color::WHITE));
+    Bsdf::RoughConductor(RoughConductor::new(MicrofacetType::Ggx, constant(au), constant(av), eta, k, constant(1.0)))
+}
+fn dielectric_beckmann(a: f32, _: f32) -> Bsdf {
+    Bsdf::RoughDielectric(RoughDielectric::new(
+        MicrofacetType::Beckmann,
+        constant(a),
+        constant(a),
+        1.5,
+        1.0,
+        constant(1.0),
+        constant(1.0),
+    ))
+}
+fn dielectric_ggx(a: f32, _: f32) -> Bsdf {
+    Bsdf::RoughDielectric(RoughDielectric::new(
+        MicrofacetType::Ggx,
+        constant(a),
+        constant(a),
+        1.5,
+        1.0,
+        constant(1.0),
+        constant(1.0),
+    ))
+}
+fn plastic(_: f32, _: f32) -> Bsdf {
+    Bsdf::Plastic(Plastic::new(1.5, 1.0, Texture::Constant(Color::new(0.3, 0.5, 0.7)), constant(1.0), false))
+}
+fn rough_plastic_beckmann(a: f32, _: f32) -> Bsdf {
+    Bsdf::RoughPlastic(RoughPlastic::new(
+        MicrofacetType::Beckmann,
+        constant(a),
+        1.5,
+        1.0,
+        Texture::Constant(Color::new(0.3, 0.5, 0.7)),
+        constant(1.0),
+        false,
+    ))
+}
+fn rough_plastic_ggx(a: f32, _: f32) -> Bsdf {
+    Bsdf::RoughPlastic(RoughPlastic::new(
+        MicrofacetType::Ggx,
+        constant(a),
+        1.49,
+        1.000277,
+        Texture::Constant(Color::new(0.3, 0.5, 0.7)),
+        constant(1.0),
+        true,
+    ))
+}
+fn two_sided_diffuse(_: f32, _: f32) -> Bsdf {
+    Bsdf::TwoSided(TwoSided::single(diffuse(0.0, 0.0)))
+}
+fn mask_conductor(opacity: f32, a: f32) -> Bsdf {
+    Bsdf::Mask(Mask::new(constant(opacity), conductor_ggx(a, a)))
+}
+fn normal_map_conductor(a: f32, _: f32) -> Bsdf {
+    let normals = Arc::new(Bitmap::new(1, 1, vec![Color::new(0.7, 0.45, 0.8)]));
+    Bsdf::NormalMap(NormalMap::new(normals, conductor_beckmann(a, a)))
+}
+
+fn all_cases() -> Vec<Case> {
+    let mut v = Vec::new();
+    let coarse = (20, 40);
+    let fine = (40, 80);
+    for theta in [20.0, 75.0] {
+        v.push(case("diffuse", diffuse, (0.0, 0.0), dir(theta, 30.0), (10, 20)));
+    }
+    for (name, f) in
+        [("roughconductor beckmann", conductor_beckmann as fn(f32, f32) -> Bsdf), ("roughconductor ggx", conductor_ggx)]
+    {
+        for params in [(0.2, 0.2), (0.5, 0.5), (0.1, 0.4)] {
+            for theta in [30.0, 70.0] {
+                v.push(case(name, f, params, dir(theta, 120.0), coarse));
+            }
+        }
+        v.push(case(name, f, (0.05, 0.05), dir(45.0, 10.0), fine));
+    }
+    for (name, f) in [
+        ("roughdielectric beckmann", dielectric_beckmann as fn(f32, f32) -> Bsdf),
+        ("roughdielectric ggx", dielectric_ggx),
+    ] {
+        for a in [0.2, 0.5] {
+            // From outside, from inside below the critical angle, from inside beyond it.
+            for theta in [40.0, 150.0, 120.0] {
+                v.push(case(name, f, (a, a), dir(theta, -60.0), coarse));
+            }
+        }
+        let mut c = case(name, f, (0.3, 0.3), dir(160.0, 45.0), coarse);
+        c.mode = TransportMode::Importance;
+        v.push(c);
+    }
+    for theta in [10.0, 60.0] {
+        v.push(case("plastic", plastic, (0.0, 0.0), dir(theta, 0.0), (10, 20)));
+    }
+    for theta in [25.0, 70.0] {
+        v.push(case("roughplastic beckmann", rough_plastic_beckmann, (0.3, 0.0), dir(theta, 200.0), coarse));
+        v.push(case("roughplastic ggx", rough_plastic_ggx, (0.2, 0.0), dir(theta, 200.0), coarse));
+    }
+    v.push(case("twosided diffuse (back)", two_sided_diffuse, (0.0, 0.0), dir(130.0, 80.0), (10, 20)));
+    v.push(case("mask roughconductor", mask_conductor, (0.6, 0.3), dir(35.0, 0.0), coarse));
+    v.push(case("normalmap roughconductor", normal_map_conductor, (0.3, 0.0), dir(30.0, 160.0), coarse));
+    v
+}
+
+fn run(c: &Case) -> ChiSquareResult {
+    let bsdf = (c.bsdf)(c.params.0, c.params.1);
+    let si = interaction(c.wi.normalize());
+    let mode = c.mode;
+    chi2_sphere(
+        c.bins.0,
+        c.bins.1,
+        c.samples,
+        0xB5DF,
+        |s| {
+            let (u1, u2) = (s.next_1d(), s.next_2d());
+            let bs = bsdf.sample(mode, &si, u1, u2)?;
+            (!bs.flags.intersects(BsdfFlags::DELTA)).then_some(bs.wo)
+        },
+        |w| bsdf.pdf(mode, &si, w) as f64,
+    )
+}
+
+/// Runs the cases whose name starts with `family`, at the file-wide Šidák level.
+fn check_family(family: &str) {
+    let cases = all_cases();
+    let alpha = sidak_alpha(0.01, cases.len());
+    let mut failures = Vec::new();
+    let mut ran = 0;
+    for c in cases.iter().filter(|c| c.name.starts_with(family)) {
+        let r = run(c);
+        ran += 1;
+        if std::env::var_os("CAUSTIC_CHI2_VERBOSE").is_some() {
+            eprintln!(
+                "{:<28} {:?} {:?}: p = {:.3}, dof {}, produced {:.3}",
+                c.name, c.params, c.wi, r.p_value, r.dof, r.sample_fraction
+            );
+        }
+        // A sampler that produced (almost) nothing would pass vacuously.
+        if !r.passes(alpha) || r.sample_fraction < 0.2 {
+            failures.push(format!("{} {:?} wi {:?} {:?}: {r:?}", c.name, c.params, c.wi, c.mode));
+        }
+    }
+    assert!(ran > 0, "no cases for {family}");
+    assert!(failures.is_empty(), "alpha {alpha:.2e}:\n{}", failures.join("\n"));
+}
+
+#[test]
+fn diffuse_and_adapters() {
+    check_family("diffuse");
+    check_family("twosided");
+    check_family("mask");
+    check_family("normalmap");
+}
+
+#[test]
+fn rough_conductor() {
+    check_family("roughconductor");
+}
+
+#[test]
+fn rough_dielectric() {
+    check_family("roughdielectric");
+}
+
+#[test]
+fn plastics() {
+    check_family("plastic");
+    check_family("roughplastic");
+}
+
+/// Power check: the same harness rejects a pdf that is only slightly wrong (roughness off by
+/// 10 %), so passing above means something.
+#[test]
+fn slightly_wrong_pdf_is_rejected() {
+    let alpha = sidak_alpha(0.01, all_cases().len());
+    let bsdf = conductor_ggx(0.3, 0.3);
+    let wrong = conductor_ggx(0.33, 0.33);
+    let si = interaction(dir(40.0, 0.0));
+    let r = chi2_sphere(
+        20,
+        40,
+        100_000,
+        0xB5DF,
+        |s| {
+            let (u1, u2) = (s.next_1d(), s.next_2d());
+            bsdf.sample(TransportMode::Radiance, &si, u1, u2).map(|bs| bs.wo)
+        },
+        |w| wrong.pdf(TransportMode::Radiance, &si, w) as f64,
+    );
+    assert!(!r.passes(alpha), "{r:?}");
+}
