@@ -13,6 +13,7 @@ pub mod image_io;
 pub mod integrator;
 pub mod light;
 pub mod math;
+pub mod photon;
 pub mod render;
 pub mod scene;
 pub mod shape;

@@ -123,7 +123,8 @@ fn microfacet_bsdfs_lose_a_little_energy_and_never_gain() {
                     // Single-scattering microfacet models lose energy, most at grazing angles
                     // and for GGX's long tails: a GGX mirror with α = 0.2 keeps only 0.86 at
                     // 70° (Mitsuba 3.9.1 agrees, see `albedo_matches_mitsuba`).
-                    let min = if name.starts_with("roughconductor") && kind == MicrofacetType::Ggx { 0.85 } else { 0.9 };
+                    let min =
+                        if name.starts_with("roughconductor") && kind == MicrofacetType::Ggx { 0.85 } else { 0.9 };
                     if mean < min || mean > 1.0 + 4.0 * se + 1e-5 {
                         failures.push(format!("{name} {kind:?} {mode:?} wi {wi}: {mean} ± {se}"));
                     }
@@ -132,6 +133,38 @@ fn microfacet_bsdfs_lose_a_little_energy_and_never_gain() {
         }
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// Albedo estimates against Mitsuba 3.9.1's own (`scalar_rgb`, importance mode, 1e5 samples of
+/// `bsdf.sample`, standard error in the last column), α = 0.2, int_ior 1.5, ext_ior 1.
+#[test]
+fn albedo_matches_mitsuba() {
+    let a = || Texture::constant(0.2);
+    let cases = [
+        (
+            Bsdf::RoughConductor(RoughConductor::mirror(MicrofacetType::Ggx, a(), a(), white())),
+            60.0,
+            0.894_054_1,
+            7.5e-4,
+        ),
+        (
+            Bsdf::RoughConductor(RoughConductor::mirror(MicrofacetType::Beckmann, a(), a(), white())),
+            70.0,
+            0.932_777_9,
+            6.8e-4,
+        ),
+        (rough_dielectric(MicrofacetType::Ggx, 0.2), 75.0, 0.931_819_8, 5.7e-4),
+        (rough_dielectric(MicrofacetType::Beckmann, 0.2), 150.0, 0.999_869_2, 2.6e-5),
+        (rough_dielectric(MicrofacetType::Ggx, 0.2), 45.0, 0.986_692_7, 2.8e-4),
+    ];
+    for (bsdf, theta, reference, reference_se) in &cases {
+        let (mean, se) = albedo(bsdf, TransportMode::Importance, dir(*theta, 0.0), 13);
+        let tol = 4.0 * (se * se + reference_se * reference_se).sqrt() + 1e-4;
+        assert!(
+            (mean - reference).abs() < tol,
+            "{bsdf:?} at {theta}°: {mean} ± {se}, Mitsuba {reference} ± {reference_se}"
+        );
+    }
 }
 
 /// Plastic with a white base: the coating reflects F, the rest enters and (after internal

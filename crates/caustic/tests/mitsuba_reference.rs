@@ -212,7 +212,7 @@ fn renders_agree_with_mitsuba3_references() {
         .map(|rd| rd.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|e| e == "json")).collect())
         .unwrap_or_default();
     metas.sort();
-    assert!(metas.len() >= 1, "expected at least 4 committed references in {}", dir.display());
+    assert!(metas.len() >= 4, "expected at least 4 committed references in {}", dir.display());
     let mut failures = Vec::new();
     for m in &metas {
         match check_reference(m) {

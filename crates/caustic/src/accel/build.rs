@@ -4,10 +4,11 @@
 //! The result is a binary tree flattened depth-first (first child adjacent to its parent),
 //! which [`super::bvh`] packs into its compact traversal layout.
 
-use glam::Vec3A;
+use glam::{Vec3A, Vec4};
 use rayon::prelude::*;
 
-/// Number of bins per axis.
+/// Most bins per axis; small nodes use fewer (`4 + n / 4`), which costs them little quality and
+/// makes the sweep cheaper.
 const BINS: usize = 32;
 /// Largest leaf the builder makes; larger nodes are always split.
 pub const MAX_LEAF: usize = 8;
@@ -24,19 +25,35 @@ const PARALLEL_SPLIT: usize = 1 << 12;
 /// `MAX_SAH_DEPTH + 32` and so the traversal stack.
 pub const MAX_SAH_DEPTH: usize = 48;
 
-/// One primitive during the build: its bounds and its index in the caller's primitive list.
+/// One primitive during the build: its bounds and its index in the caller's primitive list
+/// (32 bytes: the index rides in the unused fourth lane of the lower corner, as in Embree).
 #[derive(Clone, Copy, Debug)]
 pub struct BuildPrim {
-    pub min: Vec3A,
-    pub max: Vec3A,
-    pub id: u32,
+    lo: Vec4,
+    hi: Vec4,
 }
 
 impl BuildPrim {
+    #[inline]
+    pub fn new(min: Vec3A, max: Vec3A, id: u32) -> BuildPrim {
+        BuildPrim { lo: min.extend(f32::from_bits(id)), hi: max.extend(0.0) }
+    }
+    #[inline]
+    pub fn min(&self) -> Vec3A {
+        Vec3A::from_vec4(self.lo)
+    }
+    #[inline]
+    pub fn max(&self) -> Vec3A {
+        Vec3A::from_vec4(self.hi)
+    }
+    #[inline]
+    pub fn id(&self) -> u32 {
+        self.lo.w.to_bits()
+    }
     /// Twice the centroid (saves a multiply; only relative positions matter).
     #[inline]
     fn centroid2(&self) -> Vec3A {
-        self.min + self.max
+        self.min() + self.max()
     }
 }
 
@@ -87,13 +104,21 @@ fn half_area(min: Vec3A, max: Vec3A) -> f32 {
 struct Binner {
     origin: Vec3A,
     scale: Vec3A,
+    /// Bins in use, 1..=BINS.
+    count: usize,
 }
 
 impl Binner {
     #[inline]
     fn bin(&self, c2: Vec3A, axis: usize) -> usize {
-        // `as usize` saturates (NaN -> 0), so the index is always in 0..BINS.
-        (((c2[axis] - self.origin[axis]) * self.scale[axis]) as usize).min(BINS - 1)
+        // `as usize` saturates (NaN -> 0), so the index is always in 0..count.
+        (((c2[axis] - self.origin[axis]) * self.scale[axis]) as usize).min(self.count - 1)
+    }
+
+    #[inline]
+    fn bins(&self, c2: Vec3A) -> [usize; 3] {
+        let f = (c2 - self.origin) * self.scale;
+        [f.x, f.y, f.z].map(|x| (x as usize).min(self.count - 1))
     }
 }
 
@@ -102,11 +127,11 @@ type Bins = [[Bin; BINS]; 3];
 fn bin_prims(prims: &[BuildPrim], binner: &Binner) -> Bins {
     let mut bins = [[Bin::EMPTY; BINS]; 3];
     for p in prims {
-        let c2 = p.centroid2();
-        for (axis, axis_bins) in bins.iter_mut().enumerate() {
-            let b = &mut axis_bins[binner.bin(c2, axis)];
-            b.min = b.min.min(p.min);
-            b.max = b.max.max(p.max);
+        let index = binner.bins(p.centroid2());
+        for (axis_bins, i) in bins.iter_mut().zip(index) {
+            let b = &mut axis_bins[i];
+            b.min = b.min.min(p.min());
+            b.max = b.max.max(p.max());
             b.count += 1;
         }
     }
@@ -126,7 +151,7 @@ fn merge_bins(mut a: Bins, b: Bins) -> Bins {
 fn bounds_of(prims: &[BuildPrim]) -> (Vec3A, Vec3A, Vec3A, Vec3A) {
     let fold = |acc: (Vec3A, Vec3A, Vec3A, Vec3A), p: &BuildPrim| {
         let c = p.centroid2();
-        (acc.0.min(p.min), acc.1.max(p.max), acc.2.min(c), acc.3.max(c))
+        (acc.0.min(p.min()), acc.1.max(p.max()), acc.2.min(c), acc.3.max(c))
     };
     let empty = (Vec3A::INFINITY, Vec3A::NEG_INFINITY, Vec3A::INFINITY, Vec3A::NEG_INFINITY);
     if prims.len() >= PARALLEL_BINNING {
@@ -224,10 +249,11 @@ fn choose_split(prims: &mut [BuildPrim], depth: usize) -> Split {
     let extent = cmax - cmin;
     let leaf_cost = blocks(n as u32);
     if depth < MAX_SAH_DEPTH && extent.max_element() > 0.0 {
-        // Slightly under BINS so the largest centroid maps to the last bin, not past it.
+        let count = (4 + n / 4).min(BINS);
+        // Slightly under `count` so the largest centroid maps to the last bin, not past it.
         let scale =
-            Vec3A::select(extent.cmpgt(Vec3A::ZERO), Vec3A::splat(BINS as f32 * (1.0 - 1e-5)) / extent, Vec3A::ZERO);
-        let binner = Binner { origin: cmin, scale };
+            Vec3A::select(extent.cmpgt(Vec3A::ZERO), Vec3A::splat(count as f32 * (1.0 - 1e-5)) / extent, Vec3A::ZERO);
+        let binner = Binner { origin: cmin, scale, count };
         let bins = if n >= PARALLEL_BINNING {
             prims
                 .par_chunks(PARALLEL_BINNING / 4)
@@ -244,12 +270,12 @@ fn choose_split(prims: &mut [BuildPrim], depth: usize) -> Split {
             }
             let mut right_area = [0.0f32; BINS];
             let mut acc = Bin::EMPTY;
-            for i in (1..BINS).rev() {
+            for i in (1..count).rev() {
                 acc.merge(&axis_bins[i]);
                 right_area[i] = half_area(acc.min, acc.max) * blocks(acc.count);
             }
             let mut acc = Bin::EMPTY;
-            for i in 0..BINS - 1 {
+            for i in 0..count - 1 {
                 acc.merge(&axis_bins[i]);
                 if acc.count == 0 || acc.count as usize == n {
                     continue;
@@ -320,7 +346,7 @@ mod tests {
             .map(|i| {
                 let c = Vec3A::new(rng.next_1d(), rng.next_1d(), rng.next_1d()) * 10.0;
                 let h = Vec3A::splat(0.05);
-                BuildPrim { min: c - h, max: c + h, id: i as u32 }
+                BuildPrim::new(c - h, c + h, i as u32)
             })
             .collect()
     }
@@ -335,8 +361,8 @@ mod tests {
             if n.count > 0 {
                 assert!(n.count as usize <= MAX_LEAF);
                 for p in &prims[n.offset as usize..(n.offset + n.count) as usize] {
-                    assert!(p.min.cmpge(n.min).all() && p.max.cmple(n.max).all());
-                    seen[p.id as usize] += 1;
+                    assert!(p.min().cmpge(n.min).all() && p.max().cmple(n.max).all());
+                    seen[p.id() as usize] += 1;
                 }
             } else {
                 let (a, b) = (i + 1, n.offset as usize);
@@ -362,7 +388,7 @@ mod tests {
     #[test]
     fn coincident_primitives_split_by_median() {
         let mut prims: Vec<BuildPrim> =
-            (0..1000).map(|i| BuildPrim { min: Vec3A::ZERO, max: Vec3A::ONE, id: i }).collect();
+            (0..1000).map(|i| BuildPrim::new(Vec3A::ZERO, Vec3A::ONE, i)).collect();
         let nodes = build_binary(&mut prims);
         check_tree(&nodes, &prims);
     }

@@ -6,7 +6,7 @@
 //! hold spheres or disks keep a list of primitives tested through [`Shape::intersect_primitive`].
 //! Traversal is ordered (nearest child first, by entry distance) with a fixed-size stack.
 
-use super::memory::with_huge_pages;
+use super::memory::{huge_vec, with_huge_pages};
 use super::build::{build_binary, BinaryNode, BuildPrim, MAX_SAH_DEPTH};
 use super::triangle::{dominant_axis, Tri4, TriRay};
 use crate::geometry::Ray;
@@ -15,13 +15,9 @@ use glam::{Vec3A, Vec4};
 use rayon::prelude::*;
 use std::mem::MaybeUninit;
 
-/// Children per node, a multiple of 4 (one `Vec4` per group of four).
-const WIDTH: usize = 4;
-const GROUPS: usize = WIDTH / 4;
-
-/// Traversal stack size: at most `WIDTH - 1` entries are pushed per level and the tree is at
-/// most `MAX_SAH_DEPTH + 32` levels deep (see the builder).
-const STACK_SIZE: usize = (WIDTH - 1) * (MAX_SAH_DEPTH + 32) + 1;
+/// Traversal stack size: at most three entries are pushed per level and the tree is at most
+/// `MAX_SAH_DEPTH + 32` levels deep (see the builder).
+const STACK_SIZE: usize = 3 * (MAX_SAH_DEPTH + 32) + 1;
 
 /// Conservative slab test: exits are scaled by 1 + 2γ₃ so that rounding never culls a box the
 /// ray touches (Ize 2013, "Robust BVH ray traversal"; pbrt-v4's `Bounds3::IntersectP`).
@@ -41,30 +37,30 @@ const MIXED: u32 = 1 << 31;
 /// Unused lanes have an empty box (min = +∞, max = −∞), which no ray hits.
 #[derive(Clone, Copy, Debug)]
 #[repr(C, align(64))]
-pub struct Node {
-    bounds: [[[f32; 4]; GROUPS]; 6],
-    child: [u32; WIDTH],
-    count: [u32; WIDTH],
+pub struct Node4 {
+    bounds: [[f32; 4]; 6],
+    child: [u32; 4],
+    count: [u32; 4],
 }
 
-impl Node {
-    const EMPTY: Node = Node {
+impl Node4 {
+    const EMPTY: Node4 = Node4 {
         bounds: [
-            [[f32::INFINITY; 4]; GROUPS],
-            [[f32::NEG_INFINITY; 4]; GROUPS],
-            [[f32::INFINITY; 4]; GROUPS],
-            [[f32::NEG_INFINITY; 4]; GROUPS],
-            [[f32::INFINITY; 4]; GROUPS],
-            [[f32::NEG_INFINITY; 4]; GROUPS],
+            [f32::INFINITY; 4],
+            [f32::NEG_INFINITY; 4],
+            [f32::INFINITY; 4],
+            [f32::NEG_INFINITY; 4],
+            [f32::INFINITY; 4],
+            [f32::NEG_INFINITY; 4],
         ],
-        child: [0; WIDTH],
-        count: [0; WIDTH],
+        child: [0; 4],
+        count: [0; 4],
     };
 
     fn set_lane(&mut self, lane: usize, b: &BinaryNode) {
         for axis in 0..3 {
-            self.bounds[2 * axis][lane / 4][lane % 4] = b.min[axis];
-            self.bounds[2 * axis + 1][lane / 4][lane % 4] = b.max[axis];
+            self.bounds[2 * axis][lane] = b.min[axis];
+            self.bounds[2 * axis + 1][lane] = b.max[axis];
         }
     }
 }
@@ -87,11 +83,9 @@ pub struct BvhHit {
 
 #[derive(Clone, Debug, Default)]
 pub struct Bvh {
-    nodes: Vec<Node>,
+    nodes: Vec<Node4>,
     /// Triangle leaves, four triangles per block, in BVH order.
     blocks: Vec<Tri4>,
-    /// The primitive of each block lane (read only on a hit).
-    block_prims: Vec<[PrimRef; 4]>,
     /// Primitives of leaves that hold a sphere or disk.
     mixed: Vec<PrimRef>,
 }
@@ -130,24 +124,18 @@ impl BoxRay {
         }
     }
 
-    /// Entry distances of the child boxes and the mask of those the segment [0, tmax]
+    /// Entry distances of the four child boxes and the mask of those the segment [0, tmax]
     /// overlaps (bit i = lane i).
     #[inline(always)]
-    fn hits(&self, n: &Node, tmax: f32) -> ([f32; WIDTH], u32) {
-        let mut t_near = [0.0; WIDTH];
-        let mut mask = 0;
-        for g in 0..GROUPS {
-            // SAFETY: `near[a]` and `far[a]` are below 6 = `n.bounds.len()` (invariant above;
-            // the fields are private and only written by `BoxRay::new`).
-            let row = |i: usize| Vec4::from_array(unsafe { n.bounds.get_unchecked(i) }[g]);
-            let tn = |a: usize| (row(self.near[a]) - self.o[a]) * self.inv_d[a];
-            let tf = |a: usize| (row(self.far[a]) - self.o[a]) * self.inv_d[a];
-            let near = tn(0).max(tn(1)).max(tn(2)).max(Vec4::ZERO);
-            let far = tf(0).min(tf(1)).min(tf(2)).min(Vec4::splat(tmax)) * EXIT_SCALE;
-            t_near[4 * g..4 * g + 4].copy_from_slice(&near.to_array());
-            mask |= near.cmple(far).bitmask() << (4 * g);
-        }
-        (t_near, mask)
+    fn hits(&self, n: &Node4, tmax: f32) -> (Vec4, u32) {
+        // SAFETY: `near[a]` and `far[a]` are below 6 = `n.bounds.len()` (invariant above; the
+        // fields are private and only written by `BoxRay::new`).
+        let row = |i: usize| Vec4::from_array(unsafe { *n.bounds.get_unchecked(i) });
+        let tn = |a: usize| (row(self.near[a]) - self.o[a]) * self.inv_d[a];
+        let tf = |a: usize| (row(self.far[a]) - self.o[a]) * self.inv_d[a];
+        let t_near = tn(0).max(tn(1)).max(tn(2)).max(Vec4::ZERO);
+        let t_far = tf(0).min(tf(1)).min(tf(2)).min(Vec4::splat(tmax)) * EXIT_SCALE;
+        (t_near, t_near.cmple(t_far).bitmask())
     }
 }
 
@@ -162,17 +150,16 @@ impl Bvh {
             .enumerate()
             .map(|(i, r)| {
                 let b = shapes[r.shape as usize].primitive_bounds(r.prim);
-                BuildPrim { min: b.min.into(), max: b.max.into(), id: i as u32 }
+                BuildPrim::new(b.min.into(), b.max.into(), i as u32)
             })
             // NaN bounds come from NaN parameters; such primitives can never be hit.
-            .filter(|p| !(p.min.is_nan_mask().any() || p.max.is_nan_mask().any()))
+            .filter(|p| !(p.min().is_nan_mask().any() || p.max().is_nan_mask().any()))
             .collect();
         let binary = build_binary(&mut prims);
         let mut bvh = Bvh::default();
-        let ordered: Vec<PrimRef> = prims.iter().map(|p| refs[p.id as usize]).collect();
+        let ordered: Vec<PrimRef> = prims.iter().map(|p| refs[p.id() as usize]).collect();
         Packer { binary: &binary, ordered: &ordered, shapes, bvh: &mut bvh }.pack();
         bvh.nodes = with_huge_pages(bvh.nodes);
-        bvh.blocks = with_huge_pages(bvh.blocks);
         bvh
     }
 
@@ -223,6 +210,7 @@ impl Bvh {
                 let node = &self.nodes[cur.child as usize];
                 let (t_near, mut mask) = box_ray.hits(node, tmax);
                 if mask != 0 {
+                    let t_near = t_near.to_array();
                     let entry = |lane: usize| Entry { child: node.child[lane], count: node.count[lane], t_near: t_near[lane] };
                     let first = mask.trailing_zeros() as usize;
                     mask &= mask - 1;
@@ -260,8 +248,9 @@ impl Bvh {
             } else if cur.count & MIXED == 0 {
                 let first = cur.child as usize;
                 for b in first..first + cur.count as usize {
-                    if let Some(h) = tri_ray.intersect4::<KZ>(&self.blocks[b], tmax) {
-                        let prim = self.block_prims[b][h.lane];
+                    let block = &self.blocks[b];
+                    if let Some(h) = tri_ray.intersect4::<KZ>(block, tmax) {
+                        let prim = PrimRef { shape: block.shape[h.lane], prim: block.prim[h.lane] };
                         best = Some(BvhHit { prim, t: h.t, u: h.b1, v: h.b2 });
                         if ANY {
                             return best;
@@ -313,6 +302,9 @@ impl Bvh {
             unsafe {
                 _mm_prefetch::<_MM_HINT_T0>(p);
                 _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(64));
+                if e.count != 0 {
+                    _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(128));
+                }
             }
         }
     }
@@ -331,11 +323,15 @@ struct Packer<'a> {
 
 impl Packer<'_> {
     fn pack(&mut self) {
+        // At most one 4-wide node per binary interior node (about a third are needed); the
+        // blocks are counted exactly, so that they are written once into huge pages.
         self.bvh.nodes.reserve(self.binary.len() / 3 + 1);
+        let blocks = self.binary.iter().map(|b| (b.count as usize).div_ceil(4)).sum();
+        self.bvh.blocks = huge_vec(blocks);
         match self.binary.first() {
             None => {}
             Some(root) if root.count > 0 => {
-                let mut n = Node::EMPTY;
+                let mut n = Node4::EMPTY;
                 n.set_lane(0, root);
                 (n.child[0], n.count[0]) = self.leaf(root);
                 self.bvh.nodes.push(n);
@@ -350,15 +346,14 @@ impl Packer<'_> {
     fn node(&mut self, index: usize) -> u32 {
         let binary = self.binary;
         let me = self.bvh.nodes.len();
-        self.bvh.nodes.push(Node::EMPTY);
-        let mut kids = [0; WIDTH];
-        (kids[0], kids[1]) = (index + 1, binary[index].offset as usize);
+        self.bvh.nodes.push(Node4::EMPTY);
+        let mut kids = [index + 1, binary[index].offset as usize, 0, 0];
         let mut n = 2;
         let area = |i: usize| {
             let e = (binary[i].max - binary[i].min).max(Vec3A::ZERO);
             e.x * e.y + e.y * e.z + e.z * e.x
         };
-        while n < WIDTH {
+        while n < 4 {
             let interior = (0..n).filter(|&k| binary[kids[k]].count == 0);
             let Some(open) = interior.max_by(|&a, &b| area(kids[a]).total_cmp(&area(kids[b]))) else {
                 break;
@@ -368,7 +363,7 @@ impl Packer<'_> {
             kids[n] = binary[b].offset as usize;
             n += 1;
         }
-        let mut node = Node::EMPTY;
+        let mut node = Node4::EMPTY;
         for (lane, &k) in kids[..n].iter().enumerate() {
             let b = &binary[k];
             node.set_lane(lane, b);
@@ -391,15 +386,13 @@ impl Packer<'_> {
             let first = bvh.blocks.len() as u32;
             for chunk in prims.chunks(4) {
                 let mut block = Tri4::EMPTY;
-                let mut ids = [PrimRef::default(); 4];
                 for (lane, p) in chunk.iter().enumerate() {
                     if let Some(m) = mesh(p) {
                         block.set_lane(lane, m.triangle(p.prim));
                     }
-                    ids[lane] = *p;
+                    (block.shape[lane], block.prim[lane]) = (p.shape, p.prim);
                 }
                 bvh.blocks.push(block);
-                bvh.block_prims.push(ids);
             }
             (first, bvh.blocks.len() as u32 - first)
         } else {

@@ -8,16 +8,26 @@ const MIN_BYTES: usize = 4 << 20;
 /// Moves `v` into a fresh allocation that the kernel is asked to back with huge pages
 /// (Linux; elsewhere, or if the kernel declines, this is an ordinary copy).
 pub fn with_huge_pages<T: Copy>(v: Vec<T>) -> Vec<T> {
-    let bytes = std::mem::size_of_val(v.as_slice());
-    if bytes < MIN_BYTES || !cfg!(all(target_os = "linux", any(target_arch = "x86_64", target_arch = "aarch64"))) {
+    if std::mem::size_of_val(v.as_slice()) < MIN_BYTES || !HUGE_PAGES {
         return v;
     }
-    let mut h = Vec::with_capacity(v.len());
-    // Advise before the first touch, so that page faults allocate huge pages directly.
-    advise_huge_pages(h.as_mut_ptr() as usize, bytes);
+    let mut h = huge_vec(v.len());
     h.extend_from_slice(&v);
     h
 }
+
+/// An empty vector with room for `capacity` elements, on huge pages where possible.
+pub fn huge_vec<T>(capacity: usize) -> Vec<T> {
+    let v = Vec::with_capacity(capacity);
+    let bytes = capacity.saturating_mul(std::mem::size_of::<T>());
+    if bytes >= MIN_BYTES && HUGE_PAGES {
+        // Advise before the first touch, so that page faults allocate huge pages directly.
+        advise_huge_pages(v.as_ptr() as usize, bytes);
+    }
+    v
+}
+
+const HUGE_PAGES: bool = cfg!(all(target_os = "linux", any(target_arch = "x86_64", target_arch = "aarch64")));
 
 #[cfg(all(target_os = "linux", any(target_arch = "x86_64", target_arch = "aarch64")))]
 fn advise_huge_pages(addr: usize, bytes: usize) {
@@ -48,5 +58,8 @@ mod tests {
         let v: Vec<u64> = (0..(1 << 20)).collect();
         let h = super::with_huge_pages(v.clone());
         assert_eq!(v, h);
+        let mut e = super::huge_vec::<u64>(1 << 20);
+        e.extend_from_slice(&v);
+        assert_eq!(v, e);
     }
 }

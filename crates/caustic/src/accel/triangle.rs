@@ -11,16 +11,19 @@
 use crate::geometry::Ray;
 use glam::Vec4;
 
-/// Four triangles in SoA layout: `v[vertex][axis][lane]`. Unused lanes are NaN, which never
-/// hits (every comparison that accepts a hit is false for NaN).
+/// Four triangles in SoA layout, `v[vertex][axis][lane]`, with the shape and primitive index
+/// of each lane (192 bytes: three whole cache lines, so a hit costs no further miss). Unused
+/// lanes are NaN, which never hits (every comparison that accepts a hit is false for NaN).
 #[derive(Clone, Copy, Debug)]
-#[repr(C, align(16))]
+#[repr(C, align(64))]
 pub struct Tri4 {
     pub v: [[[f32; 4]; 3]; 3],
+    pub shape: [u32; 4],
+    pub prim: [u32; 4],
 }
 
 impl Tri4 {
-    pub const EMPTY: Tri4 = Tri4 { v: [[[f32::NAN; 4]; 3]; 3] };
+    pub const EMPTY: Tri4 = Tri4 { v: [[[f32::NAN; 4]; 3]; 3], shape: [0; 4], prim: [0; 4] };
 
     pub fn set_lane(&mut self, lane: usize, p: [glam::Vec3; 3]) {
         for (vertex, q) in p.iter().enumerate() {

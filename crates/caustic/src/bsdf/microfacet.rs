@@ -231,12 +231,15 @@ pub fn erf(x: f64) -> f64 {
 }
 
 /// Inverse error function on (−1, 1): Giles 2010, "Approximating the erfinv function" (its
-/// single-precision rational approximation, relative error below 4e-7); ±6 outside.
+/// single-precision rational approximation, relative error below 4e-7); ±6 outside, 0 for NaN.
 pub fn erfinv(x: f64) -> f64 {
-    if !(x > -1.0) {
+    if x.is_nan() {
+        return 0.0;
+    }
+    if x <= -1.0 {
         return -6.0;
     }
-    if !(x < 1.0) {
+    if x >= 1.0 {
         return 6.0;
     }
     let mut w = -((1.0 - x) * (1.0 + x)).ln();

@@ -6,10 +6,20 @@
 //! * delta lobes have `eval == 0` and `pdf == 0`; their sample has `pdf == 1` by convention and
 //!   `flags` containing a DELTA bit.
 //!
+//! * [`BsdfSample::eta`] is η_t/η_i of a sampled refraction (int_ior/ext_ior when entering from
+//!   outside), 1 otherwise; `mask`'s pass-through is flagged `NULL | DELTA_TRANSMISSION` and is
+//!   not a scattering event.
+//!
 //! [`TransportMode::Radiance`] is used for camera paths, [`TransportMode::Importance`] for light
 //! paths and photons. Refraction scales radiance by (η_i/η_t)² but not importance (Veach 1997,
-//! §5.2). The shading-normal correction (Veach 1997, §5.3) is applied here, once, for all BSDFs:
-//! see [`Bsdf::eval`], [`Bsdf::sample`].
+//! §5.2): a radiance path entering glass is weighted by 1/η², so radiance inside is η² times
+//! the radiance outside. The shading-normal correction (Veach 1997, §5.3) is applied here,
+//! once, for all BSDFs: see [`Bsdf::eval`], [`Bsdf::sample`].
+//!
+//! Each variant lives in its own file with a Mitsuba-style parameter table; formulas follow
+//! Mitsuba 3 (checked value by value against Mitsuba 3.9.1 in `mitsuba_reference.rs`). The
+//! variants work in the local shading frame (`eval`, `pdf`, `sample` with local directions);
+//! the adapters (`twosided`, `mask`, `normalmap`) call their nested BSDF's local functions.
 
 pub mod conductor;
 pub mod dielectric;
@@ -246,11 +256,17 @@ impl Bsdf {
         let wo = si.to_world(ls.wo);
         let corr = shading_correction(mode, si, wo, ls.wo)?;
         let weight = ls.weight * corr;
-        if !(ls.pdf > 0.0) || !ls.pdf.is_finite() || !weight.is_valid() || weight.is_black() {
+        if !positive_finite(ls.pdf) || !weight.is_valid() || weight.is_black() {
             return None;
         }
         Some(BsdfSample { wo, pdf: ls.pdf, weight, eta: ls.eta, flags: ls.flags })
     }
+}
+
+/// True for a finite value > 0 (false for NaN).
+#[inline]
+pub(crate) fn positive_finite(x: f32) -> bool {
+    x > 0.0 && x.is_finite()
 }
 
 /// Shading-normal handling shared by every BSDF (Veach 1997, §5.3).
@@ -258,6 +274,7 @@ impl Bsdf {
 ///   otherwise the sample is discarded (prevents light leaks through shading normals).
 /// * For importance transport the adjoint BSDF needs the factor
 ///   |wi·ns| |wo·ng| / (|wi·ng| |wo·ns|) (Veach 1997, eq. 5.19).
+///
 /// Returns `None` when the pair must be rejected.
 #[inline]
 pub fn shading_correction(mode: TransportMode, si: &SurfaceInteraction, wo: Vec3, wo_local: Vec3) -> Option<f32> {

@@ -17,7 +17,7 @@
 
 use super::dielectric::relative_ior;
 use super::fresnel::{fresnel_dielectric, fresnel_diffuse_reflectance, reflect_local};
-use super::{BsdfFlags, LocalSample, TransportMode};
+use super::{positive_finite, BsdfFlags, LocalSample, TransportMode};
 use crate::geometry::SurfaceInteraction;
 use crate::math::{warp, Color, INV_PI};
 use crate::texture::Texture;
@@ -134,7 +134,7 @@ impl Plastic {
         }
         let wo = warp::square_to_cosine_hemisphere(u2);
         let pdf = (1.0 - prob_specular) * warp::cosine_hemisphere_pdf(wo);
-        if !(pdf > 0.0) {
+        if !positive_finite(pdf) {
             return None;
         }
         let weight = self.eval(mode, si, wo) / pdf;

@@ -16,7 +16,7 @@
 
 use super::fresnel::{fresnel_conductor, reflect_about};
 use super::microfacet::{Microfacet, MicrofacetType};
-use super::{BsdfFlags, LocalSample, TransportMode};
+use super::{positive_finite, BsdfFlags, LocalSample, TransportMode};
 use crate::geometry::SurfaceInteraction;
 use crate::math::Color;
 use crate::texture::Texture;
@@ -102,7 +102,7 @@ impl RoughConductor {
         let distr = self.distribution_at(si.uv);
         let (m, pdf_m) = distr.sample_visible(wi, u2);
         let wo = reflect_about(wi, m);
-        if !(pdf_m > 0.0) || wo.z <= 0.0 {
+        if !positive_finite(pdf_m) || wo.z <= 0.0 {
             return None;
         }
         let pdf = pdf_m / (4.0 * wo.dot(m));

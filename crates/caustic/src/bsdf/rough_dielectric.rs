@@ -21,7 +21,7 @@
 use super::dielectric::relative_ior;
 use super::fresnel::{fresnel_dielectric, reflect_about, refract_about};
 use super::microfacet::{Microfacet, MicrofacetType};
-use super::{BsdfFlags, LocalSample, TransportMode};
+use super::{positive_finite, BsdfFlags, LocalSample, TransportMode};
 use crate::geometry::SurfaceInteraction;
 use crate::math::Color;
 use crate::texture::Texture;
@@ -160,7 +160,7 @@ impl RoughDielectric {
         let distr = self.distribution_at(si.uv);
         let wi_up = if cos_i < 0.0 { -wi } else { wi };
         let (m, pdf_m) = distr.sample_visible(wi_up, u2);
-        if !(pdf_m > 0.0) {
+        if !positive_finite(pdf_m) {
             return None;
         }
         let f = fresnel_dielectric(wi.dot(m), self.eta);
@@ -189,7 +189,7 @@ impl RoughDielectric {
         // the Fresnel factor cancels against the lobe probability.
         weight *= distr.smith_g1(wo, m);
         let pdf = pdf_m * lobe_pdf * dh_dwo.abs();
-        if !(pdf > 0.0) || !pdf.is_finite() || weight.is_black() {
+        if !positive_finite(pdf) || weight.is_black() {
             return None;
         }
         Some(LocalSample { wo, pdf, weight, eta, flags })

@@ -22,7 +22,7 @@ use super::dielectric::relative_ior;
 use super::fresnel::{fresnel_dielectric, reflect_about};
 use super::microfacet::{Microfacet, MicrofacetType, QuadratureRule};
 use super::plastic::specular_sampling_weight;
-use super::{BsdfFlags, LocalSample, TransportMode};
+use super::{positive_finite, BsdfFlags, LocalSample, TransportMode};
 use crate::geometry::SurfaceInteraction;
 use crate::math::{warp, Color, INV_PI};
 use crate::texture::Texture;
@@ -43,7 +43,7 @@ pub struct RoughPlastic {
     pub nonlinear: bool,
     inv_eta_2: f32,
     specular_sampling_weight: f32,
-    external_transmittance: [f32; TRANSMITTANCE_RES],
+    external_transmittance: Box<[f32; TRANSMITTANCE_RES]>,
     internal_reflectance: f32,
 }
 
@@ -69,7 +69,7 @@ impl RoughPlastic {
                 (rule_ext.transmittance(&distr, wi, eta), (rule_int.reflectance(&distr, wi, 1.0 / eta) * mu) as f64)
             })
             .collect();
-        let mut external_transmittance = [0.0f32; TRANSMITTANCE_RES];
+        let mut external_transmittance = Box::new([0.0f32; TRANSMITTANCE_RES]);
         for (t, e) in external_transmittance.iter_mut().zip(&entries) {
             *t = e.0;
         }
@@ -181,7 +181,7 @@ impl RoughPlastic {
             (warp::square_to_cosine_hemisphere(u2), BsdfFlags::DIFFUSE_REFLECTION)
         };
         let pdf = self.pdf(mode, si, wo);
-        if !(pdf > 0.0) {
+        if !positive_finite(pdf) {
             return None;
         }
         let weight = self.eval(mode, si, wo) / pdf;

@@ -18,7 +18,8 @@
 //!   slightly different shape.
 //!
 //! Images smaller than Mitsuba's 2 × 3 still work (a single row is constant in θ); an image
-//! whose pixel buffer does not match its size is treated as black.
+//! whose pixel buffer does not match its size is treated as black, and NaN, infinite or
+//! negative texels as black texels.
 
 use super::{infinite_emission_origin, EmissionSample, LightSample};
 use crate::geometry::Ray;
@@ -51,7 +52,16 @@ pub struct Envmap {
 impl Envmap {
     pub fn new(bitmap: Arc<Bitmap>, scale: f32, to_world: Transform) -> Envmap {
         let usable = bitmap.width > 0 && bitmap.height > 0 && bitmap.data.len() >= bitmap.width * bitmap.height;
-        let bitmap = if usable { bitmap } else { Arc::new(Bitmap::new(1, 1, vec![Color::BLACK])) };
+        let bitmap = if !usable {
+            Arc::new(Bitmap::new(1, 1, vec![Color::BLACK]))
+        } else if bitmap.data.iter().any(|c| !c.is_valid()) {
+            // NaN, infinite or negative texels (possible in EXR files) would poison every
+            // estimate that sees them: replace them by black once, here.
+            let data = bitmap.data.iter().map(|c| c.sanitized()).collect();
+            Arc::new(Bitmap::new(bitmap.width, bitmap.height, data))
+        } else {
+            bitmap
+        };
         let width = bitmap.width;
         let rows = bitmap.height.max(2);
         let cells_v = rows - 1;
@@ -127,11 +137,11 @@ impl Envmap {
     /// Samples a direction towards the map in proportion to luminance (solid-angle pdf).
     #[inline]
     pub fn sample_li(&self, u: Vec2) -> Option<LightSample> {
-        if !(self.distribution.integral() > 0.0) {
+        if self.distribution.integral() <= 0.0 {
             return None;
         }
         let (cell_uv, pdf_uv) = self.distribution.sample(u);
-        if !(pdf_uv > 0.0) {
+        if pdf_uv.is_nan() || pdf_uv <= 0.0 {
             return None;
         }
         // Cells start at the first texel column, half a texel right of u = 0.
@@ -140,7 +150,7 @@ impl Envmap {
             uv.x -= 1.0;
         }
         let (local, sin_theta) = uv_to_direction(uv);
-        if !(sin_theta > 0.0) {
+        if sin_theta <= 0.0 {
             return None; // on a pole: zero measure
         }
         let pdf = pdf_uv / (TWO_PI_SQUARED * sin_theta);
@@ -155,13 +165,13 @@ impl Envmap {
     /// Solid-angle density of [`Envmap::sample_li`] for the direction `wi` towards the map.
     #[inline]
     pub fn pdf_li(&self, wi: Vec3) -> f32 {
-        if !(self.distribution.integral() > 0.0) {
+        if self.distribution.integral() <= 0.0 {
             return 0.0;
         }
         let local = self.to_world.inv.transform_vector3(wi).normalize_or_zero();
         let Some(uv) = direction_to_uv(local) else { return 0.0 };
         let sin_theta = (local.x * local.x + local.z * local.z).sqrt();
-        if !(sin_theta > 0.0) {
+        if sin_theta <= 0.0 {
             return 0.0;
         }
         let mut x = uv.x - 0.5 / self.width as f32;
@@ -218,7 +228,7 @@ fn uv_to_direction(uv: Vec2) -> (Vec3, f32) {
 #[inline]
 fn direction_to_uv(d: Vec3) -> Option<Vec2> {
     let len = d.length();
-    if !(len > 0.0) || !len.is_finite() {
+    if !len.is_finite() || len <= 0.0 {
         return None;
     }
     let d = d / len;
@@ -340,6 +350,15 @@ mod tests {
             let env = Envmap::new(Arc::new(bad), 1.0, Transform::IDENTITY);
             assert_eq!(env.radiance(Vec3::X), Color::BLACK);
             assert!(env.sample_li(Vec2::splat(0.5)).is_none());
+        }
+        let bad_texels =
+            vec![Color::new(f32::NAN, 1.0, 1.0), Color::splat(f32::INFINITY), Color::splat(-1.0), Color::WHITE];
+        let env = Envmap::new(Arc::new(Bitmap::new(2, 2, bad_texels)), 1.0, Transform::IDENTITY);
+        assert!(env.power().is_valid() && env.power().r > 0.0);
+        let mut s = Sampler::new(3, 0, 0, 0);
+        for _ in 0..1000 {
+            let d = crate::math::warp::square_to_uniform_sphere(s.next_2d());
+            assert!(env.radiance(d).is_valid());
         }
         let env = Envmap::new(gradient_map(4, 3), 1.0, Transform::IDENTITY);
         assert_eq!(env.radiance(Vec3::ZERO), Color::BLACK);

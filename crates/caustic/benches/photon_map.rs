@@ -1,0 +1,2 @@
+//! Photon map benches (placeholder while being written).
+fn main() {}
