@@ -7,7 +7,9 @@
 //! * power-proportional light selection.
 //!
 //! Chi-square tests share a family-wise significance of 1 % (Šidák); mean tests accept
-//! |mean − exact| < 4.5 standard errors. Everything runs in about a second in release.
+//! |mean − exact| < 4.5 standard errors. Area-light and envmap directions use `chi2_cap` below,
+//! which integrates the expected counts adaptively (see there why `chi2_sphere` is not enough);
+//! its p-values were checked to be uniform over 50 seeds per test. About two seconds in release.
 
 use caustic::geometry::Ray;
 use caustic::light::{AreaLight, ConstantLight, DirectionalLight, Envmap, Light, LightSampler, PointLight, SpotLight};

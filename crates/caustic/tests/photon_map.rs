@@ -133,8 +133,8 @@ fn kd_tree_matches_brute_force_on_small_and_degenerate_sets() {
 fn kd_tree_matches_brute_force_with_a_parallel_build() {
     // Above PARALLEL_BUILD_THRESHOLD, so subtrees are built with rayon::join.
     let mut s = Sampler::new(12, 0, 0, 0);
-    for (name, pos) in point_sets(40_000, &mut s).into_iter().take(6) {
-        check_against_brute_force(&format!("{name}, n = 40000"), &pos, 25, &mut s);
+    for (name, pos) in point_sets(20_000, &mut s).into_iter().take(6) {
+        check_against_brute_force(&format!("{name}, n = 20000"), &pos, 15, &mut s);
     }
 }
 

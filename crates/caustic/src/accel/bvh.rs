@@ -23,10 +23,6 @@ const STACK_SIZE: usize = 3 * (MAX_SAH_DEPTH + 32) + 1;
 /// ray touches (Ize 2013, "Robust BVH ray traversal"; pbrt-v4's `Bounds3::IntersectP`).
 const EXIT_SCALE: f32 = 1.0 + 2.0 * (3.0 * f32::EPSILON * 0.5) / (1.0 - 3.0 * f32::EPSILON * 0.5);
 
-/// Direction components smaller than this are replaced by it (keeping the sign) before taking
-/// the reciprocal, so that the slab test never computes 0 · ∞ (as Embree's `rcp_safe`).
-const MIN_DIRECTION: f32 = 1e-18;
-
 /// In a leaf's `count`: the leaf is a run of [`Bvh::mixed`] primitives, not of triangle blocks.
 const MIXED: u32 = 1 << 31;
 
@@ -34,7 +30,8 @@ const MIXED: u32 = 1 << 31;
 /// `bounds[2 * axis]` = min, `bounds[2 * axis + 1]` = max on `axis`; `count[i] == 0`: interior
 /// child `nodes[child[i]]`; otherwise a leaf: triangle blocks `child[i] .. child[i] + count[i]`,
 /// or with the [`MIXED`] bit, primitives `child[i] ..` of [`Bvh::mixed`].
-/// Unused lanes have an empty box (min = +∞, max = −∞), which no ray hits.
+/// Unused lanes have an empty box (min = +∞, max = −∞), which no finite ray hits, and are
+/// marked as empty leaves, so that even a ray that did hit one could not loop.
 #[derive(Clone, Copy, Debug)]
 #[repr(C, align(64))]
 pub struct Node4 {
@@ -54,7 +51,7 @@ impl Node4 {
             [f32::NEG_INFINITY; 4],
         ],
         child: [0; 4],
-        count: [0; 4],
+        count: [MIXED; 4],
     };
 
     fn set_lane(&mut self, lane: usize, b: &BinaryNode) {
@@ -112,9 +109,10 @@ struct BoxRay {
 impl BoxRay {
     #[inline]
     fn new(ray: &Ray) -> BoxRay {
-        let d = Vec3A::from(ray.d);
-        let tiny = d.abs().cmplt(Vec3A::splat(MIN_DIRECTION));
-        let inv = Vec3A::select(tiny, Vec3A::splat(MIN_DIRECTION).copysign(d), d).recip();
+        // A zero component gives ±∞, and 0 · ∞ = NaN in the slab test when the origin lies on
+        // a slab plane; `max_slab` and `min_slab` ignore those NaNs (the ray lies in the
+        // plane, so the slab does not restrict it), as pbrt's comparisons do.
+        let inv = Vec3A::from(ray.d).recip();
         let neg = [inv.x < 0.0, inv.y < 0.0, inv.z < 0.0].map(usize::from);
         BoxRay {
             o: [Vec4::splat(ray.o.x), Vec4::splat(ray.o.y), Vec4::splat(ray.o.z)],
@@ -133,9 +131,40 @@ impl BoxRay {
         let row = |i: usize| Vec4::from_array(unsafe { *n.bounds.get_unchecked(i) });
         let tn = |a: usize| (row(self.near[a]) - self.o[a]) * self.inv_d[a];
         let tf = |a: usize| (row(self.far[a]) - self.o[a]) * self.inv_d[a];
-        let t_near = tn(0).max(tn(1)).max(tn(2)).max(Vec4::ZERO);
-        let t_far = tf(0).min(tf(1)).min(tf(2)).min(Vec4::splat(tmax)) * EXIT_SCALE;
+        let t_near = max_slab(tn(0), max_slab(tn(1), max_slab(tn(2), Vec4::ZERO)));
+        let t_far = min_slab(tf(0), min_slab(tf(1), min_slab(tf(2), Vec4::splat(tmax)))) * EXIT_SCALE;
         (t_near, t_near.cmple(t_far).bitmask())
+    }
+}
+
+/// Lane-wise max(slab, acc), ignoring a NaN `slab`: `maxps` returns its second operand when
+/// either is NaN.
+#[inline(always)]
+fn max_slab(slab: Vec4, acc: Vec4) -> Vec4 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::_mm_max_ps;
+        // SAFETY: SSE is part of the x86-64 baseline, so the instruction always exists.
+        Vec4::from(unsafe { _mm_max_ps(slab.into(), acc.into()) })
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        Vec4::select(slab.cmpgt(acc), slab, acc)
+    }
+}
+
+/// Lane-wise min(slab, acc), ignoring a NaN `slab` (see [`max_slab`]).
+#[inline(always)]
+fn min_slab(slab: Vec4, acc: Vec4) -> Vec4 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::_mm_min_ps;
+        // SAFETY: SSE is part of the x86-64 baseline, so the instruction always exists.
+        Vec4::from(unsafe { _mm_min_ps(slab.into(), acc.into()) })
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        Vec4::select(slab.cmplt(acc), slab, acc)
     }
 }
 
@@ -170,7 +199,8 @@ impl Bvh {
     /// Closest hit with t in (0, ray.tmax).
     #[inline]
     pub fn intersect(&self, shapes: &[Shape], ray: &Ray) -> Option<BvhHit> {
-        if self.nodes.is_empty() {
+        // Non-finite rays hit nothing (neither does the brute-force loop).
+        if self.nodes.is_empty() || !(ray.o.is_finite() && ray.d.is_finite()) {
             return None;
         }
         match dominant_axis(ray) {
@@ -183,7 +213,7 @@ impl Bvh {
     /// Whether anything is hit with t in (0, ray.tmax).
     #[inline]
     pub fn occluded(&self, shapes: &[Shape], ray: &Ray) -> bool {
-        if self.nodes.is_empty() {
+        if self.nodes.is_empty() || !(ray.o.is_finite() && ray.d.is_finite()) {
             return false;
         }
         match dominant_axis(ray) {

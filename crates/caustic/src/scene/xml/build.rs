@@ -60,6 +60,7 @@ pub(super) struct Builder<'t> {
     pub(super) bsdf_index: HashMap<usize, u32>,
     pub(super) bsdf_values: HashMap<usize, Bsdf>,
     default_bsdf: Option<u32>,
+    black_bsdf: Option<u32>,
     textures: HashMap<usize, Texture>,
     bitmaps: HashMap<(PathBuf, bool), Arc<Bitmap>>,
     groups: HashMap<usize, Arc<Vec<Template>>>,
@@ -91,6 +92,7 @@ pub(super) fn build(
         bsdf_index: HashMap::new(),
         bsdf_values: HashMap::new(),
         default_bsdf: None,
+        black_bsdf: None,
         textures: HashMap::new(),
         bitmaps: HashMap::new(),
         groups: HashMap::new(),
@@ -195,6 +197,16 @@ impl<'t> Builder<'t> {
             seed: sensor.seed,
             integrator: integrator.map(|(s, _)| s).unwrap_or_default(),
         })
+    }
+
+    fn black_bsdf(&mut self) -> u32 {
+        if let Some(i) = self.black_bsdf {
+            return i;
+        }
+        let i = self.bsdfs.len() as u32;
+        self.bsdfs.push(Bsdf::Diffuse(Diffuse::new(Texture::constant(0.0))));
+        self.black_bsdf = Some(i);
+        i
     }
 
     fn default_bsdf(&mut self) -> u32 {
@@ -324,13 +336,15 @@ impl<'t> Builder<'t> {
                 )))
             }
         };
-        let bsdf = match p.nested_one(Kind::Bsdf)? {
-            Some((b, _)) => self.bsdf_index(b)?,
-            None => self.default_bsdf(),
-        };
         let emitter = match p.nested_one(Kind::Emitter)? {
             Some((e, _)) => Some((self.area_emitter(e)?, e)),
             None => None,
+        };
+        let bsdf = match p.nested_one(Kind::Bsdf)? {
+            Some((b, _)) => self.bsdf_index(b)?,
+            // Mitsuba 3: a shape without a BSDF is diffuse 0.5, except an emitter, which is black.
+            None if emitter.is_some() => self.black_bsdf(),
+            None => self.default_bsdf(),
         };
         p.finish()?;
         out.push(Template { geom, to_world, flip_normals, bsdf, emitter, name, object: o });
