@@ -4,6 +4,9 @@
 //! shapes, BSDFs, textures, lights and cameras; integrators are estimators over the same
 //! building blocks.
 
+// `!(x > 0.0)` is used on purpose throughout: unlike `x <= 0.0` it also rejects NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod accel;
 pub mod bsdf;
 pub mod camera;

@@ -149,11 +149,10 @@ fn check_reference(meta_path: &Path) -> Result<String, String> {
             // larger. Under the null hypothesis both estimators have the same mean.
             let ref_per_sample = ref_var.data[i][c] as f64 * meta.ref_samples as f64;
             let own = var[i][c] as f64 * meta.test_spp as f64;
-            let v = own.max(ref_per_sample) / meta.test_spp as f64 + ref_var.data[i][c] as f64;
-            if v <= 0.0 {
-                ok &= (a - b).abs() <= 1e-6 * a.abs().max(b.abs()).max(1e-6);
-                continue;
-            }
+            // Floor: float rounding differs between renderers (e.g. an envmap seen directly
+            // has zero variance, and Mitsuba returns 0.19999807 for a texel of 0.2).
+            let floor = (1e-5 * a.abs().max(b.abs())).powi(2) + 1e-14;
+            let v = (own.max(ref_per_sample) / meta.test_spp as f64 + ref_var.data[i][c] as f64).max(floor);
             sum_d[c] += a - b;
             sum_v[c] += v;
             let z = (a - b) / v.sqrt();

@@ -2,7 +2,7 @@
 //!
 //! Triangles are copied into the BVH in traversal order and tested with the watertight test;
 //! spheres and disks go through [`Shape::intersect_primitive`]. Hits are the same as a
-//! brute-force loop over [`Shape::intersect_primitive`] (bit-identical t and (u, v)), up to
+//! brute-force loop over [`Shape::intersect_primitive`] (bit-identical t, equal (u, v)), up to
 //! the choice among exactly tied primitives.
 
 mod build;

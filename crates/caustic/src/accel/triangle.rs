@@ -1,12 +1,13 @@
 //! Per-ray precomputation for the watertight ray–triangle test (Woop, Benthin, Wald 2013) and
 //! the test itself on four triangles at a time, stored in BVH order as SoA blocks. Each lane
 //! performs exactly the floating-point operations of
-//! [`crate::shape::mesh::intersect_triangle_watertight`], so hits are bit-identical; the axis
-//! permutation is hoisted out of the test (a const generic, so vertex loads are direct).
+//! [`crate::shape::mesh::intersect_triangle_watertight`], so hits and their t are bit-identical;
+//! the axis permutation is hoisted out of the test (a const generic, so vertex loads are
+//! direct).
 //!
 //! The paper swaps kx and ky when `d[kz] < 0` to keep the winding; that only negates u, v, w,
-//! det and t·det (IEEE negation is exact), so t and the barycentrics are unchanged and the
-//! swap is dropped here.
+//! det and t·det (IEEE negation is exact), so t and the barycentrics are unchanged (but for
+//! the sign of a zero barycentric) and the swap is dropped here.
 
 use crate::geometry::Ray;
 use glam::Vec4;
@@ -73,7 +74,7 @@ pub fn dominant_axis(ray: &Ray) -> usize {
 
 impl TriRay {
     /// `KZ` must be [`dominant_axis`] of the ray (any axis gives correct hits, but only that
-    /// one reproduces the reference test bit for bit).
+    /// one reproduces the reference test exactly).
     #[inline]
     pub fn new<const KZ: usize>(ray: &Ray) -> TriRay {
         let d = ray.d.to_array();
@@ -165,7 +166,7 @@ mod tests {
         Some((h.t, h.b1, h.b2))
     }
 
-    /// Bitwise the same answers as the reference test, for all six axis permutations.
+    /// The same answers as the reference test, for all six axis permutations.
     #[test]
     fn bit_identical_to_reference() {
         let mut rng = Sampler::new(3, 0, 0, 0);
@@ -183,8 +184,10 @@ mod tests {
             let ray = Ray::with_tmax(o, target - o, if i % 3 == 0 { 0.7 } else { f32::INFINITY });
             let a = intersect_triangle_watertight(&ray, p0, p1, p2);
             let b = test_one(&ray, [p0, p1, p2], i % 4);
-            let bits = |h: Option<(f32, f32, f32)>| h.map(|(t, u, v)| (t.to_bits(), u.to_bits(), v.to_bits()));
-            assert_eq!(bits(a), bits(b), "ray {ray:?} triangle {p0} {p1} {p2}");
+            // t bit for bit; barycentrics equal (a zero may differ in sign, see the module doc).
+            let t_bits = |h: Option<(f32, f32, f32)>| h.map(|(t, _, _)| t.to_bits());
+            assert_eq!(t_bits(a), t_bits(b), "ray {ray:?} triangle {p0} {p1} {p2}");
+            assert_eq!(a.map(|h| (h.1, h.2)), b.map(|h| (h.1, h.2)), "ray {ray:?} triangle {p0} {p1} {p2}");
             hits += a.is_some() as u32;
         }
         assert!(hits > 5000, "{hits}");

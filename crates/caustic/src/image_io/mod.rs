@@ -193,9 +193,9 @@ fn read_pfm(path: &Path) -> Result<Bitmap, ImageError> {
     for y in (0..h).rev() {
         for x in 0..w {
             let mut v = [0.0f32; 3];
-            for c in 0..channels {
+            for vc in v.iter_mut().take(channels) {
                 let b = [bytes[off], bytes[off + 1], bytes[off + 2], bytes[off + 3]];
-                v[c] = if le { f32::from_le_bytes(b) } else { f32::from_be_bytes(b) };
+                *vc = if le { f32::from_le_bytes(b) } else { f32::from_be_bytes(b) };
                 off += 4;
             }
             if channels == 1 {

@@ -58,7 +58,7 @@ impl Kernel {
             Kernel::Cone { k } => {
                 let k = k.max(1.0);
                 // ∫ (1 − d/(kr)) dA = π r² (1 − 2/(3k)).
-                (1.0 - (d2 / r2).sqrt() / k) * INV_PI / ((1.0 - 1.9 / (3.0 * k)) * r2)
+                (1.0 - (d2 / r2).sqrt() / k) * INV_PI / ((1.0 - 2.0 / (3.0 * k)) * r2)
             }
             Kernel::Gaussian => {
                 let u = d2 / r2;

@@ -52,6 +52,7 @@ impl TriangleMesh {
     /// Builds a mesh in world space. Degenerate (zero-area) triangles are dropped and counted;
     /// out-of-range indices and non-finite vertices are errors. When `normals` is empty and
     /// `face_normals` is false, smooth vertex normals are computed (area-weighted), as Mitsuba.
+    #[allow(clippy::new_ret_no_self)] // returns the mesh with its build report
     pub fn new(
         positions: Vec<Vec3>,
         normals: Vec<Vec3>,
