@@ -66,8 +66,6 @@ pub struct BinaryNode {
     /// Leaf: first primitive; interior: index of the second child.
     pub offset: u32,
     pub count: u32,
-    /// Split axis of an interior node (its first child holds the lower centroids).
-    pub axis: u32,
 }
 
 #[derive(Clone, Copy)]
@@ -182,16 +180,16 @@ fn build_subtree(prims: &mut [BuildPrim], base: u32, depth: usize) -> Vec<Binary
         build_serial(prims, base, depth, &mut nodes);
         return nodes;
     }
-    let (min, max, split, axis) = match choose_split(prims, depth) {
+    let (min, max, split) = match choose_split(prims, depth) {
         Split::Leaf { min, max } => return vec![leaf(min, max, base, prims.len())],
-        Split::At { min, max, mid, axis } => (min, max, mid, axis),
+        Split::At { min, max, mid } => (min, max, mid),
     };
     let (left, right) = prims.split_at_mut(split);
     let (mut a, b) =
         rayon::join(|| build_subtree(left, base, depth + 1), || build_subtree(right, base + split as u32, depth + 1));
     let mut nodes = Vec::with_capacity(1 + a.len() + b.len());
     let shift = 1 + a.len() as u32;
-    nodes.push(BinaryNode { min, max, offset: shift, count: 0, axis });
+    nodes.push(BinaryNode { min, max, offset: shift, count: 0 });
     for n in a.iter_mut() {
         if n.count == 0 {
             n.offset += 1;
@@ -210,9 +208,9 @@ fn build_subtree(prims: &mut [BuildPrim], base: u32, depth: usize) -> Vec<Binary
 fn build_serial(prims: &mut [BuildPrim], base: u32, depth: usize, nodes: &mut Vec<BinaryNode>) {
     match choose_split(prims, depth) {
         Split::Leaf { min, max } => nodes.push(leaf(min, max, base, prims.len())),
-        Split::At { min, max, mid, axis } => {
+        Split::At { min, max, mid } => {
             let me = nodes.len();
-            nodes.push(BinaryNode { min, max, offset: 0, count: 0, axis });
+            nodes.push(BinaryNode { min, max, offset: 0, count: 0 });
             let (left, right) = prims.split_at_mut(mid);
             build_serial(left, base, depth + 1, nodes);
             nodes[me].offset = nodes.len() as u32;
@@ -222,7 +220,7 @@ fn build_serial(prims: &mut [BuildPrim], base: u32, depth: usize, nodes: &mut Ve
 }
 
 fn leaf(min: Vec3A, max: Vec3A, first: u32, count: usize) -> BinaryNode {
-    BinaryNode { min, max, offset: first, count: count as u32, axis: 0 }
+    BinaryNode { min, max, offset: first, count: count as u32 }
 }
 
 enum Split {
@@ -235,7 +233,6 @@ enum Split {
         min: Vec3A,
         max: Vec3A,
         mid: usize,
-        axis: u32,
     },
 }
 
@@ -295,7 +292,7 @@ fn choose_split(prims: &mut [BuildPrim], depth: usize) -> Split {
             let (axis, bin) = (best.1, best.2);
             let mid = partition(prims, |p| binner.bin(p.centroid2(), axis) <= bin);
             if mid > 0 && mid < n {
-                return Split::At { min, max, mid, axis: axis as u32 };
+                return Split::At { min, max, mid };
             }
         }
     }
@@ -313,7 +310,7 @@ fn choose_split(prims: &mut [BuildPrim], depth: usize) -> Split {
     };
     let mid = n / 2;
     prims.select_nth_unstable_by(mid, |a, b| a.centroid2()[axis].total_cmp(&b.centroid2()[axis]));
-    Split::At { min, max, mid, axis: axis as u32 }
+    Split::At { min, max, mid }
 }
 
 /// Moves the elements satisfying `left` to the front; returns their number.

@@ -63,13 +63,8 @@ impl PathIntegrator {
                         if le.is_black() {
                             continue;
                         }
-                        let w = if prev_delta {
-                            1.0
-                        } else {
-                            let pdf_light = scene.light_sampler.pmf(li as usize)
-                                * light.pdf_li(&scene.shapes, prev_p, ray.d, ray.d, ray.d);
-                            power_heuristic(prev_pdf, pdf_light)
-                        };
+                        let pdf_light = || light.pdf_li(&scene.shapes, prev_p, ray.d, ray.d, ray.d);
+                        let w = emission_mis_weight(scene, li, prev_delta, prev_pdf, pdf_light);
                         l += throughput * le * w;
                     }
                 }
@@ -83,13 +78,8 @@ impl PathIntegrator {
                     let light = &scene.lights[light_index as usize];
                     let le = light.radiance_area(si.ng, si.uv, -ray.d);
                     if !le.is_black() {
-                        let w = if prev_delta {
-                            1.0
-                        } else {
-                            let pdf_light = scene.light_sampler.pmf(light_index as usize)
-                                * light.pdf_li(&scene.shapes, prev_p, si.p, si.ng, ray.d);
-                            power_heuristic(prev_pdf, pdf_light)
-                        };
+                        let pdf_light = || light.pdf_li(&scene.shapes, prev_p, si.p, si.ng, ray.d);
+                        let w = emission_mis_weight(scene, light_index, prev_delta, prev_pdf, pdf_light);
                         l += throughput * le * w;
                     }
                 }
@@ -161,5 +151,17 @@ impl PathIntegrator {
             }
         }
         l
+    }
+}
+
+/// MIS weight of emission found by BSDF sampling against next-event estimation (power
+/// heuristic). `pdf_li` is the solid-angle density with which NEE would have chosen the same
+/// point, before the light-selection probability; after a delta lobe NEE could not have.
+#[inline]
+fn emission_mis_weight(scene: &Scene, light: u32, prev_delta: bool, prev_pdf: f32, pdf_li: impl FnOnce() -> f32) -> f32 {
+    if prev_delta {
+        1.0
+    } else {
+        power_heuristic(prev_pdf, scene.light_sampler.pmf(light as usize) * pdf_li())
     }
 }

@@ -28,7 +28,9 @@
 pub mod kdtree;
 pub mod kernel;
 pub mod record;
+pub mod tracer;
 
 pub use kdtree::{KdPoint, KdTree, KnnHeap, Neighbor};
 pub use kernel::{radiance_estimate, EstimateSettings, Kernel};
 pub use record::Photon;
+pub use tracer::{trace_photons, PhotonMaps, PhotonTraceSettings, TraceProgress, TraceStats};
