@@ -116,12 +116,48 @@ fn build(c: &mut Criterion) {
     g.finish();
 }
 
+/// Best-of-rounds time of each contender, run in alternation so that load from other processes
+/// hits all of them alike; prints queries/s and our ratio to each kiddo tree.
+fn print_interleaved_ratio(ours: &KdTree<Photon>, kd: &kiddo::KdTree<f32, 3>, im: &ImmutableKdTree<f32, 3>) {
+    let queries = queries();
+    let qa: Vec<[f32; 3]> = queries.iter().map(|q| q.to_array()).collect();
+    for k in [50usize, 100] {
+        let mut heap = KnnHeap::new(k);
+        let kk = NonZero::new(k).expect("k > 0");
+        let mut best = [f64::INFINITY; 3];
+        for _ in 0..7 {
+            let t = std::time::Instant::now();
+            for &q in &queries {
+                ours.k_nearest(q, f32::INFINITY, &mut heap);
+                black_box(heap.search_radius2());
+            }
+            best[0] = best[0].min(t.elapsed().as_secs_f64());
+            let t = std::time::Instant::now();
+            for q in &qa {
+                black_box(kd.nearest_n::<SquaredEuclidean>(q, k));
+            }
+            best[1] = best[1].min(t.elapsed().as_secs_f64());
+            let t = std::time::Instant::now();
+            for q in &qa {
+                black_box(im.nearest_n::<SquaredEuclidean>(q, kk));
+            }
+            best[2] = best[2].min(t.elapsed().as_secs_f64());
+        }
+        let qps = best.map(|t| QUERIES as f64 / t / 1e3);
+        println!(
+            "k = {k}: caustic {:.1} K queries/s, kiddo KdTree {:.1} K/s ({:.2}x), kiddo ImmutableKdTree {:.1} K/s ({:.2}x)",
+            qps[0], qps[1], qps[0] / qps[1], qps[2], qps[0] / qps[2]
+        );
+    }
+}
+
 fn knn(c: &mut Criterion) {
     let photons = photons(PHOTONS);
     let points = positions(&photons);
     let ours = KdTree::build(photons);
     let kd = kiddo::KdTree::<f32, 3>::from(&points);
     let im = ImmutableKdTree::<f32, 3>::new_from_slice(&points);
+    print_interleaved_ratio(&ours, &kd, &im);
     let queries = queries();
     let qa: Vec<[f32; 3]> = queries.iter().map(|q| q.to_array()).collect();
     let mut g = c.benchmark_group("photon_map_knn_1M");

@@ -164,7 +164,11 @@ fn coplanar_and_degenerate_looking_triangles_match_brute_force() {
     for k in 0..200 {
         let x = k as f32 / 200.0 - 0.5;
         let base = positions.len() as u32;
-        positions.extend([Vec3::new(x, -1.0, 0.5), Vec3::new(x + 1e-4, 1.0, 0.5), Vec3::new(x + 2e-6, 0.0, 0.5 + 1e-6)]);
+        positions.extend([
+            Vec3::new(x, -1.0, 0.5),
+            Vec3::new(x + 1e-4, 1.0, 0.5),
+            Vec3::new(x + 2e-6, 0.0, 0.5 + 1e-6),
+        ]);
         indices.push([base, base + 1, base + 2]);
     }
     let grid = mesh(positions, indices);

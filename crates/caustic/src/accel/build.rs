@@ -384,8 +384,7 @@ mod tests {
 
     #[test]
     fn coincident_primitives_split_by_median() {
-        let mut prims: Vec<BuildPrim> =
-            (0..1000).map(|i| BuildPrim::new(Vec3A::ZERO, Vec3A::ONE, i)).collect();
+        let mut prims: Vec<BuildPrim> = (0..1000).map(|i| BuildPrim::new(Vec3A::ZERO, Vec3A::ONE, i)).collect();
         let nodes = build_binary(&mut prims);
         check_tree(&nodes, &prims);
     }

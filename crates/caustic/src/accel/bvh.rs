@@ -6,8 +6,8 @@
 //! hold spheres or disks keep a list of primitives tested through [`Shape::intersect_primitive`].
 //! Traversal is ordered (nearest child first, by entry distance) with a fixed-size stack.
 
-use super::memory::{huge_vec, with_huge_pages};
 use super::build::{build_binary, BinaryNode, BuildPrim, MAX_SAH_DEPTH};
+use super::memory::{huge_vec, with_huge_pages};
 use super::triangle::{dominant_axis, Tri4, TriRay};
 use crate::geometry::Ray;
 use crate::shape::{Geometry, Shape};
@@ -189,7 +189,25 @@ impl Bvh {
         let ordered: Vec<PrimRef> = prims.iter().map(|p| refs[p.id() as usize]).collect();
         Packer { binary: &binary, ordered: &ordered, shapes, bvh: &mut bvh }.pack();
         bvh.nodes = with_huge_pages(bvh.nodes);
+        bvh.check_links();
         bvh
+    }
+
+    /// Checks the invariant the traversal's unchecked indexing relies on: every interior lane
+    /// points to a later node, every leaf lane to a range inside `blocks` or `mixed`. A
+    /// failure is a bug in the packer, never a property of the input.
+    fn check_links(&self) {
+        for (i, n) in self.nodes.iter().enumerate() {
+            for (&child, &count) in n.child.iter().zip(&n.count) {
+                let (first, len) = (child as usize, (count & !MIXED) as usize);
+                let ok = match (count, count & MIXED) {
+                    (0, _) => first > i && first < self.nodes.len(),
+                    (_, 0) => first + len <= self.blocks.len(),
+                    _ => first + len <= self.mixed.len(),
+                };
+                assert!(ok, "BVH packer bug: node {i} links to {child} (count {count:#x})");
+            }
+        }
     }
 
     pub fn node_count(&self) -> usize {
@@ -237,11 +255,14 @@ impl Bvh {
         let mut cur = Entry { child: 0, count: 0, t_near: 0.0 };
         'visit: loop {
             if cur.count == 0 {
-                let node = &self.nodes[cur.child as usize];
+                // SAFETY: `cur.child` is 0 (the root; `nodes` is not empty) or the child of an
+                // interior lane, which `check_links` proved to be in range.
+                let node = unsafe { self.nodes.get_unchecked(cur.child as usize) };
                 let (t_near, mut mask) = box_ray.hits(node, tmax);
                 if mask != 0 {
                     let t_near = t_near.to_array();
-                    let entry = |lane: usize| Entry { child: node.child[lane], count: node.count[lane], t_near: t_near[lane] };
+                    let entry =
+                        |lane: usize| Entry { child: node.child[lane], count: node.count[lane], t_near: t_near[lane] };
                     let first = mask.trailing_zeros() as usize;
                     mask &= mask - 1;
                     if mask == 0 {
@@ -278,7 +299,8 @@ impl Bvh {
             } else if cur.count & MIXED == 0 {
                 let first = cur.child as usize;
                 for b in first..first + cur.count as usize {
-                    let block = &self.blocks[b];
+                    // SAFETY: a leaf lane's block range lies inside `blocks` (`check_links`).
+                    let block = unsafe { self.blocks.get_unchecked(b) };
                     if let Some(h) = tri_ray.intersect4::<KZ>(block, tmax) {
                         let prim = PrimRef { shape: block.shape[h.lane], prim: block.prim[h.lane] };
                         best = Some(BvhHit { prim, t: h.t, u: h.b1, v: h.b2 });
@@ -290,7 +312,9 @@ impl Bvh {
                 }
             } else {
                 let first = cur.child as usize;
-                for &prim in &self.mixed[first..first + (cur.count & !MIXED) as usize] {
+                // SAFETY: a mixed leaf's range lies inside `mixed` (`check_links`).
+                let prims = unsafe { self.mixed.get_unchecked(first..first + (cur.count & !MIXED) as usize) };
+                for &prim in prims {
                     let r = Ray { tmax, ..*ray };
                     if let Some((t, u, v)) = shapes[prim.shape as usize].intersect_primitive(prim.prim, &r) {
                         best = Some(BvhHit { prim, t, u, v });

@@ -243,6 +243,33 @@ fn in_order_rank(i: usize, n: usize) -> usize {
     lo + if m >= 2 { left_subtree_size(m) } else { 0 }
 }
 
+/// Asks the CPU to start loading the four grandchildren of node `i` (contiguous in the heap):
+/// the descent is a chain of dependent loads, and this overlaps two levels of it.
+#[inline(always)]
+fn prefetch_grandchildren<T>(nodes: &[T], i: usize) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+        let first = 4 * i + 3;
+        if first < nodes.len() {
+            let base = nodes.as_ptr() as *const i8;
+            let size = std::mem::size_of::<T>();
+            // The addresses are only computed (wrapping) and prefetched, never dereferenced, so
+            // they may lie past the end of the slice.
+            let lo = base.wrapping_add(first * size);
+            let hi = base.wrapping_add((first + 4) * size - 1);
+            // SAFETY: a prefetch is a hint that cannot fault, whatever the address.
+            unsafe {
+                _mm_prefetch::<_MM_HINT_T0>(lo);
+                _mm_prefetch::<_MM_HINT_T0>(lo.wrapping_add(64));
+                _mm_prefetch::<_MM_HINT_T0>(hi);
+            }
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (nodes, i);
+}
+
 #[inline(always)]
 fn coord(v: Vec3, axis: usize) -> f32 {
     match axis {
@@ -366,6 +393,10 @@ impl<T: KdPoint> KdTree<T> {
         }
         // Accept d² < limit; before the heap fills that means d² ≤ max_dist2.
         let mut limit = max_dist2.next_up();
+        // Pending far children with the squared distance to their parent's split plane. A
+        // node's own point is tested only after its near subtree (in-order, as Jensen's
+        // post-order recursion): the leaves near the query fill the heap first, so the radius
+        // shrinks before the nodes high up, far from the query, are considered.
         let mut stack = [(0u32, 0f32); STACK_SIZE];
         let mut sp = 0usize;
         let mut i = 0usize;
@@ -373,34 +404,38 @@ impl<T: KdPoint> KdTree<T> {
             // Descend towards the query, remembering the far children.
             while i < n {
                 let node = &nodes[i];
-                let diff = query - node.position();
-                let d2 = diff.length_squared();
-                if d2 < limit && accept(node) {
-                    limit = found.push(Neighbor { dist2: d2, index: i as u32 }, limit);
-                }
                 let left = 2 * i + 1;
                 if left >= n {
+                    // A leaf.
+                    let d2 = (query - node.position()).length_squared();
+                    if d2 < limit && accept(node) {
+                        limit = found.push(Neighbor { dist2: d2, index: i as u32 }, limit);
+                    }
                     break;
                 }
-                let d = coord(diff, node.split_axis());
+                prefetch_grandchildren(nodes, i);
+                let d = coord(query - node.position(), node.split_axis());
                 let (near, far) = if d < 0.0 { (left, left + 1) } else { (left + 1, left) };
-                // Any point beyond the split plane is at least |d| away (rounding is monotone,
-                // so fl(d)² never exceeds that point's computed d²): pruning is exact.
-                let plane2 = d * d;
-                if far < n && plane2 < limit {
-                    stack[sp] = (far as u32, plane2);
-                    sp += 1;
-                }
+                stack[sp] = (far as u32, d * d);
+                sp += 1;
                 i = near;
             }
-            // Resume at the nearest pending far child that can still hold a closer point.
+            // Resume at the deepest pending node whose split plane is within the radius.
             loop {
                 if sp == 0 {
                     return;
                 }
                 sp -= 1;
                 let (far, plane2) = stack[sp];
+                // The parent's point and everything beyond its plane are at least |d| away
+                // (rounding is monotone, so fl(d)² never exceeds their computed d²): exact.
                 if plane2 < limit {
+                    let parent = (far as usize - 1) / 2;
+                    let node = &nodes[parent];
+                    let d2 = (query - node.position()).length_squared();
+                    if d2 < limit && accept(node) {
+                        limit = found.push(Neighbor { dist2: d2, index: parent as u32 }, limit);
+                    }
                     i = far as usize;
                     break;
                 }

@@ -313,8 +313,7 @@ pub fn trace_photons(
     let mut interrupted = false;
 
     while !(global.done && caustic.done) {
-        if stop.is_some_and(|s| s.load(Ordering::Relaxed))
-            || settings.time_limit.is_some_and(|t| start.elapsed() >= t)
+        if stop.is_some_and(|s| s.load(Ordering::Relaxed)) || settings.time_limit.is_some_and(|t| start.elapsed() >= t)
         {
             interrupted = true;
             break;
@@ -379,7 +378,14 @@ pub fn trace_photons(
 }
 
 /// Traces one photon path, appending its photons and flux accounting to `buf`.
-fn trace_path(scene: &Scene, settings: &PhotonTraceSettings, pass: u32, index: u64, needs: Needs, buf: &mut ChunkBuffer) {
+fn trace_path(
+    scene: &Scene,
+    settings: &PhotonTraceSettings,
+    pass: u32,
+    index: u64,
+    needs: Needs,
+    buf: &mut ChunkBuffer,
+) {
     let mut sampler = Sampler::new(settings.seed, pass, index as u32, (index >> 32) as u32);
     let Some((light_index, pmf, _)) = scene.light_sampler.sample(sampler.next_1d()) else {
         return;
