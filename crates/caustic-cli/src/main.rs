@@ -7,6 +7,7 @@
 use anyhow::Context;
 use caustic::image_io;
 use caustic::integrator::{Integrator, IntegratorSettings};
+use caustic::photon::TraceProgress;
 use caustic::render::{self, Progress, RenderOptions};
 use caustic::scene::builtin::{DEFAULT_SCENE_NAME, DEFAULT_SCENE_XML};
 use caustic::scene::xml::{self, LoadOptions};
@@ -186,7 +187,7 @@ fn render_command(args: RenderArgs) -> anyhow::Result<()> {
         (None, None) => scene.spp.max(1),
     };
     let seed = args.seed.unwrap_or(scene.seed);
-    let integrator = Integrator::new(&scene.integrator);
+    scene.seed = seed;
     let (w, h) = (scene.camera.width, scene.camera.height);
     if !args.quiet {
         eprintln!(
@@ -214,6 +215,38 @@ fn render_command(args: RenderArgs) -> anyhow::Result<()> {
             stop.store(true, Ordering::SeqCst);
         });
     }
+
+    // The integrator's preprocess (photon tracing) shows its own progress; Ctrl-C ends it
+    // early and the render goes on with the photons traced so far.
+    let integrator = {
+        let spinner = if args.quiet { ProgressBar::hidden() } else { ProgressBar::new_spinner() };
+        let spinner_ref = &spinner;
+        let trace_progress = move |p: TraceProgress| {
+            spinner_ref.set_message(format!(
+                "tracing photons: global {}/{}, caustic {}/{}, {} paths",
+                p.global_stored, p.global_wanted, p.caustic_stored, p.caustic_wanted, p.paths
+            ));
+            spinner_ref.tick();
+        };
+        let start = Instant::now();
+        let integrator = Integrator::build(&scene, Some(&stop), Some(&trace_progress));
+        spinner.finish_and_clear();
+        if let Integrator::PhotonMap(pm) = &integrator {
+            if !args.quiet {
+                eprintln!(
+                    "caustic: photon maps: {} global, {} caustic photons in {:.2}s{}",
+                    pm.global_map().len(),
+                    pm.caustic_map().len(),
+                    start.elapsed().as_secs_f64(),
+                    if pm.interrupted { " (interrupted)" } else { "" }
+                );
+            }
+        }
+        for w in integrator.warnings() {
+            eprintln!("warning: {w}");
+        }
+        integrator
+    };
 
     let bar = if args.quiet {
         ProgressBar::hidden()

@@ -14,7 +14,7 @@ fn path_tracer(c: &mut Criterion) {
     for res in [64u32, 128] {
         let opts = LoadOptions { defaults: vec![("res".into(), res.to_string())] };
         let scene = load_str(DEFAULT_SCENE_XML, DEFAULT_SCENE_NAME, Path::new("."), &opts).expect("default scene").scene;
-        let integrator = Integrator::new(&scene.integrator);
+        let integrator = Integrator::new(&scene);
         let spp = 4;
         group.throughput(Throughput::Elements(res as u64 * res as u64 * spp as u64));
         group.bench_function(format!("cornell_caustic_{res}x{res}_{spp}spp"), |b| {

@@ -27,7 +27,7 @@ fn mean(img: &[Color]) -> Color {
 }
 
 fn render_scene(scene: &Scene, spp: u32) -> Vec<Color> {
-    let integrator = Integrator::new(&scene.integrator);
+    let integrator = Integrator::new(&scene);
     let r = render(scene, &integrator, &RenderOptions::new(spp, 7));
     assert_eq!(r.spp_done, spp);
     r.film.image()
@@ -98,7 +98,7 @@ fn diffuse_plane_under_constant_sky_reflects_albedo() {
 #[test]
 fn image_is_identical_for_any_thread_count() {
     let scene = furnace_scene(-1);
-    let integrator = Integrator::new(&scene.integrator);
+    let integrator = Integrator::new(&scene);
     let run = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         pool.install(|| render(&scene, &integrator, &RenderOptions::new(8, 3)).film.image())
@@ -113,7 +113,7 @@ fn nan_and_inf_never_reach_the_film() {
     let mut scene = furnace_scene(-1);
     scene.bsdfs[0] = Bsdf::Diffuse(Diffuse::new(Texture::Constant(Color::new(f32::INFINITY, 0.5, f32::NAN))));
     scene.lights[0] = Light::Area(AreaLight { shape: 0, radiance: Texture::Constant(Color::new(f32::NAN, 1.0, f32::INFINITY)) });
-    let integrator = Integrator::new(&scene.integrator);
+    let integrator = Integrator::new(&scene);
     let r = render(&scene, &integrator, &RenderOptions::new(4, 1));
     assert!(r.invalid_samples > 0, "the test must actually produce invalid samples");
     assert!(r.film.image().iter().all(|c| c.is_valid()));
@@ -122,7 +122,7 @@ fn nan_and_inf_never_reach_the_film() {
 #[test]
 fn stop_flag_keeps_completed_passes_only() {
     let scene = furnace_scene(-1);
-    let integrator = Integrator::new(&scene.integrator);
+    let integrator = Integrator::new(&scene);
     let stop = std::sync::atomic::AtomicBool::new(true);
     let mut opts = RenderOptions::new(8, 1);
     opts.stop = Some(&stop);

@@ -83,7 +83,7 @@ fn read_meta(path: &Path) -> Meta {
 
 /// Per-pixel mean and variance of the mean from `spp` independent samples (box filter).
 fn render_moments(scene: &caustic::Scene, spp: u32) -> (Vec<Color>, Vec<Color>) {
-    let integrator = Integrator::new(&scene.integrator);
+    let integrator = Integrator::new(&scene);
     let (w, h) = (scene.camera.width, scene.camera.height);
     let px: Vec<(Color, Color)> = (0..w * h)
         .into_par_iter()

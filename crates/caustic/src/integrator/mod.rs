@@ -1,18 +1,23 @@
 //! Integrators: estimators over the same building blocks (scene queries, BSDFs, light
-//! sampling). Each has a settings struct apart from the algorithm.
+//! sampling, photon maps). Each has a settings struct apart from the algorithm.
 
 pub mod path;
+pub mod photon_map;
 
 pub use path::{PathIntegrator, PathSettings};
+pub use photon_map::{PhotonMapSettings, PhotonMapper};
 
 use crate::geometry::Ray;
 use crate::math::{Color, Sampler};
+use crate::photon::tracer::TraceProgress;
 use crate::scene::Scene;
+use std::sync::atomic::AtomicBool;
 
 /// The integrator chosen by the scene's `<integrator>` element (or the CLI).
 #[derive(Clone, Debug, PartialEq)]
 pub enum IntegratorSettings {
     Path(PathSettings),
+    PhotonMap(PhotonMapSettings),
 }
 
 impl Default for IntegratorSettings {
@@ -25,31 +30,56 @@ impl IntegratorSettings {
     pub fn name(&self) -> &'static str {
         match self {
             IntegratorSettings::Path(_) => "path",
+            IntegratorSettings::PhotonMap(_) => "photonmapper",
         }
     }
 
     /// Names accepted by `--integrator` and `<integrator type=...>`.
-    pub const NAMES: &'static [&'static str] = &["path"];
+    pub const NAMES: &'static [&'static str] = &["path", "photonmapper"];
 
     /// Default settings for an integrator name.
     pub fn from_name(name: &str) -> Option<IntegratorSettings> {
         match name {
             "path" => Some(IntegratorSettings::Path(PathSettings::default())),
+            "photonmapper" => Some(IntegratorSettings::PhotonMap(PhotonMapSettings::default())),
             _ => None,
         }
     }
 }
 
-/// A per-pixel estimator of radiance along camera rays.
-#[derive(Clone, Debug)]
+/// A per-pixel estimator of radiance along camera rays, with whatever its preprocess built.
+#[derive(Debug)]
 pub enum Integrator {
     Path(PathIntegrator),
+    PhotonMap(Box<PhotonMapper>),
 }
 
 impl Integrator {
-    pub fn new(settings: &IntegratorSettings) -> Integrator {
-        match settings {
+    /// Builds the scene's integrator, running its preprocess (photon tracing) to completion.
+    pub fn new(scene: &Scene) -> Integrator {
+        Integrator::build(scene, None, None)
+    }
+
+    /// Builds the scene's integrator; `stop` ends a preprocess early (what was computed is
+    /// kept) and `progress` reports photon tracing.
+    pub fn build(
+        scene: &Scene,
+        stop: Option<&AtomicBool>,
+        progress: Option<&(dyn Fn(TraceProgress) + Sync)>,
+    ) -> Integrator {
+        match &scene.integrator {
             IntegratorSettings::Path(s) => Integrator::Path(PathIntegrator::new(s.clone())),
+            IntegratorSettings::PhotonMap(s) => {
+                Integrator::PhotonMap(Box::new(PhotonMapper::build(scene, s.clone(), scene.seed, stop, progress)))
+            }
+        }
+    }
+
+    /// Messages from the preprocess (empty for integrators without one).
+    pub fn warnings(&self) -> &[String] {
+        match self {
+            Integrator::Path(_) => &[],
+            Integrator::PhotonMap(p) => &p.warnings,
         }
     }
 
@@ -58,6 +88,7 @@ impl Integrator {
     pub fn li(&self, scene: &Scene, ray: &Ray, sampler: &mut Sampler) -> Color {
         match self {
             Integrator::Path(p) => p.li(scene, ray, sampler),
+            Integrator::PhotonMap(p) => p.li(scene, ray, sampler),
         }
     }
 }

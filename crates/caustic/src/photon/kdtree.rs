@@ -286,6 +286,9 @@ fn partition<T: KdPoint>(points: &mut [T]) {
     if m < 2 {
         return;
     }
+    // Tight bounds of the subrange: splitting the parent's box at the median instead (Jensen's
+    // shortcut) builds 25 % faster but halves k-NN speed on surface-like photon distributions,
+    // where loose boxes pick split axes across the surface.
     let mut b = Aabb::EMPTY;
     for p in points.iter() {
         b.grow(p.position());
@@ -466,6 +469,7 @@ impl<T: KdPoint> KdTree<T> {
                 if left >= n {
                     break;
                 }
+                prefetch_grandchildren(nodes, i);
                 let d = coord(diff, node.split_axis());
                 let (near, far) = if d < 0.0 { (left, left + 1) } else { (left + 1, left) };
                 if far < n && d * d <= max_dist2 {

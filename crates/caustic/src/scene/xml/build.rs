@@ -11,7 +11,8 @@ use crate::camera::{Camera, FovAxis};
 use crate::film::Filter;
 use crate::geometry::Aabb;
 use crate::image_io::read_image;
-use crate::integrator::{IntegratorSettings, PathSettings};
+use crate::integrator::{IntegratorSettings, PathSettings, PhotonMapSettings};
+use crate::photon::Kernel;
 use crate::light::{AreaLight, ConstantLight, DirectionalLight, Envmap, Light, PointLight, SpotLight};
 use crate::math::{Color, Mat3, Transform};
 use crate::scene::mesh_io::{read_obj, read_ply, MeshData};
@@ -886,6 +887,7 @@ impl<'t> Builder<'t> {
                     max_sample_value,
                 })
             }
+            "photonmapper" => IntegratorSettings::PhotonMap(photon_map_settings(&p)?),
             other => IntegratorSettings::from_name(other).ok_or_else(|| {
                 obj.loc.error(format!(
                     "unknown integrator type '{other}' (supported: {})",
@@ -896,4 +898,51 @@ impl<'t> Builder<'t> {
         p.finish()?;
         Ok(s)
     }
+}
+
+/// `<integrator type="photonmapper">`: snake_case names, or Mitsuba 0.6's camelCase originals.
+fn photon_map_settings(p: &Params) -> Result<PhotonMapSettings, SceneError> {
+    let d = PhotonMapSettings::default();
+    let int = |snake: &'static str, camel: &'static str, default: i64, lo: i64, hi: i64| -> Result<i64, SceneError> {
+        if p.has(camel) {
+            p.int_in(camel, default, lo, hi)
+        } else {
+            p.int_in(snake, default, lo, hi)
+        }
+    };
+    let float = |snake: &'static str, camel: &'static str, default: f32| -> Result<f32, SceneError> {
+        let v = if p.has(camel) { p.float(camel, default)? } else { p.float(snake, default)? };
+        if !(v >= 0.0) || !v.is_finite() {
+            let name = if p.has(camel) { camel } else { snake };
+            return Err(p.loc().error(format!("{name} is {v}; expected a finite value ≥ 0")));
+        }
+        Ok(v)
+    };
+    let kernel = match p.string("kernel", "cone")? {
+        "constant" => Kernel::Constant,
+        "cone" => Kernel::Cone { k: 1.1 },
+        "gaussian" => Kernel::Gaussian,
+        other => {
+            return Err(p.loc().error(format!("unknown kernel '{other}' (expected constant, cone or gaussian)")));
+        }
+    };
+    if p.bool("irradiance_cache", false)? {
+        return Err(p.loc().error("irradiance_cache=true is not supported yet; use final gathering (gather_samples)"));
+    }
+    let max = u32::MAX as i64;
+    Ok(PhotonMapSettings {
+        global_photons: int("global_photons", "globalPhotons", d.global_photons as i64, 0, max)? as usize,
+        caustic_photons: int("caustic_photons", "causticPhotons", d.caustic_photons as i64, 0, max)? as usize,
+        lookup_size: int("lookup_size", "lookupSize", d.lookup_size as i64, 1, 4096)? as usize,
+        global_lookup_radius: float("global_lookup_radius", "globalLookupRadius", d.global_lookup_radius)?,
+        caustic_lookup_radius: float("caustic_lookup_radius", "causticLookupRadius", d.caustic_lookup_radius)?,
+        direct_samples: int("direct_samples", "directSamples", d.direct_samples as i64, 0, max)? as u32,
+        glossy_samples: int("glossy_samples", "glossySamples", d.glossy_samples as i64, 0, max)? as u32,
+        gather_samples: int("gather_samples", "gatherSamples", d.gather_samples as i64, 0, max)? as u32,
+        max_depth: int("max_depth", "maxDepth", d.max_depth as i64, -1, i32::MAX as i64)? as i32,
+        rr_depth: int("rr_depth", "rrDepth", d.rr_depth as i64, 1, i32::MAX as i64)? as i32,
+        kernel,
+        specular_threshold: float("specular_threshold", "specularThreshold", d.specular_threshold)?,
+        direct_visualization: p.bool("direct_visualization", d.direct_visualization)?,
+    })
 }

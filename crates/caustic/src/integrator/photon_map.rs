@@ -1,0 +1,303 @@
+//! `photonmapper` — two-pass photon mapping after Jensen (2001, ch. 9; Jensen & Christensen,
+//! SIGGRAPH 2000 course 8). A preprocess traces photons into a global map (L(S|D)*D) and a
+//! caustic map (LS+D) ([`crate::photon::tracer`]); rendering follows camera rays through
+//! specular surfaces and splits the radiance at the first non-specular hit x into
+//! * direct light, by next-event estimation (`direct_samples` light samples),
+//! * caustics, by a radiance estimate in the caustic map at x,
+//! * indirect light, by **final gathering**: `gather_samples` BSDF-sampled rays (on glossy
+//!   surfaces `glossy_samples`) that follow specular chains to the next non-specular surface y,
+//!   where the global map's radiance estimate stands for all light leaving y.
+//!
+//! A gather ray that reaches an emitter, directly or through specular surfaces, or escapes to
+//! an environment adds nothing: that light is direct (NEE) or a caustic (caustic map) at x, so
+//! nothing is counted twice. One rule decides what is specular everywhere:
+//! [`crate::photon::tracer::is_specular`] with `specular_threshold`.
+//! `direct_visualization` instead shows the global map's estimate at x (the blotchy image of
+//! a raw photon map).
+//!
+//! | parameter (Mitsuba 0.6 camelCase also accepted) | default | meaning |
+//! |---|---|---|
+//! | global_photons (globalPhotons)   | 250 000 | photons in the global map |
+//! | caustic_photons (causticPhotons) | 250 000 | photons in the caustic map |
+//! | lookup_size (lookupSize)         | 120     | photons per radiance estimate (k nearest) |
+//! | global_lookup_radius (globalLookupRadius)   | 0.05   | largest search radius in the global map, relative to the scene's bounding-sphere radius |
+//! | caustic_lookup_radius (causticLookupRadius) | 0.0125 | the same for the caustic map |
+//! | direct_samples (directSamples)   | 16      | light samples for direct illumination at x |
+//! | glossy_samples (glossySamples)   | 32      | BSDF samples at a glossy x |
+//! | gather_samples                    | 64      | final-gather rays at a diffuse x |
+//! | max_depth (maxDepth)              | -1      | longest camera path in segments (-1: unbounded) |
+//! | rr_depth (rrDepth)                | 5       | Russian roulette for photon paths starts at this depth |
+//! | kernel                            | cone    | `constant`, `cone` (k = 1.1) or `gaussian` |
+//! | specular_threshold                | 0.1     | roughness below which a surface is specular |
+//! | direct_visualization              | false   | show the global map's estimate at the first non-specular hit |
+//! | irradiance_cache                  | false   | not implemented yet: `true` is an error |
+
+use crate::bsdf::{Bsdf, BsdfFlags, TransportMode};
+use crate::geometry::{Ray, SurfaceInteraction};
+use crate::math::{Color, Sampler};
+use crate::photon::tracer::{is_specular, trace_photons, PhotonTraceSettings, TraceProgress};
+use crate::photon::{radiance_estimate, EstimateSettings, KdTree, Kernel, KnnHeap, Photon};
+use crate::scene::Scene;
+use std::cell::RefCell;
+use std::sync::atomic::AtomicBool;
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct PhotonMapSettings {
+    pub global_photons: usize,
+    pub caustic_photons: usize,
+    pub lookup_size: usize,
+    pub global_lookup_radius: f32,
+    pub caustic_lookup_radius: f32,
+    pub direct_samples: u32,
+    pub glossy_samples: u32,
+    pub gather_samples: u32,
+    pub max_depth: i32,
+    pub rr_depth: i32,
+    pub kernel: Kernel,
+    pub specular_threshold: f32,
+    pub direct_visualization: bool,
+}
+
+impl Default for PhotonMapSettings {
+    fn default() -> Self {
+        PhotonMapSettings {
+            global_photons: 250_000,
+            caustic_photons: 250_000,
+            lookup_size: 120,
+            global_lookup_radius: 0.05,
+            caustic_lookup_radius: 0.0125,
+            direct_samples: 16,
+            glossy_samples: 32,
+            gather_samples: 64,
+            max_depth: -1,
+            rr_depth: 5,
+            kernel: Kernel::Cone { k: 1.1 },
+            specular_threshold: 0.1,
+            direct_visualization: false,
+        }
+    }
+}
+
+/// The photon maps and what the renderer needs to query them.
+#[derive(Debug)]
+pub struct PhotonMapper {
+    pub settings: PhotonMapSettings,
+    global: KdTree<Photon>,
+    caustic: KdTree<Photon>,
+    global_r2: f32,
+    caustic_r2: f32,
+    estimate: EstimateSettings,
+    /// Messages from the photon pass (e.g. a caustic map that could not fill).
+    pub warnings: Vec<String>,
+    pub interrupted: bool,
+}
+
+thread_local! {
+    static KNN: RefCell<KnnHeap> = RefCell::new(KnnHeap::new(1));
+}
+
+/// Longest specular chain followed by a gather ray before it gives up.
+const MAX_GATHER_CHAIN: u32 = 32;
+
+impl PhotonMapper {
+    /// Traces the photons and builds both maps (the preprocess). `stop` ends photon tracing
+    /// early (the maps then hold what was traced, normalised by what was emitted).
+    pub fn build(
+        scene: &Scene,
+        settings: PhotonMapSettings,
+        seed: u64,
+        stop: Option<&AtomicBool>,
+        progress: Option<&(dyn Fn(TraceProgress) + Sync)>,
+    ) -> PhotonMapper {
+        let trace = PhotonTraceSettings {
+            global_photons: if settings.direct_visualization || settings.gather_samples > 0 || settings.glossy_samples > 0 {
+                settings.global_photons
+            } else {
+                0
+            },
+            caustic_photons: if settings.direct_visualization { 0 } else { settings.caustic_photons },
+            rr_depth: settings.rr_depth.max(1),
+            specular_threshold: settings.specular_threshold,
+            seed,
+            ..PhotonTraceSettings::default()
+        };
+        let maps = trace_photons(scene, &trace, 0, stop, progress);
+        let r = scene.radius;
+        PhotonMapper {
+            global: KdTree::build(maps.global),
+            caustic: KdTree::build(maps.caustic),
+            global_r2: (settings.global_lookup_radius * r).powi(2),
+            caustic_r2: (settings.caustic_lookup_radius * r).powi(2),
+            estimate: EstimateSettings { kernel: settings.kernel, ..EstimateSettings::default() },
+            warnings: maps.warnings,
+            interrupted: maps.interrupted,
+            settings,
+        }
+    }
+
+    pub fn global_map(&self) -> &KdTree<Photon> {
+        &self.global
+    }
+
+    pub fn caustic_map(&self) -> &KdTree<Photon> {
+        &self.caustic
+    }
+
+    /// Radiance leaving `si` towards `si.wi` estimated from `map` (Jensen 2001, eq. 7.6):
+    /// L = Σ f(wi_p, wo) Φp w(d_p). The photon's flux is incident flux, so the BSDF is used
+    /// without its cosine.
+    fn estimate(&self, map: &KdTree<Photon>, r2: f32, si: &SurfaceInteraction, bsdf: &Bsdf) -> Color {
+        if map.is_empty() {
+            return Color::BLACK;
+        }
+        // Query normal on the viewer's side (photon normals face where the photon came from).
+        let n = if si.wi.z >= 0.0 { si.ns() } else { -si.ns() };
+        KNN.with(|cell| {
+            let mut found = cell.borrow_mut();
+            if found.k() != self.settings.lookup_size {
+                found.set_k(self.settings.lookup_size);
+            }
+            let est = &self.estimate;
+            map.k_nearest_where(si.p, r2, &mut found, |p| est.accepts(p, n));
+            radiance_estimate(map, &found, n, est, |p| {
+                let wo = p.direction();
+                let cos = si.to_local(wo).z.abs();
+                if cos > 1e-4 {
+                    bsdf.eval(TransportMode::Radiance, si, wo) * p.flux() / cos
+                } else {
+                    Color::BLACK
+                }
+            })
+        })
+    }
+
+    /// Direct light at `si` by next-event estimation, averaged over `direct_samples` samples.
+    fn direct(&self, scene: &Scene, si: &SurfaceInteraction, bsdf: &Bsdf, sampler: &mut Sampler) -> Color {
+        let n = self.settings.direct_samples.max(1);
+        let mut sum = Color::BLACK;
+        for _ in 0..n {
+            let Some((li, pmf, _)) = scene.light_sampler.sample(sampler.next_1d()) else {
+                let _ = sampler.next_2d();
+                continue;
+            };
+            let light = &scene.lights[li];
+            let u = sampler.next_2d();
+            let Some(ls) = light.sample_li(&scene.shapes, si.p, u) else { continue };
+            if !(ls.pdf > 0.0) || ls.radiance.is_black() {
+                continue;
+            }
+            let f = bsdf.eval(TransportMode::Radiance, si, ls.wi);
+            if f.is_black() || scene.occluded(si.p, si.ng, ls.wi, ls.dist) {
+                continue;
+            }
+            sum += f * ls.radiance / (pmf * ls.pdf);
+        }
+        sum / n as f32
+    }
+
+    /// Follows a BSDF-sampled gather ray through specular surfaces to the next non-specular
+    /// surface and returns the global map's estimate there (times the chain's throughput).
+    /// `delta_start`: the ray left x through a delta lobe (e.g. plastic's coating), which NEE
+    /// cannot sample, so emitters it reaches through specular surfaces do count.
+    fn gather(&self, scene: &Scene, mut ray: Ray, sampler: &mut Sampler, delta_start: bool) -> Color {
+        let mut throughput = Color::WHITE;
+        for _ in 0..MAX_GATHER_CHAIN {
+            let Some(si) = scene.intersect(&ray) else {
+                if !delta_start {
+                    return Color::BLACK;
+                }
+                let le: Color = scene.infinite_lights.iter().map(|&i| scene.lights[i as usize].radiance_infinite(ray.d)).sum();
+                return throughput * le;
+            };
+            let shape = &scene.shapes[si.shape as usize];
+            let bsdf = &scene.bsdfs[shape.bsdf as usize];
+            let emitted = match shape.light {
+                Some(light) if delta_start => throughput * scene.lights[light as usize].radiance_area(si.ng, si.uv, -ray.d),
+                _ => Color::BLACK,
+            };
+            if !is_specular(bsdf, self.settings.specular_threshold) {
+                return emitted + throughput * self.estimate(&self.global, self.global_r2, &si, bsdf);
+            }
+            if !emitted.is_black() {
+                return emitted;
+            }
+            let Some(bs) = bsdf.sample(TransportMode::Radiance, &si, sampler.next_1d(), sampler.next_2d()) else {
+                return Color::BLACK;
+            };
+            throughput *= bs.weight;
+            ray = Scene::spawn_ray(&si, bs.wo);
+        }
+        Color::BLACK
+    }
+
+    pub fn li(&self, scene: &Scene, primary: &Ray, sampler: &mut Sampler) -> Color {
+        let max_depth = if self.settings.max_depth < 0 { u32::MAX } else { self.settings.max_depth as u32 };
+        let mut l = Color::BLACK;
+        let mut throughput = Color::WHITE;
+        let mut ray = *primary;
+        let mut depth = 1u32;
+        while depth <= max_depth {
+            let Some(si) = scene.intersect(&ray) else {
+                // Seen directly or through specular surfaces only: NEE could not have found it.
+                for &li in &scene.infinite_lights {
+                    l += throughput * scene.lights[li as usize].radiance_infinite(ray.d);
+                }
+                break;
+            };
+            let shape = &scene.shapes[si.shape as usize];
+            if let Some(light) = shape.light {
+                l += throughput * scene.lights[light as usize].radiance_area(si.ng, si.uv, -ray.d);
+            }
+            if depth == max_depth {
+                break;
+            }
+            let bsdf = &scene.bsdfs[shape.bsdf as usize];
+            if is_specular(bsdf, self.settings.specular_threshold) {
+                let Some(bs) = bsdf.sample(TransportMode::Radiance, &si, sampler.next_1d(), sampler.next_2d()) else {
+                    break;
+                };
+                throughput *= bs.weight;
+                ray = Scene::spawn_ray(&si, bs.wo);
+                depth += 1;
+                // Long specular chains: roulette keeps them finite without bias.
+                if depth > 16 {
+                    let q = throughput.max_component().min(0.95);
+                    if !(sampler.next_1d() < q) {
+                        break;
+                    }
+                    throughput /= q;
+                }
+                continue;
+            }
+            // First non-specular hit.
+            if self.settings.direct_visualization {
+                l += throughput * self.estimate(&self.global, self.global_r2, &si, bsdf);
+                break;
+            }
+            let mut lx = self.direct(scene, &si, bsdf, sampler);
+            lx += self.estimate(&self.caustic, self.caustic_r2, &si, bsdf);
+            if depth + 1 <= max_depth {
+                let n = if bsdf.flags().intersects(BsdfFlags::DIFFUSE) {
+                    self.settings.gather_samples
+                } else {
+                    self.settings.glossy_samples
+                };
+                let mut indirect = Color::BLACK;
+                for _ in 0..n {
+                    let Some(bs) = bsdf.sample(TransportMode::Radiance, &si, sampler.next_1d(), sampler.next_2d())
+                    else {
+                        continue;
+                    };
+                    let delta = bs.flags.intersects(BsdfFlags::DELTA);
+                    indirect += bs.weight * self.gather(scene, Scene::spawn_ray(&si, bs.wo), sampler, delta);
+                }
+                if n > 0 {
+                    lx += indirect / n as f32;
+                }
+            }
+            l += throughput * lx;
+            break;
+        }
+        l
+    }
+}
