@@ -57,8 +57,8 @@ impl BuildPrim {
     }
 }
 
-/// A node of the binary build tree. Interior: `count == 0`, children `index + 1` and `second`.
-/// Leaf: primitives `first .. first + count` of the reordered [`BuildPrim`] slice.
+/// A node of the binary build tree. Interior: `count == 0`, children `index + 1` and `offset`.
+/// Leaf: primitives `offset .. offset + count` of the reordered [`BuildPrim`] slice.
 #[derive(Clone, Copy, Debug)]
 pub struct BinaryNode {
     pub min: Vec3A,

@@ -78,7 +78,7 @@ pub struct BvhHit {
     pub v: f32,
 }
 
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Default)]
 pub struct Bvh {
     nodes: Vec<Node4>,
     /// Triangle leaves, four triangles per block, in BVH order.
@@ -87,8 +87,19 @@ pub struct Bvh {
     mixed: Vec<PrimRef>,
 }
 
+/// A summary: the arrays can hold millions of entries.
+impl std::fmt::Debug for Bvh {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Bvh")
+            .field("nodes", &self.nodes.len())
+            .field("triangle_blocks", &self.blocks.len())
+            .field("mixed_prims", &self.mixed.len())
+            .finish()
+    }
+}
+
 /// A subtree still to visit: a node (`count == 0`) or a leaf, and the ray's entry distance.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug)]
 struct Entry {
     child: u32,
     count: u32,

@@ -1,9 +1,21 @@
-//! Ray-scene acceleration: a binned-SAH BVH over every primitive of every shape.
+//! Ray-scene acceleration: a BVH over every primitive of every shape.
 //!
-//! Triangles are copied into the BVH in traversal order and tested with the watertight test;
-//! spheres and disks go through [`Shape::intersect_primitive`]. Hits are the same as a
-//! brute-force loop over [`Shape::intersect_primitive`] (bit-identical t, equal (u, v)), up to
-//! the choice among exactly tied primitives.
+//! * [`build`]: binned SAH (32 bins, leaves of up to 8 primitives costed in blocks of four),
+//!   parallel binning and recursion on the rayon pool, into a binary tree;
+//! * [`bvh`]: the traversal layout, a 4-wide BVH with SoA child boxes (one SSE test per node),
+//!   depth-first, triangles copied in BVH order into SoA blocks of four ([`triangle`]: the
+//!   watertight test, four triangles at a time), big arrays on huge pages ([`memory`]);
+//!   ordered traversal with a fixed-size stack, early exit for [`Accel::occluded`].
+//!
+//! Hits are those of a brute-force loop over [`Shape::intersect_primitive`] (bit-identical t,
+//! equal (u, v)), up to the choice among exactly tied primitives (and among hits closer to
+//! each other than the triangle test's rounding error). Spheres and disks are tested through
+//! [`Shape::intersect_primitive`] itself.
+//!
+//! On the 1 M-triangle bumpy sphere, one thread of the 2-core machine (same run as Embree 4
+//! through `bench/embree_compare.py`): about 0.85–0.9× Embree's rays/s on incoherent rays,
+//! 0.6–0.65× on coherent camera rays, and a build as fast as Embree's (`cargo bench --bench
+//! bvh` for our own numbers).
 
 mod build;
 mod bvh;

@@ -28,21 +28,16 @@ const GAUSSIAN_ONE_MINUS_EXP_BETA: f32 = 0.858_152_1;
 pub const GAUSSIAN_ALPHA: f32 = 0.918_012_2;
 
 /// A density-estimation kernel over the disc of radius r around the query point.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub enum Kernel {
     /// Uniform weight (Jensen's plain estimate).
+    #[default]
     Constant,
     /// Cone filter, weight falling linearly to 1 − 1/k at d = r (Jensen 2001, ch. 7). Jensen
     /// suggests k ≈ 1.1 for caustics; values below 1 (or NaN) are treated as 1.
     Cone { k: f32 },
     /// Gaussian filter (Jensen 2001, ch. 7), exactly normalised.
     Gaussian,
-}
-
-impl Default for Kernel {
-    fn default() -> Self {
-        Kernel::Constant
-    }
 }
 
 impl Kernel {

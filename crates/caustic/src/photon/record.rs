@@ -76,6 +76,13 @@ impl Photon {
         decode_rgb16e8(self.flux_mantissa, self.flux_exponent)
     }
 
+    /// Replaces the flux (e.g. to rescale a finished map by 1/N emitted) without re-encoding
+    /// the directions. Invalid channels are stored as 0.
+    #[inline]
+    pub fn set_flux(&mut self, flux: Color) {
+        (self.flux_mantissa, self.flux_exponent) = encode_rgb16e8(flux);
+    }
+
     /// Unit direction towards where the photon came from (`wi`), decoded.
     #[inline]
     pub fn direction(&self) -> Vec3 {
@@ -338,6 +345,10 @@ mod tests {
             assert_eq!(p.split_axis(), axis);
             assert_eq!(p.depth(), 7);
         }
+        let before = p;
+        p.set_flux(Color::new(2.0, 1.0, 0.5));
+        assert_eq!(p.flux(), Color::new(2.0, 1.0, 0.5));
+        assert_eq!((p.direction(), p.normal(), p.depth(), p.split_axis()), (before.direction(), before.normal(), 7, 2));
         let deep = Photon::new(Vec3::ZERO, wi, n, Color::WHITE, 1000);
         assert_eq!(deep.depth(), MAX_STORED_DEPTH);
         assert_eq!(deep.split_axis(), 0);
