@@ -107,7 +107,7 @@ fn build(c: &mut Criterion) {
     let mut g = c.benchmark_group("photon_map_build");
     g.sample_size(10).measurement_time(Duration::from_secs(5)).throughput(Throughput::Elements(PHOTONS as u64));
     g.bench_function(BenchmarkId::new("caustic", PHOTONS), |b| {
-        b.iter_batched(|| photons.clone(), |p| KdTree::build(p), BatchSize::LargeInput)
+        b.iter_batched(|| photons.clone(), KdTree::build, BatchSize::LargeInput)
     });
     g.bench_function(BenchmarkId::new("kiddo_kdtree", PHOTONS), |b| b.iter(|| kiddo::KdTree::<f32, 3>::from(&points)));
     g.bench_function(BenchmarkId::new("kiddo_immutable", PHOTONS), |b| {

@@ -78,7 +78,9 @@ pub fn render(scene: &Scene, integrator: &Integrator, opts: &RenderOptions) -> R
         })
         .collect();
     let start = Instant::now();
-    let per_pass = samples_per_pass(w, h, opts.spp);
+    // Expensive estimators (final gathering) get proportionally smaller passes, so that time
+    // budgets and progress stay responsive; still independent of the thread count.
+    let per_pass = (samples_per_pass(w, h, opts.spp) / integrator.relative_cost()).max(1);
     let invalid = AtomicU64::new(0);
     let mut done = 0u32;
     let mut interrupted = false;

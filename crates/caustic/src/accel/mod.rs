@@ -1,10 +1,10 @@
 //! Ray-scene acceleration: a BVH over every primitive of every shape.
 //!
-//! * [`build`]: binned SAH (32 bins, leaves of up to 8 primitives costed in blocks of four),
+//! * `build`: binned SAH (32 bins, leaves of up to 8 primitives costed in blocks of four),
 //!   parallel binning and recursion on the rayon pool, into a binary tree;
-//! * [`bvh`]: the traversal layout, a 4-wide BVH with SoA child boxes (one SSE test per node),
-//!   depth-first, triangles copied in BVH order into SoA blocks of four ([`triangle`]: the
-//!   watertight test, four triangles at a time), big arrays on huge pages ([`memory`]);
+//! * `bvh`: the traversal layout, a 4-wide BVH with SoA child boxes (one SSE test per node),
+//!   depth-first, triangles copied in BVH order into SoA blocks of four (`triangle`: the
+//!   watertight test, four triangles at a time), big arrays on huge pages (`memory`);
 //!   ordered traversal with a fixed-size stack, early exit for [`Accel::occluded`].
 //!
 //! Hits are those of a brute-force loop over [`Shape::intersect_primitive`] (bit-identical t,

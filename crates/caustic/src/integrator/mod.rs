@@ -83,6 +83,14 @@ impl Integrator {
         }
     }
 
+    /// Rough cost of one camera sample relative to a path-traced one (sizes render passes).
+    pub fn relative_cost(&self) -> u32 {
+        match self {
+            Integrator::Path(_) => 1,
+            Integrator::PhotonMap(p) => p.settings.gather_samples.max(p.settings.glossy_samples).max(1),
+        }
+    }
+
     /// Radiance arriving along `ray` (towards its origin).
     #[inline]
     pub fn li(&self, scene: &Scene, ray: &Ray, sampler: &mut Sampler) -> Color {
