@@ -7,7 +7,7 @@
 //!   pinhole at (0, 0, 4) looking down −z, 40° field of view, rays in scanline order.
 //! * `bvh_occluded/incoherent`: the same incoherent rays as shadow rays.
 //!
-//! `cargo bench -p caustic --bench bvh` (about a minute and a half).
+//! `cargo bench -p caustic --bench bvh` (about two minutes).
 
 use caustic::accel::Accel;
 use caustic::geometry::Ray;
@@ -88,9 +88,11 @@ fn bench_build(c: &mut Criterion) {
 fn bench_intersect(c: &mut Criterion) {
     let shapes = vec![bumpy_sphere(500, 1000)];
     let accel = Accel::build(&shapes);
-    let sets = [("incoherent", incoherent_rays(200_000)), ("coherent", coherent_rays(448))];
+    // The coherent set has the density of `bench/embree_compare.py`'s (1414² rays): how much
+    // neighbouring rays share in cache depends on it.
+    let sets = [("incoherent", incoherent_rays(1_000_000)), ("coherent", coherent_rays(1414))];
     let mut group = c.benchmark_group("bvh_intersect");
-    group.sample_size(20).measurement_time(Duration::from_secs(5));
+    group.sample_size(10).measurement_time(Duration::from_secs(6));
     for (label, rays) in &sets {
         group.throughput(Throughput::Elements(rays.len() as u64));
         group.bench_with_input(BenchmarkId::from_parameter(label), rays, |b, rays| {
@@ -99,7 +101,7 @@ fn bench_intersect(c: &mut Criterion) {
     }
     group.finish();
     let mut group = c.benchmark_group("bvh_occluded");
-    group.sample_size(20).measurement_time(Duration::from_secs(5));
+    group.sample_size(10).measurement_time(Duration::from_secs(6));
     let rays = &sets[0].1;
     group.throughput(Throughput::Elements(rays.len() as u64));
     group.bench_function("incoherent", |b| b.iter(|| rays.iter().filter(|r| accel.occluded(&shapes, r)).count()));

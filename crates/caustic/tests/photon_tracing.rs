@@ -1,7 +1,8 @@
 //! Photon emission and tracing: flux accounting (emitted flux = light power, emitted =
 //! absorbed + escaped, furnace stored flux = Φ·Σ ρ^k), caustic classification, determinism
-//! and interruption. Scenes are built directly with `SceneParts`. Each test takes well under
-//! a second in release mode.
+//! and interruption, and projection maps (unbiased against the unprojected tracer, far fewer
+//! emitted paths). Scenes are built directly with `SceneParts`, except the built-in default
+//! scene. Each test takes about a second or less in release mode.
 
 use caustic::bsdf::{Bsdf, Dielectric, Diffuse};
 use caustic::camera::{Camera, FovAxis};
@@ -9,7 +10,9 @@ use caustic::film::Filter;
 use caustic::integrator::{IntegratorSettings, PathSettings};
 use caustic::light::{AreaLight, DirectionalLight, Light, PointLight, SpotLight};
 use caustic::math::{Color, Transform, PI};
-use caustic::photon::{trace_photons, PhotonMaps, PhotonTraceSettings};
+use caustic::photon::{trace_photons, Photon, PhotonMaps, PhotonTraceSettings};
+use caustic::scene::builtin::{DEFAULT_SCENE_NAME, DEFAULT_SCENE_XML};
+use caustic::scene::xml::{load_str, LoadOptions};
 use caustic::scene::{Scene, SceneParts};
 use caustic::shape::{Geometry, Shape, Sphere, TriangleMesh};
 use caustic::texture::Texture;
@@ -79,7 +82,11 @@ fn rel(a: f32, b: f32) -> f32 {
 }
 
 fn assert_identity(maps: &PhotonMaps) {
-    let s = &maps.stats;
+    assert_stats_identity(&maps.stats);
+    assert_stats_identity(&maps.projected_stats);
+}
+
+fn assert_stats_identity(s: &caustic::photon::TraceStats) {
     let sum = s.absorbed_flux + s.escaped_flux + s.truncated_flux;
     for i in 0..3 {
         assert!(
@@ -191,7 +198,8 @@ fn emitted_equals_absorbed_plus_escaped() {
 #[test]
 fn no_specular_surface_gives_empty_caustic_map_and_warning() {
     let (scene, _) = furnace(0.5);
-    let st = PhotonTraceSettings { max_emitted_factor: 10, ..settings(1000, 1000) };
+    // Unprojected: the emission cap ends the caustic map.
+    let st = PhotonTraceSettings { max_emitted_factor: 10, projection_maps: false, ..settings(1000, 1000) };
     let maps = trace_photons(&scene, &st, 0, None, None);
     assert!(maps.caustic.is_empty());
     assert_eq!(maps.caustic_emitted, 10_000, "the cap is factor × requested emitted paths");
@@ -199,6 +207,12 @@ fn no_specular_surface_gives_empty_caustic_map_and_warning() {
     assert!(maps.warnings[0].contains("caustic") && maps.warnings[0].contains("10000"), "{}", maps.warnings[0]);
     assert!(maps.global.len() >= 1000);
     assert!(!maps.interrupted);
+    // Projected: no light sees a specular target, so no caustic path is emitted at all.
+    let maps = trace_photons(&scene, &PhotonTraceSettings { projection_maps: true, ..st }, 0, None, None);
+    assert!(maps.caustic.is_empty() && maps.caustic_emitted == 0 && maps.projected_stats.paths == 0);
+    assert_eq!(maps.warnings.len(), 1, "{:?}", maps.warnings);
+    assert!(maps.warnings[0].contains("no light sees a specular surface"), "{}", maps.warnings[0]);
+    assert!(maps.global.len() >= 1000);
 }
 
 /// A glass sphere of radius 0.5 at height 1 above a diffuse floor, a point light above it.
@@ -280,4 +294,127 @@ fn stop_flag_and_time_limit_stop_tracing() {
         None,
     );
     assert!(maps.interrupted && maps.stats.paths == 0);
+}
+
+/// Caustic flux (channel average) per bin, with the last entry the whole map, and a variance
+/// bound Σ f² per entry: a caustic path stores at most one photon, so the map's photons are
+/// independent path contributions X/N and Var(Σ X/N) = (E[X²] − E[X]²)/N ≤ Σ f².
+fn binned_flux(photons: &[Photon], bins: usize, bin: &impl Fn(Vec3) -> Option<usize>) -> Vec<(f64, f64)> {
+    let mut out = vec![(0.0f64, 0.0f64); bins + 1];
+    for p in photons {
+        let f = p.flux().average() as f64;
+        for i in bin(p.position).into_iter().chain(std::iter::once(bins)) {
+            out[i].0 += f;
+            out[i].1 += f * f;
+        }
+    }
+    out
+}
+
+/// A `cells`² grid on the square [lo, hi]² of the two coordinates `axes` of photons on the
+/// plane `coord[plane] = at`.
+fn floor_grid(
+    plane: usize,
+    at: f32,
+    axes: [usize; 2],
+    lo: [f32; 2],
+    hi: [f32; 2],
+    cells: usize,
+) -> impl Fn(Vec3) -> Option<usize> {
+    move |p: Vec3| {
+        if (p[plane] - at).abs() > 1e-3 {
+            return None;
+        }
+        let cell = |k: usize| {
+            let t = (p[axes[k]] - lo[k]) / (hi[k] - lo[k]);
+            (0.0..1.0).contains(&t).then(|| (t * cells as f32) as usize)
+        };
+        Some(cell(0)? * cells + cell(1)?)
+    }
+}
+
+/// Traces the caustic map with and without projection maps and checks that the total flux and
+/// the flux in every bin agree within 4.5 σ (Šidák-safe for a few dozen bins); returns the
+/// emitted paths (projected, unprojected).
+fn compare_projection(scene: &Scene, photons: usize, bins: usize, bin: impl Fn(Vec3) -> Option<usize>) -> (u64, u64) {
+    let run = |projection_maps: bool| {
+        let st = PhotonTraceSettings { projection_maps, ..settings(0, photons) };
+        let maps = trace_photons(scene, &st, 0, None, None);
+        assert!(maps.warnings.is_empty(), "{:?}", maps.warnings);
+        assert!(maps.caustic.len() >= photons);
+        assert_identity(&maps);
+        maps
+    };
+    let (on, off) = (run(true), run(false));
+    assert!(on.projected_stats.paths > 0 && off.projected_stats.paths == 0);
+    let (a, b) = (binned_flux(&on.caustic, bins, &bin), binned_flux(&off.caustic, bins, &bin));
+    for (i, (a, b)) in a.iter().zip(&b).enumerate() {
+        let sigma = (a.1 + b.1).sqrt();
+        assert!(
+            (a.0 - b.0).abs() <= 4.5 * sigma,
+            "bin {i} of {bins} (the last is the whole map): projected {} vs unprojected {} (σ {sigma})",
+            a.0,
+            b.0
+        );
+    }
+    // The comparison has power: the bins are not empty.
+    assert!(a[bins].0 > 0.0 && a[..bins].iter().filter(|x| x.0 > 0.0).count() >= bins / 2);
+    println!("caustic map emitted paths: {} projected, {} unprojected", on.caustic_emitted, off.caustic_emitted);
+    (on.caustic_emitted, off.caustic_emitted)
+}
+
+/// The default scene: a small glass sphere under a large area light (one-sided, in the
+/// ceiling). Projection keeps the caustic map's flux, in total and on the floor under the
+/// sphere, and needs at most a third of the emitted paths.
+#[test]
+fn projection_maps_are_unbiased_and_cheaper_in_the_default_scene() {
+    let scene = load_str(DEFAULT_SCENE_XML, DEFAULT_SCENE_NAME, std::path::Path::new("."), &LoadOptions::default())
+        .expect("default scene")
+        .scene;
+    // Floor y = −1; the sphere (centre (0.25, −0.6, 0.1), radius 0.4) focuses around x = 0.25, z = 0.1.
+    let grid = floor_grid(1, -1.0, [0, 2], [-0.35, -0.5], [0.85, 0.7], 4);
+    let (projected, unprojected) = compare_projection(&scene, 20_000, 16, grid);
+    assert!(3 * projected <= unprojected, "emitted paths: {projected} projected vs {unprojected} unprojected");
+}
+
+/// Two glass spheres whose cones overlap as seen from a point light: the mixture density must
+/// count both cones where they overlap.
+#[test]
+fn projection_maps_count_overlapping_cones() {
+    let ball =
+        |c: Vec3, r: f32| Shape::new(Geometry::Sphere(Sphere { center: c, radius: r, flip_normals: false }), 1, "ball");
+    let light = Light::Point(PointLight { position: Vec3::new(0.0, 0.0, 3.0), intensity: Color::splat(10.0) });
+    let scene = scene(
+        vec![floor(4.0, 0), ball(Vec3::new(0.0, 0.0, 1.0), 0.4), ball(Vec3::new(0.35, 0.0, 1.9), 0.3)],
+        vec![diffuse(0.5), glass()],
+        vec![light],
+    );
+    let grid = floor_grid(2, 0.0, [0, 1], [-1.0, -1.0], [1.0, 1.0], 5);
+    let (projected, unprojected) = compare_projection(&scene, 20_000, 25, grid);
+    assert!(3 * projected <= unprojected, "emitted paths: {projected} projected vs {unprojected} unprojected");
+}
+
+/// A spot light and a directional light on the glass ball (the directional light's origins
+/// are drawn on the ball's projected disk).
+#[test]
+fn projection_maps_are_unbiased_for_spot_and_directional_lights() {
+    let ball = Shape::new(
+        Geometry::Sphere(Sphere { center: Vec3::new(0.0, 0.0, 1.0), radius: 0.5, flip_normals: false }),
+        1,
+        "ball",
+    );
+    let spot_to_world = Transform::look_at(Vec3::new(0.5, 0.0, 3.0), Vec3::new(0.0, 0.0, 1.0), Vec3::Y).unwrap();
+    let lights = vec![
+        Light::Spot(SpotLight::new(&spot_to_world, Color::splat(20.0), 25.0, 15.0)),
+        Light::Directional(DirectionalLight {
+            direction: Vec3::new(0.2, 0.1, -1.0).normalize(),
+            irradiance: Color::splat(2.0),
+            scene_center: Vec3::ZERO,
+            scene_radius: 1.0,
+        }),
+    ];
+    let scene = scene(vec![floor(4.0, 0), ball], vec![diffuse(0.5), glass()], lights);
+    let grid = floor_grid(2, 0.0, [0, 1], [-1.0, -1.0], [1.0, 1.0], 5);
+    let (projected, unprojected) = compare_projection(&scene, 20_000, 25, grid);
+    assert!(projected < unprojected, "emitted paths: {projected} projected vs {unprojected} unprojected");
 }

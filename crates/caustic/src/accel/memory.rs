@@ -1,6 +1,6 @@
 //! Large BVH arrays on transparent huge pages. Incoherent rays touch nodes and triangles all
 //! over tens of megabytes, so with 4 KiB pages nearly every cache miss is also a TLB miss
-//! (doubly expensive under virtualisation). Embree asks for huge pages on Linux as well.
+//! (doubly expensive under virtualisation); Embree's allocator has the same option.
 
 /// Arrays smaller than this stay as they are.
 const MIN_BYTES: usize = 4 << 20;

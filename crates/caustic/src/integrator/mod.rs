@@ -1,6 +1,7 @@
 //! Integrators: estimators over the same building blocks (scene queries, BSDFs, light
 //! sampling, photon maps). Each has a settings struct apart from the algorithm.
 
+pub mod irradiance_cache;
 pub mod path;
 pub mod photon_map;
 

@@ -276,7 +276,7 @@ impl PhotonMapper {
             }
             let mut lx = self.direct(scene, &si, bsdf, sampler);
             lx += self.estimate(&self.caustic, self.caustic_r2, &si, bsdf);
-            if depth + 1 <= max_depth {
+            if depth < max_depth {
                 let n = if bsdf.flags().intersects(BsdfFlags::DIFFUSE) {
                     self.settings.gather_samples
                 } else {

@@ -68,16 +68,21 @@ enum Order {
 }
 
 impl KnnHeap {
-    /// A buffer for queries of the `k` nearest points.
+    /// A buffer for queries of the `k` nearest points. Memory for up to [`KnnHeap::PREALLOCATE`]
+    /// results is reserved at once; a larger `k` (say, from a scene file) grows the buffer
+    /// during the first queries only, so that an absurd `k` cannot abort at construction.
     pub fn new(k: usize) -> KnnHeap {
-        KnnHeap { entries: Vec::with_capacity(k), k, max_dist2: 0.0, order: Order::Unordered }
+        KnnHeap { entries: Vec::with_capacity(k.min(Self::PREALLOCATE)), k, max_dist2: 0.0, order: Order::Unordered }
     }
 
-    /// Changes the capacity (allocates only when `k` grows past the previous capacity).
+    /// Largest capacity reserved up front.
+    pub const PREALLOCATE: usize = 1 << 16;
+
+    /// Changes `k` (allocates only when it grows past the capacity already held).
     pub fn set_k(&mut self, k: usize) {
         self.clear(0.0);
         self.k = k;
-        self.entries.reserve(k);
+        self.entries.reserve(k.min(Self::PREALLOCATE));
     }
 
     /// The capacity `k`.
@@ -361,9 +366,9 @@ impl<T: KdPoint> KdTree<T> {
     }
 
     /// The points and squared distances that the last [`k_nearest`](KdTree::k_nearest) query
-    /// into `found` returned.
+    /// into `found` returned (indices not in this tree, from another tree's query, are skipped).
     pub fn found<'a>(&'a self, found: &'a KnnHeap) -> impl Iterator<Item = (&'a T, f32)> + 'a {
-        found.neighbors().iter().map(move |n| (&self.nodes[n.index as usize], n.dist2))
+        found.neighbors().iter().filter_map(move |n| self.nodes.get(n.index as usize).map(|p| (p, n.dist2)))
     }
 
     /// The `found.k()` points nearest to `query` with squared distance at most `max_dist2`,
@@ -400,11 +405,13 @@ impl<T: KdPoint> KdTree<T> {
         // node's own point is tested only after its near subtree (in-order, as Jensen's
         // post-order recursion): the leaves near the query fill the heap first, so the radius
         // shrinks before the nodes high up, far from the query, are considered.
+        // One push per inner level: at most 31 < STACK_SIZE entries (n ≤ u32::MAX).
         let mut stack = [(0u32, 0f32); STACK_SIZE];
         let mut sp = 0usize;
         let mut i = 0usize;
         loop {
-            // Descend towards the query, remembering the far children.
+            // Descend towards the query, remembering the far children (`i < n` makes the
+            // indexing below check-free).
             while i < n {
                 let node = &nodes[i];
                 let left = 2 * i + 1;
@@ -623,5 +630,14 @@ mod tests {
         assert_eq!(d, vec![1.0, 2.0, 4.0]);
         assert_eq!(h.farthest_slot(), Some(2));
         assert_eq!(h.search_radius2(), 4.0);
+        // A huge k does not reserve memory for it; queries still return everything.
+        let mut huge = KnnHeap::new(usize::MAX);
+        let t = KdTree::build((0..10).map(|i| P(Vec3::splat(i as f32), 0)).collect());
+        t.k_nearest(Vec3::ZERO, f32::INFINITY, &mut huge);
+        assert_eq!((huge.len(), huge.is_full(), huge.search_radius2()), (10, false, f32::INFINITY));
+        // k = 0 finds nothing.
+        let mut none = KnnHeap::new(0);
+        t.k_nearest(Vec3::ZERO, f32::INFINITY, &mut none);
+        assert!(none.is_empty() && !none.is_full());
     }
 }

@@ -105,7 +105,8 @@ impl Default for EstimateSettings {
 ///   are summed. For uniformly distributed photons (a Poisson process) this makes the estimate
 ///   unbiased: E[(k − 1)/(π r_k²)] = λ, while summing all k overestimates by k/(k − 1). When
 ///   fewer than k were found, r is the query's maximum radius and all of them count (the
-///   combined estimator is still unbiased, see tests/photon_map.rs).
+///   combined estimator is still unbiased, see tests/photon_map.rs); with an infinite maximum
+///   radius that estimate is 0.
 /// * `normal` is the unit surface normal at the query on the side of the viewer (facing wo);
 ///   photons failing [`EstimateSettings::accepts`] are skipped. That stops light leaking
 ///   through thin walls and keeps the estimate unbiased, but the skipped photons took slots of

@@ -1,5 +1,5 @@
-//! The stored photon: a compact 24-byte record (Jensen 2001, ch. 6, stores 20 bytes: position,
-//! RGBE power, θ/φ direction bytes and a split-plane flag).
+//! The stored photon: a compact 24-byte record, after Jensen's (2001, ch. 6: position, RGBE
+//! power, θ/φ direction bytes and a split-plane flag) with more precise flux and directions.
 //!
 //! | bytes  | field           | encoding                                                        |
 //! |--------|-----------------|-----------------------------------------------------------------|
@@ -17,7 +17,7 @@
 //!   be a *systematic* bias of the estimate, not noise. Three u16 mantissas make it negligible
 //!   and still fit the 24 bytes that alignment gives a 21-byte record anyway.
 //! * directions: at most 0.65° from the encoded unit vector (the encoder picks the best of the
-//!   four neighbouring grid points, Cigolle et al. 2014, §3.2); ±x, ±y, ±z are exact.
+//!   four neighbouring grid points, as Cigolle et al. 2014 suggest); ±x, ±y, ±z are exact.
 
 use crate::math::Color;
 use glam::{Vec2, Vec3};
@@ -185,7 +185,7 @@ fn sign_not_zero(x: f32) -> f32 {
     }
 }
 
-/// Octahedral map of a unit vector to the square [−1, 1]² (ibid., listing 1).
+/// Octahedral map of a unit vector to the square [−1, 1]².
 #[inline]
 fn octahedral_wrap(v: Vec3) -> Vec2 {
     let l1 = v.x.abs() + v.y.abs() + v.z.abs();
@@ -220,7 +220,7 @@ fn pack(qx: f32, qy: f32) -> u16 {
 
 /// Encodes a direction (any length; zero or non-finite vectors encode +z) in 16 bits. The
 /// encoder tries the four grid points around the exact octahedral coordinates and keeps the
-/// one whose decoded direction is closest (ibid., §3.2 "precise" variant).
+/// one whose decoded direction is closest (the "precise" variant of Cigolle et al.).
 pub fn encode_octahedral(v: Vec3) -> u16 {
     let v = if v.is_finite() && v.length_squared() > 0.0 { v.normalize() } else { Vec3::Z };
     let p = octahedral_wrap(v) * 127.0;

@@ -1,0 +1,490 @@
+//! Irradiance cache for the photon mapper's final gather (Ward, Rubinstein & Clear 1988,
+//! "A Ray Tracing Solution for Diffuse Interreflection"; Ward & Heckbert 1992, "Irradiance
+//! Gradients"; Jensen 2001, ch. 9; Mitsuba 0.6's `irrcache`).
+//!
+//! A record holds the irradiance E at a diffuse point from a stratified hemisphere gather of
+//! M × N = `resolution` × 2·`resolution` rays in (sin²θ, φ) cells (cosine-weighted, so
+//! E = π/(MN) Σ L), the harmonic mean distance R to the gather hits, and Ward & Heckbert's
+//! rotational and translational gradients. Lookups blend every record whose weight
+//! w = 1 / (‖x − x_i‖/R_i + √(1 − n·n_i)) exceeds 1/a.
+//!
+//! Filling is deterministic: the caller hands [`IrradianceCache::fill`] a fixed list of
+//! points processed in fixed-size waves; each wave computes candidate records in parallel
+//! against the cache as it was when the wave began, then inserts them in point order,
+//! skipping candidates already covered by a record inserted earlier in the same wave. The
+//! result therefore does not depend on the thread count. Rendering only reads the cache.
+//!
+//! Storage: a uniform grid over the scene's bounds; each cell lists the records whose
+//! sphere of influence (radius a·R_i) overlaps it, so a lookup visits one cell and allocates
+//! nothing.
+
+use crate::geometry::Aabb;
+use crate::math::{Color, Frame};
+use glam::{Vec2, Vec3};
+use rayon::prelude::*;
+use std::f32::consts::PI;
+
+/// Points per fill wave: fixed, so the cache never depends on the thread count.
+pub const WAVE_SIZE: usize = 128;
+
+/// Records farther behind or in front of x than this fraction of R_i (Ward's d_i test) are
+/// rejected.
+const FRONT_TOLERANCE: f32 = 0.05;
+
+/// One cached irradiance sample.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Record {
+    pub p: Vec3,
+    pub n: Vec3,
+    /// Irradiance E (RGB).
+    pub e: Color,
+    /// Harmonic mean distance to the gather hits (clamped).
+    pub r: f32,
+    /// Rotational gradient per channel: E(n) ≈ E + (n_i × n)·∇_r.
+    pub rot: [Vec3; 3],
+    /// Translational gradient per channel: E(x) ≈ E + (x − x_i)·∇_t.
+    pub trans: [Vec3; 3],
+}
+
+/// The hemisphere gather behind one record (Ward & Heckbert 1992, §3).
+pub struct HemisphereGather {
+    pub rows: usize,
+    pub cols: usize,
+}
+
+impl HemisphereGather {
+    pub fn new(resolution: u32) -> HemisphereGather {
+        let rows = resolution.max(1) as usize;
+        HemisphereGather { rows, cols: 2 * rows }
+    }
+
+    pub fn ray_count(&self) -> usize {
+        self.rows * self.cols
+    }
+
+    /// Local direction of the sample in cell (j, k) with jitter `u`: sin²θ and φ uniform
+    /// in the cell, i.e. cosine-weighted stratified sampling.
+    #[inline]
+    pub fn direction(&self, j: usize, k: usize, u: Vec2) -> Vec3 {
+        let sin2 = (j as f32 + u.x) / self.rows as f32;
+        let phi = 2.0 * PI * (k as f32 + u.y) / self.cols as f32;
+        let sin_theta = sin2.sqrt();
+        let cos_theta = (1.0 - sin2).max(0.0).sqrt();
+        Vec3::new(sin_theta * phi.cos(), sin_theta * phi.sin(), cos_theta)
+    }
+
+    /// Builds a record at `p` with shading frame `frame`. `u` gives jitter per cell and
+    /// `trace(world_dir)` the radiance arriving along the gather ray and the distance to its
+    /// first hit (infinite if it escapes). `buf` (reused by the caller) holds (L, d) per cell.
+    /// R is clamped to [r_min, r_max]. Returns None when the estimate is not finite.
+    #[allow(clippy::too_many_arguments)]
+    pub fn record(
+        &self,
+        p: Vec3,
+        frame: &Frame,
+        r_min: f32,
+        r_max: f32,
+        buf: &mut Vec<(Color, f32)>,
+        mut u: impl FnMut() -> Vec2,
+        mut trace: impl FnMut(Vec3) -> (Color, f32),
+    ) -> Option<Record> {
+        let (m, n) = (self.rows, self.cols);
+        buf.clear();
+        let mut e = Color::BLACK;
+        let mut inv_dist = 0.0f64;
+        let mut rot = [Vec3::ZERO; 3];
+        for j in 0..m {
+            for k in 0..n {
+                let d = self.direction(j, k, u());
+                let (l, dist) = trace(frame.to_world(d));
+                let l = if l.is_valid() { l } else { Color::BLACK };
+                let dist = if dist > 0.0 { dist } else { f32::INFINITY };
+                buf.push((l, dist));
+                e += l;
+                inv_dist += 1.0 / dist as f64;
+                // Rotational gradient: dE/dα = ∫ L tanθ (a·v) cosθ dω for a rotation α
+                // about the tangent axis a (Ward & Heckbert 1992, eq. 4, with v = n × d /
+                // sinθ = (−sin φ, cos φ, 0)).
+                let tan_theta = (d.x * d.x + d.y * d.y).sqrt() / d.z.max(1e-4);
+                let sin_theta = (d.x * d.x + d.y * d.y).sqrt();
+                if sin_theta > 0.0 {
+                    let v = Vec3::new(-d.y, d.x, 0.0) / sin_theta;
+                    for (c, g) in rot.iter_mut().enumerate() {
+                        *g += v * (tan_theta * l[c]);
+                    }
+                }
+            }
+        }
+        let scale = PI / (m * n) as f32;
+        let e = e * scale;
+        if !e.is_valid() {
+            return None;
+        }
+        for g in &mut rot {
+            *g *= scale;
+        }
+        // Everything escaped: R is infinite and clamps to r_max below.
+        let r = if inv_dist > 0.0 { ((m * n) as f64 / inv_dist) as f32 } else { f32::INFINITY };
+        // Translational gradient (Ward & Heckbert 1992, eq. 5, cosine-weighted version):
+        // each cell wall moves by (displacement / distance) and sweeps solid angle weighted
+        // by cosθ. Walls between rows (at θ_j⁻) move along u_k; walls between columns
+        // (at φ_k⁻) along v_k⁻.
+        let mut trans = [Vec3::ZERO; 3];
+        let dphi = 2.0 * PI / n as f32;
+        for k in 0..n {
+            let phi_c = (k as f32 + 0.5) * dphi;
+            let uk = Vec3::new(phi_c.cos(), phi_c.sin(), 0.0);
+            let phi_m = k as f32 * dphi;
+            let vk = Vec3::new(-phi_m.sin(), phi_m.cos(), 0.0);
+            let kp = (k + n - 1) % n;
+            for j in 0..m {
+                let (l, dist) = buf[j * n + k];
+                if j > 0 {
+                    let (lp, dp) = buf[(j - 1) * n + k];
+                    let sin2 = j as f32 / m as f32;
+                    let (sin_m, cos2_m) = (sin2.sqrt(), 1.0 - sin2);
+                    let w = dphi * sin_m * cos2_m / dist.min(dp);
+                    for (c, g) in trans.iter_mut().enumerate() {
+                        *g += uk * (w * (l[c] - lp[c]));
+                    }
+                }
+                let (lp, dp) = buf[j * n + kp];
+                let sin_m = (j as f32 / m as f32).sqrt();
+                let sin_p = ((j + 1) as f32 / m as f32).sqrt();
+                // ∫ cosθ sinθ dθ / (d sinθ) over the wall = (sin θ⁺ − sin θ⁻) / d.
+                let w = (sin_p - sin_m) / dist.min(dp);
+                for (c, g) in trans.iter_mut().enumerate() {
+                    *g += vk * (w * (l[c] - lp[c]));
+                }
+            }
+        }
+        let to_world = |g: Vec3| frame.to_world(g);
+        let rot = rot.map(to_world);
+        let trans = trans.map(to_world);
+        // Gradient-limited radius (Křivánek et al. 2006): R ≤ E/‖∇_t E‖, so a steep
+        // irradiance change is not extrapolated far.
+        let grad = (trans[0] + trans[1] + trans[2]).length() / 3.0;
+        let mut r = r.clamp(r_min, r_max);
+        if grad > 0.0 && grad.is_finite() {
+            r = r.min(e.average() / grad).max(r_min);
+        }
+        if !rot.iter().chain(&trans).all(|g| g.is_finite()) {
+            return None;
+        }
+        Some(Record { p, n: frame.n, e, r, rot, trans })
+    }
+}
+
+/// Ward et al. 1988, eq. 5: w_i(x, n) = 1 / (‖x − x_i‖/R_i + √(1 − n·n_i)). Returns 0 for
+/// records facing away or lying in front of x (Ward's d_i test).
+#[inline]
+pub fn weight(rec: &Record, p: Vec3, n: Vec3) -> f32 {
+    let cos = n.dot(rec.n);
+    if !(cos > 0.0) {
+        return 0.0;
+    }
+    let d = p - rec.p;
+    // d_i = (x − x_i)·(n + n_i)/2 < 0: x_i lies in front of x.
+    if d.dot(n + rec.n) * 0.5 < -FRONT_TOLERANCE * rec.r {
+        return 0.0;
+    }
+    let denom = d.length() / rec.r + (1.0 - cos).max(0.0).sqrt();
+    1.0 / denom.max(1e-6)
+}
+
+/// Extrapolation of a record to (p, n), with or without its gradients.
+#[inline]
+fn extrapolate(rec: &Record, p: Vec3, n: Vec3, gradients: bool) -> Color {
+    if !gradients {
+        return rec.e;
+    }
+    let axis = rec.n.cross(n);
+    let dp = p - rec.p;
+    let mut e = rec.e;
+    for c in 0..3 {
+        let v = rec.e[c] + axis.dot(rec.rot[c]) + dp.dot(rec.trans[c]);
+        match c {
+            0 => e.r = v,
+            1 => e.g = v,
+            _ => e.b = v,
+        }
+    }
+    // Extrapolation may overshoot; irradiance is never negative.
+    e.max(Color::BLACK)
+}
+
+#[derive(Debug)]
+pub struct IrradianceCache {
+    records: Vec<Record>,
+    /// Error bound a: records with w > 1/a are used.
+    quality: f32,
+    gradients: bool,
+    origin: Vec3,
+    cell: f32,
+    dims: [usize; 3],
+    cells: Vec<Vec<u32>>,
+    /// Gather rays traced while filling.
+    pub gather_rays: u64,
+}
+
+impl IrradianceCache {
+    /// An empty cache over `bounds`; `r_max` is the largest record radius.
+    pub fn new(bounds: Aabb, r_max: f32, quality: f32, gradients: bool) -> IrradianceCache {
+        let quality = if quality > 0.0 && quality.is_finite() { quality } else { 1.0 };
+        let ext = bounds.extent().max(Vec3::splat(1e-6));
+        let target = (quality * r_max).max(ext.max_element() / 64.0).max(1e-6);
+        let dims = [0, 1, 2].map(|a| ((ext[a] / target).ceil() as usize).clamp(1, 64));
+        let cell = [0, 1, 2].map(|a| ext[a] / dims[a] as f32).into_iter().fold(0.0f32, f32::max);
+        let origin = if bounds.is_empty() { Vec3::ZERO } else { bounds.min };
+        IrradianceCache {
+            records: Vec::new(),
+            quality,
+            gradients,
+            origin,
+            cell,
+            dims,
+            cells: vec![Vec::new(); dims[0] * dims[1] * dims[2]],
+            gather_rays: 0,
+        }
+    }
+
+    pub fn records(&self) -> &[Record] {
+        &self.records
+    }
+
+    pub fn len(&self) -> usize {
+        self.records.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.records.is_empty()
+    }
+
+    #[inline]
+    fn cell_coord(&self, p: Vec3) -> [usize; 3] {
+        let q = (p - self.origin) / self.cell;
+        [0, 1, 2].map(|a| {
+            let v = q[a].floor();
+            if v.is_finite() && v > 0.0 {
+                (v as usize).min(self.dims[a] - 1)
+            } else {
+                0
+            }
+        })
+    }
+
+    #[inline]
+    fn cell_index(&self, c: [usize; 3]) -> usize {
+        (c[2] * self.dims[1] + c[1]) * self.dims[0] + c[0]
+    }
+
+    /// Adds a record to every cell its sphere of influence (radius a·R) overlaps.
+    pub fn insert(&mut self, rec: Record) {
+        let idx = self.records.len() as u32;
+        let reach = Vec3::splat(self.quality * rec.r);
+        let lo = self.cell_coord(rec.p - reach);
+        let hi = self.cell_coord(rec.p + reach);
+        for z in lo[2]..=hi[2] {
+            for y in lo[1]..=hi[1] {
+                for x in lo[0]..=hi[0] {
+                    let i = self.cell_index([x, y, z]);
+                    self.cells[i].push(idx);
+                }
+            }
+        }
+        self.records.push(rec);
+    }
+
+    /// Visits every record with w_i(p, n) > 1/a, with its weight.
+    #[inline]
+    fn for_each_near(&self, p: Vec3, n: Vec3, mut f: impl FnMut(&Record, f32)) {
+        if self.records.is_empty() {
+            return;
+        }
+        let cell = &self.cells[self.cell_index(self.cell_coord(p))];
+        let min_w = 1.0 / self.quality;
+        for &i in cell {
+            let rec = &self.records[i as usize];
+            let w = weight(rec, p, n);
+            if w > min_w {
+                f(rec, w);
+            }
+        }
+    }
+
+    /// True when some record has w > 1/a at (p, n).
+    pub fn covers(&self, p: Vec3, n: Vec3) -> bool {
+        let mut any = false;
+        self.for_each_near(p, n, |_, _| any = true);
+        any
+    }
+
+    /// Ward & Heckbert 1992, eq. 6: E(x) = Σ w_i (E_i + (n_i × n)·∇_r E_i +
+    /// (x − x_i)·∇_t E_i) / Σ w_i over records with w_i > 1/a; None where no record covers x.
+    pub fn irradiance(&self, p: Vec3, n: Vec3) -> Option<Color> {
+        let mut sum = Color::BLACK;
+        let mut wsum = 0.0f32;
+        self.for_each_near(p, n, |rec, w| {
+            sum += extrapolate(rec, p, n, self.gradients) * w;
+            wsum += w;
+        });
+        (wsum > 0.0).then(|| sum / wsum)
+    }
+
+    /// Fills the cache from `points` candidate sites in fixed-order waves (see the module
+    /// comment). `site(i)` returns the surface point and shading frame for candidate i (or
+    /// None), `compute(i, p, frame)` its record. Results do not depend on the thread count.
+    pub fn fill<S, C>(&mut self, points: usize, rays_per_record: usize, site: S, compute: C)
+    where
+        S: Fn(usize) -> Option<(Vec3, Frame)> + Sync,
+        C: Fn(usize, Vec3, &Frame) -> Option<Record> + Sync,
+    {
+        let mut start = 0;
+        while start < points {
+            let end = (start + WAVE_SIZE).min(points);
+            let this = &*self;
+            let candidates: Vec<Option<Record>> = (start..end)
+                .into_par_iter()
+                .map(|i| {
+                    let (p, frame) = site(i)?;
+                    if this.covers(p, frame.n) {
+                        return None;
+                    }
+                    compute(i, p, &frame)
+                })
+                .collect();
+            let computed = candidates.iter().flatten().count();
+            self.gather_rays += (computed * rays_per_record) as u64;
+            for rec in candidates.into_iter().flatten() {
+                if !self.covers(rec.p, rec.n) {
+                    self.insert(rec);
+                }
+            }
+            start = end;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::Sampler;
+
+    fn record_at(p: Vec3, n: Vec3, r: f32) -> Record {
+        Record { p, n, e: Color::WHITE, r, rot: [Vec3::ZERO; 3], trans: [Vec3::ZERO; 3] }
+    }
+
+    #[test]
+    fn weight_follows_ward() {
+        let rec = record_at(Vec3::ZERO, Vec3::Z, 0.5);
+        // Distance term: 0.25 / 0.5 = 0.5 → w = 2.
+        assert!((weight(&rec, Vec3::new(0.25, 0.0, 0.0), Vec3::Z) - 2.0).abs() < 1e-5);
+        // Normal term: n·n_i = 0.75 → √0.25 = 0.5 → w = 2.
+        let n = Vec3::new((1.0f32 - 0.75 * 0.75).sqrt(), 0.0, 0.75);
+        assert!((weight(&rec, Vec3::ZERO, n) - 2.0).abs() < 1e-4);
+        // Facing away, or the record in front of x: rejected.
+        assert_eq!(weight(&rec, Vec3::ZERO, -Vec3::Z), 0.0);
+        assert_eq!(weight(&rec, Vec3::new(0.0, 0.0, -0.2), Vec3::Z), 0.0);
+        // Behind x (x above the record) is fine.
+        assert!(weight(&rec, Vec3::new(0.0, 0.0, 0.2), Vec3::Z) > 0.0);
+    }
+
+    #[test]
+    fn lookup_uses_records_above_threshold_only() {
+        let b = Aabb { min: Vec3::splat(-1.0), max: Vec3::splat(1.0) };
+        let mut cache = IrradianceCache::new(b, 0.5, 1.0, false);
+        let mut a = record_at(Vec3::ZERO, Vec3::Z, 0.5);
+        a.e = Color::splat(1.0);
+        let mut c = record_at(Vec3::new(0.6, 0.0, 0.0), Vec3::Z, 0.5);
+        c.e = Color::splat(3.0);
+        cache.insert(a);
+        cache.insert(c);
+        // At x = 0.1 only a (w = 5) qualifies; c has 0.5/0.5 = 1 → w = 1, not > 1.
+        let e = cache.irradiance(Vec3::new(0.1, 0.0, 0.0), Vec3::Z).unwrap();
+        assert!((e.r - 1.0).abs() < 1e-6, "{e:?}");
+        // At x = 0.3 both have w = 0.5/0.3: the mean.
+        let e = cache.irradiance(Vec3::new(0.3, 0.0, 0.0), Vec3::Z).unwrap();
+        assert!((e.r - 2.0).abs() < 1e-4, "{e:?}");
+        assert!(cache.irradiance(Vec3::new(-0.9, 0.9, 0.0), Vec3::Z).is_none());
+    }
+
+    /// A plane z = 0 under an infinite ceiling at height h whose radiance is a + b·x:
+    /// E(x) = π (a + b x) exactly, so ∇_t E = (π b, 0, 0). A sky L(d) = a + c·d_x gives
+    /// E(n) = π a + (2π/3) c n_x, so ∇_r E = (0, 2π c/3, 0).
+    #[test]
+    fn gradients_recover_analytic_slopes() {
+        let g = HemisphereGather::new(14);
+        let mut buf = Vec::new();
+        let frame = Frame::from_normal(Vec3::Z);
+        let (a, b, h) = (1.0f32, 0.5f32, 0.7f32);
+        let mut s = Sampler::new(1, 2, 3, 4);
+        let p = Vec3::new(0.2, -0.1, 0.0);
+        let rec = g
+            .record(p, &frame, 0.0, 100.0, &mut buf, || s.next_2d(), |d| {
+                let t = h / d.z;
+                let hit = p + d * t;
+                (Color::splat(a + b * hit.x), t)
+            })
+            .unwrap();
+        let e_exact = PI * (a + b * p.x);
+        assert!((rec.e.r - e_exact).abs() < 0.03 * e_exact, "E {} vs {e_exact}", rec.e.r);
+        let gt = rec.trans[0];
+        eprintln!("translational gradient {gt:?} vs ({}, 0, 0)", PI * b);
+        assert!((gt.x - PI * b).abs() < 0.1 * PI * b, "{gt:?}");
+        assert!(gt.y.abs() < 0.05 * PI * b && gt.z.abs() < 1e-4, "{gt:?}");
+
+        let c = 0.6f32;
+        let mut s = Sampler::new(5, 6, 7, 8);
+        let rec = g
+            .record(p, &frame, 0.0, 100.0, &mut buf, || s.next_2d(), |d| (Color::splat(a + c * d.x), f32::INFINITY))
+            .unwrap();
+        let gr = rec.rot[0];
+        let expect = 2.0 * PI * c / 3.0;
+        eprintln!("rotational gradient {gr:?} vs (0, {expect}, 0)");
+        assert!((gr.y - expect).abs() < 0.05 * expect, "{gr:?}");
+        assert!(gr.x.abs() < 0.2 * expect && gr.z.abs() < 1e-4, "{gr:?}");
+        // Distant sky: no translational change.
+        assert!(rec.trans[0].length() < 1e-6);
+
+        // Extrapolating the ramp record by its gradient predicts the change of E nearby.
+        let mut s = Sampler::new(9, 9, 9, 9);
+        let rec = g
+            .record(p, &frame, 0.0, 100.0, &mut buf, || s.next_2d(), |d| {
+                let t = h / d.z;
+                (Color::splat(a + b * (p + d * t).x), t)
+            })
+            .unwrap();
+        let q = p + Vec3::new(0.1, 0.0, 0.0);
+        let with = extrapolate(&rec, q, Vec3::Z, true).r;
+        let without = extrapolate(&rec, q, Vec3::Z, false).r;
+        // The record's own E carries gather noise; its change along x must match π b Δx.
+        let change = PI * b * 0.1;
+        assert!(((with - without) - change).abs() < 0.1 * change, "{with} {without} {change}");
+    }
+
+    #[test]
+    fn fill_is_independent_of_wave_parallelism() {
+        let b = Aabb { min: Vec3::splat(-1.0), max: Vec3::splat(1.0) };
+        let fill = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            pool.install(|| {
+                let mut cache = IrradianceCache::new(b, 0.3, 1.0, true);
+                let site = |i: usize| {
+                    let x = (i % 20) as f32 / 10.0 - 1.0;
+                    let y = (i / 20) as f32 / 10.0 - 1.0;
+                    Some((Vec3::new(x, y, 0.0), Frame::from_normal(Vec3::Z)))
+                };
+                let compute = |i: usize, p: Vec3, f: &Frame| {
+                    let mut rec = record_at(p, f.n, 0.1 + 0.01 * (i % 7) as f32);
+                    rec.e = Color::splat(i as f32);
+                    Some(rec)
+                };
+                cache.fill(400, 1, site, compute);
+                cache.records().to_vec()
+            })
+        };
+        let one = fill(1);
+        assert!(one.len() > 10);
+        assert_eq!(one, fill(2));
+    }
+}
