@@ -4,14 +4,16 @@
 //!
 //! Bounds, with n photons of 24 bytes:
 //! * `KdTree::build` may allocate at most 1.25 · 24 n bytes beyond what the caller holds when it
-//!   calls (the input `Vec`, which `build` consumes), plus 4 MB. Today `build` gathers the
+//!   calls (the input `Vec`, which `build` consumes), plus 4 MiB. Today `build` gathers the
 //!   balanced points into a second array, so its increment is one copy, 24 n, and the absolute
 //!   peak input + output is 2 · 24 n; the test prints both.
-//! * After the build the heap holds the tree alone: 24 n (+ 4 MB), and `memory_bytes()` = 24 n.
-//! * Tracing n photons (batches of 16 384 paths) peaks at 1.25 · 24 n + 8 MB.
+//! * After the build the heap holds the tree alone: 24 n (+ 4 MiB), and `memory_bytes()` = 24 n.
+//! * Tracing n photons (batches of 16 384 paths) peaks at 1.25 · 24 n + 8 MiB.
 //!
-//! Run times in release on 2 cores: 2·10⁶ synthetic photons about 1 s, 10⁶ traced photons a
-//! few seconds; 10⁷ synthetic photons (`#[ignore]`: about 5–10 s and 480 MB of heap) with
+//! Measured (release, 2 cores): 2·10⁶ synthetic photons 45.8 MiB, build increment 45.8 MiB
+//! (1.00×), absolute peak 91.6 MiB (2.00×); 10⁶ traced photons 22.9 MiB, tracing peak 23.8 MiB
+//! (1.04×). The default cases take about 4 s together; 10⁷ synthetic photons (228.9 MiB, build
+//! peak 457.8 MiB; `#[ignore]`d, about 8.5 s) run with
 //! `cargo test --release -p caustic --test photon_memory -- --ignored`.
 
 use caustic::math::Color;
@@ -169,7 +171,7 @@ fn kd_tree_of_two_million_photons_stays_near_24_bytes_per_photon() {
 }
 
 #[test]
-#[ignore = "10⁷ photons: 480 MB of heap and several seconds on 2 cores"]
+#[ignore = "10⁷ photons: 460 MB of heap and about 8.5 s on 2 cores"]
 fn kd_tree_of_ten_million_photons_stays_near_24_bytes_per_photon() {
     synthetic_case(10_000_000);
 }
@@ -201,7 +203,7 @@ fn traced_million_photon_map_stays_near_24_bytes_per_photon() {
         trace_peak as f64 / data as f64,
         maps.global.capacity()
     );
-    assert!(n >= 1_000_000 && n < 1_000_100, "{n} photons");
+    assert!((1_000_000..1_000_100).contains(&n), "{n} photons");
     assert!(
         trace_peak <= data + data / 4 + 8 * MB,
         "tracing {:.1} MB of photons peaked at {:.1} MB",

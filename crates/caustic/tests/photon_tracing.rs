@@ -327,7 +327,7 @@ fn floor_grid(
         }
         let cell = |k: usize| {
             let t = (p[axes[k]] - lo[k]) / (hi[k] - lo[k]);
-            (0.0..1.0).contains(&t).then(|| (t * cells as f32) as usize)
+            (0.0..1.0).contains(&t).then_some((t * cells as f32) as usize)
         };
         Some(cell(0)? * cells + cell(1)?)
     }
@@ -394,27 +394,57 @@ fn projection_maps_count_overlapping_cones() {
     assert!(3 * projected <= unprojected, "emitted paths: {projected} projected vs {unprojected} unprojected");
 }
 
-/// A spot light and a directional light on the glass ball (the directional light's origins
-/// are drawn on the ball's projected disk).
-#[test]
-fn projection_maps_are_unbiased_for_spot_and_directional_lights() {
+/// The glass ball of radius 0.5 at height 1 over a floor [−s, s]², lit by `lights` (and `emitter`).
+fn ball_scene(s: f32, lights: Vec<Light>, emitter: Option<Shape>) -> Scene {
     let ball = Shape::new(
         Geometry::Sphere(Sphere { center: Vec3::new(0.0, 0.0, 1.0), radius: 0.5, flip_normals: false }),
         1,
         "ball",
     );
+    let shapes = [floor(s, 0), ball].into_iter().chain(emitter).collect();
+    scene(shapes, vec![diffuse(0.5), glass()], lights)
+}
+
+/// A one-sided area light tilted so that the ball's cone straddles its plane: directions on
+/// the back side carry no flux, and the cosine varies over the cone.
+#[test]
+fn projection_maps_are_unbiased_for_a_tilted_one_sided_area_light() {
+    let at = Vec3::new(-0.3, 0.0, 2.0);
+    let to_world = Transform::look_at(at, at + Vec3::new(1.0, 0.0, -0.1), Vec3::Z)
+        .unwrap()
+        .after(&Transform::scale(Vec3::splat(0.2)).unwrap());
+    let mut emitter = Shape::new(Geometry::Mesh(TriangleMesh::rectangle(&to_world, false)), 0, "emitter");
+    emitter.light = Some(0);
+    let light = Light::Area(AreaLight { shape: 2, radiance: Texture::Constant(Color::splat(10.0)) });
+    let scene = ball_scene(4.0, vec![light], Some(emitter));
+    let grid = floor_grid(2, 0.0, [0, 1], [-0.5, -1.0], [1.5, 1.0], 5);
+    let (projected, unprojected) = compare_projection(&scene, 20_000, 25, grid);
+    assert!(2 * projected <= unprojected, "emitted paths: {projected} projected vs {unprojected} unprojected");
+}
+
+/// A spot light on the ball.
+#[test]
+fn projection_maps_are_unbiased_for_a_spot_light() {
     let spot_to_world = Transform::look_at(Vec3::new(0.5, 0.0, 3.0), Vec3::new(0.0, 0.0, 1.0), Vec3::Y).unwrap();
-    let lights = vec![
-        Light::Spot(SpotLight::new(&spot_to_world, Color::splat(20.0), 25.0, 15.0)),
-        Light::Directional(DirectionalLight {
-            direction: Vec3::new(0.2, 0.1, -1.0).normalize(),
-            irradiance: Color::splat(2.0),
-            scene_center: Vec3::ZERO,
-            scene_radius: 1.0,
-        }),
-    ];
-    let scene = scene(vec![floor(4.0, 0), ball], vec![diffuse(0.5), glass()], lights);
+    let scene =
+        ball_scene(4.0, vec![Light::Spot(SpotLight::new(&spot_to_world, Color::splat(20.0), 25.0, 15.0))], None);
     let grid = floor_grid(2, 0.0, [0, 1], [-1.0, -1.0], [1.0, 1.0], 5);
     let (projected, unprojected) = compare_projection(&scene, 20_000, 25, grid);
     assert!(projected < unprojected, "emitted paths: {projected} projected vs {unprojected} unprojected");
+}
+
+/// A directional light on the ball: its origins are drawn on the ball's projected disk.
+#[test]
+fn projection_maps_are_unbiased_for_a_directional_light() {
+    let light = Light::Directional(DirectionalLight {
+        direction: Vec3::new(0.2, 0.1, -1.0).normalize(),
+        irradiance: Color::splat(2.0),
+        scene_center: Vec3::ZERO,
+        scene_radius: 1.0,
+    });
+    // A small floor: the unprojected stream spreads its origins over the scene's disk.
+    let scene = ball_scene(1.5, vec![light], None);
+    let grid = floor_grid(2, 0.0, [0, 1], [-1.0, -1.0], [1.0, 1.0], 5);
+    let (projected, unprojected) = compare_projection(&scene, 20_000, 25, grid);
+    assert!(3 * projected <= unprojected, "emitted paths: {projected} projected vs {unprojected} unprojected");
 }

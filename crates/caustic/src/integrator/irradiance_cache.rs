@@ -25,7 +25,7 @@ use rayon::prelude::*;
 use std::f32::consts::PI;
 
 /// Points per fill wave: fixed, so the cache never depends on the thread count.
-pub const WAVE_SIZE: usize = 128;
+pub const WAVE_SIZE: usize = 64;
 
 /// Records farther behind or in front of x than this fraction of R_i (Ward's d_i test) are
 /// rejected.
@@ -332,12 +332,15 @@ impl IrradianceCache {
     }
 
     /// Fills the cache from `points` candidate sites in fixed-order waves (see the module
-    /// comment). `site(i)` returns the surface point and shading frame for candidate i (or
-    /// None), `compute(i, p, frame)` its record. Results do not depend on the thread count.
-    pub fn fill<S, C>(&mut self, points: usize, rays_per_record: usize, site: S, compute: C)
+    /// comment). `site(i)` returns candidate i's position, shading normal and whatever
+    /// `compute` needs (or None); `compute(i, &site)` its record. `rays_per_record` only
+    /// feeds the [`IrradianceCache::gather_rays`] count. Results do not depend on the
+    /// thread count.
+    pub fn fill<T, S, C>(&mut self, points: usize, rays_per_record: usize, site: S, compute: C)
     where
-        S: Fn(usize) -> Option<(Vec3, Frame)> + Sync,
-        C: Fn(usize, Vec3, &Frame) -> Option<Record> + Sync,
+        T: Send,
+        S: Fn(usize) -> Option<(Vec3, Vec3, T)> + Sync,
+        C: Fn(usize, &T) -> Option<Record> + Sync,
     {
         let mut start = 0;
         while start < points {
@@ -346,11 +349,11 @@ impl IrradianceCache {
             let candidates: Vec<Option<Record>> = (start..end)
                 .into_par_iter()
                 .map(|i| {
-                    let (p, frame) = site(i)?;
-                    if this.covers(p, frame.n) {
+                    let (p, n, data) = site(i)?;
+                    if this.covers(p, n) {
                         return None;
                     }
-                    compute(i, p, &frame)
+                    compute(i, &data)
                 })
                 .collect();
             let computed = candidates.iter().flatten().count();
@@ -420,11 +423,19 @@ mod tests {
         let mut s = Sampler::new(1, 2, 3, 4);
         let p = Vec3::new(0.2, -0.1, 0.0);
         let rec = g
-            .record(p, &frame, 0.0, 100.0, &mut buf, || s.next_2d(), |d| {
-                let t = h / d.z;
-                let hit = p + d * t;
-                (Color::splat(a + b * hit.x), t)
-            })
+            .record(
+                p,
+                &frame,
+                0.0,
+                100.0,
+                &mut buf,
+                || s.next_2d(),
+                |d| {
+                    let t = h / d.z;
+                    let hit = p + d * t;
+                    (Color::splat(a + b * hit.x), t)
+                },
+            )
             .unwrap();
         let e_exact = PI * (a + b * p.x);
         assert!((rec.e.r - e_exact).abs() < 0.03 * e_exact, "E {} vs {e_exact}", rec.e.r);
@@ -449,10 +460,18 @@ mod tests {
         // Extrapolating the ramp record by its gradient predicts the change of E nearby.
         let mut s = Sampler::new(9, 9, 9, 9);
         let rec = g
-            .record(p, &frame, 0.0, 100.0, &mut buf, || s.next_2d(), |d| {
-                let t = h / d.z;
-                (Color::splat(a + b * (p + d * t).x), t)
-            })
+            .record(
+                p,
+                &frame,
+                0.0,
+                100.0,
+                &mut buf,
+                || s.next_2d(),
+                |d| {
+                    let t = h / d.z;
+                    (Color::splat(a + b * (p + d * t).x), t)
+                },
+            )
             .unwrap();
         let q = p + Vec3::new(0.1, 0.0, 0.0);
         let with = extrapolate(&rec, q, Vec3::Z, true).r;
@@ -472,10 +491,10 @@ mod tests {
                 let site = |i: usize| {
                     let x = (i % 20) as f32 / 10.0 - 1.0;
                     let y = (i / 20) as f32 / 10.0 - 1.0;
-                    Some((Vec3::new(x, y, 0.0), Frame::from_normal(Vec3::Z)))
+                    Some((Vec3::new(x, y, 0.0), Vec3::Z, Vec3::new(x, y, 0.0)))
                 };
-                let compute = |i: usize, p: Vec3, f: &Frame| {
-                    let mut rec = record_at(p, f.n, 0.1 + 0.01 * (i % 7) as f32);
+                let compute = |i: usize, p: &Vec3| {
+                    let mut rec = record_at(*p, Vec3::Z, 0.1 + 0.01 * (i % 7) as f32);
                     rec.e = Color::splat(i as f32);
                     Some(rec)
                 };

@@ -30,16 +30,28 @@
 //! | kernel                            | cone    | `constant`, `cone` (k = 1.1) or `gaussian` |
 //! | specular_threshold                | 0.1     | roughness below which a surface is specular |
 //! | direct_visualization              | false   | show the global map's estimate at the first non-specular hit |
-//! | irradiance_cache                  | false   | not implemented yet: `true` is an error |
+//! | irradiance_cache                  | false   | cache the final gather's irradiance at `diffuse` surfaces ([`super::irradiance_cache`]) |
+//! | irrcache_quality (quality)        | 1.0     | error bound a: records with Ward weight w > 1/a are blended (smaller: more records) |
+//! | irrcache_resolution (resolution)  | 14      | a record gathers resolution × 2·resolution stratified rays (14: 392) |
+//! | irrcache_gradients (gradients)    | true    | use Ward & Heckbert's rotational and translational gradients |
+//!
+//! With the irradiance cache, a prepass before rendering fills the cache at the pixel centres
+//! (coarse to fine, in fixed waves: the image is identical for any thread count); rendering
+//! only reads it, and the indirect light at a `diffuse` x becomes ρ/π · E(x). Points no record
+//! covers (a few percent of samples: sub-pixel positions the prepass did not see) fall back
+//! to the per-sample final gather, so the cache never extrapolates beyond its error bound.
+//! Other BSDFs keep the per-sample gather. Record radii R_i are clamped to [0.01, 0.2] of the
+//! scene's bounding-sphere radius and to E/‖∇_t E‖.
 
+use super::irradiance_cache::{HemisphereGather, IrradianceCache};
 use crate::bsdf::{Bsdf, BsdfFlags, TransportMode};
 use crate::geometry::{Ray, SurfaceInteraction};
-use crate::math::{Color, Sampler};
+use crate::math::{Color, Sampler, INV_PI};
 use crate::photon::tracer::{is_specular, trace_photons, PhotonTraceSettings, TraceProgress};
 use crate::photon::{radiance_estimate, EstimateSettings, KdTree, Kernel, KnnHeap, Photon};
 use crate::scene::Scene;
 use std::cell::RefCell;
-use std::sync::atomic::AtomicBool;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct PhotonMapSettings {
@@ -56,6 +68,10 @@ pub struct PhotonMapSettings {
     pub kernel: Kernel,
     pub specular_threshold: f32,
     pub direct_visualization: bool,
+    pub irradiance_cache: bool,
+    pub irrcache_quality: f32,
+    pub irrcache_resolution: u32,
+    pub irrcache_gradients: bool,
 }
 
 impl Default for PhotonMapSettings {
@@ -74,6 +90,10 @@ impl Default for PhotonMapSettings {
             kernel: Kernel::Cone { k: 1.1 },
             specular_threshold: 0.1,
             direct_visualization: false,
+            irradiance_cache: false,
+            irrcache_quality: 1.0,
+            irrcache_resolution: 14,
+            irrcache_gradients: true,
         }
     }
 }
@@ -90,14 +110,25 @@ pub struct PhotonMapper {
     /// Messages from the photon pass (e.g. a caustic map that could not fill).
     pub warnings: Vec<String>,
     pub interrupted: bool,
+    irradiance_cache: Option<IrradianceCache>,
+    /// Render-time lookups no cache record covered (each traced a per-sample gather).
+    fallback_gathers: AtomicU64,
 }
 
 thread_local! {
     static KNN: RefCell<KnnHeap> = RefCell::new(KnnHeap::new(1));
+    static GATHER_BUF: RefCell<Vec<(Color, f32)>> = const { RefCell::new(Vec::new()) };
 }
 
 /// Longest specular chain followed by a gather ray before it gives up.
 const MAX_GATHER_CHAIN: u32 = 32;
+
+/// Irradiance-cache record radii R_i are clamped to these fractions of the scene radius.
+const IRRCACHE_R_MIN: f32 = 0.01;
+const IRRCACHE_R_MAX: f32 = 0.2;
+
+/// Sampler pass key of the irradiance-cache prepass (the render uses pass 0).
+const IRRCACHE_PASS: u32 = 0x1CAC_4E00;
 
 impl PhotonMapper {
     /// Traces the photons and builds both maps (the preprocess). `stop` ends photon tracing
@@ -110,7 +141,10 @@ impl PhotonMapper {
         progress: Option<&(dyn Fn(TraceProgress) + Sync)>,
     ) -> PhotonMapper {
         let trace = PhotonTraceSettings {
-            global_photons: if settings.direct_visualization || settings.gather_samples > 0 || settings.glossy_samples > 0 {
+            global_photons: if settings.direct_visualization
+                || settings.gather_samples > 0
+                || settings.glossy_samples > 0
+            {
                 settings.global_photons
             } else {
                 0
@@ -123,7 +157,7 @@ impl PhotonMapper {
         };
         let maps = trace_photons(scene, &trace, 0, stop, progress);
         let r = scene.radius;
-        PhotonMapper {
+        let mut mapper = PhotonMapper {
             global: KdTree::build(maps.global),
             caustic: KdTree::build(maps.caustic),
             global_r2: (settings.global_lookup_radius * r).powi(2),
@@ -131,8 +165,93 @@ impl PhotonMapper {
             estimate: EstimateSettings { kernel: settings.kernel, ..EstimateSettings::default() },
             warnings: maps.warnings,
             interrupted: maps.interrupted,
+            irradiance_cache: None,
+            fallback_gathers: AtomicU64::new(0),
             settings,
+        };
+        let s = &mapper.settings;
+        if s.irradiance_cache && !s.direct_visualization && s.max_depth != 1 {
+            mapper.irradiance_cache = Some(mapper.fill_irradiance_cache(scene, seed));
         }
+        mapper
+    }
+
+    /// The irradiance cache, when enabled.
+    pub fn irradiance_cache(&self) -> Option<&IrradianceCache> {
+        self.irradiance_cache.as_ref()
+    }
+
+    /// Render-time points so far that no cache record covered (each traced a full
+    /// per-sample final gather instead).
+    pub fn fallback_gathers(&self) -> u64 {
+        self.fallback_gathers.load(Ordering::Relaxed)
+    }
+
+    /// The prepass: candidate sites are the pixel centres, coarse to fine (strides 8, 4, 2,
+    /// 1, each in row-major order), so early waves spread records over the image.
+    fn fill_irradiance_cache(&self, scene: &Scene, seed: u64) -> IrradianceCache {
+        let s = &self.settings;
+        let r_min = IRRCACHE_R_MIN * scene.radius;
+        let r_max = IRRCACHE_R_MAX * scene.radius;
+        let mut cache = IrradianceCache::new(scene.bounds, r_max, s.irrcache_quality, s.irrcache_gradients);
+        let (w, h) = (scene.camera.width, scene.camera.height);
+        let mut pixels: Vec<(u32, u32)> = Vec::with_capacity((w as usize) * (h as usize));
+        for stride in [8u32, 4, 2, 1] {
+            for y in (0..h).step_by(stride as usize) {
+                for x in (0..w).step_by(stride as usize) {
+                    let coarser = stride < 8 && x % (2 * stride) == 0 && y % (2 * stride) == 0;
+                    if !coarser {
+                        pixels.push((x, y));
+                    }
+                }
+            }
+        }
+        let hemisphere = HemisphereGather::new(s.irrcache_resolution);
+        let site = |i: usize| {
+            let (x, y) = pixels[i];
+            let mut sampler = Sampler::new(seed, IRRCACHE_PASS, i as u32, 0);
+            let pos = glam::Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
+            let ray = scene.camera.generate_ray(pos, glam::Vec2::splat(0.5));
+            let si = self.first_cached_hit(scene, ray, &mut sampler)?;
+            Some((si.p, si.ns(), si))
+        };
+        let compute = |i: usize, si: &SurfaceInteraction| {
+            let mut sampler = Sampler::new(seed, IRRCACHE_PASS, i as u32, 1);
+            GATHER_BUF.with(|buf| {
+                let mut buf = buf.borrow_mut();
+                let mut jitter = Sampler::new(seed, IRRCACHE_PASS, i as u32, 2);
+                hemisphere.record(
+                    si.p,
+                    &si.sh_frame,
+                    r_min,
+                    r_max,
+                    &mut buf,
+                    || jitter.next_2d(),
+                    |d| self.gather_hit(scene, Scene::spawn_ray(si, d), &mut sampler, false),
+                )
+            })
+        };
+        cache.fill(pixels.len(), hemisphere.ray_count(), site, compute);
+        cache
+    }
+
+    /// Follows a camera ray through specular surfaces as [`PhotonMapper::li`] does and
+    /// returns its first non-specular hit if the cache serves it (a front-lit `diffuse`
+    /// surface with indirect light still within `max_depth`).
+    fn first_cached_hit(&self, scene: &Scene, mut ray: Ray, sampler: &mut Sampler) -> Option<SurfaceInteraction> {
+        let max_depth = if self.settings.max_depth < 0 { u32::MAX } else { self.settings.max_depth as u32 };
+        let mut depth = 1u32;
+        while depth < max_depth && depth <= 16 {
+            let si = scene.intersect(&ray)?;
+            let bsdf = &scene.bsdfs[scene.shapes[si.shape as usize].bsdf as usize];
+            if !is_specular(bsdf, self.settings.specular_threshold) {
+                return (matches!(bsdf, Bsdf::Diffuse(_)) && si.wi.z > 0.0).then_some(si);
+            }
+            let bs = bsdf.sample(TransportMode::Radiance, &si, sampler.next_1d(), sampler.next_2d())?;
+            ray = Scene::spawn_ray(&si, bs.wo);
+            depth += 1;
+        }
+        None
     }
 
     pub fn global_map(&self) -> &KdTree<Photon> {
@@ -199,35 +318,48 @@ impl PhotonMapper {
     /// surface and returns the global map's estimate there (times the chain's throughput).
     /// `delta_start`: the ray left x through a delta lobe (e.g. plastic's coating), which NEE
     /// cannot sample, so emitters it reaches through specular surfaces do count.
-    fn gather(&self, scene: &Scene, mut ray: Ray, sampler: &mut Sampler, delta_start: bool) -> Color {
+    fn gather(&self, scene: &Scene, ray: Ray, sampler: &mut Sampler, delta_start: bool) -> Color {
+        self.gather_hit(scene, ray, sampler, delta_start).0
+    }
+
+    /// [`PhotonMapper::gather`], also returning the distance to the ray's first hit
+    /// (infinite when it escapes), which the irradiance cache needs for R_i.
+    fn gather_hit(&self, scene: &Scene, mut ray: Ray, sampler: &mut Sampler, delta_start: bool) -> (Color, f32) {
         let mut throughput = Color::WHITE;
-        for _ in 0..MAX_GATHER_CHAIN {
+        let mut first = f32::INFINITY;
+        for chain in 0..MAX_GATHER_CHAIN {
             let Some(si) = scene.intersect(&ray) else {
                 if !delta_start {
-                    return Color::BLACK;
+                    return (Color::BLACK, first);
                 }
-                let le: Color = scene.infinite_lights.iter().map(|&i| scene.lights[i as usize].radiance_infinite(ray.d)).sum();
-                return throughput * le;
+                let le: Color =
+                    scene.infinite_lights.iter().map(|&i| scene.lights[i as usize].radiance_infinite(ray.d)).sum();
+                return (throughput * le, first);
             };
+            if chain == 0 {
+                first = si.t;
+            }
             let shape = &scene.shapes[si.shape as usize];
             let bsdf = &scene.bsdfs[shape.bsdf as usize];
             let emitted = match shape.light {
-                Some(light) if delta_start => throughput * scene.lights[light as usize].radiance_area(si.ng, si.uv, -ray.d),
+                Some(light) if delta_start => {
+                    throughput * scene.lights[light as usize].radiance_area(si.ng, si.uv, -ray.d)
+                }
                 _ => Color::BLACK,
             };
             if !is_specular(bsdf, self.settings.specular_threshold) {
-                return emitted + throughput * self.estimate(&self.global, self.global_r2, &si, bsdf);
+                return (emitted + throughput * self.estimate(&self.global, self.global_r2, &si, bsdf), first);
             }
             if !emitted.is_black() {
-                return emitted;
+                return (emitted, first);
             }
             let Some(bs) = bsdf.sample(TransportMode::Radiance, &si, sampler.next_1d(), sampler.next_2d()) else {
-                return Color::BLACK;
+                return (Color::BLACK, first);
             };
             throughput *= bs.weight;
             ray = Scene::spawn_ray(&si, bs.wo);
         }
-        Color::BLACK
+        (Color::BLACK, first)
     }
 
     pub fn li(&self, scene: &Scene, primary: &Ray, sampler: &mut Sampler) -> Color {
@@ -276,7 +408,24 @@ impl PhotonMapper {
             }
             let mut lx = self.direct(scene, &si, bsdf, sampler);
             lx += self.estimate(&self.caustic, self.caustic_r2, &si, bsdf);
-            if depth < max_depth {
+            let cached = match (&self.irradiance_cache, bsdf) {
+                (Some(cache), Bsdf::Diffuse(d)) if depth < max_depth => {
+                    if si.wi.z > 0.0 {
+                        cache.irradiance(si.p, si.ns()).map(|e| d.reflectance.eval(si.uv) * e * INV_PI)
+                    } else {
+                        // Lit from behind: a one-sided diffuse surface reflects nothing.
+                        Some(Color::BLACK)
+                    }
+                }
+                _ => None,
+            };
+            if let Some(indirect) = cached {
+                // Ward et al. 1988: L = ρ/π · E(x) for the Lambertian lobe.
+                lx += indirect;
+            } else if depth < max_depth {
+                if self.irradiance_cache.is_some() && matches!(bsdf, Bsdf::Diffuse(_)) {
+                    self.fallback_gathers.fetch_add(1, Ordering::Relaxed);
+                }
                 let n = if bsdf.flags().intersects(BsdfFlags::DIFFUSE) {
                     self.settings.gather_samples
                 } else {

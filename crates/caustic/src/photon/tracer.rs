@@ -13,6 +13,7 @@
 //! | `batch_paths`        | 65 536    | photon paths per parallel batch; the stop flag is checked between batches |
 //! | `time_limit`         | none      | stop after the batch during which this much time has elapsed |
 //! | `seed`               | 0         | with the pass number, the key of every path's random numbers |
+//! | `projection_maps`    | true      | emit caustic-map photons only towards specular shapes ([`ProjectionMap`]) |
 //!
 //! **Emission.** A light is chosen in proportion to power (`Scene::light_sampler`), then
 //! [`Light::sample_emission`] gives a ray and the weight Le·|cos θ|/(pdf_pos·pdf_dir); the path
@@ -44,24 +45,26 @@
 //! (`BsdfFlags::NULL`) is not a scattering event and changes neither the classification nor
 //! the depth.
 //!
-//! **Two maps, one stream.** Paths are traced in batches; each path is keyed on (seed, pass,
-//! path index) and batches merge in path order, so the maps are identical for any thread
-//! count. Each map takes the photons of every path emitted while it is not yet full and counts
-//! those paths as its emissions; whole paths only (truncating a path would bias it), so a map
-//! may end with a few more photons than requested. When only the caustic map is still filling,
-//! paths end at their first non-specular hit.
+//! **Streams.** Paths are traced in batches; each path is keyed on (seed, pass, stream, path
+//! index) and batches merge in path order, so the maps are identical for any thread count. A
+//! map takes the photons of every path of its stream emitted while it is not yet full and
+//! counts those paths as its emissions; whole paths only (truncating a path would bias it), so
+//! a map may end with a few more photons than requested. The unprojected stream (emission as
+//! above) fills the global map. With `projection_maps` (the default) a second, projected
+//! stream fills the caustic map: photons leave the lights only towards the bounding spheres of
+//! specular shapes, with the density of that restricted emission in Φ₀ ([`ProjectionMap`];
+//! Jensen 2001, §5.1.3), and its paths end at their first non-specular hit. Without projection
+//! one stream fills both maps, and once only the caustic map is filling, paths end at their
+//! first non-specular hit.
 //!
-//! **Flux accounting** ([`TraceStats`], over every path traced, divided by the number of
-//! paths): per path, exactly, Φ₀ = escaped + absorbed + truncated, where escaped is the flux of
+//! **Flux accounting** ([`TraceStats`], per stream: [`PhotonMaps::stats`] for the unprojected
+//! and [`PhotonMaps::projected_stats`] for the projected one, each over every path of its
+//! stream traced, divided by the number of those paths): per path, exactly, Φ₀ = escaped + absorbed + truncated, where escaped is the flux of
 //! the ray that leaves the scene, truncated the flux of a path cut by `max_depth`, by the
 //! bounce cap or by the caustic-only early end, and absorbed := Σ over bounces of (Φ_in −
 //! Φ_out) with Φ_out the flux continuing (0 when roulette or the BSDF ends the path). A single
 //! term can be negative where roulette boosts a survivor; in expectation it is the flux the
 //! surfaces absorb. Sums are kept in f64 so the identity holds to rounding.
-//!
-//! TODO(projection maps): Jensen aims caustic photons at the bounding spheres of specular
-//! objects (with the pdf correction); here caustic photons come from the same stream as global
-//! ones, which is correct but slow for small specular objects in large scenes.
 
 use crate::bsdf::{Bsdf, BsdfFlags, TransportMode};
 use crate::geometry::Ray;
@@ -69,6 +72,7 @@ use crate::light::Light;
 use crate::math::{warp, Color, Distribution1D, Frame, Sampler, PI};
 use crate::photon::record::Photon;
 use crate::scene::Scene;
+use crate::shape::Geometry;
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -76,6 +80,9 @@ use std::time::{Duration, Instant};
 
 /// Hard cap on the segments of one photon path (ends paths trapped between perfect mirrors).
 pub const MAX_BOUNCES: u32 = 1024;
+
+/// Photons reserved beyond a map's request for the path that fills it.
+const MAP_SLACK: usize = 64;
 
 /// Photon paths traced by one parallel work item.
 const CHUNK_PATHS: usize = 1024;
@@ -268,7 +275,10 @@ struct MapFill {
 impl MapFill {
     fn new(name: &'static str, wanted: usize, factor: usize) -> MapFill {
         let cap = (wanted as u64).saturating_mul(factor.max(1) as u64);
-        MapFill { name, wanted, cap, photons: Vec::with_capacity(wanted), emitted: 0, done: wanted == 0 }
+        // The last path may overshoot `wanted` by a few photons: room for them up front, so a
+        // full map is never reallocated (a copy would briefly double its memory).
+        let photons = Vec::with_capacity(if wanted == 0 { 0 } else { wanted + MAP_SLACK });
+        MapFill { name, wanted, cap, photons, emitted: 0, done: wanted == 0 }
     }
 
     /// Takes one path's photons (whole paths only) and counts the path as emitted.
@@ -431,7 +441,12 @@ impl ProjectionMap {
             .enumerate()
             .filter(|(_, s)| scene.bsdfs.get(s.bsdf as usize).is_some_and(|b| is_specular(b, specular_threshold)))
             .filter_map(|(i, s)| {
-                let (center, radius) = s.bounds().bounding_sphere();
+                // A sphere is its own bounding sphere (its box's would be √3 times larger and
+                // waste 2/3 of the photons); other shapes use their box's bounding sphere.
+                let (center, radius) = match &s.geometry {
+                    Geometry::Sphere(sphere) => (sphere.center, sphere.radius),
+                    _ => s.bounds().bounding_sphere(),
+                };
                 (center.is_finite() && radius.is_finite() && radius > 0.0).then_some(Target {
                     center,
                     radius,

@@ -926,8 +926,10 @@ fn photon_map_settings(p: &Params) -> Result<PhotonMapSettings, SceneError> {
             return Err(p.loc().error(format!("unknown kernel '{other}' (expected constant, cone or gaussian)")));
         }
     };
-    if p.bool("irradiance_cache", false)? {
-        return Err(p.loc().error("irradiance_cache=true is not supported yet; use final gathering (gather_samples)"));
+    let irrcache_quality = float("irrcache_quality", "quality", d.irrcache_quality)?;
+    if !(irrcache_quality > 0.0) {
+        let name = if p.has("quality") { "quality" } else { "irrcache_quality" };
+        return Err(p.loc().error(format!("{name} is {irrcache_quality}; expected a finite value > 0")));
     }
     let max = u32::MAX as i64;
     Ok(PhotonMapSettings {
@@ -944,5 +946,13 @@ fn photon_map_settings(p: &Params) -> Result<PhotonMapSettings, SceneError> {
         kernel,
         specular_threshold: float("specular_threshold", "specularThreshold", d.specular_threshold)?,
         direct_visualization: p.bool("direct_visualization", d.direct_visualization)?,
+        irradiance_cache: p.bool("irradiance_cache", d.irradiance_cache)?,
+        irrcache_quality,
+        irrcache_resolution: int("irrcache_resolution", "resolution", d.irrcache_resolution as i64, 1, 256)? as u32,
+        irrcache_gradients: if p.has("gradients") {
+            p.bool("gradients", d.irrcache_gradients)?
+        } else {
+            p.bool("irrcache_gradients", d.irrcache_gradients)?
+        },
     })
 }
