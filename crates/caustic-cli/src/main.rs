@@ -4,6 +4,9 @@
 //! 1 runtime failure (e.g. the output could not be written), 2 bad input (scene errors, bad
 //! arguments).
 
+// `!(x > 0.0)` is used on purpose: unlike `x <= 0.0` it also rejects NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 use anyhow::Context;
 use caustic::image_io;
 use caustic::integrator::{Integrator, IntegratorSettings};
@@ -287,7 +290,8 @@ fn render_command(args: RenderArgs) -> anyhow::Result<()> {
 
     let image = result.film.image();
     for out in &outputs {
-        image_io::write_image(out, w, h, &image, args.exposure).with_context(|| format!("writing {}", out.display()))?;
+        image_io::write_image(out, w, h, &image, args.exposure)
+            .with_context(|| format!("writing {}", out.display()))?;
     }
     let status = if stop.load(Ordering::SeqCst) {
         "interrupted"

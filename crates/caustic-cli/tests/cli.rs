@@ -39,11 +39,7 @@ fn default_scene_renders_png_and_exr() {
 fn output_format_follows_extension() {
     let dir = tmpdir("formats");
     let pfm = dir.join("x.pfm");
-    let out = bin()
-        .args(["render", "--spp", "1", "-D", "res=16", "--quiet", "-o"])
-        .arg(&pfm)
-        .output()
-        .unwrap();
+    let out = bin().args(["render", "--spp", "1", "-D", "res=16", "--quiet", "-o"]).arg(&pfm).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(std::fs::read(&pfm).unwrap().starts_with(b"PF\n16 16"));
     let bad = bin().args(["render", "--spp", "1", "-o"]).arg(dir.join("x.bmp")).output().unwrap();
@@ -80,7 +76,8 @@ fn interrupt_writes_the_image_computed_so_far() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("interrupted: "), "{stderr}");
     // "interrupted: N spp in ..." — every completed pass is in the image.
-    let spp: u32 = stderr.split("interrupted: ").nth(1).and_then(|s| s.split(' ').next()).and_then(|n| n.parse().ok()).unwrap();
+    let spp: u32 =
+        stderr.split("interrupted: ").nth(1).and_then(|s| s.split(' ').next()).and_then(|n| n.parse().ok()).unwrap();
     let img = caustic::image_io::read_image(&exr, false).unwrap();
     assert_eq!((img.width, img.height), (16, 16));
     if spp > 0 {

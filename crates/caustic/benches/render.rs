@@ -13,7 +13,8 @@ fn path_tracer(c: &mut Criterion) {
     group.sample_size(10);
     for res in [64u32, 128] {
         let opts = LoadOptions { defaults: vec![("res".into(), res.to_string())] };
-        let scene = load_str(DEFAULT_SCENE_XML, DEFAULT_SCENE_NAME, Path::new("."), &opts).expect("default scene").scene;
+        let scene =
+            load_str(DEFAULT_SCENE_XML, DEFAULT_SCENE_NAME, Path::new("."), &opts).expect("default scene").scene;
         let integrator = Integrator::new(&scene);
         let spp = 4;
         group.throughput(Throughput::Elements(res as u64 * res as u64 * spp as u64));

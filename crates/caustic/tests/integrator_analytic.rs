@@ -27,7 +27,7 @@ fn mean(img: &[Color]) -> Color {
 }
 
 fn render_scene(scene: &Scene, spp: u32) -> Vec<Color> {
-    let integrator = Integrator::new(&scene);
+    let integrator = Integrator::new(scene);
     let r = render(scene, &integrator, &RenderOptions::new(spp, 7));
     assert_eq!(r.spp_done, spp);
     r.film.image()
@@ -83,7 +83,11 @@ fn diffuse_plane_under_constant_sky_reflects_albedo() {
     let scene = Scene::new(SceneParts {
         shapes: vec![Shape::new(Geometry::Mesh(quad), 0, "floor")],
         bsdfs: vec![Bsdf::Diffuse(Diffuse::new(Texture::Constant(Color::new(0.2, 0.5, 0.8))))],
-        lights: vec![Light::Constant(ConstantLight { radiance: Color::WHITE, scene_center: Vec3::ZERO, scene_radius: 1.0 })],
+        lights: vec![Light::Constant(ConstantLight {
+            radiance: Color::WHITE,
+            scene_center: Vec3::ZERO,
+            scene_radius: 1.0,
+        })],
         camera: camera(Vec3::new(0.0, 0.0, 2.0), Vec3::new(0.0, 0.0, 0.0), 8),
         filter: Filter::Box,
         spp: 64,
@@ -112,7 +116,8 @@ fn image_is_identical_for_any_thread_count() {
 fn nan_and_inf_never_reach_the_film() {
     let mut scene = furnace_scene(-1);
     scene.bsdfs[0] = Bsdf::Diffuse(Diffuse::new(Texture::Constant(Color::new(f32::INFINITY, 0.5, f32::NAN))));
-    scene.lights[0] = Light::Area(AreaLight { shape: 0, radiance: Texture::Constant(Color::new(f32::NAN, 1.0, f32::INFINITY)) });
+    scene.lights[0] =
+        Light::Area(AreaLight { shape: 0, radiance: Texture::Constant(Color::new(f32::NAN, 1.0, f32::INFINITY)) });
     let integrator = Integrator::new(&scene);
     let r = render(&scene, &integrator, &RenderOptions::new(4, 1));
     assert!(r.invalid_samples > 0, "the test must actually produce invalid samples");

@@ -83,7 +83,7 @@ fn read_meta(path: &Path) -> Meta {
 
 /// Per-pixel mean and variance of the mean from `spp` independent samples (box filter).
 fn render_moments(scene: &caustic::Scene, spp: u32) -> (Vec<Color>, Vec<Color>) {
-    let integrator = Integrator::new(&scene);
+    let integrator = Integrator::new(scene);
     let (w, h) = (scene.camera.width, scene.camera.height);
     let px: Vec<(Color, Color)> = (0..w * h)
         .into_par_iter()
@@ -105,7 +105,10 @@ fn render_moments(scene: &caustic::Scene, spp: u32) -> (Vec<Color>, Vec<Color>) 
             let n = spp as f64;
             let mean = s1.map(|v| v / n);
             let var = [0, 1, 2].map(|c| ((s2[c] / n - mean[c] * mean[c]).max(0.0) * n / (n - 1.0)) / n);
-            (Color::new(mean[0] as f32, mean[1] as f32, mean[2] as f32), Color::new(var[0] as f32, var[1] as f32, var[2] as f32))
+            (
+                Color::new(mean[0] as f32, mean[1] as f32, mean[2] as f32),
+                Color::new(var[0] as f32, var[1] as f32, var[2] as f32),
+            )
         })
         .collect();
     px.into_iter().unzip()
@@ -208,7 +211,9 @@ fn check_reference(meta_path: &Path) -> Result<String, String> {
 fn renders_agree_with_mitsuba3_references() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/reference");
     let mut metas: Vec<PathBuf> = std::fs::read_dir(&dir)
-        .map(|rd| rd.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|e| e == "json")).collect())
+        .map(|rd| {
+            rd.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|e| e == "json")).collect()
+        })
         .unwrap_or_default();
     metas.sort();
     assert!(metas.len() >= 4, "expected at least 4 committed references in {}", dir.display());

@@ -57,11 +57,13 @@ fn block_error(a: &[Color], b: &[Color], w: usize, h: usize) -> f64 {
 /// has Mitsuba's reference; the photon mapper must reproduce its image mean within 1 %.
 #[test]
 fn constant_furnace_matches_reference() {
-    let settings = PhotonMapSettings { global_photons: 100_000, caustic_photons: 0, gather_samples: 16, ..Default::default() };
+    let settings =
+        PhotonMapSettings { global_photons: 100_000, caustic_photons: 0, gather_samples: 16, ..Default::default() };
     let scene = load("constant_furnace.xml", 32, settings);
     let integrator = Integrator::new(&scene);
     let img = render(&scene, &integrator, &RenderOptions::new(16, 1)).film.image();
-    let reference = image_io::read_image(&repo().join("crates/caustic/tests/reference/constant_furnace.ref.exr"), true).unwrap();
+    let reference =
+        image_io::read_image(&repo().join("crates/caustic/tests/reference/constant_furnace.ref.exr"), true).unwrap();
     let (m, r) = (mean(&img).average(), mean(&reference.data).average());
     assert!((m - r).abs() < 0.01 * r, "photon mapper {m} vs reference {r}");
 }
@@ -73,7 +75,12 @@ fn constant_furnace_matches_reference() {
 /// counts), and the caustic region under the sphere carries the reference's energy within 5 %.
 #[test]
 fn cornell_caustic_agrees_with_path_traced_reference() {
-    let settings = PhotonMapSettings { global_photons: 200_000, caustic_photons: 200_000, gather_samples: 16, ..Default::default() };
+    let settings = PhotonMapSettings {
+        global_photons: 200_000,
+        caustic_photons: 200_000,
+        gather_samples: 16,
+        ..Default::default()
+    };
     let scene = load("cornell_caustic.xml", 32, settings);
     let integrator = Integrator::new(&scene);
     let img = render(&scene, &integrator, &RenderOptions::new(16, 2)).film.image();
@@ -115,7 +122,8 @@ fn direct_visualisation_is_close_but_blotchy() {
 
 #[test]
 fn photon_mapper_is_deterministic_across_thread_counts() {
-    let settings = PhotonMapSettings { global_photons: 20_000, caustic_photons: 20_000, gather_samples: 4, ..Default::default() };
+    let settings =
+        PhotonMapSettings { global_photons: 20_000, caustic_photons: 20_000, gather_samples: 4, ..Default::default() };
     let scene = load("cornell_caustic.xml", 16, settings);
     let run = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();

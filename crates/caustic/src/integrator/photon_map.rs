@@ -413,7 +413,7 @@ impl PhotonMapper {
                     if si.wi.z > 0.0 {
                         cache.irradiance(si.p, si.ns()).map(|e| d.reflectance.eval(si.uv) * e * INV_PI)
                     } else {
-                        // Lit from behind: a one-sided diffuse surface reflects nothing.
+                        // Seen from behind: a one-sided diffuse surface reflects nothing.
                         Some(Color::BLACK)
                     }
                 }
