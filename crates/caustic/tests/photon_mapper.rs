@@ -134,3 +134,34 @@ fn photon_mapper_is_deterministic_across_thread_counts() {
     };
     assert!(run(1) == run(2), "photon mapper images differ between 1 and 2 threads");
 }
+
+/// Rough glass (GGX α = 0.1) and rough gold (α = 0.2) sit at and above the default
+/// `specular_threshold` (0.1), so both are non-specular for the photon mapper: photons are
+/// stored on them and they are gathered over. Moving the threshold above both makes them
+/// specular (no photons, camera paths continue through them). Either way the photon mapper must
+/// agree with Mitsuba's path-traced reference: no light may go missing or be counted twice on
+/// either side of the threshold.
+#[test]
+fn rough_glass_and_metal_agree_with_reference_on_both_sides_of_the_threshold() {
+    let reference =
+        image_io::read_image(&repo().join("crates/caustic/tests/reference/cornell_glossy.ref.exr"), true).unwrap();
+    for threshold in [0.1f32, 0.5] {
+        let settings = PhotonMapSettings {
+            global_photons: 200_000,
+            caustic_photons: 100_000,
+            gather_samples: 16,
+            glossy_samples: 16,
+            specular_threshold: threshold,
+            ..Default::default()
+        };
+        let scene = load("cornell_glossy.xml", 32, settings);
+        let integrator = Integrator::new(&scene);
+        let img = render(&scene, &integrator, &RenderOptions::new(16, 4)).film.image();
+        let (img, refd) = (masked(&img, &reference.data), masked(&reference.data, &reference.data));
+        let (m, r) = (mean(&img).average(), mean(&refd).average());
+        let err = block_error(&img, &refd, 32, 32);
+        eprintln!("threshold {threshold}: mean {m:.4} vs reference {r:.4}; block error {:.2}%", 100.0 * err);
+        assert!((m - r).abs() < 0.03 * r, "threshold {threshold}: image mean {m} vs reference {r}");
+        assert!(err < 0.05, "threshold {threshold}: 8x8 block mean relative error {:.2}%", 100.0 * err);
+    }
+}

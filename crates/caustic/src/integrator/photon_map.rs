@@ -277,7 +277,18 @@ impl PhotonMapper {
                 found.set_k(self.settings.lookup_size);
             }
             let est = &self.estimate;
-            map.k_nearest_where(si.p, r2, &mut found, |p| est.accepts(p, n));
+            // On a transmissive surface (rough glass) light arrives from both sides: accept
+            // photons of either orientation of this surface; elsewhere only the viewer's side
+            // (no leaks through thin walls).
+            let both_sides = EstimateSettings { normal_cos_min: f32::NEG_INFINITY, ..*est };
+            let est = if bsdf.flags().intersects(BsdfFlags::TRANSMISSION) {
+                let cos_min = est.normal_cos_min;
+                map.k_nearest_where(si.p, r2, &mut found, |p| p.normal().dot(n).abs() > cos_min);
+                &both_sides
+            } else {
+                map.k_nearest_where(si.p, r2, &mut found, |p| est.accepts(p, n));
+                est
+            };
             radiance_estimate(map, &found, n, est, |p| {
                 let wo = p.direction();
                 let cos = si.to_local(wo).z.abs();
