@@ -2,27 +2,24 @@
 //! caustic Cornell box: agreement of 8×8 blocks, far fewer gather rays, gradients that do not
 //! hurt, and an image independent of the thread count.
 
-use caustic::film::Filter;
 use caustic::integrator::{Integrator, IntegratorSettings, PhotonMapSettings};
 use caustic::math::Color;
 use caustic::render::{render, RenderOptions};
-use caustic::scene::xml::{load_file, load_str, LoadOptions};
+use caustic::scene::xml::{load_str, LoadOptions};
 use caustic::scene::Scene;
 use std::path::Path;
 use std::sync::OnceLock;
 use std::time::Instant;
+
+mod common;
+use common::{block_error, masked};
 
 const RES: usize = 32;
 const SPP: u32 = 16;
 const GATHER: u32 = 16;
 
 fn load(res: usize, settings: PhotonMapSettings) -> Scene {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/cornell_caustic.xml");
-    let opts = LoadOptions { defaults: vec![("res".into(), res.to_string())] };
-    let mut scene = load_file(&path, &opts).unwrap().scene;
-    scene.integrator = IntegratorSettings::PhotonMap(settings);
-    scene.filter = Filter::Box;
-    scene
+    common::load_photon_mapped("cornell_caustic.xml", res, settings)
 }
 
 fn settings(cache: bool, gradients: bool) -> PhotonMapSettings {
@@ -63,32 +60,6 @@ fn run(cache: bool, gradients: bool) -> Run {
 fn reference() -> &'static Run {
     static REF: OnceLock<Run> = OnceLock::new();
     REF.get_or_init(|| run(false, true))
-}
-
-/// Pixels that see the light directly are left out (as in `photon_mapper.rs`): their value is
-/// pixel-coverage noise of the light's edge, the same with and without the cache.
-fn masked(img: &[Color], reference: &[Color]) -> Vec<Color> {
-    img.iter().zip(reference).map(|(&a, r)| if r.average() < 1.5 { a } else { Color::BLACK }).collect()
-}
-
-/// Mean relative error of 8×8 block averages, ε = 1 % of the reference mean.
-fn block_error(a: &[Color], b: &[Color], w: usize, h: usize) -> f64 {
-    let eps = 0.01 * b.iter().map(|c| c.average() as f64).sum::<f64>() / b.len() as f64;
-    let (mut sum, mut n) = (0.0, 0);
-    for by in (0..h).step_by(8) {
-        for bx in (0..w).step_by(8) {
-            let (mut x, mut y) = (0.0f64, 0.0f64);
-            for j in by..(by + 8).min(h) {
-                for i in bx..(bx + 8).min(w) {
-                    x += a[j * w + i].average() as f64;
-                    y += b[j * w + i].average() as f64;
-                }
-            }
-            sum += (x - y).abs() / (y + 64.0 * eps);
-            n += 1;
-        }
-    }
-    sum / n as f64
 }
 
 fn error_against_reference(img: &[Color]) -> f64 {

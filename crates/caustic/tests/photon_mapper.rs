@@ -1,57 +1,13 @@
 //! The photon mapper against analytic answers and against Mitsuba 3's path-traced reference
 //! (`tests/reference/`, the same data as `mitsuba_reference.rs`).
 
-use caustic::film::Filter;
 use caustic::image_io;
-use caustic::integrator::{Integrator, IntegratorSettings, PhotonMapSettings};
+use caustic::integrator::{Integrator, PhotonMapSettings};
 use caustic::math::Color;
 use caustic::render::{render, RenderOptions};
-use caustic::scene::xml::{load_file, LoadOptions};
-use caustic::scene::Scene;
-use std::path::Path;
 
-fn repo() -> std::path::PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn load(name: &str, res: u32, settings: PhotonMapSettings) -> Scene {
-    let opts = LoadOptions { defaults: vec![("res".into(), res.to_string())] };
-    let mut scene = load_file(&repo().join("scenes").join(name), &opts).unwrap().scene;
-    scene.integrator = IntegratorSettings::PhotonMap(settings);
-    scene.filter = Filter::Box;
-    scene
-}
-
-fn mean(img: &[Color]) -> Color {
-    img.iter().copied().sum::<Color>() / img.len() as f32
-}
-
-/// Pixels that see the (tiny, very bright) light directly, even partially, are left out of the
-/// comparisons: with a box filter their value is mostly pixel-coverage noise of the light's
-/// edge, for both renderers alike, and says nothing about the estimators.
-fn masked(img: &[Color], reference: &[Color]) -> Vec<Color> {
-    img.iter().zip(reference).map(|(&a, r)| if r.average() < 1.5 { a } else { Color::BLACK }).collect()
-}
-
-/// Mean relative error of 8×8 block averages, ε = 1 % of the reference mean.
-fn block_error(a: &[Color], b: &[Color], w: usize, h: usize) -> f64 {
-    let eps = 0.01 * b.iter().map(|c| c.average() as f64).sum::<f64>() / b.len() as f64;
-    let (mut sum, mut n) = (0.0, 0);
-    for by in (0..h).step_by(8) {
-        for bx in (0..w).step_by(8) {
-            let (mut x, mut y) = (0.0f64, 0.0f64);
-            for j in by..(by + 8).min(h) {
-                for i in bx..(bx + 8).min(w) {
-                    x += a[j * w + i].average() as f64;
-                    y += b[j * w + i].average() as f64;
-                }
-            }
-            sum += (x - y).abs() / (y + 64.0 * eps);
-            n += 1;
-        }
-    }
-    sum / n as f64
-}
+mod common;
+use common::{block_error, load_photon_mapped as load, masked, mean, repo};
 
 /// The constant furnace (a diffuse sphere of albedo 0.5 under a uniform sky of radiance 1)
 /// has Mitsuba's reference; the photon mapper must reproduce its image mean within 1 %.
