@@ -221,6 +221,7 @@ fn render_command(args: RenderArgs) -> anyhow::Result<()> {
 
     // The integrator's preprocess (photon tracing) shows its own progress; Ctrl-C ends it
     // early and the render goes on with the photons traced so far.
+    let preprocess_start = Instant::now();
     let integrator = {
         let spinner = if args.quiet { ProgressBar::hidden() } else { ProgressBar::new_spinner() };
         let spinner_ref = &spinner;
@@ -232,7 +233,10 @@ fn render_command(args: RenderArgs) -> anyhow::Result<()> {
             spinner_ref.tick();
         };
         let start = Instant::now();
-        let integrator = Integrator::build(&scene, Some(&stop), Some(&trace_progress));
+        // The time budget covers the whole job: photon tracing stops when it runs out, and
+        // rendering gets what is left (at least one pass).
+        let integrator =
+            Integrator::build(&scene, Some(&stop), Some(&trace_progress), args.time.map(Duration::from_secs_f64));
         spinner.finish_and_clear();
         if let Integrator::PhotonMap(pm) = &integrator {
             if !args.quiet {
@@ -251,6 +255,7 @@ fn render_command(args: RenderArgs) -> anyhow::Result<()> {
         integrator
     };
 
+    let preprocess_time = preprocess_start.elapsed();
     let bar = if args.quiet {
         ProgressBar::hidden()
     } else if spp == u32::MAX {
@@ -282,7 +287,7 @@ fn render_command(args: RenderArgs) -> anyhow::Result<()> {
         }
     };
     let mut ropts = RenderOptions::new(spp, seed);
-    ropts.time_limit = args.time.map(Duration::from_secs_f64);
+    ropts.time_limit = args.time.map(|t| Duration::from_secs_f64(t).saturating_sub(preprocess_time));
     ropts.stop = Some(&stop);
     ropts.progress = Some(&progress);
     let result = render::render(&scene, &integrator, &ropts);

@@ -58,21 +58,28 @@ pub enum Integrator {
 impl Integrator {
     /// Builds the scene's integrator, running its preprocess (photon tracing) to completion.
     pub fn new(scene: &Scene) -> Integrator {
-        Integrator::build(scene, None, None)
+        Integrator::build(scene, None, None, None)
     }
 
     /// Builds the scene's integrator; `stop` ends a preprocess early (what was computed is
-    /// kept) and `progress` reports photon tracing.
+    /// kept), `progress` reports photon tracing, and photon tracing ends after the batch in
+    /// which `time_limit` runs out.
     pub fn build(
         scene: &Scene,
         stop: Option<&AtomicBool>,
         progress: Option<&(dyn Fn(TraceProgress) + Sync)>,
+        time_limit: Option<std::time::Duration>,
     ) -> Integrator {
         match &scene.integrator {
             IntegratorSettings::Path(s) => Integrator::Path(PathIntegrator::new(s.clone())),
-            IntegratorSettings::PhotonMap(s) => {
-                Integrator::PhotonMap(Box::new(PhotonMapper::build(scene, s.clone(), scene.seed, stop, progress)))
-            }
+            IntegratorSettings::PhotonMap(s) => Integrator::PhotonMap(Box::new(PhotonMapper::build(
+                scene,
+                s.clone(),
+                scene.seed,
+                stop,
+                progress,
+                time_limit,
+            ))),
         }
     }
 

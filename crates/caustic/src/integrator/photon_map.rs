@@ -139,6 +139,7 @@ impl PhotonMapper {
         seed: u64,
         stop: Option<&AtomicBool>,
         progress: Option<&(dyn Fn(TraceProgress) + Sync)>,
+        time_limit: Option<std::time::Duration>,
     ) -> PhotonMapper {
         let trace = PhotonTraceSettings {
             global_photons: if settings.direct_visualization
@@ -153,6 +154,7 @@ impl PhotonMapper {
             rr_depth: settings.rr_depth.max(1),
             specular_threshold: settings.specular_threshold,
             seed,
+            time_limit,
             ..PhotonTraceSettings::default()
         };
         let maps = trace_photons(scene, &trace, 0, stop, progress);
