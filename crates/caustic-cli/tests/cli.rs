@@ -128,3 +128,21 @@ fn broken_scenes_exit_2_with_a_clear_error_and_no_image() {
         assert!(!out_img.exists(), "{}: an image was written", case.display());
     }
 }
+
+#[test]
+fn photon_mapper_runs_within_a_time_budget() {
+    let dir = tmpdir("pm");
+    let exr = dir.join("pm.exr");
+    let start = std::time::Instant::now();
+    let out = bin()
+        .args(["render", "--integrator", "photonmapper", "--time", "2", "-D", "res=16", "-o"])
+        .arg(&exr)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(stderr.contains("photon maps:"), "{stderr}");
+    assert!(start.elapsed().as_secs_f64() < 30.0);
+    let img = caustic::image_io::read_image(&exr, false).unwrap();
+    assert!(img.mean().average() > 0.01);
+}
