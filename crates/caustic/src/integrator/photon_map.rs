@@ -30,10 +30,10 @@
 //! | kernel                            | cone    | `constant`, `cone` (k = 1.1) or `gaussian` |
 //! | specular_threshold                | 0.1     | roughness below which a surface is specular |
 //! | direct_visualization              | false   | show the global map's estimate at the first non-specular hit |
-//! | irradiance_cache                  | false   | cache the final gather's irradiance at `diffuse` surfaces ([`super::irradiance_cache`]) |
+//! | irradiance_cache                  | true    | cache the final gather's irradiance at `diffuse` surfaces ([`super::irradiance_cache`]) |
 //! | irrcache_quality (quality)        | 1.0     | error bound a: records with Ward weight w > 1/a are blended (smaller: more records) |
 //! | irrcache_resolution (resolution)  | 14      | a record gathers resolution × 2·resolution stratified rays (14: 392) |
-//! | irrcache_gradients (gradients)    | true    | use Ward & Heckbert's rotational and translational gradients |
+//! | irrcache_gradients (gradients)    | false   | use Ward & Heckbert's rotational and translational gradients (off by default: on the default scene they extrapolate bright blotches along the ceiling–wall edges, bench/RESULTS.md) |
 //!
 //! With the irradiance cache, a prepass before rendering fills the cache at the pixel centres
 //! (coarse to fine, in fixed waves: the image is identical for any thread count); rendering
@@ -90,10 +90,10 @@ impl Default for PhotonMapSettings {
             kernel: Kernel::Cone { k: 1.1 },
             specular_threshold: 0.1,
             direct_visualization: false,
-            irradiance_cache: false,
+            irradiance_cache: true,
             irrcache_quality: 1.0,
             irrcache_resolution: 14,
-            irrcache_gradients: true,
+            irrcache_gradients: false,
         }
     }
 }
