@@ -41,11 +41,7 @@ fn dir(theta_deg: f32, phi_deg: f32) -> Vec3 {
 }
 
 fn uniform_sphere(s: &mut Sampler) -> Vec3 {
-    let u = s.next_2d();
-    let z = 1.0 - 2.0 * u.x;
-    let r = (1.0 - z * z).max(0.0).sqrt();
-    let phi = 2.0 * std::f32::consts::PI * u.y;
-    Vec3::new(r * phi.cos(), r * phi.sin(), z)
+    caustic::math::warp::square_to_uniform_sphere(s.next_2d())
 }
 
 fn close(a: f32, b: f32, rel: f32) -> bool {

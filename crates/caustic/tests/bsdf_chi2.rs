@@ -8,24 +8,14 @@
 use caustic::bsdf::*;
 use caustic::geometry::SurfaceInteraction;
 use caustic::math::chi2::{chi2_sphere, sidak_alpha, ChiSquareResult};
-use caustic::math::{Color, Frame};
+use caustic::math::Color;
 use caustic::texture::{Bitmap, Texture};
-use glam::{Vec2, Vec3};
+use glam::Vec3;
 use std::sync::Arc;
 
 /// Local shading frame = world frame, ng = +z.
 fn interaction(wi: Vec3) -> SurfaceInteraction {
-    SurfaceInteraction {
-        p: Vec3::ZERO,
-        t: 1.0,
-        ng: Vec3::Z,
-        sh_frame: Frame { s: Vec3::X, t: Vec3::Y, n: Vec3::Z },
-        uv: Vec2::splat(0.5),
-        dp_du: Vec3::X,
-        wi,
-        shape: 0,
-        prim: 0,
-    }
+    SurfaceInteraction::with_local_frame(wi)
 }
 
 /// Direction with polar angle `theta_deg` (measured from +z; > 90° is below) and azimuth

@@ -9,25 +9,15 @@
 
 use caustic::bsdf::*;
 use caustic::geometry::SurfaceInteraction;
-use caustic::math::{Color, Frame, Sampler};
+use caustic::math::{Color, Sampler};
 use caustic::texture::{Bitmap, Texture};
-use glam::{Vec2, Vec3};
+use glam::Vec3;
 use std::sync::Arc;
 
 const SAMPLES: usize = 100_000;
 
 fn interaction(wi: Vec3) -> SurfaceInteraction {
-    SurfaceInteraction {
-        p: Vec3::ZERO,
-        t: 1.0,
-        ng: Vec3::Z,
-        sh_frame: Frame { s: Vec3::X, t: Vec3::Y, n: Vec3::Z },
-        uv: Vec2::splat(0.5),
-        dp_du: Vec3::X,
-        wi,
-        shape: 0,
-        prim: 0,
-    }
+    SurfaceInteraction::with_local_frame(wi)
 }
 
 fn dir(theta_deg: f32, phi_deg: f32) -> Vec3 {

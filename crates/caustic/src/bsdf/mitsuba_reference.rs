@@ -5,7 +5,6 @@
 //! (`mi.load_dict(...)`, `bsdf.eval(mi.BSDFContext(mode), si, wo)`, `bsdf.pdf(...)`).
 
 use super::*;
-use crate::math::Frame;
 use crate::texture::{Bitmap, Texture};
 use std::sync::Arc;
 
@@ -277,17 +276,7 @@ const REFERENCE: &[Reference] = &[
 ];
 
 fn interaction(wi: Vec3) -> SurfaceInteraction {
-    SurfaceInteraction {
-        p: Vec3::ZERO,
-        t: 1.0,
-        ng: Vec3::Z,
-        sh_frame: Frame { s: Vec3::X, t: Vec3::Y, n: Vec3::Z },
-        uv: Vec2::splat(0.5),
-        dp_du: Vec3::X,
-        wi,
-        shape: 0,
-        prim: 0,
-    }
+    SurfaceInteraction::with_local_frame(wi)
 }
 
 #[test]

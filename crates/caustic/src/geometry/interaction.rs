@@ -26,6 +26,22 @@ pub struct SurfaceInteraction {
 }
 
 impl SurfaceInteraction {
+    /// A hit at the origin whose geometric and shading frames are the world frame (normal +z),
+    /// with `wi` given in that frame: the setting in which BSDFs are tested and tabulated.
+    pub fn with_local_frame(wi: Vec3) -> SurfaceInteraction {
+        SurfaceInteraction {
+            p: Vec3::ZERO,
+            t: 1.0,
+            ng: Vec3::Z,
+            sh_frame: Frame { s: Vec3::X, t: Vec3::Y, n: Vec3::Z },
+            uv: Vec2::splat(0.5),
+            dp_du: Vec3::X,
+            wi,
+            shape: 0,
+            prim: 0,
+        }
+    }
+
     #[inline]
     pub fn to_world(&self, v: Vec3) -> Vec3 {
         self.sh_frame.to_world(v)

@@ -175,31 +175,52 @@ pub fn chi2_sphere(
         let (ti, pi) = sphere_bin(w, theta_bins, phi_bins);
         observed[ti * phi_bins + pi] += 1.0;
     }
-    // Integrate the pdf per bin with a midpoint rule on a sub-grid (dω = dcosθ dφ).
-    let sub = 6;
-    let mut expected = vec![0.0f64; theta_bins * phi_bins];
-    let dz = 2.0 / theta_bins as f64;
-    let dphi = 2.0 * std::f64::consts::PI / phi_bins as f64;
+    // Integrate the pdf per bin (dω = dcosθ dφ); rows are cosθ, columns φ.
+    let cell = (2.0 / theta_bins as f64) * (2.0 * std::f64::consts::PI / phi_bins as f64);
+    let (expected, total) = expected_counts(theta_bins, phi_bins, samples, cell, |u, v| {
+        let z = -1.0 + 2.0 * v;
+        let phi = 2.0 * std::f64::consts::PI * u;
+        let r = (1.0 - z * z).max(0.0).sqrt();
+        pdf(Vec3::new((r * phi.cos()) as f32, (r * phi.sin()) as f32, z as f32))
+    });
+    finish(&observed, &expected, total, samples, produced)
+}
+
+/// Expected bin counts: the density integrated over each of `rows × cols` equal cells of
+/// measure `cell` (midpoint rule on a 6×6 sub-grid), times `samples`. `density(u, v)` takes the
+/// cell-grid coordinates in [0,1)² (u along columns, v along rows). Returns the counts
+/// (row-major) and the total integral.
+fn expected_counts(
+    rows: usize,
+    cols: usize,
+    samples: usize,
+    cell: f64,
+    density: impl Fn(f64, f64) -> f64,
+) -> (Vec<f64>, f64) {
+    const SUB: usize = 6;
+    let mut expected = vec![0.0f64; rows * cols];
     let mut total = 0.0;
-    for ti in 0..theta_bins {
-        for pi in 0..phi_bins {
+    for r in 0..rows {
+        for c in 0..cols {
             let mut acc = 0.0;
-            for a in 0..sub {
-                for b in 0..sub {
-                    let z = -1.0 + (ti as f64 + (a as f64 + 0.5) / sub as f64) * dz;
-                    let phi = (pi as f64 + (b as f64 + 0.5) / sub as f64) * dphi;
-                    let r = (1.0 - z * z).max(0.0).sqrt();
-                    let w = Vec3::new((r * phi.cos()) as f32, (r * phi.sin()) as f32, z as f32);
-                    let p = pdf(w);
+            for a in 0..SUB {
+                for b in 0..SUB {
+                    let v = (r as f64 + (a as f64 + 0.5) / SUB as f64) / rows as f64;
+                    let u = (c as f64 + (b as f64 + 0.5) / SUB as f64) / cols as f64;
+                    let p = density(u, v);
                     acc += if p.is_finite() { p } else { 0.0 };
                 }
             }
-            let integral = acc / (sub * sub) as f64 * dz * dphi;
+            let integral = acc / (SUB * SUB) as f64 * cell;
             total += integral;
-            expected[ti * phi_bins + pi] = integral * samples as f64;
+            expected[r * cols + c] = integral * samples as f64;
         }
     }
-    let (statistic, dof, p_value) = pearson(&observed, &expected, 5.0);
+    (expected, total)
+}
+
+fn finish(observed: &[f64], expected: &[f64], total: f64, samples: usize, produced: usize) -> ChiSquareResult {
+    let (statistic, dof, p_value) = pearson(observed, expected, 5.0);
     ChiSquareResult {
         statistic,
         dof,
@@ -254,35 +275,11 @@ pub fn chi2_plane(
         }
         observed[iy as usize * bins + ix as usize] += 1.0;
     }
-    let sub = 6;
-    let (dx, dy) = (ext.x as f64 / bins as f64, ext.y as f64 / bins as f64);
-    let mut expected = vec![0.0f64; bins * bins];
-    let mut total = 0.0;
-    for iy in 0..bins {
-        for ix in 0..bins {
-            let mut acc = 0.0;
-            for a in 0..sub {
-                for b in 0..sub {
-                    let x = lo.x as f64 + (ix as f64 + (a as f64 + 0.5) / sub as f64) * dx;
-                    let y = lo.y as f64 + (iy as f64 + (b as f64 + 0.5) / sub as f64) * dy;
-                    let p = pdf(Vec2::new(x as f32, y as f32));
-                    acc += if p.is_finite() { p } else { 0.0 };
-                }
-            }
-            let integral = acc / (sub * sub) as f64 * dx * dy;
-            total += integral;
-            expected[iy * bins + ix] = integral * samples as f64;
-        }
-    }
-    let (statistic, dof, p_value) = pearson(&observed, &expected, 5.0);
-    ChiSquareResult {
-        statistic,
-        dof,
-        p_value,
-        samples,
-        pdf_integral: total,
-        sample_fraction: produced as f64 / samples as f64,
-    }
+    let cell = (ext.x as f64 / bins as f64) * (ext.y as f64 / bins as f64);
+    let (expected, total) = expected_counts(bins, bins, samples, cell, |u, v| {
+        pdf(Vec2::new((lo.x as f64 + u * ext.x as f64) as f32, (lo.y as f64 + v * ext.y as f64) as f32))
+    });
+    finish(&observed, &expected, total, samples, produced)
 }
 
 #[cfg(test)]
