@@ -17,6 +17,7 @@ pub mod integrator;
 pub mod light;
 pub mod math;
 pub mod photon;
+pub mod progressive;
 pub mod render;
 pub mod scene;
 pub mod shape;

@@ -11,6 +11,7 @@ pub use photon_map::{PhotonMapSettings, PhotonMapper};
 use crate::geometry::Ray;
 use crate::math::{Color, Sampler};
 use crate::photon::tracer::TraceProgress;
+use crate::progressive::{ProgressiveMethod, ProgressiveSettings};
 use crate::scene::Scene;
 use std::sync::atomic::AtomicBool;
 
@@ -19,6 +20,9 @@ use std::sync::atomic::AtomicBool;
 pub enum IntegratorSettings {
     Path(PathSettings),
     PhotonMap(PhotonMapSettings),
+    /// `ppm`, `sppm`, `pppm`: driven pass by pass by [`crate::progressive::ProgressiveRenderer`],
+    /// not by [`Integrator`].
+    Progressive(ProgressiveSettings),
 }
 
 impl Default for IntegratorSettings {
@@ -32,18 +36,25 @@ impl IntegratorSettings {
         match self {
             IntegratorSettings::Path(_) => "path",
             IntegratorSettings::PhotonMap(_) => "photonmapper",
+            IntegratorSettings::Progressive(p) => p.method.name(),
         }
     }
 
     /// Names accepted by `--integrator` and `<integrator type=...>`.
-    pub const NAMES: &'static [&'static str] = &["path", "photonmapper"];
+    pub const NAMES: &'static [&'static str] = &["path", "photonmapper", "ppm", "sppm", "pppm"];
+
+    /// True for the progressive family (rendered by [`crate::progressive`], not [`Integrator`]).
+    pub fn is_progressive(&self) -> bool {
+        matches!(self, IntegratorSettings::Progressive(_))
+    }
 
     /// Default settings for an integrator name.
     pub fn from_name(name: &str) -> Option<IntegratorSettings> {
         match name {
             "path" => Some(IntegratorSettings::Path(PathSettings::default())),
             "photonmapper" => Some(IntegratorSettings::PhotonMap(PhotonMapSettings::default())),
-            _ => None,
+            other => ProgressiveMethod::from_name(other)
+                .map(|m| IntegratorSettings::Progressive(ProgressiveSettings::new(m))),
         }
     }
 }
@@ -64,6 +75,11 @@ impl Integrator {
     /// Builds the scene's integrator; `stop` ends a preprocess early (what was computed is
     /// kept), `progress` reports photon tracing, and photon tracing ends after the batch in
     /// which `time_limit` runs out.
+    ///
+    /// # Panics
+    /// For progressive settings ([`IntegratorSettings::is_progressive`]): those render pass by
+    /// pass through [`crate::progressive::ProgressiveRenderer`]; callers dispatch on
+    /// `is_progressive` first (as the CLI does).
     pub fn build(
         scene: &Scene,
         stop: Option<&AtomicBool>,
@@ -80,6 +96,10 @@ impl Integrator {
                 progress,
                 time_limit,
             ))),
+            IntegratorSettings::Progressive(p) => panic!(
+                "integrator '{}' is progressive: render it with caustic::progressive::ProgressiveRenderer",
+                p.method.name()
+            ),
         }
     }
 

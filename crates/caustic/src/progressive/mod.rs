@@ -1,0 +1,97 @@
+//! Progressive photon mapping: PPM (Hachisuka, Ogaki & Jensen 2008), SPPM (Hachisuka & Jensen
+//! 2009) and probabilistic PPM (Knaus & Zwicker 2011), all on one engine ([`engine`]).
+//!
+//! Every pass traces `photons_per_pass` fresh photon paths. What differs is the eye side and
+//! the radius rule:
+//! * **ppm** — one eye pass (at the first pass; rebuilt identically on resume) stores
+//!   `ppm_samples` fixed hit points per pixel; photon passes update each hit point with
+//!   N' = N + αM, R'² = R²·(N + αM)/(N + M), τ' = (τ + Φ)·R'²/R².
+//! * **sppm** — a fresh distributed-ray-tracing eye pass every pass (anti-aliasing, glossy,
+//!   depth of field), one visible point per pixel, the per-pixel statistics of PPM, direct
+//!   light by NEE: L = Ld/passes + τ/(N_emitted·π·R²).
+//! * **pppm** — every pass independent: a plain photon-map render (NEE + fixed-radius photon
+//!   estimate) at the global radius r²_{i+1} = r²_i·(i + α)/(i + 1); passes are averaged.
+//!
+//! The photons of a pass are looked up around each visible point in a [`HashGrid`] in a fixed
+//! order, so a pass — and a resumed render — is identical for any thread count.
+//!
+//! | parameter (`<integrator type="sppm">`, `"ppm"`, `"pppm"`) | default | meaning |
+//! |---|---|---|
+//! | photons_per_pass (photonCount)  | 100 000 | photon paths emitted per pass |
+//! | initial_radius (initialRadius)  | 0       | initial lookup radius in world units; 0: automatic, 5 · scene radius / max(width, height) (Mitsuba 0.6's rule) |
+//! | alpha                           | 2/3     | radius reduction α ∈ (0, 1) |
+//! | max_depth (maxDepth)            | -1      | longest path in segments, eye and photon side (-1: unbounded) |
+//! | rr_depth (rrDepth)              | 5       | photon paths start Russian roulette at this depth |
+//! | passes                          | -1      | passes to render (-1: until the time budget / Ctrl-C) |
+//! | ppm_samples                     | 4       | fixed hit points per pixel (ppm only) |
+//! | specular_threshold              | 0.1     | roughness below which a surface is specular ([`crate::photon::tracer::is_specular`]) |
+
+pub mod checkpoint;
+pub mod driver;
+pub mod engine;
+pub mod hashgrid;
+
+pub use checkpoint::{CheckpointMeta, CHECKPOINT_VERSION};
+pub use driver::{OutputSchedule, RunOptions, RunResult};
+pub use engine::{PassStats, ProgressiveRenderer, ProgressiveState};
+pub use hashgrid::HashGrid;
+
+/// Which member of the progressive family.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ProgressiveMethod {
+    Ppm,
+    Sppm,
+    Pppm,
+}
+
+impl ProgressiveMethod {
+    pub fn name(self) -> &'static str {
+        match self {
+            ProgressiveMethod::Ppm => "ppm",
+            ProgressiveMethod::Sppm => "sppm",
+            ProgressiveMethod::Pppm => "pppm",
+        }
+    }
+
+    pub fn from_name(name: &str) -> Option<ProgressiveMethod> {
+        match name {
+            "ppm" => Some(ProgressiveMethod::Ppm),
+            "sppm" => Some(ProgressiveMethod::Sppm),
+            "pppm" => Some(ProgressiveMethod::Pppm),
+            _ => None,
+        }
+    }
+}
+
+/// Settings of the progressive integrators; the table in the module documentation is the one
+/// place that lists them with their defaults.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ProgressiveSettings {
+    pub method: ProgressiveMethod,
+    pub photons_per_pass: usize,
+    /// World units; 0 = automatic.
+    pub initial_radius: f32,
+    pub alpha: f32,
+    pub max_depth: i32,
+    pub rr_depth: i32,
+    /// -1 = until the time budget.
+    pub passes: i64,
+    pub ppm_samples: u32,
+    pub specular_threshold: f32,
+}
+
+impl ProgressiveSettings {
+    pub fn new(method: ProgressiveMethod) -> ProgressiveSettings {
+        ProgressiveSettings {
+            method,
+            photons_per_pass: 100_000,
+            initial_radius: 0.0,
+            alpha: 2.0 / 3.0,
+            max_depth: -1,
+            rr_depth: 5,
+            passes: -1,
+            ppm_samples: 4,
+            specular_threshold: 0.1,
+        }
+    }
+}
