@@ -10,12 +10,17 @@
 use anyhow::Context;
 use caustic::image_io;
 use caustic::integrator::{Integrator, IntegratorSettings};
+use caustic::math::Color;
 use caustic::photon::TraceProgress;
+use caustic::progressive::checkpoint::{self, CheckpointMeta};
+use caustic::progressive::driver::{self, OutputSchedule, RunOptions};
+use caustic::progressive::{PassStats, ProgressiveRenderer, ProgressiveSettings, ProgressiveState};
 use caustic::render::{self, Progress, RenderOptions};
 use caustic::scene::builtin::{DEFAULT_SCENE_NAME, DEFAULT_SCENE_XML};
 use caustic::scene::xml::{self, LoadOptions};
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
@@ -77,6 +82,34 @@ struct RenderArgs {
     /// No progress bar.
     #[arg(short, long)]
     quiet: bool,
+    /// Progressive integrators (ppm, sppm, pppm): passes to render in total, counting those done
+    /// before a --resume; overrides the scene's `passes` (-1: until --time or Ctrl-C).
+    #[arg(long, value_name = "N", allow_negative_numbers = true)]
+    passes: Option<i64>,
+    /// Progressive integrators: checkpoint file, rewritten with every output (default: the
+    /// --resume file, else NAME.ckpt beside the first output).
+    #[arg(long, value_name = "FILE")]
+    checkpoint: Option<PathBuf>,
+    /// Progressive integrators: also write the image(s) and the checkpoint every N passes, or
+    /// every N seconds with an `s` suffix (e.g. 10 or 30s). They are always written after
+    /// passes 1, 2, 4, 8, … and at the end (also after Ctrl-C or the time budget).
+    #[arg(long, value_name = "N|Ns")]
+    checkpoint_every: Option<String>,
+    /// Continue a progressive render from its checkpoint. The scene file, -D values,
+    /// integrator and seed come from the checkpoint (a scene given too must be the same file,
+    /// unchanged); --passes then counts the passes already done.
+    #[arg(long, value_name = "FILE")]
+    resume: Option<PathBuf>,
+    /// Progressive integrators: write the per-pixel lookup radius (.exr or .pfm) with the outputs.
+    #[arg(long, value_name = "FILE")]
+    radius_image: Option<PathBuf>,
+    /// Progressive integrators: write a tab-separated line per pass (pass, seconds,
+    /// mean_radius, photons_emitted, photons_stored, and mse with --mse-reference).
+    #[arg(long, value_name = "FILE")]
+    pass_log: Option<PathBuf>,
+    /// Progressive integrators: reference image (.exr, .pfm) for the pass log's mse column.
+    #[arg(long, value_name = "REF")]
+    mse_reference: Option<PathBuf>,
 }
 
 /// An error caused by the user's input (exit code 2).
@@ -152,37 +185,32 @@ fn render_command(args: RenderArgs) -> anyhow::Result<()> {
         }
     }
 
-    let opts = LoadOptions { defaults };
-    let load_start = Instant::now();
-    let (loaded, stem) = match &args.scene {
-        Some(path) => {
-            let l = xml::load_file(path, &opts).map_err(|e| input_err(e.to_string()))?;
-            let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("caustic").to_string();
-            (l, stem)
-        }
-        None => {
-            let l = xml::load_str(DEFAULT_SCENE_XML, DEFAULT_SCENE_NAME, Path::new("."), &opts)
-                .map_err(|e| input_err(e.to_string()))?;
-            (l, "caustic".to_string())
-        }
-    };
-    for w in &loaded.warnings {
-        eprintln!("warning: {w}");
+    let start = Instant::now();
+    if let Some(ckpt) = &args.resume {
+        return resume_command(&args, &defaults, ckpt, start);
     }
-    let mut scene = loaded.scene;
-    if let Some(name) = &args.integrator {
-        scene.integrator = IntegratorSettings::from_name(name).ok_or_else(|| {
-            input_err(format!(
-                "unknown integrator '{name}' (expected one of: {})",
-                IntegratorSettings::NAMES.join(", ")
-            ))
-        })?;
+    let job = load_job(args.scene.as_deref(), &defaults, args.integrator.as_deref())?;
+    let outputs = output_paths(&args, &job.stem);
+    if job.scene.integrator.is_progressive() {
+        return progressive_command(&args, job, outputs, None, start);
     }
-    let outputs: Vec<PathBuf> = if args.output.is_empty() {
-        vec![PathBuf::from(format!("{stem}.exr")), PathBuf::from(format!("{stem}.png"))]
-    } else {
-        args.output.clone()
-    };
+    let name = job.scene.integrator.name();
+    for (flag, given) in [
+        ("--passes", args.passes.is_some()),
+        ("--checkpoint", args.checkpoint.is_some()),
+        ("--checkpoint-every", args.checkpoint_every.is_some()),
+        ("--radius-image", args.radius_image.is_some()),
+        ("--pass-log", args.pass_log.is_some()),
+        ("--mse-reference", args.mse_reference.is_some()),
+    ] {
+        if given {
+            return Err(input_err(format!(
+                "{flag} applies to the progressive integrators (ppm, sppm, pppm); this render uses '{name}'"
+            )));
+        }
+    }
+    let mut scene = job.scene;
+    let load_start = start;
 
     let spp = match (args.spp, args.time) {
         (Some(s), _) => s,
@@ -314,6 +342,503 @@ fn render_command(args: RenderArgs) -> anyhow::Result<()> {
         result.elapsed.as_secs_f64(),
         result.samples_per_second() / 1e6,
         outputs.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
+    );
+    Ok(())
+}
+
+/// A loaded scene and what a checkpoint needs to load it again.
+struct Job {
+    scene: caustic::scene::Scene,
+    /// Names the default outputs.
+    stem: String,
+    /// The scene file, canonical; `None` for the built-in scene.
+    scene_path: Option<PathBuf>,
+    /// FNV-1a 64 of the scene file's bytes.
+    scene_hash: u64,
+    defines: Vec<(String, String)>,
+    integrator: Option<String>,
+}
+
+/// Loads the scene (the built-in one when `path` is `None`) and applies `--integrator`.
+fn load_job(path: Option<&Path>, defines: &[(String, String)], integrator: Option<&str>) -> anyhow::Result<Job> {
+    let opts = LoadOptions { defaults: defines.to_vec() };
+    let (loaded, stem, scene_path, scene_hash) = match path {
+        Some(path) => {
+            let bytes = std::fs::read(path)
+                .map_err(|e| input_err(format!("{}: cannot read scene file: {e}", path.display())))?;
+            let l = xml::load_file(path, &opts).map_err(|e| input_err(e.to_string()))?;
+            let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("caustic").to_string();
+            let canonical = path.canonicalize().map_err(|e| input_err(format!("{}: {e}", path.display())))?;
+            (l, stem, Some(canonical), checkpoint::fnv1a64(&bytes))
+        }
+        None => {
+            let l = xml::load_str(DEFAULT_SCENE_XML, DEFAULT_SCENE_NAME, Path::new("."), &opts)
+                .map_err(|e| input_err(e.to_string()))?;
+            (l, "caustic".to_string(), None, checkpoint::fnv1a64(DEFAULT_SCENE_XML.as_bytes()))
+        }
+    };
+    for w in &loaded.warnings {
+        eprintln!("warning: {w}");
+    }
+    let mut scene = loaded.scene;
+    if let Some(name) = integrator {
+        scene.integrator = IntegratorSettings::from_name(name).ok_or_else(|| {
+            input_err(format!(
+                "unknown integrator '{name}' (expected one of: {})",
+                IntegratorSettings::NAMES.join(", ")
+            ))
+        })?;
+    }
+    Ok(Job {
+        scene,
+        stem,
+        scene_path,
+        scene_hash,
+        defines: defines.to_vec(),
+        integrator: integrator.map(str::to_string),
+    })
+}
+
+fn output_paths(args: &RenderArgs, stem: &str) -> Vec<PathBuf> {
+    if args.output.is_empty() {
+        vec![PathBuf::from(format!("{stem}.exr")), PathBuf::from(format!("{stem}.png"))]
+    } else {
+        args.output.clone()
+    }
+}
+
+/// `--resume FILE`: rebuilds the job from the checkpoint, refusing anything that differs.
+fn resume_command(args: &RenderArgs, defines: &[(String, String)], ckpt: &Path, start: Instant) -> anyhow::Result<()> {
+    let (meta, state) = checkpoint::read(ckpt).map_err(input_err)?;
+    let c = ckpt.display();
+    if !args.define.is_empty() && defines != meta.defines.as_slice() {
+        let stored: Vec<String> = meta.defines.iter().map(|(k, v)| format!("-D {k}={v}")).collect();
+        return Err(input_err(format!(
+            "{c}: -D values come from the checkpoint ({}); leave -D out to resume",
+            if stored.is_empty() { "none".to_string() } else { stored.join(" ") }
+        )));
+    }
+    if let Some(name) = &args.integrator {
+        if name != meta.settings.method.name() {
+            return Err(input_err(format!(
+                "{c}: the checkpoint is a '{}' render; --integrator {name} cannot resume it",
+                meta.settings.method.name()
+            )));
+        }
+    }
+    if let Some(seed) = args.seed {
+        if seed != state.seed {
+            return Err(input_err(format!("{c}: the checkpoint was rendered with --seed {}, not {seed}", state.seed)));
+        }
+    }
+    let stored = meta.scene_path.as_ref().map(PathBuf::from);
+    match (&args.scene, &stored) {
+        (Some(given), Some(stored)) => {
+            let same = given.canonicalize().is_ok_and(|g| g == *stored);
+            if !same {
+                return Err(input_err(format!(
+                    "{}: not the scene of checkpoint {c} ({}); leave the scene out to resume",
+                    given.display(),
+                    stored.display()
+                )));
+            }
+        }
+        (Some(given), None) => {
+            return Err(input_err(format!(
+                "{}: checkpoint {c} is a render of the built-in default scene; leave the scene out to resume",
+                given.display()
+            )));
+        }
+        _ => {}
+    }
+    let job = load_job(stored.as_deref(), &meta.defines, meta.integrator.as_deref())?;
+    if job.scene_hash != meta.scene_hash {
+        let scene = stored.as_ref().map(|p| p.display().to_string()).unwrap_or_else(|| DEFAULT_SCENE_NAME.to_string());
+        return Err(input_err(format!(
+            "{scene}: the scene changed since checkpoint {c} was written (FNV-1a {:016x}, checkpoint {:016x}); \
+             resuming needs the same scene",
+            job.scene_hash, meta.scene_hash
+        )));
+    }
+    if !job.scene.integrator.is_progressive() {
+        return Err(input_err(format!(
+            "{c}: the scene's integrator is '{}', not a progressive one",
+            job.scene.integrator.name()
+        )));
+    }
+    let outputs = output_paths(args, &job.stem);
+    progressive_command(args, job, outputs, Some((ckpt.to_path_buf(), meta, state)), start)
+}
+
+/// `--checkpoint-every N` (passes) or `Ns` (seconds).
+fn parse_every(value: Option<&str>) -> anyhow::Result<OutputSchedule> {
+    let mut schedule = OutputSchedule::default();
+    let Some(v) = value else { return Ok(schedule) };
+    let bad =
+        || input_err(format!("--checkpoint-every expects a pass count N or seconds Ns (e.g. 10 or 30s), got '{v}'"));
+    let t = v.trim();
+    if let Some(secs) = t.strip_suffix('s') {
+        let secs: f64 = secs.trim().parse().map_err(|_| bad())?;
+        if !(secs > 0.0) || !secs.is_finite() {
+            return Err(bad());
+        }
+        schedule.every_time = Some(Duration::from_secs_f64(secs));
+    } else {
+        let n: u32 = t.parse().map_err(|_| bad())?;
+        if n == 0 {
+            return Err(bad());
+        }
+        schedule.every_passes = n;
+    }
+    Ok(schedule)
+}
+
+/// Everything written at an output point: image(s), radius image, checkpoint (each atomic).
+struct ProgressiveOutputs<'a> {
+    images: &'a [PathBuf],
+    exposure: f32,
+    radius_image: Option<&'a Path>,
+    checkpoint: &'a Path,
+    meta: &'a CheckpointMeta,
+}
+
+impl ProgressiveOutputs<'_> {
+    fn write(&self, state: &ProgressiveState, image: Option<&[Color]>) -> anyhow::Result<()> {
+        let computed;
+        let image = match image {
+            Some(i) => i,
+            None => {
+                computed = state.image();
+                &computed
+            }
+        };
+        let (w, h) = (state.width, state.height);
+        for out in self.images {
+            image_io::write_image(out, w, h, image, self.exposure)
+                .with_context(|| format!("writing {}", out.display()))?;
+        }
+        if let Some(path) = self.radius_image {
+            let radius: Vec<Color> = state.radius_image().into_iter().map(Color::splat).collect();
+            image_io::write_image(path, w, h, &radius, 0.0).with_context(|| format!("writing {}", path.display()))?;
+        }
+        checkpoint::write(self.checkpoint, self.meta, state)
+            .with_context(|| format!("writing checkpoint {}", self.checkpoint.display()))?;
+        Ok(())
+    }
+
+    fn names(&self) -> String {
+        let mut v: Vec<String> = self.images.iter().map(|p| p.display().to_string()).collect();
+        if let Some(p) = self.radius_image {
+            v.push(p.display().to_string());
+        }
+        v.push(self.checkpoint.display().to_string());
+        v.join(", ")
+    }
+}
+
+/// The `--pass-log` file: a header, then one tab-separated line per pass, flushed each pass.
+struct PassLog {
+    file: std::io::BufWriter<std::fs::File>,
+    path: PathBuf,
+}
+
+impl PassLog {
+    /// A fresh log, or (resuming) appended to an existing one.
+    fn open(path: &Path, append: bool, with_mse: bool) -> anyhow::Result<PassLog> {
+        let existing = append && path.metadata().is_ok_and(|m| m.len() > 0);
+        let file = std::fs::OpenOptions::new()
+            .create(true)
+            .write(true)
+            .append(append)
+            .truncate(!append)
+            .open(path)
+            .with_context(|| format!("opening pass log {}", path.display()))?;
+        let mut log = PassLog { file: std::io::BufWriter::new(file), path: path.to_path_buf() };
+        if !existing {
+            let header = "pass\tseconds\tmean_radius\tphotons_emitted\tphotons_stored";
+            let r = if with_mse { writeln!(log.file, "{header}\tmse") } else { writeln!(log.file, "{header}") };
+            r.and_then(|_| log.file.flush()).with_context(|| format!("writing pass log {}", path.display()))?;
+        }
+        Ok(log)
+    }
+
+    fn line(&mut self, state: &ProgressiveState, stats: &PassStats, mse: Option<f64>) -> anyhow::Result<()> {
+        let mut r = write!(
+            self.file,
+            "{}\t{:.6}\t{:.6e}\t{}\t{}",
+            stats.pass, state.elapsed_secs, stats.mean_radius, state.photons_emitted, stats.photons_stored
+        );
+        if let Some(m) = mse {
+            r = r.and_then(|_| write!(self.file, "\t{m:.6e}"));
+        }
+        r.and_then(|_| writeln!(self.file))
+            .and_then(|_| self.file.flush())
+            .with_context(|| format!("writing pass log {}", self.path.display()))
+    }
+}
+
+/// Mean over pixels and channels of the squared difference.
+fn mse(image: &[Color], reference: &[Color]) -> f64 {
+    let sum: f64 = image
+        .iter()
+        .zip(reference)
+        .map(|(a, b)| {
+            let (dr, dg, db) = ((a.r - b.r) as f64, (a.g - b.g) as f64, (a.b - b.b) as f64);
+            dr * dr + dg * dg + db * db
+        })
+        .sum();
+    sum / (3.0 * image.len().max(1) as f64)
+}
+
+/// 1234567 → "1.23M".
+fn si(n: u64) -> String {
+    match n {
+        0..=9_999 => n.to_string(),
+        10_000..=999_999 => format!("{:.1}k", n as f64 / 1e3),
+        1_000_000..=999_999_999 => format!("{:.2}M", n as f64 / 1e6),
+        _ => format!("{:.2}G", n as f64 / 1e9),
+    }
+}
+
+fn hms(d: Duration) -> String {
+    let s = d.as_secs();
+    format!("{}:{:02}:{:02}", s / 3600, s / 60 % 60, s % 60)
+}
+
+/// Renders a progressive integrator pass by pass through [`driver::run`], writing the outputs
+/// after passes 1, 2, 4, … (and per `--checkpoint-every`) and at the end.
+fn progressive_command(
+    args: &RenderArgs,
+    mut job: Job,
+    outputs: Vec<PathBuf>,
+    resume: Option<(PathBuf, CheckpointMeta, ProgressiveState)>,
+    start: Instant,
+) -> anyhow::Result<()> {
+    let name = job.scene.integrator.name();
+    if args.spp.is_some() {
+        return Err(input_err(format!(
+            "--spp does not apply to the progressive integrator '{name}': use --passes N (each pass traces \
+             photons_per_pass photons and one eye sample per pixel) or --time SECONDS"
+        )));
+    }
+    let IntegratorSettings::Progressive(scene_settings) = &job.scene.integrator else {
+        return Err(anyhow::anyhow!("internal error: '{name}' is not progressive"));
+    };
+    // A resume continues with the stored settings (bit-identical passes), --passes aside.
+    let mut settings: ProgressiveSettings = match &resume {
+        Some((_, meta, _)) => meta.settings.clone(),
+        None => scene_settings.clone(),
+    };
+    if let Some(p) = args.passes {
+        if p == 0 || p < -1 {
+            return Err(input_err(format!("--passes expects a pass count ≥ 1, or -1 for no limit; got {p}")));
+        }
+        settings.passes = p;
+    }
+    let max_passes = if settings.passes < 0 { None } else { Some(u32::try_from(settings.passes).unwrap_or(u32::MAX)) };
+    if max_passes == Some(0) {
+        return Err(input_err("the scene asks for passes = 0: nothing to render (use --passes N)"));
+    }
+    let schedule = parse_every(args.checkpoint_every.as_deref())?;
+    if let Some(p) = &args.radius_image {
+        let ext = p.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+        if !matches!(ext.as_str(), "exr" | "pfm") {
+            return Err(input_err(format!(
+                "{}: unsupported radius image format '{ext}' (expected .exr or .pfm)",
+                p.display()
+            )));
+        }
+    }
+    let (w, h) = (job.scene.camera.width, job.scene.camera.height);
+    let reference = match &args.mse_reference {
+        Some(p) => {
+            let img = image_io::read_image(p, false).map_err(|e| input_err(e.to_string()))?;
+            if (img.width, img.height) != (w as usize, h as usize) {
+                return Err(input_err(format!(
+                    "{}: the reference is {}x{} but the render is {w}x{h}",
+                    p.display(),
+                    img.width,
+                    img.height
+                )));
+            }
+            Some(img.data)
+        }
+        None => None,
+    };
+    let checkpoint_path = match (&args.checkpoint, &resume) {
+        (Some(p), _) => p.clone(),
+        (None, Some((p, _, _))) => p.clone(),
+        (None, None) => outputs[0].with_extension("ckpt"),
+    };
+    let seed = match &resume {
+        Some((_, _, state)) => state.seed,
+        None => args.seed.unwrap_or(job.scene.seed),
+    };
+    job.scene.seed = seed;
+    let meta = CheckpointMeta {
+        scene_path: job.scene_path.as_ref().map(|p| p.to_string_lossy().into_owned()),
+        scene_hash: job.scene_hash,
+        defines: job.defines.clone(),
+        integrator: job.integrator.clone(),
+        settings: settings.clone(),
+    };
+    let resumed_from = resume.as_ref().map(|(p, _, s)| (p.clone(), s.passes));
+    let scene = &job.scene;
+    let mut renderer = match resume {
+        Some((ckpt, _, state)) => ProgressiveRenderer::from_state(scene, settings.clone(), state)
+            .map_err(|e| input_err(format!("{}: {e}", ckpt.display())))?,
+        None => ProgressiveRenderer::new(scene, settings.clone(), seed),
+    };
+    let mut log = match &args.pass_log {
+        Some(p) => Some(PassLog::open(p, resumed_from.is_some(), reference.is_some())?),
+        None => None,
+    };
+
+    if !args.quiet {
+        eprintln!(
+            "caustic: {} shapes, {} lights, {w}x{h} pixels, integrator '{name}', {} photons per pass, loaded in {:.2}s",
+            scene.shapes.len(),
+            scene.lights.len(),
+            si(settings.photons_per_pass as u64),
+            start.elapsed().as_secs_f64()
+        );
+    }
+    if let Some((p, done)) = &resumed_from {
+        eprintln!("caustic: resuming {} at pass {done}", p.display());
+    }
+    let done_before = renderer.state().passes;
+    if let Some(m) = max_passes.filter(|&m| done_before >= m) {
+        eprintln!("caustic: the checkpoint already has {done_before} of {m} passes; use --passes N to render more");
+    }
+    if max_passes.is_none() && args.time.is_none() {
+        eprintln!(
+            "caustic: no pass count (--passes) or time budget (--time): rendering until Ctrl-C; the image and \
+             checkpoint are written after passes 1, 2, 4, 8, … and at the end"
+        );
+    }
+
+    // Ctrl-C: the first stops after the current pass and writes everything; a second one
+    // exits at once.
+    let stop = Arc::new(AtomicBool::new(false));
+    let presses = Arc::new(AtomicU32::new(0));
+    {
+        let stop = stop.clone();
+        let presses = presses.clone();
+        let _ = ctrlc::set_handler(move || {
+            if presses.fetch_add(1, Ordering::SeqCst) >= 1 {
+                std::process::exit(130);
+            }
+            stop.store(true, Ordering::SeqCst);
+        });
+    }
+
+    let time_limit = args.time.map(|t| Duration::from_secs_f64(t).saturating_sub(start.elapsed()));
+    let bar = if args.quiet {
+        ProgressBar::hidden()
+    } else if let Some(m) = max_passes {
+        let b = ProgressBar::new(m as u64);
+        b.set_position(done_before as u64);
+        b.set_style(
+            ProgressStyle::with_template("[{elapsed_precise}] {wide_bar} {pos}/{len} passes, {msg}")
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+        b
+    } else if let Some(t) = time_limit {
+        let b = ProgressBar::new(t.as_millis().max(1) as u64);
+        b.set_style(
+            ProgressStyle::with_template("[{elapsed_precise}] {wide_bar} time budget, {msg}")
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+        b
+    } else {
+        let b = ProgressBar::new_spinner();
+        b.set_style(
+            ProgressStyle::with_template("{spinner} [{elapsed_precise}] {msg} (until Ctrl-C)")
+                .unwrap_or_else(|_| ProgressStyle::default_spinner()),
+        );
+        b
+    };
+    bar.set_message("first pass…");
+    bar.tick();
+
+    let outs = ProgressiveOutputs {
+        images: &outputs,
+        exposure: args.exposure,
+        radius_image: args.radius_image.as_deref(),
+        checkpoint: &checkpoint_path,
+        meta: &meta,
+    };
+    let session_start = Instant::now();
+    let mut write_error: Option<anyhow::Error> = None;
+    let mut written_pass: Option<u32> = None;
+    let mut on_pass = |r: &ProgressiveRenderer, stats: &PassStats, due: bool| {
+        if write_error.is_some() {
+            return;
+        }
+        let state = r.state();
+        let image = if due || reference.is_some() { Some(r.image()) } else { None };
+        let mut result = Ok(());
+        if let Some(log) = &mut log {
+            let mse = reference.as_deref().zip(image.as_deref()).map(|(rf, img)| mse(img, rf));
+            result = log.line(state, stats, mse);
+        }
+        let elapsed = session_start.elapsed();
+        let per_pass = elapsed.as_secs_f64() / (state.passes - done_before).max(1) as f64;
+        let eta_passes = max_passes.map(|m| Duration::from_secs_f64(per_pass * m.saturating_sub(state.passes) as f64));
+        let eta_time = time_limit.map(|t| t.saturating_sub(elapsed));
+        let eta = match (eta_passes, eta_time) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        };
+        match (max_passes, time_limit) {
+            (Some(_), _) => bar.set_position(state.passes as u64),
+            (None, Some(_)) => bar.set_position(elapsed.as_millis() as u64),
+            _ => {}
+        }
+        bar.set_message(format!(
+            "{}{} photons, mean radius {:.3e}{}",
+            if max_passes.is_none() { format!("pass {}, ", state.passes) } else { String::new() },
+            si(state.photons_emitted),
+            stats.mean_radius,
+            eta.map(|e| format!(", ETA {}", hms(e))).unwrap_or_default()
+        ));
+        if due && result.is_ok() {
+            result = outs.write(state, image.as_deref());
+            if result.is_ok() {
+                written_pass = Some(state.passes);
+            }
+        }
+        if let Err(e) = result {
+            write_error = Some(e);
+            stop.store(true, Ordering::SeqCst);
+        }
+    };
+    let run_opts = RunOptions { max_passes, time_limit, stop: Some(&stop), schedule };
+    let result = driver::run(&mut renderer, &run_opts, &mut on_pass);
+    bar.finish_and_clear();
+    if let Some(e) = write_error {
+        return Err(e);
+    }
+    let state = renderer.state();
+    // Zero passes this run (already complete, or stopped before the first): write anyway.
+    if written_pass != Some(state.passes) {
+        outs.write(state, None)?;
+    }
+    let status = if presses.load(Ordering::SeqCst) > 0 {
+        "interrupted"
+    } else if result.interrupted {
+        "time budget reached"
+    } else {
+        "done"
+    };
+    eprintln!(
+        "caustic: {status}: {} passes ({} this run) in {:.2}s, {} photons, mean radius {:.4e}, wrote {}",
+        state.passes,
+        result.passes_this_run,
+        result.elapsed.as_secs_f64(),
+        si(state.photons_emitted),
+        state.mean_radius(),
+        outs.names()
     );
     Ok(())
 }

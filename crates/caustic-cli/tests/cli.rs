@@ -146,3 +146,351 @@ fn photon_mapper_runs_within_a_time_budget() {
     let img = caustic::image_io::read_image(&exr, false).unwrap();
     assert!(img.mean().average() > 0.01);
 }
+
+// ---- progressive integrators (ppm, sppm, pppm): passes, checkpoints, resume ----
+
+/// The default scene with `<integrator type=METHOD>` and few photons per pass, so that a pass
+/// at 16x16 pixels takes milliseconds.
+fn progressive_scene(dir: &Path, method: &str, photons: u32) -> PathBuf {
+    let xml = std::fs::read_to_string(repo().join("scenes/cornell_caustic.xml")).unwrap();
+    let a = xml.find("<integrator").unwrap();
+    let b = xml.find("</integrator>").unwrap() + "</integrator>".len();
+    let xml = format!(
+        "{}<integrator type=\"{method}\"><integer name=\"photons_per_pass\" value=\"{photons}\"/></integrator>{}",
+        &xml[..a],
+        &xml[b..]
+    );
+    let path = dir.join(format!("{method}.xml"));
+    std::fs::write(&path, xml).unwrap();
+    path
+}
+
+fn run_ok(cmd: &mut Command) -> String {
+    let out = cmd.output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr).to_string();
+    assert!(out.status.success(), "{cmd:?} failed: {stderr}");
+    stderr
+}
+
+fn run_input_error(cmd: &mut Command, expected: &str) {
+    let out = cmd.output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{cmd:?}: expected exit 2: {stderr}");
+    assert!(stderr.contains(expected), "{cmd:?}: expected '{expected}' in: {stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+}
+
+#[test]
+fn progressive_flags_are_checked_before_rendering() {
+    let dir = tmpdir("pflags");
+    let scene = progressive_scene(&dir, "sppm", 500);
+    let out = dir.join("never.pfm");
+    let sppm = || {
+        let mut c = bin();
+        c.arg("render").arg(&scene).args(["-D", "res=16", "--quiet", "-o"]).arg(&out);
+        c
+    };
+    run_input_error(sppm().args(["--spp", "4"]), "--spp does not apply to the progressive integrator 'sppm'");
+    run_input_error(bin().args(["render", "--integrator", "pppm", "--spp", "1"]), "use --passes N");
+    run_input_error(sppm().args(["--passes", "0"]), "--passes expects a pass count ≥ 1");
+    run_input_error(sppm().args(["--checkpoint-every", "often"]), "--checkpoint-every expects");
+    run_input_error(sppm().args(["--checkpoint-every", "0s"]), "--checkpoint-every expects");
+    run_input_error(sppm().args(["--radius-image"]).arg(dir.join("r.png")), "unsupported radius image format");
+    // A reference of the wrong size is an input error, found before the first pass.
+    let small = dir.join("ref8.pfm");
+    caustic::image_io::write_pfm(&small, 8, 8, &vec![caustic::math::Color::splat(0.5); 64]).unwrap();
+    run_input_error(sppm().arg("--mse-reference").arg(&small), "the reference is 8x8 but the render is 16x16");
+    run_input_error(sppm().arg("--mse-reference").arg(dir.join("nope.exr")), "nope.exr");
+    // Progressive-only flags with a non-progressive integrator.
+    for flag in ["--passes", "--checkpoint-every"] {
+        run_input_error(bin().args(["render", "--spp", "1", "-D", "res=16", flag, "2"]), "applies to the progressive");
+    }
+    assert!(!out.exists(), "an image was written");
+}
+
+#[test]
+fn resume_refuses_a_changed_scene_and_foreign_files() {
+    use caustic::progressive::checkpoint::{self, CheckpointMeta};
+    use caustic::progressive::{ProgressiveMethod, ProgressiveSettings, ProgressiveState};
+    let dir = tmpdir("presume-refuse");
+    let scene = progressive_scene(&dir, "sppm", 500);
+    let original = std::fs::read(&scene).unwrap();
+    // A hand-made checkpoint of that scene (no engine needed to test the refusals).
+    let meta = CheckpointMeta {
+        scene_path: Some(scene.canonicalize().unwrap().to_string_lossy().into_owned()),
+        scene_hash: checkpoint::fnv1a64(&original),
+        defines: vec![("res".into(), "16".into())],
+        integrator: None,
+        settings: ProgressiveSettings::new(ProgressiveMethod::Sppm),
+    };
+    let state = ProgressiveState {
+        method: ProgressiveMethod::Sppm,
+        width: 16,
+        height: 16,
+        slots_per_pixel: 1,
+        seed: 0,
+        passes: 2,
+        photons_emitted: 1000,
+        elapsed_secs: 0.1,
+        radius2: 0.01,
+        ld: vec![[0.0; 3]; 256],
+        tau: vec![[0.0; 3]; 256],
+        n: vec![0.0; 256],
+        r2: vec![0.01; 256],
+    };
+    let ckpt = dir.join("hand.ckpt");
+    checkpoint::write(&ckpt, &meta, &state).unwrap();
+    let out = dir.join("never.pfm");
+    let resume = || {
+        let mut c = bin();
+        c.args(["render", "--quiet", "--passes", "4", "-o"]).arg(&out).arg("--resume").arg(&ckpt);
+        c
+    };
+    // Another scene file given with --resume, other -D values, another integrator or seed.
+    let other = dir.join("other.xml");
+    std::fs::write(&other, &original).unwrap();
+    run_input_error(resume().arg(&other), "not the scene of checkpoint");
+    run_input_error(resume().args(["-D", "res=32"]), "-D values come from the checkpoint (-D res=16)");
+    run_input_error(resume().args(["--integrator", "ppm"]), "is a 'sppm' render");
+    run_input_error(resume().args(["--seed", "9"]), "rendered with --seed 0");
+    run_input_error(resume().args(["--spp", "9"]), "--spp does not apply");
+    // The scene file edited after the checkpoint: refused, naming the scene file.
+    let mut edited = original.clone();
+    edited.extend_from_slice(b"\n<!-- edited -->\n");
+    std::fs::write(&scene, &edited).unwrap();
+    let name = scene.canonicalize().unwrap().display().to_string();
+    run_input_error(&mut resume(), &format!("{name}: the scene changed since checkpoint"));
+    run_input_error(resume().arg(&scene), "the scene changed since checkpoint");
+    // Not a checkpoint, a damaged one, a missing one.
+    run_input_error(
+        bin().args(["render", "--resume"]).arg(&scene),
+        &format!("{}: not a caustic checkpoint", scene.display()),
+    );
+    let mut bytes = std::fs::read(&ckpt).unwrap();
+    bytes.truncate(bytes.len() - 100);
+    let cut = dir.join("cut.ckpt");
+    std::fs::write(&cut, &bytes).unwrap();
+    run_input_error(bin().args(["render", "--resume"]).arg(&cut), "truncated at byte");
+    run_input_error(bin().args(["render", "--resume"]).arg(dir.join("missing.ckpt")), "missing.ckpt");
+    assert!(!out.exists(), "an image was written");
+}
+
+/// `--passes 6` in one go and `--passes 3` + `--resume --passes 6` give the same bytes, at one
+/// thread and across thread counts.
+#[test]
+fn resumed_render_is_bit_identical_to_an_uninterrupted_one() {
+    let dir = tmpdir("presume");
+    let scene = progressive_scene(&dir, "sppm", 300);
+    let render = |threads: &str, out: &str| {
+        let mut c = bin();
+        c.arg("render").arg(&scene).args(["-D", "res=16", "--seed", "5", "--quiet", "--threads", threads, "-o"]);
+        c.arg(dir.join(out));
+        c
+    };
+    run_ok(render("1", "full.pfm").args(["--passes", "6"]));
+    run_ok(render("1", "half.pfm").args(["--passes", "3"]));
+    let half_ckpt = dir.join("half.ckpt");
+    assert!(half_ckpt.exists(), "no default checkpoint beside the first output");
+    std::fs::copy(&half_ckpt, dir.join("half-copy.ckpt")).unwrap();
+    let resumed = |threads: &str, out: &str, ckpt: &str| {
+        let mut c = bin();
+        c.args(["render", "--quiet", "--passes", "6", "--threads", threads, "--resume"]).arg(dir.join(ckpt));
+        c.arg("-o").arg(dir.join(out));
+        c
+    };
+    let stderr = run_ok(&mut resumed("1", "resumed1.pfm", "half.ckpt"));
+    assert!(stderr.contains("6 passes (3 this run)"), "{stderr}");
+    let full = std::fs::read(dir.join("full.pfm")).unwrap();
+    assert_eq!(full, std::fs::read(dir.join("resumed1.pfm")).unwrap(), "resume at 1 thread differs");
+    // The resumed run updated its checkpoint; its per-pixel state equals the one-go run's.
+    let (_, a) = caustic::progressive::checkpoint::read(&dir.join("full.ckpt")).unwrap();
+    let (_, b) = caustic::progressive::checkpoint::read(&half_ckpt).unwrap();
+    assert_eq!((a.passes, a.photons_emitted), (b.passes, b.photons_emitted));
+    let bits = |s: &caustic::progressive::ProgressiveState| {
+        let mut v: Vec<u64> = s.ld.iter().chain(&s.tau).flatten().map(|x| x.to_bits()).collect();
+        v.extend(s.n.iter().chain(&s.r2).map(|x| x.to_bits()));
+        v
+    };
+    assert!(bits(&a) == bits(&b), "checkpointed states differ");
+    // Two threads resuming a one-thread checkpoint, and two threads in one go.
+    run_ok(&mut resumed("2", "resumed2.pfm", "half-copy.ckpt"));
+    assert_eq!(full, std::fs::read(dir.join("resumed2.pfm")).unwrap(), "resume at 2 threads differs");
+    run_ok(render("2", "full2.pfm").args(["--passes", "6"]));
+    assert_eq!(full, std::fs::read(dir.join("full2.pfm")).unwrap(), "2 threads differ from 1");
+    // Nothing left to do: the checkpoint already has 6 passes.
+    let stderr = run_ok(&mut resumed("1", "again.pfm", "half.ckpt"));
+    assert!(stderr.contains("already has 6 of 6 passes"), "{stderr}");
+    assert_eq!(full, std::fs::read(dir.join("again.pfm")).unwrap());
+}
+
+fn log_rows(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<String> = lines.next().unwrap().split('\t').map(str::to_string).collect();
+    let rows = lines.map(|l| l.split('\t').map(|v| v.parse::<f64>().unwrap()).collect::<Vec<f64>>()).collect();
+    (header, rows)
+}
+
+#[test]
+fn pass_log_radius_image_and_mse_column() {
+    let dir = tmpdir("plog");
+    let scene = progressive_scene(&dir, "sppm", 1000);
+    // Reference: a long render of the same scene with another seed.
+    let reference = dir.join("ref.pfm");
+    run_ok(
+        bin()
+            .arg("render")
+            .arg(&scene)
+            .args(["-D", "res=16", "--quiet", "--passes", "64", "--seed", "99", "-o"])
+            .arg(&reference),
+    );
+    let log = dir.join("passes.tsv");
+    let radius = dir.join("radius.pfm");
+    let out = dir.join("img.exr");
+    run_ok(
+        bin()
+            .arg("render")
+            .arg(&scene)
+            .args(["-D", "res=16", "--quiet", "--passes", "16", "-o"])
+            .arg(&out)
+            .arg("--pass-log")
+            .arg(&log)
+            .arg("--radius-image")
+            .arg(&radius)
+            .arg("--mse-reference")
+            .arg(&reference),
+    );
+    let (header, rows) = log_rows(&log);
+    assert_eq!(header, ["pass", "seconds", "mean_radius", "photons_emitted", "photons_stored", "mse"]);
+    assert_eq!(rows.len(), 16, "one line per pass");
+    for (i, r) in rows.iter().enumerate() {
+        assert_eq!(r.len(), 6);
+        assert_eq!(r[0], (i + 1) as f64);
+        assert_eq!(r[3], 1000.0 * (i + 1) as f64, "photons emitted in total");
+        assert!(r[2] > 0.0 && r[5].is_finite() && r[5] >= 0.0, "{r:?}");
+        if i > 0 {
+            assert!(r[1] >= rows[i - 1][1], "seconds must not decrease");
+            assert!(r[2] <= rows[i - 1][2] * (1.0 + 1e-9), "the mean radius must not grow");
+        }
+    }
+    let first: f64 = rows[..4].iter().map(|r| r[5]).sum();
+    let last: f64 = rows[12..].iter().map(|r| r[5]).sum();
+    assert!(last < first, "MSE does not fall: first passes {first}, last passes {last}");
+    let r = caustic::image_io::read_image(&radius, false).unwrap();
+    assert_eq!((r.width, r.height), (16, 16));
+    assert!(r.data.iter().all(|c| c.r > 0.0 && c.r.is_finite()));
+    assert!((r.mean().r as f64 - rows[15][2]).abs() <= 0.05 * rows[15][2], "radius image mean vs log");
+    // Without a reference, no mse column.
+    run_ok(
+        bin()
+            .arg("render")
+            .arg(&scene)
+            .args(["-D", "res=16", "--quiet", "--passes", "2", "-o"])
+            .arg(&out)
+            .arg("--pass-log")
+            .arg(&log),
+    );
+    let (header, rows) = log_rows(&log);
+    assert_eq!(header.len(), 5);
+    assert_eq!(rows.len(), 2);
+}
+
+/// SIGKILL at random moments of a render that writes every pass: what is on disk is either
+/// absent or a complete, valid image and checkpoint. While the render runs, the files are also
+/// read in a loop: a reader never sees a partly written file either (rename is atomic).
+#[cfg(unix)]
+#[test]
+fn killing_a_render_never_leaves_a_corrupt_image_or_checkpoint() {
+    let dir = tmpdir("pkill");
+    let scene = progressive_scene(&dir, "sppm", 200);
+    let (pfm, exr, ckpt) = (dir.join("k.pfm"), dir.join("k.exr"), dir.join("k.ckpt"));
+    // Returns how many files were present (each one checked complete and valid).
+    let check = |when: &str| -> usize {
+        let mut present = 0;
+        for img in [&pfm, &exr] {
+            if img.exists() {
+                let b = caustic::image_io::read_image(img, false).unwrap_or_else(|e| panic!("{when}: {e}"));
+                assert_eq!((b.width, b.height), (64, 64), "{when}");
+                present += 1;
+            }
+        }
+        if ckpt.exists() {
+            let (_, s) = caustic::progressive::checkpoint::read(&ckpt).unwrap_or_else(|e| panic!("{when}: {e}"));
+            assert_eq!((s.width, s.height), (64, 64), "{when}");
+            assert!(s.passes >= 1, "{when}");
+            present += 1;
+        }
+        present
+    };
+    let mut rng = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap().subsec_nanos() as u64 | 1;
+    let (mut seen_running, mut seen_killed) = (0, 0);
+    for round in 0..6 {
+        let mut child = bin()
+            .arg("render")
+            .arg(&scene)
+            .args(["-D", "res=64", "--quiet", "--checkpoint-every", "1", "-o"])
+            .arg(&pfm)
+            .arg("-o")
+            .arg(&exr)
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        rng ^= rng << 13;
+        rng ^= rng >> 7;
+        rng ^= rng << 17;
+        let ms = 40 + rng % 200;
+        let deadline = std::time::Instant::now() + std::time::Duration::from_millis(ms);
+        while std::time::Instant::now() < deadline {
+            seen_running += check(&format!("round {round}, while rendering"));
+        }
+        child.kill().unwrap(); // SIGKILL
+        child.wait().unwrap();
+        seen_killed += check(&format!("round {round}, killed after {ms} ms"));
+    }
+    assert!(seen_running > 0 && seen_killed > 0, "no output was ever written: nothing was tested");
+}
+
+#[cfg(unix)]
+#[test]
+fn interrupting_a_progressive_render_writes_the_last_pass() {
+    let dir = tmpdir("pint");
+    let scene = progressive_scene(&dir, "sppm", 500);
+    let pfm = dir.join("i.pfm");
+    let child = bin()
+        .arg("render")
+        .arg(&scene)
+        .args(["-D", "res=16", "--quiet", "-o"])
+        .arg(&pfm)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(700));
+    let _ = Command::new("kill").args(["-INT", &child.id().to_string()]).status();
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(stderr.contains("rendering until Ctrl-C"), "{stderr}");
+    // "interrupted: N passes (N this run) ..."; the checkpoint holds exactly those N passes.
+    let passes: u32 = stderr
+        .split("interrupted: ")
+        .nth(1)
+        .and_then(|s| s.split(' ').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("{stderr}"));
+    let (_, state) = caustic::progressive::checkpoint::read(&dir.join("i.ckpt")).unwrap();
+    assert_eq!(state.passes, passes);
+    let img = caustic::image_io::read_image(&pfm, false).unwrap();
+    assert_eq!((img.width, img.height), (16, 16));
+}
+
+#[test]
+fn progressive_time_budget_ends_after_the_current_pass() {
+    let dir = tmpdir("ptime");
+    let scene = progressive_scene(&dir, "pppm", 500);
+    let start = std::time::Instant::now();
+    let stderr =
+        run_ok(bin().arg("render").arg(&scene).args(["-D", "res=16", "--time", "0.5", "-o"]).arg(dir.join("t.pfm")));
+    assert!(start.elapsed().as_secs_f64() < 10.0);
+    assert!(stderr.contains("time budget reached"), "{stderr}");
+    assert!(dir.join("t.pfm").exists() && dir.join("t.ckpt").exists());
+}

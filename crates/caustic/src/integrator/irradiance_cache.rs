@@ -31,6 +31,9 @@ pub const WAVE_SIZE: usize = 64;
 /// rejected.
 const FRONT_TOLERANCE: f32 = 0.05;
 
+/// TEMPORARY experiment switch.
+pub static R_MODE: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+
 /// One cached irradiance sample.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Record {
@@ -92,6 +95,7 @@ impl HemisphereGather {
         buf.clear();
         let mut e = Color::BLACK;
         let mut inv_dist = 0.0f64;
+        let mut min_dist = f32::INFINITY;
         let mut rot = [Vec3::ZERO; 3];
         for j in 0..m {
             for k in 0..n {
@@ -102,6 +106,9 @@ impl HemisphereGather {
                 buf.push((l, dist));
                 e += l;
                 inv_dist += 1.0 / dist as f64;
+                if d.z > 0.173 {
+                    min_dist = min_dist.min(dist);
+                }
                 // Rotational gradient: dE/dα = ∫ L tanθ (a·v) cosθ dω for a rotation α
                 // about the tangent axis a (Ward & Heckbert 1992, eq. 4, with v = n × d /
                 // sinθ = (−sin φ, cos φ, 0)).
@@ -125,6 +132,7 @@ impl HemisphereGather {
         }
         // Everything escaped: R is infinite and clamps to r_max below.
         let r = if inv_dist > 0.0 { ((m * n) as f64 / inv_dist) as f32 } else { f32::INFINITY };
+        let r = if R_MODE.load(std::sync::atomic::Ordering::Relaxed) == 1 { min_dist } else { r };
         // Translational gradient (Ward & Heckbert 1992, eq. 5, cosine-weighted version):
         // each cell wall moves by (displacement / distance) and sweeps solid angle weighted
         // by cosθ. Walls between rows (at θ_j⁻) move along u_k; walls between columns
@@ -225,6 +233,7 @@ pub struct IrradianceCache {
     cells: Vec<Vec<u32>>,
     /// Gather rays traced while filling.
     pub gather_rays: u64,
+    pub exp: [f32; 8],
 }
 
 impl IrradianceCache {
@@ -245,6 +254,7 @@ impl IrradianceCache {
             dims,
             cells: vec![Vec::new(); dims[0] * dims[1] * dims[2]],
             gather_rays: 0,
+            exp: [0.0; 8],
         }
     }
 
@@ -293,6 +303,39 @@ impl IrradianceCache {
             }
         }
         self.records.push(rec);
+    }
+
+    /// Neighbour clamping (Křivánek et al. 2006): R_new ≤ R_j + d and R_j ≤ R_new + d for
+    /// the records j within R_new.
+    fn clamp_neighbors(&mut self, rec: &mut Record) {
+        if self.records.is_empty() {
+            return;
+        }
+        let reach = Vec3::splat(rec.r);
+        let lo = self.cell_coord(rec.p - reach);
+        let hi = self.cell_coord(rec.p + reach);
+        for pass in 0..2 {
+            for z in lo[2]..=hi[2] {
+                for y in lo[1]..=hi[1] {
+                    for x in lo[0]..=hi[0] {
+                        let c = self.cell_index([x, y, z]);
+                        for k in 0..self.cells[c].len() {
+                            let j = self.cells[c][k] as usize;
+                            let other = &mut self.records[j];
+                            let d = (other.p - rec.p).length();
+                            if d >= rec.r {
+                                continue;
+                            }
+                            if pass == 0 {
+                                rec.r = rec.r.min(other.r + d);
+                            } else {
+                                other.r = other.r.min(rec.r + d);
+                            }
+                        }
+                    }
+                }
+            }
+        }
     }
 
     /// Visits every record with w_i(p, n) > 1/a, with its weight.
@@ -358,8 +401,11 @@ impl IrradianceCache {
                 .collect();
             let computed = candidates.iter().flatten().count();
             self.gather_rays += (computed * rays_per_record) as u64;
-            for rec in candidates.into_iter().flatten() {
+            for mut rec in candidates.into_iter().flatten() {
                 if !self.covers(rec.p, rec.n) {
+                    if self.exp[5] > 0.5 {
+                        self.clamp_neighbors(&mut rec);
+                    }
                     self.insert(rec);
                 }
             }

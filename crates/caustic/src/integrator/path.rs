@@ -158,7 +158,7 @@ impl PathIntegrator {
 /// heuristic). `pdf_li` is the solid-angle density with which NEE would have chosen the same
 /// point, before the light-selection probability; after a delta lobe NEE could not have.
 #[inline]
-fn emission_mis_weight(
+pub(crate) fn emission_mis_weight(
     scene: &Scene,
     light: u32,
     prev_delta: bool,

@@ -113,11 +113,17 @@ pub struct PhotonMapper {
     irradiance_cache: Option<IrradianceCache>,
     /// Render-time lookups no cache record covered (each traced a per-sample gather).
     fallback_gathers: AtomicU64,
+    exp: [f32; 8],
 }
 
 thread_local! {
     static KNN: RefCell<KnnHeap> = RefCell::new(KnnHeap::new(1));
     static GATHER_BUF: RefCell<Vec<(Color, f32)>> = const { RefCell::new(Vec::new()) };
+}
+
+/// TEMPORARY experiment knob.
+pub(crate) fn exp_knob(name: &str, default: f32) -> f32 {
+    std::env::var(name).ok().and_then(|v| v.parse().ok()).unwrap_or(default)
 }
 
 /// Longest specular chain followed by a gather ray before it gives up.
@@ -169,8 +175,19 @@ impl PhotonMapper {
             interrupted: maps.interrupted,
             irradiance_cache: None,
             fallback_gathers: AtomicU64::new(0),
+            exp: [
+                exp_knob("PM_NEAR", 0.0),
+                exp_knob("PM_NEAR_DEPTH", 1.0),
+                exp_knob("PM_X2", 0.0),
+                exp_knob("PM_X3", 0.0),
+                exp_knob("PM_X4", 0.0),
+                exp_knob("PM_X5", 0.0),
+                exp_knob("PM_X6", 0.0),
+                exp_knob("PM_X7", 0.0),
+            ],
             settings,
         };
+        super::irradiance_cache::R_MODE.store(mapper.exp[2] as u32, Ordering::Relaxed);
         let s = &mapper.settings;
         if s.irradiance_cache && !s.direct_visualization && s.max_depth != 1 {
             mapper.irradiance_cache = Some(mapper.fill_irradiance_cache(scene, seed));
@@ -193,15 +210,23 @@ impl PhotonMapper {
     /// 1, each in row-major order), so early waves spread records over the image.
     fn fill_irradiance_cache(&self, scene: &Scene, seed: u64) -> IrradianceCache {
         let s = &self.settings;
-        let r_min = IRRCACHE_R_MIN * scene.radius;
+        let r_min_scene = IRRCACHE_R_MIN * scene.radius;
         let r_max = IRRCACHE_R_MAX * scene.radius;
         let mut cache = IrradianceCache::new(scene.bounds, r_max, s.irrcache_quality, s.irrcache_gradients);
+        cache.exp = self.exp;
         let (w, h) = (scene.camera.width, scene.camera.height);
-        let mut pixels: Vec<(u32, u32)> = Vec::with_capacity((w as usize) * (h as usize));
-        for stride in [8u32, 4, 2, 1] {
-            for y in (0..h).step_by(stride as usize) {
-                for x in (0..w).step_by(stride as usize) {
-                    let coarser = stride < 8 && x % (2 * stride) == 0 && y % (2 * stride) == 0;
+        // Lattice of sites in half-pixel units when exp[4] = 1 (centres and corners).
+        let sub = if self.exp[4] > 0.5 { 2u32 } else { 1 };
+        let (lw, lh) = if sub == 2 { (2 * w + 1, 2 * h + 1) } else { (w, h) };
+        let mut pixels: Vec<(u32, u32)> = Vec::with_capacity((lw as usize) * (lh as usize));
+        for stride in [16u32, 8, 4, 2, 1] {
+            if sub == 1 && stride == 16 {
+                continue;
+            }
+            let top = if sub == 2 { 16 } else { 8 };
+            for y in (0..lh).step_by(stride as usize) {
+                for x in (0..lw).step_by(stride as usize) {
+                    let coarser = stride < top && x % (2 * stride) == 0 && y % (2 * stride) == 0;
                     if !coarser {
                         pixels.push((x, y));
                     }
@@ -212,13 +237,22 @@ impl PhotonMapper {
         let site = |i: usize| {
             let (x, y) = pixels[i];
             let mut sampler = Sampler::new(seed, IRRCACHE_PASS, i as u32, 0);
-            let pos = glam::Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
+            let pos = if sub == 2 {
+                glam::Vec2::new(x as f32 * 0.5, y as f32 * 0.5)
+            } else {
+                glam::Vec2::new(x as f32 + 0.5, y as f32 + 0.5)
+            };
             let ray = scene.camera.generate_ray(pos, glam::Vec2::splat(0.5));
-            let si = self.first_cached_hit(scene, ray, &mut sampler)?;
-            Some((si.p, si.ns(), si))
+            let side = scene.camera.generate_ray(pos + glam::Vec2::new(1.0, 0.0), glam::Vec2::splat(0.5));
+            let pixel_angle = (side.d - ray.d).length();
+            let (si, length) = self.first_cached_hit(scene, ray, &mut sampler)?;
+            let cos = si.wi.z.abs().max(0.2);
+            let footprint = length * pixel_angle / cos;
+            Some((si.p, si.ns(), (si, footprint)))
         };
-        let compute = |i: usize, si: &SurfaceInteraction| {
+        let compute = |i: usize, (si, footprint): &(SurfaceInteraction, f32)| {
             let mut sampler = Sampler::new(seed, IRRCACHE_PASS, i as u32, 1);
+            let r_min = if self.exp[3] > 0.0 { self.exp[3] * footprint } else { r_min_scene };
             GATHER_BUF.with(|buf| {
                 let mut buf = buf.borrow_mut();
                 let mut jitter = Sampler::new(seed, IRRCACHE_PASS, i as u32, 2);
@@ -226,7 +260,7 @@ impl PhotonMapper {
                     si.p,
                     &si.sh_frame,
                     r_min,
-                    r_max,
+                    r_max.max(r_min),
                     &mut buf,
                     || jitter.next_2d(),
                     |d| self.gather_hit(scene, Scene::spawn_ray(si, d), &mut sampler, false),
@@ -239,15 +273,22 @@ impl PhotonMapper {
 
     /// Follows a camera ray through specular surfaces as [`PhotonMapper::li`] does and
     /// returns its first non-specular hit if the cache serves it (a front-lit `diffuse`
-    /// surface with indirect light still within `max_depth`).
-    fn first_cached_hit(&self, scene: &Scene, mut ray: Ray, sampler: &mut Sampler) -> Option<SurfaceInteraction> {
+    /// surface with indirect light still within `max_depth`), with the path length.
+    fn first_cached_hit(
+        &self,
+        scene: &Scene,
+        mut ray: Ray,
+        sampler: &mut Sampler,
+    ) -> Option<(SurfaceInteraction, f32)> {
         let max_depth = if self.settings.max_depth < 0 { u32::MAX } else { self.settings.max_depth as u32 };
         let mut depth = 1u32;
+        let mut length = 0.0;
         while depth < max_depth && depth <= 16 {
             let si = scene.intersect(&ray)?;
+            length += si.t;
             let bsdf = &scene.bsdfs[scene.shapes[si.shape as usize].bsdf as usize];
             if !is_specular(bsdf, self.settings.specular_threshold) {
-                return (matches!(bsdf, Bsdf::Diffuse(_)) && si.wi.z > 0.0).then_some(si);
+                return (matches!(bsdf, Bsdf::Diffuse(_)) && si.wi.z > 0.0).then_some((si, length));
             }
             let bs = bsdf.sample(TransportMode::Radiance, &si, sampler.next_1d(), sampler.next_2d())?;
             ray = Scene::spawn_ray(&si, bs.wo);
@@ -305,7 +346,11 @@ impl PhotonMapper {
 
     /// Direct light at `si` by next-event estimation, averaged over `direct_samples` samples.
     fn direct(&self, scene: &Scene, si: &SurfaceInteraction, bsdf: &Bsdf, sampler: &mut Sampler) -> Color {
-        let n = self.settings.direct_samples.max(1);
+        self.direct_n(scene, si, bsdf, sampler, self.settings.direct_samples)
+    }
+
+    fn direct_n(&self, scene: &Scene, si: &SurfaceInteraction, bsdf: &Bsdf, sampler: &mut Sampler, n: u32) -> Color {
+        let n = n.max(1);
         let mut sum = Color::BLACK;
         for _ in 0..n {
             let Some((li, pmf, _)) = scene.light_sampler.sample(sampler.next_1d()) else {
@@ -340,14 +385,19 @@ impl PhotonMapper {
     fn gather_hit(&self, scene: &Scene, mut ray: Ray, sampler: &mut Sampler, delta_start: bool) -> (Color, f32) {
         let mut throughput = Color::WHITE;
         let mut first = f32::INFINITY;
+        let mut delta_start = delta_start;
+        let mut acc = Color::BLACK;
+        let mut near_left = self.exp[1] as u32;
+        let near2 = (self.exp[0] * self.global_r2.sqrt()).powi(2);
+        let mut seg_start = ray.o;
         for chain in 0..MAX_GATHER_CHAIN {
             let Some(si) = scene.intersect(&ray) else {
                 if !delta_start {
-                    return (Color::BLACK, first);
+                    return (acc, first);
                 }
                 let le: Color =
                     scene.infinite_lights.iter().map(|&i| scene.lights[i as usize].radiance_infinite(ray.d)).sum();
-                return (throughput * le, first);
+                return (acc + throughput * le, first);
             };
             if chain == 0 {
                 first = si.t;
@@ -361,18 +411,33 @@ impl PhotonMapper {
                 _ => Color::BLACK,
             };
             if !is_specular(bsdf, self.settings.specular_threshold) {
-                return (emitted + throughput * self.estimate(&self.global, self.global_r2, &si, bsdf), first);
+                if near_left > 0 && (si.p - seg_start).length_squared() < near2 {
+                    near_left -= 1;
+                    acc += emitted;
+                    acc += throughput * self.direct_n(scene, &si, bsdf, sampler, 1);
+                    acc += throughput * self.estimate(&self.caustic, self.caustic_r2, &si, bsdf);
+                    let Some(bs) = bsdf.sample(TransportMode::Radiance, &si, sampler.next_1d(), sampler.next_2d())
+                    else {
+                        return (acc, first);
+                    };
+                    delta_start = bs.flags.intersects(BsdfFlags::DELTA);
+                    throughput *= bs.weight;
+                    ray = Scene::spawn_ray(&si, bs.wo);
+                    seg_start = si.p;
+                    continue;
+                }
+                return (acc + emitted + throughput * self.estimate(&self.global, self.global_r2, &si, bsdf), first);
             }
             if !emitted.is_black() {
-                return (emitted, first);
+                return (acc + emitted, first);
             }
             let Some(bs) = bsdf.sample(TransportMode::Radiance, &si, sampler.next_1d(), sampler.next_2d()) else {
-                return (Color::BLACK, first);
+                return (acc, first);
             };
             throughput *= bs.weight;
             ray = Scene::spawn_ray(&si, bs.wo);
         }
-        (Color::BLACK, first)
+        (acc, first)
     }
 
     pub fn li(&self, scene: &Scene, primary: &Ray, sampler: &mut Sampler) -> Color {
@@ -461,5 +526,104 @@ impl PhotonMapper {
             break;
         }
         l
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::builtin::{DEFAULT_SCENE_NAME, DEFAULT_SCENE_XML};
+    use crate::scene::xml::{load_str, LoadOptions};
+    use rayon::prelude::*;
+
+    fn default_scene(res: u32) -> Scene {
+        let opts = LoadOptions { defaults: vec![("res".into(), res.to_string())] };
+        load_str(DEFAULT_SCENE_XML, DEFAULT_SCENE_NAME, std::path::Path::new("."), &opts).unwrap().scene
+    }
+
+    /// TEMPORARY diagnostic: the cache's interpolation error against a 1 058-ray gather at the
+    /// same points, with the same photon maps.
+    #[test]
+    #[ignore]
+    fn cache_interpolation_error() {
+        let res = 64u32;
+        let scene = default_scene(res);
+        let q: f32 = exp_knob("PM_Q", 1.0);
+        let settings = PhotonMapSettings {
+            irrcache_quality: q,
+            irrcache_resolution: exp_knob("PM_RES", 14.0) as u32,
+            irrcache_gradients: exp_knob("PM_GRAD", 0.0) > 0.5,
+            ..Default::default()
+        };
+        let t0 = std::time::Instant::now();
+        let pm = PhotonMapper::build(&scene, settings, 7, None, None, None);
+        let build = t0.elapsed().as_secs_f64();
+        let cache = pm.irradiance_cache().unwrap();
+        let pts: Vec<(u32, u32)> = (0..res).flat_map(|y| (0..res).map(move |x| (x, y))).collect();
+        let hemi = HemisphereGather::new(23);
+        let point = |i: usize| {
+            let (x, y) = pts[i];
+            let mut s = Sampler::new(99, 5, i as u32, 0);
+            let pos = glam::Vec2::new(x as f32, y as f32) + s.next_2d();
+            let ray = scene.camera.generate_ray(pos, glam::Vec2::splat(0.5));
+            pm.first_cached_hit(&scene, ray, &mut s).map(|(si, _)| si)
+        };
+        let ref_path = std::path::Path::new("/tmp/pm3/eref.txt");
+        let eref: Vec<Option<f32>> = if ref_path.exists() {
+            std::fs::read_to_string(ref_path)
+                .unwrap()
+                .lines()
+                .map(|l| l.parse::<f32>().ok())
+                .collect()
+        } else {
+            let v: Vec<Option<f32>> = (0..pts.len())
+                .into_par_iter()
+                .map(|i| {
+                    let si = point(i)?;
+                    let mut s = Sampler::new(99, 6, i as u32, 0);
+                    let mut j = Sampler::new(99, 7, i as u32, 0);
+                    let mut buf = Vec::new();
+                    let rec = hemi.record(si.p, &si.sh_frame, 0.0, 1.0, &mut buf, || j.next_2d(), |d| {
+                        pm.gather_hit(&scene, Scene::spawn_ray(&si, d), &mut s, false)
+                    })?;
+                    Some(rec.e.average())
+                })
+                .collect();
+            let txt: Vec<String> = v.iter().map(|e| e.map(|e| e.to_string()).unwrap_or("-".into())).collect();
+            std::fs::write(ref_path, txt.join("\n")).unwrap();
+            v
+        };
+        let (mut se, mut sb, mut sr, mut n, mut miss) = (0f64, 0f64, 0f64, 0usize, 0usize);
+        let mut rows = vec![(0f64, 0f64); 8 * 8];
+        for i in 0..pts.len() {
+            let (Some(si), Some(er)) = (point(i), eref[i]) else { continue };
+            let Some(ec) = cache.irradiance(si.p, si.ns()) else {
+                miss += 1;
+                continue;
+            };
+            let d = (ec.average() - er) as f64;
+            se += d * d;
+            sb += d;
+            sr += er as f64;
+            n += 1;
+            let (x, y) = pts[i];
+            let b = &mut rows[(y / 8 * 8 + x / 8) as usize];
+            b.0 += d;
+            b.1 += er as f64;
+        }
+        eprintln!(
+            "q {q}: {} records, build {build:.2}s, {miss} misses; E error: rms {:.4} (relative to mean E {:.4}: {:.2}%), mean {:+.3}%",
+            cache.len(),
+            (se / n as f64).sqrt(),
+            sr / n as f64,
+            100.0 * (se / n as f64).sqrt() / (sr / n as f64),
+            100.0 * sb / sr
+        );
+        let berr: f64 = rows.iter().map(|b| (b.0 / b.1.max(1e-9)).abs()).sum::<f64>() / 64.0;
+        eprintln!("block mean |relative error| {:.2}%", 100.0 * berr);
+        for by in 0..8 {
+            let line: Vec<String> = (0..8).map(|bx| format!("{:+4.0}", 100.0 * rows[by * 8 + bx].0 / rows[by * 8 + bx].1.max(1e-9))).collect();
+            eprintln!("{}", line.join(" "));
+        }
     }
 }

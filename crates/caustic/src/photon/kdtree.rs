@@ -248,6 +248,33 @@ fn in_order_rank(i: usize, n: usize) -> usize {
     lo + if m >= 2 { left_subtree_size(m) } else { 0 }
 }
 
+/// Moves the points from the in-order arrangement left by [`partition`] into heap order, in
+/// place: heap slot i receives the point at in-order position [`in_order_rank`]`(i, n)`. The
+/// permutation is applied cycle by cycle with swaps; a bitset (n/8 bytes, 1/192 of the 24-byte
+/// photons) marks the slots already placed. O(n log n) for the ranks.
+fn in_order_to_heap<T>(points: &mut [T]) {
+    let n = points.len();
+    let mut placed = vec![0u64; n.div_ceil(64)];
+    let is_placed = |placed: &[u64], i: usize| (placed[i / 64] >> (i % 64)) & 1 != 0;
+    for start in 0..n {
+        if is_placed(&placed, start) {
+            continue;
+        }
+        // Slot i takes the point at rank(i); after the swap, slot rank(i) holds the point that
+        // started the cycle, which the last slot of the cycle receives.
+        let mut i = start;
+        loop {
+            placed[i / 64] |= 1 << (i % 64);
+            let src = in_order_rank(i, n);
+            if src == start {
+                break;
+            }
+            points.swap(i, src);
+            i = src;
+        }
+    }
+}
+
 /// Asks the CPU to start loading the four grandchildren of node `i` (contiguous in the heap):
 /// the descent is a chain of dependent loads, and this overlaps two levels of it.
 #[inline(always)]
@@ -328,13 +355,8 @@ impl<T: KdPoint> KdTree<T> {
             bounds.grow(p.position());
         }
         partition(&mut points);
-        // Gather the in-order arrangement into heap order.
-        let nodes = if n > PARALLEL_BUILD_THRESHOLD {
-            (0..n).into_par_iter().map(|i| points[in_order_rank(i, n)].clone()).collect()
-        } else {
-            (0..n).map(|i| points[in_order_rank(i, n)].clone()).collect()
-        };
-        KdTree { nodes, bounds }
+        in_order_to_heap(&mut points);
+        KdTree { nodes: points, bounds }
     }
 
     /// Number of points.

@@ -260,6 +260,9 @@ impl ChunkBuffer {
 struct Needs {
     global: bool,
     caustic: bool,
+    /// Store photons at the first hit from the light too (false for progressive passes, whose
+    /// direct light comes from next-event estimation).
+    direct: bool,
 }
 
 /// Per-map fill state.
@@ -700,7 +703,7 @@ pub fn trace_photons(
         // The unprojected stream fills the global map, and the caustic map too when projection
         // is off; the projected stream fills only the caustic map.
         let projected = projection.as_ref().filter(|_| !caustic.done);
-        let needs = Needs { global: !global.done, caustic: !caustic.done && projection.is_none() };
+        let needs = Needs { global: !global.done, caustic: !caustic.done && projection.is_none(), direct: true };
         if needs.global || needs.caustic {
             trace_batch(scene, settings, pass, paths, batch, needs, Emission::Unprojected, &mut buffers);
             // Merge in path order: deterministic whatever the scheduling.
@@ -722,7 +725,7 @@ pub fn trace_photons(
             if projected_buffers.is_empty() {
                 projected_buffers = (0..chunks).map(|_| ChunkBuffer::default()).collect();
             }
-            let needs = Needs { global: false, caustic: true };
+            let needs = Needs { global: false, caustic: true, direct: true };
             let emission = Emission::Projected(map);
             trace_batch(scene, settings, pass, projected_paths, batch, needs, emission, &mut projected_buffers);
             for buf in &projected_buffers {
@@ -855,7 +858,7 @@ fn trace_path(
         let specular = is_specular(bsdf, settings.specular_threshold);
         if !specular {
             let wi = -ray.d;
-            if needs.global {
+            if needs.global && (needs.direct || depth > 1) {
                 buf.global.push(Photon::new(si.p, wi, si.ns(), flux, depth));
             }
             stats.stored_global.add(flux);
@@ -908,6 +911,123 @@ fn trace_path(
         flux = next;
         ray = Scene::spawn_ray(&si, bs.wo);
     }
+}
+
+/// Settings of [`trace_photon_pass`]: one pass of a progressive photon mapper.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PhotonPassSettings {
+    /// Photon paths emitted in the pass (exactly this many).
+    pub paths: usize,
+    /// Longest photon path in segments (-1: unbounded).
+    pub max_depth: i32,
+    /// Segment count from which Russian roulette applies.
+    pub rr_depth: i32,
+    pub specular_threshold: f32,
+    pub seed: u64,
+    /// Paths per parallel batch; `stop` is checked between batches.
+    pub batch_paths: usize,
+}
+
+impl Default for PhotonPassSettings {
+    fn default() -> Self {
+        PhotonPassSettings {
+            paths: 100_000,
+            max_depth: -1,
+            rr_depth: 5,
+            specular_threshold: 0.1,
+            seed: 0,
+            batch_paths: 65_536,
+        }
+    }
+}
+
+/// Per-chunk scratch of [`trace_photon_pass`], kept between passes so that a pass allocates
+/// nothing once the buffers have reached their peak size.
+#[derive(Default)]
+pub struct PhotonPassBuffers {
+    chunks: Vec<ChunkBuffer>,
+}
+
+impl PhotonPassBuffers {
+    pub fn new() -> PhotonPassBuffers {
+        PhotonPassBuffers::default()
+    }
+
+    /// Heap bytes held (capacity, not length).
+    pub fn memory_bytes(&self) -> usize {
+        self.chunks.capacity() * std::mem::size_of::<ChunkBuffer>()
+            + self
+                .chunks
+                .iter()
+                .map(|c| {
+                    (c.global.capacity() + c.caustic.capacity()) * std::mem::size_of::<Photon>()
+                        + c.path_ends.capacity() * std::mem::size_of::<(u32, u32)>()
+                })
+                .sum::<usize>()
+    }
+}
+
+/// One photon pass of progressive photon mapping: emits exactly `settings.paths` photon paths
+/// (light chosen by power, [`Light::sample_emission`], Russian roulette as in
+/// [`trace_photons`]) and stores into `out` (cleared first, its allocation reused) a photon at
+/// every non-specular hit *except the first hit from the light*: progressive integrators take
+/// direct light from next-event estimation, and a photon there would count it twice. Fluxes
+/// are divided by `settings.paths`, so the photons of one pass estimate the flux arriving at
+/// the surfaces (watts). Path `i` is keyed on (seed, pass, i), and batches merge in path
+/// order: `out` is identical for any thread count and batch size.
+///
+/// Returns `None` when `stop` was set before the last batch finished (`out` then holds a
+/// partial pass and must be discarded). The accounting is that of [`TraceStats`] (its
+/// `stored_flux_global` includes the first hits that are not stored).
+pub fn trace_photon_pass(
+    scene: &Scene,
+    settings: &PhotonPassSettings,
+    pass: u32,
+    out: &mut Vec<Photon>,
+    buffers: &mut PhotonPassBuffers,
+    stop: Option<&AtomicBool>,
+) -> Option<TraceStats> {
+    out.clear();
+    let trace = PhotonTraceSettings {
+        global_photons: settings.paths,
+        caustic_photons: 0,
+        max_depth: settings.max_depth,
+        rr_depth: settings.rr_depth,
+        specular_threshold: settings.specular_threshold,
+        seed: settings.seed,
+        batch_paths: settings.batch_paths,
+        projection_maps: false,
+        ..PhotonTraceSettings::default()
+    };
+    let paths = settings.paths;
+    let batch = settings.batch_paths.clamp(1, paths.max(1));
+    let chunks = batch.div_ceil(CHUNK_PATHS);
+    if buffers.chunks.len() < chunks {
+        buffers.chunks.resize_with(chunks, ChunkBuffer::default);
+    }
+    let needs = Needs { global: true, caustic: false, direct: false };
+    let mut sums = StatSums::default();
+    let mut done = 0usize;
+    while done < paths {
+        if stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
+            return None;
+        }
+        let n = batch.min(paths - done);
+        let used = &mut buffers.chunks[..n.div_ceil(CHUNK_PATHS)];
+        trace_batch(scene, &trace, pass, done as u64, n, needs, Emission::Unprojected, used);
+        for buf in used.iter() {
+            sums.merge(&buf.stats);
+            out.extend_from_slice(&buf.global);
+        }
+        done += n;
+    }
+    if paths > 0 {
+        let s = (1.0 / paths as f64) as f32;
+        for p in out.iter_mut() {
+            p.set_flux(p.flux() * s);
+        }
+    }
+    Some(sums.stats(paths as u64))
 }
 
 #[cfg(test)]

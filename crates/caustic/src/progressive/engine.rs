@@ -1,11 +1,57 @@
-//! The progressive engine: eye passes (visible points), photon passes, and the three update
-//! rules of [`super::ProgressiveMethod`]. (Implementation pending — see the API below.)
+//! The progressive engine: one pass = (eye pass where the method needs one) + photon pass +
+//! update, for the three rules of [`super::ProgressiveMethod`].
+//!
+//! **Eye side.** A camera ray follows specular surfaces ([`is_specular`], the one rule) and
+//! collects the emission it meets on the way (area lights hit directly or through specular
+//! chains, infinite lights on escape: next-event estimation cannot find those). Its first
+//! non-specular hit within `max_depth` is the *visible point* x, with throughput β. At x,
+//! direct light comes from next-event estimation (one light sample and one BSDF sample, MIS
+//! with the power heuristic, as in [`crate::integrator::path`]); everything else from the
+//! photons of the pass: the photon pass stores no photon at the first hit from a light.
+//! sppm and pppm trace one jittered camera ray per pixel and pass (box filter: the film's
+//! filter is ignored, as in pbrt's SPPM); ppm traces `ppm_samples` stratified rays per pixel
+//! once, with pass key 0, and keeps those hit points (re-traced identically on resume), with a
+//! fresh NEE sample every pass.
+//!
+//! **Gather.** The photons of the pass go into a [`HashGrid`] (cell edge 2 × the mean radius
+//! of the slots that have received photons); each visible point sums, over the photons within
+//! its radius whose normal agrees with its own (`cos > 0.5`, either side on transmissive
+//! surfaces, as [`crate::photon::EstimateSettings::accepts`]) and whose path is short enough
+//! for `max_depth` (eye segments + photon segments ≤ max_depth),
+//! Φ = β · Σ f_r(x, ω_o, ω_p) Φ_p  and  M = the number of those photons
+//! (f_r without the cosine: [`Bsdf::eval`] includes |cos θ|, divided out as in
+//! `integrator::photon_map`). Each slot is gathered by one thread in the grid's fixed order, so
+//! a pass is bit-identical for any thread count.
+//!
+//! **Updates** (photon fluxes are already divided by the paths of their pass):
+//! * ppm / sppm (Hachisuka et al. 2008, eqs. 6–11; Hachisuka & Jensen 2009, §4):
+//!   if M > 0: N' = N + αM, R'² = R²·N'/(N + M), τ' = (τ + Φ)·R'²/R²;
+//!   L = ld/passes + τ/(passes·π·R²).
+//! * pppm (Knaus & Zwicker 2011, eq. 15 and §4.2): pass i (1-based) adds
+//!   ld_i + Φ_i/(π r_i²) to `ld`, L = ld/passes, and r²_{i+1} = r²_i·(i + α)/(i + 1).
+//!
+//! **Random numbers.** Eye paths are keyed (seed, pass, pixel, [`EYE_KEY`] | sample), ppm's
+//! per-pass NEE (seed, pass, slot, [`NEE_KEY`]) and photon path j (seed, pass, j, 0)
+//! ([`trace_photon_pass`]): the streams never overlap, and `pass` is the 0-based pass index.
+//!
+//! **Memory.** The photon buffer, the tracer's chunk buffers, the grid and (ppm) the fixed hit
+//! points are owned by the renderer and reused every pass; a pass allocates nothing once they
+//! have reached their peak size.
 
+use super::hashgrid::HashGrid;
 use super::{ProgressiveMethod, ProgressiveSettings};
-use crate::math::Color;
+use crate::bsdf::{Bsdf, BsdfFlags, TransportMode};
+use crate::geometry::{Ray, SurfaceInteraction};
+use crate::integrator::path::emission_mis_weight;
+use crate::math::{power_heuristic, Color, Sampler};
+use crate::photon::record::MAX_STORED_DEPTH;
+use crate::photon::tracer::{is_specular, trace_photon_pass, PhotonPassBuffers, PhotonPassSettings, MAX_BOUNCES};
+use crate::photon::{EstimateSettings, Photon};
 use crate::scene::Scene;
+use glam::Vec2;
+use rayon::prelude::*;
 use std::sync::atomic::AtomicBool;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 /// Everything a checkpoint holds: resuming from it continues the render exactly. Per-slot
 /// arrays have `width · height · slots_per_pixel` entries, slot `s` of pixel `(x, y)` at
@@ -30,27 +76,71 @@ pub struct ProgressiveState {
     /// pppm: Σ over passes of the whole pass estimate.
     pub ld: Vec<[f64; 3]>,
     /// ppm/sppm: accumulated flux τ (per-pass normalised photon flux × BSDF × throughput).
+    /// pppm: unused (zeros).
     pub tau: Vec<[f64; 3]>,
-    /// ppm/sppm: the photon count statistic N.
+    /// ppm/sppm: the photon count statistic N. pppm: unused (zeros).
     pub n: Vec<f64>,
-    /// ppm/sppm: the current radius² R² of each slot.
+    /// ppm/sppm: the current radius² R² of each slot. pppm: the global radius² of the last
+    /// pass (the initial one before the first pass), the same in every slot.
     pub r2: Vec<f64>,
 }
 
 impl ProgressiveState {
+    /// Number of slots (entries of the per-slot arrays).
+    pub fn slots(&self) -> usize {
+        self.width as usize * self.height as usize * self.slots_per_pixel as usize
+    }
+
+    /// The current estimate of one slot.
+    #[inline]
+    fn slot_radiance(&self, slot: usize) -> [f64; 3] {
+        if self.passes == 0 {
+            return [0.0; 3];
+        }
+        let p = self.passes as f64;
+        let ld = self.ld[slot];
+        match self.method {
+            ProgressiveMethod::Pppm => ld.map(|v| v / p),
+            ProgressiveMethod::Ppm | ProgressiveMethod::Sppm => {
+                // L = ld/passes + τ/(passes·π·R²) (τ holds per-pass normalised flux).
+                let r2 = self.r2[slot];
+                let density = if r2 > 0.0 { 1.0 / (p * std::f64::consts::PI * r2) } else { 0.0 };
+                let tau = self.tau[slot];
+                [0, 1, 2].map(|c| ld[c] / p + tau[c] * density)
+            }
+        }
+    }
+
     /// The current estimate, one colour per pixel (row-major, top row first).
     pub fn image(&self) -> Vec<Color> {
-        unimplemented!()
+        let k = self.slots_per_pixel.max(1) as usize;
+        let pixels = self.width as usize * self.height as usize;
+        (0..pixels)
+            .map(|px| {
+                let mut sum = [0.0f64; 3];
+                for slot in px * k..(px + 1) * k {
+                    let l = self.slot_radiance(slot);
+                    for c in 0..3 {
+                        sum[c] += l[c];
+                    }
+                }
+                Color::new((sum[0] / k as f64) as f32, (sum[1] / k as f64) as f32, (sum[2] / k as f64) as f32)
+            })
+            .collect()
     }
 
     /// The current lookup radius per pixel (mean over the pixel's slots; pppm: the global one).
     pub fn radius_image(&self) -> Vec<f32> {
-        unimplemented!()
+        let k = self.slots_per_pixel.max(1) as usize;
+        self.r2.chunks(k).map(|s| (s.iter().map(|r2| r2.max(0.0).sqrt()).sum::<f64>() / k as f64) as f32).collect()
     }
 
     /// Mean lookup radius over slots (pppm: the global radius of the last pass).
     pub fn mean_radius(&self) -> f64 {
-        unimplemented!()
+        if self.r2.is_empty() {
+            return self.radius2.max(0.0).sqrt();
+        }
+        self.r2.iter().map(|r2| r2.max(0.0).sqrt()).sum::<f64>() / self.r2.len() as f64
     }
 }
 
@@ -67,19 +157,113 @@ pub struct PassStats {
     pub photons_stored: usize,
 }
 
+/// Sampler key bit (4th word) of eye paths; photon paths use 0 there.
+pub const EYE_KEY: u32 = 1 << 30;
+/// Sampler key bit of ppm's per-pass next-event estimation at its fixed hit points.
+pub const NEE_KEY: u32 = 1 << 29;
+/// Photon paths per parallel batch (the stop flag is checked between batches).
+const BATCH_PATHS: usize = 65_536;
+/// Eye paths longer than this many segments continue by Russian roulette (keeps endless
+/// specular chains finite without bias), as in `integrator::photon_map`.
+const EYE_RR_DEPTH: u32 = 16;
+
+/// A visible point: the first non-specular hit of an eye path.
+#[derive(Clone, Copy, Debug)]
+struct VisiblePoint {
+    si: SurfaceInteraction,
+    /// Throughput of the eye path up to x (importance × specular weights).
+    beta: Color,
+    /// Eye segments up to x (1: seen directly).
+    depth: u32,
+}
+
+/// What an eye path found: the emission on its way and its visible point, if any.
+#[derive(Clone, Copy, Debug, Default)]
+struct EyeHit {
+    emitted: Color,
+    point: Option<VisiblePoint>,
+}
+
 /// Runs passes of one progressive method on a scene, holding the state and the per-pass
 /// buffers (reused every pass: memory does not grow with the number of passes).
 pub struct ProgressiveRenderer<'s> {
     pub scene: &'s Scene,
     pub settings: ProgressiveSettings,
     state: ProgressiveState,
+    /// ppm: the fixed hit points, one per slot (traced at the first pass run).
+    fixed: Vec<EyeHit>,
+    fixed_ready: bool,
+    photons: Vec<Photon>,
+    grid: HashGrid,
+    photon_buffers: PhotonPassBuffers,
+}
+
+/// α as used by the engine: values outside (0, 1] are clamped into it, NaN becomes 2/3 (the
+/// scene loader rejects them; this only keeps the state finite for programmatic settings).
+fn effective_alpha(alpha: f32) -> f64 {
+    if alpha.is_nan() {
+        2.0 / 3.0
+    } else {
+        (alpha as f64).clamp(1e-3, 1.0)
+    }
+}
+
+/// The initial radius: `initial_radius` when positive and finite, else Mitsuba 0.6's
+/// automatic 5 · scene radius / max(width, height).
+pub fn initial_radius(scene: &Scene, settings: &ProgressiveSettings) -> f32 {
+    if settings.initial_radius > 0.0 && settings.initial_radius.is_finite() {
+        settings.initial_radius
+    } else {
+        5.0 * scene.radius / scene.camera.width.max(scene.camera.height).max(1) as f32
+    }
+}
+
+/// Slots per pixel for these settings.
+pub fn slots_per_pixel(settings: &ProgressiveSettings) -> u32 {
+    match settings.method {
+        ProgressiveMethod::Ppm => settings.ppm_samples.max(1),
+        ProgressiveMethod::Sppm | ProgressiveMethod::Pppm => 1,
+    }
 }
 
 impl<'s> ProgressiveRenderer<'s> {
     /// A fresh render (no pass done yet) with the camera's resolution.
     pub fn new(scene: &'s Scene, settings: ProgressiveSettings, seed: u64) -> ProgressiveRenderer<'s> {
-        let _ = (scene, settings, seed);
-        unimplemented!()
+        let (width, height) = (scene.camera.width, scene.camera.height);
+        let slots_per_pixel = slots_per_pixel(&settings);
+        let n = width as usize * height as usize * slots_per_pixel as usize;
+        let radius2 = (initial_radius(scene, &settings) as f64).powi(2);
+        let state = ProgressiveState {
+            method: settings.method,
+            width,
+            height,
+            slots_per_pixel,
+            seed,
+            passes: 0,
+            photons_emitted: 0,
+            elapsed_secs: 0.0,
+            radius2,
+            ld: vec![[0.0; 3]; n],
+            tau: vec![[0.0; 3]; n],
+            n: vec![0.0; n],
+            r2: vec![radius2; n],
+        };
+        ProgressiveRenderer::with_state(scene, settings, state)
+    }
+
+    fn with_state(scene: &'s Scene, settings: ProgressiveSettings, state: ProgressiveState) -> ProgressiveRenderer<'s> {
+        let fixed =
+            if state.method == ProgressiveMethod::Ppm { vec![EyeHit::default(); state.slots()] } else { Vec::new() };
+        ProgressiveRenderer {
+            scene,
+            settings,
+            state,
+            fixed,
+            fixed_ready: false,
+            photons: Vec::new(),
+            grid: HashGrid::new(),
+            photon_buffers: PhotonPassBuffers::new(),
+        }
     }
 
     /// Continues from a checkpointed state; an error names what does not match (method,
@@ -89,16 +273,97 @@ impl<'s> ProgressiveRenderer<'s> {
         settings: ProgressiveSettings,
         state: ProgressiveState,
     ) -> Result<ProgressiveRenderer<'s>, String> {
-        let _ = (scene, settings, state);
-        unimplemented!()
+        if state.method != settings.method {
+            return Err(format!(
+                "the checkpoint holds a '{}' render, the scene asks for '{}'",
+                state.method.name(),
+                settings.method.name()
+            ));
+        }
+        let (w, h) = (scene.camera.width, scene.camera.height);
+        if (state.width, state.height) != (w, h) {
+            return Err(format!("the checkpoint is {}x{}, the scene renders {w}x{h}", state.width, state.height));
+        }
+        let k = slots_per_pixel(&settings);
+        if state.slots_per_pixel != k {
+            return Err(format!(
+                "the checkpoint has {} slots per pixel, the settings need {k} (ppm_samples)",
+                state.slots_per_pixel
+            ));
+        }
+        let n = state.slots();
+        for (name, len) in
+            [("ld", state.ld.len()), ("tau", state.tau.len()), ("n", state.n.len()), ("r2", state.r2.len())]
+        {
+            if len != n {
+                return Err(format!("the checkpoint's '{name}' has {len} entries; expected {n}"));
+            }
+        }
+        if !(state.radius2 > 0.0 && state.radius2.is_finite()) {
+            return Err(format!("the checkpoint's radius² is {}; expected a finite value > 0", state.radius2));
+        }
+        let finite3 = |v: &[[f64; 3]]| v.iter().all(|c| c.iter().all(|x| x.is_finite()));
+        if !finite3(&state.ld) || !finite3(&state.tau) {
+            return Err("the checkpoint's radiance sums hold non-finite values".into());
+        }
+        if !state.n.iter().all(|x| *x >= 0.0 && x.is_finite()) {
+            return Err("the checkpoint's photon counts N are not all finite and ≥ 0".into());
+        }
+        if !state.r2.iter().all(|x| *x > 0.0 && x.is_finite()) {
+            return Err("the checkpoint's radii are not all finite and > 0".into());
+        }
+        if !(state.elapsed_secs >= 0.0 && state.elapsed_secs.is_finite()) {
+            return Err(format!("the checkpoint's elapsed time is {}", state.elapsed_secs));
+        }
+        Ok(ProgressiveRenderer::with_state(scene, settings, state))
     }
 
     /// Runs one pass (eye pass where the method needs one, photon pass, update). `stop` may
     /// end photon tracing early; the pass is then discarded and `None` returned (the state is
     /// that of the last completed pass).
     pub fn run_pass(&mut self, stop: Option<&AtomicBool>) -> Option<PassStats> {
-        let _ = stop;
-        unimplemented!()
+        let start = Instant::now();
+        let scene = self.scene;
+        let eye = EyeSettings::new(&self.settings);
+        let pass = self.state.passes;
+        if self.state.method == ProgressiveMethod::Ppm && !self.fixed_ready {
+            self.trace_fixed_points(&eye);
+        }
+
+        // Photon pass. Photon paths get one segment less than max_depth: the eye path has ≥ 1.
+        let photon_settings = PhotonPassSettings {
+            paths: self.settings.photons_per_pass,
+            max_depth: if self.settings.max_depth < 0 { -1 } else { (self.settings.max_depth - 1).max(0) },
+            rr_depth: self.settings.rr_depth.max(1),
+            specular_threshold: self.settings.specular_threshold,
+            seed: self.state.seed,
+            batch_paths: BATCH_PATHS,
+        };
+        trace_photon_pass(scene, &photon_settings, pass, &mut self.photons, &mut self.photon_buffers, stop)?;
+
+        let cell = (2.0 * self.mean_active_radius()) as f32;
+        self.grid.build_from(&self.photons, |p| p.position, cell.max(1e-6 * scene.radius));
+
+        self.update(&eye, pass);
+
+        let dt = start.elapsed();
+        let state = &mut self.state;
+        state.passes += 1;
+        state.photons_emitted += self.settings.photons_per_pass as u64;
+        state.elapsed_secs += dt.as_secs_f64();
+        if state.method == ProgressiveMethod::Pppm {
+            // Knaus & Zwicker 2011, eq. 15: r²_{i+1} = r²_i (i + α)/(i + 1), i = 1-based pass.
+            let i = state.passes as f64;
+            let alpha = effective_alpha(self.settings.alpha);
+            state.radius2 *= (i + alpha) / (i + 1.0);
+        }
+        Some(PassStats {
+            pass: state.passes,
+            pass_time: dt,
+            mean_radius: state.mean_radius(),
+            photons_emitted: self.settings.photons_per_pass as u64,
+            photons_stored: self.photons.len(),
+        })
     }
 
     pub fn state(&self) -> &ProgressiveState {
@@ -111,5 +376,351 @@ impl<'s> ProgressiveRenderer<'s> {
 
     pub fn image(&self) -> Vec<Color> {
         self.state.image()
+    }
+
+    /// Heap bytes held by the per-pass buffers (capacity, not length): photons, the grid, the tracer's chunk buffers and ppm's fixed hit points.
+    pub fn buffer_bytes(&self) -> usize {
+        self.photons.capacity() * std::mem::size_of::<Photon>()
+            + self.grid.memory_bytes()
+            + self.photon_buffers.memory_bytes()
+            + self.fixed.capacity() * std::mem::size_of::<EyeHit>()
+    }
+
+    /// Mean radius of the slots that have received photons (all slots when none has; pppm:
+    /// the radius of this pass): the grid's cell edge is twice this.
+    fn mean_active_radius(&self) -> f64 {
+        let s = &self.state;
+        if s.method == ProgressiveMethod::Pppm {
+            return s.radius2.sqrt();
+        }
+        let (mut sum, mut count) = (0.0f64, 0usize);
+        for (r2, n) in s.r2.iter().zip(&s.n) {
+            if *n > 0.0 {
+                sum += r2.sqrt();
+                count += 1;
+            }
+        }
+        if count > 0 {
+            sum / count as f64
+        } else {
+            s.mean_radius()
+        }
+    }
+
+    /// ppm: traces the fixed hit points, `ppm_samples` stratified jittered rays per pixel with
+    /// pass key 0 (the same on every run and resume).
+    fn trace_fixed_points(&mut self, eye: &EyeSettings) {
+        let scene = self.scene;
+        let (w, seed) = (self.state.width, self.state.seed);
+        let k = self.state.slots_per_pixel.max(1) as usize;
+        self.fixed.par_chunks_mut(k).enumerate().for_each(|(pixel, slots)| {
+            let (x, y) = (pixel as u32 % w, pixel as u32 / w);
+            for (s, hit) in slots.iter_mut().enumerate() {
+                let mut sampler = Sampler::new(seed, 0, pixel as u32, EYE_KEY | s as u32);
+                let offset = stratified(s, k, sampler.next_2d());
+                let lens = sampler.next_2d();
+                let ray = scene.camera.generate_ray(Vec2::new(x as f32, y as f32) + offset, lens);
+                *hit = trace_eye(scene, eye, ray, &mut sampler);
+            }
+        });
+        self.fixed_ready = true;
+    }
+
+    /// The eye pass (sppm, pppm) or the fixed points' NEE (ppm), the gather and the update,
+    /// fused per pixel: each slot is computed by one thread in a fixed order.
+    fn update(&mut self, eye: &EyeSettings, pass: u32) {
+        let scene = self.scene;
+        let method = self.state.method;
+        let (w, seed) = (self.state.width, self.state.seed);
+        let k = self.state.slots_per_pixel.max(1) as usize;
+        let alpha = effective_alpha(self.settings.alpha);
+        let pass_r2 = self.state.radius2;
+        let photons = &self.photons[..];
+        let grid = &self.grid;
+        let fixed = &self.fixed[..];
+        let lookup = Lookup { photons, grid, max_depth: eye.max_depth };
+        let st = &mut self.state;
+        (st.ld.par_chunks_mut(k), st.tau.par_chunks_mut(k), st.n.par_chunks_mut(k), st.r2.par_chunks_mut(k))
+            .into_par_iter()
+            .enumerate()
+            .for_each(|(pixel, (ld, tau, n, r2))| {
+                for s in 0..k {
+                    let slot = pixel * k + s;
+                    let (hit, mut sampler) = match method {
+                        ProgressiveMethod::Ppm => (fixed[slot], Sampler::new(seed, pass, slot as u32, NEE_KEY)),
+                        ProgressiveMethod::Sppm | ProgressiveMethod::Pppm => {
+                            let mut sampler = Sampler::new(seed, pass, pixel as u32, EYE_KEY);
+                            let (x, y) = (pixel as u32 % w, pixel as u32 / w);
+                            let pos = Vec2::new(x as f32, y as f32) + sampler.next_2d();
+                            let lens = sampler.next_2d();
+                            let ray = scene.camera.generate_ray(pos, lens);
+                            (trace_eye(scene, eye, ray, &mut sampler), sampler)
+                        }
+                    };
+                    let slot_r2 = if method == ProgressiveMethod::Pppm { pass_r2 } else { r2[s] };
+                    let mut ld_pass = hit.emitted;
+                    let (mut phi, mut m) = (Color::BLACK, 0u32);
+                    if let Some(vp) = &hit.point {
+                        ld_pass += vp.beta * direct_light(scene, &vp.si, &mut sampler);
+                        let (sum, count) = lookup.gather(scene, vp, slot_r2);
+                        phi = vp.beta * sum;
+                        m = count;
+                    }
+                    // NaN, infinite or negative contributions never reach the state.
+                    let ld_pass = if ld_pass.is_valid() { ld_pass } else { Color::BLACK };
+                    let phi = if phi.is_valid() { phi } else { Color::BLACK };
+                    match method {
+                        ProgressiveMethod::Pppm => {
+                            // Knaus & Zwicker 2011, eq. 9 with a constant kernel: Φ/(π r_i²).
+                            let density = 1.0 / (std::f64::consts::PI * slot_r2);
+                            for c in 0..3 {
+                                ld[s][c] += ld_pass[c] as f64 + phi[c] as f64 * density;
+                            }
+                            r2[s] = pass_r2;
+                        }
+                        ProgressiveMethod::Ppm | ProgressiveMethod::Sppm => {
+                            for c in 0..3 {
+                                ld[s][c] += ld_pass[c] as f64;
+                            }
+                            let mut scale = 1.0;
+                            if m > 0 {
+                                // Hachisuka et al. 2008, eqs. 7–11: N' = N + αM,
+                                // R'² = R²·N'/(N + M), τ' = (τ + Φ)·R'²/R².
+                                let m = m as f64;
+                                let n_new = n[s] + alpha * m;
+                                let r2_new = r2[s] * n_new / (n[s] + m);
+                                if r2_new > 0.0 && r2_new.is_finite() {
+                                    scale = r2_new / r2[s];
+                                    n[s] = n_new;
+                                    r2[s] = r2_new;
+                                }
+                            }
+                            for c in 0..3 {
+                                tau[s][c] = (tau[s][c] + phi[c] as f64) * scale;
+                            }
+                        }
+                    }
+                }
+            });
+    }
+}
+
+/// What the eye side needs from the settings.
+#[derive(Clone, Copy, Debug)]
+struct EyeSettings {
+    /// Longest path in segments (u32::MAX: unbounded).
+    max_depth: u32,
+    specular_threshold: f32,
+}
+
+impl EyeSettings {
+    fn new(s: &ProgressiveSettings) -> EyeSettings {
+        EyeSettings {
+            max_depth: if s.max_depth < 0 { u32::MAX } else { s.max_depth as u32 },
+            specular_threshold: s.specular_threshold,
+        }
+    }
+}
+
+/// Offset in the pixel of stratified sample `s` of `k`: rows of ⌈√k⌉ cells (the last row may
+/// hold fewer), each row as high as its share of the k samples, so every cell has area 1/k and
+/// the jittered samples are uniform over the pixel.
+fn stratified(s: usize, k: usize, u: Vec2) -> Vec2 {
+    let k = k.max(1);
+    let s = s.min(k - 1);
+    let per_row = (k as f64).sqrt().ceil() as usize;
+    let row = s / per_row;
+    let in_row = (k - row * per_row).min(per_row);
+    let col = s % per_row;
+    let y0 = (row * per_row) as f32 / k as f32;
+    let h = in_row as f32 / k as f32;
+    Vec2::new(((col as f32 + u.x) / in_row as f32).min(1.0 - f32::EPSILON), (y0 + u.y * h).min(1.0 - f32::EPSILON))
+}
+
+/// Follows a camera ray through specular surfaces to its visible point, adding the emission it
+/// meets (which next-event estimation at a later vertex cannot find).
+fn trace_eye(scene: &Scene, eye: &EyeSettings, mut ray: Ray, sampler: &mut Sampler) -> EyeHit {
+    let mut hit = EyeHit::default();
+    if eye.max_depth == 0 {
+        return hit;
+    }
+    let mut beta = Color::WHITE;
+    // Segments of the path so far, including `ray`.
+    let mut depth = 1u32;
+    loop {
+        let Some(si) = scene.intersect(&ray) else {
+            for &li in &scene.infinite_lights {
+                hit.emitted += beta * scene.lights[li as usize].radiance_infinite(ray.d);
+            }
+            return hit;
+        };
+        let shape = &scene.shapes[si.shape as usize];
+        if let Some(light) = shape.light {
+            hit.emitted += beta * scene.lights[light as usize].radiance_area(si.ng, si.uv, -ray.d);
+        }
+        if depth >= eye.max_depth || depth >= MAX_BOUNCES {
+            return hit;
+        }
+        let bsdf = &scene.bsdfs[shape.bsdf as usize];
+        if !is_specular(bsdf, eye.specular_threshold) {
+            hit.point = Some(VisiblePoint { si, beta, depth });
+            return hit;
+        }
+        let Some(bs) = bsdf.sample(TransportMode::Radiance, &si, sampler.next_1d(), sampler.next_2d()) else {
+            return hit;
+        };
+        beta *= bs.weight;
+        ray = Scene::spawn_ray(&si, bs.wo);
+        depth += 1;
+        if depth > EYE_RR_DEPTH {
+            let q = beta.max_component().min(0.95);
+            if !(sampler.next_1d() < q) {
+                return hit;
+            }
+            beta /= q;
+        }
+        if !beta.is_valid() || beta.is_black() {
+            return hit;
+        }
+    }
+}
+
+/// Direct light leaving `si` towards `si.wi`: one light sample and one BSDF sample combined
+/// with the power heuristic (Veach 1997, §9.2.4), as in `integrator::path`. Only called for
+/// visible points with at least one segment left within `max_depth`.
+fn direct_light(scene: &Scene, si: &SurfaceInteraction, sampler: &mut Sampler) -> Color {
+    let bsdf = &scene.bsdfs[scene.shapes[si.shape as usize].bsdf as usize];
+    let mut l = Color::BLACK;
+    // Light sample.
+    if let Some((light_index, pmf, _)) = scene.light_sampler.sample(sampler.next_1d()) {
+        let light = &scene.lights[light_index];
+        let u = sampler.next_2d();
+        if let Some(ls) = light.sample_li(&scene.shapes, si.p, u) {
+            if ls.pdf > 0.0 && !ls.radiance.is_black() {
+                let f = bsdf.eval(TransportMode::Radiance, si, ls.wi);
+                if !f.is_black() && !scene.occluded(si.p, si.ng, ls.wi, ls.dist) {
+                    let pdf_light = pmf * ls.pdf;
+                    let w = if ls.is_delta {
+                        1.0
+                    } else {
+                        power_heuristic(pdf_light, bsdf.pdf(TransportMode::Radiance, si, ls.wi))
+                    };
+                    l += f * ls.radiance * (w / pdf_light);
+                }
+            }
+        }
+    } else {
+        // Keep the sample stream aligned whether or not lights exist.
+        let _ = sampler.next_2d();
+    }
+    // BSDF sample: emission it reaches directly, weighted against the light sample.
+    if let Some(bs) = bsdf.sample(TransportMode::Radiance, si, sampler.next_1d(), sampler.next_2d()) {
+        let ray = Scene::spawn_ray(si, bs.wo);
+        let delta = bs.flags.intersects(BsdfFlags::DELTA);
+        match scene.intersect(&ray) {
+            None => {
+                for &li in &scene.infinite_lights {
+                    let light = &scene.lights[li as usize];
+                    let le = light.radiance_infinite(ray.d);
+                    if le.is_black() {
+                        continue;
+                    }
+                    let pdf_li = || light.pdf_li(&scene.shapes, si.p, ray.d, ray.d, ray.d);
+                    l += bs.weight * le * emission_mis_weight(scene, li, delta, bs.pdf, pdf_li);
+                }
+            }
+            Some(hit) => {
+                if let Some(li) = scene.shapes[hit.shape as usize].light {
+                    let light = &scene.lights[li as usize];
+                    let le = light.radiance_area(hit.ng, hit.uv, -ray.d);
+                    if !le.is_black() {
+                        let pdf_li = || light.pdf_li(&scene.shapes, si.p, hit.p, hit.ng, ray.d);
+                        l += bs.weight * le * emission_mis_weight(scene, li, delta, bs.pdf, pdf_li);
+                    }
+                }
+            }
+        }
+    }
+    l
+}
+
+/// The photons of a pass and their grid.
+struct Lookup<'a> {
+    photons: &'a [Photon],
+    grid: &'a HashGrid,
+    max_depth: u32,
+}
+
+impl Lookup<'_> {
+    /// Σ f_r(x, ω_o, ω_p) Φ_p over the photons within √r2 of the visible point that belong to
+    /// its surface, and their number M (without the throughput β).
+    fn gather(&self, scene: &Scene, vp: &VisiblePoint, r2: f64) -> (Color, u32) {
+        let si = &vp.si;
+        let bsdf: &Bsdf = &scene.bsdfs[scene.shapes[si.shape as usize].bsdf as usize];
+        // Eye segments + photon segments ≤ max_depth; a stored depth saturates at 63.
+        let depth_limit = self.max_depth.saturating_sub(vp.depth);
+        let check_depth = depth_limit < MAX_STORED_DEPTH;
+        // Query normal on the viewer's side (photon normals face where the photon came from).
+        let n = if si.wi.z >= 0.0 { si.ns() } else { -si.ns() };
+        // On a transmissive surface light arrives from both sides.
+        let two_sided = bsdf.flags().intersects(BsdfFlags::TRANSMISSION);
+        let cos_min = EstimateSettings::default().normal_cos_min;
+        let (mut sum, mut m) = (Color::BLACK, 0u32);
+        self.grid.for_each_within(si.p, (r2 as f32).sqrt(), |i, _d2| {
+            let Some(p) = self.photons.get(i as usize) else { return };
+            if check_depth && p.depth() > depth_limit {
+                return;
+            }
+            let c = p.normal().dot(n);
+            if !((if two_sided { c.abs() } else { c }) > cos_min) {
+                return;
+            }
+            m += 1;
+            let wp = p.direction();
+            let cos = si.to_local(wp).z.abs();
+            if cos > 1e-4 {
+                // Jensen 2001, eq. 7.6: f_r without the cosine that eval includes.
+                sum += bsdf.eval(TransportMode::Radiance, si, wp) * p.flux() / cos;
+            }
+        });
+        (sum, m)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn strata_cover_the_pixel_with_equal_areas() {
+        for k in [1usize, 2, 3, 4, 5, 7, 9, 16] {
+            // Cell corners: u = 0 and u → 1 bound each cell; areas must be 1/k and the cells
+            // must not overlap (checked on a fine grid of points).
+            let mut hits = vec![0u32; 64 * 64];
+            for s in 0..k {
+                let a = stratified(s, k, Vec2::ZERO);
+                let b = stratified(s, k, Vec2::splat(1.0 - 1e-6));
+                let area = (b.x - a.x) * (b.y - a.y);
+                assert!((area - 1.0 / k as f32).abs() < 1e-4, "k {k} s {s}: area {area}");
+                for j in 0..64 {
+                    for i in 0..64 {
+                        let p = Vec2::new((i as f32 + 0.5) / 64.0, (j as f32 + 0.5) / 64.0);
+                        if p.x >= a.x && p.x < b.x && p.y >= a.y && p.y < b.y {
+                            hits[j * 64 + i] += 1;
+                        }
+                    }
+                }
+            }
+            assert!(hits.iter().all(|&h| h == 1), "k {k}: strata overlap or leave gaps");
+        }
+    }
+
+    #[test]
+    fn alpha_is_kept_finite_and_positive() {
+        assert_eq!(effective_alpha(0.5), 0.5);
+        assert_eq!(effective_alpha(1.0), 1.0);
+        assert_eq!(effective_alpha(2.0), 1.0);
+        assert!(effective_alpha(0.0) > 0.0);
+        assert!((effective_alpha(f32::NAN) - 2.0 / 3.0).abs() < 1e-12);
     }
 }

@@ -1,37 +1,511 @@
 //! A spatial hash grid for fixed-radius queries over points (visible points or photons):
-//! shared by every progressive method and later by VCM's vertex merging.
+//! shared by every progressive method and later by VCM's vertex merging (SmallVCM's
+//! `hashgrid.hxx`: cells of one edge, cell → bucket by hashing, queries through a callback).
 //!
-//! (Implementation pending — see the API below.)
+//! * **Layout.** The points are stored in bucket order, each position next to its original index
+//!   (one 16-byte [`Entry`]), so a query streams through contiguous memory. `cell_start[b]` is the
+//!   first entry of bucket `b` (`cell_start[b + 1]` its end); the table has a power-of-two length
+//!   ≥ the number of points, so memory is proportional to the points.
+//! * **Cells.** Integer cell coordinates are `trunc((p − min) / cell_size)` relative to the
+//!   bounds' minimum, clamped to `[0, max_cell]` (so huge coordinates saturate at the i32 range
+//!   instead of overflowing); the hash of Teschner et al. 2003 ("Optimized spatial hashing for
+//!   collision detection of deformable objects"), finished by a Fibonacci multiply whose top
+//!   bits pick the bucket.
+//! * **Build.** A counting sort by bucket, stable in the original index: hash per point →
+//!   counts → prefix sums → scatter. Above [`PARALLEL_BUILD_THRESHOLD`] points it runs in two
+//!   parallel passes (an MSD radix step): a stable partition by the top bits of the bucket into
+//!   super-buckets (per-chunk histograms), then an independent counting sort inside each
+//!   super-bucket, whose table slice and points fit in cache. A stable sort has one result, so the
+//!   order is the same for any thread count. Rebuilding reuses every buffer (their capacity
+//!   only grows to the largest build seen).
+//! * **No double reports.** Two cells of one query box may hash to the same bucket. A bucket
+//!   whose points all lie in one cell (the common case: far fewer occupied cells than buckets) is
+//!   flagged *pure* at build time; visiting cell `c`, a pure bucket is scanned only if its first
+//!   point's cell is `c` (one cell computation per bucket, none per point), so it is scanned at
+//!   most once. In a *mixed* bucket each point that passes the distance test is reported only if
+//!   its own cell is `c`. This beats storing a cell key per point: no extra bytes per entry
+//!   (16 instead of 20–28) and no per-candidate comparison in pure buckets.
+//! * **Queries.** Every cell of the sphere's bounding box is visited (for radii above ~1.5 cells
+//!   only the rows that can reach the sphere, and the x-range of each row that can); when the
+//!   box holds more cells than a quarter of the points, all points are scanned linearly instead,
+//!   so a query costs at most O(n) however large the radius. Squared distances are computed as
+//!   `(p − query).length_squared()` and compared with `d² < radius²`, exactly as a brute-force
+//!   search would, so the answer is the brute-force answer.
 
-use glam::Vec3;
+use glam::{IVec3, Vec3};
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicU32, Ordering};
+
+/// Inputs with more points than this are built in parallel.
+pub const PARALLEL_BUILD_THRESHOLD: usize = 1 << 16;
+
+/// Largest number of points in one grid (the top bit of a table entry is the mixed flag); points
+/// beyond it are ignored.
+pub const MAX_POINTS: usize = (1 << 31) - 1;
+
+const MIXED: u32 = 1 << 31;
+const START_MASK: u32 = !MIXED;
+
+/// Super-buckets of the parallel build hold at least this many buckets (a 16 KiB table slice)…
+const MIN_BUCKETS_PER_SUPER: u32 = 12;
+/// …and there are at most 2¹⁰ of them.
+const MAX_SUPER_BITS: u32 = 10;
+/// Points per chunk of the parallel partition (at least), and the most chunks.
+const MIN_CHUNK: usize = 1 << 14;
+const MAX_CHUNKS: usize = 64;
+
+/// A query box with more than `len / LINEAR_SCAN_DIVISOR` cells scans all points instead.
+const LINEAR_SCAN_DIVISOR: u64 = 4;
+
+/// Relative widening of the query box: a point with computed d² < r² has |p − q| ≤ r(1 + 2⁻²¹)
+/// per axis, and the box corners q ± r are rounded by at most 2⁻²⁴ · (|q| + r); 2⁻¹⁹ covers both.
+const BOX_SLACK: f32 = 1.0 / (1 << 19) as f32;
+
+/// A point in bucket order: its position and its index in the slice given to the build.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Entry {
+    pub position: Vec3,
+    pub index: u32,
+}
+
+/// Scratch of the parallel build (written by several threads at once, hence atomic; relaxed
+/// atomics compile to plain loads and stores). A clone starts without it.
+#[derive(Debug, Default)]
+struct Scratch(Vec<AtomicU32>);
+
+impl Clone for Scratch {
+    fn clone(&self) -> Scratch {
+        Scratch(Vec::new())
+    }
+}
 
 /// Points bucketed by the hash of their cell (cell edge set at build time). Rebuilding reuses
 /// every allocation; queries allocate nothing.
 #[derive(Clone, Debug, Default)]
-pub struct HashGrid {}
+pub struct HashGrid {
+    /// Points in bucket order.
+    entries: Vec<Entry>,
+    /// Table length + 1 prefix sums; bit 31 of `cell_start[b]` flags a mixed bucket `b`.
+    cell_start: Vec<u32>,
+    /// log2 of the table length.
+    table_bits: u32,
+    /// Cap on the table length (0: none); a small cap forces collisions.
+    max_table_len: usize,
+    origin: Vec3,
+    inv_cell: f32,
+    cell_size: f32,
+    max_cell: IVec3,
+    /// Bounds of the finite points (empty when there are none).
+    lower: Vec3,
+    upper: Vec3,
+    // Build scratch, kept for reuse.
+    bucket: Vec<u32>,
+    histogram: Vec<u32>,
+    super_start: Vec<u32>,
+    partitioned: Scratch,
+}
+
+/// Grows `v` to `len` elements of `value` without ever shrinking its allocation, reserving
+/// exactly (so the capacity is the largest length ever asked for).
+fn reset<T: Clone>(v: &mut Vec<T>, len: usize, value: T) {
+    v.clear();
+    v.reserve_exact(len);
+    v.resize(len, value);
+}
+
+/// Cells per brick edge, as a shift: bricks of 4×4×4 cells.
+const BRICK_SHIFT: i32 = 2;
+const BRICK_MASK: i32 = (1 << BRICK_SHIFT) - 1;
+/// Bits of the bucket taken by the cell's place in its brick.
+const LOCAL_BITS: u32 = 3 * BRICK_SHIFT as u32;
+/// Tables smaller than 2^MIN_BRICK_TABLE_BITS hash single cells.
+const MIN_BRICK_TABLE_BITS: u32 = 12;
+
+/// The bucket of cell `c` in a table of 2^bits buckets (`bits` ≤ 31). Large tables hash 4×4×4
+/// *bricks* of cells and give the 64 cells of a brick 64 consecutive buckets (x fastest): the
+/// cells of one query then lie in a few contiguous runs of memory instead of one random place
+/// each, which is what a query's time is made of. Collisions only happen between bricks, so the
+/// load per bucket is the same as hashing cells.
+#[inline(always)]
+fn bucket_of_cell(c: IVec3, bits: u32) -> usize {
+    if bits < MIN_BRICK_TABLE_BITS {
+        return hash_cell(c, bits);
+    }
+    let local = (c.x & BRICK_MASK) | (c.y & BRICK_MASK) << BRICK_SHIFT | (c.z & BRICK_MASK) << (2 * BRICK_SHIFT);
+    (hash_cell(c >> BRICK_SHIFT, bits - LOCAL_BITS) << LOCAL_BITS) | local as usize
+}
+
+/// Teschner et al. 2003 cell hash, then a Fibonacci multiply; the top `bits` bits index a table
+/// of 2^bits buckets (`bits` ≤ 31).
+#[inline(always)]
+fn hash_cell(c: IVec3, bits: u32) -> usize {
+    let h = (c.x as u32).wrapping_mul(73_856_093)
+        ^ (c.y as u32).wrapping_mul(19_349_663)
+        ^ (c.z as u32).wrapping_mul(83_492_791);
+    let m = h.wrapping_mul(0x9E37_79B9);
+    (((m as u64) << bits) >> 32) as usize
+}
+
+/// Smallest `bits` with 2^bits ≥ n (n ≥ 1).
+fn table_bits_for(n: usize) -> u32 {
+    n.max(1).next_power_of_two().trailing_zeros()
+}
+
+/// Exclusive prefix sums of `counts` in place, starting at `base`; returns the total + base.
+fn exclusive_scan(counts: &mut [u32], base: u32) -> u32 {
+    let mut acc = base;
+    for c in counts.iter_mut() {
+        let n = *c;
+        *c = acc;
+        acc += n;
+    }
+    acc
+}
+
+/// Stable counting sort of the points `order` (original indices, ascending) whose buckets all
+/// lie in `first_bucket..first_bucket + table.len()`, into `out` (the slice of entries that
+/// these points occupy, starting at global offset `base`). Writes the buckets' global starts into
+/// `table`, then flags the mixed buckets.
+#[allow(clippy::too_many_arguments)]
+fn sort_super_bucket<T>(
+    order: impl Iterator<Item = u32> + Clone,
+    bucket: &[u32],
+    first_bucket: usize,
+    table: &mut [u32],
+    out: &mut [Entry],
+    base: u32,
+    items: &[T],
+    pos: &(impl Fn(&T) -> Vec3 + Sync),
+    grid: &CellMap,
+) {
+    table.fill(0);
+    for i in order.clone() {
+        table[bucket[i as usize] as usize - first_bucket] += 1;
+    }
+    exclusive_scan(table, 0);
+    // Scatter with the starts as cursors; afterwards table[b] is the end of b = start of b + 1.
+    for i in order {
+        let slot = &mut table[bucket[i as usize] as usize - first_bucket];
+        out[*slot as usize] = Entry { position: pos(&items[i as usize]), index: i };
+        *slot += 1;
+    }
+    let len = table.len();
+    table.copy_within(0..len - 1, 1);
+    table[0] = 0;
+    // Flag buckets holding points of more than one cell.
+    for b in 0..len {
+        let start = table[b] as usize;
+        let end = if b + 1 < len { table[b + 1] as usize } else { out.len() };
+        if end - start >= 2 {
+            let cell = grid.cell_of(out[start].position);
+            if out[start + 1..end].iter().any(|e| grid.cell_of(e.position) != cell) {
+                table[b] |= MIXED;
+            }
+        }
+        table[b] += base;
+    }
+}
+
+/// The cell parameters of a build, shared (by reference) with the build's parallel tasks.
+#[derive(Clone, Copy, Debug)]
+struct CellMap {
+    origin: Vec3,
+    inv_cell: f32,
+    max_cell: IVec3,
+    table_bits: u32,
+}
+
+impl CellMap {
+    /// Integer cell of `p`: trunc((p − origin) · inv_cell), clamped to [0, max_cell]. Monotone in
+    /// each coordinate (so the cells of a query box's corners bound the cells of its points);
+    /// `as` saturates huge values and maps NaN to 0, so it never fails.
+    #[inline(always)]
+    fn cell_of(&self, p: Vec3) -> IVec3 {
+        let u = (p - self.origin) * self.inv_cell;
+        IVec3::new(u.x as i32, u.y as i32, u.z as i32).clamp(IVec3::ZERO, self.max_cell)
+    }
+
+    #[inline(always)]
+    fn bucket_of_cell(&self, c: IVec3) -> usize {
+        bucket_of_cell(c, self.table_bits)
+    }
+}
 
 impl HashGrid {
     pub fn new() -> HashGrid {
         HashGrid::default()
     }
 
+    /// A grid whose table never has more than `max_table_len` buckets (rounded down to a power of
+    /// two, at least 1) instead of the default next power of two ≥ the number of points. Small
+    /// tables force hash collisions: this is for tests and tuning.
+    pub fn with_max_table_len(max_table_len: usize) -> HashGrid {
+        HashGrid { max_table_len: max_table_len.max(1), ..HashGrid::default() }
+    }
+
     /// Rebuilds the grid over `positions` with cells of edge `cell_size` (> 0), reusing this
     /// grid's buffers. Parallel for large inputs; the result does not depend on the thread count.
     pub fn build(&mut self, positions: &[Vec3], cell_size: f32) {
-        let _ = (positions, cell_size);
-        unimplemented!()
+        self.build_from(positions, |p| *p, cell_size);
+    }
+
+    /// [`build`](HashGrid::build) over the positions `pos(item)` of `items` (for instance
+    /// photons, `|p| p.position`), without copying them into a slice first; indices reported by
+    /// the queries index `items`. A non-positive or non-finite `cell_size` puts every point in
+    /// one cell (queries stay correct, but scan everything). Points with a non-finite coordinate
+    /// are kept (they count in [`len`](HashGrid::len)) but are never reported.
+    pub fn build_from<T: Sync>(&mut self, items: &[T], pos: impl Fn(&T) -> Vec3 + Sync, cell_size: f32) {
+        let parallel = items.len() > PARALLEL_BUILD_THRESHOLD;
+        self.build_impl(items, &pos, cell_size, parallel);
+    }
+
+    fn build_impl<T: Sync>(&mut self, items: &[T], pos: &(impl Fn(&T) -> Vec3 + Sync), cell_size: f32, parallel: bool) {
+        let items = &items[..items.len().min(MAX_POINTS)];
+        let n = items.len();
+
+        // Bounds of the finite points (min/max are exact, so the reduction order is irrelevant).
+        let bounds = |acc: (Vec3, Vec3), p: Vec3| {
+            if p.is_finite() {
+                (acc.0.min(p), acc.1.max(p))
+            } else {
+                acc
+            }
+        };
+        let empty = (Vec3::INFINITY, Vec3::NEG_INFINITY);
+        let (lower, upper) = if parallel {
+            items
+                .par_iter()
+                .fold(|| empty, |acc, it| bounds(acc, pos(it)))
+                .reduce(|| empty, |a, b| (a.0.min(b.0), a.1.max(b.1)))
+        } else {
+            items.iter().fold(empty, |acc, it| bounds(acc, pos(it)))
+        };
+        let any_finite = lower.x <= upper.x;
+        self.lower = lower;
+        self.upper = upper;
+        self.origin = if any_finite { lower } else { Vec3::ZERO };
+        let inv = 1.0 / cell_size;
+        self.inv_cell = if cell_size > 0.0 && inv.is_finite() && inv > 0.0 { inv } else { 0.0 };
+        self.cell_size = cell_size;
+        self.max_cell = IVec3::ZERO;
+        let mut bits = table_bits_for(n);
+        if self.max_table_len > 0 {
+            bits = bits.min(usize::BITS - 1 - self.max_table_len.leading_zeros());
+        }
+        self.table_bits = bits;
+        if any_finite {
+            let u = (upper - self.origin) * self.inv_cell;
+            self.max_cell = IVec3::new(u.x as i32, u.y as i32, u.z as i32).max(IVec3::ZERO);
+        }
+        let map = self.cell_map();
+        let table_len = 1usize << bits;
+
+        reset(&mut self.entries, n, Entry::default());
+        reset(&mut self.cell_start, table_len + 1, 0);
+        reset(&mut self.bucket, n, 0);
+        self.cell_start[table_len] = n as u32;
+        if n == 0 {
+            return;
+        }
+        let bucket_of = |it: &T| map.bucket_of_cell(map.cell_of(pos(it))) as u32;
+
+        if !parallel {
+            for (b, it) in self.bucket.iter_mut().zip(items) {
+                *b = bucket_of(it);
+            }
+            sort_super_bucket(
+                0..n as u32,
+                &self.bucket,
+                0,
+                &mut self.cell_start[..table_len],
+                &mut self.entries,
+                0,
+                items,
+                pos,
+                &map,
+            );
+            return;
+        }
+
+        self.bucket.par_iter_mut().zip(items.par_iter()).with_min_len(4096).for_each(|(b, it)| *b = bucket_of(it));
+
+        // Pass 1: stable partition into 2^super_bits super-buckets by the top bits of the bucket.
+        let super_bits = bits.saturating_sub(MIN_BUCKETS_PER_SUPER).min(MAX_SUPER_BITS);
+        let supers = 1usize << super_bits;
+        let shift = bits - super_bits;
+        let chunks = n.div_ceil(MIN_CHUNK).clamp(1, MAX_CHUNKS);
+        let chunk_len = n.div_ceil(chunks);
+        reset(&mut self.histogram, chunks * supers, 0);
+        reset(&mut self.super_start, supers + 1, 0);
+        let partitioned = &mut self.partitioned.0;
+        partitioned.clear();
+        partitioned.reserve_exact(n);
+        partitioned.resize_with(n, || AtomicU32::new(0));
+        let bucket = &self.bucket[..];
+        self.histogram.par_chunks_mut(supers).zip(bucket.par_chunks(chunk_len)).for_each(|(hist, chunk)| {
+            for &b in chunk {
+                hist[(b >> shift) as usize] += 1;
+            }
+        });
+        // Offsets: super-bucket major, chunk minor (this order makes the partition stable).
+        let mut acc = 0u32;
+        for s in 0..supers {
+            self.super_start[s] = acc;
+            for c in 0..chunks {
+                let slot = &mut self.histogram[c * supers + s];
+                let count = *slot;
+                *slot = acc;
+                acc += count;
+            }
+        }
+        self.super_start[supers] = acc;
+        {
+            let partitioned = &self.partitioned.0[..];
+            self.histogram.par_chunks_mut(supers).enumerate().for_each(|(c, cursor)| {
+                let first = c * chunk_len;
+                for (i, &b) in bucket[first..(first + chunk_len).min(n)].iter().enumerate() {
+                    let slot = &mut cursor[(b >> shift) as usize];
+                    partitioned[*slot as usize].store((first + i) as u32, Ordering::Relaxed);
+                    *slot += 1;
+                }
+            });
+        }
+
+        // Pass 2: each super-bucket owns a contiguous table slice and a contiguous run of entries.
+        let partitioned = &self.partitioned.0[..];
+        let super_start = &self.super_start[..];
+        let buckets_per_super = 1usize << shift;
+        let map = &map;
+        rayon::scope(|scope| {
+            let mut entries = &mut self.entries[..];
+            let mut table = &mut self.cell_start[..table_len];
+            for s in 0..supers {
+                let (begin, end) = (super_start[s] as usize, super_start[s + 1] as usize);
+                let (out, rest) = std::mem::take(&mut entries).split_at_mut(end - begin);
+                entries = rest;
+                let (slice, rest) = std::mem::take(&mut table).split_at_mut(buckets_per_super);
+                table = rest;
+                scope.spawn(move |_| {
+                    let order = partitioned[begin..end].iter().map(|i| i.load(Ordering::Relaxed));
+                    sort_super_bucket(order, bucket, s * buckets_per_super, slice, out, begin as u32, items, pos, map);
+                });
+            }
+        });
+    }
+
+    fn cell_map(&self) -> CellMap {
+        CellMap { origin: self.origin, inv_cell: self.inv_cell, max_cell: self.max_cell, table_bits: self.table_bits }
     }
 
     /// Calls `f(index, d²)` once for every point with ‖p − query‖² < radius², whatever the
     /// radius relative to the cell size (every overlapped cell is visited exactly once, hash
     /// collisions included). `index` is the point's position in the slice given to `build`.
-    pub fn for_each_within(&self, query: Vec3, radius: f32, f: impl FnMut(u32, f32)) {
-        let _ = (query, radius, f);
-        unimplemented!()
+    #[inline]
+    pub fn for_each_within(&self, query: Vec3, radius: f32, mut f: impl FnMut(u32, f32)) {
+        self.query(query, radius, |_, e, d2| f(e.index, d2));
     }
 
+    /// [`for_each_within`](HashGrid::for_each_within), reporting each point's *slot* (its place
+    /// in [`entries`](HashGrid::entries), bucket order) instead of its original index. With the
+    /// points' data copied into slot order by [`gather`](HashGrid::gather), the callback reads
+    /// memory next to what the query just read instead of one random place per point.
+    #[inline]
+    pub fn for_each_slot_within(&self, query: Vec3, radius: f32, mut f: impl FnMut(u32, f32)) {
+        self.query(query, radius, |slot, _, d2| f(slot as u32, d2));
+    }
+
+    /// Writes `items` in slot order into `out` (`out[slot] = items[entries[slot].index]`),
+    /// reusing its allocation; `items` must be the slice the grid was built from (entries whose
+    /// index is out of range are skipped). Parallel for large grids.
+    pub fn gather<T: Clone + Send + Sync>(&self, items: &[T], out: &mut Vec<T>) {
+        out.clear();
+        out.reserve_exact(self.entries.len());
+        let pick = |e: &Entry| items.get(e.index as usize).cloned();
+        if self.entries.len() > PARALLEL_BUILD_THRESHOLD {
+            out.par_extend(self.entries.par_iter().filter_map(pick));
+        } else {
+            out.extend(self.entries.iter().filter_map(pick));
+        }
+    }
+
+    /// The query behind both callbacks: `f(slot, entry, d²)`.
+    #[inline(always)]
+    fn query(&self, query: Vec3, radius: f32, mut f: impl FnMut(usize, &Entry, f32)) {
+        if self.entries.is_empty() || !(radius > 0.0) || !query.is_finite() {
+            return;
+        }
+        let r2 = radius * radius;
+        let reach = radius + (radius + query.abs().max_element()) * BOX_SLACK;
+        let (box_min, box_max) = (query - reach, query + reach);
+        if box_max.cmplt(self.lower).any() || box_min.cmpgt(self.upper).any() {
+            return;
+        }
+        let map = self.cell_map();
+        let (lo, hi) = (map.cell_of(box_min), map.cell_of(box_max));
+        let span = (hi - lo + IVec3::ONE).as_u64vec3();
+        let cells = span.x.saturating_mul(span.y).saturating_mul(span.z);
+        if cells.saturating_mul(LINEAR_SCAN_DIVISOR) > self.entries.len() as u64 {
+            for (slot, e) in self.entries.iter().enumerate() {
+                let d2 = (e.position - query).length_squared();
+                if d2 < r2 {
+                    f(slot, e, d2);
+                }
+            }
+            return;
+        }
+        // Rows (y, z) that cannot reach the sphere are skipped once the box is wide enough for
+        // that to pay (`RowCull`); narrower boxes visit every cell.
+        let cull = if span.y >= 4 || span.z >= 4 { RowCull::new(&map, query, radius) } else { None };
+        for z in lo.z..=hi.z {
+            for y in lo.y..=hi.y {
+                let (x0, x1) = match &cull {
+                    Some(c) => match c.x_range(y, z, lo.x, hi.x) {
+                        Some(r) => r,
+                        None => continue,
+                    },
+                    None => (lo.x, hi.x),
+                };
+                for x in x0..=x1 {
+                    self.visit_cell(&map, IVec3::new(x, y, z), query, r2, &mut f);
+                }
+            }
+        }
+    }
+
+    #[inline(always)]
+    fn visit_cell(&self, map: &CellMap, cell: IVec3, query: Vec3, r2: f32, f: &mut impl FnMut(usize, &Entry, f32)) {
+        let b = map.bucket_of_cell(cell);
+        let raw = self.cell_start[b];
+        let (start, end) = ((raw & START_MASK) as usize, (self.cell_start[b + 1] & START_MASK) as usize);
+        if start == end {
+            return;
+        }
+        let entries = &self.entries[start..end];
+        if raw & MIXED == 0 {
+            // A pure bucket: all of its points are in the cell of its first one.
+            if map.cell_of(entries[0].position) != cell {
+                return;
+            }
+            for (k, e) in entries.iter().enumerate() {
+                let d2 = (e.position - query).length_squared();
+                if d2 < r2 {
+                    f(start + k, e, d2);
+                }
+            }
+        } else {
+            for (k, e) in entries.iter().enumerate() {
+                let d2 = (e.position - query).length_squared();
+                if d2 < r2 && map.cell_of(e.position) == cell {
+                    f(start + k, e, d2);
+                }
+            }
+        }
+    }
+
+    /// Number of points (including any with non-finite coordinates).
     pub fn len(&self) -> usize {
-        0
+        self.entries.len()
     }
 
     pub fn is_empty(&self) -> bool {
@@ -40,6 +514,264 @@ impl HashGrid {
 
     /// Heap bytes held (capacity, not length).
     pub fn memory_bytes(&self) -> usize {
-        0
+        use std::mem::size_of;
+        self.entries.capacity() * size_of::<Entry>()
+            + (self.cell_start.capacity()
+                + self.bucket.capacity()
+                + self.histogram.capacity()
+                + self.super_start.capacity()
+                + self.partitioned.0.capacity())
+                * size_of::<u32>()
+    }
+
+    /// Cell edge given to the last build.
+    pub fn cell_size(&self) -> f32 {
+        self.cell_size
+    }
+
+    /// Number of buckets of the table (a power of two).
+    pub fn table_len(&self) -> usize {
+        self.cell_start.len().saturating_sub(1)
+    }
+
+    /// The bucket that a point at `p` falls into (diagnostics and tests).
+    pub fn bucket_of(&self, p: Vec3) -> usize {
+        let map = self.cell_map();
+        map.bucket_of_cell(map.cell_of(p))
+    }
+
+    /// The integer cell of `p` (relative to the bounds' minimum, clamped to the grid).
+    pub fn cell_of(&self, p: Vec3) -> IVec3 {
+        self.cell_map().cell_of(p)
+    }
+
+    /// The stored points in bucket order (stable: by bucket, then by original index).
+    pub fn entries(&self) -> &[Entry] {
+        &self.entries
+    }
+
+    /// Number of non-empty buckets and how many of them hold points of more than one cell.
+    pub fn bucket_stats(&self) -> (usize, usize) {
+        let t = self.table_len();
+        let mut occupied = 0;
+        let mut mixed = 0;
+        for b in 0..t {
+            let (s, e) = (self.cell_start[b] & START_MASK, self.cell_start[b + 1] & START_MASK);
+            if e > s {
+                occupied += 1;
+                mixed += (self.cell_start[b] & MIXED != 0) as usize;
+            }
+        }
+        (occupied, mixed)
+    }
+}
+
+/// Conservative culling of the rows of a large query box, in cell units and f64. A point assigned
+/// to cell j lies within `tol` cells of [j, j + 1] (the f32 cell computation errs by at most
+/// ~2⁻²³ of the coordinate), and a reported point is within r(1 + 2⁻²¹) of the query; so a cell
+/// whose gap to the query exceeds `reach` cells cannot hold a reported point.
+struct RowCull {
+    /// The query in cell units.
+    u: [f64; 3],
+    reach: f64,
+}
+
+impl RowCull {
+    /// `None` where the f32 cell computation cannot resolve cells well enough for the bound to
+    /// be useful, or overflows (huge extents: cells saturate and the bound would not hold).
+    fn new(map: &CellMap, query: Vec3, radius: f32) -> Option<RowCull> {
+        let extent = map.max_cell.max_element();
+        // The query exactly as `cell_of` computes it, before truncation.
+        let u = (query - map.origin) * map.inv_cell;
+        let reach = radius * map.inv_cell;
+        if extent >= 1 << 24 || !u.is_finite() || !reach.is_finite() {
+            return None;
+        }
+        let extent = (extent as f64).max(u.abs().max_element() as f64);
+        let tol = 1e-3 + extent * 1e-6;
+        Some(RowCull { u: u.to_array().map(f64::from), reach: reach as f64 * (1.0 + 1e-5) + 2.0 * tol })
+    }
+
+    /// Distance in cell units from `u` to the interval [j, j + 1].
+    #[inline]
+    fn gap(j: i32, u: f64) -> f64 {
+        let j = j as f64;
+        (j - u).max(u - (j + 1.0)).max(0.0)
+    }
+
+    /// The cells of row (y, z), within [lo, hi], that can hold a reported point.
+    #[inline]
+    fn x_range(&self, y: i32, z: i32, lo: i32, hi: i32) -> Option<(i32, i32)> {
+        let (gy, gz) = (Self::gap(y, self.u[1]), Self::gap(z, self.u[2]));
+        let rest = self.reach * self.reach - gy * gy - gz * gz;
+        if rest < 0.0 {
+            return None;
+        }
+        // gap_x(j) ≤ s ⇔ u − s − 1 ≤ j ≤ u + s.
+        let s = rest.sqrt();
+        let x0 = ((self.u[0] - s - 1.0).floor() as i32).max(lo);
+        let x1 = ((self.u[0] + s).floor() as i32).min(hi);
+        (x0 <= x1).then_some((x0, x1))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::Sampler;
+
+    #[test]
+    fn hash_stays_in_the_table() {
+        let mut s = Sampler::new(5, 0, 0, 0);
+        for bits in 0..=31 {
+            for _ in 0..1000 {
+                let c = IVec3::new(s.next_u32() as i32, s.next_u32() as i32, s.next_u32() as i32).abs();
+                assert!(hash_cell(c, bits) < 1usize << bits, "bits {bits}");
+            }
+        }
+        assert_eq!(hash_cell(IVec3::new(7, 8, 9), 0), 0);
+        for bits in 0..=31 {
+            for _ in 0..1000 {
+                let c = IVec3::new(s.next_u32() as i32, s.next_u32() as i32, s.next_u32() as i32).abs();
+                assert!(bucket_of_cell(c, bits) < 1usize << bits, "bits {bits}");
+            }
+        }
+    }
+
+    #[test]
+    fn hash_spreads_a_dense_block_of_cells() {
+        // 32³ cells into 2^15 buckets (load 1): a random map leaves e⁻¹ ≈ 36.8 % of them empty.
+        let bits = 15;
+        let mut used = vec![0u32; 1 << bits];
+        for z in 0..32 {
+            for y in 0..32 {
+                for x in 0..32 {
+                    used[hash_cell(IVec3::new(x, y, z), bits)] += 1;
+                }
+            }
+        }
+        let empty = used.iter().filter(|&&u| u == 0).count() as f64 / used.len() as f64;
+        assert!((empty - (-1f64).exp()).abs() < 0.02, "empty fraction {empty}");
+    }
+
+    #[test]
+    fn bricks_of_cells_get_consecutive_buckets() {
+        let bits = 16;
+        let base = IVec3::new(40, 8, 1000);
+        let first = bucket_of_cell(base, bits);
+        assert_eq!(first % 64, 0);
+        for z in 0..4 {
+            for y in 0..4 {
+                for x in 0..4 {
+                    assert_eq!(bucket_of_cell(base + IVec3::new(x, y, z), bits), first + (x + 4 * y + 16 * z) as usize);
+                }
+            }
+        }
+        // Bricks themselves are spread: a dense block of 64³ cells (4096 bricks) into 2^18
+        // buckets leaves ≈ e⁻¹ of the 4096 brick slots empty.
+        let bits = 18;
+        let mut used = vec![false; 1 << (bits - LOCAL_BITS)];
+        for z in 0..16 {
+            for y in 0..16 {
+                for x in 0..16 {
+                    used[bucket_of_cell(IVec3::new(x, y, z) * 4, bits) >> LOCAL_BITS] = true;
+                }
+            }
+        }
+        let empty = used.iter().filter(|&&u| !u).count() as f64 / used.len() as f64;
+        assert!((empty - (-1f64).exp()).abs() < 0.03, "empty fraction {empty}");
+        // Small tables hash single cells.
+        assert_eq!(bucket_of_cell(base, 8), hash_cell(base, 8));
+    }
+
+    #[test]
+    fn table_bits_are_the_next_power_of_two() {
+        assert_eq!(table_bits_for(0), 0);
+        assert_eq!(table_bits_for(1), 0);
+        assert_eq!(table_bits_for(2), 1);
+        assert_eq!(table_bits_for(3), 2);
+        assert_eq!(table_bits_for(1 << 20), 20);
+        assert_eq!(table_bits_for((1 << 20) + 1), 21);
+    }
+
+    #[test]
+    fn exclusive_scan_starts_at_base() {
+        let mut c = [3, 0, 2, 5];
+        assert_eq!(exclusive_scan(&mut c, 10), 20);
+        assert_eq!(c, [10, 13, 13, 15]);
+    }
+
+    #[test]
+    fn cells_are_clamped_and_monotone() {
+        let map = CellMap { origin: Vec3::ZERO, inv_cell: 2.0, max_cell: IVec3::new(3, 0, 1_000_000), table_bits: 4 };
+        assert_eq!(map.cell_of(Vec3::new(0.49, 0.7, 0.0)), IVec3::new(0, 0, 0));
+        assert_eq!(map.cell_of(Vec3::new(0.5, 0.0, 1.0)), IVec3::new(1, 0, 2));
+        assert_eq!(map.cell_of(Vec3::new(-5.0, 9.0, f32::MAX)), IVec3::new(0, 0, 1_000_000));
+        assert_eq!(map.cell_of(Vec3::new(f32::NAN, f32::INFINITY, f32::NEG_INFINITY)), IVec3::new(0, 0, 0));
+        let huge = CellMap { max_cell: IVec3::splat(i32::MAX), ..map };
+        assert_eq!(huge.cell_of(Vec3::splat(1e30)), IVec3::splat(i32::MAX));
+        let mut last = 0;
+        for i in 0..10_000 {
+            let c = map.cell_of(Vec3::new(0.0, 0.0, i as f32 * 0.37)).z;
+            assert!(c >= last);
+            last = c;
+        }
+    }
+
+    #[test]
+    fn row_cull_keeps_every_row_that_reaches_the_sphere() {
+        let map = CellMap { origin: Vec3::ZERO, inv_cell: 1.0, max_cell: IVec3::splat(100), table_bits: 4 };
+        let c = RowCull::new(&map, Vec3::new(50.5, 50.5, 50.5), 10.0).expect("well-conditioned");
+        // The query's own row spans ±(10 + a bit) cells; a row 10 cells away in y touches it.
+        let (x0, x1) = c.x_range(50, 50, 0, 100).expect("centre row");
+        assert!(x0 <= 40 && x1 >= 60 && x0 >= 38 && x1 <= 62, "{x0}..{x1}");
+        assert!(c.x_range(60, 50, 0, 100).is_some());
+        assert!(c.x_range(40, 50, 0, 100).is_some());
+        // Rows whose gap exceeds the radius are skipped: (8, 8) cells away is 11.3 > 10.
+        assert!(c.x_range(59, 59, 0, 100).is_none());
+        assert!(c.x_range(50, 62, 0, 100).is_none());
+        assert!(c.x_range(50, 50, 70, 100).is_none());
+        let huge = CellMap { max_cell: IVec3::splat(i32::MAX), ..map };
+        assert!(RowCull::new(&huge, Vec3::ZERO, 1.0).is_none());
+        assert!(RowCull::new(&CellMap { inv_cell: 4.0, ..map }, Vec3::splat(f32::MAX), 1.0).is_none());
+        assert_eq!(RowCull::gap(3, 3.5), 0.0);
+        assert_eq!(RowCull::gap(5, 3.5), 1.5);
+        assert_eq!(RowCull::gap(1, 3.5), 1.5);
+    }
+
+    fn random_points(n: usize, seed: u64) -> Vec<Vec3> {
+        let mut s = Sampler::new(seed, 0, 0, 0);
+        (0..n).map(|_| Vec3::new(s.next_1d(), s.next_1d(), 0.3 * s.next_1d())).collect()
+    }
+
+    #[test]
+    fn parallel_and_sequential_builds_agree() {
+        for (n, max_table) in [(1000, 0), (70_000, 0), (20_000, 64), (5000, 1)] {
+            let pts = random_points(n, n as u64);
+            let mut a = if max_table > 0 { HashGrid::with_max_table_len(max_table) } else { HashGrid::new() };
+            let mut b = a.clone();
+            a.build_impl(&pts, &|p: &Vec3| *p, 0.01, false);
+            b.build_impl(&pts, &|p: &Vec3| *p, 0.01, true);
+            assert_eq!(a.entries, b.entries, "n {n}");
+            assert_eq!(a.cell_start, b.cell_start, "n {n}");
+            // Stable by bucket, then by index.
+            let key = |e: &Entry| (a.bucket_of(e.position), e.index);
+            assert!(a.entries.windows(2).all(|w| key(&w[0]) < key(&w[1])));
+        }
+    }
+
+    #[test]
+    fn mixed_flags_mark_exactly_the_buckets_with_several_cells() {
+        let pts = random_points(3000, 9);
+        let mut g = HashGrid::with_max_table_len(256);
+        g.build(&pts, 0.02);
+        let (occupied, mixed) = g.bucket_stats();
+        assert!(mixed > 0 && mixed <= occupied);
+        for b in 0..g.table_len() {
+            let (s, e) = ((g.cell_start[b] & START_MASK) as usize, (g.cell_start[b + 1] & START_MASK) as usize);
+            let cells: Vec<IVec3> = g.entries[s..e].iter().map(|e| g.cell_of(e.position)).collect();
+            let several = cells.iter().any(|&c| c != cells[0]);
+            assert_eq!(g.cell_start[b] & MIXED != 0, several, "bucket {b}");
+        }
     }
 }

@@ -15,6 +15,7 @@ use crate::integrator::{IntegratorSettings, PathSettings, PhotonMapSettings};
 use crate::light::{AreaLight, ConstantLight, DirectionalLight, Envmap, Light, PointLight, SpotLight};
 use crate::math::{Color, Mat3, Transform};
 use crate::photon::Kernel;
+use crate::progressive::{ProgressiveMethod, ProgressiveSettings};
 use crate::scene::mesh_io::{read_obj, read_ply, MeshData};
 use crate::scene::{SceneError, SceneParts};
 use crate::shape::{Disk, Geometry, Shape, Sphere, TriangleMesh};
@@ -888,6 +889,10 @@ impl<'t> Builder<'t> {
                 })
             }
             "photonmapper" => IntegratorSettings::PhotonMap(photon_map_settings(&p)?),
+            "ppm" | "sppm" | "pppm" => match ProgressiveMethod::from_name(obj.ty.as_str()) {
+                Some(method) => IntegratorSettings::Progressive(progressive_settings(&p, method)?),
+                None => unreachable!("ppm, sppm and pppm are progressive methods"),
+            },
             other => IntegratorSettings::from_name(other).ok_or_else(|| {
                 obj.loc.error(format!(
                     "unknown integrator type '{other}' (supported: {})",
@@ -954,5 +959,67 @@ fn photon_map_settings(p: &Params) -> Result<PhotonMapSettings, SceneError> {
         } else {
             p.bool("irrcache_gradients", d.irrcache_gradients)?
         },
+    })
+}
+
+/// `<integrator type="ppm">`, `"sppm"`, `"pppm"`: the parameters of the table in
+/// [`crate::progressive`], snake_case or the camelCase names listed there.
+fn progressive_settings(p: &Params, method: ProgressiveMethod) -> Result<ProgressiveSettings, SceneError> {
+    let d = ProgressiveSettings::new(method);
+    // The name the file uses (the camelCase one when present).
+    let name = |snake: &'static str, camel: Option<&'static str>| match camel {
+        Some(c) if p.has(c) => c,
+        _ => snake,
+    };
+    let int = |snake: &'static str, camel: Option<&'static str>, default: i64, lo: i64, hi: i64| {
+        p.int_in(name(snake, camel), default, lo, hi)
+    };
+    let float =
+        |snake: &'static str, camel: Option<&'static str>, default: f32| -> Result<(f32, &'static str), SceneError> {
+            let n = name(snake, camel);
+            Ok((p.float(n, default)?, n))
+        };
+    let loc_of = |n: &'static str| p.get(n).map(|q| &q.loc).unwrap_or(p.loc());
+    let error = |n: &'static str, v: f32, expected: &str| {
+        let loc = loc_of(n);
+        loc.error(format!("parameter '{n}' of {} is {v}; expected {expected}", p.what()))
+    };
+    let photons_per_pass = int("photons_per_pass", Some("photonCount"), d.photons_per_pass as i64, 1, u32::MAX as i64)?;
+    let (initial_radius, n) = float("initial_radius", Some("initialRadius"), d.initial_radius)?;
+    if !(initial_radius >= 0.0) || !initial_radius.is_finite() {
+        return Err(error(n, initial_radius, "a finite value ≥ 0 (0: automatic)"));
+    }
+    let (alpha, n) = float("alpha", None, d.alpha)?;
+    if !(alpha > 0.0 && alpha < 1.0) {
+        return Err(error(n, alpha, "a value in (0, 1)"));
+    }
+    let (specular_threshold, n) = float("specular_threshold", Some("specularThreshold"), d.specular_threshold)?;
+    if !(specular_threshold >= 0.0) || !specular_threshold.is_finite() {
+        return Err(error(n, specular_threshold, "a finite value ≥ 0"));
+    }
+    let passes_name = name("passes", Some("maxPasses"));
+    let passes = p.int(passes_name, d.passes)?;
+    if passes < -1 || passes == 0 {
+        let loc = loc_of(passes_name);
+        return Err(loc.error(format!(
+            "parameter '{passes_name}' of {} is {passes}; expected -1 (until the time budget) or a count ≥ 1",
+            p.what()
+        )));
+    }
+    let ppm_samples = if method == ProgressiveMethod::Ppm {
+        p.int_in("ppm_samples", d.ppm_samples as i64, 1, 4096)? as u32
+    } else {
+        d.ppm_samples
+    };
+    Ok(ProgressiveSettings {
+        method,
+        photons_per_pass: photons_per_pass as usize,
+        initial_radius,
+        alpha,
+        max_depth: int("max_depth", Some("maxDepth"), d.max_depth as i64, -1, i32::MAX as i64)? as i32,
+        rr_depth: int("rr_depth", Some("rrDepth"), d.rr_depth as i64, 1, i32::MAX as i64)? as i32,
+        passes,
+        ppm_samples,
+        specular_threshold,
     })
 }

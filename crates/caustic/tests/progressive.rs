@@ -1,0 +1,455 @@
+//! The progressive engine (ppm, sppm, pppm): convergence to Mitsuba 3's path-traced references
+//! (`tests/reference/`, 32×32, box filter), an analytic closed-box furnace, determinism across
+//! thread counts and resume, the photon pass, and the XML parameters.
+
+use caustic::film::Filter;
+use caustic::image_io;
+use caustic::integrator::IntegratorSettings;
+use caustic::math::Color;
+use caustic::photon::tracer::{trace_photon_pass, PhotonPassBuffers, PhotonPassSettings};
+use caustic::progressive::{ProgressiveMethod, ProgressiveRenderer, ProgressiveSettings, ProgressiveState};
+use caustic::scene::xml::{load_file, load_str, LoadOptions};
+use caustic::scene::Scene;
+use std::path::Path;
+use std::time::Instant;
+
+mod common;
+use common::{block_error, masked, mean, repo};
+
+const SEED: u64 = 0x5EED_0004;
+
+/// `scenes/NAME` at 32×32 with a box filter.
+fn load(name: &str) -> Scene {
+    let opts = LoadOptions { defaults: vec![("res".into(), "32".into())] };
+    let mut scene = load_file(&repo().join("scenes").join(name), &opts).unwrap().scene;
+    scene.filter = Filter::Box;
+    scene
+}
+
+fn reference(name: &str) -> Vec<Color> {
+    let path = repo().join(format!("crates/caustic/tests/reference/{name}.ref.exr"));
+    image_io::read_image(&path, true).unwrap().data
+}
+
+/// The scene's path-integrator max_depth (the reference's), or -1.
+fn scene_max_depth(scene: &Scene) -> i32 {
+    match &scene.integrator {
+        IntegratorSettings::Path(p) => p.max_depth,
+        _ => -1,
+    }
+}
+
+fn settings(method: ProgressiveMethod, photons: usize, radius: f32, max_depth: i32) -> ProgressiveSettings {
+    ProgressiveSettings {
+        photons_per_pass: photons,
+        initial_radius: radius,
+        max_depth,
+        ..ProgressiveSettings::new(method)
+    }
+}
+
+/// Zeroes the pixels that see the light, even partially, and their 8 neighbours: with fixed
+/// (ppm) or few eye samples the light's coverage of an edge pixel is sampling noise of the
+/// eye side that says nothing about the photon estimate (`common::masked` with a margin).
+fn mask_light(img: &[Color], reference: &[Color], w: usize, h: usize) -> Vec<Color> {
+    let bright = |x: i64, y: i64| {
+        x >= 0 && y >= 0 && (x as usize) < w && (y as usize) < h && reference[y as usize * w + x as usize].average() >= 1.5
+    };
+    (0..w * h)
+        .map(|i| {
+            let (x, y) = ((i % w) as i64, (i / w) as i64);
+            let near = (-1..=1).any(|dy| (-1..=1).any(|dx| bright(x + dx, y + dy)));
+            if near {
+                Color::BLACK
+            } else {
+                img[i]
+            }
+        })
+        .collect()
+}
+
+/// RMSE over the channels of every pixel.
+fn rmse(a: &[Color], b: &[Color]) -> f64 {
+    let s: f64 = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| (0..3).map(|c| (x[c] as f64 - y[c] as f64).powi(2)).sum::<f64>())
+        .sum();
+    (s / (3 * a.len()) as f64).sqrt()
+}
+
+/// Least-squares slope of log y against log x.
+fn log_slope(points: &[(u32, f64)]) -> f64 {
+    let n = points.len() as f64;
+    let xs: Vec<f64> = points.iter().map(|p| (p.0 as f64).ln()).collect();
+    let ys: Vec<f64> = points.iter().map(|p| p.1.ln()).collect();
+    let (mx, my) = (xs.iter().sum::<f64>() / n, ys.iter().sum::<f64>() / n);
+    let sxy: f64 = xs.iter().zip(&ys).map(|(x, y)| (x - mx) * (y - my)).sum();
+    let sxx: f64 = xs.iter().map(|x| (x - mx).powi(2)).sum();
+    sxy / sxx
+}
+
+struct Convergence {
+    /// (passes, RMSE) at each checkpoint.
+    rmse: Vec<(u32, f64)>,
+    /// Block error at the last checkpoint.
+    block_error: f64,
+    slope: f64,
+    seconds: f64,
+}
+
+/// Renders with checkpoints at `checkpoints` passes of one run and measures the error against
+/// the reference (the light's own pixels masked, as in the photon-mapper tests).
+fn converge(scene: &Scene, reference: &[Color], settings: ProgressiveSettings, checkpoints: &[u32]) -> Convergence {
+    let start = Instant::now();
+    let mut r = ProgressiveRenderer::new(scene, settings, SEED);
+    let (w, h) = (scene.camera.width as usize, scene.camera.height as usize);
+    let refd = mask_light(reference, reference, w, h);
+    let mut points = Vec::new();
+    let mut last = Vec::new();
+    for &c in checkpoints {
+        while r.state().passes < c {
+            r.run_pass(None).expect("no stop flag");
+        }
+        let img = mask_light(&r.image(), reference, w, h);
+        points.push((c, rmse(&img, &refd)));
+        last = img;
+    }
+    Convergence {
+        block_error: block_error(&last, &refd, w, h),
+        slope: log_slope(&points),
+        rmse: points,
+        seconds: start.elapsed().as_secs_f64(),
+    }
+}
+
+fn report(label: &str, c: &Convergence) {
+    let pts: Vec<String> = c.rmse.iter().map(|(p, e)| format!("{p}: {e:.4}")).collect();
+    eprintln!(
+        "{label}: RMSE {} | slope {:.3} | block error {:.2}% | {:.1} s",
+        pts.join(", "),
+        c.slope,
+        100.0 * c.block_error,
+        c.seconds
+    );
+}
+
+#[test]
+#[ignore]
+fn explore_convergence() {
+    let env = |k: &str, d: &str| std::env::var(k).unwrap_or_else(|_| d.to_string());
+    let name = env("SCENE", "cornell_caustic");
+    let scene = load(&format!("{name}.xml"));
+    let reference = reference(&name);
+    let md = scene_max_depth(&scene);
+    let photons: usize = env("PHOTONS", "20000").parse().unwrap();
+    let radius: f32 = env("R0", "0.05").parse().unwrap();
+    let alpha: f32 = env("ALPHA", "0.6666667").parse().unwrap();
+    let k: u32 = env("PPM_SAMPLES", "16").parse().unwrap();
+    let spec: f32 = env("SPEC", "0.1").parse().unwrap();
+    let checkpoints: Vec<u32> = env("CHECKPOINTS", "4,16,64,256").split(',').map(|v| v.parse().unwrap()).collect();
+    for m in env("METHODS", "sppm,pppm,ppm").split(',') {
+        let method = ProgressiveMethod::from_name(m).unwrap();
+        let s = ProgressiveSettings { alpha, ppm_samples: k, specular_threshold: spec, ..settings(method, photons, radius, md) };
+        let c = converge(&scene, &reference, s, &checkpoints);
+        report(&format!("{name} {m} photons {photons} r0 {radius} alpha {alpha}"), &c);
+    }
+}
+
+#[allow(dead_code)]
+fn unused(_: &ProgressiveState, _: &Path) {}
+
+/// Inside a closed cube whose walls all emit Le = 1 and reflect diffusely with albedo ρ = 0.5,
+/// radiance is Le/(1 − ρ) = 2 everywhere, in every direction. The camera sees only the middle
+/// of one wall (no edges within the lookup radius): emission 1, next-event estimation 0.5,
+/// the photons (every bounce after the first) 0.5 — the test of the photon normalisation.
+const CLOSED_BOX: &str = r#"<scene version="3.0.0">
+    <sensor type="perspective">
+        <float name="fov" value="30"/>
+        <transform name="to_world"><lookat origin="0, 0, 0" target="0, 0, -1" up="0, 1, 0"/></transform>
+        <film type="hdrfilm">
+            <integer name="width" value="16"/>
+            <integer name="height" value="16"/>
+            <rfilter type="box"/>
+        </film>
+    </sensor>
+    <shape type="cube">
+        <boolean name="flip_normals" value="true"/>
+        <bsdf type="diffuse"><rgb name="reflectance" value="0.5"/></bsdf>
+        <emitter type="area"><rgb name="radiance" value="1"/></emitter>
+    </shape>
+</scene>"#;
+
+fn load_xml(xml: &str) -> Scene {
+    load_str(xml, "test.xml", Path::new("."), &LoadOptions::default()).unwrap().scene
+}
+
+#[test]
+fn closed_box_furnace_converges_to_le_over_one_minus_albedo() {
+    let scene = load_xml(CLOSED_BOX);
+    for method in [ProgressiveMethod::Sppm, ProgressiveMethod::Pppm, ProgressiveMethod::Ppm] {
+        let s = ProgressiveSettings { ppm_samples: 2, ..settings(method, 20_000, 0.1, -1) };
+        let mut r = ProgressiveRenderer::new(&scene, s, SEED);
+        for _ in 0..16 {
+            r.run_pass(None).unwrap();
+        }
+        let m = mean(&r.image());
+        eprintln!("{}: closed-box furnace mean {m:?} (expected 2)", method.name());
+        for c in 0..3 {
+            assert!((m[c] - 2.0).abs() < 0.01 * 2.0, "{}: mean {m:?}, expected 2", method.name());
+        }
+    }
+}
+
+/// The constant furnace (a diffuse sphere of albedo 0.5 under a uniform sky of radiance 1):
+/// the sphere's pixels are 0.5, the sky 1; no photon is ever stored (the sphere is convex and
+/// the first hits belong to NEE), so this checks the eye side, NEE with MIS on an infinite
+/// light and emission on escape against Mitsuba's reference.
+#[test]
+fn constant_furnace_matches_reference() {
+    let scene = load("constant_furnace.xml");
+    let reference = reference("constant_furnace");
+    for method in [ProgressiveMethod::Sppm, ProgressiveMethod::Pppm, ProgressiveMethod::Ppm] {
+        let mut r = ProgressiveRenderer::new(&scene, settings(method, 1000, 0.0, -1), SEED);
+        for _ in 0..64 {
+            r.run_pass(None).unwrap();
+        }
+        let img = r.image();
+        let (m, rm) = (mean(&img).average(), mean(&reference).average());
+        let err = block_error(&img, &reference, 32, 32);
+        eprintln!("{}: constant furnace mean {m:.4} vs reference {rm:.4}, block error {:.2}%", method.name(), 100.0 * err);
+        assert!((m - rm).abs() < 0.005 * rm, "{}: mean {m} vs reference {rm}", method.name());
+        assert!(err < 0.01, "{}: block error {:.2}%", method.name(), 100.0 * err);
+        assert!(r.state().photons_emitted == 64 * 1000);
+    }
+}
+
+/// Runs `passes` passes on `threads` threads.
+fn run_on(scene: &Scene, settings: &ProgressiveSettings, passes: u32, threads: usize) -> ProgressiveState {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    pool.install(|| {
+        let mut r = ProgressiveRenderer::new(scene, settings.clone(), SEED);
+        for _ in 0..passes {
+            r.run_pass(None).unwrap();
+        }
+        r.into_state()
+    })
+}
+
+/// Everything but the wall-clock time.
+fn without_time(mut s: ProgressiveState) -> ProgressiveState {
+    s.elapsed_secs = 0.0;
+    s
+}
+
+#[test]
+fn passes_are_identical_for_any_thread_count_and_after_resume() {
+    let scene = load("cornell_caustic.xml");
+    for method in [ProgressiveMethod::Sppm, ProgressiveMethod::Pppm, ProgressiveMethod::Ppm] {
+        let s = settings(method, 3000, 0.05, 16);
+        let one = without_time(run_on(&scene, &s, 3, 1));
+        let two = without_time(run_on(&scene, &s, 3, 2));
+        assert!(one == two, "{}: 1 and 2 threads differ", method.name());
+        assert_eq!(one.passes, 3);
+        assert!(one.tau.iter().any(|t| t[0] > 0.0) || method == ProgressiveMethod::Pppm);
+        // Resume: 2 passes, a new renderer from the state, 1 more pass.
+        let mut r = ProgressiveRenderer::new(&scene, s.clone(), SEED);
+        r.run_pass(None).unwrap();
+        r.run_pass(None).unwrap();
+        let state = r.into_state();
+        let mut r = ProgressiveRenderer::from_state(&scene, s.clone(), state).unwrap();
+        r.run_pass(None).unwrap();
+        assert!(without_time(r.into_state()) == one, "{}: resumed render differs", method.name());
+    }
+}
+
+#[test]
+fn a_stopped_pass_leaves_the_state_unchanged() {
+    let scene = load("cornell_caustic.xml");
+    let mut r = ProgressiveRenderer::new(&scene, settings(ProgressiveMethod::Sppm, 1000, 0.05, 16), SEED);
+    r.run_pass(None).unwrap();
+    let before = r.state().clone();
+    let stop = std::sync::atomic::AtomicBool::new(true);
+    assert!(r.run_pass(Some(&stop)).is_none());
+    assert!(*r.state() == before);
+    let stats = r.run_pass(None).unwrap();
+    assert_eq!((stats.pass, stats.photons_emitted), (2, 1000));
+    assert!(stats.photons_stored > 0 && stats.mean_radius > 0.0 && stats.mean_radius < 0.05);
+}
+
+#[test]
+fn from_state_rejects_mismatched_checkpoints() {
+    let scene = load("cornell_caustic.xml");
+    let s = settings(ProgressiveMethod::Ppm, 1000, 0.05, 16);
+    let state = ProgressiveRenderer::new(&scene, s.clone(), SEED).into_state();
+    assert_eq!(state.slots_per_pixel, 4);
+    assert_eq!(state.r2.len(), 32 * 32 * 4);
+    let err = |st: ProgressiveState, s: &ProgressiveSettings| {
+        ProgressiveRenderer::from_state(&scene, s.clone(), st).err().expect("an error")
+    };
+    let sppm = ProgressiveSettings { method: ProgressiveMethod::Sppm, ..s.clone() };
+    assert!(err(state.clone(), &sppm).contains("ppm"));
+    let more = ProgressiveSettings { ppm_samples: 9, ..s.clone() };
+    assert!(err(state.clone(), &more).contains("slots"));
+    let wide = ProgressiveState { width: 64, ..state.clone() };
+    assert!(err(wide, &s).contains("64x32"));
+    let mut short = state.clone();
+    short.tau.pop();
+    assert!(err(short, &s).contains("tau"));
+    let mut nan = state.clone();
+    nan.r2[7] = f64::NAN;
+    assert!(err(nan, &s).contains("radii"));
+    assert!(ProgressiveRenderer::from_state(&scene, s, state).is_ok());
+}
+
+#[test]
+fn photon_pass_is_deterministic_and_leaves_direct_light_to_nee() {
+    let scene = load("cornell_caustic.xml");
+    let base = PhotonPassSettings { paths: 5000, max_depth: 15, seed: 3, ..PhotonPassSettings::default() };
+    let trace = |s: &PhotonPassSettings, threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| {
+            let (mut out, mut buf) = (Vec::new(), PhotonPassBuffers::new());
+            let stats = trace_photon_pass(&scene, s, 7, &mut out, &mut buf, None).unwrap();
+            (out, stats)
+        })
+    };
+    let (a, stats) = trace(&base, 1);
+    let (b, _) = trace(&PhotonPassSettings { batch_paths: 1000, ..base.clone() }, 2);
+    assert!(a == b, "photons differ between batch sizes / thread counts");
+    assert_eq!(stats.paths, 5000);
+    assert!(!a.is_empty());
+    // No photon at the first hit from the light, none beyond max_depth.
+    assert!(a.iter().all(|p| (2..=15).contains(&p.depth())), "depths {:?}", a.iter().map(|p| p.depth()).min());
+    // Another pass reuses the output's allocation.
+    let (mut out, mut buf) = (Vec::with_capacity(4 * a.len()), PhotonPassBuffers::new());
+    let cap = out.capacity();
+    trace_photon_pass(&scene, &base, 8, &mut out, &mut buf, None).unwrap();
+    assert_eq!(out.capacity(), cap);
+    let stop = std::sync::atomic::AtomicBool::new(true);
+    assert!(trace_photon_pass(&scene, &base, 9, &mut out, &mut buf, Some(&stop)).is_none());
+}
+
+fn parse_integrator(body: &str) -> Result<IntegratorSettings, String> {
+    let xml = format!(
+        r#"<scene version="3.0.0">{body}<sensor type="perspective"><film type="hdrfilm">
+        <integer name="width" value="8"/><integer name="height" value="8"/></film></sensor></scene>"#
+    );
+    load_str(&xml, "test.xml", Path::new("."), &LoadOptions::default())
+        .map(|l| l.scene.integrator)
+        .map_err(|e| e.to_string())
+}
+
+#[test]
+fn xml_parameters_parse_and_validate() {
+    let snake = parse_integrator(
+        r#"<integrator type="sppm">
+            <integer name="photons_per_pass" value="5000"/>
+            <float name="initial_radius" value="0.02"/>
+            <float name="alpha" value="0.7"/>
+            <integer name="max_depth" value="12"/>
+            <integer name="rr_depth" value="3"/>
+            <integer name="passes" value="64"/>
+            <float name="specular_threshold" value="0.2"/>
+        </integrator>"#,
+    )
+    .unwrap();
+    let expected = ProgressiveSettings {
+        photons_per_pass: 5000,
+        initial_radius: 0.02,
+        alpha: 0.7,
+        max_depth: 12,
+        rr_depth: 3,
+        passes: 64,
+        specular_threshold: 0.2,
+        ..ProgressiveSettings::new(ProgressiveMethod::Sppm)
+    };
+    assert_eq!(snake, IntegratorSettings::Progressive(expected.clone()));
+    let camel = parse_integrator(
+        r#"<integrator type="sppm">
+            <integer name="photonCount" value="5000"/>
+            <float name="initialRadius" value="0.02"/>
+            <float name="alpha" value="0.7"/>
+            <integer name="maxDepth" value="12"/>
+            <integer name="rrDepth" value="3"/>
+            <integer name="maxPasses" value="64"/>
+            <float name="specularThreshold" value="0.2"/>
+        </integrator>"#,
+    )
+    .unwrap();
+    assert_eq!(camel, IntegratorSettings::Progressive(expected));
+    let ppm = parse_integrator(r#"<integrator type="ppm"><integer name="ppm_samples" value="9"/></integrator>"#);
+    let IntegratorSettings::Progressive(p) = ppm.unwrap() else { panic!("not progressive") };
+    assert_eq!((p.method, p.ppm_samples, p.passes), (ProgressiveMethod::Ppm, 9, -1));
+    let IntegratorSettings::Progressive(p) = parse_integrator(r#"<integrator type="pppm"/>"#).unwrap() else {
+        panic!("not progressive")
+    };
+    assert_eq!(p, ProgressiveSettings::new(ProgressiveMethod::Pppm));
+
+    for (ty, param, value, name) in [
+        ("sppm", "float", "0", "alpha"),
+        ("sppm", "float", "1", "alpha"),
+        ("pppm", "float", "-0.5", "alpha"),
+        ("ppm", "float", "1.5", "alpha"),
+        ("sppm", "integer", "0", "photons_per_pass"),
+        ("sppm", "integer", "-5", "photonCount"),
+        ("sppm", "float", "-1", "initial_radius"),
+        ("pppm", "float", "-0.1", "initialRadius"),
+        ("sppm", "integer", "0", "passes"),
+        ("sppm", "integer", "-2", "passes"),
+        ("ppm", "integer", "0", "maxPasses"),
+        ("ppm", "integer", "0", "ppm_samples"),
+        ("sppm", "integer", "-2", "max_depth"),
+        ("sppm", "integer", "0", "rr_depth"),
+        ("sppm", "float", "-1", "specular_threshold"),
+        ("sppm", "integer", "4", "ppm_samples"), // ppm only
+        ("pppm", "integer", "4", "lookup_size"),  // unknown
+    ] {
+        let body = format!(r#"<integrator type="{ty}"><{param} name="{name}" value="{value}"/></integrator>"#);
+        let e = parse_integrator(&body).expect_err(&body);
+        assert!(e.contains(&format!("'{name}'")), "{body}: error does not name the parameter: {e}");
+    }
+}
+
+#[test]
+#[ignore]
+fn debug_timing() {
+    let scene = load("cornell_caustic.xml");
+    let ps = PhotonPassSettings { paths: 20_000, max_depth: 15, ..PhotonPassSettings::default() };
+    let mut out = Vec::new();
+    let mut buf = PhotonPassBuffers::new();
+    let t = Instant::now();
+    let mut stored = 0;
+    for pass in 0..64 {
+        trace_photon_pass(&scene, &ps, pass, &mut out, &mut buf, None).unwrap();
+        stored += out.len();
+    }
+    eprintln!("64 photon passes: {:.2} s, {} stored per pass", t.elapsed().as_secs_f64(), stored / 64);
+    let mut r = ProgressiveRenderer::new(&scene, settings(ProgressiveMethod::Sppm, 20_000, 0.05, 16), SEED);
+    let t = Instant::now();
+    for _ in 0..64 {
+        r.run_pass(None);
+    }
+    eprintln!("64 sppm passes: {:.2} s", t.elapsed().as_secs_f64());
+}
+
+#[test]
+#[ignore]
+fn debug_ppm16() {
+    let scene = load("cornell_caustic.xml");
+    let reference = reference("cornell_caustic");
+    for k in [9u32, 16] {
+        let s = ProgressiveSettings { ppm_samples: k, ..settings(ProgressiveMethod::Ppm, 20000, 0.05, 16) };
+        let mut r = ProgressiveRenderer::new(&scene, s, SEED);
+        for _ in 0..4 {
+            r.run_pass(None);
+        }
+        let img = mask_light(&r.image(), &reference, 32, 32);
+        let refd = mask_light(&reference, &reference, 32, 32);
+        let mut errs: Vec<(f32, usize)> = (0..1024).map(|i| ((img[i].average() - refd[i].average()).abs(), i)).collect();
+        errs.sort_by(|a, b| b.0.partial_cmp(&a.0).unwrap());
+        for &(e, i) in &errs[..6] {
+            eprintln!("k {k}: pixel ({}, {}) err {e:.3} img {:?} ref {:?}", i % 32, i / 32, img[i], refd[i]);
+        }
+    }
+}
