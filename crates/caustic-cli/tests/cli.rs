@@ -180,6 +180,28 @@ fn run_input_error(cmd: &mut Command, expected: &str) {
     assert!(!stderr.contains("panicked"), "{stderr}");
 }
 
+/// A child process killed (SIGKILL) when dropped, so that a failing assertion never leaves a
+/// render running (and holding the test's pipes open).
+struct KillOnDrop(Option<std::process::Child>);
+
+impl KillOnDrop {
+    fn child(&mut self) -> &mut std::process::Child {
+        self.0.as_mut().expect("child still owned")
+    }
+    fn into_inner(mut self) -> std::process::Child {
+        self.0.take().expect("child still owned")
+    }
+}
+
+impl Drop for KillOnDrop {
+    fn drop(&mut self) {
+        if let Some(c) = &mut self.0 {
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+    }
+}
+
 #[test]
 fn progressive_flags_are_checked_before_rendering() {
     let dir = tmpdir("pflags");
@@ -206,6 +228,19 @@ fn progressive_flags_are_checked_before_rendering() {
         run_input_error(bin().args(["render", "--spp", "1", "-D", "res=16", flag, "2"]), "applies to the progressive");
     }
     assert!(!out.exists(), "an image was written");
+    let help = bin().args(["render", "--help"]).output().unwrap();
+    let help = String::from_utf8_lossy(&help.stdout);
+    for flag in [
+        "--passes",
+        "--checkpoint ",
+        "--checkpoint-every",
+        "--resume",
+        "--radius-image",
+        "--pass-log",
+        "--mse-reference",
+    ] {
+        assert!(help.contains(flag), "help lacks {flag}");
+    }
 }
 
 #[test]
@@ -425,16 +460,18 @@ fn killing_a_render_never_leaves_a_corrupt_image_or_checkpoint() {
     let mut rng = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap().subsec_nanos() as u64 | 1;
     let (mut seen_running, mut seen_killed) = (0, 0);
     for round in 0..6 {
-        let mut child = bin()
+        let child = bin()
             .arg("render")
             .arg(&scene)
             .args(["-D", "res=64", "--quiet", "--checkpoint-every", "1", "-o"])
             .arg(&pfm)
             .arg("-o")
             .arg(&exr)
+            .stdout(std::process::Stdio::null())
             .stderr(std::process::Stdio::null())
             .spawn()
             .unwrap();
+        let mut child = KillOnDrop(Some(child));
         rng ^= rng << 13;
         rng ^= rng >> 7;
         rng ^= rng << 17;
@@ -443,8 +480,8 @@ fn killing_a_render_never_leaves_a_corrupt_image_or_checkpoint() {
         while std::time::Instant::now() < deadline {
             seen_running += check(&format!("round {round}, while rendering"));
         }
-        child.kill().unwrap(); // SIGKILL
-        child.wait().unwrap();
+        child.child().kill().unwrap(); // SIGKILL
+        child.child().wait().unwrap();
         seen_killed += check(&format!("round {round}, killed after {ms} ms"));
     }
     assert!(seen_running > 0 && seen_killed > 0, "no output was ever written: nothing was tested");
@@ -461,12 +498,15 @@ fn interrupting_a_progressive_render_writes_the_last_pass() {
         .arg(&scene)
         .args(["-D", "res=16", "--quiet", "-o"])
         .arg(&pfm)
+        .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
+    // Killed if the test fails before SIGINT ends it.
+    let mut guard = KillOnDrop(Some(child));
     std::thread::sleep(std::time::Duration::from_millis(700));
-    let _ = Command::new("kill").args(["-INT", &child.id().to_string()]).status();
-    let out = child.wait_with_output().unwrap();
+    let _ = Command::new("kill").args(["-INT", &guard.child().id().to_string()]).status();
+    let out = guard.into_inner().wait_with_output().unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{stderr}");
     assert!(stderr.contains("rendering until Ctrl-C"), "{stderr}");

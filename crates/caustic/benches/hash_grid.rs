@@ -93,11 +93,12 @@ fn run_grid(grid: &HashGrid, photons: &[Photon], queries: &[Vec3], r: f32) -> (f
     (acc, count)
 }
 
-fn run_grid_indices_only(grid: &HashGrid, queries: &[Vec3], r: f32) -> (f32, usize) {
+/// The same with the photons gathered into the grid's slot order.
+fn run_grid_gathered(grid: &HashGrid, sorted: &[Photon], queries: &[Vec3], r: f32) -> (f32, usize) {
     let (mut acc, mut count) = (0.0f32, 0usize);
     for &q in queries {
-        grid.for_each_within(q, r, |_, d2| {
-            acc += d2;
+        grid.for_each_slot_within(q, r, |slot, d2| {
+            acc += d2 * (1 + sorted[slot as usize].depth()) as f32;
             count += 1;
         });
     }
@@ -117,14 +118,19 @@ fn run_tree(tree: &KdTree<Photon>, queries: &[Vec3], r: f32) -> (f32, usize) {
     (acc, count)
 }
 
-fn best_of(rounds: usize, mut f: impl FnMut()) -> f64 {
-    (0..rounds)
-        .map(|_| {
-            let t = Instant::now();
-            f();
-            t.elapsed().as_secs_f64()
-        })
-        .fold(f64::INFINITY, f64::min)
+fn seconds(f: impl FnOnce()) -> f64 {
+    let t = Instant::now();
+    f();
+    t.elapsed().as_secs_f64()
+}
+
+/// A grid over `photons` with cells of `cell`, and the photons gathered into its slot order.
+fn grid_and_sorted(photons: &[Photon], cell: f32) -> (HashGrid, Vec<Photon>) {
+    let mut grid = HashGrid::new();
+    grid.build_from(photons, |p| p.position, cell);
+    let mut sorted = Vec::new();
+    grid.gather(photons, &mut sorted);
+    (grid, sorted)
 }
 
 /// Contenders run in alternation, best of 5 rounds each, so that load from other processes hits
@@ -134,70 +140,77 @@ fn print_interleaved(layout: Layout) {
     let queries = layout.queries();
     let r50 = layout.radius(50);
     let mut grid = HashGrid::new();
+    let mut sorted = Vec::new();
     let one_thread = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("thread pool");
-    let mut build_grid = [f64::INFINITY; 2];
-    let mut build_tree = [f64::INFINITY; 2];
+    // [pool, one thread]: grid build, gather, kd-tree build (with the copy of the photons it
+    // consumes), the copy alone.
+    let mut best = [[f64::INFINITY; 4]; 2];
     for _ in 0..3 {
-        build_grid[0] = build_grid[0].min(best_of(1, || grid.build_from(&photons, |p| p.position, 2.0 * r50)));
-        build_grid[1] = build_grid[1]
-            .min(one_thread.install(|| best_of(1, || grid.build_from(&photons, |p| p.position, 2.0 * r50))));
-        let copy = photons.clone();
-        build_tree[0] = build_tree[0].min(best_of(1, || drop(black_box(KdTree::build(copy.clone())))));
-        build_tree[1] =
-            build_tree[1].min(one_thread.install(|| best_of(1, || drop(black_box(KdTree::build(copy.clone()))))));
+        for (t, one) in [false, true].into_iter().enumerate() {
+            let run = |f: &mut (dyn FnMut() -> f64 + Send)| if one { one_thread.install(f) } else { f() };
+            best[t][0] = best[t][0].min(run(&mut || seconds(|| grid.build_from(&photons, |p| p.position, 2.0 * r50))));
+            best[t][1] = best[t][1].min(run(&mut || seconds(|| grid.gather(&photons, &mut sorted))));
+            best[t][2] = best[t][2].min(run(&mut || seconds(|| drop(black_box(KdTree::build(photons.clone()))))));
+            best[t][3] = best[t][3].min(seconds(|| drop(black_box(photons.clone()))));
+        }
     }
-    println!(
-        "{}: build, pool / 1 thread: hash grid {:.1} / {:.1} ms, kd-tree {:.1} / {:.1} ms (incl. the photon copy); grid/tree time {:.2} / {:.2}",
-        layout.name(),
-        build_grid[0] * 1e3,
-        build_grid[1] * 1e3,
-        build_tree[0] * 1e3,
-        build_tree[1] * 1e3,
-        build_grid[0] / build_tree[0],
-        build_grid[1] / build_tree[1]
-    );
+    for (t, name) in ["rayon pool", "1 thread"].into_iter().enumerate() {
+        let [g, gather, tree, copy] = best[t].map(|s| s * 1e3);
+        println!(
+            "{} build ({name}): hash grid {g:.1} ms (+ gather {gather:.1} ms), kd-tree {:.1} ms (+ photon copy {copy:.1} ms); \
+             grid/tree time {:.2} ({:.2} with the gather)",
+            layout.name(),
+            tree - copy,
+            g / (tree - copy),
+            (g + gather) / (tree - copy)
+        );
+    }
     let tree = KdTree::build(photons.clone());
     for k in [50usize, 100] {
         let r = layout.radius(k);
-        let mut g2 = HashGrid::new();
-        g2.build_from(&photons, |p| p.position, 2.0 * r);
-        let mut g1 = HashGrid::new();
-        g1.build_from(&photons, |p| p.position, r);
+        let (g2, s2) = grid_and_sorted(&photons, 2.0 * r);
+        let (g1, s1) = grid_and_sorted(&photons, r);
+        let (gh, sh) = grid_and_sorted(&photons, 0.5 * r);
         let (_, found) = run_tree(&tree, &queries, r);
-        assert_eq!(run_grid(&g2, &photons, &queries, r).1, found, "grid and tree disagree");
-        assert_eq!(run_grid(&g1, &photons, &queries, r).1, found, "grid and tree disagree");
-        let mut best = [f64::INFINITY; 4];
-        for _ in 0..5 {
-            best[0] = best[0].min(best_of(1, || {
-                black_box(run_tree(&tree, &queries, r));
-            }));
-            best[1] = best[1].min(best_of(1, || {
-                black_box(run_grid(&g2, &photons, &queries, r));
-            }));
-            best[2] = best[2].min(best_of(1, || {
-                black_box(run_grid(&g1, &photons, &queries, r));
-            }));
-            best[3] = best[3].min(best_of(1, || {
-                black_box(run_grid_indices_only(&g2, &queries, r));
-            }));
+        for (g, s) in [(&g2, &s2), (&g1, &s1), (&gh, &sh)] {
+            assert_eq!(run_grid(g, &photons, &queries, r).1, found, "grid and tree disagree");
+            assert_eq!(run_grid_gathered(g, s, &queries, r).1, found, "grid and tree disagree");
         }
-        let qps = best.map(|t| QUERIES as f64 / t / 1e3);
+        let contenders: [(&str, &dyn Fn()); 5] = [
+            ("kd-tree", &|| {
+                black_box(run_tree(&tree, &queries, r));
+            }),
+            ("grid 2r, original order", &|| {
+                black_box(run_grid(&g2, &photons, &queries, r));
+            }),
+            ("grid 2r, gathered", &|| {
+                black_box(run_grid_gathered(&g2, &s2, &queries, r));
+            }),
+            ("grid r, gathered", &|| {
+                black_box(run_grid_gathered(&g1, &s1, &queries, r));
+            }),
+            ("grid r/2, gathered", &|| {
+                black_box(run_grid_gathered(&gh, &sh, &queries, r));
+            }),
+        ];
+        let mut t = [f64::INFINITY; 5];
+        for _ in 0..5 {
+            for (i, (_, f)) in contenders.iter().enumerate() {
+                t[i] = t[i].min(seconds(f));
+            }
+        }
         println!(
-            "{} k≈{k} (r = {r:.5}, {:.1} found/query): kd-tree {:.1} K q/s; grid cell 2r {:.1} K q/s ({:.2}x); \
-             grid cell r {:.1} K q/s ({:.2}x); grid cell 2r, indices only {:.1} K q/s ({:.2}x)",
+            "{} k≈{k} (r = {r:.5}, {:.1} found/query), K queries/s (ratio to the kd-tree):",
             layout.name(),
-            found as f64 / QUERIES as f64,
-            qps[0],
-            qps[1],
-            qps[1] / qps[0],
-            qps[2],
-            qps[2] / qps[0],
-            qps[3],
-            qps[3] / qps[0]
+            found as f64 / QUERIES as f64
         );
+        for (i, (name, _)) in contenders.iter().enumerate() {
+            println!("  {name:26} {:7.1} ({:.2}x)", QUERIES as f64 / t[i] / 1e3, t[0] / t[i]);
+        }
         let (occupied, mixed) = g2.bucket_stats();
         println!(
-            "  cell 2r: {occupied} occupied buckets, {mixed} mixed; grid memory {:.1} B/photon",
+            "  cell 2r: {occupied} occupied buckets of {}, {mixed} mixed; grid memory {:.1} B/photon",
+            g2.table_len(),
             g2.memory_bytes() as f64 / PHOTONS as f64
         );
     }
@@ -226,16 +239,17 @@ fn query(c: &mut Criterion) {
         g.sample_size(10).throughput(Throughput::Elements(QUERIES as u64));
         for k in [50usize, 100] {
             let r = layout.radius(k);
-            let mut g2 = HashGrid::new();
-            g2.build_from(&photons, |p| p.position, 2.0 * r);
-            let mut g1 = HashGrid::new();
-            g1.build_from(&photons, |p| p.position, r);
+            let (g2, s2) = grid_and_sorted(&photons, 2.0 * r);
+            let (g1, s1) = grid_and_sorted(&photons, r);
             g.bench_function(BenchmarkId::new("kdtree", k), |b| b.iter(|| run_tree(&tree, &queries, r)));
             g.bench_function(BenchmarkId::new("hash_grid_cell_2r", k), |b| {
                 b.iter(|| run_grid(&g2, &photons, &queries, r))
             });
-            g.bench_function(BenchmarkId::new("hash_grid_cell_r", k), |b| {
-                b.iter(|| run_grid(&g1, &photons, &queries, r))
+            g.bench_function(BenchmarkId::new("hash_grid_cell_2r_gathered", k), |b| {
+                b.iter(|| run_grid_gathered(&g2, &s2, &queries, r))
+            });
+            g.bench_function(BenchmarkId::new("hash_grid_cell_r_gathered", k), |b| {
+                b.iter(|| run_grid_gathered(&g1, &s1, &queries, r))
             });
         }
         g.finish();

@@ -181,7 +181,8 @@ fn wrong_magic_and_wrong_version_are_named() {
 fn arrays_inconsistent_with_the_resolution_are_refused() {
     let dir = tmpdir("lengths");
     let (meta, good) = hand_made(ProgressiveMethod::Sppm, 4, 3, 1);
-    let cases: [(&str, fn(&mut ProgressiveState)); 4] = [
+    type Damage = fn(&mut ProgressiveState);
+    let cases: [(&str, Damage); 4] = [
         ("ld has 11 entries", |s| {
             s.ld.pop();
         }),

@@ -364,3 +364,41 @@ fn photons_are_indexed_without_copying_their_positions() {
         assert!(by_slot == grid_answer(&a, q, 0.05));
     }
 }
+
+#[test]
+#[ignore]
+fn tmp_profile_build() {
+    let mut s = Sampler::new(1, 0, 0, 0);
+    let photons: Vec<Photon> =
+        (0..1_000_000).map(|_| Photon::new(rand3(&mut s), Vec3::Z, Vec3::Z, Color::splat(1.0), 1)).collect();
+    for _ in 0..3 {
+        let t = std::time::Instant::now();
+        let b = photons.iter().fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |a, p| (a.0.min(p.position), a.1.max(p.position)));
+        eprintln!("plain bounds {:?} {:?}", t.elapsed(), b.0);
+        let t = std::time::Instant::now();
+        let b = photons.iter().fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |a, p| {
+            let p = p.position;
+            if p.is_finite() {
+                (a.0.min(p), a.1.max(p))
+            } else {
+                a
+            }
+        });
+        eprintln!("finite bounds {:?} {:?}", t.elapsed(), b.0);
+    }
+    let mut g = HashGrid::new();
+    for _ in 0..3 {
+        g.build_from(&photons, |p| p.position, 0.0457);
+    }
+    let t = std::time::Instant::now();
+    for _ in 0..20 {
+        g.build_from(&photons, |p| p.position, 0.0457);
+    }
+    eprintln!("build {:.1} ms", t.elapsed().as_secs_f64() / 20.0 * 1e3);
+    let t = std::time::Instant::now();
+    let mut out = Vec::new();
+    for _ in 0..20 {
+        g.gather(&photons, &mut out);
+    }
+    eprintln!("gather {:.1} ms", t.elapsed().as_secs_f64() / 20.0 * 1e3);
+}

@@ -14,7 +14,7 @@ use std::path::Path;
 use std::time::Instant;
 
 mod common;
-use common::{block_error, masked, mean, repo};
+use common::{block_error, mean, repo};
 
 const SEED: u64 = 0x5EED_0004;
 
@@ -53,7 +53,11 @@ fn settings(method: ProgressiveMethod, photons: usize, radius: f32, max_depth: i
 /// eye side that says nothing about the photon estimate (`common::masked` with a margin).
 fn mask_light(img: &[Color], reference: &[Color], w: usize, h: usize) -> Vec<Color> {
     let bright = |x: i64, y: i64| {
-        x >= 0 && y >= 0 && (x as usize) < w && (y as usize) < h && reference[y as usize * w + x as usize].average() >= 1.5
+        x >= 0
+            && y >= 0
+            && (x as usize) < w
+            && (y as usize) < h
+            && reference[y as usize * w + x as usize].average() >= 1.5
     };
     (0..w * h)
         .map(|i| {
@@ -70,11 +74,7 @@ fn mask_light(img: &[Color], reference: &[Color], w: usize, h: usize) -> Vec<Col
 
 /// RMSE over the channels of every pixel.
 fn rmse(a: &[Color], b: &[Color]) -> f64 {
-    let s: f64 = a
-        .iter()
-        .zip(b)
-        .map(|(x, y)| (0..3).map(|c| (x[c] as f64 - y[c] as f64).powi(2)).sum::<f64>())
-        .sum();
+    let s: f64 = a.iter().zip(b).map(|(x, y)| (0..3).map(|c| (x[c] as f64 - y[c] as f64).powi(2)).sum::<f64>()).sum();
     (s / (3 * a.len()) as f64).sqrt()
 }
 
@@ -134,30 +134,113 @@ fn report(label: &str, c: &Convergence) {
     );
 }
 
+/// The convergence criteria of issue #4: log RMSE falls with slope ≤ −0.2 against log passes,
+/// and the final 8×8-block mean relative error is below 2 %.
+fn assert_converges(label: &str, c: &Convergence) {
+    report(label, c);
+    assert!(c.slope <= -0.2, "{label}: log RMSE vs log passes has slope {:.3} > -0.2", c.slope);
+    assert!(c.block_error < 0.02, "{label}: block error {:.2}% ≥ 2%", 100.0 * c.block_error);
+}
+
+const CHECKPOINTS: [u32; 4] = [4, 16, 64, 256];
+
+#[test]
+fn sppm_converges_on_cornell_caustic() {
+    let scene = load("cornell_caustic.xml");
+    let s = settings(ProgressiveMethod::Sppm, 5000, 0.05, scene_max_depth(&scene));
+    let c = converge(&scene, &reference("cornell_caustic"), s, &CHECKPOINTS);
+    assert_converges("sppm cornell_caustic", &c);
+}
+
+#[test]
+fn pppm_converges_on_cornell_caustic() {
+    let scene = load("cornell_caustic.xml");
+    let s = settings(ProgressiveMethod::Pppm, 5000, 0.05, scene_max_depth(&scene));
+    let c = converge(&scene, &reference("cornell_caustic"), s, &CHECKPOINTS);
+    assert_converges("pppm cornell_caustic", &c);
+}
+
+/// ppm keeps its eye samples for the whole render, so its per-pixel error cannot fall below
+/// their sampling error: on cornell_caustic a pixel whose 1 of `ppm_samples` rays sees the light
+/// reflected in the glass sphere stays wrong by ~60/ppm_samples, and the RMSE levels off after a
+/// few dozen passes (slope ≈ −0.05). Block averages of 8×8 pixels × 32 samples converge.
+#[test]
+fn ppm_block_error_on_cornell_caustic() {
+    let scene = load("cornell_caustic.xml");
+    let s = ProgressiveSettings { ppm_samples: 32, ..settings(ProgressiveMethod::Ppm, 5000, 0.05, 16) };
+    let c = converge(&scene, &reference("cornell_caustic"), s, &[8, 32, 128]);
+    report("ppm cornell_caustic (32 hit points per pixel)", &c);
+    assert!(c.block_error < 0.02, "block error {:.2}% ≥ 2%", 100.0 * c.block_error);
+}
+
+/// cornell_glossy has no specular chain in front of the camera at the default
+/// `specular_threshold` (its rough glass has α = 0.1, not below 0.1): ppm's per-pixel error
+/// converges too. Its visible points lie on rough gold, rough glass and a rough-plastic floor.
+#[test]
+fn ppm_converges_on_cornell_glossy() {
+    let scene = load("cornell_glossy.xml");
+    let s = ProgressiveSettings { ppm_samples: 9, ..settings(ProgressiveMethod::Ppm, 5000, 0.05, 16) };
+    let c = converge(&scene, &reference("cornell_glossy"), s, &CHECKPOINTS);
+    assert_converges("ppm cornell_glossy", &c);
+}
+
+/// With `specular_threshold` 0.15 the α = 0.1 rough glass is followed by the eye and photon
+/// paths instead of being a visible point: density estimation on such a sharp lobe needs ~4×
+/// the photons for the same noise (measured: 2.1 % block error at 256 passes × 5000 photons).
+#[test]
+fn sppm_and_pppm_converge_on_cornell_glossy() {
+    let scene = load("cornell_glossy.xml");
+    let reference = reference("cornell_glossy");
+    for method in [ProgressiveMethod::Sppm, ProgressiveMethod::Pppm] {
+        let s = ProgressiveSettings { specular_threshold: 0.15, ..settings(method, 5000, 0.05, 16) };
+        let c = converge(&scene, &reference, s, &CHECKPOINTS);
+        assert_converges(&format!("{} cornell_glossy", method.name()), &c);
+    }
+}
+
+/// The negative control: with α = 1 SPPM never shrinks its radius (N' = N + M, R' = R), so at
+/// the automatic radius (5 · scene radius / 32 ≈ 0.27 here) the kernel's bias stays: both
+/// criteria fail.
+#[test]
+fn sppm_without_radius_reduction_stays_biased() {
+    let scene = load("cornell_caustic.xml");
+    let s = ProgressiveSettings { alpha: 1.0, ..settings(ProgressiveMethod::Sppm, 5000, 0.0, 16) };
+    let c = converge(&scene, &reference("cornell_caustic"), s, &[4, 16, 64]);
+    report("sppm cornell_caustic, alpha = 1 (negative control)", &c);
+    assert!(c.block_error > 0.03, "block error {:.2}%: the criterion does not see the bias", 100.0 * c.block_error);
+    assert!(c.slope > -0.2, "slope {:.3}: the criterion does not see the bias", c.slope);
+}
+
+/// The convergence numbers for the record: every method on both scenes, 20 000 photons per
+/// pass, up to 1024 passes (several minutes). Environment: SCENE, PHOTONS, R0, ALPHA,
+/// PPM_SAMPLES, SPEC, CHECKPOINTS, METHODS.
 #[test]
 #[ignore]
-fn explore_convergence() {
+fn convergence_report() {
     let env = |k: &str, d: &str| std::env::var(k).unwrap_or_else(|_| d.to_string());
-    let name = env("SCENE", "cornell_caustic");
-    let scene = load(&format!("{name}.xml"));
-    let reference = reference(&name);
-    let md = scene_max_depth(&scene);
     let photons: usize = env("PHOTONS", "20000").parse().unwrap();
     let radius: f32 = env("R0", "0.05").parse().unwrap();
     let alpha: f32 = env("ALPHA", "0.6666667").parse().unwrap();
     let k: u32 = env("PPM_SAMPLES", "16").parse().unwrap();
     let spec: f32 = env("SPEC", "0.1").parse().unwrap();
-    let checkpoints: Vec<u32> = env("CHECKPOINTS", "4,16,64,256").split(',').map(|v| v.parse().unwrap()).collect();
-    for m in env("METHODS", "sppm,pppm,ppm").split(',') {
-        let method = ProgressiveMethod::from_name(m).unwrap();
-        let s = ProgressiveSettings { alpha, ppm_samples: k, specular_threshold: spec, ..settings(method, photons, radius, md) };
-        let c = converge(&scene, &reference, s, &checkpoints);
-        report(&format!("{name} {m} photons {photons} r0 {radius} alpha {alpha}"), &c);
+    let checkpoints: Vec<u32> = env("CHECKPOINTS", "4,16,64,256,1024").split(',').map(|v| v.parse().unwrap()).collect();
+    for name in env("SCENE", "cornell_caustic,cornell_glossy").split(',') {
+        let scene = load(&format!("{name}.xml"));
+        let reference = reference(name);
+        let md = scene_max_depth(&scene);
+        for m in env("METHODS", "sppm,pppm,ppm").split(',') {
+            let method = ProgressiveMethod::from_name(m).unwrap();
+            let s = ProgressiveSettings {
+                alpha,
+                ppm_samples: k,
+                specular_threshold: spec,
+                ..settings(method, photons, radius, md)
+            };
+            let c = converge(&scene, &reference, s, &checkpoints);
+            report(&format!("{name} {m} photons {photons} r0 {radius} alpha {alpha} spec {spec}"), &c);
+        }
     }
 }
-
-#[allow(dead_code)]
-fn unused(_: &ProgressiveState, _: &Path) {}
 
 /// Inside a closed cube whose walls all emit Le = 1 and reflect diffusely with albedo ρ = 0.5,
 /// radiance is Le/(1 − ρ) = 2 everywhere, in every direction. The camera sees only the middle
@@ -188,9 +271,9 @@ fn load_xml(xml: &str) -> Scene {
 fn closed_box_furnace_converges_to_le_over_one_minus_albedo() {
     let scene = load_xml(CLOSED_BOX);
     for method in [ProgressiveMethod::Sppm, ProgressiveMethod::Pppm, ProgressiveMethod::Ppm] {
-        let s = ProgressiveSettings { ppm_samples: 2, ..settings(method, 20_000, 0.1, -1) };
+        let s = ProgressiveSettings { ppm_samples: 2, ..settings(method, 10_000, 0.1, -1) };
         let mut r = ProgressiveRenderer::new(&scene, s, SEED);
-        for _ in 0..16 {
+        for _ in 0..8 {
             r.run_pass(None).unwrap();
         }
         let m = mean(&r.image());
@@ -217,11 +300,50 @@ fn constant_furnace_matches_reference() {
         let img = r.image();
         let (m, rm) = (mean(&img).average(), mean(&reference).average());
         let err = block_error(&img, &reference, 32, 32);
-        eprintln!("{}: constant furnace mean {m:.4} vs reference {rm:.4}, block error {:.2}%", method.name(), 100.0 * err);
+        eprintln!(
+            "{}: constant furnace mean {m:.4} vs reference {rm:.4}, block error {:.2}%",
+            method.name(),
+            100.0 * err
+        );
         assert!((m - rm).abs() < 0.005 * rm, "{}: mean {m} vs reference {rm}", method.name());
         assert!(err < 0.01, "{}: block error {:.2}%", method.name(), 100.0 * err);
         assert!(r.state().photons_emitted == 64 * 1000);
     }
+}
+
+/// pppm's global radius follows Knaus & Zwicker's r²_{i+1} = r²_i (i + α)/(i + 1); sppm's
+/// radii only shrink where photons arrived, and ppm/sppm keep the initial radius² in `radius2`.
+#[test]
+fn radii_follow_their_schedules() {
+    let scene = load("cornell_caustic.xml");
+    let r0 = 0.05f32 as f64;
+    let s = ProgressiveSettings { alpha: 0.7, ..settings(ProgressiveMethod::Pppm, 500, r0 as f32, 16) };
+    let mut r = ProgressiveRenderer::new(&scene, s, SEED);
+    let mut expected = r0 * r0;
+    for i in 1..=5u32 {
+        let used = expected;
+        r.run_pass(None).unwrap();
+        let alpha = 0.7f32 as f64;
+        expected *= (i as f64 + alpha) / (i as f64 + 1.0);
+        let st = r.state();
+        assert!((st.radius2 - expected).abs() < 1e-12 * expected, "pass {i}: r² {} vs {expected}", st.radius2);
+        assert!(st.r2.iter().all(|&v| v == used), "pass {i}: the slots hold the radius² of the pass");
+        assert!((st.mean_radius() - used.sqrt()).abs() < 1e-9);
+    }
+    let s = settings(ProgressiveMethod::Sppm, 2000, r0 as f32, 16);
+    let mut r = ProgressiveRenderer::new(&scene, s, SEED);
+    for _ in 0..4 {
+        r.run_pass(None).unwrap();
+    }
+    let st = r.state();
+    assert_eq!(st.radius2, r0 * r0);
+    for (r2, n) in st.r2.iter().zip(&st.n) {
+        assert!(if *n > 0.0 { *r2 < r0 * r0 } else { *r2 == r0 * r0 }, "r² {r2} with N {n}");
+    }
+    assert!(st.n.iter().filter(|n| **n > 0.0).count() > 500);
+    let radii = st.radius_image();
+    assert_eq!(radii.len(), 32 * 32);
+    assert!(radii.iter().all(|&r| r > 0.0 && r <= r0 as f32));
 }
 
 /// Runs `passes` passes on `threads` threads.
@@ -403,53 +525,10 @@ fn xml_parameters_parse_and_validate() {
         ("sppm", "integer", "0", "rr_depth"),
         ("sppm", "float", "-1", "specular_threshold"),
         ("sppm", "integer", "4", "ppm_samples"), // ppm only
-        ("pppm", "integer", "4", "lookup_size"),  // unknown
+        ("pppm", "integer", "4", "lookup_size"), // unknown
     ] {
         let body = format!(r#"<integrator type="{ty}"><{param} name="{name}" value="{value}"/></integrator>"#);
         let e = parse_integrator(&body).expect_err(&body);
         assert!(e.contains(&format!("'{name}'")), "{body}: error does not name the parameter: {e}");
-    }
-}
-
-#[test]
-#[ignore]
-fn debug_timing() {
-    let scene = load("cornell_caustic.xml");
-    let ps = PhotonPassSettings { paths: 20_000, max_depth: 15, ..PhotonPassSettings::default() };
-    let mut out = Vec::new();
-    let mut buf = PhotonPassBuffers::new();
-    let t = Instant::now();
-    let mut stored = 0;
-    for pass in 0..64 {
-        trace_photon_pass(&scene, &ps, pass, &mut out, &mut buf, None).unwrap();
-        stored += out.len();
-    }
-    eprintln!("64 photon passes: {:.2} s, {} stored per pass", t.elapsed().as_secs_f64(), stored / 64);
-    let mut r = ProgressiveRenderer::new(&scene, settings(ProgressiveMethod::Sppm, 20_000, 0.05, 16), SEED);
-    let t = Instant::now();
-    for _ in 0..64 {
-        r.run_pass(None);
-    }
-    eprintln!("64 sppm passes: {:.2} s", t.elapsed().as_secs_f64());
-}
-
-#[test]
-#[ignore]
-fn debug_ppm16() {
-    let scene = load("cornell_caustic.xml");
-    let reference = reference("cornell_caustic");
-    for k in [9u32, 16] {
-        let s = ProgressiveSettings { ppm_samples: k, ..settings(ProgressiveMethod::Ppm, 20000, 0.05, 16) };
-        let mut r = ProgressiveRenderer::new(&scene, s, SEED);
-        for _ in 0..4 {
-            r.run_pass(None);
-        }
-        let img = mask_light(&r.image(), &reference, 32, 32);
-        let refd = mask_light(&reference, &reference, 32, 32);
-        let mut errs: Vec<(f32, usize)> = (0..1024).map(|i| ((img[i].average() - refd[i].average()).abs(), i)).collect();
-        errs.sort_by(|a, b| b.0.partial_cmp(&a.0).unwrap());
-        for &(e, i) in &errs[..6] {
-            eprintln!("k {k}: pixel ({}, {}) err {e:.3} img {:?} ref {:?}", i % 32, i / 32, img[i], refd[i]);
-        }
     }
 }

@@ -553,6 +553,8 @@ mod tests {
             irrcache_quality: q,
             irrcache_resolution: exp_knob("PM_RES", 14.0) as u32,
             irrcache_gradients: exp_knob("PM_GRAD", 0.0) > 0.5,
+            global_photons: exp_knob("PM_GLOBAL", 250_000.0) as usize,
+            lookup_size: exp_knob("PM_K", 120.0) as usize,
             ..Default::default()
         };
         let t0 = std::time::Instant::now();
@@ -568,7 +570,8 @@ mod tests {
             let ray = scene.camera.generate_ray(pos, glam::Vec2::splat(0.5));
             pm.first_cached_hit(&scene, ray, &mut s).map(|(si, _)| si)
         };
-        let ref_path = std::path::Path::new("/tmp/pm3/eref.txt");
+        let ref_name = std::env::var("PM_REF").unwrap_or("/tmp/pm3/eref.txt".into());
+        let ref_path = std::path::Path::new(&ref_name);
         let eref: Vec<Option<f32>> = if ref_path.exists() {
             std::fs::read_to_string(ref_path)
                 .unwrap()

@@ -18,7 +18,6 @@
 
 use crate::geometry::Aabb;
 use glam::Vec3;
-use rayon::prelude::*;
 
 /// A point that a [`KdTree`] can store: it gives its position and keeps the split axis (0, 1
 /// or 2) that the build writes into it. Types without a spare byte can add a `u8` field.
@@ -230,22 +229,24 @@ fn left_subtree_size(m: usize) -> usize {
 }
 
 /// In-order position of heap node `i` in a complete binary tree of `n` nodes (the position of
-/// its point in the array after [`partition`]).
+/// its point in the array after [`partition`]), in O(1): in the perfect tree with the same
+/// number of levels H, the node at depth d and offset o on its level has rank
+/// (2o + 1)·2^(H−1−d) − 1, and the last level's k-th slot rank 2k. The complete tree keeps only
+/// the first `last` slots of the last level, so a node above it loses one rank per missing
+/// leaf before it: of the (r + 1)/2 leaf slots left of rank r, all but `last` are missing.
 #[inline]
 fn in_order_rank(i: usize, n: usize) -> usize {
-    let path = i + 1; // 1-based heap index: its bits below the leading one spell the path
+    debug_assert!(i < n);
+    let levels = usize::BITS - n.leading_zeros(); // H = floor(log2 n) + 1
+    let path = i + 1;
     let depth = usize::BITS - 1 - path.leading_zeros();
-    let (mut lo, mut m) = (0usize, n);
-    for bit in (0..depth).rev() {
-        let left = left_subtree_size(m);
-        if (path >> bit) & 1 == 0 {
-            m = left;
-        } else {
-            lo += left + 1;
-            m -= left + 1;
-        }
+    let offset = path - (1usize << depth);
+    if depth + 1 == levels {
+        return 2 * offset;
     }
-    lo + if m >= 2 { left_subtree_size(m) } else { 0 }
+    let last = n + 1 - (1usize << (levels - 1));
+    let r = ((2 * offset + 1) << (levels - 1 - depth)) - 1;
+    r - ((r + 1) / 2).saturating_sub(last)
 }
 
 /// Moves the points from the in-order arrangement left by [`partition`] into heap order, in
@@ -349,7 +350,6 @@ impl<T: KdPoint> KdTree<T> {
     pub fn build(mut points: Vec<T>) -> KdTree<T> {
         points.retain(|p| p.position().is_finite());
         points.truncate(MAX_POINTS);
-        let n = points.len();
         let mut bounds = Aabb::EMPTY;
         for p in &points {
             bounds.grow(p.position());

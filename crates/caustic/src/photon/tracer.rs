@@ -65,6 +65,11 @@
 //! Φ_out) with Φ_out the flux continuing (0 when roulette or the BSDF ends the path). A single
 //! term can be negative where roulette boosts a survivor; in expectation it is the flux the
 //! surfaces absorb. Sums are kept in f64 so the identity holds to rounding.
+//!
+//! **Progressive passes.** [`trace_photon_pass`] traces exactly N paths of the unprojected
+//! stream into one reused buffer, stores no photon at the first hit from the light (the
+//! progressive integrators take direct light from next-event estimation) and divides fluxes
+//! by N.
 
 use crate::bsdf::{Bsdf, BsdfFlags, TransportMode};
 use crate::geometry::Ray;
@@ -1015,6 +1020,12 @@ pub fn trace_photon_pass(
         let n = batch.min(paths - done);
         let used = &mut buffers.chunks[..n.div_ceil(CHUNK_PATHS)];
         trace_batch(scene, &trace, pass, done as u64, n, needs, Emission::Unprojected, used);
+        let want = out.len() + used.iter().map(|b| b.global.len()).sum::<usize>();
+        if want > out.capacity() {
+            // Room for 1/8 more than needed: photon counts vary a little from pass to pass, so
+            // later passes rarely grow `out` again, and growth never doubles it.
+            out.reserve_exact(want + want / 8 - out.len());
+        }
         for buf in used.iter() {
             sums.merge(&buf.stats);
             out.extend_from_slice(&buf.global);

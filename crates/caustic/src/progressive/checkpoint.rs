@@ -191,7 +191,7 @@ pub fn write(path: &Path, meta: &CheckpointMeta, state: &ProgressiveState) -> st
 
     let tmp = temp_path(path);
     let result = (|| -> std::io::Result<()> {
-        let file = std::fs::File::create(path)?;
+        let file = std::fs::File::create(&tmp)?;
         let mut w = HashingWriter { inner: std::io::BufWriter::with_capacity(1 << 16, file), hash: FNV_OFFSET };
         encode(&mut w, meta, state, total_len)?;
         let checksum = w.hash;
@@ -200,7 +200,7 @@ pub fn write(path: &Path, meta: &CheckpointMeta, state: &ProgressiveState) -> st
         let file = buf.into_inner().map_err(|e| e.into_error())?;
         file.sync_all()?;
         drop(file);
-        Ok(())
+        std::fs::rename(&tmp, path)
     })();
     if let Err(e) = result {
         let _ = std::fs::remove_file(&tmp);

@@ -94,6 +94,64 @@ pub fn run(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::progressive::{ProgressiveMethod, ProgressiveSettings};
+    use crate::scene::builtin::{DEFAULT_SCENE_NAME, DEFAULT_SCENE_XML};
+    use crate::scene::xml::{load_str, LoadOptions};
+    use crate::scene::Scene;
+    use std::path::Path;
+
+    fn tiny() -> (Scene, ProgressiveSettings) {
+        let opts = LoadOptions { defaults: vec![("res".into(), "8".into())] };
+        let scene = load_str(DEFAULT_SCENE_XML, DEFAULT_SCENE_NAME, Path::new("."), &opts).unwrap().scene;
+        let mut settings = ProgressiveSettings::new(ProgressiveMethod::Sppm);
+        settings.photons_per_pass = 64;
+        (scene, settings)
+    }
+
+    fn opts(max_passes: Option<u32>, time_limit: Option<Duration>, stop: Option<&AtomicBool>) -> RunOptions<'_> {
+        RunOptions { max_passes, time_limit, stop, schedule: OutputSchedule::default() }
+    }
+
+    #[test]
+    fn run_counts_total_passes_and_hands_out_the_last_one() {
+        let (scene, settings) = tiny();
+        let mut r = ProgressiveRenderer::new(&scene, settings, 3);
+        let mut seen = Vec::new();
+        let res = run(&mut r, &opts(Some(5), None, None), &mut |_, s, due| seen.push((s.pass, due)));
+        assert_eq!(seen, [(1, true), (2, true), (3, false), (4, true), (5, true)]);
+        assert_eq!((res.passes_this_run, res.interrupted), (5, false));
+        // max_passes counts passes done before: a second run to 7 runs 2 more, to 5 none.
+        seen.clear();
+        let res = run(&mut r, &opts(Some(7), None, None), &mut |_, s, due| seen.push((s.pass, due)));
+        assert_eq!(seen, [(6, false), (7, true)]);
+        assert_eq!(res.passes_this_run, 2);
+        let res = run(&mut r, &opts(Some(5), None, None), &mut |_, _, _| panic!("no pass expected"));
+        assert_eq!((res.passes_this_run, res.interrupted), (0, false));
+        assert_eq!(r.state().passes, 7);
+    }
+
+    #[test]
+    fn budget_and_stop_flag_end_the_run_between_passes() {
+        let (scene, settings) = tiny();
+        let mut r = ProgressiveRenderer::new(&scene, settings, 3);
+        // A spent budget still completes the pass in flight, and hands it out.
+        let mut seen = Vec::new();
+        let res = run(&mut r, &opts(None, Some(Duration::ZERO), None), &mut |_, s, due| seen.push((s.pass, due)));
+        assert_eq!(seen, [(1, true)]);
+        assert_eq!((res.passes_this_run, res.interrupted), (1, true));
+        // A stop flag set before the run: no pass.
+        let stop = AtomicBool::new(true);
+        let res = run(&mut r, &opts(None, None, Some(&stop)), &mut |_, _, _| panic!("no pass expected"));
+        assert_eq!((res.passes_this_run, res.interrupted), (0, true));
+        // Set from on_pass (as after a failed write): the run ends after that pass.
+        stop.store(false, Ordering::SeqCst);
+        let res = run(&mut r, &opts(Some(100), None, Some(&stop)), &mut |_, s, _| {
+            if s.pass == 3 {
+                stop.store(true, Ordering::SeqCst);
+            }
+        });
+        assert_eq!((res.passes_this_run, res.interrupted, r.state().passes), (2, true, 3));
+    }
 
     #[test]
     fn output_is_due_after_powers_of_two() {

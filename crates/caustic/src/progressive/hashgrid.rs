@@ -34,7 +34,6 @@
 
 use glam::{IVec3, Vec3};
 use rayon::prelude::*;
-use std::sync::atomic::{AtomicU32, Ordering};
 
 /// Inputs with more points than this are built in parallel.
 pub const PARALLEL_BUILD_THRESHOLD: usize = 1 << 16;
@@ -69,17 +68,6 @@ pub struct Entry {
     pub index: u32,
 }
 
-/// Scratch of the parallel build (written by several threads at once, hence atomic; relaxed
-/// atomics compile to plain loads and stores). A clone starts without it.
-#[derive(Debug, Default)]
-struct Scratch(Vec<AtomicU32>);
-
-impl Clone for Scratch {
-    fn clone(&self) -> Scratch {
-        Scratch(Vec::new())
-    }
-}
-
 /// Points bucketed by the hash of their cell (cell edge set at build time). Rebuilding reuses
 /// every allocation; queries allocate nothing.
 #[derive(Clone, Debug, Default)]
@@ -99,11 +87,12 @@ pub struct HashGrid {
     /// Bounds of the finite points (empty when there are none).
     lower: Vec3,
     upper: Vec3,
-    // Build scratch, kept for reuse.
+    // Build scratch, kept for reuse: each point's bucket (aligned with `scratch` in a parallel
+    // build), the points partitioned by super-bucket, per-chunk super-bucket starts.
     bucket: Vec<u32>,
+    scratch: Vec<Entry>,
     histogram: Vec<u32>,
     super_start: Vec<u32>,
-    partitioned: Scratch,
 }
 
 /// Grows `v` to `len` elements of `value` without ever shrinking its allocation, reserving
@@ -163,37 +152,37 @@ fn exclusive_scan(counts: &mut [u32], base: u32) -> u32 {
     acc
 }
 
-/// Stable counting sort of the points `order` (original indices, ascending) whose buckets all
-/// lie in `first_bucket..first_bucket + table.len()`, into `out` (the slice of entries that
-/// these points occupy, starting at global offset `base`). Writes the buckets' global starts into
-/// `table`, then flags the mixed buckets.
-#[allow(clippy::too_many_arguments)]
-fn sort_super_bucket<T>(
-    order: impl Iterator<Item = u32> + Clone,
-    bucket: &[u32],
+/// Stable counting sort of the points that `for_each_run` hands over (runs of entries with their
+/// buckets, in ascending original index) whose buckets all lie in
+/// `first_bucket..first_bucket + table.len()`, into `out` (the entries that these points occupy,
+/// starting at global offset `base`). Writes the buckets' global starts into `table`, then flags
+/// the mixed buckets.
+fn sort_super_bucket(
+    for_each_run: impl Fn(&mut dyn FnMut(&[Entry], &[u32])),
     first_bucket: usize,
     table: &mut [u32],
     out: &mut [Entry],
     base: u32,
-    items: &[T],
-    pos: &(impl Fn(&T) -> Vec3 + Sync),
     grid: &CellMap,
 ) {
     table.fill(0);
-    for i in order.clone() {
-        table[bucket[i as usize] as usize - first_bucket] += 1;
-    }
+    for_each_run(&mut |_, buckets| {
+        for &b in buckets {
+            table[b as usize - first_bucket] += 1;
+        }
+    });
     exclusive_scan(table, 0);
     // Scatter with the starts as cursors; afterwards table[b] is the end of b = start of b + 1.
-    for i in order {
-        let slot = &mut table[bucket[i as usize] as usize - first_bucket];
-        out[*slot as usize] = Entry { position: pos(&items[i as usize]), index: i };
-        *slot += 1;
-    }
-    let len = table.len();
-    table.copy_within(0..len - 1, 1);
-    table[0] = 0;
+    for_each_run(&mut |entries, buckets| {
+        for (e, &b) in entries.iter().zip(buckets) {
+            let slot = &mut table[b as usize - first_bucket];
+            out[*slot as usize] = *e;
+            *slot += 1;
+        }
+    });
+    shift_right(table, 0);
     // Flag buckets holding points of more than one cell.
+    let len = table.len();
     for b in 0..len {
         let start = table[b] as usize;
         let end = if b + 1 < len { table[b + 1] as usize } else { out.len() };
@@ -204,6 +193,51 @@ fn sort_super_bucket<T>(
             }
         }
         table[b] += base;
+    }
+}
+
+/// Bounds of the finite positions: (+∞, −∞) when there are none. Plain min/max first (they skip
+/// NaN and are 3–4× faster than testing each point); only when an infinite coordinate spoils them
+/// are the points filtered. min/max are exact, so the reduction order does not matter.
+fn finite_bounds<T: Sync>(items: &[T], pos: &(impl Fn(&T) -> Vec3 + Sync), parallel: bool) -> (Vec3, Vec3) {
+    let (lower, upper) = bounds_where(items, pos, parallel, |_| true);
+    if lower.is_finite() && upper.is_finite() {
+        (lower, upper)
+    } else {
+        bounds_where(items, pos, parallel, |p| p.is_finite())
+    }
+}
+
+fn bounds_where<T: Sync>(
+    items: &[T],
+    pos: &(impl Fn(&T) -> Vec3 + Sync),
+    parallel: bool,
+    keep: impl Fn(Vec3) -> bool + Sync,
+) -> (Vec3, Vec3) {
+    let empty = (Vec3::INFINITY, Vec3::NEG_INFINITY);
+    let merge = |a: (Vec3, Vec3), b: (Vec3, Vec3)| (a.0.min(b.0), a.1.max(b.1));
+    let grow = |acc: (Vec3, Vec3), it: &T| {
+        let p = pos(it);
+        if keep(p) {
+            merge(acc, (p, p))
+        } else {
+            acc
+        }
+    };
+    if parallel {
+        items.par_iter().with_min_len(4096).fold(|| empty, grow).reduce(|| empty, merge)
+    } else {
+        items.iter().fold(empty, grow)
+    }
+}
+
+/// After a scatter that used `starts` as cursors (each now holds its end, the next one's start),
+/// restores the starts: shifts right by one and puts `first` in front.
+fn shift_right(starts: &mut [u32], first: u32) {
+    let len = starts.len();
+    if len > 0 {
+        starts.copy_within(0..len - 1, 1);
+        starts[0] = first;
     }
 }
 
@@ -264,23 +298,7 @@ impl HashGrid {
         let items = &items[..items.len().min(MAX_POINTS)];
         let n = items.len();
 
-        // Bounds of the finite points (min/max are exact, so the reduction order is irrelevant).
-        let bounds = |acc: (Vec3, Vec3), p: Vec3| {
-            if p.is_finite() {
-                (acc.0.min(p), acc.1.max(p))
-            } else {
-                acc
-            }
-        };
-        let empty = (Vec3::INFINITY, Vec3::NEG_INFINITY);
-        let (lower, upper) = if parallel {
-            items
-                .par_iter()
-                .fold(|| empty, |acc, it| bounds(acc, pos(it)))
-                .reduce(|| empty, |a, b| (a.0.min(b.0), a.1.max(b.1)))
-        } else {
-            items.iter().fold(empty, |acc, it| bounds(acc, pos(it)))
-        };
+        let (lower, upper) = finite_bounds(items, pos, parallel);
         let any_finite = lower.x <= upper.x;
         self.lower = lower;
         self.upper = upper;
@@ -301,95 +319,106 @@ impl HashGrid {
         let map = self.cell_map();
         let table_len = 1usize << bits;
 
+        // Pass 1, per chunk of the input (read in order): a stable counting sort of the chunk's
+        // points, with their bucket, into the chunk's part of `scratch` and `bucket`, by
+        // super-bucket (the top `super_bits` bits of the bucket). Row c of `histogram` keeps the
+        // chunk's super-bucket starts. A sequential build is one chunk and one super-bucket.
+        let super_bits = if parallel { bits.saturating_sub(MIN_BUCKETS_PER_SUPER).min(MAX_SUPER_BITS) } else { 0 };
+        let supers = 1usize << super_bits;
+        let shift = bits - super_bits;
+        let chunk_len = if parallel { n.div_ceil(n.div_ceil(MIN_CHUNK).clamp(1, MAX_CHUNKS)) } else { n }.max(1);
+        let chunks = n.div_ceil(chunk_len);
+        let row = supers + 1;
         reset(&mut self.entries, n, Entry::default());
         reset(&mut self.cell_start, table_len + 1, 0);
+        reset(&mut self.scratch, n, Entry::default());
         reset(&mut self.bucket, n, 0);
+        reset(&mut self.histogram, chunks * row, 0);
+        reset(&mut self.super_start, supers + 1, 0);
         self.cell_start[table_len] = n as u32;
         if n == 0 {
             return;
         }
-        let bucket_of = |it: &T| map.bucket_of_cell(map.cell_of(pos(it))) as u32;
-
-        if !parallel {
-            for (b, it) in self.bucket.iter_mut().zip(items) {
-                *b = bucket_of(it);
+        let partition = |c: usize, out: &mut [Entry], out_bucket: &mut [u32], items: &[T], hist: &mut [u32]| {
+            let first = (c * chunk_len) as u32;
+            if supers == 1 {
+                for (j, ((e, b), it)) in out.iter_mut().zip(out_bucket.iter_mut()).zip(items).enumerate() {
+                    let p = pos(it);
+                    *e = Entry { position: p, index: first + j as u32 };
+                    *b = map.bucket_of_cell(map.cell_of(p)) as u32;
+                }
+                hist[1] = items.len() as u32;
+                return;
             }
-            sort_super_bucket(
-                0..n as u32,
-                &self.bucket,
-                0,
-                &mut self.cell_start[..table_len],
-                &mut self.entries,
-                0,
-                items,
-                pos,
-                &map,
-            );
-            return;
+            // The buckets go first into `out_bucket` in input order, the points are scattered by
+            // super-bucket, then `out_bucket` is recomputed in the new order (a second hash is
+            // cheaper than a second scratch array).
+            for (b, it) in out_bucket.iter_mut().zip(items) {
+                *b = map.bucket_of_cell(map.cell_of(pos(it))) as u32;
+                hist[(*b >> shift) as usize] += 1;
+            }
+            exclusive_scan(&mut hist[..supers], 0);
+            hist[supers] = items.len() as u32;
+            for (j, (it, &b)) in items.iter().zip(out_bucket.iter()).enumerate() {
+                let p = pos(it);
+                let slot = &mut hist[(b >> shift) as usize];
+                out[*slot as usize] = Entry { position: p, index: first + j as u32 };
+                *slot += 1;
+            }
+            shift_right(&mut hist[..supers], 0);
+            for (b, e) in out_bucket.iter_mut().zip(out.iter()) {
+                *b = map.bucket_of_cell(map.cell_of(e.position)) as u32;
+            }
+        };
+        if parallel {
+            self.scratch
+                .par_chunks_mut(chunk_len)
+                .zip(self.bucket.par_chunks_mut(chunk_len))
+                .zip(items.par_chunks(chunk_len))
+                .zip(self.histogram.par_chunks_mut(row))
+                .enumerate()
+                .for_each(|(c, (((out, out_bucket), items), hist))| partition(c, out, out_bucket, items, hist));
+        } else {
+            partition(0, &mut self.scratch, &mut self.bucket, items, &mut self.histogram);
         }
-
-        self.bucket.par_iter_mut().zip(items.par_iter()).with_min_len(4096).for_each(|(b, it)| *b = bucket_of(it));
-
-        // Pass 1: stable partition into 2^super_bits super-buckets by the top bits of the bucket.
-        let super_bits = bits.saturating_sub(MIN_BUCKETS_PER_SUPER).min(MAX_SUPER_BITS);
-        let supers = 1usize << super_bits;
-        let shift = bits - super_bits;
-        let chunks = n.div_ceil(MIN_CHUNK).clamp(1, MAX_CHUNKS);
-        let chunk_len = n.div_ceil(chunks);
-        reset(&mut self.histogram, chunks * supers, 0);
-        reset(&mut self.super_start, supers + 1, 0);
-        let partitioned = &mut self.partitioned.0;
-        partitioned.clear();
-        partitioned.reserve_exact(n);
-        partitioned.resize_with(n, || AtomicU32::new(0));
-        let bucket = &self.bucket[..];
-        self.histogram.par_chunks_mut(supers).zip(bucket.par_chunks(chunk_len)).for_each(|(hist, chunk)| {
-            for &b in chunk {
-                hist[(b >> shift) as usize] += 1;
-            }
-        });
-        // Offsets: super-bucket major, chunk minor (this order makes the partition stable).
         let mut acc = 0u32;
         for s in 0..supers {
             self.super_start[s] = acc;
-            for c in 0..chunks {
-                let slot = &mut self.histogram[c * supers + s];
-                let count = *slot;
-                *slot = acc;
-                acc += count;
-            }
+            acc += (0..chunks).map(|c| self.histogram[c * row + s + 1] - self.histogram[c * row + s]).sum::<u32>();
         }
         self.super_start[supers] = acc;
-        {
-            let partitioned = &self.partitioned.0[..];
-            self.histogram.par_chunks_mut(supers).enumerate().for_each(|(c, cursor)| {
-                let first = c * chunk_len;
-                for (i, &b) in bucket[first..(first + chunk_len).min(n)].iter().enumerate() {
-                    let slot = &mut cursor[(b >> shift) as usize];
-                    partitioned[*slot as usize].store((first + i) as u32, Ordering::Relaxed);
-                    *slot += 1;
-                }
-            });
-        }
 
-        // Pass 2: each super-bucket owns a contiguous table slice and a contiguous run of entries.
-        let partitioned = &self.partitioned.0[..];
+        // Pass 2: each super-bucket owns a contiguous table slice and a contiguous run of entries;
+        // its points are one run per chunk of `scratch`, read in chunk order (so still stable).
+        let (scratch, bucket, histogram) = (&self.scratch[..], &self.bucket[..], &self.histogram[..]);
         let super_start = &self.super_start[..];
         let buckets_per_super = 1usize << shift;
         let map = &map;
+        let sort = |s: usize, slice: &mut [u32], out: &mut [Entry]| {
+            let for_each_run = |f: &mut dyn FnMut(&[Entry], &[u32])| {
+                for c in 0..chunks {
+                    let h = &histogram[c * row..];
+                    let run = c * chunk_len + h[s] as usize..c * chunk_len + h[s + 1] as usize;
+                    f(&scratch[run.clone()], &bucket[run]);
+                }
+            };
+            sort_super_bucket(for_each_run, s * buckets_per_super, slice, out, super_start[s], map);
+        };
+        if !parallel {
+            sort(0, &mut self.cell_start[..table_len], &mut self.entries);
+            return;
+        }
         rayon::scope(|scope| {
             let mut entries = &mut self.entries[..];
             let mut table = &mut self.cell_start[..table_len];
             for s in 0..supers {
-                let (begin, end) = (super_start[s] as usize, super_start[s + 1] as usize);
-                let (out, rest) = std::mem::take(&mut entries).split_at_mut(end - begin);
+                let len = (super_start[s + 1] - super_start[s]) as usize;
+                let (out, rest) = std::mem::take(&mut entries).split_at_mut(len);
                 entries = rest;
                 let (slice, rest) = std::mem::take(&mut table).split_at_mut(buckets_per_super);
                 table = rest;
-                scope.spawn(move |_| {
-                    let order = partitioned[begin..end].iter().map(|i| i.load(Ordering::Relaxed));
-                    sort_super_bucket(order, bucket, s * buckets_per_super, slice, out, begin as u32, items, pos, map);
-                });
+                let sort = &sort;
+                scope.spawn(move |_| sort(s, slice, out));
             }
         });
     }
@@ -515,12 +544,11 @@ impl HashGrid {
     /// Heap bytes held (capacity, not length).
     pub fn memory_bytes(&self) -> usize {
         use std::mem::size_of;
-        self.entries.capacity() * size_of::<Entry>()
+        (self.entries.capacity() + self.scratch.capacity()) * size_of::<Entry>()
             + (self.cell_start.capacity()
                 + self.bucket.capacity()
                 + self.histogram.capacity()
-                + self.super_start.capacity()
-                + self.partitioned.0.capacity())
+                + self.super_start.capacity())
                 * size_of::<u32>()
     }
 

@@ -13,18 +13,30 @@
 //!   estimate) at the global radius r²_{i+1} = r²_i·(i + α)/(i + 1); passes are averaged.
 //!
 //! The photons of a pass are looked up around each visible point in a [`HashGrid`] in a fixed
-//! order, so a pass — and a resumed render — is identical for any thread count.
+//! order, so a pass — and a resumed render — is identical for any thread count. Photons are
+//! stored at every non-specular hit except the first one from a light (direct light is NEE's),
+//! and a photon counts only if the whole path (eye segments + photon segments) fits in
+//! `max_depth`, as for the path tracer. Details and equations: [`engine`].
 //!
 //! | parameter (`<integrator type="sppm">`, `"ppm"`, `"pppm"`) | default | meaning |
 //! |---|---|---|
-//! | photons_per_pass (photonCount)  | 100 000 | photon paths emitted per pass |
-//! | initial_radius (initialRadius)  | 0       | initial lookup radius in world units; 0: automatic, 5 · scene radius / max(width, height) (Mitsuba 0.6's rule) |
+//! | photons_per_pass (photonCount)  | 100 000 | photon paths emitted per pass (≥ 1) |
+//! | initial_radius (initialRadius)  | 0       | initial lookup radius in world units (≥ 0); 0: automatic, 5 · scene radius / max(width, height) (Mitsuba 0.6's rule) |
 //! | alpha                           | 2/3     | radius reduction α ∈ (0, 1) |
-//! | max_depth (maxDepth)            | -1      | longest path in segments, eye and photon side (-1: unbounded) |
-//! | rr_depth (rrDepth)              | 5       | photon paths start Russian roulette at this depth |
-//! | passes                          | -1      | passes to render (-1: until the time budget / Ctrl-C) |
-//! | ppm_samples                     | 4       | fixed hit points per pixel (ppm only) |
-//! | specular_threshold              | 0.1     | roughness below which a surface is specular ([`crate::photon::tracer::is_specular`]) |
+//! | max_depth (maxDepth)            | -1      | longest path in segments, eye and photon side together (-1: unbounded) |
+//! | rr_depth (rrDepth)              | 5       | photon paths start Russian roulette at this depth (≥ 1) |
+//! | passes (maxPasses)              | -1      | passes to render (-1: until the time budget / Ctrl-C; otherwise ≥ 1) |
+//! | ppm_samples                     | 4       | fixed hit points per pixel, stratified (ppm only; 1 to 4096) |
+//! | specular_threshold (specularThreshold) | 0.1 | roughness below which a surface is specular ([`crate::photon::tracer::is_specular`]) |
+//!
+//! The scene loader rejects values outside these ranges (naming the parameter). Settings built
+//! in code are used as given, except that the engine clamps α into (0, 1] (NaN: 2/3) and treats
+//! a non-positive or non-finite `initial_radius` as automatic, so the state stays finite; α = 1
+//! (no radius reduction) is allowed there for experiments.
+//!
+//! ppm keeps its eye samples for the whole render: its per-pixel error cannot fall below their
+//! sampling error (e.g. a pixel where one of the `ppm_samples` rays sees a light's reflection
+//! in glass); block averages and images without such details converge (tests/progressive.rs).
 
 pub mod checkpoint;
 pub mod driver;
