@@ -279,11 +279,11 @@ fn built_order_does_not_depend_on_the_thread_count() {
     // The order is the stable sort by bucket (then original index), whatever the threads.
     let mut want: Vec<u32> = (0..points.len() as u32).collect();
     want.sort_by_key(|&i| (one.bucket_of(points[i as usize]), i));
-    let got: Vec<u32> = one.entries().iter().map(|e| e.index).collect();
+    let got: Vec<u32> = one.entries().map(|e| e.index).collect();
     assert!(got == want, "not the stable bucket order");
-    assert!(one.entries().iter().all(|e| e.position == points[e.index as usize]));
+    assert!(one.entries().all(|e| e.position == points[e.index as usize]));
     for threads in [2, 3] {
-        assert!(build(threads).entries() == one.entries(), "{threads} threads");
+        assert!(build(threads).entries().eq(one.entries()), "{threads} threads");
     }
 }
 
@@ -343,7 +343,7 @@ fn photons_are_indexed_without_copying_their_positions() {
     let (mut a, mut b) = (HashGrid::new(), HashGrid::new());
     a.build_from(&photons, |p| p.position, 0.05);
     b.build(&positions, 0.05);
-    assert!(a.entries() == b.entries());
+    assert!(a.entries().eq(b.entries()));
     let qs = queries(&positions, 50, &mut s);
     check_against_brute_force("photons", &a, &positions, &qs, &[0.01, 0.05, 0.2]);
 
@@ -351,18 +351,25 @@ fn photons_are_indexed_without_copying_their_positions() {
     let mut sorted = vec![photons[0]; 7];
     a.gather(&photons, &mut sorted);
     assert_eq!(sorted.len(), photons.len());
-    for (slot, e) in a.entries().iter().enumerate() {
+    for (slot, e) in a.entries().enumerate() {
         assert_eq!(sorted[slot], photons[e.index as usize]);
     }
     for &q in &qs {
         let mut by_slot: Vec<(u32, f32)> = Vec::new();
         a.for_each_slot_within(q, 0.05, |slot, d2| {
             assert_eq!((sorted[slot as usize].position - q).length_squared(), d2);
-            by_slot.push((a.entries()[slot as usize].index, d2));
+            by_slot.push((a.entries().nth(slot as usize).map_or(u32::MAX, |e| e.index), d2));
         });
         by_slot.sort_by_key(|&(i, _)| i);
         assert!(by_slot == grid_answer(&a, q, 0.05));
     }
+}
+
+fn cpu_seconds() -> f64 {
+    let stat = std::fs::read_to_string("/proc/self/stat").unwrap();
+    let rest = &stat[stat.rfind(')').unwrap() + 2..];
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    (f[11].parse::<f64>().unwrap() + f[12].parse::<f64>().unwrap()) / 100.0
 }
 
 #[test]
@@ -371,34 +378,68 @@ fn tmp_profile_build() {
     let mut s = Sampler::new(1, 0, 0, 0);
     let photons: Vec<Photon> =
         (0..1_000_000).map(|_| Photon::new(rand3(&mut s), Vec3::Z, Vec3::Z, Color::splat(1.0), 1)).collect();
-    for _ in 0..3 {
-        let t = std::time::Instant::now();
-        let b = photons.iter().fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |a, p| (a.0.min(p.position), a.1.max(p.position)));
-        eprintln!("plain bounds {:?} {:?}", t.elapsed(), b.0);
-        let t = std::time::Instant::now();
-        let b = photons.iter().fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |a, p| {
-            let p = p.position;
-            if p.is_finite() {
-                (a.0.min(p), a.1.max(p))
-            } else {
-                a
-            }
-        });
-        eprintln!("finite bounds {:?} {:?}", t.elapsed(), b.0);
-    }
     let mut g = HashGrid::new();
     for _ in 0..3 {
         g.build_from(&photons, |p| p.position, 0.0457);
     }
-    let t = std::time::Instant::now();
-    for _ in 0..20 {
+    let (t, c) = (std::time::Instant::now(), cpu_seconds());
+    for _ in 0..40 {
         g.build_from(&photons, |p| p.position, 0.0457);
     }
-    eprintln!("build {:.1} ms", t.elapsed().as_secs_f64() / 20.0 * 1e3);
-    let t = std::time::Instant::now();
+    eprintln!(
+        "build {:.1} ms wall, {:.1} ms cpu",
+        t.elapsed().as_secs_f64() / 40.0 * 1e3,
+        (cpu_seconds() - c) / 40.0 * 1e3
+    );
+    let (t, c) = (std::time::Instant::now(), cpu_seconds());
     let mut out = Vec::new();
-    for _ in 0..20 {
+    for _ in 0..40 {
         g.gather(&photons, &mut out);
     }
-    eprintln!("gather {:.1} ms", t.elapsed().as_secs_f64() / 20.0 * 1e3);
+    eprintln!(
+        "gather {:.1} ms wall, {:.1} ms cpu",
+        t.elapsed().as_secs_f64() / 40.0 * 1e3,
+        (cpu_seconds() - c) / 40.0 * 1e3
+    );
+}
+
+#[test]
+#[ignore]
+fn tmp_profile_query() {
+    let mut s = Sampler::new(1, 0, 0, 0);
+    let on_cube = |s: &mut Sampler| {
+        let face = s.next_u32() % 6;
+        let (u, v) = (s.next_1d(), s.next_1d());
+        let side = (face & 1) as f32;
+        match face / 2 {
+            0 => Vec3::new(side, u, v),
+            1 => Vec3::new(u, side, v),
+            _ => Vec3::new(u, v, side),
+        }
+    };
+    let photons: Vec<Photon> =
+        (0..1_000_000).map(|_| Photon::new(on_cube(&mut s), Vec3::Z, Vec3::Z, Color::splat(1.0), 1)).collect();
+    let qs: Vec<Vec3> = (0..10_000).map(|_| on_cube(&mut s)).collect();
+    let r = 0.01382f32;
+    let mut g = HashGrid::new();
+    g.build_from(&photons, |p| p.position, std::env::var("CELL").map_or(2.0, |c| c.parse().unwrap()) * r);
+    let mut sorted = Vec::new();
+    g.gather(&photons, &mut sorted);
+    let (t, c) = (std::time::Instant::now(), cpu_seconds());
+    let mut acc = 0.0f32;
+    let mut n = 0usize;
+    let reps: usize = std::env::var("REPS").map_or(30, |c| c.parse().unwrap());
+    for _ in 0..reps {
+        for &q in &qs {
+            g.for_each_slot_within(q, r, |i, d2| {
+                acc += d2 * (1 + sorted[i as usize].depth()) as f32;
+                n += 1;
+            });
+        }
+    }
+    eprintln!(
+        "{n} {acc} query {:.1} K/s wall, {:.1} K/s cpu",
+        reps as f64 * 10.0 / t.elapsed().as_secs_f64(),
+        reps as f64 * 10.0 / (cpu_seconds() - c)
+    );
 }

@@ -50,6 +50,81 @@ impl Filter {
     }
 }
 
+/// Filter importance sampling (as in pbrt-v4): draws a sample's offset from the pixel centre
+/// with density ∝ the 2D filter, so a per-pixel estimator (SPPM, PPM) measures the same
+/// filtered pixel Σ w·L / Σ w as the film's splatting. Box and tent are inverted exactly
+/// (weight 1); the Gaussian is tabulated (piecewise constant, [`FILTER_TABLE_BINS`] bins over
+/// its support) and each sample carries the exact correction w(x) / (p(x) · ∫w), whose
+/// expectation is 1.
+#[derive(Clone, Debug)]
+pub struct FilterSampler {
+    filter: Filter,
+    /// Gaussian only: the 1D table over [−r, r] and ∫w over the support.
+    table: Option<(crate::math::Distribution1D, f32)>,
+}
+
+/// Bins of the tabulated 1D filter density.
+pub const FILTER_TABLE_BINS: usize = 128;
+
+impl FilterSampler {
+    pub fn new(filter: Filter) -> FilterSampler {
+        let table = match filter {
+            Filter::Box | Filter::Tent { .. } => None,
+            Filter::Gaussian { .. } => {
+                let r = filter.radius();
+                let sub = 16;
+                let n = FILTER_TABLE_BINS * sub;
+                let dx = 2.0 * r / n as f32;
+                // Each bin's weight is w's mean over the bin (midpoint rule on 16 sub-cells).
+                let mut bins = vec![0.0f32; FILTER_TABLE_BINS];
+                let mut integral = 0.0f64;
+                for i in 0..n {
+                    let v = filter.eval(-r + (i as f32 + 0.5) * dx);
+                    bins[i / sub] += v / sub as f32;
+                    integral += v as f64 * dx as f64;
+                }
+                Some((crate::math::Distribution1D::new(&bins), integral as f32))
+            }
+        };
+        FilterSampler { filter, table }
+    }
+
+    pub fn filter(&self) -> Filter {
+        self.filter
+    }
+
+    /// One axis: (offset in pixels, weight).
+    #[inline]
+    fn sample_1d(&self, u: f32) -> (f32, f32) {
+        match self.filter {
+            Filter::Box => (u - 0.5, 1.0),
+            Filter::Tent { radius } => {
+                // Inverse CDF of the triangle 1 − |x|/r on [−r, r].
+                let x = if u < 0.5 { -1.0 + (2.0 * u).sqrt() } else { 1.0 - (2.0 * (1.0 - u)).max(0.0).sqrt() };
+                (x * radius, 1.0)
+            }
+            Filter::Gaussian { .. } => {
+                let Some((dist, integral)) = &self.table else { return (u - 0.5, 1.0) };
+                let r = self.filter.radius();
+                let (t, pdf, _) = dist.sample_continuous(u);
+                let x = -r + 2.0 * r * t;
+                // pdf is per unit of t; per pixel unit it is pdf / 2r.
+                let p = pdf / (2.0 * r);
+                let w = if p > 0.0 && *integral > 0.0 { self.filter.eval(x) / (p * integral) } else { 0.0 };
+                (x, w)
+            }
+        }
+    }
+
+    /// Offset from the pixel centre (pixels) and the sample's weight (1 for box and tent).
+    #[inline]
+    pub fn sample(&self, u: Vec2) -> (Vec2, f32) {
+        let (x, wx) = self.sample_1d(u.x);
+        let (y, wy) = self.sample_1d(u.y);
+        (Vec2::new(x, y), wx * wy)
+    }
+}
+
 /// A rectangular accumulation block (a tile plus the filter's border).
 #[derive(Clone, Debug)]
 pub struct Block {
@@ -245,6 +320,43 @@ mod tests {
             for c in film.image() {
                 assert!((c.r - 1.0).abs() < 1e-5 && (c.g - 2.0).abs() < 1e-5 && (c.b - 3.0).abs() < 1e-5);
             }
+        }
+    }
+
+    /// E[weight · g(offset)] must equal ∫w·g / ∫w for each filter (g = 1, x², |x|·|y|): the
+    /// sampled pixel measures the same filtered value as the film's splatting.
+    #[test]
+    fn filter_sampler_reproduces_the_filter_moments() {
+        for filter in [Filter::Box, Filter::Tent { radius: 1.0 }, Filter::Tent { radius: 1.5 }, Filter::Gaussian { stddev: 0.5 }]
+        {
+            let fs = FilterSampler::new(filter);
+            let r = filter.radius();
+            // Reference moments by quadrature (separable).
+            let n = 20_000;
+            let (mut i0, mut i2, mut i1) = (0.0f64, 0.0f64, 0.0f64);
+            for i in 0..n {
+                let x = -r + (i as f32 + 0.5) * 2.0 * r / n as f32;
+                let w = filter.eval(x) as f64;
+                i0 += w;
+                i2 += w * (x * x) as f64;
+                i1 += w * x.abs() as f64;
+            }
+            let (want_x2, want_xy) = (i2 / i0, (i1 / i0) * (i1 / i0));
+            let mut rng = crate::math::Sampler::new(7, 0, 0, 0);
+            let m = 400_000;
+            let (mut s0, mut s2, mut sxy) = (0.0f64, 0.0f64, 0.0f64);
+            for _ in 0..m {
+                let (o, w) = fs.sample(rng.next_2d());
+                assert!(o.x.abs() <= r + 1e-4 && o.y.abs() <= r + 1e-4, "{filter:?}: {o:?} outside the support");
+                let w = w as f64;
+                s0 += w;
+                s2 += w * (o.x * o.x) as f64;
+                sxy += w * (o.x.abs() * o.y.abs()) as f64;
+            }
+            let (got0, got_x2, got_xy) = (s0 / m as f64, s2 / m as f64, sxy / m as f64);
+            assert!((got0 - 1.0).abs() < 0.01, "{filter:?}: mean weight {got0}");
+            assert!((got_x2 / want_x2 - 1.0).abs() < 0.01, "{filter:?}: E[x²] {got_x2} vs {want_x2}");
+            assert!((got_xy / want_xy - 1.0).abs() < 0.01, "{filter:?}: E[|xy|] {got_xy} vs {want_xy}");
         }
     }
 }

@@ -32,6 +32,7 @@ pub const WAVE_SIZE: usize = 64;
 const FRONT_TOLERANCE: f32 = 0.05;
 
 /// TEMPORARY experiment switch.
+pub static GRAD_CLAMP: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(1);
 pub static R_MODE: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
 
 /// One cached irradiance sample.
@@ -179,6 +180,19 @@ impl HemisphereGather {
         if !rot.iter().chain(&trans).all(|g| g.is_finite()) {
             return None;
         }
+        let (mut rot, mut trans) = (rot, trans);
+        if GRAD_CLAMP.load(std::sync::atomic::Ordering::Relaxed) == 1 {
+            for c in 0..3 {
+                let t = trans[c].length() * r;
+                if t > e[c] {
+                    trans[c] *= e[c] / t;
+                }
+                let q = rot[c].length();
+                if q > e[c] {
+                    rot[c] *= e[c] / q;
+                }
+            }
+        }
         Some(Record { p, n: frame.n, e, r, rot, trans })
     }
 }
@@ -233,7 +247,7 @@ pub struct IrradianceCache {
     cells: Vec<Vec<u32>>,
     /// Gather rays traced while filling.
     pub gather_rays: u64,
-    pub exp: [f32; 8],
+    pub exp: [f32; 12],
 }
 
 impl IrradianceCache {
@@ -254,7 +268,7 @@ impl IrradianceCache {
             dims,
             cells: vec![Vec::new(); dims[0] * dims[1] * dims[2]],
             gather_rays: 0,
-            exp: [0.0; 8],
+            exp: [0.0; 12],
         }
     }
 
@@ -291,7 +305,7 @@ impl IrradianceCache {
     /// Adds a record to every cell its sphere of influence (radius a·R) overlaps.
     pub fn insert(&mut self, rec: Record) {
         let idx = self.records.len() as u32;
-        let reach = Vec3::splat(self.quality * rec.r);
+        let reach = Vec3::splat(self.quality * rec.r * self.exp[9].max(1.0));
         let lo = self.cell_coord(rec.p - reach);
         let hi = self.cell_coord(rec.p + reach);
         for z in lo[2]..=hi[2] {
@@ -353,6 +367,26 @@ impl IrradianceCache {
                 f(rec, w);
             }
         }
+    }
+
+    /// As [`IrradianceCache::irradiance`] with the error bound a·`factor`.
+    pub fn irradiance_relaxed(&self, p: Vec3, n: Vec3, factor: f32) -> Option<Color> {
+        if self.records.is_empty() {
+            return None;
+        }
+        let cell = &self.cells[self.cell_index(self.cell_coord(p))];
+        let min_w = 1.0 / (self.quality * factor);
+        let mut sum = Color::BLACK;
+        let mut wsum = 0.0f32;
+        for &i in cell {
+            let rec = &self.records[i as usize];
+            let w = weight(rec, p, n);
+            if w > min_w {
+                sum += extrapolate(rec, p, n, self.gradients) * w;
+                wsum += w;
+            }
+        }
+        (wsum > 0.0).then(|| sum / wsum)
     }
 
     /// True when some record has w > 1/a at (p, n).

@@ -113,7 +113,7 @@ pub struct PhotonMapper {
     irradiance_cache: Option<IrradianceCache>,
     /// Render-time lookups no cache record covered (each traced a per-sample gather).
     fallback_gathers: AtomicU64,
-    exp: [f32; 8],
+    exp: [f32; 12],
 }
 
 thread_local! {
@@ -182,12 +182,17 @@ impl PhotonMapper {
                 exp_knob("PM_X3", 0.0),
                 exp_knob("PM_X4", 0.0),
                 exp_knob("PM_X5", 0.0),
-                exp_knob("PM_X6", 0.0),
-                exp_knob("PM_X7", 0.0),
+                exp_knob("PM_X6", 8.0),
+                exp_knob("PM_X7", 8.0),
+                exp_knob("PM_X8", 0.0),
+                exp_knob("PM_X9", 0.0),
+                exp_knob("PM_X10", 1.0),
+                exp_knob("PM_X11", 0.0),
             ],
             settings,
         };
         super::irradiance_cache::R_MODE.store(mapper.exp[2] as u32, Ordering::Relaxed);
+        super::irradiance_cache::GRAD_CLAMP.store(mapper.exp[10] as u32, Ordering::Relaxed);
         let s = &mapper.settings;
         if s.irradiance_cache && !s.direct_visualization && s.max_depth != 1 {
             mapper.irradiance_cache = Some(mapper.fill_irradiance_cache(scene, seed));
@@ -253,6 +258,7 @@ impl PhotonMapper {
         let compute = |i: usize, (si, footprint): &(SurfaceInteraction, f32)| {
             let mut sampler = Sampler::new(seed, IRRCACHE_PASS, i as u32, 1);
             let r_min = if self.exp[3] > 0.0 { self.exp[3] * footprint } else { r_min_scene };
+            let r_max = if self.exp[8] > 0.0 { self.exp[8] * footprint } else { r_max };
             GATHER_BUF.with(|buf| {
                 let mut buf = buf.borrow_mut();
                 let mut jitter = Sampler::new(seed, IRRCACHE_PASS, i as u32, 2);
@@ -319,7 +325,9 @@ impl PhotonMapper {
             if found.k() != self.settings.lookup_size {
                 found.set_k(self.settings.lookup_size);
             }
-            let est = &self.estimate;
+            let mut est_local = self.estimate;
+            est_local.min_photons = if std::ptr::eq(map, &self.caustic) { self.exp[6] as usize } else { self.exp[7] as usize };
+            let est = &est_local;
             // On a transmissive surface (rough glass) light arrives from both sides: accept
             // photons of either orientation of this surface; elsewhere only the viewer's side
             // (no leaks through thin walls).
@@ -489,7 +497,10 @@ impl PhotonMapper {
             let cached = match (&self.irradiance_cache, bsdf) {
                 (Some(cache), Bsdf::Diffuse(d)) if depth < max_depth => {
                     if si.wi.z > 0.0 {
-                        cache.irradiance(si.p, si.ns()).map(|e| d.reflectance.eval(si.uv) * e * INV_PI)
+                        cache
+                            .irradiance(si.p, si.ns())
+                            .or_else(|| if self.exp[9] > 1.0 { cache.irradiance_relaxed(si.p, si.ns(), self.exp[9]) } else { None })
+                            .map(|e| d.reflectance.eval(si.uv) * e * INV_PI)
                     } else {
                         // Seen from behind: a one-sided diffuse surface reflects nothing.
                         Some(Color::BLACK)
@@ -600,7 +611,14 @@ mod tests {
         let mut rows = vec![(0f64, 0f64); 8 * 8];
         for i in 0..pts.len() {
             let (Some(si), Some(er)) = (point(i), eref[i]) else { continue };
-            let Some(ec) = cache.irradiance(si.p, si.ns()) else {
+            let ec = cache.irradiance(si.p, si.ns()).or_else(|| {
+                if pm.exp[9] > 1.0 {
+                    cache.irradiance_relaxed(si.p, si.ns(), pm.exp[9])
+                } else {
+                    None
+                }
+            });
+            let Some(ec) = ec else {
                 miss += 1;
                 continue;
             };

@@ -144,6 +144,7 @@ fn encode(s: &mut impl Sink, meta: &CheckpointMeta, st: &ProgressiveState, total
     s.put(&p.rr_depth.to_le_bytes())?;
     s.put(&p.passes.to_le_bytes())?;
     s.put(&p.ppm_samples.to_le_bytes())?;
+    s.put(&p.eye_samples.to_le_bytes())?;
     s.put(&p.specular_threshold.to_bits().to_le_bytes())?;
 
     s.put(&[method_code(st.method)])?;
@@ -397,6 +398,7 @@ pub fn decode(bytes: &[u8], path: &Path) -> Result<(CheckpointMeta, ProgressiveS
         rr_depth: r.i32("rr_depth")?,
         passes: r.i64("passes")?,
         ppm_samples: r.u32("ppm_samples")?,
+        eye_samples: r.u32("eye_samples")?,
         specular_threshold: r.f32("specular_threshold")?,
     };
 

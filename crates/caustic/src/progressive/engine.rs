@@ -8,8 +8,11 @@
 //! direct light comes from next-event estimation (one light sample and one BSDF sample, MIS
 //! with the power heuristic, as in [`crate::integrator::path`]); everything else from the
 //! photons of the pass: the photon pass stores no photon at the first hit from a light.
-//! sppm and pppm trace one jittered camera ray per pixel and pass (box filter: the film's
-//! filter is ignored, as in pbrt's SPPM); ppm traces `ppm_samples` stratified rays per pixel
+//! sppm and pppm trace one camera ray per pixel and pass, its offset drawn from the film's
+//! reconstruction filter ([`FilterSampler`]: filter importance sampling as in pbrt-v4, so the
+//! per-pixel estimate is the same filtered pixel the path tracer's film splats — pbrt-v3's SPPM
+//! ignores the filter, which turns a Gaussian-filtered reference into a box-filtered one); ppm
+//! traces `ppm_samples` stratified rays per pixel (warped by the same filter sampler)
 //! once, with pass key 0, and keeps those hit points (re-traced identically on resume), with a
 //! fresh NEE sample every pass.
 //!
@@ -42,6 +45,7 @@ use super::hashgrid::HashGrid;
 use super::{ProgressiveMethod, ProgressiveSettings};
 use crate::bsdf::{Bsdf, BsdfFlags, TransportMode};
 use crate::geometry::{Ray, SurfaceInteraction};
+use crate::film::FilterSampler;
 use crate::integrator::path::emission_mis_weight;
 use crate::math::{power_heuristic, Color, Sampler};
 use crate::photon::record::MAX_STORED_DEPTH;
@@ -196,6 +200,8 @@ pub struct ProgressiveRenderer<'s> {
     photons: Vec<Photon>,
     grid: HashGrid,
     photon_buffers: PhotonPassBuffers,
+    /// Camera samples are drawn from the film's filter (a per-pixel estimator cannot splat).
+    filter: FilterSampler,
 }
 
 /// α as used by the engine: values outside (0, 1] are clamped into it, NaN becomes 2/3 (the
@@ -216,6 +222,17 @@ pub fn initial_radius(scene: &Scene, settings: &ProgressiveSettings) -> f32 {
     } else {
         5.0 * scene.radius / scene.camera.width.max(scene.camera.height).max(1) as f32
     }
+}
+
+/// Camera samples per pixel and pass for emission and direct light (sppm, pppm):
+/// `eye_samples`, or with 0 (automatic) about one eye path per photon path,
+/// ⌈photons_per_pass / pixels⌉ clamped to [1, 64] — so neither side dominates a pass.
+pub fn eye_samples(settings: &ProgressiveSettings, width: u32, height: u32) -> u32 {
+    if settings.eye_samples > 0 {
+        return settings.eye_samples;
+    }
+    let pixels = (width as u64 * height as u64).max(1);
+    (settings.photons_per_pass as u64).div_ceil(pixels).clamp(1, 64) as u32
 }
 
 /// Slots per pixel for these settings.
@@ -260,6 +277,7 @@ impl<'s> ProgressiveRenderer<'s> {
             state,
             fixed,
             fixed_ready: false,
+            filter: FilterSampler::new(scene.filter),
             photons: Vec::new(),
             grid: HashGrid::new(),
             photon_buffers: PhotonPassBuffers::new(),
@@ -413,14 +431,17 @@ impl<'s> ProgressiveRenderer<'s> {
         let scene = self.scene;
         let (w, seed) = (self.state.width, self.state.seed);
         let k = self.state.slots_per_pixel.max(1) as usize;
+        let filter = &self.filter;
         self.fixed.par_chunks_mut(k).enumerate().for_each(|(pixel, slots)| {
             let (x, y) = (pixel as u32 % w, pixel as u32 / w);
             for (s, hit) in slots.iter_mut().enumerate() {
                 let mut sampler = Sampler::new(seed, 0, pixel as u32, EYE_KEY | s as u32);
-                let offset = stratified(s, k, sampler.next_2d());
+                // Stratified in the unit square, then warped by the filter's inverse CDF (which
+                // keeps the strata).
+                let (offset, weight) = filter.sample(stratified(s, k, sampler.next_2d()));
                 let lens = sampler.next_2d();
-                let ray = scene.camera.generate_ray(Vec2::new(x as f32, y as f32) + offset, lens);
-                *hit = trace_eye(scene, eye, ray, &mut sampler);
+                let ray = scene.camera.generate_ray(Vec2::new(x as f32 + 0.5, y as f32 + 0.5) + offset, lens);
+                *hit = trace_eye(scene, eye, ray, weight, &mut sampler);
             }
         });
         self.fixed_ready = true;
@@ -438,6 +459,8 @@ impl<'s> ProgressiveRenderer<'s> {
         let photons = &self.photons[..];
         let grid = &self.grid;
         let fixed = &self.fixed[..];
+        let filter = &self.filter;
+        let eye_samples = eye_samples(&self.settings, self.state.width, self.state.height);
         let lookup = Lookup { photons, grid, max_depth: eye.max_depth };
         let st = &mut self.state;
         (st.ld.par_chunks_mut(k), st.tau.par_chunks_mut(k), st.n.par_chunks_mut(k), st.r2.par_chunks_mut(k))
@@ -446,25 +469,48 @@ impl<'s> ProgressiveRenderer<'s> {
             .for_each(|(pixel, (ld, tau, n, r2))| {
                 for s in 0..k {
                     let slot = pixel * k + s;
-                    let (hit, mut sampler) = match method {
-                        ProgressiveMethod::Ppm => (fixed[slot], Sampler::new(seed, pass, slot as u32, NEE_KEY)),
-                        ProgressiveMethod::Sppm | ProgressiveMethod::Pppm => {
-                            let mut sampler = Sampler::new(seed, pass, pixel as u32, EYE_KEY);
-                            let (x, y) = (pixel as u32 % w, pixel as u32 / w);
-                            let pos = Vec2::new(x as f32, y as f32) + sampler.next_2d();
-                            let lens = sampler.next_2d();
-                            let ray = scene.camera.generate_ray(pos, lens);
-                            (trace_eye(scene, eye, ray, &mut sampler), sampler)
-                        }
-                    };
                     let slot_r2 = if method == ProgressiveMethod::Pppm { pass_r2 } else { r2[s] };
-                    let mut ld_pass = hit.emitted;
+                    let mut ld_pass = Color::BLACK;
                     let (mut phi, mut m) = (Color::BLACK, 0u32);
-                    if let Some(vp) = &hit.point {
-                        ld_pass += vp.beta * direct_light(scene, &vp.si, &mut sampler);
-                        let (sum, count) = lookup.gather(scene, vp, slot_r2);
-                        phi = vp.beta * sum;
-                        m = count;
+                    match method {
+                        ProgressiveMethod::Ppm => {
+                            let hit = &fixed[slot];
+                            let mut sampler = Sampler::new(seed, pass, slot as u32, NEE_KEY);
+                            ld_pass = hit.emitted;
+                            if let Some(vp) = &hit.point {
+                                ld_pass += vp.beta * direct_light(scene, &vp.si, &mut sampler);
+                                let (sum, count) = lookup.gather(scene, vp, slot_r2);
+                                phi = vp.beta * sum;
+                                m = count;
+                            }
+                        }
+                        ProgressiveMethod::Sppm | ProgressiveMethod::Pppm => {
+                            // `eye_samples` camera samples for emission + direct light (their
+                            // mean is an unbiased pass estimate of that part); the first one's
+                            // visible point also gathers the photons.
+                            let (x, y) = (pixel as u32 % w, pixel as u32 / w);
+                            for j in 0..eye_samples {
+                                let mut sampler = Sampler::new(seed, pass, pixel as u32, EYE_KEY | j);
+                                let (offset, weight) = filter.sample(sampler.next_2d());
+                                let pos = Vec2::new(x as f32 + 0.5, y as f32 + 0.5) + offset;
+                                let lens = sampler.next_2d();
+                                let ray = scene.camera.generate_ray(pos, lens);
+                                let hit = trace_eye(scene, eye, ray, weight, &mut sampler);
+                                let mut l = hit.emitted;
+                                if let Some(vp) = &hit.point {
+                                    l += vp.beta * direct_light(scene, &vp.si, &mut sampler);
+                                    if j == 0 {
+                                        let (sum, count) = lookup.gather(scene, vp, slot_r2);
+                                        phi = vp.beta * sum;
+                                        m = count;
+                                    }
+                                }
+                                if l.is_valid() {
+                                    ld_pass += l;
+                                }
+                            }
+                            ld_pass /= eye_samples as f32;
+                        }
                     }
                     // NaN, infinite or negative contributions never reach the state.
                     let ld_pass = if ld_pass.is_valid() { ld_pass } else { Color::BLACK };
@@ -539,12 +585,13 @@ fn stratified(s: usize, k: usize, u: Vec2) -> Vec2 {
 
 /// Follows a camera ray through specular surfaces to its visible point, adding the emission it
 /// meets (which next-event estimation at a later vertex cannot find).
-fn trace_eye(scene: &Scene, eye: &EyeSettings, mut ray: Ray, sampler: &mut Sampler) -> EyeHit {
+/// `weight` is the filter-sampling weight of the camera sample ([`FilterSampler::sample`]).
+fn trace_eye(scene: &Scene, eye: &EyeSettings, mut ray: Ray, weight: f32, sampler: &mut Sampler) -> EyeHit {
     let mut hit = EyeHit::default();
     if eye.max_depth == 0 {
         return hit;
     }
-    let mut beta = Color::WHITE;
+    let mut beta = Color::splat(weight);
     // Segments of the path so far, including `ray`.
     let mut depth = 1u32;
     loop {

@@ -32,7 +32,7 @@
 //!   `(p − query).length_squared()` and compared with `d² < radius²`, exactly as a brute-force
 //!   search would, so the answer is the brute-force answer.
 
-use glam::{IVec3, Vec3};
+use glam::{IVec3, Vec3, Vec4};
 use rayon::prelude::*;
 
 /// Inputs with more points than this are built in parallel.
@@ -68,12 +68,88 @@ pub struct Entry {
     pub index: u32,
 }
 
+/// Entries tested at once by a query (one SIMD lane each).
+const LANES: usize = 4;
+
+/// The stored points, structure of arrays (x, y, z and original index per slot), each padded
+/// with `LANES − 1` dummies (NaN positions) so that a query can load `LANES` slots from any slot
+/// below the length.
+#[derive(Clone, Debug, Default)]
+struct Points {
+    x: Vec<f32>,
+    y: Vec<f32>,
+    z: Vec<f32>,
+    index: Vec<u32>,
+}
+
+impl Points {
+    fn reset(&mut self, n: usize) {
+        for v in [&mut self.x, &mut self.y, &mut self.z] {
+            reset(v, n + LANES - 1, f32::NAN);
+        }
+        reset(&mut self.index, n + LANES - 1, u32::MAX);
+    }
+
+    fn view(&mut self, n: usize) -> PointsMut<'_> {
+        PointsMut { x: &mut self.x[..n], y: &mut self.y[..n], z: &mut self.z[..n], index: &mut self.index[..n] }
+    }
+
+    #[inline(always)]
+    fn position(&self, slot: usize) -> Vec3 {
+        Vec3::new(self.x[slot], self.y[slot], self.z[slot])
+    }
+
+    fn capacity_bytes(&self) -> usize {
+        (self.x.capacity() + self.y.capacity() + self.z.capacity() + self.index.capacity()) * 4
+    }
+}
+
+/// A mutable range of [`Points`] (one super-bucket's slots during a build).
+struct PointsMut<'a> {
+    x: &'a mut [f32],
+    y: &'a mut [f32],
+    z: &'a mut [f32],
+    index: &'a mut [u32],
+}
+
+impl<'a> PointsMut<'a> {
+    fn split_at(self, mid: usize) -> (PointsMut<'a>, PointsMut<'a>) {
+        let (x0, x1) = self.x.split_at_mut(mid);
+        let (y0, y1) = self.y.split_at_mut(mid);
+        let (z0, z1) = self.z.split_at_mut(mid);
+        let (i0, i1) = self.index.split_at_mut(mid);
+        (PointsMut { x: x0, y: y0, z: z0, index: i0 }, PointsMut { x: x1, y: y1, z: z1, index: i1 })
+    }
+
+    fn empty() -> PointsMut<'a> {
+        PointsMut { x: &mut [], y: &mut [], z: &mut [], index: &mut [] }
+    }
+
+    #[inline(always)]
+    fn set(&mut self, slot: usize, e: Entry) {
+        self.x[slot] = e.position.x;
+        self.y[slot] = e.position.y;
+        self.z[slot] = e.position.z;
+        self.index[slot] = e.index;
+    }
+
+    #[inline(always)]
+    fn position(&self, slot: usize) -> Vec3 {
+        Vec3::new(self.x[slot], self.y[slot], self.z[slot])
+    }
+
+    fn len(&self) -> usize {
+        self.x.len()
+    }
+}
+
 /// Points bucketed by the hash of their cell (cell edge set at build time). Rebuilding reuses
 /// every allocation; queries allocate nothing.
 #[derive(Clone, Debug, Default)]
 pub struct HashGrid {
     /// Points in bucket order.
-    entries: Vec<Entry>,
+    points: Points,
+    len: usize,
     /// Table length + 1 prefix sums; bit 31 of `cell_start[b]` flags a mixed bucket `b`.
     cell_start: Vec<u32>,
     /// log2 of the table length.
@@ -161,7 +237,7 @@ fn sort_super_bucket(
     for_each_run: impl Fn(&mut dyn FnMut(&[Entry], &[u32])),
     first_bucket: usize,
     table: &mut [u32],
-    out: &mut [Entry],
+    mut out: PointsMut,
     base: u32,
     grid: &CellMap,
 ) {
@@ -176,7 +252,7 @@ fn sort_super_bucket(
     for_each_run(&mut |entries, buckets| {
         for (e, &b) in entries.iter().zip(buckets) {
             let slot = &mut table[b as usize - first_bucket];
-            out[*slot as usize] = *e;
+            out.set(*slot as usize, *e);
             *slot += 1;
         }
     });
@@ -187,8 +263,8 @@ fn sort_super_bucket(
         let start = table[b] as usize;
         let end = if b + 1 < len { table[b + 1] as usize } else { out.len() };
         if end - start >= 2 {
-            let cell = grid.cell_of(out[start].position);
-            if out[start + 1..end].iter().any(|e| grid.cell_of(e.position) != cell) {
+            let cell = grid.cell_of(out.position(start));
+            if (start + 1..end).any(|j| grid.cell_of(out.position(j)) != cell) {
                 table[b] |= MIXED;
             }
         }
@@ -329,7 +405,8 @@ impl HashGrid {
         let chunk_len = if parallel { n.div_ceil(n.div_ceil(MIN_CHUNK).clamp(1, MAX_CHUNKS)) } else { n }.max(1);
         let chunks = n.div_ceil(chunk_len);
         let row = supers + 1;
-        reset(&mut self.entries, n, Entry::default());
+        self.points.reset(n);
+        self.len = n;
         reset(&mut self.cell_start, table_len + 1, 0);
         reset(&mut self.scratch, n, Entry::default());
         reset(&mut self.bucket, n, 0);
@@ -394,7 +471,7 @@ impl HashGrid {
         let super_start = &self.super_start[..];
         let buckets_per_super = 1usize << shift;
         let map = &map;
-        let sort = |s: usize, slice: &mut [u32], out: &mut [Entry]| {
+        let sort = |s: usize, slice: &mut [u32], out: PointsMut| {
             let for_each_run = |f: &mut dyn FnMut(&[Entry], &[u32])| {
                 for c in 0..chunks {
                     let h = &histogram[c * row..];
@@ -405,15 +482,15 @@ impl HashGrid {
             sort_super_bucket(for_each_run, s * buckets_per_super, slice, out, super_start[s], map);
         };
         if !parallel {
-            sort(0, &mut self.cell_start[..table_len], &mut self.entries);
+            sort(0, &mut self.cell_start[..table_len], self.points.view(n));
             return;
         }
         rayon::scope(|scope| {
-            let mut entries = &mut self.entries[..];
+            let mut entries = self.points.view(n);
             let mut table = &mut self.cell_start[..table_len];
             for s in 0..supers {
                 let len = (super_start[s + 1] - super_start[s]) as usize;
-                let (out, rest) = std::mem::take(&mut entries).split_at_mut(len);
+                let (out, rest) = std::mem::replace(&mut entries, PointsMut::empty()).split_at(len);
                 entries = rest;
                 let (slice, rest) = std::mem::take(&mut table).split_at_mut(buckets_per_super);
                 table = rest;
@@ -432,7 +509,7 @@ impl HashGrid {
     /// collisions included). `index` is the point's position in the slice given to `build`.
     #[inline]
     pub fn for_each_within(&self, query: Vec3, radius: f32, mut f: impl FnMut(u32, f32)) {
-        self.query(query, radius, |_, e, d2| f(e.index, d2));
+        self.query(query, radius, |slot, d2| f(self.points.index[slot], d2));
     }
 
     /// [`for_each_within`](HashGrid::for_each_within), reporting each point's *slot* (its place
@@ -441,27 +518,32 @@ impl HashGrid {
     /// memory next to what the query just read instead of one random place per point.
     #[inline]
     pub fn for_each_slot_within(&self, query: Vec3, radius: f32, mut f: impl FnMut(u32, f32)) {
-        self.query(query, radius, |slot, _, d2| f(slot as u32, d2));
+        self.query(query, radius, |slot, d2| f(slot as u32, d2));
     }
 
     /// Writes `items` in slot order into `out` (`out[slot] = items[entries[slot].index]`),
-    /// reusing its allocation; `items` must be the slice the grid was built from (entries whose
-    /// index is out of range are skipped). Parallel for large grids.
+    /// reusing its allocation; `items` must be the slice the grid was built from (`out` is left
+    /// empty if it is shorter). Parallel for large grids.
     pub fn gather<T: Clone + Send + Sync>(&self, items: &[T], out: &mut Vec<T>) {
         out.clear();
-        out.reserve_exact(self.entries.len());
-        let pick = |e: &Entry| items.get(e.index as usize).cloned();
-        if self.entries.len() > PARALLEL_BUILD_THRESHOLD {
-            out.par_extend(self.entries.par_iter().filter_map(pick));
+        if items.len() < self.len {
+            return;
+        }
+        out.reserve_exact(self.len);
+        let indices = &self.points.index[..self.len];
+        let pick = |&i: &u32| items[i as usize].clone();
+        if self.len > PARALLEL_BUILD_THRESHOLD {
+            // An indexed iterator: rayon writes straight into `out`'s spare capacity.
+            out.par_extend(indices.par_iter().map(pick));
         } else {
-            out.extend(self.entries.iter().filter_map(pick));
+            out.extend(indices.iter().map(pick));
         }
     }
 
-    /// The query behind both callbacks: `f(slot, entry, d²)`.
+    /// The query behind both callbacks: `f(slot, d²)`.
     #[inline(always)]
-    fn query(&self, query: Vec3, radius: f32, mut f: impl FnMut(usize, &Entry, f32)) {
-        if self.entries.is_empty() || !(radius > 0.0) || !query.is_finite() {
+    fn query(&self, query: Vec3, radius: f32, mut f: impl FnMut(usize, f32)) {
+        if self.len == 0 || !(radius > 0.0) || !query.is_finite() {
             return;
         }
         let r2 = radius * radius;
@@ -474,13 +556,8 @@ impl HashGrid {
         let (lo, hi) = (map.cell_of(box_min), map.cell_of(box_max));
         let span = (hi - lo + IVec3::ONE).as_u64vec3();
         let cells = span.x.saturating_mul(span.y).saturating_mul(span.z);
-        if cells.saturating_mul(LINEAR_SCAN_DIVISOR) > self.entries.len() as u64 {
-            for (slot, e) in self.entries.iter().enumerate() {
-                let d2 = (e.position - query).length_squared();
-                if d2 < r2 {
-                    f(slot, e, d2);
-                }
-            }
+        if cells.saturating_mul(LINEAR_SCAN_DIVISOR) > self.len as u64 {
+            self.scan(0, self.len, query, r2, |_| true, &mut f);
             return;
         }
         // Rows (y, z) that cannot reach the sphere are skipped once the box is wide enough for
@@ -503,30 +580,57 @@ impl HashGrid {
     }
 
     #[inline(always)]
-    fn visit_cell(&self, map: &CellMap, cell: IVec3, query: Vec3, r2: f32, f: &mut impl FnMut(usize, &Entry, f32)) {
+    fn visit_cell(&self, map: &CellMap, cell: IVec3, query: Vec3, r2: f32, f: &mut impl FnMut(usize, f32)) {
         let b = map.bucket_of_cell(cell);
         let raw = self.cell_start[b];
         let (start, end) = ((raw & START_MASK) as usize, (self.cell_start[b + 1] & START_MASK) as usize);
         if start == end {
             return;
         }
-        let entries = &self.entries[start..end];
         if raw & MIXED == 0 {
             // A pure bucket: all of its points are in the cell of its first one.
-            if map.cell_of(entries[0].position) != cell {
+            if map.cell_of(self.points.position(start)) != cell {
                 return;
             }
-            for (k, e) in entries.iter().enumerate() {
-                let d2 = (e.position - query).length_squared();
-                if d2 < r2 {
-                    f(start + k, e, d2);
-                }
-            }
+            self.scan(start, end, query, r2, |_| true, f);
         } else {
-            for (k, e) in entries.iter().enumerate() {
-                let d2 = (e.position - query).length_squared();
-                if d2 < r2 && map.cell_of(e.position) == cell {
-                    f(start + k, e, d2);
+            self.scan(start, end, query, r2, |slot| map.cell_of(self.points.position(slot)) == cell, f);
+        }
+    }
+
+    /// Calls `f(slot, d²)` for the slots in `start..end` with d² < r² that `keep` accepts.
+    /// `LANES` slots are tested at once with SIMD (glam's `Vec4`; the lanes past `end` are masked
+    /// off) and the hits reported from a bit mask. Each lane computes (x² + y²) + z², the
+    /// operations of `Vec3::length_squared` in the same order, so the values are the same.
+    #[inline(always)]
+    fn scan(
+        &self,
+        start: usize,
+        end: usize,
+        query: Vec3,
+        r2: f32,
+        keep: impl Fn(usize) -> bool,
+        f: &mut impl FnMut(usize, f32),
+    ) {
+        let (qx, qy, qz, r2v) = (Vec4::splat(query.x), Vec4::splat(query.y), Vec4::splat(query.z), Vec4::splat(r2));
+        // Whole blocks of LANES slots from `start`: in bounds, as the arrays hold LANES − 1 more.
+        let blocks = (end - start).div_ceil(LANES) * LANES;
+        let p = &self.points;
+        let (xs, ys, zs) = (&p.x[start..start + blocks], &p.y[start..start + blocks], &p.z[start..start + blocks]);
+        let lanes = xs.chunks_exact(LANES).zip(ys.chunks_exact(LANES)).zip(zs.chunks_exact(LANES));
+        for (b, ((x, y), z)) in lanes.enumerate() {
+            let i = start + b * LANES;
+            let (dx, dy, dz) = (Vec4::from_slice(x) - qx, Vec4::from_slice(y) - qy, Vec4::from_slice(z) - qz);
+            let d2 = dx * dx + dy * dy + dz * dz;
+            let mut hits = d2.cmplt(r2v).bitmask();
+            if end - i < LANES {
+                hits &= (1 << (end - i)) - 1;
+            }
+            while hits != 0 {
+                let k = hits.trailing_zeros() as usize;
+                hits &= hits - 1;
+                if keep(i + k) {
+                    f(i + k, d2[k]);
                 }
             }
         }
@@ -534,7 +638,7 @@ impl HashGrid {
 
     /// Number of points (including any with non-finite coordinates).
     pub fn len(&self) -> usize {
-        self.entries.len()
+        self.len
     }
 
     pub fn is_empty(&self) -> bool {
@@ -544,7 +648,8 @@ impl HashGrid {
     /// Heap bytes held (capacity, not length).
     pub fn memory_bytes(&self) -> usize {
         use std::mem::size_of;
-        (self.entries.capacity() + self.scratch.capacity()) * size_of::<Entry>()
+        self.points.capacity_bytes()
+            + self.scratch.capacity() * size_of::<Entry>()
             + (self.cell_start.capacity()
                 + self.bucket.capacity()
                 + self.histogram.capacity()
@@ -573,9 +678,9 @@ impl HashGrid {
         self.cell_map().cell_of(p)
     }
 
-    /// The stored points in bucket order (stable: by bucket, then by original index).
-    pub fn entries(&self) -> &[Entry] {
-        &self.entries
+    /// The stored points in slot order (stable: by bucket, then by original index).
+    pub fn entries(&self) -> impl ExactSizeIterator<Item = Entry> + '_ {
+        (0..self.len).map(|slot| Entry { position: self.points.position(slot), index: self.points.index[slot] })
     }
 
     /// Number of non-empty buckets and how many of them hold points of more than one cell.
@@ -780,11 +885,12 @@ mod tests {
             let mut b = a.clone();
             a.build_impl(&pts, &|p: &Vec3| *p, 0.01, false);
             b.build_impl(&pts, &|p: &Vec3| *p, 0.01, true);
-            assert_eq!(a.entries, b.entries, "n {n}");
+            let (ea, eb): (Vec<Entry>, Vec<Entry>) = (a.entries().collect(), b.entries().collect());
+            assert_eq!(ea, eb, "n {n}");
             assert_eq!(a.cell_start, b.cell_start, "n {n}");
             // Stable by bucket, then by index.
             let key = |e: &Entry| (a.bucket_of(e.position), e.index);
-            assert!(a.entries.windows(2).all(|w| key(&w[0]) < key(&w[1])));
+            assert!(ea.windows(2).all(|w| key(&w[0]) < key(&w[1])));
         }
     }
 
@@ -797,7 +903,7 @@ mod tests {
         assert!(mixed > 0 && mixed <= occupied);
         for b in 0..g.table_len() {
             let (s, e) = ((g.cell_start[b] & START_MASK) as usize, (g.cell_start[b + 1] & START_MASK) as usize);
-            let cells: Vec<IVec3> = g.entries[s..e].iter().map(|e| g.cell_of(e.position)).collect();
+            let cells: Vec<IVec3> = g.entries().skip(s).take(e - s).map(|e| g.cell_of(e.position)).collect();
             let several = cells.iter().any(|&c| c != cells[0]);
             assert_eq!(g.cell_start[b] & MIXED != 0, several, "bucket {b}");
         }

@@ -27,6 +27,7 @@
 //! | rr_depth (rrDepth)              | 5       | photon paths start Russian roulette at this depth (≥ 1) |
 //! | passes (maxPasses)              | -1      | passes to render (-1: until the time budget / Ctrl-C; otherwise ≥ 1) |
 //! | ppm_samples                     | 4       | fixed hit points per pixel, stratified (ppm only; 1 to 4096) |
+//! | eye_samples                     | 0       | sppm/pppm: camera samples per pixel and pass for emission and direct light (the first one's visible point gathers the photons); 0: automatic, ⌈photons_per_pass / pixels⌉ in [1, 64] (one eye path per photon path) |
 //! | specular_threshold (specularThreshold) | 0.1 | roughness below which a surface is specular ([`crate::photon::tracer::is_specular`]) |
 //!
 //! The scene loader rejects values outside these ranges (naming the parameter). Settings built
@@ -89,6 +90,8 @@ pub struct ProgressiveSettings {
     /// -1 = until the time budget.
     pub passes: i64,
     pub ppm_samples: u32,
+    /// sppm/pppm camera samples per pixel and pass for emission and direct light (0: automatic).
+    pub eye_samples: u32,
     pub specular_threshold: f32,
 }
 
@@ -103,6 +106,7 @@ impl ProgressiveSettings {
             rr_depth: 5,
             passes: -1,
             ppm_samples: 4,
+            eye_samples: 0,
             specular_threshold: 0.1,
         }
     }

@@ -1011,6 +1011,11 @@ fn progressive_settings(p: &Params, method: ProgressiveMethod) -> Result<Progres
     } else {
         d.ppm_samples
     };
+    let eye_samples = if method == ProgressiveMethod::Ppm {
+        d.eye_samples
+    } else {
+        p.int_in("eye_samples", d.eye_samples as i64, 0, 1024)? as u32
+    };
     Ok(ProgressiveSettings {
         method,
         photons_per_pass: photons_per_pass as usize,
@@ -1020,6 +1025,7 @@ fn progressive_settings(p: &Params, method: ProgressiveMethod) -> Result<Progres
         rr_depth: int("rr_depth", Some("rrDepth"), d.rr_depth as i64, 1, i32::MAX as i64)? as i32,
         passes,
         ppm_samples,
+        eye_samples,
         specular_threshold,
     })
 }
