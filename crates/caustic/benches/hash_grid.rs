@@ -5,10 +5,12 @@
 //! Two distributions: uniform in the unit cube (a volume) and uniform on the six faces of the
 //! unit cube (a surface, like a real photon map); queries are fresh samples of the same
 //! distribution, with radii that hold ~50 and ~100 photons on average. The grid is built with
-//! cells of 2r (SmallVCM's choice: a query visits 2×2×2 cells) and of r (3×3×3 cells, fewer
-//! candidates). Every callback reads the photon it is given (its depth byte), as a density
-//! estimate would: the kd-tree hands over the node it just tested, the grid an index into the
-//! photon array. All queries run on one thread; builds use the rayon pool.
+//! cells of 2r (SmallVCM's choice: a query visits 2×2×2 cells), r (3×3×3 cells, fewer
+//! candidates) and r/2. Every callback reads the photon it is given (its depth byte), as a
+//! density estimate would: the kd-tree hands over the node it just tested; the grid either an
+//! index into the photon array in its original order, or ("gathered") a slot into a copy of the
+//! photons in the grid's order (`HashGrid::gather`, timed with the build). All queries run on
+//! one thread; builds use the rayon pool and, in the printed comparison, one thread too.
 //!
 //! `cargo bench -p caustic --bench hash_grid -- --warm-up-time 1 --measurement-time 3`; the
 //! interleaved best-of-rounds ratios printed first are the numbers to read on a loaded machine.

@@ -251,8 +251,9 @@ impl PhotonMapper {
             let side = scene.camera.generate_ray(pos + glam::Vec2::new(1.0, 0.0), glam::Vec2::splat(0.5));
             let pixel_angle = (side.d - ray.d).length();
             let (si, length) = self.first_cached_hit(scene, ray, &mut sampler)?;
-            let cos = si.wi.z.abs().max(0.2);
-            let footprint = length * pixel_angle / cos;
+            // Square root of the pixel's area on the surface.
+            let cos = si.wi.z.abs().max(0.05);
+            let footprint = length * pixel_angle / cos.sqrt();
             Some((si.p, si.ns(), (si, footprint)))
         };
         let compute = |i: usize, (si, footprint): &(SurfaceInteraction, f32)| {
@@ -594,8 +595,9 @@ mod tests {
                 .into_par_iter()
                 .map(|i| {
                     let si = point(i)?;
-                    let mut s = Sampler::new(99, 6, i as u32, 0);
-                    let mut j = Sampler::new(99, 7, i as u32, 0);
+                    let rs = exp_knob("PM_REFSEED", 0.0) as u64;
+                    let mut s = Sampler::new(99 + rs, 6, i as u32, 0);
+                    let mut j = Sampler::new(99 + rs, 7, i as u32, 0);
                     let mut buf = Vec::new();
                     let rec = hemi.record(si.p, &si.sh_frame, 0.0, 1.0, &mut buf, || j.next_2d(), |d| {
                         pm.gather_hit(&scene, Scene::spawn_ray(&si, d), &mut s, false)
@@ -607,8 +609,22 @@ mod tests {
             std::fs::write(ref_path, txt.join("\n")).unwrap();
             v
         };
+        if let Ok(other) = std::env::var("PM_REF2") {
+            let o: Vec<Option<f32>> =
+                std::fs::read_to_string(other).unwrap().lines().map(|l| l.parse::<f32>().ok()).collect();
+            let (mut se, mut sr, mut n) = (0f64, 0f64, 0usize);
+            for (a, b) in eref.iter().zip(&o) {
+                if let (Some(a), Some(b)) = (a, b) {
+                    se += ((a - b) as f64).powi(2);
+                    sr += *a as f64;
+                    n += 1;
+                }
+            }
+            eprintln!("reference vs reference: rms {:.4} ({:.2}% of mean; one reference: /sqrt2)", (se / n as f64).sqrt(), 100.0 * (se / n as f64).sqrt() / (sr / n as f64));
+        }
         let (mut se, mut sb, mut sr, mut n, mut miss) = (0f64, 0f64, 0f64, 0usize, 0usize);
         let mut rows = vec![(0f64, 0f64); 8 * 8];
+        let mut dump: Vec<String> = Vec::new();
         for i in 0..pts.len() {
             let (Some(si), Some(er)) = (point(i), eref[i]) else { continue };
             let ec = cache.irradiance(si.p, si.ns()).or_else(|| {
@@ -623,6 +639,7 @@ mod tests {
                 continue;
             };
             let d = (ec.average() - er) as f64;
+            dump.push(format!("{} {} {} {}", pts[i].0, pts[i].1, ec.average(), er));
             se += d * d;
             sb += d;
             sr += er as f64;
@@ -640,6 +657,7 @@ mod tests {
             100.0 * (se / n as f64).sqrt() / (sr / n as f64),
             100.0 * sb / sr
         );
+        std::fs::write(std::env::var("PM_DUMP").unwrap_or("/tmp/pm3/dump.txt".into()), dump.join("\n")).unwrap();
         let berr: f64 = rows.iter().map(|b| (b.0 / b.1.max(1e-9)).abs()).sum::<f64>() / 64.0;
         eprintln!("block mean |relative error| {:.2}%", 100.0 * berr);
         for by in 0..8 {

@@ -198,6 +198,9 @@ pub struct ProgressiveRenderer<'s> {
     fixed: Vec<EyeHit>,
     fixed_ready: bool,
     photons: Vec<Photon>,
+    /// The pass's photons in the grid's slot order (queries read them next to the grid's
+    /// own arrays: 1.3–1.6× faster than indexing `photons`, bench/RESULTS.md "Hash grid").
+    sorted: Vec<Photon>,
     grid: HashGrid,
     photon_buffers: PhotonPassBuffers,
     /// Camera samples are drawn from the film's filter (a per-pixel estimator cannot splat).
@@ -279,6 +282,7 @@ impl<'s> ProgressiveRenderer<'s> {
             fixed_ready: false,
             filter: FilterSampler::new(scene.filter),
             photons: Vec::new(),
+            sorted: Vec::new(),
             grid: HashGrid::new(),
             photon_buffers: PhotonPassBuffers::new(),
         }
@@ -361,6 +365,11 @@ impl<'s> ProgressiveRenderer<'s> {
 
         let cell = (2.0 * self.mean_active_radius()) as f32;
         self.grid.build_from(&self.photons, |p| p.position, cell.max(1e-6 * scene.radius));
+        // Keep the sorted copy's capacity in step with the photon buffer's (which grows by
+        // 1/8 when a pass stores more than ever before), so it reallocates as rarely.
+        self.sorted.clear();
+        self.sorted.reserve(self.photons.capacity());
+        self.grid.gather(&self.photons, &mut self.sorted);
 
         self.update(&eye, pass);
 
@@ -396,9 +405,10 @@ impl<'s> ProgressiveRenderer<'s> {
         self.state.image()
     }
 
-    /// Heap bytes held by the per-pass buffers (capacity, not length): photons, the grid, the tracer's chunk buffers and ppm's fixed hit points.
+    /// Heap bytes held by the per-pass buffers (capacity, not length): photons (twice: traced
+    /// and grid-sorted), the grid, the tracer's chunk buffers and ppm's fixed hit points.
     pub fn buffer_bytes(&self) -> usize {
-        self.photons.capacity() * std::mem::size_of::<Photon>()
+        (self.photons.capacity() + self.sorted.capacity()) * std::mem::size_of::<Photon>()
             + self.grid.memory_bytes()
             + self.photon_buffers.memory_bytes()
             + self.fixed.capacity() * std::mem::size_of::<EyeHit>()
@@ -456,7 +466,7 @@ impl<'s> ProgressiveRenderer<'s> {
         let k = self.state.slots_per_pixel.max(1) as usize;
         let alpha = effective_alpha(self.settings.alpha);
         let pass_r2 = self.state.radius2;
-        let photons = &self.photons[..];
+        let photons = &self.sorted[..];
         let grid = &self.grid;
         let fixed = &self.fixed[..];
         let filter = &self.filter;
@@ -713,7 +723,8 @@ impl Lookup<'_> {
         let two_sided = bsdf.flags().intersects(BsdfFlags::TRANSMISSION);
         let cos_min = EstimateSettings::default().normal_cos_min;
         let (mut sum, mut m) = (Color::BLACK, 0u32);
-        self.grid.for_each_within(si.p, (r2 as f32).sqrt(), |i, _d2| {
+        // Slots index `photons` (sorted into the grid's order), visited in a fixed order.
+        self.grid.for_each_slot_within(si.p, (r2 as f32).sqrt(), |i, _d2| {
             let Some(p) = self.photons.get(i as usize) else { return };
             if check_depth && p.depth() > depth_limit {
                 return;

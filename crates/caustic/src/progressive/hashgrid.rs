@@ -2,35 +2,44 @@
 //! shared by every progressive method and later by VCM's vertex merging (SmallVCM's
 //! `hashgrid.hxx`: cells of one edge, cell → bucket by hashing, queries through a callback).
 //!
-//! * **Layout.** The points are stored in bucket order, each position next to its original index
-//!   (one 16-byte [`Entry`]), so a query streams through contiguous memory. `cell_start[b]` is the
-//!   first entry of bucket `b` (`cell_start[b + 1]` its end); the table has a power-of-two length
-//!   ≥ the number of points, so memory is proportional to the points.
+//! * **Layout.** The points are copied in bucket order — each position next to its original
+//!   index, as four arrays x, y, z, index (16 bytes a point) — so a query streams through
+//!   contiguous memory and tests four points at once with SIMD. `cell_start[b]` is the first slot
+//!   of bucket `b` (`cell_start[b + 1]` its end); the table has a power-of-two length ≥ the
+//!   number of points, so memory is proportional to the points.
 //! * **Cells.** Integer cell coordinates are `trunc((p − min) / cell_size)` relative to the
 //!   bounds' minimum, clamped to `[0, max_cell]` (so huge coordinates saturate at the i32 range
-//!   instead of overflowing); the hash of Teschner et al. 2003 ("Optimized spatial hashing for
-//!   collision detection of deformable objects"), finished by a Fibonacci multiply whose top
-//!   bits pick the bucket.
+//!   instead of overflowing). Large tables hash 4×4×4 *bricks* of cells (Teschner et al. 2003,
+//!   "Optimized spatial hashing for collision detection of deformable objects", finished by a
+//!   Fibonacci multiply) and give the cells of a brick consecutive buckets, so the cells of one
+//!   query sit in a few runs of memory rather than one random place each.
 //! * **Build.** A counting sort by bucket, stable in the original index: hash per point →
 //!   counts → prefix sums → scatter. Above [`PARALLEL_BUILD_THRESHOLD`] points it runs in two
-//!   parallel passes (an MSD radix step): a stable partition by the top bits of the bucket into
-//!   super-buckets (per-chunk histograms), then an independent counting sort inside each
-//!   super-bucket, whose table slice and points fit in cache. A stable sort has one result, so the
-//!   order is the same for any thread count. Rebuilding reuses every buffer (their capacity
-//!   only grows to the largest build seen).
+//!   parallel passes (an MSD radix step): each chunk of the input is partitioned, with its
+//!   buckets, by the top bits of the bucket into super-buckets; then each super-bucket (a
+//!   contiguous table slice and run of slots, which fit in cache) is counting-sorted on its own,
+//!   reading its part of every chunk in chunk order. A stable sort has one result, so the order
+//!   is the same for any thread count. Rebuilding reuses every buffer (their capacity only grows
+//!   to the largest build seen).
 //! * **No double reports.** Two cells of one query box may hash to the same bucket. A bucket
 //!   whose points all lie in one cell (the common case: far fewer occupied cells than buckets) is
 //!   flagged *pure* at build time; visiting cell `c`, a pure bucket is scanned only if its first
 //!   point's cell is `c` (one cell computation per bucket, none per point), so it is scanned at
 //!   most once. In a *mixed* bucket each point that passes the distance test is reported only if
-//!   its own cell is `c`. This beats storing a cell key per point: no extra bytes per entry
+//!   its own cell is `c`. This beats storing a cell key per point: no extra bytes per point
 //!   (16 instead of 20–28) and no per-candidate comparison in pure buckets.
 //! * **Queries.** Every cell of the sphere's bounding box is visited (for radii above ~1.5 cells
 //!   only the rows that can reach the sphere, and the x-range of each row that can); when the
 //!   box holds more cells than a quarter of the points, all points are scanned linearly instead,
 //!   so a query costs at most O(n) however large the radius. Squared distances are computed as
-//!   `(p − query).length_squared()` and compared with `d² < radius²`, exactly as a brute-force
-//!   search would, so the answer is the brute-force answer.
+//!   `(p − query).length_squared()` would and compared with `d² < radius²`, so the answer is the
+//!   brute-force answer. [`HashGrid::for_each_within`] reports original indices;
+//!   [`HashGrid::for_each_slot_within`] reports slots, for data gathered into slot order by
+//!   [`HashGrid::gather`] — a callback that reads each point's data (a photon's flux) then reads
+//!   memory next to the last point's instead of one random place per point, which on 10⁶
+//!   photons is most of a query's time (`benches/hash_grid.rs`).
+//! * **Cell size.** Cells of 2r (SmallVCM) visit 2×2×2 cells, of r 3×3×3 with fewer candidates;
+//!   on 10⁶ photons both run at about the same speed (`bench/RESULTS.md`, "Hash grid").
 
 use glam::{IVec3, Vec3, Vec4};
 use rayon::prelude::*;
@@ -554,7 +563,7 @@ impl HashGrid {
         }
         let map = self.cell_map();
         let (lo, hi) = (map.cell_of(box_min), map.cell_of(box_max));
-        let span = (hi - lo + IVec3::ONE).as_u64vec3();
+        let span = (hi.as_i64vec3() - lo.as_i64vec3() + 1).as_u64vec3();
         let cells = span.x.saturating_mul(span.y).saturating_mul(span.z);
         if cells.saturating_mul(LINEAR_SCAN_DIVISOR) > self.len as u64 {
             self.scan(0, self.len, query, r2, |_| true, &mut f);
