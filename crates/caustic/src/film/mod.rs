@@ -327,7 +327,8 @@ mod tests {
     /// sampled pixel measures the same filtered value as the film's splatting.
     #[test]
     fn filter_sampler_reproduces_the_filter_moments() {
-        for filter in [Filter::Box, Filter::Tent { radius: 1.0 }, Filter::Tent { radius: 1.5 }, Filter::Gaussian { stddev: 0.5 }]
+        for filter in
+            [Filter::Box, Filter::Tent { radius: 1.0 }, Filter::Tent { radius: 1.5 }, Filter::Gaussian { stddev: 0.5 }]
         {
             let fs = FilterSampler::new(filter);
             let r = filter.radius();

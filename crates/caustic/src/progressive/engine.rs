@@ -44,8 +44,8 @@
 use super::hashgrid::HashGrid;
 use super::{ProgressiveMethod, ProgressiveSettings};
 use crate::bsdf::{Bsdf, BsdfFlags, TransportMode};
-use crate::geometry::{Ray, SurfaceInteraction};
 use crate::film::FilterSampler;
+use crate::geometry::{Ray, SurfaceInteraction};
 use crate::integrator::path::emission_mis_weight;
 use crate::math::{power_heuristic, Color, Sampler};
 use crate::photon::record::MAX_STORED_DEPTH;
