@@ -9,19 +9,21 @@ Usage
       [--integrators path photonmapper] [--reference REF.pfm | --reference-time 1800]
       [--threads 2] [--json out.json] [--plot docs/gallery/equal_time.png]
 
-The reference is rendered once by caustic's own path tracer for --reference-time seconds and
+Each run's samples per pixel (as caustic reports them) are printed beside its RMSE and stored in
+--json. The reference is rendered once by caustic's own path tracer for --reference-time seconds and
 cached under target/equal_time/ (delete it to re-render); pass --reference to use another
 image of the same size (PFM). Pixels that see the light directly (reference value > 1.5) are
 left out of the RMSE: their error is pixel-coverage noise of the light's edge, the same for
-every estimator. Each run's time is the whole process (scene load, photon tracing, rendering),
-measured from outside; the budget --time given to caustic covers rendering only, so the photon
-mapper's total is larger by its photon-tracing time, which the table shows.
+every estimator. Each run's time is the whole process (scene load, photon tracing, the
+irradiance-cache prepass, rendering), measured from outside; caustic's --time budget covers the
+same (the preprocess stops when it runs out and rendering gets the rest), which the table shows.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import re
 import subprocess
 import sys
 import time
@@ -53,7 +55,8 @@ def read_pfm(path: Path):
 
 
 def run_caustic(binary: Path, scene: str | None, res: int, seconds: float, integrator: str, seed: int,
-                out: Path, threads: int | None) -> float:
+                out: Path, threads: int | None) -> tuple[float, int | None]:
+    """Renders for `seconds`; returns the wall time and the samples per pixel caustic reports."""
     cmd = [str(binary), "render"]
     if scene:
         cmd.append(scene)
@@ -62,8 +65,11 @@ def run_caustic(binary: Path, scene: str | None, res: int, seconds: float, integ
     if threads:
         cmd += ["--threads", str(threads)]
     t0 = time.perf_counter()
-    subprocess.run(cmd, check=True)
-    return time.perf_counter() - t0
+    proc = subprocess.run(cmd, check=True, stderr=subprocess.PIPE, text=True)
+    wall = time.perf_counter() - t0
+    sys.stderr.write(proc.stderr)
+    found = re.findall(r"(\d+) spp", proc.stderr)
+    return wall, int(found[-1]) if found else None
 
 
 def main() -> int:
@@ -101,22 +107,22 @@ def main() -> int:
     for seconds in args.times:
         for integ in args.integrators:
             out = work / f"{name}_{args.res}_{integ}_{int(seconds)}.pfm"
-            wall = run_caustic(binary, args.scene, args.res, seconds, integ, 7, out, args.threads)
+            wall, spp = run_caustic(binary, args.scene, args.res, seconds, integ, 7, out, args.threads)
             img = read_pfm(out)
             if img.shape != ref.shape:
                 raise SystemExit(f"{out}: shape {img.shape} differs from the reference {ref.shape}")
             d = (img - ref)[mask]
             rmse = float(np.sqrt((d ** 2).mean()))
             rel = float(np.abs(img.mean() - ref.mean()) / ref.mean())
-            rows.append({"integrator": integ, "budget_s": seconds, "wall_s": round(wall, 2), "rmse": rmse,
-                         "mean_rel_err": rel})
-            common.log(f"{integ:>14} budget {seconds:6.0f}s wall {wall:7.1f}s RMSE {rmse:.5f}")
+            rows.append({"integrator": integ, "budget_s": seconds, "wall_s": round(wall, 2), "spp": spp,
+                         "rmse": rmse, "mean_rel_err": rel})
+            common.log(f"{integ:>14} budget {seconds:6.0f}s wall {wall:7.1f}s {spp} spp RMSE {rmse:.5f}")
 
     print(f"\nequal time on {name} ({args.res}x{args.res}), RMSE against a {common.rel(ref_path)} reference")
-    print(f"{'budget':>8} " + " ".join(f"{i:>22}" for i in args.integrators) + "   ratio (first/others)")
+    print(f"{'budget':>8} " + " ".join(f"{i:>30}" for i in args.integrators) + "   ratio (first/others)")
     for seconds in args.times:
         r = [x for x in rows if x["budget_s"] == seconds]
-        cells = " ".join(f"{x['rmse']:>12.5f} ({x['wall_s']:5.0f}s)" for x in r)
+        cells = " ".join(f"{x['rmse']:>12.5f} ({x['wall_s']:4.0f}s, {x['spp'] or 0:>6} spp)" for x in r)
         ratios = " ".join(f"{r[0]['rmse'] / x['rmse']:.2f}" for x in r[1:])
         print(f"{seconds:>7.0f}s {cells}   {ratios}")
     if args.json:

@@ -5,6 +5,8 @@ use caustic::image_io;
 use caustic::integrator::{Integrator, PhotonMapSettings};
 use caustic::math::Color;
 use caustic::render::{render, RenderOptions};
+use caustic::scene::Scene;
+use glam::Vec2;
 
 mod common;
 use common::{block_error, load_photon_mapped as load, masked, mean, repo};
@@ -24,43 +26,131 @@ fn constant_furnace_matches_reference() {
     assert!((m - r).abs() < 0.01 * r, "photon mapper {m} vs reference {r}");
 }
 
-/// The default caustic Cornell box: the photon mapper (final gathering + caustic map) agrees
-/// with Mitsuba 3's path-traced reference away from the light's own pixels: image mean within
-/// 2 %, 8×8 blocks within 4 % on
-/// average (the estimator is consistent, not unbiased: this bounds its bias at these photon
-/// counts), and the caustic region under the sphere carries the reference's energy within 5 %.
-#[test]
-fn cornell_caustic_agrees_with_path_traced_reference() {
-    let settings = PhotonMapSettings {
-        global_photons: 200_000,
-        caustic_photons: 200_000,
-        gather_samples: 16,
-        ..Default::default()
-    };
-    let scene = load("cornell_caustic.xml", 32, settings);
-    let integrator = Integrator::new(&scene);
-    let img = render(&scene, &integrator, &RenderOptions::new(16, 2)).film.image();
-    let reference =
-        image_io::read_image(&repo().join("crates/caustic/tests/reference/cornell_caustic.ref.exr"), true).unwrap();
-    let (img, refd) = (masked(&img, &reference.data), masked(&reference.data, &reference.data));
-    let (m, r) = (mean(&img).average(), mean(&refd).average());
-    let err = block_error(&img, &refd, 32, 32);
-    eprintln!("photon mapper mean {m:.4} vs reference {r:.4}; block error {:.2}%", 100.0 * err);
-    assert!((m - r).abs() < 0.02 * r, "image mean {m} vs reference {r}");
-    assert!(err < 0.04, "8x8 block mean relative error {:.2}%", 100.0 * err);
-    // The caustic under the sphere (sphere at x = 0.25, floor at y = -1): the bottom rows
-    // below the sphere's centre.
-    let region = |im: &[Color]| -> f64 {
-        let mut s = 0.0;
-        for y in 27..32 {
-            for x in 17..23 {
-                s += im[y * 32 + x].average() as f64;
-            }
+/// Pixels away from geometric edges: every one of 5 × 5 sub-pixel camera rays of the pixel and
+/// of its 8 neighbours hits the same shape with a geometric normal within 18° of the centre's
+/// (or all miss). Silhouettes and the box's creases are left out; the sphere's interior (a
+/// smooth surface) stays in.
+fn away_from_edges(scene: &Scene) -> Vec<bool> {
+    let (w, h) = (scene.camera.width as i32, scene.camera.height as i32);
+    let smooth: Vec<bool> = (0..w * h)
+        .map(|i| {
+            let (x, y) = (i % w, i / w);
+            let hit = |u: f32, v: f32| {
+                let ray = scene.camera.generate_ray(Vec2::new(x as f32 + u, y as f32 + v), Vec2::splat(0.5));
+                scene.intersect(&ray).map(|si| (si.shape, si.ng))
+            };
+            let centre = hit(0.5, 0.5);
+            (0..25).all(|k| {
+                let h = hit(0.02 + 0.24 * (k % 5) as f32, 0.02 + 0.24 * (k / 5) as f32);
+                match (centre, h) {
+                    (None, None) => true,
+                    (Some((a, na)), Some((b, nb))) => a == b && na.dot(nb) > 0.95,
+                    _ => false,
+                }
+            })
+        })
+        .collect();
+    (0..w * h)
+        .map(|i| {
+            let (x, y) = (i % w, i / w);
+            (-1..=1).all(|dy| {
+                (-1..=1).all(|dx| {
+                    let (u, v) = (x + dx, y + dy);
+                    u < 0 || v < 0 || u >= w || v >= h || smooth[(v * w + u) as usize]
+                })
+            })
+        })
+        .collect()
+}
+
+/// The caustic under the glass sphere (sphere at x = 0.25, floor at y = −1) at 32²: the floor
+/// rows below the sphere's centre.
+fn caustic_energy(img: &[Color]) -> f64 {
+    let mut s = 0.0;
+    for y in 27..32 {
+        for x in 17..23 {
+            s += img[y * 32 + x].average() as f64;
         }
-        s
-    };
-    let (c, cr) = (region(&img), region(&refd));
-    assert!((c - cr).abs() < 0.05 * cr, "caustic region energy {c} vs reference {cr}");
+    }
+    s
+}
+
+struct Convergence {
+    photons: usize,
+    block_error: f64,
+    mean_error: f64,
+    caustic_error: f64,
+}
+
+/// Renders `scene` at 32² with growing photon counts (both maps) and compares it with Mitsuba
+/// 3's path-traced reference, away from the light's own pixels and from geometric edges.
+fn converge(scene: &str, counts: &[usize], spp: u32) -> Vec<Convergence> {
+    let reference = image_io::read_image(&repo().join("crates/caustic/tests/reference").join(scene), true).unwrap();
+    let mut rows = Vec::new();
+    for &photons in counts {
+        let settings = PhotonMapSettings {
+            global_photons: photons,
+            caustic_photons: photons,
+            gather_samples: 16,
+            glossy_samples: 16,
+            ..Default::default()
+        };
+        let scene = load(&scene.replace(".ref.exr", ".xml"), 32, settings);
+        let keep = away_from_edges(&scene);
+        let integrator = Integrator::new(&scene);
+        let img = render(&scene, &integrator, &RenderOptions::new(spp, 2)).film.image();
+        let select = |im: &[Color]| -> Vec<Color> {
+            masked(im, &reference.data).iter().zip(&keep).map(|(&c, &k)| if k { c } else { Color::BLACK }).collect()
+        };
+        let (a, b) = (select(&img), select(&reference.data));
+        let (m, r) = (mean(&a).average(), mean(&b).average());
+        let (c, cr) = (caustic_energy(&img), caustic_energy(&reference.data));
+        rows.push(Convergence {
+            photons,
+            block_error: block_error(&a, &b, 32, 32),
+            mean_error: ((m - r) / r) as f64,
+            caustic_error: (c - cr) / cr,
+        });
+    }
+    eprintln!("{scene}: photons per map, 8x8 block error, image mean error, caustic-region energy error");
+    for r in &rows {
+        eprintln!(
+            "{:>8} {:>7.2}% {:>+7.2}% {:>+7.2}%",
+            r.photons,
+            100.0 * r.block_error,
+            100.0 * r.mean_error,
+            100.0 * r.caustic_error
+        );
+    }
+    rows
+}
+
+/// Photon mapping (final gathering with the irradiance cache, caustic map) converges to the
+/// path-traced reference as the photon counts grow (the criterion): on the default
+/// caustic Cornell box the 8×8 block error away from geometric edges falls from 25 k to 400 k
+/// photons per map and ends below 2 %, and the caustic under the glass sphere carries the
+/// reference's energy within 3 %. 256 spp: the caustic is sub-pixel at 32², and at 16 spp
+/// pixel coverage alone moves the region's energy by ±3 %. Measured (2 cores, about 10 s):
+/// block error 1.26 % → 0.57 % → 0.49 %, image mean −1.0 % → −0.2 %, caustic energy about −1 %
+/// at 512 spp (bench/RESULTS.md).
+#[test]
+fn cornell_caustic_converges_to_reference_as_photons_grow() {
+    let rows = converge("cornell_caustic.ref.exr", &[25_000, 100_000, 400_000], 256);
+    let (first, last) = (&rows[0], &rows[rows.len() - 1]);
+    assert!(last.block_error < first.block_error, "block error did not fall with more photons");
+    assert!(last.block_error < 0.02, "8x8 block error {:.2}% at {} photons", 100.0 * last.block_error, last.photons);
+    assert!(last.mean_error.abs() < 0.01, "image mean error {:+.2}%", 100.0 * last.mean_error);
+    assert!(last.caustic_error.abs() < 0.03, "caustic energy error {:+.2}%", 100.0 * last.caustic_error);
+}
+
+/// The same on the glossy Cornell box (rough glass and rough gold, no specular caustic).
+#[test]
+fn cornell_glossy_converges_to_reference_as_photons_grow() {
+    let rows = converge("cornell_glossy.ref.exr", &[25_000, 100_000, 400_000], 16);
+    let (first, last) = (&rows[0], &rows[rows.len() - 1]);
+    assert!(last.block_error < first.block_error, "block error did not fall with more photons");
+    assert!(last.block_error < 0.02, "8x8 block error {:.2}% at {} photons", 100.0 * last.block_error, last.photons);
+    assert!(last.mean_error.abs() < 0.01, "image mean error {:+.2}%", 100.0 * last.mean_error);
 }
 
 #[test]

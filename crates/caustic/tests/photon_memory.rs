@@ -3,17 +3,17 @@
 //! [`KdTree::build`] balances them, and checks `memory_bytes()` against 24 bytes per photon.
 //!
 //! Bounds, with n photons of 24 bytes:
-//! * `KdTree::build` may allocate at most 1.25 · 24 n bytes beyond what the caller holds when it
-//!   calls (the input `Vec`, which `build` consumes), plus 4 MiB. Today `build` gathers the
-//!   balanced points into a second array, so its increment is one copy, 24 n, and the absolute
-//!   peak input + output is 2 · 24 n; the test prints both.
+//! * `KdTree::build` may allocate at most n/8 bytes (its bitset) beyond what the caller holds
+//!   when it calls (the input `Vec`, which `build` consumes and balances in place), plus 4 MiB;
+//!   the absolute peak is then input + bitset, 1.005 · 24 n. The test prints both.
 //! * After the build the heap holds the tree alone: 24 n (+ 4 MiB), and `memory_bytes()` = 24 n.
 //! * Tracing n photons (batches of 16 384 paths) peaks at 1.25 · 24 n + 8 MiB.
 //!
-//! Measured (release, 2 cores): 2·10⁶ synthetic photons 45.8 MiB, build increment 45.8 MiB
-//! (1.00×), absolute peak 91.6 MiB (2.00×); 10⁶ traced photons 22.9 MiB, tracing peak 23.8 MiB
-//! (1.04×). The default cases take about 4 s together; 10⁷ synthetic photons (228.9 MiB, build
-//! peak 457.8 MiB; `#[ignore]`d, about 8.5 s) run with
+//! Measured (release, 2 cores): 2·10⁶ synthetic photons 45.8 MiB, build increment 0.3 MiB
+//! (0.01×), absolute peak 46.0 MiB (1.01×); 10⁶ traced photons 22.9 MiB, tracing peak 23.8 MiB
+//! (1.04×). (Before the in-place build the increment was one copy, 1.00×, and the peak 2.00×.)
+//! The default cases take about 4 s together; 10⁷ synthetic photons (228.9 MiB, build peak
+//! 230.1 MiB, about 3.3 s; `#[ignore]`d) run with
 //! `cargo test --release -p caustic --test photon_memory -- --ignored`.
 
 use caustic::math::Color;
@@ -143,7 +143,7 @@ fn check_build(photons: Vec<Photon>, before_photons: usize) -> (usize, usize) {
     assert_eq!(tree.len(), n);
     assert_eq!(tree.memory_bytes(), data, "memory_bytes() must report 24 bytes per photon");
     assert!(
-        increment <= data + data / 4 + 4 * MB,
+        increment <= n / 8 + 4 * MB,
         "KdTree::build allocated {:.1} MB beyond its input for {:.1} MB of photons",
         mb(increment),
         mb(data)
@@ -171,7 +171,7 @@ fn kd_tree_of_two_million_photons_stays_near_24_bytes_per_photon() {
 }
 
 #[test]
-#[ignore = "10⁷ photons: 460 MB of heap and about 8.5 s on 2 cores"]
+#[ignore = "10⁷ photons: 230 MB of heap and about 4 s on 2 cores"]
 fn kd_tree_of_ten_million_photons_stays_near_24_bytes_per_photon() {
     synthetic_case(10_000_000);
 }

@@ -1,28 +1,48 @@
 //! Irradiance cache for the photon mapper's final gather (Ward, Rubinstein & Clear 1988,
 //! "A Ray Tracing Solution for Diffuse Interreflection"; Ward & Heckbert 1992, "Irradiance
-//! Gradients"; Jensen 2001, ch. 9; Mitsuba 0.6's `irrcache`).
+//! Gradients"; Tabellion & Lamorlette 2004; Křivánek et al. 2006, "Making Radiance and
+//! Irradiance Caching Practical"; Jensen 2001, ch. 9; Mitsuba 0.6's `irrcache`).
 //!
 //! A record holds the irradiance E at a diffuse point from a stratified hemisphere gather of
 //! M × N = `resolution` × 2·`resolution` rays in (sin²θ, φ) cells (cosine-weighted, so
-//! E = π/(MN) Σ L), the harmonic mean distance R to the gather hits, and Ward & Heckbert's
-//! rotational and translational gradients. Lookups blend every record whose weight
-//! w = 1 / (‖x − x_i‖/R_i + √(1 − n·n_i)) exceeds 1/a.
+//! E = π/(MN) Σ L), its radius R, and Ward & Heckbert's rotational and translational
+//! gradients. Lookups blend every record whose weight w = 1 / (‖x − x_i‖/R_i + √(1 − n·n_i))
+//! exceeds 1/a.
+//!
+//! The radius R is what keeps the interpolation honest near geometry:
+//! * R is the smallest gather-hit distance among rays more than 10° above the tangent plane
+//!   (Tabellion & Lamorlette 2004, as Mitsuba 0.6). Ward's harmonic mean distance lets a
+//!   record at distance h from a wall reach several h (4 h in the unit test below), across
+//!   the strip along the wall's foot where E changes fastest; on the default scene that was the bright band along every edge of the
+//!   box (bench/RESULTS.md).
+//! * R ≤ E/‖∇_t E‖ (Křivánek et al. 2006), then R is clamped to [r_min, r_max] given by the
+//!   caller (the photon mapper: at least one pixel footprint, so the record count stays
+//!   bounded by the image, and at most 0.2 of the scene radius).
+//! * Neighbour clamping (Křivánek et al. 2006): a new record gets R ≤ R_j + ‖x − x_j‖ for
+//!   every record j it overlaps, and they get R_j ≤ R + ‖x − x_j‖, so geometry one record
+//!   saw limits its neighbours too.
+//! * The gradients are bounded so that extrapolating within a record's reach changes E by at
+//!   most E: ‖∇_t E‖·R ≤ E and ‖∇_r E‖ ≤ E per channel. A clamp of R to r_min can leave a
+//!   steep gradient (a near wall) acting over a larger radius than it allows; unbounded, that
+//!   extrapolated to several times E (the blotches that had gradients off by default).
 //!
 //! Filling is deterministic: the caller hands [`IrradianceCache::fill`] a fixed list of
 //! points processed in fixed-size waves; each wave computes candidate records in parallel
 //! against the cache as it was when the wave began, then inserts them in point order,
 //! skipping candidates already covered by a record inserted earlier in the same wave. The
-//! result therefore does not depend on the thread count. Rendering only reads the cache.
+//! result therefore does not depend on the thread count. Rendering only reads the cache. A
+//! stop request ends the fill between waves (the cache keeps the records made so far).
 //!
 //! Storage: a uniform grid over the scene's bounds; each cell lists the records whose
-//! sphere of influence (radius a·R_i) overlaps it, so a lookup visits one cell and allocates
-//! nothing.
+//! sphere of influence (radius 2·a·R_i, for [`IrradianceCache::irradiance_relaxed`])
+//! overlaps it, so a lookup visits one cell and allocates nothing.
 
 use crate::geometry::Aabb;
 use crate::math::{Color, Frame};
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 use std::f32::consts::PI;
+use std::time::{Duration, Instant};
 
 /// Points per fill wave: fixed, so the cache never depends on the thread count.
 pub const WAVE_SIZE: usize = 64;
@@ -31,9 +51,26 @@ pub const WAVE_SIZE: usize = 64;
 /// rejected.
 const FRONT_TOLERANCE: f32 = 0.05;
 
-/// TEMPORARY experiment switch.
-pub static GRAD_CLAMP: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(1);
-pub static R_MODE: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+/// Gather rays closer to the tangent plane than 10° do not limit R (Tabellion & Lamorlette
+/// 2004): cos 80°.
+const MIN_DISTANCE_COS: f32 = 0.173_648_2;
+
+/// [`IrradianceCache::irradiance_relaxed`] accepts records up to this many times farther than
+/// the error bound a allows.
+pub const RELAXED_FACTOR: f32 = 2.0;
+
+/// Progress of [`IrradianceCache::fill`], reported after every wave.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CacheProgress {
+    /// Candidate sites processed so far.
+    pub sites_done: usize,
+    pub sites_total: usize,
+    /// Records in the cache.
+    pub records: usize,
+    /// Gather rays traced so far.
+    pub gather_rays: u64,
+    pub elapsed: Duration,
+}
 
 /// One cached irradiance sample.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -42,7 +79,7 @@ pub struct Record {
     pub n: Vec3,
     /// Irradiance E (RGB).
     pub e: Color,
-    /// Harmonic mean distance to the gather hits (clamped).
+    /// Radius of validity R (module documentation).
     pub r: f32,
     /// Rotational gradient per channel: E(n) ≈ E + (n_i × n)·∇_r.
     pub rot: [Vec3; 3],
@@ -80,7 +117,8 @@ impl HemisphereGather {
     /// Builds a record at `p` with shading frame `frame`. `u` gives jitter per cell and
     /// `trace(world_dir)` the radiance arriving along the gather ray and the distance to its
     /// first hit (infinite if it escapes). `buf` (reused by the caller) holds (L, d) per cell.
-    /// R is clamped to [r_min, r_max]. Returns None when the estimate is not finite.
+    /// R is the restricted minimum hit distance, limited by the gradient and clamped to
+    /// [r_min, r_max] (module documentation). Returns None when the estimate is not finite.
     #[allow(clippy::too_many_arguments)]
     pub fn record(
         &self,
@@ -95,7 +133,6 @@ impl HemisphereGather {
         let (m, n) = (self.rows, self.cols);
         buf.clear();
         let mut e = Color::BLACK;
-        let mut inv_dist = 0.0f64;
         let mut min_dist = f32::INFINITY;
         let mut rot = [Vec3::ZERO; 3];
         for j in 0..m {
@@ -106,8 +143,7 @@ impl HemisphereGather {
                 let dist = if dist > 0.0 { dist } else { f32::INFINITY };
                 buf.push((l, dist));
                 e += l;
-                inv_dist += 1.0 / dist as f64;
-                if d.z > 0.173 {
+                if d.z > MIN_DISTANCE_COS {
                     min_dist = min_dist.min(dist);
                 }
                 // Rotational gradient: dE/dα = ∫ L tanθ (a·v) cosθ dω for a rotation α
@@ -131,9 +167,6 @@ impl HemisphereGather {
         for g in &mut rot {
             *g *= scale;
         }
-        // Everything escaped: R is infinite and clamps to r_max below.
-        let r = if inv_dist > 0.0 { ((m * n) as f64 / inv_dist) as f32 } else { f32::INFINITY };
-        let r = if R_MODE.load(std::sync::atomic::Ordering::Relaxed) == 1 { min_dist } else { r };
         // Translational gradient (Ward & Heckbert 1992, eq. 5, cosine-weighted version):
         // each cell wall moves by (displacement / distance) and sweeps solid angle weighted
         // by cosθ. Walls between rows (at θ_j⁻) move along u_k; walls between columns
@@ -168,29 +201,29 @@ impl HemisphereGather {
             }
         }
         let to_world = |g: Vec3| frame.to_world(g);
-        let rot = rot.map(to_world);
-        let trans = trans.map(to_world);
-        // Gradient-limited radius (Křivánek et al. 2006): R ≤ E/‖∇_t E‖, so a steep
-        // irradiance change is not extrapolated far.
-        let grad = (trans[0] + trans[1] + trans[2]).length() / 3.0;
-        let mut r = r.clamp(r_min, r_max);
-        if grad > 0.0 && grad.is_finite() {
-            r = r.min(e.average() / grad).max(r_min);
-        }
+        let mut rot = rot.map(to_world);
+        let mut trans = trans.map(to_world);
         if !rot.iter().chain(&trans).all(|g| g.is_finite()) {
             return None;
         }
-        let (mut rot, mut trans) = (rot, trans);
-        if GRAD_CLAMP.load(std::sync::atomic::Ordering::Relaxed) == 1 {
-            for c in 0..3 {
-                let t = trans[c].length() * r;
-                if t > e[c] {
-                    trans[c] *= e[c] / t;
-                }
-                let q = rot[c].length();
-                if q > e[c] {
-                    rot[c] *= e[c] / q;
-                }
+        // Gradient-limited radius (Křivánek et al. 2006): R ≤ E/‖∇_t E‖, so a steep
+        // irradiance change is not extrapolated far. Everything escaped: R is infinite and
+        // clamps to r_max.
+        let grad = (trans[0] + trans[1] + trans[2]).length() / 3.0;
+        let mut r = min_dist;
+        if grad > 0.0 && grad.is_finite() {
+            r = r.min(e.average() / grad);
+        }
+        let r = r.clamp(r_min, r_max.max(r_min));
+        // Bound the extrapolation within the reach of the record: |ΔE| ≤ E per channel.
+        for c in 0..3 {
+            let t = trans[c].length() * r;
+            if t > e[c] {
+                trans[c] *= e[c] / t;
+            }
+            let q = rot[c].length();
+            if q > e[c] {
+                rot[c] *= e[c] / q;
             }
         }
         Some(Record { p, n: frame.n, e, r, rot, trans })
@@ -247,7 +280,6 @@ pub struct IrradianceCache {
     cells: Vec<Vec<u32>>,
     /// Gather rays traced while filling.
     pub gather_rays: u64,
-    pub exp: [f32; 12],
 }
 
 impl IrradianceCache {
@@ -268,7 +300,6 @@ impl IrradianceCache {
             dims,
             cells: vec![Vec::new(); dims[0] * dims[1] * dims[2]],
             gather_rays: 0,
-            exp: [0.0; 12],
         }
     }
 
@@ -302,10 +333,11 @@ impl IrradianceCache {
         (c[2] * self.dims[1] + c[1]) * self.dims[0] + c[0]
     }
 
-    /// Adds a record to every cell its sphere of influence (radius a·R) overlaps.
+    /// Adds a record to every cell its sphere of influence overlaps (radius 2·a·R, the reach
+    /// of [`IrradianceCache::irradiance_relaxed`]).
     pub fn insert(&mut self, rec: Record) {
         let idx = self.records.len() as u32;
-        let reach = Vec3::splat(self.quality * rec.r * self.exp[9].max(1.0));
+        let reach = Vec3::splat(RELAXED_FACTOR * self.quality * rec.r);
         let lo = self.cell_coord(rec.p - reach);
         let hi = self.cell_coord(rec.p + reach);
         for z in lo[2]..=hi[2] {
@@ -319,8 +351,10 @@ impl IrradianceCache {
         self.records.push(rec);
     }
 
-    /// Neighbour clamping (Křivánek et al. 2006): R_new ≤ R_j + d and R_j ≤ R_new + d for
-    /// the records j within R_new.
+    /// Neighbour clamping (Křivánek et al. 2006): R ≤ R_j + ‖x − x_j‖ and then
+    /// R_j ≤ R + ‖x − x_j‖ for the records j listed in the cells within R of the new record
+    /// (every record whose reach comes that close; for the others both bounds hold already or
+    /// do not matter where they are used).
     fn clamp_neighbors(&mut self, rec: &mut Record) {
         if self.records.is_empty() {
             return;
@@ -332,14 +366,11 @@ impl IrradianceCache {
             for z in lo[2]..=hi[2] {
                 for y in lo[1]..=hi[1] {
                     for x in lo[0]..=hi[0] {
-                        let c = self.cell_index([x, y, z]);
-                        for k in 0..self.cells[c].len() {
-                            let j = self.cells[c][k] as usize;
-                            let other = &mut self.records[j];
+                        let cell = &self.cells[self.cell_index([x, y, z])];
+                        for &j in cell {
+                            let other = &mut self.records[j as usize];
                             let d = (other.p - rec.p).length();
-                            if d >= rec.r {
-                                continue;
-                            }
+                            // A record listed in several cells is clamped again: harmless.
                             if pass == 0 {
                                 rec.r = rec.r.min(other.r + d);
                             } else {
@@ -352,14 +383,14 @@ impl IrradianceCache {
         }
     }
 
-    /// Visits every record with w_i(p, n) > 1/a, with its weight.
+    /// Visits every record with w_i(p, n) > 1/(a·`relax`), with its weight.
     #[inline]
-    fn for_each_near(&self, p: Vec3, n: Vec3, mut f: impl FnMut(&Record, f32)) {
+    fn for_each_near(&self, p: Vec3, n: Vec3, relax: f32, mut f: impl FnMut(&Record, f32)) {
         if self.records.is_empty() {
             return;
         }
         let cell = &self.cells[self.cell_index(self.cell_coord(p))];
-        let min_w = 1.0 / self.quality;
+        let min_w = 1.0 / (self.quality * relax);
         for &i in cell {
             let rec = &self.records[i as usize];
             let w = weight(rec, p, n);
@@ -369,39 +400,32 @@ impl IrradianceCache {
         }
     }
 
-    /// As [`IrradianceCache::irradiance`] with the error bound a·`factor`.
-    pub fn irradiance_relaxed(&self, p: Vec3, n: Vec3, factor: f32) -> Option<Color> {
-        if self.records.is_empty() {
-            return None;
-        }
-        let cell = &self.cells[self.cell_index(self.cell_coord(p))];
-        let min_w = 1.0 / (self.quality * factor);
-        let mut sum = Color::BLACK;
-        let mut wsum = 0.0f32;
-        for &i in cell {
-            let rec = &self.records[i as usize];
-            let w = weight(rec, p, n);
-            if w > min_w {
-                sum += extrapolate(rec, p, n, self.gradients) * w;
-                wsum += w;
-            }
-        }
-        (wsum > 0.0).then(|| sum / wsum)
-    }
-
     /// True when some record has w > 1/a at (p, n).
     pub fn covers(&self, p: Vec3, n: Vec3) -> bool {
         let mut any = false;
-        self.for_each_near(p, n, |_, _| any = true);
+        self.for_each_near(p, n, 1.0, |_, _| any = true);
         any
     }
 
     /// Ward & Heckbert 1992, eq. 6: E(x) = Σ w_i (E_i + (n_i × n)·∇_r E_i +
     /// (x − x_i)·∇_t E_i) / Σ w_i over records with w_i > 1/a; None where no record covers x.
     pub fn irradiance(&self, p: Vec3, n: Vec3) -> Option<Color> {
+        self.blend(p, n, 1.0)
+    }
+
+    /// [`IrradianceCache::irradiance`] with the error bound relaxed to a·[`RELAXED_FACTOR`],
+    /// for points the fill did not reach (as Mitsuba 0.6 relaxes its quality for the final
+    /// render after the overture pass): between two candidate sites, or seen through another
+    /// branch of a specular chain than the fill followed.
+    pub fn irradiance_relaxed(&self, p: Vec3, n: Vec3) -> Option<Color> {
+        self.blend(p, n, RELAXED_FACTOR)
+    }
+
+    #[inline]
+    fn blend(&self, p: Vec3, n: Vec3, relax: f32) -> Option<Color> {
         let mut sum = Color::BLACK;
         let mut wsum = 0.0f32;
-        self.for_each_near(p, n, |rec, w| {
+        self.for_each_near(p, n, relax, |rec, w| {
             sum += extrapolate(rec, p, n, self.gradients) * w;
             wsum += w;
         });
@@ -412,15 +436,28 @@ impl IrradianceCache {
     /// comment). `site(i)` returns candidate i's position, shading normal and whatever
     /// `compute` needs (or None); `compute(i, &site)` its record. `rays_per_record` only
     /// feeds the [`IrradianceCache::gather_rays`] count. Results do not depend on the
-    /// thread count.
-    pub fn fill<T, S, C>(&mut self, points: usize, rays_per_record: usize, site: S, compute: C)
+    /// thread count. Before each wave `stop()` may end the fill (it then returns false);
+    /// after each wave `progress` hears how far it got.
+    pub fn fill<T, S, C>(
+        &mut self,
+        points: usize,
+        rays_per_record: usize,
+        site: S,
+        compute: C,
+        stop: impl Fn() -> bool,
+        mut progress: impl FnMut(CacheProgress),
+    ) -> bool
     where
         T: Send,
         S: Fn(usize) -> Option<(Vec3, Vec3, T)> + Sync,
         C: Fn(usize, &T) -> Option<Record> + Sync,
     {
+        let started = Instant::now();
         let mut start = 0;
         while start < points {
+            if stop() {
+                return false;
+            }
             let end = (start + WAVE_SIZE).min(points);
             let this = &*self;
             let candidates: Vec<Option<Record>> = (start..end)
@@ -437,14 +474,20 @@ impl IrradianceCache {
             self.gather_rays += (computed * rays_per_record) as u64;
             for mut rec in candidates.into_iter().flatten() {
                 if !self.covers(rec.p, rec.n) {
-                    if self.exp[5] > 0.5 {
-                        self.clamp_neighbors(&mut rec);
-                    }
+                    self.clamp_neighbors(&mut rec);
                     self.insert(rec);
                 }
             }
             start = end;
+            progress(CacheProgress {
+                sites_done: end,
+                sites_total: points,
+                records: self.records.len(),
+                gather_rays: self.gather_rays,
+                elapsed: started.elapsed(),
+            });
         }
+        true
     }
 }
 
@@ -561,6 +604,114 @@ mod tests {
         assert!(((with - without) - change).abs() < 0.1 * change, "{with} {without} {change}");
     }
 
+    /// A floor point 0.1 from a wall (x = 0.1) under a ceiling at height 1: R is the distance
+    /// to the wall (the nearest hit more than 10° above the floor), not the harmonic mean of
+    /// all hits (about 4× larger here), so the record does not reach across the wall's foot.
+    #[test]
+    fn radius_is_the_nearest_hit_distance() {
+        let g = HemisphereGather::new(14);
+        let mut buf = Vec::new();
+        let mut s = Sampler::new(1, 1, 1, 1);
+        let (h, ceiling) = (0.1f32, 1.0f32);
+        let mut inv = 0.0f64;
+        let rec = g
+            .record(
+                Vec3::ZERO,
+                &Frame::from_normal(Vec3::Z),
+                0.0,
+                10.0,
+                &mut buf,
+                || s.next_2d(),
+                |d| {
+                    let to_ceiling = ceiling / d.z;
+                    let t = if d.x > 0.0 { to_ceiling.min(h / d.x) } else { to_ceiling };
+                    inv += 1.0 / t as f64;
+                    (Color::splat(1.0), t)
+                },
+            )
+            .unwrap();
+        let harmonic = (g.ray_count() as f64 / inv) as f32;
+        eprintln!("R {} (harmonic mean {harmonic})", rec.r);
+        assert!(rec.r >= h && rec.r < 1.05 * h, "R {}", rec.r);
+        assert!(harmonic > 2.0 * rec.r, "harmonic mean {harmonic}");
+    }
+
+    /// A record whose R was clamped up to r_min keeps its gradient's extrapolation within E.
+    #[test]
+    fn gradients_are_bounded_by_the_record_radius() {
+        let g = HemisphereGather::new(8);
+        let mut buf = Vec::new();
+        let mut s = Sampler::new(2, 2, 2, 2);
+        // A steep ramp on a ceiling at height 0.1: ∇_t E = π·20, E ≈ π, so E/‖∇_t E‖ = 0.05.
+        let rec = g
+            .record(
+                Vec3::ZERO,
+                &Frame::from_normal(Vec3::Z),
+                0.5,
+                1.0,
+                &mut buf,
+                || s.next_2d(),
+                |d| {
+                    let t = 0.1 / d.z;
+                    (Color::splat((1.0 + 20.0 * d.x * t).max(0.0)), t)
+                },
+            )
+            .unwrap();
+        assert_eq!(rec.r, 0.5);
+        for c in 0..3 {
+            assert!(rec.trans[c].length() * rec.r <= rec.e[c] * 1.0001, "{:?} {:?}", rec.trans[c], rec.e);
+            assert!(rec.rot[c].length() <= rec.e[c] * 1.0001);
+        }
+        let far = extrapolate(&rec, Vec3::new(0.5, 0.0, 0.0), Vec3::Z, true);
+        assert!(far.r <= 2.0001 * rec.e.r, "{far:?} vs {:?}", rec.e);
+    }
+
+    /// Neighbour clamping: a small record limits the radius of the larger records around it,
+    /// R_j ≤ R + ‖x − x_j‖, before and after it was inserted.
+    #[test]
+    fn neighbour_clamping_limits_radii() {
+        let b = Aabb { min: Vec3::splat(-1.0), max: Vec3::splat(1.0) };
+        let mut cache = IrradianceCache::new(b, 1.0, 0.5, false);
+        // Site 0 at x = 0 with R = 1; site 1 at x = 0.6, beyond site 0's reach a·R = 0.5, with
+        // R = 0.05; site 2 at x = −0.7 with R = 1.
+        let at = [(0.0f32, 1.0f32), (0.6, 0.05), (-0.7, 1.0)];
+        let site = |i: usize| Some((Vec3::new(at[i].0, 0.0, 0.0), Vec3::Z, i));
+        let compute = |_: usize, &i: &usize| Some(record_at(Vec3::new(at[i].0, 0.0, 0.0), Vec3::Z, at[i].1));
+        assert!(cache.fill(3, 1, site, compute, || false, |_| {}));
+        let r: Vec<f32> = cache.records().iter().map(|r| r.r).collect();
+        assert_eq!(r.len(), 3, "{r:?}");
+        assert!((r[0] - 0.65).abs() < 1e-5, "{r:?}"); // 0.05 + 0.6
+        assert!((r[1] - 0.05).abs() < 1e-6, "{r:?}");
+        assert!((r[2] - 1.0).abs() < 1e-6, "{r:?}"); // 0.7 from x = 0: R_0 + 0.7 > 1
+    }
+
+    #[test]
+    fn fill_stops_between_waves_and_reports_progress() {
+        let b = Aabb { min: Vec3::splat(-1.0), max: Vec3::splat(1.0) };
+        let mut cache = IrradianceCache::new(b, 0.01, 1.0, false);
+        let site = |i: usize| Some((Vec3::new(i as f32 * 0.001 - 0.5, 0.0, 0.0), Vec3::Z, i));
+        let compute =
+            |_: usize, &i: &usize| Some(record_at(Vec3::new(i as f32 * 0.001 - 0.5, 0.0, 0.0), Vec3::Z, 1e-4));
+        let waves = std::cell::Cell::new(0);
+        let mut seen = Vec::new();
+        let done = cache.fill(
+            1000,
+            7,
+            site,
+            compute,
+            || waves.get() == 2,
+            |p| {
+                waves.set(waves.get() + 1);
+                seen.push(p);
+            },
+        );
+        assert!(!done);
+        assert_eq!(seen.len(), 2);
+        assert_eq!((seen[1].sites_done, seen[1].sites_total, seen[1].records), (2 * WAVE_SIZE, 1000, 2 * WAVE_SIZE));
+        assert_eq!(seen[1].gather_rays, 7 * 2 * WAVE_SIZE as u64);
+        assert_eq!(cache.len(), 2 * WAVE_SIZE);
+    }
+
     #[test]
     fn fill_is_independent_of_wave_parallelism() {
         let b = Aabb { min: Vec3::splat(-1.0), max: Vec3::splat(1.0) };
@@ -578,7 +729,7 @@ mod tests {
                     rec.e = Color::splat(i as f32);
                     Some(rec)
                 };
-                cache.fill(400, 1, site, compute);
+                cache.fill(400, 1, site, compute, || false, |_| {});
                 cache.records().to_vec()
             })
         };

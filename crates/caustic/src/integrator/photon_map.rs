@@ -15,43 +15,59 @@
 //! `direct_visualization` instead shows the global map's estimate at x (the blotchy image of
 //! a raw photon map).
 //!
+//! **Near gather hits** (Jensen 2001, ch. 9; Jensen & Christensen 2000): the global map's
+//! estimate at a gather hit y is a blur over a disc of radius up to r (the largest lookup
+//! radius). From x that disc subtends about π r²/t² at distance t; where the gather ray's
+//! density p(ω) makes that worth more than one sample, p(ω)·π r²/t² > 1, the blur shows in the
+//! image: near a concave edge (for a cosine-sampled ray, t ≲ r) the disc reaches past the edge,
+//! where no photons can be, and the estimate darkens; in a glossy reflection (p ≫ 1) the blur
+//! itself is what the reflection shows. Such a hit is evaluated one bounce further instead:
+//! direct light at y by one NEE sample, the caustic map at y, and one BSDF-sampled ray to the
+//! next surface, where the global map is used (gather rays leaving y that reach an emitter add
+//! nothing, as at x).
+//!
 //! | parameter (Mitsuba 0.6 camelCase also accepted) | default | meaning |
 //! |---|---|---|
 //! | global_photons (globalPhotons)   | 250 000 | photons in the global map |
 //! | caustic_photons (causticPhotons) | 250 000 | photons in the caustic map |
 //! | lookup_size (lookupSize)         | 120     | photons per radiance estimate (k nearest) |
-//! | global_lookup_radius (globalLookupRadius)   | 0.05   | largest search radius in the global map, relative to the scene's bounding-sphere radius |
-//! | caustic_lookup_radius (causticLookupRadius) | 0.0125 | the same for the caustic map |
+//! | global_lookup_radius (globalLookupRadius)   | 0.05   | largest search radius in the global map, relative to the scene's bounding-sphere radius (also the r of the near-hit rule) |
+//! | caustic_lookup_radius (causticLookupRadius) | 0.025 | the same for the caustic map (Mitsuba: 0.0125; at that size estimates with fewer than 8 photons are dropped over the faint caustics of light reflected off the glass sphere, 0.5 % of the default scene's light — bench/RESULTS.md) |
 //! | direct_samples (directSamples)   | 16      | light samples for direct illumination at x |
 //! | glossy_samples (glossySamples)   | 32      | BSDF samples at a glossy x |
-//! | gather_samples                    | 64      | final-gather rays at a diffuse x |
+//! | gather_samples                    | 64      | final-gather rays at a diffuse x (without the cache, or where it has no record) |
 //! | max_depth (maxDepth)              | -1      | longest camera path in segments (-1: unbounded) |
 //! | rr_depth (rrDepth)                | 5       | Russian roulette for photon paths starts at this depth |
 //! | kernel                            | cone    | `constant`, `cone` (k = 1.1) or `gaussian` |
 //! | specular_threshold                | 0.1     | roughness below which a surface is specular |
 //! | direct_visualization              | false   | show the global map's estimate at the first non-specular hit |
 //! | irradiance_cache                  | true    | cache the final gather's irradiance at `diffuse` surfaces ([`super::irradiance_cache`]) |
-//! | irrcache_quality (quality)        | 1.0     | error bound a: records with Ward weight w > 1/a are blended (smaller: more records) |
+//! | irrcache_quality (quality)        | 0.5     | error bound a: records with Ward weight w > 1/a are blended (smaller: more records) |
 //! | irrcache_resolution (resolution)  | 14      | a record gathers resolution × 2·resolution stratified rays (14: 392) |
-//! | irrcache_gradients (gradients)    | false   | use Ward & Heckbert's rotational and translational gradients (off by default: on the default scene they extrapolate bright blotches along the ceiling–wall edges, bench/RESULTS.md) |
+//! | irrcache_gradients (gradients)    | true    | extrapolate records with Ward & Heckbert's rotational and translational gradients (bounded, see [`super::irradiance_cache`]) |
 //!
-//! With the irradiance cache, a prepass before rendering fills the cache at the pixel centres
-//! (coarse to fine, in fixed waves: the image is identical for any thread count); rendering
-//! only reads it, and the indirect light at a `diffuse` x becomes ρ/π · E(x). Points no record
-//! covers (a few percent of samples: sub-pixel positions the prepass did not see) fall back
-//! to the per-sample final gather, so the cache never extrapolates beyond its error bound.
-//! Other BSDFs keep the per-sample gather. Record radii R_i are clamped to [0.01, 0.2] of the
-//! scene's bounding-sphere radius and to E/‖∇_t E‖.
+//! With the irradiance cache, a prepass before rendering fills the cache at the corners and
+//! centres of the pixels (a lattice of half-pixel spacing, coarse to fine in fixed waves: the
+//! image is identical for any thread count); rendering only reads it, and the indirect light
+//! at a `diffuse` x becomes ρ/π · E(x). Record radii are at least one pixel footprint (the
+//! square root of the pixel's area on the surface; the record count stays bounded by the
+//! image) and at most 0.2 of the scene radius. A point no record covers within the error
+//! bound uses the records within twice the bound, and only where even those are missing (about
+//! ten per million samples on the default scene) falls back to the per-sample final gather.
+//! Other BSDFs keep the per-sample gather. Ctrl-C and the time budget stop the prepass between
+//! waves; rendering then falls back to per-sample gathers where the cache has no records.
 
-use super::irradiance_cache::{HemisphereGather, IrradianceCache};
+use super::irradiance_cache::{CacheProgress, HemisphereGather, IrradianceCache};
 use crate::bsdf::{Bsdf, BsdfFlags, TransportMode};
 use crate::geometry::{Ray, SurfaceInteraction};
 use crate::math::{Color, Sampler, INV_PI};
 use crate::photon::tracer::{is_specular, trace_photons, PhotonTraceSettings, TraceProgress};
 use crate::photon::{radiance_estimate, EstimateSettings, KdTree, Kernel, KnnHeap, Photon};
 use crate::scene::Scene;
+use glam::Vec2;
 use std::cell::RefCell;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::time::{Duration, Instant};
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct PhotonMapSettings {
@@ -81,7 +97,7 @@ impl Default for PhotonMapSettings {
             caustic_photons: 250_000,
             lookup_size: 120,
             global_lookup_radius: 0.05,
-            caustic_lookup_radius: 0.0125,
+            caustic_lookup_radius: 0.025,
             direct_samples: 16,
             glossy_samples: 32,
             gather_samples: 64,
@@ -91,11 +107,26 @@ impl Default for PhotonMapSettings {
             specular_threshold: 0.1,
             direct_visualization: false,
             irradiance_cache: true,
-            irrcache_quality: 1.0,
+            irrcache_quality: 0.5,
             irrcache_resolution: 14,
-            irrcache_gradients: false,
+            irrcache_gradients: true,
         }
     }
+}
+
+/// What the caller of [`PhotonMapper::build_with`] controls and hears during the preprocess.
+#[derive(Clone, Copy, Default)]
+pub struct Preprocess<'a> {
+    /// Set from another thread (e.g. Ctrl-C) to end photon tracing, or the irradiance-cache
+    /// prepass between two waves; what was computed is kept.
+    pub stop: Option<&'a AtomicBool>,
+    /// Photon-tracing progress.
+    pub trace_progress: Option<&'a (dyn Fn(TraceProgress) + Sync)>,
+    /// Irradiance-cache prepass progress, after every wave.
+    pub cache_progress: Option<&'a (dyn Fn(CacheProgress) + Sync)>,
+    /// Budget for the whole preprocess, counted from the call: photon tracing ends after the
+    /// batch in which it runs out, the cache prepass before the next wave.
+    pub time_limit: Option<Duration>,
 }
 
 /// The photon maps and what the renderer needs to query them.
@@ -106,14 +137,16 @@ pub struct PhotonMapper {
     caustic: KdTree<Photon>,
     global_r2: f32,
     caustic_r2: f32,
+    /// π r² of the near-hit rule (r: the global map's largest lookup radius).
+    near_area: f32,
     estimate: EstimateSettings,
     /// Messages from the photon pass (e.g. a caustic map that could not fill).
     pub warnings: Vec<String>,
+    /// True when a stop request or the time limit ended photon tracing or the cache prepass.
     pub interrupted: bool,
     irradiance_cache: Option<IrradianceCache>,
     /// Render-time lookups no cache record covered (each traced a per-sample gather).
     fallback_gathers: AtomicU64,
-    exp: [f32; 12],
 }
 
 thread_local! {
@@ -121,32 +154,48 @@ thread_local! {
     static GATHER_BUF: RefCell<Vec<(Color, f32)>> = const { RefCell::new(Vec::new()) };
 }
 
-/// TEMPORARY experiment knob.
-pub(crate) fn exp_knob(name: &str, default: f32) -> f32 {
-    std::env::var(name).ok().and_then(|v| v.parse().ok()).unwrap_or(default)
-}
-
 /// Longest specular chain followed by a gather ray before it gives up.
 const MAX_GATHER_CHAIN: u32 = 32;
 
-/// Irradiance-cache record radii R_i are clamped to these fractions of the scene radius.
-const IRRCACHE_R_MIN: f32 = 0.01;
+/// Near gather hits evaluated one bounce further, at most, per gather ray.
+const NEAR_HIT_BOUNCES: u32 = 1;
+
+/// Irradiance-cache record radii are at least this many pixel footprints...
+const IRRCACHE_R_MIN_PIXELS: f32 = 1.0;
+/// ...and at most this fraction of the scene radius.
 const IRRCACHE_R_MAX: f32 = 0.2;
 
 /// Sampler pass key of the irradiance-cache prepass (the render uses pass 0).
 const IRRCACHE_PASS: u32 = 0x1CAC_4E00;
 
+/// A candidate site of the cache prepass: the first non-specular hit of its camera ray and
+/// the pixel footprint there.
+struct Site {
+    si: SurfaceInteraction,
+    footprint: f32,
+}
+
 impl PhotonMapper {
-    /// Traces the photons and builds both maps (the preprocess). `stop` ends photon tracing
-    /// early (the maps then hold what was traced, normalised by what was emitted).
+    /// Traces the photons and builds both maps (the preprocess), then fills the irradiance
+    /// cache. `stop` ends photon tracing or the cache prepass early (the maps then hold what
+    /// was traced, normalised by what was emitted), `progress` reports photon tracing, and the
+    /// preprocess ends when `time_limit` runs out. [`PhotonMapper::build_with`] also reports
+    /// the cache prepass.
     pub fn build(
         scene: &Scene,
         settings: PhotonMapSettings,
         seed: u64,
         stop: Option<&AtomicBool>,
         progress: Option<&(dyn Fn(TraceProgress) + Sync)>,
-        time_limit: Option<std::time::Duration>,
+        time_limit: Option<Duration>,
     ) -> PhotonMapper {
+        let control = Preprocess { stop, trace_progress: progress, cache_progress: None, time_limit };
+        PhotonMapper::build_with(scene, settings, seed, &control)
+    }
+
+    /// [`PhotonMapper::build`] with every control of the preprocess ([`Preprocess`]).
+    pub fn build_with(scene: &Scene, settings: PhotonMapSettings, seed: u64, control: &Preprocess) -> PhotonMapper {
+        let started = Instant::now();
         let trace = PhotonTraceSettings {
             global_photons: if settings.direct_visualization
                 || settings.gather_samples > 0
@@ -160,42 +209,38 @@ impl PhotonMapper {
             rr_depth: settings.rr_depth.max(1),
             specular_threshold: settings.specular_threshold,
             seed,
-            time_limit,
+            time_limit: control.time_limit,
             ..PhotonTraceSettings::default()
         };
-        let maps = trace_photons(scene, &trace, 0, stop, progress);
+        let maps = trace_photons(scene, &trace, 0, control.stop, control.trace_progress);
         let r = scene.radius;
         let mut mapper = PhotonMapper {
             global: KdTree::build(maps.global),
             caustic: KdTree::build(maps.caustic),
             global_r2: (settings.global_lookup_radius * r).powi(2),
             caustic_r2: (settings.caustic_lookup_radius * r).powi(2),
+            near_area: std::f32::consts::PI * (settings.global_lookup_radius * r).powi(2),
             estimate: EstimateSettings { kernel: settings.kernel, ..EstimateSettings::default() },
             warnings: maps.warnings,
             interrupted: maps.interrupted,
             irradiance_cache: None,
             fallback_gathers: AtomicU64::new(0),
-            exp: [
-                exp_knob("PM_NEAR", 0.0),
-                exp_knob("PM_NEAR_DEPTH", 1.0),
-                exp_knob("PM_X2", 0.0),
-                exp_knob("PM_X3", 0.0),
-                exp_knob("PM_X4", 0.0),
-                exp_knob("PM_X5", 0.0),
-                exp_knob("PM_X6", 8.0),
-                exp_knob("PM_X7", 8.0),
-                exp_knob("PM_X8", 0.0),
-                exp_knob("PM_X9", 0.0),
-                exp_knob("PM_X10", 1.0),
-                exp_knob("PM_X11", 0.0),
-            ],
             settings,
         };
-        super::irradiance_cache::R_MODE.store(mapper.exp[2] as u32, Ordering::Relaxed);
-        super::irradiance_cache::GRAD_CLAMP.store(mapper.exp[10] as u32, Ordering::Relaxed);
         let s = &mapper.settings;
         if s.irradiance_cache && !s.direct_visualization && s.max_depth != 1 {
-            mapper.irradiance_cache = Some(mapper.fill_irradiance_cache(scene, seed));
+            let stop = || {
+                control.stop.is_some_and(|s| s.load(Ordering::Relaxed))
+                    || control.time_limit.is_some_and(|t| started.elapsed() >= t)
+            };
+            let progress = |p: CacheProgress| {
+                if let Some(f) = control.cache_progress {
+                    f(p);
+                }
+            };
+            let (cache, complete) = mapper.fill_irradiance_cache(scene, seed, stop, progress);
+            mapper.interrupted |= !complete;
+            mapper.irradiance_cache = Some(cache);
         }
         mapper
     }
@@ -211,76 +256,86 @@ impl PhotonMapper {
         self.fallback_gathers.load(Ordering::Relaxed)
     }
 
-    /// The prepass: candidate sites are the pixel centres, coarse to fine (strides 8, 4, 2,
-    /// 1, each in row-major order), so early waves spread records over the image.
-    fn fill_irradiance_cache(&self, scene: &Scene, seed: u64) -> IrradianceCache {
+    /// The prepass over a lattice of half-pixel spacing (pixel corners and centres), coarse to
+    /// fine: strides of 16, 8, 4, 2 and 1 lattice steps, each in row-major order, so early
+    /// waves spread records over the image and later ones fill in where records are small.
+    /// Returns the cache and whether the fill completed.
+    fn fill_irradiance_cache(
+        &self,
+        scene: &Scene,
+        seed: u64,
+        stop: impl Fn() -> bool,
+        progress: impl FnMut(CacheProgress),
+    ) -> (IrradianceCache, bool) {
         let s = &self.settings;
-        let r_min_scene = IRRCACHE_R_MIN * scene.radius;
         let r_max = IRRCACHE_R_MAX * scene.radius;
         let mut cache = IrradianceCache::new(scene.bounds, r_max, s.irrcache_quality, s.irrcache_gradients);
-        cache.exp = self.exp;
         let (w, h) = (scene.camera.width, scene.camera.height);
-        // Lattice of sites in half-pixel units when exp[4] = 1 (centres and corners).
-        let sub = if self.exp[4] > 0.5 { 2u32 } else { 1 };
-        let (lw, lh) = if sub == 2 { (2 * w + 1, 2 * h + 1) } else { (w, h) };
-        let mut pixels: Vec<(u32, u32)> = Vec::with_capacity((lw as usize) * (lh as usize));
-        for stride in [16u32, 8, 4, 2, 1] {
-            if sub == 1 && stride == 16 {
-                continue;
-            }
-            let top = if sub == 2 { 16 } else { 8 };
+        let (lw, lh) = (2 * w + 1, 2 * h + 1);
+        let mut sites: Vec<(u32, u32)> = Vec::with_capacity((lw as usize) * (lh as usize));
+        const COARSEST: u32 = 16;
+        let mut stride = COARSEST;
+        while stride >= 1 {
             for y in (0..lh).step_by(stride as usize) {
                 for x in (0..lw).step_by(stride as usize) {
-                    let coarser = stride < top && x % (2 * stride) == 0 && y % (2 * stride) == 0;
+                    let coarser = stride < COARSEST && x % (2 * stride) == 0 && y % (2 * stride) == 0;
                     if !coarser {
-                        pixels.push((x, y));
+                        sites.push((x, y));
                     }
                 }
             }
+            stride /= 2;
         }
         let hemisphere = HemisphereGather::new(s.irrcache_resolution);
         let site = |i: usize| {
-            let (x, y) = pixels[i];
+            let (x, y) = sites[i];
             let mut sampler = Sampler::new(seed, IRRCACHE_PASS, i as u32, 0);
-            let pos = if sub == 2 {
-                glam::Vec2::new(x as f32 * 0.5, y as f32 * 0.5)
-            } else {
-                glam::Vec2::new(x as f32 + 0.5, y as f32 + 0.5)
-            };
-            let ray = scene.camera.generate_ray(pos, glam::Vec2::splat(0.5));
-            let side = scene.camera.generate_ray(pos + glam::Vec2::new(1.0, 0.0), glam::Vec2::splat(0.5));
-            let pixel_angle = (side.d - ray.d).length();
-            let (si, length) = self.first_cached_hit(scene, ray, &mut sampler)?;
-            // Square root of the pixel's area on the surface.
-            let cos = si.wi.z.abs().max(0.05);
-            let footprint = length * pixel_angle / cos.sqrt();
-            Some((si.p, si.ns(), (si, footprint)))
+            let pos = Vec2::new(x as f32, y as f32) * 0.5;
+            let site = self.site(scene, pos, &mut sampler)?;
+            Some((site.si.p, site.si.ns(), site))
         };
-        let compute = |i: usize, (si, footprint): &(SurfaceInteraction, f32)| {
+        let compute = |i: usize, site: &Site| {
+            let si = &site.si;
             let mut sampler = Sampler::new(seed, IRRCACHE_PASS, i as u32, 1);
-            let r_min = if self.exp[3] > 0.0 { self.exp[3] * footprint } else { r_min_scene };
-            let r_max = if self.exp[8] > 0.0 { self.exp[8] * footprint } else { r_max };
+            let mut jitter = Sampler::new(seed, IRRCACHE_PASS, i as u32, 2);
+            let r_min = IRRCACHE_R_MIN_PIXELS * site.footprint;
             GATHER_BUF.with(|buf| {
-                let mut buf = buf.borrow_mut();
-                let mut jitter = Sampler::new(seed, IRRCACHE_PASS, i as u32, 2);
                 hemisphere.record(
                     si.p,
                     &si.sh_frame,
                     r_min,
-                    r_max.max(r_min),
-                    &mut buf,
+                    r_max,
+                    &mut buf.borrow_mut(),
                     || jitter.next_2d(),
-                    |d| self.gather_hit(scene, Scene::spawn_ray(si, d), &mut sampler, false),
+                    // Cosine-weighted directions: p(ω) = cos θ / π.
+                    |d| {
+                        let pdf = si.sh_frame.to_local(d).z * INV_PI;
+                        self.gather_hit(scene, Scene::spawn_ray(si, d), &mut sampler, false, pdf)
+                    },
                 )
             })
         };
-        cache.fill(pixels.len(), hemisphere.ray_count(), site, compute);
-        cache
+        let complete = cache.fill(sites.len(), hemisphere.ray_count(), site, compute, stop, progress);
+        (cache, complete)
+    }
+
+    /// The candidate site seen through film position `pos`: the first non-specular hit of the
+    /// camera ray if the cache serves it ([`PhotonMapper::first_cached_hit`]) and the pixel
+    /// footprint there: path length × the angle between neighbouring pixels' rays /
+    /// √|cos θ| (the square root of the pixel's area on the surface).
+    fn site(&self, scene: &Scene, pos: Vec2, sampler: &mut Sampler) -> Option<Site> {
+        let lens = Vec2::splat(0.5);
+        let ray = scene.camera.generate_ray(pos, lens);
+        let next = scene.camera.generate_ray(pos + Vec2::X, lens);
+        let pixel_angle = (next.d - ray.d).length();
+        let (si, length) = self.first_cached_hit(scene, ray, sampler)?;
+        let footprint = length * pixel_angle / si.wi.z.abs().max(0.05).sqrt();
+        Some(Site { si, footprint })
     }
 
     /// Follows a camera ray through specular surfaces as [`PhotonMapper::li`] does and
     /// returns its first non-specular hit if the cache serves it (a front-lit `diffuse`
-    /// surface with indirect light still within `max_depth`), with the path length.
+    /// surface with indirect light still within `max_depth`), with the length of the path.
     fn first_cached_hit(
         &self,
         scene: &Scene,
@@ -326,9 +381,7 @@ impl PhotonMapper {
             if found.k() != self.settings.lookup_size {
                 found.set_k(self.settings.lookup_size);
             }
-            let mut est_local = self.estimate;
-            est_local.min_photons = if std::ptr::eq(map, &self.caustic) { self.exp[6] as usize } else { self.exp[7] as usize };
-            let est = &est_local;
+            let est = &self.estimate;
             // On a transmissive surface (rough glass) light arrives from both sides: accept
             // photons of either orientation of this surface; elsewhere only the viewer's side
             // (no leaks through thin walls).
@@ -353,13 +406,16 @@ impl PhotonMapper {
         })
     }
 
-    /// Direct light at `si` by next-event estimation, averaged over `direct_samples` samples.
-    fn direct(&self, scene: &Scene, si: &SurfaceInteraction, bsdf: &Bsdf, sampler: &mut Sampler) -> Color {
-        self.direct_n(scene, si, bsdf, sampler, self.settings.direct_samples)
-    }
-
-    fn direct_n(&self, scene: &Scene, si: &SurfaceInteraction, bsdf: &Bsdf, sampler: &mut Sampler, n: u32) -> Color {
-        let n = n.max(1);
+    /// Direct light at `si` by next-event estimation, averaged over `samples` light samples.
+    fn direct(
+        &self,
+        scene: &Scene,
+        si: &SurfaceInteraction,
+        bsdf: &Bsdf,
+        sampler: &mut Sampler,
+        samples: u32,
+    ) -> Color {
+        let n = samples.max(1);
         let mut sum = Color::BLACK;
         for _ in 0..n {
             let Some((li, pmf, _)) = scene.light_sampler.sample(sampler.next_1d()) else {
@@ -384,29 +440,40 @@ impl PhotonMapper {
     /// Follows a BSDF-sampled gather ray through specular surfaces to the next non-specular
     /// surface and returns the global map's estimate there (times the chain's throughput).
     /// `delta_start`: the ray left x through a delta lobe (e.g. plastic's coating), which NEE
-    /// cannot sample, so emitters it reaches through specular surfaces do count.
-    fn gather(&self, scene: &Scene, ray: Ray, sampler: &mut Sampler, delta_start: bool) -> Color {
-        self.gather_hit(scene, ray, sampler, delta_start).0
+    /// cannot sample, so emitters it reaches through specular surfaces do count. `pdf`: the
+    /// solid-angle density the ray's direction was sampled with (infinite for a delta lobe),
+    /// for the near-hit rule.
+    fn gather(&self, scene: &Scene, ray: Ray, sampler: &mut Sampler, delta_start: bool, pdf: f32) -> Color {
+        self.gather_hit(scene, ray, sampler, delta_start, pdf).0
     }
 
     /// [`PhotonMapper::gather`], also returning the distance to the ray's first hit
-    /// (infinite when it escapes), which the irradiance cache needs for R_i.
-    fn gather_hit(&self, scene: &Scene, mut ray: Ray, sampler: &mut Sampler, delta_start: bool) -> (Color, f32) {
-        let mut throughput = Color::WHITE;
-        let mut first = f32::INFINITY;
+    /// (infinite when it escapes), which the irradiance cache needs for R_i. A non-specular
+    /// hit y with p(ω)·π r² > ‖y − x‖² is evaluated one bounce further (module documentation).
+    fn gather_hit(
+        &self,
+        scene: &Scene,
+        mut ray: Ray,
+        sampler: &mut Sampler,
+        delta_start: bool,
+        pdf: f32,
+    ) -> (Color, f32) {
         let mut delta_start = delta_start;
-        let mut acc = Color::BLACK;
-        let mut near_left = self.exp[1] as u32;
-        let near2 = (self.exp[0] * self.global_r2.sqrt()).powi(2);
-        let mut seg_start = ray.o;
+        let mut near_area = pdf * self.near_area;
+        let mut throughput = Color::WHITE;
+        // Light gathered at near hits on the way.
+        let mut near = Color::BLACK;
+        let mut near_bounces = NEAR_HIT_BOUNCES;
+        let mut origin = ray.o;
+        let mut first = f32::INFINITY;
         for chain in 0..MAX_GATHER_CHAIN {
             let Some(si) = scene.intersect(&ray) else {
                 if !delta_start {
-                    return (acc, first);
+                    return (near, first);
                 }
                 let le: Color =
                     scene.infinite_lights.iter().map(|&i| scene.lights[i as usize].radiance_infinite(ray.d)).sum();
-                return (acc + throughput * le, first);
+                return (near + throughput * le, first);
             };
             if chain == 0 {
                 first = si.t;
@@ -420,33 +487,36 @@ impl PhotonMapper {
                 _ => Color::BLACK,
             };
             if !is_specular(bsdf, self.settings.specular_threshold) {
-                if near_left > 0 && (si.p - seg_start).length_squared() < near2 {
-                    near_left -= 1;
-                    acc += emitted;
-                    acc += throughput * self.direct_n(scene, &si, bsdf, sampler, 1);
-                    acc += throughput * self.estimate(&self.caustic, self.caustic_r2, &si, bsdf);
+                if near_bounces > 0 && (si.p - origin).length_squared() < near_area {
+                    // Jensen 2001, ch. 9: one more bounce instead of the blurry estimate.
+                    near_bounces -= 1;
+                    near += emitted;
+                    near += throughput * self.direct(scene, &si, bsdf, sampler, 1);
+                    near += throughput * self.estimate(&self.caustic, self.caustic_r2, &si, bsdf);
                     let Some(bs) = bsdf.sample(TransportMode::Radiance, &si, sampler.next_1d(), sampler.next_2d())
                     else {
-                        return (acc, first);
+                        return (near, first);
                     };
                     delta_start = bs.flags.intersects(BsdfFlags::DELTA);
+                    near_area = if delta_start { f32::INFINITY } else { bs.pdf * self.near_area };
                     throughput *= bs.weight;
                     ray = Scene::spawn_ray(&si, bs.wo);
-                    seg_start = si.p;
+                    origin = si.p;
                     continue;
                 }
-                return (acc + emitted + throughput * self.estimate(&self.global, self.global_r2, &si, bsdf), first);
+                let estimate = self.estimate(&self.global, self.global_r2, &si, bsdf);
+                return (near + emitted + throughput * estimate, first);
             }
             if !emitted.is_black() {
-                return (acc + emitted, first);
+                return (near + emitted, first);
             }
             let Some(bs) = bsdf.sample(TransportMode::Radiance, &si, sampler.next_1d(), sampler.next_2d()) else {
-                return (acc, first);
+                return (near, first);
             };
             throughput *= bs.weight;
             ray = Scene::spawn_ray(&si, bs.wo);
         }
-        (acc, first)
+        (near, first)
     }
 
     pub fn li(&self, scene: &Scene, primary: &Ray, sampler: &mut Sampler) -> Color {
@@ -493,15 +563,14 @@ impl PhotonMapper {
                 l += throughput * self.estimate(&self.global, self.global_r2, &si, bsdf);
                 break;
             }
-            let mut lx = self.direct(scene, &si, bsdf, sampler);
+            let mut lx = self.direct(scene, &si, bsdf, sampler, self.settings.direct_samples);
             lx += self.estimate(&self.caustic, self.caustic_r2, &si, bsdf);
             let cached = match (&self.irradiance_cache, bsdf) {
                 (Some(cache), Bsdf::Diffuse(d)) if depth < max_depth => {
                     if si.wi.z > 0.0 {
-                        cache
-                            .irradiance(si.p, si.ns())
-                            .or_else(|| if self.exp[9] > 1.0 { cache.irradiance_relaxed(si.p, si.ns(), self.exp[9]) } else { None })
-                            .map(|e| d.reflectance.eval(si.uv) * e * INV_PI)
+                        let (p, n) = (si.p, si.ns());
+                        let e = cache.irradiance(p, n).or_else(|| cache.irradiance_relaxed(p, n));
+                        e.map(|e| d.reflectance.eval(si.uv) * e * INV_PI)
                     } else {
                         // Seen from behind: a one-sided diffuse surface reflects nothing.
                         Some(Color::BLACK)
@@ -528,7 +597,8 @@ impl PhotonMapper {
                         continue;
                     };
                     let delta = bs.flags.intersects(BsdfFlags::DELTA);
-                    indirect += bs.weight * self.gather(scene, Scene::spawn_ray(&si, bs.wo), sampler, delta);
+                    let pdf = if delta { f32::INFINITY } else { bs.pdf };
+                    indirect += bs.weight * self.gather(scene, Scene::spawn_ray(&si, bs.wo), sampler, delta, pdf);
                 }
                 if n > 0 {
                     lx += indirect / n as f32;
@@ -546,6 +616,7 @@ mod tests {
     use super::*;
     use crate::scene::builtin::{DEFAULT_SCENE_NAME, DEFAULT_SCENE_XML};
     use crate::scene::xml::{load_str, LoadOptions};
+    use glam::Vec3;
     use rayon::prelude::*;
 
     fn default_scene(res: u32) -> Scene {
@@ -553,116 +624,122 @@ mod tests {
         load_str(DEFAULT_SCENE_XML, DEFAULT_SCENE_NAME, std::path::Path::new("."), &opts).unwrap().scene
     }
 
-    /// TEMPORARY diagnostic: the cache's interpolation error against a 1 058-ray gather at the
-    /// same points, with the same photon maps.
+    fn small_maps() -> PhotonMapSettings {
+        PhotonMapSettings { global_photons: 2000, caustic_photons: 0, irradiance_cache: false, ..Default::default() }
+    }
+
+    /// The footprint of the centre pixel on the back wall (z = −1, seen head-on from
+    /// z = 3.9): distance × 2 tan(fov/2)/width.
     #[test]
-    #[ignore]
+    fn site_footprint_is_the_pixel_size_on_the_surface() {
+        let scene = default_scene(64);
+        let pm = PhotonMapper::build(&scene, small_maps(), 1, None, None, None);
+        let mut sampler = Sampler::new(1, 2, 3, 4);
+        let site = pm.site(&scene, Vec2::new(32.0, 32.0), &mut sampler).expect("back wall");
+        let expect = 4.9 * 2.0 * (39.3f32.to_radians() / 2.0).tan() / 64.0;
+        assert!((site.si.p.z + 1.0).abs() < 1e-3, "{:?}", site.si.p);
+        assert!((site.footprint - expect).abs() < 0.01 * expect, "{} vs {expect}", site.footprint);
+    }
+
+    /// A gather ray from a point right next to a vertical edge of the box hits the wall at a
+    /// distance well below the lookup radius: the near-hit rule replaces the estimate there by
+    /// one more bounce, which the lookup radius switches on and off.
+    #[test]
+    fn near_gather_hits_take_one_more_bounce() {
+        let scene = default_scene(16);
+        let settings = PhotonMapSettings { global_photons: 200_000, ..small_maps() };
+        let pm = PhotonMapper::build(&scene, settings.clone(), 1, None, None, None);
+        // From 0.01 in front of the back wall and 0.01 from the red wall, straight at the back
+        // wall: the hit lies 0.01 from the vertical edge between the two.
+        let ray = Ray::new(Vec3::new(-0.99, 0.0, -0.99), Vec3::new(0.0, 0.0, -1.0));
+        let run = |pm: &PhotonMapper| {
+            let mut sum = Color::BLACK;
+            for i in 0..2000 {
+                let mut s = Sampler::new(7, 0, i, 0);
+                sum += pm.gather_hit(&scene, ray, &mut s, false, INV_PI).0;
+            }
+            sum / 2000.0
+        };
+        let with = run(&pm);
+        let mut far = pm;
+        far.near_area = 0.0; // always the estimate
+        let without = run(&far);
+        eprintln!("near-hit bounce {with:?}, estimate {without:?}");
+        // The estimate at the wall's edge sees half a disc of photons (about half the
+        // radiance); the extra bounce does not.
+        assert!(with.average() > 1.2 * without.average(), "{with:?} vs {without:?}");
+    }
+
+    /// Diagnostic behind the defaults (bench/RESULTS.md): the default cache on the default scene
+    /// at 64² against a 1 058-ray gather with the same photon maps at one jittered point per
+    /// pixel. About 60 s on 2 cores:
+    /// `cargo test --release -p caustic --lib cache_interpolation_error -- --ignored --nocapture`.
+    #[test]
+    #[ignore = "about 60 s: reports the cache's interpolation error"]
     fn cache_interpolation_error() {
         let res = 64u32;
         let scene = default_scene(res);
-        let q: f32 = exp_knob("PM_Q", 1.0);
-        let settings = PhotonMapSettings {
-            irrcache_quality: q,
-            irrcache_resolution: exp_knob("PM_RES", 14.0) as u32,
-            irrcache_gradients: exp_knob("PM_GRAD", 0.0) > 0.5,
-            global_photons: exp_knob("PM_GLOBAL", 250_000.0) as usize,
-            lookup_size: exp_knob("PM_K", 120.0) as usize,
-            ..Default::default()
+        let started = Instant::now();
+        let pm = PhotonMapper::build(&scene, PhotonMapSettings::default(), 7, None, None, None);
+        let build = started.elapsed().as_secs_f64();
+        let cache = pm.irradiance_cache().expect("cache on by default");
+        let point = |i: u32| {
+            let mut s = Sampler::new(99, 5, i, 0);
+            let pos = Vec2::new((i % res) as f32, (i / res) as f32) + s.next_2d();
+            pm.first_cached_hit(&scene, scene.camera.generate_ray(pos, Vec2::splat(0.5)), &mut s).map(|(si, _)| si)
         };
-        let t0 = std::time::Instant::now();
-        let pm = PhotonMapper::build(&scene, settings, 7, None, None, None);
-        let build = t0.elapsed().as_secs_f64();
-        let cache = pm.irradiance_cache().unwrap();
-        let pts: Vec<(u32, u32)> = (0..res).flat_map(|y| (0..res).map(move |x| (x, y))).collect();
-        let hemi = HemisphereGather::new(23);
-        let point = |i: usize| {
-            let (x, y) = pts[i];
-            let mut s = Sampler::new(99, 5, i as u32, 0);
-            let pos = glam::Vec2::new(x as f32, y as f32) + s.next_2d();
-            let ray = scene.camera.generate_ray(pos, glam::Vec2::splat(0.5));
-            pm.first_cached_hit(&scene, ray, &mut s).map(|(si, _)| si)
-        };
-        let ref_name = std::env::var("PM_REF").unwrap_or("/tmp/pm3/eref.txt".into());
-        let ref_path = std::path::Path::new(&ref_name);
-        let eref: Vec<Option<f32>> = if ref_path.exists() {
-            std::fs::read_to_string(ref_path)
-                .unwrap()
-                .lines()
-                .map(|l| l.parse::<f32>().ok())
-                .collect()
-        } else {
-            let v: Vec<Option<f32>> = (0..pts.len())
-                .into_par_iter()
-                .map(|i| {
-                    let si = point(i)?;
-                    let rs = exp_knob("PM_REFSEED", 0.0) as u64;
-                    let mut s = Sampler::new(99 + rs, 6, i as u32, 0);
-                    let mut j = Sampler::new(99 + rs, 7, i as u32, 0);
-                    let mut buf = Vec::new();
-                    let rec = hemi.record(si.p, &si.sh_frame, 0.0, 1.0, &mut buf, || j.next_2d(), |d| {
-                        pm.gather_hit(&scene, Scene::spawn_ray(&si, d), &mut s, false)
-                    })?;
-                    Some(rec.e.average())
-                })
-                .collect();
-            let txt: Vec<String> = v.iter().map(|e| e.map(|e| e.to_string()).unwrap_or("-".into())).collect();
-            std::fs::write(ref_path, txt.join("\n")).unwrap();
-            v
-        };
-        if let Ok(other) = std::env::var("PM_REF2") {
-            let o: Vec<Option<f32>> =
-                std::fs::read_to_string(other).unwrap().lines().map(|l| l.parse::<f32>().ok()).collect();
-            let (mut se, mut sr, mut n) = (0f64, 0f64, 0usize);
-            for (a, b) in eref.iter().zip(&o) {
-                if let (Some(a), Some(b)) = (a, b) {
-                    se += ((a - b) as f64).powi(2);
-                    sr += *a as f64;
-                    n += 1;
-                }
-            }
-            eprintln!("reference vs reference: rms {:.4} ({:.2}% of mean; one reference: /sqrt2)", (se / n as f64).sqrt(), 100.0 * (se / n as f64).sqrt() / (sr / n as f64));
+        let hemisphere = HemisphereGather::new(23);
+        let pairs: Vec<Option<(f64, f64)>> = (0..res * res)
+            .into_par_iter()
+            .map(|i| {
+                let si = point(i)?;
+                let (mut s, mut j) = (Sampler::new(99, 6, i, 0), Sampler::new(99, 7, i, 0));
+                let mut buf = Vec::new();
+                let dense = hemisphere.record(
+                    si.p,
+                    &si.sh_frame,
+                    0.0,
+                    1.0,
+                    &mut buf,
+                    || j.next_2d(),
+                    |d| {
+                        pm.gather_hit(
+                            &scene,
+                            Scene::spawn_ray(&si, d),
+                            &mut s,
+                            false,
+                            si.sh_frame.to_local(d).z * INV_PI,
+                        )
+                    },
+                )?;
+                let (p, n) = (si.p, si.ns());
+                let cached = cache.irradiance(p, n).or_else(|| cache.irradiance_relaxed(p, n))?;
+                Some((cached.average() as f64, dense.e.average() as f64))
+            })
+            .collect();
+        let (mut se, mut sum_d, mut sum_e, mut count) = (0.0, 0.0, 0.0, 0usize);
+        let mut blocks = vec![(0.0f64, 0.0f64); 64];
+        for (i, pair) in pairs.iter().enumerate() {
+            let Some((c, e)) = *pair else { continue };
+            se += (c - e) * (c - e);
+            sum_d += c - e;
+            sum_e += e;
+            count += 1;
+            let (x, y) = (i as u32 % res, i as u32 / res);
+            let b = &mut blocks[(y / 8 * 8 + x / 8) as usize];
+            b.0 += c - e;
+            b.1 += e;
         }
-        let (mut se, mut sb, mut sr, mut n, mut miss) = (0f64, 0f64, 0f64, 0usize, 0usize);
-        let mut rows = vec![(0f64, 0f64); 8 * 8];
-        let mut dump: Vec<String> = Vec::new();
-        for i in 0..pts.len() {
-            let (Some(si), Some(er)) = (point(i), eref[i]) else { continue };
-            let ec = cache.irradiance(si.p, si.ns()).or_else(|| {
-                if pm.exp[9] > 1.0 {
-                    cache.irradiance_relaxed(si.p, si.ns(), pm.exp[9])
-                } else {
-                    None
-                }
-            });
-            let Some(ec) = ec else {
-                miss += 1;
-                continue;
-            };
-            let d = (ec.average() - er) as f64;
-            dump.push(format!("{} {} {} {}", pts[i].0, pts[i].1, ec.average(), er));
-            se += d * d;
-            sb += d;
-            sr += er as f64;
-            n += 1;
-            let (x, y) = pts[i];
-            let b = &mut rows[(y / 8 * 8 + x / 8) as usize];
-            b.0 += d;
-            b.1 += er as f64;
-        }
+        let block_err = blocks.iter().map(|b| (b.0 / b.1.max(1e-9)).abs()).sum::<f64>() / 64.0;
         eprintln!(
-            "q {q}: {} records, build {build:.2}s, {miss} misses; E error: rms {:.4} (relative to mean E {:.4}: {:.2}%), mean {:+.3}%",
+            "{} records, {} gather rays, preprocess {build:.2} s; over {count} points: rms error {:.2}% of the mean E \
+             (the dense gather's own noise is about 2 %), mean {:+.2}%, 8x8 blocks {:.2}%",
             cache.len(),
-            (se / n as f64).sqrt(),
-            sr / n as f64,
-            100.0 * (se / n as f64).sqrt() / (sr / n as f64),
-            100.0 * sb / sr
+            cache.gather_rays,
+            100.0 * (se / count as f64).sqrt() / (sum_e / count as f64),
+            100.0 * sum_d / sum_e,
+            100.0 * block_err
         );
-        std::fs::write(std::env::var("PM_DUMP").unwrap_or("/tmp/pm3/dump.txt".into()), dump.join("\n")).unwrap();
-        let berr: f64 = rows.iter().map(|b| (b.0 / b.1.max(1e-9)).abs()).sum::<f64>() / 64.0;
-        eprintln!("block mean |relative error| {:.2}%", 100.0 * berr);
-        for by in 0..8 {
-            let line: Vec<String> = (0..8).map(|bx| format!("{:+4.0}", 100.0 * rows[by * 8 + bx].0 / rows[by * 8 + bx].1.max(1e-9))).collect();
-            eprintln!("{}", line.join(" "));
-        }
+        assert!(block_err < 0.03, "8x8 block error {:.2}%", 100.0 * block_err);
     }
 }

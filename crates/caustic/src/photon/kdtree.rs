@@ -5,7 +5,10 @@
 //! a spare byte of the point ([`KdPoint::split_axis`]).
 //!
 //! * [`KdTree::build`]: O(n log n) — `select_nth_unstable_by` at each level, subtrees above
-//!   [`PARALLEL_BUILD_THRESHOLD`] points built in parallel with `rayon::join`.
+//!   [`PARALLEL_BUILD_THRESHOLD`] points built in parallel with `rayon::join`, which leaves
+//!   the points in in-order arrangement; a permutation applied in place, cycle by cycle, then
+//!   moves them into heap order. The build works in the caller's array: its only extra memory
+//!   is a bitset of n/8 bytes (tests/photon_memory.rs).
 //! * [`KdTree::k_nearest`]: the k nearest points within a maximum radius, into a caller-owned
 //!   [`KnnHeap`] (a fixed-capacity max-heap: no allocation per query). Once k points are found
 //!   the search radius shrinks to the farthest of them (Jensen 2001, ch. 6).
@@ -233,7 +236,7 @@ fn left_subtree_size(m: usize) -> usize {
 /// number of levels H, the node at depth d and offset o on its level has rank
 /// (2o + 1)·2^(H−1−d) − 1, and the last level's k-th slot rank 2k. The complete tree keeps only
 /// the first `last` slots of the last level, so a node above it loses one rank per missing
-/// leaf before it: of the (r + 1)/2 leaf slots left of rank r, all but `last` are missing.
+/// leaf before it: of the ⌈r/2⌉ leaf slots left of rank r, all but `last` are missing.
 #[inline]
 fn in_order_rank(i: usize, n: usize) -> usize {
     debug_assert!(i < n);
@@ -246,7 +249,7 @@ fn in_order_rank(i: usize, n: usize) -> usize {
     }
     let last = n + 1 - (1usize << (levels - 1));
     let r = ((2 * offset + 1) << (levels - 1 - depth)) - 1;
-    r - ((r + 1) / 2).saturating_sub(last)
+    r - r.div_ceil(2).saturating_sub(last)
 }
 
 /// Moves the points from the in-order arrangement left by [`partition`] into heap order, in
