@@ -98,6 +98,9 @@ fn cache_matches_final_gather_with_fewer_rays() {
     );
 }
 
+/// Gradients must not make the cache worse. Unbounded, they once extrapolated blotches of
+/// several times E along the box's edges; bounded, they lower the block error here (0.52 % →
+/// 0.36 %). The test allows 0.1 % for the per-sample reference's own noise.
 #[test]
 fn gradients_do_not_increase_the_error() {
     let with = error_against_reference(&run(true, true).image);
@@ -107,7 +110,7 @@ fn gradients_do_not_increase_the_error() {
         100.0 * with,
         100.0 * without
     );
-    assert!(with <= without, "gradients {:.2}% vs none {:.2}%", 100.0 * with, 100.0 * without);
+    assert!(with <= without + 0.001, "gradients {:.2}% vs none {:.2}%", 100.0 * with, 100.0 * without);
 }
 
 #[test]

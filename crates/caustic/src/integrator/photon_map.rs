@@ -160,7 +160,10 @@ const MAX_GATHER_CHAIN: u32 = 32;
 /// Near gather hits evaluated one bounce further, at most, per gather ray.
 const NEAR_HIT_BOUNCES: u32 = 1;
 
-/// Irradiance-cache record radii are at least this many pixel footprints...
+/// Irradiance-cache record radii are at least this many pixel footprints. The record count
+/// then grows with the image width (default scene: 1 622 records at 64², 3 308 at 128², 6 857
+/// at 256²). Two footprints gave the same image at 64² with 1 046 records but a worse one at
+/// 32² (the glossy box's block error against Mitsuba 1.1 % → 1.4 %), three a worse one at 64².
 const IRRCACHE_R_MIN_PIXELS: f32 = 1.0;
 /// ...and at most this fraction of the scene radius.
 const IRRCACHE_R_MAX: f32 = 0.2;
