@@ -234,18 +234,7 @@ fn render_command(args: RenderArgs) -> anyhow::Result<()> {
 
     // Ctrl-C: the first stops after the current tile and writes what was computed; a second
     // one exits at once.
-    let stop = Arc::new(AtomicBool::new(false));
-    let presses = Arc::new(AtomicU32::new(0));
-    {
-        let stop = stop.clone();
-        let presses = presses.clone();
-        let _ = ctrlc::set_handler(move || {
-            if presses.fetch_add(1, Ordering::SeqCst) >= 1 {
-                std::process::exit(130);
-            }
-            stop.store(true, Ordering::SeqCst);
-        });
-    }
+    let stop = install_ctrlc_handler();
 
     // The integrator's preprocess (photon tracing) shows its own progress; Ctrl-C ends it
     // early and the render goes on with the photons traced so far.
@@ -719,18 +708,7 @@ fn progressive_command(
 
     // Ctrl-C: the first stops after the current pass and writes everything; a second one
     // exits at once.
-    let stop = Arc::new(AtomicBool::new(false));
-    let presses = Arc::new(AtomicU32::new(0));
-    {
-        let stop = stop.clone();
-        let presses = presses.clone();
-        let _ = ctrlc::set_handler(move || {
-            if presses.fetch_add(1, Ordering::SeqCst) >= 1 {
-                std::process::exit(130);
-            }
-            stop.store(true, Ordering::SeqCst);
-        });
-    }
+    let stop = install_ctrlc_handler();
 
     let time_limit = args.time.map(|t| Duration::from_secs_f64(t).saturating_sub(start.elapsed()));
     let bar = if args.quiet {
@@ -824,7 +802,7 @@ fn progressive_command(
     if written_pass != Some(state.passes) {
         outs.write(state, None)?;
     }
-    let status = if presses.load(Ordering::SeqCst) > 0 {
+    let status = if stop.load(Ordering::SeqCst) {
         "interrupted"
     } else if result.interrupted {
         "time budget reached"
@@ -841,4 +819,21 @@ fn progressive_command(
         outs.names()
     );
     Ok(())
+}
+
+/// Ctrl-C: the first press sets the returned flag (the render stops at its next check and
+/// writes what it computed); a second one exits at once with status 130.
+fn install_ctrlc_handler() -> Arc<AtomicBool> {
+    let stop = Arc::new(AtomicBool::new(false));
+    let presses = Arc::new(AtomicU32::new(0));
+    {
+        let stop = stop.clone();
+        let _ = ctrlc::set_handler(move || {
+            if presses.fetch_add(1, Ordering::SeqCst) >= 1 {
+                std::process::exit(130);
+            }
+            stop.store(true, Ordering::SeqCst);
+        });
+    }
+    stop
 }
