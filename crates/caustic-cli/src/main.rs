@@ -9,7 +9,9 @@
 
 use anyhow::Context;
 use caustic::image_io;
-use caustic::integrator::{Integrator, IntegratorSettings};
+use caustic::integrator::irradiance_cache::CacheProgress;
+use caustic::integrator::photon_map::Preprocess;
+use caustic::integrator::{Integrator, IntegratorSettings, PhotonMapper};
 use caustic::math::Color;
 use caustic::photon::TraceProgress;
 use caustic::progressive::checkpoint::{self, CheckpointMeta};
@@ -252,8 +254,29 @@ fn render_command(args: RenderArgs) -> anyhow::Result<()> {
         let start = Instant::now();
         // The time budget covers the whole job: photon tracing stops when it runs out, and
         // rendering gets what is left (at least one pass).
-        let integrator =
-            Integrator::build(&scene, Some(&stop), Some(&trace_progress), args.time.map(Duration::from_secs_f64));
+        let cache_progress = move |p: CacheProgress| {
+            spinner_ref.set_message(format!(
+                "irradiance cache: {}/{} sites, {} records, {} gather rays",
+                p.sites_done, p.sites_total, p.records, p.gather_rays
+            ));
+            spinner_ref.tick();
+        };
+        let time_limit = args.time.map(Duration::from_secs_f64);
+        let integrator = match &scene.integrator {
+            // The photon mapper's preprocess also reports its irradiance-cache prepass.
+            IntegratorSettings::PhotonMap(s) => Integrator::PhotonMap(Box::new(PhotonMapper::build_with(
+                &scene,
+                s.clone(),
+                scene.seed,
+                &Preprocess {
+                    stop: Some(&stop),
+                    trace_progress: Some(&trace_progress),
+                    cache_progress: Some(&cache_progress),
+                    time_limit,
+                },
+            ))),
+            _ => Integrator::build(&scene, Some(&stop), Some(&trace_progress), time_limit),
+        };
         spinner.finish_and_clear();
         if let Integrator::PhotonMap(pm) = &integrator {
             if !args.quiet {
