@@ -338,13 +338,7 @@ fn render_command(args: RenderArgs) -> anyhow::Result<()> {
         image_io::write_image(out, w, h, &image, args.exposure)
             .with_context(|| format!("writing {}", out.display()))?;
     }
-    let status = if stop.load(Ordering::SeqCst) {
-        "interrupted"
-    } else if result.interrupted {
-        "time budget reached"
-    } else {
-        "done"
-    };
+    let status = end_status(stop.load(Ordering::SeqCst), result.interrupted);
     if result.invalid_samples > 0 {
         eprintln!("warning: {} samples were NaN/Inf/negative and were replaced by black", result.invalid_samples);
     }
@@ -825,13 +819,7 @@ fn progressive_command(
     if written_pass != Some(state.passes) {
         outs.write(state, None)?;
     }
-    let status = if stop.load(Ordering::SeqCst) {
-        "interrupted"
-    } else if result.interrupted {
-        "time budget reached"
-    } else {
-        "done"
-    };
+    let status = end_status(stop.load(Ordering::SeqCst), result.interrupted);
     eprintln!(
         "caustic: {status}: {} passes ({} this run) in {:.2}s, {} photons, mean radius {:.4e}, wrote {}",
         state.passes,
@@ -859,4 +847,15 @@ fn install_ctrlc_handler() -> Arc<AtomicBool> {
         });
     }
     stop
+}
+
+/// How a render ended, for the final message: Ctrl-C, the time budget, or completion.
+fn end_status(stopped: bool, interrupted: bool) -> &'static str {
+    if stopped {
+        "interrupted"
+    } else if interrupted {
+        "time budget reached"
+    } else {
+        "done"
+    }
 }
