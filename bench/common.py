@@ -15,10 +15,13 @@ from __future__ import annotations
 
 import glob
 import os
+import re
 import shutil
 import subprocess
 import sys
 import tempfile
+import time
+from dataclasses import dataclass
 from pathlib import Path
 
 BENCH_DIR = Path(__file__).resolve().parent
@@ -146,6 +149,87 @@ def ensure_caustic_binary(path: str | os.PathLike | None, build: bool = True) ->
             log("cargo build failed")
             return None
     return p if p.exists() else None
+
+
+# The progressive integrators print passes instead of spp (and write a checkpoint beside the
+# first output); see end_status and the final eprintln's in crates/caustic-cli/src/main.rs.
+PROGRESSIVE_INTEGRATORS = ("ppm", "sppm", "pppm")
+
+_FINAL_SPP = re.compile(
+    r"^caustic: (?P<status>[^:\n]+): (?P<spp>\d+) spp in (?P<elapsed>[0-9.]+)s "
+    r"\((?P<msps>[0-9.eE+-]+|inf|NaN) M samples/s\)",
+    re.M,
+)
+_FINAL_PASSES = re.compile(
+    r"^caustic: (?P<status>[^:\n]+): (?P<passes>\d+) passes \((?P<this_run>\d+) this run\) in "
+    r"(?P<elapsed>[0-9.]+)s, (?P<photons>.+?) photons, mean radius (?P<radius>\S+), wrote",
+    re.M,
+)
+
+
+def parse_final_line(stderr: str) -> dict | None:
+    """The last status line of `caustic render` as a dict, or None when there is none.
+
+    Keys: status ("time budget reached", "done", "interrupted"), elapsed_s (caustic's own
+    render time), spp and msamples_per_s (None for the progressive integrators), passes,
+    photons (as printed, e.g. "200.0k") and mean_radius (None for the others).
+    """
+    hits = [m for rx in (_FINAL_SPP, _FINAL_PASSES) for m in rx.finditer(stderr)]
+    if not hits:
+        return None
+    m = max(hits, key=lambda x: x.start())
+    d = m.groupdict()
+    progressive = "passes" in d
+    return {
+        "status": d["status"],
+        "elapsed_s": float(d["elapsed"]),
+        "spp": None if progressive else int(d["spp"]),
+        "msamples_per_s": None if progressive else float(d["msps"]),
+        "passes": int(d["passes"]) if progressive else None,
+        "photons": d["photons"] if progressive else None,
+        "mean_radius": float(d["radius"]) if progressive else None,
+    }
+
+
+@dataclass
+class Render:
+    """One `caustic render` process: its command, exit status, wall time and stderr."""
+
+    cmd: list[str]
+    returncode: int
+    wall_s: float
+    stderr: str
+    final: dict | None
+
+    @property
+    def spp(self) -> int | None:
+        """Samples per pixel as caustic reports them; passes for the progressive integrators."""
+        if not self.final:
+            return None
+        return self.final["spp"] if self.final["spp"] is not None else self.final["passes"]
+
+    def check(self) -> None:
+        if self.returncode != 0:
+            raise subprocess.CalledProcessError(self.returncode, self.cmd, stderr=self.stderr)
+
+
+def render_caustic(binary: str | os.PathLike, scene: str | None, res: int, seconds: float, integrator: str,
+                   seed: int, out: str | os.PathLike, threads: int | None = None) -> Render:
+    """Runs `caustic render` for a `seconds` budget (whole process timed from outside).
+
+    Does not raise on failure: look at .returncode, or call .check().
+    """
+    cmd = [str(binary), "render"]
+    if scene:
+        cmd.append(str(scene))
+    cmd += ["-D", f"res={res}", "--time", str(seconds), "--integrator", integrator, "--seed", str(seed),
+            "--quiet", "-o", str(out)]
+    if threads:
+        cmd += ["--threads", str(threads)]
+    t0 = time.perf_counter()
+    proc = subprocess.run(cmd, stderr=subprocess.PIPE, text=True)
+    wall = time.perf_counter() - t0
+    return Render(cmd, proc.returncode, wall, proc.stderr, parse_final_line(proc.stderr))
 
 
 def rel(p: str | os.PathLike) -> str:

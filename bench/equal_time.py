@@ -23,10 +23,7 @@ from __future__ import annotations
 
 import argparse
 import json
-import re
-import subprocess
 import sys
-import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -56,20 +53,12 @@ def read_pfm(path: Path):
 
 def run_caustic(binary: Path, scene: str | None, res: int, seconds: float, integrator: str, seed: int,
                 out: Path, threads: int | None) -> tuple[float, int | None]:
-    """Renders for `seconds`; returns the wall time and the samples per pixel caustic reports."""
-    cmd = [str(binary), "render"]
-    if scene:
-        cmd.append(scene)
-    cmd += ["-D", f"res={res}", "--time", str(seconds), "--integrator", integrator, "--seed", str(seed),
-            "--quiet", "-o", str(out)]
-    if threads:
-        cmd += ["--threads", str(threads)]
-    t0 = time.perf_counter()
-    proc = subprocess.run(cmd, check=True, stderr=subprocess.PIPE, text=True)
-    wall = time.perf_counter() - t0
-    sys.stderr.write(proc.stderr)
-    found = re.findall(r"(\d+) spp", proc.stderr)
-    return wall, int(found[-1]) if found else None
+    """Renders for `seconds`; returns the wall time and the samples per pixel caustic reports
+    (passes for the progressive integrators). Raises CalledProcessError when caustic fails."""
+    r = common.render_caustic(binary, scene, res, seconds, integrator, seed, out, threads)
+    sys.stderr.write(r.stderr)
+    r.check()
+    return r.wall_s, r.spp
 
 
 def main() -> int:

@@ -69,7 +69,9 @@ struct RenderArgs {
     /// Worker threads (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
-    /// Integrator to use instead of the scene's `<integrator>` (with default settings).
+    /// Integrator to use instead of the scene's `<integrator>`: its default settings, except
+    /// `max_depth` and `rr_depth`, which come from the scene's integrator (so that estimators
+    /// compared on one scene sample the same paths).
     #[arg(long, value_name = "NAME")]
     integrator: Option<String>,
     /// Set a scene parameter declared with `<default name=... value=...>` (e.g. -D spp=16).
@@ -211,6 +213,7 @@ fn render_command(args: RenderArgs) -> anyhow::Result<()> {
             )));
         }
     }
+    let job_name = job.scene_path.as_ref().map(|p| p.display().to_string()).unwrap_or_else(|| job.stem.clone());
     let mut scene = job.scene;
     let load_start = start;
 
@@ -264,7 +267,7 @@ fn render_command(args: RenderArgs) -> anyhow::Result<()> {
         let time_limit = args.time.map(Duration::from_secs_f64);
         let integrator = match &scene.integrator {
             // The photon mapper's preprocess also reports its irradiance-cache prepass.
-            IntegratorSettings::PhotonMap(s) => Integrator::PhotonMap(Box::new(PhotonMapper::build_with(
+            IntegratorSettings::PhotonMap(s) => Some(Integrator::PhotonMap(Box::new(PhotonMapper::build_with(
                 &scene,
                 s.clone(),
                 scene.seed,
@@ -274,11 +277,13 @@ fn render_command(args: RenderArgs) -> anyhow::Result<()> {
                     cache_progress: Some(&cache_progress),
                     time_limit,
                 },
-            ))),
-            _ => Integrator::build(&scene, Some(&stop), Some(&trace_progress), time_limit),
+            )))),
+            // The bidirectional family has no preprocess; it renders through vcm::render.
+            IntegratorSettings::Bidir(_) => None,
+            _ => Some(Integrator::build(&scene, Some(&stop), Some(&trace_progress), time_limit)),
         };
         spinner.finish_and_clear();
-        if let Integrator::PhotonMap(pm) = &integrator {
+        if let Some(Integrator::PhotonMap(pm)) = &integrator {
             if !args.quiet {
                 eprintln!(
                     "caustic: photon maps: {} global, {} caustic photons in {:.2}s{}",
@@ -289,7 +294,7 @@ fn render_command(args: RenderArgs) -> anyhow::Result<()> {
                 );
             }
         }
-        for w in integrator.warnings() {
+        for w in integrator.iter().flat_map(|i| i.warnings()) {
             eprintln!("warning: {w}");
         }
         integrator
@@ -330,7 +335,15 @@ fn render_command(args: RenderArgs) -> anyhow::Result<()> {
     ropts.time_limit = args.time.map(|t| Duration::from_secs_f64(t).saturating_sub(preprocess_time));
     ropts.stop = Some(&stop);
     ropts.progress = Some(&progress);
-    let result = render::render(&scene, &integrator, &ropts);
+    let result = match &integrator {
+        Some(integrator) => render::render(&scene, integrator, &ropts),
+        None => {
+            let IntegratorSettings::Bidir(b) = &scene.integrator else {
+                anyhow::bail!("internal error: integrator '{}' was not built", scene.integrator.name());
+            };
+            caustic::integrator::vcm::render(&scene, b, &ropts).map_err(|e| input_err(format!("{job_name}: {e}")))?
+        }
+    };
     bar.finish_and_clear();
 
     let image = result.film.image();
@@ -388,12 +401,15 @@ fn load_job(path: Option<&Path>, defines: &[(String, String)], integrator: Optio
     }
     let mut scene = loaded.scene;
     if let Some(name) = integrator {
-        scene.integrator = IntegratorSettings::from_name(name).ok_or_else(|| {
+        let chosen = IntegratorSettings::from_name(name).ok_or_else(|| {
             input_err(format!(
                 "unknown integrator '{name}' (expected one of: {})",
                 IntegratorSettings::NAMES.join(", ")
             ))
         })?;
+        // The path space stays the scene's: its max_depth and rr_depth carry over.
+        let (max_depth, rr_depth) = scene.integrator.depths();
+        scene.integrator = chosen.with_depths(max_depth, rr_depth);
     }
     Ok(Job {
         scene,

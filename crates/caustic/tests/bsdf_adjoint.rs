@@ -90,6 +90,7 @@ fn non_refractive_bsdfs_are_reciprocal_in_both_modes() {
             false,
         ),
         ("plastic", Bsdf::Plastic(Plastic::new(1.5, 1.0, rgb(), c(1.0), true)), false),
+        ("phong", Bsdf::Phong(Phong::new(rgb(), c(0.5), 5.0)), false),
         (
             "roughplastic",
             Bsdf::RoughPlastic(RoughPlastic::new(MicrofacetType::Ggx, c(0.3), 1.5, 1.0, rgb(), c(1.0), false)),
@@ -269,6 +270,7 @@ fn importance_mode_applies_the_shading_normal_correction() {
         Bsdf::Diffuse(Diffuse::new(rgb())),
         Bsdf::RoughConductor(RoughConductor::new(MicrofacetType::Ggx, c(0.3), c(0.3), eta, k, c(1.0))),
         Bsdf::RoughPlastic(RoughPlastic::new(MicrofacetType::Beckmann, c(0.2), 1.5, 1.0, rgb(), c(1.0), false)),
+        Bsdf::Phong(Phong::new(rgb(), c(0.5), 20.0)),
     ];
     let si = interaction_world(ng, ns, wi);
     let mut s = Sampler::new(3, 0, 0, 0);
@@ -360,6 +362,10 @@ fn every_variant() -> Vec<Bsdf> {
         Bsdf::Mask(Mask::new(c(0.5), Bsdf::Dielectric(Dielectric::new(1.5, 1.0, c(1.0), c(1.0))))),
         Bsdf::Mask(Mask::new(c(f32::NAN), Bsdf::Diffuse(Diffuse::new(rgb())))),
         Bsdf::TwoSided(TwoSided::single(Bsdf::Diffuse(Diffuse::new(rgb())))),
+        Bsdf::Phong(Phong::new(rgb(), c(0.5), 30.0)),
+        Bsdf::Phong(Phong::new(zero(), zero(), 30.0)),
+        Bsdf::Phong(Phong::new(zero(), c(1.0), 1e-4)),
+        Bsdf::Phong(Phong::new(c(0.2), c(0.8), 1e6)),
         Bsdf::NormalMap(NormalMap::new(normals.clone(), Bsdf::Diffuse(Diffuse::new(rgb())))),
         Bsdf::NormalMap(NormalMap::new(
             Arc::new(Bitmap::new(1, 1, vec![Color::splat(0.5)])),

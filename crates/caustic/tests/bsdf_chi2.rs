@@ -108,6 +108,14 @@ fn rough_plastic_ggx(a: f32, _: f32) -> Bsdf {
         true,
     ))
 }
+/// Normalised Phong with exponent `n` and a diffuse lobe scaled by `d` (0: the Phong lobe alone).
+fn phong(n: f32, d: f32) -> Bsdf {
+    Bsdf::Phong(Phong::new(
+        Texture::Constant(Color::new(0.5, 0.3, 0.2) * d),
+        Texture::Constant(Color::new(0.3, 0.5, 0.4)),
+        n,
+    ))
+}
 fn two_sided_diffuse(_: f32, _: f32) -> Bsdf {
     Bsdf::TwoSided(TwoSided::single(diffuse(0.0, 0.0)))
 }
@@ -156,6 +164,17 @@ fn all_cases() -> Vec<Case> {
     for theta in [25.0, 70.0] {
         v.push(case("roughplastic beckmann", rough_plastic_beckmann, (0.3, 0.0), dir(theta, 200.0), coarse));
         v.push(case("roughplastic ggx", rough_plastic_ggx, (0.2, 0.0), dir(theta, 200.0), coarse));
+    }
+    // n = 90 at normal incidence puts the lobe within ~15° of the pole, where bins equal in cos θ
+    // are coarse in θ: finer rows keep the per-bin pdf integration accurate.
+    for (n, bins) in [(1.0, coarse), (10.0, coarse), (90.0, (160, 80))] {
+        for theta in [0.0, 35.0, 80.0] {
+            v.push(case("phong", phong, (n, 0.0), dir(theta, 50.0), bins));
+        }
+    }
+    for theta in [20.0, 70.0] {
+        v.push(case("phong + diffuse", phong, (10.0, 1.0), dir(theta, 300.0), coarse));
+        v.push(case("phong + diffuse", phong, (90.0, 1.0), dir(theta, 300.0), fine));
     }
     v.push(case("twosided diffuse (back)", two_sided_diffuse, (0.0, 0.0), dir(130.0, 80.0), (10, 20)));
     v.push(case("mask roughconductor", mask_conductor, (0.6, 0.3), dir(35.0, 0.0), coarse));
@@ -224,6 +243,11 @@ fn rough_dielectric() {
 }
 
 #[test]
+fn phong_lobes() {
+    check_family("phong");
+}
+
+#[test]
 fn plastics() {
     check_family("plastic");
     check_family("roughplastic");
@@ -240,6 +264,26 @@ fn slightly_wrong_pdf_is_rejected() {
     let r = chi2_sphere(
         20,
         40,
+        100_000,
+        0xB5DF,
+        |s| {
+            let (u1, u2) = (s.next_1d(), s.next_2d());
+            bsdf.sample(TransportMode::Radiance, &si, u1, u2).map(|bs| bs.wo)
+        },
+        |w| wrong.pdf(TransportMode::Radiance, &si, w) as f64,
+    );
+    assert!(!r.passes(alpha), "{r:?}");
+}
+
+/// The same power check for the Phong lobe: an exponent 10 % off is rejected.
+#[test]
+fn slightly_wrong_phong_pdf_is_rejected() {
+    let alpha = sidak_alpha(0.01, all_cases().len());
+    let (bsdf, wrong) = (phong(90.0, 0.0), phong(99.0, 0.0));
+    let si = interaction(dir(35.0, 50.0));
+    let r = chi2_sphere(
+        160,
+        80,
         100_000,
         0xB5DF,
         |s| {

@@ -171,6 +171,30 @@ fn white_plastic_conserves_energy() {
     }
 }
 
+/// Normalised Phong (Lafortune & Willems 1994): the Phong lobe's albedo is ρs at normal
+/// incidence and less elsewhere (part of the lobe falls below the surface), so with ρd + ρs = 1
+/// the albedo is 1 at normal incidence and never above 1.
+#[test]
+fn phong_never_gains_energy() {
+    let c = Texture::constant;
+    let mut failures = Vec::new();
+    for (d, s) in [(0.0, 1.0), (0.5, 0.5), (0.1, 0.9)] {
+        for n in [1.0, 10.0, 90.0, 1000.0] {
+            let bsdf = Bsdf::Phong(Phong::new(c(d), c(s), n));
+            for theta in [0.0, 30.0, 60.0, 85.0] {
+                for mode in [TransportMode::Radiance, TransportMode::Importance] {
+                    let (mean, se) = albedo(&bsdf, mode, dir(theta, 40.0), 17);
+                    let bad = if theta == 0.0 { (mean - 1.0).abs() > 4.0 * se + 1e-4 } else { mean > 1.0 + 4.0 * se };
+                    if bad || mean <= 0.0 || mean.is_nan() {
+                        failures.push(format!("phong ρd {d} ρs {s} n {n} {mode:?} θ {theta}: {mean} ± {se}"));
+                    }
+                }
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
 fn non_delta_bsdfs() -> Vec<(&'static str, Bsdf)> {
     let c = Texture::constant;
     let rgb = Texture::Constant(Color::new(0.3, 0.5, 0.7));
@@ -201,6 +225,9 @@ fn non_delta_bsdfs() -> Vec<(&'static str, Bsdf)> {
             )),
         ),
         ("plastic", Bsdf::Plastic(Plastic::new(1.5, 1.0, rgb.clone(), c(1.0), false))),
+        ("phong", Bsdf::Phong(Phong::new(rgb.clone(), c(0.4), 20.0))),
+        ("phong n=90", Bsdf::Phong(Phong::new(c(0.1), c(0.7), 90.0))),
+        ("phong lobe only", Bsdf::Phong(Phong::new(c(0.0), rgb.clone(), 3.0))),
         (
             "roughplastic",
             Bsdf::RoughPlastic(RoughPlastic::new(MicrofacetType::Ggx, c(0.25), 1.5, 1.0, rgb.clone(), c(1.0), true)),

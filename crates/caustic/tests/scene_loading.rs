@@ -521,3 +521,98 @@ fn generate_shipped_textures() {
     });
     bumps.save(dir.join("bumps.png")).unwrap();
 }
+
+#[test]
+fn phong_loads_with_mitsuba_names_and_rejects_bad_exponents() {
+    let xml = scene(
+        r#"
+        <bsdf type="phong" id="a"/>
+        <bsdf type="phong" id="b">
+            <rgb name="diffuse_reflectance" value="0.1, 0.2, 0.3"/>
+            <float name="specular_reflectance" value="0.6"/>
+            <float name="exponent" value="90"/>
+        </bsdf>
+        <bsdf type="phong" id="c">
+            <float name="diffuseReflectance" value="0.25"/>
+            <float name="specularReflectance" value="0.5"/>
+            <integer name="exponent" value="7"/>
+        </bsdf>
+    "#,
+    );
+    let l = load(&xml, Path::new("."));
+    assert!(l.warnings.is_empty(), "{:?}", l.warnings);
+    let expected = [(0.5, 0.2, 30.0), (0.1, 0.6, 90.0), (0.25, 0.5, 7.0)];
+    for (b, (d, s, n)) in l.scene.bsdfs.iter().zip(expected) {
+        let Bsdf::Phong(p) = b else { panic!("{b:?}") };
+        let (pd, ps) = (p.diffuse_reflectance.eval(Vec2::ZERO), p.specular_reflectance.eval(Vec2::ZERO));
+        assert!((pd.r - d).abs() < 1e-6 && (ps.b - s).abs() < 1e-6 && p.exponent == n, "{p:?}");
+    }
+    // n = 90 with a diffuse lobe is not specular for photon mapping.
+    assert!(l.scene.bsdfs[1].roughness() > 0.1);
+    for bad in ["0", "-3", "inf", "nan"] {
+        let xml = scene(&format!(r#"<bsdf type="phong"><float name="exponent" value="{bad}"/></bsdf>"#));
+        let e = load_str(&xml, "test.xml", Path::new("."), &LoadOptions::default()).err();
+        let msg = e.map(|e| e.to_string()).unwrap_or_default();
+        assert!(msg.contains("exponent") && msg.contains("test.xml"), "exponent {bad}: {msg:?}");
+    }
+    let both = scene(
+        r#"<bsdf type="phong"><float name="diffuse_reflectance" value="0.1"/><float name="diffuseReflectance" value="0.2"/></bsdf>"#,
+    );
+    let e = load_str(&both, "test.xml", Path::new("."), &LoadOptions::default()).err();
+    assert!(e.is_some_and(|e| e.to_string().contains("not both")));
+}
+
+/// SmallVCM's Cornell box in `scenes/vcm/`: counts, parameters, and walls (and the light) facing
+/// into the box.
+#[test]
+fn vcm_cornell_scenes_load() {
+    use caustic::geometry::Ray;
+    let dir = repo_root().join("scenes/vcm");
+    for (file, shapes) in [("cornell_area.xml", 13), ("cornell_point.xml", 7)] {
+        let path = dir.join(file);
+        let l = load_file(&path, &LoadOptions::default()).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        assert!(l.warnings.is_empty(), "{file}: {:?}", l.warnings);
+        let s = &l.scene;
+        assert_eq!(s.shapes.len(), shapes, "{file}");
+        assert_eq!(s.lights.len(), 1, "{file}");
+        assert_eq!((s.camera.width, s.camera.height, s.spp), (512, 512, 16), "{file}");
+        assert_eq!(s.filter, caustic::film::Filter::Box, "{file}");
+        assert!(
+            matches!(&s.integrator, caustic::integrator::IntegratorSettings::Path(p) if p.max_depth == 10),
+            "{file}"
+        );
+        assert!((s.camera.tan_half.x - 22.5f32.to_radians().tan()).abs() < 1e-5, "{file}");
+        let by_name = |n: &str| s.shapes.iter().find(|sh| sh.name == n).unwrap_or_else(|| panic!("{file}: {n}"));
+        assert!(matches!(s.bsdfs[by_name("mirror_sphere").bsdf as usize], Bsdf::Conductor(_)));
+        assert!(matches!(s.bsdfs[by_name("glass_sphere").bsdf as usize], Bsdf::Dielectric(_)));
+        // From inside the box, every wall is hit on its front side.
+        let inside = Vec3::new(0.0, 0.9, 0.0);
+        for (d, wall) in
+            [(Vec3::NEG_Z, "floor"), (Vec3::Z, "ceiling"), (Vec3::Y, "back"), (Vec3::NEG_X, "left"), (Vec3::X, "right")]
+        {
+            let si = s.intersect(&Ray::new(inside, d)).unwrap_or_else(|| panic!("{file}: no {wall}"));
+            assert_eq!(s.shapes[si.shape as usize].name, wall, "{file}");
+            assert!(si.ng.dot(d) < -0.99 && si.sh_frame.n.dot(d) < -0.99, "{file}: {wall} faces outwards");
+        }
+        // The front is open.
+        assert!(s.intersect(&Ray::new(inside, Vec3::NEG_Y)).is_none(), "{file}");
+        match &s.lights[0] {
+            Light::Area(a) => {
+                let light = &s.shapes[a.shape as usize];
+                assert_eq!(light.name, "light");
+                assert!((light.surface_area() - 0.25).abs() < 1e-5);
+                let si = s.intersect(&Ray::new(Vec3::ZERO, Vec3::Z)).unwrap();
+                assert_eq!(si.shape, a.shape);
+                assert!((si.p.z - 1.26002).abs() < 1e-5 && si.ng.z < -0.99, "{:?}", si.p);
+            }
+            Light::Point(p) => {
+                assert!(close(p.position, Vec3::new(0.0, -0.5, 1.0)));
+                assert!((p.intensity.g - 5.5704).abs() < 1e-5);
+                let floor = &s.bsdfs[by_name("floor").bsdf as usize];
+                assert!(matches!(floor, Bsdf::Phong(ph) if ph.exponent == 90.0), "{floor:?}");
+                assert!(floor.roughness() > 0.1, "the glossy floor must not count as specular");
+            }
+            other => panic!("{file}: {other:?}"),
+        }
+    }
+}

@@ -30,6 +30,7 @@ pub mod microfacet;
 #[cfg(test)]
 mod mitsuba_reference;
 pub mod normal_map;
+pub mod phong;
 pub mod plastic;
 pub mod rough_conductor;
 pub mod rough_dielectric;
@@ -43,6 +44,7 @@ pub use diffuse::Diffuse;
 pub use mask::Mask;
 pub use microfacet::MicrofacetType;
 pub use normal_map::NormalMap;
+pub use phong::Phong;
 pub use plastic::Plastic;
 pub use rough_conductor::RoughConductor;
 pub use rough_dielectric::RoughDielectric;
@@ -149,6 +151,7 @@ pub enum Bsdf {
     RoughDielectric(RoughDielectric),
     Plastic(Plastic),
     RoughPlastic(RoughPlastic),
+    Phong(Phong),
     TwoSided(TwoSided),
     Mask(Mask),
     NormalMap(NormalMap),
@@ -166,6 +169,7 @@ macro_rules! dispatch {
             Bsdf::RoughDielectric($b) => $e,
             Bsdf::Plastic($b) => $e,
             Bsdf::RoughPlastic($b) => $e,
+            Bsdf::Phong($b) => $e,
             Bsdf::TwoSided($b) => $e,
             Bsdf::Mask($b) => $e,
             Bsdf::NormalMap($b) => $e,
@@ -177,14 +181,17 @@ impl Bsdf {
     /// Roughness for "specular or not" decisions (e.g. where photon mapping stores photons):
     /// the largest roughness among the BSDF's lobes — 0 for delta lobes, the (largest)
     /// microfacet alpha for glossy ones, infinity for diffuse ones. Plastics have a diffuse
-    /// lobe and report infinity; a mask reports its nested BSDF (the pass-through is not a
-    /// scattering event).
+    /// lobe and report infinity, so does `phong` unless its diffuse reflectance is black (then
+    /// the Beckmann-equivalent sqrt(2/(n + 2)) of its exponent); a mask reports its nested BSDF
+    /// (the pass-through is not a scattering event).
     pub fn roughness(&self) -> f32 {
         match self {
             Bsdf::Diffuse(_) | Bsdf::Plastic(_) | Bsdf::RoughPlastic(_) => f32::INFINITY,
             Bsdf::Dielectric(_) | Bsdf::ThinDielectric(_) | Bsdf::Conductor(_) => 0.0,
             Bsdf::RoughConductor(b) => b.alpha_u.max_value().max(b.alpha_v.max_value()),
             Bsdf::RoughDielectric(b) => b.alpha_u.max_value().max(b.alpha_v.max_value()),
+            Bsdf::Phong(b) if b.diffuse_reflectance.max_value() > 0.0 => f32::INFINITY,
+            Bsdf::Phong(b) => b.lobe_roughness(),
             Bsdf::TwoSided(b) => b.front.roughness().max(b.back.roughness()),
             Bsdf::Mask(b) => b.nested.roughness(),
             Bsdf::NormalMap(b) => b.nested.roughness(),
@@ -247,6 +254,39 @@ impl Bsdf {
         } else {
             0.0
         }
+    }
+
+    /// [`Bsdf::eval`] of `wo` with the forward density [`Bsdf::pdf`] of `wo` and the reverse
+    /// density (of `si.wi` when the path arrives from `wo`), sharing the frame change and the
+    /// shading-normal check: what a bidirectional connection needs, in one call.
+    #[inline]
+    pub fn eval_pdfs(&self, mode: TransportMode, si: &SurfaceInteraction, wo: Vec3) -> (Color, f32, f32) {
+        let wo_local = si.to_local(wo);
+        let Some(corr) = shading_correction(mode, si, wo, wo_local) else {
+            return (Color::BLACK, 0.0, 0.0);
+        };
+        let f = self.eval_local(mode, si, wo_local) * corr;
+        let fwd = self.pdf_local(mode, si, wo_local);
+        let mut rev_si = *si;
+        rev_si.wi = wo_local;
+        let rev = self.pdf_local(mode, &rev_si, si.wi);
+        let clean = |p: f32| if p.is_finite() && p > 0.0 { p } else { 0.0 };
+        (if f.is_valid() { f } else { Color::BLACK }, clean(fwd), clean(rev))
+    }
+
+    /// The forward and reverse densities of [`Bsdf::eval_pdfs`] without the BSDF value.
+    #[inline]
+    pub fn pdfs(&self, mode: TransportMode, si: &SurfaceInteraction, wo: Vec3) -> (f32, f32) {
+        let wo_local = si.to_local(wo);
+        if shading_correction(mode, si, wo, wo_local).is_none() {
+            return (0.0, 0.0);
+        }
+        let fwd = self.pdf_local(mode, si, wo_local);
+        let mut rev_si = *si;
+        rev_si.wi = wo_local;
+        let rev = self.pdf_local(mode, &rev_si, si.wi);
+        let clean = |p: f32| if p.is_finite() && p > 0.0 { p } else { 0.0 };
+        (clean(fwd), clean(rev))
     }
 
     /// Samples a direction. Returns `None` for an absorbed sample or an invalid weight.

@@ -101,4 +101,52 @@ impl Camera {
         }
         ray
     }
+
+    /// True for a pinhole camera (aperture 0): the only camera light paths can connect to.
+    #[inline]
+    pub fn is_pinhole(&self) -> bool {
+        !(self.aperture_radius > 0.0)
+    }
+
+    /// The pinhole's position in world space.
+    #[inline]
+    pub fn position(&self) -> Vec3 {
+        self.to_world.point(Vec3::ZERO)
+    }
+
+    /// The viewing direction (camera-space +z) in world space.
+    #[inline]
+    pub fn forward(&self) -> Vec3 {
+        self.to_world.vector(Vec3::Z).normalize()
+    }
+
+    /// Distance from the pinhole to the image plane measured in pixels: the plane on which
+    /// one pixel has unit area (SmallVCM's `mImagePlaneDist`). A camera ray at angle θ to the
+    /// axis then has the solid-angle density `d²/cos³θ` per unit of pixel area (pbrt-v4's
+    /// `1/(A cos³θ)`), the conversion every light-path connection to the camera uses.
+    #[inline]
+    pub fn image_plane_dist(&self) -> f32 {
+        self.width as f32 / (2.0 * self.tan_half.x)
+    }
+
+    /// Projects the world point `p` through the pinhole: the film position (pixels, (0,0) the
+    /// top-left corner, as [`Camera::generate_ray`] takes it) and the cosine between the
+    /// viewing direction and the ray to `p`. `None` behind the camera. The position may lie
+    /// outside the image (callers decide how far outside they accept: a reconstruction
+    /// filter reaches past the edge).
+    #[inline]
+    pub fn project(&self, world_to_camera: &Transform, p: Vec3) -> Option<(Vec2, f32)> {
+        let q = world_to_camera.point(p);
+        if !(q.z > 0.0) {
+            return None;
+        }
+        let sx = q.x / (q.z * self.tan_half.x);
+        let sy = q.y / (q.z * self.tan_half.y);
+        let film = Vec2::new(0.5 * (1.0 - sx) * self.width as f32, 0.5 * (1.0 - sy) * self.height as f32);
+        let len = q.length();
+        if !film.is_finite() || !(len > 0.0) {
+            return None;
+        }
+        Some((film, q.z / len))
+    }
 }

@@ -93,6 +93,31 @@ impl FilterSampler {
         self.filter
     }
 
+    /// The reconstruction filter normalised to unit integral over the plane,
+    /// w(x)·w(y) / (∫w)², at `offset` (pixels) from a pixel centre: the weight with which a
+    /// splatted sample (a light path reaching the camera) enters that pixel, so that splats
+    /// estimate the same filtered pixel Σ w·L / Σ w as camera samples drawn by
+    /// [`FilterSampler::sample`]. Box: 1 inside the pixel.
+    #[inline]
+    pub fn normalized_weight(&self, offset: Vec2) -> f32 {
+        let w = self.filter.eval(offset.x) * self.filter.eval(offset.y);
+        if w == 0.0 {
+            return 0.0;
+        }
+        let i = self.integral_1d();
+        w / (i * i)
+    }
+
+    /// ∫w over the filter's 1D support (pixels).
+    #[inline]
+    pub fn integral_1d(&self) -> f32 {
+        match self.filter {
+            Filter::Box => 1.0,
+            Filter::Tent { radius } => radius,
+            Filter::Gaussian { .. } => self.table.as_ref().map(|(_, i)| *i).unwrap_or(1.0),
+        }
+    }
+
     /// One axis: (offset in pixels, weight).
     #[inline]
     fn sample_1d(&self, u: f32) -> (f32, f32) {

@@ -2,11 +2,14 @@
 //! sampling, photon maps). Each has a settings struct apart from the algorithm.
 
 pub mod irradiance_cache;
+pub mod kernel;
 pub mod path;
 pub mod photon_map;
+pub mod vcm;
 
 pub use path::{PathIntegrator, PathSettings};
 pub use photon_map::{PhotonMapSettings, PhotonMapper};
+pub use vcm::{BidirMode, BidirSettings};
 
 use crate::geometry::Ray;
 use crate::math::{Color, Sampler};
@@ -23,6 +26,9 @@ pub enum IntegratorSettings {
     /// `ppm`, `sppm`, `pppm`: driven pass by pass by [`crate::progressive::ProgressiveRenderer`],
     /// not by [`Integrator`].
     Progressive(ProgressiveSettings),
+    /// `lighttracer`/`ptracer`, `bdpt`, `vcm` (modes vcm, bpm, ppm): rendered iteration by
+    /// iteration by [`vcm::render`], not by [`Integrator`].
+    Bidir(BidirSettings),
 }
 
 impl Default for IntegratorSettings {
@@ -37,15 +43,55 @@ impl IntegratorSettings {
             IntegratorSettings::Path(_) => "path",
             IntegratorSettings::PhotonMap(_) => "photonmapper",
             IntegratorSettings::Progressive(p) => p.method.name(),
+            IntegratorSettings::Bidir(b) => b.mode.name(),
         }
     }
 
     /// Names accepted by `--integrator` and `<integrator type=...>`.
-    pub const NAMES: &'static [&'static str] = &["path", "photonmapper", "ppm", "sppm", "pppm"];
+    pub const NAMES: &'static [&'static str] = &[
+        "path",
+        "photonmapper",
+        "ppm",
+        "sppm",
+        "pppm",
+        "lighttracer",
+        "ptracer",
+        "bdpt",
+        "vcm",
+        "bpm",
+        "vcm:bpm",
+        "vcm:ppm",
+    ];
 
     /// True for the progressive family (rendered by [`crate::progressive`], not [`Integrator`]).
     pub fn is_progressive(&self) -> bool {
         matches!(self, IntegratorSettings::Progressive(_))
+    }
+
+    /// True for the bidirectional family (rendered by [`vcm::render`], not [`Integrator`]).
+    pub fn is_bidir(&self) -> bool {
+        matches!(self, IntegratorSettings::Bidir(_))
+    }
+
+    /// (max_depth, rr_depth): every integrator has both.
+    pub fn depths(&self) -> (i32, i32) {
+        match self {
+            IntegratorSettings::Path(s) => (s.max_depth, s.rr_depth),
+            IntegratorSettings::PhotonMap(s) => (s.max_depth, s.rr_depth),
+            IntegratorSettings::Progressive(s) => (s.max_depth, s.rr_depth),
+            IntegratorSettings::Bidir(s) => (s.max_depth, s.rr_depth),
+        }
+    }
+
+    /// The same settings with another max_depth and rr_depth.
+    pub fn with_depths(mut self, max_depth: i32, rr_depth: i32) -> IntegratorSettings {
+        match &mut self {
+            IntegratorSettings::Path(s) => (s.max_depth, s.rr_depth) = (max_depth, rr_depth),
+            IntegratorSettings::PhotonMap(s) => (s.max_depth, s.rr_depth) = (max_depth, rr_depth),
+            IntegratorSettings::Progressive(s) => (s.max_depth, s.rr_depth) = (max_depth, rr_depth),
+            IntegratorSettings::Bidir(s) => (s.max_depth, s.rr_depth) = (max_depth, rr_depth),
+        }
+        self
     }
 
     /// Default settings for an integrator name.
@@ -53,8 +99,11 @@ impl IntegratorSettings {
         match name {
             "path" => Some(IntegratorSettings::Path(PathSettings::default())),
             "photonmapper" => Some(IntegratorSettings::PhotonMap(PhotonMapSettings::default())),
-            other => ProgressiveMethod::from_name(other)
-                .map(|m| IntegratorSettings::Progressive(ProgressiveSettings::new(m))),
+            other => match BidirMode::from_name(other) {
+                Some(m) => Some(IntegratorSettings::Bidir(BidirSettings::new(m))),
+                None => ProgressiveMethod::from_name(other)
+                    .map(|m| IntegratorSettings::Progressive(ProgressiveSettings::new(m))),
+            },
         }
     }
 }
@@ -78,8 +127,9 @@ impl Integrator {
     ///
     /// # Panics
     /// For progressive settings ([`IntegratorSettings::is_progressive`]): those render pass by
-    /// pass through [`crate::progressive::ProgressiveRenderer`]; callers dispatch on
-    /// `is_progressive` first (as the CLI does).
+    /// pass through [`crate::progressive::ProgressiveRenderer`]; and for the bidirectional
+    /// family ([`IntegratorSettings::is_bidir`]), rendered by [`vcm::render`]. Callers
+    /// dispatch on both first (as the CLI does).
     pub fn build(
         scene: &Scene,
         stop: Option<&AtomicBool>,
@@ -99,6 +149,10 @@ impl Integrator {
             IntegratorSettings::Progressive(p) => panic!(
                 "integrator '{}' is progressive: render it with caustic::progressive::ProgressiveRenderer",
                 p.method.name()
+            ),
+            IntegratorSettings::Bidir(b) => panic!(
+                "integrator '{}' is bidirectional: render it with caustic::integrator::vcm::render",
+                b.mode.name()
             ),
         }
     }

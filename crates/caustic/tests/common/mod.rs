@@ -51,3 +51,24 @@ pub fn block_error(a: &[Color], b: &[Color], w: usize, h: usize) -> f64 {
     }
     sum / n as f64
 }
+
+/// A committed Mitsuba 3 reference (`tests/reference/NAME.{ref,var,json}`): the per-pixel mean,
+/// the variance of that mean, and the samples per pixel behind it (`spp` × `runs`).
+pub struct MitsubaReference {
+    pub mean: Vec<Color>,
+    pub var: Vec<Color>,
+    pub samples: u32,
+}
+
+pub fn mitsuba_reference(name: &str) -> MitsubaReference {
+    let dir = repo().join("crates/caustic/tests/reference");
+    let read = |ext: &str| caustic::image_io::read_image(&dir.join(format!("{name}.{ext}.exr")), true).unwrap().data;
+    let json = std::fs::read_to_string(dir.join(format!("{name}.json"))).unwrap();
+    let num = |key: &str| -> u32 {
+        let k = format!("\"{key}\"");
+        let rest = &json[json.find(&k).unwrap_or_else(|| panic!("{name}.json: no {key}")) + k.len()..];
+        let rest = rest.trim_start().trim_start_matches(':').trim_start();
+        rest[..rest.find([',', '}', '\n']).unwrap_or(rest.len())].trim().parse().unwrap()
+    };
+    MitsubaReference { mean: read("ref"), var: read("var"), samples: num("spp") * num("runs") }
+}

@@ -9,6 +9,7 @@
 //! | roughdielectric | as dielectric + distribution, alpha / alpha_u + alpha_v, sample_visible |
 //! | plastic         | diffuse_reflectance (0.5), specular_reflectance (1), int_ior (polypropylene = 1.49), ext_ior (air), nonlinear (false) |
 //! | roughplastic    | as plastic + distribution (beckmann), alpha (0.1), sample_visible |
+//! | phong           | diffuse_reflectance (0.5), specular_reflectance (0.2), exponent (30, finite > 0); Mitsuba 0.6's plugin, also as diffuseReflectance, specularReflectance |
 //! | twosided        | one nested BSDF (both sides) or two (front, back) |
 //! | mask            | opacity (0.5), one nested BSDF |
 //! | normalmap       | normalmap (bitmap texture, raw), one nested BSDF |
@@ -17,15 +18,15 @@ use super::build::Builder;
 use super::tree::{Kind, Params, Value};
 use super::values::{ior_by_name, IOR_TABLE};
 use crate::bsdf::{
-    named_conductor, Bsdf, Conductor, Dielectric, Diffuse, Mask, MicrofacetType, NormalMap, Plastic, RoughConductor,
-    RoughDielectric, RoughPlastic, ThinDielectric, TwoSided,
+    named_conductor, Bsdf, Conductor, Dielectric, Diffuse, Mask, MicrofacetType, NormalMap, Phong, Plastic,
+    RoughConductor, RoughDielectric, RoughPlastic, ThinDielectric, TwoSided,
 };
 use crate::math::Color;
 use crate::scene::SceneError;
 use crate::texture::Texture;
 
 const BSDF_TYPES: &str =
-    "diffuse, dielectric, thindielectric, conductor, roughconductor, roughdielectric, plastic, roughplastic, twosided, mask, normalmap";
+    "diffuse, dielectric, thindielectric, conductor, roughconductor, roughdielectric, plastic, roughplastic, phong, twosided, mask, normalmap";
 
 impl Builder<'_> {
     /// Index into the scene's BSDF list of the BSDF object `o` (built once, shared).
@@ -103,6 +104,19 @@ impl Builder<'_> {
                     let (alpha, _) = self.alphas(&p, false)?;
                     Bsdf::RoughPlastic(RoughPlastic::new(dist, alpha, int_ior, ext_ior, d, s, nonlinear))
                 }
+            }
+            "phong" => {
+                let d = self.texture_param(&p, alias(&p, "diffuse_reflectance", "diffuseReflectance")?, 0.5)?;
+                let s = self.texture_param(&p, alias(&p, "specular_reflectance", "specularReflectance")?, 0.2)?;
+                let exponent = p.float("exponent", 30.0)?;
+                if !(exponent > 0.0) {
+                    let loc = p.get("exponent").map(|q| &q.loc).unwrap_or(p.loc());
+                    return Err(loc.error(format!(
+                        "parameter 'exponent' of {} is {exponent}; expected a finite value > 0",
+                        p.what()
+                    )));
+                }
+                Bsdf::Phong(Phong::new(d, s, exponent))
             }
             "twosided" => {
                 let nested = p.nested(Kind::Bsdf);
@@ -190,6 +204,19 @@ impl Builder<'_> {
         }
         let a = self.texture_param(p, "alpha", 0.1)?;
         Ok((a.clone(), a))
+    }
+}
+
+/// The name the file uses for a parameter: the snake_case one, or Mitsuba 0.6's camelCase
+/// original when only that is present (both at once is an error).
+fn alias(p: &Params, snake: &'static str, camel: &'static str) -> Result<&'static str, SceneError> {
+    match (p.has(snake), p.has(camel)) {
+        (true, true) => {
+            let loc = p.get(camel).map(|q| &q.loc).unwrap_or(p.loc());
+            Err(loc.error(format!("{}: give either {snake} or {camel} (its Mitsuba 0.6 name), not both", p.what())))
+        }
+        (false, true) => Ok(camel),
+        _ => Ok(snake),
     }
 }
 

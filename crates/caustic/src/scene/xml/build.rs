@@ -11,7 +11,7 @@ use crate::camera::{Camera, FovAxis};
 use crate::film::Filter;
 use crate::geometry::Aabb;
 use crate::image_io::read_image;
-use crate::integrator::{IntegratorSettings, PathSettings, PhotonMapSettings};
+use crate::integrator::{BidirMode, BidirSettings, IntegratorSettings, PathSettings, PhotonMapSettings};
 use crate::light::{AreaLight, ConstantLight, DirectionalLight, Envmap, Light, PointLight, SpotLight};
 use crate::math::{Color, Mat3, Transform};
 use crate::photon::Kernel;
@@ -889,6 +889,9 @@ impl<'t> Builder<'t> {
                 })
             }
             "photonmapper" => IntegratorSettings::PhotonMap(photon_map_settings(&p)?),
+            "lighttracer" | "ptracer" | "bdpt" | "vcm" => {
+                IntegratorSettings::Bidir(bidir_settings(&p, obj.ty.as_str())?)
+            }
             "ppm" | "sppm" | "pppm" => match ProgressiveMethod::from_name(obj.ty.as_str()) {
                 Some(method) => IntegratorSettings::Progressive(progressive_settings(&p, method)?),
                 None => unreachable!("ppm, sppm and pppm are progressive methods"),
@@ -960,6 +963,53 @@ fn photon_map_settings(p: &Params) -> Result<PhotonMapSettings, SceneError> {
             p.bool("irrcache_gradients", d.irrcache_gradients)?
         },
     })
+}
+
+/// `<integrator type="vcm">`, `"bdpt"`, `"lighttracer"` / `"ptracer"`: the parameter table of
+/// [`crate::integrator::vcm`].
+fn bidir_settings(p: &Params, ty: &str) -> Result<BidirSettings, SceneError> {
+    let mode = match ty {
+        "vcm" => match p.string("mode", "vcm")? {
+            "vcm" => BidirMode::Vcm,
+            "bpm" => BidirMode::Bpm,
+            "ppm" => BidirMode::Ppm,
+            other => {
+                let loc = p.get("mode").map(|q| &q.loc).unwrap_or(p.loc());
+                return Err(loc.error(format!("unknown vcm mode '{other}' (expected vcm, bpm or ppm)")));
+            }
+        },
+        "bdpt" => BidirMode::Bdpt,
+        _ => BidirMode::LightTrace,
+    };
+    let d = BidirSettings::new(mode);
+    let loc_of = |n: &'static str| p.get(n).map(|q| &q.loc).unwrap_or(p.loc());
+    let mut s = BidirSettings {
+        max_depth: p.int_in("max_depth", d.max_depth as i64, -1, i32::MAX as i64)? as i32,
+        rr_depth: p.int_in("rr_depth", d.rr_depth as i64, 1, i32::MAX as i64)? as i32,
+        ..d
+    };
+    s.mis_power = match p.string("heuristic", "power")? {
+        "power" => 2.0,
+        "balance" => 1.0,
+        other => {
+            return Err(loc_of("heuristic").error(format!("unknown heuristic '{other}' (expected power or balance)")));
+        }
+    };
+    if mode == BidirMode::Vcm || mode == BidirMode::Bpm || mode == BidirMode::Ppm {
+        let rf = p.float("radius_factor", d.radius_factor)?;
+        if !(rf > 0.0) || !rf.is_finite() {
+            return Err(loc_of("radius_factor")
+                .error(format!("parameter 'radius_factor' of {} is {rf}; expected a finite value > 0", p.what())));
+        }
+        let alpha = p.float("alpha", d.alpha)?;
+        if !(alpha > 0.0 && alpha <= 1.0) {
+            return Err(loc_of("alpha")
+                .error(format!("parameter 'alpha' of {} is {alpha}; expected a value in (0, 1]", p.what())));
+        }
+        s.radius_factor = rf;
+        s.alpha = alpha;
+    }
+    Ok(s)
 }
 
 /// `<integrator type="ppm">`, `"sppm"`, `"pppm"`: the parameters of the table in

@@ -1,0 +1,157 @@
+//! The shared random walk of the bidirectional family (light tracing, BDPT, VCM and its BPM /
+//! PPM modes): one function, [`walk`], produces camera subpaths ([`TransportMode::Radiance`])
+//! and light subpaths ([`TransportMode::Importance`]), and carries the recursive MIS
+//! quantities of Georgiev et al. 2012 ("Light transport simulation with vertex connection and
+//! merging", and its technical report "Implementing vertex connection and merging"): dVCM,
+//! dVC and dVM (tech. report eqs. 31–38, 44–49). The weights of every technique are then
+//! computed from the two subpaths' quantities at the vertices being joined, never by walking
+//! a path again ([`mis`]).
+//!
+//! Conventions (those of the technical report):
+//! * `mis(x)` is x^β (β = 2: power heuristic, β = 1: balance heuristic);
+//! * cosines in the MIS quantities are geometric (|n_g · ω|), so that every technique uses the
+//!   same density for the same path; the contributions themselves use the BSDFs' own shading
+//!   cosines;
+//! * η_VCM = π r² N_L, with N_L the number of light subpaths per iteration; vertex connection
+//!   enters weights as 1/η_VCM (`vc_weight`), merging as η_VCM (`vm_weight`), either set to 0
+//!   when that family of techniques is off.
+//!
+//! Russian roulette is not part of the MIS densities (weights of all techniques for a path
+//! still sum to one, which is all unbiasedness needs); it only adds variance where it fires.
+
+pub mod mis;
+
+pub use mis::MisConsts;
+
+use crate::bsdf::{Bsdf, BsdfFlags, TransportMode};
+use crate::geometry::{Ray, SurfaceInteraction};
+use crate::math::{Color, Sampler};
+use crate::scene::Scene;
+use glam::Vec3;
+
+/// The state of a subpath between two vertices: the next ray and the MIS quantities.
+#[derive(Clone, Copy, Debug)]
+pub struct SubpathState {
+    /// Origin of the next segment (already offset off the surface).
+    pub origin: Vec3,
+    /// Unit direction of the next segment.
+    pub dir: Vec3,
+    /// Camera paths: radiance weight; light paths: flux weight (Le·cos / (pdf · pmf) times
+    /// the BSDF weights so far).
+    pub throughput: Color,
+    /// Segments so far, counting the one about to be traced (1 for the first ray).
+    pub path_length: u32,
+    /// The light subpath started on a finite light (the first segment's length enters dVCM).
+    pub is_finite_light: bool,
+    /// Every scattering so far was a delta lobe (camera paths: emission then needs no MIS in
+    /// merging-only modes).
+    pub specular_path: bool,
+    pub d_vcm: f32,
+    pub d_vc: f32,
+    pub d_vm: f32,
+    /// Largest channel of the throughput at the start (Russian roulette compares against it).
+    pub rr_reference: f32,
+}
+
+/// What the per-vertex callback of [`walk`] tells the walk.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Visit {
+    /// Sample the BSDF and go on.
+    Continue,
+    /// End the subpath here.
+    Stop,
+}
+
+/// Settings of one walk.
+#[derive(Clone, Copy, Debug)]
+pub struct WalkSettings {
+    pub mode: TransportMode,
+    /// The walk samples no further scattering once `path_length >= max_scatter_length`.
+    pub max_scatter_length: u32,
+    /// Russian roulette starts once `path_length > rr_depth`.
+    pub rr_depth: u32,
+}
+
+/// BSDF densities of `wo` from `si.wi` (forward) and of `si.wi` from `wo` (reverse), both
+/// in solid angle, for the smooth lobes (delta lobes have density 0 here).
+#[inline]
+pub fn bsdf_pdfs(bsdf: &Bsdf, mode: TransportMode, si: &SurfaceInteraction, wo: Vec3) -> (f32, f32) {
+    bsdf.pdfs(mode, si, wo)
+}
+
+/// |n_g · ω|: the cosine every MIS density conversion uses.
+#[inline]
+pub fn geo_cos(si: &SurfaceInteraction, w: Vec3) -> f32 {
+    si.ng.dot(w).abs()
+}
+
+/// Traces the subpath of `state` through the scene: for every surface hit the MIS
+/// quantities are brought to the hit (tech. report eqs. 31–33 / 44–46: multiply dVCM by the
+/// squared distance, divide all three by the cosine at the hit), `on_vertex` sees the vertex,
+/// and unless it stops the walk the BSDF is sampled and the quantities are carried across
+/// the scattering (eqs. 34–38 / 47–49). `on_miss` is called with the state when a ray leaves
+/// the scene. The same code serves camera and light subpaths: only `settings.mode` differs.
+#[inline]
+pub fn walk(
+    scene: &Scene,
+    settings: &WalkSettings,
+    mis: &MisConsts,
+    state: &mut SubpathState,
+    sampler: &mut Sampler,
+    mut on_miss: impl FnMut(&SubpathState),
+    mut on_vertex: impl FnMut(&SurfaceInteraction, &Bsdf, &SubpathState, &mut Sampler) -> Visit,
+) {
+    loop {
+        let ray = Ray::new(state.origin, state.dir);
+        let Some(si) = scene.intersect(&ray) else {
+            on_miss(state);
+            return;
+        };
+        let cos_in = geo_cos(&si, state.dir);
+        if !(cos_in > 0.0) {
+            return;
+        }
+        mis::on_hit(state, si.t * si.t, cos_in, mis);
+        let bsdf = &scene.bsdfs[scene.shapes[si.shape as usize].bsdf as usize];
+        if on_vertex(&si, bsdf, state, sampler) == Visit::Stop {
+            return;
+        }
+        if state.path_length >= settings.max_scatter_length {
+            return;
+        }
+        let u1 = sampler.next_1d();
+        let u2 = sampler.next_2d();
+        let Some(bs) = bsdf.sample(settings.mode, &si, u1, u2) else {
+            return;
+        };
+        if bs.flags.contains(BsdfFlags::NULL) {
+            // A pass-through (mask): not a scattering event; the segment goes on.
+            state.throughput *= bs.weight;
+            state.origin = Scene::spawn_ray(&si, bs.wo).o;
+            // Undo the hit's distance/cosine update is not possible exactly; treat the
+            // pass-through as a specular vertex of the path.
+            mis::on_scatter(state, geo_cos(&si, bs.wo), 0.0, 0.0, true, mis);
+        } else {
+            let specular = bs.flags.intersects(BsdfFlags::DELTA);
+            let (fwd, rev) = if specular { (0.0, 0.0) } else { bsdf_pdfs(bsdf, settings.mode, &si, bs.wo) };
+            if !specular && !(fwd > 0.0) {
+                return;
+            }
+            mis::on_scatter(state, geo_cos(&si, bs.wo), fwd, rev, specular, mis);
+            state.throughput *= bs.weight;
+            state.origin = Scene::spawn_ray(&si, bs.wo).o;
+        }
+        state.dir = bs.wo;
+        state.path_length += 1;
+        if state.path_length > settings.rr_depth {
+            let q = (state.throughput.max_component() / state.rr_reference).min(0.95);
+            if !(sampler.next_1d() < q) {
+                return;
+            }
+            state.throughput /= q;
+        }
+        if state.throughput.is_black() || !state.throughput.is_valid() {
+            return;
+        }
+    }
+}

@@ -1,0 +1,814 @@
+//! The bidirectional family on one algorithm: light tracing, bidirectional path tracing and
+//! vertex connection and merging (Georgiev, Křivánek, Davidovič, Slusallek 2012; Hachisuka,
+//! Pantaleoni, Jensen 2012 call the same estimator UPS), with bidirectional photon mapping
+//! and progressive photon mapping as its merging-only modes — the structure of SmallVCM's
+//! `VertexCM`, with every switch a named [`BidirMode`] (never chosen silently).
+//!
+//! One iteration (one sample per pixel, [`BidirRenderer::iteration`]):
+//! 1. **Light subpaths.** N_L = width · height light subpaths are traced by the shared random
+//!    walk ([`super::kernel::walk`], importance transport). Every vertex on a non-delta
+//!    surface is stored (for connections and merging) and connected to the camera (t = 1,
+//!    light tracing), splatting through the film's filter.
+//! 2. **Hash grid.** The stored vertices go into the [`HashGrid`] with the iteration's merge
+//!    radius r_i = r_1 · i^((α − 1)/2) (i = 1, 2, …; r_1 = `radius_factor` × scene radius).
+//! 3. **Camera subpaths.** One per pixel, drawn through the film's filter (filter importance
+//!    sampling), by the same walk in radiance transport. At each non-delta vertex: next-event
+//!    estimation (s = 1), connection to every vertex of the light subpath with the pixel's
+//!    index (s ≥ 2), and merging with the light vertices within r_i (vertex merging). Emission
+//!    found by the walk is the s = 0 technique.
+//!
+//! All weights come from the recursive quantities of [`super::kernel::mis`] (the technical
+//! report's eqs. 31–49); merging is normalised by 1/(π r² N_L) (eq. 11). The per-pixel
+//! result of an iteration is the camera estimate plus the splats; the image is the mean of
+//! the iterations, so a render can stop after any iteration.
+//!
+//! | parameter (`<integrator type="vcm">`, `"bdpt"`, `"lighttracer"`/`"ptracer"`) | default | meaning |
+//! |---|---|---|
+//! | mode (vcm only)  | vcm    | `vcm` (connections + merging), `bpm` (merging only: bidirectional photon mapping), `ppm` (merging at the first non-delta camera vertex only) |
+//! | max_depth        | -1     | longest path in segments (-1: unbounded) |
+//! | rr_depth         | 5      | subpaths start Russian roulette after this many segments (≥ 1) |
+//! | radius_factor    | 0.003  | vcm/bpm/ppm: initial merge radius as a fraction of the scene's bounding-sphere radius (> 0) |
+//! | alpha            | 0.75   | vcm/bpm/ppm: radius reduction, r_i = r_1 · i^((α−1)/2), α ∈ (0, 1] |
+//! | heuristic        | power  | `power` (β = 2) or `balance` (β = 1) |
+//!
+//! Supported lights: area emitters (any shape), point and spot lights; the camera must be a
+//! pinhole (light subpaths connect to its position). Scenes with environment, constant or
+//! directional lights, or a thin-lens camera, are rejected with an error naming what is
+//! missing. Area lights are sampled uniformly by area in next-event estimation (the path
+//! tracer samples spheres by solid angle): every technique must use the same densities.
+//!
+//! Memory: the light vertices of one iteration (≈ 140 B each, a few per pixel) and their
+//! grid; all buffers are reused between iterations.
+
+use super::kernel::mis::{self, VertexMis};
+use super::kernel::{geo_cos, walk, MisConsts, SubpathState, Visit, WalkSettings};
+use crate::bsdf::{Bsdf, TransportMode};
+use crate::film::{Film, FilterSampler};
+use crate::geometry::SurfaceInteraction;
+use crate::light::Light;
+use crate::math::{warp, Color, Sampler, Transform, INV_PI};
+use crate::progressive::HashGrid;
+use crate::render::{Progress, RenderOptions, RenderResult};
+use crate::scene::Scene;
+use glam::{Vec2, Vec3};
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Instant;
+
+/// Which techniques the algorithm uses (SmallVCM's algorithm switch, made explicit).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BidirMode {
+    /// Light subpaths connected to the camera only (`lighttracer`, `ptracer`): no camera
+    /// subpaths, so emitters seen directly or through delta surfaces stay black.
+    LightTrace,
+    /// All connections, no merging (`bdpt`).
+    Bdpt,
+    /// Connections and merging (`vcm`).
+    Vcm,
+    /// Merging at every non-delta camera vertex, no connections except emission found by
+    /// camera paths through delta chains (`vcm` mode `bpm`).
+    Bpm,
+    /// Merging at the first non-delta camera vertex only, with weight 1 (`vcm` mode `ppm`).
+    Ppm,
+}
+
+impl BidirMode {
+    pub fn name(self) -> &'static str {
+        match self {
+            BidirMode::LightTrace => "lighttracer",
+            BidirMode::Bdpt => "bdpt",
+            BidirMode::Vcm => "vcm",
+            BidirMode::Bpm => "vcm:bpm",
+            BidirMode::Ppm => "vcm:ppm",
+        }
+    }
+
+    /// `lighttracer`/`ptracer`, `bdpt`, `vcm`, `bpm` and `vcm:bpm`, `vcm:ppm`.
+    pub fn from_name(name: &str) -> Option<BidirMode> {
+        Some(match name {
+            "lighttracer" | "ptracer" => BidirMode::LightTrace,
+            "bdpt" => BidirMode::Bdpt,
+            "vcm" => BidirMode::Vcm,
+            "bpm" | "vcm:bpm" => BidirMode::Bpm,
+            "vcm:ppm" => BidirMode::Ppm,
+            _ => return None,
+        })
+    }
+
+    fn uses_vc(self) -> bool {
+        matches!(self, BidirMode::Bdpt | BidirMode::Vcm)
+    }
+
+    fn uses_vm(self) -> bool {
+        matches!(self, BidirMode::Vcm | BidirMode::Bpm | BidirMode::Ppm)
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct BidirSettings {
+    pub mode: BidirMode,
+    pub max_depth: i32,
+    pub rr_depth: i32,
+    pub radius_factor: f32,
+    pub alpha: f32,
+    /// 2: power heuristic, 1: balance heuristic.
+    pub mis_power: f32,
+}
+
+impl BidirSettings {
+    pub fn new(mode: BidirMode) -> BidirSettings {
+        BidirSettings { mode, max_depth: -1, rr_depth: 5, radius_factor: 0.003, alpha: 0.75, mis_power: 2.0 }
+    }
+}
+
+/// A stored light-subpath vertex.
+#[derive(Clone, Copy, Debug)]
+pub struct LightVertex {
+    pub si: SurfaceInteraction,
+    pub throughput: Color,
+    /// Segments from the light to this vertex.
+    pub path_length: u32,
+    pub mis: VertexMis,
+}
+
+/// One chunk's output of the light pass (reused between iterations).
+#[derive(Default)]
+struct LightChunk {
+    vertices: Vec<LightVertex>,
+    /// End (exclusive) of each path's vertices in `vertices`.
+    ends: Vec<u32>,
+    /// Light-tracing splats binned by band of [`SPLAT_BAND`] image rows (a splat whose filter
+    /// footprint spans two bands is in both): bands are then splatted in parallel, each
+    /// touching a cache-sized strip of the image.
+    splats: Vec<Vec<(Vec2, Color)>>,
+    invalid: u64,
+}
+
+/// Image rows per splatting band.
+const SPLAT_BAND: usize = 8;
+
+/// Light subpaths per parallel work item.
+const LIGHT_CHUNK: usize = 1024;
+
+/// The renderer's state: settings, per-iteration buffers and the accumulated image.
+pub struct BidirRenderer<'a> {
+    scene: &'a Scene,
+    pub settings: BidirSettings,
+    world_to_camera: Transform,
+    filter: FilterSampler,
+    max_length: u32,
+    base_radius: f32,
+    chunks: Vec<LightChunk>,
+    /// Every stored light vertex as (chunk, index in the chunk), in chunk order: the items
+    /// of the hash grid (the vertices themselves stay where the light pass wrote them).
+    refs: Vec<(u32, u32)>,
+    grid: HashGrid,
+    cam_pos: Vec3,
+    cam_forward: Vec3,
+    image_plane_dist: f32,
+    /// Per-pixel camera estimate of the current iteration.
+    camera: Vec<Color>,
+    /// Σ over iterations of (camera estimate + splats), per pixel.
+    accum: Vec<[f64; 3]>,
+    pub iterations: u32,
+    pub invalid_samples: u64,
+}
+
+impl<'a> BidirRenderer<'a> {
+    /// Checks that the scene's lights and camera are supported (the error says what is not).
+    pub fn new(scene: &'a Scene, settings: BidirSettings) -> Result<BidirRenderer<'a>, String> {
+        let name = settings.mode.name();
+        if !scene.camera.is_pinhole() {
+            return Err(format!(
+                "integrator '{name}' needs a pinhole camera (light subpaths connect to the camera's position); \
+                 the scene's sensor has an aperture (thinlens)"
+            ));
+        }
+        for l in &scene.lights {
+            let kind = match l {
+                Light::Area(_) | Light::Point(_) | Light::Spot(_) => continue,
+                Light::Directional(_) => "directional",
+                Light::Constant(_) => "constant",
+                Light::Envmap(_) => "envmap",
+            };
+            return Err(format!(
+                "integrator '{name}' supports area, point and spot emitters; the scene has a '{kind}' emitter"
+            ));
+        }
+        let (w, h) = (scene.camera.width as usize, scene.camera.height as usize);
+        let max_length = if settings.max_depth < 0 { u32::MAX / 4 } else { settings.max_depth as u32 };
+        Ok(BidirRenderer {
+            scene,
+            world_to_camera: scene.camera.to_world.inverse(),
+            filter: FilterSampler::new(scene.filter),
+            max_length,
+            base_radius: settings.radius_factor * scene.radius,
+            settings,
+            chunks: Vec::new(),
+            refs: Vec::new(),
+            cam_pos: scene.camera.position(),
+            cam_forward: scene.camera.forward(),
+            image_plane_dist: scene.camera.image_plane_dist(),
+            grid: HashGrid::new(),
+            camera: vec![Color::BLACK; w * h],
+            accum: vec![[0.0; 3]; w * h],
+            iterations: 0,
+            invalid_samples: 0,
+        })
+    }
+
+    /// N_L: one light subpath per pixel.
+    pub fn light_paths(&self) -> usize {
+        self.camera.len()
+    }
+
+    /// The merge radius of iteration `i` (0-based): r_1 · (i + 1)^((α − 1)/2).
+    pub fn merge_radius(&self, i: u32) -> f32 {
+        let a = self.settings.alpha.clamp(1e-3, 1.0);
+        (self.base_radius * ((i + 1) as f32).powf(0.5 * (a - 1.0))).max(1e-7)
+    }
+
+    /// The mean of the iterations so far, as a film (Σ per pixel, weight = iterations).
+    pub fn film(&self) -> Film {
+        let (w, h) = (self.scene.camera.width, self.scene.camera.height);
+        let mut film = Film::new(w, h, self.scene.filter);
+        let n = self.iterations as f64;
+        for (d, a) in film.data.iter_mut().zip(&self.accum) {
+            *d = [a[0], a[1], a[2], n];
+        }
+        film
+    }
+
+    /// Renders one iteration with sampler streams keyed on (seed, iteration index).
+    pub fn iteration(&mut self, seed: u64) {
+        let it = self.iterations;
+        let mode = self.settings.mode;
+        let radius = self.merge_radius(it);
+        let n_light = self.light_paths();
+        let c = MisConsts::new(self.settings.mis_power, mode.uses_vc(), mode.uses_vm(), radius, n_light as f32);
+
+        // 1. Light subpaths, in fixed chunks (the result is the same for any thread count).
+        let n_chunks = n_light.div_ceil(LIGHT_CHUNK);
+        let n_bands = (self.scene.camera.height as usize).div_ceil(SPLAT_BAND);
+        let mut chunks = std::mem::take(&mut self.chunks);
+        chunks.resize_with(n_chunks, LightChunk::default);
+        {
+            let ctx = Ctx { r: self, c, radius };
+            chunks.par_iter_mut().enumerate().for_each(|(ci, chunk)| {
+                chunk.vertices.clear();
+                chunk.ends.clear();
+                chunk.splats.resize_with(n_bands, Vec::new);
+                chunk.splats.iter_mut().for_each(Vec::clear);
+                chunk.invalid = 0;
+                let lo = ci * LIGHT_CHUNK;
+                let hi = (lo + LIGHT_CHUNK).min(n_light);
+                for path in lo..hi {
+                    ctx.trace_light_path(seed, it, path as u32, chunk);
+                    chunk.ends.push(chunk.vertices.len() as u32);
+                }
+            });
+        }
+        self.chunks = chunks;
+
+        // 2. The hash grid over the light vertices (merging modes only).
+        if mode.uses_vm() {
+            self.refs.clear();
+            for (ci, chunk) in self.chunks.iter().enumerate() {
+                self.refs.extend((0..chunk.vertices.len() as u32).map(|i| (ci as u32, i)));
+            }
+            let chunks = &self.chunks;
+            self.grid.build_from(&self.refs, |&(c, i)| chunks[c as usize].vertices[i as usize].si.p, 2.0 * radius);
+        }
+
+        // 3. Camera subpaths, one per pixel.
+        if mode != BidirMode::LightTrace {
+            let w = self.scene.camera.width as usize;
+            let mut camera = std::mem::take(&mut self.camera);
+            let invalid = AtomicU64::new(0);
+            {
+                let ctx = Ctx { r: self, c, radius };
+                camera.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
+                    let mut bad = 0;
+                    for (x, out) in row.iter_mut().enumerate() {
+                        let l = ctx.trace_camera_path(seed, it, x as u32, y as u32);
+                        *out = if l.is_valid() {
+                            l
+                        } else {
+                            bad += 1;
+                            Color::BLACK
+                        };
+                    }
+                    if bad > 0 {
+                        invalid.fetch_add(bad, Ordering::Relaxed);
+                    }
+                });
+            }
+            self.invalid_samples += invalid.load(Ordering::Relaxed);
+            for (a, l) in self.accum.iter_mut().zip(&camera) {
+                a[0] += l.r as f64;
+                a[1] += l.g as f64;
+                a[2] += l.b as f64;
+            }
+            self.camera = camera;
+        }
+
+        // Light-tracing splats: bands of rows in parallel, each in chunk order (the same
+        // sums for any thread count).
+        let (w, h) = (self.scene.camera.width as i32, self.scene.camera.height as i32);
+        let fr = self.filter.filter().radius();
+        let filter = &self.filter;
+        let chunks = &self.chunks;
+        self.invalid_samples += chunks.iter().map(|c| c.invalid).sum::<u64>();
+        let band_len = SPLAT_BAND * w as usize;
+        self.accum.par_chunks_mut(band_len).enumerate().for_each(|(band, rows)| {
+            let row0 = (band * SPLAT_BAND) as i32;
+            let row1 = (row0 + SPLAT_BAND as i32).min(h) - 1;
+            for chunk in chunks {
+                let Some(splats) = chunk.splats.get(band) else { continue };
+                for &(pos, l) in splats {
+                    let x0 = ((pos.x - 0.5 - fr).ceil() as i32).max(0);
+                    let x1 = ((pos.x - 0.5 + fr).floor() as i32).min(w - 1);
+                    let y0 = ((pos.y - 0.5 - fr).ceil() as i32).max(row0);
+                    let y1 = ((pos.y - 0.5 + fr).floor() as i32).min(row1);
+                    for y in y0..=y1 {
+                        for x in x0..=x1 {
+                            let off = Vec2::new(x as f32 + 0.5 - pos.x, y as f32 + 0.5 - pos.y);
+                            let wgt = filter.normalized_weight(off) as f64;
+                            if wgt != 0.0 {
+                                let a = &mut rows[((y - row0) * w + x) as usize];
+                                a[0] += wgt * l.r as f64;
+                                a[1] += wgt * l.g as f64;
+                                a[2] += wgt * l.b as f64;
+                            }
+                        }
+                    }
+                }
+            }
+        });
+        self.iterations += 1;
+    }
+
+    /// The stored vertices of light subpath `path` (the one camera path `path` connects to).
+    #[inline]
+    fn light_path(&self, path: usize) -> &[LightVertex] {
+        let chunk = &self.chunks[path / LIGHT_CHUNK];
+        let i = path % LIGHT_CHUNK;
+        let lo = if i == 0 { 0 } else { chunk.ends[i - 1] as usize };
+        let hi = chunk.ends.get(i).map_or(lo, |&e| e as usize);
+        &chunk.vertices[lo..hi]
+    }
+}
+
+/// Keys the light subpaths' random streams apart from the camera subpaths'.
+const LIGHT_STREAM: u64 = 0x4C49_4748_5450_4154;
+
+/// What NEE needs of a light: SmallVCM's `Illuminate`, with our lights.
+struct Illumination {
+    wi: Vec3,
+    dist: f32,
+    /// Radiance arriving (area lights) or intensity (point and spot lights: the 1/d² is in
+    /// `direct_pdf_w`, as in the technical report).
+    radiance: Color,
+    /// Solid-angle density of choosing this light point from the receiver, before the
+    /// light-selection pmf (d² for delta lights).
+    direct_pdf_w: f32,
+    /// Density of emitting towards the receiver (position × direction), before the pmf.
+    emission_pdf_w: f32,
+    cos_light: f32,
+    delta: bool,
+}
+
+/// The per-iteration context the subpath tracers share (read-only).
+struct Ctx<'r, 's> {
+    r: &'r BidirRenderer<'s>,
+    c: MisConsts,
+    radius: f32,
+}
+
+impl Ctx<'_, '_> {
+    fn scene(&self) -> &Scene {
+        self.r.scene
+    }
+
+    /// Light subpath `path` (the one camera path `path` connects to): emission, then the walk.
+    fn trace_light_path(&self, seed: u64, it: u32, path: u32, out: &mut LightChunk) {
+        let scene = self.scene();
+        let mode = self.r.settings.mode;
+        let mut sampler = Sampler::new(seed ^ LIGHT_STREAM, it, path, 0);
+        let Some((li, pmf, _)) = scene.light_sampler.sample(sampler.next_1d()) else { return };
+        let u_pos = sampler.next_2d();
+        let u_dir = sampler.next_2d();
+        let light = &scene.lights[li];
+        let Some(es) = light.sample_emission(&scene.shapes, u_pos, u_dir) else { return };
+        if !(es.pdf_pos > 0.0) || !(es.pdf_dir > 0.0) {
+            return;
+        }
+        let emission_pdf_w = es.pdf_pos * es.pdf_dir * pmf;
+        // Area lights: NEE picks the point uniformly by area (density pdf_pos); delta
+        // positions: 1 by convention (the report's).
+        let direct_pdf_a = if es.delta_pos { pmf } else { es.pdf_pos * pmf };
+        let cos_light = if es.delta_pos { 1.0 } else { es.n.dot(es.ray.d).abs() };
+        let (d_vcm, d_vc, d_vm) = mis::light_start(emission_pdf_w, direct_pdf_a, cos_light, light.is_delta(), &self.c);
+        let throughput = es.weight / pmf;
+        if !throughput.is_valid() || throughput.is_black() {
+            return;
+        }
+        let mut state = SubpathState {
+            origin: es.ray.o,
+            dir: es.ray.d,
+            throughput,
+            path_length: 1,
+            is_finite_light: true,
+            specular_path: true,
+            d_vcm,
+            d_vc,
+            d_vm,
+            rr_reference: throughput.max_component(),
+        };
+        let max = self.r.max_length;
+        let settings = WalkSettings {
+            mode: TransportMode::Importance,
+            // A vertex at length L connects to the camera for a path of L + 1 segments.
+            max_scatter_length: max.saturating_sub(1),
+            rr_depth: self.r.settings.rr_depth.max(1) as u32,
+        };
+        let store = mode.uses_vc() || mode.uses_vm();
+        let to_camera = mode.uses_vc() || mode == BidirMode::LightTrace;
+        walk(
+            scene,
+            &settings,
+            &self.c,
+            &mut state,
+            &mut sampler,
+            |_| {},
+            |si, bsdf, st, _| {
+                if bsdf.flags().has_smooth() {
+                    if store {
+                        out.vertices.push(LightVertex {
+                            si: *si,
+                            throughput: st.throughput,
+                            path_length: st.path_length,
+                            mis: VertexMis::from(st),
+                        });
+                    }
+                    if to_camera && st.path_length < max {
+                        self.connect_to_camera(si, bsdf, st, out);
+                    }
+                }
+                if st.path_length + 2 > max {
+                    Visit::Stop
+                } else {
+                    Visit::Continue
+                }
+            },
+        );
+    }
+
+    /// t = 1: connects a light vertex to the pinhole and splats the contribution
+    /// (report eq. 46 for the weight; the camera's importance per unit pixel area is
+    /// d_image²/cos³θ, [`crate::camera::Camera::image_plane_dist`]).
+    fn connect_to_camera(&self, si: &SurfaceInteraction, bsdf: &Bsdf, st: &SubpathState, out: &mut LightChunk) {
+        let scene = self.scene();
+        let cam = &scene.camera;
+        let Some((pos, cos_cam)) = cam.project(&self.r.world_to_camera, si.p) else { return };
+        let fr = self.r.filter.filter().radius();
+        if !(pos.x > -fr && pos.y > -fr && pos.x < cam.width as f32 + fr && pos.y < cam.height as f32 + fr) {
+            return;
+        }
+        let to = self.r.cam_pos - si.p;
+        let dist2 = to.length_squared();
+        if !(dist2 > 0.0) || !(cos_cam > 0.0) {
+            return;
+        }
+        let dist = dist2.sqrt();
+        let dir = to / dist;
+        let (f, _, rev) = bsdf.eval_pdfs(TransportMode::Importance, si, dir);
+        if f.is_black() {
+            return;
+        }
+        let cos_y = geo_cos(si, dir);
+        let image_dist = self.r.image_plane_dist / cos_cam;
+        let image_to_solid_angle = image_dist * image_dist / cos_cam;
+        let w = if self.r.settings.mode == BidirMode::LightTrace {
+            1.0
+        } else {
+            let camera_pdf_a = image_to_solid_angle * cos_y / dist2;
+            mis::weight_camera_connect(&VertexMis::from(st), camera_pdf_a, rev, &self.c)
+        };
+        let l = st.throughput * f * (w * image_to_solid_angle / (dist2 * self.c.light_paths));
+        if !l.is_valid() {
+            out.invalid += 1;
+            return;
+        }
+        if l.is_black() || scene.occluded(si.p, si.ng, dir, dist) {
+            return;
+        }
+        let b0 = ((pos.y - 0.5 - fr).ceil().max(0.0) as usize) / SPLAT_BAND;
+        let b1 = ((pos.y - 0.5 + fr).floor().max(0.0) as usize) / SPLAT_BAND;
+        for b in b0..=b1.min(out.splats.len().saturating_sub(1)) {
+            out.splats[b].push((pos, l));
+        }
+    }
+
+    /// Camera subpath of pixel (x, y): the camera estimate of this iteration.
+    fn trace_camera_path(&self, seed: u64, it: u32, x: u32, y: u32) -> Color {
+        let scene = self.scene();
+        let cam = &scene.camera;
+        let mode = self.r.settings.mode;
+        let pixel = y * cam.width + x;
+        let mut sampler = Sampler::new(seed, it, pixel, 0);
+        let (offset, fw) = self.r.filter.sample(sampler.next_2d());
+        let pos = Vec2::new(x as f32 + 0.5, y as f32 + 0.5) + offset;
+        let lens = sampler.next_2d();
+        let ray = cam.generate_ray(pos, lens);
+        let cos_cam = self.r.cam_forward.dot(ray.d);
+        if !(cos_cam > 0.0) || fw == 0.0 {
+            return Color::BLACK;
+        }
+        let image_dist = self.r.image_plane_dist / cos_cam;
+        let camera_pdf_w = image_dist * image_dist / cos_cam;
+        let (d_vcm, d_vc, d_vm) = mis::camera_start(camera_pdf_w, &self.c);
+        let mut state = SubpathState {
+            origin: ray.o,
+            dir: ray.d,
+            throughput: Color::splat(fw),
+            path_length: 1,
+            // The first segment's length always enters dVCM on the camera side.
+            is_finite_light: true,
+            specular_path: true,
+            d_vcm,
+            d_vc,
+            d_vm,
+            rr_reference: fw.abs().max(1e-8),
+        };
+        let max = self.r.max_length;
+        let settings = WalkSettings {
+            mode: TransportMode::Radiance,
+            max_scatter_length: max,
+            rr_depth: self.r.settings.rr_depth.max(1) as u32,
+        };
+        let (use_vc, use_vm) = (mode.uses_vc(), mode.uses_vm());
+        let light_path = self.r.light_path(pixel as usize);
+        let mut l = Color::BLACK;
+        walk(
+            scene,
+            &settings,
+            &self.c,
+            &mut state,
+            &mut sampler,
+            |_| {},
+            |si, bsdf, st, sampler| {
+                if let Some(light_index) = scene.shapes[si.shape as usize].light {
+                    l += st.throughput * self.emission(si, light_index, st);
+                }
+                if st.path_length >= max {
+                    return Visit::Stop;
+                }
+                if !bsdf.flags().has_smooth() {
+                    return Visit::Continue;
+                }
+                if use_vc {
+                    if st.path_length < max {
+                        l += st.throughput * self.nee(si, bsdf, st, sampler);
+                    }
+                    for lv in light_path {
+                        if lv.path_length + 1 + st.path_length > max {
+                            break;
+                        }
+                        l += st.throughput * lv.throughput * self.connect(si, bsdf, st, lv);
+                    }
+                }
+                if use_vm {
+                    l += st.throughput * self.merge(si, bsdf, st);
+                    if mode == BidirMode::Ppm {
+                        return Visit::Stop;
+                    }
+                }
+                Visit::Continue
+            },
+        );
+        l
+    }
+
+    /// s = 0: emission found by the camera walk, weighted against NEE and the light
+    /// subpaths that could have produced the same path.
+    fn emission(&self, si: &SurfaceInteraction, light_index: u32, st: &SubpathState) -> Color {
+        let scene = self.scene();
+        let light = &scene.lights[light_index as usize];
+        let le = light.radiance_area(si.ng, si.uv, -st.dir);
+        if le.is_black() {
+            return Color::BLACK;
+        }
+        if st.path_length == 1 {
+            return le;
+        }
+        let mode = self.r.settings.mode;
+        if mode.uses_vm() && !mode.uses_vc() {
+            // Merging-only modes: paths with a non-delta vertex are the merges'.
+            return if st.specular_path { le } else { Color::BLACK };
+        }
+        let pmf = scene.light_sampler.pmf(light_index as usize);
+        let pdf_pos = scene.shapes[si.shape as usize].pdf_position();
+        let direct_pdf_a = pdf_pos * pmf;
+        let emission_pdf_w = pdf_pos * geo_cos(si, st.dir) * INV_PI * pmf;
+        le * mis::weight_hit_light(st, direct_pdf_a, emission_pdf_w, &self.c)
+    }
+
+    /// SmallVCM's `Illuminate` for our lights (area lights sampled uniformly by area).
+    fn illuminate(&self, light: &Light, p: Vec3, u: Vec2) -> Option<Illumination> {
+        let scene = self.scene();
+        match light {
+            Light::Area(a) => {
+                let shape = &scene.shapes[a.shape as usize];
+                let ps = shape.sample_position(u);
+                let to = ps.p - p;
+                let dist2 = to.length_squared();
+                if !(dist2 > 0.0) || !(ps.pdf > 0.0) {
+                    return None;
+                }
+                let dist = dist2.sqrt();
+                let wi = to / dist;
+                let cos_light = ps.n.dot(-wi);
+                if !(cos_light > 0.0) {
+                    return None;
+                }
+                let radiance = light.radiance_area(ps.n, ps.uv, -wi);
+                Some(Illumination {
+                    wi,
+                    dist,
+                    radiance,
+                    direct_pdf_w: ps.pdf * dist2 / cos_light,
+                    emission_pdf_w: ps.pdf * cos_light * INV_PI,
+                    cos_light,
+                    delta: false,
+                })
+            }
+            Light::Point(pl) => {
+                let to = pl.position - p;
+                let dist2 = to.length_squared();
+                if !(dist2 > 0.0) {
+                    return None;
+                }
+                let dist = dist2.sqrt();
+                Some(Illumination {
+                    wi: to / dist,
+                    dist,
+                    radiance: pl.intensity,
+                    direct_pdf_w: dist2,
+                    emission_pdf_w: warp::uniform_sphere_pdf(),
+                    cos_light: 1.0,
+                    delta: true,
+                })
+            }
+            Light::Spot(sl) => {
+                let to = sl.position - p;
+                let dist2 = to.length_squared();
+                if !(dist2 > 0.0) {
+                    return None;
+                }
+                let dist = dist2.sqrt();
+                let wi = to / dist;
+                let local = sl.frame.to_local(-wi);
+                let f = sl.falloff(local);
+                if !(f > 0.0) {
+                    return None;
+                }
+                Some(Illumination {
+                    wi,
+                    dist,
+                    radiance: sl.intensity * f,
+                    direct_pdf_w: dist2,
+                    emission_pdf_w: warp::uniform_cone_pdf(local, sl.cos_cutoff),
+                    cos_light: 1.0,
+                    delta: true,
+                })
+            }
+            _ => None,
+        }
+    }
+
+    /// s = 1: next-event estimation from a camera vertex (report eqs. 39–40).
+    fn nee(&self, si: &SurfaceInteraction, bsdf: &Bsdf, st: &SubpathState, sampler: &mut Sampler) -> Color {
+        let scene = self.scene();
+        let u_light = sampler.next_1d();
+        let u = sampler.next_2d();
+        let Some((li, pmf, _)) = scene.light_sampler.sample(u_light) else { return Color::BLACK };
+        let light = &scene.lights[li];
+        let Some(ill) = self.illuminate(light, si.p, u) else { return Color::BLACK };
+        if ill.radiance.is_black() || !(ill.direct_pdf_w > 0.0) {
+            return Color::BLACK;
+        }
+        let (f, fwd, rev) = bsdf.eval_pdfs(TransportMode::Radiance, si, ill.wi);
+        if f.is_black() {
+            return Color::BLACK;
+        }
+        let cos_cam = geo_cos(si, ill.wi);
+        let w = mis::weight_nee(
+            st,
+            fwd,
+            rev,
+            ill.direct_pdf_w * pmf,
+            ill.emission_pdf_w * pmf,
+            cos_cam,
+            ill.cos_light,
+            ill.delta,
+            &self.c,
+        );
+        if scene.occluded(si.p, si.ng, ill.wi, ill.dist) {
+            return Color::BLACK;
+        }
+        f * ill.radiance * (w / (pmf * ill.direct_pdf_w))
+    }
+
+    /// s ≥ 2, t ≥ 2: connects the camera vertex to a light vertex (report eq. 40); the
+    /// caller multiplies by both throughputs.
+    fn connect(&self, si: &SurfaceInteraction, bsdf: &Bsdf, st: &SubpathState, lv: &LightVertex) -> Color {
+        let scene = self.scene();
+        let to = lv.si.p - si.p;
+        let dist2 = to.length_squared();
+        if !(dist2 > 0.0) {
+            return Color::BLACK;
+        }
+        let dist = dist2.sqrt();
+        let dir = to / dist;
+        let (f_cam, cam_fwd, cam_rev) = bsdf.eval_pdfs(TransportMode::Radiance, si, dir);
+        if f_cam.is_black() {
+            return Color::BLACK;
+        }
+        let lbsdf = &scene.bsdfs[scene.shapes[lv.si.shape as usize].bsdf as usize];
+        let (f_light, light_fwd, light_rev) = lbsdf.eval_pdfs(TransportMode::Importance, &lv.si, -dir);
+        if f_light.is_black() {
+            return Color::BLACK;
+        }
+        let cos_cam = geo_cos(si, dir);
+        let cos_light = geo_cos(&lv.si, dir);
+        let cam_pdf_a = mis::pdf_w_to_a(cam_fwd, dist2, cos_light);
+        let light_pdf_a = mis::pdf_w_to_a(light_fwd, dist2, cos_cam);
+        let w = mis::weight_connect(st, &lv.mis, cam_pdf_a, cam_rev, light_pdf_a, light_rev, &self.c);
+        let c = f_cam * f_light * (w / dist2);
+        if c.is_black() || scene.occluded(si.p, si.ng, dir, dist) {
+            return Color::BLACK;
+        }
+        c
+    }
+
+    /// Vertex merging (report eqs. 42–43) with the light vertices within the radius,
+    /// normalised by 1/(π r² N_L); the caller multiplies by the camera throughput.
+    fn merge(&self, si: &SurfaceInteraction, bsdf: &Bsdf, st: &SubpathState) -> Color {
+        let mode = self.r.settings.mode;
+        let max = self.r.max_length;
+        let mut sum = Color::BLACK;
+        self.r.grid.for_each_within(si.p, self.radius, |idx, _| {
+            let (c, i) = self.r.refs[idx as usize];
+            let lv = &self.r.chunks[c as usize].vertices[i as usize];
+            if lv.path_length + st.path_length > max {
+                return;
+            }
+            let w_light = lv.si.to_world(lv.si.wi);
+            let (f, fwd, rev) = bsdf.eval_pdfs(TransportMode::Radiance, si, w_light);
+            if f.is_black() {
+                return;
+            }
+            let cos_sh = si.to_local(w_light).z.abs();
+            if !(cos_sh > 0.0) {
+                return;
+            }
+            let w = if mode == BidirMode::Ppm { 1.0 } else { mis::weight_merge(st, &lv.mis, fwd, rev, &self.c) };
+            sum += f * lv.throughput * (w / cos_sh);
+        });
+        let eta = std::f32::consts::PI * self.radius * self.radius * self.c.light_paths;
+        sum / eta
+    }
+}
+
+/// Renders `opts.spp` iterations (or until the time budget / stop flag) with one of the
+/// bidirectional methods; the result's `spp_done` counts iterations (one sample per pixel
+/// each). Errors name what the scene lacks for the method.
+pub fn render(scene: &Scene, settings: &BidirSettings, opts: &RenderOptions) -> Result<RenderResult, String> {
+    let mut r = BidirRenderer::new(scene, settings.clone())?;
+    let start = Instant::now();
+    let mut interrupted = false;
+    while r.iterations < opts.spp {
+        if opts.stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
+            interrupted = true;
+            break;
+        }
+        r.iteration(opts.seed);
+        if let Some(p) = opts.progress {
+            p(Progress { spp_done: r.iterations, spp_total: opts.spp, elapsed: start.elapsed() });
+        }
+        if let Some(limit) = opts.time_limit {
+            if start.elapsed() >= limit && r.iterations < opts.spp {
+                interrupted = true;
+                break;
+            }
+        }
+    }
+    Ok(RenderResult {
+        film: r.film(),
+        spp_done: r.iterations,
+        elapsed: start.elapsed(),
+        interrupted,
+        invalid_samples: r.invalid_samples,
+    })
+}

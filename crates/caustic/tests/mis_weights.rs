@@ -1,0 +1,293 @@
+//! The MIS weights of the bidirectional family form a partition of unity: for random paths of
+//! 2–6 segments in shipped scenes, the weights that BDPT (all connections, NEE, emission hit,
+//! light tracing) and VCM (the same plus merging at every interior vertex) give the
+//! techniques able to sample the path sum to one. The weights are computed only from the
+//! recursive quantities of `integrator::kernel::mis` — dVCM, dVC, dVM carried along each
+//! subpath with the same calls the random walk makes — so a wrong recursion, a wrong
+//! density conversion or a missing technique shows as a sum ≠ 1.
+//!
+//! Paths are built by tracing: a camera ray, BSDF-sampled bounces, and a point sampled
+//! uniformly on the light (visibility plays no part in MIS). Paths through delta vertices
+//! (glass, the plastic coat) are kept: techniques that would join the subpaths at a delta
+//! vertex cannot sample the path and are left out of the sum.
+
+mod common;
+
+use caustic::bsdf::{BsdfFlags, TransportMode};
+use caustic::geometry::SurfaceInteraction;
+use caustic::integrator::kernel::mis::{self, MisConsts, VertexMis};
+use caustic::integrator::kernel::{bsdf_pdfs, SubpathState};
+use caustic::light::Light;
+use caustic::math::{Sampler, INV_PI};
+use caustic::scene::xml::{load_file, LoadOptions};
+use caustic::scene::Scene;
+use glam::{Vec2, Vec3};
+
+/// A vertex of an explicit path: the surface hit (its `wi` is rewritten per direction).
+#[derive(Clone, Copy)]
+struct V {
+    si: SurfaceInteraction,
+    delta: bool,
+}
+
+struct Path {
+    cam: Vec3,
+    /// x1 .. x_{k-1}: surface vertices; the last entry of `pts` is the light point x_k.
+    verts: Vec<V>,
+    light_p: Vec3,
+    light_n: Vec3,
+    light_pdf_pos: f32,
+    light_pmf: f32,
+}
+
+fn load(name: &str) -> Scene {
+    let opts = LoadOptions { defaults: vec![("res".into(), "32".into())] };
+    load_file(&common::repo().join("scenes").join(name), &opts).unwrap().scene
+}
+
+fn with_wi(si: &SurfaceInteraction, towards: Vec3) -> SurfaceInteraction {
+    let mut s = *si;
+    s.wi = si.to_local((towards - si.p).normalize());
+    s
+}
+
+fn geo_cos(si: &SurfaceInteraction, d: Vec3) -> f32 {
+    si.ng.dot(d).abs()
+}
+
+/// Traces a random path of `k` segments (camera → k−1 surface vertices → light point).
+fn random_path(scene: &Scene, k: usize, sampler: &mut Sampler) -> Option<Path> {
+    let cam = &scene.camera;
+    let film = Vec2::new(sampler.next_1d() * cam.width as f32, sampler.next_1d() * cam.height as f32);
+    let mut ray = cam.generate_ray(film, Vec2::ZERO);
+    let mut verts = Vec::new();
+    for i in 0..k - 1 {
+        let si = scene.intersect(&ray)?;
+        let shape = &scene.shapes[si.shape as usize];
+        if shape.light.is_some() {
+            return None;
+        }
+        let bsdf = &scene.bsdfs[shape.bsdf as usize];
+        let flags = bsdf.flags();
+        verts.push(V { si, delta: !flags.has_smooth() });
+        if i + 1 == k - 1 {
+            break;
+        }
+        let bs = bsdf.sample(TransportMode::Radiance, &si, sampler.next_1d(), sampler.next_2d())?;
+        let delta = bs.flags.intersects(BsdfFlags::DELTA);
+        // A vertex is delta for MIS when the lobe that continued the path was.
+        verts.last_mut().unwrap().delta = delta;
+        ray = Scene::spawn_ray(&si, bs.wo);
+    }
+    // The last surface vertex connects to the light: it must have a smooth lobe.
+    let last = verts.last()?;
+    if last.delta {
+        return None;
+    }
+    let (li, pmf, _) = scene.light_sampler.sample(sampler.next_1d())?;
+    let Light::Area(a) = &scene.lights[li] else { return None };
+    let shape = &scene.shapes[a.shape as usize];
+    let ps = shape.sample_position(sampler.next_2d());
+    let to_light = ps.p - last.si.p;
+    if ps.n.dot(-to_light) <= 0.0 {
+        return None; // the light's back
+    }
+    Some(Path { cam: cam.position(), verts, light_p: ps.p, light_n: ps.n, light_pdf_pos: ps.pdf, light_pmf: pmf })
+}
+
+fn state0() -> SubpathState {
+    SubpathState {
+        origin: Vec3::ZERO,
+        dir: Vec3::Z,
+        throughput: caustic::math::Color::WHITE,
+        path_length: 1,
+        is_finite_light: true,
+        specular_path: true,
+        d_vcm: 0.0,
+        d_vc: 0.0,
+        d_vm: 0.0,
+        rr_reference: 1.0,
+    }
+}
+
+/// Sum of the weights of every technique able to sample `path`.
+fn weight_sum(scene: &Scene, path: &Path, c: &MisConsts, use_vc: bool, use_vm: bool) -> f64 {
+    let k = path.verts.len() + 1; // segments
+                                  // Positions x0 .. xk.
+    let mut x = vec![path.cam];
+    x.extend(path.verts.iter().map(|v| v.si.p));
+    x.push(path.light_p);
+    let bsdf_of = |i: usize| &scene.bsdfs[scene.shapes[path.verts[i - 1].si.shape as usize].bsdf as usize];
+    let si_of = |i: usize| path.verts[i - 1].si;
+    let delta_of = |i: usize| path.verts[i - 1].delta;
+    let dir = |a: usize, b: usize| (x[b] - x[a]).normalize();
+    let d2 = |a: usize, b: usize| (x[b] - x[a]).length_squared();
+
+    // Camera subpath states at x1 .. x_k (after the hit update), as the walk computes them.
+    let cam = &scene.camera;
+    let cos_cam0 = cam.forward().dot(dir(0, 1));
+    let ipd = cam.image_plane_dist() / cos_cam0;
+    let camera_pdf_w = ipd * ipd / cos_cam0;
+    let mut cs = vec![state0(); k + 1];
+    let mut st = state0();
+    (st.d_vcm, st.d_vc, st.d_vm) = mis::camera_start(camera_pdf_w, c);
+    for i in 1..=k {
+        let cos_in = if i < k { geo_cos(&si_of(i), dir(i - 1, i)) } else { path.light_n.dot(dir(i - 1, i)).abs() };
+        mis::on_hit(&mut st, d2(i - 1, i), cos_in, c);
+        cs[i] = st;
+        if i == k {
+            break;
+        }
+        let si = with_wi(&si_of(i), x[i - 1]);
+        let wo = dir(i, i + 1);
+        let (f, r) = if delta_of(i) { (0.0, 0.0) } else { bsdf_pdfs(bsdf_of(i), TransportMode::Radiance, &si, wo) };
+        mis::on_scatter(&mut st, geo_cos(&si, wo), f, r, delta_of(i), c);
+        st.path_length += 1;
+    }
+
+    // Light subpath states at x_{k-1} .. x_1 (ls[i] = state at x_i after the hit update).
+    let pmf = path.light_pmf;
+    let cos_light = path.light_n.dot(dir(k, k - 1)).abs();
+    let emission_pdf_w = path.light_pdf_pos * cos_light * INV_PI * pmf;
+    let direct_pdf_a = path.light_pdf_pos * pmf;
+    let mut ls = vec![state0(); k + 1];
+    let mut st = state0();
+    (st.d_vcm, st.d_vc, st.d_vm) = mis::light_start(emission_pdf_w, direct_pdf_a, cos_light, false, c);
+    for i in (1..k).rev() {
+        mis::on_hit(&mut st, d2(i + 1, i), geo_cos(&si_of(i), dir(i + 1, i)), c);
+        ls[i] = st;
+        if i == 1 {
+            break;
+        }
+        let si = with_wi(&si_of(i), x[i + 1]);
+        let wo = dir(i, i - 1);
+        let (f, r) = if delta_of(i) { (0.0, 0.0) } else { bsdf_pdfs(bsdf_of(i), TransportMode::Importance, &si, wo) };
+        mis::on_scatter(&mut st, geo_cos(&si, wo), f, r, delta_of(i), c);
+        st.path_length += 1;
+    }
+
+    let mut sum = 0.0f64;
+    // s = 0: the camera subpath hits the light (merging-only modes give it to merges unless
+    // the path is specular; this test covers the modes with connections).
+    if use_vc {
+        let emission_at_hit = path.light_pdf_pos * path.light_n.dot(dir(k - 1, k)).abs() * INV_PI * pmf;
+        sum += mis::weight_hit_light(&cs[k], direct_pdf_a, emission_at_hit, c) as f64;
+    }
+    // s = 1: NEE from x_{k-1}.
+    if use_vc && !delta_of(k - 1) {
+        let si = with_wi(&si_of(k - 1), x[k - 2]);
+        let wi = dir(k - 1, k);
+        let (f, r) = bsdf_pdfs(bsdf_of(k - 1), TransportMode::Radiance, &si, wi);
+        let direct_pdf_w = path.light_pdf_pos * d2(k - 1, k) / cos_light;
+        let e = path.light_pdf_pos * cos_light * INV_PI;
+        sum += mis::weight_nee(&cs[k - 1], f, r, direct_pdf_w * pmf, e * pmf, geo_cos(&si, wi), cos_light, false, c)
+            as f64;
+    }
+    // s ≥ 2, t ≥ 2: camera vertex x_{t-1} joined to light vertex x_t.
+    if use_vc {
+        for t in 2..k {
+            let (ci, li) = (t - 1, t);
+            if delta_of(ci) || delta_of(li) {
+                continue;
+            }
+            let csi = with_wi(&si_of(ci), x[ci - 1]);
+            let lsi = with_wi(&si_of(li), x[li + 1]);
+            let dcl = dir(ci, li);
+            let (cf, cr) = bsdf_pdfs(bsdf_of(ci), TransportMode::Radiance, &csi, dcl);
+            let (lf, lr) = bsdf_pdfs(bsdf_of(li), TransportMode::Importance, &lsi, -dcl);
+            let dist2 = d2(ci, li);
+            let cam_a = mis::pdf_w_to_a(cf, dist2, geo_cos(&lsi, dcl));
+            let light_a = mis::pdf_w_to_a(lf, dist2, geo_cos(&csi, dcl));
+            sum += mis::weight_connect(&cs[ci], &VertexMis::from(&ls[li]), cam_a, cr, light_a, lr, c) as f64;
+        }
+    }
+    // t = 1: light vertex x1 to the camera.
+    if use_vc && !delta_of(1) {
+        let lsi = with_wi(&si_of(1), x[2]);
+        let dc = dir(1, 0);
+        let (_, r) = bsdf_pdfs(bsdf_of(1), TransportMode::Importance, &lsi, dc);
+        let camera_pdf_a = camera_pdf_w * geo_cos(&lsi, dc) / d2(0, 1);
+        sum += mis::weight_camera_connect(&VertexMis::from(&ls[1]), camera_pdf_a, r, c) as f64;
+    }
+    // Merging at each interior non-delta vertex x_i (camera subpath up to x_i, light subpath
+    // up to x_i).
+    if use_vm {
+        for i in 1..k {
+            if delta_of(i) {
+                continue;
+            }
+            let csi = with_wi(&si_of(i), x[i - 1]);
+            let w_light = dir(i, i + 1);
+            let (f, r) = bsdf_pdfs(bsdf_of(i), TransportMode::Radiance, &csi, w_light);
+            sum += mis::weight_merge(&cs[i], &VertexMis::from(&ls[i]), f, r, c) as f64;
+        }
+    }
+    sum
+}
+
+fn check(scene_name: &str, use_vc: bool, use_vm: bool, power: f32) {
+    let scene = load(scene_name);
+    let n_light = (scene.camera.width * scene.camera.height) as f32;
+    let radius = 0.01 * scene.radius;
+    let c = MisConsts::new(power, use_vc, use_vm, radius, n_light);
+    let mut sampler = Sampler::new(7, 0, 0, 0);
+    let mut checked = [0usize; 7];
+    let mut attempts = 0;
+    while checked[2..=6].iter().any(|&n| n < 200) && attempts < 400_000 {
+        attempts += 1;
+        let k = 2 + (attempts % 5);
+        if checked[k] >= 200 {
+            continue;
+        }
+        let Some(path) = random_path(&scene, k, &mut sampler) else { continue };
+        let sum = weight_sum(&scene, &path, &c, use_vc, use_vm);
+        if !sum.is_finite() {
+            panic!("{scene_name}: weights are not finite for a path of {k} segments");
+        }
+        assert!(
+            (sum - 1.0).abs() < 2e-3,
+            "{scene_name} (vc {use_vc}, vm {use_vm}, β {power}): weights of a {k}-segment path sum to {sum}"
+        );
+        checked[k] += 1;
+    }
+    for (k, &n) in checked.iter().enumerate().skip(2) {
+        assert!(n >= 200, "{scene_name}: only {n} paths of {k} segments could be built");
+    }
+}
+
+#[test]
+fn bdpt_weights_sum_to_one() {
+    for scene in ["cornell_glossy.xml", "cornell_caustic.xml"] {
+        check(scene, true, false, 2.0);
+        check(scene, true, false, 1.0);
+    }
+}
+
+#[test]
+fn vcm_weights_sum_to_one() {
+    for scene in ["cornell_glossy.xml", "cornell_caustic.xml"] {
+        check(scene, true, true, 2.0);
+        check(scene, true, true, 1.0);
+    }
+}
+
+/// The test can fail: dropping the vertex-merging factor from the camera side of NEE (one
+/// term of one technique) breaks the partition.
+#[test]
+fn a_missing_term_breaks_the_partition() {
+    let scene = load("cornell_glossy.xml");
+    let n_light = (scene.camera.width * scene.camera.height) as f32;
+    let full = MisConsts::new(2.0, true, true, 0.01 * scene.radius, n_light);
+    // Merging weights computed as if merging were off, merges still counted.
+    let broken = MisConsts { vm_weight: 0.0, ..full };
+    let mut sampler = Sampler::new(11, 0, 0, 0);
+    let mut worst = 0.0f64;
+    let mut n = 0;
+    while n < 300 {
+        let Some(path) = random_path(&scene, 4, &mut sampler) else { continue };
+        worst = worst.max((weight_sum(&scene, &path, &broken, true, true) - 1.0).abs());
+        n += 1;
+    }
+    // 5× the tolerance of the checks above (the run is seeded, so the margin is fixed).
+    assert!(worst > 1e-2, "an inconsistent weight went unnoticed (max |sum − 1| = {worst})");
+}
