@@ -96,18 +96,7 @@ fn random_path(scene: &Scene, k: usize, sampler: &mut Sampler) -> Option<Path> {
 }
 
 fn state0() -> SubpathState {
-    SubpathState {
-        origin: Vec3::ZERO,
-        dir: Vec3::Z,
-        throughput: caustic::math::Color::WHITE,
-        path_length: 1,
-        is_finite_light: true,
-        specular_path: true,
-        d_vcm: 0.0,
-        d_vc: 0.0,
-        d_vm: 0.0,
-        rr_reference: 1.0,
-    }
+    SubpathState::new(Vec3::ZERO, Vec3::Z, caustic::math::Color::WHITE)
 }
 
 /// Sum of the weights of every technique able to sample `path`.

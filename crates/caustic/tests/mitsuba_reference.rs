@@ -8,10 +8,17 @@
 //! must agree within 4 standard errors (this catches small global biases that no single pixel
 //! can resolve). On failure, the z image is written to
 //! `target/reference-failures/`.
+//!
+//! BDPT (`integrator/vcm.rs`) is compared with the references of `cornell_caustic` and
+//! `cornell_glossy` by the same test: one camera sample per pixel per iteration, so the
+//! iterations are independent samples and give its per-pixel variance (floored as the path
+//! tracer's), and the variance of its whole-image mean comes from the per-iteration image
+//! means, because light-tracing splats correlate pixels.
 
 use caustic::film::Filter;
 use caustic::image_io;
-use caustic::integrator::{Integrator, IntegratorSettings};
+use caustic::integrator::vcm::BidirRenderer;
+use caustic::integrator::{BidirMode, BidirSettings, Integrator, IntegratorSettings};
 use caustic::math::{Color, Sampler};
 use caustic::scene::xml::{load_file, LoadOptions};
 use glam::Vec2;
@@ -114,12 +121,64 @@ fn render_moments(scene: &caustic::Scene, spp: u32) -> (Vec<Color>, Vec<Color>) 
     px.into_iter().unzip()
 }
 
-fn check_reference(meta_path: &Path) -> Result<String, String> {
-    let name = meta_path.file_name().unwrap().to_string_lossy().trim_end_matches(".json").to_string();
+/// BDPT's per-pixel mean and variance of the mean from `iterations` independent iterations,
+/// and the variance of the whole-image mean per channel (from the per-iteration image means).
+fn render_moments_bdpt(scene: &caustic::Scene, iterations: u32) -> (Vec<Color>, Vec<Color>, [f64; 3]) {
+    let max_depth = match &scene.integrator {
+        IntegratorSettings::Path(p) => p.max_depth,
+        _ => -1,
+    };
+    let settings = BidirSettings { max_depth, ..BidirSettings::new(BidirMode::Bdpt) };
+    let mut r = BidirRenderer::new(scene, settings).unwrap();
+    let np = (scene.camera.width * scene.camera.height) as usize;
+    let (mut prev, mut s1, mut s2) = (vec![[0f64; 3]; np], vec![[0f64; 3]; np], vec![[0f64; 3]; np]);
+    let (mut i1, mut i2) = ([0f64; 3], [0f64; 3]);
+    for _ in 0..iterations {
+        r.iteration(SEED);
+        let film = r.film();
+        let mut img = [0f64; 3];
+        for p in 0..np {
+            for c in 0..3 {
+                let v = film.data[p][c] - prev[p][c];
+                prev[p][c] = film.data[p][c];
+                s1[p][c] += v;
+                s2[p][c] += v * v;
+                img[c] += v / np as f64;
+            }
+        }
+        for c in 0..3 {
+            i1[c] += img[c];
+            i2[c] += img[c] * img[c];
+        }
+    }
+    let n = iterations as f64;
+    let var_of_mean = |a: f64, b: f64| (b / n - (a / n).powi(2)).max(0.0) / (n - 1.0);
+    let mean = s1.iter().map(|a| Color::new((a[0] / n) as f32, (a[1] / n) as f32, (a[2] / n) as f32)).collect();
+    let var = s1
+        .iter()
+        .zip(&s2)
+        .map(|(a, b)| [0, 1, 2].map(|c| var_of_mean(a[c], b[c]) as f32))
+        .map(|v| Color::new(v[0], v[1], v[2]))
+        .collect();
+    (mean, var, [0, 1, 2].map(|c| var_of_mean(i1[c], i2[c])))
+}
+
+/// The caustic estimator compared with a reference.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Estimator {
+    /// The path tracer, the reference's `test_spp` samples per pixel.
+    Path,
+    /// BDPT, `iterations` iterations (one camera sample per pixel each).
+    Bdpt { iterations: u32 },
+}
+
+fn check_reference(meta_path: &Path, estimator: Estimator) -> Result<String, String> {
+    let stem = meta_path.file_name().unwrap().to_string_lossy().trim_end_matches(".json").to_string();
+    let name = if estimator == Estimator::Path { stem.clone() } else { format!("{stem} (bdpt)") };
     let dir = meta_path.parent().unwrap();
     let meta = read_meta(meta_path);
-    let reference = image_io::read_image(&dir.join(format!("{name}.ref.exr")), true).map_err(|e| e.to_string())?;
-    let ref_var = image_io::read_image(&dir.join(format!("{name}.var.exr")), true).map_err(|e| e.to_string())?;
+    let reference = image_io::read_image(&dir.join(format!("{stem}.ref.exr")), true).map_err(|e| e.to_string())?;
+    let ref_var = image_io::read_image(&dir.join(format!("{stem}.var.exr")), true).map_err(|e| e.to_string())?;
     let mut defaults = meta.defaults.clone();
     defaults.retain(|(k, _)| k != "res");
     defaults.push(("res".into(), meta.width.to_string()));
@@ -135,7 +194,16 @@ fn check_reference(meta_path: &Path) -> Result<String, String> {
             scene.camera.width, scene.camera.height, meta.width, meta.height
         ));
     }
-    let (mean, var) = render_moments(&scene, meta.test_spp);
+    let (mean, var, samples, image_var) = match estimator {
+        Estimator::Path => {
+            let (mean, var) = render_moments(&scene, meta.test_spp);
+            (mean, var, meta.test_spp, None)
+        }
+        Estimator::Bdpt { iterations } => {
+            let (mean, var, image_var) = render_moments_bdpt(&scene, iterations);
+            (mean, var, iterations, Some(image_var))
+        }
+    };
     let n = mean.len();
     let mut pass = 0usize;
     let mut zimg = Vec::with_capacity(n);
@@ -150,14 +218,19 @@ fn check_reference(meta_path: &Path) -> Result<String, String> {
             // variance of the mean (32 run means are close to normal even where single
             // samples are heavy-tailed, e.g. caustics seen by a path tracer), whichever is
             // larger. Under the null hypothesis both estimators have the same mean.
+            // BDPT too: where it has only the path tracer's technique (emission found by the
+            // camera path, weight 1: e.g. the caustic seen through the glass sphere) and at
+            // the light's edges (coverage), its samples are as heavy-tailed.
             let ref_per_sample = ref_var.data[i][c] as f64 * meta.ref_samples as f64;
-            let own = var[i][c] as f64 * meta.test_spp as f64;
+            let own = var[i][c] as f64 * samples as f64;
             // Floor: float rounding differs between renderers (e.g. an envmap seen directly
             // has zero variance, and Mitsuba returns 0.19999807 for a texel of 0.2).
             let floor = (1e-5 * a.abs().max(b.abs())).powi(2) + 1e-14;
-            let v = (own.max(ref_per_sample) / meta.test_spp as f64 + ref_var.data[i][c] as f64).max(floor);
+            let v = (own.max(ref_per_sample) / samples as f64 + ref_var.data[i][c] as f64).max(floor);
             sum_d[c] += a - b;
-            sum_v[c] += v;
+            // BDPT's pixels are correlated: its part of the image sum's variance is n² times
+            // that of its image mean (added below).
+            sum_v[c] += if image_var.is_some() { ref_var.data[i][c] as f64 } else { v };
             let z = (a - b) / v.sqrt();
             zmax = zmax.max(z.abs());
             ok &= z.abs() < Z_CRIT;
@@ -184,6 +257,11 @@ fn check_reference(meta_path: &Path) -> Result<String, String> {
             blocks += 1;
         }
     }
+    if let Some(iv) = image_var {
+        for c in 0..3 {
+            sum_v[c] += iv[c] * (n * n) as f64;
+        }
+    }
     let frac = pass as f64 / n as f64;
     let z_image = [0, 1, 2].map(|c| if sum_v[c] > 0.0 { sum_d[c] / sum_v[c].sqrt() } else { 0.0 });
     let z_image_max = z_image.iter().fold(0.0f64, |m, z| m.max(z.abs()));
@@ -200,8 +278,9 @@ fn check_reference(meta_path: &Path) -> Result<String, String> {
     if frac < 0.99 || z_image_max > Z_IMAGE_CRIT {
         let out = repo().join("target/reference-failures");
         let _ = std::fs::create_dir_all(&out);
-        let _ = image_io::write_image(&out.join(format!("{name}.z.exr")), meta.width, meta.height, &zimg, 0.0);
-        let _ = image_io::write_image(&out.join(format!("{name}.caustic.exr")), meta.width, meta.height, &mean, 0.0);
+        let file = if estimator == Estimator::Path { stem.clone() } else { format!("{stem}.bdpt") };
+        let _ = image_io::write_image(&out.join(format!("{file}.z.exr")), meta.width, meta.height, &zimg, 0.0);
+        let _ = image_io::write_image(&out.join(format!("{file}.caustic.exr")), meta.width, meta.height, &mean, 0.0);
         return Err(summary);
     }
     Ok(summary)
@@ -219,7 +298,24 @@ fn renders_agree_with_mitsuba3_references() {
     assert!(metas.len() >= 4, "expected at least 4 committed references in {}", dir.display());
     let mut failures = Vec::new();
     for m in &metas {
-        match check_reference(m) {
+        match check_reference(m, Estimator::Path) {
+            Ok(s) => eprintln!("{s}"),
+            Err(s) => {
+                eprintln!("FAILED {s}");
+                failures.push(s);
+            }
+        }
+    }
+    assert!(failures.is_empty(), "reference mismatches:\n{}", failures.join("\n"));
+}
+
+/// BDPT against the references of the two Cornell boxes (512 iterations each, a few seconds).
+#[test]
+fn bdpt_agrees_with_mitsuba3_references() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/reference");
+    let mut failures = Vec::new();
+    for name in ["cornell_caustic", "cornell_glossy"] {
+        match check_reference(&dir.join(format!("{name}.json")), Estimator::Bdpt { iterations: 512 }) {
             Ok(s) => eprintln!("{s}"),
             Err(s) => {
                 eprintln!("FAILED {s}");

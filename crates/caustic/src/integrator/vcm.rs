@@ -37,8 +37,9 @@
 //! missing. Area lights are sampled uniformly by area in next-event estimation (the path
 //! tracer samples spheres by solid angle): every technique must use the same densities.
 //!
-//! Memory: the light vertices of one iteration (≈ 140 B each, a few per pixel) and their
-//! grid; all buffers are reused between iterations.
+//! Memory: the light vertices of one iteration (≈ 140 B each, a few per pixel; connecting
+//! modes) and their 40-byte merge records (twice: in path order and in the grid's slot order)
+//! with the grid (merging modes); all buffers are reused between iterations.
 
 use super::kernel::mis::{self, VertexMis};
 use super::kernel::{geo_cos, walk, MisConsts, SubpathState, Visit, WalkSettings};
@@ -131,12 +132,27 @@ pub struct LightVertex {
     pub mis: VertexMis,
 }
 
+/// What merging needs of a light vertex (the camera vertex's BSDF is the one evaluated):
+/// 40 bytes, copied into the hash grid's slot order so that a query reads neighbours.
+#[derive(Clone, Copy, Debug)]
+pub struct MergeRecord {
+    pub p: Vec3,
+    /// Direction towards the previous light vertex (world space).
+    pub wi: Vec3,
+    pub throughput: Color,
+    pub path_length: u32,
+    pub d_vcm: f32,
+    pub d_vm: f32,
+}
+
 /// One chunk's output of the light pass (reused between iterations).
 #[derive(Default)]
 struct LightChunk {
     vertices: Vec<LightVertex>,
     /// End (exclusive) of each path's vertices in `vertices`.
     ends: Vec<u32>,
+    /// Merging modes: every stored vertex as a [`MergeRecord`].
+    merge: Vec<MergeRecord>,
     /// Light-tracing splats binned by band of [`SPLAT_BAND`] image rows (a splat whose filter
     /// footprint spans two bands is in both): bands are then splatted in parallel, each
     /// touching a cache-sized strip of the image.
@@ -159,9 +175,9 @@ pub struct BidirRenderer<'a> {
     max_length: u32,
     base_radius: f32,
     chunks: Vec<LightChunk>,
-    /// Every stored light vertex as (chunk, index in the chunk), in chunk order: the items
-    /// of the hash grid (the vertices themselves stay where the light pass wrote them).
-    refs: Vec<(u32, u32)>,
+    /// The chunks' merge records in chunk order (the grid's items) and in slot order.
+    merge_flat: Vec<MergeRecord>,
+    merge_slotted: Vec<MergeRecord>,
     grid: HashGrid,
     cam_pos: Vec3,
     cam_forward: Vec3,
@@ -205,7 +221,8 @@ impl<'a> BidirRenderer<'a> {
             base_radius: settings.radius_factor * scene.radius,
             settings,
             chunks: Vec::new(),
-            refs: Vec::new(),
+            merge_flat: Vec::new(),
+            merge_slotted: Vec::new(),
             cam_pos: scene.camera.position(),
             cam_forward: scene.camera.forward(),
             image_plane_dist: scene.camera.image_plane_dist(),
@@ -257,6 +274,7 @@ impl<'a> BidirRenderer<'a> {
             chunks.par_iter_mut().enumerate().for_each(|(ci, chunk)| {
                 chunk.vertices.clear();
                 chunk.ends.clear();
+                chunk.merge.clear();
                 chunk.splats.resize_with(n_bands, Vec::new);
                 chunk.splats.iter_mut().for_each(Vec::clear);
                 chunk.invalid = 0;
@@ -272,12 +290,12 @@ impl<'a> BidirRenderer<'a> {
 
         // 2. The hash grid over the light vertices (merging modes only).
         if mode.uses_vm() {
-            self.refs.clear();
-            for (ci, chunk) in self.chunks.iter().enumerate() {
-                self.refs.extend((0..chunk.vertices.len() as u32).map(|i| (ci as u32, i)));
+            self.merge_flat.clear();
+            for chunk in &self.chunks {
+                self.merge_flat.extend_from_slice(&chunk.merge);
             }
-            let chunks = &self.chunks;
-            self.grid.build_from(&self.refs, |&(c, i)| chunks[c as usize].vertices[i as usize].si.p, 2.0 * radius);
+            self.grid.build_from(&self.merge_flat, |r| r.p, 2.0 * radius);
+            self.grid.gather(&self.merge_flat, &mut self.merge_slotted);
         }
 
         // 3. Camera subpaths, one per pixel.
@@ -413,26 +431,17 @@ impl Ctx<'_, '_> {
         if !throughput.is_valid() || throughput.is_black() {
             return;
         }
-        let mut state = SubpathState {
-            origin: es.ray.o,
-            dir: es.ray.d,
-            throughput,
-            path_length: 1,
-            is_finite_light: true,
-            specular_path: true,
-            d_vcm,
-            d_vc,
-            d_vm,
-            rr_reference: throughput.max_component(),
-        };
+        let mut state = SubpathState { d_vcm, d_vc, d_vm, ..SubpathState::new(es.ray.o, es.ray.d, throughput) };
         let max = self.r.max_length;
         let settings = WalkSettings {
             mode: TransportMode::Importance,
             // A vertex at length L connects to the camera for a path of L + 1 segments.
             max_scatter_length: max.saturating_sub(1),
             rr_depth: self.r.settings.rr_depth.max(1) as u32,
+            // Light tracing alone needs no MIS.
+            mis: mode != BidirMode::LightTrace,
         };
-        let store = mode.uses_vc() || mode.uses_vm();
+        let (store, merge) = (mode.uses_vc(), mode.uses_vm());
         let to_camera = mode.uses_vc() || mode == BidirMode::LightTrace;
         walk(
             scene,
@@ -449,6 +458,16 @@ impl Ctx<'_, '_> {
                             throughput: st.throughput,
                             path_length: st.path_length,
                             mis: VertexMis::from(st),
+                        });
+                    }
+                    if merge {
+                        out.merge.push(MergeRecord {
+                            p: si.p,
+                            wi: si.to_world(si.wi),
+                            throughput: st.throughput,
+                            path_length: st.path_length,
+                            d_vcm: st.d_vcm,
+                            d_vm: st.d_vm,
                         });
                     }
                     if to_camera && st.path_length < max {
@@ -528,24 +547,16 @@ impl Ctx<'_, '_> {
         let image_dist = self.r.image_plane_dist / cos_cam;
         let camera_pdf_w = image_dist * image_dist / cos_cam;
         let (d_vcm, d_vc, d_vm) = mis::camera_start(camera_pdf_w, &self.c);
-        let mut state = SubpathState {
-            origin: ray.o,
-            dir: ray.d,
-            throughput: Color::splat(fw),
-            path_length: 1,
-            // The first segment's length always enters dVCM on the camera side.
-            is_finite_light: true,
-            specular_path: true,
-            d_vcm,
-            d_vc,
-            d_vm,
-            rr_reference: fw.abs().max(1e-8),
-        };
+        // (The first segment's length always enters dVCM on the camera side: `new` marks the
+        // subpath as starting at a finite point.)
+        let mut state =
+            SubpathState { d_vcm, d_vc, d_vm, tmax: ray.tmax, ..SubpathState::new(ray.o, ray.d, Color::splat(fw)) };
         let max = self.r.max_length;
         let settings = WalkSettings {
             mode: TransportMode::Radiance,
             max_scatter_length: max,
             rr_depth: self.r.settings.rr_depth.max(1) as u32,
+            mis: true,
         };
         let (use_vc, use_vm) = (mode.uses_vc(), mode.uses_vm());
         let light_path = self.r.light_path(pixel as usize);
@@ -643,42 +654,39 @@ impl Ctx<'_, '_> {
                     delta: false,
                 })
             }
-            Light::Point(pl) => {
-                let to = pl.position - p;
-                let dist2 = to.length_squared();
-                if !(dist2 > 0.0) {
-                    return None;
-                }
-                let dist = dist2.sqrt();
-                Some(Illumination {
-                    wi: to / dist,
-                    dist,
-                    radiance: pl.intensity,
-                    direct_pdf_w: dist2,
-                    emission_pdf_w: warp::uniform_sphere_pdf(),
-                    cos_light: 1.0,
-                    delta: true,
-                })
-            }
-            Light::Spot(sl) => {
-                let to = sl.position - p;
+            Light::Point(_) | Light::Spot(_) => {
+                // Delta positions: the report's convention puts 1/d² into direct_pdf_w and
+                // returns the intensity.
+                let position = match light {
+                    Light::Point(pl) => pl.position,
+                    Light::Spot(sl) => sl.position,
+                    _ => return None,
+                };
+                let to = position - p;
                 let dist2 = to.length_squared();
                 if !(dist2 > 0.0) {
                     return None;
                 }
                 let dist = dist2.sqrt();
                 let wi = to / dist;
-                let local = sl.frame.to_local(-wi);
-                let f = sl.falloff(local);
-                if !(f > 0.0) {
-                    return None;
-                }
+                let (radiance, emission_pdf_w) = match light {
+                    Light::Spot(sl) => {
+                        let local = sl.frame.to_local(-wi);
+                        let f = sl.falloff(local);
+                        if !(f > 0.0) {
+                            return None;
+                        }
+                        (sl.intensity * f, warp::uniform_cone_pdf(local, sl.cos_cutoff))
+                    }
+                    Light::Point(pl) => (pl.intensity, warp::uniform_sphere_pdf()),
+                    _ => return None,
+                };
                 Some(Illumination {
                     wi,
                     dist,
-                    radiance: sl.intensity * f,
+                    radiance,
                     direct_pdf_w: dist2,
-                    emission_pdf_w: warp::uniform_cone_pdf(local, sl.cos_cutoff),
+                    emission_pdf_w,
                     cos_light: 1.0,
                     delta: true,
                 })
@@ -758,13 +766,12 @@ impl Ctx<'_, '_> {
         let mode = self.r.settings.mode;
         let max = self.r.max_length;
         let mut sum = Color::BLACK;
-        self.r.grid.for_each_within(si.p, self.radius, |idx, _| {
-            let (c, i) = self.r.refs[idx as usize];
-            let lv = &self.r.chunks[c as usize].vertices[i as usize];
+        self.r.grid.for_each_slot_within(si.p, self.radius, |slot, _| {
+            let lv = &self.r.merge_slotted[slot as usize];
             if lv.path_length + st.path_length > max {
                 return;
             }
-            let w_light = lv.si.to_world(lv.si.wi);
+            let w_light = lv.wi;
             let (f, fwd, rev) = bsdf.eval_pdfs(TransportMode::Radiance, si, w_light);
             if f.is_black() {
                 return;
@@ -773,7 +780,12 @@ impl Ctx<'_, '_> {
             if !(cos_sh > 0.0) {
                 return;
             }
-            let w = if mode == BidirMode::Ppm { 1.0 } else { mis::weight_merge(st, &lv.mis, fwd, rev, &self.c) };
+            let w = if mode == BidirMode::Ppm {
+                1.0
+            } else {
+                let lm = VertexMis { d_vcm: lv.d_vcm, d_vc: 0.0, d_vm: lv.d_vm };
+                mis::weight_merge(st, &lm, fwd, rev, &self.c)
+            };
             sum += f * lv.throughput * (w / cos_sh);
         });
         let eta = std::f32::consts::PI * self.radius * self.radius * self.c.light_paths;

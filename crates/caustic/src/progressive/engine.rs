@@ -47,7 +47,7 @@ use crate::bsdf::{Bsdf, BsdfFlags, TransportMode};
 use crate::film::FilterSampler;
 use crate::geometry::{Ray, SurfaceInteraction};
 use crate::integrator::path::emission_mis_weight;
-use crate::math::{power_heuristic, Color, Sampler};
+use crate::math::{Color, Sampler};
 use crate::photon::record::MAX_STORED_DEPTH;
 use crate::photon::tracer::{is_specular, trace_photon_pass, PhotonPassBuffers, PhotonPassSettings, MAX_BOUNCES};
 use crate::photon::{EstimateSettings, Photon};
@@ -647,29 +647,8 @@ fn trace_eye(scene: &Scene, eye: &EyeSettings, mut ray: Ray, weight: f32, sample
 /// visible points with at least one segment left within `max_depth`.
 fn direct_light(scene: &Scene, si: &SurfaceInteraction, sampler: &mut Sampler) -> Color {
     let bsdf = &scene.bsdfs[scene.shapes[si.shape as usize].bsdf as usize];
-    let mut l = Color::BLACK;
     // Light sample.
-    if let Some((light_index, pmf, _)) = scene.light_sampler.sample(sampler.next_1d()) {
-        let light = &scene.lights[light_index];
-        let u = sampler.next_2d();
-        if let Some(ls) = light.sample_li(&scene.shapes, si.p, u) {
-            if ls.pdf > 0.0 && !ls.radiance.is_black() {
-                let f = bsdf.eval(TransportMode::Radiance, si, ls.wi);
-                if !f.is_black() && !scene.occluded(si.p, si.ng, ls.wi, ls.dist) {
-                    let pdf_light = pmf * ls.pdf;
-                    let w = if ls.is_delta {
-                        1.0
-                    } else {
-                        power_heuristic(pdf_light, bsdf.pdf(TransportMode::Radiance, si, ls.wi))
-                    };
-                    l += f * ls.radiance * (w / pdf_light);
-                }
-            }
-        }
-    } else {
-        // Keep the sample stream aligned whether or not lights exist.
-        let _ = sampler.next_2d();
-    }
+    let mut l = crate::integrator::kernel::sample_light_mis(scene, si, bsdf, sampler);
     // BSDF sample: emission it reaches directly, weighted against the light sample.
     if let Some(bs) = bsdf.sample(TransportMode::Radiance, si, sampler.next_1d(), sampler.next_2d()) {
         let ray = Scene::spawn_ray(si, bs.wo);

@@ -82,13 +82,16 @@ const LANES: usize = 4;
 
 /// The stored points, structure of arrays (x, y, z and original index per slot), each padded
 /// with `LANES − 1` dummies (NaN positions) so that a query can load `LANES` slots from any slot
-/// below the length.
+/// below the length; plus the same data as one 16-byte record per slot (`aos`: x, y, z and the
+/// index's bits), so that a bucket of a few points — the common case with cells of two radii —
+/// costs one cache line instead of one per array.
 #[derive(Clone, Debug, Default)]
 struct Points {
     x: Vec<f32>,
     y: Vec<f32>,
     z: Vec<f32>,
     index: Vec<u32>,
+    aos: Vec<[f32; 4]>,
 }
 
 impl Points {
@@ -97,19 +100,33 @@ impl Points {
             reset(v, n + LANES - 1, f32::NAN);
         }
         reset(&mut self.index, n + LANES - 1, u32::MAX);
+        reset(&mut self.aos, n + LANES - 1, [f32::NAN, f32::NAN, f32::NAN, f32::from_bits(u32::MAX)]);
     }
 
     fn view(&mut self, n: usize) -> PointsMut<'_> {
-        PointsMut { x: &mut self.x[..n], y: &mut self.y[..n], z: &mut self.z[..n], index: &mut self.index[..n] }
+        PointsMut {
+            x: &mut self.x[..n],
+            y: &mut self.y[..n],
+            z: &mut self.z[..n],
+            index: &mut self.index[..n],
+            aos: &mut self.aos[..n],
+        }
     }
 
     #[inline(always)]
     fn position(&self, slot: usize) -> Vec3 {
-        Vec3::new(self.x[slot], self.y[slot], self.z[slot])
+        let a = &self.aos[slot];
+        Vec3::new(a[0], a[1], a[2])
+    }
+
+    #[inline(always)]
+    fn index_of(&self, slot: usize) -> u32 {
+        self.aos[slot][3].to_bits()
     }
 
     fn capacity_bytes(&self) -> usize {
         (self.x.capacity() + self.y.capacity() + self.z.capacity() + self.index.capacity()) * 4
+            + self.aos.capacity() * 16
     }
 }
 
@@ -119,6 +136,7 @@ struct PointsMut<'a> {
     y: &'a mut [f32],
     z: &'a mut [f32],
     index: &'a mut [u32],
+    aos: &'a mut [[f32; 4]],
 }
 
 impl<'a> PointsMut<'a> {
@@ -127,11 +145,12 @@ impl<'a> PointsMut<'a> {
         let (y0, y1) = self.y.split_at_mut(mid);
         let (z0, z1) = self.z.split_at_mut(mid);
         let (i0, i1) = self.index.split_at_mut(mid);
-        (PointsMut { x: x0, y: y0, z: z0, index: i0 }, PointsMut { x: x1, y: y1, z: z1, index: i1 })
+        let (a0, a1) = self.aos.split_at_mut(mid);
+        (PointsMut { x: x0, y: y0, z: z0, index: i0, aos: a0 }, PointsMut { x: x1, y: y1, z: z1, index: i1, aos: a1 })
     }
 
     fn empty() -> PointsMut<'a> {
-        PointsMut { x: &mut [], y: &mut [], z: &mut [], index: &mut [] }
+        PointsMut { x: &mut [], y: &mut [], z: &mut [], index: &mut [], aos: &mut [] }
     }
 
     #[inline(always)]
@@ -140,6 +159,7 @@ impl<'a> PointsMut<'a> {
         self.y[slot] = e.position.y;
         self.z[slot] = e.position.z;
         self.index[slot] = e.index;
+        self.aos[slot] = [e.position.x, e.position.y, e.position.z, f32::from_bits(e.index)];
     }
 
     #[inline(always)]
@@ -518,7 +538,7 @@ impl HashGrid {
     /// collisions included). `index` is the point's position in the slice given to `build`.
     #[inline]
     pub fn for_each_within(&self, query: Vec3, radius: f32, mut f: impl FnMut(u32, f32)) {
-        self.query(query, radius, |slot, d2| f(self.points.index[slot], d2));
+        self.query(query, radius, |slot, d2| f(self.points.index_of(slot), d2));
     }
 
     /// [`for_each_within`](HashGrid::for_each_within), reporting each point's *slot* (its place
@@ -621,6 +641,17 @@ impl HashGrid {
         keep: impl Fn(usize) -> bool,
         f: &mut impl FnMut(usize, f32),
     ) {
+        if end - start < LANES {
+            // A few points: one 16-byte record each (the same (x² + y²) + z² as the lanes).
+            for (k, a) in self.points.aos[start..end].iter().enumerate() {
+                let (dx, dy, dz) = (a[0] - query.x, a[1] - query.y, a[2] - query.z);
+                let d2 = dx * dx + dy * dy + dz * dz;
+                if d2 < r2 && keep(start + k) {
+                    f(start + k, d2);
+                }
+            }
+            return;
+        }
         let (qx, qy, qz, r2v) = (Vec4::splat(query.x), Vec4::splat(query.y), Vec4::splat(query.z), Vec4::splat(r2));
         // Whole blocks of LANES slots from `start`: in bounds, as the arrays hold LANES − 1 more.
         let blocks = (end - start).div_ceil(LANES) * LANES;

@@ -23,6 +23,9 @@ pub struct MisConsts {
 }
 
 impl MisConsts {
+    /// For walks that carry no bidirectional MIS quantities (`WalkSettings::mis == false`).
+    pub const NONE: MisConsts = MisConsts { power: 2.0, vm_weight: 0.0, vc_weight: 0.0, light_paths: 1.0 };
+
     /// `merge_radius` and N_L give η_VCM = π r² N_L (eq. 11 / report eq. 20).
     pub fn new(power: f32, use_vc: bool, use_vm: bool, merge_radius: f32, light_paths: f32) -> MisConsts {
         let eta = std::f32::consts::PI * merge_radius * merge_radius * light_paths;

@@ -1,6 +1,7 @@
-//! The shared random walk of the bidirectional family (light tracing, BDPT, VCM and its BPM /
-//! PPM modes): one function, [`walk`], produces camera subpaths ([`TransportMode::Radiance`])
-//! and light subpaths ([`TransportMode::Importance`]), and carries the recursive MIS
+//! The shared random walk: one function, [`walk`], produces the path tracer's paths and the
+//! camera ([`TransportMode::Radiance`]) and light ([`TransportMode::Importance`]) subpaths of
+//! the bidirectional family (light tracing, BDPT, VCM and its BPM / PPM modes). With
+//! `WalkSettings::mis` it also carries the recursive MIS
 //! quantities of Georgiev et al. 2012 ("Light transport simulation with vertex connection and
 //! merging", and its technical report "Implementing vertex connection and merging"): dVCM,
 //! dVC and dVM (tech. report eqs. 31–38, 44–49). The weights of every technique are then
@@ -51,6 +52,41 @@ pub struct SubpathState {
     pub d_vm: f32,
     /// Largest channel of the throughput at the start (Russian roulette compares against it).
     pub rr_reference: f32,
+    /// The vertex the current segment leaves (not offset; the camera's position at first).
+    pub last_p: Vec3,
+    /// Solid-angle density of the BSDF sample that chose `dir` (1 for the first segment),
+    /// and whether that lobe was delta: what the path tracer's emission MIS needs.
+    pub last_pdf: f32,
+    pub last_delta: bool,
+    /// Radiance transport: Π η² over refractions (Russian roulette divides it out, as
+    /// Mitsuba 3 does); 1 for importance transport.
+    pub eta_scale: f32,
+    /// Far end of the next segment (a camera's far clip for the first ray; then ∞).
+    pub tmax: f32,
+}
+
+impl SubpathState {
+    /// A subpath about to trace its first segment from `origin` along `dir`, with zero MIS
+    /// quantities (callers set them with [`mis::light_start`] / [`mis::camera_start`]).
+    pub fn new(origin: Vec3, dir: Vec3, throughput: Color) -> SubpathState {
+        SubpathState {
+            origin,
+            dir,
+            throughput,
+            path_length: 1,
+            is_finite_light: true,
+            specular_path: true,
+            d_vcm: 0.0,
+            d_vc: 0.0,
+            d_vm: 0.0,
+            rr_reference: throughput.max_component().max(1e-30),
+            last_p: origin,
+            last_pdf: 1.0,
+            last_delta: true,
+            eta_scale: 1.0,
+            tmax: f32::INFINITY,
+        }
+    }
 }
 
 /// What the per-vertex callback of [`walk`] tells the walk.
@@ -70,6 +106,9 @@ pub struct WalkSettings {
     pub max_scatter_length: u32,
     /// Russian roulette starts once `path_length > rr_depth`.
     pub rr_depth: u32,
+    /// Carry the MIS quantities (bidirectional methods); the path tracer, whose MIS needs only
+    /// `last_pdf`, turns this off and saves the reverse densities.
+    pub mis: bool,
 }
 
 /// BSDF densities of `wo` from `si.wi` (forward) and of `si.wi` from `wo` (reverse), both
@@ -77,6 +116,37 @@ pub struct WalkSettings {
 #[inline]
 pub fn bsdf_pdfs(bsdf: &Bsdf, mode: TransportMode, si: &SurfaceInteraction, wo: Vec3) -> (f32, f32) {
     bsdf.pdfs(mode, si, wo)
+}
+
+/// The light-sampling half of next-event estimation for the unidirectional estimators (path
+/// tracer, SPPM's visible points): one light chosen by power, one point on it, weighted
+/// against BSDF sampling with the power heuristic (Veach 1997, §9.2.4); radiance arriving at
+/// `si` and leaving towards `si.wi`, for a unit throughput. Consumes one 1D and one 2D sample
+/// whether or not the scene has lights.
+#[inline]
+pub fn sample_light_mis(scene: &Scene, si: &SurfaceInteraction, bsdf: &Bsdf, sampler: &mut Sampler) -> Color {
+    let Some((light_index, pmf, _)) = scene.light_sampler.sample(sampler.next_1d()) else {
+        // keep the sample stream aligned whether or not lights exist
+        let _ = sampler.next_2d();
+        return Color::BLACK;
+    };
+    let light = &scene.lights[light_index];
+    let u = sampler.next_2d();
+    let Some(ls) = light.sample_li(&scene.shapes, si.p, u) else { return Color::BLACK };
+    if !(ls.pdf > 0.0) || ls.radiance.is_black() {
+        return Color::BLACK;
+    }
+    let f = bsdf.eval(TransportMode::Radiance, si, ls.wi);
+    if f.is_black() || scene.occluded(si.p, si.ng, ls.wi, ls.dist) {
+        return Color::BLACK;
+    }
+    let pdf_light = pmf * ls.pdf;
+    let w = if ls.is_delta {
+        1.0
+    } else {
+        crate::math::power_heuristic(pdf_light, bsdf.pdf(TransportMode::Radiance, si, ls.wi))
+    };
+    f * ls.radiance * (w / pdf_light)
 }
 
 /// |n_g · ω|: the cosine every MIS density conversion uses.
@@ -102,16 +172,18 @@ pub fn walk(
     mut on_vertex: impl FnMut(&SurfaceInteraction, &Bsdf, &SubpathState, &mut Sampler) -> Visit,
 ) {
     loop {
-        let ray = Ray::new(state.origin, state.dir);
+        let ray = Ray::with_tmax(state.origin, state.dir, state.tmax);
         let Some(si) = scene.intersect(&ray) else {
             on_miss(state);
             return;
         };
-        let cos_in = geo_cos(&si, state.dir);
-        if !(cos_in > 0.0) {
-            return;
+        if settings.mis {
+            let cos_in = geo_cos(&si, state.dir);
+            if !(cos_in > 0.0) {
+                return;
+            }
+            mis::on_hit(state, si.t * si.t, cos_in, mis);
         }
-        mis::on_hit(state, si.t * si.t, cos_in, mis);
         let bsdf = &scene.bsdfs[scene.shapes[si.shape as usize].bsdf as usize];
         if on_vertex(&si, bsdf, state, sampler) == Visit::Stop {
             return;
@@ -124,27 +196,35 @@ pub fn walk(
         let Some(bs) = bsdf.sample(settings.mode, &si, u1, u2) else {
             return;
         };
-        if bs.flags.contains(BsdfFlags::NULL) {
-            // A pass-through (mask): not a scattering event; the segment goes on.
-            state.throughput *= bs.weight;
-            state.origin = Scene::spawn_ray(&si, bs.wo).o;
-            // Undo the hit's distance/cosine update is not possible exactly; treat the
-            // pass-through as a specular vertex of the path.
-            mis::on_scatter(state, geo_cos(&si, bs.wo), 0.0, 0.0, true, mis);
-        } else {
-            let specular = bs.flags.intersects(BsdfFlags::DELTA);
-            let (fwd, rev) = if specular { (0.0, 0.0) } else { bsdf_pdfs(bsdf, settings.mode, &si, bs.wo) };
-            if !specular && !(fwd > 0.0) {
-                return;
+        let delta = bs.flags.intersects(BsdfFlags::DELTA);
+        if settings.mis {
+            if bs.flags.contains(BsdfFlags::NULL) {
+                // A pass-through (mask) is not a scattering event, but the hit update above
+                // already counted it: the MIS quantities treat it as a delta vertex.
+                mis::on_scatter(state, geo_cos(&si, bs.wo), 0.0, 0.0, true, mis);
+            } else {
+                let (fwd, rev) = if delta { (0.0, 0.0) } else { bsdf_pdfs(bsdf, settings.mode, &si, bs.wo) };
+                if !delta && !(fwd > 0.0) {
+                    return;
+                }
+                mis::on_scatter(state, geo_cos(&si, bs.wo), fwd, rev, delta, mis);
             }
-            mis::on_scatter(state, geo_cos(&si, bs.wo), fwd, rev, specular, mis);
-            state.throughput *= bs.weight;
-            state.origin = Scene::spawn_ray(&si, bs.wo).o;
         }
+        state.throughput *= bs.weight;
+        if settings.mode == TransportMode::Radiance && bs.flags.intersects(BsdfFlags::TRANSMISSION) {
+            state.eta_scale *= bs.eta * bs.eta;
+        }
+        state.last_p = si.p;
+        state.last_pdf = bs.pdf;
+        state.last_delta = delta;
+        state.origin = Scene::spawn_ray(&si, bs.wo).o;
         state.dir = bs.wo;
+        state.tmax = f32::INFINITY;
         state.path_length += 1;
+        // Russian roulette (Mitsuba 3's rule: survival ∝ throughput·η², capped at 0.95),
+        // relative to the starting throughput.
         if state.path_length > settings.rr_depth {
-            let q = (state.throughput.max_component() / state.rr_reference).min(0.95);
+            let q = (state.throughput.max_component() / state.rr_reference * state.eta_scale).min(0.95);
             if !(sampler.next_1d() < q) {
                 return;
             }
