@@ -200,11 +200,15 @@ pub struct HashGrid {
     super_start: Vec<u32>,
 }
 
-/// Grows `v` to `len` elements of `value` without ever shrinking its allocation, reserving
-/// exactly (so the capacity is the largest length ever asked for).
+/// Grows `v` to `len` elements of `value` without ever shrinking its allocation. When it must
+/// grow, it reserves 1/8 more than asked: point counts fluctuate from pass to pass (photons
+/// stored, light vertices), and without headroom every new largest pass would reallocate, so
+/// the peak heap would creep up with the number of passes.
 fn reset<T: Clone>(v: &mut Vec<T>, len: usize, value: T) {
     v.clear();
-    v.reserve_exact(len);
+    if v.capacity() < len {
+        v.reserve_exact(len + len / 8);
+    }
     v.resize(len, value);
 }
 
