@@ -26,7 +26,9 @@ const PARALLEL_SPLIT: usize = 1 << 12;
 pub const MAX_SAH_DEPTH: usize = 48;
 
 /// One primitive during the build: its bounds and its index in the caller's primitive list
-/// (32 bytes: the index rides in the unused fourth lane of the lower corner, as in Embree).
+/// (32 bytes: the index rides in the unused fourth lane of the lower corner, as in Embree,
+/// and a kind tag — triangle or not — in that of the upper corner: leaves hold one kind, so
+/// triangles always reach the 4-wide SIMD test).
 #[derive(Clone, Copy, Debug)]
 pub struct BuildPrim {
     lo: Vec4,
@@ -37,6 +39,15 @@ impl BuildPrim {
     #[inline]
     pub fn new(min: Vec3A, max: Vec3A, id: u32) -> BuildPrim {
         BuildPrim { lo: min.extend(f32::from_bits(id)), hi: max.extend(0.0) }
+    }
+    /// A primitive that is not a triangle (sphere, disk): never shares a leaf with triangles.
+    #[inline]
+    pub fn new_other(min: Vec3A, max: Vec3A, id: u32) -> BuildPrim {
+        BuildPrim { lo: min.extend(f32::from_bits(id)), hi: max.extend(1.0) }
+    }
+    #[inline]
+    fn is_other(&self) -> bool {
+        self.hi.w != 0.0
     }
     #[inline]
     pub fn min(&self) -> Vec3A {
@@ -236,6 +247,17 @@ enum Split {
     },
 }
 
+/// A leaf — unless it would mix triangles with other primitives: then a split by kind, so that
+/// triangles are tested four at a time and only the others one by one.
+fn leaf_of_one_kind(prims: &mut [BuildPrim], min: Vec3A, max: Vec3A) -> Split {
+    let others = prims.iter().filter(|p| p.is_other()).count();
+    if others > 0 && others < prims.len() {
+        let mid = partition(prims, |p| !p.is_other());
+        return Split::At { min, max, mid };
+    }
+    Split::Leaf { min, max }
+}
+
 /// Decides between a leaf and the cheapest binned split, and partitions `prims` for a split.
 fn choose_split(prims: &mut [BuildPrim], depth: usize) -> Split {
     let n = prims.len();
@@ -287,7 +309,7 @@ fn choose_split(prims: &mut [BuildPrim], depth: usize) -> Split {
         let split_cost = TRAVERSAL_COST + best.0 / parent_area;
         if best.0.is_finite() && parent_area > 0.0 {
             if n <= MAX_LEAF && leaf_cost <= split_cost {
-                return Split::Leaf { min, max };
+                return leaf_of_one_kind(prims, min, max);
             }
             let (axis, bin) = (best.1, best.2);
             let mid = partition(prims, |p| binner.bin(p.centroid2(), axis) <= bin);
@@ -297,7 +319,7 @@ fn choose_split(prims: &mut [BuildPrim], depth: usize) -> Split {
         }
     }
     if n <= MAX_LEAF {
-        return Split::Leaf { min, max };
+        return leaf_of_one_kind(prims, min, max);
     }
     // No useful SAH split (coincident centroids, degenerate bounds, or too deep): split the
     // list in the middle along the longest centroid axis.

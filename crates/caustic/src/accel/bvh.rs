@@ -189,8 +189,13 @@ impl Bvh {
             .par_iter()
             .enumerate()
             .map(|(i, r)| {
-                let b = shapes[r.shape as usize].primitive_bounds(r.prim);
-                BuildPrim::new(b.min.into(), b.max.into(), i as u32)
+                let shape = &shapes[r.shape as usize];
+                let b = shape.primitive_bounds(r.prim);
+                if matches!(shape.geometry, Geometry::Mesh(_)) {
+                    BuildPrim::new(b.min.into(), b.max.into(), i as u32)
+                } else {
+                    BuildPrim::new_other(b.min.into(), b.max.into(), i as u32)
+                }
             })
             // NaN bounds come from NaN parameters; such primitives can never be hit.
             .filter(|p| !(p.min().is_nan_mask().any() || p.max().is_nan_mask().any()))
