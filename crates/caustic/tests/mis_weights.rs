@@ -16,7 +16,7 @@ mod common;
 use caustic::bsdf::{BsdfFlags, TransportMode};
 use caustic::geometry::SurfaceInteraction;
 use caustic::integrator::kernel::mis::{self, MisConsts, VertexMis};
-use caustic::integrator::kernel::{bsdf_pdfs, SubpathState};
+use caustic::integrator::kernel::SubpathState;
 use caustic::light::Light;
 use caustic::math::{Sampler, INV_PI};
 use caustic::scene::xml::{load_file, LoadOptions};
@@ -129,7 +129,7 @@ fn weight_sum(scene: &Scene, path: &Path, c: &MisConsts, use_vc: bool, use_vm: b
         }
         let si = with_wi(&si_of(i), x[i - 1]);
         let wo = dir(i, i + 1);
-        let (f, r) = if delta_of(i) { (0.0, 0.0) } else { bsdf_pdfs(bsdf_of(i), TransportMode::Radiance, &si, wo) };
+        let (f, r) = if delta_of(i) { (0.0, 0.0) } else { bsdf_of(i).pdfs(TransportMode::Radiance, &si, wo) };
         mis::on_scatter(&mut st, geo_cos(&si, wo), f, r, delta_of(i), c);
         st.path_length += 1;
     }
@@ -150,7 +150,7 @@ fn weight_sum(scene: &Scene, path: &Path, c: &MisConsts, use_vc: bool, use_vm: b
         }
         let si = with_wi(&si_of(i), x[i + 1]);
         let wo = dir(i, i - 1);
-        let (f, r) = if delta_of(i) { (0.0, 0.0) } else { bsdf_pdfs(bsdf_of(i), TransportMode::Importance, &si, wo) };
+        let (f, r) = if delta_of(i) { (0.0, 0.0) } else { bsdf_of(i).pdfs(TransportMode::Importance, &si, wo) };
         mis::on_scatter(&mut st, geo_cos(&si, wo), f, r, delta_of(i), c);
         st.path_length += 1;
     }
@@ -166,7 +166,7 @@ fn weight_sum(scene: &Scene, path: &Path, c: &MisConsts, use_vc: bool, use_vm: b
     if use_vc && !delta_of(k - 1) {
         let si = with_wi(&si_of(k - 1), x[k - 2]);
         let wi = dir(k - 1, k);
-        let (f, r) = bsdf_pdfs(bsdf_of(k - 1), TransportMode::Radiance, &si, wi);
+        let (f, r) = bsdf_of(k - 1).pdfs(TransportMode::Radiance, &si, wi);
         let direct_pdf_w = path.light_pdf_pos * d2(k - 1, k) / cos_light;
         let e = path.light_pdf_pos * cos_light * INV_PI;
         sum += mis::weight_nee(&cs[k - 1], f, r, direct_pdf_w * pmf, e * pmf, geo_cos(&si, wi), cos_light, false, c)
@@ -182,8 +182,8 @@ fn weight_sum(scene: &Scene, path: &Path, c: &MisConsts, use_vc: bool, use_vm: b
             let csi = with_wi(&si_of(ci), x[ci - 1]);
             let lsi = with_wi(&si_of(li), x[li + 1]);
             let dcl = dir(ci, li);
-            let (cf, cr) = bsdf_pdfs(bsdf_of(ci), TransportMode::Radiance, &csi, dcl);
-            let (lf, lr) = bsdf_pdfs(bsdf_of(li), TransportMode::Importance, &lsi, -dcl);
+            let (cf, cr) = bsdf_of(ci).pdfs(TransportMode::Radiance, &csi, dcl);
+            let (lf, lr) = bsdf_of(li).pdfs(TransportMode::Importance, &lsi, -dcl);
             let dist2 = d2(ci, li);
             let cam_a = mis::pdf_w_to_a(cf, dist2, geo_cos(&lsi, dcl));
             let light_a = mis::pdf_w_to_a(lf, dist2, geo_cos(&csi, dcl));
@@ -194,7 +194,7 @@ fn weight_sum(scene: &Scene, path: &Path, c: &MisConsts, use_vc: bool, use_vm: b
     if use_vc && !delta_of(1) {
         let lsi = with_wi(&si_of(1), x[2]);
         let dc = dir(1, 0);
-        let (_, r) = bsdf_pdfs(bsdf_of(1), TransportMode::Importance, &lsi, dc);
+        let (_, r) = bsdf_of(1).pdfs(TransportMode::Importance, &lsi, dc);
         let camera_pdf_a = camera_pdf_w * geo_cos(&lsi, dc) / d2(0, 1);
         sum += mis::weight_camera_connect(&VertexMis::from(&ls[1]), camera_pdf_a, r, c) as f64;
     }
@@ -207,7 +207,7 @@ fn weight_sum(scene: &Scene, path: &Path, c: &MisConsts, use_vc: bool, use_vm: b
             }
             let csi = with_wi(&si_of(i), x[i - 1]);
             let w_light = dir(i, i + 1);
-            let (f, r) = bsdf_pdfs(bsdf_of(i), TransportMode::Radiance, &csi, w_light);
+            let (f, r) = bsdf_of(i).pdfs(TransportMode::Radiance, &csi, w_light);
             sum += mis::weight_merge(&cs[i], &VertexMis::from(&ls[i]), f, r, c) as f64;
         }
     }

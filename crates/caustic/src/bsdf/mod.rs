@@ -266,12 +266,8 @@ impl Bsdf {
             return (Color::BLACK, 0.0, 0.0);
         };
         let f = self.eval_local(mode, si, wo_local) * corr;
-        let fwd = self.pdf_local(mode, si, wo_local);
-        let mut rev_si = *si;
-        rev_si.wi = wo_local;
-        let rev = self.pdf_local(mode, &rev_si, si.wi);
-        let clean = |p: f32| if p.is_finite() && p > 0.0 { p } else { 0.0 };
-        (if f.is_valid() { f } else { Color::BLACK }, clean(fwd), clean(rev))
+        let (fwd, rev) = self.pdfs_local(mode, si, wo_local);
+        (if f.is_valid() { f } else { Color::BLACK }, fwd, rev)
     }
 
     /// The forward and reverse densities of [`Bsdf::eval_pdfs`] without the BSDF value.
@@ -281,11 +277,18 @@ impl Bsdf {
         if shading_correction(mode, si, wo, wo_local).is_none() {
             return (0.0, 0.0);
         }
+        self.pdfs_local(mode, si, wo_local)
+    }
+
+    /// Forward and reverse densities for a local `wo` that passed the shading-normal check
+    /// (the check is symmetric in the two directions).
+    #[inline]
+    fn pdfs_local(&self, mode: TransportMode, si: &SurfaceInteraction, wo_local: Vec3) -> (f32, f32) {
         let fwd = self.pdf_local(mode, si, wo_local);
         let mut rev_si = *si;
         rev_si.wi = wo_local;
         let rev = self.pdf_local(mode, &rev_si, si.wi);
-        let clean = |p: f32| if p.is_finite() && p > 0.0 { p } else { 0.0 };
+        let clean = |p: f32| if positive_finite(p) { p } else { 0.0 };
         (clean(fwd), clean(rev))
     }
 

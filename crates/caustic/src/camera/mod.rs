@@ -150,3 +150,32 @@ impl Camera {
         Some((film, q.z / len))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `project` inverts `generate_ray` for a pinhole (film position and cos θ), for every fov
+    /// axis and aspect, and `image_plane_dist` is where a pixel has unit area.
+    #[test]
+    fn project_inverts_generate_ray() {
+        let to_world = Transform::look_at(Vec3::new(0.3, -4.0, 0.2), Vec3::new(0.0, 1.0, -0.1), Vec3::Z).unwrap();
+        for (axis, w, h) in [(FovAxis::X, 64, 48), (FovAxis::Y, 40, 64), (FovAxis::Diagonal, 33, 17)] {
+            let cam = Camera::new(to_world, 45.0, axis, w, h, 1e-3, 1e4, 0.0, 1.0);
+            let w2c = cam.to_world.inverse();
+            for film in [Vec2::new(0.5, 0.5), Vec2::new(w as f32 - 0.2, 3.7), Vec2::new(w as f32 * 0.5, h as f32 * 0.5)]
+            {
+                let ray = cam.generate_ray(film, Vec2::ZERO);
+                let p = ray.o + ray.d * 2.5;
+                let (back, cos) = cam.project(&w2c, p).unwrap();
+                assert!((back - film).length() < 1e-3, "{axis:?}: {film} -> {back}");
+                assert!((cos - cam.forward().dot(ray.d)).abs() < 1e-5);
+            }
+            // Unit pixel area at the image-plane distance: tan_half · d = half the image in pixels.
+            let d = cam.image_plane_dist();
+            assert!((cam.tan_half.x * d - 0.5 * w as f32).abs() < 1e-3);
+            assert!((cam.tan_half.y * d - 0.5 * h as f32).abs() < 1e-3);
+            assert!(cam.project(&w2c, cam.position() - cam.forward()).is_none(), "behind the camera");
+        }
+    }
+}

@@ -315,6 +315,32 @@ impl Film {
 
 #[cfg(test)]
 mod tests {
+
+    /// Splat weights are the filter normalised over the plane: they sum to 1 over the pixel
+    /// centres around any position (midpoint rule on a fine grid of positions), which is what
+    /// makes light-tracing splats measure the same pixel as filter-sampled camera rays.
+    #[test]
+    fn normalized_weight_integrates_to_one() {
+        for filter in
+            [Filter::Box, Filter::Tent { radius: 1.0 }, Filter::Tent { radius: 1.7 }, Filter::Gaussian { stddev: 0.5 }]
+        {
+            let fs = FilterSampler::new(filter);
+            let r = filter.radius();
+            let n = 400;
+            let h = 2.0 * r / n as f32;
+            let mut sum = 0.0f64;
+            for i in 0..n {
+                for j in 0..n {
+                    let off = Vec2::new(-r + (i as f32 + 0.5) * h, -r + (j as f32 + 0.5) * h);
+                    sum += fs.normalized_weight(off) as f64 * (h * h) as f64;
+                }
+            }
+            assert!((sum - 1.0).abs() < 2e-3, "{filter:?}: ∫ normalised weight = {sum}");
+            // And it is the filter's shape: zero outside the support.
+            assert_eq!(fs.normalized_weight(Vec2::new(r + 0.01, 0.0)), 0.0);
+        }
+    }
+
     use super::*;
     #[test]
     fn gaussian_matches_mitsuba_shape() {

@@ -111,13 +111,6 @@ pub struct WalkSettings {
     pub mis: bool,
 }
 
-/// BSDF densities of `wo` from `si.wi` (forward) and of `si.wi` from `wo` (reverse), both
-/// in solid angle, for the smooth lobes (delta lobes have density 0 here).
-#[inline]
-pub fn bsdf_pdfs(bsdf: &Bsdf, mode: TransportMode, si: &SurfaceInteraction, wo: Vec3) -> (f32, f32) {
-    bsdf.pdfs(mode, si, wo)
-}
-
 /// The light-sampling half of next-event estimation for the unidirectional estimators (path
 /// tracer, SPPM's visible points): one light chosen by power, one point on it, weighted
 /// against BSDF sampling with the power heuristic (Veach 1997, §9.2.4); radiance arriving at
@@ -203,7 +196,7 @@ pub fn walk(
                 // already counted it: the MIS quantities treat it as a delta vertex.
                 mis::on_scatter(state, geo_cos(&si, bs.wo), 0.0, 0.0, true, mis);
             } else {
-                let (fwd, rev) = if delta { (0.0, 0.0) } else { bsdf_pdfs(bsdf, settings.mode, &si, bs.wo) };
+                let (fwd, rev) = if delta { (0.0, 0.0) } else { bsdf.pdfs(settings.mode, &si, bs.wo) };
                 if !delta && !(fwd > 0.0) {
                     return;
                 }
