@@ -16,6 +16,7 @@ pub mod image_io;
 pub mod integrator;
 pub mod light;
 pub mod math;
+pub mod passes;
 pub mod photon;
 pub mod progressive;
 pub mod render;

@@ -25,6 +25,10 @@ pub struct Progress {
 pub struct RenderOptions<'a> {
     pub spp: u32,
     pub seed: u64,
+    /// Index of the first sample (pass) to render: samples `first_sample..first_sample + spp`
+    /// are drawn, so batches rendered apart with the same seed add up to one render
+    /// ([`crate::passes`]). 0 for an ordinary render.
+    pub first_sample: u32,
     /// Stop after the pass during which this much time has elapsed.
     pub time_limit: Option<Duration>,
     /// Set from another thread (e.g. Ctrl-C) to stop after the current tile.
@@ -34,7 +38,7 @@ pub struct RenderOptions<'a> {
 
 impl<'a> RenderOptions<'a> {
     pub fn new(spp: u32, seed: u64) -> Self {
-        RenderOptions { spp, seed, time_limit: None, stop: None, progress: None }
+        RenderOptions { spp, seed, first_sample: 0, time_limit: None, stop: None, progress: None }
     }
 }
 
@@ -98,7 +102,8 @@ pub fn render(scene: &Scene, integrator: &Integrator, opts: &RenderOptions) -> R
             for y in y0..y0 + th {
                 for x in x0..x0 + tw {
                     let pixel = y * w + x;
-                    for s in done..done + n {
+                    let s0 = opts.first_sample.saturating_add(done);
+                    for s in s0..s0.saturating_add(n) {
                         let mut sampler = Sampler::new(opts.seed, 0, pixel, s);
                         let pos = Vec2::new(x as f32, y as f32) + sampler.next_2d();
                         let lens = sampler.next_2d();
@@ -140,5 +145,59 @@ pub fn render(scene: &Scene, integrator: &Integrator, opts: &RenderOptions) -> R
         elapsed: start.elapsed(),
         interrupted,
         invalid_samples: invalid.load(Ordering::Relaxed),
+    }
+}
+
+/// Renders the scene with whatever its integrator is — the per-pixel estimators through
+/// [`render`] (after their preprocess), the progressive family pass by pass, the
+/// bidirectional family through [`crate::integrator::vcm::render`] — with the scene's seed
+/// for the photon mapper's maps and `opts.seed` for sampling. `opts.spp` counts samples per
+/// pixel, passes (progressive) or iterations (bidirectional); `u32::MAX` with a time limit
+/// or stop flag renders until those end. The film's pixels are Σ w·L / Σ w as for
+/// [`render`]. Errors are the scene's (unsupported light kinds for the bidirectional family).
+pub fn render_scene(scene: &Scene, opts: &RenderOptions) -> Result<RenderResult, String> {
+    use crate::integrator::IntegratorSettings;
+    match &scene.integrator {
+        IntegratorSettings::Path(_) | IntegratorSettings::PhotonMap(_) => {
+            let start = Instant::now();
+            let integrator = Integrator::build(scene, opts.stop, None, opts.time_limit);
+            let left = opts.time_limit.map(|t| t.saturating_sub(start.elapsed()));
+            let o = RenderOptions { time_limit: left, ..*opts };
+            let mut r = render(scene, &integrator, &o);
+            r.elapsed = start.elapsed();
+            Ok(r)
+        }
+        IntegratorSettings::Bidir(b) => crate::integrator::vcm::render(scene, b, opts),
+        IntegratorSettings::Progressive(p) => {
+            use crate::progressive::{driver, OutputSchedule, ProgressiveRenderer, RunOptions};
+            let start = Instant::now();
+            let mut r = ProgressiveRenderer::new(scene, p.clone(), opts.seed);
+            let run = RunOptions {
+                max_passes: (opts.spp != u32::MAX).then_some(opts.spp),
+                time_limit: opts.time_limit,
+                stop: opts.stop,
+                schedule: OutputSchedule::default(),
+            };
+            let total = opts.spp;
+            let res = driver::run(&mut r, &run, &mut |_, stats, _| {
+                if let Some(f) = opts.progress {
+                    f(Progress { spp_done: stats.pass, spp_total: total, elapsed: start.elapsed() });
+                }
+            });
+            let (w, h) = (scene.camera.width, scene.camera.height);
+            let mut film = Film::new(w, h, scene.filter);
+            if r.state().passes > 0 {
+                for (d, c) in film.data.iter_mut().zip(r.image()) {
+                    *d = [c.r as f64, c.g as f64, c.b as f64, 1.0];
+                }
+            }
+            Ok(RenderResult {
+                film,
+                spp_done: r.state().passes,
+                elapsed: start.elapsed(),
+                interrupted: res.interrupted,
+                invalid_samples: 0,
+            })
+        }
     }
 }

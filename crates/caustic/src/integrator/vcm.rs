@@ -186,7 +186,10 @@ pub struct BidirRenderer<'a> {
     camera: Vec<Color>,
     /// Σ over iterations of (camera estimate + splats), per pixel.
     accum: Vec<[f64; 3]>,
+    /// Index of the next iteration (the iterations before `first_iteration` were rendered
+    /// elsewhere or not at all: see [`BidirRenderer::start_at`]).
     pub iterations: u32,
+    first_iteration: u32,
     pub invalid_samples: u64,
 }
 
@@ -230,6 +233,7 @@ impl<'a> BidirRenderer<'a> {
             camera: vec![Color::BLACK; w * h],
             accum: vec![[0.0; 3]; w * h],
             iterations: 0,
+            first_iteration: 0,
             invalid_samples: 0,
         })
     }
@@ -245,11 +249,25 @@ impl<'a> BidirRenderer<'a> {
         (self.base_radius * ((i + 1) as f32).powf(0.5 * (a - 1.0))).max(1e-7)
     }
 
-    /// The mean of the iterations so far, as a film (Σ per pixel, weight = iterations).
+    /// Makes iteration `first` (0-based) the next one, with its sampler streams and merge
+    /// radius, and clears the accumulated image: batches of iterations rendered apart add up
+    /// to one render ([`crate::passes`]).
+    pub fn start_at(&mut self, first: u32) {
+        self.iterations = first;
+        self.first_iteration = first;
+        self.accum.iter_mut().for_each(|a| *a = [0.0; 3]);
+    }
+
+    /// Iterations accumulated since [`BidirRenderer::start_at`] (all of them without it).
+    pub fn iterations_done(&self) -> u32 {
+        self.iterations - self.first_iteration
+    }
+
+    /// The mean of the iterations so far, as a film (Σ per pixel, weight = iterations done).
     pub fn film(&self) -> Film {
         let (w, h) = (self.scene.camera.width, self.scene.camera.height);
         let mut film = Film::new(w, h, self.scene.filter);
-        let n = self.iterations as f64;
+        let n = self.iterations_done() as f64;
         for (d, a) in film.data.iter_mut().zip(&self.accum) {
             *d = [a[0], a[1], a[2], n];
         }
@@ -793,24 +811,26 @@ impl Ctx<'_, '_> {
     }
 }
 
-/// Renders `opts.spp` iterations (or until the time budget / stop flag) with one of the
+/// Renders `opts.spp` iterations from iteration `opts.first_sample` on (or until the time
+/// budget / stop flag) with one of the
 /// bidirectional methods; the result's `spp_done` counts iterations (one sample per pixel
 /// each). Errors name what the scene lacks for the method.
 pub fn render(scene: &Scene, settings: &BidirSettings, opts: &RenderOptions) -> Result<RenderResult, String> {
     let mut r = BidirRenderer::new(scene, settings.clone())?;
+    r.start_at(opts.first_sample);
     let start = Instant::now();
     let mut interrupted = false;
-    while r.iterations < opts.spp {
+    while r.iterations_done() < opts.spp {
         if opts.stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
             interrupted = true;
             break;
         }
         r.iteration(opts.seed);
         if let Some(p) = opts.progress {
-            p(Progress { spp_done: r.iterations, spp_total: opts.spp, elapsed: start.elapsed() });
+            p(Progress { spp_done: r.iterations_done(), spp_total: opts.spp, elapsed: start.elapsed() });
         }
         if let Some(limit) = opts.time_limit {
-            if start.elapsed() >= limit && r.iterations < opts.spp {
+            if start.elapsed() >= limit && r.iterations_done() < opts.spp {
                 interrupted = true;
                 break;
             }
@@ -818,7 +838,7 @@ pub fn render(scene: &Scene, settings: &BidirSettings, opts: &RenderOptions) -> 
     }
     Ok(RenderResult {
         film: r.film(),
-        spp_done: r.iterations,
+        spp_done: r.iterations_done(),
         elapsed: start.elapsed(),
         interrupted,
         invalid_samples: r.invalid_samples,

@@ -271,6 +271,34 @@ impl<'s> ProgressiveRenderer<'s> {
         ProgressiveRenderer::with_state(scene, settings, state)
     }
 
+    /// pppm only: a render whose next pass is pass `first_pass` (0-based) of the global
+    /// sequence, with that pass's radius (the recurrence of [`Self::run_pass`] applied
+    /// `first_pass` times, so the radius is bit-identical to a render that ran the earlier
+    /// passes). Its `ld` then sums only the passes run from here: batches of passes rendered
+    /// apart add up to one render ([`crate::passes`]).
+    pub fn pppm_starting_at(
+        scene: &'s Scene,
+        settings: ProgressiveSettings,
+        seed: u64,
+        first_pass: u32,
+    ) -> Result<ProgressiveRenderer<'s>, String> {
+        if settings.method != ProgressiveMethod::Pppm {
+            return Err(format!(
+                "'{}' passes depend on all earlier passes (per-pixel statistics); only pppm passes are independent",
+                settings.method.name()
+            ));
+        }
+        let mut r = ProgressiveRenderer::new(scene, settings, seed);
+        let alpha = effective_alpha(r.settings.alpha);
+        for i in 1..=first_pass {
+            r.state.radius2 *= (i as f64 + alpha) / (i as f64 + 1.0);
+        }
+        let r2 = r.state.radius2;
+        r.state.r2.iter_mut().for_each(|x| *x = r2);
+        r.state.passes = first_pass;
+        Ok(r)
+    }
+
     fn with_state(scene: &'s Scene, settings: ProgressiveSettings, state: ProgressiveState) -> ProgressiveRenderer<'s> {
         let fixed =
             if state.method == ProgressiveMethod::Ppm { vec![EyeHit::default(); state.slots()] } else { Vec::new() };

@@ -24,7 +24,7 @@ mod values;
 pub use values::{ior_by_name, sampled_spectrum_to_rgb};
 
 use crate::scene::{Scene, SceneError};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// Options for loading a scene.
 #[derive(Clone, Debug, Default)]
@@ -38,6 +38,10 @@ pub struct LoadOptions {
 pub struct Loaded {
     pub scene: Scene,
     pub warnings: Vec<String>,
+    /// Every file the scene read besides the main document: included XML files first, then
+    /// meshes, bitmaps and environment maps, as resolved paths (what a remote worker needs
+    /// to load the same scene).
+    pub files: Vec<PathBuf>,
 }
 
 /// Loads a scene file; relative paths inside it resolve against its directory.
@@ -52,7 +56,21 @@ pub fn load_file(path: &Path, opts: &LoadOptions) -> Result<Loaded, SceneError> 
 /// `base_dir` resolves relative paths (includes, meshes, textures).
 pub fn load_str(xml: &str, name_for_messages: &str, base_dir: &Path, opts: &LoadOptions) -> Result<Loaded, SceneError> {
     let parsed = parse::parse(xml, Path::new(name_for_messages), base_dir, &opts.defaults)?;
-    let (parts, warnings) = build::build(&parsed.tree, base_dir, parsed.warnings)?;
+    let (parts, warnings, assets) = build::build(&parsed.tree, base_dir, parsed.warnings)?;
     let scene = Scene::new(parts)?;
-    Ok(Loaded { scene, warnings })
+    let mut files = parsed.includes;
+    files.extend(assets);
+    Ok(Loaded { scene, warnings, files })
+}
+
+/// Reads integrator settings from a document whose root holds exactly one `<integrator>`
+/// element (e.g. `<scene version="3.0.0"><integrator type="sppm">…</integrator></scene>`),
+/// with the same parameter names, checks and messages as inside a scene: the Python API
+/// writes its keyword parameters as such a document. Returns the settings and the warnings.
+pub fn integrator_from_str(
+    xml: &str,
+    name_for_messages: &str,
+) -> Result<(crate::integrator::IntegratorSettings, Vec<String>), SceneError> {
+    let parsed = parse::parse(xml, Path::new(name_for_messages), Path::new("."), &[])?;
+    build::build_integrator(&parsed.tree, Path::new("."), parsed.warnings)
 }

@@ -69,6 +69,8 @@ pub(super) struct Builder<'t> {
     /// Objects being built, to report reference cycles instead of recursing forever.
     stack: Vec<usize>,
     degenerate_warned: HashSet<usize>,
+    /// Every external file the scene reads (meshes, bitmaps, environment maps), resolved.
+    pub(super) files: Vec<PathBuf>,
 }
 
 struct SensorParts {
@@ -83,26 +85,55 @@ pub(super) fn build(
     tree: &Tree,
     main_dir: &Path,
     warnings: Vec<String>,
-) -> Result<(SceneParts, Vec<String>), SceneError> {
-    let mut b = Builder {
-        tree,
-        main_dir: main_dir.to_path_buf(),
-        warnings,
-        shapes: Vec::new(),
-        bsdfs: Vec::new(),
-        lights: Vec::new(),
-        bsdf_index: HashMap::new(),
-        bsdf_values: HashMap::new(),
-        default_bsdf: None,
-        black_bsdf: None,
-        textures: HashMap::new(),
-        bitmaps: HashMap::new(),
-        groups: HashMap::new(),
-        stack: Vec::new(),
-        degenerate_warned: HashSet::new(),
-    };
+) -> Result<(SceneParts, Vec<String>, Vec<PathBuf>), SceneError> {
+    let mut b = Builder::new(tree, main_dir, warnings);
     let parts = b.scene()?;
-    Ok((parts, b.warnings))
+    Ok((parts, b.warnings, b.files))
+}
+
+/// Builds the settings of the one `<integrator>` directly inside the root (an error if there
+/// is none or more than one), with the same checks as in a scene.
+pub(super) fn build_integrator(
+    tree: &Tree,
+    main_dir: &Path,
+    warnings: Vec<String>,
+) -> Result<(IntegratorSettings, Vec<String>), SceneError> {
+    let mut b = Builder::new(tree, main_dir, warnings);
+    let root = tree.root();
+    let mut found = None;
+    for p in &root.props {
+        p.used.set(true);
+        match p.value {
+            Value::Object(o) if tree.objects[o].kind == Kind::Integrator && found.is_none() => found = Some(o),
+            _ => return Err(p.loc.error("expected exactly one <integrator> element")),
+        }
+    }
+    let o = found.ok_or_else(|| root.loc.error("expected an <integrator> element"))?;
+    let settings = b.integrator(o)?;
+    Ok((settings, b.warnings))
+}
+
+impl<'t> Builder<'t> {
+    fn new(tree: &'t Tree, main_dir: &Path, warnings: Vec<String>) -> Builder<'t> {
+        Builder {
+            tree,
+            main_dir: main_dir.to_path_buf(),
+            warnings,
+            shapes: Vec::new(),
+            bsdfs: Vec::new(),
+            lights: Vec::new(),
+            bsdf_index: HashMap::new(),
+            bsdf_values: HashMap::new(),
+            default_bsdf: None,
+            black_bsdf: None,
+            textures: HashMap::new(),
+            bitmaps: HashMap::new(),
+            groups: HashMap::new(),
+            stack: Vec::new(),
+            degenerate_warned: HashSet::new(),
+            files: Vec::new(),
+        }
+    }
 }
 
 fn fov_axis(s: &str) -> Option<FovAxis> {
@@ -117,6 +148,13 @@ fn fov_axis(s: &str) -> Option<FovAxis> {
 }
 
 impl<'t> Builder<'t> {
+    /// Records an external file the scene reads (once each, in reading order).
+    pub(super) fn note_file(&mut self, path: &Path) {
+        if !self.files.iter().any(|f| f == path) {
+            self.files.push(path.to_path_buf());
+        }
+    }
+
     pub(super) fn warn(&mut self, loc: &Loc, msg: impl std::fmt::Display) {
         self.warnings.push(loc.warning(msg));
     }
@@ -307,6 +345,7 @@ impl<'t> Builder<'t> {
                 let (file, floc) = p.string_required("filename")?;
                 let face_normals = p.bool("face_normals", false)?;
                 let path = floc.resolve(file, &self.main_dir);
+                self.note_file(&path);
                 let data = if obj.ty == "obj" {
                     let flip_tex = p.bool("flip_tex_coords", true)?;
                     read_obj(&path, flip_tex)
@@ -511,6 +550,7 @@ impl<'t> Builder<'t> {
         }
         p.finish()?;
         let path = floc.resolve(file, &self.main_dir);
+                self.note_file(&path);
         self.load_bitmap(&path, raw, floc)
     }
 
@@ -616,6 +656,7 @@ impl<'t> Builder<'t> {
                     self.warn(&obj.loc, "mis_compensation is not supported; ignored");
                 }
                 let path = floc.resolve(file, &self.main_dir);
+                self.note_file(&path);
                 let bitmap = self.load_bitmap(&path, false, floc)?;
                 Light::Envmap(Envmap::new(bitmap, scale, to_world))
             }

@@ -18,6 +18,8 @@ use std::sync::Arc;
 pub struct Parsed {
     pub tree: Tree,
     pub warnings: Vec<String>,
+    /// Included files, in reading order.
+    pub includes: Vec<PathBuf>,
 }
 
 struct Ctx<'d, 'i> {
@@ -42,6 +44,7 @@ struct Parser {
     substituted: HashSet<String>,
     /// Files being parsed, outermost first (for include cycles).
     include_stack: Vec<PathBuf>,
+    includes: Vec<PathBuf>,
     fixups: Vec<RefFixup>,
     aliases: Vec<(String, String, Loc)>,
     warnings: Vec<String>,
@@ -63,6 +66,7 @@ pub fn parse(text: &str, file: &Path, dir: &Path, defaults: &[(String, String)])
         declared_defaults: HashSet::new(),
         substituted: HashSet::new(),
         include_stack: vec![std::fs::canonicalize(file).unwrap_or_else(|_| file.to_path_buf())],
+        includes: Vec::new(),
         fixups: Vec::new(),
         aliases: Vec::new(),
         warnings: Vec::new(),
@@ -82,7 +86,7 @@ pub fn parse(text: &str, file: &Path, dir: &Path, defaults: &[(String, String)])
             ));
         }
     }
-    Ok(Parsed { tree: p.tree, warnings: p.warnings })
+    Ok(Parsed { tree: p.tree, warnings: p.warnings, includes: p.includes })
 }
 
 /// Splits "1, 2 3" into numbers.
@@ -388,6 +392,9 @@ impl Parser {
         let text = std::fs::read_to_string(&path)
             .map_err(|e| loc.error(format!("cannot read included file '{}': {e}", path.display())))?;
         let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        if !self.includes.contains(&path) {
+            self.includes.push(path.clone());
+        }
         self.include_stack.push(canonical);
         let r = self.parse_document(&text, Arc::new(path), Arc::new(dir), Some(parent));
         self.include_stack.pop();

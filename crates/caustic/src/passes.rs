@@ -1,0 +1,314 @@
+//! Passes as units of work: pass `i` of an estimator rendered anywhere, into an accumulation
+//! buffer that merges with the buffers of other passes. Merging the buffers of passes
+//! `0..N` gives the estimate of one process that rendered those N passes.
+//!
+//! What a pass is, per integrator (all keyed on the scene's seed and the **global** pass
+//! index, never on which process renders it):
+//! * `path`, `photonmapper` — one sample per pixel with sample index `i` (the sampler stream
+//!   (seed, 0, pixel, i)); the photon mapper's maps are built from the seed by every process
+//!   that renders its passes (identical maps). The buffer holds the film's (Σ w·L, Σ w).
+//! * `pppm` — probabilistic progressive photon mapping (Knaus & Zwicker 2011): pass `i`
+//!   traces its own photons and eye rays with the radius r²_i of the recurrence
+//!   r²_{i+1} = r²_i (i + α)/(i + 1) computed from the initial radius
+//!   ([`ProgressiveRenderer::pppm_starting_at`]); the buffer holds (Σ L_i, passes).
+//! * the bidirectional family (`lighttracer`, `bdpt`, `vcm`, `bpm`, `vcm:ppm`) — iteration
+//!   `i` with its merge radius r_1 · i^((α−1)/2) ([`vcm::BidirRenderer::start_at`]); the buffer
+//!   holds (Σ iteration images, iterations).
+//!
+//! `ppm` and `sppm` are not pass-independent (each pass updates per-pixel statistics left by
+//! the previous one) and are refused with a message that points to `pppm`.
+//!
+//! **Exactness.** Buffers are f64 sums. Merging in any order equals the one-process render of
+//! the same passes up to f64 summation order (relative differences of order 1e-15 per pixel);
+//! for `path`, batches also differ from one render of all passes by the f32 tile blocks that
+//! sum a pass's samples before they reach the f64 film (order 1e-7 relative). `pppm` and the
+//! bidirectional family add whole pass images in f64 only. [`PassBuffer::merge`] refuses
+//! overlapping pass ranges, so no pass is ever counted twice.
+
+use crate::integrator::vcm;
+use crate::integrator::{Integrator, IntegratorSettings};
+use crate::math::Color;
+use crate::progressive::ProgressiveRenderer;
+use crate::render::{self, Progress, RenderOptions};
+use crate::scene::Scene;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+/// An accumulation buffer of some passes of one estimator.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PassBuffer {
+    /// The integrator's name ([`IntegratorSettings::name`]): buffers of different estimators
+    /// do not merge.
+    pub integrator: String,
+    pub seed: u64,
+    pub width: u32,
+    pub height: u32,
+    /// The passes held: sorted, disjoint, non-empty half-open ranges of global pass indices.
+    pub ranges: Vec<(u32, u32)>,
+    /// (Σ w·r, Σ w·g, Σ w·b, Σ w) per pixel, row-major from the top-left.
+    pub data: Vec<[f64; 4]>,
+    /// Samples whose radiance was NaN, infinite or negative (replaced by black).
+    pub invalid_samples: u64,
+    /// Render seconds summed over the passes (over processes, once merged).
+    pub render_secs: f64,
+}
+
+/// Magic and version of [`PassBuffer::to_bytes`].
+const MAGIC: &[u8; 8] = b"CPASSBF1";
+
+impl PassBuffer {
+    /// A buffer holding no pass.
+    pub fn empty(integrator: &str, seed: u64, width: u32, height: u32) -> PassBuffer {
+        PassBuffer {
+            integrator: integrator.to_string(),
+            seed,
+            width,
+            height,
+            ranges: Vec::new(),
+            data: vec![[0.0; 4]; width as usize * height as usize],
+            invalid_samples: 0,
+            render_secs: 0.0,
+        }
+    }
+
+    /// Number of passes held.
+    pub fn passes(&self) -> u64 {
+        self.ranges.iter().map(|&(a, b)| (b - a) as u64).sum()
+    }
+
+    /// Adds another buffer's passes. Refused (and `self` left unchanged) when the buffers
+    /// belong to different renders (integrator, seed, size) or share a pass.
+    pub fn merge(&mut self, other: &PassBuffer) -> Result<(), String> {
+        if other.integrator != self.integrator || other.seed != self.seed {
+            return Err(format!(
+                "cannot merge passes of '{}' (seed {}) into a '{}' render (seed {})",
+                other.integrator, other.seed, self.integrator, self.seed
+            ));
+        }
+        if (other.width, other.height) != (self.width, self.height) {
+            return Err(format!(
+                "cannot merge a {}x{} buffer into a {}x{} one",
+                other.width, other.height, self.width, self.height
+            ));
+        }
+        let mut ranges: Vec<(u32, u32)> = self.ranges.iter().chain(&other.ranges).copied().collect();
+        ranges.sort_unstable();
+        for w in ranges.windows(2) {
+            if w[1].0 < w[0].1 {
+                return Err(format!(
+                    "passes {}..{} and {}..{} overlap: a pass would be counted twice",
+                    w[0].0, w[0].1, w[1].0, w[1].1
+                ));
+            }
+        }
+        // Coalesce adjacent ranges.
+        let mut merged: Vec<(u32, u32)> = Vec::with_capacity(ranges.len());
+        for r in ranges {
+            match merged.last_mut() {
+                Some(last) if last.1 == r.0 => last.1 = r.1,
+                _ => merged.push(r),
+            }
+        }
+        self.ranges = merged;
+        for (d, s) in self.data.iter_mut().zip(&other.data) {
+            for k in 0..4 {
+                d[k] += s[k];
+            }
+        }
+        self.invalid_samples += other.invalid_samples;
+        self.render_secs += other.render_secs;
+        Ok(())
+    }
+
+    /// The estimate: Σ w·L / Σ w per pixel (black where no weight), never NaN or Inf.
+    pub fn image(&self) -> Vec<Color> {
+        self.data
+            .iter()
+            .map(|d| {
+                if d[3] > 0.0 {
+                    Color::new((d[0] / d[3]) as f32, (d[1] / d[3]) as f32, (d[2] / d[3]) as f32).sanitized()
+                } else {
+                    Color::BLACK
+                }
+            })
+            .collect()
+    }
+
+    /// A self-describing little-endian encoding (for shipping between processes).
+    pub fn to_bytes(&self) -> Vec<u8> {
+        let name = self.integrator.as_bytes();
+        let mut out = Vec::with_capacity(64 + name.len() + self.ranges.len() * 8 + self.data.len() * 32);
+        out.extend_from_slice(MAGIC);
+        out.extend_from_slice(&(name.len() as u32).to_le_bytes());
+        out.extend_from_slice(name);
+        out.extend_from_slice(&self.seed.to_le_bytes());
+        out.extend_from_slice(&self.width.to_le_bytes());
+        out.extend_from_slice(&self.height.to_le_bytes());
+        out.extend_from_slice(&self.invalid_samples.to_le_bytes());
+        out.extend_from_slice(&self.render_secs.to_le_bytes());
+        out.extend_from_slice(&(self.ranges.len() as u32).to_le_bytes());
+        for &(a, b) in &self.ranges {
+            out.extend_from_slice(&a.to_le_bytes());
+            out.extend_from_slice(&b.to_le_bytes());
+        }
+        for d in &self.data {
+            for v in d {
+                out.extend_from_slice(&v.to_le_bytes());
+            }
+        }
+        out
+    }
+
+    /// Decodes [`PassBuffer::to_bytes`]; the error says what is wrong with the bytes.
+    pub fn from_bytes(bytes: &[u8]) -> Result<PassBuffer, String> {
+        let mut r = Reader { b: bytes, at: 0 };
+        if r.take(8)? != MAGIC {
+            return Err("not a caustic pass buffer (bad magic)".into());
+        }
+        let n = r.u32()? as usize;
+        let integrator = std::str::from_utf8(r.take(n)?).map_err(|_| "integrator name is not UTF-8")?.to_string();
+        let seed = r.u64()?;
+        let width = r.u32()?;
+        let height = r.u32()?;
+        let invalid_samples = r.u64()?;
+        let render_secs = f64::from_bits(r.u64()?);
+        let nr = r.u32()? as usize;
+        if nr > bytes.len() / 8 {
+            return Err(format!("pass buffer claims {nr} pass ranges"));
+        }
+        let mut ranges = Vec::with_capacity(nr);
+        for _ in 0..nr {
+            let (a, b) = (r.u32()?, r.u32()?);
+            if a >= b || ranges.last().is_some_and(|&(_, e)| a < e) {
+                return Err(format!("pass buffer has an invalid pass range {a}..{b}"));
+            }
+            ranges.push((a, b));
+        }
+        let pixels = width as usize * height as usize;
+        if r.b.len() - r.at != pixels * 32 {
+            return Err(format!(
+                "pass buffer of {width}x{height} pixels needs {} data bytes, has {}",
+                pixels * 32,
+                r.b.len() - r.at
+            ));
+        }
+        let mut data = Vec::with_capacity(pixels);
+        for _ in 0..pixels {
+            let mut d = [0.0; 4];
+            for v in &mut d {
+                *v = f64::from_bits(r.u64()?);
+                if !v.is_finite() {
+                    return Err("pass buffer holds a non-finite value".into());
+                }
+            }
+            data.push(d);
+        }
+        Ok(PassBuffer { integrator, seed, width, height, ranges, data, invalid_samples, render_secs })
+    }
+}
+
+struct Reader<'b> {
+    b: &'b [u8],
+    at: usize,
+}
+
+impl<'b> Reader<'b> {
+    fn take(&mut self, n: usize) -> Result<&'b [u8], String> {
+        let end = self.at.checked_add(n).filter(|&e| e <= self.b.len()).ok_or("pass buffer is truncated")?;
+        let s = &self.b[self.at..end];
+        self.at = end;
+        Ok(s)
+    }
+    fn u32(&mut self) -> Result<u32, String> {
+        let s = self.take(4)?;
+        Ok(u32::from_le_bytes([s[0], s[1], s[2], s[3]]))
+    }
+    fn u64(&mut self) -> Result<u64, String> {
+        let s = self.take(8)?;
+        let mut a = [0u8; 8];
+        a.copy_from_slice(s);
+        Ok(u64::from_le_bytes(a))
+    }
+}
+
+/// Ok when the scene's integrator renders independent passes; otherwise why not.
+pub fn check_pass_independent(settings: &IntegratorSettings) -> Result<(), String> {
+    match settings {
+        IntegratorSettings::Progressive(p) if p.method != crate::progressive::ProgressiveMethod::Pppm => Err(format!(
+            "integrator '{}' is not pass-independent (each pass updates the per-pixel statistics of the \
+             previous one); use 'pppm', the probabilistic form whose passes are independent",
+            p.method.name()
+        )),
+        _ => Ok(()),
+    }
+}
+
+/// Renders passes `first..first + count` of the scene's integrator with the scene's seed
+/// (`scene.seed`: sampler streams and, for the photon mapper, its maps). A stop flag
+/// ends the batch early: the buffer then holds the passes completed before it (possibly
+/// none), and a caller that needs whole batches checks [`PassBuffer::passes`].
+pub fn render_passes(
+    scene: &Scene,
+    first: u32,
+    count: u32,
+    stop: Option<&AtomicBool>,
+    progress: Option<&(dyn Fn(Progress) + Sync)>,
+) -> Result<PassBuffer, String> {
+    check_pass_independent(&scene.integrator)?;
+    if first.checked_add(count).is_none() {
+        return Err(format!("passes {first}..{first}+{count} exceed the pass index range"));
+    }
+    let name = scene.integrator.name();
+    let seed = scene.seed;
+    let (w, h) = (scene.camera.width, scene.camera.height);
+    let mut buf = PassBuffer::empty(name, seed, w, h);
+    if count == 0 {
+        return Ok(buf);
+    }
+    let start = Instant::now();
+    let stopped = || stop.is_some_and(|s| s.load(Ordering::SeqCst));
+    let mut opts = RenderOptions::new(count, seed);
+    opts.first_sample = first;
+    opts.stop = stop;
+    opts.progress = progress;
+    let done = match &scene.integrator {
+        IntegratorSettings::Path(_) | IntegratorSettings::PhotonMap(_) => {
+            let integrator = Integrator::build(scene, None, None, None);
+            let r = render::render(scene, &integrator, &opts);
+            buf.data = r.film.data;
+            buf.invalid_samples = r.invalid_samples;
+            r.spp_done
+        }
+        IntegratorSettings::Bidir(b) => {
+            let r = vcm::render(scene, b, &opts)?;
+            buf.data = r.film.data;
+            buf.invalid_samples = r.invalid_samples;
+            r.spp_done
+        }
+        IntegratorSettings::Progressive(p) => {
+            let mut r = ProgressiveRenderer::pppm_starting_at(scene, p.clone(), seed, first)?;
+            let mut done = 0;
+            while done < count && !stopped() {
+                if r.run_pass(stop).is_none() {
+                    break;
+                }
+                done += 1;
+                if let Some(f) = progress {
+                    f(Progress { spp_done: done, spp_total: count, elapsed: start.elapsed() });
+                }
+            }
+            let n = done as f64;
+            for (d, l) in buf.data.iter_mut().zip(&r.state().ld) {
+                *d = [l[0], l[1], l[2], n];
+            }
+            done
+        }
+    };
+    if done > 0 {
+        buf.ranges.push((first, first + done));
+    } else {
+        buf.data.iter_mut().for_each(|d| *d = [0.0; 4]);
+    }
+    buf.render_secs = start.elapsed().as_secs_f64();
+    Ok(buf)
+}
