@@ -18,11 +18,10 @@
 //! `ppm` and `sppm` are not pass-independent (each pass updates per-pixel statistics left by
 //! the previous one) and are refused with a message that points to `pppm`.
 //!
-//! **Exactness.** Buffers are f64 sums. Merging in any order equals the one-process render of
-//! the same passes up to f64 summation order (relative differences of order 1e-15 per pixel);
-//! for `path`, batches also differ from one render of all passes by the f32 tile blocks that
-//! sum a pass's samples before they reach the f64 film (order 1e-7 relative). `pppm` and the
-//! bidirectional family add whole pass images in f64 only. [`PassBuffer::merge`] refuses
+//! **Exactness.** Buffers are f64 sums (the film's tile blocks are f64 too), so merging
+//! batches in any order equals the one-process render of the same passes up to f64
+//! summation order: relative differences of order 1e-15 per pixel, which the f32 image
+//! almost never shows (tests/passes.rs bounds them by 1e-9). [`PassBuffer::merge`] refuses
 //! overlapping pass ranges, so no pass is ever counted twice.
 
 use crate::integrator::vcm;

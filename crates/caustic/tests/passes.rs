@@ -62,9 +62,9 @@ fn path_batches_merge_to_one_render() {
     let parts = merged(&scene, &[(0, 1), (1, 3), (4, 2)]);
     assert_eq!(parts.ranges, vec![(0, 6)]);
     assert_eq!(parts.passes(), 6);
-    // f32 tile blocks sum each batch's samples before the f64 film: ~1e-7 relative.
+    // Only the f64 summation order differs (the f32 image rounds it away almost always).
     let d = max_rel_diff(&whole.image(), &parts.image(), 1e-3);
-    assert!(d < 1e-5, "merged batches differ from one render by {d}");
+    assert!(d < 1e-9, "merged batches differ from one render by {d}");
     // The test can fail: dropping one batch changes the estimate far beyond that tolerance.
     let short = merged(&scene, &[(0, 1), (1, 3)]);
     assert!(max_rel_diff(&whole.image(), &short.image(), 1e-3) > 1e-2);
@@ -83,7 +83,7 @@ fn pppm_passes_are_independent_and_merge_to_one_render() {
     let parts = merged(&scene, &[(0, 2), (2, 1), (3, 2)]);
     assert_eq!(parts.passes(), 5);
     let d = max_rel_diff(&seq.image(), &parts.image(), 1e-4);
-    assert!(d < 1e-6, "pppm batches differ from the sequential render by {d}");
+    assert!(d < 1e-9, "pppm batches differ from the sequential render by {d}");
     // Pass i's radius is the recurrence's, bit for bit.
     let mut r = ProgressiveRenderer::pppm_starting_at(&scene, p.clone(), scene.seed, 3).unwrap();
     let mut s = ProgressiveRenderer::new(&scene, p.clone(), scene.seed);
@@ -110,7 +110,7 @@ fn vcm_iterations_merge_to_one_render() {
     let one = render_scene(&scene, &RenderOptions::new(4, scene.seed)).unwrap();
     let parts = merged(&scene, &[(0, 1), (1, 2), (3, 1)]);
     let dd = max_rel_diff(&one.film.image(), &parts.image(), 1e-4);
-    assert!(dd < 1e-6, "vcm batches differ from one render by {dd}");
+    assert!(dd < 1e-9, "vcm batches differ from one render by {dd}");
     let wrong = merged(&scene, &[(0, 1), (1, 2), (4, 1)]);
     assert!(max_rel_diff(&one.film.image(), &wrong.image(), 1e-4) > 1e-2);
 }

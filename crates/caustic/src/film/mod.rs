@@ -158,8 +158,10 @@ pub struct Block {
     pub y0: i32,
     pub width: u32,
     pub height: u32,
-    /// (Σ w·r, Σ w·g, Σ w·b, Σ w) per pixel.
-    pub data: Vec<[f32; 4]>,
+    /// (Σ w·r, Σ w·g, Σ w·b, Σ w) per pixel, in f64 like the film, so that a sum of
+    /// samples does not depend on how they are cut into passes or batches (beyond f64
+    /// summation order; [`crate::passes`]).
+    pub data: Vec<[f64; 4]>,
     filter: Filter,
     border: i32,
 }
@@ -193,9 +195,9 @@ impl Block {
             let py = pos.y.floor() as i32 - self.y0;
             if px >= 0 && py >= 0 && (px as u32) < self.width && (py as u32) < self.height {
                 let d = &mut self.data[(py as u32 * self.width + px as u32) as usize];
-                d[0] += l.r;
-                d[1] += l.g;
-                d[2] += l.b;
+                d[0] += l.r as f64;
+                d[1] += l.g as f64;
+                d[2] += l.b as f64;
                 d[3] += 1.0;
             }
             return;
@@ -232,10 +234,10 @@ impl Block {
                     continue;
                 }
                 let d = &mut self.data[(py as u32 * self.width + px as u32) as usize];
-                d[0] += w * l.r;
-                d[1] += w * l.g;
-                d[2] += w * l.b;
-                d[3] += w;
+                d[0] += (w * l.r) as f64;
+                d[1] += (w * l.g) as f64;
+                d[2] += (w * l.b) as f64;
+                d[3] += w as f64;
             }
         }
     }
@@ -283,7 +285,7 @@ impl Film {
                 let s = b.data[(by * b.width + bx) as usize];
                 let d = &mut self.data[(y as u32 * self.width + x as u32) as usize];
                 for k in 0..4 {
-                    d[k] += s[k] as f64;
+                    d[k] += s[k];
                 }
             }
         }

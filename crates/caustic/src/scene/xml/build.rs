@@ -550,7 +550,7 @@ impl<'t> Builder<'t> {
         }
         p.finish()?;
         let path = floc.resolve(file, &self.main_dir);
-                self.note_file(&path);
+        self.note_file(&path);
         self.load_bitmap(&path, raw, floc)
     }
 

@@ -1,0 +1,366 @@
+"""Distributed rendering on Ray: batches of independent passes as Ray tasks.
+
+    import caustic.distributed as cd
+    res = cd.render("scenes/cornell_caustic.xml", integrator="pppm", passes=256,
+                    defaults={"res": 512}, params={"photons_per_pass": 200_000},
+                    time=600, output=["out.exr", "out.png"])
+    res.image        # float32 (H, W, 3), the merge of every completed batch
+
+How it works (docs/distributed.md has the scaling calculation):
+
+* The driver loads the scene once (to check it and learn the files it reads), packs the scene
+  file and every file it reads into one ``{relative path: bytes}`` bundle and puts it in Ray's
+  object store: workers need no shared filesystem. A worker unpacks a bundle into a private
+  temporary directory once and keeps the loaded scene for later batches of the same render.
+* The passes ``0 .. passes`` are cut into batches of ``batch_passes``; each batch is one task
+  that returns a :class:`caustic.PassBuffer` (its bytes) holding exactly its passes. Passes
+  are keyed on (seed, global pass index), so a batch gives the same buffer wherever it runs.
+* The driver merges buffers as they arrive, keyed by batch: a batch is merged once, only when
+  its buffer holds all of its passes (``PassBuffer.merge`` also refuses overlapping passes).
+  A failed task (an exception, a worker process that died, a lost node) is resubmitted, up to
+  ``max_attempts`` attempts per batch; the render fails only when a batch runs out of them.
+* At most ``max_in_flight`` tasks are outstanding, so driver memory is bounded by that many
+  buffers plus the accumulator. Progressive output is written every ``output_every`` seconds
+  and at the end. Under a time budget the driver stops submitting, cancels what is still
+  running, and returns the merge of the completed batches.
+
+Fault injection for tests: ``fail_first_attempt={batch_index: "raise" | "exit"}`` makes the
+first attempt of those batches raise an exception or kill its worker process (``os._exit``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import hashlib
+import math
+import os
+import sys
+import tempfile
+import time as _time
+from typing import Any, Dict, List, Optional, Sequence, Tuple
+
+import numpy as np
+
+import caustic
+
+__all__ = ["DistributedResult", "bundle_scene", "render", "main"]
+
+
+@dataclasses.dataclass
+class DistributedResult:
+    """What a distributed render produced."""
+
+    image: np.ndarray
+    buffer: caustic.PassBuffer
+    #: Passes merged (== buffer.passes).
+    passes: int
+    #: Wall-clock seconds from the first submission to the last merge (excludes ray.init).
+    seconds: float
+    #: Samples (pixels x passes) per second over `seconds`.
+    samples_per_second: float
+    #: Tasks submitted, including retries.
+    tasks_submitted: int
+    #: Attempts that failed and were retried: (batch index, attempt, error text).
+    failures: List[Tuple[int, int, str]]
+    #: True when the time budget ended the render before all passes were merged.
+    interrupted: bool
+
+
+def _common_root(paths: Sequence[str]) -> str:
+    dirs = [os.path.dirname(os.path.abspath(p)) for p in paths]
+    return os.path.commonpath(dirs) if dirs else os.getcwd()
+
+
+def bundle_scene(scene_path: Optional[str], defaults: Optional[Dict[str, Any]] = None) -> Tuple[Dict[str, bytes], str]:
+    """Packs a scene file and every file it reads into ``({relative path: bytes}, relative
+    path of the scene file)``. ``None`` packs the built-in default scene."""
+    if scene_path is None:
+        return {"caustic.xml": caustic.DEFAULT_SCENE_XML.encode()}, "caustic.xml"
+    scene = caustic.load(scene_path, **(defaults or {}))
+    main_file = os.path.abspath(scene_path)
+    files = [main_file] + [os.path.abspath(f) for f in scene.files]
+    root = _common_root(files)
+    bundle = {}
+    for f in files:
+        with open(f, "rb") as fh:
+            bundle[os.path.relpath(f, root)] = fh.read()
+    return bundle, os.path.relpath(main_file, root)
+
+
+# Per worker process: bundle digest -> (temporary directory, loaded scene).
+_SCENES: Dict[str, Tuple[tempfile.TemporaryDirectory, caustic.Scene]] = {}
+
+
+def _bundle_digest(bundle: Dict[str, bytes], main: str, defaults: Dict[str, Any]) -> str:
+    h = hashlib.sha256()
+    for k in sorted(bundle):
+        h.update(k.encode() + b"\0" + hashlib.sha256(bundle[k]).digest())
+    h.update(main.encode() + repr(sorted(defaults.items())).encode())
+    return h.hexdigest()
+
+
+def _worker_scene(bundle: Dict[str, bytes], main: str, defaults: Dict[str, Any], digest: str) -> caustic.Scene:
+    hit = _SCENES.get(digest)
+    if hit is not None:
+        return hit[1]
+    tmp = tempfile.TemporaryDirectory(prefix="caustic-ray-")
+    for rel, data in bundle.items():
+        if os.path.isabs(rel) or ".." in rel.split(os.sep):
+            raise ValueError(f"scene bundle holds an unsafe path '{rel}'")
+        dst = os.path.join(tmp.name, rel)
+        os.makedirs(os.path.dirname(dst), exist_ok=True)
+        with open(dst, "wb") as fh:
+            fh.write(data)
+    scene = caustic.load(os.path.join(tmp.name, main), **defaults)
+    # One scene per process is kept (renders rarely interleave); free the previous one.
+    for old in list(_SCENES):
+        _SCENES.pop(old)[0].cleanup()
+    _SCENES[digest] = (tmp, scene)
+    return scene
+
+
+def _render_batch(bundle, main, defaults, digest, integrator, params, seed, first, count, threads, fault):
+    """The task body: one batch of passes, returned as PassBuffer bytes."""
+    if fault == "raise":
+        raise RuntimeError(f"injected failure of passes {first}..{first + count}")
+    if fault == "exit":
+        os._exit(17)
+    scene = _worker_scene(bundle, main, defaults, digest)
+    buf = caustic.render_passes(scene, first, count, integrator=integrator, seed=seed, threads=threads, **params)
+    return buf.to_bytes()
+
+
+def render(
+    scene_path: Optional[str],
+    integrator: Optional[str] = None,
+    passes: Optional[int] = None,
+    *,
+    address: Optional[str] = None,
+    batch_passes: Optional[int] = None,
+    time: Optional[float] = None,
+    seed: Optional[int] = None,
+    defaults: Optional[Dict[str, Any]] = None,
+    params: Optional[Dict[str, Any]] = None,
+    threads_per_task: int = 1,
+    max_in_flight: Optional[int] = None,
+    max_attempts: int = 4,
+    output: Sequence[str] = (),
+    output_every: float = 10.0,
+    fail_first_attempt: Optional[Dict[int, str]] = None,
+    progress: Optional[Any] = None,
+) -> DistributedResult:
+    """Renders passes ``0 .. passes`` of ``scene_path`` (None: the built-in scene) on Ray.
+
+    integrator, params, seed, defaults -- as :func:`caustic.render` / :func:`caustic.load`.
+    passes -- total passes (None: until ``time`` runs out; then ``time`` is required).
+    address -- a Ray cluster address for ``ray.init`` (None: the running/local Ray).
+    batch_passes -- passes per task (default: passes / (4 x cluster CPUs), at least 1; 4
+        without a pass count).
+    threads_per_task -- render threads (and Ray CPUs) per task.
+    output -- image paths written every ``output_every`` seconds and at the end.
+    progress -- ``progress(passes_merged, passes_total_or_None, seconds)`` after each merge.
+    """
+    import ray
+
+    if passes is None and time is None:
+        raise ValueError("give passes= or time= (a render without either would not end)")
+    if passes is not None and passes < 1:
+        raise ValueError(f"passes must be >= 1, got {passes}")
+    if time is not None and not (time > 0 and math.isfinite(time)):
+        raise ValueError(f"time must be a positive number of seconds, got {time}")
+    if max_attempts < 1:
+        raise ValueError("max_attempts must be >= 1")
+    defaults = dict(defaults or {})
+    params = dict(params or {})
+    fail_first_attempt = dict(fail_first_attempt or {})
+    for ext in (os.path.splitext(o)[1].lower() for o in output):
+        if ext not in (".exr", ".pfm", ".png"):
+            raise ValueError(f"unsupported output format '{ext}' (expected .exr, .pfm or .png)")
+
+    # Check the scene and the settings on the driver first: errors surface here, not in tasks.
+    if scene_path is None:
+        local = caustic.load_default(**defaults)
+    else:
+        local = caustic.load(scene_path, **defaults)
+    probe = caustic.render_passes(local, 0, 0, integrator=integrator, seed=seed, **params)
+    bundle, main = bundle_scene(scene_path, defaults)
+    digest = _bundle_digest(bundle, main, defaults)
+
+    if not ray.is_initialized():
+        ray.init(address=address, include_dashboard=False, log_to_driver=False)
+    cpus = max(1, int(ray.cluster_resources().get("CPU", 1)))
+    slots = max(1, cpus // max(1, threads_per_task))
+    if batch_passes is None:
+        batch_passes = max(1, math.ceil(passes / (4 * slots))) if passes is not None else 4
+    if batch_passes < 1:
+        raise ValueError("batch_passes must be >= 1")
+    if max_in_flight is None:
+        max_in_flight = 2 * slots
+    n_batches = math.ceil(passes / batch_passes) if passes is not None else None
+
+    def batch_range(i: int) -> Tuple[int, int]:
+        first = i * batch_passes
+        count = batch_passes if passes is None else min(batch_passes, passes - first)
+        return first, count
+
+    task = ray.remote(num_cpus=threads_per_task, max_retries=0)(_render_batch)
+    bundle_ref = ray.put(bundle)
+    acc = caustic.PassBuffer.empty(probe.integrator, probe.seed, probe.width, probe.height)
+    merged = set()
+    attempts: Dict[int, int] = {}
+    failures: List[Tuple[int, int, str]] = []
+    queue: List[int] = []  # batches to (re)submit, lowest first
+    next_batch = 0
+    in_flight: Dict[Any, Tuple[int, int]] = {}
+    submitted = 0
+    start = _time.monotonic()
+    last_output = start
+    interrupted = False
+
+    def write_outputs():
+        if output:
+            img = acc.image()
+            for o in output:
+                caustic.write(o, img)
+
+    def submit(i: int):
+        nonlocal submitted
+        a = attempts.get(i, 0)
+        attempts[i] = a + 1
+        first, count = batch_range(i)
+        fault = fail_first_attempt.get(i) if a == 0 else None
+        ref = task.remote(bundle_ref, main, defaults, digest, integrator, params, seed, first, count,
+                          threads_per_task, fault)
+        in_flight[ref] = (i, a)
+        submitted += 1
+
+    try:
+        while True:
+            out_of_time = time is not None and _time.monotonic() - start >= time
+            if out_of_time:
+                interrupted = n_batches is None or len(merged) < n_batches
+                break
+            while len(in_flight) < max_in_flight:
+                if queue:
+                    submit(queue.pop(0))
+                elif n_batches is None or next_batch < n_batches:
+                    submit(next_batch)
+                    next_batch += 1
+                else:
+                    break
+            if not in_flight:
+                break  # every batch merged
+            wait = 1.0 if time is None else max(0.0, min(1.0, time - (_time.monotonic() - start)))
+            ready, _ = ray.wait(list(in_flight), num_returns=1, timeout=wait)
+            for ref in ready:
+                i, a = in_flight.pop(ref)
+                try:
+                    buf = caustic.PassBuffer.from_bytes(ray.get(ref))
+                    first, count = batch_range(i)
+                    if buf.ranges != [(first, first + count)]:
+                        raise RuntimeError(f"batch {i} returned passes {buf.ranges}, expected {first}..{first + count}")
+                except (ray.exceptions.RayError, RuntimeError, ValueError) as e:
+                    failures.append((i, a, str(e).strip().splitlines()[-1] if str(e).strip() else type(e).__name__))
+                    if attempts[i] >= max_attempts:
+                        raise RuntimeError(
+                            f"batch {i} (passes {batch_range(i)}) failed {attempts[i]} times; last error: {e}"
+                        ) from e
+                    queue.append(i)
+                    queue.sort()
+                    continue
+                if i in merged:
+                    continue  # a duplicate result (cannot happen with max_retries=0; kept safe)
+                acc.merge(buf)
+                merged.add(i)
+                if progress is not None:
+                    progress(acc.passes, passes, _time.monotonic() - start)
+            if output and _time.monotonic() - last_output >= output_every:
+                write_outputs()
+                last_output = _time.monotonic()
+    finally:
+        for ref in in_flight:
+            ray.cancel(ref, force=True)
+    seconds = _time.monotonic() - start
+    write_outputs()
+    samples = acc.passes * acc.width * acc.height
+    return DistributedResult(
+        image=acc.image(),
+        buffer=acc,
+        passes=acc.passes,
+        seconds=seconds,
+        samples_per_second=samples / max(seconds, 1e-9),
+        tasks_submitted=submitted,
+        failures=failures,
+        interrupted=interrupted,
+    )
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    """``python -m caustic.distributed`` (what ``caustic render --ray ADDRESS`` runs)."""
+    ap = argparse.ArgumentParser(prog="python -m caustic.distributed", description=__doc__.split("\n")[0])
+    ap.add_argument("scene", nargs="?", help="scene file (default: the built-in scene)")
+    ap.add_argument("--address", default=None, help="Ray cluster address (default: start/attach local Ray)")
+    ap.add_argument("--integrator", default=None)
+    ap.add_argument("--passes", type=int, default=None, help="passes in total (path: samples per pixel)")
+    ap.add_argument("--time", type=float, default=None, help="time budget in seconds")
+    ap.add_argument("--batch", type=int, default=None, help="passes per task")
+    ap.add_argument("--seed", type=int, default=None)
+    ap.add_argument("--threads-per-task", type=int, default=1)
+    ap.add_argument("-D", dest="define", action="append", default=[], metavar="NAME=VALUE")
+    ap.add_argument("-P", dest="param", action="append", default=[], metavar="NAME=VALUE",
+                    help="integrator parameter (int, float, true/false or text)")
+    ap.add_argument("-o", "--output", action="append", default=[])
+    ap.add_argument("--output-every", type=float, default=10.0)
+    ap.add_argument("-q", "--quiet", action="store_true")
+    a = ap.parse_args(argv)
+
+    def kv(items, what):
+        out = {}
+        for it in items:
+            k, sep, v = it.partition("=")
+            if not sep or not k.strip():
+                ap.error(f"{what} expects NAME=VALUE, got '{it}'")
+            out[k.strip()] = v
+        return out
+
+    def typed(v: str):
+        if v in ("true", "false"):
+            return v == "true"
+        for conv in (int, float):
+            try:
+                return conv(v)
+            except ValueError:
+                pass
+        return v
+
+    params = {k: typed(v) for k, v in kv(a.param, "-P").items()}
+    if a.passes is None and a.time is None:
+        scene = caustic.load(a.scene, **kv(a.define, "-D")) if a.scene else caustic.load_default(**kv(a.define, "-D"))
+        a.passes = scene.spp
+    outputs = a.output or [(os.path.splitext(os.path.basename(a.scene))[0] if a.scene else "caustic") + ext
+                           for ext in (".exr", ".png")]
+
+    def show(done, total, secs):
+        if not a.quiet:
+            print(f"\rcaustic: {done}/{total if total else '?'} passes merged, {secs:.1f}s", end="", file=sys.stderr)
+
+    try:
+        res = render(a.scene, a.integrator, a.passes, address=a.address, batch_passes=a.batch, time=a.time,
+                     seed=a.seed, defaults=kv(a.define, "-D"), params=params,
+                     threads_per_task=a.threads_per_task, output=outputs, output_every=a.output_every,
+                     progress=show)
+    except caustic.SceneError as e:
+        print(f"\nerror: {e}", file=sys.stderr)
+        return 2
+    except (RuntimeError, ValueError, OSError) as e:
+        print(f"\nerror: {e}", file=sys.stderr)
+        return 1
+    print(f"\ncaustic: {'time budget reached' if res.interrupted else 'done'}: {res.passes} passes in "
+          f"{res.seconds:.2f}s ({res.samples_per_second / 1e6:.3f} M samples/s, {res.tasks_submitted} tasks, "
+          f"{len(res.failures)} retried), wrote {', '.join(outputs)}", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,580 @@
+//! `caustic._caustic`: the native half of the Python package (`crates/caustic-py/python/caustic`
+//! is the other half). Scenes, renders into numpy arrays, image I/O and passes as units of
+//! work ([`caustic::passes`]).
+//!
+//! Threading: every render runs on a Rust thread with the GIL released; the calling thread
+//! wakes every [`POLL`] to run Python's signal handlers (Ctrl-C sets the render's stop flag:
+//! the render ends after the current tile or pass and returns what it completed) and the
+//! progress callback. A scene is shared between threads; a render that changes its
+//! integrator or seed holds the scene's lock for its duration, so two renders of one scene
+//! run one after the other.
+
+use caustic::integrator::IntegratorSettings;
+use caustic::math::Color;
+use caustic::passes::{self, PassBuffer};
+use caustic::render::{render_scene, Progress, RenderOptions};
+use caustic::scene::xml::{self, LoadOptions};
+use caustic::scene::Scene;
+use numpy::{PyArray1, PyArray3, PyArrayMethods, PyReadonlyArray3, PyUntypedArrayMethods};
+use pyo3::create_exception;
+use pyo3::exceptions::{PyKeyboardInterrupt, PyOSError, PyRuntimeError, PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyBytes, PyDict, PyFloat, PyInt, PyString};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Condvar, Mutex};
+use std::time::Duration;
+
+create_exception!(
+    _caustic,
+    SceneError,
+    PyValueError,
+    "A scene file or parameter is wrong; the message names the file, line and element."
+);
+
+/// How often a waiting render looks at Python's signals and calls the progress callback.
+const POLL: Duration = Duration::from_millis(50);
+
+/// A loaded scene.
+#[pyclass(name = "Scene", module = "caustic._caustic", frozen)]
+struct PyScene {
+    scene: Mutex<Scene>,
+    /// The scene file (None for `load_string`).
+    path: Option<PathBuf>,
+    /// Every other file the scene read (includes, meshes, bitmaps, environment maps).
+    files: Vec<PathBuf>,
+    warnings: Vec<String>,
+    width: u32,
+    height: u32,
+    spp: u32,
+    seed: u64,
+    integrator: String,
+}
+
+fn scene_error(e: impl std::fmt::Display) -> PyErr {
+    SceneError::new_err(e.to_string())
+}
+
+fn lock(scene: &PyScene) -> std::sync::MutexGuard<'_, Scene> {
+    // A render that panicked cannot leave the scene half-changed: the integrator and seed
+    // are restored by `Swap`'s drop; recover the guard.
+    scene.scene.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+impl PyScene {
+    fn new(loaded: xml::Loaded, path: Option<PathBuf>) -> PyScene {
+        let s = &loaded.scene;
+        PyScene {
+            width: s.camera.width,
+            height: s.camera.height,
+            spp: s.spp,
+            seed: s.seed,
+            integrator: s.integrator.name().to_string(),
+            path,
+            files: loaded.files,
+            warnings: loaded.warnings,
+            scene: Mutex::new(loaded.scene),
+        }
+    }
+}
+
+#[pymethods]
+impl PyScene {
+    #[getter]
+    fn width(&self) -> u32 {
+        self.width
+    }
+    #[getter]
+    fn height(&self) -> u32 {
+        self.height
+    }
+    /// The sampler's sample_count.
+    #[getter]
+    fn spp(&self) -> u32 {
+        self.spp
+    }
+    /// The sampler's seed.
+    #[getter]
+    fn seed(&self) -> u64 {
+        self.seed
+    }
+    /// The name of the scene's integrator.
+    #[getter]
+    fn integrator(&self) -> &str {
+        &self.integrator
+    }
+    #[getter]
+    fn path(&self) -> Option<String> {
+        self.path.as_ref().map(|p| p.to_string_lossy().into_owned())
+    }
+    #[getter]
+    fn files(&self) -> Vec<String> {
+        self.files.iter().map(|p| p.to_string_lossy().into_owned()).collect()
+    }
+    #[getter]
+    fn warnings(&self) -> Vec<String> {
+        self.warnings.clone()
+    }
+    fn __repr__(&self) -> String {
+        format!(
+            "caustic.Scene({}x{}, integrator '{}', {})",
+            self.width,
+            self.height,
+            self.integrator,
+            self.path.as_ref().map(|p| format!("'{}'", p.display())).unwrap_or_else(|| "from a string".into())
+        )
+    }
+}
+
+#[pyfunction]
+#[pyo3(signature = (path, defaults))]
+fn load(py: Python<'_>, path: PathBuf, defaults: Vec<(String, String)>) -> PyResult<PyScene> {
+    let opts = LoadOptions { defaults };
+    let loaded = py.allow_threads(|| xml::load_file(&path, &opts)).map_err(scene_error)?;
+    let canonical = path.canonicalize().unwrap_or(path);
+    Ok(PyScene::new(loaded, Some(canonical)))
+}
+
+#[pyfunction]
+#[pyo3(signature = (xml_text, name, base_dir, defaults))]
+fn load_string(
+    py: Python<'_>,
+    xml_text: String,
+    name: String,
+    base_dir: PathBuf,
+    defaults: Vec<(String, String)>,
+) -> PyResult<PyScene> {
+    let opts = LoadOptions { defaults };
+    let loaded = py.allow_threads(|| xml::load_str(&xml_text, &name, &base_dir, &opts)).map_err(scene_error)?;
+    Ok(PyScene::new(loaded, None))
+}
+
+/// Escapes text for an XML attribute value.
+fn xml_attr(s: &str) -> String {
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
+}
+
+/// The integrator settings for a render: the scene's, or `integrator` (a name) and keyword
+/// parameters read as an `<integrator>` element with the loader's checks. max_depth and
+/// rr_depth stay the scene's unless given (as the CLI's --integrator).
+fn resolve_settings(
+    scene: &Scene,
+    integrator: Option<&str>,
+    params: Option<&Bound<'_, PyDict>>,
+) -> PyResult<IntegratorSettings> {
+    let given: Vec<(String, Bound<'_, PyAny>)> = match params {
+        Some(d) => d.iter().map(|(k, v)| Ok((k.extract::<String>()?, v))).collect::<PyResult<_>>()?,
+        None => Vec::new(),
+    };
+    if integrator.is_none() && given.is_empty() {
+        return Ok(scene.integrator.clone());
+    }
+    let name = integrator.unwrap_or(scene.integrator.name());
+    if IntegratorSettings::from_name(name).is_none() {
+        return Err(SceneError::new_err(format!(
+            "unknown integrator '{name}' (expected one of: {})",
+            IntegratorSettings::NAMES.join(", ")
+        )));
+    }
+    let (ty, mode) = match name {
+        "bpm" | "vcm:bpm" => ("vcm", Some("bpm")),
+        "vcm:ppm" => ("vcm", Some("ppm")),
+        n => (n, None),
+    };
+    let mut body = String::new();
+    if let Some(m) = mode {
+        if given.iter().any(|(k, _)| k == "mode") {
+            return Err(SceneError::new_err(format!("integrator '{name}' fixes the mode; do not pass mode=")));
+        }
+        body.push_str(&format!("<string name=\"mode\" value=\"{m}\"/>"));
+    }
+    for (k, v) in &given {
+        if k.is_empty() || !k.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
+            return Err(SceneError::new_err(format!("'{k}' is not a parameter name")));
+        }
+        // bool before int: Python's bool is an int.
+        let (tag, value) = if v.is_instance_of::<PyBool>() {
+            ("boolean", if v.extract::<bool>()? { "true".to_string() } else { "false".to_string() })
+        } else if v.is_instance_of::<PyInt>() {
+            ("integer", v.extract::<i64>()?.to_string())
+        } else if v.is_instance_of::<PyFloat>() {
+            let f: f64 = v.extract()?;
+            ("float", format!("{f:?}"))
+        } else if v.is_instance_of::<PyString>() {
+            ("string", v.extract::<String>()?)
+        } else {
+            return Err(PyTypeError::new_err(format!(
+                "integrator parameter '{k}' is a {}; expected bool, int, float or str",
+                v.get_type().name()?
+            )));
+        };
+        body.push_str(&format!("<{tag} name=\"{k}\" value=\"{}\"/>", xml_attr(&value)));
+    }
+    let doc = format!("<scene version=\"3.0.0\"><integrator type=\"{ty}\">{body}</integrator></scene>");
+    let (settings, _warnings) =
+        xml::integrator_from_str(&doc, &format!("integrator '{name}' (keyword parameters)")).map_err(scene_error)?;
+    let (d, rr) = settings.depths();
+    let (sd, srr) = scene.integrator.depths();
+    let has = |n: &str| given.iter().any(|(k, _)| k == n);
+    Ok(settings.with_depths(if has("max_depth") { d } else { sd }, if has("rr_depth") { rr } else { srr }))
+}
+
+/// Puts the render's integrator and seed into the scene and restores the scene's own when
+/// dropped (also when the render fails).
+struct Swap<'g> {
+    scene: &'g mut Scene,
+    saved: Option<(IntegratorSettings, u64)>,
+}
+
+impl<'g> Swap<'g> {
+    fn new(scene: &'g mut Scene, settings: IntegratorSettings, seed: u64) -> Swap<'g> {
+        let old_i = std::mem::replace(&mut scene.integrator, settings);
+        let old_s = std::mem::replace(&mut scene.seed, seed);
+        Swap { scene, saved: Some((old_i, old_s)) }
+    }
+}
+
+impl Drop for Swap<'_> {
+    fn drop(&mut self) {
+        if let Some((i, s)) = self.saved.take() {
+            self.scene.integrator = i;
+            self.scene.seed = s;
+        }
+    }
+}
+
+/// Sets the flag and wakes its waiter when dropped.
+struct DoneSignal<'a>(&'a (Mutex<bool>, Condvar));
+
+impl Drop for DoneSignal<'_> {
+    fn drop(&mut self) {
+        *self.0 .0.lock().unwrap_or_else(|e| e.into_inner()) = true;
+        self.0 .1.notify_all();
+    }
+}
+
+/// Runs `work` on a scoped thread (inside a pool of `threads` workers when given) while this
+/// thread, GIL released in between, handles signals and calls `progress(done, total,
+/// seconds)` with the latest progress. Ctrl-C, or a callback that returns False, sets
+/// `stop`; a callback that raises stops the render and re-raises after it. Returns the
+/// work's result and whether a KeyboardInterrupt arrived.
+fn run_with_python<T: Send>(
+    py: Python<'_>,
+    threads: Option<usize>,
+    progress: Option<&Bound<'_, PyAny>>,
+    work: impl FnOnce(&AtomicBool, &(dyn Fn(Progress) + Sync)) -> T + Send,
+) -> PyResult<(T, bool)> {
+    let pool = match threads {
+        Some(0) => return Err(PyValueError::new_err("threads must be at least 1")),
+        Some(n) => Some(
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(n)
+                .build()
+                .map_err(|e| PyRuntimeError::new_err(format!("could not start {n} threads: {e}")))?,
+        ),
+        None => None,
+    };
+    let stop = AtomicBool::new(false);
+    let latest: Mutex<Option<Progress>> = Mutex::new(None);
+    let done = (Mutex::new(false), Condvar::new());
+    let mut keyboard = false;
+    let mut callback_error: Option<PyErr> = None;
+    let result = std::thread::scope(|s| {
+        let stop_ref = &stop;
+        let latest_ref = &latest;
+        let done_ref = &done;
+        let report = move |p: Progress| {
+            if let Ok(mut l) = latest_ref.lock() {
+                *l = Some(p);
+            }
+        };
+        let handle = s.spawn(move || {
+            // Wakes the waiting thread when the work ends, also by a panic.
+            let _signal = DoneSignal(done_ref);
+            match &pool {
+                Some(pool) => pool.install(|| work(stop_ref, &report)),
+                None => work(stop_ref, &report),
+            }
+        });
+        loop {
+            let finished = py.allow_threads(|| {
+                let g = done.0.lock().unwrap_or_else(|e| e.into_inner());
+                let (g, _) = done.1.wait_timeout_while(g, POLL, |d| !*d).unwrap_or_else(|e| e.into_inner());
+                *g
+            });
+            if let Err(e) = py.check_signals() {
+                stop.store(true, Ordering::SeqCst);
+                if e.is_instance_of::<PyKeyboardInterrupt>(py) {
+                    keyboard = true;
+                } else if callback_error.is_none() {
+                    callback_error = Some(e);
+                }
+            }
+            let p = latest.lock().ok().and_then(|mut l| l.take());
+            if let (Some(cb), Some(p)) = (progress, p) {
+                if callback_error.is_none() {
+                    let total = (p.spp_total != u32::MAX).then_some(p.spp_total);
+                    match cb.call1((p.spp_done, total, p.elapsed.as_secs_f64())) {
+                        Ok(v) => {
+                            if v.is_instance_of::<PyBool>() && !v.extract::<bool>().unwrap_or(true) {
+                                stop.store(true, Ordering::SeqCst);
+                            }
+                        }
+                        Err(e) => {
+                            stop.store(true, Ordering::SeqCst);
+                            callback_error = Some(e);
+                        }
+                    }
+                }
+            }
+            if finished {
+                break;
+            }
+        }
+        handle.join()
+    });
+    if let Some(e) = callback_error {
+        return Err(e);
+    }
+    match result {
+        Ok(r) => Ok((r, keyboard)),
+        Err(_) => Err(PyRuntimeError::new_err("the render thread panicked (a bug in caustic; please report it)")),
+    }
+}
+
+/// Pixels as a float32 (H, W, 3) array; the Vec's buffer becomes the array's (no copy).
+fn image_array<'py>(py: Python<'py>, width: u32, height: u32, image: &[Color]) -> PyResult<Bound<'py, PyArray3<f32>>> {
+    let mut flat = Vec::with_capacity(image.len() * 3);
+    for c in image {
+        flat.extend_from_slice(&[c.r, c.g, c.b]);
+    }
+    PyArray1::from_vec(py, flat).reshape([height as usize, width as usize, 3])
+}
+
+#[pyfunction]
+#[pyo3(signature = (scene, integrator=None, time=None, spp=None, seed=None, threads=None, progress=None, params=None))]
+#[allow(clippy::too_many_arguments)]
+fn render<'py>(
+    py: Python<'py>,
+    scene: &PyScene,
+    integrator: Option<String>,
+    time: Option<f64>,
+    spp: Option<u32>,
+    seed: Option<u64>,
+    threads: Option<usize>,
+    progress: Option<Bound<'py, PyAny>>,
+    params: Option<Bound<'py, PyDict>>,
+) -> PyResult<(Bound<'py, PyArray3<f32>>, Bound<'py, PyDict>)> {
+    if let Some(t) = time {
+        if !(t.is_finite() && t > 0.0) {
+            return Err(PyValueError::new_err(format!("time must be a positive number of seconds, got {t}")));
+        }
+    }
+    if spp == Some(0) {
+        return Err(PyValueError::new_err("spp must be at least 1"));
+    }
+    let mut guard = lock(scene);
+    let settings = resolve_settings(&guard, integrator.as_deref(), params.as_ref())?;
+    let seed = seed.unwrap_or(guard.seed);
+    let count = match (spp, time, &settings) {
+        (Some(n), _, _) => n,
+        (None, Some(_), _) => u32::MAX,
+        (None, None, IntegratorSettings::Progressive(p)) if p.passes > 0 => u32::try_from(p.passes).unwrap_or(u32::MAX),
+        (None, None, IntegratorSettings::Progressive(p)) => {
+            return Err(PyValueError::new_err(format!(
+                "integrator '{}' renders until stopped: give spp= (passes) or time=",
+                p.method.name()
+            )))
+        }
+        (None, None, _) => guard.spp.max(1),
+    };
+    let swap = Swap::new(&mut guard, settings, seed);
+    let scene_ref: &Scene = swap.scene;
+    let (result, keyboard) = run_with_python(py, threads, progress.as_ref(), |stop, report| {
+        let mut opts = RenderOptions::new(count, seed);
+        opts.time_limit = time.map(Duration::from_secs_f64);
+        opts.stop = Some(stop);
+        opts.progress = Some(report);
+        render_scene(scene_ref, &opts)
+    })?;
+    drop(swap);
+    let r = result.map_err(SceneError::new_err)?;
+    let (w, h) = (r.film.width, r.film.height);
+    let img = image_array(py, w, h, &r.film.image())?;
+    let info = PyDict::new(py);
+    info.set_item("spp", r.spp_done)?;
+    info.set_item("seconds", r.elapsed.as_secs_f64())?;
+    info.set_item("interrupted", r.interrupted || keyboard)?;
+    info.set_item("keyboard_interrupt", keyboard)?;
+    info.set_item("invalid_samples", r.invalid_samples)?;
+    info.set_item("samples_per_second", r.samples_per_second())?;
+    Ok((img, info))
+}
+
+/// Accumulated passes of one estimator (see `caustic::passes`).
+#[pyclass(name = "PassBuffer", module = "caustic._caustic")]
+#[derive(Clone)]
+struct PyPassBuffer {
+    buf: PassBuffer,
+}
+
+#[pymethods]
+impl PyPassBuffer {
+    /// A buffer holding no pass.
+    #[staticmethod]
+    fn empty(integrator: &str, seed: u64, width: u32, height: u32) -> PyPassBuffer {
+        PyPassBuffer { buf: PassBuffer::empty(integrator, seed, width, height) }
+    }
+    #[staticmethod]
+    fn from_bytes(data: &[u8]) -> PyResult<PyPassBuffer> {
+        PassBuffer::from_bytes(data).map(|buf| PyPassBuffer { buf }).map_err(PyValueError::new_err)
+    }
+    fn to_bytes<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
+        PyBytes::new(py, &self.buf.to_bytes())
+    }
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(PyObject, (Bound<'py, PyBytes>,))> {
+        let f = py.import("caustic._caustic")?.getattr("_pass_buffer_from_bytes")?;
+        Ok((f.unbind(), (self.to_bytes(py),)))
+    }
+    /// Adds `other`'s passes; ValueError when they overlap this buffer's or belong to another
+    /// render (integrator, seed, size). The buffer is unchanged after an error.
+    fn merge(&mut self, other: &PyPassBuffer) -> PyResult<()> {
+        self.buf.merge(&other.buf).map_err(PyValueError::new_err)
+    }
+    /// The estimate as a float32 (H, W, 3) array.
+    fn image<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<f32>>> {
+        image_array(py, self.buf.width, self.buf.height, &self.buf.image())
+    }
+    /// The sums (Σ w·r, Σ w·g, Σ w·b, Σ w) as a float64 (H, W, 4) array (a copy).
+    #[getter]
+    fn data<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<f64>>> {
+        let flat: Vec<f64> = self.buf.data.iter().flat_map(|d| *d).collect();
+        PyArray1::from_vec(py, flat).reshape([self.buf.height as usize, self.buf.width as usize, 4])
+    }
+    #[getter]
+    fn integrator(&self) -> &str {
+        &self.buf.integrator
+    }
+    #[getter]
+    fn seed(&self) -> u64 {
+        self.buf.seed
+    }
+    #[getter]
+    fn width(&self) -> u32 {
+        self.buf.width
+    }
+    #[getter]
+    fn height(&self) -> u32 {
+        self.buf.height
+    }
+    /// The passes held, as sorted disjoint (first, end) ranges.
+    #[getter]
+    fn ranges(&self) -> Vec<(u32, u32)> {
+        self.buf.ranges.clone()
+    }
+    #[getter]
+    fn passes(&self) -> u64 {
+        self.buf.passes()
+    }
+    #[getter]
+    fn invalid_samples(&self) -> u64 {
+        self.buf.invalid_samples
+    }
+    #[getter]
+    fn render_seconds(&self) -> f64 {
+        self.buf.render_secs
+    }
+    fn __eq__(&self, other: &PyPassBuffer) -> bool {
+        self.buf == other.buf
+    }
+    fn __repr__(&self) -> String {
+        format!(
+            "caustic.PassBuffer('{}', seed {}, {}x{}, passes {:?})",
+            self.buf.integrator, self.buf.seed, self.buf.width, self.buf.height, self.buf.ranges
+        )
+    }
+}
+
+#[pyfunction]
+fn _pass_buffer_from_bytes(data: &[u8]) -> PyResult<PyPassBuffer> {
+    PyPassBuffer::from_bytes(data)
+}
+
+#[pyfunction]
+#[pyo3(signature = (scene, first, count, integrator=None, seed=None, threads=None, params=None))]
+#[allow(clippy::too_many_arguments)]
+fn render_passes(
+    py: Python<'_>,
+    scene: &PyScene,
+    first: u32,
+    count: u32,
+    integrator: Option<String>,
+    seed: Option<u64>,
+    threads: Option<usize>,
+    params: Option<Bound<'_, PyDict>>,
+) -> PyResult<PyPassBuffer> {
+    let mut guard = lock(scene);
+    let settings = resolve_settings(&guard, integrator.as_deref(), params.as_ref())?;
+    passes::check_pass_independent(&settings).map_err(SceneError::new_err)?;
+    let seed = seed.unwrap_or(guard.seed);
+    let swap = Swap::new(&mut guard, settings, seed);
+    let scene_ref: &Scene = swap.scene;
+    let (result, keyboard) = run_with_python(py, threads, None, |stop, report| {
+        passes::render_passes(scene_ref, first, count, Some(stop), Some(report))
+    })?;
+    drop(swap);
+    if keyboard {
+        return Err(PyKeyboardInterrupt::new_err("render_passes interrupted; the partial batch is discarded"));
+    }
+    result.map(|buf| PyPassBuffer { buf }).map_err(SceneError::new_err)
+}
+
+#[pyfunction]
+#[pyo3(signature = (path, image, exposure=0.0))]
+fn write(py: Python<'_>, path: PathBuf, image: PyReadonlyArray3<'_, f32>, exposure: f32) -> PyResult<()> {
+    let shape = image.shape();
+    if shape[2] != 3 {
+        return Err(PyValueError::new_err(format!("expected an (H, W, 3) image, got shape {shape:?}")));
+    }
+    let (h, w) = (shape[0], shape[1]);
+    let view = image.as_array();
+    let mut data = Vec::with_capacity(w * h);
+    for y in 0..h {
+        for x in 0..w {
+            data.push(Color::new(view[[y, x, 0]], view[[y, x, 1]], view[[y, x, 2]]));
+        }
+    }
+    let (wu, hu) = (
+        u32::try_from(w).map_err(|_| PyValueError::new_err("image too wide"))?,
+        u32::try_from(h).map_err(|_| PyValueError::new_err("image too tall"))?,
+    );
+    py.allow_threads(|| caustic::image_io::write_image(&path, wu, hu, &data, exposure))
+        .map_err(|e| PyOSError::new_err(e.to_string()))
+}
+
+#[pyfunction]
+fn read<'py>(py: Python<'py>, path: PathBuf) -> PyResult<Bound<'py, PyArray3<f32>>> {
+    let bmp = py
+        .allow_threads(|| caustic::image_io::read_image(Path::new(&path), true))
+        .map_err(|e| PyOSError::new_err(e.to_string()))?;
+    image_array(py, bmp.width as u32, bmp.height as u32, &bmp.data)
+}
+
+#[pymodule]
+fn _caustic(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("SceneError", m.py().get_type::<SceneError>())?;
+    m.add("INTEGRATORS", IntegratorSettings::NAMES.to_vec())?;
+    m.add("VERSION", env!("CARGO_PKG_VERSION"))?;
+    m.add("DEFAULT_SCENE_XML", caustic::scene::builtin::DEFAULT_SCENE_XML)?;
+    m.add("DEFAULT_SCENE_NAME", caustic::scene::builtin::DEFAULT_SCENE_NAME)?;
+    m.add_class::<PyScene>()?;
+    m.add_class::<PyPassBuffer>()?;
+    m.add_function(wrap_pyfunction!(load, m)?)?;
+    m.add_function(wrap_pyfunction!(load_string, m)?)?;
+    m.add_function(wrap_pyfunction!(render, m)?)?;
+    m.add_function(wrap_pyfunction!(render_passes, m)?)?;
+    m.add_function(wrap_pyfunction!(_pass_buffer_from_bytes, m)?)?;
+    m.add_function(wrap_pyfunction!(write, m)?)?;
+    m.add_function(wrap_pyfunction!(read, m)?)?;
+    Ok(())
+}
