@@ -114,6 +114,15 @@ struct RenderArgs {
     /// Progressive integrators: reference image (.exr, .pfm) for the pass log's mse column.
     #[arg(long, value_name = "REF")]
     mse_reference: Option<PathBuf>,
+    /// Render on a Ray cluster at ADDRESS (`local` starts one on this machine, `auto` joins the
+    /// running one): batches of independent passes (--spp or --passes of them; path,
+    /// photonmapper, pppm and the bidirectional family) run as Ray tasks through the Python
+    /// package (`python3 -m caustic.distributed`; CAUSTIC_PYTHON names another interpreter).
+    #[arg(long, value_name = "ADDRESS")]
+    ray: Option<String>,
+    /// With --ray: passes per task (default: passes / (4 × cluster CPUs)).
+    #[arg(long, value_name = "N", requires = "ray")]
+    ray_batch: Option<u32>,
 }
 
 /// An error caused by the user's input (exit code 2).
@@ -189,6 +198,9 @@ fn render_command(args: RenderArgs) -> anyhow::Result<()> {
         }
     }
 
+    if let Some(address) = &args.ray {
+        return ray_command(&args, &defaults, address);
+    }
     let start = Instant::now();
     if let Some(ckpt) = &args.resume {
         return resume_command(&args, &defaults, ckpt, start);
@@ -363,6 +375,80 @@ fn render_command(args: RenderArgs) -> anyhow::Result<()> {
         outputs.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
     );
     Ok(())
+}
+
+/// `--ray ADDRESS`: hands the render to the Python package's Ray driver, which submits
+/// batches of passes as tasks, merges them as they arrive and writes the outputs.
+fn ray_command(args: &RenderArgs, defaults: &[(String, String)], address: &str) -> anyhow::Result<()> {
+    for (flag, given) in [
+        ("--resume", args.resume.is_some()),
+        ("--checkpoint", args.checkpoint.is_some()),
+        ("--checkpoint-every", args.checkpoint_every.is_some()),
+        ("--radius-image", args.radius_image.is_some()),
+        ("--pass-log", args.pass_log.is_some()),
+        ("--mse-reference", args.mse_reference.is_some()),
+        ("--threads", args.threads.is_some()),
+    ] {
+        if given {
+            return Err(input_err(format!("{flag} does not apply to a render on Ray (--ray)")));
+        }
+    }
+    if args.spp.is_some() && args.passes.is_some() {
+        return Err(input_err("--ray counts passes: give --spp or --passes, not both"));
+    }
+    let passes = match (args.spp, args.passes) {
+        (Some(n), _) => Some(n as i64),
+        (None, Some(p)) if p < 1 => return Err(input_err(format!("--passes expects a count ≥ 1 with --ray; got {p}"))),
+        (None, p) => p,
+    };
+    let python = std::env::var("CAUSTIC_PYTHON").unwrap_or_else(|_| "python3".to_string());
+    let mut cmd = std::process::Command::new(&python);
+    cmd.args(["-m", "caustic.distributed"]);
+    if let Some(scene) = &args.scene {
+        cmd.arg(scene);
+    }
+    if address != "local" {
+        cmd.args(["--address", address]);
+    }
+    if let Some(i) = &args.integrator {
+        cmd.args(["--integrator", i]);
+    }
+    if let Some(p) = passes {
+        cmd.args(["--passes", &p.to_string()]);
+    }
+    if let Some(t) = args.time {
+        cmd.args(["--time", &t.to_string()]);
+    }
+    if let Some(b) = args.ray_batch {
+        cmd.args(["--batch", &b.to_string()]);
+    }
+    if let Some(s) = args.seed {
+        cmd.args(["--seed", &s.to_string()]);
+    }
+    for (k, v) in defaults {
+        cmd.args(["-D", &format!("{k}={v}")]);
+    }
+    for o in &args.output {
+        cmd.arg("-o").arg(o);
+    }
+    if args.quiet {
+        cmd.arg("-q");
+    }
+    if args.exposure != 0.0 {
+        eprintln!("warning: --exposure is not applied by the Ray driver; PNG output uses exposure 0");
+    }
+    let status = cmd.status().map_err(|e| {
+        anyhow::anyhow!("--ray needs Python with the caustic package and ray (pip install ./crates/caustic-py ray): cannot run '{python}': {e}")
+    })?;
+    match status.code() {
+        Some(0) => Ok(()),
+        Some(2) => Err(input_err("the Ray render failed on bad input (see above)")),
+        Some(c) => Err(anyhow::anyhow!(
+            "the Ray render failed (exit {c}); it needs the caustic Python package and ray in '{python}' \
+             (pip install ./crates/caustic-py ray)"
+        )),
+        None => Err(anyhow::anyhow!("the Ray driver was killed by a signal")),
+    }
 }
 
 /// A loaded scene and what a checkpoint needs to load it again.
