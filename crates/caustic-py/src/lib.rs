@@ -55,10 +55,21 @@ fn scene_error(e: impl std::fmt::Display) -> PyErr {
     SceneError::new_err(e.to_string())
 }
 
-fn lock(scene: &PyScene) -> std::sync::MutexGuard<'_, Scene> {
-    // A render that panicked cannot leave the scene half-changed: the integrator and seed
-    // are restored by `Swap`'s drop; recover the guard.
-    scene.scene.lock().unwrap_or_else(|e| e.into_inner())
+/// Takes the scene's lock without holding the GIL while waiting: a render in progress on
+/// another thread needs the GIL to finish (it polls signals and progress), so blocking on the
+/// lock with the GIL held would deadlock.
+fn lock<'a>(py: Python<'_>, scene: &'a PyScene) -> std::sync::MutexGuard<'a, Scene> {
+    loop {
+        match scene.scene.try_lock() {
+            Ok(g) => return g,
+            // A render that panicked cannot leave the scene half-changed: the integrator and
+            // seed are restored by `Swap`'s drop; recover the guard.
+            Err(std::sync::TryLockError::Poisoned(e)) => return e.into_inner(),
+            Err(std::sync::TryLockError::WouldBlock) => {
+                py.allow_threads(|| std::thread::sleep(Duration::from_millis(2)))
+            }
+        }
+    }
 }
 
 impl PyScene {
@@ -373,7 +384,7 @@ fn render<'py>(
     if spp == Some(0) {
         return Err(PyValueError::new_err("spp must be at least 1"));
     }
-    let mut guard = lock(scene);
+    let mut guard = lock(py, scene);
     let settings = resolve_settings(&guard, integrator.as_deref(), params.as_ref())?;
     let seed = seed.unwrap_or(guard.seed);
     let count = match (spp, time, &settings) {
@@ -513,7 +524,7 @@ fn render_passes(
     threads: Option<usize>,
     params: Option<Bound<'_, PyDict>>,
 ) -> PyResult<PyPassBuffer> {
-    let mut guard = lock(scene);
+    let mut guard = lock(py, scene);
     let settings = resolve_settings(&guard, integrator.as_deref(), params.as_ref())?;
     passes::check_pass_independent(&settings).map_err(SceneError::new_err)?;
     let seed = seed.unwrap_or(guard.seed);

@@ -207,3 +207,22 @@ def test_passes_rendered_in_separate_processes_merge_to_one_process(integrator, 
     # The check can fail: one batch missing is far outside that tolerance.
     partial = caustic.merge(bufs[:2])
     assert np.abs(partial.image() - one.image()).max() > 1e-3
+
+
+def test_concurrent_renders_of_one_scene_both_finish():
+    # The second render waits for the scene's lock with the GIL released (holding it would
+    # deadlock the first render, which needs the GIL to poll signals and progress).
+    scene = small(res=48)
+    out = {}
+
+    def job(name, integrator):
+        out[name] = caustic.render(scene, integrator=integrator, spp=8, threads=1)
+
+    threads = [threading.Thread(target=job, args=(n, i), daemon=True) for n, i in (("a", "path"), ("b", "bdpt"))]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(timeout=60)
+    assert not any(t.is_alive() for t in threads), "concurrent renders of one scene deadlocked"
+    np.testing.assert_array_equal(out["a"], caustic.render(scene, integrator="path", spp=8))
+    np.testing.assert_array_equal(out["b"], caustic.render(scene, integrator="bdpt", spp=8))
