@@ -49,12 +49,8 @@ impl PathIntegrator {
             return Color::BLACK;
         }
         let hide = self.settings.hide_emitters;
-        let walk_settings = WalkSettings {
-            mode: TransportMode::Radiance,
-            max_scatter_length: max_depth,
-            rr_depth: self.settings.rr_depth.max(1) as u32,
-            mis: false,
-        };
+        let walk_settings =
+            WalkSettings::new(TransportMode::Radiance, max_depth, self.settings.rr_depth.max(1) as u32, false);
         let mut state = SubpathState { tmax: primary.tmax, ..SubpathState::new(primary.o, primary.d, Color::WHITE) };
         let mut l_env = Color::BLACK;
         let mut l = Color::BLACK;

@@ -451,14 +451,14 @@ impl Ctx<'_, '_> {
         }
         let mut state = SubpathState { d_vcm, d_vc, d_vm, ..SubpathState::new(es.ray.o, es.ray.d, throughput) };
         let max = self.r.max_length;
-        let settings = WalkSettings {
-            mode: TransportMode::Importance,
-            // A vertex at length L connects to the camera for a path of L + 1 segments.
-            max_scatter_length: max.saturating_sub(1),
-            rr_depth: self.r.settings.rr_depth.max(1) as u32,
-            // Light tracing alone needs no MIS.
-            mis: mode != BidirMode::LightTrace,
-        };
+        // A vertex at length L connects to the camera for a path of L + 1 segments; light
+        // tracing alone needs no MIS.
+        let settings = WalkSettings::new(
+            TransportMode::Importance,
+            max.saturating_sub(1),
+            self.r.settings.rr_depth.max(1) as u32,
+            mode != BidirMode::LightTrace,
+        );
         let (store, merge) = (mode.uses_vc(), mode.uses_vm());
         let to_camera = mode.uses_vc() || mode == BidirMode::LightTrace;
         walk(
@@ -570,12 +570,7 @@ impl Ctx<'_, '_> {
         let mut state =
             SubpathState { d_vcm, d_vc, d_vm, tmax: ray.tmax, ..SubpathState::new(ray.o, ray.d, Color::splat(fw)) };
         let max = self.r.max_length;
-        let settings = WalkSettings {
-            mode: TransportMode::Radiance,
-            max_scatter_length: max,
-            rr_depth: self.r.settings.rr_depth.max(1) as u32,
-            mis: true,
-        };
+        let settings = WalkSettings::new(TransportMode::Radiance, max, self.r.settings.rr_depth.max(1) as u32, true);
         let (use_vc, use_vm) = (mode.uses_vc(), mode.uses_vm());
         let light_path = self.r.light_path(pixel as usize);
         let mut l = Color::BLACK;

@@ -46,6 +46,7 @@ use super::{ProgressiveMethod, ProgressiveSettings};
 use crate::bsdf::{Bsdf, BsdfFlags, TransportMode};
 use crate::film::FilterSampler;
 use crate::geometry::{Ray, SurfaceInteraction};
+use crate::integrator::kernel::{walk, MisConsts, SubpathState, Visit, WalkSettings};
 use crate::integrator::path::emission_mis_weight;
 use crate::math::{Color, Sampler};
 use crate::photon::record::MAX_STORED_DEPTH;
@@ -624,50 +625,44 @@ fn stratified(s: usize, k: usize, u: Vec2) -> Vec2 {
 /// Follows a camera ray through specular surfaces to its visible point, adding the emission it
 /// meets (which next-event estimation at a later vertex cannot find).
 /// `weight` is the filter-sampling weight of the camera sample ([`FilterSampler::sample`]).
-fn trace_eye(scene: &Scene, eye: &EyeSettings, mut ray: Ray, weight: f32, sampler: &mut Sampler) -> EyeHit {
+fn trace_eye(scene: &Scene, eye: &EyeSettings, ray: Ray, weight: f32, sampler: &mut Sampler) -> EyeHit {
     let mut hit = EyeHit::default();
     if eye.max_depth == 0 {
         return hit;
     }
-    let mut beta = Color::splat(weight);
-    // Segments of the path so far, including `ray`.
-    let mut depth = 1u32;
-    loop {
-        let Some(si) = scene.intersect(&ray) else {
+    // The shared walk (camera side, no MIS quantities): it stops at the first non-specular
+    // vertex; Russian roulette from EYE_RR_DEPTH segments keeps endless specular chains
+    // finite.
+    let settings = WalkSettings::new(TransportMode::Radiance, u32::MAX, EYE_RR_DEPTH, false);
+    let mut state = SubpathState { tmax: ray.tmax, ..SubpathState::new(ray.o, ray.d, Color::splat(weight)) };
+    let mut escaped = Color::BLACK;
+    walk(
+        scene,
+        &settings,
+        &MisConsts::NONE,
+        &mut state,
+        sampler,
+        |st| {
             for &li in &scene.infinite_lights {
-                hit.emitted += beta * scene.lights[li as usize].radiance_infinite(ray.d);
+                escaped += st.throughput * scene.lights[li as usize].radiance_infinite(st.dir);
             }
-            return hit;
-        };
-        let shape = &scene.shapes[si.shape as usize];
-        if let Some(light) = shape.light {
-            hit.emitted += beta * scene.lights[light as usize].radiance_area(si.ng, si.uv, -ray.d);
-        }
-        if depth >= eye.max_depth || depth >= MAX_BOUNCES {
-            return hit;
-        }
-        let bsdf = &scene.bsdfs[shape.bsdf as usize];
-        if !is_specular(bsdf, eye.specular_threshold) {
-            hit.point = Some(VisiblePoint { si, beta, depth });
-            return hit;
-        }
-        let Some(bs) = bsdf.sample(TransportMode::Radiance, &si, sampler.next_1d(), sampler.next_2d()) else {
-            return hit;
-        };
-        beta *= bs.weight;
-        ray = Scene::spawn_ray(&si, bs.wo);
-        depth += 1;
-        if depth > EYE_RR_DEPTH {
-            let q = beta.max_component().min(0.95);
-            if !(sampler.next_1d() < q) {
-                return hit;
+        },
+        |si, bsdf, st, _| {
+            if let Some(light) = scene.shapes[si.shape as usize].light {
+                hit.emitted += st.throughput * scene.lights[light as usize].radiance_area(si.ng, si.uv, -st.dir);
             }
-            beta /= q;
-        }
-        if !beta.is_valid() || beta.is_black() {
-            return hit;
-        }
-    }
+            if st.path_length >= eye.max_depth || st.path_length >= MAX_BOUNCES {
+                return Visit::Stop;
+            }
+            if !is_specular(bsdf, eye.specular_threshold) {
+                hit.point = Some(VisiblePoint { si: *si, beta: st.throughput, depth: st.path_length });
+                return Visit::Stop;
+            }
+            Visit::Continue
+        },
+    );
+    hit.emitted += escaped;
+    hit
 }
 
 /// Direct light leaving `si` towards `si.wi`: one light sample and one BSDF sample combined

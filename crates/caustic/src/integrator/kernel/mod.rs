@@ -109,6 +109,44 @@ pub struct WalkSettings {
     /// Carry the MIS quantities (bidirectional methods); the path tracer, whose MIS needs only
     /// `last_pdf`, turns this off and saves the reverse densities.
     pub mis: bool,
+    pub roulette: Roulette,
+    /// Whether a pass-through (mask `NULL` lobe) counts as a vertex: it lengthens the path and
+    /// may end it by Russian roulette (the MIS walks, which treat it as a delta vertex). The
+    /// photon tracer counts only real scattering (`false`).
+    pub null_is_vertex: bool,
+}
+
+impl WalkSettings {
+    /// The walk of the path tracer and the bidirectional family: Mitsuba 3's roulette, mask
+    /// pass-throughs counted as vertices.
+    pub fn new(mode: TransportMode, max_scatter_length: u32, rr_depth: u32, mis: bool) -> WalkSettings {
+        WalkSettings { mode, max_scatter_length, rr_depth, mis, roulette: Roulette::Throughput, null_is_vertex: true }
+    }
+}
+
+/// Russian roulette rules.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Roulette {
+    /// Mitsuba 3: survival ∝ throughput · η² relative to the starting throughput, capped at
+    /// 0.95 (camera paths and the bidirectional family).
+    Throughput,
+    /// Jensen 2001, §5.2: survival = the scattering's albedo, max(Φ·w) / max(Φ) capped at 1,
+    /// so a surviving photon keeps its flux (photon maps prefer photons of equal power).
+    Albedo,
+}
+
+/// Why a walk ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum WalkEnd {
+    /// A ray left the scene (after `on_miss`).
+    Escaped,
+    /// `on_vertex` returned [`Visit::Stop`].
+    Stopped,
+    /// `path_length` reached `max_scatter_length`.
+    MaxLength,
+    /// No BSDF sample, Russian roulette, a zero or invalid throughput, or (with MIS) a
+    /// grazing hit or zero density: the subpath's flux was absorbed.
+    Absorbed,
 }
 
 /// The light-sampling half of next-event estimation for the unidirectional estimators (path
@@ -163,33 +201,34 @@ pub fn walk(
     sampler: &mut Sampler,
     mut on_miss: impl FnMut(&SubpathState),
     mut on_vertex: impl FnMut(&SurfaceInteraction, &Bsdf, &SubpathState, &mut Sampler) -> Visit,
-) {
+) -> WalkEnd {
     loop {
         let ray = Ray::with_tmax(state.origin, state.dir, state.tmax);
         let Some(si) = scene.intersect(&ray) else {
             on_miss(state);
-            return;
+            return WalkEnd::Escaped;
         };
         if settings.mis {
             let cos_in = geo_cos(&si, state.dir);
             if !(cos_in > 0.0) {
-                return;
+                return WalkEnd::Absorbed;
             }
             mis::on_hit(state, si.t * si.t, cos_in, mis);
         }
         let bsdf = &scene.bsdfs[scene.shapes[si.shape as usize].bsdf as usize];
         if on_vertex(&si, bsdf, state, sampler) == Visit::Stop {
-            return;
+            return WalkEnd::Stopped;
         }
         if state.path_length >= settings.max_scatter_length {
-            return;
+            return WalkEnd::MaxLength;
         }
         let u1 = sampler.next_1d();
         let u2 = sampler.next_2d();
         let Some(bs) = bsdf.sample(settings.mode, &si, u1, u2) else {
-            return;
+            return WalkEnd::Absorbed;
         };
         let delta = bs.flags.intersects(BsdfFlags::DELTA);
+        let vertex = settings.null_is_vertex || !bs.flags.contains(BsdfFlags::NULL);
         if settings.mis {
             if bs.flags.contains(BsdfFlags::NULL) {
                 // A pass-through (mask) is not a scattering event, but the hit update above
@@ -198,11 +237,12 @@ pub fn walk(
             } else {
                 let (fwd, rev) = if delta { (0.0, 0.0) } else { bsdf.pdfs(settings.mode, &si, bs.wo) };
                 if !delta && !(fwd > 0.0) {
-                    return;
+                    return WalkEnd::Absorbed;
                 }
                 mis::on_scatter(state, geo_cos(&si, bs.wo), fwd, rev, delta, mis);
             }
         }
+        let before = state.throughput;
         state.throughput *= bs.weight;
         if settings.mode == TransportMode::Radiance && bs.flags.intersects(BsdfFlags::TRANSMISSION) {
             state.eta_scale *= bs.eta * bs.eta;
@@ -213,18 +253,23 @@ pub fn walk(
         state.origin = Scene::spawn_ray(&si, bs.wo).o;
         state.dir = bs.wo;
         state.tmax = f32::INFINITY;
-        state.path_length += 1;
-        // Russian roulette (Mitsuba 3's rule: survival ∝ throughput·η², capped at 0.95),
-        // relative to the starting throughput.
-        if state.path_length > settings.rr_depth {
-            let q = (state.throughput.max_component() / state.rr_reference * state.eta_scale).min(0.95);
-            if !(sampler.next_1d() < q) {
-                return;
+        if vertex {
+            state.path_length += 1;
+            if state.path_length > settings.rr_depth {
+                let q = match settings.roulette {
+                    Roulette::Throughput => {
+                        (state.throughput.max_component() / state.rr_reference * state.eta_scale).min(0.95)
+                    }
+                    Roulette::Albedo => (state.throughput.max_component() / before.max_component()).min(1.0),
+                };
+                if !(sampler.next_1d() < q) {
+                    return WalkEnd::Absorbed;
+                }
+                state.throughput /= q;
             }
-            state.throughput /= q;
         }
         if state.throughput.is_black() || !state.throughput.is_valid() {
-            return;
+            return WalkEnd::Absorbed;
         }
     }
 }
