@@ -71,8 +71,9 @@
 //! progressive integrators take direct light from next-event estimation) and divides fluxes
 //! by N.
 
-use crate::bsdf::{Bsdf, BsdfFlags, TransportMode};
+use crate::bsdf::{Bsdf, TransportMode};
 use crate::geometry::Ray;
+use crate::integrator::kernel::{walk, MisConsts, Roulette, SubpathState, Visit, WalkEnd, WalkSettings};
 use crate::light::Light;
 use crate::math::{warp, Color, Distribution1D, Frame, Sampler, PI};
 use crate::photon::record::Photon;
@@ -808,7 +809,7 @@ fn trace_path(
     let stream = if matches!(emission, Emission::Projected(_)) { PROJECTED_KEY_BIT } else { 0 };
     let mut sampler = Sampler::new(settings.seed, pass, index as u32, (index >> 32) as u32 | stream);
     // An emitted path with zero flux returns here (it still counts as emitted).
-    let (ray, mut flux) = match emission {
+    let (ray, flux) = match emission {
         Emission::Unprojected => {
             let Some((light_index, pmf, _)) = scene.light_sampler.sample(sampler.next_1d()) else {
                 return;
@@ -840,81 +841,81 @@ fn trace_path(
     if !flux.is_valid() || flux.is_black() {
         return;
     }
-    let stats = &mut buf.stats;
-    stats.emitted.add(flux);
+    buf.stats.emitted.add(flux);
 
+    // The shared random walk (light side, no MIS quantities) with Jensen's roulette and mask
+    // pass-throughs not counted: `path_length` is the photon's depth (segments of real
+    // scattering, including the one arriving).
     let max_depth = if settings.max_depth < 0 { MAX_BOUNCES } else { (settings.max_depth as u32).min(MAX_BOUNCES) };
-    let rr_depth = settings.rr_depth.max(1) as u32;
-    let mut ray = ray;
-    // Segments of the path so far, including `ray`.
-    let mut depth = 1u32;
-    // Caustic state: every scattering so far was specular, and how many there were.
+    let walk_settings = WalkSettings {
+        mode: TransportMode::Importance,
+        max_scatter_length: u32::MAX,
+        rr_depth: settings.rr_depth.max(1) as u32,
+        mis: false,
+        roulette: Roulette::Albedo,
+        null_is_vertex: false,
+    };
+    let mut state = SubpathState { tmax: ray.tmax, ..SubpathState::new(ray.o, ray.d, flux) };
+    // Caustic state: every scattering so far was specular, and how many there were. A
+    // scattering happened between two vertices when the depth grew (not at a pass-through).
     let mut only_specular = true;
     let mut specular_bounces = 0u32;
-    let mut steps = 0u32;
-    loop {
-        stats.segments += 1;
-        steps += 1;
-        let Some(si) = scene.intersect(&ray) else {
-            stats.escaped.add(flux);
-            return;
-        };
-        let bsdf = &scene.bsdfs[scene.shapes[si.shape as usize].bsdf as usize];
-        let specular = is_specular(bsdf, settings.specular_threshold);
-        if !specular {
-            let wi = -ray.d;
-            if needs.global && (needs.direct || depth > 1) {
-                buf.global.push(Photon::new(si.p, wi, si.ns(), flux, depth));
-            }
-            stats.stored_global.add(flux);
-            if only_specular && specular_bounces > 0 {
-                if needs.caustic {
-                    buf.caustic.push(Photon::new(si.p, wi, si.ns(), flux, depth));
-                }
-                stats.stored_caustic.add(flux);
-            }
-            only_specular = false;
-            if !needs.global {
-                // Only the caustic map is filling and this path can add nothing more to it.
-                stats.truncated.add(flux);
-                return;
-            }
-        }
-        if depth >= max_depth || steps >= MAX_BOUNCES {
-            stats.truncated.add(flux);
-            return;
-        }
-        let u1 = sampler.next_1d();
-        let u2 = sampler.next_2d();
-        let Some(bs) = bsdf.sample(TransportMode::Importance, &si, u1, u2) else {
-            stats.absorbed.add(flux);
-            return;
-        };
-        let null = bs.flags.contains(BsdfFlags::NULL);
-        let mut next = flux * bs.weight;
-        if !null {
-            if specular {
+    let (mut prev_depth, mut prev_specular) = (1u32, false);
+    let mut hits = 0u32;
+    let end = walk(
+        scene,
+        &walk_settings,
+        &MisConsts::NONE,
+        &mut state,
+        &mut sampler,
+        |_| {},
+        |si, bsdf, st, _| {
+            hits += 1;
+            let depth = st.path_length;
+            if depth > prev_depth && prev_specular {
                 specular_bounces += 1;
             }
-            depth += 1;
-            // Russian roulette by reflectance (Jensen 2001, §5.2): Φ' = Φ·w/q.
-            if depth > rr_depth {
-                let q = (next.max_component() / flux.max_component()).min(1.0);
-                let u = sampler.next_1d();
-                if !(u < q) {
-                    stats.absorbed.add(flux);
-                    return;
+            let specular = is_specular(bsdf, settings.specular_threshold);
+            let flux = st.throughput;
+            if !specular {
+                let wi = -st.dir;
+                if needs.global && (needs.direct || depth > 1) {
+                    buf.global.push(Photon::new(si.p, wi, si.ns(), flux, depth));
                 }
-                next /= q;
+                buf.stats.stored_global.add(flux);
+                if only_specular && specular_bounces > 0 {
+                    if needs.caustic {
+                        buf.caustic.push(Photon::new(si.p, wi, si.ns(), flux, depth));
+                    }
+                    buf.stats.stored_caustic.add(flux);
+                }
+                only_specular = false;
+                if !needs.global {
+                    // Only the caustic map is filling and this path can add nothing more to it.
+                    return Visit::Stop;
+                }
             }
+            if depth >= max_depth || hits >= MAX_BOUNCES {
+                return Visit::Stop;
+            }
+            (prev_depth, prev_specular) = (depth, specular);
+            Visit::Continue
+        },
+    );
+    // Flux bookkeeping: what is left at the end escaped or was cut off; the rest was absorbed.
+    let stats = &mut buf.stats;
+    stats.segments += hits as u64 + (end == WalkEnd::Escaped) as u64;
+    let left = state.throughput;
+    match end {
+        WalkEnd::Escaped => {
+            stats.escaped.add(left);
+            stats.absorbed.add(flux - left);
         }
-        if !next.is_valid() || next.is_black() {
-            stats.absorbed.add(flux);
-            return;
+        WalkEnd::Stopped | WalkEnd::MaxLength => {
+            stats.truncated.add(left);
+            stats.absorbed.add(flux - left);
         }
-        stats.absorbed.add(flux - next);
-        flux = next;
-        ray = Scene::spawn_ray(&si, bs.wo);
+        WalkEnd::Absorbed => stats.absorbed.add(flux),
     }
 }
 

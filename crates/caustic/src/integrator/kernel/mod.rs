@@ -1,6 +1,9 @@
-//! The shared random walk: one function, [`walk`], produces the path tracer's paths and the
+//! The shared random walk: one function, [`walk`], produces the path tracer's paths, the
 //! camera ([`TransportMode::Radiance`]) and light ([`TransportMode::Importance`]) subpaths of
-//! the bidirectional family (light tracing, BDPT, VCM and its BPM / PPM modes). With
+//! the bidirectional family (light tracing, BDPT, VCM and its BPM / PPM modes), the eye paths
+//! of the progressive photon mappers (ppm, sppm, pppm: to the first non-specular vertex) and
+//! every photon path (the photon mapper's maps and the progressive passes, with Jensen's
+//! roulette, [`Roulette::Albedo`]). With
 //! `WalkSettings::mis` it also carries the recursive MIS
 //! quantities of Georgiev et al. 2012 ("Light transport simulation with vertex connection and
 //! merging", and its technical report "Implementing vertex connection and merging"): dVCM,
