@@ -13,6 +13,7 @@ use caustic::integrator::irradiance_cache::CacheProgress;
 use caustic::integrator::photon_map::Preprocess;
 use caustic::integrator::{Integrator, IntegratorSettings, PhotonMapper};
 use caustic::math::Color;
+use caustic::passes::{self, PassBuffer, PassCheckpoint};
 use caustic::photon::TraceProgress;
 use caustic::progressive::checkpoint::{self, CheckpointMeta};
 use caustic::progressive::driver::{self, OutputSchedule, RunOptions};
@@ -90,8 +91,10 @@ struct RenderArgs {
     /// before a --resume; overrides the scene's `passes` (-1: until --time or Ctrl-C).
     #[arg(long, value_name = "N", allow_negative_numbers = true)]
     passes: Option<i64>,
-    /// Progressive integrators: checkpoint file, rewritten with every output (default: the
-    /// --resume file, else NAME.ckpt beside the first output).
+    /// Checkpoint file. Progressive integrators: rewritten with every output (default: the
+    /// --resume file, else NAME.ckpt beside the first output). path, photonmapper and the
+    /// bidirectional family: written at the end (also after Ctrl-C or --time) when given, or
+    /// when resuming (the --resume file).
     #[arg(long, value_name = "FILE")]
     checkpoint: Option<PathBuf>,
     /// Progressive integrators: also write the image(s) and the checkpoint every N passes, or
@@ -99,9 +102,9 @@ struct RenderArgs {
     /// passes 1, 2, 4, 8, … and at the end (also after Ctrl-C or the time budget).
     #[arg(long, value_name = "N|Ns")]
     checkpoint_every: Option<String>,
-    /// Continue a progressive render from its checkpoint. The scene file, -D values,
-    /// integrator and seed come from the checkpoint (a scene given too must be the same file,
-    /// unchanged); --passes then counts the passes already done.
+    /// Continue a render from its checkpoint. The scene file, -D values, integrator and seed
+    /// come from the checkpoint (a scene given too must be the same file, unchanged);
+    /// --passes (progressive) or --spp (the others) then counts the passes already done.
     #[arg(long, value_name = "FILE")]
     resume: Option<PathBuf>,
     /// Progressive integrators: write the per-pixel lookup radius (.exr or .pfm) with the outputs.
@@ -210,10 +213,24 @@ fn render_command(args: RenderArgs) -> anyhow::Result<()> {
     if job.scene.integrator.is_progressive() {
         return progressive_command(&args, job, outputs, None, start);
     }
+    render_job(&args, job, outputs, None, start)
+}
+
+/// A render by one of the non-progressive integrators, fresh or resumed from a pass
+/// checkpoint (`resume`: its file and contents).
+fn render_job(
+    args: &RenderArgs,
+    job: Job,
+    outputs: Vec<PathBuf>,
+    resume: Option<(PathBuf, PassCheckpoint)>,
+    start: Instant,
+) -> anyhow::Result<()> {
     let name = job.scene.integrator.name();
+    if args.checkpoint.is_some() || resume.is_some() {
+        passes::check_pass_independent(&job.scene.integrator).map_err(input_err)?;
+    }
     for (flag, given) in [
         ("--passes", args.passes.is_some()),
-        ("--checkpoint", args.checkpoint.is_some()),
         ("--checkpoint-every", args.checkpoint_every.is_some()),
         ("--radius-image", args.radius_image.is_some()),
         ("--pass-log", args.pass_log.is_some()),
@@ -226,15 +243,31 @@ fn render_command(args: RenderArgs) -> anyhow::Result<()> {
         }
     }
     let job_name = job.scene_path.as_ref().map(|p| p.display().to_string()).unwrap_or_else(|| job.stem.clone());
+    let checkpoint_meta = (job.scene_path.clone(), job.scene_hash, job.defines.clone(), job.integrator.clone());
     let mut scene = job.scene;
     let load_start = start;
 
-    let spp = match (args.spp, args.time) {
+    // A resumed render continues after the passes (samples per pixel, iterations) it holds;
+    // --spp is the total, counting those.
+    let first = resume.as_ref().map_or(0, |(_, c)| c.buffer.ranges.last().map_or(0, |r| r.1));
+    let total = match (args.spp, args.time) {
         (Some(s), _) => s,
         (None, Some(_)) => u32::MAX,
+        (None, None) if resume.is_some() => {
+            return Err(input_err("--resume needs --spp N (the total, counting the passes already done) or --time"))
+        }
         (None, None) => scene.spp.max(1),
     };
-    let seed = args.seed.unwrap_or(scene.seed);
+    if total <= first {
+        return Err(input_err(format!(
+            "the checkpoint already holds {first} spp; give --spp larger than that to render more"
+        )));
+    }
+    let spp = total - first;
+    let seed = match &resume {
+        Some((_, c)) => c.buffer.seed,
+        None => args.seed.unwrap_or(scene.seed),
+    };
     scene.seed = seed;
     let (w, h) = (scene.camera.width, scene.camera.height);
     if !args.quiet {
@@ -344,6 +377,7 @@ fn render_command(args: RenderArgs) -> anyhow::Result<()> {
         }
     };
     let mut ropts = RenderOptions::new(spp, seed);
+    ropts.first_sample = first;
     ropts.time_limit = args.time.map(|t| Duration::from_secs_f64(t).saturating_sub(preprocess_time));
     ropts.stop = Some(&stop);
     ropts.progress = Some(&progress);
@@ -358,7 +392,32 @@ fn render_command(args: RenderArgs) -> anyhow::Result<()> {
     };
     bar.finish_and_clear();
 
-    let image = result.film.image();
+    // The passes of this run as a buffer, merged with the resumed ones.
+    let mut buffer = PassBuffer::empty(scene.integrator.name(), seed, w, h);
+    if result.spp_done > 0 {
+        buffer.ranges.push((first, first + result.spp_done));
+        buffer.data = result.film.data.clone();
+    }
+    buffer.invalid_samples = result.invalid_samples;
+    buffer.render_secs = result.elapsed.as_secs_f64();
+    if let Some((_, c)) = &resume {
+        let mut all = c.buffer.clone();
+        all.merge(&buffer).map_err(|e| anyhow::anyhow!("internal error: {e}"))?;
+        buffer = all;
+    }
+    let image = buffer.image();
+    let checkpoint_path = args.checkpoint.clone().or_else(|| resume.as_ref().map(|(p, _)| p.clone()));
+    if let Some(path) = &checkpoint_path {
+        let (scene_path, scene_hash, defines, integrator) = checkpoint_meta;
+        let ckpt = PassCheckpoint {
+            scene_path: scene_path.map(|p| p.to_string_lossy().into_owned()),
+            scene_hash,
+            defines,
+            integrator,
+            buffer: buffer.clone(),
+        };
+        ckpt.write(path).with_context(|| format!("writing checkpoint {}", path.display()))?;
+    }
     for out in &outputs {
         image_io::write_image(out, w, h, &image, args.exposure)
             .with_context(|| format!("writing {}", out.display()))?;
@@ -367,14 +426,80 @@ fn render_command(args: RenderArgs) -> anyhow::Result<()> {
     if result.invalid_samples > 0 {
         eprintln!("warning: {} samples were NaN/Inf/negative and were replaced by black", result.invalid_samples);
     }
+    let resumed =
+        if first > 0 { format!(" (resumed after {first}: {} in all)", buffer.passes()) } else { String::new() };
     eprintln!(
-        "caustic: {status}: {} spp in {:.2}s ({:.3} M samples/s), wrote {}",
+        "caustic: {status}: {} spp{resumed} in {:.2}s ({:.3} M samples/s), wrote {}{}",
         result.spp_done,
         result.elapsed.as_secs_f64(),
         result.samples_per_second() / 1e6,
-        outputs.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
+        outputs.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", "),
+        checkpoint_path.map(|p| format!(" and checkpoint {}", p.display())).unwrap_or_default()
     );
     Ok(())
+}
+
+/// `--resume FILE` of a pass checkpoint (path, photonmapper, the bidirectional family):
+/// rebuilds the job from it, refusing anything that differs, and renders the passes after
+/// those it holds.
+fn resume_passes_command(
+    args: &RenderArgs,
+    defines: &[(String, String)],
+    ckpt: &Path,
+    start: Instant,
+) -> anyhow::Result<()> {
+    let c = PassCheckpoint::read(ckpt).map_err(input_err)?;
+    let name = ckpt.display();
+    if !args.define.is_empty() && defines != c.defines.as_slice() {
+        return Err(input_err(format!("{name}: -D values come from the checkpoint; leave -D out to resume")));
+    }
+    if let Some(i) = &args.integrator {
+        if *i != c.buffer.integrator && Some(i) != c.integrator.as_ref() {
+            return Err(input_err(format!(
+                "{name}: the checkpoint is a '{}' render; --integrator {i} cannot resume it",
+                c.buffer.integrator
+            )));
+        }
+    }
+    if args.seed.is_some_and(|s| s != c.buffer.seed) {
+        return Err(input_err(format!("{name}: the checkpoint was rendered with --seed {}", c.buffer.seed)));
+    }
+    if c.buffer.ranges.len() > 1 || c.buffer.ranges.first().is_some_and(|r| r.0 != 0) {
+        return Err(input_err(format!(
+            "{name}: the checkpoint holds passes {:?}, not one run from 0; merge such buffers with the Python API",
+            c.buffer.ranges
+        )));
+    }
+    let stored = c.scene_path.as_ref().map(PathBuf::from);
+    if let Some(given) = &args.scene {
+        if !stored.as_ref().is_some_and(|s| given.canonicalize().is_ok_and(|g| g == *s)) {
+            return Err(input_err(format!(
+                "{}: not the scene of checkpoint {name}; leave the scene out to resume",
+                given.display()
+            )));
+        }
+    }
+    let job = load_job(stored.as_deref(), &c.defines, c.integrator.as_deref())?;
+    if job.scene_hash != c.scene_hash {
+        return Err(input_err(format!(
+            "the scene changed since checkpoint {name} was written; resuming needs the same scene"
+        )));
+    }
+    if job.scene.integrator.name() != c.buffer.integrator
+        || (job.scene.camera.width, job.scene.camera.height) != (c.buffer.width, c.buffer.height)
+    {
+        return Err(input_err(format!(
+            "{name}: the checkpoint is a {}x{} '{}' render; the job is a {}x{} '{}' one",
+            c.buffer.width,
+            c.buffer.height,
+            c.buffer.integrator,
+            job.scene.camera.width,
+            job.scene.camera.height,
+            job.scene.integrator.name()
+        )));
+    }
+    let outputs = output_paths(args, &job.stem);
+    render_job(args, job, outputs, Some((ckpt.to_path_buf(), c)), start)
 }
 
 /// `--ray ADDRESS`: hands the render to the Python package's Ray driver, which submits
@@ -517,6 +642,13 @@ fn output_paths(args: &RenderArgs, stem: &str) -> Vec<PathBuf> {
 
 /// `--resume FILE`: rebuilds the job from the checkpoint, refusing anything that differs.
 fn resume_command(args: &RenderArgs, defines: &[(String, String)], ckpt: &Path, start: Instant) -> anyhow::Result<()> {
+    let is_pass = std::fs::File::open(ckpt).ok().and_then(|mut f| {
+        let mut head = [0u8; 8];
+        std::io::Read::read_exact(&mut f, &mut head).ok().map(|_| PassCheckpoint::is_pass_checkpoint(&head))
+    });
+    if is_pass == Some(true) {
+        return resume_passes_command(args, defines, ckpt, start);
+    }
     let (meta, state) = checkpoint::read(ckpt).map_err(input_err)?;
     let c = ckpt.display();
     if !args.define.is_empty() && defines != meta.defines.as_slice() {

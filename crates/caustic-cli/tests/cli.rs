@@ -534,3 +534,60 @@ fn progressive_time_budget_ends_after_the_current_pass() {
     assert!(stderr.contains("time budget reached"), "{stderr}");
     assert!(dir.join("t.pfm").exists() && dir.join("t.ckpt").exists());
 }
+
+/// Non-progressive renders (path, the bidirectional family) keep a pass checkpoint with
+/// --checkpoint; --resume with a larger --spp renders the passes after it, and the result is
+/// the uninterrupted render's (up to f64 summation order: bit-identical here).
+#[test]
+fn pass_checkpoints_resume_path_and_vcm_renders() {
+    let dir = tmpdir("passckpt");
+    for integrator in ["path", "vcm"] {
+        let full = dir.join(format!("{integrator}_full.exr"));
+        let part = dir.join(format!("{integrator}_part.exr"));
+        let ckpt = dir.join(format!("{integrator}.ck"));
+        let base = || {
+            let mut c = bin();
+            c.args(["render", "-D", "res=24", "--seed", "4", "--integrator", integrator, "--quiet"]);
+            c
+        };
+        run_ok(base().args(["--spp", "6", "-o"]).arg(&full));
+        run_ok(base().args(["--spp", "2", "-o"]).arg(&part).arg("--checkpoint").arg(&ckpt));
+        let log = run_ok(bin().args(["render", "--quiet", "--spp", "6", "--resume"]).arg(&ckpt).arg("-o").arg(&part));
+        assert!(log.contains("resumed after 2: 6 in all"), "{log}");
+        let a = caustic::image_io::read_image(&full, false).unwrap();
+        let b = caustic::image_io::read_image(&part, false).unwrap();
+        let worst =
+            a.data.iter().zip(&b.data).map(|(x, y)| (x.r - y.r).abs().max((x.g - y.g).abs())).fold(0.0, f32::max);
+        assert!(worst <= 1e-6 * a.mean().average().max(1.0), "{integrator}: resumed differs by {worst}");
+        // The checkpoint now holds all 6; asking for no more is an input error.
+        run_input_error(bin().args(["render", "--quiet", "--spp", "6", "--resume"]).arg(&ckpt), "already holds 6 spp");
+        // And the check can fail: a resume from a checkpoint of another seed differs.
+        let other = dir.join(format!("{integrator}_other.ck"));
+        run_ok(
+            bin()
+                .args(["render", "-D", "res=24", "--seed", "5", "--integrator", integrator, "--quiet", "--spp", "2"])
+                .arg("-o")
+                .arg(dir.join("o.exr"))
+                .arg("--checkpoint")
+                .arg(&other),
+        );
+        run_ok(bin().args(["render", "--quiet", "--spp", "6", "--resume"]).arg(&other).arg("-o").arg(&part));
+        let c = caustic::image_io::read_image(&part, false).unwrap();
+        assert!(a.data.iter().zip(&c.data).any(|(x, y)| (x.r - y.r).abs() > 1e-3));
+    }
+    // Damage is detected; sppm (not pass-independent) keeps its own checkpoint kind.
+    let ckpt = dir.join("path.ck");
+    let mut bytes = std::fs::read(&ckpt).unwrap();
+    let n = bytes.len();
+    bytes[n / 2] ^= 0xff;
+    std::fs::write(&ckpt, &bytes).unwrap();
+    run_input_error(bin().args(["render", "--spp", "9", "--resume"]).arg(&ckpt), "damaged");
+    run_input_error(
+        bin()
+            .args(["render", "-D", "res=8", "--integrator", "sppm", "--passes", "1", "--quiet", "--checkpoint"])
+            .arg(dir.join("s.ck"))
+            .arg("--ray")
+            .arg("local"),
+        "--checkpoint does not apply to a render on Ray",
+    );
+}

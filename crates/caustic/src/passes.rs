@@ -311,3 +311,123 @@ pub fn render_passes(
     buf.render_secs = start.elapsed().as_secs_f64();
     Ok(buf)
 }
+
+/// A checkpoint of a pass-independent render (path, photonmapper, pppm, the bidirectional
+/// family): how to rebuild the job, and the passes done. Resuming renders the passes after
+/// them and merges (the result equals an uninterrupted render up to f64 summation order).
+///
+/// Format (version 1, little-endian): magic `CAUSTPCK`, version u32, scene path (option
+/// string), scene hash u64 (FNV-1a 64 of the scene file), defines (u32 count, string pairs),
+/// integrator override (option string), the [`PassBuffer::to_bytes`] encoding (u64 length +
+/// bytes), and FNV-1a 64 of every byte before it. Strings are a u32 byte count and UTF-8; an
+/// option is a u8 (0 none, 1 some) and the value.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PassCheckpoint {
+    /// The scene file (absolute path), or `None` for the built-in default scene.
+    pub scene_path: Option<String>,
+    pub scene_hash: u64,
+    pub defines: Vec<(String, String)>,
+    /// `--integrator` override, if any.
+    pub integrator: Option<String>,
+    pub buffer: PassBuffer,
+}
+
+/// Magic of [`PassCheckpoint`] files.
+pub const CHECKPOINT_MAGIC: &[u8; 8] = b"CAUSTPCK";
+
+impl PassCheckpoint {
+    pub fn to_bytes(&self) -> Vec<u8> {
+        fn put_str(out: &mut Vec<u8>, s: &str) {
+            out.extend_from_slice(&(s.len() as u32).to_le_bytes());
+            out.extend_from_slice(s.as_bytes());
+        }
+        fn put_opt(out: &mut Vec<u8>, s: Option<&str>) {
+            match s {
+                Some(s) => {
+                    out.push(1);
+                    put_str(out, s);
+                }
+                None => out.push(0),
+            }
+        }
+        let mut out = Vec::new();
+        out.extend_from_slice(CHECKPOINT_MAGIC);
+        out.extend_from_slice(&1u32.to_le_bytes());
+        put_opt(&mut out, self.scene_path.as_deref());
+        out.extend_from_slice(&self.scene_hash.to_le_bytes());
+        out.extend_from_slice(&(self.defines.len() as u32).to_le_bytes());
+        for (k, v) in &self.defines {
+            put_str(&mut out, k);
+            put_str(&mut out, v);
+        }
+        put_opt(&mut out, self.integrator.as_deref());
+        let buf = self.buffer.to_bytes();
+        out.extend_from_slice(&(buf.len() as u64).to_le_bytes());
+        out.extend_from_slice(&buf);
+        let sum = crate::progressive::checkpoint::fnv1a64(&out);
+        out.extend_from_slice(&sum.to_le_bytes());
+        out
+    }
+
+    /// Decodes [`PassCheckpoint::to_bytes`]; the error says what is wrong.
+    pub fn from_bytes(bytes: &[u8]) -> Result<PassCheckpoint, String> {
+        if bytes.len() < 20 || &bytes[..8] != CHECKPOINT_MAGIC {
+            return Err("not a caustic pass checkpoint (bad magic)".into());
+        }
+        let (body, sum) = bytes.split_at(bytes.len() - 8);
+        let mut s = [0u8; 8];
+        s.copy_from_slice(sum);
+        if crate::progressive::checkpoint::fnv1a64(body) != u64::from_le_bytes(s) {
+            return Err("the checkpoint is damaged (checksum mismatch)".into());
+        }
+        let mut r = Reader { b: body, at: 8 };
+        let version = r.u32()?;
+        if version != 1 {
+            return Err(format!("pass checkpoint version {version}; this caustic reads version 1"));
+        }
+        fn string(r: &mut Reader) -> Result<String, String> {
+            let n = r.u32()? as usize;
+            std::str::from_utf8(r.take(n)?).map(str::to_string).map_err(|_| "a string is not UTF-8".to_string())
+        }
+        fn opt(r: &mut Reader) -> Result<Option<String>, String> {
+            match r.take(1)?[0] {
+                0 => Ok(None),
+                1 => string(r).map(Some),
+                b => Err(format!("bad option tag {b}")),
+            }
+        }
+        let scene_path = opt(&mut r)?;
+        let scene_hash = r.u64()?;
+        let n = r.u32()? as usize;
+        if n > body.len() {
+            return Err(format!("checkpoint claims {n} defines"));
+        }
+        let mut defines = Vec::with_capacity(n);
+        for _ in 0..n {
+            defines.push((string(&mut r)?, string(&mut r)?));
+        }
+        let integrator = opt(&mut r)?;
+        let len = r.u64()? as usize;
+        let buffer = PassBuffer::from_bytes(r.take(len)?)?;
+        if r.at != body.len() {
+            return Err("trailing bytes after the pass buffer".into());
+        }
+        Ok(PassCheckpoint { scene_path, scene_hash, defines, integrator, buffer })
+    }
+
+    /// Writes the checkpoint atomically (temporary file, fsync, rename).
+    pub fn write(&self, path: &std::path::Path) -> std::io::Result<()> {
+        crate::progressive::checkpoint::write_bytes_atomic(path, &self.to_bytes())
+    }
+
+    /// Reads a checkpoint; errors name the file.
+    pub fn read(path: &std::path::Path) -> Result<PassCheckpoint, String> {
+        let bytes = std::fs::read(path).map_err(|e| format!("{}: cannot read checkpoint: {e}", path.display()))?;
+        PassCheckpoint::from_bytes(&bytes).map_err(|e| format!("{}: {e}", path.display()))
+    }
+
+    /// True when `bytes` start like a pass checkpoint (rather than a progressive one).
+    pub fn is_pass_checkpoint(bytes: &[u8]) -> bool {
+        bytes.starts_with(CHECKPOINT_MAGIC)
+    }
+}

@@ -203,11 +203,29 @@ pub fn write(path: &Path, meta: &CheckpointMeta, state: &ProgressiveState) -> st
         drop(file);
         std::fs::rename(&tmp, path)
     })();
+    finish_atomic(path, &tmp, result)
+}
+
+/// Writes `bytes` to `path` atomically (temporary sibling, fsync, rename), as [`write`].
+pub fn write_bytes_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let tmp = temp_path(path);
+    let result = (|| -> std::io::Result<()> {
+        let mut file = std::fs::File::create(&tmp)?;
+        file.write_all(bytes)?;
+        file.sync_all()?;
+        drop(file);
+        std::fs::rename(&tmp, path)
+    })();
+    finish_atomic(path, &tmp, result)
+}
+
+/// After the rename (or its failure): removes the temporary file on error, and makes the
+/// rename itself durable (best effort: not every platform can open a directory).
+fn finish_atomic(path: &Path, tmp: &Path, result: std::io::Result<()>) -> std::io::Result<()> {
     if let Err(e) = result {
-        let _ = std::fs::remove_file(&tmp);
+        let _ = std::fs::remove_file(tmp);
         return Err(named(path, e));
     }
-    // Make the rename itself durable (best effort: not every platform can open a directory).
     #[cfg(unix)]
     if let Some(dir) = path.parent() {
         let dir = if dir.as_os_str().is_empty() { Path::new(".") } else { dir };
