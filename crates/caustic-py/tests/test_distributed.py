@@ -100,3 +100,25 @@ def test_scene_files_travel_through_the_object_store(tmp_path):
     ref = task.remote(ray.put(bundle), main, {}, digest + "-fresh", None, {}, None, 0, 4, 1, None)
     again = caustic.PassBuffer.from_bytes(ray.get(ref))
     np.testing.assert_allclose(again.data, one.data, rtol=1e-9, atol=1e-12)
+
+
+def test_cli_ray_flag_renders_through_the_driver(tmp_path, cli):
+    # `caustic render --ray local` runs `python -m caustic.distributed` with this interpreter.
+    import subprocess
+    import sys
+
+    out = tmp_path / "ray.exr"
+    env = dict(os.environ, CAUSTIC_PYTHON=sys.executable)
+    r = subprocess.run(
+        [cli, "render", "--ray", "local", "--spp", "4", "--ray-batch", "2", "-D", "res=16", "--seed", "2", "-q",
+         "-o", str(out)],
+        env=env, capture_output=True, text=True, timeout=300,
+    )
+    assert r.returncode == 0, r.stderr
+    one = caustic.render_passes(caustic.load_default(res=16), 0, 4, seed=2)
+    np.testing.assert_allclose(caustic.read(out), one.image(), rtol=1e-6, atol=1e-7)
+    # Bad input in the driver is exit code 2, as for the CLI itself.
+    r = subprocess.run([cli, "render", "--ray", "local", "--spp", "2", "--integrator", "sppm", "-q", "-o",
+                        str(tmp_path / "x.exr")], env=env, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 2, r.stderr
+    assert "pppm" in r.stderr
