@@ -121,16 +121,7 @@ impl PassBuffer {
 
     /// The estimate: Σ w·L / Σ w per pixel (black where no weight), never NaN or Inf.
     pub fn image(&self) -> Vec<Color> {
-        self.data
-            .iter()
-            .map(|d| {
-                if d[3] > 0.0 {
-                    Color::new((d[0] / d[3]) as f32, (d[1] / d[3]) as f32, (d[2] / d[3]) as f32).sanitized()
-                } else {
-                    Color::BLACK
-                }
-            })
-            .collect()
+        crate::film::develop(&self.data)
     }
 
     /// A self-describing little-endian encoding (for shipping between processes).

@@ -302,17 +302,22 @@ impl Film {
 
     /// The developed image, row-major from the top-left; pixels with no weight are black.
     pub fn image(&self) -> Vec<Color> {
-        self.data
-            .iter()
-            .map(|d| {
-                if d[3] > 0.0 {
-                    Color::new((d[0] / d[3]) as f32, (d[1] / d[3]) as f32, (d[2] / d[3]) as f32).sanitized()
-                } else {
-                    Color::BLACK
-                }
-            })
-            .collect()
+        develop(&self.data)
     }
+}
+
+/// Σ w·L / Σ w per pixel from (Σ w·r, Σ w·g, Σ w·b, Σ w) sums; black where no weight, never
+/// NaN or Inf.
+pub fn develop(data: &[[f64; 4]]) -> Vec<Color> {
+    data.iter()
+        .map(|d| {
+            if d[3] > 0.0 {
+                Color::new((d[0] / d[3]) as f32, (d[1] / d[3]) as f32, (d[2] / d[3]) as f32).sanitized()
+            } else {
+                Color::BLACK
+            }
+        })
+        .collect()
 }
 
 #[cfg(test)]

@@ -519,14 +519,21 @@ impl Ctx<'_, '_> {
         }
         let dist = dist2.sqrt();
         let dir = to / dist;
-        let (f, _, rev) = bsdf.eval_pdfs(TransportMode::Importance, si, dir);
+        // Light tracing alone needs no densities: the BSDF value only.
+        let light_trace = self.r.settings.mode == BidirMode::LightTrace;
+        let (f, rev) = if light_trace {
+            (bsdf.eval(TransportMode::Importance, si, dir), 0.0)
+        } else {
+            let (f, _, rev) = bsdf.eval_pdfs(TransportMode::Importance, si, dir);
+            (f, rev)
+        };
         if f.is_black() {
             return;
         }
         let cos_y = geo_cos(si, dir);
         let image_dist = self.r.image_plane_dist / cos_cam;
         let image_to_solid_angle = image_dist * image_dist / cos_cam;
-        let w = if self.r.settings.mode == BidirMode::LightTrace {
+        let w = if light_trace {
             1.0
         } else {
             let camera_pdf_a = image_to_solid_angle * cos_y / dist2;
