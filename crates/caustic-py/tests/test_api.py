@@ -117,7 +117,8 @@ def test_render_releases_the_gil():
     t.start()
     running.wait()
     before = count[0]
-    _, info = caustic.render(scene, spp=64, threads=2, return_info=True)
+    # One render thread leaves the other core to the spinning Python thread.
+    _, info = caustic.render(scene, spp=160, threads=1, return_info=True)
     during = count[0] - before
     done.set()
     t.join()
