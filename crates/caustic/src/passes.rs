@@ -175,10 +175,10 @@ impl PassBuffer {
             ranges.push((a, b));
         }
         let pixels = width as usize * height as usize;
-        if r.b.len() - r.at != pixels * 32 {
+        let need = pixels.checked_mul(32).ok_or_else(|| format!("pass buffer claims {width}x{height} pixels"))?;
+        if r.b.len() - r.at != need {
             return Err(format!(
-                "pass buffer of {width}x{height} pixels needs {} data bytes, has {}",
-                pixels * 32,
+                "pass buffer of {width}x{height} pixels needs {need} data bytes, has {}",
                 r.b.len() - r.at
             ));
         }

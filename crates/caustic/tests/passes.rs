@@ -144,6 +144,12 @@ fn bytes_round_trip_and_damage_is_reported() {
     let mut bad = bytes.clone();
     bad[0] = b'X';
     assert!(PassBuffer::from_bytes(&bad).unwrap_err().contains("magic"));
+    // Absurd dimensions are an error, not an allocation (width and height follow the magic,
+    // the name "path" and the seed).
+    assert_eq!(a.integrator, "path");
+    let mut huge = bytes.clone();
+    huge[24..32].copy_from_slice(&[0xff; 8]);
+    assert!(PassBuffer::from_bytes(&huge).is_err());
     let mut nan = bytes.clone();
     let n = nan.len();
     nan[n - 8..].copy_from_slice(&f64::NAN.to_le_bytes());
