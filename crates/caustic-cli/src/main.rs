@@ -287,7 +287,8 @@ fn render_job(
     let stop = install_ctrlc_handler();
 
     // The integrator's preprocess (photon tracing) shows its own progress; Ctrl-C ends it
-    // early and the render goes on with the photons traced so far.
+    // early and the render goes on with the photons traced so far, for one pass (one sample
+    // per pixel, so that there is an image; a second Ctrl-C quits at once).
     let preprocess_start = Instant::now();
     let integrator = {
         let spinner = if args.quiet { ProgressBar::hidden() } else { ProgressBar::new_spinner() };
@@ -346,6 +347,15 @@ fn render_job(
     };
 
     let preprocess_time = preprocess_start.elapsed();
+    let preprocess_stopped = stop.swap(false, Ordering::SeqCst);
+    let spp = if preprocess_stopped {
+        if !args.quiet {
+            eprintln!("caustic: preprocess interrupted; rendering one pass with what it computed");
+        }
+        1
+    } else {
+        spp
+    };
     let bar = if args.quiet {
         ProgressBar::hidden()
     } else if spp == u32::MAX {
@@ -422,7 +432,7 @@ fn render_job(
         image_io::write_image(out, w, h, &image, args.exposure)
             .with_context(|| format!("writing {}", out.display()))?;
     }
-    let status = end_status(stop.load(Ordering::SeqCst), result.interrupted);
+    let status = end_status(stop.load(Ordering::SeqCst) || preprocess_stopped, result.interrupted);
     if result.invalid_samples > 0 {
         eprintln!("warning: {} samples were NaN/Inf/negative and were replaced by black", result.invalid_samples);
     }

@@ -591,3 +591,30 @@ fn pass_checkpoints_resume_path_and_vcm_renders() {
         "--checkpoint does not apply to a render on Ray",
     );
 }
+
+/// Ctrl-C during the photon mapper's photon tracing ends the tracing and still renders one
+/// pass with the photons traced so far (it used to stop the render too: a black image).
+#[test]
+fn interrupting_photon_tracing_still_renders_an_image() {
+    let dir = tmpdir("sigint_pm");
+    let exr = dir.join("pm.exr");
+    let child = bin()
+        .args(["render", "--integrator", "photonmapper", "--spp", "64", "-D", "res=16", "-o"])
+        .arg(&exr)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut child = KillOnDrop(Some(child));
+    // The default photon counts take far longer than this to trace at 2 cores... unless
+    // the machine is fast: then the render may already be done, which the test accepts.
+    std::thread::sleep(std::time::Duration::from_millis(400));
+    let _ = Command::new("kill").args(["-INT", &child.child().id().to_string()]).status();
+    let out = child.into_inner().wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    let img = caustic::image_io::read_image(&exr, false).unwrap();
+    assert!(img.mean().average() > 0.01, "black image after Ctrl-C during photon tracing: {stderr}");
+    if stderr.contains("preprocess interrupted") {
+        assert!(stderr.contains("interrupted: 1 spp"), "{stderr}");
+    }
+}
