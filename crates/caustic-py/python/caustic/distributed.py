@@ -171,6 +171,10 @@ def render(
         raise ValueError(f"time must be a positive number of seconds, got {time}")
     if max_attempts < 1:
         raise ValueError("max_attempts must be >= 1")
+    if threads_per_task < 1:
+        raise ValueError("threads_per_task must be >= 1")
+    if max_in_flight is not None and max_in_flight < 1:
+        raise ValueError("max_in_flight must be >= 1")
     defaults = dict(defaults or {})
     params = dict(params or {})
     fail_first_attempt = dict(fail_first_attempt or {})
