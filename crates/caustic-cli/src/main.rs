@@ -97,9 +97,10 @@ struct RenderArgs {
     /// when resuming (the --resume file).
     #[arg(long, value_name = "FILE")]
     checkpoint: Option<PathBuf>,
-    /// Progressive integrators: also write the image(s) and the checkpoint every N passes, or
-    /// every N seconds with an `s` suffix (e.g. 10 or 30s). They are always written after
-    /// passes 1, 2, 4, 8, … and at the end (also after Ctrl-C or the time budget).
+    /// Also write the image(s) and the checkpoint every N passes, or every N seconds with an
+    /// `s` suffix (e.g. 10 or 30s). Progressive integrators always write them after passes
+    /// 1, 2, 4, 8, … and at the end (also after Ctrl-C or the time budget); the others need
+    /// --checkpoint FILE and then write them after every chunk and at the end.
     #[arg(long, value_name = "N|Ns")]
     checkpoint_every: Option<String>,
     /// Continue a render from its checkpoint. The scene file, -D values, integrator and seed
@@ -229,9 +230,14 @@ fn render_job(
     if args.checkpoint.is_some() || resume.is_some() {
         passes::check_pass_independent(&job.scene.integrator).map_err(input_err)?;
     }
+    let schedule = parse_every(args.checkpoint_every.as_deref())?;
+    if args.checkpoint_every.is_some() && args.checkpoint.is_none() && resume.is_none() {
+        return Err(input_err(format!(
+            "--checkpoint-every needs --checkpoint FILE for '{name}' (the progressive integrators default to NAME.ckpt)"
+        )));
+    }
     for (flag, given) in [
         ("--passes", args.passes.is_some()),
-        ("--checkpoint-every", args.checkpoint_every.is_some()),
         ("--radius-image", args.radius_image.is_some()),
         ("--pass-log", args.pass_log.is_some()),
         ("--mse-reference", args.mse_reference.is_some()),
@@ -376,73 +382,108 @@ fn render_job(
     };
     let pixels = w as f64 * h as f64;
     let bar_ref = &bar;
+    // Passes done in earlier chunks of this run (the bar counts the whole run).
+    let base = AtomicU32::new(0);
+    let base_ref = &base;
+    let run_start = Instant::now();
     let progress = move |p: Progress| {
-        let rate = p.spp_done as f64 * pixels / p.elapsed.as_secs_f64().max(1e-9);
+        let done = base_ref.load(Ordering::Relaxed) + p.spp_done;
+        let elapsed = run_start.elapsed();
+        let rate = done as f64 * pixels / elapsed.as_secs_f64().max(1e-9);
         if spp == u32::MAX {
-            bar_ref.set_position(p.elapsed.as_millis() as u64);
-            bar_ref.set_message(format!("{} spp, {:.2} M samples/s", p.spp_done, rate / 1e6));
+            bar_ref.set_position(elapsed.as_millis() as u64);
+            bar_ref.set_message(format!("{done} spp, {:.2} M samples/s", rate / 1e6));
         } else {
-            bar_ref.set_position(p.spp_done as u64);
+            bar_ref.set_position(done as u64);
             bar_ref.set_message(format!("{:.2} M samples/s", rate / 1e6));
         }
     };
-    let mut ropts = RenderOptions::new(spp, seed);
-    ropts.first_sample = first;
-    ropts.time_limit = args.time.map(|t| Duration::from_secs_f64(t).saturating_sub(preprocess_time));
-    ropts.stop = Some(&stop);
-    ropts.progress = Some(&progress);
-    let result = match &integrator {
-        Some(integrator) => render::render(&scene, integrator, &ropts),
-        None => {
-            let IntegratorSettings::Bidir(b) = &scene.integrator else {
-                anyhow::bail!("internal error: integrator '{}' was not built", scene.integrator.name());
-            };
-            caustic::integrator::vcm::render(&scene, b, &ropts).map_err(|e| input_err(format!("{job_name}: {e}")))?
-        }
-    };
-    bar.finish_and_clear();
-
-    // The passes of this run as a buffer, merged with the resumed ones.
-    let mut buffer = PassBuffer::empty(scene.integrator.name(), seed, w, h);
-    if result.spp_done > 0 {
-        buffer.ranges.push((first, first + result.spp_done));
-        buffer.data = result.film.data.clone();
-    }
-    buffer.invalid_samples = result.invalid_samples;
-    buffer.render_secs = result.elapsed.as_secs_f64();
-    if let Some((_, c)) = &resume {
-        let mut all = c.buffer.clone();
-        all.merge(&buffer).map_err(|e| anyhow::anyhow!("internal error: {e}"))?;
-        buffer = all;
-    }
-    let image = buffer.image();
     let checkpoint_path = args.checkpoint.clone().or_else(|| resume.as_ref().map(|(p, _)| p.clone()));
-    if let Some(path) = &checkpoint_path {
-        let (scene_path, scene_hash, defines, integrator) = checkpoint_meta;
-        let ckpt = PassCheckpoint {
-            scene_path: scene_path.map(|p| p.to_string_lossy().into_owned()),
-            scene_hash,
-            defines,
-            integrator,
-            buffer: buffer.clone(),
+    let (scene_path, scene_hash, defines, integrator_override) = checkpoint_meta;
+    let write_all = |buffer: &PassBuffer| -> anyhow::Result<()> {
+        if let Some(path) = &checkpoint_path {
+            let ckpt = PassCheckpoint {
+                scene_path: scene_path.as_ref().map(|p| p.to_string_lossy().into_owned()),
+                scene_hash,
+                defines: defines.clone(),
+                integrator: integrator_override.clone(),
+                buffer: buffer.clone(),
+            };
+            ckpt.write(path).with_context(|| format!("writing checkpoint {}", path.display()))?;
+        }
+        let image = buffer.image();
+        for out in &outputs {
+            image_io::write_image(out, w, h, &image, args.exposure)
+                .with_context(|| format!("writing {}", out.display()))?;
+        }
+        Ok(())
+    };
+    // With --checkpoint-every the run goes in chunks of N passes or T seconds; the
+    // checkpoint and the images are written after each (and at the end).
+    let budget = args.time.map(|t| Duration::from_secs_f64(t).saturating_sub(preprocess_time));
+    let mut buffer = match &resume {
+        Some((_, c)) => c.buffer.clone(),
+        None => PassBuffer::empty(scene.integrator.name(), seed, w, h),
+    };
+    let mut done = 0u32;
+    let mut invalid = 0u64;
+    let chunk_interrupted;
+    loop {
+        let remaining = spp - done;
+        let chunk = if schedule.every_passes > 0 { remaining.min(schedule.every_passes) } else { remaining };
+        let mut ropts = RenderOptions::new(chunk, seed);
+        ropts.first_sample = first + done;
+        let left = budget.map(|b| b.saturating_sub(run_start.elapsed()));
+        ropts.time_limit = match (left, schedule.every_time) {
+            (Some(l), Some(e)) => Some(l.min(e)),
+            (l, e) => l.or(e),
         };
-        ckpt.write(path).with_context(|| format!("writing checkpoint {}", path.display()))?;
+        ropts.stop = Some(&stop);
+        ropts.progress = Some(&progress);
+        let result = match &integrator {
+            Some(integrator) => render::render(&scene, integrator, &ropts),
+            None => {
+                let IntegratorSettings::Bidir(b) = &scene.integrator else {
+                    anyhow::bail!("internal error: integrator '{}' was not built", scene.integrator.name());
+                };
+                caustic::integrator::vcm::render(&scene, b, &ropts)
+                    .map_err(|e| input_err(format!("{job_name}: {e}")))?
+            }
+        };
+        // The passes of this chunk as a buffer, merged with those before.
+        let mut part = PassBuffer::empty(scene.integrator.name(), seed, w, h);
+        if result.spp_done > 0 {
+            part.ranges.push((first + done, first + done + result.spp_done));
+            part.data = result.film.data;
+        }
+        part.invalid_samples = result.invalid_samples;
+        part.render_secs = result.elapsed.as_secs_f64();
+        buffer.merge(&part).map_err(|e| anyhow::anyhow!("internal error: {e}"))?;
+        done += result.spp_done;
+        invalid += result.invalid_samples;
+        base.store(done, Ordering::Relaxed);
+        let stopped = stop.load(Ordering::SeqCst);
+        let out_of_time = budget.is_some_and(|b| run_start.elapsed() >= b);
+        let last = done >= spp || stopped || out_of_time || result.spp_done == 0;
+        if last {
+            chunk_interrupted = done < spp && (stopped || out_of_time || result.interrupted);
+            break;
+        }
+        write_all(&buffer)?;
     }
-    for out in &outputs {
-        image_io::write_image(out, w, h, &image, args.exposure)
-            .with_context(|| format!("writing {}", out.display()))?;
-    }
-    let status = end_status(stop.load(Ordering::SeqCst) || preprocess_stopped, result.interrupted);
-    if result.invalid_samples > 0 {
-        eprintln!("warning: {} samples were NaN/Inf/negative and were replaced by black", result.invalid_samples);
+    bar.finish_and_clear();
+    write_all(&buffer)?;
+    let elapsed = run_start.elapsed();
+    let status = end_status(stop.load(Ordering::SeqCst) || preprocess_stopped, chunk_interrupted);
+    if invalid > 0 {
+        eprintln!("warning: {invalid} samples were NaN/Inf/negative and were replaced by black");
     }
     let resumed =
         if first > 0 { format!(" (resumed after {first}: {} in all)", buffer.passes()) } else { String::new() };
     eprintln!(
-        "caustic: {status}: {} spp{resumed} in {:.2}s ({:.3} M samples/s), wrote {}{}",
-        result.spp_done,
-        result.elapsed.as_secs_f64(),
-        result.samples_per_second() / 1e6,
+        "caustic: {status}: {done} spp{resumed} in {:.2}s ({:.3} M samples/s), wrote {}{}",
+        elapsed.as_secs_f64(),
+        done as f64 * pixels / elapsed.as_secs_f64().max(1e-9) / 1e6,
         outputs.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", "),
         checkpoint_path.map(|p| format!(" and checkpoint {}", p.display())).unwrap_or_default()
     );

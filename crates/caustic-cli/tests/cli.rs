@@ -224,9 +224,14 @@ fn progressive_flags_are_checked_before_rendering() {
     run_input_error(sppm().arg("--mse-reference").arg(&small), "the reference is 8x8 but the render is 16x16");
     run_input_error(sppm().arg("--mse-reference").arg(dir.join("nope.exr")), "nope.exr");
     // Progressive-only flags with a non-progressive integrator.
-    for flag in ["--passes", "--checkpoint-every"] {
-        run_input_error(bin().args(["render", "--spp", "1", "-D", "res=16", flag, "2"]), "applies to the progressive");
-    }
+    run_input_error(
+        bin().args(["render", "--spp", "1", "-D", "res=16", "--passes", "2"]),
+        "applies to the progressive",
+    );
+    run_input_error(
+        bin().args(["render", "--spp", "1", "-D", "res=16", "--checkpoint-every", "2"]),
+        "--checkpoint-every needs --checkpoint FILE",
+    );
     assert!(!out.exists(), "an image was written");
     let help = bin().args(["render", "--help"]).output().unwrap();
     let help = String::from_utf8_lossy(&help.stdout);
@@ -617,4 +622,46 @@ fn interrupting_photon_tracing_still_renders_an_image() {
     if stderr.contains("preprocess interrupted") {
         assert!(stderr.contains("interrupted: 1 spp"), "{stderr}");
     }
+}
+
+/// --checkpoint-every with a non-progressive render writes the checkpoint as it goes: a
+/// render killed (SIGKILL) after some chunks resumes from the last one, and the result is
+/// the uninterrupted render's.
+#[test]
+fn periodic_pass_checkpoints_survive_a_kill() {
+    let dir = tmpdir("passevery");
+    let ckpt = dir.join("p.ck");
+    let part = dir.join("p.exr");
+    let full = dir.join("full.exr");
+    let base = || {
+        let mut c = bin();
+        c.args(["render", "-D", "res=64", "--seed", "9", "--quiet"]);
+        c
+    };
+    run_ok(base().args(["--spp", "200", "-o"]).arg(&full));
+    // Chunks of 2 spp; killed once the checkpoint exists and has grown.
+    let child = base()
+        .args(["--spp", "100000", "--checkpoint-every", "2", "--checkpoint"])
+        .arg(&ckpt)
+        .arg("-o")
+        .arg(&part)
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut child = KillOnDrop(Some(child));
+    let t0 = std::time::Instant::now();
+    while !ckpt.exists() && t0.elapsed().as_secs() < 60 {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let _ = child.child().kill();
+    let _ = child.into_inner().wait();
+    let held = caustic::passes::PassCheckpoint::read(&ckpt).unwrap();
+    let n = held.buffer.passes();
+    assert!(n >= 2 && n.is_multiple_of(2) && n < 200, "the checkpoint holds {n} spp");
+    let log = run_ok(bin().args(["render", "--quiet", "--spp", "200", "--resume"]).arg(&ckpt).arg("-o").arg(&part));
+    assert!(log.contains(&format!("resumed after {n}: 200 in all")), "{log}");
+    let a = caustic::image_io::read_image(&full, false).unwrap();
+    let b = caustic::image_io::read_image(&part, false).unwrap();
+    let worst = a.data.iter().zip(&b.data).map(|(x, y)| (x.r - y.r).abs().max((x.b - y.b).abs())).fold(0.0, f32::max);
+    assert!(worst <= 1e-6, "resumed after a kill differs by {worst}");
 }
