@@ -227,7 +227,8 @@ fn render_job(
     start: Instant,
 ) -> anyhow::Result<()> {
     let name = job.scene.integrator.name();
-    if args.checkpoint.is_some() || resume.is_some() {
+    let checkpointing = args.checkpoint.is_some() || resume.is_some();
+    if checkpointing {
         passes::check_pass_independent(&job.scene.integrator).map_err(input_err)?;
     }
     let schedule = parse_every(args.checkpoint_every.as_deref())?;
@@ -323,11 +324,14 @@ fn render_job(
                 &scene,
                 s.clone(),
                 scene.seed,
+                // With a checkpoint the maps must be the complete ones every resume rebuilds
+                // (passes from maps cut short by Ctrl-C or the budget would not merge with
+                // them): the preprocess then ignores both (a second Ctrl-C still quits).
                 &Preprocess {
-                    stop: Some(&stop),
+                    stop: if checkpointing { None } else { Some(&stop) },
                     trace_progress: Some(&trace_progress),
                     cache_progress: Some(&cache_progress),
-                    time_limit,
+                    time_limit: if checkpointing { None } else { time_limit },
                 },
             )))),
             // The bidirectional family has no preprocess; it renders through vcm::render.
@@ -505,7 +509,9 @@ fn resume_passes_command(
         return Err(input_err(format!("{name}: -D values come from the checkpoint; leave -D out to resume")));
     }
     if let Some(i) = &args.integrator {
-        if *i != c.buffer.integrator && Some(i) != c.integrator.as_ref() {
+        // Compare canonical names (bpm = vcm:bpm, ptracer = lighttracer).
+        let canonical = IntegratorSettings::from_name(i).map(|s| s.name());
+        if canonical != Some(c.buffer.integrator.as_str()) {
             return Err(input_err(format!(
                 "{name}: the checkpoint is a '{}' render; --integrator {i} cannot resume it",
                 c.buffer.integrator
@@ -534,6 +540,12 @@ fn resume_passes_command(
     if job.scene_hash != c.scene_hash {
         return Err(input_err(format!(
             "the scene changed since checkpoint {name} was written; resuming needs the same scene"
+        )));
+    }
+    if job.scene.integrator.is_progressive() {
+        return Err(input_err(format!(
+            "{name}: a pass checkpoint of the progressive integrator '{}' (the progressive integrators resume from their own checkpoints)",
+            job.scene.integrator.name()
         )));
     }
     if job.scene.integrator.name() != c.buffer.integrator
@@ -620,8 +632,8 @@ fn ray_command(args: &RenderArgs, defaults: &[(String, String)], address: &str) 
         Some(0) => Ok(()),
         Some(2) => Err(input_err("the Ray render failed on bad input (see above)")),
         Some(c) => Err(anyhow::anyhow!(
-            "the Ray render failed (exit {c}); it needs the caustic Python package and ray in '{python}' \
-             (pip install ./crates/caustic-py ray)"
+            "the Ray render failed (exit {c}; see the messages above — it runs in '{python}', which needs the \
+             caustic package and ray: pip install ./crates/caustic-py ray)"
         )),
         None => Err(anyhow::anyhow!("the Ray driver was killed by a signal")),
     }

@@ -39,6 +39,8 @@ const POLL: Duration = Duration::from_millis(50);
 #[pyclass(name = "Scene", module = "caustic._caustic", frozen)]
 struct PyScene {
     scene: Mutex<Scene>,
+    /// The thread holding `scene` for a render (detects a re-entrant render).
+    owner: Mutex<Option<std::thread::ThreadId>>,
     /// The scene file (None for `load_string`).
     path: Option<PathBuf>,
     /// Every other file the scene read (includes, meshes, bitmaps, environment maps).
@@ -49,26 +51,64 @@ struct PyScene {
     spp: u32,
     seed: u64,
     integrator: String,
+    passes: Option<i64>,
 }
 
 fn scene_error(e: impl std::fmt::Display) -> PyErr {
     SceneError::new_err(e.to_string())
 }
 
+/// The scene's lock, held by a render; clears the owner mark when dropped.
+struct SceneGuard<'a> {
+    guard: std::sync::MutexGuard<'a, Scene>,
+    owner: &'a Mutex<Option<std::thread::ThreadId>>,
+}
+
+impl std::ops::Deref for SceneGuard<'_> {
+    type Target = Scene;
+    fn deref(&self) -> &Scene {
+        &self.guard
+    }
+}
+
+impl std::ops::DerefMut for SceneGuard<'_> {
+    fn deref_mut(&mut self) -> &mut Scene {
+        &mut self.guard
+    }
+}
+
+impl Drop for SceneGuard<'_> {
+    fn drop(&mut self) {
+        *self.owner.lock().unwrap_or_else(|e| e.into_inner()) = None;
+    }
+}
+
 /// Takes the scene's lock without holding the GIL while waiting: a render in progress on
 /// another thread needs the GIL to finish (it polls signals and progress), so blocking on the
-/// lock with the GIL held would deadlock.
-fn lock<'a>(py: Python<'_>, scene: &'a PyScene) -> std::sync::MutexGuard<'a, Scene> {
+/// lock with the GIL held would deadlock. Ctrl-C while waiting raises KeyboardInterrupt; a
+/// render of a scene this thread is already rendering (from a progress callback) is an error,
+/// not a wait forever.
+fn lock<'a>(py: Python<'_>, scene: &'a PyScene) -> PyResult<SceneGuard<'a>> {
+    let me = std::thread::current().id();
     loop {
-        match scene.scene.try_lock() {
-            Ok(g) => return g,
+        let guard = match scene.scene.try_lock() {
+            Ok(g) => Some(g),
             // A render that panicked cannot leave the scene half-changed: the integrator and
             // seed are restored by `Swap`'s drop; recover the guard.
-            Err(std::sync::TryLockError::Poisoned(e)) => return e.into_inner(),
-            Err(std::sync::TryLockError::WouldBlock) => {
-                py.allow_threads(|| std::thread::sleep(Duration::from_millis(2)))
-            }
+            Err(std::sync::TryLockError::Poisoned(e)) => Some(e.into_inner()),
+            Err(std::sync::TryLockError::WouldBlock) => None,
+        };
+        if let Some(guard) = guard {
+            *scene.owner.lock().unwrap_or_else(|e| e.into_inner()) = Some(me);
+            return Ok(SceneGuard { guard, owner: &scene.owner });
         }
+        if *scene.owner.lock().unwrap_or_else(|e| e.into_inner()) == Some(me) {
+            return Err(PyRuntimeError::new_err(
+                "this scene is being rendered by this thread already (render() called from a progress callback?)",
+            ));
+        }
+        py.check_signals()?;
+        py.allow_threads(|| std::thread::sleep(Duration::from_millis(2)));
     }
 }
 
@@ -81,10 +121,15 @@ impl PyScene {
             spp: s.spp,
             seed: s.seed,
             integrator: s.integrator.name().to_string(),
+            passes: match &s.integrator {
+                IntegratorSettings::Progressive(p) if p.passes > 0 => Some(p.passes),
+                _ => None,
+            },
             path,
             files: loaded.files,
             warnings: loaded.warnings,
             scene: Mutex::new(loaded.scene),
+            owner: Mutex::new(None),
         }
     }
 }
@@ -113,6 +158,11 @@ impl PyScene {
     #[getter]
     fn integrator(&self) -> &str {
         &self.integrator
+    }
+    /// The progressive integrators' `passes` (None: until stopped, or not progressive).
+    #[getter]
+    fn passes(&self) -> Option<i64> {
+        self.passes
     }
     #[getter]
     fn path(&self) -> Option<String> {
@@ -384,7 +434,7 @@ fn render<'py>(
     if spp == Some(0) {
         return Err(PyValueError::new_err("spp must be at least 1"));
     }
-    let mut guard = lock(py, scene);
+    let mut guard = lock(py, scene)?;
     let settings = resolve_settings(&guard, integrator.as_deref(), params.as_ref())?;
     let seed = seed.unwrap_or(guard.seed);
     let count = match (spp, time, &settings) {
@@ -433,8 +483,12 @@ struct PyPassBuffer {
 impl PyPassBuffer {
     /// A buffer holding no pass.
     #[staticmethod]
-    fn empty(integrator: &str, seed: u64, width: u32, height: u32) -> PyPassBuffer {
-        PyPassBuffer { buf: PassBuffer::empty(integrator, seed, width, height) }
+    fn empty(integrator: &str, seed: u64, width: u32, height: u32) -> PyResult<PyPassBuffer> {
+        // 32 bytes a pixel: refuse what could not be allocated rather than abort.
+        if width as u64 * height as u64 > 1 << 28 {
+            return Err(PyValueError::new_err(format!("a {width}x{height} buffer is too large (at most 2^28 pixels)")));
+        }
+        Ok(PyPassBuffer { buf: PassBuffer::empty(integrator, seed, width, height) })
     }
     #[staticmethod]
     fn from_bytes(data: &[u8]) -> PyResult<PyPassBuffer> {
@@ -524,7 +578,7 @@ fn render_passes(
     threads: Option<usize>,
     params: Option<Bound<'_, PyDict>>,
 ) -> PyResult<PyPassBuffer> {
-    let mut guard = lock(py, scene);
+    let mut guard = lock(py, scene)?;
     let settings = resolve_settings(&guard, integrator.as_deref(), params.as_ref())?;
     passes::check_pass_independent(&settings).map_err(SceneError::new_err)?;
     let seed = seed.unwrap_or(guard.seed);

@@ -227,3 +227,20 @@ def test_concurrent_renders_of_one_scene_both_finish():
     assert not any(t.is_alive() for t in threads), "concurrent renders of one scene deadlocked"
     np.testing.assert_array_equal(out["a"], caustic.render(scene, integrator="path", spp=8))
     np.testing.assert_array_equal(out["b"], caustic.render(scene, integrator="bdpt", spp=8))
+
+
+def test_render_from_its_own_progress_callback_is_an_error_not_a_hang():
+    scene = small()
+    errors = []
+
+    def cb(done, total, secs):
+        try:
+            caustic.render(scene, spp=1)
+        except RuntimeError as e:
+            errors.append(str(e))
+            return False
+
+    caustic.render(scene, integrator="pppm", spp=3, photons_per_pass=500, progress=cb)
+    assert errors and "already" in errors[0]
+    with pytest.raises(ValueError, match="seed"):
+        caustic.render(scene, spp=1, seed=-1)

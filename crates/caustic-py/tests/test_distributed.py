@@ -122,3 +122,21 @@ def test_cli_ray_flag_renders_through_the_driver(tmp_path, cli):
                         str(tmp_path / "x.exr")], env=env, capture_output=True, text=True, timeout=300)
     assert r.returncode == 2, r.stderr
     assert "pppm" in r.stderr
+
+
+def test_scene_problems_surface_on_the_driver_before_any_task(tmp_path):
+    # A file read by an absolute path would not exist on a worker: refused up front.
+    mesh = tmp_path / "abs.obj"
+    mesh.write_text("v -1 -1 0\nv 1 -1 0\nv 1 1 0\nf 1 2 3\n")
+    scene = tmp_path / "abs.xml"
+    scene.write_text(
+        f'<scene version="3.0.0"><shape type="obj"><string name="filename" value="{mesh}"/></shape>'
+        '<emitter type="point"><point name="position" value="0,0,2"/></emitter></scene>'
+    )
+    with pytest.raises(ValueError, match="absolute path"):
+        cd.render(str(scene), passes=2)
+    # The bidirectional family's unsupported lights are a SceneError on the driver.
+    env = tmp_path / "env.xml"
+    env.write_text('<scene version="3.0.0"><shape type="sphere"/><emitter type="constant"/></scene>')
+    with pytest.raises(caustic.SceneError, match="constant"):
+        cd.render(str(env), "vcm", passes=2)

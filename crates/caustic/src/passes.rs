@@ -253,6 +253,11 @@ pub fn render_passes(
     let (w, h) = (scene.camera.width, scene.camera.height);
     let mut buf = PassBuffer::empty(name, seed, w, h);
     if count == 0 {
+        // Nothing to render, but the same checks as a render (a caller probing the settings
+        // learns of unsupported lights or cameras here).
+        if let IntegratorSettings::Bidir(b) = &scene.integrator {
+            vcm::BidirRenderer::new(scene, b.clone())?;
+        }
         return Ok(buf);
     }
     let start = Instant::now();

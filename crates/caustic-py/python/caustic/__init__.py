@@ -69,6 +69,12 @@ def _defaults(defaults: dict) -> list:
     return out
 
 
+def _non_negative(**values: Optional[int]) -> None:
+    for k, v in values.items():
+        if v is not None and v < 0:
+            raise ValueError(f"{k} must be >= 0, got {v}")
+
+
 def _warn_scene(scene: Scene) -> Scene:
     for w in scene.warnings:
         warnings.warn(w, CausticWarning, stacklevel=3)
@@ -123,6 +129,7 @@ def render(
     return_info -- also return a dict: spp, seconds, interrupted, keyboard_interrupt,
         invalid_samples, samples_per_second.
     """
+    _non_negative(spp=spp, seed=seed, threads=threads)
     img, info = _caustic.render(scene, integrator, time, spp, seed, threads, progress, params or None)
     if info["keyboard_interrupt"]:
         warnings.warn(
@@ -152,8 +159,7 @@ def render_passes(
     estimator into a :class:`PassBuffer`. Passes are keyed on (seed, pass index), never on
     the process: buffers of disjoint passes rendered anywhere merge into the estimate of one
     render of the same passes. ppm and sppm are refused (use pppm)."""
-    if first < 0 or count < 0:
-        raise ValueError(f"first and count must be >= 0, got {first} and {count}")
+    _non_negative(first=first, count=count, seed=seed, threads=threads)
     return _caustic.render_passes(scene, first, count, integrator, seed, threads, params or None)
 
 

@@ -12,7 +12,8 @@ How it works (docs/distributed.md has the scaling calculation):
   file and every file it reads into one ``{relative path: bytes}`` bundle and puts it in Ray's
   object store: workers need no shared filesystem. A worker unpacks a bundle into a private
   temporary directory once and keeps the loaded scene for later batches of the same render.
-* The passes ``0 .. passes`` are cut into batches of ``batch_passes``; each batch is one task
+* The passes ``0 .. passes`` are cut into batches of ``batch_passes`` (default passes / (4 x
+  task slots), a slot being ``threads_per_task`` CPUs); each batch is one task
   that returns a :class:`caustic.PassBuffer` (its bytes) holding exactly its passes. Passes
   are keyed on (seed, global pass index), so a batch gives the same buffer wherever it runs.
 * The driver merges buffers as they arrive, keyed by batch: a batch is merged once, only when
@@ -55,7 +56,8 @@ class DistributedResult:
     buffer: caustic.PassBuffer
     #: Passes merged (== buffer.passes).
     passes: int
-    #: Wall-clock seconds from the first submission to the last merge (excludes ray.init).
+    #: Wall-clock seconds from the first submission to the end of the loop (the last merge, or
+    #: the time budget / Ctrl-C), before in-flight tasks are cancelled; excludes ray.init.
     seconds: float
     #: Samples (pixels x passes) per second over `seconds`.
     samples_per_second: float
@@ -100,19 +102,23 @@ def _bundle_digest(bundle: Dict[str, bytes], main: str, defaults: Dict[str, Any]
     return h.hexdigest()
 
 
+def _unpack_and_load(bundle: Dict[str, bytes], main: str, defaults: Dict[str, Any], root: str) -> caustic.Scene:
+    for rel, data in bundle.items():
+        if os.path.isabs(rel) or ".." in rel.split(os.sep):
+            raise ValueError(f"scene bundle holds an unsafe path '{rel}'")
+        dst = os.path.join(root, rel)
+        os.makedirs(os.path.dirname(dst), exist_ok=True)
+        with open(dst, "wb") as fh:
+            fh.write(data)
+    return caustic.load(os.path.join(root, main), **defaults)
+
+
 def _worker_scene(bundle: Dict[str, bytes], main: str, defaults: Dict[str, Any], digest: str) -> caustic.Scene:
     hit = _SCENES.get(digest)
     if hit is not None:
         return hit[1]
     tmp = tempfile.TemporaryDirectory(prefix="caustic-ray-")
-    for rel, data in bundle.items():
-        if os.path.isabs(rel) or ".." in rel.split(os.sep):
-            raise ValueError(f"scene bundle holds an unsafe path '{rel}'")
-        dst = os.path.join(tmp.name, rel)
-        os.makedirs(os.path.dirname(dst), exist_ok=True)
-        with open(dst, "wb") as fh:
-            fh.write(data)
-    scene = caustic.load(os.path.join(tmp.name, main), **defaults)
+    scene = _unpack_and_load(bundle, main, defaults, tmp.name)
     # One scene per process is kept (renders rarely interleave); free the previous one.
     for old in list(_SCENES):
         _SCENES.pop(old)[0].cleanup()
@@ -155,8 +161,8 @@ def render(
     integrator, params, seed, defaults -- as :func:`caustic.render` / :func:`caustic.load`.
     passes -- total passes (None: until ``time`` runs out; then ``time`` is required).
     address -- a Ray cluster address for ``ray.init`` (None: the running/local Ray).
-    batch_passes -- passes per task (default: passes / (4 x cluster CPUs), at least 1; 4
-        without a pass count).
+    batch_passes -- passes per task (default: passes / (4 x task slots), a slot being
+        threads_per_task CPUs; at least 1; 4 without a pass count).
     threads_per_task -- render threads (and Ray CPUs) per task.
     output -- image paths written every ``output_every`` seconds and at the end.
     progress -- ``progress(passes_merged, passes_total_or_None, seconds)`` after each merge.
@@ -182,23 +188,35 @@ def render(
         if ext not in (".exr", ".pfm", ".png"):
             raise ValueError(f"unsupported output format '{ext}' (expected .exr, .pfm or .png)")
 
-    # Check the scene and the settings on the driver first: errors surface here, not in tasks.
-    if scene_path is None:
-        local = caustic.load_default(**defaults)
-    else:
-        local = caustic.load(scene_path, **defaults)
-    probe = caustic.render_passes(local, 0, 0, integrator=integrator, seed=seed, **params)
+    if batch_passes is not None and batch_passes < 1:
+        raise ValueError("batch_passes must be >= 1")
+    # Check the scene and the settings on the driver first, loading the scene from its bundle
+    # exactly as a worker will: scene errors surface here, not in tasks, and a scene that
+    # reads a file outside the bundle (an absolute path) is refused.
     bundle, main = bundle_scene(scene_path, defaults)
     digest = _bundle_digest(bundle, main, defaults)
+    with tempfile.TemporaryDirectory(prefix="caustic-bundle-check-") as tmp:
+        local = _unpack_and_load(bundle, main, defaults, tmp)
+        outside = [f for f in local.files if not os.path.abspath(f).startswith(os.path.abspath(tmp) + os.sep)]
+        if outside:
+            raise ValueError(
+                f"the scene reads {outside[0]} by an absolute path: workers only get the scene's bundle "
+                "(no shared filesystem); refer to it relative to the scene file"
+            )
+        probe = caustic.render_passes(local, 0, 0, integrator=integrator, seed=seed, **params)
 
     if not ray.is_initialized():
         ray.init(address=address, include_dashboard=False, log_to_driver=False)
     cpus = max(1, int(ray.cluster_resources().get("CPU", 1)))
-    slots = max(1, cpus // max(1, threads_per_task))
+    node_cpus = [n.get("Resources", {}).get("CPU", 0) for n in ray.nodes() if n.get("Alive")]
+    if node_cpus and threads_per_task > max(node_cpus):
+        raise ValueError(
+            f"threads_per_task={threads_per_task} fits no node (the largest has {int(max(node_cpus))} CPUs): "
+            "the tasks could never be scheduled"
+        )
+    slots = max(1, cpus // threads_per_task)
     if batch_passes is None:
         batch_passes = max(1, math.ceil(passes / (4 * slots))) if passes is not None else 4
-    if batch_passes < 1:
-        raise ValueError("batch_passes must be >= 1")
     if max_in_flight is None:
         max_in_flight = 2 * slots
     n_batches = math.ceil(passes / batch_passes) if passes is not None else None
@@ -265,6 +283,8 @@ def render(
                     if buf.ranges != [(first, first + count)]:
                         raise RuntimeError(f"batch {i} returned passes {buf.ranges}, expected {first}..{first + count}")
                 except (ray.exceptions.RayError, RuntimeError, ValueError) as e:
+                    if isinstance(getattr(e, "cause", None), caustic.SceneError):
+                        raise e.cause from e  # the scene itself is wrong: retrying cannot help
                     failures.append((i, a, str(e).strip().splitlines()[-1] if str(e).strip() else type(e).__name__))
                     if attempts[i] >= max_attempts:
                         raise RuntimeError(
@@ -282,10 +302,13 @@ def render(
             if output and _time.monotonic() - last_output >= output_every:
                 write_outputs()
                 last_output = _time.monotonic()
+    except KeyboardInterrupt:
+        # Ctrl-C: keep what was merged (written below), as a local render does.
+        interrupted = True
     finally:
+        seconds = _time.monotonic() - start
         for ref in in_flight:
             ray.cancel(ref, force=True)
-    seconds = _time.monotonic() - start
     write_outputs()
     samples = acc.passes * acc.width * acc.height
     return DistributedResult(
@@ -340,8 +363,17 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
 
     params = {k: typed(v) for k, v in kv(a.param, "-P").items()}
     if a.passes is None and a.time is None:
-        scene = caustic.load(a.scene, **kv(a.define, "-D")) if a.scene else caustic.load_default(**kv(a.define, "-D"))
-        a.passes = scene.spp
+        # As a local render: the progressive integrators' `passes`, else the sample count.
+        try:
+            scene = caustic.load(a.scene, **kv(a.define, "-D")) if a.scene else caustic.load_default(**kv(a.define, "-D"))
+        except caustic.SceneError as e:
+            print(f"error: {e}", file=sys.stderr)
+            return 2
+        progressive = (a.integrator or scene.integrator) in ("ppm", "sppm", "pppm")
+        if progressive and (scene.passes is None or a.integrator is not None):
+            print("error: give --passes N or --time SECONDS for a progressive integrator", file=sys.stderr)
+            return 2
+        a.passes = scene.passes if progressive else scene.spp
     outputs = a.output or [(os.path.splitext(os.path.basename(a.scene))[0] if a.scene else "caustic") + ext
                            for ext in (".exr", ".png")]
 
@@ -354,10 +386,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                      seed=a.seed, defaults=kv(a.define, "-D"), params=params,
                      threads_per_task=a.threads_per_task, output=outputs, output_every=a.output_every,
                      progress=show)
-    except caustic.SceneError as e:
+    except (caustic.SceneError, ValueError, TypeError, OverflowError) as e:
         print(f"\nerror: {e}", file=sys.stderr)
         return 2
-    except (RuntimeError, ValueError, OSError) as e:
+    except (RuntimeError, OSError) as e:
         print(f"\nerror: {e}", file=sys.stderr)
         return 1
     print(f"\ncaustic: {'time budget reached' if res.interrupted else 'done'}: {res.passes} passes in "
