@@ -15,8 +15,8 @@ if [ ! -x .venv/bin/python ]; then
     "$PY" -m venv .venv
 fi
 .venv/bin/python -m pip install --quiet --disable-pip-version-check -r crates/caustic-py/requirements-test.txt
-# maturin develop installs into the active virtual environment.
+# maturin develop (pyproject.toml at the root) installs into the active virtual environment.
 VIRTUAL_ENV="$PWD/.venv" PATH="$PWD/.venv/bin:$PATH" \
-    .venv/bin/maturin develop --release --quiet -m crates/caustic-py/Cargo.toml
+    .venv/bin/maturin develop --release --quiet
 CAUSTIC_REQUIRE_RAY=1 CAUSTIC_CLI="$PWD/target/release/caustic" \
     .venv/bin/python -m pytest -q crates/caustic-py/tests

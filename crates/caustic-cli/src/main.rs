@@ -626,14 +626,14 @@ fn ray_command(args: &RenderArgs, defaults: &[(String, String)], address: &str) 
         eprintln!("warning: --exposure is not applied by the Ray driver; PNG output uses exposure 0");
     }
     let status = cmd.status().map_err(|e| {
-        anyhow::anyhow!("--ray needs Python with the caustic package and ray (pip install ./crates/caustic-py ray): cannot run '{python}': {e}")
+        anyhow::anyhow!("--ray needs Python with the caustic package and ray (`pip install . ray` in the caustic repository): cannot run '{python}': {e}")
     })?;
     match status.code() {
         Some(0) => Ok(()),
         Some(2) => Err(input_err("the Ray render failed on bad input (see above)")),
         Some(c) => Err(anyhow::anyhow!(
             "the Ray render failed (exit {c}; see the messages above — it runs in '{python}', which needs the \
-             caustic package and ray: pip install ./crates/caustic-py ray)"
+             caustic package and ray: `pip install . ray` in the caustic repository)"
         )),
         None => Err(anyhow::anyhow!("the Ray driver was killed by a signal")),
     }
