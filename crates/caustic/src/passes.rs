@@ -27,10 +27,11 @@
 use crate::integrator::vcm;
 use crate::integrator::{Integrator, IntegratorSettings};
 use crate::math::Color;
-use crate::progressive::ProgressiveRenderer;
+use crate::progressive::checkpoint::{self, put_opt_str, put_str, Reader, Sink};
+use crate::progressive::{driver, ProgressiveRenderer, RunOptions};
 use crate::render::{self, Progress, RenderOptions};
 use crate::scene::Scene;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 /// An accumulation buffer of some passes of one estimator.
@@ -151,24 +152,27 @@ impl PassBuffer {
 
     /// Decodes [`PassBuffer::to_bytes`]; the error says what is wrong with the bytes.
     pub fn from_bytes(bytes: &[u8]) -> Result<PassBuffer, String> {
-        let mut r = Reader { b: bytes, at: 0 };
-        if r.take(8)? != MAGIC {
+        PassBuffer::read_from(&mut Reader::new(bytes, 0, "pass buffer"))
+    }
+
+    /// Reads one encoded buffer that ends where `r`'s bytes end.
+    fn read_from(r: &mut Reader) -> Result<PassBuffer, String> {
+        if r.take(8, "magic")? != MAGIC {
             return Err("not a caustic pass buffer (bad magic)".into());
         }
-        let n = r.u32()? as usize;
-        let integrator = std::str::from_utf8(r.take(n)?).map_err(|_| "integrator name is not UTF-8")?.to_string();
-        let seed = r.u64()?;
-        let width = r.u32()?;
-        let height = r.u32()?;
-        let invalid_samples = r.u64()?;
-        let render_secs = f64::from_bits(r.u64()?);
-        let nr = r.u32()? as usize;
-        if nr > bytes.len() / 8 {
+        let integrator = r.string("integrator name")?;
+        let seed = r.u64("seed")?;
+        let width = r.u32("width")?;
+        let height = r.u32("height")?;
+        let invalid_samples = r.u64("invalid sample count")?;
+        let render_secs = r.f64("render seconds")?;
+        let nr = r.u32("pass range count")? as usize;
+        if nr > r.remaining() / 8 {
             return Err(format!("pass buffer claims {nr} pass ranges"));
         }
         let mut ranges = Vec::with_capacity(nr);
         for _ in 0..nr {
-            let (a, b) = (r.u32()?, r.u32()?);
+            let (a, b) = (r.u32("pass range")?, r.u32("pass range")?);
             if a >= b || ranges.last().is_some_and(|&(_, e)| a < e) {
                 return Err(format!("pass buffer has an invalid pass range {a}..{b}"));
             }
@@ -176,17 +180,17 @@ impl PassBuffer {
         }
         let pixels = width as usize * height as usize;
         let need = pixels.checked_mul(32).ok_or_else(|| format!("pass buffer claims {width}x{height} pixels"))?;
-        if r.b.len() - r.at != need {
+        if r.remaining() != need {
             return Err(format!(
                 "pass buffer of {width}x{height} pixels needs {need} data bytes, has {}",
-                r.b.len() - r.at
+                r.remaining()
             ));
         }
         let mut data = Vec::with_capacity(pixels);
         for _ in 0..pixels {
             let mut d = [0.0; 4];
             for v in &mut d {
-                *v = f64::from_bits(r.u64()?);
+                *v = r.f64("pixel sums")?;
                 if !v.is_finite() {
                     return Err("pass buffer holds a non-finite value".into());
                 }
@@ -194,30 +198,6 @@ impl PassBuffer {
             data.push(d);
         }
         Ok(PassBuffer { integrator, seed, width, height, ranges, data, invalid_samples, render_secs })
-    }
-}
-
-struct Reader<'b> {
-    b: &'b [u8],
-    at: usize,
-}
-
-impl<'b> Reader<'b> {
-    fn take(&mut self, n: usize) -> Result<&'b [u8], String> {
-        let end = self.at.checked_add(n).filter(|&e| e <= self.b.len()).ok_or("pass buffer is truncated")?;
-        let s = &self.b[self.at..end];
-        self.at = end;
-        Ok(s)
-    }
-    fn u32(&mut self) -> Result<u32, String> {
-        let s = self.take(4)?;
-        Ok(u32::from_le_bytes([s[0], s[1], s[2], s[3]]))
-    }
-    fn u64(&mut self) -> Result<u64, String> {
-        let s = self.take(8)?;
-        let mut a = [0u8; 8];
-        a.copy_from_slice(s);
-        Ok(u64::from_le_bytes(a))
     }
 }
 
@@ -261,7 +241,6 @@ pub fn render_passes(
         return Ok(buf);
     }
     let start = Instant::now();
-    let stopped = || stop.is_some_and(|s| s.load(Ordering::SeqCst));
     let mut opts = RenderOptions::new(count, seed);
     opts.first_sample = first;
     opts.stop = stop;
@@ -282,16 +261,16 @@ pub fn render_passes(
         }
         IntegratorSettings::Progressive(p) => {
             let mut r = ProgressiveRenderer::pppm_starting_at(scene, p.clone(), seed, first)?;
-            let mut done = 0;
-            while done < count && !stopped() {
-                if r.run_pass(stop).is_none() {
-                    break;
-                }
-                done += 1;
+            // The progressive pass loop (a pass runs to completion; the stop flag is read
+            // between passes), up to pass first + count in all.
+            let run =
+                RunOptions { max_passes: Some(first + count), time_limit: None, stop, schedule: Default::default() };
+            driver::run(&mut r, &run, &mut |_, stats, _| {
                 if let Some(f) = progress {
-                    f(Progress { spp_done: done, spp_total: count, elapsed: start.elapsed() });
+                    f(Progress { spp_done: stats.pass - first, spp_total: count, elapsed: start.elapsed() });
                 }
-            }
+            });
+            let done = r.state().passes - first;
             let n = done as f64;
             for (d, l) in buf.data.iter_mut().zip(&r.state().ld) {
                 *d = [l[0], l[1], l[2], n];
@@ -332,94 +311,70 @@ pub struct PassCheckpoint {
 pub const CHECKPOINT_MAGIC: &[u8; 8] = b"CAUSTPCK";
 
 impl PassCheckpoint {
-    pub fn to_bytes(&self) -> Vec<u8> {
-        fn put_str(out: &mut Vec<u8>, s: &str) {
-            out.extend_from_slice(&(s.len() as u32).to_le_bytes());
-            out.extend_from_slice(s.as_bytes());
-        }
-        fn put_opt(out: &mut Vec<u8>, s: Option<&str>) {
-            match s {
-                Some(s) => {
-                    out.push(1);
-                    put_str(out, s);
-                }
-                None => out.push(0),
-            }
-        }
+    pub fn to_bytes(&self) -> std::io::Result<Vec<u8>> {
         let mut out = Vec::new();
-        out.extend_from_slice(CHECKPOINT_MAGIC);
-        out.extend_from_slice(&1u32.to_le_bytes());
-        put_opt(&mut out, self.scene_path.as_deref());
-        out.extend_from_slice(&self.scene_hash.to_le_bytes());
-        out.extend_from_slice(&(self.defines.len() as u32).to_le_bytes());
+        out.put(CHECKPOINT_MAGIC)?;
+        out.put(&1u32.to_le_bytes())?;
+        put_opt_str(&mut out, self.scene_path.as_deref())?;
+        out.put(&self.scene_hash.to_le_bytes())?;
+        out.put(&(self.defines.len() as u32).to_le_bytes())?;
         for (k, v) in &self.defines {
-            put_str(&mut out, k);
-            put_str(&mut out, v);
+            put_str(&mut out, k)?;
+            put_str(&mut out, v)?;
         }
-        put_opt(&mut out, self.integrator.as_deref());
+        put_opt_str(&mut out, self.integrator.as_deref())?;
         let buf = self.buffer.to_bytes();
-        out.extend_from_slice(&(buf.len() as u64).to_le_bytes());
-        out.extend_from_slice(&buf);
-        let sum = crate::progressive::checkpoint::fnv1a64(&out);
-        out.extend_from_slice(&sum.to_le_bytes());
-        out
+        out.put(&(buf.len() as u64).to_le_bytes())?;
+        out.put(&buf)?;
+        let sum = checkpoint::fnv1a64(&out);
+        out.put(&sum.to_le_bytes())?;
+        Ok(out)
     }
 
-    /// Decodes [`PassCheckpoint::to_bytes`]; the error says what is wrong.
-    pub fn from_bytes(bytes: &[u8]) -> Result<PassCheckpoint, String> {
+    /// Decodes [`PassCheckpoint::to_bytes`]; `source` names the bytes in errors.
+    pub fn from_bytes(bytes: &[u8], source: &str) -> Result<PassCheckpoint, String> {
         if bytes.len() < 20 || &bytes[..8] != CHECKPOINT_MAGIC {
-            return Err("not a caustic pass checkpoint (bad magic)".into());
+            return Err(format!("{source}: not a caustic pass checkpoint (bad magic)"));
         }
         let (body, sum) = bytes.split_at(bytes.len() - 8);
         let mut s = [0u8; 8];
         s.copy_from_slice(sum);
-        if crate::progressive::checkpoint::fnv1a64(body) != u64::from_le_bytes(s) {
-            return Err("the checkpoint is damaged (checksum mismatch)".into());
+        if checkpoint::fnv1a64(body) != u64::from_le_bytes(s) {
+            return Err(format!("{source}: the checkpoint is damaged (checksum mismatch)"));
         }
-        let mut r = Reader { b: body, at: 8 };
-        let version = r.u32()?;
+        let mut r = Reader::new(body, 8, source);
+        let version = r.u32("version")?;
         if version != 1 {
-            return Err(format!("pass checkpoint version {version}; this caustic reads version 1"));
+            return Err(format!("{source}: pass checkpoint version {version}; this caustic reads version 1"));
         }
-        fn string(r: &mut Reader) -> Result<String, String> {
-            let n = r.u32()? as usize;
-            std::str::from_utf8(r.take(n)?).map(str::to_string).map_err(|_| "a string is not UTF-8".to_string())
-        }
-        fn opt(r: &mut Reader) -> Result<Option<String>, String> {
-            match r.take(1)?[0] {
-                0 => Ok(None),
-                1 => string(r).map(Some),
-                b => Err(format!("bad option tag {b}")),
-            }
-        }
-        let scene_path = opt(&mut r)?;
-        let scene_hash = r.u64()?;
-        let n = r.u32()? as usize;
-        if n > body.len() {
-            return Err(format!("checkpoint claims {n} defines"));
+        let scene_path = r.opt_string("scene path")?;
+        let scene_hash = r.u64("scene hash")?;
+        let n = r.u32("define count")? as usize;
+        if n > r.remaining() {
+            return Err(format!("{source}: the checkpoint claims {n} defines"));
         }
         let mut defines = Vec::with_capacity(n);
         for _ in 0..n {
-            defines.push((string(&mut r)?, string(&mut r)?));
+            defines.push((r.string("define name")?, r.string("define value")?));
         }
-        let integrator = opt(&mut r)?;
-        let len = r.u64()? as usize;
-        let buffer = PassBuffer::from_bytes(r.take(len)?)?;
-        if r.at != body.len() {
-            return Err("trailing bytes after the pass buffer".into());
+        let integrator = r.opt_string("integrator override")?;
+        let len = r.u64("pass buffer length")?;
+        if len != r.remaining() as u64 {
+            return Err(format!("{source}: the pass buffer is {len} bytes, the checkpoint holds {}", r.remaining()));
         }
+        let buffer = PassBuffer::read_from(&mut r).map_err(|e| format!("{source}: {e}"))?;
         Ok(PassCheckpoint { scene_path, scene_hash, defines, integrator, buffer })
     }
 
     /// Writes the checkpoint atomically (temporary file, fsync, rename).
     pub fn write(&self, path: &std::path::Path) -> std::io::Result<()> {
-        crate::progressive::checkpoint::write_bytes_atomic(path, &self.to_bytes())
+        checkpoint::write_bytes_atomic(path, &self.to_bytes()?)
     }
 
     /// Reads a checkpoint; errors name the file.
     pub fn read(path: &std::path::Path) -> Result<PassCheckpoint, String> {
         let bytes = std::fs::read(path).map_err(|e| format!("{}: cannot read checkpoint: {e}", path.display()))?;
-        PassCheckpoint::from_bytes(&bytes).map_err(|e| format!("{}: {e}", path.display()))
+        PassCheckpoint::from_bytes(&bytes, &path.display().to_string())
     }
 
     /// True when `bytes` start like a pass checkpoint (rather than a progressive one).

@@ -59,9 +59,17 @@ fn fnv1a64_update(mut hash: u64, bytes: &[u8]) -> u64 {
     hash
 }
 
-/// Where the encoder's bytes go: a counter (to size the file) or the hashing file writer.
-trait Sink {
+/// Where the encoder's bytes go: a counter (to size the file), the hashing file writer, or a
+/// vector (the pass checkpoints of [`crate::passes`]).
+pub(crate) trait Sink {
     fn put(&mut self, bytes: &[u8]) -> std::io::Result<()>;
+}
+
+impl Sink for Vec<u8> {
+    fn put(&mut self, bytes: &[u8]) -> std::io::Result<()> {
+        self.extend_from_slice(bytes);
+        Ok(())
+    }
 }
 
 struct Counter(u64);
@@ -102,14 +110,14 @@ fn method_from_code(c: u8) -> Option<ProgressiveMethod> {
     }
 }
 
-fn put_str(s: &mut impl Sink, v: &str) -> std::io::Result<()> {
+pub(crate) fn put_str(s: &mut impl Sink, v: &str) -> std::io::Result<()> {
     let len = u32::try_from(v.len())
         .map_err(|_| std::io::Error::new(std::io::ErrorKind::InvalidInput, "string longer than 4 GiB"))?;
     s.put(&len.to_le_bytes())?;
     s.put(v.as_bytes())
 }
 
-fn put_opt_str(s: &mut impl Sink, v: Option<&str>) -> std::io::Result<()> {
+pub(crate) fn put_opt_str(s: &mut impl Sink, v: Option<&str>) -> std::io::Result<()> {
     match v {
         None => s.put(&[0]),
         Some(v) => {
@@ -236,19 +244,29 @@ fn finish_atomic(path: &Path, tmp: &Path, result: std::io::Result<()>) -> std::i
     Ok(())
 }
 
-/// A cursor over the verified bytes; running out names the byte and the field.
-struct Reader<'a> {
+/// A cursor over verified bytes; running out names the byte and the field. `source` names
+/// the file (or buffer) in messages. Shared with the pass buffers of [`crate::passes`].
+pub(crate) struct Reader<'a> {
     bytes: &'a [u8],
     pos: usize,
-    path: &'a Path,
+    source: String,
 }
 
 impl<'a> Reader<'a> {
-    fn take(&mut self, n: usize, what: &str) -> Result<&'a [u8], String> {
+    pub(crate) fn new(bytes: &'a [u8], pos: usize, source: impl std::fmt::Display) -> Reader<'a> {
+        Reader { bytes, pos, source: source.to_string() }
+    }
+
+    /// Bytes not read yet.
+    pub(crate) fn remaining(&self) -> usize {
+        self.bytes.len() - self.pos
+    }
+
+    pub(crate) fn take(&mut self, n: usize, what: &str) -> Result<&'a [u8], String> {
         if self.bytes.len() - self.pos < n {
             return Err(format!(
-                "{}: checkpoint truncated at byte {} (reading {what}: {n} bytes needed)",
-                self.path.display(),
+                "{}: truncated at byte {} (reading {what}: {n} bytes needed)",
+                self.source,
                 self.bytes.len()
             ));
         }
@@ -257,52 +275,52 @@ impl<'a> Reader<'a> {
         Ok(s)
     }
 
-    fn array<const N: usize>(&mut self, what: &str) -> Result<[u8; N], String> {
+    pub(crate) fn array<const N: usize>(&mut self, what: &str) -> Result<[u8; N], String> {
         let s = self.take(N, what)?;
         let mut a = [0u8; N];
         a.copy_from_slice(s);
         Ok(a)
     }
 
-    fn u8(&mut self, what: &str) -> Result<u8, String> {
+    pub(crate) fn u8(&mut self, what: &str) -> Result<u8, String> {
         Ok(self.array::<1>(what)?[0])
     }
-    fn u32(&mut self, what: &str) -> Result<u32, String> {
+    pub(crate) fn u32(&mut self, what: &str) -> Result<u32, String> {
         Ok(u32::from_le_bytes(self.array(what)?))
     }
-    fn i32(&mut self, what: &str) -> Result<i32, String> {
+    pub(crate) fn i32(&mut self, what: &str) -> Result<i32, String> {
         Ok(i32::from_le_bytes(self.array(what)?))
     }
-    fn u64(&mut self, what: &str) -> Result<u64, String> {
+    pub(crate) fn u64(&mut self, what: &str) -> Result<u64, String> {
         Ok(u64::from_le_bytes(self.array(what)?))
     }
-    fn i64(&mut self, what: &str) -> Result<i64, String> {
+    pub(crate) fn i64(&mut self, what: &str) -> Result<i64, String> {
         Ok(i64::from_le_bytes(self.array(what)?))
     }
-    fn f32(&mut self, what: &str) -> Result<f32, String> {
+    pub(crate) fn f32(&mut self, what: &str) -> Result<f32, String> {
         Ok(f32::from_bits(self.u32(what)?))
     }
-    fn f64(&mut self, what: &str) -> Result<f64, String> {
+    pub(crate) fn f64(&mut self, what: &str) -> Result<f64, String> {
         Ok(f64::from_bits(self.u64(what)?))
     }
 
-    fn string(&mut self, what: &str) -> Result<String, String> {
+    pub(crate) fn string(&mut self, what: &str) -> Result<String, String> {
         let len = self.u32(what)? as usize;
         let s = self.take(len, what)?;
-        String::from_utf8(s.to_vec()).map_err(|_| format!("{}: {what} is not valid UTF-8", self.path.display()))
+        String::from_utf8(s.to_vec()).map_err(|_| format!("{}: {what} is not valid UTF-8", self.source))
     }
 
-    fn opt_string(&mut self, what: &str) -> Result<Option<String>, String> {
+    pub(crate) fn opt_string(&mut self, what: &str) -> Result<Option<String>, String> {
         match self.u8(what)? {
             0 => Ok(None),
             1 => Ok(Some(self.string(what)?)),
-            t => Err(format!("{}: {what}: invalid option tag {t}", self.path.display())),
+            t => Err(format!("{}: {what}: invalid option tag {t}", self.source)),
         }
     }
 
     fn method(&mut self, what: &str) -> Result<ProgressiveMethod, String> {
         let c = self.u8(what)?;
-        method_from_code(c).ok_or_else(|| format!("{}: {what}: unknown method code {c}", self.path.display()))
+        method_from_code(c).ok_or_else(|| format!("{}: {what}: unknown method code {c}", self.source))
     }
 
     /// An array's entry count, checked against the expected count and the bytes left.
@@ -311,14 +329,14 @@ impl<'a> Reader<'a> {
         if n != expected && !(may_be_empty && n == 0) {
             return Err(format!(
                 "{}: {what} has {n} entries, inconsistent with width · height · slots = {expected}",
-                self.path.display()
+                self.source
             ));
         }
         let bytes = (n as u128) * entry_bytes as u128;
         if bytes > (self.bytes.len() - self.pos) as u128 {
             return Err(format!(
                 "{}: checkpoint truncated at byte {} ({what}: {n} entries need {bytes} bytes)",
-                self.path.display(),
+                self.source,
                 self.bytes.len()
             ));
         }
@@ -364,7 +382,7 @@ pub fn decode(bytes: &[u8], path: &Path) -> Result<(CheckpointMeta, ProgressiveS
             bytes.len()
         ));
     }
-    let mut r = Reader { bytes, pos: MAGIC.len(), path };
+    let mut r = Reader::new(bytes, MAGIC.len(), path.display());
     let version = r.u32("version")?;
     if version != CHECKPOINT_VERSION {
         return Err(format!(
@@ -395,7 +413,7 @@ pub fn decode(bytes: &[u8], path: &Path) -> Result<(CheckpointMeta, ProgressiveS
         ));
     }
 
-    let mut r = Reader { bytes: &bytes[..body_end], pos: HEADER_LEN, path };
+    let mut r = Reader::new(&bytes[..body_end], HEADER_LEN, path.display());
     let scene_path = r.opt_string("scene path")?;
     let scene_hash = r.u64("scene hash")?;
     let count = r.u32("define count")?;
