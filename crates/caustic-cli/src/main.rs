@@ -336,7 +336,12 @@ fn render_job(
             )))),
             // The bidirectional family has no preprocess; it renders through vcm::render.
             IntegratorSettings::Bidir(_) => None,
-            _ => Some(Integrator::build(&scene, Some(&stop), Some(&trace_progress), time_limit)),
+            IntegratorSettings::Path(_) => {
+                Some(Integrator::build(&scene, Some(&stop), Some(&trace_progress), time_limit))
+            }
+            IntegratorSettings::Progressive(_) => {
+                anyhow::bail!("internal error: progressive integrator '{name}' reached the per-pixel render path")
+            }
         };
         spinner.finish_and_clear();
         if let Some(Integrator::PhotonMap(pm)) = &integrator {

@@ -219,6 +219,7 @@ fn xml_attr(s: &str) -> String {
 /// parameters read as an `<integrator>` element with the loader's checks. max_depth and
 /// rr_depth stay the scene's unless given (as the CLI's --integrator).
 fn resolve_settings(
+    py: Python<'_>,
     scene: &Scene,
     integrator: Option<&str>,
     params: Option<&Bound<'_, PyDict>>,
@@ -237,18 +238,7 @@ fn resolve_settings(
             IntegratorSettings::NAMES.join(", ")
         )));
     }
-    let (ty, mode) = match name {
-        "bpm" | "vcm:bpm" => ("vcm", Some("bpm")),
-        "vcm:ppm" => ("vcm", Some("ppm")),
-        n => (n, None),
-    };
     let mut body = String::new();
-    if let Some(m) = mode {
-        if given.iter().any(|(k, _)| k == "mode") {
-            return Err(SceneError::new_err(format!("integrator '{name}' fixes the mode; do not pass mode=")));
-        }
-        body.push_str(&format!("<string name=\"mode\" value=\"{m}\"/>"));
-    }
     for (k, v) in &given {
         if k.is_empty() || !k.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
             return Err(SceneError::new_err(format!("'{k}' is not a parameter name")));
@@ -271,9 +261,17 @@ fn resolve_settings(
         };
         body.push_str(&format!("<{tag} name=\"{k}\" value=\"{}\"/>", xml_attr(&value)));
     }
-    let doc = format!("<scene version=\"3.0.0\"><integrator type=\"{ty}\">{body}</integrator></scene>");
-    let (settings, _warnings) =
+    let doc = format!("<scene version=\"3.0.0\"><integrator type=\"{name}\">{body}</integrator></scene>");
+    let (settings, warnings) =
         xml::integrator_from_str(&doc, &format!("integrator '{name}' (keyword parameters)")).map_err(scene_error)?;
+    for w in warnings {
+        PyErr::warn(
+            py,
+            &py.get_type::<pyo3::exceptions::PyUserWarning>(),
+            &std::ffi::CString::new(w).unwrap_or_default(),
+            2,
+        )?;
+    }
     let (d, rr) = settings.depths();
     let (sd, srr) = scene.integrator.depths();
     let has = |n: &str| given.iter().any(|(k, _)| k == n);
@@ -435,7 +433,7 @@ fn render<'py>(
         return Err(PyValueError::new_err("spp must be at least 1"));
     }
     let mut guard = lock(py, scene)?;
-    let settings = resolve_settings(&guard, integrator.as_deref(), params.as_ref())?;
+    let settings = resolve_settings(py, &guard, integrator.as_deref(), params.as_ref())?;
     let seed = seed.unwrap_or(guard.seed);
     let count = match (spp, time, &settings) {
         (Some(n), _, _) => n,
@@ -579,7 +577,7 @@ fn render_passes(
     params: Option<Bound<'_, PyDict>>,
 ) -> PyResult<PyPassBuffer> {
     let mut guard = lock(py, scene)?;
-    let settings = resolve_settings(&guard, integrator.as_deref(), params.as_ref())?;
+    let settings = resolve_settings(py, &guard, integrator.as_deref(), params.as_ref())?;
     passes::check_pass_independent(&settings).map_err(SceneError::new_err)?;
     let seed = seed.unwrap_or(guard.seed);
     let swap = Swap::new(&mut guard, settings, seed);

@@ -97,6 +97,11 @@ def test_integrator_parameters_change_the_render():
     b = caustic.render(s, integrator="path", spp=2)
     # max_depth=1 drops the indirect light: the image is much darker.
     assert a.mean() < 0.8 * b.mean()
+    # Every name of INTEGRATORS is accepted with parameters; bpm-style names fix the mode.
+    img = caustic.render(s, integrator="vcm:ppm", spp=1, radius_factor=0.01)
+    assert np.isfinite(img).all() and img.mean() > 0
+    with pytest.raises(caustic.SceneError, match="unknown parameter 'mode'"):
+        caustic.render(s, integrator="bpm", spp=1, mode="vcm")
     # The scene's own integrator is untouched by a render with another one.
     assert s.integrator == "path"
     np.testing.assert_array_equal(caustic.render(s, spp=2), b)

@@ -930,7 +930,7 @@ impl<'t> Builder<'t> {
                 })
             }
             "photonmapper" => IntegratorSettings::PhotonMap(photon_map_settings(&p)?),
-            "lighttracer" | "ptracer" | "bdpt" | "vcm" => {
+            "lighttracer" | "ptracer" | "bdpt" | "vcm" | "bpm" | "vcm:bpm" | "vcm:ppm" => {
                 IntegratorSettings::Bidir(bidir_settings(&p, obj.ty.as_str())?)
             }
             "ppm" | "sppm" | "pppm" => match ProgressiveMethod::from_name(obj.ty.as_str()) {
@@ -1020,7 +1020,8 @@ fn bidir_settings(p: &Params, ty: &str) -> Result<BidirSettings, SceneError> {
             }
         },
         "bdpt" => BidirMode::Bdpt,
-        _ => BidirMode::LightTrace,
+        // bpm, vcm:bpm, vcm:ppm: the type fixes the mode (a `mode` parameter is then unknown).
+        other => BidirMode::from_name(other).unwrap_or(BidirMode::LightTrace),
     };
     let d = BidirSettings::new(mode);
     let loc_of = |n: &'static str| p.get(n).map(|q| &q.loc).unwrap_or(p.loc());
