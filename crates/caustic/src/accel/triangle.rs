@@ -123,10 +123,15 @@ impl TriRay {
         let negative = u.cmplt(Vec4::ZERO) | v.cmplt(Vec4::ZERO) | w.cmplt(Vec4::ZERO);
         let positive = u.cmpgt(Vec4::ZERO) | v.cmpgt(Vec4::ZERO) | w.cmpgt(Vec4::ZERO);
         let det = u + v + w;
+        let inside = !(negative & positive) & det.cmpne(Vec4::ZERO);
+        // Most blocks a ray tests hold no triangle it passes through: leave before the
+        // division (the lanes that go on compute exactly what they did before).
+        if inside.bitmask() == 0 {
+            return None;
+        }
         let t_scaled = u * (self.sz * a_z) + v * (self.sz * b_z) + w * (self.sz * c_z);
         let inv_det = det.recip();
         let t = t_scaled * inv_det;
-        let inside = !(negative & positive) & det.cmpne(Vec4::ZERO);
         let mut mask = (inside & t.cmpgt(Vec4::ZERO) & t.cmplt(Vec4::splat(tmax))).bitmask();
         if mask == 0 {
             return None;

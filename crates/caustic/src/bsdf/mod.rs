@@ -199,6 +199,7 @@ impl Bsdf {
     }
 
     /// Union of the lobes of this BSDF.
+    #[inline]
     pub fn flags(&self) -> BsdfFlags {
         dispatch!(self, b => b.flags())
     }
@@ -293,7 +294,7 @@ impl Bsdf {
     }
 
     /// Samples a direction. Returns `None` for an absorbed sample or an invalid weight.
-    #[inline]
+    #[inline(always)]
     pub fn sample(&self, mode: TransportMode, si: &SurfaceInteraction, u1: f32, u2: Vec2) -> Option<BsdfSample> {
         let ls = self.sample_local(mode, si, u1, u2)?;
         let wo = si.to_world(ls.wo);

@@ -44,7 +44,7 @@
 use super::kernel::mis::{self, VertexMis};
 use super::kernel::{geo_cos, walk, MisConsts, SubpathState, Visit, WalkSettings};
 use crate::bsdf::{Bsdf, TransportMode};
-use crate::film::{Film, FilterSampler};
+use crate::film::{Film, Filter, FilterSampler};
 use crate::geometry::SurfaceInteraction;
 use crate::light::Light;
 use crate::math::{warp, Color, Sampler, Transform, INV_PI};
@@ -102,6 +102,13 @@ impl BidirMode {
 
     fn uses_vm(self) -> bool {
         matches!(self, BidirMode::Vcm | BidirMode::Bpm | BidirMode::Ppm)
+    }
+
+    /// Whether the subpaths carry the recursive MIS quantities: light tracing has one
+    /// technique, and PPM weighs its merges 1 (emission only counts through delta chains),
+    /// so neither needs them.
+    fn uses_mis(self) -> bool {
+        matches!(self, BidirMode::Bdpt | BidirMode::Vcm | BidirMode::Bpm)
     }
 }
 
@@ -356,11 +363,27 @@ impl<'a> BidirRenderer<'a> {
         let chunks = &self.chunks;
         self.invalid_samples += chunks.iter().map(|c| c.invalid).sum::<u64>();
         let band_len = SPLAT_BAND * w as usize;
+        let box_filter = filter.filter() == Filter::Box;
         self.accum.par_chunks_mut(band_len).enumerate().for_each(|(band, rows)| {
             let row0 = (band * SPLAT_BAND) as i32;
             let row1 = (row0 + SPLAT_BAND as i32).min(h) - 1;
             for chunk in chunks {
                 let Some(splats) = chunk.splats.get(band) else { continue };
+                if box_filter {
+                    // The box filter's normalised weight is 1 on the pixel holding the
+                    // point: no footprint loop (a point on a pixel edge goes to the pixel
+                    // on its right / below, as floor says).
+                    for &(pos, l) in splats {
+                        let (x, y) = (pos.x.floor() as i32, pos.y.floor() as i32);
+                        if x >= 0 && x < w && y >= row0 && y <= row1 {
+                            let a = &mut rows[((y - row0) * w + x) as usize];
+                            a[0] += l.r as f64;
+                            a[1] += l.g as f64;
+                            a[2] += l.b as f64;
+                        }
+                    }
+                    continue;
+                }
                 for &(pos, l) in splats {
                     let x0 = ((pos.x - 0.5 - fr).ceil() as i32).max(0);
                     let x1 = ((pos.x - 0.5 + fr).floor() as i32).min(w - 1);
@@ -452,12 +475,12 @@ impl Ctx<'_, '_> {
         let mut state = SubpathState { d_vcm, d_vc, d_vm, ..SubpathState::new(es.ray.o, es.ray.d, throughput) };
         let max = self.r.max_length;
         // A vertex at length L connects to the camera for a path of L + 1 segments; light
-        // tracing alone needs no MIS.
+        // tracing and PPM (every technique has weight 1) need no MIS quantities.
         let settings = WalkSettings::new(
             TransportMode::Importance,
             max.saturating_sub(1),
             self.r.settings.rr_depth.max(1) as u32,
-            mode != BidirMode::LightTrace,
+            mode.uses_mis(),
         );
         let (store, merge) = (mode.uses_vc(), mode.uses_vm());
         let to_camera = mode.uses_vc() || mode == BidirMode::LightTrace;
@@ -577,7 +600,8 @@ impl Ctx<'_, '_> {
         let mut state =
             SubpathState { d_vcm, d_vc, d_vm, tmax: ray.tmax, ..SubpathState::new(ray.o, ray.d, Color::splat(fw)) };
         let max = self.r.max_length;
-        let settings = WalkSettings::new(TransportMode::Radiance, max, self.r.settings.rr_depth.max(1) as u32, true);
+        let settings =
+            WalkSettings::new(TransportMode::Radiance, max, self.r.settings.rr_depth.max(1) as u32, mode.uses_mis());
         let (use_vc, use_vm) = (mode.uses_vc(), mode.uses_vm());
         let light_path = self.r.light_path(pixel as usize);
         let mut l = Color::BLACK;
@@ -792,7 +816,14 @@ impl Ctx<'_, '_> {
                 return;
             }
             let w_light = lv.wi;
-            let (f, fwd, rev) = bsdf.eval_pdfs(TransportMode::Radiance, si, w_light);
+            // PPM weighs every merge 1: the BSDF value alone, no densities.
+            let (f, w) = if mode == BidirMode::Ppm {
+                (bsdf.eval(TransportMode::Radiance, si, w_light), 1.0)
+            } else {
+                let (f, fwd, rev) = bsdf.eval_pdfs(TransportMode::Radiance, si, w_light);
+                let lm = VertexMis { d_vcm: lv.d_vcm, d_vc: 0.0, d_vm: lv.d_vm };
+                (f, mis::weight_merge(st, &lm, fwd, rev, &self.c))
+            };
             if f.is_black() {
                 return;
             }
@@ -800,12 +831,6 @@ impl Ctx<'_, '_> {
             if !(cos_sh > 0.0) {
                 return;
             }
-            let w = if mode == BidirMode::Ppm {
-                1.0
-            } else {
-                let lm = VertexMis { d_vcm: lv.d_vcm, d_vc: 0.0, d_vm: lv.d_vm };
-                mis::weight_merge(st, &lm, fwd, rev, &self.c)
-            };
             sum += f * lv.throughput * (w / cos_sh);
         });
         let eta = std::f32::consts::PI * self.radius * self.radius * self.c.light_paths;

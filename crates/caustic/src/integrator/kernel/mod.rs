@@ -253,6 +253,9 @@ pub fn walk(
         state.last_p = si.p;
         state.last_pdf = bs.pdf;
         state.last_delta = delta;
+        if !delta {
+            state.specular_path = false;
+        }
         state.origin = Scene::spawn_ray(&si, bs.wo).o;
         state.dir = bs.wo;
         state.tmax = f32::INFINITY;
