@@ -118,7 +118,7 @@ struct BoxRay {
 }
 
 impl BoxRay {
-    #[inline]
+    #[inline(always)]
     fn new(ray: &Ray) -> BoxRay {
         // A zero component gives ±∞, and 0 · ∞ = NaN in the slab test when the origin lies on
         // a slab plane; `max_slab` and `min_slab` ignore those NaNs (the ray lies in the

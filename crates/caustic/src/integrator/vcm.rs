@@ -38,7 +38,7 @@
 //! tracer samples spheres by solid angle): every technique must use the same densities.
 //!
 //! Memory: the light vertices of one iteration (≈ 140 B each, a few per pixel; connecting
-//! modes) and their 40-byte merge records (twice: in path order and in the grid's slot order)
+//! modes) and their 48-byte merge records (twice: in path order and in the grid's slot order)
 //! with the grid (merging modes); all buffers are reused between iterations.
 
 use super::kernel::mis::{self, VertexMis};
@@ -140,7 +140,7 @@ pub struct LightVertex {
 }
 
 /// What merging needs of a light vertex (the camera vertex's BSDF is the one evaluated):
-/// 40 bytes, copied into the hash grid's slot order so that a query reads neighbours.
+/// 48 bytes, copied into the hash grid's slot order so that a query reads neighbours.
 #[derive(Clone, Copy, Debug)]
 pub struct MergeRecord {
     pub p: Vec3,
@@ -151,6 +151,19 @@ pub struct MergeRecord {
     pub d_vcm: f32,
     pub d_vm: f32,
 }
+
+impl MergeRecord {
+    const ZERO: MergeRecord = MergeRecord {
+        p: Vec3::ZERO,
+        wi: Vec3::ZERO,
+        throughput: Color::BLACK,
+        path_length: 0,
+        d_vcm: 0.0,
+        d_vm: 0.0,
+    };
+}
+
+const _: () = assert!(std::mem::size_of::<MergeRecord>() == 48);
 
 /// One chunk's output of the light pass (reused between iterations).
 #[derive(Default)]
@@ -315,10 +328,19 @@ impl<'a> BidirRenderer<'a> {
 
         // 2. The hash grid over the light vertices (merging modes only).
         if mode.uses_vm() {
-            self.merge_flat.clear();
+            // The chunks' records, concatenated in chunk order by all threads (one slice of
+            // `merge_flat` per chunk; the vector keeps its length between iterations, so only
+            // growth writes new elements before the copy).
+            let total = self.chunks.iter().map(|c| c.merge.len()).sum();
+            self.merge_flat.resize(total, MergeRecord::ZERO);
+            let mut rest = self.merge_flat.as_mut_slice();
+            let mut parts = Vec::with_capacity(self.chunks.len());
             for chunk in &self.chunks {
-                self.merge_flat.extend_from_slice(&chunk.merge);
+                let (part, tail) = rest.split_at_mut(chunk.merge.len());
+                parts.push((part, &chunk.merge));
+                rest = tail;
             }
+            parts.into_par_iter().for_each(|(dst, src)| dst.copy_from_slice(src));
             self.grid.build_from(&self.merge_flat, |r| r.p, 2.0 * radius);
             self.grid.gather(&self.merge_flat, &mut self.merge_slotted);
         }
