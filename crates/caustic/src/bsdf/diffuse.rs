@@ -40,6 +40,16 @@ impl Diffuse {
         warp::cosine_hemisphere_pdf(wo)
     }
 
+    /// `eval`, `pdf` of `wo` and the reverse `pdf` (of `si.wi` arriving from `wo`) in one call,
+    /// bit-identical to the three.
+    #[inline]
+    pub fn eval_pdfs(&self, si: &SurfaceInteraction, wo: Vec3) -> (Color, f32, f32) {
+        let (wi, f) = (si.wi, self.eval(TransportMode::Radiance, si, wo));
+        let fwd = if wi.z <= 0.0 { 0.0 } else { warp::cosine_hemisphere_pdf(wo) };
+        let rev = if wo.z <= 0.0 { 0.0 } else { warp::cosine_hemisphere_pdf(wi) };
+        (f, fwd, rev)
+    }
+
     #[inline]
     pub fn sample(&self, _mode: TransportMode, si: &SurfaceInteraction, _u1: f32, u2: Vec2) -> Option<LocalSample> {
         if si.wi.z <= 0.0 {
@@ -57,5 +67,28 @@ impl Diffuse {
             eta: 1.0,
             flags: BsdfFlags::DIFFUSE_REFLECTION,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The shared evaluation equals `eval`, `pdf` and the reverse `pdf` bit for bit, on both
+    /// sides of the surface.
+    #[test]
+    fn eval_pdfs_is_the_three_calls() {
+        let b = Diffuse::new(Texture::constant(0.7));
+        let mut rng = crate::math::Sampler::new(5, 0, 0, 0);
+        let mut dir = || Vec3::new(rng.next_1d() - 0.5, rng.next_1d() - 0.5, rng.next_1d() - 0.4).normalize();
+        let mode = TransportMode::Importance;
+        for _ in 0..10_000 {
+            let (wi, wo) = (dir(), dir());
+            let si = SurfaceInteraction::with_local_frame(wi);
+            let (f, fwd, rev) = b.eval_pdfs(&si, wo);
+            assert_eq!(f.r.to_bits(), b.eval(mode, &si, wo).r.to_bits());
+            assert_eq!(fwd.to_bits(), b.pdf(mode, &si, wo).to_bits());
+            assert_eq!(rev.to_bits(), b.pdf(mode, &SurfaceInteraction::with_local_frame(wo), wi).to_bits());
+        }
     }
 }

@@ -266,8 +266,8 @@ impl Bsdf {
         let Some(corr) = shading_correction(mode, si, wo, wo_local) else {
             return (Color::BLACK, 0.0, 0.0);
         };
-        let f = self.eval_local(mode, si, wo_local) * corr;
-        let (fwd, rev) = self.pdfs_local(mode, si, wo_local);
+        let (f, fwd, rev) = self.eval_pdfs_local(mode, si, wo_local);
+        let f = f * corr;
         (if f.is_valid() { f } else { Color::BLACK }, fwd, rev)
     }
 
@@ -285,12 +285,47 @@ impl Bsdf {
     /// (the check is symmetric in the two directions).
     #[inline]
     fn pdfs_local(&self, mode: TransportMode, si: &SurfaceInteraction, wo_local: Vec3) -> (f32, f32) {
-        let fwd = self.pdf_local(mode, si, wo_local);
-        let mut rev_si = *si;
-        rev_si.wi = wo_local;
-        let rev = self.pdf_local(mode, &rev_si, si.wi);
         let clean = |p: f32| if positive_finite(p) { p } else { 0.0 };
+        // The common reflectors in one call (no copy of the interaction, one cos^n for Phong);
+        // the others evaluate the reverse density on a copy with the directions swapped.
+        let (fwd, rev) = match self {
+            Bsdf::Diffuse(b) => {
+                let (_, fwd, rev) = b.eval_pdfs(si, wo_local);
+                (fwd, rev)
+            }
+            Bsdf::Phong(b) => {
+                let (_, fwd, rev) = b.eval_pdfs(si, wo_local);
+                (fwd, rev)
+            }
+            _ => {
+                let fwd = self.pdf_local(mode, si, wo_local);
+                let mut rev_si = *si;
+                rev_si.wi = wo_local;
+                (fwd, self.pdf_local(mode, &rev_si, si.wi))
+            }
+        };
         (clean(fwd), clean(rev))
+    }
+
+    /// `eval_local` and [`Bsdf::pdfs_local`] together.
+    #[inline]
+    fn eval_pdfs_local(&self, mode: TransportMode, si: &SurfaceInteraction, wo_local: Vec3) -> (Color, f32, f32) {
+        let clean = |p: f32| if positive_finite(p) { p } else { 0.0 };
+        match self {
+            Bsdf::Diffuse(b) => {
+                let (f, fwd, rev) = b.eval_pdfs(si, wo_local);
+                (f, clean(fwd), clean(rev))
+            }
+            Bsdf::Phong(b) => {
+                let (f, fwd, rev) = b.eval_pdfs(si, wo_local);
+                (f, clean(fwd), clean(rev))
+            }
+            _ => {
+                let f = self.eval_local(mode, si, wo_local);
+                let (fwd, rev) = self.pdfs_local(mode, si, wo_local);
+                (f, fwd, rev)
+            }
+        }
     }
 
     /// Samples a direction. Returns `None` for an absorbed sample or an invalid weight.

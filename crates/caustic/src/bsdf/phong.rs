@@ -22,7 +22,7 @@
 use super::fresnel::reflect_local;
 use super::{positive_finite, BsdfFlags, LocalSample, TransportMode};
 use crate::geometry::SurfaceInteraction;
-use crate::math::{warp, Color, Frame, INV_2PI, INV_PI, PI};
+use crate::math::{warp, Color, Frame, INV_2PI, INV_PI};
 use crate::texture::Texture;
 use glam::{Vec2, Vec3};
 
@@ -69,34 +69,36 @@ impl Phong {
         reflect_local(wi).dot(wo).clamp(0.0, 1.0)
     }
 
+    /// cos^n α of the pair, 0 when the mirror lobe does not reach `wo`. Symmetric in the two
+    /// directions bit for bit (reflect(wi)·wo and reflect(wo)·wi multiply the same pairs and
+    /// add them in the same order), which [`Phong::eval_pdfs`] relies on.
     #[inline]
-    pub fn eval(&self, _mode: TransportMode, si: &SurfaceInteraction, wo: Vec3) -> Color {
-        let wi = si.wi;
-        if !(wi.z > 0.0 && wo.z > 0.0) {
-            return Color::BLACK;
-        }
-        let n = self.exponent;
-        let diffuse = self.diffuse_reflectance.eval(si.uv) * INV_PI;
+    fn lobe(&self, wi: Vec3, wo: Vec3) -> f32 {
         let cos_alpha = Self::cos_alpha(wi, wo);
-        let specular = if cos_alpha > 0.0 {
-            self.specular_reflectance.eval(si.uv) * ((n + 2.0) * INV_2PI * cos_alpha.powf(n))
+        if cos_alpha > 0.0 {
+            cos_alpha.powf(self.exponent)
+        } else {
+            0.0
+        }
+    }
+
+    #[inline]
+    fn value(&self, uv: Vec2, wo: Vec3, lobe: f32) -> Color {
+        let n = self.exponent;
+        let diffuse = self.diffuse_reflectance.eval(uv) * INV_PI;
+        let specular = if lobe > 0.0 {
+            self.specular_reflectance.eval(uv) * ((n + 2.0) * INV_2PI * lobe)
         } else {
             Color::BLACK
         };
         (diffuse + specular) * wo.z
     }
 
-    /// Mixture density of both lobes, each weighted by its selection probability.
+    /// The mixture density of sampling `wo` for a lobe value `lobe` = cos^n α.
     #[inline]
-    pub fn pdf(&self, _mode: TransportMode, si: &SurfaceInteraction, wo: Vec3) -> f32 {
-        let wi = si.wi;
-        if !(wi.z > 0.0 && wo.z > 0.0) {
-            return 0.0;
-        }
+    fn density(&self, prob_specular: f32, wo: Vec3, lobe: f32) -> f32 {
         let n = self.exponent;
-        let prob_specular = self.prob_specular(si.uv);
-        let cos_alpha = Self::cos_alpha(wi, wo);
-        let specular = if cos_alpha > 0.0 { (n + 1.0) * INV_2PI * cos_alpha.powf(n) } else { 0.0 };
+        let specular = if lobe > 0.0 { (n + 1.0) * INV_2PI * lobe } else { 0.0 };
         let p = prob_specular * specular + (1.0 - prob_specular) * warp::cosine_hemisphere_pdf(wo);
         if p.is_finite() {
             p
@@ -106,17 +108,50 @@ impl Phong {
     }
 
     #[inline]
-    pub fn sample(&self, mode: TransportMode, si: &SurfaceInteraction, u1: f32, u2: Vec2) -> Option<LocalSample> {
+    pub fn eval(&self, _mode: TransportMode, si: &SurfaceInteraction, wo: Vec3) -> Color {
+        let wi = si.wi;
+        if !(wi.z > 0.0 && wo.z > 0.0) {
+            return Color::BLACK;
+        }
+        self.value(si.uv, wo, self.lobe(wi, wo))
+    }
+
+    /// Mixture density of both lobes, each weighted by its selection probability.
+    #[inline]
+    pub fn pdf(&self, _mode: TransportMode, si: &SurfaceInteraction, wo: Vec3) -> f32 {
+        let wi = si.wi;
+        if !(wi.z > 0.0 && wo.z > 0.0) {
+            return 0.0;
+        }
+        self.density(self.prob_specular(si.uv), wo, self.lobe(wi, wo))
+    }
+
+    /// `eval`, `pdf` of `wo` and the reverse `pdf` (of `si.wi` arriving from `wo`) sharing one
+    /// cos^n α: bit-identical to the three calls (the lobe is symmetric, see [`Phong::lobe`]).
+    #[inline]
+    pub fn eval_pdfs(&self, si: &SurfaceInteraction, wo: Vec3) -> (Color, f32, f32) {
+        let wi = si.wi;
+        if !(wi.z > 0.0 && wo.z > 0.0) {
+            return (Color::BLACK, 0.0, 0.0);
+        }
+        let lobe = self.lobe(wi, wo);
+        let prob_specular = self.prob_specular(si.uv);
+        (self.value(si.uv, wo, lobe), self.density(prob_specular, wo, lobe), self.density(prob_specular, wi, lobe))
+    }
+
+    #[inline]
+    pub fn sample(&self, _mode: TransportMode, si: &SurfaceInteraction, u1: f32, u2: Vec2) -> Option<LocalSample> {
         let wi = si.wi;
         if !(wi.z > 0.0) {
             return None;
         }
-        let (wo, flags) = if u1 < self.prob_specular(si.uv) {
+        let prob_specular = self.prob_specular(si.uv);
+        let (wo, flags) = if u1 < prob_specular {
             // cos^n around the mirror direction: cos α = u^(1/(n+1)).
             let cos_alpha = u2.x.powf(1.0 / (self.exponent + 1.0));
             let sin_alpha = (1.0 - cos_alpha * cos_alpha).max(0.0).sqrt();
-            let phi = 2.0 * PI * u2.y;
-            let local = Vec3::new(sin_alpha * phi.cos(), sin_alpha * phi.sin(), cos_alpha);
+            let (sin_phi, cos_phi) = warp::sin_cos_turns(u2.y);
+            let local = Vec3::new(sin_alpha * cos_phi, sin_alpha * sin_phi, cos_alpha);
             let wo = Frame::from_normal(reflect_local(wi).normalize_or_zero()).to_world(local);
             (wo, BsdfFlags::GLOSSY_REFLECTION)
         } else {
@@ -125,11 +160,13 @@ impl Phong {
         if !(wo.z > 0.0) {
             return None;
         }
-        let pdf = self.pdf(mode, si, wo);
+        // The value and the density share one cos^n α (what `eval` and `pdf` compute).
+        let lobe = self.lobe(wi, wo);
+        let pdf = self.density(prob_specular, wo, lobe);
         if !positive_finite(pdf) {
             return None;
         }
-        let weight = self.eval(mode, si, wo) / pdf;
+        let weight = self.value(si.uv, wo, lobe) / pdf;
         Some(LocalSample { wo, pdf, weight, eta: 1.0, flags })
     }
 }
@@ -137,6 +174,7 @@ impl Phong {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::math::PI;
 
     fn phong(d: f32, s: f32, n: f32) -> Phong {
         Phong::new(Texture::constant(d), Texture::constant(s), n)
@@ -157,6 +195,37 @@ mod tests {
         let below = SurfaceInteraction::with_local_frame(Vec3::new(0.0, 0.6, -0.8));
         assert!(b.eval(TransportMode::Radiance, &below, wo).is_black());
         assert_eq!(b.pdf(TransportMode::Radiance, &below, wo), 0.0);
+    }
+
+    /// The shared evaluation is bit-identical to `eval`, `pdf` and the reverse `pdf` on a
+    /// copy with the directions swapped (what the generic path computes), for directions on
+    /// both sides; a control with the lobe of a different exponent differs.
+    #[test]
+    fn eval_pdfs_is_the_three_calls() {
+        let b = phong(0.3, 0.6, 37.0);
+        let mut rng = crate::math::Sampler::new(11, 0, 0, 0);
+        let mut dir = || {
+            let v = Vec3::new(rng.next_1d() - 0.5, rng.next_1d() - 0.5, rng.next_1d() - 0.3);
+            v.normalize()
+        };
+        let mode = TransportMode::Radiance;
+        let mut nonzero = 0;
+        for _ in 0..20_000 {
+            let (wi, wo) = (dir(), dir());
+            let si = SurfaceInteraction::with_local_frame(wi);
+            let rev_si = SurfaceInteraction::with_local_frame(wo);
+            let (f, fwd, rev) = b.eval_pdfs(&si, wo);
+            let e = b.eval(mode, &si, wo);
+            assert_eq!((f.r.to_bits(), f.g.to_bits(), f.b.to_bits()), (e.r.to_bits(), e.g.to_bits(), e.b.to_bits()));
+            assert_eq!(fwd.to_bits(), b.pdf(mode, &si, wo).to_bits());
+            assert_eq!(rev.to_bits(), b.pdf(mode, &rev_si, wi).to_bits());
+            nonzero += (fwd > 0.0) as u32;
+        }
+        assert!(nonzero > 5000, "{nonzero}");
+        let wi = Vec3::new(0.3, -0.2, 0.9).normalize();
+        let wo = Vec3::new(-0.28, 0.21, 0.9).normalize();
+        let si = SurfaceInteraction::with_local_frame(wi);
+        assert_ne!(phong(0.3, 0.6, 36.0).eval_pdfs(&si, wo).1, b.eval_pdfs(&si, wo).1);
     }
 
     #[test]
