@@ -18,7 +18,8 @@
 //!    found by the walk is the s = 0 technique.
 //!
 //! All weights come from the recursive quantities of [`super::kernel::mis`] (the technical
-//! report's eqs. 31–49); merging is normalised by 1/(π r² N_L) (eq. 11). The per-pixel
+//! report's eqs. 31–49); merging is normalised by 1/(π r² N_L) (eq. 11). Light tracing and
+//! PPM have weight 1 everywhere, so their subpaths do not carry the quantities. The per-pixel
 //! result of an iteration is the camera estimate plus the splats; the image is the mean of
 //! the iterations, so a render can stop after any iteration.
 //!
