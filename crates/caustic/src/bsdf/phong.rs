@@ -86,11 +86,8 @@ impl Phong {
     fn value(&self, uv: Vec2, wo: Vec3, lobe: f32) -> Color {
         let n = self.exponent;
         let diffuse = self.diffuse_reflectance.eval(uv) * INV_PI;
-        let specular = if lobe > 0.0 {
-            self.specular_reflectance.eval(uv) * ((n + 2.0) * INV_2PI * lobe)
-        } else {
-            Color::BLACK
-        };
+        let specular =
+            if lobe > 0.0 { self.specular_reflectance.eval(uv) * ((n + 2.0) * INV_2PI * lobe) } else { Color::BLACK };
         (diffuse + specular) * wo.z
     }
 

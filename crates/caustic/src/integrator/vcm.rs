@@ -154,14 +154,8 @@ pub struct MergeRecord {
 }
 
 impl MergeRecord {
-    const ZERO: MergeRecord = MergeRecord {
-        p: Vec3::ZERO,
-        wi: Vec3::ZERO,
-        throughput: Color::BLACK,
-        path_length: 0,
-        d_vcm: 0.0,
-        d_vm: 0.0,
-    };
+    const ZERO: MergeRecord =
+        MergeRecord { p: Vec3::ZERO, wi: Vec3::ZERO, throughput: Color::BLACK, path_length: 0, d_vcm: 0.0, d_vm: 0.0 };
 }
 
 const _: () = assert!(std::mem::size_of::<MergeRecord>() == 48);

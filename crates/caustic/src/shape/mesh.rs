@@ -137,7 +137,9 @@ impl TriangleMesh {
         // per-vertex normals to interpolate and renormalise at every hit.
         let uv = vec![Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0), Vec2::new(1.0, 1.0), Vec2::new(0.0, 1.0)];
         let idx = vec![[0, 1, 2], [0, 2, 3]];
-        Self::new(p, Vec::new(), uv, idx, to_world, true, flip_normals).map(|b| b.mesh).unwrap_or_else(|_| Self::empty())
+        Self::new(p, Vec::new(), uv, idx, to_world, true, flip_normals)
+            .map(|b| b.mesh)
+            .unwrap_or_else(|_| Self::empty())
     }
 
     /// Mitsuba's `cube`: [-1,1]^3 with outward normals, 24 vertices (flat faces).
