@@ -34,7 +34,13 @@ impl Diffuse {
 
     #[inline]
     pub fn pdf(&self, _mode: TransportMode, si: &SurfaceInteraction, wo: Vec3) -> f32 {
-        if si.wi.z <= 0.0 {
+        Self::density(si.wi, wo)
+    }
+
+    /// Density of sampling `wo` from `wi`.
+    #[inline]
+    fn density(wi: Vec3, wo: Vec3) -> f32 {
+        if wi.z <= 0.0 {
             return 0.0;
         }
         warp::cosine_hemisphere_pdf(wo)
@@ -44,10 +50,7 @@ impl Diffuse {
     /// bit-identical to the three.
     #[inline]
     pub fn eval_pdfs(&self, si: &SurfaceInteraction, wo: Vec3) -> (Color, f32, f32) {
-        let (wi, f) = (si.wi, self.eval(TransportMode::Radiance, si, wo));
-        let fwd = if wi.z <= 0.0 { 0.0 } else { warp::cosine_hemisphere_pdf(wo) };
-        let rev = if wo.z <= 0.0 { 0.0 } else { warp::cosine_hemisphere_pdf(wi) };
-        (f, fwd, rev)
+        (self.eval(TransportMode::Radiance, si, wo), Self::density(si.wi, wo), Self::density(wo, si.wi))
     }
 
     #[inline]

@@ -10,7 +10,7 @@
 //! Beckmann Distribution" (Beckmann). Both sample D_wi(m) = G1(wi, m)·max(0, wi·m)·D(m)/cos θi.
 
 use super::fresnel::{fresnel_dielectric, reflect_about, refract_about};
-use crate::math::PI;
+use crate::math::{warp, PI};
 use glam::{Vec2, Vec3};
 
 /// Which normal distribution function a rough BSDF uses.
@@ -156,8 +156,7 @@ impl Microfacet {
         let t1 = if lensq > 0.0 { Vec3::new(-vh.y, vh.x, 0.0) / lensq.sqrt() } else { Vec3::X };
         let t2 = vh.cross(t1);
         let r = u.x.sqrt();
-        let phi = 2.0 * PI * u.y;
-        let (sp, cp) = phi.sin_cos();
+        let (sp, cp) = warp::sin_cos_turns(u.y);
         let p1 = r * cp;
         let s = 0.5 * (1.0 + vh.z);
         let p2 = (1.0 - s) * (1.0 - p1 * p1).max(0.0).sqrt() + s * (r * sp);

@@ -285,46 +285,40 @@ impl Bsdf {
     /// (the check is symmetric in the two directions).
     #[inline]
     fn pdfs_local(&self, mode: TransportMode, si: &SurfaceInteraction, wo_local: Vec3) -> (f32, f32) {
-        let clean = |p: f32| if positive_finite(p) { p } else { 0.0 };
-        // The common reflectors in one call (no copy of the interaction, one cos^n for Phong);
-        // the others evaluate the reverse density on a copy with the directions swapped.
-        let (fwd, rev) = match self {
-            Bsdf::Diffuse(b) => {
-                let (_, fwd, rev) = b.eval_pdfs(si, wo_local);
-                (fwd, rev)
-            }
-            Bsdf::Phong(b) => {
-                let (_, fwd, rev) = b.eval_pdfs(si, wo_local);
-                (fwd, rev)
-            }
-            _ => {
+        let (fwd, rev) = match self.shared_eval_pdfs(si, wo_local) {
+            Some((_, fwd, rev)) => (fwd, rev),
+            None => {
                 let fwd = self.pdf_local(mode, si, wo_local);
                 let mut rev_si = *si;
                 rev_si.wi = wo_local;
                 (fwd, self.pdf_local(mode, &rev_si, si.wi))
             }
         };
-        (clean(fwd), clean(rev))
+        (clean_pdf(fwd), clean_pdf(rev))
     }
 
     /// `eval_local` and [`Bsdf::pdfs_local`] together.
     #[inline]
     fn eval_pdfs_local(&self, mode: TransportMode, si: &SurfaceInteraction, wo_local: Vec3) -> (Color, f32, f32) {
-        let clean = |p: f32| if positive_finite(p) { p } else { 0.0 };
-        match self {
-            Bsdf::Diffuse(b) => {
-                let (f, fwd, rev) = b.eval_pdfs(si, wo_local);
-                (f, clean(fwd), clean(rev))
-            }
-            Bsdf::Phong(b) => {
-                let (f, fwd, rev) = b.eval_pdfs(si, wo_local);
-                (f, clean(fwd), clean(rev))
-            }
-            _ => {
-                let f = self.eval_local(mode, si, wo_local);
+        match self.shared_eval_pdfs(si, wo_local) {
+            Some((f, fwd, rev)) => (f, clean_pdf(fwd), clean_pdf(rev)),
+            None => {
                 let (fwd, rev) = self.pdfs_local(mode, si, wo_local);
-                (f, fwd, rev)
+                (self.eval_local(mode, si, wo_local), fwd, rev)
             }
+        }
+    }
+
+    /// The common reflectors (diffuse, Phong) give value, forward and reverse density in one
+    /// call (no copy of the interaction, one cos^n for Phong; bit-identical to the separate
+    /// calls); `None` for the others, which evaluate the reverse density on a copy of the
+    /// interaction with the directions swapped.
+    #[inline]
+    fn shared_eval_pdfs(&self, si: &SurfaceInteraction, wo_local: Vec3) -> Option<(Color, f32, f32)> {
+        match self {
+            Bsdf::Diffuse(b) => Some(b.eval_pdfs(si, wo_local)),
+            Bsdf::Phong(b) => Some(b.eval_pdfs(si, wo_local)),
+            _ => None,
         }
     }
 
@@ -346,6 +340,16 @@ impl Bsdf {
 #[inline]
 pub(crate) fn positive_finite(x: f32) -> bool {
     x > 0.0 && x.is_finite()
+}
+
+/// A density, or 0 where it is not a finite positive number.
+#[inline]
+fn clean_pdf(p: f32) -> f32 {
+    if positive_finite(p) {
+        p
+    } else {
+        0.0
+    }
 }
 
 /// Shading-normal handling shared by every BSDF (Veach 1997, §5.3).

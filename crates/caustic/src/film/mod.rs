@@ -108,6 +108,34 @@ impl FilterSampler {
         w / (i * i)
     }
 
+    /// Calls `f(x, y, w)` for each pixel of columns `0..width` and rows `rows.0..=rows.1` whose
+    /// filter footprint holds the image point `pos`, with its weight w =
+    /// [`FilterSampler::normalized_weight`] > 0: where a splat at `pos` lands. Box: the one pixel
+    /// holding `pos`, weight 1 (a point on a pixel edge goes to the pixel on its right / below).
+    #[inline]
+    pub fn for_each_splat_pixel(&self, pos: Vec2, width: i32, rows: (i32, i32), mut f: impl FnMut(i32, i32, f32)) {
+        if self.filter == Filter::Box {
+            let (x, y) = (pos.x.floor() as i32, pos.y.floor() as i32);
+            if x >= 0 && x < width && y >= rows.0 && y <= rows.1 {
+                f(x, y, 1.0);
+            }
+            return;
+        }
+        let fr = self.filter.radius();
+        let x0 = ((pos.x - 0.5 - fr).ceil() as i32).max(0);
+        let x1 = ((pos.x - 0.5 + fr).floor() as i32).min(width - 1);
+        let y0 = ((pos.y - 0.5 - fr).ceil() as i32).max(rows.0);
+        let y1 = ((pos.y - 0.5 + fr).floor() as i32).min(rows.1);
+        for y in y0..=y1 {
+            for x in x0..=x1 {
+                let w = self.normalized_weight(Vec2::new(x as f32 + 0.5 - pos.x, y as f32 + 0.5 - pos.y));
+                if w != 0.0 {
+                    f(x, y, w);
+                }
+            }
+        }
+    }
+
     /// ∫w over the filter's 1D support (pixels).
     #[inline]
     pub fn integral_1d(&self) -> f32 {

@@ -45,7 +45,7 @@
 use super::kernel::mis::{self, VertexMis};
 use super::kernel::{geo_cos, walk, MisConsts, SubpathState, Visit, WalkSettings};
 use crate::bsdf::{Bsdf, TransportMode};
-use crate::film::{Film, Filter, FilterSampler};
+use crate::film::{Film, FilterSampler};
 use crate::geometry::SurfaceInteraction;
 use crate::light::Light;
 use crate::math::{warp, Color, Sampler, Transform, INV_PI};
@@ -375,49 +375,23 @@ impl<'a> BidirRenderer<'a> {
         // Light-tracing splats: bands of rows in parallel, each in chunk order (the same
         // sums for any thread count).
         let (w, h) = (self.scene.camera.width as i32, self.scene.camera.height as i32);
-        let fr = self.filter.filter().radius();
         let filter = &self.filter;
         let chunks = &self.chunks;
         self.invalid_samples += chunks.iter().map(|c| c.invalid).sum::<u64>();
         let band_len = SPLAT_BAND * w as usize;
-        let box_filter = filter.filter() == Filter::Box;
         self.accum.par_chunks_mut(band_len).enumerate().for_each(|(band, rows)| {
             let row0 = (band * SPLAT_BAND) as i32;
             let row1 = (row0 + SPLAT_BAND as i32).min(h) - 1;
             for chunk in chunks {
                 let Some(splats) = chunk.splats.get(band) else { continue };
-                if box_filter {
-                    // The box filter's normalised weight is 1 on the pixel holding the
-                    // point: no footprint loop (a point on a pixel edge goes to the pixel
-                    // on its right / below, as floor says).
-                    for &(pos, l) in splats {
-                        let (x, y) = (pos.x.floor() as i32, pos.y.floor() as i32);
-                        if x >= 0 && x < w && y >= row0 && y <= row1 {
-                            let a = &mut rows[((y - row0) * w + x) as usize];
-                            a[0] += l.r as f64;
-                            a[1] += l.g as f64;
-                            a[2] += l.b as f64;
-                        }
-                    }
-                    continue;
-                }
                 for &(pos, l) in splats {
-                    let x0 = ((pos.x - 0.5 - fr).ceil() as i32).max(0);
-                    let x1 = ((pos.x - 0.5 + fr).floor() as i32).min(w - 1);
-                    let y0 = ((pos.y - 0.5 - fr).ceil() as i32).max(row0);
-                    let y1 = ((pos.y - 0.5 + fr).floor() as i32).min(row1);
-                    for y in y0..=y1 {
-                        for x in x0..=x1 {
-                            let off = Vec2::new(x as f32 + 0.5 - pos.x, y as f32 + 0.5 - pos.y);
-                            let wgt = filter.normalized_weight(off) as f64;
-                            if wgt != 0.0 {
-                                let a = &mut rows[((y - row0) * w + x) as usize];
-                                a[0] += wgt * l.r as f64;
-                                a[1] += wgt * l.g as f64;
-                                a[2] += wgt * l.b as f64;
-                            }
-                        }
-                    }
+                    filter.for_each_splat_pixel(pos, w, (row0, row1), |x, y, wgt| {
+                        let wgt = wgt as f64;
+                        let a = &mut rows[((y - row0) * w + x) as usize];
+                        a[0] += wgt * l.r as f64;
+                        a[1] += wgt * l.g as f64;
+                        a[2] += wgt * l.b as f64;
+                    });
                 }
             }
         });

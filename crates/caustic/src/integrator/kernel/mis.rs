@@ -108,7 +108,6 @@ pub fn on_scatter(state: &mut SubpathState, cos_out: f32, pdf_fwd: f32, pdf_rev:
         state.d_vc = d_vc;
         state.d_vm = d_vm;
         state.d_vcm = c.mis(1.0 / pdf_fwd);
-        state.specular_path = false;
     }
 }
 
