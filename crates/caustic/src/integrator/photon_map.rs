@@ -432,7 +432,7 @@ impl PhotonMapper {
                 continue;
             }
             let f = bsdf.eval(TransportMode::Radiance, si, ls.wi);
-            if f.is_black() || scene.occluded(si.p, si.ng, ls.wi, ls.dist) {
+            if f.is_black() || scene.occluded_light(si.p, si.ng, &ls) {
                 continue;
             }
             sum += f * ls.radiance / (pmf * ls.pdf);

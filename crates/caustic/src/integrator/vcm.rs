@@ -441,7 +441,9 @@ const LIGHT_STREAM: u64 = 0x4C49_4748_5450_4154;
 /// What NEE needs of a light: SmallVCM's `Illuminate`, with our lights.
 struct Illumination {
     wi: Vec3,
-    dist: f32,
+    /// The light point and its normal (zero for point and spot lights): the shadow ray's ends.
+    p: Vec3,
+    n: Vec3,
     /// Radiance arriving (area lights) or intensity (point and spot lights: the 1/d² is in
     /// `direct_pdf_w`, as in the technical report).
     radiance: Color,
@@ -587,7 +589,7 @@ impl Ctx<'_, '_> {
             out.invalid += 1;
             return;
         }
-        if l.is_black() || scene.occluded(si.p, si.ng, dir, dist) {
+        if l.is_black() || scene.occluded_to(si.p, si.ng, self.r.cam_pos, Vec3::ZERO) {
             return;
         }
         let b0 = ((pos.y - 0.5 - fr).ceil().max(0.0) as usize) / SPLAT_BAND;
@@ -710,7 +712,8 @@ impl Ctx<'_, '_> {
                 let radiance = light.radiance_area(ps.n, ps.uv, -wi);
                 Some(Illumination {
                     wi,
-                    dist,
+                    p: ps.p,
+                    n: ps.n,
                     radiance,
                     direct_pdf_w: ps.pdf * dist2 / cos_light,
                     emission_pdf_w: ps.pdf * cos_light * INV_PI,
@@ -747,7 +750,8 @@ impl Ctx<'_, '_> {
                 };
                 Some(Illumination {
                     wi,
-                    dist,
+                    p: position,
+                    n: Vec3::ZERO,
                     radiance,
                     direct_pdf_w: dist2,
                     emission_pdf_w,
@@ -786,7 +790,7 @@ impl Ctx<'_, '_> {
             ill.delta,
             &self.c,
         );
-        if scene.occluded(si.p, si.ng, ill.wi, ill.dist) {
+        if scene.occluded_to(si.p, si.ng, ill.p, ill.n) {
             return Color::BLACK;
         }
         f * ill.radiance * (w / (pmf * ill.direct_pdf_w))
@@ -818,7 +822,7 @@ impl Ctx<'_, '_> {
         let light_pdf_a = mis::pdf_w_to_a(light_fwd, dist2, cos_cam);
         let w = mis::weight_connect(st, &lv.mis, cam_pdf_a, cam_rev, light_pdf_a, light_rev, &self.c);
         let c = f_cam * f_light * (w / dist2);
-        if c.is_black() || scene.occluded(si.p, si.ng, dir, dist) {
+        if c.is_black() || scene.occluded_to(si.p, si.ng, lv.si.p, lv.si.ng) {
             return Color::BLACK;
         }
         c

@@ -159,7 +159,7 @@ impl Envmap {
             return None;
         }
         let radiance = self.eval_uv(uv) * self.scale;
-        Some(LightSample { wi, dist: f32::INFINITY, radiance, pdf, is_delta: false })
+        Some(LightSample { wi, dist: f32::INFINITY, p: Vec3::ZERO, n: Vec3::ZERO, radiance, pdf, is_delta: false })
     }
 
     /// Solid-angle density of [`Envmap::sample_li`] for the direction `wi` towards the map.

@@ -25,6 +25,11 @@ pub struct LightSample {
     pub wi: Vec3,
     /// Distance to the light point (infinite for environment and directional lights).
     pub dist: f32,
+    /// The sampled point on the light (meaningful only when `dist` is finite).
+    pub p: Vec3,
+    /// Surface normal at `p` (zero for point and spot lights and lights at infinity): the
+    /// shadow ray's far end is offset along it ([`crate::scene::Scene::occluded_light`]).
+    pub n: Vec3,
     /// Emitted radiance arriving along -wi (intensity / dist² for point lights).
     pub radiance: Color,
     /// Solid-angle density (1 for delta lights by convention).
@@ -185,7 +190,7 @@ impl Light {
                     return None;
                 }
                 let radiance = l.radiance.eval(ds.uv);
-                Some(LightSample { wi: ds.d, dist: ds.dist, radiance, pdf: ds.pdf, is_delta: false })
+                Some(LightSample { wi: ds.d, dist: ds.dist, p: ds.p, n: ds.n, radiance, pdf: ds.pdf, is_delta: false })
             }
             Light::Point(l) => {
                 let to = l.position - ref_p;
@@ -194,7 +199,15 @@ impl Light {
                     return None;
                 }
                 let dist = d2.sqrt();
-                Some(LightSample { wi: to / dist, dist, radiance: l.intensity / d2, pdf: 1.0, is_delta: true })
+                Some(LightSample {
+                    wi: to / dist,
+                    dist,
+                    p: l.position,
+                    n: Vec3::ZERO,
+                    radiance: l.intensity / d2,
+                    pdf: 1.0,
+                    is_delta: true,
+                })
             }
             Light::Spot(l) => {
                 let to = l.position - ref_p;
@@ -208,18 +221,36 @@ impl Light {
                 if f <= 0.0 {
                     return None;
                 }
-                Some(LightSample { wi, dist, radiance: l.intensity * (f / d2), pdf: 1.0, is_delta: true })
+                Some(LightSample {
+                    wi,
+                    dist,
+                    p: l.position,
+                    n: Vec3::ZERO,
+                    radiance: l.intensity * (f / d2),
+                    pdf: 1.0,
+                    is_delta: true,
+                })
             }
             Light::Directional(l) => Some(LightSample {
                 wi: -l.direction,
                 dist: f32::INFINITY,
+                p: Vec3::ZERO,
+                n: Vec3::ZERO,
                 radiance: l.irradiance,
                 pdf: 1.0,
                 is_delta: true,
             }),
             Light::Constant(l) => {
                 let wi = warp::square_to_uniform_sphere(u);
-                Some(LightSample { wi, dist: f32::INFINITY, radiance: l.radiance, pdf: INV_4PI, is_delta: false })
+                Some(LightSample {
+                    wi,
+                    dist: f32::INFINITY,
+                    p: Vec3::ZERO,
+                    n: Vec3::ZERO,
+                    radiance: l.radiance,
+                    pdf: INV_4PI,
+                    is_delta: false,
+                })
             }
             Light::Envmap(l) => l.sample_li(u),
         }

@@ -118,6 +118,37 @@ impl Scene {
         self.accel.occluded(&self.shapes, &Ray::with_tmax(o, d, tmax))
     }
 
+    /// True when anything blocks the segment between the surface point `p` (geometric normal
+    /// `ng`) and the point `q` with normal `nq` (zero when `q` is on no surface: a point light,
+    /// the camera). Both ends are moved off their own surfaces towards each other and the ray
+    /// is aimed between the moved ends (pbrt-v4's `SpawnRayTo` at both ends). Aiming from the
+    /// unmoved `p`, as a one-ended offset does, lets the segment's end dip into a convex light
+    /// near its silhouette (a small sphere's rim), which then occludes itself. With the far end
+    /// on the outer side of `q`'s tangent plane and the near end seeing `q`'s front, the segment
+    /// cannot cross a convex surface through `q`.
+    #[inline]
+    pub fn occluded_to(&self, p: Vec3, ng: Vec3, q: Vec3, nq: Vec3) -> bool {
+        let o = offset_ray_origin(p, ng, q - p);
+        let target = if nq == Vec3::ZERO { q } else { offset_ray_origin(q, nq, p - q) };
+        let to = target - o;
+        let len = to.length();
+        if !(len > 0.0) || !len.is_finite() {
+            return false;
+        }
+        self.accel.occluded(&self.shapes, &Ray::with_tmax(o, to / len, len * (1.0 - 1e-4)))
+    }
+
+    /// Shadow test for a light sample taken from the surface point `p` (normal `ng`): towards
+    /// the light point for lights with a position, along `wi` to infinity for the others.
+    #[inline]
+    pub fn occluded_light(&self, p: Vec3, ng: Vec3, ls: &crate::light::LightSample) -> bool {
+        if ls.dist.is_finite() {
+            self.occluded_to(p, ng, ls.p, ls.n)
+        } else {
+            self.occluded(p, ng, ls.wi, f32::INFINITY)
+        }
+    }
+
     /// Spawns a ray leaving the surface point in direction `d`.
     #[inline]
     pub fn spawn_ray(si: &SurfaceInteraction, d: Vec3) -> Ray {

@@ -171,7 +171,7 @@ pub fn sample_light_mis(scene: &Scene, si: &SurfaceInteraction, bsdf: &Bsdf, sam
         return Color::BLACK;
     }
     let f = bsdf.eval(TransportMode::Radiance, si, ls.wi);
-    if f.is_black() || scene.occluded(si.p, si.ng, ls.wi, ls.dist) {
+    if f.is_black() || scene.occluded_light(si.p, si.ng, &ls) {
         return Color::BLACK;
     }
     let pdf_light = pmf * ls.pdf;
