@@ -21,7 +21,7 @@ use glam::{Vec2, Vec3};
 use std::sync::Arc;
 
 /// Number of chi-square tests in this file that must pass.
-const PASSING_TESTS: usize = 11;
+const PASSING_TESTS: usize = 12;
 const SAMPLES: usize = 100_000;
 /// Tolerance of the Monte Carlo mean tests, in standard errors.
 const Z_MAX: f64 = 4.5;
@@ -300,6 +300,20 @@ fn sphere_light_directions_from_outside() {
     let cos_max = (1.0 - s.radius * s.radius / to_c.length_squared()).sqrt();
     let r = chi2_li(&light, &shapes, ref_p, to_c, cos_max - 1e-3, 3);
     assert_passes("sphere sample_li (cone)", &r);
+}
+
+/// A small, distant sphere (θmax ≈ 0.9°, 1 − cos θmax ≈ 1.2·10⁻⁴): the cone's density and the
+/// sampled directions must stay exact where 1 − cos θ cancels in f32.
+#[test]
+fn small_sphere_light_directions_from_far() {
+    let s = Sphere { center: Vec3::new(-0.6, 2.0, -1.2), radius: 0.03, flip_normals: false };
+    let shapes = emitter(Geometry::Sphere(s.clone()));
+    let light = area(Texture::constant(1.0));
+    let ref_p = Vec3::new(0.1, 0.0, 0.3);
+    let to_c = s.center - ref_p;
+    let cos_max = (1.0 - (s.radius * s.radius / to_c.length_squared()) as f64).sqrt();
+    let r = chi2_li(&light, &shapes, ref_p, to_c, (cos_max - 1e-5) as f32, 13);
+    assert_passes("small sphere sample_li (cone)", &r);
 }
 
 #[test]

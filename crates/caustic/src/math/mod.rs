@@ -47,6 +47,18 @@ pub fn prefetch<T>(p: *const T) {
     let _ = p;
 }
 
+/// The capacity to give a buffer that must grow to `len` elements, when its length follows a
+/// random count that changes from pass to pass (photons stored, light vertices, points in a
+/// grid). The headroom is 1/16 of `len` plus 16·√len + 256: a pass's count fluctuates by a
+/// few √N around its mean (N photons from independent paths), so once sized on the first pass
+/// a buffer is not grown again by the passes after it (a new largest count would otherwise
+/// reallocate now and then, and the peak heap would creep up with the number of passes).
+/// Capacities then depend on the settings (paths per pass, resolution), not on luck.
+#[inline]
+pub fn capacity_with_headroom(len: usize) -> usize {
+    len + len / 16 + 16 * (len as f64).sqrt() as usize + 256
+}
+
 #[inline]
 pub fn safe_sqrt(x: f32) -> f32 {
     x.max(0.0).sqrt()

@@ -75,7 +75,7 @@ use crate::bsdf::{Bsdf, TransportMode};
 use crate::geometry::Ray;
 use crate::integrator::kernel::{walk, MisConsts, Roulette, SubpathState, Visit, WalkEnd, WalkSettings};
 use crate::light::Light;
-use crate::math::{warp, Color, Distribution1D, Frame, Sampler, PI};
+use crate::math::{capacity_with_headroom, warp, Color, Distribution1D, Frame, Sampler, PI};
 use crate::photon::record::Photon;
 use crate::scene::Scene;
 use crate::shape::Geometry;
@@ -253,6 +253,21 @@ struct ChunkBuffer {
 }
 
 impl ChunkBuffer {
+    /// After a batch: a photon buffer that had to grow in it (it was smaller than this
+    /// batch's count) gets [`capacity_with_headroom`], so that the next batches' counts, which
+    /// scatter around the same mean, fit without growing it again. A buffer that did not grow
+    /// is left alone: its capacity depends on the first batches, not on the largest count so far.
+    fn keep_headroom(&mut self, capacities_before: (usize, usize)) {
+        for (v, before) in [(&mut self.global, capacities_before.0), (&mut self.caustic, capacities_before.1)] {
+            if v.capacity() > before {
+                let want = capacity_with_headroom(v.len());
+                if want > v.capacity() {
+                    v.reserve_exact(want - v.len());
+                }
+            }
+        }
+    }
+
     fn clear(&mut self) {
         self.global.clear();
         self.caustic.clear();
@@ -789,10 +804,13 @@ fn trace_batch(
         buf.clear();
         let begin = (c * CHUNK_PATHS).min(batch);
         let end = ((c + 1) * CHUNK_PATHS).min(batch);
+        buf.path_ends.reserve_exact(end - begin);
+        let capacities = (buf.global.capacity(), buf.caustic.capacity());
         for i in begin..end {
             trace_path(scene, settings, pass, first + i as u64, needs, emission, buf);
             buf.path_ends.push((buf.global.len() as u32, buf.caustic.len() as u32));
         }
+        buf.keep_headroom(capacities);
     });
 }
 
@@ -1023,9 +1041,9 @@ pub fn trace_photon_pass(
         trace_batch(scene, &trace, pass, done as u64, n, needs, Emission::Unprojected, used);
         let want = out.len() + used.iter().map(|b| b.global.len()).sum::<usize>();
         if want > out.capacity() {
-            // Room for 1/8 more than needed: photon counts vary a little from pass to pass, so
-            // later passes rarely grow `out` again, and growth never doubles it.
-            out.reserve_exact(want + want / 8 - out.len());
+            // Photon counts vary from pass to pass: with headroom, later passes do not grow
+            // `out` again, and growth never doubles it.
+            out.reserve_exact(capacity_with_headroom(want) - out.len());
         }
         for buf in used.iter() {
             sums.merge(&buf.stats);

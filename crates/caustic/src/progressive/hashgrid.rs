@@ -46,7 +46,7 @@
 //! * **Cell size.** Cells of 2r (SmallVCM) visit 2×2×2 cells, of r 3×3×3 with fewer candidates;
 //!   on 10⁶ photons both run at about the same speed (`bench/RESULTS.md`, "Hash grid").
 
-use crate::math::prefetch;
+use crate::math::{capacity_with_headroom, prefetch};
 use glam::{IVec3, Vec3, Vec4};
 use rayon::prelude::*;
 
@@ -217,13 +217,11 @@ pub struct HashGrid {
 }
 
 /// Grows `v` to `len` elements of `value` without ever shrinking its allocation. When it must
-/// grow, it reserves 1/8 more than asked: point counts fluctuate from pass to pass (photons
-/// stored, light vertices), and without headroom every new largest pass would reallocate, so
-/// the peak heap would creep up with the number of passes.
+/// grow, it reserves [`capacity_with_headroom`]: point counts fluctuate from pass to pass.
 fn reset<T: Clone>(v: &mut Vec<T>, len: usize, value: T) {
     v.clear();
     if v.capacity() < len {
-        v.reserve_exact(len + len / 8);
+        v.reserve_exact(capacity_with_headroom(len));
     }
     v.resize(len, value);
 }
@@ -233,7 +231,7 @@ fn reset<T: Clone>(v: &mut Vec<T>, len: usize, value: T) {
 /// the point arrays and the build scratch saves writing ~56 bytes a point per build.
 fn resize_uncleared<T: Clone>(v: &mut Vec<T>, len: usize, value: T) {
     if v.capacity() < len {
-        v.reserve_exact(len + len / 8 - v.len());
+        v.reserve_exact(capacity_with_headroom(len) - v.len());
     }
     v.truncate(len);
     v.resize(len, value);

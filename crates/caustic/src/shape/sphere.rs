@@ -80,49 +80,59 @@ impl Sphere {
         PositionSample { p, n, uv: sphere_uv(d).0, pdf: 1.0 / self.surface_area() }
     }
 
-    /// Samples the cone of directions subtended by the sphere; `None` from inside.
-    pub fn sample_direction(&self, ref_p: Vec3, u: Vec2) -> Option<DirectionSample> {
-        let to_c = self.center - ref_p;
-        let dc2 = to_c.length_squared();
+    /// Cone of directions the sphere subtends from `ref_p`: (distance to the centre, sin²θmax,
+    /// 1 − cos θmax), or `None` from inside or on it. 1 − cos θmax is computed as
+    /// sin²θmax / (1 + cos θmax): the direct difference loses all but a few bits in f32 for a
+    /// small or distant sphere (θmax = 1° leaves 1 − cos θmax ≈ 1.5·10⁻⁴).
+    #[inline]
+    fn cone(&self, ref_p: Vec3) -> Option<(f32, f32, f32)> {
+        let dc2 = (self.center - ref_p).length_squared();
         let r2 = self.radius * self.radius;
-        if dc2 <= r2 * 1.0001 {
+        if !(dc2 > r2 * 1.0001) || !dc2.is_finite() {
             return None;
         }
-        let dc = dc2.sqrt();
         let sin2_max = r2 / dc2;
         let cos_max = (1.0 - sin2_max).max(0.0).sqrt();
-        if !(cos_max < 1.0) {
-            return None; // sphere too small to resolve as a cone; fall back to area sampling
+        let one_minus_cos_max = sin2_max / (1.0 + cos_max);
+        if !(one_minus_cos_max > 0.0) {
+            return None;
         }
-        let frame = Frame::from_normal(to_c / dc);
-        let local = warp::square_to_uniform_cone(u, cos_max);
-        let d = frame.to_world(local).normalize();
-        // Distance to the first intersection along d.
-        let b = to_c.dot(d);
-        let disc = (r2 - (dc2 - b * b)).max(0.0);
-        let dist = b - disc.sqrt();
-        let p = ref_p + d * dist;
-        let mut n = (p - self.center).normalize();
-        let uv = sphere_uv(n).0;
-        if self.flip_normals {
-            n = -n;
+        Some((dc2.sqrt(), sin2_max, one_minus_cos_max))
+    }
+
+    /// Samples the cone of directions subtended by the sphere uniformly; `None` from inside.
+    /// The point on the sphere comes from the angle it makes at the centre (pbrt-v4's
+    /// `Sphere::Sample`, after Shirley & Wang), not from a ray–sphere intersection, whose
+    /// discriminant cancels at the silhouette.
+    pub fn sample_direction(&self, ref_p: Vec3, u: Vec2) -> Option<DirectionSample> {
+        let (dc, sin2_max, one_minus_cos_max) = self.cone(ref_p)?;
+        // 1 − cos θ uniform in [0, 1 − cos θmax]; sin²θ = (1 − cos θ)(1 + cos θ) without cancellation.
+        let one_minus_cos = u.x * one_minus_cos_max;
+        let cos_theta = 1.0 - one_minus_cos;
+        let sin2_theta = one_minus_cos * (2.0 - one_minus_cos);
+        // Angle α at the centre between the direction to ref_p and the sampled point.
+        let cos_alpha = sin2_theta / sin2_max.sqrt() + cos_theta * (1.0 - sin2_theta / sin2_max).max(0.0).sqrt();
+        let sin_alpha = (1.0 - cos_alpha * cos_alpha).max(0.0).sqrt();
+        let (sin_phi, cos_phi) = warp::sin_cos_turns(u.y);
+        let to_ref = (ref_p - self.center) / dc;
+        let frame = Frame::from_normal(to_ref);
+        let outward = frame.to_world(Vec3::new(sin_alpha * cos_phi, sin_alpha * sin_phi, cos_alpha)).normalize();
+        let p = self.center + outward * self.radius;
+        let to = p - ref_p;
+        let dist = to.length();
+        if !(dist > 0.0) {
+            return None;
         }
-        let pdf = 1.0 / (2.0 * PI * (1.0 - cos_max));
-        Some(DirectionSample { p, n, uv, d, dist, pdf })
+        let d = to / dist;
+        let n = if self.flip_normals { -outward } else { outward };
+        let pdf = 1.0 / (2.0 * PI * one_minus_cos_max);
+        Some(DirectionSample { p, n, uv: sphere_uv(outward).0, d, dist, pdf })
     }
 
     /// Cone pdf when `ref_p` is outside (matches [`Sphere::sample_direction`]).
     pub fn pdf_direction(&self, ref_p: Vec3) -> Option<f32> {
-        let dc2 = (self.center - ref_p).length_squared();
-        let r2 = self.radius * self.radius;
-        if dc2 <= r2 * 1.0001 {
-            return None;
-        }
-        let cos_max = (1.0 - r2 / dc2).max(0.0).sqrt();
-        if !(cos_max < 1.0) {
-            return None;
-        }
-        Some(1.0 / (2.0 * PI * (1.0 - cos_max)))
+        let (_, _, one_minus_cos_max) = self.cone(ref_p)?;
+        Some(1.0 / (2.0 * PI * one_minus_cos_max))
     }
 }
 
