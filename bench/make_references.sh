@@ -9,10 +9,12 @@ for s in cornell_caustic cornell_glossy envmap_spheres constant_furnace textured
     python3 bench/mitsuba_compare.py reference "scenes/$s.xml" --out "$out" --spp 1024 --runs 64 -D res=32
 done
 # Sphere area lights of several sizes and distances (issue 14, section 1): 64 runs x 512 spp
-# (32768 samples per pixel, 16.8x the test's 2e6 / 32^2 = 1953 spp).
+# (32768 samples per pixel, 16.8x the test's 2e6 / 32^2 = 1953 spp), judged by Mitsuba 3's
+# render-test protocol. A fourth case, r = 0.01 at (0.4, 0.8, -1.0), is judged analytically in
+# tests/light_sampling.rs instead: Mitsuba 3.9's own image of it is 0.1-0.3 % bright
+# (bench/RESULTS.md).
 sl=scenes/reference/sphere_light.xml
-ref() { python3 bench/mitsuba_compare.py reference "$sl" --out "$out" --spp 512 --runs 64 -D res=32 "$@"; }
+ref() { python3 bench/mitsuba_compare.py reference "$sl" --out "$out" --spp 512 --runs 64 -D res=32 --protocol mitsuba "$@"; }
 ref --name sphere_light_r003 -D r=0.03 -D L=1500
 ref --name sphere_light_r03 -D r=0.3 -D L=15
-ref --name sphere_light_r001 -D r=0.01 -D L=12000 -D cx=0.4 -D cy=0.8 -D cz=-1.0
 ref --name sphere_light_wall -D r=0.1 -D L=150 -D cx=0.2 -D cy=1.0 -D cz=-1.895

@@ -573,6 +573,7 @@ def cmd_reference(args) -> int:
         "mitsuba_version": mi.__version__, "rfilter": "box", "seeds": seeds,
         "defines": defines, "max_depth_override": args.max_depth,
         "var_is": "sample variance over runs (ddof=1) divided by runs = variance of the mean",
+        **({"protocol": args.protocol} if args.protocol else {}),
         "mean_rgb": [float(x) for x in mean.reshape(-1, 3).mean(0)],
         "render_seconds": round(t, 3),
     }
@@ -681,6 +682,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--out", required=True, help="output directory")
     r.add_argument("--runs", type=int, default=32)
     r.add_argument("--name", help="output base name (default: scene file stem)")
+    r.add_argument("--protocol", choices=["mitsuba"],
+                   help="judge with Mitsuba 3's render-test protocol (tests/mitsuba_reference.rs)")
     r.add_argument("--seed-base", type=int, default=0)
     r.set_defaults(func=cmd_reference)
 

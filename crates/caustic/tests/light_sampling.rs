@@ -574,6 +574,24 @@ fn nee_matches_analytic_irradiance() {
     }));
     let exact = PI as f64 * l * (r / d) * (r / d);
     assert_mean("sphere irradiance", nee_irradiance(&area(Texture::constant(l as f32)), &shapes, 32), exact);
+    // Small spheres off the normal, E = π L (r/d)² cos θc: the estimate barely varies over a
+    // tiny cone, so an error of 10⁻⁴ in 1 − cos θmax (f32 cancellation) shows. Mitsuba 3.9's
+    // llvm_ad_rgb is 0.1–0.3 % bright on the r = 0.01 case (issue 14's sphere-light scene,
+    // bench/RESULTS.md), which is why that case is judged here, analytically.
+    for (r, c) in [(0.01f64, [0.3f64, 0.2, 1.2]), (0.03, [-0.7, 0.4, 2.0]), (0.002, [0.0, 0.1, 3.0])] {
+        let d = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt();
+        let shapes = emitter(Geometry::Sphere(Sphere {
+            center: Vec3::new(c[0] as f32, c[1] as f32, c[2] as f32),
+            radius: r as f32,
+            flip_normals: false,
+        }));
+        let exact = PI as f64 * l * (r / d) * (r / d) * (c[2] / d);
+        assert_mean(
+            &format!("small sphere irradiance (r = {r})"),
+            nee_irradiance(&area(Texture::constant(l as f32)), &shapes, 34),
+            exact,
+        );
+    }
 
     // Constant sky: E = π L; envmap: E = ∫ L cos⁺ dω (checked against a quadrature).
     let sky = Light::Constant(ConstantLight {

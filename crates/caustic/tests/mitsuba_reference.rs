@@ -19,6 +19,7 @@ use caustic::film::Filter;
 use caustic::image_io;
 use caustic::integrator::vcm::BidirRenderer;
 use caustic::integrator::{BidirMode, BidirSettings, Integrator, IntegratorSettings};
+use caustic::math::chi2::{chi2_survival, sidak_alpha};
 use caustic::math::{Color, Sampler};
 use caustic::scene::xml::{load_file, LoadOptions};
 use glam::Vec2;
@@ -43,6 +44,8 @@ struct Meta {
     ref_samples: u32,
     defaults: Vec<(String, String)>,
     max_depth: Option<i32>,
+    /// `"protocol": "mitsuba"`: judged by Mitsuba 3's render-test protocol (see `check_reference`).
+    mitsuba_protocol: bool,
 }
 
 fn json_field<'a>(json: &'a str, key: &str) -> Option<&'a str> {
@@ -61,6 +64,7 @@ fn read_meta(path: &Path) -> Meta {
     let num = |k: &str| -> u32 {
         json_field(&json, k).and_then(|v| v.parse().ok()).unwrap_or_else(|| panic!("{}: no '{k}'", path.display()))
     };
+    let mitsuba_protocol = json_field(&json, "protocol") == Some("mitsuba");
     let mut defaults = Vec::new();
     if let Some(start) = json.find("\"defines\"") {
         let body = &json[start..];
@@ -82,7 +86,15 @@ fn read_meta(path: &Path) -> Meta {
         width: num("width"),
         height: num("height"),
         ref_samples: num("spp") * num("runs"),
-        test_spp: json_field(&json, "test_spp").and_then(|v| v.parse().ok()).unwrap_or(4096),
+        // Mitsuba 3's render tests take 2·10⁶ samples over the image; the older references 4096 spp.
+        test_spp: json_field(&json, "test_spp").and_then(|v| v.parse().ok()).unwrap_or_else(|| {
+            if mitsuba_protocol {
+                (2_000_000 / (num("width") * num("height")).max(1)).max(1)
+            } else {
+                4096
+            }
+        }),
+        mitsuba_protocol,
         defaults,
         max_depth: json_field(&json, "max_depth_override").and_then(|v| v.parse().ok()),
     }
@@ -205,6 +217,48 @@ fn check_reference(meta_path: &Path, estimator: Estimator) -> Result<String, Str
         }
     };
     let n = mean.len();
+    // Mitsuba 3's render-test protocol (src/render/tests/test_render.py), for the path tracer
+    // on references that ask for it: per pixel-channel z = |x − ref|·√(spp / max(var, 10⁻⁴))
+    // with var the reference's per-sample variance, Šidák-corrected α = 1 % over all
+    // pixel-channels, passing when at least 99.75 % of them pass; the z-test below applies too.
+    // The Cornell boxes are not judged by it: their caustics seen by a path tracer are
+    // heavy-tailed, the reference's 32 768 samples per pixel miss the rare fireflies that its
+    // per-sample variance would need, and 0.4–0.8 % of pixel-channels (the corners, the glass)
+    // fail with caustic *brighter* by one firefly's worth; the z-test below floors the variance
+    // by caustic's own samples for that reason. (BDPT's per-sample variance is not the path
+    // tracer's: it is judged by the z-test below alone.)
+    let mitsuba_protocol = if estimator == Estimator::Path && meta.mitsuba_protocol {
+        let alpha = sidak_alpha(0.01, 3 * n);
+        let mut passed = 0usize;
+        let mut worst = Vec::new();
+        for i in 0..n {
+            for c in 0..3 {
+                let var = ref_var.data[i][c] as f64 * meta.ref_samples as f64;
+                let z =
+                    (mean[i][c] as f64 - reference.data[i][c] as f64).abs() * (samples as f64 / var.max(1e-4)).sqrt();
+                // Two-sided p-value: P(|Z| > z) = P(χ²₁ > z²).
+                let ok = chi2_survival(z * z, 1.0) > alpha;
+                passed += ok as usize;
+                if !ok {
+                    worst.push((z, i, c));
+                }
+            }
+        }
+        worst.sort_by(|a, b| b.0.total_cmp(&a.0));
+        for &(z, i, c) in worst.iter().take(8) {
+            eprintln!(
+                "  {stem}: pixel ({}, {}) channel {c}: caustic {:.5}, reference {:.5}, per-sample sd {:.4}, z {z:.2}",
+                i % meta.width as usize,
+                i / meta.width as usize,
+                mean[i][c],
+                reference.data[i][c],
+                (ref_var.data[i][c] as f64 * meta.ref_samples as f64).sqrt()
+            );
+        }
+        Some((passed as f64 / (3 * n) as f64, alpha))
+    } else {
+        None
+    };
     let mut pass = 0usize;
     let mut zimg = Vec::with_capacity(n);
     // Whole-image means per channel: far more sensitive to a small global bias than any pixel.
@@ -265,8 +319,12 @@ fn check_reference(meta_path: &Path, estimator: Estimator) -> Result<String, Str
     let frac = pass as f64 / n as f64;
     let z_image = [0, 1, 2].map(|c| if sum_v[c] > 0.0 { sum_d[c] / sum_v[c].sqrt() } else { 0.0 });
     let z_image_max = z_image.iter().fold(0.0f64, |m, z| m.max(z.abs()));
+    let protocol = match mitsuba_protocol {
+        Some((f, alpha)) => format!("Mitsuba protocol {:.2}% of pixel-channels pass (p > {alpha:.1e}); ", 100.0 * f),
+        None => String::new(),
+    };
     let summary = format!(
-        "{name}: {:.2}% of pixels pass (|z| < {Z_CRIT:.2}), image-mean z {:.2} {:.2} {:.2}, block mean rel. error {:.2}%, mean {:.4} vs ref {:.4}",
+        "{name} ({samples} spp): {protocol}{:.2}% of pixels pass (|z| < {Z_CRIT:.2}), image-mean z {:.2} {:.2} {:.2}, block mean rel. error {:.2}%, mean {:.4} vs ref {:.4}",
         100.0 * frac,
         z_image[0],
         z_image[1],
@@ -275,7 +333,8 @@ fn check_reference(meta_path: &Path, estimator: Estimator) -> Result<String, Str
         mean.iter().map(|c| c.average() as f64).sum::<f64>() / n as f64,
         ref_mean
     );
-    if frac < 0.99 || z_image_max > Z_IMAGE_CRIT {
+    let protocol_fails = mitsuba_protocol.is_some_and(|(f, _)| f < 0.9975);
+    if frac < 0.99 || z_image_max > Z_IMAGE_CRIT || protocol_fails {
         let out = repo().join("target/reference-failures");
         let _ = std::fs::create_dir_all(&out);
         let file = if estimator == Estimator::Path { stem.clone() } else { format!("{stem}.bdpt") };
