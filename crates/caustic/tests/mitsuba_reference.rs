@@ -231,11 +231,10 @@ fn check_reference(meta_path: &Path, estimator: Estimator) -> Result<String, Str
         let alpha = sidak_alpha(0.01, 3 * n);
         let mut passed = 0usize;
         let mut worst = Vec::new();
-        for i in 0..n {
+        for (i, ((x, r), v)) in mean.iter().zip(&reference.data).zip(&ref_var.data).enumerate() {
             for c in 0..3 {
-                let var = ref_var.data[i][c] as f64 * meta.ref_samples as f64;
-                let z =
-                    (mean[i][c] as f64 - reference.data[i][c] as f64).abs() * (samples as f64 / var.max(1e-4)).sqrt();
+                let var = v[c] as f64 * meta.ref_samples as f64;
+                let z = (x[c] as f64 - r[c] as f64).abs() * (samples as f64 / var.max(1e-4)).sqrt();
                 // Two-sided p-value: P(|Z| > z) = P(χ²₁ > z²).
                 let ok = chi2_survival(z * z, 1.0) > alpha;
                 passed += ok as usize;
