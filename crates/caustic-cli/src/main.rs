@@ -13,11 +13,11 @@ use caustic::integrator::irradiance_cache::CacheProgress;
 use caustic::integrator::photon_map::Preprocess;
 use caustic::integrator::{Integrator, IntegratorSettings, PhotonMapper};
 use caustic::math::Color;
-use caustic::passes::{self, PassBuffer, PassCheckpoint};
+use caustic::passes::{self, BatchVariance, PassBuffer, PassCheckpoint};
 use caustic::photon::TraceProgress;
 use caustic::progressive::checkpoint::{self, CheckpointMeta};
 use caustic::progressive::driver::{self, OutputSchedule, RunOptions};
-use caustic::progressive::{PassStats, ProgressiveRenderer, ProgressiveSettings, ProgressiveState};
+use caustic::progressive::{PassStats, ProgressiveMethod, ProgressiveRenderer, ProgressiveSettings, ProgressiveState};
 use caustic::render::{self, Progress, RenderOptions};
 use caustic::scene::builtin::{DEFAULT_SCENE_NAME, DEFAULT_SCENE_XML};
 use caustic::scene::xml::{self, LoadOptions};
@@ -108,6 +108,12 @@ struct RenderArgs {
     /// --passes (progressive) or --spp (the others) then counts the passes already done.
     #[arg(long, value_name = "FILE")]
     resume: Option<PathBuf>,
+    /// Also write the per-pixel variance of the image's mean (.exr or .pfm), estimated from
+    /// independent batches of passes (batch means; at least 2, 32 when the pass count allows).
+    /// path, photonmapper (given its maps: its passes share them), pppm and the bidirectional
+    /// family; refused for ppm and sppm, whose passes depend on each other.
+    #[arg(long, value_name = "FILE")]
+    variance: Option<PathBuf>,
     /// Progressive integrators: write the per-pixel lookup radius (.exr or .pfm) with the outputs.
     #[arg(long, value_name = "FILE")]
     radius_image: Option<PathBuf>,
@@ -249,6 +255,14 @@ fn render_job(
             )));
         }
     }
+    if args.variance.is_some() && resume.is_some() {
+        return Err(input_err(
+            "--variance cannot continue a --resume: the checkpoint keeps the passes' sums, not their batches",
+        ));
+    }
+    if let Some(p) = &args.variance {
+        check_hdr_extension(p, "variance image")?;
+    }
     let job_name = job.scene_path.as_ref().map(|p| p.display().to_string()).unwrap_or_else(|| job.stem.clone());
     let checkpoint_meta = (job.scene_path.clone(), job.scene_hash, job.defines.clone(), job.integrator.clone());
     let mut scene = job.scene;
@@ -271,6 +285,11 @@ fn render_job(
         )));
     }
     let spp = total - first;
+    if args.variance.is_some() && spp < 2 {
+        return Err(input_err(format!(
+            "--variance needs at least 2 passes to compare (this render has {spp}); give --spp 2 or more"
+        )));
+    }
     let seed = match &resume {
         Some((_, c)) => c.buffer.seed,
         None => args.seed.unwrap_or(scene.seed),
@@ -436,14 +455,28 @@ fn render_job(
     };
     let mut done = 0u32;
     let mut invalid = 0u64;
+    // --variance: batches of passes (32 when the pass count allows; a budget is cut in 32).
+    let mut variance = args.variance.as_ref().map(|_| BatchVariance::new(w as usize * h as usize));
+    let (batch_passes, batch_time) = match (&variance, spp) {
+        (None, _) => (0, None),
+        (Some(_), u32::MAX) => (0, budget.map(|b| b / VARIANCE_BATCHES)),
+        (Some(_), n) => (n.div_ceil(VARIANCE_BATCHES).min(n / 2).max(1), None),
+    };
     let chunk_interrupted;
     loop {
         let remaining = spp - done;
-        let chunk = if schedule.every_passes > 0 { remaining.min(schedule.every_passes) } else { remaining };
+        let mut chunk = if schedule.every_passes > 0 { remaining.min(schedule.every_passes) } else { remaining };
+        if batch_passes > 0 {
+            chunk = chunk.min(batch_passes);
+        }
         let mut ropts = RenderOptions::new(chunk, seed);
         ropts.first_sample = first + done;
         let left = budget.map(|b| b.saturating_sub(run_start.elapsed()));
-        ropts.time_limit = match (left, schedule.every_time) {
+        let every_time = match (schedule.every_time, batch_time) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        };
+        ropts.time_limit = match (left, every_time) {
             (Some(l), Some(e)) => Some(l.min(e)),
             (l, e) => l.or(e),
         };
@@ -467,6 +500,11 @@ fn render_job(
         }
         part.invalid_samples = result.invalid_samples;
         part.render_secs = result.elapsed.as_secs_f64();
+        if let Some(v) = &mut variance {
+            if result.spp_done > 0 {
+                v.add_batch(&part.data);
+            }
+        }
         buffer.merge(&part).map_err(|e| anyhow::anyhow!("internal error: {e}"))?;
         done += result.spp_done;
         invalid += result.invalid_samples;
@@ -478,10 +516,15 @@ fn render_job(
             chunk_interrupted = done < spp && (stopped || out_of_time || result.interrupted);
             break;
         }
-        write_all(&buffer)?;
+        if schedule.every_passes > 0 || schedule.every_time.is_some() {
+            write_all(&buffer)?;
+        }
     }
     bar.finish_and_clear();
     write_all(&buffer)?;
+    if let (Some(v), Some(path)) = (&variance, &args.variance) {
+        write_variance(path, w, h, v)?;
+    }
     let elapsed = run_start.elapsed();
     let status = end_status(stop.load(Ordering::SeqCst) || preprocess_stopped, chunk_interrupted);
     if invalid > 0 {
@@ -577,6 +620,7 @@ fn ray_command(args: &RenderArgs, defaults: &[(String, String)], address: &str) 
         ("--resume", args.resume.is_some()),
         ("--checkpoint", args.checkpoint.is_some()),
         ("--checkpoint-every", args.checkpoint_every.is_some()),
+        ("--variance", args.variance.is_some()),
         ("--radius-image", args.radius_image.is_some()),
         ("--pass-log", args.pass_log.is_some()),
         ("--mse-reference", args.mse_reference.is_some()),
@@ -948,14 +992,22 @@ fn progressive_command(
         return Err(input_err("the scene asks for passes = 0: nothing to render (use --passes N)"));
     }
     let schedule = parse_every(args.checkpoint_every.as_deref())?;
-    if let Some(p) = &args.radius_image {
-        let ext = p.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
-        if !matches!(ext.as_str(), "exr" | "pfm") {
+    if let Some(p) = &args.variance {
+        if settings.method != ProgressiveMethod::Pppm {
             return Err(input_err(format!(
-                "{}: unsupported radius image format '{ext}' (expected .exr or .pfm)",
-                p.display()
+                "--variance needs independent passes; '{name}' passes are not (each one updates the per-pixel \
+                 statistics the previous one left): use pppm, whose passes are independent"
             )));
         }
+        if resume.is_some() {
+            return Err(input_err(
+                "--variance cannot continue a --resume: the checkpoint keeps the passes' sums, not their batches",
+            ));
+        }
+        check_hdr_extension(p, "variance image")?;
+    }
+    if let Some(p) = &args.radius_image {
+        check_hdr_extension(p, "radius image")?;
     }
     let (w, h) = (job.scene.camera.width, job.scene.camera.height);
     let reference = match &args.mse_reference {
@@ -1068,12 +1120,24 @@ fn progressive_command(
     let session_start = Instant::now();
     let mut write_error: Option<anyhow::Error> = None;
     let mut written_pass: Option<u32> = None;
+    // --variance (pppm): every pass is a batch; its image is n·mean_n − (n − 1)·mean_{n−1}.
+    let mut variance = args.variance.as_ref().map(|_| (BatchVariance::new(w as usize * h as usize), Vec::new()));
     let mut on_pass = |r: &ProgressiveRenderer, stats: &PassStats, due: bool| {
         if write_error.is_some() {
             return;
         }
         let state = r.state();
-        let image = if due || reference.is_some() { Some(r.image()) } else { None };
+        let image = if due || reference.is_some() || variance.is_some() { Some(r.image()) } else { None };
+        if let (Some((v, previous)), Some(img)) = (&mut variance, &image) {
+            let n = state.passes as f32;
+            let pass: Vec<Color> = if previous.is_empty() {
+                img.clone()
+            } else {
+                img.iter().zip(previous.iter()).map(|(&a, &b): (&Color, &Color)| a * n - b * (n - 1.0)).collect()
+            };
+            v.add_image(&pass, 1.0);
+            *previous = img.clone();
+        }
         let mut result = Ok(());
         if let Some(log) = &mut log {
             let mse = reference.as_deref().zip(image.as_deref()).map(|(rf, img)| mse(img, rf));
@@ -1121,6 +1185,9 @@ fn progressive_command(
     if written_pass != Some(state.passes) {
         outs.write(state, None)?;
     }
+    if let (Some((v, _)), Some(path)) = (&variance, &args.variance) {
+        write_variance(path, w, h, v)?;
+    }
     let status = end_status(stop.load(Ordering::SeqCst), result.interrupted);
     eprintln!(
         "caustic: {status}: {} passes ({} this run) in {:.2}s, {} photons, mean radius {:.4e}, wrote {}",
@@ -1132,6 +1199,30 @@ fn progressive_command(
         outs.names()
     );
     Ok(())
+}
+
+/// Batches of passes that --variance aims for.
+const VARIANCE_BATCHES: u32 = 32;
+
+/// An HDR output (.exr or .pfm) or an input error naming it.
+fn check_hdr_extension(p: &Path, what: &str) -> anyhow::Result<()> {
+    let ext = p.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    if !matches!(ext.as_str(), "exr" | "pfm") {
+        return Err(input_err(format!("{}: unsupported {what} format '{ext}' (expected .exr or .pfm)", p.display())));
+    }
+    Ok(())
+}
+
+/// Writes the variance of the mean from the batches (a warning when they are few).
+fn write_variance(path: &Path, w: u32, h: u32, v: &BatchVariance) -> anyhow::Result<()> {
+    let batches = v.min_batches();
+    if batches < 8 {
+        eprintln!(
+            "warning: --variance: some pixels have only {batches} batches of passes; the variance is {}",
+            if batches < 2 { "0 there (unknown)" } else { "a rough estimate there" }
+        );
+    }
+    image_io::write_image(path, w, h, &v.variance_of_mean(), 0.0).with_context(|| format!("writing {}", path.display()))
 }
 
 /// Ctrl-C: the first press sets the returned flag (the render stops at its next check and

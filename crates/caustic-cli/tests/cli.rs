@@ -665,3 +665,76 @@ fn periodic_pass_checkpoints_survive_a_kill() {
     let worst = a.data.iter().zip(&b.data).map(|(x, y)| (x.r - y.r).abs().max((x.b - y.b).abs())).fold(0.0, f32::max);
     assert!(worst <= 1e-6, "resumed after a kill differs by {worst}");
 }
+
+/// `--variance FILE`: the batch-means variance of a render's mean agrees with the variance of
+/// that mean measured over independent renders (different seeds); refused where passes are not
+/// independent, and where it cannot be estimated.
+#[test]
+fn variance_image_matches_the_spread_of_independent_renders() {
+    let dir = tmpdir("variance");
+    let render = |seed: u32, variance: Option<&Path>| {
+        let out = dir.join(format!("r{seed}.exr"));
+        let mut cmd = bin();
+        // Direct light from a large sphere light: per-pixel distributions without heavy tails
+        // (the fireflies of a caustic would make both variance estimates erratic).
+        cmd.arg("render").arg(repo().join("scenes/reference/sphere_light.xml"));
+        cmd.args(["-D", "r=0.3", "-D", "L=15", "--spp", "64", "-D", "res=16", "--quiet", "--seed", &seed.to_string()]);
+        cmd.arg("-o").arg(&out);
+        if let Some(v) = variance {
+            cmd.arg("--variance").arg(v);
+        }
+        let o = cmd.output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        caustic::image_io::read_image(&out, false).unwrap().data
+    };
+    let var_path = dir.join("var.exr");
+    let with_variance = render(1, Some(&var_path));
+    // Batching changes the work split, never the samples: the same image as without --variance.
+    assert_eq!(with_variance, render(1, None), "--variance changed the image");
+    let estimated = caustic::image_io::read_image(&var_path, false).unwrap().data;
+    let runs: Vec<Vec<caustic::math::Color>> = (100..124).map(|s| render(s, None)).collect();
+    let n = runs.len() as f64;
+    let mut ratios = Vec::new();
+    for p in 0..estimated.len() {
+        let vals: Vec<f64> = runs.iter().map(|r| r[p].average() as f64).collect();
+        let mean = vals.iter().sum::<f64>() / n;
+        let empirical = vals.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / (n - 1.0);
+        if empirical > 1e-12 {
+            ratios.push(estimated[p].average() as f64 / empirical);
+        }
+    }
+    assert!(ratios.len() > 200, "only {} pixels vary", ratios.len());
+    ratios.sort_by(f64::total_cmp);
+    let median = ratios[ratios.len() / 2];
+    // Ratio of two variance estimates with 31 and 23 degrees of freedom: median ≈ 1.
+    assert!((0.75..1.33).contains(&median), "median estimated / empirical variance {median:.3}");
+
+    // Refusals: dependent passes, too few passes, a resume, a non-HDR file.
+    let scene = progressive_scene(&dir, "sppm", 200);
+    run_input_error(
+        bin().arg("render").arg(&scene).args(["--passes", "4", "--variance"]).arg(&var_path),
+        "independent passes",
+    );
+    run_input_error(
+        bin().args(["render", "--spp", "1", "-D", "res=8", "--variance"]).arg(&var_path),
+        "at least 2 passes",
+    );
+    run_input_error(
+        bin().args(["render", "--spp", "4", "-D", "res=8", "--variance"]).arg(dir.join("v.png")),
+        "expected .exr or .pfm",
+    );
+    // pppm: every pass a batch.
+    let scene = progressive_scene(&dir, "pppm", 200);
+    let v2 = dir.join("pppm_var.pfm");
+    run_ok(
+        bin()
+            .arg("render")
+            .arg(&scene)
+            .args(["--passes", "12", "--quiet", "-o"])
+            .arg(dir.join("p.exr"))
+            .arg("--variance")
+            .arg(&v2),
+    );
+    let pv = caustic::image_io::read_image(&v2, false).unwrap();
+    assert!(pv.data.iter().all(|c| c.is_valid()) && pv.mean().average() > 0.0, "pppm variance {:?}", pv.mean());
+}

@@ -53,6 +53,81 @@ pub struct PassBuffer {
     pub render_secs: f64,
 }
 
+/// Per-pixel variance of a render's estimate from independent batches of its passes (the
+/// method of batch means): each batch i gives a pixel estimate v_i with weight W_i (its Σ w:
+/// samples, or iterations), the render's estimate is v̄ = Σ W_i v_i / W, and with
+/// Var(v_i) ≈ σ²/W_i the variance of v̄ is estimated by Σ W_i (v_i − v̄)² / ((B − 1) W) over
+/// the B batches that reached the pixel. Batches must be statistically independent: passes of
+/// `path` and the bidirectional family are; `pppm`'s passes are too (each traces its own
+/// photons); `ppm`/`sppm` passes are not (each updates the statistics the previous one left),
+/// and the photon mapper's passes share its maps and irradiance cache, so for it this is the
+/// variance of the camera sampling given the maps. Within a pass, samples of the photon mapper
+/// share those too — which is why the unit is a batch of passes, not a sample.
+#[derive(Clone, Debug, Default)]
+pub struct BatchVariance {
+    /// Per pixel: W, Σ W_i v_i (rgb), Σ W_i v_i² (rgb).
+    sums: Vec<[f64; 7]>,
+    /// Per pixel: batches with W_i > 0.
+    batches: Vec<u32>,
+}
+
+impl BatchVariance {
+    pub fn new(pixels: usize) -> BatchVariance {
+        BatchVariance { sums: vec![[0.0; 7]; pixels], batches: vec![0; pixels] }
+    }
+
+    /// Adds one batch: (Σ w·r, Σ w·g, Σ w·b, Σ w) per pixel, as [`PassBuffer::data`] holds it.
+    pub fn add_batch(&mut self, data: &[[f64; 4]]) {
+        for ((s, b), d) in self.sums.iter_mut().zip(&mut self.batches).zip(data) {
+            let w = d[3];
+            if !(w > 0.0) || !w.is_finite() {
+                continue;
+            }
+            let v = [d[0] / w, d[1] / w, d[2] / w];
+            if !v.iter().all(|x| x.is_finite()) {
+                continue;
+            }
+            s[0] += w;
+            for c in 0..3 {
+                s[1 + c] += w * v[c];
+                s[4 + c] += w * v[c] * v[c];
+            }
+            *b += 1;
+        }
+    }
+
+    /// Adds one batch given as an image of equal weight in every pixel.
+    pub fn add_image(&mut self, image: &[Color], weight: f64) {
+        let data: Vec<[f64; 4]> =
+            image.iter().map(|c| [c.r as f64 * weight, c.g as f64 * weight, c.b as f64 * weight, weight]).collect();
+        self.add_batch(&data);
+    }
+
+    /// The fewest batches any pixel received.
+    pub fn min_batches(&self) -> u32 {
+        self.batches.iter().copied().min().unwrap_or(0)
+    }
+
+    /// Variance of the estimate per pixel and channel (0 where fewer than two batches).
+    pub fn variance_of_mean(&self) -> Vec<Color> {
+        self.sums
+            .iter()
+            .zip(&self.batches)
+            .map(|(s, &b)| {
+                if b < 2 || !(s[0] > 0.0) {
+                    return Color::BLACK;
+                }
+                let w = s[0];
+                let v = |c: usize| {
+                    let mean = s[1 + c] / w;
+                    (((s[4 + c] - w * mean * mean) / ((b - 1) as f64 * w)).max(0.0)) as f32
+                };
+                Color::new(v(0), v(1), v(2)).sanitized()
+            })
+            .collect()
+    }
+}
+
 /// Magic and version of [`PassBuffer::to_bytes`].
 const MAGIC: &[u8; 8] = b"CPASSBF1";
 
