@@ -23,6 +23,7 @@ pub mod render;
 pub mod scene;
 pub mod shape;
 pub mod texture;
+pub mod transport;
 
 pub use math::Color;
 pub use scene::Scene;

@@ -62,10 +62,6 @@ const KNOWN_VIOLATIONS: &[(&str, &str)] = &[
     ("scene", "integrator"),
     ("scene", "photon"),
     ("scene", "progressive"),
-    // The random walk lives under integrator/kernel; the photon tracer and the progressive
-    // engine walk with it.
-    ("photon", "integrator"),
-    ("progressive", "integrator"),
     // vcm.rs uses render.rs's Progress / RenderOptions / RenderResult.
     ("integrator", "render"),
 ];

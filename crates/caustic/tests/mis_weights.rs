@@ -2,7 +2,7 @@
 //! 2–6 segments in shipped scenes, the weights that BDPT (all connections, NEE, emission hit,
 //! light tracing) and VCM (the same plus merging at every interior vertex) give the
 //! techniques able to sample the path sum to one. The weights are computed only from the
-//! recursive quantities of `integrator::kernel::mis` — dVCM, dVC, dVM carried along each
+//! recursive quantities of `transport::mis` — dVCM, dVC, dVM carried along each
 //! subpath with the same calls the random walk makes — so a wrong recursion, a wrong
 //! density conversion or a missing technique shows as a sum ≠ 1.
 //!
@@ -15,12 +15,12 @@ mod common;
 
 use caustic::bsdf::{BsdfFlags, TransportMode};
 use caustic::geometry::SurfaceInteraction;
-use caustic::integrator::kernel::mis::{self, MisConsts, VertexMis};
-use caustic::integrator::kernel::SubpathState;
 use caustic::light::Light;
 use caustic::math::{Sampler, INV_PI};
 use caustic::scene::xml::{load_file, LoadOptions};
 use caustic::scene::Scene;
+use caustic::transport::mis::{self, MisConsts, VertexMis};
+use caustic::transport::SubpathState;
 use glam::{Vec2, Vec3};
 
 /// A vertex of an explicit path: the surface hit (its `wi` is rewritten per direction).

@@ -2,7 +2,6 @@
 //! sampling, photon maps). Each has a settings struct apart from the algorithm.
 
 pub mod irradiance_cache;
-pub mod kernel;
 pub mod path;
 pub mod photon_map;
 pub mod vcm;

@@ -1,5 +1,5 @@
 //! `path` — unidirectional path tracing with next-event estimation and MIS (power heuristic) on
-//! the shared random walk of [`crate::integrator::kernel`] (the bidirectional methods use it too),
+//! the shared random walk of [`crate::transport`] (the bidirectional methods use it too),
 //! Russian roulette after `rr_depth`.
 //!
 //! | parameter        | type    | default | meaning |
@@ -11,9 +11,9 @@
 
 use crate::bsdf::TransportMode;
 use crate::geometry::Ray;
-use crate::integrator::kernel::{sample_light_mis, walk, MisConsts, SubpathState, Visit, WalkSettings};
-use crate::math::{power_heuristic, Color, Sampler};
+use crate::math::{Color, Sampler};
 use crate::scene::Scene;
+use crate::transport::{emission_mis_weight, sample_light_mis, walk, MisConsts, SubpathState, Visit, WalkSettings};
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct PathSettings {
@@ -40,7 +40,7 @@ impl PathIntegrator {
         PathIntegrator { settings }
     }
 
-    /// Radiance along `primary`: the shared random walk ([`crate::integrator::kernel::walk`],
+    /// Radiance along `primary`: the shared random walk ([`crate::transport::walk`],
     /// radiance transport, no bidirectional MIS quantities) with emission found by the walk
     /// and next-event estimation at every vertex with a smooth lobe, combined by MIS.
     pub fn li(&self, scene: &Scene, primary: &Ray, sampler: &mut Sampler) -> Color {
@@ -106,23 +106,5 @@ impl PathIntegrator {
             }
         }
         l
-    }
-}
-
-/// MIS weight of emission found by BSDF sampling against next-event estimation (power
-/// heuristic). `pdf_li` is the solid-angle density with which NEE would have chosen the same
-/// point, before the light-selection probability; after a delta lobe NEE could not have.
-#[inline]
-pub(crate) fn emission_mis_weight(
-    scene: &Scene,
-    light: u32,
-    prev_delta: bool,
-    prev_pdf: f32,
-    pdf_li: impl FnOnce() -> f32,
-) -> f32 {
-    if prev_delta {
-        1.0
-    } else {
-        power_heuristic(prev_pdf, scene.light_sampler.pmf(light as usize) * pdf_li())
     }
 }

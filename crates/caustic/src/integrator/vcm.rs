@@ -6,7 +6,7 @@
 //!
 //! One iteration (one sample per pixel, [`BidirRenderer::iteration`]):
 //! 1. **Light subpaths.** N_L = width · height light subpaths are traced by the shared random
-//!    walk ([`super::kernel::walk`], importance transport). Every vertex on a non-delta
+//!    walk ([`crate::transport::walk`], importance transport). Every vertex on a non-delta
 //!    surface is stored (for connections and merging) and connected to the camera (t = 1,
 //!    light tracing), splatting through the film's filter.
 //! 2. **Hash grid.** The stored vertices go into the [`HashGrid`] with the iteration's merge
@@ -17,7 +17,7 @@
 //!    index (s ≥ 2), and merging with the light vertices within r_i (vertex merging). Emission
 //!    found by the walk is the s = 0 technique.
 //!
-//! All weights come from the recursive quantities of [`super::kernel::mis`] (the technical
+//! All weights come from the recursive quantities of [`crate::transport::mis`] (the technical
 //! report's eqs. 31–49); merging is normalised by 1/(π r² N_L) (eq. 11). Light tracing and
 //! PPM have weight 1 everywhere, so their subpaths do not carry the quantities. The per-pixel
 //! result of an iteration is the camera estimate plus the splats; the image is the mean of
@@ -43,8 +43,6 @@
 //! grid's slot order) with the grid (merging modes); all buffers are reused between
 //! iterations.
 
-use super::kernel::mis::{self, VertexMis};
-use super::kernel::{geo_cos, walk, MisConsts, SubpathState, Visit, WalkSettings};
 use crate::bsdf::{Bsdf, TransportMode};
 use crate::film::{Film, FilterSampler};
 use crate::geometry::SurfaceInteraction;
@@ -53,6 +51,8 @@ use crate::math::{prefetch, warp, Color, Sampler, Transform, INV_PI};
 use crate::progressive::HashGrid;
 use crate::render::{Progress, RenderOptions, RenderResult};
 use crate::scene::Scene;
+use crate::transport::mis::{self, VertexMis};
+use crate::transport::{geo_cos, walk, MisConsts, SubpathState, Visit, WalkSettings};
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU64, Ordering};

@@ -73,12 +73,12 @@
 
 use crate::bsdf::{Bsdf, TransportMode};
 use crate::geometry::Ray;
-use crate::integrator::kernel::{walk, MisConsts, Roulette, SubpathState, Visit, WalkEnd, WalkSettings};
 use crate::light::Light;
 use crate::math::{capacity_with_headroom, warp, Color, Distribution1D, Frame, Sampler, PI};
 use crate::photon::record::Photon;
 use crate::scene::Scene;
 use crate::shape::Geometry;
+use crate::transport::{walk, MisConsts, Roulette, SubpathState, Visit, WalkEnd, WalkSettings};
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, Ordering};

@@ -46,13 +46,13 @@ use super::{ProgressiveMethod, ProgressiveSettings};
 use crate::bsdf::{Bsdf, BsdfFlags, TransportMode};
 use crate::film::FilterSampler;
 use crate::geometry::{Ray, SurfaceInteraction};
-use crate::integrator::kernel::{walk, MisConsts, SubpathState, Visit, WalkSettings};
-use crate::integrator::path::emission_mis_weight;
 use crate::math::{Color, Sampler};
 use crate::photon::record::MAX_STORED_DEPTH;
 use crate::photon::tracer::{is_specular, trace_photon_pass, PhotonPassBuffers, PhotonPassSettings, MAX_BOUNCES};
 use crate::photon::{EstimateSettings, Photon};
 use crate::scene::Scene;
+use crate::transport::emission_mis_weight;
+use crate::transport::{walk, MisConsts, SubpathState, Visit, WalkSettings};
 use glam::Vec2;
 use rayon::prelude::*;
 use std::sync::atomic::AtomicBool;
@@ -671,7 +671,7 @@ fn trace_eye(scene: &Scene, eye: &EyeSettings, ray: Ray, weight: f32, sampler: &
 fn direct_light(scene: &Scene, si: &SurfaceInteraction, sampler: &mut Sampler) -> Color {
     let bsdf = &scene.bsdfs[scene.shapes[si.shape as usize].bsdf as usize];
     // Light sample.
-    let mut l = crate::integrator::kernel::sample_light_mis(scene, si, bsdf, sampler);
+    let mut l = crate::transport::sample_light_mis(scene, si, bsdf, sampler);
     // BSDF sample: emission it reaches directly, weighted against the light sample.
     if let Some(bs) = bsdf.sample(TransportMode::Radiance, si, sampler.next_1d(), sampler.next_2d()) {
         let ray = Scene::spawn_ray(si, bs.wo);

@@ -1,4 +1,4 @@
-//! The shared random walk: one function, [`walk`], produces the path tracer's paths, the
+//! The transport layer (issue 15): the shared random walk: one function, [`walk`], produces the path tracer's paths, the
 //! camera ([`TransportMode::Radiance`]) and light ([`TransportMode::Importance`]) subpaths of
 //! the bidirectional family (light tracing, BDPT, VCM and its BPM / PPM modes), the eye paths
 //! of the progressive photon mappers (ppm, sppm, pppm: to the first non-specular vertex) and
@@ -181,6 +181,24 @@ pub fn sample_light_mis(scene: &Scene, si: &SurfaceInteraction, bsdf: &Bsdf, sam
         crate::math::power_heuristic(pdf_light, bsdf.pdf(TransportMode::Radiance, si, ls.wi))
     };
     f * ls.radiance * (w / pdf_light)
+}
+
+/// MIS weight of emission found by BSDF sampling against next-event estimation (power
+/// heuristic). `pdf_li` is the solid-angle density with which NEE would have chosen the same
+/// point, before the light-selection probability; after a delta lobe NEE could not have.
+#[inline]
+pub fn emission_mis_weight(
+    scene: &Scene,
+    light: u32,
+    prev_delta: bool,
+    prev_pdf: f32,
+    pdf_li: impl FnOnce() -> f32,
+) -> f32 {
+    if prev_delta {
+        1.0
+    } else {
+        crate::math::power_heuristic(prev_pdf, scene.light_sampler.pmf(light as usize) * pdf_li())
+    }
 }
 
 /// |n_g · ω|: the cosine every MIS density conversion uses.
