@@ -42,14 +42,13 @@ use caustic::bsdf::BsdfFlags;
 use caustic::film::Filter;
 use caustic::image_io;
 use caustic::integrator::vcm::{self, BidirRenderer};
-use caustic::integrator::{BidirMode, BidirSettings, Integrator, IntegratorSettings};
-use caustic::math::{Color, Sampler};
+use caustic::integrator::{BidirMode, BidirSettings, IntegratorSettings};
+use caustic::math::Color;
 use caustic::render::RenderOptions;
 use caustic::scene::xml::{load_file, load_str, LoadOptions};
 use caustic::scene::Scene;
-use common::{block_error, repo};
+use common::{block_error, render_bidir, render_path, repo, Iterations};
 use glam::Vec2;
-use rayon::prelude::*;
 use std::path::Path;
 use std::time::Instant;
 
@@ -100,56 +99,6 @@ impl Method {
             Method::Bidir(b) => b.mode.name(),
         }
     }
-}
-
-/// Per-iteration images of one render: `[iteration][pixel]`.
-type Iterations = Vec<Vec<[f32; 3]>>;
-
-/// Path tracing, one sample per pixel per iteration, box filter (uniform in the pixel).
-fn render_path(scene: &Scene, iterations: u32, seed: u64) -> Iterations {
-    let integrator = Integrator::new(scene);
-    let (w, h) = (scene.camera.width, scene.camera.height);
-    (0..iterations)
-        .map(|s| {
-            (0..w * h)
-                .into_par_iter()
-                .map(|pixel| {
-                    let (x, y) = (pixel % w, pixel / w);
-                    let mut sampler = Sampler::new(seed, 0, pixel, s);
-                    let pos = Vec2::new(x as f32, y as f32) + sampler.next_2d();
-                    let lens = sampler.next_2d();
-                    let ray = scene.camera.generate_ray(pos, lens);
-                    let l = integrator.li(scene, &ray, &mut sampler);
-                    if l.is_valid() {
-                        l.to_array()
-                    } else {
-                        [0.0; 3]
-                    }
-                })
-                .collect()
-        })
-        .collect()
-}
-
-/// A bidirectional render; iteration i's image is the growth of the film's sums.
-fn render_bidir(scene: &Scene, settings: &BidirSettings, iterations: u32, seed: u64) -> Iterations {
-    let mut r = BidirRenderer::new(scene, settings.clone()).unwrap();
-    let mut prev = vec![[0f64; 3]; (scene.camera.width * scene.camera.height) as usize];
-    (0..iterations)
-        .map(|_| {
-            r.iteration(seed);
-            let film = r.film();
-            film.data
-                .iter()
-                .zip(prev.iter_mut())
-                .map(|(d, p)| {
-                    let v = [(d[0] - p[0]) as f32, (d[1] - p[1]) as f32, (d[2] - p[2]) as f32];
-                    *p = [d[0], d[1], d[2]];
-                    v
-                })
-                .collect()
-        })
-        .collect()
 }
 
 /// K independent renders of one estimator.

@@ -2,10 +2,13 @@
 #![allow(dead_code)] // each test binary uses a subset
 
 use caustic::film::Filter;
-use caustic::integrator::{IntegratorSettings, PhotonMapSettings};
-use caustic::math::Color;
+use caustic::integrator::vcm::BidirRenderer;
+use caustic::integrator::{BidirSettings, Integrator, IntegratorSettings, PhotonMapSettings};
+use caustic::math::{Color, Sampler};
 use caustic::scene::xml::{load_file, LoadOptions};
 use caustic::scene::Scene;
+use glam::Vec2;
+use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 
 pub fn repo() -> PathBuf {
@@ -71,4 +74,129 @@ pub fn mitsuba_reference(name: &str) -> MitsubaReference {
         rest[..rest.find([',', '}', '\n']).unwrap_or(rest.len())].trim().parse().unwrap()
     };
     MitsubaReference { mean: read("ref"), var: read("var"), samples: num("spp") * num("runs") }
+}
+
+/// Per-iteration images of one render: `[iteration][pixel]`.
+pub type Iterations = Vec<Vec<[f32; 3]>>;
+
+/// Path tracing, one sample per pixel per iteration, box filter (uniform in the pixel).
+pub fn render_path(scene: &Scene, iterations: u32, seed: u64) -> Iterations {
+    let integrator = Integrator::new(scene);
+    let (w, h) = (scene.camera.width, scene.camera.height);
+    (0..iterations)
+        .map(|s| {
+            (0..w * h)
+                .into_par_iter()
+                .map(|pixel| {
+                    let (x, y) = (pixel % w, pixel / w);
+                    let mut sampler = Sampler::new(seed, 0, pixel, s);
+                    let pos = Vec2::new(x as f32, y as f32) + sampler.next_2d();
+                    let lens = sampler.next_2d();
+                    let ray = scene.camera.generate_ray(pos, lens);
+                    let l = integrator.li(scene, &ray, &mut sampler);
+                    if l.is_valid() {
+                        l.to_array()
+                    } else {
+                        [0.0; 3]
+                    }
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// A bidirectional render; iteration i's image is the growth of the film's sums.
+pub fn render_bidir(scene: &Scene, settings: &BidirSettings, iterations: u32, seed: u64) -> Iterations {
+    let mut r = BidirRenderer::new(scene, settings.clone()).unwrap();
+    let mut prev = vec![[0f64; 3]; (scene.camera.width * scene.camera.height) as usize];
+    (0..iterations)
+        .map(|_| {
+            r.iteration(seed);
+            let film = r.film();
+            film.data
+                .iter()
+                .zip(prev.iter_mut())
+                .map(|(d, p)| {
+                    let v = [(d[0] - p[0]) as f32, (d[1] - p[1]) as f32, (d[2] - p[2]) as f32];
+                    *p = [d[0], d[1], d[2]];
+                    v
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// Two-sided critical value for α = 1e-3, the per-pixel threshold of the render z-tests.
+pub const Z_CRIT: f64 = 3.290_527;
+
+/// Per-pixel, per-channel mean of `iterations` and the variance of that mean (every
+/// iteration is an independent sample of a pixel).
+pub fn pixel_moments(iterations: &Iterations) -> (Vec<[f64; 3]>, Vec<[f64; 3]>) {
+    let n = iterations.len() as f64;
+    let pixels = iterations.first().map_or(0, |i| i.len());
+    let mut mean = vec![[0f64; 3]; pixels];
+    let mut var = vec![[0f64; 3]; pixels];
+    for img in iterations {
+        for (p, v) in img.iter().enumerate() {
+            for c in 0..3 {
+                mean[p][c] += v[c] as f64 / n;
+            }
+        }
+    }
+    for img in iterations {
+        for (p, v) in img.iter().enumerate() {
+            for c in 0..3 {
+                var[p][c] += (v[c] as f64 - mean[p][c]).powi(2) / ((n - 1.0) * n);
+            }
+        }
+    }
+    (mean, var)
+}
+
+/// The outcome of a per-pixel z-test of two renders.
+pub struct ZTest {
+    /// Fraction of pixels with |z| < [`Z_CRIT`] in every channel.
+    pub pass_fraction: f64,
+    /// Largest |z| and its pixel.
+    pub worst: (usize, f64),
+    /// Whole-image mean of each render (channel average), and the z of their difference.
+    pub means: (f64, f64),
+    pub image_z: f64,
+}
+
+/// z = (a − b) / sqrt(var_a + var_b) per pixel and channel, as in `tests/bidir.rs` and
+/// `tests/mitsuba_reference.rs` (with the same floor for pixels both renders give exactly),
+/// and the z of the whole-image means from the per-iteration image means.
+pub fn z_test(a: &Iterations, b: &Iterations) -> ZTest {
+    let ((ma, va), (mb, vb)) = (pixel_moments(a), pixel_moments(b));
+    let mut pass = 0usize;
+    let mut worst = (0usize, 0.0f64);
+    for p in 0..ma.len() {
+        let mut zmax = 0.0f64;
+        for c in 0..3 {
+            let (x, y) = (ma[p][c], mb[p][c]);
+            let v = (va[p][c] + vb[p][c]).max((1e-5 * x.abs().max(y.abs())).powi(2) + 1e-14);
+            zmax = zmax.max(((x - y) / v.sqrt()).abs());
+        }
+        pass += (zmax < Z_CRIT) as usize;
+        if zmax > worst.1 {
+            worst = (p, zmax);
+        }
+    }
+    let image = |r: &Iterations| -> (f64, f64) {
+        let per: Vec<f64> = r
+            .iter()
+            .map(|img| img.iter().map(|v| (v[0] + v[1] + v[2]) as f64 / 3.0).sum::<f64>() / img.len() as f64)
+            .collect();
+        let n = per.len() as f64;
+        let m = per.iter().sum::<f64>() / n;
+        (m, per.iter().map(|x| (x - m).powi(2)).sum::<f64>() / ((n - 1.0) * n))
+    };
+    let ((ia, iva), (ib, ivb)) = (image(a), image(b));
+    ZTest {
+        pass_fraction: pass as f64 / ma.len().max(1) as f64,
+        worst,
+        means: (ia, ib),
+        image_z: (ia - ib) / (iva + ivb).max(1e-30).sqrt(),
+    }
 }
