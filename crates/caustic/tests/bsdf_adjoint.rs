@@ -21,6 +21,7 @@ fn interaction_world(ng: Vec3, ns: Vec3, wi_world: Vec3) -> SurfaceInteraction {
         p: Vec3::ZERO,
         t: 1.0,
         ng,
+        winding_flipped: false,
         sh_frame,
         uv: Vec2::splat(0.5),
         dp_du: Vec3::X,

@@ -8,9 +8,15 @@ pub struct SurfaceInteraction {
     pub p: Vec3,
     /// Ray distance.
     pub t: f32,
-    /// Geometric normal, on the shape's outward side (after `flip_normals`), not flipped to face
-    /// the ray.
+    /// Geometric normal, on the side of the shading normal (pbrt-v4's `FaceForward(n, ns)`), not
+    /// flipped to face the ray. For a mesh whose winding disagrees with its vertex normals this
+    /// is the negated face normal (see `winding_flipped`); BSDFs, light-leak checks and
+    /// one-sided emitters use this side, so a mesh renders the same whichever way it is wound.
     pub ng: Vec3,
+    /// True when `ng` is the negation of the winding normal (the face normal the triangle's
+    /// vertex order gives, after `flip_normals`): the shape's orientation, which says which
+    /// side is inside for media (Mitsuba 3's `target_medium`). See [`Self::winding_normal`].
+    pub winding_flipped: bool,
     /// Shading frame (interpolated normal, possibly perturbed by a normal map).
     pub sh_frame: Frame,
     /// Texture coordinates.
@@ -33,6 +39,7 @@ impl SurfaceInteraction {
             p: Vec3::ZERO,
             t: 1.0,
             ng: Vec3::Z,
+            winding_flipped: false,
             sh_frame: Frame { s: Vec3::X, t: Vec3::Y, n: Vec3::Z },
             uv: Vec2::splat(0.5),
             dp_du: Vec3::X,
@@ -49,6 +56,17 @@ impl SurfaceInteraction {
     #[inline]
     pub fn to_local(&self, v: Vec3) -> Vec3 {
         self.sh_frame.to_local(v)
+    }
+    /// The geometric normal on the shape's outward side as its winding (and `flip_normals`)
+    /// defines it: `ng`, or `-ng` where that was flipped towards the shading normal. Interior
+    /// and exterior (media) follow this side; shading follows `ng`.
+    #[inline]
+    pub fn winding_normal(&self) -> Vec3 {
+        if self.winding_flipped {
+            -self.ng
+        } else {
+            self.ng
+        }
     }
     /// Shading normal in world space.
     #[inline]

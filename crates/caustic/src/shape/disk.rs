@@ -72,6 +72,7 @@ impl Disk {
             sh_frame: Frame::from_normal_tangent(self.normal, dp_du),
             uv: Vec2::new(r, phi / (2.0 * PI)),
             dp_du,
+            winding_flipped: false,
             wi: Vec3::Z,
             shape: 0,
             prim: 0,

@@ -283,10 +283,11 @@ impl TriangleMesh {
             let [t0, t1, t2] = tri.map(|i| self.uvs[i as usize]);
             t0 * b0 + t1 * b1 + t2 * b2
         };
-        let si = |ng: Vec3, sh_frame: Frame, dp_du: Vec3| SurfaceInteraction {
+        let si = |ng: Vec3, winding_flipped: bool, sh_frame: Frame, dp_du: Vec3| SurfaceInteraction {
             p,
             t,
             ng,
+            winding_flipped,
             sh_frame,
             uv,
             dp_du,
@@ -296,7 +297,8 @@ impl TriangleMesh {
         };
         if self.normals.is_empty() {
             let f = self.face_frames.get(prim as usize).copied().unwrap_or_else(|| self.face_frame(prim as usize));
-            return si(f.ng, f.frame, f.dp_du);
+            // Flat: the shading normal is the face normal, so the winding is never flipped.
+            return si(f.ng, false, f.frame, f.dp_du);
         }
         let e1 = p1 - p0;
         let e2 = p2 - p0;
@@ -310,7 +312,13 @@ impl TriangleMesh {
             ng = -ng;
             ns = -ns;
         }
-        si(ng, Frame::from_normal_tangent(ns, dp_du), dp_du)
+        // pbrt-v4's FaceForward(n, ns): a mesh wound against its vertex normals shades like
+        // the consistently wound one; the winding is kept in the orientation bit.
+        let winding_flipped = ng.dot(ns) < 0.0;
+        if winding_flipped {
+            ng = -ng;
+        }
+        si(ng, winding_flipped, Frame::from_normal_tangent(ns, dp_du), dp_du)
     }
 
     pub fn sample_position(&self, u: Vec2) -> PositionSample {
@@ -321,6 +329,15 @@ impl TriangleMesh {
         let b0 = 1.0 - b.x - b.y;
         let p = p0 * b0 + p1 * b.x + p2 * b.y;
         let mut n = (p1 - p0).cross(p2 - p0).normalize();
+        // The face normal on the side of the interpolated vertex normal, as a hit's `ng`
+        // (pbrt-v4's Triangle::Sample; Mitsuba 3 returns the interpolated normal): an emitter
+        // wound against its vertex normals emits on their side. `flip_normals` flips both.
+        if !self.normals.is_empty() {
+            let [n0, n1, n2] = tri.map(|i| self.normals[i as usize]);
+            if (n0 * b0 + n1 * b.x + n2 * b.y).dot(n) < 0.0 {
+                n = -n;
+            }
+        }
         if self.flip_normals {
             n = -n;
         }
@@ -445,6 +462,33 @@ mod tests {
         assert!(smooth.face_frames.is_empty());
         let (a, b) = (smooth.interaction(&ray, 1.0, 0, 0.2, 0.3), flat.interaction(&ray, 1.0, 0, 0.2, 0.3));
         assert_ne!(bits(&a), bits(&b));
+    }
+    /// A smooth triangle wound against its vertex normals: a hit's `ng` is flipped to the
+    /// vertex normals' side and says so (`winding_flipped`, `winding_normal` is the face
+    /// normal), and sampled positions report the same side; wound with them, nothing flips.
+    /// `flip_normals` flips all of it.
+    #[test]
+    fn mis_wound_smooth_meshes_face_ng_towards_the_vertex_normals() {
+        let p = vec![Vec3::ZERO, Vec3::X, Vec3::Y];
+        let up = vec![Vec3::Z; 3];
+        let ray = Ray::new(Vec3::new(0.2, 0.2, 1.0), -Vec3::Z);
+        for (winding, face, flip) in [
+            ([0, 1, 2], Vec3::Z, false),
+            ([0, 2, 1], -Vec3::Z, false),
+            ([0, 2, 1], -Vec3::Z, true),
+            ([0, 1, 2], Vec3::Z, true),
+        ] {
+            let m = TriangleMesh::new(p.clone(), up.clone(), vec![], vec![winding], &Transform::IDENTITY, false, flip)
+                .expect("valid mesh")
+                .mesh;
+            let side = if flip { -Vec3::Z } else { Vec3::Z };
+            let si = m.interaction(&ray, 1.0, 0, 0.2, 0.3);
+            assert_eq!(si.ns(), side);
+            assert_eq!(si.ng, side, "winding {winding:?}, flip {flip}");
+            assert_eq!(si.winding_flipped, face != Vec3::Z);
+            assert_eq!(si.winding_normal(), if flip { -face } else { face });
+            assert_eq!(m.sample_position(Vec2::new(0.3, 0.6)).n, side);
+        }
     }
     #[test]
     fn watertight_hits_and_misses() {

@@ -18,7 +18,8 @@ use glam::{Vec2, Vec3};
 #[derive(Clone, Copy, Debug)]
 pub struct PositionSample {
     pub p: Vec3,
-    /// Geometric normal (respecting `flip_normals`).
+    /// Geometric normal (respecting `flip_normals`), on the side of the shading normal as a
+    /// hit's [`SurfaceInteraction::ng`] (for a mesh wound against its vertex normals).
     pub n: Vec3,
     pub uv: Vec2,
     /// Density with respect to surface area.

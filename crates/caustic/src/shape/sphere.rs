@@ -67,6 +67,7 @@ impl Sphere {
             sh_frame: Frame::from_normal_tangent(n, dp_du),
             uv,
             dp_du,
+            winding_flipped: false,
             wi: Vec3::Z,
             shape: 0,
             prim: 0,
