@@ -286,7 +286,8 @@ fn importance_mode_applies_the_shading_normal_correction() {
                 assert_eq!(bsdf.pdf(TransportMode::Radiance, &si, wo), 0.0);
                 continue;
             }
-            let factor = wi.dot(ns).abs() * wo.dot(ng).abs() / (wi.dot(ng).abs() * wo.dot(ns).abs());
+            let factor = (wi.dot(ns).abs() * wo.dot(ng).abs() / (wi.dot(ng).abs() * wo.dot(ns).abs()))
+                .min(SHADING_CORRECTION_MAX);
             assert!(close_color(imp, rad * factor, 1e-4), "wo {wo}: {imp:?} vs {rad:?} × {factor}");
             if !rad.is_black() {
                 checked += 1;
@@ -301,7 +302,8 @@ fn importance_mode_applies_the_shading_normal_correction() {
             let b = bsdf.sample(TransportMode::Importance, &si, u1, u2);
             let (Some(a), Some(b)) = (a, b) else { continue };
             assert!(a.wo.dot(ng) * a.wo.dot(ns) > 0.0);
-            let factor = wi.dot(ns).abs() * a.wo.dot(ng).abs() / (wi.dot(ng).abs() * a.wo.dot(ns).abs());
+            let factor = (wi.dot(ns).abs() * a.wo.dot(ng).abs() / (wi.dot(ng).abs() * a.wo.dot(ns).abs()))
+                .min(SHADING_CORRECTION_MAX);
             assert!(close_color(b.weight, a.weight * factor, 1e-4));
         }
     }

@@ -25,7 +25,7 @@ use caustic::scene::xml::{load_file, LoadOptions};
 use caustic::scene::Scene;
 use common::{render_bidir, render_path, repo, z_test, Iterations};
 use std::fmt::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 const RES: usize = 32;
 const PASS_FRACTION: f64 = 0.99;
@@ -146,7 +146,7 @@ fn write_scene(name: &str, water_bsdf: &str, water_up: bool, light: Option<bool>
     path
 }
 
-fn load(path: &PathBuf) -> Scene {
+fn load(path: &Path) -> Scene {
     let mut scene = load_file(path, &LoadOptions::default()).unwrap().scene;
     scene.filter = Filter::Box;
     scene

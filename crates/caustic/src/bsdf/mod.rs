@@ -352,11 +352,31 @@ fn clean_pdf(p: f32) -> f32 {
     }
 }
 
+/// The bound of the importance-mode shading-normal factor in [`shading_correction`].
+///
+/// Unbounded, the factor |wi·ns| |wo·ng| / (|wi·ng| |wo·ns|) grows without limit as wi or wo
+/// approaches the geometric tangent plane while staying away from the shading one, and the
+/// second moment of a light-path weight carrying it diverges (logarithmically: the density of
+/// such directions vanishes like |cos| while the weight grows like 1/|cos|), so photons and
+/// light-tracer splats on smooth-shaded low-poly meshes show fireflies that never average out.
+///
+/// Rule: the factor is clamped to this bound. Bias: where the factor exceeds it — a direction
+/// within about δ/9 of the geometric tangent plane, for a shading normal tilted by δ from
+/// the geometric one — importance transport keeps 10/F of the contribution, so light paths
+/// and photons come out slightly darker than radiance transport there (never brighter);
+/// radiance transport and meshes without shading normals are unchanged. Measured on a 12×6
+/// smooth-shaded sphere (`tests/shading_normal_factor.rs`, `bench/RESULTS.md`): the light
+/// tracer's image mean −0.28 % (paired seeds), its largest single-iteration pixel 82 → 23.
+pub const SHADING_CORRECTION_MAX: f32 = 10.0;
+
 /// Shading-normal handling shared by every BSDF (Veach 1997, §5.3).
 /// * Both directions must lie on consistent sides of the geometric and the shading surface;
-///   otherwise the sample is discarded (prevents light leaks through shading normals).
+///   otherwise the sample is discarded (prevents light leaks through shading normals). `ng`
+///   is on the shading normal's side (the mesh faces it there, pbrt-v4's `FaceForward`), so
+///   a mesh wound against its vertex normals is not rejected wholesale.
 /// * For importance transport the adjoint BSDF needs the factor
-///   |wi·ns| |wo·ng| / (|wi·ng| |wo·ns|) (Veach 1997, eq. 5.19).
+///   |wi·ns| |wo·ng| / (|wi·ng| |wo·ns|) (Veach 1997, eq. 5.19), clamped to
+///   [`SHADING_CORRECTION_MAX`] (see there for the bias).
 ///
 /// Returns `None` when the pair must be rejected.
 #[inline]
@@ -373,10 +393,42 @@ pub fn shading_correction(mode: TransportMode, si: &SurfaceInteraction, wo: Vec3
             let num = si.wi.z.abs() * wo_ng.abs();
             let den = wi_ng.abs() * wo_local.z.abs();
             if den > 0.0 {
-                Some(num / den)
+                Some((num / den).min(SHADING_CORRECTION_MAX))
             } else {
                 None
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::Frame;
+
+    /// The importance-mode factor stays within [`SHADING_CORRECTION_MAX`] for directions
+    /// grazing the geometric surface under a tilted shading normal (unbounded before: 1/cos),
+    /// equals Veach's factor where that is smaller, and radiance mode is untouched.
+    #[test]
+    fn importance_factor_is_bounded_at_grazing_angles() {
+        let ns = Vec3::new(0.3f32.sin(), 0.0, 0.3f32.cos());
+        let mut si = SurfaceInteraction::with_local_frame(Vec3::Z);
+        si.sh_frame = Frame::from_normal_tangent(ns, Vec3::X);
+        let wo = Vec3::new(0.0, 0.6, 0.8);
+        for (eps, grazing) in [(1e-4f32, true), (1e-2, true), (0.3, false)] {
+            // wi just above the geometric tangent plane, on the side the shading normal leans to.
+            let wi = Vec3::new(1.0, 0.0, eps).normalize();
+            si.wi = si.to_local(wi);
+            let veach = wi.dot(ns).abs() * wo.dot(si.ng).abs() / (wi.dot(si.ng).abs() * wo.dot(ns).abs());
+            let f = shading_correction(TransportMode::Importance, &si, wo, si.to_local(wo)).expect("consistent sides");
+            assert_eq!(veach > SHADING_CORRECTION_MAX, grazing, "eps {eps}: factor {veach}");
+            // Veach's factor is ~3000 at eps = 1e-4; the clamped one is at most 10.
+            assert!(f <= 10.0, "eps {eps}: factor {f}");
+            assert!(
+                (f - veach.min(SHADING_CORRECTION_MAX)).abs() <= 1e-5 * veach.min(10.0),
+                "eps {eps}: {f} vs {veach}"
+            );
+            assert_eq!(shading_correction(TransportMode::Radiance, &si, wo, si.to_local(wo)), Some(1.0));
         }
     }
 }
