@@ -6,7 +6,7 @@
 
 use caustic::math::Sampler;
 use caustic::photon::Photon;
-use caustic::progressive::hashgrid::{HashGrid, PARALLEL_BUILD_THRESHOLD};
+use caustic::spatial::hashgrid::{HashGrid, PARALLEL_BUILD_THRESHOLD};
 use caustic::Color;
 use glam::{IVec3, Vec3};
 use std::alloc::{GlobalAlloc, Layout, System};
@@ -303,13 +303,15 @@ fn rebuilding_reuses_the_buffers() {
         assert_eq!(g.len(), n);
         assert_eq!(g.memory_bytes(), peak, "build {k} of {n} points");
     }
-    // Growing one step at a time ends at the same memory as building the largest at once.
+    // Growing one step at a time ends at no more memory than building the largest at once
+    // (each growth reserves the headroom of the size reached, never a multiple of it).
     let mut grown = HashGrid::new();
     for n in (0..=largest).step_by(largest / 9) {
         grown.build(&points[..n], 0.02);
     }
     grown.build(&points, 0.02);
-    assert_eq!(grown.memory_bytes(), peak);
+    assert!(grown.memory_bytes() <= peak, "grown {} bytes, built at once {peak}", grown.memory_bytes());
+    assert!(grown.memory_bytes() >= largest * 16);
 }
 
 #[test]

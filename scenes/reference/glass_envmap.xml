@@ -1,0 +1,36 @@
+<?xml version="1.0" encoding="utf-8"?>
+<!-- Issue 14: a envmap emitter seen through glass. A glass sphere stands before a diffuse
+     floor and back wall; the camera sees the lit floor and wall through it (refracted) and
+     beside it. Written for Mitsuba 3 (its reference: tests/reference/glass_envmap.json). -->
+<scene version="3.0.0">
+    <default name="spp" value="64"/>
+    <default name="res" value="32"/>
+    <integrator type="path"><integer name="max_depth" value="10"/></integrator>
+    <sensor type="perspective">
+        <float name="fov" value="40"/>
+        <transform name="to_world"><lookat origin="0, 1.1, 4" target="0, 0.5, 0" up="0, 1, 0"/></transform>
+        <sampler type="independent"><integer name="sample_count" value="$spp"/></sampler>
+        <film type="hdrfilm">
+            <integer name="width" value="$res"/>
+            <integer name="height" value="$res"/>
+            <rfilter type="box"/>
+        </film>
+    </sensor>
+    <shape type="rectangle">
+        <transform name="to_world"><scale value="3"/><rotate x="1" angle="-90"/></transform>
+        <bsdf type="diffuse"><rgb name="reflectance" value="0.7, 0.65, 0.55"/></bsdf>
+    </shape>
+    <shape type="rectangle">
+        <transform name="to_world"><scale value="3"/><translate y="2" z="-1.5"/></transform>
+        <bsdf type="diffuse"><rgb name="reflectance" value="0.4, 0.5, 0.6"/></bsdf>
+    </shape>
+    <shape type="sphere">
+        <point name="center" x="0" y="0.6" z="0.6"/>
+        <float name="radius" value="0.6"/>
+        <bsdf type="dielectric"/>
+    </shape>
+    <emitter type="envmap">
+        <string name="filename" value="../textures/sky.exr"/>
+        <float name="scale" value="1"/>
+    </emitter>
+</scene>
