@@ -17,7 +17,7 @@
 
 use caustic::math::Sampler;
 use caustic::photon::{KdTree, Photon};
-use caustic::progressive::HashGrid;
+use caustic::spatial::HashGrid;
 use caustic::Color;
 use criterion::{criterion_group, criterion_main, BatchSize, BenchmarkId, Criterion, Throughput};
 use glam::Vec3;

@@ -22,6 +22,7 @@ pub mod progressive;
 pub mod render;
 pub mod scene;
 pub mod shape;
+pub mod spatial;
 pub mod texture;
 pub mod transport;
 

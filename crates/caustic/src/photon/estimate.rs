@@ -1,10 +1,10 @@
 //! The photon-map radiance estimate (Jensen 2001, ch. 7): the k nearest photons weighted by a
 //! density kernel ([`crate::spatial::density`]).
 
+use super::record::Photon;
 use crate::math::Color;
 use crate::spatial::density::Kernel;
 use crate::spatial::kdtree::{KdTree, KnnHeap};
-use super::record::Photon;
 use glam::Vec3;
 
 /// Settings of [`radiance_estimate`]. The defaults suit a global photon map.

@@ -25,12 +25,12 @@
 //! assert!(l.r > 0.0);
 //! ```
 
-pub mod kdtree;
-pub mod kernel;
+pub mod estimate;
 pub mod record;
 pub mod tracer;
 
-pub use kdtree::{KdPoint, KdTree, KnnHeap, Neighbor};
-pub use kernel::{radiance_estimate, EstimateSettings, Kernel};
+pub use crate::spatial::density::Kernel;
+pub use crate::spatial::kdtree::{KdPoint, KdTree, KnnHeap, Neighbor};
+pub use estimate::{radiance_estimate, EstimateSettings};
 pub use record::Photon;
 pub use tracer::{trace_photons, PhotonMaps, PhotonTraceSettings, TraceProgress, TraceStats};

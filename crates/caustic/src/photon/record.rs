@@ -22,14 +22,14 @@
 use crate::math::Color;
 use glam::{Vec2, Vec3};
 
-use super::kdtree::KdPoint;
+use crate::spatial::kdtree::KdPoint;
 
 /// A photon stored on a surface.
 ///
 /// Conventions (as for BSDFs, see `crate::bsdf`): `direction` is `wi`, the unit vector pointing
 /// away from the surface towards where the photon came from; the normal is flipped at
 /// construction to lie on the side the photon arrived from, so that the normal filter of
-/// [`radiance_estimate`](super::kernel::radiance_estimate) rejects photons that hit the other
+/// [`radiance_estimate`](super::estimate::radiance_estimate) rejects photons that hit the other
 /// side of a thin wall.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -41,7 +41,6 @@
 //! points are owned by the renderer and reused every pass; a pass allocates nothing once they
 //! have reached their peak size.
 
-use super::hashgrid::HashGrid;
 use super::{ProgressiveMethod, ProgressiveSettings};
 use crate::bsdf::{Bsdf, BsdfFlags, TransportMode};
 use crate::film::FilterSampler;
@@ -51,6 +50,7 @@ use crate::photon::record::MAX_STORED_DEPTH;
 use crate::photon::tracer::{is_specular, trace_photon_pass, PhotonPassBuffers, PhotonPassSettings, MAX_BOUNCES};
 use crate::photon::{EstimateSettings, Photon};
 use crate::scene::Scene;
+use crate::spatial::HashGrid;
 use crate::transport::emission_mis_weight;
 use crate::transport::{walk, MisConsts, SubpathState, Visit, WalkSettings};
 use glam::Vec2;

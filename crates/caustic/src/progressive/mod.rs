@@ -42,12 +42,10 @@
 pub mod checkpoint;
 pub mod driver;
 pub mod engine;
-pub mod hashgrid;
 
 pub use checkpoint::{CheckpointMeta, CHECKPOINT_VERSION};
 pub use driver::{OutputSchedule, RunOptions, RunResult};
 pub use engine::{PassStats, ProgressiveRenderer, ProgressiveState};
-pub use hashgrid::HashGrid;
 
 /// Which member of the progressive family.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
