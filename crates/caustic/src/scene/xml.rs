@@ -17,7 +17,12 @@
 
 mod bsdfs;
 mod build;
+mod emitters;
+mod integrators;
 mod parse;
+mod sensors;
+mod shapes;
+mod textures;
 mod tree;
 mod values;
 

@@ -1,0 +1,103 @@
+//! Textures of the XML builder: texture parameters, `<texture>` objects, bitmaps.
+
+use super::build::Builder;
+use super::tree::{Kind, Loc, Params, Value};
+use crate::image_io::read_image;
+use crate::math::Color;
+use crate::scene::SceneError;
+use crate::texture::{Bitmap, Texture};
+use std::path::Path;
+use std::sync::Arc;
+
+impl<'t> Builder<'t> {
+    /// A spectrum-or-texture parameter: a number, `<rgb>`, `<spectrum>` or nested/referenced
+    /// `<texture>`; `default` when absent.
+    pub(super) fn texture_param(
+        &mut self,
+        p: &Params,
+        name: &'static str,
+        default: f32,
+    ) -> Result<Texture, SceneError> {
+        let Some(prop) = p.get(name) else { return Ok(Texture::constant(default)) };
+        let c = match prop.value {
+            Value::Float(f) => Color::splat(f as f32),
+            Value::Integer(i) => Color::splat(i as f32),
+            Value::Rgb(c) | Value::Spectrum(c) => c,
+            Value::Object(o) if self.tree.objects[o].kind == Kind::Texture => return self.texture_object(o),
+            _ => return Err(p.type_error(prop, "a <float>, <rgb>, <spectrum> or <texture>")),
+        };
+        p.check_color(prop, c)?;
+        Ok(Texture::Constant(c))
+    }
+
+    pub(super) fn texture_object(&mut self, o: usize) -> Result<Texture, SceneError> {
+        if let Some(t) = self.textures.get(&o) {
+            return Ok(t.clone());
+        }
+        let t = Texture::Bitmap(self.bitmap_texture(o)?);
+        self.textures.insert(o, t.clone());
+        Ok(t)
+    }
+
+    /// A `<texture type="bitmap">` as a bitmap (also for normal maps).
+    pub(super) fn bitmap_texture(&mut self, o: usize) -> Result<Arc<Bitmap>, SceneError> {
+        let obj = &self.tree.objects[o];
+        if obj.ty != "bitmap" {
+            return Err(obj.loc.error(format!("unknown texture type '{}' (supported: bitmap)", obj.ty)));
+        }
+        let p = Params::new(self.tree, o);
+        let (file, floc) = p.string_required("filename")?;
+        let raw = p.bool("raw", false)?;
+        match p.string("filter_type", "bilinear")? {
+            "bilinear" => {}
+            "nearest" => self.warn(&obj.loc, "filter_type 'nearest' is not supported; using bilinear filtering"),
+            other => {
+                return Err(p
+                    .get("filter_type")
+                    .map(|q| &q.loc)
+                    .unwrap_or(&obj.loc)
+                    .error(format!("unknown filter_type '{other}' (expected bilinear or nearest)")))
+            }
+        }
+        match p.string("wrap_mode", "repeat")? {
+            "repeat" => {}
+            m @ ("mirror" | "clamp") => self.warn(&obj.loc, format!("wrap_mode '{m}' is not supported; using repeat")),
+            other => {
+                return Err(p
+                    .get("wrap_mode")
+                    .map(|q| &q.loc)
+                    .unwrap_or(&obj.loc)
+                    .error(format!("unknown wrap_mode '{other}' (expected repeat, mirror or clamp)")))
+            }
+        }
+        if let Some(q) = p.get("to_uv") {
+            return Err(q.loc.error("to_uv on bitmap textures is not supported yet"));
+        }
+        p.finish()?;
+        let path = floc.resolve(file, &self.main_dir);
+        self.note_file(&path);
+        self.load_bitmap(&path, raw, floc)
+    }
+
+    pub(super) fn load_bitmap(&mut self, path: &Path, raw: bool, loc: &Loc) -> Result<Arc<Bitmap>, SceneError> {
+        let key = (path.to_path_buf(), raw);
+        if let Some(b) = self.bitmaps.get(&key) {
+            return Ok(b.clone());
+        }
+        let b = Arc::new(read_image(path, raw).map_err(|e| loc.error(format!("cannot load image: {e}")))?);
+        self.bitmaps.insert(key, b.clone());
+        Ok(b)
+    }
+
+    // -----------------------------------------------------------------------------------------
+    // Emitters
+    // -----------------------------------------------------------------------------------------
+
+    pub(super) fn sampling_weight(&mut self, p: &Params) -> Result<(), SceneError> {
+        let w = p.float("sampling_weight", 1.0)?;
+        if w != 1.0 {
+            self.warn(p.loc(), "sampling_weight is ignored: lights are chosen in proportion to their power");
+        }
+        Ok(())
+    }
+}
