@@ -18,3 +18,12 @@ ref() { python3 bench/mitsuba_compare.py reference "$sl" --out "$out" --spp 512 
 ref --name sphere_light_r003 -D r=0.03 -D L=1500
 ref --name sphere_light_r03 -D r=0.3 -D L=15
 ref --name sphere_light_wall -D r=0.1 -D L=150 -D cx=0.2 -D cy=1.0 -D cz=-1.895
+# Every emitter kind seen through glass (scenes/reference/glass_*.xml), and the water surface
+# wound against its vertex normals (scenes/reference/water.xml, issue 14 section 2) for each
+# water material: Mitsuba renders the mis-wound mesh as it renders the wound one.
+for k in area point spot directional constant envmap; do
+    python3 bench/mitsuba_compare.py reference "scenes/reference/glass_$k.xml" --out "$out" --spp 512 --runs 64 -D res=32 --protocol mitsuba
+done
+for m in dielectric roughdielectric conductor diffuse; do
+    python3 bench/mitsuba_compare.py reference scenes/reference/water.xml --name "water_$m" --out "$out" --spp 512 --runs 64 -D res=32 -D "material=$m" --protocol mitsuba
+done
