@@ -117,6 +117,7 @@ pub fn render(scene: &Scene, integrator: &Integrator, opts: &RenderOptions) -> R
                     }
                 }
             }
+            integrator.flush_counters();
             if bad > 0 {
                 invalid.fetch_add(bad, Ordering::Relaxed);
             }

@@ -211,3 +211,45 @@ fn rough_glass_and_metal_agree_with_reference_on_both_sides_of_the_threshold() {
         assert!(err < 0.05, "threshold {threshold}: 8x8 block mean relative error {:.2}%", 100.0 * err);
     }
 }
+
+/// Issue 14, section 3: the photon mapper spends a time budget on camera samples, not on
+/// redoing expensive work per sample. Counted, not timed: per camera sample at most a couple
+/// of light samples and final-gather rays (the cache serves `diffuse` points; other
+/// non-specular points gather a ray or two per sample, and many samples average them), and
+/// each irradiance-cache record serves many camera samples (the prepass's work is reused by
+/// every sample of every pass). Both Cornell boxes, 32², default settings but for the photon
+/// counts.
+#[test]
+fn work_per_camera_sample_is_small_and_cache_records_are_reused() {
+    let mut failed = Vec::new();
+    for name in ["cornell_caustic.xml", "cornell_glossy.xml"] {
+        let settings = PhotonMapSettings { global_photons: 50_000, caustic_photons: 50_000, ..Default::default() };
+        let scene = load(name, 32, settings);
+        let integrator = Integrator::new(&scene);
+        let spp = 16;
+        render(&scene, &integrator, &RenderOptions::new(spp, 3));
+        let Integrator::PhotonMap(pm) = &integrator else { panic!("not a photon mapper") };
+        let work = pm.work();
+        let records = pm.irradiance_cache().map_or(0, |c| c.len()) as f64;
+        let samples = work.camera_samples as f64;
+        let per_sample = |n: u64| n as f64 / samples;
+        eprintln!(
+            "{name}: {work:?}, {records} records: per camera sample {:.2} light samples, {:.2} gather rays, \
+             {:.4} fallback gathers; {:.1} samples served per record",
+            per_sample(work.light_samples),
+            per_sample(work.gather_rays),
+            per_sample(work.fallback_gathers),
+            work.cache_served as f64 / records.max(1.0)
+        );
+        assert_eq!(work.camera_samples, 32 * 32 * spp as u64, "{name}: every camera sample is counted");
+        let ok = per_sample(work.light_samples) <= 2.0
+            && per_sample(work.gather_rays) <= 2.0
+            && per_sample(work.fallback_gathers) <= 0.01
+            && records > 0.0
+            && work.cache_served as f64 >= 10.0 * records;
+        if !ok {
+            failed.push(name);
+        }
+    }
+    assert!(failed.is_empty(), "too much work per camera sample on {failed:?} (numbers above)");
+}

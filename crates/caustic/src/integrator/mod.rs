@@ -173,6 +173,14 @@ impl Integrator {
         }
     }
 
+    /// Adds this thread's counts of work into the integrator's totals (the photon mapper's
+    /// [`PhotonMapper::work`]); the render loop calls it after every tile.
+    pub fn flush_counters(&self) {
+        if let Integrator::PhotonMap(p) = self {
+            p.flush_counters();
+        }
+    }
+
     /// Radiance arriving along `ray` (towards its origin).
     #[inline]
     pub fn li(&self, scene: &Scene, ray: &Ray, sampler: &mut Sampler) -> Color {

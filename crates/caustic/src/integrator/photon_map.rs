@@ -66,7 +66,7 @@ use crate::photon::{radiance_estimate, EstimateSettings, KdTree, Kernel, KnnHeap
 use crate::scene::Scene;
 use glam::Vec2;
 use std::cell::RefCell;
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 #[derive(Clone, Debug, PartialEq)]
@@ -129,6 +129,32 @@ pub struct Preprocess<'a> {
     pub time_limit: Option<Duration>,
 }
 
+/// Work done while rendering, summed over every camera sample so far
+/// ([`PhotonMapper::work`]): what the time goes into, for tests and the bench.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct WorkCounts {
+    /// Camera samples (calls of [`PhotonMapper::li`]).
+    pub camera_samples: u64,
+    /// Light samples of next-event estimation at camera paths' first non-specular hits.
+    pub light_samples: u64,
+    /// Per-sample final-gather rays traced at camera paths' first non-specular hits.
+    pub gather_rays: u64,
+    /// First non-specular hits whose indirect light an irradiance-cache record served.
+    pub cache_served: u64,
+    /// `diffuse` hits no cache record covered (each traced a per-sample gather instead).
+    pub fallback_gathers: u64,
+}
+
+impl WorkCounts {
+    fn add(&mut self, o: &WorkCounts) {
+        self.camera_samples += o.camera_samples;
+        self.light_samples += o.light_samples;
+        self.gather_rays += o.gather_rays;
+        self.cache_served += o.cache_served;
+        self.fallback_gathers += o.fallback_gathers;
+    }
+}
+
 /// The photon maps and what the renderer needs to query them.
 #[derive(Debug)]
 pub struct PhotonMapper {
@@ -145,13 +171,20 @@ pub struct PhotonMapper {
     /// True when a stop request or the time limit ended photon tracing or the cache prepass.
     pub interrupted: bool,
     irradiance_cache: Option<IrradianceCache>,
-    /// Render-time lookups no cache record covered (each traced a per-sample gather).
-    fallback_gathers: AtomicU64,
+    /// [`WorkCounts`] flushed from the rendering threads ([`PhotonMapper::flush_counters`]).
+    work: std::sync::Mutex<WorkCounts>,
 }
 
 thread_local! {
     static KNN: RefCell<KnnHeap> = RefCell::new(KnnHeap::new(1));
     static GATHER_BUF: RefCell<Vec<(Color, f32)>> = const { RefCell::new(Vec::new()) };
+    /// This thread's [`WorkCounts`] not yet flushed, and the mapper they belong to (its
+    /// address): counting costs no atomic per sample.
+    static WORK: std::cell::Cell<(usize, WorkCounts)> = const {
+        std::cell::Cell::new((0, WorkCounts {
+            camera_samples: 0, light_samples: 0, gather_rays: 0, cache_served: 0, fallback_gathers: 0,
+        }))
+    };
 }
 
 /// Longest specular chain followed by a gather ray before it gives up.
@@ -227,7 +260,7 @@ impl PhotonMapper {
             warnings: maps.warnings,
             interrupted: maps.interrupted,
             irradiance_cache: None,
-            fallback_gathers: AtomicU64::new(0),
+            work: Default::default(),
             settings,
         };
         let s = &mapper.settings;
@@ -253,10 +286,39 @@ impl PhotonMapper {
         self.irradiance_cache.as_ref()
     }
 
-    /// Render-time points so far that no cache record covered (each traced a full
-    /// per-sample final gather instead).
+    /// Render-time points so far that no cache record covered (each traced a per-sample
+    /// final gather instead).
     pub fn fallback_gathers(&self) -> u64 {
-        self.fallback_gathers.load(Ordering::Relaxed)
+        self.work().fallback_gathers
+    }
+
+    /// The work of every camera sample so far whose thread has flushed its counts
+    /// ([`PhotonMapper::flush_counters`]; [`crate::render::render`] does after every tile).
+    pub fn work(&self) -> WorkCounts {
+        *self.work.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    /// Adds this thread's counts of work into [`PhotonMapper::work`].
+    pub fn flush_counters(&self) {
+        let (owner, counts) = WORK.with(|w| w.take());
+        if owner == self as *const _ as usize {
+            self.work.lock().unwrap_or_else(|e| e.into_inner()).add(&counts);
+        }
+    }
+
+    /// Counts work of this thread for this mapper (counts left by another mapper on this
+    /// thread without a flush are dropped).
+    #[inline]
+    fn count(&self, f: impl FnOnce(&mut WorkCounts)) {
+        WORK.with(|w| {
+            let (owner, mut counts) = w.get();
+            let me = self as *const _ as usize;
+            if owner != me {
+                counts = WorkCounts::default();
+            }
+            f(&mut counts);
+            w.set((me, counts));
+        });
     }
 
     /// The prepass over a lattice of half-pixel spacing (pixel corners and centres), coarse to
@@ -524,6 +586,7 @@ impl PhotonMapper {
 
     pub fn li(&self, scene: &Scene, primary: &Ray, sampler: &mut Sampler) -> Color {
         let max_depth = if self.settings.max_depth < 0 { u32::MAX } else { self.settings.max_depth as u32 };
+        self.count(|c| c.camera_samples += 1);
         let mut l = Color::BLACK;
         let mut throughput = Color::WHITE;
         let mut ray = *primary;
@@ -566,13 +629,18 @@ impl PhotonMapper {
                 l += throughput * self.estimate(&self.global, self.global_r2, &si, bsdf);
                 break;
             }
-            let mut lx = self.direct(scene, &si, bsdf, sampler, self.settings.direct_samples);
+            let light_samples = self.settings.direct_samples.max(1);
+            self.count(|c| c.light_samples += light_samples as u64);
+            let mut lx = self.direct(scene, &si, bsdf, sampler, light_samples);
             lx += self.estimate(&self.caustic, self.caustic_r2, &si, bsdf);
             let cached = match (&self.irradiance_cache, bsdf) {
                 (Some(cache), Bsdf::Diffuse(d)) if depth < max_depth => {
                     if si.wi.z > 0.0 {
                         let (p, n) = (si.p, si.ns());
                         let e = cache.irradiance(p, n).or_else(|| cache.irradiance_relaxed(p, n));
+                        if e.is_some() {
+                            self.count(|c| c.cache_served += 1);
+                        }
                         e.map(|e| d.reflectance.eval(si.uv) * e * INV_PI)
                     } else {
                         // Seen from behind: a one-sided diffuse surface reflects nothing.
@@ -585,14 +653,16 @@ impl PhotonMapper {
                 // Ward et al. 1988: L = ρ/π · E(x) for the Lambertian lobe.
                 lx += indirect;
             } else if depth < max_depth {
-                if self.irradiance_cache.is_some() && matches!(bsdf, Bsdf::Diffuse(_)) {
-                    self.fallback_gathers.fetch_add(1, Ordering::Relaxed);
-                }
+                let fallback = self.irradiance_cache.is_some() && matches!(bsdf, Bsdf::Diffuse(_));
                 let n = if bsdf.flags().intersects(BsdfFlags::DIFFUSE) {
                     self.settings.gather_samples
                 } else {
                     self.settings.glossy_samples
                 };
+                self.count(|c| {
+                    c.gather_rays += n as u64;
+                    c.fallback_gathers += fallback as u64;
+                });
                 let mut indirect = Color::BLACK;
                 for _ in 0..n {
                     let Some(bs) = bsdf.sample(TransportMode::Radiance, &si, sampler.next_1d(), sampler.next_2d())
