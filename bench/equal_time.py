@@ -1,22 +1,26 @@
 #!/usr/bin/env python3
-"""Equal-time comparison of caustic's estimators on one scene (default: the built-in caustic
-Cornell box): each integrator renders for the same wall-clock budget, and its RMSE against a
-long path-traced reference is printed (and plotted against time with --plot).
+"""Equal-time comparison of caustic's estimators: each integrator renders each scene for the
+same wall-clock budget (the whole process, timed from outside), and its error against a long
+path-traced reference is printed as a Markdown table.
 
 Usage
 -----
-  python3 bench/equal_time.py [--scene SCENE.xml] [--res 128] [--times 30 60 120]
-      [--integrators path photonmapper] [--reference REF.pfm | --reference-time 1800]
-      [--threads 2] [--json out.json] [--plot docs/gallery/equal_time.png]
+  python3 bench/equal_time.py [--scenes A.xml B.xml ...] [--res 256] [--times 60]
+      [--integrators path photonmapper] [--reference-time 300] [--threads 2] [--json out.json]
 
-Each run's samples per pixel (as caustic reports them) are printed beside its RMSE and stored in
---json. The reference is rendered once by caustic's own path tracer for --reference-time seconds and
-cached under target/equal_time/ (delete it to re-render); pass --reference to use another
-image of the same size (PFM). Pixels that see the light directly (reference value > 1.5) are
-left out of the RMSE: their error is pixel-coverage noise of the light's edge, the same for
-every estimator. Each run's time is the whole process (scene load, photon tracing, the
-irradiance-cache prepass, rendering), measured from outside; caustic's --time budget covers the
-same (the preprocess stops when it runs out and rendering gets the rest), which the table shows.
+Metrics (issue 14, section 3), over every pixel (the light's own pixels included):
+* relative MSE: the mean over pixels and channels of (x - ref)^2 / (ref^2 + 1e-2), as rendering
+  papers report it, with the RMSE beside it;
+* the worst 32x32 block's relative error of the mean, over blocks away from edges (pixels
+  where the reference jumps by more than 30 % to a neighbour, dilated by two pixels, are left
+  out; blocks with fewer than half their pixels left are skipped);
+* spp reached and the budget actually used (wall time of the process / budget).
+
+The reference of a scene is caustic's own path tracer, two renders of --reference-time seconds
+each with different seeds, averaged and cached under target/equal_time/ (delete them to
+re-render). Their difference measures the reference's own noise: the relative MSE of the
+average against the truth is about relMSE(a, b) / 4, printed beside every table so that it can
+be checked against the 10 % of the smallest error it judges.
 """
 
 from __future__ import annotations
@@ -28,6 +32,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import common  # noqa: E402
+
+REF_SEEDS = (1_000_003, 2_000_003)
 
 
 def read_pfm(path: Path):
@@ -51,10 +57,41 @@ def read_pfm(path: Path):
     return arr[::-1].astype(np.float64)
 
 
-def run_caustic(binary: Path, scene: str | None, res: int, seconds: float, integrator: str, seed: int,
-                out: Path, threads: int | None) -> tuple[float, int | None]:
-    """Renders for `seconds`; returns the wall time and the samples per pixel caustic reports
-    (passes for the progressive integrators). Raises CalledProcessError when caustic fails."""
+def rel_mse(img, ref) -> float:
+    return float((((img - ref) ** 2) / (ref ** 2 + 1e-2)).mean())
+
+
+def rmse(img, ref) -> float:
+    return float(((img - ref) ** 2).mean() ** 0.5)
+
+
+def block_errors(img, ref, block: int = 32):
+    """Relative error of the mean of each block away from edges (module documentation)."""
+    import numpy as np
+
+    lum = ref.mean(2)
+    edge = np.zeros(lum.shape, bool)
+    for axis in (0, 1):
+        a, b = lum, np.roll(lum, 1, axis)
+        jump = np.abs(a - b) / (np.minimum(a, b) + 0.05) > 0.3
+        edge |= jump | np.roll(jump, -1, axis)
+    for _ in range(2):
+        edge = edge | np.roll(edge, 1, 0) | np.roll(edge, -1, 0) | np.roll(edge, 1, 1) | np.roll(edge, -1, 1)
+    keep = ~edge
+    h, w = lum.shape
+    errs = []
+    for y in range(0, h, block):
+        for x in range(0, w, block):
+            k = keep[y:y + block, x:x + block]
+            if k.mean() < 0.5:
+                continue
+            m = img[y:y + block, x:x + block][k].mean()
+            r = ref[y:y + block, x:x + block][k].mean()
+            errs.append(abs(m - r) / max(r, 1e-9))
+    return errs
+
+
+def run(binary, scene, res, seconds, integrator, seed, out, threads):
     r = common.render_caustic(binary, scene, res, seconds, integrator, seed, out, threads)
     sys.stderr.write(r.stderr)
     r.check()
@@ -67,15 +104,14 @@ def main() -> int:
     import numpy as np
 
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--scene", help="Mitsuba XML scene (default: caustic's built-in scene)")
-    ap.add_argument("--res", type=int, default=128)
-    ap.add_argument("--times", type=float, nargs="+", default=[30.0, 60.0])
+    ap.add_argument("--scenes", nargs="+", default=["scenes/cornell_caustic.xml"])
+    ap.add_argument("--res", type=int, default=256)
+    ap.add_argument("--times", type=float, nargs="+", default=[60.0])
     ap.add_argument("--integrators", nargs="+", default=["path", "photonmapper"])
-    ap.add_argument("--reference", type=Path)
-    ap.add_argument("--reference-time", type=float, default=1800.0)
+    ap.add_argument("--reference-time", type=float, default=300.0, help="seconds for each of the two halves")
+    ap.add_argument("--references-only", action="store_true")
     ap.add_argument("--threads", type=int)
     ap.add_argument("--json")
-    ap.add_argument("--plot")
     ap.add_argument("--caustic")
     args = ap.parse_args()
 
@@ -84,56 +120,56 @@ def main() -> int:
         raise SystemExit("caustic binary not found")
     work = common.REPO_ROOT / "target" / "equal_time"
     work.mkdir(parents=True, exist_ok=True)
-    name = Path(args.scene).stem if args.scene else "cornell_caustic"
-    ref_path = args.reference or work / f"{name}_{args.res}_ref.pfm"
-    if not ref_path.exists():
-        common.log(f"rendering the path-traced reference for {args.reference_time:.0f} s -> {common.rel(ref_path)}")
-        run_caustic(binary, args.scene, args.res, args.reference_time, "path", 1_000_003, ref_path, args.threads)
-    ref = read_pfm(ref_path)
-    mask = ref.mean(2) < 1.5
-
     rows = []
-    for seconds in args.times:
-        for integ in args.integrators:
-            out = work / f"{name}_{args.res}_{integ}_{int(seconds)}.pfm"
-            wall, spp = run_caustic(binary, args.scene, args.res, seconds, integ, 7, out, args.threads)
-            img = read_pfm(out)
-            if img.shape != ref.shape:
-                raise SystemExit(f"{out}: shape {img.shape} differs from the reference {ref.shape}")
-            d = (img - ref)[mask]
-            rmse = float(np.sqrt((d ** 2).mean()))
-            rel = float(np.abs(img.mean() - ref.mean()) / ref.mean())
-            rows.append({"integrator": integ, "budget_s": seconds, "wall_s": round(wall, 2), "spp": spp,
-                         "rmse": rmse, "mean_rel_err": rel})
-            common.log(f"{integ:>14} budget {seconds:6.0f}s wall {wall:7.1f}s {spp} spp RMSE {rmse:.5f}")
-
-    print(f"\nequal time on {name} ({args.res}x{args.res}), RMSE against a {common.rel(ref_path)} reference")
-    print(f"{'budget':>8} " + " ".join(f"{i:>30}" for i in args.integrators) + "   ratio (first/others)")
-    for seconds in args.times:
-        r = [x for x in rows if x["budget_s"] == seconds]
-        cells = " ".join(f"{x['rmse']:>12.5f} ({x['wall_s']:4.0f}s, {x['spp'] or 0:>6} spp)" for x in r)
-        ratios = " ".join(f"{r[0]['rmse'] / x['rmse']:.2f}" for x in r[1:])
-        print(f"{seconds:>7.0f}s {cells}   {ratios}")
+    tables = []
+    for scene in args.scenes:
+        name = Path(scene).stem
+        halves = []
+        for k, seed in enumerate(REF_SEEDS):
+            p = work / f"{name}_{args.res}_ref{k}.pfm"
+            if not p.exists():
+                common.log(f"{name}: path-traced reference half {k} for {args.reference_time:.0f} s -> {common.rel(p)}")
+                _, spp = run(binary, scene, args.res, args.reference_time, "path", seed, p, args.threads)
+                common.log(f"{name}: reference half {k}: {spp} spp")
+            halves.append(read_pfm(p))
+        ref = 0.5 * (halves[0] + halves[1])
+        ref_noise = rel_mse(halves[0], halves[1]) / 4.0
+        if args.references_only:
+            common.log(f"{name}: reference relMSE noise about {ref_noise:.3e}")
+            continue
+        scene_rows = []
+        for seconds in args.times:
+            for integ in args.integrators:
+                out = work / f"{name}_{args.res}_{integ}_{int(seconds)}.pfm"
+                wall, spp = run(binary, scene, args.res, seconds, integ, 7, out, args.threads)
+                img = read_pfm(out)
+                if img.shape != ref.shape:
+                    raise SystemExit(f"{out}: shape {img.shape} differs from the reference {ref.shape}")
+                blocks = block_errors(img, ref)
+                row = {"scene": name, "integrator": integ, "budget_s": seconds, "wall_s": round(wall, 2),
+                       "budget_used": round(wall / seconds, 3), "spp": spp, "rel_mse": rel_mse(img, ref),
+                       "rmse": rmse(img, ref), "worst_block_mean_err": max(blocks) if blocks else None,
+                       "blocks": len(blocks), "reference_rel_mse_noise": ref_noise}
+                rows.append(row)
+                scene_rows.append(row)
+                common.log(f"{name} {integ:>14} budget {seconds:.0f}s wall {wall:.1f}s {spp} spp "
+                           f"relMSE {row['rel_mse']:.3e} RMSE {row['rmse']:.4f}")
+        lines = [f"{name} ({args.res}x{args.res}); reference noise relMSE ~{ref_noise:.2e}",
+                 "| budget | integrator | spp | wall (budget used) | relative MSE | RMSE | worst 32x32 block mean |"
+                 " relMSE / path |",
+                 "|---|---|---|---|---|---|---|---|"]
+        for seconds in args.times:
+            r = [x for x in scene_rows if x["budget_s"] == seconds]
+            base = next((x for x in r if x["integrator"] == "path"), r[0])
+            for x in r:
+                wb = f"{100 * x['worst_block_mean_err']:.2f} % ({x['blocks']})" if x["blocks"] else "-"
+                lines.append(f"| {seconds:.0f} s | {x['integrator']} | {x['spp']} | {x['wall_s']:.1f} s "
+                             f"({100 * x['budget_used']:.1f} %) | {x['rel_mse']:.3e} | {x['rmse']:.4f} | {wb} | "
+                             f"{x['rel_mse'] / base['rel_mse']:.3f} |")
+        tables.append("\n".join(lines))
+    print("\n\n".join(tables))
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=2) + "\n")
-    if args.plot:
-        common.ensure_packages({"matplotlib": "matplotlib"})
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
-        fig, ax = plt.subplots(figsize=(5, 3.5))
-        for integ in args.integrators:
-            r = [x for x in rows if x["integrator"] == integ]
-            ax.loglog([x["wall_s"] for x in r], [x["rmse"] for x in r], "o-", label=integ)
-        ax.set_xlabel("wall time (s)")
-        ax.set_ylabel("RMSE vs reference")
-        ax.set_title(f"{name}, {args.res}x{args.res}")
-        ax.legend()
-        fig.tight_layout()
-        fig.savefig(args.plot, dpi=100)
-        common.log(f"wrote {args.plot}")
     return 0
 
 

@@ -11,6 +11,7 @@ use anyhow::Context;
 use caustic::image_io;
 use caustic::integrator::irradiance_cache::CacheProgress;
 use caustic::integrator::photon_map::Preprocess;
+use caustic::integrator::photon_map::preprocess_budget;
 use caustic::integrator::{Integrator, IntegratorSettings, PhotonMapper};
 use caustic::math::Color;
 use caustic::passes::{self, PassBuffer, PassCheckpoint};
@@ -296,7 +297,6 @@ fn render_job(
     // The integrator's preprocess (photon tracing) shows its own progress; Ctrl-C ends it
     // early and the render goes on with the photons traced so far, for one pass (one sample
     // per pixel, so that there is an image; a second Ctrl-C quits at once).
-    let preprocess_start = Instant::now();
     let integrator = {
         let spinner = if args.quiet { ProgressBar::hidden() } else { ProgressBar::new_spinner() };
         let spinner_ref = &spinner;
@@ -308,8 +308,9 @@ fn render_job(
             spinner_ref.tick();
         };
         let start = Instant::now();
-        // The time budget covers the whole job: photon tracing stops when it runs out, and
-        // rendering gets what is left (at least one pass).
+        // The time budget covers the whole process: the photon mapper's preprocess gets at most
+        // its share (photon_map::preprocess_budget), and rendering gets what is left (at least
+        // one pass).
         let cache_progress = move |p: CacheProgress| {
             spinner_ref.set_message(format!(
                 "irradiance cache: {}/{} sites, {} records, {} gather rays",
@@ -317,7 +318,7 @@ fn render_job(
             ));
             spinner_ref.tick();
         };
-        let time_limit = args.time.map(Duration::from_secs_f64);
+        let time_limit = args.time.map(|t| Duration::from_secs_f64(t).saturating_sub(load_start.elapsed()));
         let integrator = match &scene.integrator {
             // The photon mapper's preprocess also reports its irradiance-cache prepass.
             IntegratorSettings::PhotonMap(s) => Some(Integrator::PhotonMap(Box::new(PhotonMapper::build_with(
@@ -331,7 +332,7 @@ fn render_job(
                     stop: if checkpointing { None } else { Some(&stop) },
                     trace_progress: Some(&trace_progress),
                     cache_progress: Some(&cache_progress),
-                    time_limit: if checkpointing { None } else { time_limit },
+                    time_limit: if checkpointing { None } else { time_limit.map(preprocess_budget) },
                 },
             )))),
             // The bidirectional family has no preprocess; it renders through vcm::render.
@@ -346,8 +347,12 @@ fn render_job(
         spinner.finish_and_clear();
         if let Some(Integrator::PhotonMap(pm)) = &integrator {
             if !args.quiet {
+                let cache = pm
+                    .irradiance_cache()
+                    .map(|c| format!(", irradiance cache {} records ({} gather rays)", c.len(), c.gather_rays))
+                    .unwrap_or_default();
                 eprintln!(
-                    "caustic: photon maps: {} global, {} caustic photons in {:.2}s{}",
+                    "caustic: photon maps: {} global, {} caustic photons{cache} in {:.2}s{}",
                     pm.global_map().len(),
                     pm.caustic_map().len(),
                     start.elapsed().as_secs_f64(),
@@ -361,7 +366,6 @@ fn render_job(
         integrator
     };
 
-    let preprocess_time = preprocess_start.elapsed();
     let preprocess_stopped = stop.swap(false, Ordering::SeqCst);
     let spp = if preprocess_stopped {
         if !args.quiet {
@@ -429,7 +433,8 @@ fn render_job(
     };
     // With --checkpoint-every the run goes in chunks of N passes or T seconds; the
     // checkpoint and the images are written after each (and at the end).
-    let budget = args.time.map(|t| Duration::from_secs_f64(t).saturating_sub(preprocess_time));
+    // Counted from the process's start (scene loading and the preprocess included).
+    let budget = args.time.map(|t| Duration::from_secs_f64(t).saturating_sub(load_start.elapsed()));
     let mut buffer = match &resume {
         Some((_, c)) => c.buffer.clone(),
         None => PassBuffer::empty(scene.integrator.name(), seed, w, h),
@@ -482,6 +487,18 @@ fn render_job(
     }
     bar.finish_and_clear();
     write_all(&buffer)?;
+    if let (Some(Integrator::PhotonMap(pm)), false) = (&integrator, args.quiet) {
+        let w = pm.work();
+        let per = |n: u64| n as f64 / w.camera_samples.max(1) as f64;
+        eprintln!(
+            "caustic: per camera sample {:.2} light samples, {:.3} gather rays, {:.4} fallback gathers; \
+             cache served {} points",
+            per(w.light_samples),
+            per(w.gather_rays),
+            per(w.fallback_gathers),
+            w.cache_served
+        );
+    }
     let elapsed = run_start.elapsed();
     let status = end_status(stop.load(Ordering::SeqCst) || preprocess_stopped, chunk_interrupted);
     if invalid > 0 {

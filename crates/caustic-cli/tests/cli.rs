@@ -147,6 +147,33 @@ fn photon_mapper_runs_within_a_time_budget() {
     assert!(img.mean().average() > 0.01);
 }
 
+/// Issue 14, section 3: a photon-mapper budget holds for the whole process, preprocess
+/// included (the preprocess gets at most a quarter of it; no render pass starts that would
+/// end after it). A wall-clock test on shared machines, so only a loose bound (1.3x) is
+/// asserted; `work_per_camera_sample_is_small_and_cache_records_are_reused` in
+/// crates/caustic/tests/photon_mapper.rs is the exact one.
+#[test]
+fn photon_mapper_holds_its_time_budget_preprocess_included() {
+    let dir = tmpdir("pm_budget");
+    let out_img = dir.join("pm.pfm");
+    let scene = repo().join("scenes/cornell_caustic.xml");
+    let budget = 3.0;
+    let start = std::time::Instant::now();
+    let out = bin()
+        .arg("render")
+        .arg(&scene)
+        .args(["--integrator", "photonmapper", "--time", "3", "-D", "res=48", "-o"])
+        .arg(&out_img)
+        .output()
+        .unwrap();
+    let wall = start.elapsed().as_secs_f64();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    eprintln!("{stderr}\nwall {wall:.2} s for a {budget} s budget");
+    assert!(wall <= 1.3 * budget, "a {budget} s budget took {wall:.2} s: {stderr}");
+    assert!(stderr.contains("time budget reached"), "{stderr}");
+}
+
 // ---- progressive integrators (ppm, sppm, pppm): passes, checkpoints, resume ----
 
 /// The default scene with `<integrator type=METHOD>` and few photons per pass, so that a pass

@@ -1,7 +1,11 @@
 //! The render loop: passes of samples over tiles in parallel (rayon). Random numbers are keyed
 //! on (seed, pass, pixel, sample index) and tiles merge in a fixed order, so the image is
-//! identical for any thread count. A time budget or a stop flag ends the render after the
-//! current pass; the film then holds every completed pass.
+//! identical for any thread count. A stop flag ends the render after the current tile (the
+//! unfinished pass is dropped). A time budget is held by prediction: a pass starts only if the
+//! longest pass so far fits in what is left of the budget (the first pass always runs), and
+//! with a budget passes are a quarter of their usual size, so that what is left unused at the
+//! end stays a small fraction of the budget. Pass sizes depend on the image size, spp, the
+//! integrator and whether there is a budget, never on the thread count or the clock.
 
 use crate::film::{Block, Film};
 use crate::integrator::Integrator;
@@ -29,7 +33,8 @@ pub struct RenderOptions<'a> {
     /// are drawn, so batches rendered apart with the same seed add up to one render
     /// ([`crate::passes`]). 0 for an ordinary render.
     pub first_sample: u32,
-    /// Stop after the pass during which this much time has elapsed.
+    /// Render no longer than this: no pass starts that would, by the longest pass so far, end
+    /// after it (at least one pass is rendered).
     pub time_limit: Option<Duration>,
     /// Set from another thread (e.g. Ctrl-C) to stop after the current tile.
     pub stop: Option<&'a AtomicBool>,
@@ -84,13 +89,25 @@ pub fn render(scene: &Scene, integrator: &Integrator, opts: &RenderOptions) -> R
     let start = Instant::now();
     // Expensive estimators (final gathering) get proportionally smaller passes, so that time
     // budgets and progress stay responsive; still independent of the thread count.
-    let per_pass = (samples_per_pass(w, h, opts.spp) / integrator.relative_cost()).max(1);
+    let mut per_pass = (samples_per_pass(w, h, opts.spp) / integrator.relative_cost()).max(1);
+    if opts.time_limit.is_some() {
+        per_pass = per_pass.div_ceil(4);
+    }
+    let mut longest_pass = Duration::ZERO;
     let invalid = AtomicU64::new(0);
     let mut done = 0u32;
     let mut interrupted = false;
     let mut blocks: Vec<Block> = tiles.iter().map(|&(x, y, tw, th)| film.block(x, y, tw, th)).collect();
     while done < opts.spp {
         let n = per_pass.min(opts.spp - done);
+        if let Some(limit) = opts.time_limit {
+            // Budget held by prediction: the next pass costs at most about the longest so far.
+            if done > 0 && start.elapsed() + longest_pass > limit {
+                interrupted = true;
+                break;
+            }
+        }
+        let pass_start = Instant::now();
         let stopped = AtomicBool::new(false);
         blocks.par_iter_mut().zip(tiles.par_iter()).for_each(|(block, &(x0, y0, tw, th))| {
             if opts.stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
@@ -130,14 +147,9 @@ pub fn render(scene: &Scene, integrator: &Integrator, opts: &RenderOptions) -> R
             film.merge(b);
         }
         done += n;
+        longest_pass = longest_pass.max(pass_start.elapsed());
         if let Some(p) = opts.progress {
             p(Progress { spp_done: done, spp_total: opts.spp, elapsed: start.elapsed() });
-        }
-        if let Some(limit) = opts.time_limit {
-            if start.elapsed() >= limit && done < opts.spp {
-                interrupted = true;
-                break;
-            }
         }
     }
     RenderResult {

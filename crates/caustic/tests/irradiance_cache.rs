@@ -72,9 +72,9 @@ fn error_against_reference(img: &[Color]) -> f64 {
 }
 
 /// The cache agrees with per-sample final gathering, and its prepass costs fewer than half the
-/// gather rays that per-sample gathering with the default `gather_samples` (64) needs at these
-/// 16 spp (the reference run uses 16 gathers per sample to stay fast; the cache's cost does not
-/// grow with spp at all).
+/// gather rays that classic per-sample final gathering (64 rays, the default `gather_samples`
+/// before issue 14) needs at these 16 spp (the reference run uses 16 gathers per sample to stay
+/// fast; the cache's cost does not grow with spp at all).
 #[test]
 fn cache_matches_final_gather_with_fewer_rays() {
     let off = reference();
@@ -89,7 +89,7 @@ fn cache_matches_final_gather_with_fewer_rays() {
         100.0 * err
     );
     assert!(err < 0.03, "8x8 block mean relative error {:.2}%", 100.0 * err);
-    let per_sample_default = off.gather_rays / GATHER as u64 * PhotonMapSettings::default().gather_samples as u64;
+    let per_sample_default = off.gather_rays / GATHER as u64 * 64;
     assert!(
         on.gather_rays * 2 < per_sample_default,
         "cache traced {} gather rays, per-sample gathering with the default count {}",

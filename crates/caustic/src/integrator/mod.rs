@@ -122,8 +122,8 @@ impl Integrator {
     }
 
     /// Builds the scene's integrator; `stop` ends a preprocess early (what was computed is
-    /// kept), `progress` reports photon tracing, and photon tracing ends after the batch in
-    /// which `time_limit` runs out.
+    /// kept), `progress` reports photon tracing. `time_limit` is the whole render's budget:
+    /// the photon mapper's preprocess uses at most [`photon_map::preprocess_budget`] of it.
     ///
     /// # Panics
     /// For progressive settings ([`IntegratorSettings::is_progressive`]): those render pass by
@@ -144,7 +144,7 @@ impl Integrator {
                 scene.seed,
                 stop,
                 progress,
-                time_limit,
+                time_limit.map(photon_map::preprocess_budget),
             ))),
             IntegratorSettings::Progressive(p) => panic!(
                 "integrator '{}' is progressive: render it with caustic::progressive::ProgressiveRenderer",
@@ -169,7 +169,11 @@ impl Integrator {
     pub fn relative_cost(&self) -> u32 {
         match self {
             Integrator::Path(_) => 1,
-            Integrator::PhotonMap(p) => p.settings.gather_samples.max(p.settings.glossy_samples).max(1),
+            Integrator::PhotonMap(p) => {
+                let s = &p.settings;
+                // Primary ray, light samples, gather rays: a path-traced sample is about four.
+                (1 + s.direct_samples + s.gather_samples.max(s.glossy_samples)).div_ceil(4).max(1)
+            }
         }
     }
 

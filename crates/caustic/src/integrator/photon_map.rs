@@ -30,12 +30,13 @@
 //! |---|---|---|
 //! | global_photons (globalPhotons)   | 250 000 | photons in the global map |
 //! | caustic_photons (causticPhotons) | 250 000 | photons in the caustic map |
-//! | lookup_size (lookupSize)         | 120     | photons per radiance estimate (k nearest) |
+//! | lookup_size (lookupSize)         | 120     | photons per radiance estimate (k nearest) at camera paths' first non-specular hits (caustic map; global map with `direct_visualization`) |
+//! | gather_lookup_size                | 40      | the same for the global map at the end of gather rays (the cache's records and per-sample gathers average many of them; half the cost of 120 per ray) |
 //! | global_lookup_radius (globalLookupRadius)   | 0.05   | largest search radius in the global map, relative to the scene's bounding-sphere radius (also the r of the near-hit rule) |
 //! | caustic_lookup_radius (causticLookupRadius) | 0.025 | the same for the caustic map (Mitsuba: 0.0125; at that size estimates with fewer than 8 photons are dropped over the faint caustics of light reflected off the glass sphere, 0.5 % of the default scene's light — bench/RESULTS.md) |
-//! | direct_samples (directSamples)   | 16      | light samples for direct illumination at x |
-//! | glossy_samples (glossySamples)   | 32      | BSDF samples at a glossy x |
-//! | gather_samples                    | 64      | final-gather rays at a diffuse x (without the cache, or where it has no record) |
+//! | direct_samples (directSamples)   | 1       | light samples for direct illumination at x, per camera sample |
+//! | glossy_samples (glossySamples)   | 1       | BSDF samples at a glossy x, per camera sample |
+//! | gather_samples                    | 1       | final-gather rays at a diffuse x per camera sample (without the cache, where it has no record, or on BSDFs it does not serve) |
 //! | max_depth (maxDepth)              | -1      | longest camera path in segments (-1: unbounded) |
 //! | rr_depth (rrDepth)                | 5       | Russian roulette for photon paths starts at this depth |
 //! | kernel                            | cone    | `constant`, `cone` (k = 1.1) or `gaussian` |
@@ -56,6 +57,26 @@
 //! ten per million samples on the default scene) falls back to the per-sample final gather.
 //! Other BSDFs keep the per-sample gather. Ctrl-C and the time budget stop the prepass between
 //! waves; rendering then falls back to per-sample gathers where the cache has no records.
+//!
+//! **Spending a time budget** (issue 14, section 3). The error of a render in a budget falls
+//! with the number of camera samples (anti-aliasing, the light's edges, glossy and specular
+//! chains, direct light) once the photon maps and the cache are good enough, so:
+//! * the preprocess gets at most [`PREPROCESS_SHARE`] of the budget ([`preprocess_budget`]):
+//!   photon tracing up to [`TRACE_SHARE`] of that share (it ends after the batch of 65 536
+//!   paths in which that runs out; the default maps take well under it), the cache prepass the
+//!   rest (it ends between two waves of 64 records); the render gets everything left;
+//! * per camera sample the work is small and fixed: one light sample, and one gather ray where
+//!   the cache does not serve (glossy points, rough plastic, a point no record covers), as a
+//!   path tracer spends it; many camera samples average these, and the classic 16 light
+//!   samples and 64 gather rays per sample are a parameter away for renders by spp;
+//! * the cache's work is amortised: one prepass, then every sample of every pass reads it
+//!   (diffuse points seen through glass included: the prepass follows camera paths through
+//!   specular chains, and relaxed lookups cover the other branches). Record radii are at
+//!   least [`IRRCACHE_R_MIN_PIXELS`] pixel footprints at 64² and proportionally more at larger
+//!   images, so the record count (the prepass's cost) does not grow with the resolution;
+//! * [`crate::render::render`] holds the rest of the budget by prediction (no pass starts that
+//!   the longest pass so far says would end after it).
+//! [`PhotonMapper::work`] counts what the samples did (tests bound it per camera sample).
 
 use super::irradiance_cache::{CacheProgress, HemisphereGather, IrradianceCache};
 use crate::bsdf::{Bsdf, BsdfFlags, TransportMode};
@@ -74,6 +95,7 @@ pub struct PhotonMapSettings {
     pub global_photons: usize,
     pub caustic_photons: usize,
     pub lookup_size: usize,
+    pub gather_lookup_size: usize,
     pub global_lookup_radius: f32,
     pub caustic_lookup_radius: f32,
     pub direct_samples: u32,
@@ -96,11 +118,12 @@ impl Default for PhotonMapSettings {
             global_photons: 250_000,
             caustic_photons: 250_000,
             lookup_size: 120,
+            gather_lookup_size: 40,
             global_lookup_radius: 0.05,
             caustic_lookup_radius: 0.025,
-            direct_samples: 16,
-            glossy_samples: 32,
-            gather_samples: 64,
+            direct_samples: 1,
+            glossy_samples: 1,
+            gather_samples: 1,
             max_depth: -1,
             rr_depth: 5,
             kernel: Kernel::Cone { k: 1.1 },
@@ -125,8 +148,21 @@ pub struct Preprocess<'a> {
     /// Irradiance-cache prepass progress, after every wave.
     pub cache_progress: Option<&'a (dyn Fn(CacheProgress) + Sync)>,
     /// Budget for the whole preprocess, counted from the call: photon tracing ends after the
-    /// batch in which it runs out, the cache prepass before the next wave.
+    /// batch in which [`TRACE_SHARE`] of it runs out, the cache prepass before the next wave
+    /// once all of it has. A render's budget gives [`preprocess_budget`] of it here.
     pub time_limit: Option<Duration>,
+}
+
+/// The largest share of a render's time budget the preprocess (photon tracing and the cache
+/// prepass) may use; the camera samples get the rest (module documentation).
+pub const PREPROCESS_SHARE: f64 = 0.25;
+
+/// The largest share of the preprocess's budget photon tracing may use.
+pub const TRACE_SHARE: f64 = 0.4;
+
+/// The preprocess's budget within a render's time budget `total`.
+pub fn preprocess_budget(total: Duration) -> Duration {
+    total.mul_f64(PREPROCESS_SHARE)
 }
 
 /// Work done while rendering, summed over every camera sample so far
@@ -193,11 +229,16 @@ const MAX_GATHER_CHAIN: u32 = 32;
 /// Near gather hits evaluated one bounce further, at most, per gather ray.
 const NEAR_HIT_BOUNCES: u32 = 1;
 
-/// Irradiance-cache record radii are at least this many pixel footprints. The record count
-/// then grows with the image width (default scene: 1 622 records at 64², 3 308 at 128², 6 857
-/// at 256²). Two footprints gave the same image at 64² with 1 046 records but a worse one at
-/// 32² (the glossy box's block error against Mitsuba 1.1 % → 1.4 %), three a worse one at 64².
-const IRRCACHE_R_MIN_PIXELS: f32 = 1.0;
+/// Irradiance-cache record radii are at least this many pixel footprints of a 64-pixel-wide
+/// image ([`IRRCACHE_R_MIN_WIDTH`]): at 256², four footprints. With one footprint at any size
+/// the record count grew with the image width (default scene: 1 622 records at 64², 3 308 at
+/// 128², 6 857 at 256², a 30 s prepass on 2 cores); now it stays about that of 64², where one
+/// footprint was measured best: two gave the same image at 64² with 1 046 records but a worse
+/// one at 32² (the glossy box's block error against Mitsuba 1.1 % → 1.4 %), three a worse one
+/// at 64².
+pub const IRRCACHE_R_MIN_PIXELS: f32 = 1.0;
+/// Image width at which records are at least one pixel footprint (module documentation).
+pub const IRRCACHE_R_MIN_WIDTH: u32 = 64;
 /// ...and at most this fraction of the scene radius.
 const IRRCACHE_R_MAX: f32 = 0.2;
 
@@ -245,7 +286,7 @@ impl PhotonMapper {
             rr_depth: settings.rr_depth.max(1),
             specular_threshold: settings.specular_threshold,
             seed,
-            time_limit: control.time_limit,
+            time_limit: control.time_limit.map(|t| t.mul_f64(TRACE_SHARE)),
             ..PhotonTraceSettings::default()
         };
         let maps = trace_photons(scene, &trace, 0, control.stop, control.trace_progress);
@@ -321,10 +362,12 @@ impl PhotonMapper {
         });
     }
 
-    /// The prepass over a lattice of half-pixel spacing (pixel corners and centres), coarse to
-    /// fine: strides of 16, 8, 4, 2 and 1 lattice steps, each in row-major order, so early
-    /// waves spread records over the image and later ones fill in where records are small.
-    /// Returns the cache and whether the fill completed.
+    /// The prepass over a lattice of half-pixel spacing (pixel corners and centres; above
+    /// [`IRRCACHE_R_MIN_WIDTH`] pixels wide, the spacing grows with the smallest record radius
+    /// so that the lattice has the same number of points), coarse to fine: strides of 16, 8, 4,
+    /// 2 and 1 lattice steps, each in row-major order, so early waves spread records over the
+    /// image and later ones fill in where records are small. Returns the cache and whether the
+    /// fill completed.
     fn fill_irradiance_cache(
         &self,
         scene: &Scene,
@@ -336,7 +379,9 @@ impl PhotonMapper {
         let r_max = IRRCACHE_R_MAX * scene.radius;
         let mut cache = IrradianceCache::new(scene.bounds, r_max, s.irrcache_quality, s.irrcache_gradients);
         let (w, h) = (scene.camera.width, scene.camera.height);
-        let (lw, lh) = (2 * w + 1, 2 * h + 1);
+        let r_min_scale = (w.max(h) as f32 / IRRCACHE_R_MIN_WIDTH as f32).max(1.0);
+        let step = 0.5 * r_min_scale;
+        let (lw, lh) = ((w as f32 / step) as u32 + 1, (h as f32 / step) as u32 + 1);
         let mut sites: Vec<(u32, u32)> = Vec::with_capacity((lw as usize) * (lh as usize));
         const COARSEST: u32 = 16;
         let mut stride = COARSEST;
@@ -355,7 +400,7 @@ impl PhotonMapper {
         let site = |i: usize| {
             let (x, y) = sites[i];
             let mut sampler = Sampler::new(seed, IRRCACHE_PASS, i as u32, 0);
-            let pos = Vec2::new(x as f32, y as f32) * 0.5;
+            let pos = Vec2::new(x as f32, y as f32) * step;
             let site = self.site(scene, pos, &mut sampler)?;
             Some((site.si.p, site.si.ns(), site))
         };
@@ -363,7 +408,7 @@ impl PhotonMapper {
             let si = &site.si;
             let mut sampler = Sampler::new(seed, IRRCACHE_PASS, i as u32, 1);
             let mut jitter = Sampler::new(seed, IRRCACHE_PASS, i as u32, 2);
-            let r_min = IRRCACHE_R_MIN_PIXELS * site.footprint;
+            let r_min = IRRCACHE_R_MIN_PIXELS * site.footprint * r_min_scale;
             GATHER_BUF.with(|buf| {
                 hemisphere.record(
                     si.p,
@@ -436,6 +481,11 @@ impl PhotonMapper {
     /// L = Σ f(wi_p, wo) Φp w(d_p). The photon's flux is incident flux, so the BSDF is used
     /// without its cosine.
     fn estimate(&self, map: &KdTree<Photon>, r2: f32, si: &SurfaceInteraction, bsdf: &Bsdf) -> Color {
+        self.estimate_k(map, r2, si, bsdf, self.settings.lookup_size)
+    }
+
+    /// [`PhotonMapper::estimate`] from the `k` nearest photons.
+    fn estimate_k(&self, map: &KdTree<Photon>, r2: f32, si: &SurfaceInteraction, bsdf: &Bsdf, k: usize) -> Color {
         if map.is_empty() {
             return Color::BLACK;
         }
@@ -443,8 +493,8 @@ impl PhotonMapper {
         let n = if si.wi.z >= 0.0 { si.ns() } else { -si.ns() };
         KNN.with(|cell| {
             let mut found = cell.borrow_mut();
-            if found.k() != self.settings.lookup_size {
-                found.set_k(self.settings.lookup_size);
+            if found.k() != k {
+                found.set_k(k);
             }
             let est = &self.estimate;
             // On a transmissive surface (rough glass) light arrives from both sides: accept
@@ -569,7 +619,8 @@ impl PhotonMapper {
                     origin = si.p;
                     continue;
                 }
-                let estimate = self.estimate(&self.global, self.global_r2, &si, bsdf);
+                let k = self.settings.gather_lookup_size;
+                let estimate = self.estimate_k(&self.global, self.global_r2, &si, bsdf, k);
                 return (near + emitted + throughput * estimate, first);
             }
             if !emitted.is_black() {

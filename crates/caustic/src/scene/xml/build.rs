@@ -985,6 +985,8 @@ fn photon_map_settings(p: &Params) -> Result<PhotonMapSettings, SceneError> {
         global_photons: int("global_photons", "globalPhotons", d.global_photons as i64, 0, max)? as usize,
         caustic_photons: int("caustic_photons", "causticPhotons", d.caustic_photons as i64, 0, max)? as usize,
         lookup_size: int("lookup_size", "lookupSize", d.lookup_size as i64, 1, 4096)? as usize,
+        gather_lookup_size: int("gather_lookup_size", "gatherLookupSize", d.gather_lookup_size as i64, 1, 4096)?
+            as usize,
         global_lookup_radius: float("global_lookup_radius", "globalLookupRadius", d.global_lookup_radius)?,
         caustic_lookup_radius: float("caustic_lookup_radius", "causticLookupRadius", d.caustic_lookup_radius)?,
         direct_samples: int("direct_samples", "directSamples", d.direct_samples as i64, 0, max)? as u32,
