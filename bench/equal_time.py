@@ -16,8 +16,8 @@ Metrics (issue 14, section 3), over every pixel (the light's own pixels included
   out; blocks with fewer than half their pixels left are skipped);
 * spp reached and the budget actually used (wall time of the process / budget).
 
-The reference of a scene is caustic's own path tracer, two renders of --reference-time seconds
-each with different seeds, averaged and cached under target/equal_time/ (delete them to
+The reference of a scene is caustic's own path tracer, two renders of --reference-spp samples
+per pixel each with different seeds, averaged and cached under target/equal_time/ (delete them to
 re-render). Their difference measures the reference's own noise: the relative MSE of the
 average against the truth is about relMSE(a, b) / 4, printed beside every table so that it can
 be checked against the 10 % of the smallest error it judges.
@@ -91,6 +91,18 @@ def block_errors(img, ref, block: int = 32):
     return errs
 
 
+def run_spp(binary, scene, res, spp, seed, out, threads):
+    """A path-traced reference half of `spp` samples per pixel (a sample count, not a time, so
+    that other work on the machine slows it down without making it noisier)."""
+    import subprocess
+
+    cmd = [str(binary), "render", str(scene), "-D", f"res={res}", "--spp", str(spp), "--integrator", "path",
+           "--seed", str(seed), "--quiet", "-o", str(out)]
+    if threads:
+        cmd += ["--threads", str(threads)]
+    subprocess.run(cmd, check=True)
+
+
 def run(binary, scene, res, seconds, integrator, seed, out, threads):
     r = common.render_caustic(binary, scene, res, seconds, integrator, seed, out, threads)
     sys.stderr.write(r.stderr)
@@ -108,7 +120,7 @@ def main() -> int:
     ap.add_argument("--res", type=int, default=256)
     ap.add_argument("--times", type=float, nargs="+", default=[60.0])
     ap.add_argument("--integrators", nargs="+", default=["path", "photonmapper"])
-    ap.add_argument("--reference-time", type=float, default=300.0, help="seconds for each of the two halves")
+    ap.add_argument("--reference-spp", type=int, default=2048, help="samples per pixel of each of the two halves")
     ap.add_argument("--references-only", action="store_true")
     ap.add_argument("--threads", type=int)
     ap.add_argument("--json")
@@ -126,11 +138,10 @@ def main() -> int:
         name = Path(scene).stem
         halves = []
         for k, seed in enumerate(REF_SEEDS):
-            p = work / f"{name}_{args.res}_ref{k}.pfm"
+            p = work / f"{name}_{args.res}_ref{k}_{args.reference_spp}.pfm"
             if not p.exists():
-                common.log(f"{name}: path-traced reference half {k} for {args.reference_time:.0f} s -> {common.rel(p)}")
-                _, spp = run(binary, scene, args.res, args.reference_time, "path", seed, p, args.threads)
-                common.log(f"{name}: reference half {k}: {spp} spp")
+                common.log(f"{name}: path-traced reference half {k}, {args.reference_spp} spp -> {common.rel(p)}")
+                run_spp(binary, scene, args.res, args.reference_spp, seed, p, args.threads)
             halves.append(read_pfm(p))
         ref = 0.5 * (halves[0] + halves[1])
         ref_noise = rel_mse(halves[0], halves[1]) / 4.0

@@ -10,8 +10,8 @@
 use anyhow::Context;
 use caustic::image_io;
 use caustic::integrator::irradiance_cache::CacheProgress;
-use caustic::integrator::photon_map::Preprocess;
 use caustic::integrator::photon_map::preprocess_budget;
+use caustic::integrator::photon_map::Preprocess;
 use caustic::integrator::{Integrator, IntegratorSettings, PhotonMapper};
 use caustic::math::Color;
 use caustic::passes::{self, PassBuffer, PassCheckpoint};

@@ -65,6 +65,11 @@
 //!   photon tracing up to [`TRACE_SHARE`] of that share (it ends after the batch of 65 536
 //!   paths in which that runs out; the default maps take well under it), the cache prepass the
 //!   rest (it ends between two waves of 64 records); the render gets everything left;
+//! * the caustic map grows with the budget: at least `caustic_photons` × (preprocess budget /
+//!   [`CAUSTIC_PHOTONS_PREPROCESS_S`]) photons (1 M for a 60 s render with the defaults). Its
+//!   noise (each photon a dot of the lookup radius where they are sparse, e.g. light the glass
+//!   reflects onto the floor) is the same in every camera sample and does not average out;
+//!   only more photons reduce it, at a cost per photon far below a gather's;
 //! * per camera sample the work is small and fixed: one light sample, and one gather ray where
 //!   the cache does not serve (glossy points, rough plastic, a point no record covers), as a
 //!   path tracer spends it; many camera samples average these, and the classic 16 light
@@ -76,6 +81,7 @@
 //!   images, so the record count (the prepass's cost) does not grow with the resolution;
 //! * [`crate::render::render`] holds the rest of the budget by prediction (no pass starts that
 //!   the longest pass so far says would end after it).
+//!
 //! [`PhotonMapper::work`] counts what the samples did (tests bound it per camera sample).
 
 use super::irradiance_cache::{CacheProgress, HemisphereGather, IrradianceCache};
@@ -159,6 +165,10 @@ pub const PREPROCESS_SHARE: f64 = 0.25;
 
 /// The largest share of the preprocess's budget photon tracing may use.
 pub const TRACE_SHARE: f64 = 0.4;
+
+/// Preprocess budget (seconds) up to which the caustic map holds `caustic_photons`; larger
+/// budgets trace proportionally more (module documentation).
+pub const CAUSTIC_PHOTONS_PREPROCESS_S: f64 = 3.75;
 
 /// The preprocess's budget within a render's time budget `total`.
 pub fn preprocess_budget(total: Duration) -> Duration {
@@ -282,7 +292,13 @@ impl PhotonMapper {
             } else {
                 0
             },
-            caustic_photons: if settings.direct_visualization { 0 } else { settings.caustic_photons },
+            caustic_photons: if settings.direct_visualization {
+                0
+            } else {
+                let scale =
+                    control.time_limit.map_or(1.0, |t| (t.as_secs_f64() / CAUSTIC_PHOTONS_PREPROCESS_S).max(1.0));
+                (settings.caustic_photons as f64 * scale) as usize
+            },
             rr_depth: settings.rr_depth.max(1),
             specular_threshold: settings.specular_threshold,
             seed,
