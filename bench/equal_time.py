@@ -6,7 +6,8 @@ path-traced reference is printed as a Markdown table.
 Usage
 -----
   python3 bench/equal_time.py [--scenes A.xml B.xml ...] [--res 256] [--times 60]
-      [--integrators path photonmapper] [--reference-time 300] [--threads 2] [--json out.json]
+      [--integrators path photonmapper] [--reference-spp 2048] [--threads 2] [--json out.json]
+      [--plot out.png]
 
 Metrics (issue 14, section 3), over every pixel (the light's own pixels included):
 * relative MSE: the mean over pixels and channels of (x - ref)^2 / (ref^2 + 1e-2), as rendering
@@ -124,6 +125,7 @@ def main() -> int:
     ap.add_argument("--references-only", action="store_true")
     ap.add_argument("--threads", type=int)
     ap.add_argument("--json")
+    ap.add_argument("--plot", help="PNG of relative MSE against wall time (first scene)")
     ap.add_argument("--caustic")
     args = ap.parse_args()
 
@@ -181,6 +183,25 @@ def main() -> int:
     print("\n\n".join(tables))
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=2) + "\n")
+    if args.plot and rows:
+        common.ensure_packages({"matplotlib": "matplotlib"})
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        first = rows[0]["scene"]
+        fig, ax = plt.subplots(figsize=(5, 3.5))
+        for integ in args.integrators:
+            r = [x for x in rows if x["integrator"] == integ and x["scene"] == first]
+            ax.loglog([x["wall_s"] for x in r], [x["rel_mse"] for x in r], "o-", label=integ)
+        ax.set_xlabel("wall time (s)")
+        ax.set_ylabel("relative MSE vs reference")
+        ax.set_title(f"{first}, {args.res}x{args.res}")
+        ax.legend()
+        fig.tight_layout()
+        fig.savefig(args.plot, dpi=100)
+        common.log(f"wrote {args.plot}")
     return 0
 
 

@@ -3,8 +3,8 @@
 //! identical for any thread count. A stop flag ends the render after the current tile (the
 //! unfinished pass is dropped). A time budget is held by prediction: a pass starts only if the
 //! longest pass so far fits in what is left of the budget (the first pass always runs), and
-//! with a budget passes are a quarter of their usual size, so that what is left unused at the
-//! end stays a small fraction of the budget. Pass sizes depend on the image size, spp, the
+//! with a budget passes are a sixteenth of their usual size (about 65 536 samples), so that
+//! what is left unused or overrun at the end stays a small fraction of the budget. Pass sizes depend on the image size, spp, the
 //! integrator and whether there is a budget, never on the thread count or the clock.
 
 use crate::film::{Block, Film};
@@ -91,7 +91,9 @@ pub fn render(scene: &Scene, integrator: &Integrator, opts: &RenderOptions) -> R
     // budgets and progress stay responsive; still independent of the thread count.
     let mut per_pass = (samples_per_pass(w, h, opts.spp) / integrator.relative_cost()).max(1);
     if opts.time_limit.is_some() {
-        per_pass = per_pass.div_ceil(4);
+        // Short passes (about 65 536 samples): the prediction then misses by little even when
+        // other load on the machine changes what a pass costs.
+        per_pass = per_pass.div_ceil(16);
     }
     let mut longest_pass = Duration::ZERO;
     let invalid = AtomicU64::new(0);
