@@ -253,3 +253,38 @@ fn work_per_camera_sample_is_small_and_cache_records_are_reused() {
     }
     assert!(failed.is_empty(), "too much work per camera sample on {failed:?} (numbers above)");
 }
+
+/// A bounded `max_depth` bounds the photon mapper's paths as it bounds the path tracer's
+/// (Mitsuba's count: 2 is direct light only, 3 adds one bounce): photon estimates only use
+/// photons whose light paths fit in what the camera path leaves, the gather needs two more
+/// segments, and each camera depth gets its own irradiance cache. Found on issue 14's
+/// sphere-light scene (written for Mitsuba 3, max_depth 2), where the photon mapper rendered
+/// all bounces: 22 % brighter than Mitsuba's direct light. Means over the pixels that do not
+/// see the light must agree with the path tracer's at the same max_depth within 2 %.
+#[test]
+fn bounded_max_depth_bounds_the_photon_mappers_paths() {
+    use caustic::integrator::{IntegratorSettings, PathSettings};
+    use caustic::render::render_scene;
+    use caustic::scene::xml::{load_file, LoadOptions};
+    let path = repo().join("scenes/reference/sphere_light.xml");
+    let defaults = [("r", "0.3"), ("L", "15"), ("res", "32")].map(|(k, v)| (k.to_string(), v.to_string())).to_vec();
+    for max_depth in [2, 3, 4] {
+        let mut scene = load_file(&path, &LoadOptions { defaults: defaults.clone() }).unwrap().scene;
+        scene.integrator = IntegratorSettings::Path(PathSettings { max_depth, ..PathSettings::default() });
+        let reference = render_scene(&scene, &RenderOptions::new(1024, 3)).unwrap().film.image();
+        scene.integrator = IntegratorSettings::PhotonMap(PhotonMapSettings {
+            max_depth,
+            global_photons: 200_000,
+            caustic_photons: 20_000,
+            ..PhotonMapSettings::default()
+        });
+        let pm = render_scene(&scene, &RenderOptions::new(64, 3)).unwrap().film.image();
+        // The light's own pixels are left out (their coverage noise is the same for both).
+        let keep: Vec<bool> = reference.iter().map(|c| c.max_component() < 2.0).collect();
+        let m =
+            |img: &[Color]| img.iter().zip(&keep).filter(|(_, k)| **k).map(|(c, _)| c.average() as f64).sum::<f64>();
+        let ratio = m(&pm) / m(&reference);
+        eprintln!("max_depth {max_depth}: photon mapper / path tracer = {ratio:.4}");
+        assert!((ratio - 1.0).abs() < 0.02, "max_depth {max_depth}: photon mapper / path tracer = {ratio:.4}");
+    }
+}

@@ -217,6 +217,10 @@ pub struct PhotonMapper {
     /// True when a stop request or the time limit ended photon tracing or the cache prepass.
     pub interrupted: bool,
     irradiance_cache: Option<IrradianceCache>,
+    /// With a bounded `max_depth`: the caches of sites the camera reaches in 2, 3, …
+    /// segments (through specular surfaces), one per depth, since their records hold light of
+    /// paths one segment shorter per segment of the camera's ([`PhotonMapper::cache_for`]).
+    deep_caches: Vec<IrradianceCache>,
     /// [`WorkCounts`] flushed from the rendering threads ([`PhotonMapper::flush_counters`]).
     work: std::sync::Mutex<WorkCounts>,
 }
@@ -260,6 +264,8 @@ const IRRCACHE_PASS: u32 = 0x1CAC_4E00;
 struct Site {
     si: SurfaceInteraction,
     footprint: f32,
+    /// Camera segments up to `si`.
+    depth: u32,
 }
 
 impl PhotonMapper {
@@ -317,6 +323,7 @@ impl PhotonMapper {
             warnings: maps.warnings,
             interrupted: maps.interrupted,
             irradiance_cache: None,
+            deep_caches: Vec::new(),
             work: Default::default(),
             settings,
         };
@@ -331,9 +338,12 @@ impl PhotonMapper {
                     f(p);
                 }
             };
-            let (cache, complete) = mapper.fill_irradiance_cache(scene, seed, stop, progress);
+            let (mut caches, complete) = mapper.fill_irradiance_caches(scene, seed, stop, progress);
             mapper.interrupted |= !complete;
-            mapper.irradiance_cache = Some(cache);
+            if !caches.is_empty() {
+                mapper.irradiance_cache = Some(caches.remove(0));
+            }
+            mapper.deep_caches = caches;
         }
         mapper
     }
@@ -384,16 +394,20 @@ impl PhotonMapper {
     /// 2 and 1 lattice steps, each in row-major order, so early waves spread records over the
     /// image and later ones fill in where records are small. Returns the cache and whether the
     /// fill completed.
-    fn fill_irradiance_cache(
+    ///
+    /// With a bounded `max_depth` the sites are sorted by the camera depth they are reached at
+    /// and each depth fills its own cache (the first is depth 1, the direct view; the others
+    /// follow in order, one for every depth some site has): a record's gathers then stop at
+    /// `max_depth` counted from its own site. Unbounded, one cache serves every depth.
+    fn fill_irradiance_caches(
         &self,
         scene: &Scene,
         seed: u64,
         stop: impl Fn() -> bool,
-        progress: impl FnMut(CacheProgress),
-    ) -> (IrradianceCache, bool) {
+        mut progress: impl FnMut(CacheProgress),
+    ) -> (Vec<IrradianceCache>, bool) {
         let s = &self.settings;
         let r_max = IRRCACHE_R_MAX * scene.radius;
-        let mut cache = IrradianceCache::new(scene.bounds, r_max, s.irrcache_quality, s.irrcache_gradients);
         let (w, h) = (scene.camera.width, scene.camera.height);
         let r_min_scale = (w.max(h) as f32 / IRRCACHE_R_MIN_WIDTH as f32).max(1.0);
         let step = 0.5 * r_min_scale;
@@ -413,12 +427,23 @@ impl PhotonMapper {
             stride /= 2;
         }
         let hemisphere = HemisphereGather::new(s.irrcache_resolution);
-        let site = |i: usize| {
+        let site_at = |i: usize| {
             let (x, y) = sites[i];
             let mut sampler = Sampler::new(seed, IRRCACHE_PASS, i as u32, 0);
             let pos = Vec2::new(x as f32, y as f32) * step;
-            let site = self.site(scene, pos, &mut sampler)?;
-            Some((site.si.p, site.si.ns(), site))
+            self.site(scene, pos, &mut sampler)
+        };
+        // The depths the caches are for (0: every depth, when max_depth is unbounded).
+        let depths: Vec<u32> = if self.settings.max_depth < 0 {
+            vec![0]
+        } else {
+            use rayon::prelude::*;
+            let found: Vec<u32> =
+                (0..sites.len()).into_par_iter().filter_map(|i| site_at(i).map(|s| s.depth)).collect();
+            let mut d: Vec<u32> = std::iter::once(1).chain(found).collect();
+            d.sort_unstable();
+            d.dedup();
+            d
         };
         let compute = |i: usize, site: &Site| {
             let si = &site.si;
@@ -436,13 +461,36 @@ impl PhotonMapper {
                     // Cosine-weighted directions: p(ω) = cos θ / π.
                     |d| {
                         let pdf = si.sh_frame.to_local(d).z * INV_PI;
-                        self.gather_hit(scene, Scene::spawn_ray(si, d), &mut sampler, false, pdf)
+                        self.gather_hit(scene, Scene::spawn_ray(si, d), &mut sampler, false, pdf, site.depth + 1)
                     },
                 )
             })
         };
-        let complete = cache.fill(sites.len(), hemisphere.ray_count(), site, compute, stop, progress);
-        (cache, complete)
+        let mut caches = Vec::with_capacity(depths.len());
+        for &depth in &depths {
+            let mut cache = IrradianceCache::new(scene.bounds, r_max, s.irrcache_quality, s.irrcache_gradients);
+            let site = |i: usize| {
+                let site = site_at(i)?;
+                (depth == 0 || site.depth == depth).then(|| (site.si.p, site.si.ns(), site))
+            };
+            let complete = cache.fill(sites.len(), hemisphere.ray_count(), site, compute, &stop, &mut progress);
+            caches.push(cache);
+            if !complete {
+                return (caches, false);
+            }
+        }
+        (caches, true)
+    }
+
+    /// The irradiance cache for a diffuse point the camera reaches in `depth` segments.
+    fn cache_for(&self, depth: u32) -> Option<&IrradianceCache> {
+        if !self.cache_serves(depth) {
+            return None;
+        }
+        if self.settings.max_depth < 0 || depth == 1 {
+            return self.irradiance_cache.as_ref();
+        }
+        self.deep_caches.get(depth as usize - 2)
     }
 
     /// The candidate site seen through film position `pos`: the first non-specular hit of the
@@ -454,9 +502,9 @@ impl PhotonMapper {
         let ray = scene.camera.generate_ray(pos, lens);
         let next = scene.camera.generate_ray(pos + Vec2::X, lens);
         let pixel_angle = (next.d - ray.d).length();
-        let (si, length) = self.first_cached_hit(scene, ray, sampler)?;
+        let (si, length, depth) = self.first_cached_hit(scene, ray, sampler)?;
         let footprint = length * pixel_angle / si.wi.z.abs().max(0.05).sqrt();
-        Some(Site { si, footprint })
+        Some(Site { si, footprint, depth })
     }
 
     /// Follows a camera ray through specular surfaces as [`PhotonMapper::li`] does and
@@ -467,7 +515,7 @@ impl PhotonMapper {
         scene: &Scene,
         mut ray: Ray,
         sampler: &mut Sampler,
-    ) -> Option<(SurfaceInteraction, f32)> {
+    ) -> Option<(SurfaceInteraction, f32, u32)> {
         let max_depth = if self.settings.max_depth < 0 { u32::MAX } else { self.settings.max_depth as u32 };
         let mut depth = 1u32;
         let mut length = 0.0;
@@ -476,7 +524,8 @@ impl PhotonMapper {
             length += si.t;
             let bsdf = &scene.bsdfs[scene.shapes[si.shape as usize].bsdf as usize];
             if !is_specular(bsdf, self.settings.specular_threshold) {
-                return (matches!(bsdf, Bsdf::Diffuse(_)) && si.wi.z > 0.0).then_some((si, length));
+                let served = matches!(bsdf, Bsdf::Diffuse(_)) && si.wi.z > 0.0 && self.cache_serves(depth);
+                return served.then_some((si, length, depth));
             }
             let bs = bsdf.sample(TransportMode::Radiance, &si, sampler.next_1d(), sampler.next_2d())?;
             ray = Scene::spawn_ray(&si, bs.wo);
@@ -493,15 +542,61 @@ impl PhotonMapper {
         &self.caustic
     }
 
+    /// `max_depth` as a segment count (u32::MAX when unbounded).
+    fn max_depth(&self) -> u32 {
+        if self.settings.max_depth < 0 {
+            u32::MAX
+        } else {
+            self.settings.max_depth as u32
+        }
+    }
+
+    /// The longest photon path (segments from the light) that may end at a surface the camera
+    /// path reaches in `depth` segments: camera part + photon part ≤ `max_depth` (Mitsuba's
+    /// count: 2 is direct light only). Unbounded when `max_depth` is.
+    fn photon_depth_limit(&self, depth: u32) -> u32 {
+        match self.max_depth() {
+            u32::MAX => u32::MAX,
+            m => m.saturating_sub(depth),
+        }
+    }
+
+    /// Whether indirect light (x → y → …: two more segments) fits in `max_depth` at a surface
+    /// the camera reaches in `depth` segments, so that a cache may stand for it.
+    fn cache_serves(&self, depth: u32) -> bool {
+        depth.saturating_add(1) < self.max_depth()
+    }
+
     /// Radiance leaving `si` towards `si.wi` estimated from `map` (Jensen 2001, eq. 7.6):
     /// L = Σ f(wi_p, wo) Φp w(d_p). The photon's flux is incident flux, so the BSDF is used
     /// without its cosine.
-    fn estimate(&self, map: &KdTree<Photon>, r2: f32, si: &SurfaceInteraction, bsdf: &Bsdf) -> Color {
-        self.estimate_k(map, r2, si, bsdf, self.settings.lookup_size)
+    /// Only photons whose paths from the light have at most `max_photon_depth` segments take
+    /// part ([`PhotonMapper::photon_depth_limit`]), so that a bounded `max_depth` bounds the
+    /// whole path; a sub-map estimate, as consistent as the map's.
+    fn estimate(
+        &self,
+        map: &KdTree<Photon>,
+        r2: f32,
+        si: &SurfaceInteraction,
+        bsdf: &Bsdf,
+        max_photon_depth: u32,
+    ) -> Color {
+        self.estimate_k(map, r2, si, bsdf, self.settings.lookup_size, max_photon_depth)
     }
 
     /// [`PhotonMapper::estimate`] from the `k` nearest photons.
-    fn estimate_k(&self, map: &KdTree<Photon>, r2: f32, si: &SurfaceInteraction, bsdf: &Bsdf, k: usize) -> Color {
+    fn estimate_k(
+        &self,
+        map: &KdTree<Photon>,
+        r2: f32,
+        si: &SurfaceInteraction,
+        bsdf: &Bsdf,
+        k: usize,
+        max_photon_depth: u32,
+    ) -> Color {
+        if max_photon_depth == 0 {
+            return Color::BLACK;
+        }
         if map.is_empty() {
             return Color::BLACK;
         }
@@ -519,10 +614,12 @@ impl PhotonMapper {
             let both_sides = EstimateSettings { normal_cos_min: f32::NEG_INFINITY, ..*est };
             let est = if bsdf.flags().intersects(BsdfFlags::TRANSMISSION) {
                 let cos_min = est.normal_cos_min;
-                map.k_nearest_where(si.p, r2, &mut found, |p| p.normal().dot(n).abs() > cos_min);
+                map.k_nearest_where(si.p, r2, &mut found, |p| {
+                    p.normal().dot(n).abs() > cos_min && p.depth() <= max_photon_depth
+                });
                 &both_sides
             } else {
-                map.k_nearest_where(si.p, r2, &mut found, |p| est.accepts(p, n));
+                map.k_nearest_where(si.p, r2, &mut found, |p| est.accepts(p, n) && p.depth() <= max_photon_depth);
                 est
             };
             radiance_estimate(map, &found, n, est, |p| {
@@ -574,8 +671,8 @@ impl PhotonMapper {
     /// cannot sample, so emitters it reaches through specular surfaces do count. `pdf`: the
     /// solid-angle density the ray's direction was sampled with (infinite for a delta lobe),
     /// for the near-hit rule.
-    fn gather(&self, scene: &Scene, ray: Ray, sampler: &mut Sampler, delta_start: bool, pdf: f32) -> Color {
-        self.gather_hit(scene, ray, sampler, delta_start, pdf).0
+    fn gather(&self, scene: &Scene, ray: Ray, sampler: &mut Sampler, delta_start: bool, pdf: f32, depth: u32) -> Color {
+        self.gather_hit(scene, ray, sampler, delta_start, pdf, depth).0
     }
 
     /// [`PhotonMapper::gather`], also returning the distance to the ray's first hit
@@ -588,7 +685,11 @@ impl PhotonMapper {
         sampler: &mut Sampler,
         delta_start: bool,
         pdf: f32,
+        depth: u32,
     ) -> (Color, f32) {
+        // `depth`: camera segments up to the surface this ray hits.
+        let mut depth = depth;
+        let max_depth = self.max_depth();
         let mut delta_start = delta_start;
         let mut near_area = pdf * self.near_area;
         let mut throughput = Color::WHITE;
@@ -598,6 +699,9 @@ impl PhotonMapper {
         let mut origin = ray.o;
         let mut first = f32::INFINITY;
         for chain in 0..MAX_GATHER_CHAIN {
+            if depth > max_depth {
+                return (near, first);
+            }
             let Some(si) = scene.intersect(&ray) else {
                 if !delta_start {
                     return (near, first);
@@ -622,8 +726,12 @@ impl PhotonMapper {
                     // Jensen 2001, ch. 9: one more bounce instead of the blurry estimate.
                     near_bounces -= 1;
                     near += emitted;
+                    if depth >= max_depth {
+                        return (near, first);
+                    }
                     near += throughput * self.direct(scene, &si, bsdf, sampler, 1);
-                    near += throughput * self.estimate(&self.caustic, self.caustic_r2, &si, bsdf);
+                    let limit = self.photon_depth_limit(depth);
+                    near += throughput * self.estimate(&self.caustic, self.caustic_r2, &si, bsdf, limit);
                     let Some(bs) = bsdf.sample(TransportMode::Radiance, &si, sampler.next_1d(), sampler.next_2d())
                     else {
                         return (near, first);
@@ -633,10 +741,12 @@ impl PhotonMapper {
                     throughput *= bs.weight;
                     ray = Scene::spawn_ray(&si, bs.wo);
                     origin = si.p;
+                    depth += 1;
                     continue;
                 }
                 let k = self.settings.gather_lookup_size;
-                let estimate = self.estimate_k(&self.global, self.global_r2, &si, bsdf, k);
+                let limit = self.photon_depth_limit(depth);
+                let estimate = self.estimate_k(&self.global, self.global_r2, &si, bsdf, k, limit);
                 return (near + emitted + throughput * estimate, first);
             }
             if !emitted.is_black() {
@@ -647,6 +757,7 @@ impl PhotonMapper {
             };
             throughput *= bs.weight;
             ray = Scene::spawn_ray(&si, bs.wo);
+            depth += 1;
         }
         (near, first)
     }
@@ -692,16 +803,17 @@ impl PhotonMapper {
                 continue;
             }
             // First non-specular hit.
+            let limit = self.photon_depth_limit(depth);
             if self.settings.direct_visualization {
-                l += throughput * self.estimate(&self.global, self.global_r2, &si, bsdf);
+                l += throughput * self.estimate(&self.global, self.global_r2, &si, bsdf, limit);
                 break;
             }
             let light_samples = self.settings.direct_samples.max(1);
             self.count(|c| c.light_samples += light_samples as u64);
             let mut lx = self.direct(scene, &si, bsdf, sampler, light_samples);
-            lx += self.estimate(&self.caustic, self.caustic_r2, &si, bsdf);
-            let cached = match (&self.irradiance_cache, bsdf) {
-                (Some(cache), Bsdf::Diffuse(d)) if depth < max_depth => {
+            lx += self.estimate(&self.caustic, self.caustic_r2, &si, bsdf, limit);
+            let cached = match (self.cache_for(depth), bsdf) {
+                (Some(cache), Bsdf::Diffuse(d)) => {
                     if si.wi.z > 0.0 {
                         let (p, n) = (si.p, si.ns());
                         let e = cache.irradiance(p, n).or_else(|| cache.irradiance_relaxed(p, n));
@@ -719,7 +831,8 @@ impl PhotonMapper {
             if let Some(indirect) = cached {
                 // Ward et al. 1988: L = ρ/π · E(x) for the Lambertian lobe.
                 lx += indirect;
-            } else if depth < max_depth {
+            } else if depth + 1 < max_depth {
+                // Indirect light needs two more segments: x → y and one from y.
                 let fallback = self.irradiance_cache.is_some() && matches!(bsdf, Bsdf::Diffuse(_));
                 let n = if bsdf.flags().intersects(BsdfFlags::DIFFUSE) {
                     self.settings.gather_samples
@@ -738,7 +851,8 @@ impl PhotonMapper {
                     };
                     let delta = bs.flags.intersects(BsdfFlags::DELTA);
                     let pdf = if delta { f32::INFINITY } else { bs.pdf };
-                    indirect += bs.weight * self.gather(scene, Scene::spawn_ray(&si, bs.wo), sampler, delta, pdf);
+                    let ray = Scene::spawn_ray(&si, bs.wo);
+                    indirect += bs.weight * self.gather(scene, ray, sampler, delta, pdf, depth + 1);
                 }
                 if n > 0 {
                     lx += indirect / n as f32;
@@ -796,7 +910,7 @@ mod tests {
             let mut sum = Color::BLACK;
             for i in 0..2000 {
                 let mut s = Sampler::new(7, 0, i, 0);
-                sum += pm.gather_hit(&scene, ray, &mut s, false, INV_PI).0;
+                sum += pm.gather_hit(&scene, ray, &mut s, false, INV_PI, 2).0;
             }
             sum / 2000.0
         };
@@ -826,7 +940,7 @@ mod tests {
         let point = |i: u32| {
             let mut s = Sampler::new(99, 5, i, 0);
             let pos = Vec2::new((i % res) as f32, (i / res) as f32) + s.next_2d();
-            pm.first_cached_hit(&scene, scene.camera.generate_ray(pos, Vec2::splat(0.5)), &mut s).map(|(si, _)| si)
+            pm.first_cached_hit(&scene, scene.camera.generate_ray(pos, Vec2::splat(0.5)), &mut s).map(|(si, _, _)| si)
         };
         let hemisphere = HemisphereGather::new(23);
         let pairs: Vec<Option<(f64, f64)>> = (0..res * res)
@@ -849,6 +963,7 @@ mod tests {
                             &mut s,
                             false,
                             si.sh_frame.to_local(d).z * INV_PI,
+                            2,
                         )
                     },
                 )?;
