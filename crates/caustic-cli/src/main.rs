@@ -216,7 +216,7 @@ fn render_command(args: RenderArgs) -> anyhow::Result<()> {
     if let Some(ckpt) = &args.resume {
         return resume_command(&args, &defaults, ckpt, start);
     }
-    let job = load_job(args.scene.as_deref(), &defaults, args.integrator.as_deref())?;
+    let job = load_job(args.scene.as_deref(), &defaults, job_integrator(&args))?;
     let outputs = output_paths(&args, &job.stem);
     if job.scene.integrator.is_progressive() {
         return progressive_command(&args, job, outputs, None, start);
@@ -664,7 +664,7 @@ fn ray_command(args: &RenderArgs, defaults: &[(String, String)], address: &str) 
     if address != "local" {
         cmd.args(["--address", address]);
     }
-    if let Some(i) = &args.integrator {
+    if let Some(i) = job_integrator(args) {
         cmd.args(["--integrator", i]);
     }
     if let Some(p) = passes {
@@ -719,6 +719,24 @@ struct Job {
 }
 
 /// Loads the scene (the built-in one when `path` is `None`) and applies `--integrator`.
+/// The integrator of the built-in job (`caustic render` with no scene): the photon mapper.
+/// Measured on the default scene at its 256² on 2 cores (bench/RESULTS.md, "The first image"):
+/// in 10 s of wall time it reaches a relative MSE of 1.4e-3 against 2.6e-3 for sppm, 4.1e-3
+/// for vcm, 8.0e-3 for bdpt and 1.8e-2 for the path tracer, with the caustic under the glass
+/// sphere clean; at the scene's 64 spp it takes about 8 s. The scene file itself keeps Mitsuba's
+/// `path`, so Mitsuba 3 loads it unchanged.
+const BUILT_IN_JOB_INTEGRATOR: &str = "photonmapper";
+
+/// The integrator the job uses: `--integrator`, else the built-in job's for the built-in
+/// scene, else the scene's own (None).
+fn job_integrator(args: &RenderArgs) -> Option<&str> {
+    match (&args.integrator, &args.scene) {
+        (Some(i), _) => Some(i.as_str()),
+        (None, None) => Some(BUILT_IN_JOB_INTEGRATOR),
+        (None, Some(_)) => None,
+    }
+}
+
 fn load_job(path: Option<&Path>, defines: &[(String, String)], integrator: Option<&str>) -> anyhow::Result<Job> {
     let opts = LoadOptions { defaults: defines.to_vec() };
     let (loaded, stem, scene_path, scene_hash) = match path {

@@ -23,8 +23,11 @@ fn tmpdir(name: &str) -> PathBuf {
 #[test]
 fn default_scene_renders_png_and_exr() {
     let dir = tmpdir("default");
-    let out = bin().current_dir(&dir).args(["render", "--spp", "2", "-D", "res=32", "--quiet"]).output().unwrap();
+    let out = bin().current_dir(&dir).args(["render", "--spp", "2", "-D", "res=32"]).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    // The built-in job renders with the photon mapper (the scene file says `path`).
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("integrator 'photonmapper'"), "{stderr}");
     for f in ["caustic.png", "caustic.exr"] {
         let p = dir.join(f);
         assert!(p.metadata().map(|m| m.len() > 0).unwrap_or(false), "{f} missing");
