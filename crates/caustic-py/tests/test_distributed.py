@@ -110,8 +110,9 @@ def test_cli_ray_flag_renders_through_the_driver(tmp_path, cli):
     out = tmp_path / "ray.exr"
     env = dict(os.environ, CAUSTIC_PYTHON=sys.executable)
     r = subprocess.run(
-        [cli, "render", "--ray", "local", "--spp", "4", "--ray-batch", "2", "-D", "res=16", "--seed", "2", "-q",
-         "-o", str(out)],
+        # The CLI's built-in job uses the photon mapper; the default scene's own integrator is path.
+        [cli, "render", "--ray", "local", "--integrator", "path", "--spp", "4", "--ray-batch", "2", "-D", "res=16",
+         "--seed", "2", "-q", "-o", str(out)],
         env=env, capture_output=True, text=True, timeout=300,
     )
     assert r.returncode == 0, r.stderr

@@ -40,7 +40,7 @@
 //! | max_depth (maxDepth)              | -1      | longest camera path in segments (-1: unbounded) |
 //! | rr_depth (rrDepth)                | 5       | Russian roulette for photon paths starts at this depth |
 //! | kernel                            | cone    | `constant`, `cone` (k = 1.1) or `gaussian` |
-//! | specular_threshold                | 0.1     | roughness below which a surface is specular |
+//! | specular_threshold                | 0.1     | roughness below which a surface is specular; glass (transmission without a diffuse lobe) always is ([`crate::photon::tracer::is_specular`]) |
 //! | direct_visualization              | false   | show the global map's estimate at the first non-specular hit |
 //! | irradiance_cache                  | true    | cache the final gather's irradiance at `diffuse` surfaces ([`super::irradiance_cache`]) |
 //! | irrcache_quality (quality)        | 0.5     | error bound a: records with Ward weight w > 1/a are blended (smaller: more records) |

@@ -71,7 +71,7 @@
 //! progressive integrators take direct light from next-event estimation) and divides fluxes
 //! by N.
 
-use crate::bsdf::{Bsdf, TransportMode};
+use crate::bsdf::{Bsdf, BsdfFlags, TransportMode};
 use crate::math::{capacity_with_headroom, Color, Sampler};
 use crate::photon::projection::ProjectionMap;
 use crate::photon::record::Photon;
@@ -125,10 +125,16 @@ impl Default for PhotonTraceSettings {
 }
 
 /// The one rule deciding whether a surface is specular (no photon stored, caustic paths pass
-/// through it) — shared with the integrators that read the maps.
+/// through it, camera paths follow it by sampling the BSDF) — shared with the integrators that
+/// read the maps: a roughness below `specular_threshold`, or glass of any roughness (a BSDF
+/// with transmission and no diffuse lobe). A density estimate on glass blurs light that
+/// arrives from both sides and refracts by the surface's own normal: on a rough glass sphere
+/// at the threshold (cornell_glossy's, α = 0.1) it was 4–5 % dark and blotchy, where following
+/// the glass to the diffuse surfaces behind it is what the path tracer does, without bias.
 #[inline]
 pub fn is_specular(bsdf: &Bsdf, specular_threshold: f32) -> bool {
-    bsdf.roughness() < specular_threshold
+    let glass = bsdf.flags().intersects(BsdfFlags::TRANSMISSION) && !bsdf.flags().intersects(BsdfFlags::DIFFUSE);
+    glass || bsdf.roughness() < specular_threshold
 }
 
 /// Flux accounting over every traced path, each divided by [`TraceStats::paths`] (watts).
@@ -752,13 +758,18 @@ mod tests {
     use crate::texture::Texture;
 
     #[test]
-    fn specular_rule_uses_roughness() {
+    fn specular_rule_uses_roughness_and_follows_glass() {
         let glass = Bsdf::Dielectric(Dielectric::new(1.5, 1.0, Texture::constant(1.0), Texture::constant(1.0)));
+        let mirror = Bsdf::Conductor(crate::bsdf::Conductor::new(Color::BLACK, Color::BLACK, Texture::constant(1.0)));
         let diffuse = Bsdf::Diffuse(Diffuse::new(Texture::constant(0.5)));
         assert!(is_specular(&glass, 0.1));
+        assert!(is_specular(&mirror, 0.1));
         assert!(!is_specular(&diffuse, 0.1));
-        // A zero threshold makes nothing specular (roughness 0 is not below 0).
-        assert!(!is_specular(&glass, 0.0));
+        assert!(!is_specular(&diffuse, f32::INFINITY));
+        // A zero threshold makes no reflector specular (roughness 0 is not below 0); glass is
+        // followed at any threshold (no density estimate on a transmissive surface).
+        assert!(!is_specular(&mirror, 0.0));
+        assert!(is_specular(&glass, 0.0));
     }
 
     #[test]

@@ -28,7 +28,7 @@
 //! | passes (maxPasses)              | -1      | passes to render (-1: until the time budget / Ctrl-C; otherwise ≥ 1) |
 //! | ppm_samples                     | 4       | fixed hit points per pixel, stratified (ppm only; 1 to 4096) |
 //! | eye_samples                     | 0       | sppm/pppm: camera samples per pixel and pass for emission and direct light (the first one's visible point gathers the photons); 0: automatic, ⌈photons_per_pass / pixels⌉ in [1, 64] (one eye path per photon path) |
-//! | specular_threshold (specularThreshold) | 0.1 | roughness below which a surface is specular ([`crate::photon::tracer::is_specular`]) |
+//! | specular_threshold (specularThreshold) | 0.1 | roughness below which a surface is specular; glass always is ([`crate::photon::tracer::is_specular`]) |
 //!
 //! The scene loader rejects values outside these ranges (naming the parameter). Settings built
 //! in code are used as given, except that the engine clamps α into (0, 1] (NaN: 2/3) and treats
