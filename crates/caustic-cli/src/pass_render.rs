@@ -1,0 +1,425 @@
+//! Renders of pass-independent estimators (path, photonmapper, the bidirectional family):
+//! chunks of passes, checkpoints and their resume, and the --variance batches.
+
+use super::*;
+
+/// A render by one of the non-progressive integrators, fresh or resumed from a pass
+/// checkpoint (`resume`: its file and contents).
+pub(super) fn render_job(
+    args: &RenderArgs,
+    job: Job,
+    outputs: Vec<PathBuf>,
+    resume: Option<(PathBuf, PassCheckpoint)>,
+    start: Instant,
+) -> anyhow::Result<()> {
+    let name = job.scene.integrator.name();
+    let checkpointing = args.checkpoint.is_some() || resume.is_some();
+    if checkpointing {
+        passes::check_pass_independent(&job.scene.integrator).map_err(input_err)?;
+    }
+    let schedule = parse_every(args.checkpoint_every.as_deref())?;
+    if args.checkpoint_every.is_some() && args.checkpoint.is_none() && resume.is_none() {
+        return Err(input_err(format!(
+            "--checkpoint-every needs --checkpoint FILE for '{name}' (the progressive integrators default to NAME.ckpt)"
+        )));
+    }
+    for (flag, given) in [
+        ("--passes", args.passes.is_some()),
+        ("--radius-image", args.radius_image.is_some()),
+        ("--pass-log", args.pass_log.is_some()),
+        ("--mse-reference", args.mse_reference.is_some()),
+    ] {
+        if given {
+            return Err(input_err(format!(
+                "{flag} applies to the progressive integrators (ppm, sppm, pppm); this render uses '{name}'"
+            )));
+        }
+    }
+    if args.variance.is_some() && resume.is_some() {
+        return Err(input_err(
+            "--variance cannot continue a --resume: the checkpoint keeps the passes' sums, not their batches",
+        ));
+    }
+    if let Some(p) = &args.variance {
+        check_hdr_extension(p, "variance image")?;
+    }
+    let job_name = job.scene_path.as_ref().map(|p| p.display().to_string()).unwrap_or_else(|| job.stem.clone());
+    let checkpoint_meta = (job.scene_path.clone(), job.scene_hash, job.defines.clone(), job.integrator.clone());
+    let mut scene = job.scene;
+    let load_start = start;
+
+    // A resumed render continues after the passes (samples per pixel, iterations) it holds;
+    // --spp is the total, counting those.
+    let first = resume.as_ref().map_or(0, |(_, c)| c.buffer.ranges.last().map_or(0, |r| r.1));
+    let total = match (args.spp, args.time) {
+        (Some(s), _) => s,
+        (None, Some(_)) => u32::MAX,
+        (None, None) if resume.is_some() => {
+            return Err(input_err("--resume needs --spp N (the total, counting the passes already done) or --time"))
+        }
+        (None, None) => scene.spp.max(1),
+    };
+    if total <= first {
+        return Err(input_err(format!(
+            "the checkpoint already holds {first} spp; give --spp larger than that to render more"
+        )));
+    }
+    let spp = total - first;
+    if args.variance.is_some() && spp < 2 {
+        return Err(input_err(format!(
+            "--variance needs at least 2 passes to compare (this render has {spp}); give --spp 2 or more"
+        )));
+    }
+    let seed = match &resume {
+        Some((_, c)) => c.buffer.seed,
+        None => args.seed.unwrap_or(scene.seed),
+    };
+    scene.seed = seed;
+    let (w, h) = (scene.camera.width, scene.camera.height);
+    if !args.quiet {
+        eprintln!(
+            "caustic: {} shapes, {} lights, {}x{} pixels, integrator '{}', loaded in {:.2}s",
+            scene.shapes.len(),
+            scene.lights.len(),
+            w,
+            h,
+            scene.integrator.name(),
+            load_start.elapsed().as_secs_f64()
+        );
+    }
+
+    // Ctrl-C: the first stops after the current tile and writes what was computed; a second
+    // one exits at once.
+    let stop = install_ctrlc_handler();
+
+    // The integrator's preprocess (photon tracing) shows its own progress; Ctrl-C ends it
+    // early and the render goes on with the photons traced so far, for one pass (one sample
+    // per pixel, so that there is an image; a second Ctrl-C quits at once).
+    let integrator = {
+        let spinner = if args.quiet { ProgressBar::hidden() } else { ProgressBar::new_spinner() };
+        let spinner_ref = &spinner;
+        let trace_progress = move |p: TraceProgress| {
+            spinner_ref.set_message(format!(
+                "tracing photons: global {}/{}, caustic {}/{}, {} paths",
+                p.global_stored, p.global_wanted, p.caustic_stored, p.caustic_wanted, p.paths
+            ));
+            spinner_ref.tick();
+        };
+        let start = Instant::now();
+        // The time budget covers the whole process: the photon mapper's preprocess gets at most
+        // its share (photon_map::preprocess_budget), and rendering gets what is left (at least
+        // one pass).
+        let cache_progress = move |p: CacheProgress| {
+            spinner_ref.set_message(format!(
+                "irradiance cache: {}/{} sites, {} records, {} gather rays",
+                p.sites_done, p.sites_total, p.records, p.gather_rays
+            ));
+            spinner_ref.tick();
+        };
+        let time_limit = args.time.map(|t| Duration::from_secs_f64(t).saturating_sub(load_start.elapsed()));
+        let integrator = match &scene.integrator {
+            // The photon mapper's preprocess also reports its irradiance-cache prepass.
+            IntegratorSettings::PhotonMap(s) => Some(Integrator::PhotonMap(Box::new(PhotonMapper::build_with(
+                &scene,
+                s.clone(),
+                scene.seed,
+                // With a checkpoint the maps must be the complete ones every resume rebuilds
+                // (passes from maps cut short by Ctrl-C or the budget would not merge with
+                // them): the preprocess then ignores both (a second Ctrl-C still quits).
+                &Preprocess {
+                    stop: if checkpointing { None } else { Some(&stop) },
+                    trace_progress: Some(&trace_progress),
+                    cache_progress: Some(&cache_progress),
+                    time_limit: if checkpointing { None } else { time_limit.map(preprocess_budget) },
+                },
+            )))),
+            // The bidirectional family has no preprocess; it renders through vcm::render.
+            IntegratorSettings::Bidir(_) => None,
+            IntegratorSettings::Path(_) => {
+                Some(Integrator::build(&scene, Some(&stop), Some(&trace_progress), time_limit))
+            }
+            IntegratorSettings::Progressive(_) => {
+                anyhow::bail!("internal error: progressive integrator '{name}' reached the per-pixel render path")
+            }
+        };
+        spinner.finish_and_clear();
+        if let Some(Integrator::PhotonMap(pm)) = &integrator {
+            if !args.quiet {
+                let cache = pm
+                    .irradiance_cache()
+                    .map(|c| format!(", irradiance cache {} records ({} gather rays)", c.len(), c.gather_rays))
+                    .unwrap_or_default();
+                eprintln!(
+                    "caustic: photon maps: {} global, {} caustic photons{cache} in {:.2}s{}",
+                    pm.global_map().len(),
+                    pm.caustic_map().len(),
+                    start.elapsed().as_secs_f64(),
+                    if pm.interrupted { " (interrupted)" } else { "" }
+                );
+            }
+        }
+        for w in integrator.iter().flat_map(|i| i.warnings()) {
+            eprintln!("warning: {w}");
+        }
+        integrator
+    };
+
+    let preprocess_stopped = stop.swap(false, Ordering::SeqCst);
+    let spp = if preprocess_stopped {
+        if !args.quiet {
+            eprintln!("caustic: preprocess interrupted; rendering one pass with what it computed");
+        }
+        1
+    } else {
+        spp
+    };
+    let bar = if args.quiet {
+        ProgressBar::hidden()
+    } else if spp == u32::MAX {
+        let ms = (args.time.unwrap_or(1.0) * 1000.0) as u64;
+        let b = ProgressBar::new(ms);
+        b.set_style(
+            ProgressStyle::with_template("{spinner} [{elapsed_precise}] {wide_bar} time budget {msg}")
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+        b
+    } else {
+        let b = ProgressBar::new(spp as u64);
+        b.set_style(
+            ProgressStyle::with_template("[{elapsed_precise}] {wide_bar} {pos}/{len} spp, ETA {eta} {msg}")
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+        b
+    };
+    let pixels = w as f64 * h as f64;
+    let bar_ref = &bar;
+    // Passes done in earlier chunks of this run (the bar counts the whole run).
+    let base = AtomicU32::new(0);
+    let base_ref = &base;
+    let run_start = Instant::now();
+    let progress = move |p: Progress| {
+        let done = base_ref.load(Ordering::Relaxed) + p.spp_done;
+        let elapsed = run_start.elapsed();
+        let rate = done as f64 * pixels / elapsed.as_secs_f64().max(1e-9);
+        if spp == u32::MAX {
+            bar_ref.set_position(elapsed.as_millis() as u64);
+            bar_ref.set_message(format!("{done} spp, {:.2} M samples/s", rate / 1e6));
+        } else {
+            bar_ref.set_position(done as u64);
+            bar_ref.set_message(format!("{:.2} M samples/s", rate / 1e6));
+        }
+    };
+    let checkpoint_path = args.checkpoint.clone().or_else(|| resume.as_ref().map(|(p, _)| p.clone()));
+    let (scene_path, scene_hash, defines, integrator_override) = checkpoint_meta;
+    let write_all = |buffer: &PassBuffer| -> anyhow::Result<()> {
+        if let Some(path) = &checkpoint_path {
+            let ckpt = PassCheckpoint {
+                scene_path: scene_path.as_ref().map(|p| p.to_string_lossy().into_owned()),
+                scene_hash,
+                defines: defines.clone(),
+                integrator: integrator_override.clone(),
+                buffer: buffer.clone(),
+            };
+            ckpt.write(path).with_context(|| format!("writing checkpoint {}", path.display()))?;
+        }
+        let image = buffer.image();
+        for out in &outputs {
+            image_io::write_image(out, w, h, &image, args.exposure)
+                .with_context(|| format!("writing {}", out.display()))?;
+        }
+        Ok(())
+    };
+    // With --checkpoint-every the run goes in chunks of N passes or T seconds; the
+    // checkpoint and the images are written after each (and at the end).
+    // Counted from the process's start (scene loading and the preprocess included).
+    let budget = args.time.map(|t| Duration::from_secs_f64(t).saturating_sub(load_start.elapsed()));
+    let mut buffer = match &resume {
+        Some((_, c)) => c.buffer.clone(),
+        None => PassBuffer::empty(scene.integrator.name(), seed, w, h),
+    };
+    let mut done = 0u32;
+    let mut invalid = 0u64;
+    // --variance: batches of passes (32 when the pass count allows; a budget is cut in 32).
+    let mut variance = args.variance.as_ref().map(|_| BatchVariance::new(w as usize * h as usize));
+    let (batch_passes, batch_time) = match (&variance, spp) {
+        (None, _) => (0, None),
+        (Some(_), u32::MAX) => (0, budget.map(|b| b / VARIANCE_BATCHES)),
+        (Some(_), n) => (n.div_ceil(VARIANCE_BATCHES).min(n / 2).max(1), None),
+    };
+    let chunk_interrupted;
+    loop {
+        let remaining = spp - done;
+        let mut chunk = if schedule.every_passes > 0 { remaining.min(schedule.every_passes) } else { remaining };
+        if batch_passes > 0 {
+            chunk = chunk.min(batch_passes);
+        }
+        let mut ropts = RenderOptions::new(chunk, seed);
+        ropts.first_sample = first + done;
+        let left = budget.map(|b| b.saturating_sub(run_start.elapsed()));
+        let every_time = match (schedule.every_time, batch_time) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        };
+        ropts.time_limit = match (left, every_time) {
+            (Some(l), Some(e)) => Some(l.min(e)),
+            (l, e) => l.or(e),
+        };
+        ropts.stop = Some(&stop);
+        ropts.progress = Some(&progress);
+        let result = match &integrator {
+            Some(integrator) => render::render(&scene, integrator, &ropts),
+            None => {
+                let IntegratorSettings::Bidir(b) = &scene.integrator else {
+                    anyhow::bail!("internal error: integrator '{}' was not built", scene.integrator.name());
+                };
+                caustic::integrator::vcm::render(&scene, b, &ropts)
+                    .map_err(|e| input_err(format!("{job_name}: {e}")))?
+            }
+        };
+        // The passes of this chunk as a buffer, merged with those before.
+        let mut part = PassBuffer::empty(scene.integrator.name(), seed, w, h);
+        if result.spp_done > 0 {
+            part.ranges.push((first + done, first + done + result.spp_done));
+            part.data = result.film.data;
+        }
+        part.invalid_samples = result.invalid_samples;
+        part.render_secs = result.elapsed.as_secs_f64();
+        if let Some(v) = &mut variance {
+            if result.spp_done > 0 {
+                v.add_batch(&part.data);
+            }
+        }
+        buffer.merge(&part).map_err(|e| anyhow::anyhow!("internal error: {e}"))?;
+        done += result.spp_done;
+        invalid += result.invalid_samples;
+        base.store(done, Ordering::Relaxed);
+        let stopped = stop.load(Ordering::SeqCst);
+        let out_of_time = budget.is_some_and(|b| run_start.elapsed() >= b);
+        let last = done >= spp || stopped || out_of_time || result.spp_done == 0;
+        if last {
+            chunk_interrupted = done < spp && (stopped || out_of_time || result.interrupted);
+            break;
+        }
+        if schedule.every_passes > 0 || schedule.every_time.is_some() {
+            write_all(&buffer)?;
+        }
+    }
+    bar.finish_and_clear();
+    write_all(&buffer)?;
+    if let (Some(v), Some(path)) = (&variance, &args.variance) {
+        write_variance(path, w, h, v)?;
+    }
+    if let (Some(Integrator::PhotonMap(pm)), false) = (&integrator, args.quiet) {
+        let w = pm.work();
+        let per = |n: u64| n as f64 / w.camera_samples.max(1) as f64;
+        eprintln!(
+            "caustic: per camera sample {:.2} light samples, {:.3} gather rays, {:.4} fallback gathers; \
+             cache served {} points",
+            per(w.light_samples),
+            per(w.gather_rays),
+            per(w.fallback_gathers),
+            w.cache_served
+        );
+    }
+    let elapsed = run_start.elapsed();
+    let status = end_status(stop.load(Ordering::SeqCst) || preprocess_stopped, chunk_interrupted);
+    if invalid > 0 {
+        eprintln!("warning: {invalid} samples were NaN/Inf/negative and were replaced by black");
+    }
+    let resumed =
+        if first > 0 { format!(" (resumed after {first}: {} in all)", buffer.passes()) } else { String::new() };
+    eprintln!(
+        "caustic: {status}: {done} spp{resumed} in {:.2}s ({:.3} M samples/s), wrote {}{}",
+        elapsed.as_secs_f64(),
+        done as f64 * pixels / elapsed.as_secs_f64().max(1e-9) / 1e6,
+        outputs.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", "),
+        checkpoint_path.map(|p| format!(" and checkpoint {}", p.display())).unwrap_or_default()
+    );
+    Ok(())
+}
+
+/// `--resume FILE` of a pass checkpoint (path, photonmapper, the bidirectional family):
+/// rebuilds the job from it, refusing anything that differs, and renders the passes after
+/// those it holds.
+pub(super) fn resume_passes_command(
+    args: &RenderArgs,
+    defines: &[(String, String)],
+    ckpt: &Path,
+    start: Instant,
+) -> anyhow::Result<()> {
+    let c = PassCheckpoint::read(ckpt).map_err(input_err)?;
+    let name = ckpt.display();
+    if !args.define.is_empty() && defines != c.defines.as_slice() {
+        return Err(input_err(format!("{name}: -D values come from the checkpoint; leave -D out to resume")));
+    }
+    if let Some(i) = &args.integrator {
+        // Compare canonical names (bpm = vcm:bpm, ptracer = lighttracer).
+        let canonical = IntegratorSettings::from_name(i).map(|s| s.name());
+        if canonical != Some(c.buffer.integrator.as_str()) {
+            return Err(input_err(format!(
+                "{name}: the checkpoint is a '{}' render; --integrator {i} cannot resume it",
+                c.buffer.integrator
+            )));
+        }
+    }
+    if args.seed.is_some_and(|s| s != c.buffer.seed) {
+        return Err(input_err(format!("{name}: the checkpoint was rendered with --seed {}", c.buffer.seed)));
+    }
+    if c.buffer.ranges.len() > 1 || c.buffer.ranges.first().is_some_and(|r| r.0 != 0) {
+        return Err(input_err(format!(
+            "{name}: the checkpoint holds passes {:?}, not one run from 0; merge such buffers with the Python API",
+            c.buffer.ranges
+        )));
+    }
+    let stored = c.scene_path.as_ref().map(PathBuf::from);
+    if let Some(given) = &args.scene {
+        if !stored.as_ref().is_some_and(|s| given.canonicalize().is_ok_and(|g| g == *s)) {
+            return Err(input_err(format!(
+                "{}: not the scene of checkpoint {name}; leave the scene out to resume",
+                given.display()
+            )));
+        }
+    }
+    let job = load_job(stored.as_deref(), &c.defines, c.integrator.as_deref())?;
+    if job.scene_hash != c.scene_hash {
+        return Err(input_err(format!(
+            "the scene changed since checkpoint {name} was written; resuming needs the same scene"
+        )));
+    }
+    if job.scene.integrator.is_progressive() {
+        return Err(input_err(format!(
+            "{name}: a pass checkpoint of the progressive integrator '{}' (the progressive integrators resume from their own checkpoints)",
+            job.scene.integrator.name()
+        )));
+    }
+    if job.scene.integrator.name() != c.buffer.integrator
+        || (job.scene.camera.width, job.scene.camera.height) != (c.buffer.width, c.buffer.height)
+    {
+        return Err(input_err(format!(
+            "{name}: the checkpoint is a {}x{} '{}' render; the job is a {}x{} '{}' one",
+            c.buffer.width,
+            c.buffer.height,
+            c.buffer.integrator,
+            job.scene.camera.width,
+            job.scene.camera.height,
+            job.scene.integrator.name()
+        )));
+    }
+    let outputs = output_paths(args, &job.stem);
+    render_job(args, job, outputs, Some((ckpt.to_path_buf(), c)), start)
+}
+
+/// Batches of passes that --variance aims for.
+const VARIANCE_BATCHES: u32 = 32;
+
+/// Writes the variance of the mean from the batches (a warning when they are few).
+pub(super) fn write_variance(path: &Path, w: u32, h: u32, v: &BatchVariance) -> anyhow::Result<()> {
+    let batches = v.min_batches();
+    if batches < 8 {
+        eprintln!(
+            "warning: --variance: some pixels have only {batches} batches of passes; the variance is {}",
+            if batches < 2 { "0 there (unknown)" } else { "a rough estimate there" }
+        );
+    }
+    image_io::write_image(path, w, h, &v.variance_of_mean(), 0.0).with_context(|| format!("writing {}", path.display()))
+}
