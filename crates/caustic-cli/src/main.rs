@@ -13,15 +13,16 @@ use caustic::integrator::irradiance_cache::CacheProgress;
 use caustic::integrator::photon_map::preprocess_budget;
 use caustic::integrator::photon_map::Preprocess;
 use caustic::integrator::{Integrator, IntegratorSettings, PhotonMapper};
+use caustic::job::{self, Overrides, RenderJob};
 use caustic::math::Color;
-use caustic::passes::{self, BatchVariance, PassBuffer, PassCheckpoint};
+use caustic::passes::{BatchVariance, PassBuffer, PassCheckpoint};
 use caustic::photon::TraceProgress;
 use caustic::progressive::checkpoint::{self, CheckpointMeta};
 use caustic::progressive::driver::{self, OutputSchedule, RunOptions};
 use caustic::progressive::{PassStats, ProgressiveMethod, ProgressiveRenderer, ProgressiveSettings, ProgressiveState};
 use caustic::render::{self, Progress, RenderOptions};
 use caustic::scene::builtin::{DEFAULT_SCENE_NAME, DEFAULT_SCENE_XML};
-use caustic::scene::xml::{self, LoadOptions};
+use caustic::scene::xml::LoadOptions;
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::Write;
@@ -84,6 +85,11 @@ struct RenderArgs {
     /// compared on one scene sample the same paths).
     #[arg(long, value_name = "NAME")]
     integrator: Option<String>,
+    /// Set an integrator parameter (e.g. -P max_depth=8 -P photons_per_pass=20000), with the
+    /// names and checks of the scene file's `<integrator>`: over the scene's own parameters,
+    /// or over --integrator's defaults.
+    #[arg(short = 'P', value_name = "NAME=VALUE")]
+    param: Vec<String>,
     /// Set a scene parameter declared with `<default name=... value=...>` (e.g. -D spp=16).
     #[arg(short = 'D', value_name = "NAME=VALUE")]
     define: Vec<String>,
@@ -224,9 +230,9 @@ fn render_command(args: RenderArgs) -> anyhow::Result<()> {
     if let Some(ckpt) = &args.resume {
         return resume_command(&args, &defaults, ckpt, start);
     }
-    let job = load_job(args.scene.as_deref(), &defaults, job_integrator(&args))?;
+    let job = load_job(args.scene.as_deref(), &defaults, job_integrator(&args), &args.param)?;
     let outputs = output_paths(&args, &job.stem);
-    if job.scene.integrator.is_progressive() {
+    if job.render.integrator.is_progressive() {
         return progressive_command(&args, job, outputs, None, start);
     }
     render_job(&args, job, outputs, None, start)
@@ -235,6 +241,8 @@ fn render_command(args: RenderArgs) -> anyhow::Result<()> {
 /// A loaded scene and what a checkpoint needs to load it again.
 struct Job {
     scene: caustic::scene::Scene,
+    /// Integrator settings, spp and seed (the file's, with --integrator and -P applied).
+    render: RenderJob,
     /// Names the default outputs.
     stem: String,
     /// The scene file, canonical; `None` for the built-in scene.
@@ -243,6 +251,8 @@ struct Job {
     scene_hash: u64,
     defines: Vec<(String, String)>,
     integrator: Option<String>,
+    /// `-P NAME=VALUE` arguments, as given.
+    params: Vec<String>,
 }
 
 /// Loads the scene (the built-in one when `path` is `None`) and applies `--integrator`.
@@ -264,19 +274,25 @@ fn job_integrator(args: &RenderArgs) -> Option<&str> {
     }
 }
 
-fn load_job(path: Option<&Path>, defines: &[(String, String)], integrator: Option<&str>) -> anyhow::Result<Job> {
+fn load_job(
+    path: Option<&Path>,
+    defines: &[(String, String)],
+    integrator: Option<&str>,
+    params: &[String],
+) -> anyhow::Result<Job> {
     let opts = LoadOptions { defaults: defines.to_vec() };
+    let ov = Overrides::with_cli_params(integrator, params).map_err(|e| input_err(e.to_string()))?;
     let (loaded, stem, scene_path, scene_hash) = match path {
         Some(path) => {
             let bytes = std::fs::read(path)
                 .map_err(|e| input_err(format!("{}: cannot read scene file: {e}", path.display())))?;
-            let l = xml::load_file(path, &opts).map_err(|e| input_err(e.to_string()))?;
+            let l = job::load_file(path, &opts, &ov).map_err(|e| input_err(e.to_string()))?;
             let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("caustic").to_string();
             let canonical = path.canonicalize().map_err(|e| input_err(format!("{}: {e}", path.display())))?;
             (l, stem, Some(canonical), checkpoint::fnv1a64(&bytes))
         }
         None => {
-            let l = xml::load_str(DEFAULT_SCENE_XML, DEFAULT_SCENE_NAME, Path::new("."), &opts)
+            let l = job::load_str(DEFAULT_SCENE_XML, DEFAULT_SCENE_NAME, Path::new("."), &opts, &ov)
                 .map_err(|e| input_err(e.to_string()))?;
             (l, "caustic".to_string(), None, checkpoint::fnv1a64(DEFAULT_SCENE_XML.as_bytes()))
         }
@@ -284,25 +300,15 @@ fn load_job(path: Option<&Path>, defines: &[(String, String)], integrator: Optio
     for w in &loaded.warnings {
         eprintln!("warning: {w}");
     }
-    let mut scene = loaded.scene;
-    if let Some(name) = integrator {
-        let chosen = IntegratorSettings::from_name(name).ok_or_else(|| {
-            input_err(format!(
-                "unknown integrator '{name}' (expected one of: {})",
-                IntegratorSettings::NAMES.join(", ")
-            ))
-        })?;
-        // The path space stays the scene's: its max_depth and rr_depth carry over.
-        let (max_depth, rr_depth) = scene.integrator.depths();
-        scene.integrator = chosen.with_depths(max_depth, rr_depth);
-    }
     Ok(Job {
-        scene,
+        scene: loaded.scene,
+        render: loaded.job,
         stem,
         scene_path,
         scene_hash,
         defines: defines.to_vec(),
         integrator: integrator.map(str::to_string),
+        params: params.to_vec(),
     })
 }
 
@@ -365,7 +371,12 @@ fn resume_command(args: &RenderArgs, defines: &[(String, String)], ckpt: &Path, 
         }
         _ => {}
     }
-    let job = load_job(stored.as_deref(), &meta.defines, meta.integrator.as_deref())?;
+    if !args.param.is_empty() {
+        return Err(input_err(format!(
+            "{c}: the integrator's settings come from the checkpoint; leave -P out to resume"
+        )));
+    }
+    let job = load_job(stored.as_deref(), &meta.defines, meta.integrator.as_deref(), &[])?;
     if job.scene_hash != meta.scene_hash {
         let scene = stored.as_ref().map(|p| p.display().to_string()).unwrap_or_else(|| DEFAULT_SCENE_NAME.to_string());
         return Err(input_err(format!(
@@ -374,10 +385,10 @@ fn resume_command(args: &RenderArgs, defines: &[(String, String)], ckpt: &Path, 
             job.scene_hash, meta.scene_hash
         )));
     }
-    if !job.scene.integrator.is_progressive() {
+    if !job.render.integrator.is_progressive() {
         return Err(input_err(format!(
             "{c}: the scene's integrator is '{}', not a progressive one",
-            job.scene.integrator.name()
+            job.render.integrator.name()
         )));
     }
     let outputs = output_paths(args, &job.stem);

@@ -12,10 +12,10 @@ pub(super) fn render_job(
     resume: Option<(PathBuf, PassCheckpoint)>,
     start: Instant,
 ) -> anyhow::Result<()> {
-    let name = job.scene.integrator.name();
+    let name = job.render.integrator.name();
     let checkpointing = args.checkpoint.is_some() || resume.is_some();
     if checkpointing {
-        passes::check_pass_independent(&job.scene.integrator).map_err(input_err)?;
+        job::render::check_pass_independent(&job.render.integrator).map_err(input_err)?;
     }
     let schedule = parse_every(args.checkpoint_every.as_deref())?;
     if args.checkpoint_every.is_some() && args.checkpoint.is_none() && resume.is_none() {
@@ -44,8 +44,10 @@ pub(super) fn render_job(
         check_hdr_extension(p, "variance image")?;
     }
     let job_name = job.scene_path.as_ref().map(|p| p.display().to_string()).unwrap_or_else(|| job.stem.clone());
-    let checkpoint_meta = (job.scene_path.clone(), job.scene_hash, job.defines.clone(), job.integrator.clone());
-    let mut scene = job.scene;
+    let checkpoint_meta =
+        (job.scene_path.clone(), job.scene_hash, job.defines.clone(), job.integrator.clone(), job.params.clone());
+    let scene = job.scene;
+    let mut render_job = job.render;
     let load_start = start;
 
     // A resumed render continues after the passes (samples per pixel, iterations) it holds;
@@ -57,7 +59,7 @@ pub(super) fn render_job(
         (None, None) if resume.is_some() => {
             return Err(input_err("--resume needs --spp N (the total, counting the passes already done) or --time"))
         }
-        (None, None) => scene.spp.max(1),
+        (None, None) => render_job.spp.max(1),
     };
     if total <= first {
         return Err(input_err(format!(
@@ -72,9 +74,9 @@ pub(super) fn render_job(
     }
     let seed = match &resume {
         Some((_, c)) => c.buffer.seed,
-        None => args.seed.unwrap_or(scene.seed),
+        None => args.seed.unwrap_or(render_job.seed),
     };
-    scene.seed = seed;
+    render_job.seed = seed;
     let (w, h) = (scene.camera.width, scene.camera.height);
     if !args.quiet {
         eprintln!(
@@ -83,7 +85,7 @@ pub(super) fn render_job(
             scene.lights.len(),
             w,
             h,
-            scene.integrator.name(),
+            render_job.integrator.name(),
             load_start.elapsed().as_secs_f64()
         );
     }
@@ -117,12 +119,12 @@ pub(super) fn render_job(
             spinner_ref.tick();
         };
         let time_limit = args.time.map(|t| Duration::from_secs_f64(t).saturating_sub(load_start.elapsed()));
-        let integrator = match &scene.integrator {
+        let integrator = match &render_job.integrator {
             // The photon mapper's preprocess also reports its irradiance-cache prepass.
             IntegratorSettings::PhotonMap(s) => Some(Integrator::PhotonMap(Box::new(PhotonMapper::build_with(
                 &scene,
                 s.clone(),
-                scene.seed,
+                seed,
                 // With a checkpoint the maps must be the complete ones every resume rebuilds
                 // (passes from maps cut short by Ctrl-C or the budget would not merge with
                 // them): the preprocess then ignores both (a second Ctrl-C still quits).
@@ -135,9 +137,10 @@ pub(super) fn render_job(
             )))),
             // The bidirectional family has no preprocess; it renders through vcm::render.
             IntegratorSettings::Bidir(_) => None,
-            IntegratorSettings::Path(_) => {
-                Some(Integrator::build(&scene, Some(&stop), Some(&trace_progress), time_limit))
-            }
+            IntegratorSettings::Path(_) => Some(
+                Integrator::build(&scene, &render_job.integrator, seed, Some(&stop), Some(&trace_progress), time_limit)
+                    .map_err(|e| anyhow::anyhow!("internal error: {e}"))?,
+            ),
             IntegratorSettings::Progressive(_) => {
                 anyhow::bail!("internal error: progressive integrator '{name}' reached the per-pixel render path")
             }
@@ -210,7 +213,7 @@ pub(super) fn render_job(
         }
     };
     let checkpoint_path = args.checkpoint.clone().or_else(|| resume.as_ref().map(|(p, _)| p.clone()));
-    let (scene_path, scene_hash, defines, integrator_override) = checkpoint_meta;
+    let (scene_path, scene_hash, defines, integrator_override, params) = checkpoint_meta;
     let write_all = |buffer: &PassBuffer| -> anyhow::Result<()> {
         if let Some(path) = &checkpoint_path {
             let ckpt = PassCheckpoint {
@@ -218,6 +221,7 @@ pub(super) fn render_job(
                 scene_hash,
                 defines: defines.clone(),
                 integrator: integrator_override.clone(),
+                params: params.clone(),
                 buffer: buffer.clone(),
             };
             ckpt.write(path).with_context(|| format!("writing checkpoint {}", path.display()))?;
@@ -235,7 +239,7 @@ pub(super) fn render_job(
     let budget = args.time.map(|t| Duration::from_secs_f64(t).saturating_sub(load_start.elapsed()));
     let mut buffer = match &resume {
         Some((_, c)) => c.buffer.clone(),
-        None => PassBuffer::empty(scene.integrator.name(), seed, w, h),
+        None => PassBuffer::empty(render_job.integrator.name(), seed, w, h),
     };
     let mut done = 0u32;
     let mut invalid = 0u64;
@@ -269,15 +273,15 @@ pub(super) fn render_job(
         let result = match &integrator {
             Some(integrator) => render::render(&scene, integrator, &ropts),
             None => {
-                let IntegratorSettings::Bidir(b) = &scene.integrator else {
-                    anyhow::bail!("internal error: integrator '{}' was not built", scene.integrator.name());
+                let IntegratorSettings::Bidir(b) = &render_job.integrator else {
+                    anyhow::bail!("internal error: integrator '{}' was not built", render_job.integrator.name());
                 };
                 caustic::integrator::vcm::render(&scene, b, &ropts)
                     .map_err(|e| input_err(format!("{job_name}: {e}")))?
             }
         };
         // The passes of this chunk as a buffer, merged with those before.
-        let mut part = PassBuffer::empty(scene.integrator.name(), seed, w, h);
+        let mut part = PassBuffer::empty(render_job.integrator.name(), seed, w, h);
         if result.spp_done > 0 {
             part.ranges.push((first + done, first + done + result.spp_done));
             part.data = result.film.data;
@@ -354,7 +358,7 @@ pub(super) fn resume_passes_command(
     }
     if let Some(i) = &args.integrator {
         // Compare canonical names (bpm = vcm:bpm, ptracer = lighttracer).
-        let canonical = IntegratorSettings::from_name(i).map(|s| s.name());
+        let canonical = job::registry::defaults(i).ok().map(|s| s.name());
         if canonical != Some(c.buffer.integrator.as_str()) {
             return Err(input_err(format!(
                 "{name}: the checkpoint is a '{}' render; --integrator {i} cannot resume it",
@@ -380,19 +384,22 @@ pub(super) fn resume_passes_command(
             )));
         }
     }
-    let job = load_job(stored.as_deref(), &c.defines, c.integrator.as_deref())?;
+    if !args.param.is_empty() && args.param != c.params {
+        return Err(input_err(format!("{name}: -P values come from the checkpoint; leave -P out to resume")));
+    }
+    let job = load_job(stored.as_deref(), &c.defines, c.integrator.as_deref(), &c.params)?;
     if job.scene_hash != c.scene_hash {
         return Err(input_err(format!(
             "the scene changed since checkpoint {name} was written; resuming needs the same scene"
         )));
     }
-    if job.scene.integrator.is_progressive() {
+    if job.render.integrator.is_progressive() {
         return Err(input_err(format!(
             "{name}: a pass checkpoint of the progressive integrator '{}' (the progressive integrators resume from their own checkpoints)",
-            job.scene.integrator.name()
+            job.render.integrator.name()
         )));
     }
-    if job.scene.integrator.name() != c.buffer.integrator
+    if job.render.integrator.name() != c.buffer.integrator
         || (job.scene.camera.width, job.scene.camera.height) != (c.buffer.width, c.buffer.height)
     {
         return Err(input_err(format!(
@@ -402,7 +409,7 @@ pub(super) fn resume_passes_command(
             c.buffer.integrator,
             job.scene.camera.width,
             job.scene.camera.height,
-            job.scene.integrator.name()
+            job.render.integrator.name()
         )));
     }
     let outputs = output_paths(args, &job.stem);

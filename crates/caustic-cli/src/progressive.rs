@@ -125,14 +125,14 @@ pub(super) fn progressive_command(
     resume: Option<(PathBuf, CheckpointMeta, ProgressiveState)>,
     start: Instant,
 ) -> anyhow::Result<()> {
-    let name = job.scene.integrator.name();
+    let name = job.render.integrator.name();
     if args.spp.is_some() {
         return Err(input_err(format!(
             "--spp does not apply to the progressive integrator '{name}': use --passes N (each pass traces \
              photons_per_pass photons and one eye sample per pixel) or --time SECONDS"
         )));
     }
-    let IntegratorSettings::Progressive(scene_settings) = &job.scene.integrator else {
+    let IntegratorSettings::Progressive(scene_settings) = &job.render.integrator else {
         return Err(anyhow::anyhow!("internal error: '{name}' is not progressive"));
     };
     // A resume continues with the stored settings (bit-identical passes), --passes aside.
@@ -191,9 +191,9 @@ pub(super) fn progressive_command(
     };
     let seed = match &resume {
         Some((_, _, state)) => state.seed,
-        None => args.seed.unwrap_or(job.scene.seed),
+        None => args.seed.unwrap_or(job.render.seed),
     };
-    job.scene.seed = seed;
+    job.render.seed = seed;
     let meta = CheckpointMeta {
         scene_path: job.scene_path.as_ref().map(|p| p.to_string_lossy().into_owned()),
         scene_hash: job.scene_hash,

@@ -92,9 +92,41 @@ fn interrupt_writes_the_image_computed_so_far() {
 fn unknown_integrator_and_bad_define_exit_2() {
     let out = bin().args(["render", "--integrator", "nope", "--spp", "1"]).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("unknown integrator 'nope'"));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("--integrator nope: unknown integrator type 'nope'"), "{stderr}");
     let out = bin().args(["render", "-D", "novalue"]).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
+}
+
+/// `-P NAME=VALUE` sets integrator parameters with the scene file's names and checks: a bad
+/// value or an unknown name is an input error naming the argument; a good one changes the
+/// render (max_depth 1 leaves only the emitter seen directly).
+#[test]
+fn integrator_parameters_from_the_command_line() {
+    for (args, want) in [
+        (["--integrator", "sppm", "-P", "alpha=2"], "-P alpha=2: parameter 'alpha'"),
+        (["--integrator", "path", "-P", "photons=5"], "-P photons=5: unknown parameter 'photons'"),
+        (["--integrator", "path", "-P", "max_depth"], "-P max_depth: expected NAME=VALUE"),
+    ] {
+        let out = bin().args(["render", "--spp", "1", "-D", "res=8", "--quiet"]).args(args).output().unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(stderr.contains(want), "{args:?}: {stderr}");
+    }
+    let dir = tmpdir("param");
+    let mean = |extra: &[&str], name: &str| {
+        let exr = dir.join(name);
+        let out = bin()
+            .args(["render", "--integrator", "path", "--spp", "4", "-D", "res=16", "--quiet", "-o"])
+            .arg(&exr)
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        caustic::image_io::read_image(&exr, false).unwrap().mean().average()
+    };
+    let (full, direct_only) = (mean(&[], "full.exr"), mean(&["-P", "max_depth=1"], "depth1.exr"));
+    assert!(direct_only > 0.0 && direct_only < 0.7 * full, "max_depth=1 gives {direct_only}, the full render {full}");
 }
 
 #[test]

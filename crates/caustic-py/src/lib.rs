@@ -5,15 +5,17 @@
 //! Threading: every render runs on a Rust thread with the GIL released; the calling thread
 //! wakes every [`POLL`] to run Python's signal handlers (Ctrl-C sets the render's stop flag:
 //! the render ends after the current tile or pass and returns what it completed) and the
-//! progress callback. A scene is shared between threads; a render that changes its
-//! integrator or seed holds the scene's lock for its duration, so two renders of one scene
-//! run one after the other.
+//! progress callback. A scene is the world only (immutable once loaded) and each render
+//! builds its own job (integrator settings, samples, seed: `caustic::job::RenderJob`), so
+//! renders of one scene run at the same time on any threads, also from a progress callback.
 
 use caustic::integrator::IntegratorSettings;
+use caustic::job::{self, render::render_scene, Overrides, RenderJob};
 use caustic::math::Color;
-use caustic::passes::{self, PassBuffer};
-use caustic::render::{render_scene, Progress, RenderOptions};
-use caustic::scene::xml::{self, LoadOptions};
+use caustic::passes::PassBuffer;
+use caustic::render::{Progress, RenderOptions};
+use caustic::scene::params::{Origin, Param, ParamValue, PluginSpec};
+use caustic::scene::xml::LoadOptions;
 use caustic::scene::Scene;
 use numpy::{PyArray1, PyArray3, PyArrayMethods, PyReadonlyArray3, PyUntypedArrayMethods};
 use pyo3::create_exception;
@@ -35,12 +37,14 @@ create_exception!(
 /// How often a waiting render looks at Python's signals and calls the progress callback.
 const POLL: Duration = Duration::from_millis(50);
 
-/// A loaded scene.
+/// A loaded scene and the job its file asks for.
 #[pyclass(name = "Scene", module = "caustic._caustic", frozen)]
 struct PyScene {
-    scene: Mutex<Scene>,
-    /// The thread holding `scene` for a render (detects a re-entrant render).
-    owner: Mutex<Option<std::thread::ThreadId>>,
+    scene: Scene,
+    job: RenderJob,
+    /// The file's `<integrator>` as written (keyword parameters apply over it); behind a lock
+    /// because a parameter set records which parameters a parser read.
+    integrator_spec: Mutex<PluginSpec>,
     /// The scene file (None for `load_string`).
     path: Option<PathBuf>,
     /// Every other file the scene read (includes, meshes, bitmaps, environment maps).
@@ -48,8 +52,6 @@ struct PyScene {
     warnings: Vec<String>,
     width: u32,
     height: u32,
-    spp: u32,
-    seed: u64,
     integrator: String,
     passes: Option<i64>,
 }
@@ -58,78 +60,23 @@ fn scene_error(e: impl std::fmt::Display) -> PyErr {
     SceneError::new_err(e.to_string())
 }
 
-/// The scene's lock, held by a render; clears the owner mark when dropped.
-struct SceneGuard<'a> {
-    guard: std::sync::MutexGuard<'a, Scene>,
-    owner: &'a Mutex<Option<std::thread::ThreadId>>,
-}
-
-impl std::ops::Deref for SceneGuard<'_> {
-    type Target = Scene;
-    fn deref(&self) -> &Scene {
-        &self.guard
-    }
-}
-
-impl std::ops::DerefMut for SceneGuard<'_> {
-    fn deref_mut(&mut self) -> &mut Scene {
-        &mut self.guard
-    }
-}
-
-impl Drop for SceneGuard<'_> {
-    fn drop(&mut self) {
-        *self.owner.lock().unwrap_or_else(|e| e.into_inner()) = None;
-    }
-}
-
-/// Takes the scene's lock without holding the GIL while waiting: a render in progress on
-/// another thread needs the GIL to finish (it polls signals and progress), so blocking on the
-/// lock with the GIL held would deadlock. Ctrl-C while waiting raises KeyboardInterrupt; a
-/// render of a scene this thread is already rendering (from a progress callback) is an error,
-/// not a wait forever.
-fn lock<'a>(py: Python<'_>, scene: &'a PyScene) -> PyResult<SceneGuard<'a>> {
-    let me = std::thread::current().id();
-    loop {
-        let guard = match scene.scene.try_lock() {
-            Ok(g) => Some(g),
-            // A render that panicked cannot leave the scene half-changed: the integrator and
-            // seed are restored by `Swap`'s drop; recover the guard.
-            Err(std::sync::TryLockError::Poisoned(e)) => Some(e.into_inner()),
-            Err(std::sync::TryLockError::WouldBlock) => None,
-        };
-        if let Some(guard) = guard {
-            *scene.owner.lock().unwrap_or_else(|e| e.into_inner()) = Some(me);
-            return Ok(SceneGuard { guard, owner: &scene.owner });
-        }
-        if *scene.owner.lock().unwrap_or_else(|e| e.into_inner()) == Some(me) {
-            return Err(PyRuntimeError::new_err(
-                "this scene is being rendered by this thread already (render() called from a progress callback?)",
-            ));
-        }
-        py.check_signals()?;
-        py.allow_threads(|| std::thread::sleep(Duration::from_millis(2)));
-    }
-}
-
 impl PyScene {
-    fn new(loaded: xml::Loaded, path: Option<PathBuf>) -> PyScene {
+    fn new(loaded: job::Loaded, path: Option<PathBuf>) -> PyScene {
         let s = &loaded.scene;
         PyScene {
             width: s.camera.width,
             height: s.camera.height,
-            spp: s.spp,
-            seed: s.seed,
-            integrator: s.integrator.name().to_string(),
-            passes: match &s.integrator {
+            integrator: loaded.job.integrator.name().to_string(),
+            passes: match &loaded.job.integrator {
                 IntegratorSettings::Progressive(p) if p.passes > 0 => Some(p.passes),
                 _ => None,
             },
             path,
             files: loaded.files,
             warnings: loaded.warnings,
-            scene: Mutex::new(loaded.scene),
-            owner: Mutex::new(None),
+            scene: loaded.scene,
+            job: loaded.job,
+            integrator_spec: Mutex::new(loaded.integrator_spec),
         }
     }
 }
@@ -147,12 +94,12 @@ impl PyScene {
     /// The sampler's sample_count.
     #[getter]
     fn spp(&self) -> u32 {
-        self.spp
+        self.job.spp
     }
     /// The sampler's seed.
     #[getter]
     fn seed(&self) -> u64 {
-        self.seed
+        self.job.seed
     }
     /// The name of the scene's integrator.
     #[getter]
@@ -191,7 +138,7 @@ impl PyScene {
 #[pyo3(signature = (path, defaults))]
 fn load(py: Python<'_>, path: PathBuf, defaults: Vec<(String, String)>) -> PyResult<PyScene> {
     let opts = LoadOptions { defaults };
-    let loaded = py.allow_threads(|| xml::load_file(&path, &opts)).map_err(scene_error)?;
+    let loaded = py.allow_threads(|| job::load_file(&path, &opts, &Overrides::default())).map_err(scene_error)?;
     let canonical = path.canonicalize().unwrap_or(path);
     Ok(PyScene::new(loaded, Some(canonical)))
 }
@@ -206,100 +153,47 @@ fn load_string(
     defaults: Vec<(String, String)>,
 ) -> PyResult<PyScene> {
     let opts = LoadOptions { defaults };
-    let loaded = py.allow_threads(|| xml::load_str(&xml_text, &name, &base_dir, &opts)).map_err(scene_error)?;
+    let loaded = py
+        .allow_threads(|| job::load_str(&xml_text, &name, &base_dir, &opts, &Overrides::default()))
+        .map_err(scene_error)?;
     Ok(PyScene::new(loaded, None))
 }
 
-/// Escapes text for an XML attribute value.
-fn xml_attr(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
-}
-
-/// The integrator settings for a render: the scene's, or `integrator` (a name) and keyword
-/// parameters read as an `<integrator>` element with the loader's checks. max_depth and
-/// rr_depth stay the scene's unless given (as the CLI's --integrator).
-fn resolve_settings(
-    py: Python<'_>,
-    scene: &Scene,
-    integrator: Option<&str>,
-    params: Option<&Bound<'_, PyDict>>,
-) -> PyResult<IntegratorSettings> {
-    let given: Vec<(String, Bound<'_, PyAny>)> = match params {
-        Some(d) => d.iter().map(|(k, v)| Ok((k.extract::<String>()?, v))).collect::<PyResult<_>>()?,
-        None => Vec::new(),
-    };
-    if integrator.is_none() && given.is_empty() {
-        return Ok(scene.integrator.clone());
-    }
-    let name = integrator.unwrap_or(scene.integrator.name());
-    if IntegratorSettings::from_name(name).is_none() {
-        return Err(SceneError::new_err(format!(
-            "unknown integrator '{name}' (expected one of: {})",
-            IntegratorSettings::NAMES.join(", ")
-        )));
-    }
-    let mut body = String::new();
-    for (k, v) in &given {
-        if k.is_empty() || !k.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
-            return Err(SceneError::new_err(format!("'{k}' is not a parameter name")));
-        }
-        // bool before int: Python's bool is an int.
-        let (tag, value) = if v.is_instance_of::<PyBool>() {
-            ("boolean", if v.extract::<bool>()? { "true".to_string() } else { "false".to_string() })
-        } else if v.is_instance_of::<PyInt>() {
-            ("integer", v.extract::<i64>()?.to_string())
-        } else if v.is_instance_of::<PyFloat>() {
-            let f: f64 = v.extract()?;
-            ("float", format!("{f:?}"))
-        } else if v.is_instance_of::<PyString>() {
-            ("string", v.extract::<String>()?)
-        } else {
-            return Err(PyTypeError::new_err(format!(
-                "integrator parameter '{k}' is a {}; expected bool, int, float or str",
-                v.get_type().name()?
-            )));
-        };
-        body.push_str(&format!("<{tag} name=\"{k}\" value=\"{}\"/>", xml_attr(&value)));
-    }
-    let doc = format!("<scene version=\"3.0.0\"><integrator type=\"{name}\">{body}</integrator></scene>");
-    let (settings, warnings) =
-        xml::integrator_from_str(&doc, &format!("integrator '{name}' (keyword parameters)")).map_err(scene_error)?;
-    for w in warnings {
-        PyErr::warn(
-            py,
-            &py.get_type::<pyo3::exceptions::PyUserWarning>(),
-            &std::ffi::CString::new(w).unwrap_or_default(),
-            2,
-        )?;
-    }
-    let (d, rr) = settings.depths();
-    let (sd, srr) = scene.integrator.depths();
-    let has = |n: &str| given.iter().any(|(k, _)| k == n);
-    Ok(settings.with_depths(if has("max_depth") { d } else { sd }, if has("rr_depth") { rr } else { srr }))
-}
-
-/// Puts the render's integrator and seed into the scene and restores the scene's own when
-/// dropped (also when the render fails).
-struct Swap<'g> {
-    scene: &'g mut Scene,
-    saved: Option<(IntegratorSettings, u64)>,
-}
-
-impl<'g> Swap<'g> {
-    fn new(scene: &'g mut Scene, settings: IntegratorSettings, seed: u64) -> Swap<'g> {
-        let old_i = std::mem::replace(&mut scene.integrator, settings);
-        let old_s = std::mem::replace(&mut scene.seed, seed);
-        Swap { scene, saved: Some((old_i, old_s)) }
-    }
-}
-
-impl Drop for Swap<'_> {
-    fn drop(&mut self) {
-        if let Some((i, s)) = self.saved.take() {
-            self.scene.integrator = i;
-            self.scene.seed = s;
+/// The job of a render: the scene's, or with `integrator` (a name) and keyword parameters,
+/// read by the estimator's own parser from a format-neutral parameter set (errors name the
+/// keyword). Keywords set over the file's parameters; another integrator starts from its
+/// defaults, with max_depth and rr_depth the scene's unless given (as the CLI's
+/// --integrator and -P).
+fn resolve_job(scene: &PyScene, integrator: Option<&str>, params: Option<&Bound<'_, PyDict>>) -> PyResult<RenderJob> {
+    let mut ov = Overrides { integrator: integrator.map(str::to_string), params: Vec::new() };
+    if let Some(d) = params {
+        for (k, v) in d.iter() {
+            let k: String = k.extract()?;
+            // bool before int: Python's bool is an int.
+            let value = if v.is_instance_of::<PyBool>() {
+                ParamValue::Bool(v.extract()?)
+            } else if v.is_instance_of::<PyInt>() {
+                ParamValue::Int(v.extract()?)
+            } else if v.is_instance_of::<PyFloat>() {
+                ParamValue::Float(v.extract()?)
+            } else if v.is_instance_of::<PyString>() {
+                ParamValue::Str(v.extract()?)
+            } else {
+                return Err(PyTypeError::new_err(format!(
+                    "integrator parameter '{k}' is a {}; expected bool, int, float or str",
+                    v.get_type().name()?
+                )));
+            };
+            let origin = Origin::Other(format!("keyword '{k}'"));
+            ov.params.push(Param::new(k, value, origin));
         }
     }
+    if ov.is_empty() {
+        return Ok(scene.job.clone());
+    }
+    let spec = scene.integrator_spec.lock().unwrap_or_else(|e| e.into_inner());
+    let integrator = job::integrator_settings(&spec, &ov).map_err(scene_error)?;
+    Ok(RenderJob { integrator, ..scene.job.clone() })
 }
 
 /// Sets the flag and wakes its waiter when dropped.
@@ -432,10 +326,10 @@ fn render<'py>(
     if spp == Some(0) {
         return Err(PyValueError::new_err("spp must be at least 1"));
     }
-    let mut guard = lock(py, scene)?;
-    let settings = resolve_settings(py, &guard, integrator.as_deref(), params.as_ref())?;
-    let seed = seed.unwrap_or(guard.seed);
-    let count = match (spp, time, &settings) {
+    let mut render_job = resolve_job(scene, integrator.as_deref(), params.as_ref())?;
+    let seed = seed.unwrap_or(render_job.seed);
+    render_job.seed = seed;
+    let count = match (spp, time, &render_job.integrator) {
         (Some(n), _, _) => n,
         (None, Some(_), _) => u32::MAX,
         (None, None, IntegratorSettings::Progressive(p)) if p.passes > 0 => u32::try_from(p.passes).unwrap_or(u32::MAX),
@@ -445,18 +339,17 @@ fn render<'py>(
                 p.method.name()
             )))
         }
-        (None, None, _) => guard.spp.max(1),
+        (None, None, _) => render_job.spp.max(1),
     };
-    let swap = Swap::new(&mut guard, settings, seed);
-    let scene_ref: &Scene = swap.scene;
+    let scene_ref: &Scene = &scene.scene;
+    let job_ref = &render_job;
     let (result, keyboard) = run_with_python(py, threads, progress.as_ref(), |stop, report| {
         let mut opts = RenderOptions::new(count, seed);
         opts.time_limit = time.map(Duration::from_secs_f64);
         opts.stop = Some(stop);
         opts.progress = Some(report);
-        render_scene(scene_ref, &opts)
+        render_scene(scene_ref, job_ref, &opts)
     })?;
-    drop(swap);
     let r = result.map_err(SceneError::new_err)?;
     let (w, h) = (r.film.width, r.film.height);
     let img = image_array(py, w, h, &r.film.image())?;
@@ -576,16 +469,14 @@ fn render_passes(
     threads: Option<usize>,
     params: Option<Bound<'_, PyDict>>,
 ) -> PyResult<PyPassBuffer> {
-    let mut guard = lock(py, scene)?;
-    let settings = resolve_settings(py, &guard, integrator.as_deref(), params.as_ref())?;
-    passes::check_pass_independent(&settings).map_err(SceneError::new_err)?;
-    let seed = seed.unwrap_or(guard.seed);
-    let swap = Swap::new(&mut guard, settings, seed);
-    let scene_ref: &Scene = swap.scene;
+    let mut render_job = resolve_job(scene, integrator.as_deref(), params.as_ref())?;
+    job::render::check_pass_independent(&render_job.integrator).map_err(SceneError::new_err)?;
+    render_job.seed = seed.unwrap_or(render_job.seed);
+    let scene_ref: &Scene = &scene.scene;
+    let job_ref = &render_job;
     let (result, keyboard) = run_with_python(py, threads, None, |stop, report| {
-        passes::render_passes(scene_ref, first, count, Some(stop), Some(report))
+        job::render::render_passes(scene_ref, job_ref, first, count, Some(stop), Some(report))
     })?;
-    drop(swap);
     if keyboard {
         return Err(PyKeyboardInterrupt::new_err("render_passes interrupted; the partial batch is discarded"));
     }
@@ -626,7 +517,7 @@ fn read<'py>(py: Python<'py>, path: PathBuf) -> PyResult<Bound<'py, PyArray3<f32
 #[pymodule]
 fn _caustic(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("SceneError", m.py().get_type::<SceneError>())?;
-    m.add("INTEGRATORS", IntegratorSettings::NAMES.to_vec())?;
+    m.add("INTEGRATORS", job::registry::name_list())?;
     m.add("VERSION", env!("CARGO_PKG_VERSION"))?;
     m.add("DEFAULT_SCENE_XML", caustic::scene::builtin::DEFAULT_SCENE_XML)?;
     m.add("DEFAULT_SCENE_NAME", caustic::scene::builtin::DEFAULT_SCENE_NAME)?;

@@ -71,12 +71,15 @@ def test_scene_errors_raise_with_the_line_number(tmp_path):
     assert isinstance(e.value, ValueError)
     with pytest.raises(caustic.SceneError, match="cannot read scene file"):
         caustic.load(tmp_path / "missing.xml")
-    # Integrator keyword parameters are checked like XML parameters.
-    with pytest.raises(caustic.SceneError, match="unknown parameter 'bogus'"):
+    # Integrator keyword parameters are checked like XML parameters, by the same parser (no
+    # XML is written from them), and the error names the keyword.
+    with pytest.raises(caustic.SceneError, match="keyword 'bogus': unknown parameter 'bogus'"):
         caustic.render(small(), integrator="sppm", spp=1, bogus=1)
-    with pytest.raises(caustic.SceneError, match="alpha"):
+    with pytest.raises(caustic.SceneError, match=r"keyword 'alpha': .*alpha.* \(0, 1\)"):
         caustic.render(small(), integrator="sppm", spp=1, alpha=2.0)
-    with pytest.raises(caustic.SceneError, match="unknown integrator 'nope'"):
+    with pytest.raises(caustic.SceneError, match="keyword 'photons_per_pass'.*an integer"):
+        caustic.render(small(), integrator="sppm", spp=1, photons_per_pass="many")
+    with pytest.raises(caustic.SceneError, match="unknown integrator type 'nope'"):
         caustic.render(small(), integrator="nope")
     with pytest.raises(TypeError, match="expected bool, int, float or str"):
         caustic.render(small(), integrator="sppm", spp=1, alpha=[1])
@@ -216,8 +219,8 @@ def test_passes_rendered_in_separate_processes_merge_to_one_process(integrator, 
 
 
 def test_concurrent_renders_of_one_scene_both_finish():
-    # The second render waits for the scene's lock with the GIL released (holding it would
-    # deadlock the first render, which needs the GIL to poll signals and progress).
+    # A scene is the world only; each render builds its own job, so two renders of one scene
+    # run side by side (neither holds the GIL while it renders) and give their own images.
     scene = small(res=48)
     out = {}
 
@@ -234,18 +237,17 @@ def test_concurrent_renders_of_one_scene_both_finish():
     np.testing.assert_array_equal(out["b"], caustic.render(scene, integrator="bdpt", spp=8))
 
 
-def test_render_from_its_own_progress_callback_is_an_error_not_a_hang():
+def test_render_from_its_own_progress_callback_works():
+    # The scene is not locked by a render: a progress callback may render it again.
     scene = small()
-    errors = []
+    inner = []
 
     def cb(done, total, secs):
-        try:
-            caustic.render(scene, spp=1)
-        except RuntimeError as e:
-            errors.append(str(e))
-            return False
+        if not inner:
+            inner.append(caustic.render(scene, integrator="path", spp=1))
 
-    caustic.render(scene, integrator="pppm", spp=3, photons_per_pass=500, progress=cb)
-    assert errors and "already" in errors[0]
+    outer = caustic.render(scene, integrator="pppm", spp=3, photons_per_pass=500, progress=cb)
+    assert inner and inner[0].shape == outer.shape
+    np.testing.assert_array_equal(inner[0], caustic.render(scene, integrator="path", spp=1))
     with pytest.raises(ValueError, match="seed"):
         caustic.render(scene, spp=1, seed=-1)

@@ -4,7 +4,8 @@
 use caustic::integrator::Integrator;
 use caustic::render::{render, RenderOptions};
 use caustic::scene::builtin::{DEFAULT_SCENE_NAME, DEFAULT_SCENE_XML};
-use caustic::scene::xml::{load_str, LoadOptions};
+use caustic::job::{load_str, Overrides};
+use caustic::scene::xml::LoadOptions;
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use std::path::Path;
 
@@ -13,9 +14,10 @@ fn path_tracer(c: &mut Criterion) {
     group.sample_size(10);
     for res in [64u32, 128] {
         let opts = LoadOptions { defaults: vec![("res".into(), res.to_string())] };
-        let scene =
-            load_str(DEFAULT_SCENE_XML, DEFAULT_SCENE_NAME, Path::new("."), &opts).expect("default scene").scene;
-        let integrator = Integrator::new(&scene);
+        let l = load_str(DEFAULT_SCENE_XML, DEFAULT_SCENE_NAME, Path::new("."), &opts, &Overrides::default())
+            .expect("default scene");
+        let scene = l.scene;
+        let integrator = Integrator::new(&scene, &l.job.integrator, l.job.seed).expect("a path tracer");
         let spp = 4;
         group.throughput(Throughput::Elements(res as u64 * res as u64 * spp as u64));
         group.bench_function(format!("cornell_caustic_{res}x{res}_{spp}spp"), |b| {

@@ -14,6 +14,7 @@ pub mod film;
 pub mod geometry;
 pub mod image_io;
 pub mod integrator;
+pub mod job;
 pub mod light;
 pub mod math;
 pub mod passes;

@@ -10,9 +10,9 @@
 //! * `pppm` — probabilistic progressive photon mapping (Knaus & Zwicker 2011): pass `i`
 //!   traces its own photons and eye rays with the radius r²_i of the recurrence
 //!   r²_{i+1} = r²_i (i + α)/(i + 1) computed from the initial radius
-//!   ([`ProgressiveRenderer::pppm_starting_at`]); the buffer holds (Σ L_i, passes).
+//!   ([`crate::progressive::ProgressiveRenderer::pppm_starting_at`]); the buffer holds (Σ L_i, passes).
 //! * the bidirectional family (`lighttracer`, `bdpt`, `vcm`, `bpm`, `vcm:ppm`) — iteration
-//!   `i` with its merge radius r_1 · i^((α−1)/2) ([`vcm::BidirRenderer::start_at`]); the buffer
+//!   `i` with its merge radius r_1 · i^((α−1)/2) ([`crate::integrator::vcm::BidirRenderer::start_at`]); the buffer
 //!   holds (Σ iteration images, iterations).
 //!
 //! `ppm` and `sppm` are not pass-independent (each pass updates per-pixel statistics left by
@@ -24,20 +24,13 @@
 //! almost never shows (tests/passes.rs bounds them by 1e-9). [`PassBuffer::merge`] refuses
 //! overlapping pass ranges, so no pass is ever counted twice.
 
-use crate::integrator::vcm;
-use crate::integrator::{Integrator, IntegratorSettings};
 use crate::math::Color;
 use crate::progressive::checkpoint::{self, put_opt_str, put_str, Reader, Sink};
-use crate::progressive::{driver, ProgressiveRenderer, RunOptions};
-use crate::render::{self, Progress, RenderOptions};
-use crate::scene::Scene;
-use std::sync::atomic::AtomicBool;
-use std::time::Instant;
 
 /// An accumulation buffer of some passes of one estimator.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PassBuffer {
-    /// The integrator's name ([`IntegratorSettings::name`]): buffers of different estimators
+    /// The integrator's name ([`crate::integrator::IntegratorSettings::name`]): buffers of different estimators
     /// do not merge.
     pub integrator: String,
     pub seed: u64,
@@ -276,100 +269,15 @@ impl PassBuffer {
     }
 }
 
-/// Ok when the scene's integrator renders independent passes; otherwise why not.
-pub fn check_pass_independent(settings: &IntegratorSettings) -> Result<(), String> {
-    match settings {
-        IntegratorSettings::Progressive(p) if p.method != crate::progressive::ProgressiveMethod::Pppm => Err(format!(
-            "integrator '{}' is not pass-independent (each pass updates the per-pixel statistics of the \
-             previous one); use 'pppm', the probabilistic form whose passes are independent",
-            p.method.name()
-        )),
-        _ => Ok(()),
-    }
-}
-
-/// Renders passes `first..first + count` of the scene's integrator with the scene's seed
-/// (`scene.seed`: sampler streams and, for the photon mapper, its maps). A stop flag
-/// ends the batch early: the buffer then holds the passes completed before it (possibly
-/// none), and a caller that needs whole batches checks [`PassBuffer::passes`].
-pub fn render_passes(
-    scene: &Scene,
-    first: u32,
-    count: u32,
-    stop: Option<&AtomicBool>,
-    progress: Option<&(dyn Fn(Progress) + Sync)>,
-) -> Result<PassBuffer, String> {
-    check_pass_independent(&scene.integrator)?;
-    if first.checked_add(count).is_none() {
-        return Err(format!("passes {first}..{first}+{count} exceed the pass index range"));
-    }
-    let name = scene.integrator.name();
-    let seed = scene.seed;
-    let (w, h) = (scene.camera.width, scene.camera.height);
-    let mut buf = PassBuffer::empty(name, seed, w, h);
-    if count == 0 {
-        // Nothing to render, but the same checks as a render (a caller probing the settings
-        // learns of unsupported lights or cameras here).
-        if let IntegratorSettings::Bidir(b) = &scene.integrator {
-            vcm::BidirRenderer::new(scene, b.clone())?;
-        }
-        return Ok(buf);
-    }
-    let start = Instant::now();
-    let mut opts = RenderOptions::new(count, seed);
-    opts.first_sample = first;
-    opts.stop = stop;
-    opts.progress = progress;
-    let done = match &scene.integrator {
-        IntegratorSettings::Path(_) | IntegratorSettings::PhotonMap(_) => {
-            let integrator = Integrator::build(scene, None, None, None);
-            let r = render::render(scene, &integrator, &opts);
-            buf.data = r.film.data;
-            buf.invalid_samples = r.invalid_samples;
-            r.spp_done
-        }
-        IntegratorSettings::Bidir(b) => {
-            let r = vcm::render(scene, b, &opts)?;
-            buf.data = r.film.data;
-            buf.invalid_samples = r.invalid_samples;
-            r.spp_done
-        }
-        IntegratorSettings::Progressive(p) => {
-            let mut r = ProgressiveRenderer::pppm_starting_at(scene, p.clone(), seed, first)?;
-            // The progressive pass loop (a pass runs to completion; the stop flag is read
-            // between passes), up to pass first + count in all.
-            let run =
-                RunOptions { max_passes: Some(first + count), time_limit: None, stop, schedule: Default::default() };
-            driver::run(&mut r, &run, &mut |_, stats, _| {
-                if let Some(f) = progress {
-                    f(Progress { spp_done: stats.pass - first, spp_total: count, elapsed: start.elapsed() });
-                }
-            });
-            let done = r.state().passes - first;
-            let n = done as f64;
-            for (d, l) in buf.data.iter_mut().zip(&r.state().ld) {
-                *d = [l[0], l[1], l[2], n];
-            }
-            done
-        }
-    };
-    if done > 0 {
-        buf.ranges.push((first, first + done));
-    } else {
-        buf.data.iter_mut().for_each(|d| *d = [0.0; 4]);
-    }
-    buf.render_secs = start.elapsed().as_secs_f64();
-    Ok(buf)
-}
-
 /// A checkpoint of a pass-independent render (path, photonmapper, pppm, the bidirectional
 /// family): how to rebuild the job, and the passes done. Resuming renders the passes after
 /// them and merges (the result equals an uninterrupted render up to f64 summation order).
 ///
-/// Format (version 1, little-endian): magic `CAUSTPCK`, version u32, scene path (option
+/// Format (version 2, little-endian): magic `CAUSTPCK`, version u32, scene path (option
 /// string), scene hash u64 (FNV-1a 64 of the scene file), defines (u32 count, string pairs),
-/// integrator override (option string), the [`PassBuffer::to_bytes`] encoding (u64 length +
-/// bytes), and FNV-1a 64 of every byte before it. Strings are a u32 byte count and UTF-8; an
+/// integrator override (option string), integrator parameters (`-P`: u32 count, strings;
+/// absent in version 1), the [`PassBuffer::to_bytes`] encoding (u64 length + bytes), and
+/// FNV-1a 64 of every byte before it. Strings are a u32 byte count and UTF-8; an
 /// option is a u8 (0 none, 1 some) and the value.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PassCheckpoint {
@@ -379,6 +287,8 @@ pub struct PassCheckpoint {
     pub defines: Vec<(String, String)>,
     /// `--integrator` override, if any.
     pub integrator: Option<String>,
+    /// `-P NAME=VALUE` integrator parameters, as given.
+    pub params: Vec<String>,
     pub buffer: PassBuffer,
 }
 
@@ -389,7 +299,7 @@ impl PassCheckpoint {
     pub fn to_bytes(&self) -> std::io::Result<Vec<u8>> {
         let mut out = Vec::new();
         out.put(CHECKPOINT_MAGIC)?;
-        out.put(&1u32.to_le_bytes())?;
+        out.put(&2u32.to_le_bytes())?;
         put_opt_str(&mut out, self.scene_path.as_deref())?;
         out.put(&self.scene_hash.to_le_bytes())?;
         out.put(&(self.defines.len() as u32).to_le_bytes())?;
@@ -398,6 +308,10 @@ impl PassCheckpoint {
             put_str(&mut out, v)?;
         }
         put_opt_str(&mut out, self.integrator.as_deref())?;
+        out.put(&(self.params.len() as u32).to_le_bytes())?;
+        for p in &self.params {
+            put_str(&mut out, p)?;
+        }
         let buf = self.buffer.to_bytes();
         out.put(&(buf.len() as u64).to_le_bytes())?;
         out.put(&buf)?;
@@ -419,8 +333,8 @@ impl PassCheckpoint {
         }
         let mut r = Reader::new(body, 8, source);
         let version = r.u32("version")?;
-        if version != 1 {
-            return Err(format!("{source}: pass checkpoint version {version}; this caustic reads version 1"));
+        if version != 1 && version != 2 {
+            return Err(format!("{source}: pass checkpoint version {version}; this caustic reads versions 1 and 2"));
         }
         let scene_path = r.opt_string("scene path")?;
         let scene_hash = r.u64("scene hash")?;
@@ -433,12 +347,22 @@ impl PassCheckpoint {
             defines.push((r.string("define name")?, r.string("define value")?));
         }
         let integrator = r.opt_string("integrator override")?;
+        let mut params = Vec::new();
+        if version >= 2 {
+            let n = r.u32("integrator parameter count")? as usize;
+            if n > r.remaining() {
+                return Err(format!("{source}: the checkpoint claims {n} integrator parameters"));
+            }
+            for _ in 0..n {
+                params.push(r.string("integrator parameter")?);
+            }
+        }
         let len = r.u64("pass buffer length")?;
         if len != r.remaining() as u64 {
             return Err(format!("{source}: the pass buffer is {len} bytes, the checkpoint holds {}", r.remaining()));
         }
         let buffer = PassBuffer::read_from(&mut r).map_err(|e| format!("{source}: {e}"))?;
-        Ok(PassCheckpoint { scene_path, scene_hash, defines, integrator, buffer })
+        Ok(PassCheckpoint { scene_path, scene_hash, defines, integrator, params, buffer })
     }
 
     /// Writes the checkpoint atomically (temporary file, fsync, rename).

@@ -2,7 +2,8 @@
 //! (no panic) that names the file, for XML-level problems the line and the element, and says
 //! what was expected. The README's table lists each file with a substring of its message.
 
-use caustic::scene::xml::{load_file, load_str, LoadOptions};
+use caustic::job::{load_file, load_str, Overrides};
+use caustic::scene::xml::LoadOptions;
 use std::path::{Path, PathBuf};
 
 fn broken_dir() -> PathBuf {
@@ -10,7 +11,7 @@ fn broken_dir() -> PathBuf {
 }
 
 fn error_of(file: &str) -> String {
-    match load_file(&broken_dir().join(file), &LoadOptions::default()) {
+    match load_file(&broken_dir().join(file), &LoadOptions::default(), &Overrides::default()) {
         Ok(_) => panic!("{file} loaded, but it must fail"),
         Err(e) => e.to_string(),
     }
@@ -233,7 +234,7 @@ fn inline_bad_input_never_panics() {
     let generated = [(deep.as_str(), "nested more than 64 levels"), (bomb.as_str(), "longer than")];
     let mut failures = Vec::new();
     for (xml, want) in cases.iter().chain(generated.iter()) {
-        match load_str(xml, "inline.xml", Path::new("."), &LoadOptions::default()) {
+        match load_str(xml, "inline.xml", Path::new("."), &LoadOptions::default(), &Overrides::default()) {
             Ok(_) => failures.push(format!("loaded but must fail: {xml}")),
             Err(e) => {
                 let msg = e.to_string();

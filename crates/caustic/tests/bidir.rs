@@ -45,7 +45,7 @@ use caustic::integrator::vcm::{self, BidirRenderer};
 use caustic::integrator::{BidirMode, BidirSettings, IntegratorSettings};
 use caustic::math::Color;
 use caustic::render::RenderOptions;
-use caustic::scene::xml::{load_file, load_str, LoadOptions};
+use caustic::scene::xml::{load_str, LoadOptions};
 use caustic::scene::Scene;
 use common::{block_error, render_bidir, render_path, repo, Iterations};
 use glam::Vec2;
@@ -65,16 +65,16 @@ fn base_seed() -> u64 {
 }
 
 /// `scenes/NAME` at 32×32 with a box filter.
-fn load(name: &str) -> Scene {
+fn load(name: &str) -> common::Loaded {
     let opts = LoadOptions { defaults: vec![("res".into(), RES.to_string())] };
-    let mut scene = load_file(&repo().join("scenes").join(name), &opts).unwrap().scene;
+    let mut scene = common::load_with(&repo().join("scenes").join(name), &opts);
     scene.filter = Filter::Box;
     scene
 }
 
 /// The scene's path-integrator max_depth (16 for the shipped scenes), or -1.
-fn scene_max_depth(scene: &Scene) -> i32 {
-    match &scene.integrator {
+fn scene_max_depth(scene: &common::Loaded) -> i32 {
+    match &scene.job.integrator {
         IntegratorSettings::Path(p) => p.max_depth,
         _ => -1,
     }
@@ -82,7 +82,7 @@ fn scene_max_depth(scene: &Scene) -> i32 {
 
 /// The bidirectional settings for `mode` with the path tracer's max_depth (both count
 /// segments, emitter seen directly = 1).
-fn bidir(scene: &Scene, mode: BidirMode) -> BidirSettings {
+fn bidir(scene: &common::Loaded, mode: BidirMode) -> BidirSettings {
     BidirSettings { max_depth: scene_max_depth(scene), ..BidirSettings::new(mode) }
 }
 
@@ -110,14 +110,14 @@ struct Renders {
     seconds: f64,
 }
 
-fn render_k(scene: &Scene, method: &Method, iterations: u32, stream: u64) -> Renders {
+fn render_k(scene: &common::Loaded, method: &Method, iterations: u32, stream: u64) -> Renders {
     let start = Instant::now();
     let renders = (0..RENDERS)
         .map(|k| {
             // Distinct seeds per estimator and render: no two renders share random streams.
             let seed = base_seed() ^ (stream << 40) ^ ((k as u64 + 1) << 20);
             match method {
-                Method::Path => render_path(scene, iterations, seed),
+                Method::Path => render_path(scene, &scene.job.integrator, iterations, seed),
                 Method::Bidir(b) => render_bidir(scene, b, iterations, seed),
             }
         })
@@ -606,7 +606,7 @@ fn point_light_caustic_agrees_without_pt() {
     let start = Instant::now();
     let stem = "cornell_point";
     let scene = load("vcm/cornell_point.xml");
-    let rr_depth = match &scene.integrator {
+    let rr_depth = match &scene.job.integrator {
         IntegratorSettings::Path(p) => p.rr_depth,
         _ => 5,
     };

@@ -17,9 +17,11 @@
 
 use caustic::film::develop;
 use caustic::integrator::IntegratorSettings;
+use caustic::job::render::render_scene;
+use caustic::job::{load_file, Overrides};
 use caustic::progressive::checkpoint::fnv1a64;
-use caustic::render::{render_scene, RenderOptions};
-use caustic::scene::xml::{load_file, LoadOptions};
+use caustic::render::RenderOptions;
+use caustic::scene::xml::LoadOptions;
 use std::path::{Path, PathBuf};
 
 const SEED: u64 = 0x15AA_5EED;
@@ -45,10 +47,10 @@ fn shipped_scenes() -> Vec<PathBuf> {
 /// The hash of `integrator`'s short render of `scene`, or why it was not rendered.
 fn render_hash(scene: &Path, integrator: &str) -> Result<u64, String> {
     let opts = LoadOptions { defaults: vec![("res".into(), "24".into())] };
-    let mut s = load_file(scene, &opts).map_err(|e| format!("not loaded: {e}"))?.scene;
-    let chosen = IntegratorSettings::from_name(integrator).ok_or("unknown integrator")?;
-    let (max_depth, rr_depth) = s.integrator.depths();
-    s.integrator = match chosen.with_depths(max_depth, rr_depth) {
+    let ov = Overrides { integrator: Some(integrator.to_string()), params: Vec::new() };
+    let l = load_file(scene, &opts, &ov).map_err(|e| format!("not loaded: {e}"))?;
+    let (s, mut job) = (l.scene, l.job);
+    job.integrator = match job.integrator {
         IntegratorSettings::PhotonMap(mut p) => {
             p.global_photons = 20_000;
             p.caustic_photons = 20_000;
@@ -60,12 +62,12 @@ fn render_hash(scene: &Path, integrator: &str) -> Result<u64, String> {
         }
         other => other,
     };
-    s.seed = SEED;
-    let spp = match &s.integrator {
+    job.seed = SEED;
+    let spp = match &job.integrator {
         IntegratorSettings::Path(_) => 8,
         _ => 2,
     };
-    let r = render_scene(&s, &RenderOptions::new(spp, SEED)).map_err(|e| format!("refused: {e}"))?;
+    let r = render_scene(&s, &job, &RenderOptions::new(spp, SEED)).map_err(|e| format!("refused: {e}"))?;
     let mut bytes = Vec::with_capacity(r.film.data.len() * 12);
     for c in develop(&r.film.data) {
         for v in [c.r, c.g, c.b] {
@@ -81,7 +83,7 @@ fn every_integrator_on_every_shipped_scene_renders_the_blessed_image() {
     let mut lines = Vec::new();
     for scene in shipped_scenes() {
         let rel = scene.strip_prefix(repo()).unwrap_or(&scene).to_string_lossy().replace('\\', "/");
-        for &name in IntegratorSettings::NAMES {
+        for name in caustic::job::registry::name_list() {
             let value = match render_hash(&scene, name) {
                 Ok(h) => format!("{h:016x}"),
                 Err(e) if e.starts_with("not loaded") => {

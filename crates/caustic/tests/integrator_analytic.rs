@@ -26,8 +26,8 @@ fn mean(img: &[Color]) -> Color {
     img.iter().copied().sum::<Color>() / img.len() as f32
 }
 
-fn render_scene(scene: &Scene, spp: u32) -> Vec<Color> {
-    let integrator = Integrator::new(scene);
+fn render_scene((scene, settings): &(Scene, IntegratorSettings), spp: u32) -> Vec<Color> {
+    let integrator = Integrator::new(scene, settings, 0).unwrap();
     let r = render(scene, &integrator, &RenderOptions::new(spp, 7));
     assert_eq!(r.spp_done, spp);
     r.film.image()
@@ -35,24 +35,22 @@ fn render_scene(scene: &Scene, spp: u32) -> Vec<Color> {
 
 /// Inside a closed sphere with diffuse albedo ρ = 0.5 emitting Le = 0.5 everywhere, the
 /// radiance is Le / (1 − ρ) = 1 in every direction.
-fn furnace_scene(max_depth: i32) -> Scene {
+fn furnace_scene(max_depth: i32) -> (Scene, IntegratorSettings) {
     let sphere = Shape {
         geometry: Geometry::Sphere(Sphere { center: Vec3::ZERO, radius: 1.0, flip_normals: true }),
         bsdf: 0,
         light: Some(0),
         name: "furnace".into(),
     };
-    Scene::new(SceneParts {
+    let scene = Scene::new(SceneParts {
         shapes: vec![sphere],
         bsdfs: vec![Bsdf::Diffuse(Diffuse::new(Texture::constant(0.5)))],
         lights: vec![Light::Area(AreaLight { shape: 0, radiance: Texture::constant(0.5) })],
         camera: camera(Vec3::new(0.1, 0.2, 0.3), Vec3::new(1.0, 0.0, 0.0), 16),
         filter: Filter::Box,
-        spp: 64,
-        seed: 0,
-        integrator: path(max_depth),
     })
-    .unwrap()
+    .unwrap();
+    (scene, path(max_depth))
 }
 
 #[test]
@@ -90,19 +88,16 @@ fn diffuse_plane_under_constant_sky_reflects_albedo() {
         })],
         camera: camera(Vec3::new(0.0, 0.0, 2.0), Vec3::new(0.0, 0.0, 0.0), 8),
         filter: Filter::Box,
-        spp: 64,
-        seed: 0,
-        integrator: path(-1),
     })
     .unwrap();
-    let m = mean(&render_scene(&scene, 256));
+    let m = mean(&render_scene(&(scene, path(-1)), 256));
     assert!((m.r - 0.2).abs() < 0.004 && (m.g - 0.5).abs() < 0.01 && (m.b - 0.8).abs() < 0.016, "{m:?}");
 }
 
 #[test]
 fn image_is_identical_for_any_thread_count() {
-    let scene = furnace_scene(-1);
-    let integrator = Integrator::new(&scene);
+    let (scene, settings) = furnace_scene(-1);
+    let integrator = Integrator::new(&scene, &settings, 0).unwrap();
     let run = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         pool.install(|| render(&scene, &integrator, &RenderOptions::new(8, 3)).film.image())
@@ -114,11 +109,11 @@ fn image_is_identical_for_any_thread_count() {
 
 #[test]
 fn nan_and_inf_never_reach_the_film() {
-    let mut scene = furnace_scene(-1);
+    let (mut scene, settings) = furnace_scene(-1);
     scene.bsdfs[0] = Bsdf::Diffuse(Diffuse::new(Texture::Constant(Color::new(f32::INFINITY, 0.5, f32::NAN))));
     scene.lights[0] =
         Light::Area(AreaLight { shape: 0, radiance: Texture::Constant(Color::new(f32::NAN, 1.0, f32::INFINITY)) });
-    let integrator = Integrator::new(&scene);
+    let integrator = Integrator::new(&scene, &settings, 0).unwrap();
     let r = render(&scene, &integrator, &RenderOptions::new(4, 1));
     assert!(r.invalid_samples > 0, "the test must actually produce invalid samples");
     assert!(r.film.image().iter().all(|c| c.is_valid()));
@@ -126,8 +121,8 @@ fn nan_and_inf_never_reach_the_film() {
 
 #[test]
 fn stop_flag_keeps_completed_passes_only() {
-    let scene = furnace_scene(-1);
-    let integrator = Integrator::new(&scene);
+    let (scene, settings) = furnace_scene(-1);
+    let integrator = Integrator::new(&scene, &settings, 0).unwrap();
     let stop = std::sync::atomic::AtomicBool::new(true);
     let mut opts = RenderOptions::new(8, 1);
     opts.stop = Some(&stop);

@@ -8,8 +8,7 @@ use caustic::integrator::photon_map::Preprocess;
 use caustic::integrator::{Integrator, IntegratorSettings, PhotonMapSettings, PhotonMapper};
 use caustic::math::Color;
 use caustic::render::{render, RenderOptions};
-use caustic::scene::xml::{load_str, LoadOptions};
-use caustic::scene::Scene;
+use caustic::scene::xml::LoadOptions;
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Mutex, OnceLock};
@@ -22,7 +21,7 @@ const RES: usize = 32;
 const SPP: u32 = 16;
 const GATHER: u32 = 16;
 
-fn load(res: usize, settings: PhotonMapSettings) -> Scene {
+fn load(res: usize, settings: PhotonMapSettings) -> common::Loaded {
     common::load_photon_mapped("cornell_caustic.xml", res, settings)
 }
 
@@ -47,7 +46,7 @@ struct Run {
 fn run(cache: bool, gradients: bool) -> Run {
     let scene = load(RES, settings(cache, gradients));
     let start = Instant::now();
-    let integrator = Integrator::new(&scene);
+    let integrator = scene.integrator();
     let image = render(&scene, &integrator, &RenderOptions::new(SPP, 5)).film.image();
     let seconds = start.elapsed().as_secs_f64();
     let Integrator::PhotonMap(pm) = &integrator else { panic!("not a photon mapper") };
@@ -120,7 +119,7 @@ fn cached_render_is_deterministic_across_thread_counts() {
     let run = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         pool.install(|| {
-            let integrator = Integrator::new(&scene);
+            let integrator = scene.integrator();
             render(&scene, &integrator, &RenderOptions::new(2, 9)).film.image()
         })
     };
@@ -133,9 +132,15 @@ fn load_integrator(params: &str) -> Result<IntegratorSettings, String> {
            <shape type="sphere"><bsdf type="diffuse"/></shape>
            <emitter type="constant"/></scene>"#
     );
-    load_str(&xml, "inline.xml", Path::new("."), &LoadOptions::default())
-        .map(|l| l.scene.integrator)
-        .map_err(|e| e.to_string())
+    caustic::job::load_str(
+        &xml,
+        "inline.xml",
+        Path::new("."),
+        &LoadOptions::default(),
+        &caustic::job::Overrides::default(),
+    )
+    .map(|l| l.job.integrator)
+    .map_err(|e| e.to_string())
 }
 
 #[test]
@@ -159,13 +164,13 @@ fn loader_reads_and_checks_cache_parameters() {
     }
 }
 
-fn prepass_scene() -> Scene {
+fn prepass_scene() -> common::Loaded {
     let s = PhotonMapSettings { global_photons: 20_000, caustic_photons: 20_000, ..settings(true, true) };
     load(16, s)
 }
 
-fn settings_of(scene: &Scene) -> PhotonMapSettings {
-    match &scene.integrator {
+fn settings_of(scene: &common::Loaded) -> PhotonMapSettings {
+    match &scene.job.integrator {
         IntegratorSettings::PhotonMap(s) => s.clone(),
         other => panic!("not a photon mapper: {other:?}"),
     }
@@ -262,7 +267,7 @@ fn irradiance_cache_on_shipped_scenes() {
             let scene = common::load_photon_mapped(&format!("{name}.xml"), RES, s);
             let (image, preprocess, render_time, records) = pool.install(|| {
                 let start = Instant::now();
-                let integrator = Integrator::new(&scene);
+                let integrator = scene.integrator();
                 let preprocess = start.elapsed().as_secs_f64();
                 let image = render(&scene, &integrator, &RenderOptions::new(EVAL_SPP, 5)).film.image();
                 let records = match &integrator {

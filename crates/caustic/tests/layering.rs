@@ -58,10 +58,6 @@ const LAYERS: &[(&str, u32)] = &[
 /// Edges (from → to) against the layering that today's code still has: upward imports and the
 /// edge that closes a cycle inside one layer. Issue 15 removes them; none may be added.
 const KNOWN_VIOLATIONS: &[(&str, &str)] = &[
-    // The world holds IntegratorSettings, spp and seed (scene/mod.rs, the XML builder).
-    ("scene", "integrator"),
-    ("scene", "photon"),
-    ("scene", "progressive"),
     // vcm.rs uses render.rs's Progress / RenderOptions / RenderResult.
     ("integrator", "render"),
 ];

@@ -21,8 +21,7 @@ mod common;
 
 use caustic::film::Filter;
 use caustic::integrator::{BidirMode, BidirSettings};
-use caustic::scene::xml::{load_file, LoadOptions};
-use caustic::scene::Scene;
+use caustic::scene::xml::LoadOptions;
 use common::{render_bidir, render_path, repo, z_test, Iterations};
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
@@ -146,8 +145,8 @@ fn write_scene(name: &str, water_bsdf: &str, water_up: bool, light: Option<bool>
     path
 }
 
-fn load(path: &Path) -> Scene {
-    let mut scene = load_file(path, &LoadOptions::default()).unwrap().scene;
+fn load(path: &Path) -> common::Loaded {
+    let mut scene = common::load_with(path, &LoadOptions::default());
     scene.filter = Filter::Box;
     scene
 }
@@ -163,9 +162,9 @@ fn check(case: &str, water_bsdf: &str, light_wound: bool) -> Vec<String> {
     let mut failures = Vec::new();
     for estimator in ["path", "ppm"] {
         // Distinct seeds for the two windings: independent renders.
-        let render = |scene: &Scene, seed: u64| -> Iterations {
+        let render = |scene: &common::Loaded, seed: u64| -> Iterations {
             match estimator {
-                "path" => render_path(scene, PATH_SPP, seed),
+                "path" => render_path(scene, &scene.job.integrator, PATH_SPP, seed),
                 _ => render_bidir(scene, &ppm, PPM_ITERATIONS, seed),
             }
         };

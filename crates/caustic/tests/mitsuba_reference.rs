@@ -21,7 +21,7 @@ use caustic::integrator::vcm::BidirRenderer;
 use caustic::integrator::{BidirMode, BidirSettings, Integrator, IntegratorSettings};
 use caustic::math::chi2::{chi2_survival, sidak_alpha};
 use caustic::math::{Color, Sampler};
-use caustic::scene::xml::{load_file, LoadOptions};
+use caustic::scene::xml::LoadOptions;
 use glam::Vec2;
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
@@ -101,8 +101,8 @@ fn read_meta(path: &Path) -> Meta {
 }
 
 /// Per-pixel mean and variance of the mean from `spp` independent samples (box filter).
-fn render_moments(scene: &caustic::Scene, spp: u32) -> (Vec<Color>, Vec<Color>) {
-    let integrator = Integrator::new(scene);
+fn render_moments(scene: &caustic::Scene, settings: &IntegratorSettings, spp: u32) -> (Vec<Color>, Vec<Color>) {
+    let integrator = Integrator::new(scene, settings, 0).unwrap();
     let (w, h) = (scene.camera.width, scene.camera.height);
     let px: Vec<(Color, Color)> = (0..w * h)
         .into_par_iter()
@@ -135,8 +135,12 @@ fn render_moments(scene: &caustic::Scene, spp: u32) -> (Vec<Color>, Vec<Color>) 
 
 /// BDPT's per-pixel mean and variance of the mean from `iterations` independent iterations,
 /// and the variance of the whole-image mean per channel (from the per-iteration image means).
-fn render_moments_bdpt(scene: &caustic::Scene, iterations: u32) -> (Vec<Color>, Vec<Color>, [f64; 3]) {
-    let max_depth = match &scene.integrator {
+fn render_moments_bdpt(
+    scene: &caustic::Scene,
+    settings: &IntegratorSettings,
+    iterations: u32,
+) -> (Vec<Color>, Vec<Color>, [f64; 3]) {
+    let max_depth = match settings {
         IntegratorSettings::Path(p) => p.max_depth,
         _ => -1,
     };
@@ -194,10 +198,12 @@ fn check_reference(meta_path: &Path, estimator: Estimator) -> Result<String, Str
     let mut defaults = meta.defaults.clone();
     defaults.retain(|(k, _)| k != "res");
     defaults.push(("res".into(), meta.width.to_string()));
-    let loaded = load_file(&repo().join(&meta.scene), &LoadOptions { defaults }).map_err(|e| e.to_string())?;
+    let loaded = caustic::job::load_file(&repo().join(&meta.scene), &LoadOptions { defaults }, &Default::default())
+        .map_err(|e| e.to_string())?;
     let mut scene = loaded.scene;
+    let mut settings = loaded.job.integrator;
     scene.filter = Filter::Box;
-    if let (Some(d), IntegratorSettings::Path(p)) = (meta.max_depth, &mut scene.integrator) {
+    if let (Some(d), IntegratorSettings::Path(p)) = (meta.max_depth, &mut settings) {
         p.max_depth = d;
     }
     if (scene.camera.width, scene.camera.height) != (meta.width, meta.height) {
@@ -208,11 +214,11 @@ fn check_reference(meta_path: &Path, estimator: Estimator) -> Result<String, Str
     }
     let (mean, var, samples, image_var) = match estimator {
         Estimator::Path => {
-            let (mean, var) = render_moments(&scene, meta.test_spp);
+            let (mean, var) = render_moments(&scene, &settings, meta.test_spp);
             (mean, var, meta.test_spp, None)
         }
         Estimator::Bdpt { iterations } => {
-            let (mean, var, image_var) = render_moments_bdpt(&scene, iterations);
+            let (mean, var, image_var) = render_moments_bdpt(&scene, &settings, iterations);
             (mean, var, iterations, Some(image_var))
         }
     };

@@ -3,29 +3,26 @@
 //! the byte encoding round-trips and rejects damage.
 
 use caustic::integrator::IntegratorSettings;
-use caustic::passes::{render_passes, PassBuffer};
+use caustic::job::render::{render_passes, render_scene};
+use caustic::job::{load_file, load_str, Loaded, Overrides};
+use caustic::passes::PassBuffer;
 use caustic::progressive::{ProgressiveMethod, ProgressiveRenderer, ProgressiveSettings};
-use caustic::render::{render_scene, RenderOptions};
+use caustic::render::RenderOptions;
 use caustic::scene::builtin::{DEFAULT_SCENE_NAME, DEFAULT_SCENE_XML};
-use caustic::scene::xml::{load_file, load_str, LoadOptions};
-use caustic::scene::Scene;
+use caustic::scene::xml::LoadOptions;
 use std::path::Path;
 
-fn default_scene(res: u32, integrator: Option<&str>) -> Scene {
+fn default_scene(res: u32, integrator: Option<&str>) -> Loaded {
     let opts = LoadOptions { defaults: vec![("res".into(), res.to_string())] };
-    let mut s = load_str(DEFAULT_SCENE_XML, DEFAULT_SCENE_NAME, Path::new("."), &opts).unwrap().scene;
-    if let Some(name) = integrator {
-        let (d, rr) = s.integrator.depths();
-        s.integrator = IntegratorSettings::from_name(name).unwrap().with_depths(d, rr);
-    }
-    s
+    let ov = Overrides { integrator: integrator.map(str::to_string), params: Vec::new() };
+    load_str(DEFAULT_SCENE_XML, DEFAULT_SCENE_NAME, Path::new("."), &opts, &ov).unwrap()
 }
 
-fn small_pppm(scene: &mut Scene) {
+fn small_pppm(l: &mut Loaded) {
     let mut p = ProgressiveSettings::new(ProgressiveMethod::Pppm);
     p.photons_per_pass = 2000;
     p.max_depth = 8;
-    scene.integrator = IntegratorSettings::Progressive(p);
+    l.job.integrator = IntegratorSettings::Progressive(p);
 }
 
 /// Largest relative difference between two images (absolute below `floor`).
@@ -38,14 +35,14 @@ fn max_rel_diff(a: &[caustic::Color], b: &[caustic::Color], floor: f32) -> f32 {
 }
 
 /// Merges batches rendered separately, in a scrambled order.
-fn merged(scene: &Scene, batches: &[(u32, u32)]) -> PassBuffer {
-    let (w, h) = (scene.camera.width, scene.camera.height);
-    let mut acc = PassBuffer::empty(scene.integrator.name(), scene.seed, w, h);
+fn merged(l: &Loaded, batches: &[(u32, u32)]) -> PassBuffer {
+    let (w, h) = (l.scene.camera.width, l.scene.camera.height);
+    let mut acc = PassBuffer::empty(l.job.integrator.name(), l.job.seed, w, h);
     let mut order: Vec<usize> = (0..batches.len()).collect();
     order.reverse();
     for i in order {
         let (first, count) = batches[i];
-        let b = render_passes(scene, first, count, None, None).unwrap();
+        let b = render_passes(&l.scene, &l.job, first, count, None, None).unwrap();
         assert_eq!(b.ranges, vec![(first, first + count)]);
         acc.merge(&b).unwrap();
     }
@@ -55,9 +52,9 @@ fn merged(scene: &Scene, batches: &[(u32, u32)]) -> PassBuffer {
 #[test]
 fn path_batches_merge_to_one_render() {
     let scene = default_scene(24, None);
-    let whole = render_passes(&scene, 0, 6, None, None).unwrap();
+    let whole = render_passes(&scene.scene, &scene.job, 0, 6, None, None).unwrap();
     // One batch is exactly the ordinary render of the same samples.
-    let r = render_scene(&scene, &RenderOptions::new(6, scene.seed)).unwrap();
+    let r = render_scene(&scene.scene, &scene.job, &RenderOptions::new(6, scene.job.seed)).unwrap();
     assert_eq!(whole.image(), r.film.image());
     let parts = merged(&scene, &[(0, 1), (1, 3), (4, 2)]);
     assert_eq!(parts.ranges, vec![(0, 6)]);
@@ -74,9 +71,9 @@ fn path_batches_merge_to_one_render() {
 fn pppm_passes_are_independent_and_merge_to_one_render() {
     let mut scene = default_scene(16, None);
     small_pppm(&mut scene);
-    let IntegratorSettings::Progressive(p) = scene.integrator.clone() else { unreachable!() };
+    let IntegratorSettings::Progressive(p) = scene.job.integrator.clone() else { unreachable!() };
     // The sequential renderer over 5 passes.
-    let mut seq = ProgressiveRenderer::new(&scene, p.clone(), scene.seed);
+    let mut seq = ProgressiveRenderer::new(&scene.scene, p.clone(), scene.job.seed);
     for _ in 0..5 {
         seq.run_pass(None).unwrap();
     }
@@ -85,8 +82,8 @@ fn pppm_passes_are_independent_and_merge_to_one_render() {
     let d = max_rel_diff(&seq.image(), &parts.image(), 1e-4);
     assert!(d < 1e-9, "pppm batches differ from the sequential render by {d}");
     // Pass i's radius is the recurrence's, bit for bit.
-    let mut r = ProgressiveRenderer::pppm_starting_at(&scene, p.clone(), scene.seed, 3).unwrap();
-    let mut s = ProgressiveRenderer::new(&scene, p.clone(), scene.seed);
+    let mut r = ProgressiveRenderer::pppm_starting_at(&scene.scene, p.clone(), scene.job.seed, 3).unwrap();
+    let mut s = ProgressiveRenderer::new(&scene.scene, p.clone(), scene.job.seed);
     for _ in 0..3 {
         s.run_pass(None).unwrap();
     }
@@ -104,10 +101,9 @@ fn pppm_passes_are_independent_and_merge_to_one_render() {
 fn vcm_iterations_merge_to_one_render() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/vcm/cornell_area.xml");
     let opts = LoadOptions { defaults: vec![("res".into(), "20".into())] };
-    let mut scene = load_file(&dir, &opts).unwrap().scene;
-    let (d, rr) = scene.integrator.depths();
-    scene.integrator = IntegratorSettings::from_name("vcm").unwrap().with_depths(d, rr);
-    let one = render_scene(&scene, &RenderOptions::new(4, scene.seed)).unwrap();
+    let ov = Overrides { integrator: Some("vcm".into()), params: Vec::new() };
+    let scene = load_file(&dir, &opts, &ov).unwrap();
+    let one = render_scene(&scene.scene, &scene.job, &RenderOptions::new(4, scene.job.seed)).unwrap();
     let parts = merged(&scene, &[(0, 1), (1, 2), (3, 1)]);
     let dd = max_rel_diff(&one.film.image(), &parts.image(), 1e-4);
     assert!(dd < 1e-9, "vcm batches differ from one render by {dd}");
@@ -118,25 +114,25 @@ fn vcm_iterations_merge_to_one_render() {
 #[test]
 fn overlapping_or_foreign_buffers_are_refused() {
     let scene = default_scene(8, None);
-    let a = render_passes(&scene, 0, 2, None, None).unwrap();
-    let b = render_passes(&scene, 1, 2, None, None).unwrap();
+    let a = render_passes(&scene.scene, &scene.job, 0, 2, None, None).unwrap();
+    let b = render_passes(&scene.scene, &scene.job, 1, 2, None, None).unwrap();
     let mut acc = a.clone();
     let e = acc.merge(&b).unwrap_err();
     assert!(e.contains("overlap"), "{e}");
     assert_eq!(acc, a, "a refused merge leaves the buffer unchanged");
     let mut other_seed = default_scene(8, None);
-    other_seed.seed += 1;
-    let c = render_passes(&other_seed, 2, 1, None, None).unwrap();
+    other_seed.job.seed += 1;
+    let c = render_passes(&other_seed.scene, &other_seed.job, 2, 1, None, None).unwrap();
     assert!(acc.merge(&c).unwrap_err().contains("seed"));
     let sppm = default_scene(8, Some("sppm"));
-    let e = render_passes(&sppm, 0, 1, None, None).unwrap_err();
+    let e = render_passes(&sppm.scene, &sppm.job, 0, 1, None, None).unwrap_err();
     assert!(e.contains("pppm"), "{e}");
 }
 
 #[test]
 fn bytes_round_trip_and_damage_is_reported() {
     let scene = default_scene(8, None);
-    let a = render_passes(&scene, 3, 2, None, None).unwrap();
+    let a = render_passes(&scene.scene, &scene.job, 3, 2, None, None).unwrap();
     let bytes = a.to_bytes();
     assert_eq!(PassBuffer::from_bytes(&bytes).unwrap(), a);
     assert!(PassBuffer::from_bytes(&bytes[..bytes.len() - 1]).unwrap_err().contains("data bytes"));
@@ -160,7 +156,7 @@ fn bytes_round_trip_and_damage_is_reported() {
 fn a_stopped_batch_holds_only_completed_passes() {
     let scene = default_scene(8, None);
     let stop = std::sync::atomic::AtomicBool::new(true);
-    let b = render_passes(&scene, 0, 4, Some(&stop), None).unwrap();
+    let b = render_passes(&scene.scene, &scene.job, 0, 4, Some(&stop), None).unwrap();
     assert_eq!(b.passes(), 0);
     assert!(b.ranges.is_empty());
     assert!(b.data.iter().all(|d| *d == [0.0; 4]));
@@ -170,7 +166,7 @@ fn a_stopped_batch_holds_only_completed_passes() {
 fn loader_lists_the_files_a_scene_reads() {
     // The built-in scene reads no file.
     let opts = LoadOptions::default();
-    let l = load_str(DEFAULT_SCENE_XML, DEFAULT_SCENE_NAME, Path::new("."), &opts).unwrap();
+    let l = load_str(DEFAULT_SCENE_XML, DEFAULT_SCENE_NAME, Path::new("."), &opts, &Overrides::default()).unwrap();
     assert!(l.files.is_empty());
     // A scene with an include and a mesh lists both, resolved.
     let tmp = std::env::temp_dir().join(format!("caustic_files_{}", std::process::id()));
@@ -187,7 +183,7 @@ fn loader_lists_the_files_a_scene_reads() {
            <shape type="sphere"><emitter type="area"><rgb name="radiance" value="1"/></emitter></shape></scene>"#,
     )
     .unwrap();
-    let l = load_file(&tmp.join("main.xml"), &opts).unwrap();
+    let l = load_file(&tmp.join("main.xml"), &opts, &Overrides::default()).unwrap();
     assert_eq!(l.files, vec![tmp.join("part.xml"), tmp.join("meshes/tri.obj")]);
     std::fs::remove_dir_all(&tmp).ok();
 }

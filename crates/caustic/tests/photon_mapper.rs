@@ -18,7 +18,7 @@ fn constant_furnace_matches_reference() {
     let settings =
         PhotonMapSettings { global_photons: 100_000, caustic_photons: 0, gather_samples: 16, ..Default::default() };
     let scene = load("constant_furnace.xml", 32, settings);
-    let integrator = Integrator::new(&scene);
+    let integrator = scene.integrator();
     let img = render(&scene, &integrator, &RenderOptions::new(16, 1)).film.image();
     let reference =
         image_io::read_image(&repo().join("crates/caustic/tests/reference/constant_furnace.ref.exr"), true).unwrap();
@@ -97,7 +97,7 @@ fn converge(scene: &str, counts: &[usize], spp: u32) -> Vec<Convergence> {
         };
         let scene = load(&scene.replace(".ref.exr", ".xml"), 32, settings);
         let keep = away_from_edges(&scene);
-        let integrator = Integrator::new(&scene);
+        let integrator = scene.integrator();
         let img = render(&scene, &integrator, &RenderOptions::new(spp, 2)).film.image();
         let select = |im: &[Color]| -> Vec<Color> {
             masked(im, &reference.data).iter().zip(&keep).map(|(&c, &k)| if k { c } else { Color::BLACK }).collect()
@@ -157,7 +157,7 @@ fn cornell_glossy_converges_to_reference_as_photons_grow() {
 fn direct_visualisation_is_close_but_blotchy() {
     let settings = PhotonMapSettings { global_photons: 100_000, direct_visualization: true, ..Default::default() };
     let scene = load("cornell_caustic.xml", 32, settings);
-    let integrator = Integrator::new(&scene);
+    let integrator = scene.integrator();
     let img = render(&scene, &integrator, &RenderOptions::new(4, 3)).film.image();
     let reference =
         image_io::read_image(&repo().join("crates/caustic/tests/reference/cornell_caustic.ref.exr"), true).unwrap();
@@ -174,7 +174,7 @@ fn photon_mapper_is_deterministic_across_thread_counts() {
     let run = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         pool.install(|| {
-            let integrator = Integrator::new(&scene);
+            let integrator = scene.integrator();
             render(&scene, &integrator, &RenderOptions::new(2, 9)).film.image()
         })
     };
@@ -201,7 +201,7 @@ fn rough_glass_and_metal_agree_with_reference_on_both_sides_of_the_threshold() {
             ..Default::default()
         };
         let scene = load("cornell_glossy.xml", 32, settings);
-        let integrator = Integrator::new(&scene);
+        let integrator = scene.integrator();
         let img = render(&scene, &integrator, &RenderOptions::new(16, 4)).film.image();
         let (img, refd) = (masked(&img, &reference.data), masked(&reference.data, &reference.data));
         let (m, r) = (mean(&img).average(), mean(&refd).average());
@@ -225,7 +225,7 @@ fn work_per_camera_sample_is_small_and_cache_records_are_reused() {
     for name in ["cornell_caustic.xml", "cornell_glossy.xml"] {
         let settings = PhotonMapSettings { global_photons: 50_000, caustic_photons: 50_000, ..Default::default() };
         let scene = load(name, 32, settings);
-        let integrator = Integrator::new(&scene);
+        let integrator = scene.integrator();
         let spp = 16;
         render(&scene, &integrator, &RenderOptions::new(spp, 3));
         let Integrator::PhotonMap(pm) = &integrator else { panic!("not a photon mapper") };
@@ -264,21 +264,20 @@ fn work_per_camera_sample_is_small_and_cache_records_are_reused() {
 #[test]
 fn bounded_max_depth_bounds_the_photon_mappers_paths() {
     use caustic::integrator::{IntegratorSettings, PathSettings};
-    use caustic::render::render_scene;
-    use caustic::scene::xml::{load_file, LoadOptions};
+    use caustic::scene::xml::LoadOptions;
     let path = repo().join("scenes/reference/sphere_light.xml");
     let defaults = [("r", "0.3"), ("L", "15"), ("res", "32")].map(|(k, v)| (k.to_string(), v.to_string())).to_vec();
     for max_depth in [2, 3, 4] {
-        let mut scene = load_file(&path, &LoadOptions { defaults: defaults.clone() }).unwrap().scene;
-        scene.integrator = IntegratorSettings::Path(PathSettings { max_depth, ..PathSettings::default() });
-        let reference = render_scene(&scene, &RenderOptions::new(1024, 3)).unwrap().film.image();
-        scene.integrator = IntegratorSettings::PhotonMap(PhotonMapSettings {
+        let mut scene = common::load_with(&path, &LoadOptions { defaults: defaults.clone() });
+        scene.job.integrator = IntegratorSettings::Path(PathSettings { max_depth, ..PathSettings::default() });
+        let reference = scene.render(&RenderOptions::new(1024, 3)).unwrap().film.image();
+        scene.job.integrator = IntegratorSettings::PhotonMap(PhotonMapSettings {
             max_depth,
             global_photons: 200_000,
             caustic_photons: 20_000,
             ..PhotonMapSettings::default()
         });
-        let pm = render_scene(&scene, &RenderOptions::new(64, 3)).unwrap().film.image();
+        let pm = scene.render(&RenderOptions::new(64, 3)).unwrap().film.image();
         // The light's own pixels are left out (their coverage noise is the same for both).
         let keep: Vec<bool> = reference.iter().map(|c| c.max_component() < 2.0).collect();
         let m =

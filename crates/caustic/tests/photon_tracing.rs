@@ -7,7 +7,6 @@
 use caustic::bsdf::{Bsdf, Dielectric, Diffuse};
 use caustic::camera::{Camera, FovAxis};
 use caustic::film::Filter;
-use caustic::integrator::{IntegratorSettings, PathSettings};
 use caustic::light::{AreaLight, DirectionalLight, Light, PointLight, SpotLight};
 use caustic::math::{Color, Transform, PI};
 use caustic::photon::{trace_photons, Photon, PhotonMaps, PhotonTraceSettings};
@@ -27,9 +26,6 @@ fn scene(shapes: Vec<Shape>, bsdfs: Vec<Bsdf>, lights: Vec<Light>) -> Scene {
         lights,
         camera: Camera::new(t, 40.0, FovAxis::X, 8, 8, 0.01, 1e4, 0.0, 1.0),
         filter: Filter::Box,
-        spp: 1,
-        seed: 0,
-        integrator: IntegratorSettings::Path(PathSettings::default()),
     })
     .unwrap()
 }

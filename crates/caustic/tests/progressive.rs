@@ -8,7 +8,7 @@ use caustic::integrator::IntegratorSettings;
 use caustic::math::Color;
 use caustic::photon::tracer::{trace_photon_pass, PhotonPassBuffers, PhotonPassSettings};
 use caustic::progressive::{ProgressiveMethod, ProgressiveRenderer, ProgressiveSettings, ProgressiveState};
-use caustic::scene::xml::{load_file, load_str, LoadOptions};
+use caustic::scene::xml::{load_str, LoadOptions};
 use caustic::scene::Scene;
 use std::path::Path;
 use std::time::Instant;
@@ -19,9 +19,9 @@ use common::{block_error, mean, repo};
 const SEED: u64 = 0x5EED_0004;
 
 /// `scenes/NAME` at 32×32 with a box filter.
-fn load(name: &str) -> Scene {
+fn load(name: &str) -> common::Loaded {
     let opts = LoadOptions { defaults: vec![("res".into(), "32".into())] };
-    let mut scene = load_file(&repo().join("scenes").join(name), &opts).unwrap().scene;
+    let mut scene = common::load_with(&repo().join("scenes").join(name), &opts);
     scene.filter = Filter::Box;
     scene
 }
@@ -32,8 +32,8 @@ fn reference(name: &str) -> Vec<Color> {
 }
 
 /// The scene's path-integrator max_depth (the reference's), or -1.
-fn scene_max_depth(scene: &Scene) -> i32 {
-    match &scene.integrator {
+fn scene_max_depth(scene: &common::Loaded) -> i32 {
+    match &scene.job.integrator {
         IntegratorSettings::Path(p) => p.max_depth,
         _ => -1,
     }
@@ -229,7 +229,12 @@ fn convergence_report() {
         let reference = reference(name);
         let md = scene_max_depth(&scene);
         for m in env("METHODS", "sppm,pppm,ppm").split(',') {
-            let method = ProgressiveMethod::from_name(m).unwrap();
+            let method = match m {
+                "ppm" => ProgressiveMethod::Ppm,
+                "sppm" => ProgressiveMethod::Sppm,
+                "pppm" => ProgressiveMethod::Pppm,
+                other => panic!("unknown method {other}"),
+            };
             let s = ProgressiveSettings {
                 alpha,
                 ppm_samples: k,
@@ -457,9 +462,15 @@ fn parse_integrator(body: &str) -> Result<IntegratorSettings, String> {
         r#"<scene version="3.0.0">{body}<sensor type="perspective"><film type="hdrfilm">
         <integer name="width" value="8"/><integer name="height" value="8"/></film></sensor></scene>"#
     );
-    load_str(&xml, "test.xml", Path::new("."), &LoadOptions::default())
-        .map(|l| l.scene.integrator)
-        .map_err(|e| e.to_string())
+    caustic::job::load_str(
+        &xml,
+        "test.xml",
+        Path::new("."),
+        &LoadOptions::default(),
+        &caustic::job::Overrides::default(),
+    )
+    .map(|l| l.job.integrator)
+    .map_err(|e| e.to_string())
 }
 
 #[test]

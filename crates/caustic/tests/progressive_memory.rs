@@ -8,7 +8,7 @@
 
 use caustic::progressive::driver::{self, OutputSchedule, RunOptions};
 use caustic::progressive::{ProgressiveMethod, ProgressiveRenderer};
-use caustic::scene::xml::{self, LoadOptions};
+use caustic::scene::xml::LoadOptions;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::path::Path;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -56,7 +56,7 @@ unsafe impl GlobalAlloc for Counting {
 static GLOBAL: Counting = Counting;
 
 /// The default scene at 8×8 pixels with `photons` photon paths per pass.
-fn tiny_scene(method: ProgressiveMethod, photons: u32) -> caustic::scene::Scene {
+fn tiny_scene(method: ProgressiveMethod, photons: u32) -> caustic::job::Loaded {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/cornell_caustic.xml");
     let xml = std::fs::read_to_string(&path).unwrap();
     let a = xml.find("<integrator").unwrap();
@@ -69,7 +69,7 @@ fn tiny_scene(method: ProgressiveMethod, photons: u32) -> caustic::scene::Scene 
         &xml[b..]
     );
     let opts = LoadOptions { defaults: vec![("res".into(), "8".into())] };
-    xml::load_str(&xml, "tiny.xml", path.parent().unwrap(), &opts).unwrap().scene
+    caustic::job::load_str(&xml, "tiny.xml", path.parent().unwrap(), &opts, &Default::default()).unwrap()
 }
 
 /// Runs passes up to `total` through the driver; returns the heap's peak afterwards.
@@ -88,7 +88,7 @@ fn run_to(renderer: &mut ProgressiveRenderer, total: u32) -> usize {
 fn peak_memory_does_not_grow_with_the_number_of_passes() {
     // A warm-up pass starts rayon's pool and any lazily allocated statics before measuring.
     let warm = tiny_scene(ProgressiveMethod::Sppm, 64);
-    let mut r = ProgressiveRenderer::new(&warm, warm_settings(&warm), 1);
+    let mut r = ProgressiveRenderer::new(&warm.scene, warm_settings(&warm), 1);
     r.run_pass(None).unwrap();
     drop(r);
 
@@ -97,7 +97,7 @@ fn peak_memory_does_not_grow_with_the_number_of_passes() {
         let scene = tiny_scene(method, 64);
         let settings = warm_settings(&scene);
         assert_eq!(settings.method, method);
-        let mut renderer = ProgressiveRenderer::new(&scene, settings, 7);
+        let mut renderer = ProgressiveRenderer::new(&scene.scene, settings, 7);
         // Measure the passes only: the peak restarts from what is allocated now.
         PEAK.store(CURRENT.load(Ordering::SeqCst), Ordering::SeqCst);
         let base = CURRENT.load(Ordering::SeqCst);
@@ -123,8 +123,8 @@ fn peak_memory_does_not_grow_with_the_number_of_passes() {
     assert_eq!(report.len(), 3);
 }
 
-fn warm_settings(scene: &caustic::scene::Scene) -> caustic::progressive::ProgressiveSettings {
-    match &scene.integrator {
+fn warm_settings(scene: &caustic::job::Loaded) -> caustic::progressive::ProgressiveSettings {
+    match &scene.job.integrator {
         caustic::integrator::IntegratorSettings::Progressive(p) => p.clone(),
         other => panic!("expected a progressive integrator, got '{}'", other.name()),
     }

@@ -40,6 +40,11 @@ fn load(xml: &str, dir: &Path) -> Loaded {
     }
 }
 
+/// The integrator settings the file asks for (built by the job layer's registry).
+fn settings(l: &Loaded) -> caustic::integrator::IntegratorSettings {
+    caustic::job::registry::settings(&caustic::job::file_integrator(l.integrator.as_ref())).unwrap()
+}
+
 fn close(a: Vec3, b: Vec3) -> bool {
     (a - b).length() < 1e-5
 }
@@ -59,9 +64,9 @@ fn default_scene_loads() {
     let s = &l.scene;
     assert_eq!(s.shapes.len(), 7);
     assert_eq!(s.lights.len(), 1);
-    assert_eq!((s.camera.width, s.camera.height, s.spp), (256, 256, 64));
+    assert_eq!((s.camera.width, s.camera.height, l.spp), (256, 256, 64));
     assert!(
-        matches!(&s.integrator, caustic::integrator::IntegratorSettings::Path(p) if p.max_depth == 16 && p.rr_depth == 5)
+        matches!(&settings(&l), caustic::integrator::IntegratorSettings::Path(p) if p.max_depth == 16 && p.rr_depth == 5)
     );
     let light_shape = s.shapes.iter().position(|sh| sh.light.is_some()).unwrap();
     assert!(matches!(&s.lights[0], Light::Area(a) if a.shape as usize == light_shape));
@@ -79,7 +84,7 @@ fn default_scene_loads() {
 fn defaults_and_overrides() {
     let opts = LoadOptions { defaults: vec![("spp".into(), "16".into()), ("res".into(), "32".into())] };
     let l = load_str(DEFAULT_SCENE_XML, DEFAULT_SCENE_NAME, &repo_root().join("scenes"), &opts).unwrap();
-    assert_eq!((l.scene.camera.width, l.scene.spp), (32, 16));
+    assert_eq!((l.scene.camera.width, l.spp), (32, 16));
     // An override nobody uses is a warning, not an error.
     let opts = LoadOptions { defaults: vec![("nothing".into(), "1".into())] };
     let l = load_str(DEFAULT_SCENE_XML, DEFAULT_SCENE_NAME, &repo_root().join("scenes"), &opts).unwrap();
@@ -145,7 +150,7 @@ fn lookat_and_camera_parameters() {
     assert!((c.tan_half.y - 15f32.to_radians().tan()).abs() < 1e-5);
     assert!((c.tan_half.x - 2.0 * c.tan_half.y).abs() < 1e-5);
     assert_eq!((c.aperture_radius, c.focus_distance), (0.1, 4.0));
-    assert_eq!((l.scene.spp, l.scene.seed), (7, 3));
+    assert_eq!((l.spp, l.seed), (7, 3));
     assert_eq!(l.scene.filter, caustic::film::Filter::Tent { radius: 1.0 });
     assert!(l.warnings.is_empty(), "{:?}", l.warnings);
     // focal_length: Mitsuba's diagonal fov on 36x24 mm film.
@@ -575,10 +580,10 @@ fn vcm_cornell_scenes_load() {
         let s = &l.scene;
         assert_eq!(s.shapes.len(), shapes, "{file}");
         assert_eq!(s.lights.len(), 1, "{file}");
-        assert_eq!((s.camera.width, s.camera.height, s.spp), (512, 512, 16), "{file}");
+        assert_eq!((s.camera.width, s.camera.height, l.spp), (512, 512, 16), "{file}");
         assert_eq!(s.filter, caustic::film::Filter::Box, "{file}");
         assert!(
-            matches!(&s.integrator, caustic::integrator::IntegratorSettings::Path(p) if p.max_depth == 10),
+            matches!(&settings(&l), caustic::integrator::IntegratorSettings::Path(p) if p.max_depth == 10),
             "{file}"
         );
         assert!((s.camera.tan_half.x - 22.5f32.to_radians().tan()).abs() < 1e-5, "{file}");

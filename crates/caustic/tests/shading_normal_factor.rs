@@ -14,7 +14,7 @@ use caustic::film::Filter;
 use caustic::integrator::photon_map::PhotonMapper;
 use caustic::integrator::{BidirMode, BidirSettings, PhotonMapSettings};
 use caustic::math::Sampler;
-use caustic::scene::xml::{load_file, LoadOptions};
+use caustic::scene::xml::LoadOptions;
 use caustic::scene::Scene;
 use common::{pixel_moments, render_bidir, render_path, repo, Iterations};
 use std::fmt::Write;
@@ -125,7 +125,7 @@ fn low_poly_sphere_importance_variance() {
     std::fs::create_dir_all(&dir).unwrap();
     std::fs::write(dir.join("sphere.obj"), sphere_obj(12, 6)).unwrap();
     std::fs::write(dir.join("scene.xml"), scene_xml()).unwrap();
-    let mut scene = load_file(&dir.join("scene.xml"), &LoadOptions::default()).unwrap().scene;
+    let mut scene = common::load_with(&dir.join("scene.xml"), &LoadOptions::default());
     scene.filter = Filter::Box;
     let (w, h) = (scene.camera.width, scene.camera.height);
     let sphere: Vec<bool> = (0..w * h)
@@ -135,7 +135,7 @@ fn low_poly_sphere_importance_variance() {
             scene.intersect(&ray).is_some_and(|si| si.shape == 0)
         })
         .collect();
-    let path = summary(&render_path(&scene, 1024, 7), &sphere);
+    let path = summary(&render_path(&scene, &scene.job.integrator, 1024, 7), &sphere);
     eprintln!(
         "{} of {} pixels see the sphere; path (radiance, no factor), 1024 spp: mean {:.5}, Σ var sphere {:.3e}, rest \
          {:.3e}, max {:.2}",

@@ -4,7 +4,9 @@
 pub mod irradiance_cache;
 pub mod path;
 pub mod photon_map;
+mod photon_map_params;
 pub mod vcm;
+mod vcm_params;
 
 pub use path::{PathIntegrator, PathSettings};
 pub use photon_map::{PhotonMapSettings, PhotonMapper};
@@ -13,7 +15,7 @@ pub use vcm::{BidirMode, BidirSettings};
 use crate::geometry::Ray;
 use crate::math::{Color, Sampler};
 use crate::photon::tracer::TraceProgress;
-use crate::progressive::{ProgressiveMethod, ProgressiveSettings};
+use crate::progressive::ProgressiveSettings;
 use crate::scene::Scene;
 use std::sync::atomic::AtomicBool;
 
@@ -46,22 +48,6 @@ impl IntegratorSettings {
         }
     }
 
-    /// Names accepted by `--integrator` and `<integrator type=...>`.
-    pub const NAMES: &'static [&'static str] = &[
-        "path",
-        "photonmapper",
-        "ppm",
-        "sppm",
-        "pppm",
-        "lighttracer",
-        "ptracer",
-        "bdpt",
-        "vcm",
-        "bpm",
-        "vcm:bpm",
-        "vcm:ppm",
-    ];
-
     /// True for the progressive family (rendered by [`crate::progressive`], not [`Integrator`]).
     pub fn is_progressive(&self) -> bool {
         matches!(self, IntegratorSettings::Progressive(_))
@@ -92,19 +78,6 @@ impl IntegratorSettings {
         }
         self
     }
-
-    /// Default settings for an integrator name.
-    pub fn from_name(name: &str) -> Option<IntegratorSettings> {
-        match name {
-            "path" => Some(IntegratorSettings::Path(PathSettings::default())),
-            "photonmapper" => Some(IntegratorSettings::PhotonMap(PhotonMapSettings::default())),
-            other => match BidirMode::from_name(other) {
-                Some(m) => Some(IntegratorSettings::Bidir(BidirSettings::new(m))),
-                None => ProgressiveMethod::from_name(other)
-                    .map(|m| IntegratorSettings::Progressive(ProgressiveSettings::new(m))),
-            },
-        }
-    }
 }
 
 /// A per-pixel estimator of radiance along camera rays, with whatever its preprocess built.
@@ -115,44 +88,36 @@ pub enum Integrator {
 }
 
 impl Integrator {
-    /// Builds the scene's integrator, running its preprocess (photon tracing) to completion.
-    pub fn new(scene: &Scene) -> Integrator {
-        Integrator::build(scene, None, None, None)
+    /// Builds a per-pixel integrator, running its preprocess (photon tracing) to completion,
+    /// with `seed` for the photon mapper's maps.
+    pub fn new(scene: &Scene, settings: &IntegratorSettings, seed: u64) -> Result<Integrator, String> {
+        Integrator::build(scene, settings, seed, None, None, None)
     }
 
-    /// Builds the scene's integrator; `stop` ends a preprocess early (what was computed is
+    /// Builds a per-pixel integrator; `stop` ends a preprocess early (what was computed is
     /// kept), `progress` reports photon tracing. `time_limit` is the whole render's budget:
     /// the photon mapper's preprocess uses at most [`photon_map::preprocess_budget`] of it.
-    ///
-    /// # Panics
-    /// For progressive settings ([`IntegratorSettings::is_progressive`]): those render pass by
-    /// pass through [`crate::progressive::ProgressiveRenderer`]; and for the bidirectional
-    /// family ([`IntegratorSettings::is_bidir`]), rendered by [`vcm::render`]. Callers
-    /// dispatch on both first (as the CLI does).
+    /// The progressive and bidirectional families are not per-pixel integrators (an error
+    /// saying so); they render pass by pass through their own renderers.
     pub fn build(
         scene: &Scene,
+        settings: &IntegratorSettings,
+        seed: u64,
         stop: Option<&AtomicBool>,
         progress: Option<&(dyn Fn(TraceProgress) + Sync)>,
         time_limit: Option<std::time::Duration>,
-    ) -> Integrator {
-        match &scene.integrator {
-            IntegratorSettings::Path(s) => Integrator::Path(PathIntegrator::new(s.clone())),
-            IntegratorSettings::PhotonMap(s) => Integrator::PhotonMap(Box::new(PhotonMapper::build(
+    ) -> Result<Integrator, String> {
+        match settings {
+            IntegratorSettings::Path(s) => Ok(Integrator::Path(PathIntegrator::new(s.clone()))),
+            IntegratorSettings::PhotonMap(s) => Ok(Integrator::PhotonMap(Box::new(PhotonMapper::build(
                 scene,
                 s.clone(),
-                scene.seed,
+                seed,
                 stop,
                 progress,
                 time_limit.map(photon_map::preprocess_budget),
-            ))),
-            IntegratorSettings::Progressive(p) => panic!(
-                "integrator '{}' is progressive: render it with caustic::progressive::ProgressiveRenderer",
-                p.method.name()
-            ),
-            IntegratorSettings::Bidir(b) => panic!(
-                "integrator '{}' is bidirectional: render it with caustic::integrator::vcm::render",
-                b.mode.name()
-            ),
+            )))),
+            other => Err(format!("integrator '{}' is not a per-pixel integrator", other.name())),
         }
     }
 

@@ -12,7 +12,8 @@
 use crate::bsdf::TransportMode;
 use crate::geometry::Ray;
 use crate::math::{Color, Sampler};
-use crate::scene::Scene;
+use crate::scene::params::ParamSet;
+use crate::scene::{Scene, SceneError};
 use crate::transport::{emission_mis_weight, sample_light_mis, walk, MisConsts, SubpathState, Visit, WalkSettings};
 
 #[derive(Clone, Debug, PartialEq)]
@@ -22,6 +23,26 @@ pub struct PathSettings {
     pub hide_emitters: bool,
     /// 0 disables clamping.
     pub max_sample_value: f32,
+}
+
+impl PathSettings {
+    /// `path`'s parameters (the table above) from a parameter set (XML, `-P`, Python).
+    pub fn from_params(p: &ParamSet) -> Result<PathSettings, SceneError> {
+        let d = PathSettings::default();
+        let max_sample_value = p.float("max_sample_value", d.max_sample_value)?;
+        if !(max_sample_value >= 0.0) {
+            return Err(p.error_at(
+                "max_sample_value",
+                format!("max_sample_value is {max_sample_value}; expected ≥ 0 (0 disables clamping)"),
+            ));
+        }
+        Ok(PathSettings {
+            max_depth: p.int_in("max_depth", d.max_depth as i64, -1, i32::MAX as i64)? as i32,
+            rr_depth: p.int_in("rr_depth", d.rr_depth as i64, 1, i32::MAX as i64)? as i32,
+            hide_emitters: p.bool("hide_emitters", d.hide_emitters)?,
+            max_sample_value,
+        })
+    }
 }
 
 impl Default for PathSettings {

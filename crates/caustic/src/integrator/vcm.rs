@@ -86,18 +86,6 @@ impl BidirMode {
         }
     }
 
-    /// `lighttracer`/`ptracer`, `bdpt`, `vcm`, `bpm` and `vcm:bpm`, `vcm:ppm`.
-    pub fn from_name(name: &str) -> Option<BidirMode> {
-        Some(match name {
-            "lighttracer" | "ptracer" => BidirMode::LightTrace,
-            "bdpt" => BidirMode::Bdpt,
-            "vcm" => BidirMode::Vcm,
-            "bpm" | "vcm:bpm" => BidirMode::Bpm,
-            "vcm:ppm" => BidirMode::Ppm,
-            _ => return None,
-        })
-    }
-
     fn uses_vc(self) -> bool {
         matches!(self, BidirMode::Bdpt | BidirMode::Vcm)
     }

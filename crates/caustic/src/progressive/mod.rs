@@ -42,6 +42,7 @@
 pub mod checkpoint;
 pub mod driver;
 pub mod engine;
+mod params;
 
 pub use checkpoint::{CheckpointMeta, CHECKPOINT_VERSION};
 pub use driver::{OutputSchedule, RunOptions, RunResult};
@@ -61,15 +62,6 @@ impl ProgressiveMethod {
             ProgressiveMethod::Ppm => "ppm",
             ProgressiveMethod::Sppm => "sppm",
             ProgressiveMethod::Pppm => "pppm",
-        }
-    }
-
-    pub fn from_name(name: &str) -> Option<ProgressiveMethod> {
-        match name {
-            "ppm" => Some(ProgressiveMethod::Ppm),
-            "sppm" => Some(ProgressiveMethod::Sppm),
-            "pppm" => Some(ProgressiveMethod::Pppm),
-            _ => None,
         }
     }
 }

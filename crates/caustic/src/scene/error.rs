@@ -10,6 +10,9 @@ pub enum SceneError {
     /// A file that could not be read or parsed as a whole.
     #[error("{file}: {message}")]
     File { file: PathBuf, message: String },
+    /// A parameter given outside a scene file (`-P name=value`, a Python keyword).
+    #[error("{origin}: {message}")]
+    Param { origin: String, message: String },
     /// A scene that is inconsistent as a whole.
     #[error("invalid scene: {0}")]
     Invalid(String),

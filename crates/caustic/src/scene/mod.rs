@@ -1,9 +1,12 @@
-//! The scene: shapes, BSDFs, lights, camera, film and render settings, with the accelerator.
-//! Built by the Mitsuba XML loader ([`xml`]) or directly through [`SceneParts`].
+//! The scene: the world only — shapes, BSDFs, lights, camera and film, with the accelerator.
+//! How it is rendered (integrator, samples, seed) is a `crate::job::RenderJob` beside it.
+//! Built by the Mitsuba XML loader ([`xml`], which also hands out the `<integrator>`'s
+//! parameters as a format-neutral [`params::ParamSet`]) or directly through [`SceneParts`].
 
 pub mod builtin;
 pub mod error;
 pub mod mesh_io;
+pub mod params;
 pub mod xml;
 
 pub use error::SceneError;
@@ -13,7 +16,6 @@ use crate::bsdf::Bsdf;
 use crate::camera::Camera;
 use crate::film::Filter;
 use crate::geometry::{offset_ray_origin, Aabb, Ray, SurfaceInteraction};
-use crate::integrator::IntegratorSettings;
 use crate::light::{Light, LightSampler};
 use crate::shape::Shape;
 use glam::Vec3;
@@ -26,9 +28,6 @@ pub struct SceneParts {
     pub lights: Vec<Light>,
     pub camera: Camera,
     pub filter: Filter,
-    pub spp: u32,
-    pub seed: u64,
-    pub integrator: IntegratorSettings,
 }
 
 #[derive(Debug)]
@@ -43,9 +42,6 @@ pub struct Scene {
     pub accel: Accel,
     pub camera: Camera,
     pub filter: Filter,
-    pub spp: u32,
-    pub seed: u64,
-    pub integrator: IntegratorSettings,
     pub bounds: Aabb,
     pub center: Vec3,
     pub radius: f32,
@@ -53,7 +49,7 @@ pub struct Scene {
 
 impl Scene {
     pub fn new(parts: SceneParts) -> Result<Scene, SceneError> {
-        let SceneParts { shapes, bsdfs, mut lights, camera, filter, spp, seed, integrator } = parts;
+        let SceneParts { shapes, bsdfs, mut lights, camera, filter } = parts;
         if camera.width == 0 || camera.height == 0 {
             return Err(SceneError::invalid(format!(
                 "film is {}x{}; width and height must be at least 1",
@@ -84,9 +80,6 @@ impl Scene {
             accel,
             camera,
             filter,
-            spp,
-            seed,
-            integrator,
             bounds,
             center,
             radius,

@@ -12,8 +12,9 @@
 //! `diffuse dielectric thindielectric conductor roughconductor roughdielectric plastic
 //! roughplastic twosided mask normalmap`; textures `bitmap`; emitters `area point spot
 //! directional constant envmap`; sensors `perspective thinlens`; film `hdrfilm`; rfilters
-//! `box gaussian tent`; sampler `independent`; integrator `path` (and the names of
-//! [`crate::integrator::IntegratorSettings::NAMES`] with default settings).
+//! `box gaussian tent`; sampler `independent`. The `<integrator>` element is handed out
+//! unbuilt ([`Loaded::integrator`], a format-neutral [`PluginSpec`]): the estimators sit
+//! above the scene, and `crate::job` builds their settings from it with the registry.
 
 mod bsdfs;
 mod build;
@@ -26,8 +27,10 @@ mod textures;
 mod tree;
 mod values;
 
+pub use tree::Loc;
 pub use values::{ior_by_name, sampled_spectrum_to_rgb};
 
+use crate::scene::params::PluginSpec;
 use crate::scene::{Scene, SceneError};
 use std::path::{Path, PathBuf};
 
@@ -38,10 +41,17 @@ pub struct LoadOptions {
     pub defaults: Vec<(String, String)>,
 }
 
-/// A loaded scene with the loader's warnings (each names file, line and element).
+/// A loaded scene with the loader's warnings (each names file, line and element) and what
+/// the file says about rendering it.
 #[derive(Debug)]
 pub struct Loaded {
     pub scene: Scene,
+    /// The `<integrator>` element, unbuilt (None when the file has none: Mitsuba's default,
+    /// `path`).
+    pub integrator: Option<PluginSpec>,
+    /// The sensor's `<sampler>` `sample_count` (4 by default) and `seed` (0).
+    pub spp: u32,
+    pub seed: u64,
     pub warnings: Vec<String>,
     /// Every file the scene read besides the main document: included XML files first, then
     /// meshes, bitmaps and environment maps, as resolved paths (what a remote worker needs
@@ -61,21 +71,16 @@ pub fn load_file(path: &Path, opts: &LoadOptions) -> Result<Loaded, SceneError> 
 /// `base_dir` resolves relative paths (includes, meshes, textures).
 pub fn load_str(xml: &str, name_for_messages: &str, base_dir: &Path, opts: &LoadOptions) -> Result<Loaded, SceneError> {
     let parsed = parse::parse(xml, Path::new(name_for_messages), base_dir, &opts.defaults)?;
-    let (parts, warnings, assets) = build::build(&parsed.tree, base_dir, parsed.warnings)?;
-    let scene = Scene::new(parts)?;
+    let built = build::build(&parsed.tree, base_dir, parsed.warnings)?;
+    let scene = Scene::new(built.parts)?;
     let mut files = parsed.includes;
-    files.extend(assets);
-    Ok(Loaded { scene, warnings, files })
-}
-
-/// Reads integrator settings from a document whose root holds exactly one `<integrator>`
-/// element (e.g. `<scene version="3.0.0"><integrator type="sppm">…</integrator></scene>`),
-/// with the same parameter names, checks and messages as inside a scene: the Python API
-/// writes its keyword parameters as such a document. Returns the settings and the warnings.
-pub fn integrator_from_str(
-    xml: &str,
-    name_for_messages: &str,
-) -> Result<(crate::integrator::IntegratorSettings, Vec<String>), SceneError> {
-    let parsed = parse::parse(xml, Path::new(name_for_messages), Path::new("."), &[])?;
-    build::build_integrator(&parsed.tree, Path::new("."), parsed.warnings)
+    files.extend(built.files);
+    Ok(Loaded {
+        scene,
+        integrator: built.integrator,
+        spp: built.spp,
+        seed: built.seed,
+        warnings: built.warnings,
+        files,
+    })
 }

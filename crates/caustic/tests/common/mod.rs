@@ -4,8 +4,10 @@
 use caustic::film::Filter;
 use caustic::integrator::vcm::BidirRenderer;
 use caustic::integrator::{BidirSettings, Integrator, IntegratorSettings, PhotonMapSettings};
+use caustic::job::{self, Overrides, RenderJob};
 use caustic::math::{Color, Sampler};
-use caustic::scene::xml::{load_file, LoadOptions};
+use caustic::render::{RenderOptions, RenderResult};
+use caustic::scene::xml::LoadOptions;
 use caustic::scene::Scene;
 use glam::Vec2;
 use rayon::prelude::*;
@@ -15,13 +17,57 @@ pub fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
+/// A scene with its job; derefs to the scene.
+pub struct Loaded {
+    pub scene: Scene,
+    pub job: RenderJob,
+}
+
+impl std::ops::Deref for Loaded {
+    type Target = Scene;
+    fn deref(&self) -> &Scene {
+        &self.scene
+    }
+}
+
+impl std::ops::DerefMut for Loaded {
+    fn deref_mut(&mut self) -> &mut Scene {
+        &mut self.scene
+    }
+}
+
+impl Loaded {
+    /// The job's per-pixel integrator (its preprocess run to completion).
+    pub fn integrator(&self) -> Integrator {
+        Integrator::new(&self.scene, &self.job.integrator, self.job.seed).unwrap()
+    }
+
+    /// The whole render of the job (`caustic::job::render::render_scene`).
+    pub fn render(&self, opts: &RenderOptions) -> Result<RenderResult, String> {
+        job::render::render_scene(&self.scene, &self.job, opts)
+    }
+}
+
+/// Loads a scene file with `-D` defaults.
+pub fn load(path: &Path, defaults: &[(&str, String)]) -> Loaded {
+    let opts = LoadOptions { defaults: defaults.iter().map(|(k, v)| (k.to_string(), v.clone())).collect() };
+    let l = job::load_file(path, &opts, &Overrides::default()).unwrap_or_else(|e| panic!("{e}"));
+    Loaded { scene: l.scene, job: l.job }
+}
+
+/// Loads a scene from a string (relative paths against the repository root).
+pub fn load_xml(xml: &str) -> Result<Loaded, String> {
+    let l = job::load_str(xml, "test.xml", &repo(), &LoadOptions::default(), &Overrides::default())
+        .map_err(|e| e.to_string())?;
+    Ok(Loaded { scene: l.scene, job: l.job })
+}
+
 /// Loads `scenes/NAME` at `res`² with the photon mapper and a box filter.
-pub fn load_photon_mapped(name: &str, res: usize, settings: PhotonMapSettings) -> Scene {
-    let opts = LoadOptions { defaults: vec![("res".into(), res.to_string())] };
-    let mut scene = load_file(&repo().join("scenes").join(name), &opts).unwrap().scene;
-    scene.integrator = IntegratorSettings::PhotonMap(settings);
-    scene.filter = Filter::Box;
-    scene
+pub fn load_photon_mapped(name: &str, res: usize, settings: PhotonMapSettings) -> Loaded {
+    let mut l = load(&repo().join("scenes").join(name), &[("res", res.to_string())]);
+    l.job.integrator = IntegratorSettings::PhotonMap(settings);
+    l.scene.filter = Filter::Box;
+    l
 }
 
 pub fn mean(img: &[Color]) -> Color {
@@ -79,9 +125,10 @@ pub fn mitsuba_reference(name: &str) -> MitsubaReference {
 /// Per-iteration images of one render: `[iteration][pixel]`.
 pub type Iterations = Vec<Vec<[f32; 3]>>;
 
-/// Path tracing, one sample per pixel per iteration, box filter (uniform in the pixel).
-pub fn render_path(scene: &Scene, iterations: u32, seed: u64) -> Iterations {
-    let integrator = Integrator::new(scene);
+/// Path tracing (the job's settings, a path tracer's), one sample per pixel per iteration,
+/// box filter (uniform in the pixel).
+pub fn render_path(scene: &Scene, settings: &IntegratorSettings, iterations: u32, seed: u64) -> Iterations {
+    let integrator = Integrator::new(scene, settings, seed).unwrap();
     let (w, h) = (scene.camera.width, scene.camera.height);
     (0..iterations)
         .map(|s| {
@@ -199,4 +246,10 @@ pub fn z_test(a: &Iterations, b: &Iterations) -> ZTest {
         means: (ia, ib),
         image_z: (ia - ib) / (iva + ivb).max(1e-30).sqrt(),
     }
+}
+
+/// Loads a scene file with load options.
+pub fn load_with(path: &Path, opts: &LoadOptions) -> Loaded {
+    let l = job::load_file(path, opts, &Overrides::default()).unwrap_or_else(|e| panic!("{e}"));
+    Loaded { scene: l.scene, job: l.job }
 }

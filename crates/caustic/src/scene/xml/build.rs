@@ -9,8 +9,8 @@ use super::sensors::SensorParts;
 use super::shapes::Template;
 use super::tree::{Kind, Loc, Tree, Value};
 use crate::bsdf::{Bsdf, Diffuse};
-use crate::integrator::IntegratorSettings;
 use crate::light::Light;
+use crate::scene::params::PluginSpec;
 use crate::scene::{SceneError, SceneParts};
 use crate::shape::Shape;
 use crate::texture::{Bitmap, Texture};
@@ -39,37 +39,23 @@ pub(super) struct Builder<'t> {
     pub(super) files: Vec<PathBuf>,
 }
 
-/// Builds the scene parts from a parsed tree.
-pub(super) fn build(
-    tree: &Tree,
-    main_dir: &Path,
-    warnings: Vec<String>,
-) -> Result<(SceneParts, Vec<String>, Vec<PathBuf>), SceneError> {
-    let mut b = Builder::new(tree, main_dir, warnings);
-    let parts = b.scene()?;
-    Ok((parts, b.warnings, b.files))
+/// What the builder makes of a document: the world, and how the file asks to render it.
+pub(super) struct Built {
+    pub(super) parts: SceneParts,
+    /// The `<integrator>` element's type and parameters (None: the file has none).
+    pub(super) integrator: Option<PluginSpec>,
+    /// The sensor's `<sampler>`: sample_count and seed.
+    pub(super) spp: u32,
+    pub(super) seed: u64,
+    pub(super) warnings: Vec<String>,
+    pub(super) files: Vec<PathBuf>,
 }
 
-/// Builds the settings of the one `<integrator>` directly inside the root (an error if there
-/// is none or more than one), with the same checks as in a scene.
-pub(super) fn build_integrator(
-    tree: &Tree,
-    main_dir: &Path,
-    warnings: Vec<String>,
-) -> Result<(IntegratorSettings, Vec<String>), SceneError> {
+/// Builds the scene parts from a parsed tree.
+pub(super) fn build(tree: &Tree, main_dir: &Path, warnings: Vec<String>) -> Result<Built, SceneError> {
     let mut b = Builder::new(tree, main_dir, warnings);
-    let root = tree.root();
-    let mut found = None;
-    for p in &root.props {
-        p.used.set(true);
-        match p.value {
-            Value::Object(o) if tree.objects[o].kind == Kind::Integrator && found.is_none() => found = Some(o),
-            _ => return Err(p.loc.error("expected exactly one <integrator> element")),
-        }
-    }
-    let o = found.ok_or_else(|| root.loc.error("expected an <integrator> element"))?;
-    let settings = b.integrator(o)?;
-    Ok((settings, b.warnings))
+    let (parts, integrator, spp, seed) = b.scene()?;
+    Ok(Built { parts, integrator, spp, seed, warnings: b.warnings, files: b.files })
 }
 
 impl<'t> Builder<'t> {
@@ -125,10 +111,10 @@ impl<'t> Builder<'t> {
         self.stack.pop();
     }
 
-    fn scene(&mut self) -> Result<SceneParts, SceneError> {
+    fn scene(&mut self) -> Result<(SceneParts, Option<PluginSpec>, u32, u64), SceneError> {
         let tree = self.tree;
         let mut sensor: Option<SensorParts> = None;
-        let mut integrator: Option<(IntegratorSettings, usize)> = None;
+        let mut integrator: Option<(PluginSpec, usize)> = None;
         for p in &tree.root().props {
             p.used.set(true);
             let Value::Object(o) = p.value else {
@@ -175,16 +161,14 @@ impl<'t> Builder<'t> {
             // Scene::new requires every shape's BSDF to exist; keep the list non-empty.
             self.default_bsdf();
         }
-        Ok(SceneParts {
+        let parts = SceneParts {
             shapes: std::mem::take(&mut self.shapes),
             bsdfs: std::mem::take(&mut self.bsdfs),
             lights: std::mem::take(&mut self.lights),
             camera: sensor.camera,
             filter: sensor.filter,
-            spp: sensor.spp,
-            seed: sensor.seed,
-            integrator: integrator.map(|(s, _)| s).unwrap_or_default(),
-        })
+        };
+        Ok((parts, integrator.map(|(s, _)| s), sensor.spp, sensor.seed))
     }
 
     pub(super) fn black_bsdf(&mut self) -> u32 {

@@ -1,0 +1,186 @@
+//! The adapter of the per-pixel integrators (`path`, `photonmapper`): a pass is one sample per
+//! pixel, over tiles in parallel (rayon). Random numbers are keyed on (seed, pixel, sample
+//! index) and tiles merge in a fixed order, so the image is identical for any thread count. A
+//! stop flag ends a batch after the current tile (the unfinished batch is dropped). Batch
+//! sizes — about a million samples, a sixteenth of that under a time budget, fewer for
+//! expensive estimators — depend on the image size, the requested passes, the integrator and
+//! whether there is a budget, never on the thread count or the clock.
+
+use super::Estimator;
+use crate::film::{Block, Film};
+use crate::integrator::Integrator;
+use crate::math::{Color, Sampler};
+use crate::scene::Scene;
+use glam::Vec2;
+use rayon::prelude::*;
+use std::ops::Deref;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+
+pub const TILE_SIZE: u32 = 16;
+
+/// Samples per pixel in one batch: about a million samples, a pure function of the image
+/// size and the requested spp (never of the thread count).
+pub fn samples_per_pass(width: u32, height: u32, spp: u32) -> u32 {
+    let pixels = (width as u64 * height as u64).max(1);
+    ((1u64 << 20) / pixels).clamp(1, 64).min(spp.max(1) as u64) as u32
+}
+
+/// A per-pixel integrator (owned, boxed or borrowed: `I` derefs to it) as an [`Estimator`].
+pub struct PixelEstimator<'a, I: Deref<Target = Integrator>> {
+    scene: &'a Scene,
+    pub integrator: I,
+    seed: u64,
+    first: u32,
+    done: u32,
+    film: Film,
+    tiles: Vec<(u32, u32, u32, u32)>,
+    blocks: Vec<Block>,
+    invalid: u64,
+}
+
+impl<'a, I: Deref<Target = Integrator>> PixelEstimator<'a, I> {
+    /// Samples `first_sample`, `first_sample + 1`, … of every pixel, streams keyed on `seed`.
+    pub fn new(scene: &'a Scene, integrator: I, seed: u64, first_sample: u32) -> PixelEstimator<'a, I> {
+        let (w, h) = (scene.camera.width, scene.camera.height);
+        let film = Film::new(w, h, scene.filter);
+        let tiles: Vec<(u32, u32, u32, u32)> = (0..h.div_ceil(TILE_SIZE))
+            .flat_map(|ty| {
+                (0..w.div_ceil(TILE_SIZE)).map(move |tx| {
+                    let x = tx * TILE_SIZE;
+                    let y = ty * TILE_SIZE;
+                    (x, y, TILE_SIZE.min(w - x), TILE_SIZE.min(h - y))
+                })
+            })
+            .collect();
+        let blocks = tiles.iter().map(|&(x, y, tw, th)| film.block(x, y, tw, th)).collect();
+        PixelEstimator { scene, integrator, seed, first: first_sample, done: 0, film, tiles, blocks, invalid: 0 }
+    }
+
+    /// The film of the completed samples.
+    pub fn film(&self) -> &Film {
+        &self.film
+    }
+
+    pub fn into_film(self) -> Film {
+        self.film
+    }
+}
+
+impl<I: Deref<Target = Integrator>> Estimator for PixelEstimator<'_, I> {
+    fn name(&self) -> &'static str {
+        match &*self.integrator {
+            Integrator::Path(_) => "path",
+            Integrator::PhotonMap(_) => "photonmapper",
+        }
+    }
+
+    fn independent_passes(&self) -> bool {
+        true
+    }
+
+    fn batch_size(&self, total: u32, budgeted: bool) -> u32 {
+        let (w, h) = (self.scene.camera.width, self.scene.camera.height);
+        // Expensive estimators (final gathering) get proportionally smaller batches, so that
+        // time budgets and progress stay responsive; still independent of the thread count.
+        let mut n = (samples_per_pass(w, h, total) / self.integrator.relative_cost()).max(1);
+        if budgeted {
+            // Short batches (about 65 536 samples): the prediction then misses by little even
+            // when other load on the machine changes what a batch costs.
+            n = n.div_ceil(16);
+        }
+        n
+    }
+
+    fn render_batch(&mut self, count: u32, stop: Option<&AtomicBool>) -> u32 {
+        let (scene, integrator) = (self.scene, &*self.integrator);
+        let w = scene.camera.width;
+        let s0 = self.first.saturating_add(self.done);
+        let seed = self.seed;
+        let invalid = AtomicU64::new(0);
+        let stopped = AtomicBool::new(false);
+        self.blocks.par_iter_mut().zip(self.tiles.par_iter()).for_each(|(block, &(x0, y0, tw, th))| {
+            if stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
+                stopped.store(true, Ordering::Relaxed);
+                return;
+            }
+            block.clear();
+            let mut bad = 0u64;
+            for y in y0..y0 + th {
+                for x in x0..x0 + tw {
+                    let pixel = y * w + x;
+                    for s in s0..s0.saturating_add(count) {
+                        let mut sampler = Sampler::new(seed, 0, pixel, s);
+                        let pos = Vec2::new(x as f32, y as f32) + sampler.next_2d();
+                        let lens = sampler.next_2d();
+                        let ray = scene.camera.generate_ray(pos, lens);
+                        let mut l = integrator.li(scene, &ray, &mut sampler);
+                        if !l.is_valid() {
+                            bad += 1;
+                            l = Color::BLACK;
+                        }
+                        block.put(pos, l);
+                    }
+                }
+            }
+            integrator.flush_counters();
+            if bad > 0 {
+                invalid.fetch_add(bad, Ordering::Relaxed);
+            }
+        });
+        self.invalid += invalid.load(Ordering::Relaxed);
+        if stopped.load(Ordering::Relaxed) {
+            return 0;
+        }
+        for b in &self.blocks {
+            self.film.merge(b);
+        }
+        self.done += count;
+        count
+    }
+
+    fn first_pass(&self) -> u32 {
+        self.first
+    }
+
+    fn passes_done(&self) -> u32 {
+        self.done
+    }
+
+    fn sums(&self) -> Vec<[f64; 4]> {
+        self.film.data.clone()
+    }
+
+    fn invalid_samples(&self) -> u64 {
+        self.invalid
+    }
+
+    fn warnings(&self) -> Vec<String> {
+        self.integrator.warnings().to_vec()
+    }
+
+    fn report(&self, before: bool) -> Vec<String> {
+        let Integrator::PhotonMap(pm) = &*self.integrator else { return Vec::new() };
+        if before {
+            let cache = pm
+                .irradiance_cache()
+                .map(|c| format!(", irradiance cache {} records ({} gather rays)", c.len(), c.gather_rays))
+                .unwrap_or_default();
+            vec![format!(
+                "photon maps: {} global, {} caustic photons{cache}{}",
+                pm.global_map().len(),
+                pm.caustic_map().len(),
+                if pm.interrupted { " (interrupted)" } else { "" }
+            )]
+        } else {
+            let w = pm.work();
+            let per = |n: u64| n as f64 / w.camera_samples.max(1) as f64;
+            vec![format!(
+                "per camera sample {:.2} light samples, {:.3} gather rays, {:.4} fallback gathers; cache served {} points",
+                per(w.light_samples),
+                per(w.gather_rays),
+                per(w.fallback_gathers),
+                w.cache_served
+            )]
+        }
+    }
+}

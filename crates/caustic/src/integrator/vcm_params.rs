@@ -1,0 +1,57 @@
+//! The bidirectional family's parameter parser (the table of [`super::vcm`]).
+
+use super::vcm::{BidirMode, BidirSettings};
+use crate::scene::params::ParamSet;
+use crate::scene::SceneError;
+
+impl BidirSettings {
+    /// `<integrator type="vcm">` (with `mode` vcm, bpm or ppm), `bdpt`, `lighttracer` (and
+    /// the names whose type fixes the mode: `bpm`, `vcm:bpm`, `vcm:ppm`), from a parameter set
+    /// (XML, `-P`, Python). `mode` is the type's mode; for `vcm` the `mode` parameter picks it.
+    pub fn from_params(p: &ParamSet, mode: BidirMode, reads_mode: bool) -> Result<BidirSettings, SceneError> {
+        let mode = if reads_mode {
+            match p.string("mode", "vcm")?.as_str() {
+                "vcm" => BidirMode::Vcm,
+                "bpm" => BidirMode::Bpm,
+                "ppm" => BidirMode::Ppm,
+                other => {
+                    return Err(p.error_at("mode", format!("unknown vcm mode '{other}' (expected vcm, bpm or ppm)")))
+                }
+            }
+        } else {
+            mode
+        };
+        let d = BidirSettings::new(mode);
+        let mut s = BidirSettings {
+            max_depth: p.int_in("max_depth", d.max_depth as i64, -1, i32::MAX as i64)? as i32,
+            rr_depth: p.int_in("rr_depth", d.rr_depth as i64, 1, i32::MAX as i64)? as i32,
+            ..d
+        };
+        s.mis_power = match p.string("heuristic", "power")?.as_str() {
+            "power" => 2.0,
+            "balance" => 1.0,
+            other => {
+                return Err(p.error_at("heuristic", format!("unknown heuristic '{other}' (expected power or balance)")));
+            }
+        };
+        if mode == BidirMode::Vcm || mode == BidirMode::Bpm || mode == BidirMode::Ppm {
+            let rf = p.float("radius_factor", d.radius_factor)?;
+            if !(rf > 0.0) || !rf.is_finite() {
+                return Err(p.error_at(
+                    "radius_factor",
+                    format!("parameter 'radius_factor' of {} is {rf}; expected a finite value > 0", p.what()),
+                ));
+            }
+            let alpha = p.float("alpha", d.alpha)?;
+            if !(alpha > 0.0 && alpha <= 1.0) {
+                return Err(p.error_at(
+                    "alpha",
+                    format!("parameter 'alpha' of {} is {alpha}; expected a value in (0, 1]", p.what()),
+                ));
+            }
+            s.radius_factor = rf;
+            s.alpha = alpha;
+        }
+        Ok(s)
+    }
+}
