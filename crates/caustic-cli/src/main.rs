@@ -8,19 +8,20 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 use anyhow::Context;
+use caustic::estimator::{Estimator, ProgressiveEstimator};
 use caustic::image_io;
 use caustic::integrator::irradiance_cache::CacheProgress;
 use caustic::integrator::photon_map::preprocess_budget;
 use caustic::integrator::photon_map::Preprocess;
-use caustic::integrator::{Integrator, IntegratorSettings, PhotonMapper};
+use caustic::integrator::IntegratorSettings;
 use caustic::job::{self, Overrides, RenderJob};
 use caustic::math::Color;
 use caustic::passes::{BatchVariance, PassBuffer, PassCheckpoint};
 use caustic::photon::TraceProgress;
 use caustic::progressive::checkpoint::{self, CheckpointMeta};
-use caustic::progressive::driver::{self, OutputSchedule, RunOptions};
 use caustic::progressive::{PassStats, ProgressiveMethod, ProgressiveRenderer, ProgressiveSettings, ProgressiveState};
-use caustic::render::{self, Progress, RenderOptions};
+use caustic::render::Progress;
+use caustic::render::{OutputSchedule, RunOptions};
 use caustic::scene::builtin::{DEFAULT_SCENE_NAME, DEFAULT_SCENE_XML};
 use caustic::scene::xml::LoadOptions;
 use clap::{Parser, Subcommand};

@@ -97,7 +97,7 @@ pub(super) fn render_job(
     // The integrator's preprocess (photon tracing) shows its own progress; Ctrl-C ends it
     // early and the render goes on with the photons traced so far, for one pass (one sample
     // per pixel, so that there is an image; a second Ctrl-C quits at once).
-    let integrator = {
+    let mut estimator = {
         let spinner = if args.quiet { ProgressBar::hidden() } else { ProgressBar::new_spinner() };
         let spinner_ref = &spinner;
         let trace_progress = move |p: TraceProgress| {
@@ -108,9 +108,6 @@ pub(super) fn render_job(
             spinner_ref.tick();
         };
         let start = Instant::now();
-        // The time budget covers the whole process: the photon mapper's preprocess gets at most
-        // its share (photon_map::preprocess_budget), and rendering gets what is left (at least
-        // one pass).
         let cache_progress = move |p: CacheProgress| {
             spinner_ref.set_message(format!(
                 "irradiance cache: {}/{} sites, {} records, {} gather rays",
@@ -118,53 +115,30 @@ pub(super) fn render_job(
             ));
             spinner_ref.tick();
         };
+        // The time budget covers the whole process: the photon mapper's preprocess gets at most
+        // its share (photon_map::preprocess_budget), and rendering gets what is left (at least
+        // one pass). With a checkpoint the maps must be the complete ones every resume rebuilds
+        // (passes from maps cut short by Ctrl-C or the budget would not merge with them): the
+        // preprocess then ignores both (a second Ctrl-C still quits).
         let time_limit = args.time.map(|t| Duration::from_secs_f64(t).saturating_sub(load_start.elapsed()));
-        let integrator = match &render_job.integrator {
-            // The photon mapper's preprocess also reports its irradiance-cache prepass.
-            IntegratorSettings::PhotonMap(s) => Some(Integrator::PhotonMap(Box::new(PhotonMapper::build_with(
-                &scene,
-                s.clone(),
-                seed,
-                // With a checkpoint the maps must be the complete ones every resume rebuilds
-                // (passes from maps cut short by Ctrl-C or the budget would not merge with
-                // them): the preprocess then ignores both (a second Ctrl-C still quits).
-                &Preprocess {
-                    stop: if checkpointing { None } else { Some(&stop) },
-                    trace_progress: Some(&trace_progress),
-                    cache_progress: Some(&cache_progress),
-                    time_limit: if checkpointing { None } else { time_limit.map(preprocess_budget) },
-                },
-            )))),
-            // The bidirectional family has no preprocess; it renders through vcm::render.
-            IntegratorSettings::Bidir(_) => None,
-            IntegratorSettings::Path(_) => Some(
-                Integrator::build(&scene, &render_job.integrator, seed, Some(&stop), Some(&trace_progress), time_limit)
-                    .map_err(|e| anyhow::anyhow!("internal error: {e}"))?,
-            ),
-            IntegratorSettings::Progressive(_) => {
-                anyhow::bail!("internal error: progressive integrator '{name}' reached the per-pixel render path")
-            }
+        let pre = Preprocess {
+            stop: if checkpointing { None } else { Some(&stop) },
+            trace_progress: Some(&trace_progress),
+            cache_progress: Some(&cache_progress),
+            time_limit: if checkpointing { None } else { time_limit.map(preprocess_budget) },
         };
+        let e = job::registry::build(&scene, &render_job.integrator, seed, seed, first, &pre)
+            .map_err(|e| input_err(format!("{job_name}: {e}")))?;
         spinner.finish_and_clear();
-        if let Some(Integrator::PhotonMap(pm)) = &integrator {
-            if !args.quiet {
-                let cache = pm
-                    .irradiance_cache()
-                    .map(|c| format!(", irradiance cache {} records ({} gather rays)", c.len(), c.gather_rays))
-                    .unwrap_or_default();
-                eprintln!(
-                    "caustic: photon maps: {} global, {} caustic photons{cache} in {:.2}s{}",
-                    pm.global_map().len(),
-                    pm.caustic_map().len(),
-                    start.elapsed().as_secs_f64(),
-                    if pm.interrupted { " (interrupted)" } else { "" }
-                );
+        if !args.quiet {
+            for line in e.report(true) {
+                eprintln!("caustic: {line} in {:.2}s", start.elapsed().as_secs_f64());
             }
         }
-        for w in integrator.iter().flat_map(|i| i.warnings()) {
+        for w in e.warnings() {
             eprintln!("warning: {w}");
         }
-        integrator
+        e
     };
 
     let preprocess_stopped = stop.swap(false, Ordering::SeqCst);
@@ -196,12 +170,9 @@ pub(super) fn render_job(
     };
     let pixels = w as f64 * h as f64;
     let bar_ref = &bar;
-    // Passes done in earlier chunks of this run (the bar counts the whole run).
-    let base = AtomicU32::new(0);
-    let base_ref = &base;
     let run_start = Instant::now();
     let progress = move |p: Progress| {
-        let done = base_ref.load(Ordering::Relaxed) + p.spp_done;
+        let done = p.spp_done;
         let elapsed = run_start.elapsed();
         let rate = done as f64 * pixels / elapsed.as_secs_f64().max(1e-9);
         if spp == u32::MAX {
@@ -233,98 +204,93 @@ pub(super) fn render_job(
         }
         Ok(())
     };
-    // With --checkpoint-every the run goes in chunks of N passes or T seconds; the
-    // checkpoint and the images are written after each (and at the end).
+    // The passes held so far: a resumed checkpoint's and this run's.
+    let name = render_job.integrator.name();
+    let resumed = resume.as_ref().map(|(_, c)| c.buffer.clone());
+    let buffer_of = |e: &dyn Estimator, secs: f64| -> anyhow::Result<PassBuffer> {
+        let mut part = PassBuffer::empty(name, seed, w, h);
+        if e.passes_done() > 0 {
+            part.ranges.push((first, first + e.passes_done()));
+            part.data = e.sums();
+        }
+        part.invalid_samples = e.invalid_samples();
+        part.render_secs = secs;
+        match &resumed {
+            Some(r) => {
+                let mut all = r.clone();
+                all.merge(&part).map_err(|e| anyhow::anyhow!("internal error: {e}"))?;
+                Ok(all)
+            }
+            None => Ok(part),
+        }
+    };
     // Counted from the process's start (scene loading and the preprocess included).
     let budget = args.time.map(|t| Duration::from_secs_f64(t).saturating_sub(load_start.elapsed()));
-    let mut buffer = match &resume {
-        Some((_, c)) => c.buffer.clone(),
-        None => PassBuffer::empty(render_job.integrator.name(), seed, w, h),
-    };
-    let mut done = 0u32;
-    let mut invalid = 0u64;
     // --variance: batches of passes (32 when the pass count allows; a budget is cut in 32).
+    // The driver ends its batches at multiples of the batch size, so each variance batch is
+    // the difference of the sums at two ends.
     let mut variance = args.variance.as_ref().map(|_| BatchVariance::new(w as usize * h as usize));
     let (batch_passes, batch_time) = match (&variance, spp) {
         (None, _) => (0, None),
         (Some(_), u32::MAX) => (0, budget.map(|b| b / VARIANCE_BATCHES)),
         (Some(_), n) => (n.div_ceil(VARIANCE_BATCHES).min(n / 2).max(1), None),
     };
-    let chunk_interrupted;
-    loop {
-        let remaining = spp - done;
-        let mut chunk = if schedule.every_passes > 0 { remaining.min(schedule.every_passes) } else { remaining };
-        if batch_passes > 0 {
-            chunk = chunk.min(batch_passes);
-        }
-        let mut ropts = RenderOptions::new(chunk, seed);
-        ropts.first_sample = first + done;
-        let left = budget.map(|b| b.saturating_sub(run_start.elapsed()));
-        let every_time = match (schedule.every_time, batch_time) {
-            (Some(a), Some(b)) => Some(a.min(b)),
-            (a, b) => a.or(b),
-        };
-        ropts.time_limit = match (left, every_time) {
-            (Some(l), Some(e)) => Some(l.min(e)),
-            (l, e) => l.or(e),
-        };
-        ropts.stop = Some(&stop);
-        ropts.progress = Some(&progress);
-        let result = match &integrator {
-            Some(integrator) => render::render(&scene, integrator, &ropts),
-            None => {
-                let IntegratorSettings::Bidir(b) = &render_job.integrator else {
-                    anyhow::bail!("internal error: integrator '{}' was not built", render_job.integrator.name());
-                };
-                caustic::integrator::vcm::render(&scene, b, &ropts)
-                    .map_err(|e| input_err(format!("{job_name}: {e}")))?
-            }
-        };
-        // The passes of this chunk as a buffer, merged with those before.
-        let mut part = PassBuffer::empty(render_job.integrator.name(), seed, w, h);
-        if result.spp_done > 0 {
-            part.ranges.push((first + done, first + done + result.spp_done));
-            part.data = result.film.data;
-        }
-        part.invalid_samples = result.invalid_samples;
-        part.render_secs = result.elapsed.as_secs_f64();
+    let mut previous_sums: Vec<[f64; 4]> = vec![[0.0; 4]; w as usize * h as usize];
+    let mut last_batch = Instant::now();
+    let mut write_error: Option<anyhow::Error> = None;
+    // --checkpoint-every: the checkpoint and the images after every N passes or T seconds
+    // (only with a checkpoint file); always at the end.
+    let periodic = checkpoint_path.is_some() && (schedule.every_passes > 0 || schedule.every_time.is_some());
+    let run_opts = RunOptions {
+        until: (spp != u32::MAX).then_some(spp),
+        time_limit: budget,
+        stop: Some(&stop),
+        progress: Some(&progress),
+        schedule,
+        align: if batch_passes > 0 { batch_passes } else { schedule.every_passes },
+    };
+    let result = caustic::render::run(&mut estimator, &run_opts, &mut |e, batch| {
         if let Some(v) = &mut variance {
-            if result.spp_done > 0 {
-                v.add_batch(&part.data);
+            let close = batch.last
+                || (batch_passes > 0 && batch.passes.is_multiple_of(batch_passes))
+                || batch_time.is_some_and(|t| last_batch.elapsed() >= t);
+            if close {
+                let sums = e.sums();
+                let delta: Vec<[f64; 4]> = sums
+                    .iter()
+                    .zip(&previous_sums)
+                    .map(|(a, b)| [a[0] - b[0], a[1] - b[1], a[2] - b[2], a[3] - b[3]])
+                    .collect();
+                v.add_batch(&delta);
+                previous_sums = sums;
+                last_batch = Instant::now();
             }
         }
-        buffer.merge(&part).map_err(|e| anyhow::anyhow!("internal error: {e}"))?;
-        done += result.spp_done;
-        invalid += result.invalid_samples;
-        base.store(done, Ordering::Relaxed);
-        let stopped = stop.load(Ordering::SeqCst);
-        let out_of_time = budget.is_some_and(|b| run_start.elapsed() >= b);
-        let last = done >= spp || stopped || out_of_time || result.spp_done == 0;
-        if last {
-            chunk_interrupted = done < spp && (stopped || out_of_time || result.interrupted);
-            break;
+        if periodic && batch.output_due && !batch.last && write_error.is_none() {
+            let r = buffer_of(e, run_start.elapsed().as_secs_f64()).and_then(|b| write_all(&b));
+            if let Err(err) = r {
+                write_error = Some(err);
+                stop.store(true, Ordering::SeqCst);
+            }
         }
-        if schedule.every_passes > 0 || schedule.every_time.is_some() {
-            write_all(&buffer)?;
-        }
-    }
+    });
     bar.finish_and_clear();
+    if let Some(e) = write_error {
+        return Err(e);
+    }
+    let done = result.passes_this_run;
+    let invalid = estimator.invalid_samples();
+    let buffer = buffer_of(&*estimator, run_start.elapsed().as_secs_f64())?;
     write_all(&buffer)?;
     if let (Some(v), Some(path)) = (&variance, &args.variance) {
         write_variance(path, w, h, v)?;
     }
-    if let (Some(Integrator::PhotonMap(pm)), false) = (&integrator, args.quiet) {
-        let w = pm.work();
-        let per = |n: u64| n as f64 / w.camera_samples.max(1) as f64;
-        eprintln!(
-            "caustic: per camera sample {:.2} light samples, {:.3} gather rays, {:.4} fallback gathers; \
-             cache served {} points",
-            per(w.light_samples),
-            per(w.gather_rays),
-            per(w.fallback_gathers),
-            w.cache_served
-        );
+    if !args.quiet {
+        for line in estimator.report(false) {
+            eprintln!("caustic: {line}");
+        }
     }
+    let chunk_interrupted = result.interrupted;
     let elapsed = run_start.elapsed();
     let status = end_status(stop.load(Ordering::SeqCst) || preprocess_stopped, chunk_interrupted);
     if invalid > 0 {

@@ -116,7 +116,7 @@ pub(super) fn hms(d: Duration) -> String {
     format!("{}:{:02}:{:02}", s / 3600, s / 60 % 60, s % 60)
 }
 
-/// Renders a progressive integrator pass by pass through [`driver::run`], writing the outputs
+/// Renders a progressive integrator pass by pass through the render driver ([`caustic::render::run`]), writing the outputs
 /// after passes 1, 2, 4, … (and per `--checkpoint-every`) and at the end.
 pub(super) fn progressive_command(
     args: &RenderArgs,
@@ -203,11 +203,13 @@ pub(super) fn progressive_command(
     };
     let resumed_from = resume.as_ref().map(|(p, _, s)| (p.clone(), s.passes));
     let scene = &job.scene;
-    let mut renderer = match resume {
+    let renderer = match resume {
         Some((ckpt, _, state)) => ProgressiveRenderer::from_state(scene, settings.clone(), state)
             .map_err(|e| input_err(format!("{}: {e}", ckpt.display())))?,
         None => ProgressiveRenderer::new(scene, settings.clone(), seed),
     };
+    // The estimator's sums start at pass 0 (a resumed render holds every pass).
+    let mut estimator = ProgressiveEstimator::new(renderer, 0);
     let mut log = match &args.pass_log {
         Some(p) => Some(PassLog::open(p, resumed_from.is_some(), reference.is_some())?),
         None => None,
@@ -225,7 +227,7 @@ pub(super) fn progressive_command(
     if let Some((p, done)) = &resumed_from {
         eprintln!("caustic: resuming {} at pass {done}", p.display());
     }
-    let done_before = renderer.state().passes;
+    let done_before = estimator.renderer.state().passes;
     if let Some(m) = max_passes.filter(|&m| done_before >= m) {
         eprintln!("caustic: the checkpoint already has {done_before} of {m} passes; use --passes N to render more");
     }
@@ -281,10 +283,12 @@ pub(super) fn progressive_command(
     let mut written_pass: Option<u32> = None;
     // --variance (pppm): every pass is a batch; its image is n·mean_n − (n − 1)·mean_{n−1}.
     let mut variance = args.variance.as_ref().map(|_| (BatchVariance::new(w as usize * h as usize), Vec::new()));
-    let mut on_pass = |r: &ProgressiveRenderer, stats: &PassStats, due: bool| {
+    let mut on_pass = |e: &ProgressiveEstimator, batch: &caustic::render::Batch| {
         if write_error.is_some() {
             return;
         }
+        let (r, due) = (&e.renderer, batch.output_due);
+        let Some(stats) = e.last_stats.as_ref() else { return };
         let state = r.state();
         let image = if due || reference.is_some() || variance.is_some() { Some(r.image()) } else { None };
         if let (Some((v, previous)), Some(img)) = (&mut variance, &image) {
@@ -333,13 +337,13 @@ pub(super) fn progressive_command(
             stop.store(true, Ordering::SeqCst);
         }
     };
-    let run_opts = RunOptions { max_passes, time_limit, stop: Some(&stop), schedule };
-    let result = driver::run(&mut renderer, &run_opts, &mut on_pass);
+    let run_opts = RunOptions { until: max_passes, time_limit, stop: Some(&stop), schedule, ..Default::default() };
+    let result = caustic::render::run(&mut estimator, &run_opts, &mut on_pass);
     bar.finish_and_clear();
     if let Some(e) = write_error {
         return Err(e);
     }
-    let state = renderer.state();
+    let state = estimator.renderer.state();
     // Zero passes this run (already complete, or stopped before the first): write anyway.
     if written_pass != Some(state.passes) {
         outs.write(state, None)?;

@@ -1,10 +1,9 @@
 //! End-to-end path tracing throughput on the built-in default scene (samples/s).
 //! The Mitsuba 3 comparison on the identical XML is `bench/mitsuba_compare.py bench`.
 
-use caustic::integrator::Integrator;
+use caustic::job::{load_str, Overrides};
 use caustic::render::{render, RenderOptions};
 use caustic::scene::builtin::{DEFAULT_SCENE_NAME, DEFAULT_SCENE_XML};
-use caustic::job::{load_str, Overrides};
 use caustic::scene::xml::LoadOptions;
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use std::path::Path;
@@ -17,7 +16,8 @@ fn path_tracer(c: &mut Criterion) {
         let l = load_str(DEFAULT_SCENE_XML, DEFAULT_SCENE_NAME, Path::new("."), &opts, &Overrides::default())
             .expect("default scene");
         let scene = l.scene;
-        let integrator = Integrator::new(&scene, &l.job.integrator, l.job.seed).expect("a path tracer");
+        let integrator =
+            caustic::job::registry::pixel_integrator(&scene, &l.job.integrator, l.job.seed).expect("a path tracer");
         let spp = 4;
         group.throughput(Throughput::Elements(res as u64 * res as u64 * spp as u64));
         group.bench_function(format!("cornell_caustic_{res}x{res}_{spp}spp"), |b| {

@@ -1,42 +1,49 @@
-//! The render loop: passes of samples over tiles in parallel (rayon). Random numbers are keyed
-//! on (seed, pass, pixel, sample index) and tiles merge in a fixed order, so the image is
-//! identical for any thread count. A stop flag ends the render after the current tile (the
-//! unfinished pass is dropped). A time budget is held by prediction: a pass starts only if the
-//! longest pass so far fits in what is left of the budget (the first pass always runs), and
-//! with a budget passes are a sixteenth of their usual size (about 65 536 samples), so that
-//! what is left unused or overrun at the end stays a small fraction of the budget. Pass sizes depend on the image size, spp, the
-//! integrator and whether there is a budget, never on the thread count or the clock.
+//! The render driver: the one loop over every estimator ([`crate::estimator::Estimator`]).
+//! It renders batches of passes until a pass count, a time budget or a stop flag, reports
+//! progress after every batch, and hands the estimate out (to be written, checkpointed) after
+//! passes 1, 2, 4, 8, … and as an [`OutputSchedule`] asks, and always after the last batch.
+//!
+//! * **Budget** — held by prediction: a batch starts only if the longest batch so far fits in
+//!   what is left of the budget (the first batch always runs). Estimators with cheap passes
+//!   cut their batches short under a budget ([`crate::estimator::Estimator::batch_size`]), so
+//!   what is left unused at the end stays a small fraction of it.
+//! * **Stop flag** (Ctrl-C, a progress callback, a failed write) — read between batches and
+//!   by the per-pixel estimators between tiles: the batch in flight is dropped or, where a
+//!   pass cannot be cut (a photon pass), finished. Everything completed is kept.
+//! * **Determinism** — batch sizes depend on the job, never on the clock or the thread count,
+//!   and pass `i`'s random numbers on (seed, i) only: the image of N passes is the same
+//!   whatever the budget, the batches or the machine.
 
-use crate::film::{Block, Film};
+use crate::estimator::{Estimator, PixelEstimator};
+use crate::film::Film;
 use crate::integrator::Integrator;
-use crate::math::{Color, Sampler};
 use crate::scene::Scene;
-use glam::Vec2;
-use rayon::prelude::*;
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
-pub const TILE_SIZE: u32 = 16;
+pub use crate::estimator::{samples_per_pass, TILE_SIZE};
 
-/// Progress reported after every pass.
+/// Progress reported after every batch.
 #[derive(Clone, Copy, Debug)]
 pub struct Progress {
+    /// Passes (samples per pixel, iterations) done this run.
     pub spp_done: u32,
     pub spp_total: u32,
     pub elapsed: Duration,
 }
 
 pub struct RenderOptions<'a> {
+    /// Passes to render (`u32::MAX` with a time limit or a stop flag: until those end).
     pub spp: u32,
     pub seed: u64,
     /// Index of the first sample (pass) to render: samples `first_sample..first_sample + spp`
     /// are drawn, so batches rendered apart with the same seed add up to one render
     /// ([`crate::passes`]). 0 for an ordinary render.
     pub first_sample: u32,
-    /// Render no longer than this: no pass starts that would, by the longest pass so far, end
-    /// after it (at least one pass is rendered).
+    /// Render no longer than this: no batch starts that would, by the longest batch so far,
+    /// end after it (at least one batch is rendered).
     pub time_limit: Option<Duration>,
-    /// Set from another thread (e.g. Ctrl-C) to stop after the current tile.
+    /// Set from another thread (e.g. Ctrl-C) to stop after the current tile or pass.
     pub stop: Option<&'a AtomicBool>,
     pub progress: Option<&'a (dyn Fn(Progress) + Sync)>,
 }
@@ -50,7 +57,7 @@ impl<'a> RenderOptions<'a> {
 #[derive(Debug)]
 pub struct RenderResult {
     pub film: Film,
-    /// Samples per pixel in every completed pass.
+    /// Passes (samples per pixel, iterations) completed.
     pub spp_done: u32,
     pub elapsed: Duration,
     /// True when a stop request or the time budget ended the render early.
@@ -66,99 +73,245 @@ impl RenderResult {
     }
 }
 
-/// Samples per pixel in one pass: about a million samples per pass, a pure function of the
-/// image size and the requested spp (never of the thread count).
-pub fn samples_per_pass(width: u32, height: u32, spp: u32) -> u32 {
-    let pixels = (width as u64 * height as u64).max(1);
-    ((1u64 << 20) / pixels).clamp(1, 64).min(spp.max(1) as u64) as u32
+/// When to hand the current image out (write it, checkpoint it).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct OutputSchedule {
+    /// Also after every this many passes (0: off).
+    pub every_passes: u32,
+    /// Also when this much time passed since the last output (None: off).
+    pub every_time: Option<Duration>,
 }
 
-/// Renders `spp` samples per pixel (or until the time budget / stop flag).
-pub fn render(scene: &Scene, integrator: &Integrator, opts: &RenderOptions) -> RenderResult {
-    let (w, h) = (scene.camera.width, scene.camera.height);
-    let mut film = Film::new(w, h, scene.filter);
-    let tiles: Vec<(u32, u32, u32, u32)> = (0..h.div_ceil(TILE_SIZE))
-        .flat_map(|ty| {
-            (0..w.div_ceil(TILE_SIZE)).map(move |tx| {
-                let x = tx * TILE_SIZE;
-                let y = ty * TILE_SIZE;
-                (x, y, TILE_SIZE.min(w - x), TILE_SIZE.min(h - y))
-            })
-        })
-        .collect();
-    let start = Instant::now();
-    // Expensive estimators (final gathering) get proportionally smaller passes, so that time
-    // budgets and progress stay responsive; still independent of the thread count.
-    let mut per_pass = (samples_per_pass(w, h, opts.spp) / integrator.relative_cost()).max(1);
-    if opts.time_limit.is_some() {
-        // Short passes (about 65 536 samples): the prediction then misses by little even when
-        // other load on the machine changes what a pass costs.
-        per_pass = per_pass.div_ceil(16);
+impl OutputSchedule {
+    /// True after passes 1, 2, 4, 8, … and as `every_passes` / `every_time` ask.
+    pub fn due(&self, pass: u32, since_last_output: Duration) -> bool {
+        pass.is_power_of_two()
+            || (self.every_passes > 0 && pass.is_multiple_of(self.every_passes))
+            || self.every_time.is_some_and(|t| since_last_output >= t)
     }
-    let mut longest_pass = Duration::ZERO;
-    let invalid = AtomicU64::new(0);
-    let mut done = 0u32;
+
+    /// True when a batch that took the pass count from `start` to `end` crossed a pass the
+    /// schedule asks for, or `every_time` has run out.
+    fn due_in(&self, start: u32, end: u32, since_last_output: Duration) -> bool {
+        self.every_time.is_some_and(|t| since_last_output >= t)
+            || (start + 1..=end).any(|p| self.due(p, Duration::ZERO))
+    }
+}
+
+/// How the driver runs an estimator.
+#[derive(Clone, Copy, Default)]
+pub struct RunOptions<'a> {
+    /// Run until the estimator holds this many passes ([`Estimator::passes_done`], which for
+    /// a resumed render counts the passes before it); None: until the budget or the stop flag.
+    pub until: Option<u32>,
+    /// This run's budget, counted from the call.
+    pub time_limit: Option<Duration>,
+    pub stop: Option<&'a AtomicBool>,
+    pub progress: Option<&'a (dyn Fn(Progress) + Sync)>,
+    pub schedule: OutputSchedule,
+    /// Cut batches so that they end at multiples of this many passes (0: off), e.g. for
+    /// batches of passes whose sums a caller keeps apart (`--variance`).
+    pub align: u32,
+}
+
+/// What a batch handed out: passes done (in all, as [`Estimator::passes_done`] counts),
+/// whether the schedule asks for output now, and whether it is the run's last batch.
+#[derive(Clone, Copy, Debug)]
+pub struct Batch {
+    pub passes: u32,
+    pub passes_this_run: u32,
+    pub output_due: bool,
+    pub last: bool,
+}
+
+#[derive(Clone, Copy, Debug)]
+pub struct RunResult {
+    pub passes_this_run: u32,
+    pub elapsed: Duration,
+    /// True when the budget or the stop flag ended the run (not the pass count).
+    pub interrupted: bool,
+}
+
+/// Runs batches of passes; `on_batch(estimator, batch)` is called after every completed
+/// batch, with `output_due` true where the schedule asks for output and for the last batch.
+/// Setting the stop flag from `on_batch` (e.g. after a failed write) ends the run there.
+pub fn run<E: Estimator + ?Sized>(e: &mut E, opts: &RunOptions, on_batch: &mut dyn FnMut(&E, &Batch)) -> RunResult {
+    let start = Instant::now();
+    let stopped = || opts.stop.is_some_and(|s| s.load(Ordering::SeqCst));
+    let total = opts.until.unwrap_or(u32::MAX);
+    let begin = e.passes_done();
+    let mut longest = Duration::ZERO;
+    let mut last_output = start;
     let mut interrupted = false;
-    let mut blocks: Vec<Block> = tiles.iter().map(|&(x, y, tw, th)| film.block(x, y, tw, th)).collect();
-    while done < opts.spp {
-        let n = per_pass.min(opts.spp - done);
+    loop {
+        let done = e.passes_done();
+        if done >= total {
+            break;
+        }
+        if stopped() {
+            interrupted = true;
+            break;
+        }
+        // Budget held by prediction: the next batch costs at most about the longest so far.
         if let Some(limit) = opts.time_limit {
-            // Budget held by prediction: the next pass costs at most about the longest so far.
-            if done > 0 && start.elapsed() + longest_pass > limit {
+            if done > begin && start.elapsed() + longest > limit {
                 interrupted = true;
                 break;
             }
         }
-        let pass_start = Instant::now();
-        let stopped = AtomicBool::new(false);
-        blocks.par_iter_mut().zip(tiles.par_iter()).for_each(|(block, &(x0, y0, tw, th))| {
-            if opts.stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
-                stopped.store(true, Ordering::Relaxed);
-                return;
-            }
-            block.clear();
-            let mut bad = 0u64;
-            for y in y0..y0 + th {
-                for x in x0..x0 + tw {
-                    let pixel = y * w + x;
-                    let s0 = opts.first_sample.saturating_add(done);
-                    for s in s0..s0.saturating_add(n) {
-                        let mut sampler = Sampler::new(opts.seed, 0, pixel, s);
-                        let pos = Vec2::new(x as f32, y as f32) + sampler.next_2d();
-                        let lens = sampler.next_2d();
-                        let ray = scene.camera.generate_ray(pos, lens);
-                        let mut l = integrator.li(scene, &ray, &mut sampler);
-                        if !l.is_valid() {
-                            bad += 1;
-                            l = Color::BLACK;
-                        }
-                        block.put(pos, l);
-                    }
-                }
-            }
-            integrator.flush_counters();
-            if bad > 0 {
-                invalid.fetch_add(bad, Ordering::Relaxed);
-            }
-        });
-        if stopped.load(Ordering::Relaxed) {
+        let mut n = e.batch_size(total - begin, opts.time_limit.is_some()).clamp(1, total - done);
+        if opts.align > 0 {
+            n = n.min(opts.align - done % opts.align);
+        }
+        let batch_start = Instant::now();
+        let got = e.render_batch(n, opts.stop);
+        if got == 0 {
             interrupted = true;
             break;
         }
-        for b in &blocks {
-            film.merge(b);
-        }
-        done += n;
-        longest_pass = longest_pass.max(pass_start.elapsed());
+        longest = longest.max(batch_start.elapsed());
+        let now = e.passes_done();
         if let Some(p) = opts.progress {
-            p(Progress { spp_done: done, spp_total: opts.spp, elapsed: start.elapsed() });
+            p(Progress {
+                spp_done: now - begin,
+                spp_total: opts.until.map_or(u32::MAX, |u| u - begin),
+                elapsed: start.elapsed(),
+            });
+        }
+        let out_of_time = opts.time_limit.is_some_and(|limit| start.elapsed() + longest > limit);
+        let last = now >= total || stopped() || out_of_time || got < n;
+        let output_due = last || opts.schedule.due_in(done, now, last_output.elapsed());
+        on_batch(e, &Batch { passes: now, passes_this_run: now - begin, output_due, last });
+        if output_due {
+            last_output = Instant::now();
+        }
+        if last {
+            interrupted = now < total;
+            break;
         }
     }
+    RunResult { passes_this_run: e.passes_done() - begin, elapsed: start.elapsed(), interrupted }
+}
+
+/// Runs `e` as `opts` asks (passes `opts.spp`, budget, stop, progress) and returns its film.
+pub fn render_estimator<E: Estimator + ?Sized>(scene: &Scene, e: &mut E, opts: &RenderOptions) -> RenderResult {
+    let start = Instant::now();
+    let run_opts = RunOptions {
+        until: (opts.spp != u32::MAX).then_some(e.passes_done().saturating_add(opts.spp)),
+        time_limit: opts.time_limit,
+        stop: opts.stop,
+        progress: opts.progress,
+        ..Default::default()
+    };
+    let r = run(e, &run_opts, &mut |_, _| {});
+    let mut film = Film::new(scene.camera.width, scene.camera.height, scene.filter);
+    film.data = e.sums();
     RenderResult {
         film,
-        spp_done: done,
+        spp_done: r.passes_this_run,
         elapsed: start.elapsed(),
-        interrupted,
-        invalid_samples: invalid.load(Ordering::Relaxed),
+        interrupted: r.interrupted,
+        invalid_samples: e.invalid_samples(),
+    }
+}
+
+/// Renders `opts.spp` samples per pixel (or until the time budget / stop flag) with a
+/// per-pixel integrator.
+pub fn render(scene: &Scene, integrator: &Integrator, opts: &RenderOptions) -> RenderResult {
+    let mut e = PixelEstimator::new(scene, integrator, opts.seed, opts.first_sample);
+    render_estimator(scene, &mut e, opts)
+}
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::estimator::ProgressiveEstimator;
+    use crate::progressive::{ProgressiveMethod, ProgressiveRenderer, ProgressiveSettings};
+    use crate::scene::builtin::{DEFAULT_SCENE_NAME, DEFAULT_SCENE_XML};
+    use crate::scene::xml::{load_str, LoadOptions};
+    use crate::scene::Scene;
+    use std::path::Path;
+
+    fn tiny() -> (Scene, ProgressiveSettings) {
+        let opts = LoadOptions { defaults: vec![("res".into(), "8".into())] };
+        let scene = load_str(DEFAULT_SCENE_XML, DEFAULT_SCENE_NAME, Path::new("."), &opts).unwrap().scene;
+        let mut settings = ProgressiveSettings::new(ProgressiveMethod::Sppm);
+        settings.photons_per_pass = 64;
+        (scene, settings)
+    }
+
+    fn opts(until: Option<u32>, time_limit: Option<Duration>, stop: Option<&AtomicBool>) -> RunOptions<'_> {
+        RunOptions { until, time_limit, stop, ..Default::default() }
+    }
+
+    #[test]
+    fn run_counts_total_passes_and_hands_out_the_last_one() {
+        let (scene, settings) = tiny();
+        let mut r = ProgressiveEstimator::new(ProgressiveRenderer::new(&scene, settings, 3), 0);
+        let mut seen = Vec::new();
+        let res = run(&mut r, &opts(Some(5), None, None), &mut |_, b| seen.push((b.passes, b.output_due)));
+        assert_eq!(seen, [(1, true), (2, true), (3, false), (4, true), (5, true)]);
+        assert_eq!((res.passes_this_run, res.interrupted), (5, false));
+        // `until` counts passes done before: a second run to 7 runs 2 more, to 5 none.
+        seen.clear();
+        let res = run(&mut r, &opts(Some(7), None, None), &mut |_, b| seen.push((b.passes, b.output_due)));
+        assert_eq!(seen, [(6, false), (7, true)]);
+        assert_eq!(res.passes_this_run, 2);
+        let res = run(&mut r, &opts(Some(5), None, None), &mut |_, _| panic!("no pass expected"));
+        assert_eq!((res.passes_this_run, res.interrupted), (0, false));
+        assert_eq!(r.renderer.state().passes, 7);
+    }
+
+    #[test]
+    fn budget_and_stop_flag_end_the_run_between_passes() {
+        let (scene, settings) = tiny();
+        let mut r = ProgressiveEstimator::new(ProgressiveRenderer::new(&scene, settings, 3), 0);
+        // A spent budget still completes the pass in flight, and hands it out.
+        let mut seen = Vec::new();
+        let res = run(&mut r, &opts(None, Some(Duration::ZERO), None), &mut |_, b| seen.push((b.passes, b.output_due)));
+        assert_eq!(seen, [(1, true)]);
+        assert_eq!((res.passes_this_run, res.interrupted), (1, true));
+        // A stop flag set before the run: no pass.
+        let stop = AtomicBool::new(true);
+        let res = run(&mut r, &opts(None, None, Some(&stop)), &mut |_, _| panic!("no pass expected"));
+        assert_eq!((res.passes_this_run, res.interrupted), (0, true));
+        // Set from on_pass (as after a failed write): the run ends after that pass.
+        stop.store(false, Ordering::SeqCst);
+        let res = run(&mut r, &opts(Some(100), None, Some(&stop)), &mut |_, b| {
+            if b.passes == 3 {
+                stop.store(true, Ordering::SeqCst);
+            }
+        });
+        assert_eq!((res.passes_this_run, res.interrupted, r.renderer.state().passes), (2, true, 3));
+    }
+
+    #[test]
+    fn output_is_due_after_powers_of_two() {
+        let s = OutputSchedule::default();
+        let due: Vec<u32> = (1..=70).filter(|&p| s.due(p, Duration::ZERO)).collect();
+        assert_eq!(due, [1, 2, 4, 8, 16, 32, 64]);
+    }
+
+    /// A per-pixel batch of many passes hands the image out when it crosses a pass the
+    /// schedule asks for.
+    #[test]
+    fn a_batch_that_crosses_a_due_pass_is_due() {
+        let s = OutputSchedule { every_passes: 10, every_time: None };
+        assert!(s.due_in(0, 64, Duration::ZERO));
+        assert!(s.due_in(64, 70, Duration::ZERO));
+        assert!(!s.due_in(70, 79, Duration::ZERO));
+        assert!(s.due_in(79, 80, Duration::ZERO));
+        assert!(!OutputSchedule::default().due_in(65, 127, Duration::ZERO));
+        assert!(OutputSchedule::default().due_in(65, 128, Duration::ZERO));
+    }
+
+    #[test]
+    fn output_is_due_every_k_passes_and_after_t_seconds() {
+        let s = OutputSchedule { every_passes: 5, every_time: None };
+        let due: Vec<u32> = (1..=20).filter(|&p| s.due(p, Duration::ZERO)).collect();
+        assert_eq!(due, [1, 2, 4, 5, 8, 10, 15, 16, 20]);
+        let t = OutputSchedule { every_passes: 0, every_time: Some(Duration::from_secs(30)) };
+        assert!(!t.due(3, Duration::from_secs(29)));
+        assert!(t.due(3, Duration::from_secs(30)));
+        assert!(t.due(4, Duration::ZERO));
     }
 }

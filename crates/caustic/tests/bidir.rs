@@ -44,7 +44,6 @@ use caustic::image_io;
 use caustic::integrator::vcm::{self, BidirRenderer};
 use caustic::integrator::{BidirMode, BidirSettings, IntegratorSettings};
 use caustic::math::Color;
-use caustic::render::RenderOptions;
 use caustic::scene::xml::{load_str, LoadOptions};
 use caustic::scene::Scene;
 use common::{block_error, render_bidir, render_path, repo, Iterations};
@@ -524,7 +523,7 @@ const AREA_LIGHT: &str = r#"<shape type="rectangle">
     </shape>"#;
 
 fn render_err(scene: &Scene, mode: BidirMode) -> Option<String> {
-    vcm::render(scene, &BidirSettings::new(mode), &RenderOptions::new(1, 1)).err()
+    vcm::BidirRenderer::new(scene, BidirSettings::new(mode)).err()
 }
 
 #[test]

@@ -4,7 +4,7 @@
 use caustic::bsdf::{Bsdf, Diffuse};
 use caustic::camera::{Camera, FovAxis};
 use caustic::film::Filter;
-use caustic::integrator::{Integrator, IntegratorSettings, PathSettings};
+use caustic::integrator::{IntegratorSettings, PathSettings};
 use caustic::light::{AreaLight, ConstantLight, Light};
 use caustic::math::{Color, Transform};
 use caustic::render::{render, RenderOptions};
@@ -27,7 +27,7 @@ fn mean(img: &[Color]) -> Color {
 }
 
 fn render_scene((scene, settings): &(Scene, IntegratorSettings), spp: u32) -> Vec<Color> {
-    let integrator = Integrator::new(scene, settings, 0).unwrap();
+    let integrator = caustic::job::registry::pixel_integrator(scene, settings, 0).unwrap();
     let r = render(scene, &integrator, &RenderOptions::new(spp, 7));
     assert_eq!(r.spp_done, spp);
     r.film.image()
@@ -97,7 +97,7 @@ fn diffuse_plane_under_constant_sky_reflects_albedo() {
 #[test]
 fn image_is_identical_for_any_thread_count() {
     let (scene, settings) = furnace_scene(-1);
-    let integrator = Integrator::new(&scene, &settings, 0).unwrap();
+    let integrator = caustic::job::registry::pixel_integrator(&scene, &settings, 0).unwrap();
     let run = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         pool.install(|| render(&scene, &integrator, &RenderOptions::new(8, 3)).film.image())
@@ -113,7 +113,7 @@ fn nan_and_inf_never_reach_the_film() {
     scene.bsdfs[0] = Bsdf::Diffuse(Diffuse::new(Texture::Constant(Color::new(f32::INFINITY, 0.5, f32::NAN))));
     scene.lights[0] =
         Light::Area(AreaLight { shape: 0, radiance: Texture::Constant(Color::new(f32::NAN, 1.0, f32::INFINITY)) });
-    let integrator = Integrator::new(&scene, &settings, 0).unwrap();
+    let integrator = caustic::job::registry::pixel_integrator(&scene, &settings, 0).unwrap();
     let r = render(&scene, &integrator, &RenderOptions::new(4, 1));
     assert!(r.invalid_samples > 0, "the test must actually produce invalid samples");
     assert!(r.film.image().iter().all(|c| c.is_valid()));
@@ -122,7 +122,7 @@ fn nan_and_inf_never_reach_the_film() {
 #[test]
 fn stop_flag_keeps_completed_passes_only() {
     let (scene, settings) = furnace_scene(-1);
-    let integrator = Integrator::new(&scene, &settings, 0).unwrap();
+    let integrator = caustic::job::registry::pixel_integrator(&scene, &settings, 0).unwrap();
     let stop = std::sync::atomic::AtomicBool::new(true);
     let mut opts = RenderOptions::new(8, 1);
     opts.stop = Some(&stop);

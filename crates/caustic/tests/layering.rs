@@ -19,10 +19,10 @@
 //! `super::` paths (resolved against the file's module). Code after `#[cfg(test)]` (the unit
 //! tests at the end of a file) is not read. Edges inside one top-level module are not checked.
 //!
-//! Today's code still has the edges listed in [`KNOWN_VIOLATIONS`] (the structure issue 15
-//! removes): the check fails on any upward edge that is not listed, on any cycle among the
-//! top-level modules that no listed edge closes, and on a listed edge that no longer exists
-//! (so the list only shrinks).
+//! [`KNOWN_VIOLATIONS`] lists edges against the layering that the code may still have (empty
+//! since issue 15's restructuring): the check fails on any upward edge that is not listed, on
+//! any cycle among the top-level modules that no listed edge closes, and on a listed edge that
+//! no longer exists (so the list only shrinks).
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -57,10 +57,7 @@ const LAYERS: &[(&str, u32)] = &[
 
 /// Edges (from → to) against the layering that today's code still has: upward imports and the
 /// edge that closes a cycle inside one layer. Issue 15 removes them; none may be added.
-const KNOWN_VIOLATIONS: &[(&str, &str)] = &[
-    // vcm.rs uses render.rs's Progress / RenderOptions / RenderResult.
-    ("integrator", "render"),
-];
+const KNOWN_VIOLATIONS: &[(&str, &str)] = &[];
 
 /// Module path of a source file relative to `src/`: `lib.rs` → [], `a.rs` and `a/mod.rs` →
 /// [a], `a/b.rs` → [a, b].

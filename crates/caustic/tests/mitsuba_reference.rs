@@ -18,7 +18,7 @@
 use caustic::film::Filter;
 use caustic::image_io;
 use caustic::integrator::vcm::BidirRenderer;
-use caustic::integrator::{BidirMode, BidirSettings, Integrator, IntegratorSettings};
+use caustic::integrator::{BidirMode, BidirSettings, IntegratorSettings};
 use caustic::math::chi2::{chi2_survival, sidak_alpha};
 use caustic::math::{Color, Sampler};
 use caustic::scene::xml::LoadOptions;
@@ -102,7 +102,7 @@ fn read_meta(path: &Path) -> Meta {
 
 /// Per-pixel mean and variance of the mean from `spp` independent samples (box filter).
 fn render_moments(scene: &caustic::Scene, settings: &IntegratorSettings, spp: u32) -> (Vec<Color>, Vec<Color>) {
-    let integrator = Integrator::new(scene, settings, 0).unwrap();
+    let integrator = caustic::job::registry::pixel_integrator(scene, settings, 0).unwrap();
     let (w, h) = (scene.camera.width, scene.camera.height);
     let px: Vec<(Color, Color)> = (0..w * h)
         .into_par_iter()

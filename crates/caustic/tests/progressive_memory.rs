@@ -1,13 +1,14 @@
 //! Bounded memory over many passes (issue #4, item 8; the pbrt-v3 SPPM failure grew without
 //! bound because per-pass arenas were never reset): a counting global allocator measures the
-//! heap's peak while 1 000 tiny passes run through `progressive::driver::run`, and the peak
+//! heap's peak while 1 000 tiny passes run through `render::run`, and the peak
 //! after pass 1 000 must stay within a small constant of the peak after pass 10.
 //!
 //! One test in this file on purpose: the allocator is process-wide, and a second test running
 //! in parallel would add its own allocations to the count.
 
-use caustic::progressive::driver::{self, OutputSchedule, RunOptions};
+use caustic::estimator::ProgressiveEstimator;
 use caustic::progressive::{ProgressiveMethod, ProgressiveRenderer};
+use caustic::render::{run, RunOptions};
 use caustic::scene::xml::LoadOptions;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::path::Path;
@@ -73,14 +74,13 @@ fn tiny_scene(method: ProgressiveMethod, photons: u32) -> caustic::job::Loaded {
 }
 
 /// Runs passes up to `total` through the driver; returns the heap's peak afterwards.
-fn run_to(renderer: &mut ProgressiveRenderer, total: u32) -> usize {
-    let opts =
-        RunOptions { max_passes: Some(total), time_limit: None, stop: None, schedule: OutputSchedule::default() };
-    let before = renderer.state().passes;
-    let r = driver::run(renderer, &opts, &mut |_, _, _| {});
+fn run_to(renderer: &mut ProgressiveEstimator, total: u32) -> usize {
+    let opts = RunOptions { until: Some(total), ..Default::default() };
+    let before = renderer.renderer.state().passes;
+    let r = run(renderer, &opts, &mut |_, _| {});
     assert_eq!(r.passes_this_run, total - before);
     assert!(!r.interrupted);
-    assert_eq!(renderer.state().passes, total);
+    assert_eq!(renderer.renderer.state().passes, total);
     PEAK.load(Ordering::SeqCst)
 }
 
@@ -97,7 +97,7 @@ fn peak_memory_does_not_grow_with_the_number_of_passes() {
         let scene = tiny_scene(method, 64);
         let settings = warm_settings(&scene);
         assert_eq!(settings.method, method);
-        let mut renderer = ProgressiveRenderer::new(&scene.scene, settings, 7);
+        let mut renderer = ProgressiveEstimator::new(ProgressiveRenderer::new(&scene.scene, settings, 7), 0);
         // Measure the passes only: the peak restarts from what is allocated now.
         PEAK.store(CURRENT.load(Ordering::SeqCst), Ordering::SeqCst);
         let base = CURRENT.load(Ordering::SeqCst);

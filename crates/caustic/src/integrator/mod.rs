@@ -14,12 +14,12 @@ pub use vcm::{BidirMode, BidirSettings};
 
 use crate::geometry::Ray;
 use crate::math::{Color, Sampler};
-use crate::photon::tracer::TraceProgress;
 use crate::progressive::ProgressiveSettings;
 use crate::scene::Scene;
-use std::sync::atomic::AtomicBool;
 
-/// The integrator chosen by the scene's `<integrator>` element (or the CLI).
+/// The settings of every estimator family: what a job renders with (`crate::job::RenderJob`),
+/// read by the registry (`crate::job::registry`) from the scene's `<integrator>`, `-P` or
+/// Python keywords, and turned into a renderer of passes by `crate::job::registry::build`.
 #[derive(Clone, Debug, PartialEq)]
 pub enum IntegratorSettings {
     Path(PathSettings),
@@ -28,7 +28,7 @@ pub enum IntegratorSettings {
     /// not by [`Integrator`].
     Progressive(ProgressiveSettings),
     /// `lighttracer`/`ptracer`, `bdpt`, `vcm` (modes vcm, bpm, ppm): rendered iteration by
-    /// iteration by [`vcm::render`], not by [`Integrator`].
+    /// iteration by [`vcm::BidirRenderer`], not by [`Integrator`].
     Bidir(BidirSettings),
 }
 
@@ -53,7 +53,7 @@ impl IntegratorSettings {
         matches!(self, IntegratorSettings::Progressive(_))
     }
 
-    /// True for the bidirectional family (rendered by [`vcm::render`], not [`Integrator`]).
+    /// True for the bidirectional family (rendered by [`vcm::BidirRenderer`], not [`Integrator`]).
     pub fn is_bidir(&self) -> bool {
         matches!(self, IntegratorSettings::Bidir(_))
     }
@@ -88,39 +88,6 @@ pub enum Integrator {
 }
 
 impl Integrator {
-    /// Builds a per-pixel integrator, running its preprocess (photon tracing) to completion,
-    /// with `seed` for the photon mapper's maps.
-    pub fn new(scene: &Scene, settings: &IntegratorSettings, seed: u64) -> Result<Integrator, String> {
-        Integrator::build(scene, settings, seed, None, None, None)
-    }
-
-    /// Builds a per-pixel integrator; `stop` ends a preprocess early (what was computed is
-    /// kept), `progress` reports photon tracing. `time_limit` is the whole render's budget:
-    /// the photon mapper's preprocess uses at most [`photon_map::preprocess_budget`] of it.
-    /// The progressive and bidirectional families are not per-pixel integrators (an error
-    /// saying so); they render pass by pass through their own renderers.
-    pub fn build(
-        scene: &Scene,
-        settings: &IntegratorSettings,
-        seed: u64,
-        stop: Option<&AtomicBool>,
-        progress: Option<&(dyn Fn(TraceProgress) + Sync)>,
-        time_limit: Option<std::time::Duration>,
-    ) -> Result<Integrator, String> {
-        match settings {
-            IntegratorSettings::Path(s) => Ok(Integrator::Path(PathIntegrator::new(s.clone()))),
-            IntegratorSettings::PhotonMap(s) => Ok(Integrator::PhotonMap(Box::new(PhotonMapper::build(
-                scene,
-                s.clone(),
-                seed,
-                stop,
-                progress,
-                time_limit.map(photon_map::preprocess_budget),
-            )))),
-            other => Err(format!("integrator '{}' is not a per-pixel integrator", other.name())),
-        }
-    }
-
     /// Messages from the preprocess (empty for integrators without one).
     pub fn warnings(&self) -> &[String] {
         match self {

@@ -48,7 +48,6 @@ use crate::film::{Film, FilterSampler};
 use crate::geometry::SurfaceInteraction;
 use crate::light::Light;
 use crate::math::{prefetch, warp, Color, Sampler, Transform, INV_PI};
-use crate::render::{Progress, RenderOptions, RenderResult};
 use crate::scene::Scene;
 use crate::spatial::HashGrid;
 use crate::transport::mis::{self, VertexMis};
@@ -56,7 +55,6 @@ use crate::transport::{geo_cos, walk, MisConsts, SubpathState, Visit, WalkSettin
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU64, Ordering};
-use std::time::Instant;
 
 /// Which techniques the algorithm uses (SmallVCM's algorithm switch, made explicit).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -860,38 +858,4 @@ fn prefetch_record(records: &[MergeRecord], slot: usize) {
     let p = records.as_ptr().wrapping_add(slot) as *const u8;
     prefetch(p);
     prefetch(p.wrapping_add(std::mem::size_of::<MergeRecord>() - 1));
-}
-
-/// Renders `opts.spp` iterations from iteration `opts.first_sample` on (or until the time
-/// budget / stop flag) with one of the
-/// bidirectional methods; the result's `spp_done` counts iterations (one sample per pixel
-/// each). Errors name what the scene lacks for the method.
-pub fn render(scene: &Scene, settings: &BidirSettings, opts: &RenderOptions) -> Result<RenderResult, String> {
-    let mut r = BidirRenderer::new(scene, settings.clone())?;
-    r.start_at(opts.first_sample);
-    let start = Instant::now();
-    let mut interrupted = false;
-    while r.iterations_done() < opts.spp {
-        if opts.stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
-            interrupted = true;
-            break;
-        }
-        r.iteration(opts.seed);
-        if let Some(p) = opts.progress {
-            p(Progress { spp_done: r.iterations_done(), spp_total: opts.spp, elapsed: start.elapsed() });
-        }
-        if let Some(limit) = opts.time_limit {
-            if start.elapsed() >= limit && r.iterations_done() < opts.spp {
-                interrupted = true;
-                break;
-            }
-        }
-    }
-    Ok(RenderResult {
-        film: r.film(),
-        spp_done: r.iterations_done(),
-        elapsed: start.elapsed(),
-        interrupted,
-        invalid_samples: r.invalid_samples,
-    })
 }

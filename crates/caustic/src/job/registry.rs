@@ -1,12 +1,20 @@
 //! The one table of estimators: every name `--integrator`, `<integrator type=…>` and Python's
-//! `integrator=` accept, each with its parameter parser (which lives beside its estimator).
-//! Adding an estimator is one row here, a settings struct with `from_params`, and its
-//! renderer.
+//! `integrator=` accept, each with its parameter parser (which lives beside its estimator),
+//! and [`build`], the one place that turns settings into a renderer of passes
+//! ([`crate::estimator::Estimator`]) for the driver. Adding an estimator is one row here, a
+//! settings struct with `from_params`, an `Estimator` implementation and its arm in
+//! [`build`].
 
-use crate::integrator::{BidirMode, BidirSettings, IntegratorSettings, PathSettings, PhotonMapSettings};
-use crate::progressive::{ProgressiveMethod, ProgressiveSettings};
+use crate::estimator::{BidirEstimator, Estimator, PixelEstimator, ProgressiveEstimator};
+use crate::integrator::photon_map::Preprocess;
+use crate::integrator::vcm::BidirRenderer;
+use crate::integrator::{
+    BidirMode, BidirSettings, Integrator, IntegratorSettings, PathIntegrator, PathSettings, PhotonMapSettings,
+    PhotonMapper,
+};
+use crate::progressive::{ProgressiveMethod, ProgressiveRenderer, ProgressiveSettings};
 use crate::scene::params::{Origin, ParamSet, PluginSpec};
-use crate::scene::SceneError;
+use crate::scene::{Scene, SceneError};
 
 /// One estimator: its name, what it is, and how its settings are read.
 pub struct Entry {
@@ -113,4 +121,80 @@ pub fn settings(spec: &PluginSpec) -> Result<IntegratorSettings, SceneError> {
 pub fn defaults(name: &str) -> Result<IntegratorSettings, SceneError> {
     let what = format!("integrator '{name}'");
     settings(&PluginSpec { ty: name.to_string(), params: ParamSet::new(what.clone(), Origin::Other(what)) })
+}
+
+/// Ok when the settings' estimator renders independent passes; otherwise why not.
+pub fn check_pass_independent(settings: &IntegratorSettings) -> Result<(), String> {
+    match settings {
+        IntegratorSettings::Progressive(p) if p.method != ProgressiveMethod::Pppm => Err(format!(
+            "integrator '{}' is not pass-independent (each pass updates the per-pixel statistics of the \
+             previous one); use 'pppm', the probabilistic form whose passes are independent",
+            p.method.name()
+        )),
+        _ => Ok(()),
+    }
+}
+
+/// The checks building the estimator would make, without its preprocess (a caller probing a
+/// job learns of unsupported lights or cameras here).
+pub fn check(scene: &Scene, settings: &IntegratorSettings) -> Result<(), String> {
+    if let IntegratorSettings::Bidir(b) = settings {
+        BidirRenderer::new(scene, b.clone())?;
+    }
+    Ok(())
+}
+
+/// Builds the estimator of `settings` for passes `first`, `first + 1`, … — running its
+/// preprocess (the photon mapper's maps and irradiance cache, keyed on `map_seed`, under
+/// `pre`'s stop flag, progress and budget) — with sampling streams keyed on `seed`. The one
+/// place that turns settings into a renderer: the driver ([`crate::render::run`]) renders
+/// whatever this returns. Errors say what the scene lacks (e.g. an emitter kind the
+/// bidirectional family does not take) or that ppm/sppm cannot start past pass 0.
+pub fn build<'a>(
+    scene: &'a Scene,
+    settings: &IntegratorSettings,
+    map_seed: u64,
+    seed: u64,
+    first: u32,
+    pre: &Preprocess,
+) -> Result<Box<dyn Estimator + 'a>, String> {
+    Ok(match settings {
+        IntegratorSettings::Path(s) => Box::new(PixelEstimator::new(
+            scene,
+            Box::new(Integrator::Path(PathIntegrator::new(s.clone()))),
+            seed,
+            first,
+        )),
+        IntegratorSettings::PhotonMap(s) => {
+            let pm = PhotonMapper::build_with(scene, s.clone(), map_seed, pre);
+            Box::new(PixelEstimator::new(scene, Box::new(Integrator::PhotonMap(Box::new(pm))), seed, first))
+        }
+        IntegratorSettings::Bidir(b) => {
+            Box::new(BidirEstimator::new(BidirRenderer::new(scene, b.clone())?, seed, first))
+        }
+        IntegratorSettings::Progressive(p) => {
+            let r = if first == 0 {
+                ProgressiveRenderer::new(scene, p.clone(), seed)
+            } else {
+                ProgressiveRenderer::pppm_starting_at(scene, p.clone(), seed, first)?
+            };
+            Box::new(ProgressiveEstimator::new(r, first))
+        }
+    })
+}
+
+/// A per-pixel integrator (`path`, `photonmapper`) with its preprocess run to completion and
+/// `seed` for the photon mapper's maps, for callers that evaluate radiance along their own
+/// rays (tests, tools); the other families are not per-pixel (an error saying so).
+pub fn pixel_integrator(scene: &Scene, settings: &IntegratorSettings, seed: u64) -> Result<Integrator, String> {
+    match settings {
+        IntegratorSettings::Path(s) => Ok(Integrator::Path(PathIntegrator::new(s.clone()))),
+        IntegratorSettings::PhotonMap(s) => Ok(Integrator::PhotonMap(Box::new(PhotonMapper::build_with(
+            scene,
+            s.clone(),
+            seed,
+            &Preprocess::default(),
+        )))),
+        other => Err(format!("integrator '{}' is not a per-pixel integrator", other.name())),
+    }
 }

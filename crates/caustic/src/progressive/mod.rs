@@ -40,12 +40,10 @@
 //! in glass); block averages and images without such details converge (tests/progressive.rs).
 
 pub mod checkpoint;
-pub mod driver;
 pub mod engine;
 mod params;
 
 pub use checkpoint::{CheckpointMeta, CHECKPOINT_VERSION};
-pub use driver::{OutputSchedule, RunOptions, RunResult};
 pub use engine::{PassStats, ProgressiveRenderer, ProgressiveState};
 
 /// Which member of the progressive family.

@@ -39,7 +39,7 @@ impl std::ops::DerefMut for Loaded {
 impl Loaded {
     /// The job's per-pixel integrator (its preprocess run to completion).
     pub fn integrator(&self) -> Integrator {
-        Integrator::new(&self.scene, &self.job.integrator, self.job.seed).unwrap()
+        caustic::job::registry::pixel_integrator(&self.scene, &self.job.integrator, self.job.seed).unwrap()
     }
 
     /// The whole render of the job (`caustic::job::render::render_scene`).
@@ -128,7 +128,7 @@ pub type Iterations = Vec<Vec<[f32; 3]>>;
 /// Path tracing (the job's settings, a path tracer's), one sample per pixel per iteration,
 /// box filter (uniform in the pixel).
 pub fn render_path(scene: &Scene, settings: &IntegratorSettings, iterations: u32, seed: u64) -> Iterations {
-    let integrator = Integrator::new(scene, settings, seed).unwrap();
+    let integrator = caustic::job::registry::pixel_integrator(scene, settings, seed).unwrap();
     let (w, h) = (scene.camera.width, scene.camera.height);
     (0..iterations)
         .map(|s| {
