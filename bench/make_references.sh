@@ -27,3 +27,8 @@ done
 for m in dielectric roughdielectric conductor diffuse; do
     python3 bench/mitsuba_compare.py reference scenes/reference/water.xml --name "water_$m" --out "$out" --spp 512 --runs 64 -D res=32 -D "material=$m" --protocol mitsuba
 done
+# Plugins and scene structure of issue 14 section 5 (<path>, top-level objects referenced by
+# id, cylinder, checkerboard, orthographic sensor with clip planes): judged by the protocol.
+for s in plugins plugins_ortho; do
+    python3 bench/mitsuba_compare.py reference "scenes/reference/$s.xml" --out "$out" --spp 512 --runs 64 -D res=32 --protocol mitsuba
+done

@@ -621,3 +621,99 @@ fn vcm_cornell_scenes_load() {
         }
     }
 }
+
+/// `<path value>` (issue 14 §5): a folder searched after the including file's own directory,
+/// for includes and meshes; relative to the file; only directly in `<scene>`; a missing folder
+/// is an error naming it.
+#[test]
+fn path_elements_add_search_folders() {
+    let dir = temp_dir("path");
+    std::fs::create_dir_all(dir.join("parts/meshes")).unwrap();
+    std::fs::write(dir.join("parts/meshes/tri.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    std::fs::write(
+        dir.join("parts/world.xml"),
+        r#"<scene version="3.0.0"><shape type="obj"><string name="filename" value="tri.obj"/></shape></scene>"#,
+    )
+    .unwrap();
+    let main = r#"<scene version="3.0.0"><path value="parts"/><path value="parts/meshes"/>
+        <include filename="world.xml"/></scene>"#;
+    std::fs::write(dir.join("main.xml"), main).unwrap();
+    let l = load_file(&dir.join("main.xml"), &LoadOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(l.scene.shapes.len(), 1);
+    assert!(l.files.contains(&dir.join("parts/meshes/tri.obj")), "{:?}", l.files);
+    // Without the <path>, the mesh is not found.
+    std::fs::write(dir.join("bad.xml"), main.replace(r#"<path value="parts/meshes"/>"#, "")).unwrap();
+    let e = load_file(&dir.join("bad.xml"), &LoadOptions::default()).unwrap_err().to_string();
+    assert!(e.contains("tri.obj"), "{e}");
+    let e =
+        load_str(r#"<scene version="3.0.0"><path value="nowhere"/></scene>"#, "p.xml", &dir, &LoadOptions::default())
+            .unwrap_err()
+            .to_string();
+    assert!(e.contains("p.xml:1:") && e.contains("folder") && e.contains("nowhere"), "{e}");
+    let nested = r#"<scene version="3.0.0"><shape type="sphere"><path value="parts"/></shape></scene>"#;
+    let e = load_str(nested, "p.xml", &dir, &LoadOptions::default()).unwrap_err().to_string();
+    assert!(e.contains("only be a child of <scene>"), "{e}");
+}
+
+/// Objects declared at the top level with an id and referenced where they are used: a sampler
+/// and a film from a sensor, an area emitter from a shape (issue 14 §5). An area emitter
+/// belongs to one shape (a second reference is an error, as in Mitsuba 3); one nobody
+/// references is a warning.
+#[test]
+fn top_level_declarations_are_built_where_referenced() {
+    let xml = r#"<scene version="3.0.0">
+        <sampler type="independent" id="s"><integer name="sample_count" value="9"/></sampler>
+        <film type="hdrfilm" id="f"><integer name="width" value="12"/><integer name="height" value="7"/></film>
+        <emitter type="area" id="lamp"><rgb name="radiance" value="2"/></emitter>
+        <sensor type="perspective"><ref id="s"/><ref id="f"/></sensor>
+        <shape type="rectangle"><ref id="lamp"/></shape>
+    </scene>"#;
+    let l = load(xml, Path::new("."));
+    assert_eq!((l.scene.camera.width, l.scene.camera.height, l.spp), (12, 7, 9));
+    assert_eq!(l.scene.lights.len(), 1);
+    assert!(matches!(l.scene.lights[0], Light::Area(_)));
+    assert!(l.warnings.is_empty(), "{:?}", l.warnings);
+    let twice = xml.replace(
+        r#"<shape type="rectangle"><ref id="lamp"/></shape>"#,
+        r#"<shape type="rectangle"><ref id="lamp"/></shape><shape type="disk"><ref id="lamp"/></shape>"#,
+    );
+    let e = load_str(&twice, "t.xml", Path::new("."), &LoadOptions::default()).unwrap_err().to_string();
+    assert!(e.contains("already attached"), "{e}");
+    let unused = xml.replace(r#"<shape type="rectangle"><ref id="lamp"/></shape>"#, r#"<shape type="rectangle"/>"#);
+    let l = load(&unused, Path::new("."));
+    assert!(l.scene.lights.is_empty());
+    assert!(l.warnings.iter().any(|w| w.contains("never referenced")), "{:?}", l.warnings);
+}
+
+/// `orthographic` (Mitsuba 3): its to_world may scale the sensor region; near/far clip apply.
+/// `cylinder` with p0, p1, radius; `checkerboard` with to_uv (issue 14 §5).
+#[test]
+fn orthographic_cylinder_and_checkerboard_load() {
+    let xml = r#"<scene version="3.0.0">
+        <sensor type="orthographic"><float name="near_clip" value="0.5"/><float name="far_clip" value="9"/>
+            <transform name="to_world"><scale x="2" y="2"/><lookat origin="0, 0, 5" target="0, 0, 0" up="0, 1, 0"/></transform>
+            <film type="hdrfilm"><integer name="width" value="8"/><integer name="height" value="8"/></film></sensor>
+        <shape type="cylinder"><point name="p0" x="0" y="-1" z="0"/><point name="p1" x="0" y="1" z="0"/>
+            <float name="radius" value="0.5"/>
+            <bsdf type="diffuse"><texture type="checkerboard" name="reflectance">
+                <transform name="to_uv"><scale x="4" y="2"/></transform></texture></bsdf></shape>
+    </scene>"#;
+    let l = load(xml, Path::new("."));
+    let ray = l.scene.camera.generate_ray(Vec2::new(4.0, 4.0), Vec2::ZERO);
+    assert!((ray.o - Vec3::new(0.0, 0.0, 4.5)).length() < 1e-4 && (ray.d + Vec3::Z).length() < 1e-5, "{ray:?}");
+    assert!((ray.tmax - 8.5).abs() < 1e-3);
+    let hit = l.scene.intersect(&ray).expect("the cylinder is in front of the sensor");
+    assert!((hit.p.z - 0.5).abs() < 1e-4 && (hit.ng - Vec3::Z).length() < 1e-4, "{:?}", hit.p);
+    assert!(matches!(l.scene.shapes[0].geometry, Geometry::Cylinder(_)));
+    for (bad, want) in [
+        (r#"<float name="radius" value="0.5"/>"#, r#"<float name="radius" value="-1"/>"#),
+        (r#"<point name="p1" x="0" y="1" z="0"/>"#, r#"<point name="p1" x="0" y="-1" z="0"/>"#),
+    ] {
+        let e = load_str(&xml.replace(bad, want), "t.xml", Path::new("."), &LoadOptions::default()).unwrap_err();
+        assert!(e.to_string().contains("cylinder"), "{e}");
+    }
+    // A perspective sensor still refuses a scale in to_world.
+    let persp = xml.replace(r#"type="orthographic""#, r#"type="perspective""#);
+    let e = load_str(&persp, "t.xml", Path::new("."), &LoadOptions::default()).unwrap_err().to_string();
+    assert!(e.contains("scale"), "{e}");
+}

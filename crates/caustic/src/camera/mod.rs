@@ -1,5 +1,10 @@
-//! Cameras: Mitsuba's `perspective` and `thinlens`. Camera space: +z forward, +y up, +x left
-//! (Mitsuba's look_at); film position (0,0) is the top-left corner of the image.
+//! Cameras: Mitsuba's `perspective`, `thinlens` and `orthographic`. Camera space: +z forward,
+//! +y up, +x left (Mitsuba's look_at); film position (0,0) is the top-left corner of the image.
+//!
+//! `orthographic` (Mitsuba 3's definition): rays leave the near plane of camera space along
+//! +z from the points (x, y, near_clip), x ∈ [−1, 1] and y ∈ [−1/aspect, 1/aspect] (the image's
+//! right edge at x = −1), to a length of far_clip − near_clip; `to_world` may scale that
+//! region (a scale of 10 in x and y gives a 20-unit-wide sensor).
 
 use crate::geometry::Ray;
 use crate::math::{warp, Transform};
@@ -14,9 +19,20 @@ pub enum FovAxis {
     Larger,
 }
 
+/// How film positions map to rays.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Projection {
+    /// Through a pinhole or a thin lens (`perspective`, `thinlens`).
+    #[default]
+    Perspective,
+    /// Parallel rays along the view direction (`orthographic`).
+    Orthographic,
+}
+
 #[derive(Clone, Debug)]
 pub struct Camera {
     pub to_world: Transform,
+    pub projection: Projection,
     /// tan(fov_x/2) and tan(fov_y/2).
     pub tan_half: Vec2,
     pub near_clip: f32,
@@ -71,7 +87,25 @@ impl Camera {
                 Vec2::new(tx, tx / aspect)
             }
         };
-        Camera { to_world, tan_half, near_clip, far_clip, aperture_radius, focus_distance, width, height }
+        Camera {
+            to_world,
+            projection: Projection::Perspective,
+            tan_half,
+            near_clip,
+            far_clip,
+            aperture_radius,
+            focus_distance,
+            width,
+            height,
+        }
+    }
+
+    /// Mitsuba 3's `orthographic` sensor (module documentation); `to_world` may scale.
+    pub fn orthographic(to_world: Transform, width: u32, height: u32, near_clip: f32, far_clip: f32) -> Camera {
+        Camera {
+            projection: Projection::Orthographic,
+            ..Camera::new(to_world, 90.0, FovAxis::X, width, height, near_clip, far_clip, 0.0, 1.0)
+        }
     }
 
     /// Generates a primary ray through the film position `film` (pixels, (0,0) top-left) with
@@ -80,6 +114,13 @@ impl Camera {
     pub fn generate_ray(&self, film: Vec2, lens: Vec2) -> Ray {
         let x = film.x / self.width as f32;
         let y = film.y / self.height as f32;
+        if self.projection == Projection::Orthographic {
+            let aspect = self.width as f32 / self.height as f32;
+            let o = self.to_world.point(Vec3::new(1.0 - 2.0 * x, (1.0 - 2.0 * y) / aspect, self.near_clip));
+            let dir = self.to_world.vector(Vec3::Z).normalize();
+            let len = self.far_clip - self.near_clip;
+            return Ray::with_tmax(o, dir, if len > 0.0 && len.is_finite() { len } else { f32::INFINITY });
+        }
         // Camera-space +x is left: the image's right edge is -x.
         let d = Vec3::new((1.0 - 2.0 * x) * self.tan_half.x, (1.0 - 2.0 * y) * self.tan_half.y, 1.0);
         let (o_cam, d_cam) = if self.aperture_radius > 0.0 {
@@ -102,10 +143,11 @@ impl Camera {
         ray
     }
 
-    /// True for a pinhole camera (aperture 0): the only camera light paths can connect to.
+    /// True for a pinhole camera (perspective, aperture 0): the only camera light paths can
+    /// connect to.
     #[inline]
     pub fn is_pinhole(&self) -> bool {
-        !(self.aperture_radius > 0.0)
+        self.projection == Projection::Perspective && !(self.aperture_radius > 0.0)
     }
 
     /// The pinhole's position in world space.
@@ -154,6 +196,25 @@ impl Camera {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Orthographic rays are parallel, start on the near plane and tile the sensor region
+    /// [−1, 1] × [−1/aspect, 1/aspect] (scaled by `to_world`), the image's right edge at −x.
+    #[test]
+    fn orthographic_rays_are_parallel_and_cover_the_sensor() {
+        let to_world = Transform::look_at(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, Vec3::Y)
+            .unwrap()
+            .after(&Transform::scale(Vec3::new(2.0, 2.0, 1.0)).unwrap());
+        let cam = Camera::orthographic(to_world, 40, 20, 0.5, 100.0);
+        assert!(!cam.is_pinhole());
+        let a = cam.generate_ray(Vec2::new(0.0, 0.0), Vec2::ZERO);
+        let b = cam.generate_ray(Vec2::new(40.0, 20.0), Vec2::ZERO);
+        assert!((a.d - Vec3::new(0.0, 0.0, -1.0)).length() < 1e-6 && (b.d - a.d).length() < 1e-6);
+        // Camera +x is world -x here (looking down -z with +y up): the top-left corner is at
+        // camera (1, 1/aspect) = world (-2, 1) scaled, on the near plane z = 5 - 0.5.
+        assert!((a.o - Vec3::new(-2.0, 1.0, 4.5)).length() < 1e-5, "{}", a.o);
+        assert!((b.o - Vec3::new(2.0, -1.0, 4.5)).length() < 1e-5, "{}", b.o);
+        assert!((a.tmax - 99.5).abs() < 1e-3);
+    }
 
     /// `project` inverts `generate_ray` for a pinhole (film position and cos θ), for every fov
     /// axis and aspect, and `image_plane_dist` is where a pixel has unit area.

@@ -1,12 +1,15 @@
-//! Shapes: triangle meshes (also used for `rectangle` and `cube`), analytic spheres and disks.
+//! Shapes: triangle meshes (also used for `rectangle` and `cube`), analytic spheres, disks and
+//! cylinders.
 //!
 //! The accelerator only needs bounds and a per-primitive intersection returning (t, u, v);
 //! [`Shape::interaction`] then builds the full [`SurfaceInteraction`] once, for the closest hit.
 
+pub mod cylinder;
 pub mod disk;
 pub mod mesh;
 pub mod sphere;
 
+pub use cylinder::Cylinder;
 pub use disk::Disk;
 pub use mesh::TriangleMesh;
 pub use sphere::Sphere;
@@ -44,6 +47,7 @@ pub enum Geometry {
     Mesh(TriangleMesh),
     Sphere(Sphere),
     Disk(Disk),
+    Cylinder(Cylinder),
 }
 
 /// A shape in the scene: geometry plus the indices of what is attached to it.
@@ -67,7 +71,7 @@ impl Shape {
     pub fn primitive_count(&self) -> usize {
         match &self.geometry {
             Geometry::Mesh(m) => m.indices.len(),
-            Geometry::Sphere(_) | Geometry::Disk(_) => 1,
+            Geometry::Sphere(_) | Geometry::Disk(_) | Geometry::Cylinder(_) => 1,
         }
     }
 
@@ -76,6 +80,7 @@ impl Shape {
             Geometry::Mesh(m) => m.bounds(),
             Geometry::Sphere(s) => s.bounds(),
             Geometry::Disk(d) => d.bounds(),
+            Geometry::Cylinder(c) => c.bounds(),
         }
     }
 
@@ -85,6 +90,7 @@ impl Shape {
             Geometry::Mesh(m) => m.triangle_bounds(prim),
             Geometry::Sphere(s) => s.bounds(),
             Geometry::Disk(d) => d.bounds(),
+            Geometry::Cylinder(c) => c.bounds(),
         }
     }
 
@@ -95,6 +101,7 @@ impl Shape {
             Geometry::Mesh(m) => m.intersect_triangle(prim, ray),
             Geometry::Sphere(s) => s.intersect(ray),
             Geometry::Disk(d) => d.intersect(ray),
+            Geometry::Cylinder(c) => c.intersect(ray),
         }
     }
 
@@ -105,6 +112,7 @@ impl Shape {
             Geometry::Mesh(m) => m.interaction(ray, t, prim, u, v),
             Geometry::Sphere(s) => s.interaction(ray, t, u, v),
             Geometry::Disk(d) => d.interaction(ray, t, u, v),
+            Geometry::Cylinder(c) => c.interaction(ray, t, u, v),
         };
         si.shape = shape_index;
         si.prim = prim;
@@ -117,6 +125,7 @@ impl Shape {
             Geometry::Mesh(m) => m.surface_area(),
             Geometry::Sphere(s) => s.surface_area(),
             Geometry::Disk(d) => d.surface_area(),
+            Geometry::Cylinder(c) => c.surface_area(),
         }
     }
 
@@ -127,6 +136,7 @@ impl Shape {
             Geometry::Mesh(m) => m.sample_position(u),
             Geometry::Sphere(s) => s.sample_position(u),
             Geometry::Disk(d) => d.sample_position(u),
+            Geometry::Cylinder(c) => c.sample_position(u),
         }
     }
 

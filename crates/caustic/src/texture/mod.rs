@@ -1,16 +1,19 @@
-//! Textures: constant values and bitmaps (more variants may follow). Closed enum, static dispatch.
+//! Textures: constant values, bitmaps and Mitsuba's checkerboard. Closed enum, static dispatch.
 
 use crate::math::Color;
 use glam::Vec2;
 use std::sync::Arc;
 
 pub mod bitmap;
+pub mod checkerboard;
 pub use bitmap::Bitmap;
+pub use checkerboard::Checkerboard;
 
 #[derive(Clone, Debug)]
 pub enum Texture {
     Constant(Color),
     Bitmap(Arc<Bitmap>),
+    Checkerboard(Arc<Checkerboard>),
 }
 
 impl Texture {
@@ -24,6 +27,7 @@ impl Texture {
         match self {
             Texture::Constant(c) => *c,
             Texture::Bitmap(b) => b.eval(uv),
+            Texture::Checkerboard(c) => c.eval(uv),
         }
     }
 
@@ -34,6 +38,7 @@ impl Texture {
         match self {
             Texture::Constant(c) => c.average(),
             Texture::Bitmap(b) => b.eval(uv).luminance(),
+            Texture::Checkerboard(c) => c.eval_1(uv),
         }
     }
 
@@ -43,6 +48,7 @@ impl Texture {
         match self {
             Texture::Constant(c) => c.average(),
             Texture::Bitmap(b) => b.mean().luminance(),
+            Texture::Checkerboard(c) => 0.5 * (c.color0.mean_1() + c.color1.mean_1()),
         }
     }
 
@@ -51,6 +57,7 @@ impl Texture {
         match self {
             Texture::Constant(c) => c.max_component(),
             Texture::Bitmap(b) => b.max_value(),
+            Texture::Checkerboard(c) => c.color0.max_value().max(c.color1.max_value()),
         }
     }
 
@@ -59,6 +66,7 @@ impl Texture {
         match self {
             Texture::Constant(c) => *c,
             Texture::Bitmap(b) => b.mean(),
+            Texture::Checkerboard(c) => (c.color0.mean() + c.color1.mean()) * 0.5,
         }
     }
 

@@ -37,6 +37,8 @@ pub(super) struct Builder<'t> {
     pub(super) degenerate_warned: HashSet<usize>,
     /// Every external file the scene reads (meshes, bitmaps, environment maps), resolved.
     pub(super) files: Vec<PathBuf>,
+    /// The shape each area emitter object is attached to.
+    pub(super) emitter_owner: HashMap<usize, usize>,
 }
 
 /// What the builder makes of a document: the world, and how the file asks to render it.
@@ -77,6 +79,7 @@ impl<'t> Builder<'t> {
             stack: Vec::new(),
             degenerate_warned: HashSet::new(),
             files: Vec::new(),
+            emitter_owner: HashMap::new(),
         }
     }
 }
@@ -87,6 +90,14 @@ impl<'t> Builder<'t> {
         if !self.files.iter().any(|f| f == path) {
             self.files.push(path.to_path_buf());
         }
+    }
+
+    /// Where relative file names are looked for after their own file's directory: the
+    /// `<path>` folders, then the main scene's directory.
+    pub(super) fn search_dirs(&self) -> Vec<PathBuf> {
+        let mut v = self.tree.search_paths.clone();
+        v.push(self.main_dir.clone());
+        v
     }
 
     pub(super) fn warn(&mut self, loc: &Loc, msg: impl std::fmt::Display) {
@@ -129,6 +140,9 @@ impl<'t> Builder<'t> {
                 Kind::Texture => {
                     self.texture_object(o)?;
                 }
+                // An area emitter, film, sampler or filter declared at the top level with an
+                // id is built where it is referenced (Mitsuba allows any object there).
+                Kind::Emitter | Kind::Film | Kind::Sampler | Kind::Rfilter if self.declaration(o) => {}
                 Kind::Emitter => self.top_level_emitter(o)?,
                 Kind::Sensor => {
                     let s = self.sensor(o)?;
@@ -169,6 +183,27 @@ impl<'t> Builder<'t> {
             filter: sensor.filter,
         };
         Ok((parts, integrator.map(|(s, _)| s), sensor.spp, sensor.seed))
+    }
+
+    /// True for a top-level object with an id that only a `<ref>` instantiates: an area
+    /// emitter (its shape is the referencing one), a film, sampler or rfilter (their sensor).
+    /// One that nothing references is a warning.
+    fn declaration(&mut self, o: usize) -> bool {
+        let obj = &self.tree.objects[o];
+        let declared = obj.id.is_some() && (obj.kind != Kind::Emitter || obj.ty == "area");
+        if declared {
+            let referenced = self
+                .tree
+                .objects
+                .iter()
+                .skip(1)
+                .any(|x| x.props.iter().any(|p| matches!(p.value, Value::Object(r) if r == o)));
+            if !referenced {
+                let loc = obj.loc.clone();
+                self.warn(&loc, "declared with an id at the top level but never referenced: not used");
+            }
+        }
+        declared
     }
 
     pub(super) fn black_bsdf(&mut self) -> u32 {

@@ -87,7 +87,7 @@ impl<'t> Builder<'t> {
                 if p.bool("mis_compensation", false)? {
                     self.warn(&obj.loc, "mis_compensation is not supported; ignored");
                 }
-                let path = floc.resolve(file, &self.main_dir);
+                let path = floc.resolve(file, &self.search_dirs());
                 self.note_file(&path);
                 let bitmap = self.load_bitmap(&path, false, floc)?;
                 Light::Envmap(Envmap::new(bitmap, scale, to_world))

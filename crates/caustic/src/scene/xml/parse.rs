@@ -291,6 +291,23 @@ impl Parser {
                 self.params.entry(name.clone()).or_insert_with(|| value.clone());
                 no_children(node, &loc)
             }
+            "path" => {
+                // Mitsuba 3's <path value="…"/>: a directory prepended to the file resolver's
+                // search paths (relative to this file's directory); only directly in <scene>.
+                let a = self.attrs(ctx, node, &loc, &["value"])?;
+                let value = a.get("value").ok_or_else(|| loc.error("<path> needs a value attribute"))?;
+                no_children(node, &loc)?;
+                if self.tree.objects[parent].kind != Kind::Scene {
+                    return Err(loc.error("<path> can only be a child of <scene>"));
+                }
+                let p = Path::new(value);
+                let dir = if p.is_absolute() { p.to_path_buf() } else { ctx.dir.join(p) };
+                if !dir.is_dir() {
+                    return Err(loc.error(format!("<path>: folder '{}' not found", dir.display())));
+                }
+                self.tree.search_paths.insert(0, dir);
+                Ok(())
+            }
             "include" => {
                 let a = self.attrs(ctx, node, &loc, &["filename"])?;
                 let name = a.get("filename").ok_or_else(|| loc.error("<include> needs a filename attribute"))?;
@@ -331,7 +348,7 @@ impl Parser {
                         ""
                     };
                     return Err(loc.error(format!(
-                        "unknown element <{tag}> in {}{hint}; expected an object (shape, bsdf, texture, emitter, sensor, film, sampler, rfilter, integrator), a property (integer, float, boolean, string, rgb, spectrum, point, vector, transform), ref, default, include or alias",
+                        "unknown element <{tag}> in {}{hint}; expected an object (shape, bsdf, texture, emitter, sensor, film, sampler, rfilter, integrator), a property (integer, float, boolean, string, rgb, spectrum, point, vector, transform), ref, default, include, path or alias",
                         self.parent_what(parent)
                     )));
                 };
@@ -376,7 +393,13 @@ impl Parser {
             if p.is_absolute() {
                 p.to_path_buf()
             } else {
-                ctx.dir.join(p)
+                // This file's directory first, then the <path> search paths.
+                let local = ctx.dir.join(p);
+                if local.exists() {
+                    local
+                } else {
+                    self.tree.search_paths.iter().map(|d| d.join(p)).find(|c| c.exists()).unwrap_or(local)
+                }
             }
         };
         let canonical = std::fs::canonicalize(&path)

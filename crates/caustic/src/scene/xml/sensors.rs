@@ -24,16 +24,20 @@ impl<'t> Builder<'t> {
     pub(super) fn sensor(&mut self, o: usize) -> Result<SensorParts, SceneError> {
         let obj = &self.tree.objects[o];
         let p = Params::new(self.tree, o);
-        let thin = match obj.ty.as_str() {
-            "perspective" => false,
-            "thinlens" => true,
+        let (thin, ortho) = match obj.ty.as_str() {
+            "perspective" => (false, false),
+            "thinlens" => (true, false),
+            "orthographic" => (false, true),
             other => {
-                return Err(obj.loc.error(format!("unknown sensor type '{other}' (supported: perspective, thinlens)")))
+                return Err(obj
+                    .loc
+                    .error(format!("unknown sensor type '{other}' (supported: perspective, thinlens, orthographic)")))
             }
         };
         let to_world = p.transform("to_world")?;
         let l = Mat3::from_mat4(to_world.m);
-        if [l.x_axis, l.y_axis, l.z_axis].iter().any(|c| (c.length() - 1.0).abs() > 1e-3) {
+        // An orthographic sensor's to_world scales its sensor region (Mitsuba's definition).
+        if !ortho && [l.x_axis, l.y_axis, l.z_axis].iter().any(|c| (c.length() - 1.0).abs() > 1e-3) {
             let loc = p.get("to_world").map(|q| &q.loc).unwrap_or(&obj.loc);
             return Err(loc.error("scale factors in the camera-to-world transform are not allowed (as in Mitsuba)"));
         }
@@ -46,6 +50,16 @@ impl<'t> Builder<'t> {
             None => (4, 0),
         };
         let aspect = width as f32 / height as f32;
+        if ortho {
+            let (near, far) = Self::clip_planes(&p)?;
+            if !(l.determinant().abs() > 1e-12) {
+                return Err(obj.loc.error("the orthographic sensor's to_world is singular"));
+            }
+            self.shutter_and_srf(&p)?;
+            p.finish()?;
+            let camera = Camera::orthographic(to_world, width, height, near, far);
+            return Ok(SensorParts { camera, filter, spp, seed });
+        }
         let (fov, axis) = match (p.has("fov"), p.has("focal_length")) {
             (true, true) => return Err(obj.loc.error("give either fov or focal_length, not both")),
             (true, false) => {
@@ -85,14 +99,7 @@ impl<'t> Builder<'t> {
                 .unwrap_or(&obj.loc)
                 .error(format!("fov is {fov}; expected a value in (0, 180) degrees")));
         }
-        let near = p.float("near_clip", 0.01)?;
-        let far = p.float("far_clip", 10000.0)?;
-        if !(near > 0.0) {
-            return Err(obj.loc.error(format!("near_clip is {near}; it must be greater than zero")));
-        }
-        if !(near < far) {
-            return Err(obj.loc.error(format!("near_clip ({near}) must be smaller than far_clip ({far})")));
-        }
+        let (near, far) = Self::clip_planes(&p)?;
         let focus = p.float("focus_distance", far)?;
         let aperture = if thin {
             let a = p
@@ -114,18 +121,39 @@ impl<'t> Builder<'t> {
                 return Err(p.get(k).map(|q| &q.loc).unwrap_or(&obj.loc).error(format!("{k} is not supported yet")));
             }
         }
-        let open = p.float("shutter_open", 0.0)?;
-        let close = p.float("shutter_close", 0.0)?;
-        if close > open {
-            self.warn(&obj.loc, "motion blur is not supported; shutter_open/shutter_close are ignored");
-        }
-        if let Some(q) = p.get("srf") {
-            return Err(q.loc.error("sensor response functions (srf) are not supported"));
-        }
+        self.shutter_and_srf(&p)?;
         let _ = aspect;
         p.finish()?;
         let camera = Camera::new(to_world, fov, axis, width, height, near, far, aperture, focus);
         Ok(SensorParts { camera, filter, spp, seed })
+    }
+
+    /// `near_clip` (0.01) and `far_clip` (10⁴), checked.
+    fn clip_planes(p: &Params) -> Result<(f32, f32), SceneError> {
+        let near = p.float("near_clip", 0.01)?;
+        let far = p.float("far_clip", 10000.0)?;
+        if !(near > 0.0) {
+            return Err(p.loc().error(format!("near_clip is {near}; it must be greater than zero")));
+        }
+        if !(near < far) {
+            return Err(p.loc().error(format!("near_clip ({near}) must be smaller than far_clip ({far})")));
+        }
+        Ok((near, far))
+    }
+
+    /// The sensor parameters caustic reads but does not model: a shutter interval (motion
+    /// blur: a warning) and a sensor response function (an error).
+    fn shutter_and_srf(&mut self, p: &Params) -> Result<(), SceneError> {
+        let open = p.float("shutter_open", 0.0)?;
+        let close = p.float("shutter_close", 0.0)?;
+        if close > open {
+            let loc = p.loc().clone();
+            self.warn(&loc, "motion blur is not supported; shutter_open/shutter_close are ignored");
+        }
+        if let Some(q) = p.get("srf") {
+            return Err(q.loc.error("sensor response functions (srf) are not supported"));
+        }
+        Ok(())
     }
 
     /// Mitsuba's fallback when a scene has no sensor: a 45° perspective camera on −z of the

@@ -6,7 +6,7 @@ use crate::light::{AreaLight, Light};
 use crate::math::{Mat3, Transform};
 use crate::scene::mesh_io::{read_obj, read_ply, MeshData};
 use crate::scene::SceneError;
-use crate::shape::{Disk, Geometry, Shape, Sphere, TriangleMesh};
+use crate::shape::{Cylinder, Disk, Geometry, Shape, Sphere, TriangleMesh};
 use crate::texture::Texture;
 use glam::Vec3;
 use std::sync::Arc;
@@ -19,6 +19,7 @@ pub(super) enum Geom {
     Cube,
     Disk,
     Sphere { center: Vec3, radius: f32 },
+    Cylinder { p0: Vec3, p1: Vec3, radius: f32 },
 }
 
 /// A shape with its object-to-world transform; instances copy templates with a composed
@@ -117,7 +118,7 @@ impl<'t> Builder<'t> {
             "obj" | "ply" => {
                 let (file, floc) = p.string_required("filename")?;
                 let face_normals = p.bool("face_normals", false)?;
-                let path = floc.resolve(file, &self.main_dir);
+                let path = floc.resolve(file, &self.search_dirs());
                 self.note_file(&path);
                 let data = if obj.ty == "obj" {
                     let flip_tex = p.bool("flip_tex_coords", true)?;
@@ -134,6 +135,19 @@ impl<'t> Builder<'t> {
             "rectangle" => Geom::Rectangle,
             "cube" => Geom::Cube,
             "disk" => Geom::Disk,
+            "cylinder" => {
+                let p0 = p.vec3_opt("p0")?.unwrap_or(Vec3::ZERO);
+                let p1 = p.vec3_opt("p1")?.unwrap_or(Vec3::Z);
+                let radius = p.float("radius", 1.0)?;
+                if !(radius > 0.0) {
+                    let l = p.get("radius").map(|q| &q.loc).unwrap_or(&obj.loc);
+                    return Err(l.error(format!("cylinder radius is {radius}; expected a positive value")));
+                }
+                if p0 == p1 {
+                    return Err(obj.loc.error("cylinder p0 and p1 are the same point (a cylinder of length 0)"));
+                }
+                Geom::Cylinder { p0, p1, radius }
+            }
             "sphere" => {
                 let center = p.vec3_opt("center")?.unwrap_or(Vec3::ZERO);
                 let radius = p.float("radius", 1.0)?;
@@ -146,12 +160,26 @@ impl<'t> Builder<'t> {
             "shapegroup" => return Err(obj.loc.error("a shapegroup can only appear at the top level of the scene")),
             other => {
                 return Err(obj.loc.error(format!(
-                    "unknown shape type '{other}' (supported: obj, ply, rectangle, disk, sphere, cube, shapegroup, instance)"
+                    "unknown shape type '{other}' (supported: obj, ply, rectangle, disk, sphere, cylinder, cube, shapegroup, instance)"
                 )))
             }
         };
         let emitter = match p.nested_one(Kind::Emitter)? {
-            Some((e, _)) => Some((self.area_emitter(e)?, e)),
+            Some((e, prop)) => {
+                // As in Mitsuba 3, an emitter belongs to one shape (a <ref> to an area emitter
+                // another shape already has is an error, not a copy).
+                if let Some(&first) = self.emitter_owner.get(&e) {
+                    if first != o {
+                        let f = &self.tree.objects[first].loc;
+                        return Err(prop.loc.error(format!(
+                            "this area emitter is already attached to <{}> (line {}); an emitter belongs to one shape, as in Mitsuba 3",
+                            f.element, f.line
+                        )));
+                    }
+                }
+                self.emitter_owner.insert(e, o);
+                Some((self.area_emitter(e)?, e))
+            }
             None => None,
         };
         let bsdf = match p.nested_one(Kind::Bsdf)? {
@@ -214,6 +242,10 @@ impl<'t> Builder<'t> {
             Geom::Rectangle => Geometry::Mesh(TriangleMesh::rectangle(&t.to_world, t.flip_normals)),
             Geom::Cube => Geometry::Mesh(TriangleMesh::cube(&t.to_world, t.flip_normals)),
             Geom::Disk => Geometry::Disk(Disk::new(t.to_world, t.flip_normals)),
+            Geom::Cylinder { p0, p1, radius } => Geometry::Cylinder(
+                Cylinder::new(&t.to_world, p0, p1, radius, t.flip_normals)
+                    .ok_or_else(|| obj.loc.error("the cylinder's to_world is singular"))?,
+            ),
             Geom::Sphere { center, radius } => {
                 let m = t.to_world.after(&Transform::translate(center));
                 let l = Mat3::from_mat4(m.m);

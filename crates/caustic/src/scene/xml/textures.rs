@@ -5,7 +5,7 @@ use super::tree::{Kind, Loc, Params, Value};
 use crate::image_io::read_image;
 use crate::math::Color;
 use crate::scene::SceneError;
-use crate::texture::{Bitmap, Texture};
+use crate::texture::{Bitmap, Checkerboard, Texture};
 use std::path::Path;
 use std::sync::Arc;
 
@@ -34,16 +34,35 @@ impl<'t> Builder<'t> {
         if let Some(t) = self.textures.get(&o) {
             return Ok(t.clone());
         }
-        let t = Texture::Bitmap(self.bitmap_texture(o)?);
+        let t = if self.tree.objects[o].ty == "checkerboard" {
+            self.enter(o)?;
+            let t = self.checkerboard(o);
+            self.leave();
+            t?
+        } else {
+            Texture::Bitmap(self.bitmap_texture(o)?)
+        };
         self.textures.insert(o, t.clone());
         Ok(t)
+    }
+
+    /// `<texture type="checkerboard">`: color0 (0.4), color1 (0.2), each a value or a texture,
+    /// and to_uv.
+    fn checkerboard(&mut self, o: usize) -> Result<Texture, SceneError> {
+        let p = Params::new(self.tree, o);
+        let color0 = self.texture_param(&p, "color0", 0.4)?;
+        let color1 = self.texture_param(&p, "color1", 0.2)?;
+        let m = p.transform("to_uv")?.m;
+        p.finish()?;
+        let to_uv = [m.x_axis.x, m.y_axis.x, m.w_axis.x, m.x_axis.y, m.y_axis.y, m.w_axis.y];
+        Ok(Texture::Checkerboard(Arc::new(Checkerboard { color0, color1, to_uv })))
     }
 
     /// A `<texture type="bitmap">` as a bitmap (also for normal maps).
     pub(super) fn bitmap_texture(&mut self, o: usize) -> Result<Arc<Bitmap>, SceneError> {
         let obj = &self.tree.objects[o];
         if obj.ty != "bitmap" {
-            return Err(obj.loc.error(format!("unknown texture type '{}' (supported: bitmap)", obj.ty)));
+            return Err(obj.loc.error(format!("unknown texture type '{}' (supported: bitmap, checkerboard)", obj.ty)));
         }
         let p = Params::new(self.tree, o);
         let (file, floc) = p.string_required("filename")?;
@@ -74,7 +93,7 @@ impl<'t> Builder<'t> {
             return Err(q.loc.error("to_uv on bitmap textures is not supported yet"));
         }
         p.finish()?;
-        let path = floc.resolve(file, &self.main_dir);
+        let path = floc.resolve(file, &self.search_dirs());
         self.note_file(&path);
         self.load_bitmap(&path, raw, floc)
     }

@@ -38,8 +38,10 @@ impl Loc {
     }
 
     /// Resolves a file name written in this file: relative to the directory of the file it
-    /// appears in, falling back to `fallback_dir` (the main scene's directory).
-    pub fn resolve(&self, name: &str, fallback_dir: &Path) -> PathBuf {
+    /// appears in, then to each of `search_dirs` in order (the scene's `<path>` folders, then
+    /// the main scene's directory); a name found nowhere resolves against this file's
+    /// directory (the error then names that path).
+    pub fn resolve(&self, name: &str, search_dirs: &[PathBuf]) -> PathBuf {
         let p = Path::new(name);
         if p.is_absolute() {
             return p.to_path_buf();
@@ -48,12 +50,7 @@ impl Loc {
         if local.exists() {
             return local;
         }
-        let other = fallback_dir.join(p);
-        if other.exists() {
-            other
-        } else {
-            local
-        }
+        search_dirs.iter().map(|d| d.join(p)).find(|c| c.exists()).unwrap_or(local)
     }
 }
 
@@ -162,6 +159,8 @@ pub struct Object {
 pub struct Tree {
     pub objects: Vec<Object>,
     pub ids: HashMap<String, usize>,
+    /// `<path value="…">` folders, the last one given first (Mitsuba prepends them).
+    pub search_paths: Vec<PathBuf>,
 }
 
 impl Tree {
