@@ -91,6 +91,7 @@ use crate::math::{Color, Sampler, INV_PI};
 use crate::photon::tracer::{is_specular, trace_photons, PhotonTraceSettings, TraceProgress};
 use crate::photon::{radiance_estimate, EstimateSettings, KdTree, Kernel, KnnHeap, Photon};
 use crate::scene::Scene;
+use crate::transport::{transmittance_to_light, SegmentEnd};
 use glam::Vec2;
 use std::cell::RefCell;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -657,10 +658,14 @@ impl PhotonMapper {
                 continue;
             }
             let f = bsdf.eval(TransportMode::Radiance, si, ls.wi);
-            if f.is_black() || scene.occluded_light(si.p, si.ng, &ls) {
+            if f.is_black() {
                 continue;
             }
-            sum += f * ls.radiance / (pmf * ls.pdf);
+            let tr = transmittance_to_light(scene, SegmentEnd::surface(si), &ls);
+            if tr.is_black() {
+                continue;
+            }
+            sum += f * ls.radiance * tr / (pmf * ls.pdf);
         }
         sum / n as f32
     }

@@ -52,7 +52,7 @@ use crate::render::{Progress, RenderOptions, RenderResult};
 use crate::scene::Scene;
 use crate::spatial::HashGrid;
 use crate::transport::mis::{self, VertexMis};
-use crate::transport::{geo_cos, walk, MisConsts, SubpathState, Visit, WalkSettings};
+use crate::transport::{geo_cos, transmittance, walk, MisConsts, SegmentEnd, SubpathState, Visit, WalkSettings};
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -589,9 +589,14 @@ impl Ctx<'_, '_> {
             out.invalid += 1;
             return;
         }
-        if l.is_black() || scene.occluded_to(si.p, si.ng, self.r.cam_pos, Vec3::ZERO) {
+        if l.is_black() {
             return;
         }
+        let tr = transmittance(scene, SegmentEnd::surface(si), SegmentEnd::point(self.r.cam_pos));
+        if tr.is_black() {
+            return;
+        }
+        let l = l * tr;
         let b0 = ((pos.y - 0.5 - fr).ceil().max(0.0) as usize) / SPLAT_BAND;
         let b1 = ((pos.y - 0.5 + fr).floor().max(0.0) as usize) / SPLAT_BAND;
         for b in b0..=b1.min(out.splats.len().saturating_sub(1)) {
@@ -790,10 +795,11 @@ impl Ctx<'_, '_> {
             ill.delta,
             &self.c,
         );
-        if scene.occluded_to(si.p, si.ng, ill.p, ill.n) {
+        let tr = transmittance(scene, SegmentEnd::surface(si), SegmentEnd { p: ill.p, n: ill.n });
+        if tr.is_black() {
             return Color::BLACK;
         }
-        f * ill.radiance * (w / (pmf * ill.direct_pdf_w))
+        f * ill.radiance * (w / (pmf * ill.direct_pdf_w)) * tr
     }
 
     /// s ≥ 2, t ≥ 2: connects the camera vertex to a light vertex (report eq. 40); the
@@ -822,10 +828,14 @@ impl Ctx<'_, '_> {
         let light_pdf_a = mis::pdf_w_to_a(light_fwd, dist2, cos_cam);
         let w = mis::weight_connect(st, &lv.mis, cam_pdf_a, cam_rev, light_pdf_a, light_rev, &self.c);
         let c = f_cam * f_light * (w / dist2);
-        if c.is_black() || scene.occluded_to(si.p, si.ng, lv.si.p, lv.si.ng) {
+        if c.is_black() {
             return Color::BLACK;
         }
-        c
+        let tr = transmittance(scene, SegmentEnd::surface(si), SegmentEnd::surface(&lv.si));
+        if tr.is_black() {
+            return Color::BLACK;
+        }
+        c * tr
     }
 
     /// Vertex merging (report eqs. 42–43) with the light vertices within the radius,

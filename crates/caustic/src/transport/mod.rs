@@ -24,8 +24,10 @@
 //! still sum to one, which is all unbiasedness needs); it only adds variance where it fires.
 
 pub mod mis;
+pub mod visibility;
 
 pub use mis::MisConsts;
+pub use visibility::{transmittance, transmittance_to_light, SegmentEnd};
 
 use crate::bsdf::{Bsdf, BsdfFlags, TransportMode};
 use crate::geometry::{Ray, SurfaceInteraction};
@@ -171,7 +173,11 @@ pub fn sample_light_mis(scene: &Scene, si: &SurfaceInteraction, bsdf: &Bsdf, sam
         return Color::BLACK;
     }
     let f = bsdf.eval(TransportMode::Radiance, si, ls.wi);
-    if f.is_black() || scene.occluded_light(si.p, si.ng, &ls) {
+    if f.is_black() {
+        return Color::BLACK;
+    }
+    let tr = transmittance_to_light(scene, SegmentEnd::surface(si), &ls);
+    if tr.is_black() {
         return Color::BLACK;
     }
     let pdf_light = pmf * ls.pdf;
@@ -180,7 +186,7 @@ pub fn sample_light_mis(scene: &Scene, si: &SurfaceInteraction, bsdf: &Bsdf, sam
     } else {
         crate::math::power_heuristic(pdf_light, bsdf.pdf(TransportMode::Radiance, si, ls.wi))
     };
-    f * ls.radiance * (w / pdf_light)
+    f * ls.radiance * (w / pdf_light) * tr
 }
 
 /// MIS weight of emission found by BSDF sampling against next-event estimation (power
