@@ -91,7 +91,7 @@ use crate::math::{Color, Sampler, INV_PI};
 use crate::photon::tracer::{is_specular, trace_photons, PhotonTraceSettings, TraceProgress};
 use crate::photon::{radiance_estimate, EstimateSettings, KdTree, Kernel, KnnHeap, Photon};
 use crate::scene::Scene;
-use crate::transport::{transmittance_to_light, SegmentEnd};
+use crate::transport::{next_event, LightStrategy};
 use glam::Vec2;
 use std::cell::RefCell;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -647,25 +647,17 @@ impl PhotonMapper {
         let n = samples.max(1);
         let mut sum = Color::BLACK;
         for _ in 0..n {
-            let Some((li, pmf, _)) = scene.light_sampler.sample(sampler.next_1d()) else {
-                let _ = sampler.next_2d();
-                continue;
-            };
-            let light = &scene.lights[li];
-            let u = sampler.next_2d();
-            let Some(ls) = light.sample_li(&scene.shapes, si.p, u) else { continue };
-            if !(ls.pdf > 0.0) || ls.radiance.is_black() {
-                continue;
+            // No MIS: gather rays that reach an emitter add nothing (module documentation).
+            let c = next_event(scene, si, LightStrategy::Native, sampler, |ls| {
+                let f = bsdf.eval(TransportMode::Radiance, si, ls.wi);
+                if f.is_black() {
+                    return Color::BLACK;
+                }
+                f * ls.radiance / ls.pdf()
+            });
+            if !c.is_black() {
+                sum += c;
             }
-            let f = bsdf.eval(TransportMode::Radiance, si, ls.wi);
-            if f.is_black() {
-                continue;
-            }
-            let tr = transmittance_to_light(scene, SegmentEnd::surface(si), &ls);
-            if tr.is_black() {
-                continue;
-            }
-            sum += f * ls.radiance * tr / (pmf * ls.pdf);
         }
         sum / n as f32
     }

@@ -47,12 +47,14 @@ use crate::bsdf::{Bsdf, TransportMode};
 use crate::film::{Film, FilterSampler};
 use crate::geometry::SurfaceInteraction;
 use crate::light::Light;
-use crate::math::{prefetch, warp, Color, Sampler, Transform, INV_PI};
+use crate::math::{prefetch, Color, Sampler, Transform, INV_PI};
 use crate::render::{Progress, RenderOptions, RenderResult};
 use crate::scene::Scene;
 use crate::spatial::HashGrid;
 use crate::transport::mis::{self, VertexMis};
-use crate::transport::{geo_cos, transmittance, walk, MisConsts, SegmentEnd, SubpathState, Visit, WalkSettings};
+use crate::transport::{
+    geo_cos, next_event, transmittance, walk, LightStrategy, MisConsts, SegmentEnd, SubpathState, Visit, WalkSettings,
+};
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -438,24 +440,6 @@ impl<'a> BidirRenderer<'a> {
 /// Keys the light subpaths' random streams apart from the camera subpaths'.
 const LIGHT_STREAM: u64 = 0x4C49_4748_5450_4154;
 
-/// What NEE needs of a light: SmallVCM's `Illuminate`, with our lights.
-struct Illumination {
-    wi: Vec3,
-    /// The light point and its normal (zero for point and spot lights): the shadow ray's ends.
-    p: Vec3,
-    n: Vec3,
-    /// Radiance arriving (area lights) or intensity (point and spot lights: the 1/d² is in
-    /// `direct_pdf_w`, as in the technical report).
-    radiance: Color,
-    /// Solid-angle density of choosing this light point from the receiver, before the
-    /// light-selection pmf (d² for delta lights).
-    direct_pdf_w: f32,
-    /// Density of emitting towards the receiver (position × direction), before the pmf.
-    emission_pdf_w: f32,
-    cos_light: f32,
-    delta: bool,
-}
-
 /// The per-iteration context the subpath tracers share (read-only).
 struct Ctx<'r, 's> {
     r: &'r BidirRenderer<'s>,
@@ -696,110 +680,28 @@ impl Ctx<'_, '_> {
         le * mis::weight_hit_light(st, direct_pdf_a, emission_pdf_w, &self.c)
     }
 
-    /// SmallVCM's `Illuminate` for our lights (area lights sampled uniformly by area).
-    fn illuminate(&self, light: &Light, p: Vec3, u: Vec2) -> Option<Illumination> {
-        let scene = self.scene();
-        match light {
-            Light::Area(a) => {
-                let shape = &scene.shapes[a.shape as usize];
-                let ps = shape.sample_position(u);
-                let to = ps.p - p;
-                let dist2 = to.length_squared();
-                if !(dist2 > 0.0) || !(ps.pdf > 0.0) {
-                    return None;
-                }
-                let dist = dist2.sqrt();
-                let wi = to / dist;
-                let cos_light = ps.n.dot(-wi);
-                if !(cos_light > 0.0) {
-                    return None;
-                }
-                let radiance = light.radiance_area(ps.n, ps.uv, -wi);
-                Some(Illumination {
-                    wi,
-                    p: ps.p,
-                    n: ps.n,
-                    radiance,
-                    direct_pdf_w: ps.pdf * dist2 / cos_light,
-                    emission_pdf_w: ps.pdf * cos_light * INV_PI,
-                    cos_light,
-                    delta: false,
-                })
-            }
-            Light::Point(_) | Light::Spot(_) => {
-                // Delta positions: the report's convention puts 1/d² into direct_pdf_w and
-                // returns the intensity.
-                let position = match light {
-                    Light::Point(pl) => pl.position,
-                    Light::Spot(sl) => sl.position,
-                    _ => return None,
-                };
-                let to = position - p;
-                let dist2 = to.length_squared();
-                if !(dist2 > 0.0) {
-                    return None;
-                }
-                let dist = dist2.sqrt();
-                let wi = to / dist;
-                let (radiance, emission_pdf_w) = match light {
-                    Light::Spot(sl) => {
-                        let local = sl.frame.to_local(-wi);
-                        let f = sl.falloff(local);
-                        if !(f > 0.0) {
-                            return None;
-                        }
-                        (sl.intensity * f, warp::uniform_cone_pdf(local, sl.cos_cutoff))
-                    }
-                    Light::Point(pl) => (pl.intensity, warp::uniform_sphere_pdf()),
-                    _ => return None,
-                };
-                Some(Illumination {
-                    wi,
-                    p: position,
-                    n: Vec3::ZERO,
-                    radiance,
-                    direct_pdf_w: dist2,
-                    emission_pdf_w,
-                    cos_light: 1.0,
-                    delta: true,
-                })
-            }
-            _ => None,
-        }
-    }
-
     /// s = 1: next-event estimation from a camera vertex (report eqs. 39–40).
     fn nee(&self, si: &SurfaceInteraction, bsdf: &Bsdf, st: &SubpathState, sampler: &mut Sampler) -> Color {
-        let scene = self.scene();
-        let u_light = sampler.next_1d();
-        let u = sampler.next_2d();
-        let Some((li, pmf, _)) = scene.light_sampler.sample(u_light) else { return Color::BLACK };
-        let light = &scene.lights[li];
-        let Some(ill) = self.illuminate(light, si.p, u) else { return Color::BLACK };
-        if ill.radiance.is_black() || !(ill.direct_pdf_w > 0.0) {
-            return Color::BLACK;
-        }
-        let (f, fwd, rev) = bsdf.eval_pdfs(TransportMode::Radiance, si, ill.wi);
-        if f.is_black() {
-            return Color::BLACK;
-        }
-        let cos_cam = geo_cos(si, ill.wi);
-        let w = mis::weight_nee(
-            st,
-            fwd,
-            rev,
-            ill.direct_pdf_w * pmf,
-            ill.emission_pdf_w * pmf,
-            cos_cam,
-            ill.cos_light,
-            ill.delta,
-            &self.c,
-        );
-        let tr = transmittance(scene, SegmentEnd::surface(si), SegmentEnd { p: ill.p, n: ill.n });
-        if tr.is_black() {
-            return Color::BLACK;
-        }
-        f * ill.radiance * (w / (pmf * ill.direct_pdf_w)) * tr
+        // Area lights uniformly by area: the density light subpaths start with (eq. 31).
+        next_event(self.scene(), si, LightStrategy::Area, sampler, |ls| {
+            let (f, fwd, rev) = bsdf.eval_pdfs(TransportMode::Radiance, si, ls.wi);
+            if f.is_black() {
+                return Color::BLACK;
+            }
+            let cos_cam = geo_cos(si, ls.wi);
+            let w = mis::weight_nee(
+                st,
+                fwd,
+                rev,
+                ls.pdf_dir * ls.pmf,
+                ls.pdf_emit * ls.pmf,
+                cos_cam,
+                ls.cos_light,
+                ls.is_delta,
+                &self.c,
+            );
+            f * ls.radiance * (w / (ls.pmf * ls.pdf_dir))
+        })
     }
 
     /// s ≥ 2, t ≥ 2: connects the camera vertex to a light vertex (report eq. 40); the

@@ -24,10 +24,12 @@
 //! still sum to one, which is all unbiasedness needs); it only adds variance where it fires.
 
 pub mod mis;
+pub mod nee;
 pub mod visibility;
 
 pub use mis::MisConsts;
-pub use visibility::{transmittance, transmittance_to_light, SegmentEnd};
+pub use nee::{next_event, LightStrategy, NeeSample};
+pub use visibility::{transmittance, transmittance_to_infinity, SegmentEnd};
 
 use crate::bsdf::{Bsdf, BsdfFlags, TransportMode};
 use crate::geometry::{Ray, SurfaceInteraction};
@@ -155,38 +157,26 @@ pub enum WalkEnd {
 }
 
 /// The light-sampling half of next-event estimation for the unidirectional estimators (path
-/// tracer, SPPM's visible points): one light chosen by power, one point on it, weighted
+/// tracer, SPPM's visible points) on [`next_event`]: one light chosen by power, one point on
+/// it by the light's own sampling, weighted
 /// against BSDF sampling with the power heuristic (Veach 1997, §9.2.4); radiance arriving at
 /// `si` and leaving towards `si.wi`, for a unit throughput. Consumes one 1D and one 2D sample
 /// whether or not the scene has lights.
 #[inline]
 pub fn sample_light_mis(scene: &Scene, si: &SurfaceInteraction, bsdf: &Bsdf, sampler: &mut Sampler) -> Color {
-    let Some((light_index, pmf, _)) = scene.light_sampler.sample(sampler.next_1d()) else {
-        // keep the sample stream aligned whether or not lights exist
-        let _ = sampler.next_2d();
-        return Color::BLACK;
-    };
-    let light = &scene.lights[light_index];
-    let u = sampler.next_2d();
-    let Some(ls) = light.sample_li(&scene.shapes, si.p, u) else { return Color::BLACK };
-    if !(ls.pdf > 0.0) || ls.radiance.is_black() {
-        return Color::BLACK;
-    }
-    let f = bsdf.eval(TransportMode::Radiance, si, ls.wi);
-    if f.is_black() {
-        return Color::BLACK;
-    }
-    let tr = transmittance_to_light(scene, SegmentEnd::surface(si), &ls);
-    if tr.is_black() {
-        return Color::BLACK;
-    }
-    let pdf_light = pmf * ls.pdf;
-    let w = if ls.is_delta {
-        1.0
-    } else {
-        crate::math::power_heuristic(pdf_light, bsdf.pdf(TransportMode::Radiance, si, ls.wi))
-    };
-    f * ls.radiance * (w / pdf_light) * tr
+    next_event(scene, si, LightStrategy::Native, sampler, |ls| {
+        let f = bsdf.eval(TransportMode::Radiance, si, ls.wi);
+        if f.is_black() {
+            return Color::BLACK;
+        }
+        let pdf_light = ls.pdf();
+        let w = if ls.is_delta {
+            1.0
+        } else {
+            crate::math::power_heuristic(pdf_light, bsdf.pdf(TransportMode::Radiance, si, ls.wi))
+        };
+        f * ls.radiance * (w / pdf_light)
+    })
 }
 
 /// MIS weight of emission found by BSDF sampling against next-event estimation (power

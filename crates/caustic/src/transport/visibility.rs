@@ -21,7 +21,6 @@
 //! the pinhole camera).
 
 use crate::geometry::SurfaceInteraction;
-use crate::light::LightSample;
 use crate::math::Color;
 use crate::scene::Scene;
 use glam::Vec3;
@@ -59,12 +58,11 @@ pub fn transmittance(scene: &Scene, from: SegmentEnd, to: SegmentEnd) -> Color {
     }
 }
 
-/// Transmittance from `from` to the light point of a next-event sample: towards the point for
-/// lights with a position, along `ls.wi` out of the scene for lights at infinity
-/// ([`Scene::occluded_light`]).
+/// Transmittance from `from` along the unit direction `d` out of the scene (lights at
+/// infinity).
 #[inline]
-pub fn transmittance_to_light(scene: &Scene, from: SegmentEnd, ls: &LightSample) -> Color {
-    if scene.occluded_light(from.p, from.n, ls) {
+pub fn transmittance_to_infinity(scene: &Scene, from: SegmentEnd, d: Vec3) -> Color {
+    if scene.occluded(from.p, from.n, d, f32::INFINITY) {
         Color::BLACK
     } else {
         Color::WHITE

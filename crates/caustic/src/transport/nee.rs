@@ -1,0 +1,273 @@
+//! Next-event estimation, once for every estimator: choose a light by power, a point on it
+//! seen from the receiver, weigh the sample with the estimator's own rule and test the segment's
+//! visibility ([`super::visibility`]).
+//!
+//! [`next_event`] draws the light sample and hands the estimator a [`NeeSample`] with every
+//! density the estimators' weights need; the estimator returns the unshadowed contribution
+//! (BSDF × radiance × its weight / density), and only a non-black contribution pays for the
+//! shadow ray, whose transmittance multiplies it. The estimators differ only in that closure:
+//! * the path tracer and SPPM's visible points ([`super::sample_light_mis`]): power heuristic
+//!   against BSDF sampling (Veach 1997, §9.2.4), `pdf_dir` and `pmf`;
+//! * the photon mapper's direct light: no MIS (the gather excludes emitters), f·Le/(pmf·pdf);
+//! * the bidirectional family's s = 1 technique: the weight of Georgiev 2012's technical
+//!   report, eqs. 39–40, from `pdf_dir`, `pdf_emit`, `cos_light`, `is_delta` and `pmf`.
+//!
+//! How the point on the light is chosen is the estimator's [`LightStrategy`]: the light's own
+//! sampling (spheres by solid angle, environment maps by luminance) for the unidirectional
+//! estimators, or uniformly by area for the bidirectional family, whose MIS weights need a
+//! density of the light point that does not depend on the receiver (a light subpath's first
+//! vertex, report eq. 31).
+
+use super::visibility::{transmittance, transmittance_to_infinity, SegmentEnd};
+use crate::geometry::SurfaceInteraction;
+use crate::light::Light;
+use crate::math::{warp, Color, Sampler, INV_PI, PI};
+use crate::scene::Scene;
+use glam::{Vec2, Vec3};
+
+/// How next-event estimation chooses the point on the chosen light.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LightStrategy {
+    /// [`Light::sample_li`]: the lowest-variance density each light offers (spheres by solid
+    /// angle); every light kind. The path tracer, SPPM, the photon mapper.
+    Native,
+    /// Area lights uniformly by area (density 1/A whatever the receiver), point and spot lights
+    /// at their position; lights at infinity give no sample (the bidirectional family, which
+    /// rejects scenes with them).
+    Area,
+}
+
+/// One light sample of next-event estimation, as seen from the receiver.
+#[derive(Clone, Copy, Debug)]
+pub struct NeeSample {
+    /// Index of the light in `Scene::lights` and the probability of having chosen it.
+    pub light: usize,
+    pub pmf: f32,
+    /// The point on the light and its geometric normal (zero for point and spot lights and
+    /// lights at infinity).
+    pub p: Vec3,
+    pub n: Vec3,
+    /// Unit direction from the receiver towards the light, and the distance (infinite for
+    /// lights at infinity).
+    pub wi: Vec3,
+    pub dist: f32,
+    /// Radiance arriving along −`wi`. The estimate of the light's contribution is
+    /// `radiance / (pmf · pdf_dir)`; for delta lights `pdf_dir` is a convention, not a density:
+    /// [`LightStrategy::Native`] puts the 1/d² of a point light into `radiance` with
+    /// `pdf_dir` = 1 (pbrt's), [`LightStrategy::Area`] returns the intensity with
+    /// `pdf_dir` = d² (the technical report's, which its MIS weights expect).
+    pub radiance: Color,
+    /// Solid-angle density of choosing `wi` from the receiver, before `pmf`.
+    pub pdf_dir: f32,
+    /// Density of the light emitting the same ray the other way (position × direction, as
+    /// [`Light::sample_emission`] samples it), before `pmf`: what the bidirectional MIS weights
+    /// compare against.
+    pub pdf_emit: f32,
+    /// |cos| at the light between its normal and −`wi` (1 for lights without a normal).
+    pub cos_light: f32,
+    /// Delta in position or direction: BSDF sampling cannot find this light.
+    pub is_delta: bool,
+    /// The light has a position (a finite segment ends on it).
+    pub is_finite: bool,
+}
+
+impl NeeSample {
+    /// pmf · pdf_dir: the density the contribution is divided by.
+    #[inline]
+    pub fn pdf(&self) -> f32 {
+        self.pmf * self.pdf_dir
+    }
+}
+
+/// Next-event estimation at `si`: chooses a light by power and a point on it by `strategy`,
+/// calls `contribution` with the sample (the estimator's BSDF value, weight and division by
+/// the density; it returns black to skip the sample), and returns that contribution times the
+/// transmittance of the segment to the light (black when it is blocked; no shadow ray for a
+/// black contribution). Consumes one 1D and one 2D sample whether or not the scene has lights,
+/// so that sample streams stay aligned.
+#[inline]
+pub fn next_event(
+    scene: &Scene,
+    si: &SurfaceInteraction,
+    strategy: LightStrategy,
+    sampler: &mut Sampler,
+    contribution: impl FnOnce(&NeeSample) -> Color,
+) -> Color {
+    let u_light = sampler.next_1d();
+    let u = sampler.next_2d();
+    let Some((light, pmf, _)) = scene.light_sampler.sample(u_light) else {
+        return Color::BLACK;
+    };
+    let Some(s) = sample_light(scene, light, pmf, si.p, strategy, u) else {
+        return Color::BLACK;
+    };
+    let c = contribution(&s);
+    if c.is_black() {
+        return Color::BLACK;
+    }
+    let from = SegmentEnd::surface(si);
+    let tr = if s.is_finite {
+        transmittance(scene, from, SegmentEnd { p: s.p, n: s.n })
+    } else {
+        transmittance_to_infinity(scene, from, s.wi)
+    };
+    if tr.is_black() {
+        return Color::BLACK;
+    }
+    c * tr
+}
+
+/// The point on light `light` (chosen with probability `pmf`) that `strategy` picks from the
+/// receiver at `p` with the 2D sample `u`; `None` for no sample (zero density or radiance,
+/// the back of a one-sided emitter).
+#[inline]
+pub fn sample_light(
+    scene: &Scene,
+    light_index: usize,
+    pmf: f32,
+    p: Vec3,
+    strategy: LightStrategy,
+    u: Vec2,
+) -> Option<NeeSample> {
+    let light = &scene.lights[light_index];
+    match strategy {
+        LightStrategy::Native => {
+            let ls = light.sample_li(&scene.shapes, p, u)?;
+            if !(ls.pdf > 0.0) || ls.radiance.is_black() {
+                return None;
+            }
+            let cos_light = if ls.n == Vec3::ZERO { 1.0 } else { ls.n.dot(-ls.wi).abs() };
+            Some(NeeSample {
+                light: light_index,
+                pmf,
+                p: ls.p,
+                n: ls.n,
+                wi: ls.wi,
+                dist: ls.dist,
+                radiance: ls.radiance,
+                pdf_dir: ls.pdf,
+                pdf_emit: emission_pdf(scene, light, ls.n, cos_light, -ls.wi, ls.pdf),
+                cos_light,
+                is_delta: ls.is_delta,
+                is_finite: ls.dist.is_finite(),
+            })
+        }
+        LightStrategy::Area => sample_light_area(scene, light, light_index, pmf, p, u),
+    }
+}
+
+/// SmallVCM's `Illuminate` for our lights (area lights uniformly by area; point and spot
+/// lights with the report's convention for `pdf_dir`, [`NeeSample::radiance`]).
+#[inline]
+fn sample_light_area(
+    scene: &Scene,
+    light: &Light,
+    light_index: usize,
+    pmf: f32,
+    p: Vec3,
+    u: Vec2,
+) -> Option<NeeSample> {
+    let s = match light {
+        Light::Area(a) => {
+            let shape = &scene.shapes[a.shape as usize];
+            let ps = shape.sample_position(u);
+            let to = ps.p - p;
+            let dist2 = to.length_squared();
+            if !(dist2 > 0.0) || !(ps.pdf > 0.0) {
+                return None;
+            }
+            let dist = dist2.sqrt();
+            let wi = to / dist;
+            let cos_light = ps.n.dot(-wi);
+            if !(cos_light > 0.0) {
+                return None;
+            }
+            let radiance = light.radiance_area(ps.n, ps.uv, -wi);
+            NeeSample {
+                light: light_index,
+                pmf,
+                p: ps.p,
+                n: ps.n,
+                wi,
+                dist,
+                radiance,
+                pdf_dir: ps.pdf * dist2 / cos_light,
+                pdf_emit: ps.pdf * cos_light * INV_PI,
+                cos_light,
+                is_delta: false,
+                is_finite: true,
+            }
+        }
+        Light::Point(_) | Light::Spot(_) => {
+            // Delta positions: the report's convention puts 1/d² into pdf_dir and returns the
+            // intensity.
+            let position = match light {
+                Light::Point(pl) => pl.position,
+                Light::Spot(sl) => sl.position,
+                _ => return None,
+            };
+            let to = position - p;
+            let dist2 = to.length_squared();
+            if !(dist2 > 0.0) {
+                return None;
+            }
+            let dist = dist2.sqrt();
+            let wi = to / dist;
+            let (radiance, pdf_emit) = match light {
+                Light::Spot(sl) => {
+                    let local = sl.frame.to_local(-wi);
+                    let f = sl.falloff(local);
+                    if !(f > 0.0) {
+                        return None;
+                    }
+                    (sl.intensity * f, warp::uniform_cone_pdf(local, sl.cos_cutoff))
+                }
+                Light::Point(pl) => (pl.intensity, warp::uniform_sphere_pdf()),
+                _ => return None,
+            };
+            NeeSample {
+                light: light_index,
+                pmf,
+                p: position,
+                n: Vec3::ZERO,
+                wi,
+                dist,
+                radiance,
+                pdf_dir: dist2,
+                pdf_emit,
+                cos_light: 1.0,
+                is_delta: true,
+                is_finite: true,
+            }
+        }
+        _ => return None,
+    };
+    if s.radiance.is_black() || !(s.pdf_dir > 0.0) {
+        return None;
+    }
+    Some(s)
+}
+
+/// Density with which [`Light::sample_emission`] emits the ray leaving the light point (normal
+/// `n`, |cos| `cos_light`) in direction `d` (away from the light), before the light-selection
+/// pmf; `pdf_li` is the solid-angle density [`Light::sample_li`] gave the same direction (the
+/// environment map samples emission directions as it samples next-event directions).
+#[inline]
+pub fn emission_pdf(scene: &Scene, light: &Light, n: Vec3, cos_light: f32, d: Vec3, pdf_li: f32) -> f32 {
+    let disk = |radius: f32| 1.0 / (PI * radius * radius);
+    match light {
+        Light::Area(a) => {
+            if n.dot(d) > 0.0 {
+                scene.shapes[a.shape as usize].pdf_position() * cos_light * INV_PI
+            } else {
+                0.0
+            }
+        }
+        Light::Point(_) => warp::uniform_sphere_pdf(),
+        Light::Spot(sl) => warp::uniform_cone_pdf(sl.frame.to_local(d), sl.cos_cutoff),
+        Light::Directional(l) => disk(l.scene_radius),
+        Light::Constant(l) => disk(l.scene_radius) * warp::uniform_sphere_pdf(),
+        // The map's emission origin is on the disk of the scene's bounding sphere.
+        Light::Envmap(e) => disk(e.scene_radius) * pdf_li,
+    }
+}
