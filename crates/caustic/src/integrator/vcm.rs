@@ -51,6 +51,7 @@ use crate::math::{prefetch, Color, Sampler, Transform, INV_PI};
 use crate::render::{Progress, RenderOptions, RenderResult};
 use crate::scene::Scene;
 use crate::spatial::HashGrid;
+use crate::transport::emission::sample_emission;
 use crate::transport::mis::{self, VertexMis};
 use crate::transport::{
     geo_cos, next_event, transmittance, walk, LightStrategy, MisConsts, SegmentEnd, SubpathState, Visit, WalkSettings,
@@ -457,25 +458,19 @@ impl Ctx<'_, '_> {
         let scene = self.scene();
         let mode = self.r.settings.mode;
         let mut sampler = Sampler::new(seed ^ LIGHT_STREAM, it, path, 0);
-        let Some((li, pmf, _)) = scene.light_sampler.sample(sampler.next_1d()) else { return };
-        let u_pos = sampler.next_2d();
-        let u_dir = sampler.next_2d();
-        let light = &scene.lights[li];
-        let Some(es) = light.sample_emission(&scene.shapes, u_pos, u_dir) else { return };
-        if !(es.pdf_pos > 0.0) || !(es.pdf_dir > 0.0) {
-            return;
-        }
-        let emission_pdf_w = es.pdf_pos * es.pdf_dir * pmf;
+        let Some(e) = sample_emission(scene, &mut sampler) else { return };
+        let emission_pdf_w = e.pdf_pos * e.pdf_dir * e.pmf;
         // Area lights: NEE picks the point uniformly by area (density pdf_pos); delta
         // positions: 1 by convention (the report's).
-        let direct_pdf_a = if es.delta_pos { pmf } else { es.pdf_pos * pmf };
-        let cos_light = if es.delta_pos { 1.0 } else { es.n.dot(es.ray.d).abs() };
-        let (d_vcm, d_vc, d_vm) = mis::light_start(emission_pdf_w, direct_pdf_a, cos_light, light.is_delta(), &self.c);
-        let throughput = es.weight / pmf;
-        if !throughput.is_valid() || throughput.is_black() {
-            return;
-        }
-        let mut state = SubpathState { d_vcm, d_vc, d_vm, ..SubpathState::new(es.ray.o, es.ray.d, throughput) };
+        let direct_pdf_a = if e.delta_pos { e.pmf } else { e.pdf_pos * e.pmf };
+        let (d_vcm, d_vc, d_vm) = mis::light_start(emission_pdf_w, direct_pdf_a, e.cos_light, e.is_delta(), &self.c);
+        let mut state = SubpathState {
+            d_vcm,
+            d_vc,
+            d_vm,
+            is_finite_light: e.is_finite,
+            ..SubpathState::new(e.ray.o, e.ray.d, e.flux)
+        };
         let max = self.r.max_length;
         // A vertex at length L connects to the camera for a path of L + 1 segments; light
         // tracing and PPM (every technique has weight 1) need no MIS quantities.

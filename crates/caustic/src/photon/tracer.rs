@@ -76,6 +76,7 @@ use crate::math::{capacity_with_headroom, Color, Sampler};
 use crate::photon::projection::ProjectionMap;
 use crate::photon::record::Photon;
 use crate::scene::Scene;
+use crate::transport::emission::sample_emission;
 use crate::transport::{walk, MisConsts, Roulette, SubpathState, Visit, WalkEnd, WalkSettings};
 
 use rayon::prelude::*;
@@ -353,7 +354,8 @@ impl MapFill {
 /// How a path's first ray leaves the light.
 #[derive(Clone, Copy)]
 enum Emission<'a> {
-    /// [`Light::sample_emission`] on a light chosen by power (the global stream).
+    /// [`crate::transport::emission::sample_emission`]: a light chosen by power,
+    /// [`Light::sample_emission`] on it (the global stream).
     Unprojected,
     /// Towards the specular targets (the caustic stream when projection maps are on).
     Projected(&'a ProjectionMap),
@@ -520,15 +522,10 @@ fn trace_path(
     // An emitted path with zero flux returns here (it still counts as emitted).
     let (ray, flux) = match emission {
         Emission::Unprojected => {
-            let Some((light_index, pmf, _)) = scene.light_sampler.sample(sampler.next_1d()) else {
+            let Some(e) = sample_emission(scene, &mut sampler) else {
                 return;
             };
-            let u_pos = sampler.next_2d();
-            let u_dir = sampler.next_2d();
-            let Some(es) = scene.lights[light_index].sample_emission(&scene.shapes, u_pos, u_dir) else {
-                return;
-            };
-            (es.ray, es.weight / pmf)
+            (e.ray, e.flux)
         }
         Emission::Projected(map) => {
             let (light_index, pmf, _) = map.lights.sample_discrete(sampler.next_1d());

@@ -23,10 +23,12 @@
 //! Russian roulette is not part of the MIS densities (weights of all techniques for a path
 //! still sum to one, which is all unbiasedness needs); it only adds variance where it fires.
 
+pub mod emission;
 pub mod mis;
 pub mod nee;
 pub mod visibility;
 
+pub use emission::{sample_emission, EmissionRecord};
 pub use mis::MisConsts;
 pub use nee::{next_event, LightStrategy, NeeSample};
 pub use visibility::{transmittance, transmittance_to_infinity, SegmentEnd};
