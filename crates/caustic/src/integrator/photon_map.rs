@@ -91,7 +91,7 @@ use crate::math::{Color, Sampler, INV_PI};
 use crate::photon::tracer::{is_specular, trace_photons, PhotonTraceSettings, TraceProgress};
 use crate::photon::{radiance_estimate, EstimateSettings, KdTree, Kernel, KnnHeap, Photon};
 use crate::scene::Scene;
-use crate::transport::{next_event, LightStrategy};
+use crate::transport::{next_event, walk, LightStrategy, MisConsts, Roulette, SubpathState, Visit, WalkSettings};
 use glam::Vec2;
 use std::cell::RefCell;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -240,6 +240,9 @@ thread_local! {
 
 /// Longest specular chain followed by a gather ray before it gives up.
 const MAX_GATHER_CHAIN: u32 = 32;
+
+/// Camera paths end long specular chains by Russian roulette after this many segments.
+const CAMERA_RR_DEPTH: u32 = 16;
 
 /// Near gather hits evaluated one bounce further, at most, per gather ray.
 const NEAR_HIT_BOUNCES: u32 = 1;
@@ -514,25 +517,41 @@ impl PhotonMapper {
     fn first_cached_hit(
         &self,
         scene: &Scene,
-        mut ray: Ray,
+        ray: Ray,
         sampler: &mut Sampler,
     ) -> Option<(SurfaceInteraction, f32, u32)> {
-        let max_depth = if self.settings.max_depth < 0 { u32::MAX } else { self.settings.max_depth as u32 };
-        let mut depth = 1u32;
-        let mut length = 0.0;
-        while depth < max_depth && depth <= 16 {
-            let si = scene.intersect(&ray)?;
-            length += si.t;
-            let bsdf = &scene.bsdfs[scene.shapes[si.shape as usize].bsdf as usize];
-            if !is_specular(bsdf, self.settings.specular_threshold) {
-                let served = matches!(bsdf, Bsdf::Diffuse(_)) && si.wi.z > 0.0 && self.cache_serves(depth);
-                return served.then_some((si, length, depth));
-            }
-            let bs = bsdf.sample(TransportMode::Radiance, &si, sampler.next_1d(), sampler.next_2d())?;
-            ray = Scene::spawn_ray(&si, bs.wo);
-            depth += 1;
+        let max_depth = self.max_depth();
+        // Camera paths of at most CAMERA_RR_DEPTH segments: li's roulette starts after them.
+        let within = |depth: u32| depth < max_depth && depth <= CAMERA_RR_DEPTH;
+        if !within(1) {
+            return None;
         }
-        None
+        let mut length = 0.0;
+        let mut found = None;
+        let settings = self.chain_walk(u32::MAX);
+        let mut state = SubpathState { tmax: ray.tmax, ..SubpathState::new(ray.o, ray.d, Color::WHITE) };
+        walk(
+            scene,
+            &settings,
+            &MisConsts::NONE,
+            &mut state,
+            sampler,
+            |_| {},
+            |si, bsdf, st, _| {
+                let depth = st.path_length;
+                if !within(depth) {
+                    return Visit::Stop;
+                }
+                length += si.t;
+                if is_specular(bsdf, self.settings.specular_threshold) {
+                    return Visit::Continue;
+                }
+                let served = matches!(bsdf, Bsdf::Diffuse(_)) && si.wi.z > 0.0 && self.cache_serves(depth);
+                found = served.then_some((*si, length, depth));
+                Visit::Stop
+            },
+        );
+        found
     }
 
     pub fn global_map(&self) -> &KdTree<Photon> {
@@ -678,187 +697,236 @@ impl PhotonMapper {
     fn gather_hit(
         &self,
         scene: &Scene,
-        mut ray: Ray,
+        ray: Ray,
         sampler: &mut Sampler,
         delta_start: bool,
         pdf: f32,
         depth: u32,
     ) -> (Color, f32) {
-        // `depth`: camera segments up to the surface this ray hits.
-        let mut depth = depth;
+        // `depth`: camera segments up to the surface this ray hits; a vertex k segments
+        // further is at depth + k. The chain ends when a vertex would lie beyond `max_depth`
+        // or after MAX_GATHER_CHAIN hits (checked at the vertex, which the walk has already
+        // intersected, so that every chain consumes the random numbers it always did).
+        let first_depth = depth;
         let max_depth = self.max_depth();
+        if first_depth > max_depth {
+            return (Color::BLACK, f32::INFINITY);
+        }
+        let beyond = |st: &SubpathState| {
+            let k = st.path_length - 1;
+            k >= MAX_GATHER_CHAIN || first_depth.saturating_add(k) > max_depth
+        };
+        // Emitters count when the ray left x (or the last near hit) through a delta lobe.
         let mut delta_start = delta_start;
         let mut near_area = pdf * self.near_area;
-        let mut throughput = Color::WHITE;
+        // The previous vertex was a near hit: the lobe the walk sampled there decides the two.
+        let mut after_near = false;
+        let after_near_update = |st: &SubpathState, delta_start: &mut bool, near_area: &mut f32| {
+            *delta_start = st.last_delta;
+            *near_area = if st.last_delta { f32::INFINITY } else { st.last_pdf * self.near_area };
+        };
         // Light gathered at near hits on the way.
         let mut near = Color::BLACK;
         let mut near_bounces = NEAR_HIT_BOUNCES;
         let mut origin = ray.o;
         let mut first = f32::INFINITY;
-        for chain in 0..MAX_GATHER_CHAIN {
-            if depth > max_depth {
-                return (near, first);
-            }
-            let Some(si) = scene.intersect(&ray) else {
-                if !delta_start {
-                    return (near, first);
+        let mut result = None;
+        let mut escaped = false;
+        let settings = self.chain_walk(u32::MAX);
+        let mut state = SubpathState { tmax: ray.tmax, ..SubpathState::new(ray.o, ray.d, Color::WHITE) };
+        walk(
+            scene,
+            &settings,
+            &MisConsts::NONE,
+            &mut state,
+            sampler,
+            |_| escaped = true,
+            |si, bsdf, st, sampler| {
+                if beyond(st) {
+                    return Visit::Stop;
                 }
-                let le: Color =
-                    scene.infinite_lights.iter().map(|&i| scene.lights[i as usize].radiance_infinite(ray.d)).sum();
-                return (near + throughput * le, first);
-            };
-            if chain == 0 {
-                first = si.t;
-            }
-            let shape = &scene.shapes[si.shape as usize];
-            let bsdf = &scene.bsdfs[shape.bsdf as usize];
-            let emitted = match shape.light {
-                Some(light) if delta_start => {
-                    throughput * scene.lights[light as usize].radiance_area(si.ng, si.uv, -ray.d)
+                if after_near {
+                    after_near_update(st, &mut delta_start, &mut near_area);
+                    after_near = false;
                 }
-                _ => Color::BLACK,
-            };
-            if !is_specular(bsdf, self.settings.specular_threshold) {
-                if near_bounces > 0 && (si.p - origin).length_squared() < near_area {
-                    // Jensen 2001, ch. 9: one more bounce instead of the blurry estimate.
-                    near_bounces -= 1;
-                    near += emitted;
-                    if depth >= max_depth {
-                        return (near, first);
+                let depth = first_depth + (st.path_length - 1);
+                if st.path_length == 1 {
+                    first = si.t;
+                }
+                let throughput = st.throughput;
+                let emitted = match scene.shapes[si.shape as usize].light {
+                    Some(light) if delta_start => {
+                        throughput * scene.lights[light as usize].radiance_area(si.ng, si.uv, -st.dir)
                     }
-                    near += throughput * self.direct(scene, &si, bsdf, sampler, 1);
+                    _ => Color::BLACK,
+                };
+                if !is_specular(bsdf, self.settings.specular_threshold) {
+                    if near_bounces > 0 && (si.p - origin).length_squared() < near_area {
+                        // Jensen 2001, ch. 9: one more bounce instead of the blurry estimate.
+                        near_bounces -= 1;
+                        near += emitted;
+                        if depth >= max_depth {
+                            return Visit::Stop;
+                        }
+                        near += throughput * self.direct(scene, si, bsdf, sampler, 1);
+                        let limit = self.photon_depth_limit(depth);
+                        near += throughput * self.estimate(&self.caustic, self.caustic_r2, si, bsdf, limit);
+                        // The walk samples the BSDF (no sample: the chain ends with `near`).
+                        after_near = true;
+                        origin = si.p;
+                        return Visit::Continue;
+                    }
+                    let k = self.settings.gather_lookup_size;
                     let limit = self.photon_depth_limit(depth);
-                    near += throughput * self.estimate(&self.caustic, self.caustic_r2, &si, bsdf, limit);
-                    let Some(bs) = bsdf.sample(TransportMode::Radiance, &si, sampler.next_1d(), sampler.next_2d())
-                    else {
-                        return (near, first);
-                    };
-                    delta_start = bs.flags.intersects(BsdfFlags::DELTA);
-                    near_area = if delta_start { f32::INFINITY } else { bs.pdf * self.near_area };
-                    throughput *= bs.weight;
-                    ray = Scene::spawn_ray(&si, bs.wo);
-                    origin = si.p;
-                    depth += 1;
-                    continue;
+                    let estimate = self.estimate_k(&self.global, self.global_r2, si, bsdf, k, limit);
+                    result = Some(near + emitted + throughput * estimate);
+                    return Visit::Stop;
                 }
-                let k = self.settings.gather_lookup_size;
-                let limit = self.photon_depth_limit(depth);
-                let estimate = self.estimate_k(&self.global, self.global_r2, &si, bsdf, k, limit);
-                return (near + emitted + throughput * estimate, first);
+                if !emitted.is_black() {
+                    result = Some(near + emitted);
+                    return Visit::Stop;
+                }
+                Visit::Continue
+            },
+        );
+        if let Some(l) = result {
+            return (l, first);
+        }
+        if escaped && !beyond(&state) {
+            if after_near {
+                after_near_update(&state, &mut delta_start, &mut near_area);
             }
-            if !emitted.is_black() {
-                return (near + emitted, first);
+            if delta_start {
+                let le: Color =
+                    scene.infinite_lights.iter().map(|&i| scene.lights[i as usize].radiance_infinite(state.dir)).sum();
+                return (near + state.throughput * le, first);
             }
-            let Some(bs) = bsdf.sample(TransportMode::Radiance, &si, sampler.next_1d(), sampler.next_2d()) else {
-                return (near, first);
-            };
-            throughput *= bs.weight;
-            ray = Scene::spawn_ray(&si, bs.wo);
-            depth += 1;
         }
         (near, first)
     }
 
+    /// Radiance along `primary`: the shared random walk ([`crate::transport::walk`], radiance
+    /// transport) through specular surfaces, adding the emission it meets (NEE at a later
+    /// vertex cannot find it), to the first non-specular hit x, where
+    /// [`PhotonMapper::first_hit`] splits the light leaving x. Long specular chains are ended by
+    /// Russian roulette after [`CAMERA_RR_DEPTH`] segments ([`Roulette::Plain`]).
     pub fn li(&self, scene: &Scene, primary: &Ray, sampler: &mut Sampler) -> Color {
-        let max_depth = if self.settings.max_depth < 0 { u32::MAX } else { self.settings.max_depth as u32 };
+        let max_depth = self.max_depth();
         self.count(|c| c.camera_samples += 1);
+        if max_depth == 0 {
+            return Color::BLACK;
+        }
+        let settings = self.chain_walk(CAMERA_RR_DEPTH);
+        let mut state = SubpathState { tmax: primary.tmax, ..SubpathState::new(primary.o, primary.d, Color::WHITE) };
         let mut l = Color::BLACK;
-        let mut throughput = Color::WHITE;
-        let mut ray = *primary;
-        let mut depth = 1u32;
-        while depth <= max_depth {
-            let Some(si) = scene.intersect(&ray) else {
-                // Seen directly or through specular surfaces only: NEE could not have found it.
-                for &li in &scene.infinite_lights {
-                    l += throughput * scene.lights[li as usize].radiance_infinite(ray.d);
+        let mut escaped = false;
+        walk(
+            scene,
+            &settings,
+            &MisConsts::NONE,
+            &mut state,
+            sampler,
+            |_| escaped = true,
+            |si, bsdf, st, sampler| {
+                if let Some(light) = scene.shapes[si.shape as usize].light {
+                    l += st.throughput * scene.lights[light as usize].radiance_area(si.ng, si.uv, -st.dir);
                 }
-                break;
-            };
-            let shape = &scene.shapes[si.shape as usize];
-            if let Some(light) = shape.light {
-                l += throughput * scene.lights[light as usize].radiance_area(si.ng, si.uv, -ray.d);
-            }
-            if depth == max_depth {
-                break;
-            }
-            let bsdf = &scene.bsdfs[shape.bsdf as usize];
-            if is_specular(bsdf, self.settings.specular_threshold) {
-                let Some(bs) = bsdf.sample(TransportMode::Radiance, &si, sampler.next_1d(), sampler.next_2d()) else {
-                    break;
-                };
-                throughput *= bs.weight;
-                ray = Scene::spawn_ray(&si, bs.wo);
-                depth += 1;
-                // Long specular chains: roulette keeps them finite without bias.
-                if depth > 16 {
-                    let q = throughput.max_component().min(0.95);
-                    if !(sampler.next_1d() < q) {
-                        break;
-                    }
-                    throughput /= q;
+                if st.path_length == max_depth {
+                    return Visit::Stop;
                 }
-                continue;
-            }
-            // First non-specular hit.
-            let limit = self.photon_depth_limit(depth);
-            if self.settings.direct_visualization {
-                l += throughput * self.estimate(&self.global, self.global_r2, &si, bsdf, limit);
-                break;
-            }
-            let light_samples = self.settings.direct_samples.max(1);
-            self.count(|c| c.light_samples += light_samples as u64);
-            let mut lx = self.direct(scene, &si, bsdf, sampler, light_samples);
-            lx += self.estimate(&self.caustic, self.caustic_r2, &si, bsdf, limit);
-            let cached = match (self.cache_for(depth), bsdf) {
-                (Some(cache), Bsdf::Diffuse(d)) => {
-                    if si.wi.z > 0.0 {
-                        let (p, n) = (si.p, si.ns());
-                        let e = cache.irradiance(p, n).or_else(|| cache.irradiance_relaxed(p, n));
-                        if e.is_some() {
-                            self.count(|c| c.cache_served += 1);
-                        }
-                        e.map(|e| d.reflectance.eval(si.uv) * e * INV_PI)
-                    } else {
-                        // Seen from behind: a one-sided diffuse surface reflects nothing.
-                        Some(Color::BLACK)
-                    }
+                if is_specular(bsdf, self.settings.specular_threshold) {
+                    return Visit::Continue;
                 }
-                _ => None,
-            };
-            if let Some(indirect) = cached {
-                // Ward et al. 1988: L = ρ/π · E(x) for the Lambertian lobe.
-                lx += indirect;
-            } else if depth + 1 < max_depth {
-                // Indirect light needs two more segments: x → y and one from y.
-                let fallback = self.irradiance_cache.is_some() && matches!(bsdf, Bsdf::Diffuse(_));
-                let n = if bsdf.flags().intersects(BsdfFlags::DIFFUSE) {
-                    self.settings.gather_samples
-                } else {
-                    self.settings.glossy_samples
-                };
-                self.count(|c| {
-                    c.gather_rays += n as u64;
-                    c.fallback_gathers += fallback as u64;
-                });
-                let mut indirect = Color::BLACK;
-                for _ in 0..n {
-                    let Some(bs) = bsdf.sample(TransportMode::Radiance, &si, sampler.next_1d(), sampler.next_2d())
-                    else {
-                        continue;
-                    };
-                    let delta = bs.flags.intersects(BsdfFlags::DELTA);
-                    let pdf = if delta { f32::INFINITY } else { bs.pdf };
-                    let ray = Scene::spawn_ray(&si, bs.wo);
-                    indirect += bs.weight * self.gather(scene, ray, sampler, delta, pdf, depth + 1);
-                }
-                if n > 0 {
-                    lx += indirect / n as f32;
-                }
+                l += st.throughput * self.first_hit(scene, si, bsdf, sampler, st.path_length);
+                Visit::Stop
+            },
+        );
+        if escaped {
+            // Seen directly or through specular surfaces only: NEE could not have found it.
+            for &li in &scene.infinite_lights {
+                l += state.throughput * scene.lights[li as usize].radiance_infinite(state.dir);
             }
-            l += throughput * lx;
-            break;
         }
         l
+    }
+
+    /// The light leaving the camera path's first non-specular hit `si` (reached in `depth`
+    /// segments) towards the camera, per unit throughput: direct light by NEE, the caustic map,
+    /// and indirect light from the irradiance cache or by final gathering (module
+    /// documentation); with `direct_visualization` the global map's estimate instead.
+    fn first_hit(
+        &self,
+        scene: &Scene,
+        si: &SurfaceInteraction,
+        bsdf: &Bsdf,
+        sampler: &mut Sampler,
+        depth: u32,
+    ) -> Color {
+        let max_depth = self.max_depth();
+        let limit = self.photon_depth_limit(depth);
+        if self.settings.direct_visualization {
+            return self.estimate(&self.global, self.global_r2, si, bsdf, limit);
+        }
+        let light_samples = self.settings.direct_samples.max(1);
+        self.count(|c| c.light_samples += light_samples as u64);
+        let mut lx = self.direct(scene, si, bsdf, sampler, light_samples);
+        lx += self.estimate(&self.caustic, self.caustic_r2, si, bsdf, limit);
+        let cached = match (self.cache_for(depth), bsdf) {
+            (Some(cache), Bsdf::Diffuse(d)) => {
+                if si.wi.z > 0.0 {
+                    let (p, n) = (si.p, si.ns());
+                    let e = cache.irradiance(p, n).or_else(|| cache.irradiance_relaxed(p, n));
+                    if e.is_some() {
+                        self.count(|c| c.cache_served += 1);
+                    }
+                    e.map(|e| d.reflectance.eval(si.uv) * e * INV_PI)
+                } else {
+                    // Seen from behind: a one-sided diffuse surface reflects nothing.
+                    Some(Color::BLACK)
+                }
+            }
+            _ => None,
+        };
+        if let Some(indirect) = cached {
+            // Ward et al. 1988: L = ρ/π · E(x) for the Lambertian lobe.
+            lx += indirect;
+        } else if depth + 1 < max_depth {
+            // Indirect light needs two more segments: x → y and one from y.
+            let fallback = self.irradiance_cache.is_some() && matches!(bsdf, Bsdf::Diffuse(_));
+            let n = if bsdf.flags().intersects(BsdfFlags::DIFFUSE) {
+                self.settings.gather_samples
+            } else {
+                self.settings.glossy_samples
+            };
+            self.count(|c| {
+                c.gather_rays += n as u64;
+                c.fallback_gathers += fallback as u64;
+            });
+            let mut indirect = Color::BLACK;
+            for _ in 0..n {
+                let Some(bs) = bsdf.sample(TransportMode::Radiance, si, sampler.next_1d(), sampler.next_2d()) else {
+                    continue;
+                };
+                let delta = bs.flags.intersects(BsdfFlags::DELTA);
+                let pdf = if delta { f32::INFINITY } else { bs.pdf };
+                let ray = Scene::spawn_ray(si, bs.wo);
+                indirect += bs.weight * self.gather(scene, ray, sampler, delta, pdf, depth + 1);
+            }
+            if n > 0 {
+                lx += indirect / n as f32;
+            }
+        }
+        lx
+    }
+
+    /// Walk settings of the photon mapper's camera paths and gather rays: radiance transport,
+    /// no MIS quantities, the caller's callback ends the path; roulette (without η²) after
+    /// `rr_depth` segments.
+    fn chain_walk(&self, rr_depth: u32) -> WalkSettings {
+        WalkSettings {
+            roulette: Roulette::Plain,
+            ..WalkSettings::new(TransportMode::Radiance, u32::MAX, rr_depth, false)
+        }
     }
 }
 

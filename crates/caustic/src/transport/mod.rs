@@ -3,7 +3,8 @@
 //! the bidirectional family (light tracing, BDPT, VCM and its BPM / PPM modes), the eye paths
 //! of the progressive photon mappers (ppm, sppm, pppm: to the first non-specular vertex) and
 //! every photon path (the photon mapper's maps and the progressive passes, with Jensen's
-//! roulette, [`Roulette::Albedo`]). With
+//! roulette, [`Roulette::Albedo`]) and the photon mapper's camera paths and final-gather rays
+//! (through specular chains to the first non-specular surface). With
 //! `WalkSettings::mis` it also carries the recursive MIS
 //! quantities of Georgiev et al. 2012 ("Light transport simulation with vertex connection and
 //! merging", and its technical report "Implementing vertex connection and merging"): dVCM,
@@ -142,6 +143,9 @@ pub enum Roulette {
     /// Jensen 2001, §5.2: survival = the scattering's albedo, max(Φ·w) / max(Φ) capped at 1,
     /// so a surviving photon keeps its flux (photon maps prefer photons of equal power).
     Albedo,
+    /// Survival ∝ throughput relative to the starting throughput, capped at 0.95, without
+    /// Mitsuba's η² (the photon mapper's camera paths through long specular chains).
+    Plain,
 }
 
 /// Why a walk ended.
@@ -283,6 +287,7 @@ pub fn walk(
                         (state.throughput.max_component() / state.rr_reference * state.eta_scale).min(0.95)
                     }
                     Roulette::Albedo => (state.throughput.max_component() / before.max_component()).min(1.0),
+                    Roulette::Plain => (state.throughput.max_component() / state.rr_reference).min(0.95),
                 };
                 if !(sampler.next_1d() < q) {
                     return WalkEnd::Absorbed;
