@@ -122,7 +122,7 @@ fn weight_sum(scene: &Scene, path: &Path, c: &MisConsts, use_vc: bool, use_vm: b
     (st.d_vcm, st.d_vc, st.d_vm) = mis::camera_start(camera_pdf_w, c);
     for i in 1..=k {
         let cos_in = if i < k { geo_cos(&si_of(i), dir(i - 1, i)) } else { path.light_n.dot(dir(i - 1, i)).abs() };
-        mis::on_hit(&mut st, d2(i - 1, i), cos_in, c);
+        mis::on_hit(&mut st, d2(i - 1, i), cos_in, mis::DistanceDensity::VACUUM, c);
         cs[i] = st;
         if i == k {
             break;
@@ -143,7 +143,7 @@ fn weight_sum(scene: &Scene, path: &Path, c: &MisConsts, use_vc: bool, use_vm: b
     let mut st = state0();
     (st.d_vcm, st.d_vc, st.d_vm) = mis::light_start(emission_pdf_w, direct_pdf_a, cos_light, false, c);
     for i in (1..k).rev() {
-        mis::on_hit(&mut st, d2(i + 1, i), geo_cos(&si_of(i), dir(i + 1, i)), c);
+        mis::on_hit(&mut st, d2(i + 1, i), geo_cos(&si_of(i), dir(i + 1, i)), mis::DistanceDensity::VACUUM, c);
         ls[i] = st;
         if i == 1 {
             break;

@@ -13,7 +13,10 @@ use crate::bsdf::TransportMode;
 use crate::geometry::Ray;
 use crate::math::{Color, Sampler};
 use crate::scene::Scene;
-use crate::transport::{emission_mis_weight, sample_light_mis, walk, MisConsts, SubpathState, Visit, WalkSettings};
+use crate::transport::{
+    emission_mis_weight, sample_light_mis, walk, MisConsts, SegmentEnding, SubpathState, SurfaceVertex, Vertex, Visit,
+    WalkSettings,
+};
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct PathSettings {
@@ -60,7 +63,10 @@ impl PathIntegrator {
             &MisConsts::NONE,
             &mut state,
             sampler,
-            |st| {
+            |seg, st| {
+                if seg.ending != SegmentEnding::Escaped {
+                    return;
+                }
                 if st.path_length == 1 && hide {
                     return;
                 }
@@ -75,7 +81,8 @@ impl PathIntegrator {
                     l_env += st.throughput * le * w;
                 }
             },
-            |si, bsdf, st, sampler| {
+            |v, st, sampler| {
+                let Vertex::Surface(SurfaceVertex { si, bsdf }) = *v;
                 // Emission at the hit point, MIS-weighted against light sampling.
                 if let Some(light_index) = scene.shapes[si.shape as usize].light {
                     if !(st.path_length == 1 && hide) {

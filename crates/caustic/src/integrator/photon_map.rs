@@ -91,7 +91,10 @@ use crate::math::{Color, Sampler, INV_PI};
 use crate::photon::tracer::{is_specular, trace_photons, PhotonTraceSettings, TraceProgress};
 use crate::photon::{radiance_estimate, EstimateSettings, KdTree, Kernel, KnnHeap, Photon};
 use crate::scene::Scene;
-use crate::transport::{next_event, walk, LightStrategy, MisConsts, Roulette, SubpathState, Visit, WalkSettings};
+use crate::transport::{
+    next_event, walk, LightStrategy, MisConsts, Roulette, SegmentEnding, SubpathState, SurfaceVertex, Vertex, Visit,
+    WalkSettings,
+};
 use glam::Vec2;
 use std::cell::RefCell;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -536,8 +539,9 @@ impl PhotonMapper {
             &MisConsts::NONE,
             &mut state,
             sampler,
-            |_| {},
-            |si, bsdf, st, _| {
+            |_, _| {},
+            |v, st, _| {
+                let Vertex::Surface(SurfaceVertex { si, bsdf }) = *v;
                 let depth = st.path_length;
                 if !within(depth) {
                     return Visit::Stop;
@@ -740,8 +744,9 @@ impl PhotonMapper {
             &MisConsts::NONE,
             &mut state,
             sampler,
-            |_| escaped = true,
-            |si, bsdf, st, sampler| {
+            |seg, _| escaped |= seg.ending == SegmentEnding::Escaped,
+            |v, st, sampler| {
+                let Vertex::Surface(SurfaceVertex { si, bsdf }) = *v;
                 if beyond(st) {
                     return Visit::Stop;
                 }
@@ -826,8 +831,9 @@ impl PhotonMapper {
             &MisConsts::NONE,
             &mut state,
             sampler,
-            |_| escaped = true,
-            |si, bsdf, st, sampler| {
+            |seg, _| escaped |= seg.ending == SegmentEnding::Escaped,
+            |v, st, sampler| {
+                let Vertex::Surface(SurfaceVertex { si, bsdf }) = *v;
                 if let Some(light) = scene.shapes[si.shape as usize].light {
                     l += st.throughput * scene.lights[light as usize].radiance_area(si.ng, si.uv, -st.dir);
                 }

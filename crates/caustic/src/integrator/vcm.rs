@@ -54,7 +54,8 @@ use crate::spatial::HashGrid;
 use crate::transport::emission::sample_emission;
 use crate::transport::mis::{self, VertexMis};
 use crate::transport::{
-    geo_cos, next_event, transmittance, walk, LightStrategy, MisConsts, SegmentEnd, SubpathState, Visit, WalkSettings,
+    geo_cos, next_event, transmittance, walk, LightStrategy, MisConsts, SegmentEnd, SubpathState, SurfaceVertex,
+    Vertex, Visit, WalkSettings,
 };
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
@@ -488,8 +489,9 @@ impl Ctx<'_, '_> {
             &self.c,
             &mut state,
             &mut sampler,
-            |_| {},
-            |si, bsdf, st, _| {
+            |_, _| {},
+            |v, st, _| {
+                let Vertex::Surface(SurfaceVertex { si, bsdf }) = *v;
                 if bsdf.flags().has_smooth() {
                     if store {
                         out.vertices.push(LightVertex {
@@ -617,8 +619,9 @@ impl Ctx<'_, '_> {
             &self.c,
             &mut state,
             &mut sampler,
-            |_| {},
-            |si, bsdf, st, sampler| {
+            |_, _| {},
+            |v, st, sampler| {
+                let Vertex::Surface(SurfaceVertex { si, bsdf }) = *v;
                 if let Some(light_index) = scene.shapes[si.shape as usize].light {
                     l += st.throughput * self.emission(si, light_index, st);
                 }

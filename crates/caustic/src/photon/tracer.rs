@@ -77,7 +77,7 @@ use crate::photon::projection::ProjectionMap;
 use crate::photon::record::Photon;
 use crate::scene::Scene;
 use crate::transport::emission::sample_emission;
-use crate::transport::{walk, MisConsts, Roulette, SubpathState, Visit, WalkEnd, WalkSettings};
+use crate::transport::{walk, MisConsts, Roulette, SubpathState, SurfaceVertex, Vertex, Visit, WalkEnd, WalkSettings};
 
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -574,8 +574,9 @@ fn trace_path(
         &MisConsts::NONE,
         &mut state,
         &mut sampler,
-        |_| {},
-        |si, bsdf, st, _| {
+        |_, _| {},
+        |v, st, _| {
+            let Vertex::Surface(SurfaceVertex { si, bsdf }) = *v;
             hits += 1;
             let depth = st.path_length;
             if depth > prev_depth && prev_specular {

@@ -52,7 +52,7 @@ use crate::photon::{EstimateSettings, Photon};
 use crate::scene::Scene;
 use crate::spatial::HashGrid;
 use crate::transport::emission_mis_weight;
-use crate::transport::{walk, MisConsts, SubpathState, Visit, WalkSettings};
+use crate::transport::{walk, MisConsts, SegmentEnding, SubpathState, SurfaceVertex, Vertex, Visit, WalkSettings};
 use glam::Vec2;
 use rayon::prelude::*;
 use std::sync::atomic::AtomicBool;
@@ -642,12 +642,16 @@ fn trace_eye(scene: &Scene, eye: &EyeSettings, ray: Ray, weight: f32, sampler: &
         &MisConsts::NONE,
         &mut state,
         sampler,
-        |st| {
+        |seg, st| {
+            if seg.ending != SegmentEnding::Escaped {
+                return;
+            }
             for &li in &scene.infinite_lights {
                 escaped += st.throughput * scene.lights[li as usize].radiance_infinite(st.dir);
             }
         },
-        |si, bsdf, st, _| {
+        |v, st, _| {
+            let Vertex::Surface(SurfaceVertex { si, bsdf }) = *v;
             if let Some(light) = scene.shapes[si.shape as usize].light {
                 hit.emitted += st.throughput * scene.lights[light as usize].radiance_area(si.ng, si.uv, -st.dir);
             }

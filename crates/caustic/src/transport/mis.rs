@@ -75,17 +75,37 @@ pub fn camera_start(camera_pdf_w: f32, c: &MisConsts) -> (f32, f32, f32) {
     (c.mis(c.light_paths / camera_pdf_w), 0.0, 0.0)
 }
 
+/// The distance-sampling densities of one segment, the factors media add to the solid-angle
+/// densities when they are converted to the measure of a vertex (Křivánek et al. 2014, §5):
+/// `fwd` of the segment's end as the walk reached it (σ_t·T at a medium collision, T when a
+/// surface is reached through a medium), `rev` of its start as a walk in the opposite
+/// direction would reach it. Both are 1 in vacuum ([`DistanceDensity::VACUUM`]), so today
+/// they change no bit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DistanceDensity {
+    pub fwd: f32,
+    pub rev: f32,
+}
+
+impl DistanceDensity {
+    /// A segment through vacuum.
+    pub const VACUUM: DistanceDensity = DistanceDensity { fwd: 1.0, rev: 1.0 };
+}
+
 /// Brings the quantities across a segment to its end vertex: dVCM ·= d² (except for the
-/// first segment of a light path from a light at infinity), all three /= |cos| at the hit.
+/// first segment of a light path from a light at infinity), all three /= |cos| at the hit
+/// times the forward distance density, and dVC, dVM (whose last update carried the start
+/// vertex's reverse density, eqs. 35–38) ·= the reverse distance density.
 #[inline]
-pub fn on_hit(state: &mut SubpathState, dist2: f32, cos_in: f32, c: &MisConsts) {
+pub fn on_hit(state: &mut SubpathState, dist2: f32, cos_in: f32, dist: DistanceDensity, c: &MisConsts) {
     if state.path_length > 1 || state.is_finite_light {
         state.d_vcm *= c.mis(dist2);
     }
-    let inv = 1.0 / c.mis(cos_in);
+    let inv = 1.0 / c.mis(cos_in * dist.fwd);
+    let rev = c.mis(dist.rev);
     state.d_vcm *= inv;
-    state.d_vc *= inv;
-    state.d_vm *= inv;
+    state.d_vc *= inv * rev;
+    state.d_vm *= inv * rev;
 }
 
 /// Carries the quantities across a scattering at the current vertex into direction ω_o

@@ -23,6 +23,33 @@
 //!
 //! Russian roulette is not part of the MIS densities (weights of all techniques for a path
 //! still sum to one, which is all unbiasedness needs); it only adds variance where it fires.
+//!
+//! **The walk's shape, and where media go** (no medium exists yet; the shape is there so that
+//! adding them changes the walk's body, not its callers' structure):
+//! * every traced segment is reported to `on_segment` as a [`Segment`]: origin, direction,
+//!   the distance to the next surface, the sampled collision distance, how it ended
+//!   ([`SegmentEnding`]), the medium it crossed ([`SubpathState::medium`], `None` = vacuum, the
+//!   only value today) and the throughput carried along it. A ray that leaves the scene is the
+//!   segment that ended [`SegmentEnding::Escaped`] (what `on_miss` used to be). Light subpaths
+//!   will leave photon beams from these segments (Jarosz et al. 2011, "A comprehensive theory
+//!   of volumetric radiance estimation using photon points and beams");
+//! * with media the walk samples a collision distance in the segment's medium (delta /
+//!   ratio tracking against a majorant); a collision before the surface ends the segment in
+//!   the medium (a new `SegmentEnding::Medium`), the throughput takes the distance-sampling
+//!   weight, and the vertex handed to `on_vertex` is a medium vertex (a new
+//!   `Vertex::Medium`, with the phase function in place of the BSDF). Today every segment
+//!   reaches the next surface (`t_collision == t_surface`) and every vertex is
+//!   [`Vertex::Surface`]; the callers destructure it with an irrefutable `let`, which the
+//!   medium variant will turn into a compile error at each estimator that must decide what a
+//!   medium vertex means for it;
+//! * the MIS quantities take, per segment, a distance-sampling density factor besides the
+//!   solid-angle densities and the cosines ([`mis::DistanceDensity`]: the forward density of
+//!   the segment's end, σ_t·T at a medium collision or T through a medium to a surface, and
+//!   the reverse one of its start; 1 and 1 in vacuum, so multiplying by them changes no bit
+//!   today). The volumetric MIS follows Křivánek et al. 2014 ("Unifying points, beams, and
+//!   paths in volumetric light transport simulation"); a medium vertex's "cosine" is 1;
+//! * visibility between vertices is a transmittance ([`visibility`]), so connections and
+//!   next-event estimation through media need no change in the estimators.
 
 pub mod emission;
 pub mod mis;
@@ -73,6 +100,9 @@ pub struct SubpathState {
     pub eta_scale: f32,
     /// Far end of the next segment (a camera's far clip for the first ray; then ∞).
     pub tmax: f32,
+    /// The medium the next segment travels in (`None`: vacuum, the only value until media
+    /// exist).
+    pub medium: Option<u32>,
 }
 
 impl SubpathState {
@@ -95,8 +125,52 @@ impl SubpathState {
             last_delta: true,
             eta_scale: 1.0,
             tmax: f32::INFINITY,
+            medium: None,
         }
     }
+}
+
+/// A scattering vertex of a walk, as its callback sees it: a surface vertex today; with media
+/// also a medium vertex (module documentation).
+#[derive(Clone, Copy, Debug)]
+pub enum Vertex<'a> {
+    Surface(SurfaceVertex<'a>),
+}
+
+/// A vertex on a surface: the hit and the BSDF there.
+#[derive(Clone, Copy, Debug)]
+pub struct SurfaceVertex<'a> {
+    pub si: &'a SurfaceInteraction,
+    pub bsdf: &'a Bsdf,
+}
+
+/// How a traced segment ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SegmentEnding {
+    /// At the next surface (a [`Vertex::Surface`] follows).
+    Surface,
+    /// Nothing within the segment's reach: the ray left the scene (or passed the camera's far
+    /// clip); the walk ends [`WalkEnd::Escaped`].
+    Escaped,
+}
+
+/// One traced segment of a walk, reported to the segment callback before the vertex it ends
+/// at (module documentation).
+#[derive(Clone, Copy, Debug)]
+pub struct Segment {
+    /// Origin (offset off the surface it leaves) and unit direction.
+    pub origin: Vec3,
+    pub dir: Vec3,
+    /// Distance to the next surface along the ray (infinite when it escapes).
+    pub t_surface: f32,
+    /// The sampled collision distance in the segment's medium: equal to `t_surface` when the
+    /// segment reaches the surface (always, today: no media).
+    pub t_collision: f32,
+    pub ending: SegmentEnding,
+    /// The medium the segment crosses (`None`: vacuum, the only value today).
+    pub medium: Option<u32>,
+    /// The throughput carried along the segment (before the weight of anything at its end).
+    pub throughput: Color,
 }
 
 /// What the per-vertex callback of [`walk`] tells the walk.
@@ -151,7 +225,7 @@ pub enum Roulette {
 /// Why a walk ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum WalkEnd {
-    /// A ray left the scene (after `on_miss`).
+    /// A ray left the scene (after `on_segment` saw it end [`SegmentEnding::Escaped`]).
     Escaped,
     /// `on_vertex` returned [`Visit::Stop`].
     Stopped,
@@ -209,12 +283,15 @@ pub fn geo_cos(si: &SurfaceInteraction, w: Vec3) -> f32 {
     si.ng.dot(w).abs()
 }
 
-/// Traces the subpath of `state` through the scene: for every surface hit the MIS
+/// Traces the subpath of `state` through the scene: every segment is reported to
+/// `on_segment` (with the state as it travels the segment), and for every surface hit the MIS
 /// quantities are brought to the hit (tech. report eqs. 31–33 / 44–46: multiply dVCM by the
-/// squared distance, divide all three by the cosine at the hit), `on_vertex` sees the vertex,
-/// and unless it stops the walk the BSDF is sampled and the quantities are carried across
-/// the scattering (eqs. 34–38 / 47–49). `on_miss` is called with the state when a ray leaves
-/// the scene. The same code serves camera and light subpaths: only `settings.mode` differs.
+/// squared distance, divide all three by the cosine at the hit and the distance-sampling
+/// density, [`mis::on_hit`]), `on_vertex` sees the vertex, and unless it stops the walk the
+/// BSDF is sampled and the quantities are carried across the scattering (eqs. 34–38 / 47–49).
+/// A segment that leaves the scene ends the walk after `on_segment` saw it
+/// ([`SegmentEnding::Escaped`]). The same code serves camera and light subpaths: only
+/// `settings.mode` differs.
 #[inline]
 pub fn walk(
     scene: &Scene,
@@ -222,24 +299,37 @@ pub fn walk(
     mis: &MisConsts,
     state: &mut SubpathState,
     sampler: &mut Sampler,
-    mut on_miss: impl FnMut(&SubpathState),
-    mut on_vertex: impl FnMut(&SurfaceInteraction, &Bsdf, &SubpathState, &mut Sampler) -> Visit,
+    mut on_segment: impl FnMut(&Segment, &SubpathState),
+    mut on_vertex: impl FnMut(&Vertex, &SubpathState, &mut Sampler) -> Visit,
 ) -> WalkEnd {
     loop {
         let ray = Ray::with_tmax(state.origin, state.dir, state.tmax);
+        // Media: a collision distance sampled in `state.medium` before the surface would end
+        // the segment in the medium here (module documentation).
+        let segment = |t_surface: f32, ending: SegmentEnding, state: &SubpathState| Segment {
+            origin: state.origin,
+            dir: state.dir,
+            t_surface,
+            t_collision: t_surface,
+            ending,
+            medium: state.medium,
+            throughput: state.throughput,
+        };
         let Some(si) = scene.intersect(&ray) else {
-            on_miss(state);
+            on_segment(&segment(f32::INFINITY, SegmentEnding::Escaped, state), state);
             return WalkEnd::Escaped;
         };
+        on_segment(&segment(si.t, SegmentEnding::Surface, state), state);
         if settings.mis {
             let cos_in = geo_cos(&si, state.dir);
             if !(cos_in > 0.0) {
                 return WalkEnd::Absorbed;
             }
-            mis::on_hit(state, si.t * si.t, cos_in, mis);
+            mis::on_hit(state, si.t * si.t, cos_in, mis::DistanceDensity::VACUUM, mis);
         }
         let bsdf = &scene.bsdfs[scene.shapes[si.shape as usize].bsdf as usize];
-        if on_vertex(&si, bsdf, state, sampler) == Visit::Stop {
+        let vertex = Vertex::Surface(SurfaceVertex { si: &si, bsdf });
+        if on_vertex(&vertex, state, sampler) == Visit::Stop {
             return WalkEnd::Stopped;
         }
         if state.path_length >= settings.max_scatter_length {
