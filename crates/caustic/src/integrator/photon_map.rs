@@ -83,19 +83,25 @@
 //!   the longest pass so far says would end after it).
 //!
 //! [`PhotonMapper::work`] counts what the samples did (tests bound it per camera sample).
+//!
+//! Files: this one (settings, the maps and the budget, the camera path and the split of the
+//! light at its first non-specular hit), `photon_map/gather.rs` (direct light by NEE, final
+//! gathering with the near-hit rule) and `photon_map/cache_prepass.rs` (the irradiance cache's
+//! sites and prepass).
 
-use super::irradiance_cache::{CacheProgress, HemisphereGather, IrradianceCache};
+mod cache_prepass;
+mod gather;
+
+pub use cache_prepass::{IRRCACHE_R_MIN_PIXELS, IRRCACHE_R_MIN_WIDTH};
+
+use super::irradiance_cache::{CacheProgress, IrradianceCache};
 use crate::bsdf::{Bsdf, BsdfFlags, TransportMode};
 use crate::geometry::{Ray, SurfaceInteraction};
 use crate::math::{Color, Sampler, INV_PI};
 use crate::photon::tracer::{is_specular, trace_photons, PhotonTraceSettings, TraceProgress};
 use crate::photon::{radiance_estimate, EstimateSettings, KdTree, Kernel, KnnHeap, Photon};
 use crate::scene::Scene;
-use crate::transport::{
-    next_event, walk, LightStrategy, MisConsts, Roulette, SegmentEnding, SubpathState, SurfaceVertex, Vertex, Visit,
-    WalkSettings,
-};
-use glam::Vec2;
+use crate::transport::{walk, MisConsts, SegmentEnding, SubpathState, SurfaceVertex, Vertex, Visit};
 use std::cell::RefCell;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -241,39 +247,8 @@ thread_local! {
     };
 }
 
-/// Longest specular chain followed by a gather ray before it gives up.
-const MAX_GATHER_CHAIN: u32 = 32;
-
 /// Camera paths end long specular chains by Russian roulette after this many segments.
 const CAMERA_RR_DEPTH: u32 = 16;
-
-/// Near gather hits evaluated one bounce further, at most, per gather ray.
-const NEAR_HIT_BOUNCES: u32 = 1;
-
-/// Irradiance-cache record radii are at least this many pixel footprints of a 64-pixel-wide
-/// image ([`IRRCACHE_R_MIN_WIDTH`]): at 256², four footprints. With one footprint at any size
-/// the record count grew with the image width (default scene: 1 622 records at 64², 3 308 at
-/// 128², 6 857 at 256², a 30 s prepass on 2 cores); now it stays about that of 64², where one
-/// footprint was measured best: two gave the same image at 64² with 1 046 records but a worse
-/// one at 32² (the glossy box's block error against Mitsuba 1.1 % → 1.4 %), three a worse one
-/// at 64².
-pub const IRRCACHE_R_MIN_PIXELS: f32 = 1.0;
-/// Image width at which records are at least one pixel footprint (module documentation).
-pub const IRRCACHE_R_MIN_WIDTH: u32 = 64;
-/// ...and at most this fraction of the scene radius.
-const IRRCACHE_R_MAX: f32 = 0.2;
-
-/// Sampler pass key of the irradiance-cache prepass (the render uses pass 0).
-const IRRCACHE_PASS: u32 = 0x1CAC_4E00;
-
-/// A candidate site of the cache prepass: the first non-specular hit of its camera ray and
-/// the pixel footprint there.
-struct Site {
-    si: SurfaceInteraction,
-    footprint: f32,
-    /// Camera segments up to `si`.
-    depth: u32,
-}
 
 impl PhotonMapper {
     /// Traces the photons and builds both maps (the preprocess), then fills the irradiance
@@ -395,169 +370,6 @@ impl PhotonMapper {
         });
     }
 
-    /// The prepass over a lattice of half-pixel spacing (pixel corners and centres; above
-    /// [`IRRCACHE_R_MIN_WIDTH`] pixels wide, the spacing grows with the smallest record radius
-    /// so that the lattice has the same number of points), coarse to fine: strides of 16, 8, 4,
-    /// 2 and 1 lattice steps, each in row-major order, so early waves spread records over the
-    /// image and later ones fill in where records are small. Returns the cache and whether the
-    /// fill completed.
-    ///
-    /// With a bounded `max_depth` the sites are sorted by the camera depth they are reached at
-    /// and each depth fills its own cache (the first is depth 1, the direct view; the others
-    /// follow in order, one for every depth some site has): a record's gathers then stop at
-    /// `max_depth` counted from its own site. Unbounded, one cache serves every depth.
-    fn fill_irradiance_caches(
-        &self,
-        scene: &Scene,
-        seed: u64,
-        stop: impl Fn() -> bool,
-        mut progress: impl FnMut(CacheProgress),
-    ) -> (Vec<IrradianceCache>, bool) {
-        let s = &self.settings;
-        let r_max = IRRCACHE_R_MAX * scene.radius;
-        let (w, h) = (scene.camera.width, scene.camera.height);
-        let r_min_scale = (w.max(h) as f32 / IRRCACHE_R_MIN_WIDTH as f32).max(1.0);
-        let step = 0.5 * r_min_scale;
-        let (lw, lh) = ((w as f32 / step) as u32 + 1, (h as f32 / step) as u32 + 1);
-        let mut sites: Vec<(u32, u32)> = Vec::with_capacity((lw as usize) * (lh as usize));
-        const COARSEST: u32 = 16;
-        let mut stride = COARSEST;
-        while stride >= 1 {
-            for y in (0..lh).step_by(stride as usize) {
-                for x in (0..lw).step_by(stride as usize) {
-                    let coarser = stride < COARSEST && x % (2 * stride) == 0 && y % (2 * stride) == 0;
-                    if !coarser {
-                        sites.push((x, y));
-                    }
-                }
-            }
-            stride /= 2;
-        }
-        let hemisphere = HemisphereGather::new(s.irrcache_resolution);
-        let site_at = |i: usize| {
-            let (x, y) = sites[i];
-            let mut sampler = Sampler::new(seed, IRRCACHE_PASS, i as u32, 0);
-            let pos = Vec2::new(x as f32, y as f32) * step;
-            self.site(scene, pos, &mut sampler)
-        };
-        // The depths the caches are for (0: every depth, when max_depth is unbounded).
-        let depths: Vec<u32> = if self.settings.max_depth < 0 {
-            vec![0]
-        } else {
-            use rayon::prelude::*;
-            let found: Vec<u32> =
-                (0..sites.len()).into_par_iter().filter_map(|i| site_at(i).map(|s| s.depth)).collect();
-            let mut d: Vec<u32> = std::iter::once(1).chain(found).collect();
-            d.sort_unstable();
-            d.dedup();
-            d
-        };
-        let compute = |i: usize, site: &Site| {
-            let si = &site.si;
-            let mut sampler = Sampler::new(seed, IRRCACHE_PASS, i as u32, 1);
-            let mut jitter = Sampler::new(seed, IRRCACHE_PASS, i as u32, 2);
-            let r_min = IRRCACHE_R_MIN_PIXELS * site.footprint * r_min_scale;
-            GATHER_BUF.with(|buf| {
-                hemisphere.record(
-                    si.p,
-                    &si.sh_frame,
-                    r_min,
-                    r_max,
-                    &mut buf.borrow_mut(),
-                    || jitter.next_2d(),
-                    // Cosine-weighted directions: p(ω) = cos θ / π.
-                    |d| {
-                        let pdf = si.sh_frame.to_local(d).z * INV_PI;
-                        self.gather_hit(scene, Scene::spawn_ray(si, d), &mut sampler, false, pdf, site.depth + 1)
-                    },
-                )
-            })
-        };
-        let mut caches = Vec::with_capacity(depths.len());
-        for &depth in &depths {
-            let mut cache = IrradianceCache::new(scene.bounds, r_max, s.irrcache_quality, s.irrcache_gradients);
-            let site = |i: usize| {
-                let site = site_at(i)?;
-                (depth == 0 || site.depth == depth).then(|| (site.si.p, site.si.ns(), site))
-            };
-            let complete = cache.fill(sites.len(), hemisphere.ray_count(), site, compute, &stop, &mut progress);
-            caches.push(cache);
-            if !complete {
-                return (caches, false);
-            }
-        }
-        (caches, true)
-    }
-
-    /// The irradiance cache for a diffuse point the camera reaches in `depth` segments.
-    fn cache_for(&self, depth: u32) -> Option<&IrradianceCache> {
-        if !self.cache_serves(depth) {
-            return None;
-        }
-        if self.settings.max_depth < 0 || depth == 1 {
-            return self.irradiance_cache.as_ref();
-        }
-        self.deep_caches.get(depth as usize - 2)
-    }
-
-    /// The candidate site seen through film position `pos`: the first non-specular hit of the
-    /// camera ray if the cache serves it ([`PhotonMapper::first_cached_hit`]) and the pixel
-    /// footprint there: path length × the angle between neighbouring pixels' rays /
-    /// √|cos θ| (the square root of the pixel's area on the surface).
-    fn site(&self, scene: &Scene, pos: Vec2, sampler: &mut Sampler) -> Option<Site> {
-        let lens = Vec2::splat(0.5);
-        let ray = scene.camera.generate_ray(pos, lens);
-        let next = scene.camera.generate_ray(pos + Vec2::X, lens);
-        let pixel_angle = (next.d - ray.d).length();
-        let (si, length, depth) = self.first_cached_hit(scene, ray, sampler)?;
-        let footprint = length * pixel_angle / si.wi.z.abs().max(0.05).sqrt();
-        Some(Site { si, footprint, depth })
-    }
-
-    /// Follows a camera ray through specular surfaces as [`PhotonMapper::li`] does and
-    /// returns its first non-specular hit if the cache serves it (a front-lit `diffuse`
-    /// surface with indirect light still within `max_depth`), with the length of the path.
-    fn first_cached_hit(
-        &self,
-        scene: &Scene,
-        ray: Ray,
-        sampler: &mut Sampler,
-    ) -> Option<(SurfaceInteraction, f32, u32)> {
-        let max_depth = self.max_depth();
-        // Camera paths of at most CAMERA_RR_DEPTH segments: li's roulette starts after them.
-        let within = |depth: u32| depth < max_depth && depth <= CAMERA_RR_DEPTH;
-        if !within(1) {
-            return None;
-        }
-        let mut length = 0.0;
-        let mut found = None;
-        let settings = self.chain_walk(u32::MAX);
-        let mut state = SubpathState { tmax: ray.tmax, ..SubpathState::new(ray.o, ray.d, Color::WHITE) };
-        walk(
-            scene,
-            &settings,
-            &MisConsts::NONE,
-            &mut state,
-            sampler,
-            |_, _| {},
-            |v, st, _| {
-                let Vertex::Surface(SurfaceVertex { si, bsdf }) = *v;
-                let depth = st.path_length;
-                if !within(depth) {
-                    return Visit::Stop;
-                }
-                length += si.t;
-                if is_specular(bsdf, self.settings.specular_threshold) {
-                    return Visit::Continue;
-                }
-                let served = matches!(bsdf, Bsdf::Diffuse(_)) && si.wi.z > 0.0 && self.cache_serves(depth);
-                found = served.then_some((*si, length, depth));
-                Visit::Stop
-            },
-        );
-        found
-    }
-
     pub fn global_map(&self) -> &KdTree<Photon> {
         &self.global
     }
@@ -656,158 +468,6 @@ impl PhotonMapper {
                 }
             })
         })
-    }
-
-    /// Direct light at `si` by next-event estimation, averaged over `samples` light samples.
-    fn direct(
-        &self,
-        scene: &Scene,
-        si: &SurfaceInteraction,
-        bsdf: &Bsdf,
-        sampler: &mut Sampler,
-        samples: u32,
-    ) -> Color {
-        let n = samples.max(1);
-        let mut sum = Color::BLACK;
-        for _ in 0..n {
-            // No MIS: gather rays that reach an emitter add nothing (module documentation).
-            let c = next_event(scene, si, LightStrategy::Native, sampler, |ls| {
-                let f = bsdf.eval(TransportMode::Radiance, si, ls.wi);
-                if f.is_black() {
-                    return Color::BLACK;
-                }
-                f * ls.radiance / ls.pdf()
-            });
-            if !c.is_black() {
-                sum += c;
-            }
-        }
-        sum / n as f32
-    }
-
-    /// Follows a BSDF-sampled gather ray through specular surfaces to the next non-specular
-    /// surface and returns the global map's estimate there (times the chain's throughput).
-    /// `delta_start`: the ray left x through a delta lobe (e.g. plastic's coating), which NEE
-    /// cannot sample, so emitters it reaches through specular surfaces do count. `pdf`: the
-    /// solid-angle density the ray's direction was sampled with (infinite for a delta lobe),
-    /// for the near-hit rule.
-    fn gather(&self, scene: &Scene, ray: Ray, sampler: &mut Sampler, delta_start: bool, pdf: f32, depth: u32) -> Color {
-        self.gather_hit(scene, ray, sampler, delta_start, pdf, depth).0
-    }
-
-    /// [`PhotonMapper::gather`], also returning the distance to the ray's first hit
-    /// (infinite when it escapes), which the irradiance cache needs for R_i. A non-specular
-    /// hit y with p(ω)·π r² > ‖y − x‖² is evaluated one bounce further (module documentation).
-    fn gather_hit(
-        &self,
-        scene: &Scene,
-        ray: Ray,
-        sampler: &mut Sampler,
-        delta_start: bool,
-        pdf: f32,
-        depth: u32,
-    ) -> (Color, f32) {
-        // `depth`: camera segments up to the surface this ray hits; a vertex k segments
-        // further is at depth + k. The chain ends when a vertex would lie beyond `max_depth`
-        // or after MAX_GATHER_CHAIN hits (checked at the vertex, which the walk has already
-        // intersected, so that every chain consumes the random numbers it always did).
-        let first_depth = depth;
-        let max_depth = self.max_depth();
-        if first_depth > max_depth {
-            return (Color::BLACK, f32::INFINITY);
-        }
-        let beyond = |st: &SubpathState| {
-            let k = st.path_length - 1;
-            k >= MAX_GATHER_CHAIN || first_depth.saturating_add(k) > max_depth
-        };
-        // Emitters count when the ray left x (or the last near hit) through a delta lobe.
-        let mut delta_start = delta_start;
-        let mut near_area = pdf * self.near_area;
-        // The previous vertex was a near hit: the lobe the walk sampled there decides the two.
-        let mut after_near = false;
-        let after_near_update = |st: &SubpathState, delta_start: &mut bool, near_area: &mut f32| {
-            *delta_start = st.last_delta;
-            *near_area = if st.last_delta { f32::INFINITY } else { st.last_pdf * self.near_area };
-        };
-        // Light gathered at near hits on the way.
-        let mut near = Color::BLACK;
-        let mut near_bounces = NEAR_HIT_BOUNCES;
-        let mut origin = ray.o;
-        let mut first = f32::INFINITY;
-        let mut result = None;
-        let mut escaped = false;
-        let settings = self.chain_walk(u32::MAX);
-        let mut state = SubpathState { tmax: ray.tmax, ..SubpathState::new(ray.o, ray.d, Color::WHITE) };
-        walk(
-            scene,
-            &settings,
-            &MisConsts::NONE,
-            &mut state,
-            sampler,
-            |seg, _| escaped |= seg.ending == SegmentEnding::Escaped,
-            |v, st, sampler| {
-                let Vertex::Surface(SurfaceVertex { si, bsdf }) = *v;
-                if beyond(st) {
-                    return Visit::Stop;
-                }
-                if after_near {
-                    after_near_update(st, &mut delta_start, &mut near_area);
-                    after_near = false;
-                }
-                let depth = first_depth + (st.path_length - 1);
-                if st.path_length == 1 {
-                    first = si.t;
-                }
-                let throughput = st.throughput;
-                let emitted = match scene.shapes[si.shape as usize].light {
-                    Some(light) if delta_start => {
-                        throughput * scene.lights[light as usize].radiance_area(si.ng, si.uv, -st.dir)
-                    }
-                    _ => Color::BLACK,
-                };
-                if !is_specular(bsdf, self.settings.specular_threshold) {
-                    if near_bounces > 0 && (si.p - origin).length_squared() < near_area {
-                        // Jensen 2001, ch. 9: one more bounce instead of the blurry estimate.
-                        near_bounces -= 1;
-                        near += emitted;
-                        if depth >= max_depth {
-                            return Visit::Stop;
-                        }
-                        near += throughput * self.direct(scene, si, bsdf, sampler, 1);
-                        let limit = self.photon_depth_limit(depth);
-                        near += throughput * self.estimate(&self.caustic, self.caustic_r2, si, bsdf, limit);
-                        // The walk samples the BSDF (no sample: the chain ends with `near`).
-                        after_near = true;
-                        origin = si.p;
-                        return Visit::Continue;
-                    }
-                    let k = self.settings.gather_lookup_size;
-                    let limit = self.photon_depth_limit(depth);
-                    let estimate = self.estimate_k(&self.global, self.global_r2, si, bsdf, k, limit);
-                    result = Some(near + emitted + throughput * estimate);
-                    return Visit::Stop;
-                }
-                if !emitted.is_black() {
-                    result = Some(near + emitted);
-                    return Visit::Stop;
-                }
-                Visit::Continue
-            },
-        );
-        if let Some(l) = result {
-            return (l, first);
-        }
-        if escaped && !beyond(&state) {
-            if after_near {
-                after_near_update(&state, &mut delta_start, &mut near_area);
-            }
-            if delta_start {
-                let le: Color =
-                    scene.infinite_lights.iter().map(|&i| scene.lights[i as usize].radiance_infinite(state.dir)).sum();
-                return (near + state.throughput * le, first);
-            }
-        }
-        (near, first)
     }
 
     /// Radiance along `primary`: the shared random walk ([`crate::transport::walk`], radiance
@@ -924,24 +584,15 @@ impl PhotonMapper {
         }
         lx
     }
-
-    /// Walk settings of the photon mapper's camera paths and gather rays: radiance transport,
-    /// no MIS quantities, the caller's callback ends the path; roulette (without η²) after
-    /// `rr_depth` segments.
-    fn chain_walk(&self, rr_depth: u32) -> WalkSettings {
-        WalkSettings {
-            roulette: Roulette::Plain,
-            ..WalkSettings::new(TransportMode::Radiance, u32::MAX, rr_depth, false)
-        }
-    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::integrator::irradiance_cache::HemisphereGather;
     use crate::scene::builtin::{DEFAULT_SCENE_NAME, DEFAULT_SCENE_XML};
     use crate::scene::xml::{load_str, LoadOptions};
-    use glam::Vec3;
+    use glam::{Vec2, Vec3};
     use rayon::prelude::*;
 
     fn default_scene(res: u32) -> Scene {
