@@ -57,6 +57,7 @@ impl Photon {
     /// flipped towards `wi`). `depth` is the tracer's bounce count for this vertex (e.g. 1 for
     /// the first hit after leaving the light); it saturates at [`MAX_STORED_DEPTH`].
     /// Negative, NaN or infinite flux channels are stored as 0.
+    #[inline]
     pub fn new(position: Vec3, wi: Vec3, normal: Vec3, flux: Color, depth: u32) -> Photon {
         let normal = if normal.dot(wi) < 0.0 { -normal } else { normal };
         let (flux_mantissa, flux_exponent) = encode_rgb16e8(flux);
