@@ -12,6 +12,11 @@
 //! computed from the two subpaths' quantities at the vertices being joined, never by walking
 //! a path again ([`mis`]).
 //!
+//! The other building blocks every estimator shares: [`nee`], next-event estimation (a light
+//! sample record with every density the estimators' weights need, and the shadow ray);
+//! [`emission`], the start of every light path (photon and light subpaths); [`visibility`],
+//! the transmittance of a segment between two vertices.
+//!
 //! Conventions (those of the technical report):
 //! * `mis(x)` is x^β (β = 2: power heuristic, β = 1: balance heuristic);
 //! * cosines in the MIS quantities are geometric (|n_g · ω|), so that every technique uses the
