@@ -473,8 +473,9 @@ impl PhotonMapper {
     /// Radiance along `primary`: the shared random walk ([`crate::transport::walk`], radiance
     /// transport) through specular surfaces, adding the emission it meets (NEE at a later
     /// vertex cannot find it), to the first non-specular hit x, where
-    /// [`PhotonMapper::first_hit`] splits the light leaving x. Long specular chains are ended by
-    /// Russian roulette after [`CAMERA_RR_DEPTH`] segments ([`Roulette::Plain`]).
+    /// `first_hit` splits the light leaving x. Long specular chains are ended by
+    /// Russian roulette after `CAMERA_RR_DEPTH` (16) segments
+    /// ([`crate::transport::Roulette::Plain`]).
     pub fn li(&self, scene: &Scene, primary: &Ray, sampler: &mut Sampler) -> Color {
         let max_depth = self.max_depth();
         self.count(|c| c.camera_samples += 1);
