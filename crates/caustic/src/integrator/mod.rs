@@ -4,9 +4,7 @@
 pub mod irradiance_cache;
 pub mod path;
 pub mod photon_map;
-mod photon_map_params;
 pub mod vcm;
-mod vcm_params;
 
 pub use path::{PathIntegrator, PathSettings};
 pub use photon_map::{PhotonMapSettings, PhotonMapper};

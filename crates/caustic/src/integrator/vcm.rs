@@ -42,16 +42,25 @@
 //! modes) and their 48-byte merge records (three times: per chunk, concatenated, and in the
 //! grid's slot order) with the grid (merging modes); all buffers are reused between
 //! iterations.
+//!
+//! Files: this one (modes, settings, the iteration and the subpaths) and `vcm/techniques.rs`
+//! (the techniques at a camera vertex: emission, NEE, connection, merging).
+
+mod params;
+mod techniques;
 
 use crate::bsdf::{Bsdf, TransportMode};
 use crate::film::{Film, FilterSampler};
 use crate::geometry::SurfaceInteraction;
 use crate::light::Light;
-use crate::math::{prefetch, warp, Color, Sampler, Transform, INV_PI};
+use crate::math::{Color, Sampler, Transform};
 use crate::scene::Scene;
 use crate::spatial::HashGrid;
+use crate::transport::emission::sample_emission;
 use crate::transport::mis::{self, VertexMis};
-use crate::transport::{geo_cos, walk, MisConsts, SubpathState, Visit, WalkSettings};
+use crate::transport::{
+    geo_cos, transmittance, walk, MisConsts, SegmentEnd, SubpathState, SurfaceVertex, Vertex, Visit, WalkSettings,
+};
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -424,24 +433,6 @@ impl<'a> BidirRenderer<'a> {
 /// Keys the light subpaths' random streams apart from the camera subpaths'.
 const LIGHT_STREAM: u64 = 0x4C49_4748_5450_4154;
 
-/// What NEE needs of a light: SmallVCM's `Illuminate`, with our lights.
-struct Illumination {
-    wi: Vec3,
-    /// The light point and its normal (zero for point and spot lights): the shadow ray's ends.
-    p: Vec3,
-    n: Vec3,
-    /// Radiance arriving (area lights) or intensity (point and spot lights: the 1/d² is in
-    /// `direct_pdf_w`, as in the technical report).
-    radiance: Color,
-    /// Solid-angle density of choosing this light point from the receiver, before the
-    /// light-selection pmf (d² for delta lights).
-    direct_pdf_w: f32,
-    /// Density of emitting towards the receiver (position × direction), before the pmf.
-    emission_pdf_w: f32,
-    cos_light: f32,
-    delta: bool,
-}
-
 /// The per-iteration context the subpath tracers share (read-only).
 struct Ctx<'r, 's> {
     r: &'r BidirRenderer<'s>,
@@ -459,25 +450,19 @@ impl Ctx<'_, '_> {
         let scene = self.scene();
         let mode = self.r.settings.mode;
         let mut sampler = Sampler::new(seed ^ LIGHT_STREAM, it, path, 0);
-        let Some((li, pmf, _)) = scene.light_sampler.sample(sampler.next_1d()) else { return };
-        let u_pos = sampler.next_2d();
-        let u_dir = sampler.next_2d();
-        let light = &scene.lights[li];
-        let Some(es) = light.sample_emission(&scene.shapes, u_pos, u_dir) else { return };
-        if !(es.pdf_pos > 0.0) || !(es.pdf_dir > 0.0) {
-            return;
-        }
-        let emission_pdf_w = es.pdf_pos * es.pdf_dir * pmf;
+        let Some(e) = sample_emission(scene, &mut sampler) else { return };
+        let emission_pdf_w = e.pdf_pos * e.pdf_dir * e.pmf;
         // Area lights: NEE picks the point uniformly by area (density pdf_pos); delta
         // positions: 1 by convention (the report's).
-        let direct_pdf_a = if es.delta_pos { pmf } else { es.pdf_pos * pmf };
-        let cos_light = if es.delta_pos { 1.0 } else { es.n.dot(es.ray.d).abs() };
-        let (d_vcm, d_vc, d_vm) = mis::light_start(emission_pdf_w, direct_pdf_a, cos_light, light.is_delta(), &self.c);
-        let throughput = es.weight / pmf;
-        if !throughput.is_valid() || throughput.is_black() {
-            return;
-        }
-        let mut state = SubpathState { d_vcm, d_vc, d_vm, ..SubpathState::new(es.ray.o, es.ray.d, throughput) };
+        let direct_pdf_a = if e.delta_pos { e.pmf } else { e.pdf_pos * e.pmf };
+        let (d_vcm, d_vc, d_vm) = mis::light_start(emission_pdf_w, direct_pdf_a, e.cos_light, e.is_delta(), &self.c);
+        let mut state = SubpathState {
+            d_vcm,
+            d_vc,
+            d_vm,
+            is_finite_light: e.is_finite,
+            ..SubpathState::new(e.ray.o, e.ray.d, e.flux)
+        };
         let max = self.r.max_length;
         // A vertex at length L connects to the camera for a path of L + 1 segments; light
         // tracing and PPM (every technique has weight 1) need no MIS quantities.
@@ -495,8 +480,9 @@ impl Ctx<'_, '_> {
             &self.c,
             &mut state,
             &mut sampler,
-            |_| {},
-            |si, bsdf, st, _| {
+            |_, _| {},
+            |v, st, _| {
+                let Vertex::Surface(SurfaceVertex { si, bsdf }) = *v;
                 if bsdf.flags().has_smooth() {
                     if store {
                         out.vertices.push(LightVertex {
@@ -575,9 +561,14 @@ impl Ctx<'_, '_> {
             out.invalid += 1;
             return;
         }
-        if l.is_black() || scene.occluded_to(si.p, si.ng, self.r.cam_pos, Vec3::ZERO) {
+        if l.is_black() {
             return;
         }
+        let tr = transmittance(scene, SegmentEnd::surface(si), SegmentEnd::point(self.r.cam_pos));
+        if tr.is_black() {
+            return;
+        }
+        let l = l * tr;
         let b0 = ((pos.y - 0.5 - fr).ceil().max(0.0) as usize) / SPLAT_BAND;
         let b1 = ((pos.y - 0.5 + fr).floor().max(0.0) as usize) / SPLAT_BAND;
         for b in b0..=b1.min(out.splats.len().saturating_sub(1)) {
@@ -619,8 +610,9 @@ impl Ctx<'_, '_> {
             &self.c,
             &mut state,
             &mut sampler,
-            |_| {},
-            |si, bsdf, st, sampler| {
+            |_, _| {},
+            |v, st, sampler| {
+                let Vertex::Surface(SurfaceVertex { si, bsdf }) = *v;
                 if let Some(light_index) = scene.shapes[si.shape as usize].light {
                     l += st.throughput * self.emission(si, light_index, st);
                 }
@@ -652,210 +644,4 @@ impl Ctx<'_, '_> {
         );
         l
     }
-
-    /// s = 0: emission found by the camera walk, weighted against NEE and the light
-    /// subpaths that could have produced the same path.
-    fn emission(&self, si: &SurfaceInteraction, light_index: u32, st: &SubpathState) -> Color {
-        let scene = self.scene();
-        let light = &scene.lights[light_index as usize];
-        let le = light.radiance_area(si.ng, si.uv, -st.dir);
-        if le.is_black() {
-            return Color::BLACK;
-        }
-        if st.path_length == 1 {
-            return le;
-        }
-        let mode = self.r.settings.mode;
-        if mode.uses_vm() && !mode.uses_vc() {
-            // Merging-only modes: paths with a non-delta vertex are the merges'.
-            return if st.specular_path { le } else { Color::BLACK };
-        }
-        let pmf = scene.light_sampler.pmf(light_index as usize);
-        let pdf_pos = scene.shapes[si.shape as usize].pdf_position();
-        let direct_pdf_a = pdf_pos * pmf;
-        let emission_pdf_w = pdf_pos * geo_cos(si, st.dir) * INV_PI * pmf;
-        le * mis::weight_hit_light(st, direct_pdf_a, emission_pdf_w, &self.c)
-    }
-
-    /// SmallVCM's `Illuminate` for our lights (area lights sampled uniformly by area).
-    fn illuminate(&self, light: &Light, p: Vec3, u: Vec2) -> Option<Illumination> {
-        let scene = self.scene();
-        match light {
-            Light::Area(a) => {
-                let shape = &scene.shapes[a.shape as usize];
-                let ps = shape.sample_position(u);
-                let to = ps.p - p;
-                let dist2 = to.length_squared();
-                if !(dist2 > 0.0) || !(ps.pdf > 0.0) {
-                    return None;
-                }
-                let dist = dist2.sqrt();
-                let wi = to / dist;
-                let cos_light = ps.n.dot(-wi);
-                if !(cos_light > 0.0) {
-                    return None;
-                }
-                let radiance = light.radiance_area(ps.n, ps.uv, -wi);
-                Some(Illumination {
-                    wi,
-                    p: ps.p,
-                    n: ps.n,
-                    radiance,
-                    direct_pdf_w: ps.pdf * dist2 / cos_light,
-                    emission_pdf_w: ps.pdf * cos_light * INV_PI,
-                    cos_light,
-                    delta: false,
-                })
-            }
-            Light::Point(_) | Light::Spot(_) => {
-                // Delta positions: the report's convention puts 1/d² into direct_pdf_w and
-                // returns the intensity.
-                let position = match light {
-                    Light::Point(pl) => pl.position,
-                    Light::Spot(sl) => sl.position,
-                    _ => return None,
-                };
-                let to = position - p;
-                let dist2 = to.length_squared();
-                if !(dist2 > 0.0) {
-                    return None;
-                }
-                let dist = dist2.sqrt();
-                let wi = to / dist;
-                let (radiance, emission_pdf_w) = match light {
-                    Light::Spot(sl) => {
-                        let local = sl.frame.to_local(-wi);
-                        let f = sl.falloff(local);
-                        if !(f > 0.0) {
-                            return None;
-                        }
-                        (sl.intensity * f, warp::uniform_cone_pdf(local, sl.cos_cutoff))
-                    }
-                    Light::Point(pl) => (pl.intensity, warp::uniform_sphere_pdf()),
-                    _ => return None,
-                };
-                Some(Illumination {
-                    wi,
-                    p: position,
-                    n: Vec3::ZERO,
-                    radiance,
-                    direct_pdf_w: dist2,
-                    emission_pdf_w,
-                    cos_light: 1.0,
-                    delta: true,
-                })
-            }
-            _ => None,
-        }
-    }
-
-    /// s = 1: next-event estimation from a camera vertex (report eqs. 39–40).
-    fn nee(&self, si: &SurfaceInteraction, bsdf: &Bsdf, st: &SubpathState, sampler: &mut Sampler) -> Color {
-        let scene = self.scene();
-        let u_light = sampler.next_1d();
-        let u = sampler.next_2d();
-        let Some((li, pmf, _)) = scene.light_sampler.sample(u_light) else { return Color::BLACK };
-        let light = &scene.lights[li];
-        let Some(ill) = self.illuminate(light, si.p, u) else { return Color::BLACK };
-        if ill.radiance.is_black() || !(ill.direct_pdf_w > 0.0) {
-            return Color::BLACK;
-        }
-        let (f, fwd, rev) = bsdf.eval_pdfs(TransportMode::Radiance, si, ill.wi);
-        if f.is_black() {
-            return Color::BLACK;
-        }
-        let cos_cam = geo_cos(si, ill.wi);
-        let w = mis::weight_nee(
-            st,
-            fwd,
-            rev,
-            ill.direct_pdf_w * pmf,
-            ill.emission_pdf_w * pmf,
-            cos_cam,
-            ill.cos_light,
-            ill.delta,
-            &self.c,
-        );
-        if scene.occluded_to(si.p, si.ng, ill.p, ill.n) {
-            return Color::BLACK;
-        }
-        f * ill.radiance * (w / (pmf * ill.direct_pdf_w))
-    }
-
-    /// s ≥ 2, t ≥ 2: connects the camera vertex to a light vertex (report eq. 40); the
-    /// caller multiplies by both throughputs.
-    fn connect(&self, si: &SurfaceInteraction, bsdf: &Bsdf, st: &SubpathState, lv: &LightVertex) -> Color {
-        let scene = self.scene();
-        let to = lv.si.p - si.p;
-        let dist2 = to.length_squared();
-        if !(dist2 > 0.0) {
-            return Color::BLACK;
-        }
-        let dist = dist2.sqrt();
-        let dir = to / dist;
-        let (f_cam, cam_fwd, cam_rev) = bsdf.eval_pdfs(TransportMode::Radiance, si, dir);
-        if f_cam.is_black() {
-            return Color::BLACK;
-        }
-        let lbsdf = &scene.bsdfs[scene.shapes[lv.si.shape as usize].bsdf as usize];
-        let (f_light, light_fwd, light_rev) = lbsdf.eval_pdfs(TransportMode::Importance, &lv.si, -dir);
-        if f_light.is_black() {
-            return Color::BLACK;
-        }
-        let cos_cam = geo_cos(si, dir);
-        let cos_light = geo_cos(&lv.si, dir);
-        let cam_pdf_a = mis::pdf_w_to_a(cam_fwd, dist2, cos_light);
-        let light_pdf_a = mis::pdf_w_to_a(light_fwd, dist2, cos_cam);
-        let w = mis::weight_connect(st, &lv.mis, cam_pdf_a, cam_rev, light_pdf_a, light_rev, &self.c);
-        let c = f_cam * f_light * (w / dist2);
-        if c.is_black() || scene.occluded_to(si.p, si.ng, lv.si.p, lv.si.ng) {
-            return Color::BLACK;
-        }
-        c
-    }
-
-    /// Vertex merging (report eqs. 42–43) with the light vertices within the radius,
-    /// normalised by 1/(π r² N_L); the caller multiplies by the camera throughput.
-    fn merge(&self, si: &SurfaceInteraction, bsdf: &Bsdf, st: &SubpathState) -> Color {
-        let mode = self.r.settings.mode;
-        let max = self.r.max_length;
-        let mut sum = Color::BLACK;
-        let records = &self.r.merge_slotted;
-        // Each non-empty bucket's first records are asked for while its positions are tested.
-        let prefetch = |slot: usize| prefetch_record(records, slot);
-        self.r.grid.for_each_slot_within_hinted(si.p, self.radius, prefetch, |slot, _| {
-            let lv = &records[slot as usize];
-            if lv.path_length + st.path_length > max {
-                return;
-            }
-            let w_light = lv.wi;
-            // PPM weighs every merge 1: the BSDF value alone, no densities.
-            let (f, w) = if mode == BidirMode::Ppm {
-                (bsdf.eval(TransportMode::Radiance, si, w_light), 1.0)
-            } else {
-                let (f, fwd, rev) = bsdf.eval_pdfs(TransportMode::Radiance, si, w_light);
-                let lm = VertexMis { d_vcm: lv.d_vcm, d_vc: 0.0, d_vm: lv.d_vm };
-                (f, mis::weight_merge(st, &lm, fwd, rev, &self.c))
-            };
-            if f.is_black() {
-                return;
-            }
-            let cos_sh = si.to_local(w_light).z.abs();
-            if !(cos_sh > 0.0) {
-                return;
-            }
-            sum += f * lv.throughput * (w / cos_sh);
-        });
-        let eta = std::f32::consts::PI * self.radius * self.radius * self.c.light_paths;
-        sum / eta
-    }
-}
-
-/// Asks the cache for the merge record at `slot` (both lines a 48-byte record can span); a hint
-/// that never faults, also for a slot past the end (`wrapping_add` keeps the arithmetic defined).
-#[inline(always)]
-fn prefetch_record(records: &[MergeRecord], slot: usize) {
-    let p = records.as_ptr().wrapping_add(slot) as *const u8;
-    prefetch(p);
-    prefetch(p.wrapping_add(std::mem::size_of::<MergeRecord>() - 1));
 }

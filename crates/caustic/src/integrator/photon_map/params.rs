@@ -1,7 +1,7 @@
-//! `photonmapper`'s parameter parser (the table in [`super::photon_map`]): snake_case names,
+//! `photonmapper`'s parameter parser (the table in [`super`]): snake_case names,
 //! or Mitsuba 0.6's camelCase originals.
 
-use super::photon_map::PhotonMapSettings;
+use super::PhotonMapSettings;
 use crate::photon::Kernel;
 use crate::scene::params::ParamSet;
 use crate::scene::SceneError;

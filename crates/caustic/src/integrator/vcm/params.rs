@@ -1,6 +1,6 @@
-//! The bidirectional family's parameter parser (the table of [`super::vcm`]).
+//! The bidirectional family's parameter parser (the table of [`super`]).
 
-use super::vcm::{BidirMode, BidirSettings};
+use super::{BidirMode, BidirSettings};
 use crate::scene::params::ParamSet;
 use crate::scene::SceneError;
 
