@@ -216,7 +216,7 @@ impl Block {
     }
 
     /// Splats a sample at film position `pos` (image pixels).
-    #[inline]
+    #[inline(always)]
     pub fn put(&mut self, pos: Vec2, l: Color) {
         if self.filter == Filter::Box {
             let px = pos.x.floor() as i32 - self.x0;
