@@ -503,10 +503,12 @@ fn small_scene(sensor: &str, emitter: &str) -> Result<Scene, String> {
     {emitter}
 </scene>"#
     );
-    // The perspective sensor has no aperture: leave those two parameters out for it.
-    let xml = if sensor == "perspective" {
+    // The perspective sensor has no aperture: leave those two parameters out for it; the
+    // orthographic one has no field of view either.
+    let xml = if sensor != "thinlens" {
         xml.lines()
             .filter(|l| !l.contains("aperture_radius") && !l.contains("focus_distance"))
+            .filter(|l| sensor != "orthographic" || !l.contains("\"fov\""))
             .collect::<Vec<_>>()
             .join("\n")
     } else {
@@ -544,6 +546,10 @@ fn bidir_rejects_constant_emitter_and_thin_lens() {
         assert!(err.contains("pinhole") && err.contains("thinlens"), "{}: {err}", mode.name());
         assert_eq!(render_err(&pinhole, mode), None, "{}: pinhole rejected", mode.name());
     }
+    // So is an orthographic one (issue 14 §6 will connect to both), and the message says which.
+    let ortho = small_scene("orthographic", AREA_LIGHT).unwrap();
+    let err = render_err(&ortho, BidirMode::Vcm).expect("orthographic accepted");
+    assert!(err.contains("pinhole") && err.contains("orthographic"), "{err}");
     // The other unsupported emitters name themselves too; point lights are supported.
     for (emitter, kind) in [
         (r#"<emitter type="directional"><vector name="direction" value="0, 0, -1"/></emitter>"#, Some("'directional'")),

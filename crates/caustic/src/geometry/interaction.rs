@@ -32,6 +32,25 @@ pub struct SurfaceInteraction {
 }
 
 impl SurfaceInteraction {
+    /// A hit on an analytic shape (sphere, disk, cylinder): shading normal = geometric normal
+    /// `n`, the shading frame's tangent along `dp_du`; `wi`, `shape` and `prim` are filled in
+    /// by [`crate::shape::Shape::interaction`].
+    #[inline]
+    pub fn analytic(p: Vec3, t: f32, n: Vec3, dp_du: Vec3, uv: Vec2) -> SurfaceInteraction {
+        SurfaceInteraction {
+            p,
+            t,
+            ng: n,
+            sh_frame: Frame::from_normal_tangent(n, dp_du),
+            uv,
+            dp_du,
+            winding_flipped: false,
+            wi: Vec3::Z,
+            shape: 0,
+            prim: 0,
+        }
+    }
+
     /// A hit at the origin whose geometric and shading frames are the world frame (normal +z),
     /// with `wi` given in that frame: the setting in which BSDFs are tested and tabulated.
     pub fn with_local_frame(wi: Vec3) -> SurfaceInteraction {

@@ -215,9 +215,13 @@ impl<'a> BidirRenderer<'a> {
     pub fn new(scene: &'a Scene, settings: BidirSettings) -> Result<BidirRenderer<'a>, String> {
         let name = settings.mode.name();
         if !scene.camera.is_pinhole() {
+            let sensor = match scene.camera.projection {
+                crate::camera::Projection::Orthographic => "is orthographic",
+                crate::camera::Projection::Perspective => "has an aperture (thinlens)",
+            };
             return Err(format!(
                 "integrator '{name}' needs a pinhole camera (light subpaths connect to the camera's position); \
-                 the scene's sensor has an aperture (thinlens)"
+                 the scene's sensor {sensor}"
             ));
         }
         for l in &scene.lights {

@@ -102,18 +102,7 @@ impl Cylinder {
         if phi < 0.0 {
             phi += 2.0 * PI;
         }
-        SurfaceInteraction {
-            p,
-            t,
-            ng: n,
-            sh_frame: Frame::from_normal_tangent(n, dp_du),
-            uv: Vec2::new(phi / (2.0 * PI), local.z.clamp(0.0, 1.0)),
-            dp_du,
-            winding_flipped: false,
-            wi: Vec3::Z,
-            shape: 0,
-            prim: 0,
-        }
+        SurfaceInteraction::analytic(p, t, n, dp_du, Vec2::new(phi / (2.0 * PI), local.z.clamp(0.0, 1.0)))
     }
 
     /// Uniform in area (the local parametrisation is area-uniform up to `to_world`'s scale,

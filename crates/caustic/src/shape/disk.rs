@@ -2,7 +2,7 @@
 
 use super::PositionSample;
 use crate::geometry::{Aabb, Ray, SurfaceInteraction};
-use crate::math::{warp, Frame, Transform, PI};
+use crate::math::{warp, Transform, PI};
 use glam::{Vec2, Vec3};
 
 #[derive(Clone, Debug)]
@@ -65,18 +65,7 @@ impl Disk {
             phi += 2.0 * PI;
         }
         let dp_du = self.to_world.vector(Vec3::new(x, y, 0.0).normalize_or(Vec3::X));
-        SurfaceInteraction {
-            p,
-            t,
-            ng: self.normal,
-            sh_frame: Frame::from_normal_tangent(self.normal, dp_du),
-            uv: Vec2::new(r, phi / (2.0 * PI)),
-            dp_du,
-            winding_flipped: false,
-            wi: Vec3::Z,
-            shape: 0,
-            prim: 0,
-        }
+        SurfaceInteraction::analytic(p, t, self.normal, dp_du, Vec2::new(r, phi / (2.0 * PI)))
     }
 
     pub fn sample_position(&self, u: Vec2) -> PositionSample {

@@ -60,18 +60,7 @@ impl Sphere {
         if self.flip_normals {
             n = -n;
         }
-        SurfaceInteraction {
-            p,
-            t,
-            ng: n,
-            sh_frame: Frame::from_normal_tangent(n, dp_du),
-            uv,
-            dp_du,
-            winding_flipped: false,
-            wi: Vec3::Z,
-            shape: 0,
-            prim: 0,
-        }
+        SurfaceInteraction::analytic(p, t, n, dp_du, uv)
     }
 
     pub fn sample_position(&self, u: Vec2) -> PositionSample {
