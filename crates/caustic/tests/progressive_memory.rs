@@ -5,6 +5,14 @@
 //!
 //! One test in this file on purpose: the allocator is process-wide, and a second test running
 //! in parallel would add its own allocations to the count.
+//!
+//! The heap is measured with the passes on a one-thread pool: with more threads, rayon's own
+//! job queues (crossbeam deques, which grow when work piles up and do not shrink) make the
+//! count depend on how the scheduler split the work — on a loaded machine sppm's live heap
+//! grew by 3.7 KB between passes 10 and 1000 that way, none of it caustic's. caustic's own
+//! per-pass buffers ([`ProgressiveRenderer::buffer_bytes`]: photons, grid, tracer chunks, ppm's
+//! hit points) are checked on the default pool as well: their capacities must depend on the
+//! settings only — equal after pass 10 and pass 1000, and equal to the one-thread run's.
 
 use caustic::estimator::ProgressiveEstimator;
 use caustic::progressive::{ProgressiveMethod, ProgressiveRenderer};
@@ -92,19 +100,41 @@ fn peak_memory_does_not_grow_with_the_number_of_passes() {
     r.run_pass(None).unwrap();
     drop(r);
 
+    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    let (warm_scene, warm_s) = (&warm.scene, warm_settings(&warm));
+    one.install(|| {
+        let mut r = ProgressiveRenderer::new(warm_scene, warm_s, 1);
+        r.run_pass(None).unwrap();
+    });
+
     let mut report = Vec::new();
     for method in [ProgressiveMethod::Sppm, ProgressiveMethod::Ppm, ProgressiveMethod::Pppm] {
         let scene = tiny_scene(method, 64);
         let settings = warm_settings(&scene);
         assert_eq!(settings.method, method);
+        // caustic's own buffers on the default pool: capacities from the settings alone.
+        let mut pooled = ProgressiveEstimator::new(ProgressiveRenderer::new(&scene.scene, settings.clone(), 7), 0);
+        run_to(&mut pooled, 10);
+        let bytes10 = pooled.renderer.buffer_bytes();
+        run_to(&mut pooled, 1000);
+        let bytes1000 = pooled.renderer.buffer_bytes();
+        drop(pooled);
         let mut renderer = ProgressiveEstimator::new(ProgressiveRenderer::new(&scene.scene, settings, 7), 0);
         // Measure the passes only: the peak restarts from what is allocated now.
         PEAK.store(CURRENT.load(Ordering::SeqCst), Ordering::SeqCst);
         let base = CURRENT.load(Ordering::SeqCst);
-        let peak10 = run_to(&mut renderer, 10);
+        let peak10 = one.install(|| run_to(&mut renderer, 10));
         let live10 = CURRENT.load(Ordering::SeqCst);
-        let peak1000 = run_to(&mut renderer, 1000);
+        let peak1000 = one.install(|| run_to(&mut renderer, 1000));
         let live1000 = CURRENT.load(Ordering::SeqCst);
+        let one_thread_bytes = renderer.renderer.buffer_bytes();
+        assert_eq!(
+            (bytes10, bytes1000),
+            (bytes10, bytes10),
+            "{}: the renderer's buffers grew between pass 10 and pass 1000",
+            method.name()
+        );
+        assert_eq!(bytes10, one_thread_bytes, "{}: the renderer's buffers depend on the thread count", method.name());
         let line = format!(
             "{}: heap before the passes {base} B; peak after pass 10 {peak10} B, after pass 1000 {peak1000} B \
              (+{} B); live after pass 10 {live10} B, after pass 1000 {live1000} B (+{} B)",

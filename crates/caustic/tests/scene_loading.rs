@@ -630,16 +630,20 @@ fn path_elements_add_search_folders() {
     let dir = temp_dir("path");
     std::fs::create_dir_all(dir.join("parts/meshes")).unwrap();
     std::fs::write(dir.join("parts/meshes/tri.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    // world.xml (in parts/) includes a sibling by a name relative to the main scene's folder,
+    // as Mitsuba's own test scenes do (participating_media/include/test-scene-base.xml).
     std::fs::write(
         dir.join("parts/world.xml"),
-        r#"<scene version="3.0.0"><shape type="obj"><string name="filename" value="tri.obj"/></shape></scene>"#,
+        r#"<scene version="3.0.0"><shape type="obj"><string name="filename" value="tri.obj"/></shape>
+           <include filename="parts/extra.xml"/></scene>"#,
     )
     .unwrap();
+    std::fs::write(dir.join("parts/extra.xml"), r#"<scene version="3.0.0"><shape type="sphere"/></scene>"#).unwrap();
     let main = r#"<scene version="3.0.0"><path value="parts"/><path value="parts/meshes"/>
         <include filename="world.xml"/></scene>"#;
     std::fs::write(dir.join("main.xml"), main).unwrap();
     let l = load_file(&dir.join("main.xml"), &LoadOptions::default()).unwrap_or_else(|e| panic!("{e}"));
-    assert_eq!(l.scene.shapes.len(), 1);
+    assert_eq!(l.scene.shapes.len(), 2);
     assert!(l.files.contains(&dir.join("parts/meshes/tri.obj")), "{:?}", l.files);
     // Without the <path>, the mesh is not found.
     std::fs::write(dir.join("bad.xml"), main.replace(r#"<path value="parts/meshes"/>"#, "")).unwrap();

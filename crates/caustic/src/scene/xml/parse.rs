@@ -50,6 +50,10 @@ struct Parser {
     warnings: Vec<String>,
     /// Current object nesting depth (bounded, so that hostile input cannot exhaust the stack).
     depth: usize,
+    /// The main scene file's directory: searched for includes after the including file's
+    /// directory and the `<path>` folders (Mitsuba resolves includes against the scene's
+    /// folder, so an included file may name a sibling relative to the main file).
+    main_dir: PathBuf,
 }
 
 /// Deepest accepted nesting of objects.
@@ -71,6 +75,7 @@ pub fn parse(text: &str, file: &Path, dir: &Path, defaults: &[(String, String)])
         aliases: Vec::new(),
         warnings: Vec::new(),
         depth: 0,
+        main_dir: dir.to_path_buf(),
     };
     for (k, v) in defaults {
         p.params.insert(k.clone(), v.clone());
@@ -303,7 +308,7 @@ impl Parser {
                 let p = Path::new(value);
                 let dir = if p.is_absolute() { p.to_path_buf() } else { ctx.dir.join(p) };
                 if !dir.is_dir() {
-                    return Err(loc.error(format!("<path>: folder '{}' not found", dir.display())));
+                    return Err(loc.error(format!("folder '{}' not found", dir.display())));
                 }
                 self.tree.search_paths.insert(0, dir);
                 Ok(())
@@ -393,12 +398,19 @@ impl Parser {
             if p.is_absolute() {
                 p.to_path_buf()
             } else {
-                // This file's directory first, then the <path> search paths.
+                // This file's directory first, then the <path> search paths, then the main
+                // scene's directory.
                 let local = ctx.dir.join(p);
                 if local.exists() {
                     local
                 } else {
-                    self.tree.search_paths.iter().map(|d| d.join(p)).find(|c| c.exists()).unwrap_or(local)
+                    self.tree
+                        .search_paths
+                        .iter()
+                        .chain(std::iter::once(&self.main_dir))
+                        .map(|d| d.join(p))
+                        .find(|c| c.exists())
+                        .unwrap_or(local)
                 }
             }
         };
