@@ -55,15 +55,6 @@ impl<'a, I: Deref<Target = Integrator>> PixelEstimator<'a, I> {
         let blocks = tiles.iter().map(|&(x, y, tw, th)| film.block(x, y, tw, th)).collect();
         PixelEstimator { scene, integrator, seed, first: first_sample, done: 0, film, tiles, blocks, invalid: 0 }
     }
-
-    /// The film of the completed samples.
-    pub fn film(&self) -> &Film {
-        &self.film
-    }
-
-    pub fn into_film(self) -> Film {
-        self.film
-    }
 }
 
 impl<I: Deref<Target = Integrator>> Estimator for PixelEstimator<'_, I> {

@@ -51,11 +51,6 @@ impl IntegratorSettings {
         matches!(self, IntegratorSettings::Progressive(_))
     }
 
-    /// True for the bidirectional family (rendered by [`vcm::BidirRenderer`], not [`Integrator`]).
-    pub fn is_bidir(&self) -> bool {
-        matches!(self, IntegratorSettings::Bidir(_))
-    }
-
     /// (max_depth, rr_depth): every integrator has both.
     pub fn depths(&self) -> (i32, i32) {
         match self {

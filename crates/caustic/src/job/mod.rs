@@ -24,13 +24,6 @@ pub struct RenderJob {
     pub seed: u64,
 }
 
-impl RenderJob {
-    /// The given settings with Mitsuba's sampler defaults (4 samples, seed 0).
-    pub fn new(integrator: IntegratorSettings) -> RenderJob {
-        RenderJob { integrator, spp: 4, seed: 0 }
-    }
-}
-
 /// Changes to the file's integrator: another estimator (`--integrator`, Python's
 /// `integrator=`) and parameters on top (`-P name=value`, Python keywords).
 #[derive(Clone, Debug, Default)]
@@ -133,11 +126,6 @@ impl Loaded {
             warnings: l.warnings,
             files: l.files,
         })
-    }
-
-    /// The job with other overrides of the file's integrator.
-    pub fn job_with(&self, ov: &Overrides) -> Result<RenderJob, SceneError> {
-        Ok(RenderJob { integrator: integrator_settings(&self.integrator_spec, ov)?, ..self.job.clone() })
     }
 }
 

@@ -123,11 +123,6 @@ impl ParamSet {
         self.params.iter().any(|p| names.contains(&p.name.as_str()))
     }
 
-    /// Every parameter in writing order.
-    pub fn params(&self) -> &[Param] {
-        &self.params
-    }
-
     /// The set's own origin (errors about the plugin rather than one parameter).
     pub fn error(&self, message: impl Into<String>) -> SceneError {
         self.origin.error(message)
