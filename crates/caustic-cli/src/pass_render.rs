@@ -67,6 +67,10 @@ pub(super) fn render_job(
         )));
     }
     let spp = total - first;
+    // The sampler's pattern is sized by the total to render (the file's spp under a time
+    // budget): a resumed render with another total draws its new blocks from another pattern,
+    // which keeps every sample uniform (unbiased) but not the old strata.
+    let pattern = render_job.sampler.pattern(if total == u32::MAX { render_job.spp } else { total });
     if args.variance.is_some() && spp < 2 {
         return Err(input_err(format!(
             "--variance needs at least 2 passes to compare (this render has {spp}); give --spp 2 or more"
@@ -127,7 +131,7 @@ pub(super) fn render_job(
             cache_progress: Some(&cache_progress),
             time_limit: if checkpointing { None } else { time_limit.map(preprocess_budget) },
         };
-        let e = job::registry::build(&scene, &render_job.integrator, seed, seed, first, &pre)
+        let e = job::registry::build(&scene, &render_job.integrator, pattern, seed, seed, first, &pre)
             .map_err(|e| input_err(format!("{job_name}: {e}")))?;
         spinner.finish_and_clear();
         if !args.quiet {

@@ -721,3 +721,51 @@ fn orthographic_cylinder_and_checkerboard_load() {
     let e = load_str(&persp, "t.xml", Path::new("."), &LoadOptions::default()).unwrap_err().to_string();
     assert!(e.contains("scale"), "{e}");
 }
+
+#[test]
+fn samplers_load_with_mitsubas_names_and_rounding() {
+    use caustic::math::{SamplerKind, SamplerSpec};
+    let with = |sampler: &str| {
+        format!(
+            r#"<scene version="3.0.0"><sensor type="perspective">
+            <film type="hdrfilm"><integer name="width" value="8"/><integer name="height" value="6"/></film>
+            {sampler}</sensor></scene>"#
+        )
+    };
+    let cases = [
+        ("stratified", "", 10, SamplerKind::Stratified, 16, true),
+        ("multijitter", r#"<boolean name="jitter" value="false"/>"#, 10, SamplerKind::Multijitter, 12, false),
+        ("orthogonal", r#"<integer name="strength" value="2"/>"#, 10, SamplerKind::Orthogonal, 25, true),
+        ("ldsampler", "", 64, SamplerKind::LowDiscrepancy, 64, true),
+        ("independent", "", 10, SamplerKind::Independent, 10, true),
+    ];
+    for (ty, extra, spp, kind, rounded, jitter) in cases {
+        let xml = with(&format!(
+            r#"<sampler type="{ty}"><integer name="sample_count" value="{spp}"/><integer name="seed" value="5"/>{extra}</sampler>"#
+        ));
+        let l = load(&xml, Path::new("."));
+        assert_eq!((l.spp, l.seed, l.sampler), (rounded, 5, SamplerSpec { kind, jitter }), "{ty}");
+        // A rounded count says so (as Mitsuba's log does); an exact one says nothing.
+        assert_eq!(l.warnings.iter().any(|w| w.contains("rounded to")), rounded != spp, "{ty}: {:?}", l.warnings);
+    }
+    // Parameters a sampler does not take, an unsupported strength and unknown types are errors.
+    for (sampler, expect) in [
+        (r#"<sampler type="ldsampler"><boolean name="jitter" value="false"/></sampler>"#, "jitter"),
+        (r#"<sampler type="orthogonal"><integer name="strength" value="3"/></sampler>"#, "strength"),
+        (r#"<sampler type="correlated"/>"#, "unknown sampler type 'correlated'"),
+    ] {
+        let e = load_str(&with(sampler), "test.xml", Path::new("."), &LoadOptions::default()).unwrap_err().to_string();
+        assert!(e.contains(expect) && e.contains("test.xml:"), "{sampler}: {e}");
+    }
+    // The bidirectional and progressive families sample independently and say so.
+    let xml = with(r#"<sampler type="stratified"/>"#).replace("<sensor", r#"<integrator type="bdpt"/><sensor"#);
+    let j = caustic::job::load_str(
+        &xml,
+        "test.xml",
+        Path::new("."),
+        &LoadOptions::default(),
+        &caustic::job::Overrides::default(),
+    )
+    .unwrap();
+    assert!(j.warnings.iter().any(|w| w.contains("'bdpt' samples independently")), "{:?}", j.warnings);
+}

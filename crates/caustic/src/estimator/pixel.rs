@@ -9,7 +9,7 @@
 use super::Estimator;
 use crate::film::{Block, Film};
 use crate::integrator::Integrator;
-use crate::math::{Color, Sampler};
+use crate::math::{Color, SamplePattern, Sampler};
 use crate::scene::Scene;
 use glam::Vec2;
 use rayon::prelude::*;
@@ -30,6 +30,7 @@ pub struct PixelEstimator<'a, I: Deref<Target = Integrator>> {
     scene: &'a Scene,
     pub integrator: I,
     seed: u64,
+    pattern: SamplePattern,
     first: u32,
     done: u32,
     film: Film,
@@ -53,7 +54,27 @@ impl<'a, I: Deref<Target = Integrator>> PixelEstimator<'a, I> {
             })
             .collect();
         let blocks = tiles.iter().map(|&(x, y, tw, th)| film.block(x, y, tw, th)).collect();
-        PixelEstimator { scene, integrator, seed, first: first_sample, done: 0, film, tiles, blocks, invalid: 0 }
+        PixelEstimator {
+            scene,
+            integrator,
+            seed,
+            pattern: SamplePattern::INDEPENDENT,
+            first: first_sample,
+            done: 0,
+            film,
+            tiles,
+            blocks,
+            invalid: 0,
+        }
+    }
+}
+
+impl<I: Deref<Target = Integrator>> PixelEstimator<'_, I> {
+    /// Draws the camera samples from `pattern` (Mitsuba's stratified and low-discrepancy
+    /// samplers) instead of independently.
+    pub fn with_pattern(mut self, pattern: SamplePattern) -> Self {
+        self.pattern = pattern;
+        self
     }
 }
 
@@ -87,6 +108,7 @@ impl<I: Deref<Target = Integrator>> Estimator for PixelEstimator<'_, I> {
         let w = scene.camera.width;
         let s0 = self.first.saturating_add(self.done);
         let seed = self.seed;
+        let pattern = self.pattern;
         let invalid = AtomicU64::new(0);
         let stopped = AtomicBool::new(false);
         self.blocks.par_iter_mut().zip(self.tiles.par_iter()).for_each(|(block, &(x0, y0, tw, th))| {
@@ -100,7 +122,7 @@ impl<I: Deref<Target = Integrator>> Estimator for PixelEstimator<'_, I> {
                 for x in x0..x0 + tw {
                     let pixel = y * w + x;
                     for s in s0..s0.saturating_add(count) {
-                        let mut sampler = Sampler::new(seed, 0, pixel, s);
+                        let mut sampler = Sampler::for_pixel(&pattern, seed, pixel, s);
                         let pos = Vec2::new(x as f32, y as f32) + sampler.next_2d();
                         let lens = sampler.next_2d();
                         let ray = scene.camera.generate_ray(pos, lens);

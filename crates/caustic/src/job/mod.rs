@@ -10,6 +10,7 @@ pub mod registry;
 pub mod render;
 
 use crate::integrator::IntegratorSettings;
+use crate::math::SamplerSpec;
 use crate::scene::params::{Origin, Param, ParamSet, PluginSpec};
 use crate::scene::xml::{self, LoadOptions};
 use crate::scene::{Scene, SceneError};
@@ -22,6 +23,8 @@ pub struct RenderJob {
     pub integrator: IntegratorSettings,
     pub spp: u32,
     pub seed: u64,
+    /// The sensor's sampler: the pattern of the per-pixel estimators' camera samples.
+    pub sampler: SamplerSpec,
 }
 
 /// Changes to the file's integrator: another estimator (`--integrator`, Python's
@@ -119,11 +122,13 @@ impl Loaded {
     fn from_xml(l: xml::Loaded, ov: &Overrides) -> Result<Loaded, SceneError> {
         let spec = file_integrator(l.integrator.as_ref());
         let integrator = integrator_settings(&spec, ov)?;
+        let mut warnings = l.warnings;
+        warnings.extend(registry::sampler_warning(&integrator, l.sampler));
         Ok(Loaded {
             scene: l.scene,
-            job: RenderJob { integrator, spp: l.spp, seed: l.seed },
+            job: RenderJob { integrator, spp: l.spp, seed: l.seed, sampler: l.sampler },
             integrator_spec: spec,
-            warnings: l.warnings,
+            warnings,
             files: l.files,
         })
     }

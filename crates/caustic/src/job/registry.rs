@@ -12,6 +12,7 @@ use crate::integrator::{
     BidirMode, BidirSettings, Integrator, IntegratorSettings, PathIntegrator, PathSettings, PhotonMapSettings,
     PhotonMapper,
 };
+use crate::math::{SamplePattern, SamplerKind, SamplerSpec};
 use crate::progressive::{ProgressiveMethod, ProgressiveRenderer, ProgressiveSettings};
 use crate::scene::params::{Origin, ParamSet, PluginSpec};
 use crate::scene::{Scene, SceneError};
@@ -149,25 +150,29 @@ pub fn check(scene: &Scene, settings: &IntegratorSettings) -> Result<(), String>
 /// `pre`'s stop flag, progress and budget) — with sampling streams keyed on `seed`. The one
 /// place that turns settings into a renderer: the driver ([`crate::render::run`]) renders
 /// whatever this returns. Errors say what the scene lacks (e.g. an emitter kind the
-/// bidirectional family does not take) or that ppm/sppm cannot start past pass 0.
+/// bidirectional family does not take) or that ppm/sppm cannot start past pass 0. `pattern`
+/// is the sampler of the per-pixel estimators' camera samples (the others sample
+/// independently: [`sampler_warning`]).
 pub fn build<'a>(
     scene: &'a Scene,
     settings: &IntegratorSettings,
+    pattern: SamplePattern,
     map_seed: u64,
     seed: u64,
     first: u32,
     pre: &Preprocess,
 ) -> Result<Box<dyn Estimator + 'a>, String> {
     Ok(match settings {
-        IntegratorSettings::Path(s) => Box::new(PixelEstimator::new(
-            scene,
-            Box::new(Integrator::Path(PathIntegrator::new(s.clone()))),
-            seed,
-            first,
-        )),
+        IntegratorSettings::Path(s) => Box::new(
+            PixelEstimator::new(scene, Box::new(Integrator::Path(PathIntegrator::new(s.clone()))), seed, first)
+                .with_pattern(pattern),
+        ),
         IntegratorSettings::PhotonMap(s) => {
             let pm = PhotonMapper::build_with(scene, s.clone(), map_seed, pre);
-            Box::new(PixelEstimator::new(scene, Box::new(Integrator::PhotonMap(Box::new(pm))), seed, first))
+            Box::new(
+                PixelEstimator::new(scene, Box::new(Integrator::PhotonMap(Box::new(pm))), seed, first)
+                    .with_pattern(pattern),
+            )
         }
         IntegratorSettings::Bidir(b) => {
             Box::new(BidirEstimator::new(BidirRenderer::new(scene, b.clone())?, seed, first))
@@ -180,6 +185,21 @@ pub fn build<'a>(
             };
             Box::new(ProgressiveEstimator::new(r, first))
         }
+    })
+}
+
+/// The warning for a scene whose `<sampler>` is not `independent` rendered by an estimator
+/// that does not draw its samples from it (the bidirectional and progressive families trace
+/// light paths and iterations whose dimensions follow no per-pixel pattern): they sample
+/// independently, and say so rather than silently.
+pub fn sampler_warning(settings: &IntegratorSettings, sampler: SamplerSpec) -> Option<String> {
+    let pixel = matches!(settings, IntegratorSettings::Path(_) | IntegratorSettings::PhotonMap(_));
+    (sampler.kind != SamplerKind::Independent && !pixel).then(|| {
+        format!(
+            "sampler '{}' drives the camera samples of 'path' and 'photonmapper' only; integrator '{}' samples independently",
+            sampler.kind.name(),
+            settings.name()
+        )
     })
 }
 

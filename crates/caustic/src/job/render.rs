@@ -26,7 +26,9 @@ pub fn render_scene(scene: &Scene, job: &RenderJob, opts: &RenderOptions) -> Res
         cache_progress: None,
         time_limit: opts.time_limit.map(preprocess_budget),
     };
-    let mut e = registry::build(scene, &job.integrator, job.seed, opts.seed, opts.first_sample, &pre)?;
+    let spp = if opts.spp == u32::MAX { job.spp } else { opts.spp };
+    let pattern = job.sampler.pattern(spp);
+    let mut e = registry::build(scene, &job.integrator, pattern, job.seed, opts.seed, opts.first_sample, &pre)?;
     let left = opts.time_limit.map(|t| t.saturating_sub(start.elapsed()));
     let mut r = render::render_estimator(scene, &mut e, &RenderOptions { time_limit: left, ..*opts });
     r.elapsed = start.elapsed();
@@ -57,7 +59,9 @@ pub fn render_passes(
         return Ok(buf);
     }
     let start = Instant::now();
-    let mut e = registry::build(scene, &job.integrator, job.seed, job.seed, first, &Preprocess::default())?;
+    // Every worker's slice of passes draws from one pattern: sized by the job's spp.
+    let pattern = job.sampler.pattern(job.spp);
+    let mut e = registry::build(scene, &job.integrator, pattern, job.seed, job.seed, first, &Preprocess::default())?;
     let opts = RunOptions { until: Some(count), stop, progress, ..Default::default() };
     render::run(&mut e, &opts, &mut |_, _| {});
     let done = e.passes_done();

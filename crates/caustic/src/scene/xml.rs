@@ -6,13 +6,13 @@
 //! each plugin's parameters with Mitsuba 3's names and defaults. Every parameter that no
 //! plugin reads is an error naming the file, line and element (Mitsuba's "unreferenced
 //! property"), as are unknown plugin types, wrong value types, NaN/Inf values and singular
-//! transforms. Recoverable oddities (e.g. an unsupported sampler type) become warnings.
+//! transforms. Recoverable oddities (e.g. a sample count rounded for a sampler's pattern) become warnings.
 //!
 //! Supported plugins: shapes `obj ply rectangle disk sphere cube shapegroup instance`; BSDFs
 //! `diffuse dielectric thindielectric conductor roughconductor roughdielectric plastic
 //! roughplastic twosided mask normalmap`; textures `bitmap`; emitters `area point spot
 //! directional constant envmap`; sensors `perspective thinlens`; film `hdrfilm`; rfilters
-//! `box gaussian tent`; sampler `independent`. The `<integrator>` element is handed out
+//! `box gaussian tent`; samplers `independent stratified multijitter orthogonal ldsampler`. The `<integrator>` element is handed out
 //! unbuilt ([`Loaded::integrator`], a format-neutral [`PluginSpec`]): the estimators sit
 //! above the scene, and `crate::job` builds their settings from it with the registry.
 
@@ -30,6 +30,7 @@ mod values;
 pub use tree::Loc;
 pub use values::{ior_by_name, sampled_spectrum_to_rgb};
 
+use crate::math::SamplerSpec;
 use crate::scene::params::PluginSpec;
 use crate::scene::{Scene, SceneError};
 use std::path::{Path, PathBuf};
@@ -52,6 +53,8 @@ pub struct Loaded {
     /// The sensor's `<sampler>` `sample_count` (4 by default) and `seed` (0).
     pub spp: u32,
     pub seed: u64,
+    /// The sensor's sampler pattern (independent when the file names none).
+    pub sampler: SamplerSpec,
     pub warnings: Vec<String>,
     /// Every file the scene read besides the main document: included XML files first, then
     /// meshes, bitmaps and environment maps, as resolved paths (what a remote worker needs
@@ -80,6 +83,7 @@ pub fn load_str(xml: &str, name_for_messages: &str, base_dir: &Path, opts: &Load
         integrator: built.integrator,
         spp: built.spp,
         seed: built.seed,
+        sampler: built.sampler,
         warnings: built.warnings,
         files,
     })

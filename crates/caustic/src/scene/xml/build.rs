@@ -10,6 +10,7 @@ use super::shapes::Template;
 use super::tree::{Kind, Loc, Tree, Value};
 use crate::bsdf::{Bsdf, Diffuse};
 use crate::light::Light;
+use crate::math::SamplerSpec;
 use crate::scene::params::PluginSpec;
 use crate::scene::{SceneError, SceneParts};
 use crate::shape::Shape;
@@ -49,6 +50,7 @@ pub(super) struct Built {
     /// The sensor's `<sampler>`: sample_count and seed.
     pub(super) spp: u32,
     pub(super) seed: u64,
+    pub(super) sampler: SamplerSpec,
     pub(super) warnings: Vec<String>,
     pub(super) files: Vec<PathBuf>,
 }
@@ -56,8 +58,8 @@ pub(super) struct Built {
 /// Builds the scene parts from a parsed tree.
 pub(super) fn build(tree: &Tree, main_dir: &Path, warnings: Vec<String>) -> Result<Built, SceneError> {
     let mut b = Builder::new(tree, main_dir, warnings);
-    let (parts, integrator, spp, seed) = b.scene()?;
-    Ok(Built { parts, integrator, spp, seed, warnings: b.warnings, files: b.files })
+    let (parts, integrator, spp, seed, sampler) = b.scene()?;
+    Ok(Built { parts, integrator, spp, seed, sampler, warnings: b.warnings, files: b.files })
 }
 
 impl<'t> Builder<'t> {
@@ -122,7 +124,7 @@ impl<'t> Builder<'t> {
         self.stack.pop();
     }
 
-    fn scene(&mut self) -> Result<(SceneParts, Option<PluginSpec>, u32, u64), SceneError> {
+    fn scene(&mut self) -> Result<(SceneParts, Option<PluginSpec>, u32, u64, SamplerSpec), SceneError> {
         let tree = self.tree;
         let mut sensor: Option<SensorParts> = None;
         let mut integrator: Option<(PluginSpec, usize)> = None;
@@ -182,7 +184,7 @@ impl<'t> Builder<'t> {
             camera: sensor.camera,
             filter: sensor.filter,
         };
-        Ok((parts, integrator.map(|(s, _)| s), sensor.spp, sensor.seed))
+        Ok((parts, integrator.map(|(s, _)| s), sensor.spp, sensor.seed, sensor.sampler))
     }
 
     /// True for a top-level object with an id that only a `<ref>` instantiates: an area

@@ -5,7 +5,7 @@ use super::tree::{Kind, Params};
 use crate::camera::{Camera, FovAxis};
 use crate::film::Filter;
 use crate::geometry::Aabb;
-use crate::math::{Mat3, Transform};
+use crate::math::{Mat3, SamplerKind, SamplerSpec, Transform};
 use crate::scene::SceneError;
 use glam::Vec3;
 
@@ -18,6 +18,7 @@ pub(super) struct SensorParts {
     pub(super) filter: Filter,
     pub(super) spp: u32,
     pub(super) seed: u64,
+    pub(super) sampler: SamplerSpec,
 }
 
 impl<'t> Builder<'t> {
@@ -45,9 +46,9 @@ impl<'t> Builder<'t> {
             Some((f, _)) => self.film(f)?,
             None => (768, 576, Filter::Gaussian { stddev: 0.5 }),
         };
-        let (spp, seed) = match p.nested_one(Kind::Sampler)? {
+        let (spp, seed, sampler) = match p.nested_one(Kind::Sampler)? {
             Some((s, _)) => self.sampler(s)?,
-            None => (4, 0),
+            None => (4, 0, SamplerSpec::INDEPENDENT),
         };
         let aspect = width as f32 / height as f32;
         if ortho {
@@ -58,7 +59,7 @@ impl<'t> Builder<'t> {
             self.shutter_and_srf(&p)?;
             p.finish()?;
             let camera = Camera::orthographic(to_world, width, height, near, far);
-            return Ok(SensorParts { camera, filter, spp, seed });
+            return Ok(SensorParts { camera, filter, spp, seed, sampler });
         }
         let (fov, axis) = match (p.has("fov"), p.has("focal_length")) {
             (true, true) => return Err(obj.loc.error("give either fov or focal_length, not both")),
@@ -125,7 +126,7 @@ impl<'t> Builder<'t> {
         let _ = aspect;
         p.finish()?;
         let camera = Camera::new(to_world, fov, axis, width, height, near, far, aperture, focus);
-        Ok(SensorParts { camera, filter, spp, seed })
+        Ok(SensorParts { camera, filter, spp, seed, sampler })
     }
 
     /// `near_clip` (0.01) and `far_clip` (10⁴), checked.
@@ -180,7 +181,13 @@ impl<'t> Builder<'t> {
             )
         };
         let camera = Camera::new(to_world, 45.0, FovAxis::X, 768, 576, near, far, 0.0, focus);
-        SensorParts { camera, filter: Filter::Gaussian { stddev: 0.5 }, spp: 4, seed: 0 }
+        SensorParts {
+            camera,
+            filter: Filter::Gaussian { stddev: 0.5 },
+            spp: 4,
+            seed: 0,
+            sampler: SamplerSpec::INDEPENDENT,
+        }
     }
 
     pub(super) fn film(&mut self, o: usize) -> Result<(u32, u32, Filter), SceneError> {
@@ -263,24 +270,54 @@ impl<'t> Builder<'t> {
         Ok(f)
     }
 
-    pub(super) fn sampler(&mut self, o: usize) -> Result<(u32, u64), SceneError> {
+    /// A `<sampler>`: sample count (rounded as Mitsuba 3 rounds it for the pattern, with a
+    /// warning), seed and pattern.
+    pub(super) fn sampler(&mut self, o: usize) -> Result<(u32, u64, SamplerSpec), SceneError> {
         let obj = &self.tree.objects[o];
         let p = Params::new(self.tree, o);
-        match obj.ty.as_str() {
-            "independent" => {}
-            "stratified" | "multijitter" | "ldsampler" | "orthogonal" | "correlated" => {
-                p.bool("jitter", true)?;
-                self.warn(
-                    &obj.loc,
-                    format!("sampler '{}' is treated as 'independent': caustic uses independent sampling", obj.ty),
-                );
+        let kind = match obj.ty.as_str() {
+            "independent" => SamplerKind::Independent,
+            "stratified" => SamplerKind::Stratified,
+            "multijitter" => SamplerKind::Multijitter,
+            "orthogonal" => SamplerKind::Orthogonal,
+            "ldsampler" => SamplerKind::LowDiscrepancy,
+            other => {
+                return Err(obj.loc.error(format!(
+                    "unknown sampler type '{other}' (supported: independent, stratified, multijitter, orthogonal, ldsampler)"
+                )))
             }
-            other => return Err(obj.loc.error(format!("unknown sampler type '{other}' (supported: independent)"))),
+        };
+        let jitter = match kind {
+            SamplerKind::Stratified | SamplerKind::Multijitter | SamplerKind::Orthogonal => p.bool("jitter", true)?,
+            _ => true,
+        };
+        if kind == SamplerKind::Orthogonal {
+            let strength = p.int("strength", 2)?;
+            if strength != 2 {
+                return Err(obj.loc.error(format!(
+                    "orthogonal sampler 'strength' {strength} is not supported (only 2, Bose's construction)"
+                )));
+            }
         }
         let spp = p.int_in("sample_count", 4, 1, u32::MAX as i64)? as u32;
         let seed = p.int_in("seed", 0, 0, i64::MAX)? as u64;
         p.finish()?;
-        Ok((spp, seed))
+        let spec = SamplerSpec { kind, jitter };
+        let rounded = if kind == SamplerKind::Independent { spp } else { spec.pattern(spp).rounded_count() };
+        if rounded != spp {
+            let what = match kind {
+                SamplerKind::Stratified => "a square",
+                SamplerKind::Multijitter => "x·y with y = floor(sqrt(n))",
+                SamplerKind::Orthogonal => "the square of a prime",
+                _ => "a square power of two",
+            };
+            let loc = obj.loc.clone();
+            self.warn(
+                &loc,
+                format!("sampler '{}' sample_count {spp} rounded to {rounded} ({what}), as Mitsuba 3 does", obj.ty),
+            );
+        }
+        Ok((rounded, seed, spec))
     }
 }
 
