@@ -32,3 +32,6 @@ done
 for s in plugins plugins_ortho; do
     python3 bench/mitsuba_compare.py reference "scenes/reference/$s.xml" --out "$out" --spp 512 --runs 64 -D res=32 --protocol mitsuba
 done
+# shapegroup + instance as a two-level BVH (translated, rotated + scaled, non-uniformly scaled
+# and mirrored instances of one group).
+python3 bench/mitsuba_compare.py reference scenes/reference/instances.xml --out "$out" --spp 512 --runs 64 -D res=32 --protocol mitsuba

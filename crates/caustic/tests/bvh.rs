@@ -18,7 +18,7 @@ fn brute_force(shapes: &[Shape], ray: &Ray) -> Option<Hit> {
         for p in 0..shape.primitive_count() as u32 {
             if let Some((t, u, v)) = shape.intersect_primitive(p, &r) {
                 r.tmax = t;
-                best = Some(Hit { t, shape: s as u32, prim: p, u, v });
+                best = Some(Hit { t, shape: s as u32, prim: p, u, v, instance: caustic::accel::NO_INSTANCE });
             }
         }
     }

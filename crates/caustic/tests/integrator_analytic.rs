@@ -48,6 +48,7 @@ fn furnace_scene(max_depth: i32) -> (Scene, IntegratorSettings) {
         lights: vec![Light::Area(AreaLight { shape: 0, radiance: Texture::constant(0.5) })],
         camera: camera(Vec3::new(0.1, 0.2, 0.3), Vec3::new(1.0, 0.0, 0.0), 16),
         filter: Filter::Box,
+        instancing: Default::default(),
     })
     .unwrap();
     (scene, path(max_depth))
@@ -88,6 +89,7 @@ fn diffuse_plane_under_constant_sky_reflects_albedo() {
         })],
         camera: camera(Vec3::new(0.0, 0.0, 2.0), Vec3::new(0.0, 0.0, 0.0), 8),
         filter: Filter::Box,
+        instancing: Default::default(),
     })
     .unwrap();
     let m = mean(&render_scene(&(scene, path(-1)), 256));

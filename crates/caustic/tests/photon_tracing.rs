@@ -26,6 +26,7 @@ fn scene(shapes: Vec<Shape>, bsdfs: Vec<Bsdf>, lights: Vec<Light>) -> Scene {
         lights,
         camera: Camera::new(t, 40.0, FovAxis::X, 8, 8, 0.01, 1e4, 0.0, 1.0),
         filter: Filter::Box,
+        instancing: Default::default(),
     })
     .unwrap()
 }

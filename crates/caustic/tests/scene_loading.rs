@@ -336,33 +336,65 @@ fn non_manifold_meshes_load() {
 }
 
 #[test]
-fn instances_are_flattened_into_world_copies() {
-    let xml = scene(
-        r#"
-        <shape type="shapegroup" id="pair">
-            <shape type="sphere"><float name="radius" value="0.5"/></shape>
-            <shape type="rectangle"><transform name="to_world"><translate z="1"/></transform></shape>
-        </shape>
-        <shape type="instance"><ref id="pair"/><transform name="to_world"><translate x="3"/></transform></shape>
-        <shape type="instance"><ref id="pair"/>
-            <transform name="to_world"><scale value="2"/><rotate y="1" angle="90"/></transform></shape>
-    "#,
+fn instances_share_their_group_and_hit_where_world_copies_would() {
+    // A group of a sphere and a mesh, instanced with a translation and with a scale and a
+    // rotation, against the same four shapes written out in world space.
+    let group = r#"<shape type="sphere"><float name="radius" value="0.5"/></shape>
+            <shape type="rectangle"><transform name="to_world"><translate z="1"/></transform></shape>"#;
+    let t1 = r#"<transform name="to_world"><translate x="3"/></transform>"#;
+    let t2 = r#"<transform name="to_world"><scale value="2"/><rotate y="1" angle="90"/></transform>"#;
+    let instanced = scene(&format!(
+        r#"<shape type="shapegroup" id="pair">{group}</shape>
+        <shape type="instance"><ref id="pair"/>{t1}</shape>
+        <shape type="instance"><ref id="pair"/>{t2}</shape>"#
+    ));
+    let flat = scene(
+        r#"<shape type="sphere"><point name="center" x="3" y="0" z="0"/><float name="radius" value="0.5"/></shape>
+        <shape type="rectangle"><transform name="to_world"><translate z="1"/><translate x="3"/></transform></shape>
+        <shape type="sphere"><float name="radius" value="1"/></shape>
+        <shape type="rectangle"><transform name="to_world"><translate z="1"/><scale value="2"/><rotate y="1" angle="90"/></transform></shape>"#,
     );
-    let l = load(&xml, Path::new("."));
-    let s = &l.scene;
-    assert_eq!(s.shapes.len(), 4);
-    match (&s.shapes[0].geometry, &s.shapes[2].geometry) {
-        (Geometry::Sphere(a), Geometry::Sphere(b)) => {
-            assert!(close(a.center, Vec3::new(3.0, 0.0, 0.0)) && a.radius == 0.5);
-            assert!(close(b.center, Vec3::ZERO) && (b.radius - 1.0).abs() < 1e-6);
+    let (a, b) = (load(&instanced, Path::new(".")), load(&flat, Path::new(".")));
+    // The group is built once, whatever the number of instances.
+    assert_eq!(a.scene.shapes.len(), 2);
+    assert_eq!(a.scene.accel.instance_counts(), (2, 1));
+    assert!((a.scene.bounds.min - b.scene.bounds.min).abs().max_element() < 1e-4, "{:?}", a.scene.bounds);
+    assert!((a.scene.bounds.max - b.scene.bounds.max).abs().max_element() < 1e-4, "{:?}", a.scene.bounds);
+    let mut rng = caustic::math::Sampler::new(3, 0, 0, 0);
+    let mut hits = 0;
+    for _ in 0..20_000 {
+        let o = Vec3::new(rng.next_1d() * 10.0 - 3.0, rng.next_1d() * 6.0 - 3.0, rng.next_1d() * 10.0 - 5.0);
+        let d = caustic::math::warp::square_to_uniform_sphere(rng.next_2d());
+        let ray = caustic::geometry::Ray::new(o, d);
+        match (a.scene.intersect(&ray), b.scene.intersect(&ray)) {
+            (None, None) => {}
+            (Some(x), Some(y)) => {
+                hits += 1;
+                let what = format!("ray {o:?} {d:?}: {x:?} vs {y:?}");
+                assert!((x.t - y.t).abs() < 1e-3 * y.t.max(1.0), "{what}");
+                assert!((x.p - y.p).length() < 1e-3 * y.t.max(1.0), "{what}");
+                assert!(x.ng.dot(y.ng) > 0.9999 && x.sh_frame.n.dot(y.sh_frame.n) > 0.9999, "{what}");
+                // A sphere's (u, v) and tangent turn with its instance (as in Mitsuba 3); a
+                // world-space caustic sphere has no rotation, so compare those on the meshes.
+                let mesh = matches!(a.scene.shapes[x.shape as usize].geometry, Geometry::Mesh(_));
+                assert!(!mesh || (x.uv - y.uv).abs().max_element() < 1e-3, "{what}");
+                assert!(!mesh || (x.sh_frame.s - y.sh_frame.s).length() < 1e-3, "{what}");
+                let (wx, wy) = (x.sh_frame.to_world(x.wi), y.sh_frame.to_world(y.wi));
+                assert!((wx - y.sh_frame.to_world(y.wi)).length() < 1e-3 && (wx + d).length() < 1e-3, "{what}: {wy:?}");
+                assert_eq!(x.winding_flipped, y.winding_flipped, "{what}");
+                assert_eq!(a.scene.shapes[x.shape as usize].bsdf, b.scene.shapes[y.shape as usize].bsdf);
+            }
+            (x, y) => {
+                // Only grazing rays may disagree (a hit within rounding of an edge).
+                let t = x.or(y).unwrap();
+                let g = t.ng.dot(d).abs();
+                assert!(g < 1e-3, "ray {o:?} {d:?}: one scene hits, the other misses ({t:?})");
+            }
         }
-        g => panic!("{g:?}"),
+        let dist = 4.0;
+        assert_eq!(a.scene.occluded(o, d, d, dist), b.scene.occluded(o, d, d, dist), "occlusion of {o:?} along {d:?}");
     }
-    // Rectangle of the second instance: centre (0,0,1) -> scale 2 -> (0,0,2) -> rotate y 90° -> (2,0,0).
-    let Geometry::Mesh(m) = &s.shapes[3].geometry else { panic!() };
-    let c = m.positions.iter().copied().sum::<Vec3>() / m.positions.len() as f32;
-    assert!(close(c, Vec3::new(2.0, 0.0, 0.0)), "{c:?}");
-    assert!((s.shapes[3].surface_area() - 16.0).abs() < 1e-4);
+    assert!(hits > 2000, "{hits} hits");
 }
 
 #[test]

@@ -7,6 +7,7 @@
 //! Traversal is ordered (nearest child first, by entry distance) with a fixed-size stack.
 
 use super::build::{build_binary, BinaryNode, BuildPrim, MAX_SAH_DEPTH};
+use super::instance::{Group, Instance};
 use super::memory::{huge_vec, with_huge_pages};
 use super::triangle::{dominant_axis, Tri4, TriRay};
 use crate::geometry::Ray;
@@ -63,6 +64,22 @@ impl Node4 {
     }
 }
 
+/// In a [`PrimRef`]'s `shape`: the primitive is instance `shape & !INSTANCE_BIT` (of the
+/// top-level BVH), not a shape's primitive.
+pub const INSTANCE_BIT: u32 = 1 << 31;
+
+/// No instance: a hit on a top-level shape.
+pub const NO_INSTANCE: u32 = u32::MAX;
+
+/// What a traversal tests primitives against: the scene's shapes, and the instances and
+/// groups of a two-level BVH (empty for a group's own BVH: groups do not nest).
+#[derive(Clone, Copy)]
+pub struct Prims<'a> {
+    pub shapes: &'a [Shape],
+    pub instances: &'a [Instance],
+    pub groups: &'a [Group],
+}
+
 /// A shape and one of its primitives.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct PrimRef {
@@ -77,6 +94,8 @@ pub struct BvhHit {
     pub t: f32,
     pub u: f32,
     pub v: f32,
+    /// The instance the hit is inside ([`NO_INSTANCE`] for a top-level shape).
+    pub instance: u32,
 }
 
 #[derive(Clone, Default)]
@@ -182,14 +201,32 @@ fn min_slab(slab: Vec4, acc: Vec4) -> Vec4 {
 
 impl Bvh {
     pub fn build(shapes: &[Shape]) -> Bvh {
+        Bvh::build_over(shapes, 0..shapes.len() as u32, &[])
+    }
+
+    /// The BVH over the primitives of `shapes[range]` and over `instances` (one primitive
+    /// each, its world box).
+    pub fn build_over(shapes: &[Shape], range: std::ops::Range<u32>, instances: &[Instance]) -> Bvh {
+        let list: Vec<u32> = range.collect();
+        Bvh::build_list(shapes, &list, instances)
+    }
+
+    /// The BVH over the primitives of the listed shapes and over `instances`.
+    pub fn build_list(shapes: &[Shape], list: &[u32], instances: &[Instance]) -> Bvh {
         let mut refs = Vec::new();
-        for (s, shape) in shapes.iter().enumerate() {
-            refs.extend((0..shape.primitive_count() as u32).map(|prim| PrimRef { shape: s as u32, prim }));
+        for &s in list {
+            let shape = &shapes[s as usize];
+            refs.extend((0..shape.primitive_count() as u32).map(|prim| PrimRef { shape: s, prim }));
         }
+        refs.extend((0..instances.len() as u32).map(|i| PrimRef { shape: INSTANCE_BIT | i, prim: 0 }));
         let mut prims: Vec<BuildPrim> = refs
             .par_iter()
             .enumerate()
             .map(|(i, r)| {
+                if r.shape & INSTANCE_BIT != 0 {
+                    let b = instances[(r.shape & !INSTANCE_BIT) as usize].bounds;
+                    return BuildPrim::new_other(b.min.into(), b.max.into(), i as u32);
+                }
                 let shape = &shapes[r.shape as usize];
                 let b = shape.primitive_bounds(r.prim);
                 if matches!(shape.geometry, Geometry::Mesh(_)) {
@@ -233,7 +270,7 @@ impl Bvh {
 
     /// Closest hit with t in (0, ray.tmax).
     #[inline]
-    pub fn intersect(&self, shapes: &[Shape], ray: &Ray) -> Option<BvhHit> {
+    pub fn intersect(&self, shapes: Prims, ray: &Ray) -> Option<BvhHit> {
         // Non-finite rays hit nothing (neither does the brute-force loop).
         if self.nodes.is_empty() || !(ray.o.is_finite() && ray.d.is_finite()) {
             return None;
@@ -247,7 +284,7 @@ impl Bvh {
 
     /// Whether anything is hit with t in (0, ray.tmax).
     #[inline]
-    pub fn occluded(&self, shapes: &[Shape], ray: &Ray) -> bool {
+    pub fn occluded(&self, shapes: Prims, ray: &Ray) -> bool {
         if self.nodes.is_empty() || !(ray.o.is_finite() && ray.d.is_finite()) {
             return false;
         }
@@ -261,7 +298,7 @@ impl Bvh {
 
     /// Depth-first traversal, nearest child first. `ANY`: stop at the first hit (shadow rays).
     #[inline(always)]
-    fn traverse<const KZ: usize, const ANY: bool>(&self, shapes: &[Shape], ray: &Ray) -> Option<BvhHit> {
+    fn traverse<const KZ: usize, const ANY: bool>(&self, shapes: Prims, ray: &Ray) -> Option<BvhHit> {
         let box_ray = BoxRay::new(ray);
         let tri_ray = TriRay::new::<KZ>(ray);
         let mut tmax = ray.tmax;
@@ -320,7 +357,7 @@ impl Bvh {
                     let block = unsafe { self.blocks.get_unchecked(b) };
                     if let Some(h) = tri_ray.intersect4::<KZ>(block, tmax) {
                         let prim = PrimRef { shape: block.shape[h.lane], prim: block.prim[h.lane] };
-                        best = Some(BvhHit { prim, t: h.t, u: h.b1, v: h.b2 });
+                        best = Some(BvhHit { prim, t: h.t, u: h.b1, v: h.b2, instance: NO_INSTANCE });
                         if ANY {
                             return best;
                         }
@@ -333,8 +370,18 @@ impl Bvh {
                 let prims = unsafe { self.mixed.get_unchecked(first..first + (cur.count & !MIXED) as usize) };
                 for &prim in prims {
                     let r = Ray { tmax, ..*ray };
-                    if let Some((t, u, v)) = shapes[prim.shape as usize].intersect_primitive(prim.prim, &r) {
-                        best = Some(BvhHit { prim, t, u, v });
+                    if prim.shape & INSTANCE_BIT != 0 {
+                        if let Some(h) = Self::intersect_instance::<ANY>(shapes, prim.shape & !INSTANCE_BIT, &r) {
+                            tmax = h.t;
+                            best = Some(h);
+                            if ANY {
+                                return best;
+                            }
+                        }
+                        continue;
+                    }
+                    if let Some((t, u, v)) = shapes.shapes[prim.shape as usize].intersect_primitive(prim.prim, &r) {
+                        best = Some(BvhHit { prim, t, u, v, instance: NO_INSTANCE });
                         if ANY {
                             return best;
                         }
@@ -355,6 +402,31 @@ impl Bvh {
                 }
             }
         }
+    }
+
+    /// The closest hit (`ANY`: any hit) inside instance `index`, found by its group's BVH on
+    /// the ray carried into group space; `t` is the world ray's. Not inlined: it is the
+    /// second level of the traversal, which must not inline into itself.
+    #[inline(never)]
+    fn intersect_instance<const ANY: bool>(prims: Prims, index: u32, ray: &Ray) -> Option<BvhHit> {
+        let inst = &prims.instances[index as usize];
+        let (local, s) = inst.to_group(ray)?;
+        let group = &prims.groups[inst.group as usize];
+        let inner = Prims { shapes: prims.shapes, instances: &[], groups: &[] };
+        let h = if ANY {
+            group.bvh.occluded(inner, &local).then_some(BvhHit {
+                prim: PrimRef::default(),
+                t: ray.tmax,
+                u: 0.0,
+                v: 0.0,
+                instance: index,
+            })
+        } else {
+            group.bvh.intersect(inner, &local)
+        }?;
+        // Rounding in the rescale must not report a hit beyond the world ray's extent.
+        let t = (h.t / s).min(ray.tmax * (1.0 - f32::EPSILON));
+        Some(BvhHit { t, instance: index, ..h })
     }
 
     /// Asks the cache for the node or first triangle block of `e` (a hint; never faults).
@@ -441,7 +513,7 @@ impl Packer<'_> {
     fn leaf(&mut self, b: &BinaryNode) -> (u32, u32) {
         let prims = &self.ordered[b.offset as usize..(b.offset + b.count) as usize];
         let shapes = self.shapes;
-        let mesh = |p: &PrimRef| match &shapes[p.shape as usize].geometry {
+        let mesh = |p: &PrimRef| match &shapes.get(p.shape as usize)?.geometry {
             Geometry::Mesh(m) => Some(m),
             _ => None,
         };

@@ -1,4 +1,5 @@
-//! Ray-scene acceleration: a BVH over every primitive of every shape.
+//! Ray-scene acceleration: a BVH over every primitive of every shape, and instancing
+//! (`instance`: a two-level BVH whose top level holds instances of shape groups).
 //!
 //! * `build`: binned SAH (32 bins, leaves of up to 8 primitives costed in blocks of four),
 //!   parallel binning and recursion on the rayon pool, into a binary tree; trees small enough
@@ -21,12 +22,15 @@
 
 mod build;
 mod bvh;
+pub mod instance;
 mod memory;
 mod triangle;
 
 use crate::geometry::{Aabb, Ray};
 use crate::shape::Shape;
-use bvh::Bvh;
+pub use bvh::NO_INSTANCE;
+use bvh::{Bvh, Prims};
+pub use instance::{Group, Instance, Instancing};
 
 /// The closest hit found by the accelerator (full interaction is built afterwards).
 #[derive(Clone, Copy, Debug)]
@@ -36,19 +40,75 @@ pub struct Hit {
     pub prim: u32,
     pub u: f32,
     pub v: f32,
+    /// The instance hit ([`NO_INSTANCE`]: a top-level shape); `shape` is then the group's
+    /// shape, in group space ([`Accel::instance`] carries it to world space).
+    pub instance: u32,
 }
 
 #[derive(Clone, Debug, Default)]
 pub struct Accel {
     bvh: Bvh,
     bounds: Aabb,
+    groups: Vec<Group>,
+    instances: Vec<Instance>,
 }
 
 impl Accel {
     /// Builds the BVH (in parallel on the rayon pool for large scenes).
     pub fn build(shapes: &[Shape]) -> Accel {
-        let bounds = shapes.iter().fold(Aabb::EMPTY, |b, s| b.union(&s.bounds()));
-        Accel { bvh: Bvh::build(shapes), bounds }
+        Accel::build_instanced(shapes, &Instancing::default())
+    }
+
+    /// Builds a two-level BVH: one BVH per group (over its range of `shapes`, in group space)
+    /// and the top-level BVH over the other shapes and the instances. Group ranges must be
+    /// disjoint and inside `shapes`; instances must name existing groups (the scene loader
+    /// builds them so; a violation is a bug, not an input error).
+    pub fn build_instanced(shapes: &[Shape], instancing: &Instancing) -> Accel {
+        let groups: Vec<Group> = instancing
+            .groups
+            .iter()
+            .map(|r| {
+                let bounds =
+                    shapes[r.start as usize..r.end as usize].iter().fold(Aabb::EMPTY, |b, s| b.union(&s.bounds()));
+                Group { shapes: r.clone(), bvh: Bvh::build_over(shapes, r.clone(), &[]), bounds }
+            })
+            .collect();
+        let instances: Vec<Instance> =
+            instancing.instances.iter().map(|(g, t)| Instance::new(*g, *t, &groups[*g as usize].bounds)).collect();
+        let mut in_group = vec![false; shapes.len()];
+        for r in &instancing.groups {
+            in_group[r.start as usize..r.end as usize].iter_mut().for_each(|f| *f = true);
+        }
+        // The top level: every shape outside the groups (ranges of them), then the instances.
+        let mut top = Vec::new();
+        let mut bounds = Aabb::EMPTY;
+        for (i, s) in shapes.iter().enumerate() {
+            if !in_group[i] {
+                top.push(i as u32);
+                bounds = bounds.union(&s.bounds());
+            }
+        }
+        for inst in &instances {
+            bounds = bounds.union(&inst.bounds);
+        }
+        let bvh =
+            if instancing.groups.is_empty() { Bvh::build(shapes) } else { Bvh::build_list(shapes, &top, &instances) };
+        Accel { bvh, bounds, groups, instances }
+    }
+
+    /// Instance `i` (of a hit's [`Hit::instance`]).
+    #[inline]
+    pub fn instance(&self, i: u32) -> &Instance {
+        &self.instances[i as usize]
+    }
+
+    /// Number of instances and groups (for statistics).
+    pub fn instance_counts(&self) -> (usize, usize) {
+        (self.instances.len(), self.groups.len())
+    }
+
+    fn prims<'a>(&'a self, shapes: &'a [Shape]) -> Prims<'a> {
+        Prims { shapes, instances: &self.instances, groups: &self.groups }
     }
 
     pub fn bounds(&self) -> Aabb {
@@ -63,13 +123,13 @@ impl Accel {
     /// Closest hit with t in (0, ray.tmax). `shapes` must be the slice the BVH was built on.
     #[inline]
     pub fn intersect(&self, shapes: &[Shape], ray: &Ray) -> Option<Hit> {
-        let h = self.bvh.intersect(shapes, ray)?;
-        Some(Hit { t: h.t, shape: h.prim.shape, prim: h.prim.prim, u: h.u, v: h.v })
+        let h = self.bvh.intersect(self.prims(shapes), ray)?;
+        Some(Hit { t: h.t, shape: h.prim.shape, prim: h.prim.prim, u: h.u, v: h.v, instance: h.instance })
     }
 
     /// Whether anything is hit with t in (0, ray.tmax); stops at the first hit found.
     #[inline]
     pub fn occluded(&self, shapes: &[Shape], ray: &Ray) -> bool {
-        self.bvh.occluded(shapes, ray)
+        self.bvh.occluded(self.prims(shapes), ray)
     }
 }

@@ -11,7 +11,7 @@ pub mod xml;
 
 pub use error::SceneError;
 
-use crate::accel::Accel;
+use crate::accel::{Accel, Instancing, NO_INSTANCE};
 use crate::bsdf::Bsdf;
 use crate::camera::Camera;
 use crate::film::Filter;
@@ -28,6 +28,8 @@ pub struct SceneParts {
     pub lights: Vec<Light>,
     pub camera: Camera,
     pub filter: Filter,
+    /// Shape groups (ranges of `shapes`, in group space) and their instances.
+    pub instancing: Instancing,
 }
 
 #[derive(Debug)]
@@ -49,7 +51,7 @@ pub struct Scene {
 
 impl Scene {
     pub fn new(parts: SceneParts) -> Result<Scene, SceneError> {
-        let SceneParts { shapes, bsdfs, mut lights, camera, filter } = parts;
+        let SceneParts { shapes, bsdfs, mut lights, camera, filter, instancing } = parts;
         if camera.width == 0 || camera.height == 0 {
             return Err(SceneError::invalid(format!(
                 "film is {}x{}; width and height must be at least 1",
@@ -61,7 +63,7 @@ impl Scene {
                 return Err(SceneError::invalid(format!("shape '{}' refers to a missing BSDF", s.name)));
             }
         }
-        let accel = Accel::build(&shapes);
+        let accel = Accel::build_instanced(&shapes, &instancing);
         let bounds = accel.bounds();
         let (center, radius) = if bounds.is_empty() { (Vec3::ZERO, 1.0) } else { bounds.bounding_sphere() };
         let radius = radius.max(1e-3);
@@ -91,7 +93,25 @@ impl Scene {
     pub fn intersect(&self, ray: &Ray) -> Option<SurfaceInteraction> {
         let hit = self.accel.intersect(&self.shapes, ray)?;
         let shape = &self.shapes[hit.shape as usize];
-        let si = shape.interaction(ray, hit.t, hit.prim, hit.u, hit.v, hit.shape);
+        let si = if hit.instance == NO_INSTANCE {
+            shape.interaction(ray, hit.t, hit.prim, hit.u, hit.v, hit.shape)
+        } else {
+            // A group's shape, hit in group space: build the interaction there and carry it
+            // to world space (points and tangents by to_world, normals by its inverse
+            // transpose; the winding side is the group's, as Mitsuba 3's instances keep it).
+            let inst = self.accel.instance(hit.instance);
+            let (local, s) = inst.to_group(ray)?;
+            let m = &inst.to_world;
+            let mut si = shape.interaction(&local, hit.t * s, hit.prim, hit.u, hit.v, hit.shape);
+            si.p = m.point(si.p);
+            si.t = hit.t;
+            si.ng = m.normal(si.ng).normalize();
+            let n = m.normal(si.sh_frame.n).normalize();
+            si.sh_frame = crate::math::Frame::from_normal_tangent(n, m.vector(si.sh_frame.s));
+            si.dp_du = m.vector(si.dp_du);
+            si.wi = si.sh_frame.to_local(-ray.d);
+            si
+        };
         if si.p.is_finite() && si.ng.is_finite() && si.sh_frame.n.is_finite() {
             Some(si)
         } else {

@@ -8,6 +8,7 @@
 use super::sensors::SensorParts;
 use super::shapes::Template;
 use super::tree::{Kind, Loc, Tree, Value};
+use crate::accel::Instancing;
 use crate::bsdf::{Bsdf, Diffuse};
 use crate::light::Light;
 use crate::math::SamplerSpec;
@@ -33,6 +34,9 @@ pub(super) struct Builder<'t> {
     pub(super) textures: HashMap<usize, Texture>,
     pub(super) bitmaps: HashMap<(PathBuf, bool), Arc<Bitmap>>,
     pub(super) groups: HashMap<usize, Arc<Vec<Template>>>,
+    /// Shapegroups already built into `shapes` for instancing: object → group index.
+    pub(super) group_index: HashMap<usize, u32>,
+    pub(super) instancing: Instancing,
     /// Objects being built, to report reference cycles instead of recursing forever.
     pub(super) stack: Vec<usize>,
     pub(super) degenerate_warned: HashSet<usize>,
@@ -78,6 +82,8 @@ impl<'t> Builder<'t> {
             textures: HashMap::new(),
             bitmaps: HashMap::new(),
             groups: HashMap::new(),
+            group_index: HashMap::new(),
+            instancing: Instancing::default(),
             stack: Vec::new(),
             degenerate_warned: HashSet::new(),
             files: Vec::new(),
@@ -183,6 +189,7 @@ impl<'t> Builder<'t> {
             lights: std::mem::take(&mut self.lights),
             camera: sensor.camera,
             filter: sensor.filter,
+            instancing: std::mem::take(&mut self.instancing),
         };
         Ok((parts, integrator.map(|(s, _)| s), sensor.spp, sensor.seed, sensor.sampler))
     }

@@ -43,6 +43,9 @@ impl<'t> Builder<'t> {
             self.shapegroup(o)?;
             return Ok(());
         }
+        if obj.ty == "instance" {
+            return self.instance(o);
+        }
         let mut out = Vec::new();
         self.shape_templates(o, &mut out)?;
         for t in out {
@@ -80,6 +83,43 @@ impl<'t> Builder<'t> {
         Ok(g)
     }
 
+    /// An `<shape type="instance">`: its group's shapes are built once, in group space (the
+    /// first instance builds them), and the instance is a transform of them in the two-level
+    /// BVH ([`crate::accel::instance`]), so instances share the group's geometry in memory.
+    fn instance(&mut self, o: usize) -> Result<(), SceneError> {
+        let tree = self.tree;
+        let obj = &tree.objects[o];
+        let p = Params::new(tree, o);
+        let to_world = p.transform("to_world")?;
+        let groups: Vec<_> = p.nested(Kind::Shape);
+        let [(g, gprop)] = groups.as_slice() else {
+            return Err(obj.loc.error("<shape type=\"instance\"> needs exactly one <ref id=\"...\"/> to a shapegroup"));
+        };
+        if tree.objects[*g].ty != "shapegroup" {
+            return Err(gprop.loc.error(format!(
+                "an instance must refer to a <shape type=\"shapegroup\">, not <{}>",
+                tree.objects[*g].loc.element
+            )));
+        }
+        p.finish()?;
+        let group = match self.group_index.get(g) {
+            Some(&i) => i,
+            None => {
+                let templates = self.shapegroup(*g)?;
+                let first = self.shapes.len() as u32;
+                for t in templates.iter() {
+                    self.instantiate(t.clone())?;
+                }
+                let i = self.instancing.groups.len() as u32;
+                self.instancing.groups.push(first..self.shapes.len() as u32);
+                self.group_index.insert(*g, i);
+                i
+            }
+        };
+        self.instancing.instances.push((group, to_world));
+        Ok(())
+    }
+
     /// Builds the templates of one `<shape>` (one, or a group's copies for an `instance`).
     pub(super) fn shape_templates(&mut self, o: usize, out: &mut Vec<Template>) -> Result<(), SceneError> {
         let tree = self.tree;
@@ -87,30 +127,7 @@ impl<'t> Builder<'t> {
         let p = Params::new(tree, o);
         let name = obj.id.clone().unwrap_or_else(|| format!("{} (line {})", obj.ty, obj.loc.line));
         if obj.ty == "instance" {
-            // Instances are flattened into world-space copies of the group's shapes for now;
-            // a two-level BVH that shares the group's geometry can come later.
-            let to_world = p.transform("to_world")?;
-            let groups: Vec<_> = p.nested(Kind::Shape);
-            let [(g, gprop)] = groups.as_slice() else {
-                return Err(obj
-                    .loc
-                    .error("<shape type=\"instance\"> needs exactly one <ref id=\"...\"/> to a shapegroup"));
-            };
-            if tree.objects[*g].ty != "shapegroup" {
-                return Err(gprop.loc.error(format!(
-                    "an instance must refer to a <shape type=\"shapegroup\">, not <{}>",
-                    tree.objects[*g].loc.element
-                )));
-            }
-            p.finish()?;
-            let group = self.shapegroup(*g)?;
-            for t in group.iter() {
-                let mut c = t.clone();
-                c.to_world = to_world.after(&t.to_world);
-                c.name = format!("{name}/{}", t.name);
-                out.push(c);
-            }
-            return Ok(());
+            return Err(obj.loc.error("an instance cannot be inside a shapegroup (groups do not nest)"));
         }
         let to_world = p.transform("to_world")?;
         let flip_normals = p.bool("flip_normals", false)?;
