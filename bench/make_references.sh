@@ -35,3 +35,5 @@ done
 # shapegroup + instance as a two-level BVH (translated, rotated + scaled, non-uniformly scaled
 # and mirrored instances of one group).
 python3 bench/mitsuba_compare.py reference scenes/reference/instances.xml --out "$out" --spp 512 --runs 64 -D res=32 --protocol mitsuba
+# Spheres whose to_world rotates (and mirrors) them: (u, v) turn with the sphere.
+python3 bench/mitsuba_compare.py reference scenes/reference/sphere_uv.xml --out "$out" --spp 512 --runs 64 -D res=32 --protocol mitsuba

@@ -211,7 +211,7 @@ fn mixed_spheres_disks_and_triangles_match_brute_force() {
     for k in 0..40 {
         let c = (v3(&mut rng) - 0.5) * 4.0;
         if k % 2 == 0 {
-            let sphere = Sphere { center: c, radius: 0.05 + 0.3 * rng.next_1d(), flip_normals: false };
+            let sphere = Sphere { center: c, radius: 0.05 + 0.3 * rng.next_1d(), flip_normals: false, rotation: None };
             shapes.push(Shape::new(Geometry::Sphere(sphere), 0, "sphere"));
         } else {
             let rotate = Transform::rotate(uniform_direction(&mut rng), 360.0 * rng.next_1d()).expect("rotation");

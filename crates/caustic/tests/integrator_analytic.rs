@@ -37,7 +37,7 @@ fn render_scene((scene, settings): &(Scene, IntegratorSettings), spp: u32) -> Ve
 /// radiance is Le / (1 − ρ) = 1 in every direction.
 fn furnace_scene(max_depth: i32) -> (Scene, IntegratorSettings) {
     let sphere = Shape {
-        geometry: Geometry::Sphere(Sphere { center: Vec3::ZERO, radius: 1.0, flip_normals: true }),
+        geometry: Geometry::Sphere(Sphere::new(Vec3::ZERO, 1.0, true)),
         bsdf: 0,
         light: Some(0),
         name: "furnace".into(),

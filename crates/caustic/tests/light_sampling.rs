@@ -64,7 +64,7 @@ fn disk_to_world() -> Transform {
 }
 
 fn sphere() -> Sphere {
-    Sphere { center: Vec3::new(0.5, 0.3, 3.0), radius: 0.8, flip_normals: false }
+    Sphere::new(Vec3::new(0.5, 0.3, 3.0), 0.8, false)
 }
 
 /// 4 × 3 non-uniform texture for area lights.
@@ -306,7 +306,7 @@ fn sphere_light_directions_from_outside() {
 /// sampled directions must stay exact where 1 − cos θ cancels in f32.
 #[test]
 fn small_sphere_light_directions_from_far() {
-    let s = Sphere { center: Vec3::new(-0.6, 2.0, -1.2), radius: 0.03, flip_normals: false };
+    let s = Sphere::new(Vec3::new(-0.6, 2.0, -1.2), 0.03, false);
     let shapes = emitter(Geometry::Sphere(s.clone()));
     let light = area(Texture::constant(1.0));
     let ref_p = Vec3::new(0.1, 0.0, 0.3);
@@ -571,6 +571,7 @@ fn nee_matches_analytic_irradiance() {
         center: Vec3::new(0.0, 0.0, d as f32),
         radius: r as f32,
         flip_normals: false,
+        rotation: None,
     }));
     let exact = PI as f64 * l * (r / d) * (r / d);
     assert_mean("sphere irradiance", nee_irradiance(&area(Texture::constant(l as f32)), &shapes, 32), exact);
@@ -584,6 +585,7 @@ fn nee_matches_analytic_irradiance() {
             center: Vec3::new(c[0] as f32, c[1] as f32, c[2] as f32),
             radius: r as f32,
             flip_normals: false,
+            rotation: None,
         }));
         let exact = PI as f64 * l * (r / d) * (r / d) * (c[2] / d);
         assert_mean(

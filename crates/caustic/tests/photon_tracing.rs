@@ -129,8 +129,11 @@ fn emitted_flux_equals_light_power() {
 
 /// A point light at the centre of a closed diffuse sphere of albedo ρ.
 fn furnace(rho: f32) -> (Scene, Color) {
-    let sphere =
-        Shape::new(Geometry::Sphere(Sphere { center: Vec3::ZERO, radius: 1.0, flip_normals: true }), 0, "furnace");
+    let sphere = Shape::new(
+        Geometry::Sphere(Sphere { center: Vec3::ZERO, radius: 1.0, flip_normals: true, rotation: None }),
+        0,
+        "furnace",
+    );
     let light = Light::Point(PointLight { position: Vec3::new(0.1, -0.2, 0.05), intensity: Color::splat(1.0) });
     let s = scene(vec![sphere], vec![diffuse(rho)], vec![light]);
     let phi = total_power(&s);
@@ -215,7 +218,7 @@ fn no_specular_surface_gives_empty_caustic_map_and_warning() {
 /// A glass sphere of radius 0.5 at height 1 above a diffuse floor, a point light above it.
 fn glass_scene() -> Scene {
     let ball = Shape::new(
-        Geometry::Sphere(Sphere { center: Vec3::new(0.0, 0.0, 1.0), radius: 0.5, flip_normals: false }),
+        Geometry::Sphere(Sphere { center: Vec3::new(0.0, 0.0, 1.0), radius: 0.5, flip_normals: false, rotation: None }),
         1,
         "ball",
     );
@@ -378,8 +381,9 @@ fn projection_maps_are_unbiased_and_cheaper_in_the_default_scene() {
 /// count both cones where they overlap.
 #[test]
 fn projection_maps_count_overlapping_cones() {
-    let ball =
-        |c: Vec3, r: f32| Shape::new(Geometry::Sphere(Sphere { center: c, radius: r, flip_normals: false }), 1, "ball");
+    let ball = |c: Vec3, r: f32| {
+        Shape::new(Geometry::Sphere(Sphere { center: c, radius: r, flip_normals: false, rotation: None }), 1, "ball")
+    };
     let light = Light::Point(PointLight { position: Vec3::new(0.0, 0.0, 3.0), intensity: Color::splat(10.0) });
     let scene = scene(
         vec![floor(4.0, 0), ball(Vec3::new(0.0, 0.0, 1.0), 0.4), ball(Vec3::new(0.35, 0.0, 1.9), 0.3)],
@@ -394,7 +398,7 @@ fn projection_maps_count_overlapping_cones() {
 /// The glass ball of radius 0.5 at height 1 over a floor [−s, s]², lit by `lights` (and `emitter`).
 fn ball_scene(s: f32, lights: Vec<Light>, emitter: Option<Shape>) -> Scene {
     let ball = Shape::new(
-        Geometry::Sphere(Sphere { center: Vec3::new(0.0, 0.0, 1.0), radius: 0.5, flip_normals: false }),
+        Geometry::Sphere(Sphere { center: Vec3::new(0.0, 0.0, 1.0), radius: 0.5, flip_normals: false, rotation: None }),
         1,
         "ball",
     );

@@ -3,16 +3,37 @@
 use super::{DirectionSample, PositionSample};
 use crate::geometry::{Aabb, Ray, SurfaceInteraction};
 use crate::math::{warp, Frame, PI};
-use glam::{Vec2, Vec3};
+use glam::{Mat3, Vec2, Vec3};
 
 #[derive(Clone, Debug)]
 pub struct Sphere {
     pub center: Vec3,
     pub radius: f32,
     pub flip_normals: bool,
+    /// The rotation (orthonormal, possibly a mirror) of the sphere's `to_world`, which turns
+    /// its (u, v) parameterisation and tangent with it, as in Mitsuba 3 (which computes them
+    /// in object space). None: the identity.
+    pub rotation: Option<Mat3>,
 }
 
 impl Sphere {
+    /// A sphere with the identity rotation.
+    pub fn new(center: Vec3, radius: f32, flip_normals: bool) -> Sphere {
+        Sphere { center, radius, flip_normals, rotation: None }
+    }
+
+    /// (u, v) and dp/du of the point with outward unit normal `n` (world space).
+    #[inline]
+    fn uv(&self, n: Vec3) -> (Vec2, Vec3) {
+        match &self.rotation {
+            None => sphere_uv(n),
+            Some(r) => {
+                let (uv, dp_du) = sphere_uv(r.transpose() * n);
+                (uv, *r * dp_du)
+            }
+        }
+    }
+
     pub fn bounds(&self) -> Aabb {
         Aabb { min: self.center - Vec3::splat(self.radius), max: self.center + Vec3::splat(self.radius) }
     }
@@ -56,7 +77,7 @@ impl Sphere {
         let mut n = (hit - self.center).normalize();
         // Re-project onto the surface for accuracy.
         let p = self.center + n * self.radius;
-        let (uv, dp_du) = sphere_uv(n);
+        let (uv, dp_du) = self.uv(n);
         if self.flip_normals {
             n = -n;
         }
@@ -67,7 +88,7 @@ impl Sphere {
         let d = warp::square_to_uniform_sphere(u);
         let p = self.center + d * self.radius;
         let n = if self.flip_normals { -d } else { d };
-        PositionSample { p, n, uv: sphere_uv(d).0, pdf: 1.0 / self.surface_area() }
+        PositionSample { p, n, uv: self.uv(d).0, pdf: 1.0 / self.surface_area() }
     }
 
     /// Cone of directions the sphere subtends from `ref_p`: (distance to the centre, sin²θmax,
@@ -116,7 +137,7 @@ impl Sphere {
         let d = to / dist;
         let n = if self.flip_normals { -outward } else { outward };
         let pdf = 1.0 / (2.0 * PI * one_minus_cos_max);
-        Some(DirectionSample { p, n, uv: sphere_uv(outward).0, d, dist, pdf })
+        Some(DirectionSample { p, n, uv: self.uv(outward).0, d, dist, pdf })
     }
 
     /// Cone pdf when `ref_p` is outside (matches [`Sphere::sample_direction`]).
@@ -143,7 +164,7 @@ mod tests {
     use super::*;
     #[test]
     fn hits_from_outside_and_inside() {
-        let s = Sphere { center: Vec3::new(0.0, 0.0, 5.0), radius: 1.0, flip_normals: false };
+        let s = Sphere { center: Vec3::new(0.0, 0.0, 5.0), radius: 1.0, flip_normals: false, rotation: None };
         let (t, _, _) = s.intersect(&Ray::new(Vec3::ZERO, Vec3::Z)).unwrap();
         assert!((t - 4.0).abs() < 1e-5);
         let (t, _, _) = s.intersect(&Ray::new(Vec3::new(0.0, 0.0, 5.0), Vec3::Z)).unwrap();
@@ -152,7 +173,7 @@ mod tests {
     }
     #[test]
     fn cone_sample_lies_on_sphere() {
-        let s = Sphere { center: Vec3::new(1.0, 2.0, 5.0), radius: 0.7, flip_normals: false };
+        let s = Sphere { center: Vec3::new(1.0, 2.0, 5.0), radius: 0.7, flip_normals: false, rotation: None };
         let mut rng = crate::math::Sampler::new(1, 0, 0, 0);
         for _ in 0..1000 {
             let ds = s.sample_direction(Vec3::ZERO, rng.next_2d()).unwrap();

@@ -279,11 +279,12 @@ impl<'t> Builder<'t> {
                         "a sphere's to_world may only rotate, scale uniformly and translate (non-uniform scales and shears are not permitted)",
                     ));
                 }
-                Geometry::Sphere(Sphere {
-                    center: m.point(Vec3::ZERO),
-                    radius: radius * s,
-                    flip_normals: t.flip_normals,
-                })
+                let r = Mat3::from_cols(c0 / s, c1 / s, c2 / s);
+                let rotation = (!r.abs_diff_eq(Mat3::IDENTITY, 1e-6)).then_some(r);
+                // A mirroring to_world turns the sphere inside out: Mitsuba 3 flips its normals
+                // (its decomposition's scale comes out negative).
+                let flip = t.flip_normals ^ (l.determinant() < 0.0);
+                Geometry::Sphere(Sphere { rotation, ..Sphere::new(m.point(Vec3::ZERO), radius * s, flip) })
             }
         };
         let index = self.shapes.len() as u32;
