@@ -32,3 +32,8 @@ done
 for s in plugins plugins_ortho; do
     python3 bench/mitsuba_compare.py reference "scenes/reference/$s.xml" --out "$out" --spp 512 --runs 64 -D res=32 --protocol mitsuba
 done
+# Issue 14 section 6: a thin lens (the path tracer and the bidirectional family's lens
+# connection), and Mitsuba's light tracer on the directional light's glass scene (its path
+# tracer misses the caustic; tests/bidir.rs judges the bidirectional family by this one).
+python3 bench/mitsuba_compare.py reference scenes/reference/glass_thinlens.xml --out "$out" --spp 512 --runs 64 -D res=32 --protocol mitsuba
+python3 bench/mitsuba_compare.py reference scenes/reference/glass_directional_ptracer.xml --out "$out/bidir" --spp 512 --runs 64 -D res=32 --protocol mitsuba

@@ -15,8 +15,11 @@
 //!    tracer's.
 //! 3. **Convergence** of vcm, bpm and ppm on `cornell_caustic` to the committed Mitsuba 3
 //!    reference: the RMSE falls with the iterations, and the final 8×8-block error is small.
-//! 4. **Rejection** of what the family does not support: constant emitters (the furnace
-//!    scene) and thin-lens cameras, with errors that name them.
+//! 4. **Every light and camera**: each mode renders scenes with area, point, directional,
+//!    constant and envmap emitters through perspective, thin-lens and orthographic sensors;
+//!    the glass scenes of `scenes/reference/` (a directional, a constant and an envmap
+//!    emitter) and a thin lens and an orthographic sensor pass the agreement tests of 1.,
+//!    and BDPT, VCM and the light tracer also the z-test against their Mitsuba 3 references.
 //! 5. **A point light behind glass** (`scenes/vcm/cornell_point.xml`), where the path tracer
 //!    cannot render the caustics: BDPT against VCM and the light tracer, and evidence that
 //!    the path tracer misses light there (`point_light_caustic_agrees_without_pt`).
@@ -41,7 +44,7 @@ mod common;
 use caustic::bsdf::BsdfFlags;
 use caustic::film::Filter;
 use caustic::image_io;
-use caustic::integrator::vcm::{self, BidirRenderer};
+use caustic::integrator::vcm::BidirRenderer;
 use caustic::integrator::{BidirMode, BidirSettings, IntegratorSettings};
 use caustic::math::Color;
 use caustic::scene::xml::{load_str, LoadOptions};
@@ -309,25 +312,37 @@ struct Footprints {
 
 fn footprints(scene: &Scene) -> Footprints {
     let (w, h) = (scene.camera.width, scene.camera.height);
+    // A ray that leaves the scene sees the lights at infinity that can be seen.
+    let sky = scene.infinite_lights.iter().any(|&l| !scene.lights[l as usize].is_delta());
+    // A thin lens blurs: the footprint is the union over lens points.
+    let lens: Vec<Vec2> = if scene.camera.needs_lens_sample() {
+        (0..25)
+            .map(|k| Vec2::new((k % 5) as f32 / 4.0, (k / 5) as f32 / 4.0).clamp(Vec2::ZERO, Vec2::splat(0.999)))
+            .collect()
+    } else {
+        vec![Vec2::splat(0.5)]
+    };
     let (mut sees_light, mut sees_delta, mut light_traceable) = (Vec::new(), Vec::new(), Vec::new());
     for pixel in 0..w * h {
         let (x, y) = ((pixel % w) as f32, (pixel / w) as f32);
         let (mut light, mut delta, mut traceable) = (false, false, true);
-        for j in 0..=6 {
-            for i in 0..=6 {
-                let off = Vec2::new(i as f32 / 6.0, j as f32 / 6.0).clamp(Vec2::splat(1e-3), Vec2::splat(1.0 - 1e-3));
-                let ray = scene.camera.generate_ray(Vec2::new(x, y) + off, Vec2::splat(0.5));
-                if let Some(si) = scene.intersect(&ray) {
-                    let shape = &scene.shapes[si.shape as usize];
-                    let flags = scene.bsdfs[shape.bsdf as usize].flags();
-                    light |= shape.light.is_some();
-                    delta |= flags.intersects(BsdfFlags::DELTA);
-                    traceable &= flags.has_smooth()
-                        && !flags.intersects(BsdfFlags::DELTA)
-                        && !flags.intersects(BsdfFlags::TRANSMISSION)
-                        && shape.light.is_none();
-                }
-            }
+        let lens = &lens;
+        for (j, i, &u) in (0..=6).flat_map(|j| (0..=6).flat_map(move |i| lens.iter().map(move |u| (j, i, u)))) {
+            let off = Vec2::new(i as f32 / 6.0, j as f32 / 6.0).clamp(Vec2::splat(1e-3), Vec2::splat(1.0 - 1e-3));
+            let ray = scene.camera.generate_ray(Vec2::new(x, y) + off, u);
+            let Some(si) = scene.intersect(&ray) else {
+                light |= sky;
+                traceable &= !sky;
+                continue;
+            };
+            let shape = &scene.shapes[si.shape as usize];
+            let flags = scene.bsdfs[shape.bsdf as usize].flags();
+            light |= shape.light.is_some();
+            delta |= flags.intersects(BsdfFlags::DELTA);
+            traceable &= flags.has_smooth()
+                && !flags.intersects(BsdfFlags::DELTA)
+                && !flags.intersects(BsdfFlags::TRANSMISSION)
+                && shape.light.is_none();
         }
         sees_light.push(light);
         sees_delta.push(delta);
@@ -349,15 +364,84 @@ struct Budget {
 }
 
 fn agreement(name: &str, budget: Budget) {
+    agreement_on(&format!("{name}.xml"), name, budget, Judge::PathTracer);
+}
+
+/// The z-test of `a` against the committed Mitsuba 3 reference `name` (its mean and the
+/// variance of that mean) on the pixels of `mask`, and of the whole-image means over
+/// `image_mask`, with the thresholds of [`compare`].
+fn compare_reference(name: &str, a: &Renders, mask: &[bool], image_mask: &[bool]) -> Agreement {
+    let r = common::mitsuba_reference(name);
+    let sa = stats(a, image_mask);
+    let pixels = mask.iter().filter(|&&m| m).count();
+    let mut pass = 0usize;
+    let mut worst = (0usize, 0.0f64);
+    for p in (0..mask.len()).filter(|&p| mask[p]) {
+        let zmax = (0..3)
+            .map(|c| {
+                let (x, y) = (sa.mean[p][c], r.mean[p][c] as f64);
+                let v = (sa.var[p][c] + r.var[p][c] as f64).max((1e-5 * x.abs().max(y.abs())).powi(2) + 1e-14);
+                ((x - y) / v.sqrt()).abs()
+            })
+            .fold(0.0, f64::max);
+        pass += (zmax < Z_CRIT) as usize;
+        if zmax > worst.1 {
+            worst = (p, zmax);
+        }
+    }
+    let count = image_mask.iter().filter(|&&m| m).count().max(1) as f64;
+    let z_image = [0, 1, 2].map(|c| {
+        let (m, v) = image_mask
+            .iter()
+            .zip(&r.mean)
+            .zip(&r.var)
+            .filter(|((&on, _), _)| on)
+            .fold((0.0, 0.0), |(m, v), ((_, x), var)| (m + x[c] as f64 / count, v + var[c] as f64 / (count * count)));
+        (sa.image_mean[c] - m) / (sa.image_var[c] + v).sqrt()
+    });
+    let frac = pass as f64 / pixels.max(1) as f64;
+    let ok = frac >= PASS_FRACTION && z_image.iter().all(|z| z.abs() < Z_IMAGE_CRIT);
+    let summary = format!(
+        "{name}: {} vs Mitsuba 3: {:.2}% of {pixels} pixels pass (worst |z| {:.2} at ({}, {})), image-mean z {:.2} {:.2} {:.2}",
+        a.label,
+        100.0 * frac,
+        worst.1,
+        worst.0 % RES,
+        worst.0 / RES,
+        z_image[0],
+        z_image[1],
+        z_image[2],
+    );
+    Agreement { summary, ok }
+}
+
+/// What [`agreement_on`] judges the bidirectional family by.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Judge {
+    /// caustic's path tracer (which `tests/mitsuba_reference.rs` ties to Mitsuba 3).
+    PathTracer,
+    /// The path tracer and the Mitsuba 3 reference directly.
+    PathTracerAndMitsuba,
+    /// The Mitsuba 3 reference alone, on the light-traceable pixels: the path tracer misses
+    /// light in the scene (a delta light seen through a delta surface), and the reference is
+    /// Mitsuba's light tracer (complete where caustic's is).
+    Mitsuba,
+}
+
+/// Path tracer, BDPT, VCM and the light tracer on `scenes/SCENE_FILE` against each other
+/// (module documentation), the per-sample floors from the Mitsuba 3 reference `reference`
+/// (a name under `tests/reference/`), and against that reference directly as `judge` says.
+fn agreement_on(scene_file: &str, reference: &str, budget: Budget, judge: Judge) {
     let start = Instant::now();
-    let scene = load(&format!("{name}.xml"));
-    let stem = name;
+    let scene = load(scene_file);
+    let stem = reference;
     let fp = footprints(&scene);
     let light_or_delta: Vec<bool> = fp.sees_light.iter().zip(&fp.sees_delta).map(|(&l, &d)| l || d).collect();
-    let mut path = render_k(&scene, &Method::Path, budget.path, 1);
-    path.per_sample_floor = Some(reference_per_sample(name, None));
+    let with_path = judge != Judge::Mitsuba;
+    let mut path = render_k(&scene, &Method::Path, if with_path { budget.path } else { 2 }, 1);
+    path.per_sample_floor = Some(reference_per_sample(reference, None));
     let mut bdpt = render_k(&scene, &Method::Bidir(bidir(&scene, BidirMode::Bdpt)), budget.bdpt, 2);
-    bdpt.per_sample_floor = Some(reference_per_sample(name, Some(&light_or_delta)));
+    bdpt.per_sample_floor = Some(reference_per_sample(reference, Some(&light_or_delta)));
     let mut vcm = render_k(&scene, &Method::Bidir(bidir(&scene, BidirMode::Vcm)), budget.vcm, 3);
     vcm.per_sample_floor = bdpt.per_sample_floor.clone();
     let light = render_k(&scene, &Method::Bidir(bidir(&scene, BidirMode::LightTrace)), budget.light, 4);
@@ -378,13 +462,19 @@ fn agreement(name: &str, budget: Budget) {
         count(lt),
         RES * RES
     );
-    let results = [
-        compare(stem, &path, &bdpt, &all, &unlit),
-        compare(stem, &path, &vcm, &all, &unlit),
-        compare(stem, &bdpt, &vcm, &all, &unlit),
-        compare(stem, &path, &light, lt, lt),
-        compare(stem, &bdpt, &light, lt, lt),
-    ];
+    let mut results = vec![compare(stem, &bdpt, &vcm, &all, &unlit), compare(stem, &bdpt, &light, lt, lt)];
+    if with_path {
+        results.push(compare(stem, &path, &bdpt, &all, &unlit));
+        results.push(compare(stem, &path, &vcm, &all, &unlit));
+        results.push(compare(stem, &path, &light, lt, lt));
+    }
+    if judge != Judge::PathTracer {
+        // A light-tracer reference is complete on the light-traceable pixels only.
+        let (m, im) = if judge == Judge::Mitsuba { (lt, lt) } else { (&all, &unlit) };
+        results.push(compare_reference(reference, &bdpt, m, im));
+        results.push(compare_reference(reference, &vcm, m, im));
+        results.push(compare_reference(reference, &light, lt, lt));
+    }
     let mut failures = Vec::new();
     for r in &results {
         eprintln!("{}{}", if r.ok { "" } else { "FAILED " }, r.summary);
@@ -405,6 +495,47 @@ fn estimators_agree_cornell_caustic() {
 fn estimators_agree_cornell_glossy() {
     agreement("cornell_glossy", Budget { path: 256, bdpt: 64, vcm: 64, light: 256 });
 }
+
+/// Lights at infinity and a directional light (issue 14 §6), each seen through a glass
+/// sphere (`scenes/reference/glass_*.xml`): the bidirectional family emits from the disk that
+/// covers the scene's bounding sphere, connects to them by next-event estimation, and camera
+/// paths that leave the scene find the constant and envmap lights, with SmallVCM's MIS
+/// quantities for background lights. Against the path tracer and Mitsuba 3's references.
+#[test]
+fn estimators_agree_glass_constant() {
+    agreement_on("reference/glass_constant.xml", "glass_constant", GLASS_BUDGET, Judge::PathTracerAndMitsuba);
+}
+
+#[test]
+fn estimators_agree_glass_envmap() {
+    agreement_on("reference/glass_envmap.xml", "glass_envmap", GLASS_BUDGET, Judge::PathTracerAndMitsuba);
+}
+
+/// The directional light's caustic (the glass sphere focuses it on the floor) is L S S D E:
+/// caustic's and Mitsuba's path tracers miss it (1.7 % of the image mean here), so the judge
+/// is Mitsuba 3's light tracer (`scenes/reference/glass_directional_ptracer.xml`).
+#[test]
+fn estimators_agree_glass_directional() {
+    agreement_on("reference/glass_directional.xml", "bidir/glass_directional_ptracer", GLASS_BUDGET, Judge::Mitsuba);
+}
+
+/// A thin lens (`scenes/reference/glass_thinlens.xml`: glass_area through a lens of radius
+/// 0.12 focused on the sphere): light subpaths connect to a lens point and land where their
+/// ray crosses the focal plane.
+#[test]
+fn estimators_agree_thin_lens() {
+    agreement_on("reference/glass_thinlens.xml", "glass_thinlens", GLASS_BUDGET, Judge::PathTracerAndMitsuba);
+}
+
+/// An orthographic sensor (`scenes/reference/plugins_ortho.xml`, scaled, with clip planes):
+/// light subpaths connect along the view direction to their projection on the sensor.
+#[test]
+fn estimators_agree_orthographic() {
+    agreement_on("reference/plugins_ortho.xml", "plugins_ortho", GLASS_BUDGET, Judge::PathTracerAndMitsuba);
+}
+
+/// Iterations per render in the glass scenes (K = 8 renders each).
+const GLASS_BUDGET: Budget = Budget { path: 128, bdpt: 64, vcm: 64, light: 128 };
 
 /// RMSE over the channels of the pixels of `mask`.
 fn rmse(a: &[Color], b: &[Color], mask: &[bool]) -> f64 {
@@ -488,7 +619,7 @@ fn merging_modes_converge_on_cornell_caustic() {
     assert!(failures.is_empty(), "merging modes do not converge:\n{}", failures.join("\n"));
 }
 
-/// A small scene for the rejection tests: a diffuse floor under `emitter`, seen by `sensor`.
+/// A small scene for the acceptance test: a diffuse floor under `emitter`, seen by `sensor`.
 fn small_scene(sensor: &str, emitter: &str) -> Result<Scene, String> {
     let xml = format!(
         r#"<scene version="3.0.0">
@@ -520,46 +651,40 @@ fn small_scene(sensor: &str, emitter: &str) -> Result<Scene, String> {
 }
 
 const AREA_LIGHT: &str = r#"<shape type="rectangle">
-        <transform name="to_world"><scale value="0.2"/><translate z="1"/></transform>
+        <transform name="to_world"><scale value="0.2"/><rotate x="1" angle="180"/><translate z="1"/></transform>
         <emitter type="area"><rgb name="radiance" value="10"/></emitter>
     </shape>"#;
 
-fn render_err(scene: &Scene, mode: BidirMode) -> Option<String> {
-    vcm::BidirRenderer::new(scene, BidirSettings::new(mode)).err()
-}
-
+/// Every light and sensor caustic has renders with every mode of the family (issue 14 §6):
+/// the renderer accepts the scene, and one iteration gives a finite image with light in it
+/// (the light tracer's too: the floor is lit and seen directly).
 #[test]
-fn bidir_rejects_constant_emitter_and_thin_lens() {
+fn bidir_takes_every_light_and_camera() {
     let modes = [BidirMode::LightTrace, BidirMode::Bdpt, BidirMode::Vcm, BidirMode::Bpm, BidirMode::Ppm];
-    // The furnace scene: a constant environment, which light subpaths cannot start from.
-    let furnace = load("constant_furnace.xml");
-    for mode in modes {
-        let err = render_err(&furnace, mode).unwrap_or_else(|| panic!("{}: constant emitter accepted", mode.name()));
-        assert!(err.contains("'constant'") && err.contains(mode.name()), "{}: {err}", mode.name());
-    }
-    // A thin-lens camera is rejected; the same scene with a pinhole renders.
-    let thin = small_scene("thinlens", AREA_LIGHT).unwrap();
-    assert!(!thin.camera.is_pinhole());
-    let pinhole = small_scene("perspective", AREA_LIGHT).unwrap();
-    for mode in modes {
-        let err = render_err(&thin, mode).unwrap_or_else(|| panic!("{}: thin lens accepted", mode.name()));
-        assert!(err.contains("pinhole") && err.contains("thinlens"), "{}: {err}", mode.name());
-        assert_eq!(render_err(&pinhole, mode), None, "{}: pinhole rejected", mode.name());
-    }
-    // So is an orthographic one (issue 14 §6 will connect to both), and the message says which.
-    let ortho = small_scene("orthographic", AREA_LIGHT).unwrap();
-    let err = render_err(&ortho, BidirMode::Vcm).expect("orthographic accepted");
-    assert!(err.contains("pinhole") && err.contains("orthographic"), "{err}");
-    // The other unsupported emitters name themselves too; point lights are supported.
-    for (emitter, kind) in [
-        (r#"<emitter type="directional"><vector name="direction" value="0, 0, -1"/></emitter>"#, Some("'directional'")),
-        (r#"<emitter type="point"><point name="position" value="0, 0, 1"/></emitter>"#, None),
-    ] {
-        let scene = small_scene("perspective", emitter).unwrap();
-        let err = render_err(&scene, BidirMode::Vcm);
-        match kind {
-            Some(k) => assert!(err.as_deref().is_some_and(|e| e.contains(k)), "{emitter}: {err:?}"),
-            None => assert_eq!(err, None, "{emitter}"),
+    let sky = repo().join("scenes/textures/sky.exr");
+    let envmap = format!(r#"<emitter type="envmap"><string name="filename" value="{}"/></emitter>"#, sky.display());
+    let emitters = [
+        AREA_LIGHT.to_string(),
+        r#"<emitter type="point"><point name="position" value="0, 0, 1"/></emitter>"#.to_string(),
+        r#"<emitter type="directional"><vector name="direction" value="0.2, 0, -1"/></emitter>"#.to_string(),
+        r#"<emitter type="constant"><rgb name="radiance" value="1"/></emitter>"#.to_string(),
+        envmap,
+    ];
+    for sensor in ["perspective", "thinlens", "orthographic"] {
+        for emitter in &emitters {
+            let scene = small_scene(sensor, emitter).unwrap_or_else(|e| panic!("{sensor}, {emitter}: {e}"));
+            for mode in modes {
+                let what = format!("{}: {sensor}, {emitter}", mode.name());
+                let mut r =
+                    BidirRenderer::new(&scene, BidirSettings { radius_factor: 0.05, ..BidirSettings::new(mode) })
+                        .unwrap_or_else(|e| panic!("{what}: {e}"));
+                for _ in 0..4 {
+                    r.iteration(base_seed());
+                }
+                let img = r.film().image();
+                assert!(img.iter().all(|c| c.is_valid()), "{what}: invalid pixels");
+                assert!(img.iter().any(|c| !c.is_black()), "{what}: black image");
+            }
         }
     }
 }

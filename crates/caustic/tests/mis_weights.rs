@@ -19,8 +19,10 @@ use caustic::light::Light;
 use caustic::math::{Sampler, INV_PI};
 use caustic::scene::xml::{load_file, LoadOptions};
 use caustic::scene::Scene;
+use caustic::transport::emission::escaped_pdfs;
 use caustic::transport::mis::{self, MisConsts, VertexMis};
-use caustic::transport::SubpathState;
+use caustic::transport::nee::sample_light;
+use caustic::transport::{LightStrategy, SubpathState};
 use glam::{Vec2, Vec3};
 
 /// A vertex of an explicit path: the surface hit (its `wi` is rewritten per direction).
@@ -34,10 +36,29 @@ struct Path {
     cam: Vec3,
     /// x1 .. x_{k-1}: surface vertices; the last entry of `pts` is the light point x_k.
     verts: Vec<V>,
+    /// An area light: the point x_k. A light at infinity: a point far along the direction
+    /// towards it (only its direction matters).
     light_p: Vec3,
     light_n: Vec3,
     light_pdf_pos: f32,
     light_pmf: f32,
+    /// Set for a light at infinity (constant, envmap, directional).
+    infinite: Option<Infinite>,
+}
+
+/// The end of a path on a light at infinity, with the densities the renderer's next-event
+/// estimation and emission sampling give it (`transport::nee::sample_light`,
+/// `transport::emission::escaped_pdfs`), before the light-selection pmf.
+#[derive(Clone, Copy)]
+struct Infinite {
+    light: usize,
+    /// Direction from x_{k-1} towards the light.
+    dir: Vec3,
+    /// Solid-angle density of next-event estimation choosing `dir` (1 for directional).
+    pdf_dir: f32,
+    /// Density of emitting the ray along −`dir` (disk × direction).
+    pdf_emit: f32,
+    delta: bool,
 }
 
 fn load(name: &str) -> Scene {
@@ -85,6 +106,31 @@ fn random_path(scene: &Scene, k: usize, sampler: &mut Sampler) -> Option<Path> {
         return None;
     }
     let (li, pmf, _) = scene.light_sampler.sample(sampler.next_1d())?;
+    if scene.lights[li].is_infinite() {
+        // The bidirectional family's own next-event sample (strategy `Area`).
+        let ls = sample_light(scene, li, pmf, last.si.p, LightStrategy::Area, sampler.next_2d())?;
+        // Directions the last vertex's BSDF cannot scatter into (below the floor) carry no
+        // light: no technique samples them.
+        let bsdf = &scene.bsdfs[scene.shapes[last.si.shape as usize].bsdf as usize];
+        let pdf = bsdf.pdf(TransportMode::Radiance, &last.si, ls.wi);
+        if ls.is_finite || pdf.is_nan() || pdf <= 0.0 {
+            return None;
+        }
+        let infinite =
+            Infinite { light: li, dir: ls.wi, pdf_dir: ls.pdf_dir, pdf_emit: ls.pdf_emit, delta: ls.is_delta };
+        // Far away: the direction is what matters, and the first light segment's length must
+        // not enter the MIS quantities (so a wrong use of it shows).
+        let light_p = last.si.p + ls.wi * 10.0;
+        return Some(Path {
+            cam: cam.position(),
+            verts,
+            light_p,
+            light_n: -ls.wi,
+            light_pdf_pos: 0.0,
+            light_pmf: pmf,
+            infinite: Some(infinite),
+        });
+    }
     let Light::Area(a) = &scene.lights[li] else { return None };
     let shape = &scene.shapes[a.shape as usize];
     let ps = shape.sample_position(sampler.next_2d());
@@ -92,7 +138,15 @@ fn random_path(scene: &Scene, k: usize, sampler: &mut Sampler) -> Option<Path> {
     if ps.n.dot(-to_light) <= 0.0 {
         return None; // the light's back
     }
-    Some(Path { cam: cam.position(), verts, light_p: ps.p, light_n: ps.n, light_pdf_pos: ps.pdf, light_pmf: pmf })
+    Some(Path {
+        cam: cam.position(),
+        verts,
+        light_p: ps.p,
+        light_n: ps.n,
+        light_pdf_pos: ps.pdf,
+        light_pmf: pmf,
+        infinite: None,
+    })
 }
 
 fn state0() -> SubpathState {
@@ -121,6 +175,12 @@ fn weight_sum(scene: &Scene, path: &Path, c: &MisConsts, use_vc: bool, use_vm: b
     let mut st = state0();
     (st.d_vcm, st.d_vc, st.d_vm) = mis::camera_start(camera_pdf_w, c);
     for i in 1..=k {
+        if i == k && path.infinite.is_some() {
+            // The camera walk leaves the scene: the quantities stay as the last scattering
+            // left them (no distance, no cosine at a light at infinity).
+            cs[k] = st;
+            break;
+        }
         let cos_in = if i < k { geo_cos(&si_of(i), dir(i - 1, i)) } else { path.light_n.dot(dir(i - 1, i)).abs() };
         mis::on_hit(&mut st, d2(i - 1, i), cos_in, mis::DistanceDensity::VACUUM, c);
         cs[i] = st;
@@ -136,12 +196,19 @@ fn weight_sum(scene: &Scene, path: &Path, c: &MisConsts, use_vc: bool, use_vm: b
 
     // Light subpath states at x_{k-1} .. x_1 (ls[i] = state at x_i after the hit update).
     let pmf = path.light_pmf;
-    let cos_light = path.light_n.dot(dir(k, k - 1)).abs();
-    let emission_pdf_w = path.light_pdf_pos * cos_light * INV_PI * pmf;
-    let direct_pdf_a = path.light_pdf_pos * pmf;
+    // Lights at infinity as `EmissionRecord::direct_pdf_a` and SmallVCM's background light:
+    // p_direct is the direction's solid-angle density, cos_light = 1.
+    let (cos_light, emission_pdf_w, direct_pdf_a, delta_light) = match path.infinite {
+        None => {
+            let cos_light = path.light_n.dot(dir(k, k - 1)).abs();
+            (cos_light, path.light_pdf_pos * cos_light * INV_PI * pmf, path.light_pdf_pos * pmf, false)
+        }
+        Some(inf) => (1.0, inf.pdf_emit * pmf, inf.pdf_dir * pmf, inf.delta),
+    };
     let mut ls = vec![state0(); k + 1];
     let mut st = state0();
-    (st.d_vcm, st.d_vc, st.d_vm) = mis::light_start(emission_pdf_w, direct_pdf_a, cos_light, false, c);
+    st.is_finite_light = path.infinite.is_none();
+    (st.d_vcm, st.d_vc, st.d_vm) = mis::light_start(emission_pdf_w, direct_pdf_a, cos_light, delta_light, c);
     for i in (1..k).rev() {
         mis::on_hit(&mut st, d2(i + 1, i), geo_cos(&si_of(i), dir(i + 1, i)), mis::DistanceDensity::VACUUM, c);
         ls[i] = st;
@@ -159,18 +226,31 @@ fn weight_sum(scene: &Scene, path: &Path, c: &MisConsts, use_vc: bool, use_vm: b
     // s = 0: the camera subpath hits the light (merging-only modes give it to merges unless
     // the path is specular; this test covers the modes with connections).
     if use_vc {
-        let emission_at_hit = path.light_pdf_pos * path.light_n.dot(dir(k - 1, k)).abs() * INV_PI * pmf;
-        sum += mis::weight_hit_light(&cs[k], direct_pdf_a, emission_at_hit, c) as f64;
+        match path.infinite {
+            None => {
+                let emission_at_hit = path.light_pdf_pos * path.light_n.dot(dir(k - 1, k)).abs() * INV_PI * pmf;
+                sum += mis::weight_hit_light(&cs[k], direct_pdf_a, emission_at_hit, c) as f64;
+            }
+            // A camera path cannot find a directional light.
+            Some(inf) if !inf.delta => {
+                let (direct, emission) = escaped_pdfs(scene, inf.light, inf.dir);
+                sum += mis::weight_hit_light(&cs[k], direct, emission, c) as f64;
+            }
+            Some(_) => {}
+        }
     }
     // s = 1: NEE from x_{k-1}.
     if use_vc && !delta_of(k - 1) {
         let si = with_wi(&si_of(k - 1), x[k - 2]);
         let wi = dir(k - 1, k);
         let (f, r) = bsdf_of(k - 1).pdfs(TransportMode::Radiance, &si, wi);
-        let direct_pdf_w = path.light_pdf_pos * d2(k - 1, k) / cos_light;
-        let e = path.light_pdf_pos * cos_light * INV_PI;
-        sum += mis::weight_nee(&cs[k - 1], f, r, direct_pdf_w * pmf, e * pmf, geo_cos(&si, wi), cos_light, false, c)
-            as f64;
+        let (direct_pdf_w, e) = match path.infinite {
+            None => (path.light_pdf_pos * d2(k - 1, k) / cos_light, path.light_pdf_pos * cos_light * INV_PI),
+            Some(inf) => (inf.pdf_dir, inf.pdf_emit),
+        };
+        sum +=
+            mis::weight_nee(&cs[k - 1], f, r, direct_pdf_w * pmf, e * pmf, geo_cos(&si, wi), cos_light, delta_light, c)
+                as f64;
     }
     // s ≥ 2, t ≥ 2: camera vertex x_{t-1} joined to light vertex x_t.
     if use_vc {
@@ -244,9 +324,19 @@ fn check(scene_name: &str, use_vc: bool, use_vm: bool, power: f32) {
     }
 }
 
+/// Scenes with area lights, and the lights at infinity of issue 14 §6 (constant, envmap,
+/// directional: SmallVCM's background and directional lights, no area measure at the light).
+const SCENES: [&str; 5] = [
+    "cornell_glossy.xml",
+    "cornell_caustic.xml",
+    "reference/glass_constant.xml",
+    "reference/glass_envmap.xml",
+    "reference/glass_directional.xml",
+];
+
 #[test]
 fn bdpt_weights_sum_to_one() {
-    for scene in ["cornell_glossy.xml", "cornell_caustic.xml"] {
+    for scene in SCENES {
         check(scene, true, false, 2.0);
         check(scene, true, false, 1.0);
     }
@@ -254,7 +344,7 @@ fn bdpt_weights_sum_to_one() {
 
 #[test]
 fn vcm_weights_sum_to_one() {
-    for scene in ["cornell_glossy.xml", "cornell_caustic.xml"] {
+    for scene in SCENES {
         check(scene, true, true, 2.0);
         check(scene, true, true, 1.0);
     }

@@ -6,6 +6,10 @@
 //! right edge at x = −1), to a length of far_clip − near_clip; `to_world` may scale that
 //! region (a scale of 10 in x and y gives a 20-unit-wide sensor).
 
+mod importance;
+
+pub use importance::CameraConnection;
+
 use crate::geometry::Ray;
 use crate::math::{warp, Transform};
 use glam::{Vec2, Vec3};
@@ -143,8 +147,7 @@ impl Camera {
         ray
     }
 
-    /// True for a pinhole camera (perspective, aperture 0): the only camera light paths can
-    /// connect to.
+    /// True for a pinhole camera (perspective, aperture 0).
     #[inline]
     pub fn is_pinhole(&self) -> bool {
         self.projection == Projection::Perspective && !(self.aperture_radius > 0.0)

@@ -32,12 +32,19 @@
 //! | alpha            | 0.75   | vcm/bpm/ppm: radius reduction, r_i = r_1 · i^((α−1)/2), α ∈ (0, 1] |
 //! | heuristic        | power  | `power` (β = 2) or `balance` (β = 1) |
 //!
-//! Supported lights: area emitters (any shape), point and spot lights; the camera must be a
-//! pinhole (light subpaths connect to its position). Scenes with environment, constant or
-//! directional lights, or a thin-lens camera, are rejected with an error naming what is
-//! missing. Area lights are sampled uniformly by area in next-event estimation (the path
-//! tracer samples spheres by solid angle): every technique must use the same densities.
-//!
+//! Every light and sensor is supported (issue 14 §6). Area lights are sampled uniformly by
+//! area in next-event estimation (the path tracer samples spheres by solid angle): every
+//! technique must use the same densities. Lights at infinity (`constant`, `envmap`) and
+//! `directional` emit from a disk covering the scene's bounding sphere (pbrt-v4's
+//! `SampleLe`; the envmap's directions by its luminance distribution, the one next-event
+//! estimation uses), next-event estimation connects to them, and camera subpaths that leave
+//! the scene find the non-delta ones; their MIS quantities are SmallVCM's background light's
+//! (no area measure at the light: p_direct is the direction's solid-angle density, no cosine
+//! at the light, and the first segment's length stays out of dVCM). Light subpaths connect to
+//! the pinhole, to a point on a thin lens, or along the view direction to an orthographic
+//! sensor ([`crate::camera::Camera::connect`]). Emitters seen directly (camera paths of one
+//! segment) have weight 1; the light tracer, which has no camera paths, leaves them black.
+
 //! Memory: the light vertices of one iteration (≈ 140 B each, a few per pixel; connecting
 //! modes) and their 48-byte merge records (three times: per chunk, concatenated, and in the
 //! grid's slot order) with the grid (merging modes); all buffers are reused between
@@ -52,14 +59,14 @@ mod techniques;
 use crate::bsdf::{Bsdf, TransportMode};
 use crate::film::{Film, FilterSampler};
 use crate::geometry::SurfaceInteraction;
-use crate::light::Light;
 use crate::math::{Color, Sampler, Transform};
 use crate::scene::Scene;
 use crate::spatial::HashGrid;
 use crate::transport::emission::sample_emission;
 use crate::transport::mis::{self, VertexMis};
 use crate::transport::{
-    geo_cos, transmittance, walk, MisConsts, SegmentEnd, SubpathState, SurfaceVertex, Vertex, Visit, WalkSettings,
+    geo_cos, transmittance, walk, MisConsts, SegmentEnd, SegmentEnding, SubpathState, SurfaceVertex, Vertex, Visit,
+    WalkSettings,
 };
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
@@ -196,9 +203,6 @@ pub struct BidirRenderer<'a> {
     merge_flat: Vec<MergeRecord>,
     merge_slotted: Vec<MergeRecord>,
     grid: HashGrid,
-    cam_pos: Vec3,
-    cam_forward: Vec3,
-    image_plane_dist: f32,
     /// Per-pixel camera estimate of the current iteration.
     camera: Vec<Color>,
     /// Σ over iterations of (camera estimate + splats), per pixel.
@@ -211,30 +215,9 @@ pub struct BidirRenderer<'a> {
 }
 
 impl<'a> BidirRenderer<'a> {
-    /// Checks that the scene's lights and camera are supported (the error says what is not).
+    /// The renderer for `scene` (every light and camera caustic has is supported; the
+    /// `Result` is for what a scene could hold that the family cannot render).
     pub fn new(scene: &'a Scene, settings: BidirSettings) -> Result<BidirRenderer<'a>, String> {
-        let name = settings.mode.name();
-        if !scene.camera.is_pinhole() {
-            let sensor = match scene.camera.projection {
-                crate::camera::Projection::Orthographic => "is orthographic",
-                crate::camera::Projection::Perspective => "has an aperture (thinlens)",
-            };
-            return Err(format!(
-                "integrator '{name}' needs a pinhole camera (light subpaths connect to the camera's position); \
-                 the scene's sensor {sensor}"
-            ));
-        }
-        for l in &scene.lights {
-            let kind = match l {
-                Light::Area(_) | Light::Point(_) | Light::Spot(_) => continue,
-                Light::Directional(_) => "directional",
-                Light::Constant(_) => "constant",
-                Light::Envmap(_) => "envmap",
-            };
-            return Err(format!(
-                "integrator '{name}' supports area, point and spot emitters; the scene has a '{kind}' emitter"
-            ));
-        }
         let (w, h) = (scene.camera.width as usize, scene.camera.height as usize);
         let max_length = if settings.max_depth < 0 { u32::MAX / 4 } else { settings.max_depth as u32 };
         Ok(BidirRenderer {
@@ -247,9 +230,6 @@ impl<'a> BidirRenderer<'a> {
             chunks: Vec::new(),
             merge_flat: Vec::new(),
             merge_slotted: Vec::new(),
-            cam_pos: scene.camera.position(),
-            cam_forward: scene.camera.forward(),
-            image_plane_dist: scene.camera.image_plane_dist(),
             grid: HashGrid::new(),
             camera: vec![Color::BLACK; w * h],
             accum: vec![[0.0; 3]; w * h],
@@ -455,11 +435,11 @@ impl Ctx<'_, '_> {
         let mode = self.r.settings.mode;
         let mut sampler = Sampler::new(seed ^ LIGHT_STREAM, it, path, 0);
         let Some(e) = sample_emission(scene, &mut sampler) else { return };
-        let emission_pdf_w = e.pdf_pos * e.pdf_dir * e.pmf;
         // Area lights: NEE picks the point uniformly by area (density pdf_pos); delta
-        // positions: 1 by convention (the report's).
-        let direct_pdf_a = if e.delta_pos { e.pmf } else { e.pdf_pos * e.pmf };
-        let (d_vcm, d_vc, d_vm) = mis::light_start(emission_pdf_w, direct_pdf_a, e.cos_light, e.is_delta(), &self.c);
+        // positions: 1 by convention (the report's); lights at infinity: the direction's
+        // solid-angle density, and cos_light = 1 (SmallVCM's background light).
+        let (d_vcm, d_vc, d_vm) =
+            mis::light_start(e.emission_pdf_w(), e.direct_pdf_a(), e.cos_light, e.is_delta(), &self.c);
         let mut state = SubpathState {
             d_vcm,
             d_vc,
@@ -478,6 +458,7 @@ impl Ctx<'_, '_> {
         );
         let (store, merge) = (mode.uses_vc(), mode.uses_vm());
         let to_camera = mode.uses_vc() || mode == BidirMode::LightTrace;
+        let lens = scene.camera.needs_lens_sample();
         walk(
             scene,
             &settings,
@@ -485,7 +466,7 @@ impl Ctx<'_, '_> {
             &mut state,
             &mut sampler,
             |_, _| {},
-            |v, st, _| {
+            |v, st, sampler| {
                 let Vertex::Surface(SurfaceVertex { si, bsdf }) = *v;
                 if bsdf.flags().has_smooth() {
                     if store {
@@ -510,7 +491,10 @@ impl Ctx<'_, '_> {
                         });
                     }
                     if to_camera && st.path_length < max {
-                        self.connect_to_camera(si, bsdf, st, out);
+                        // A thin lens's connection samples a lens point (the pinhole's
+                        // streams stay as they were).
+                        let u_lens = if lens { sampler.next_2d() } else { Vec2::ZERO };
+                        self.connect_to_camera(si, bsdf, st, u_lens, out);
                     }
                 }
                 if st.path_length + 2 > max {
@@ -522,24 +506,28 @@ impl Ctx<'_, '_> {
         );
     }
 
-    /// t = 1: connects a light vertex to the pinhole and splats the contribution
-    /// (report eq. 46 for the weight; the camera's importance per unit pixel area is
-    /// d_image²/cos³θ, [`crate::camera::Camera::image_plane_dist`]).
-    fn connect_to_camera(&self, si: &SurfaceInteraction, bsdf: &Bsdf, st: &SubpathState, out: &mut LightChunk) {
+    /// t = 1: connects a light vertex to the camera (the pinhole, a point on the thin lens
+    /// picked by `u_lens`, or its projection on an orthographic sensor:
+    /// [`crate::camera::Camera::connect`]) and splats the contribution (report eq. 46 for the
+    /// weight; the camera's importance per unit pixel area is `factor / dist2`, d_image²/cos³θ
+    /// over the squared distance for a pinhole, [`crate::camera::Camera::image_plane_dist`]).
+    fn connect_to_camera(
+        &self,
+        si: &SurfaceInteraction,
+        bsdf: &Bsdf,
+        st: &SubpathState,
+        u_lens: Vec2,
+        out: &mut LightChunk,
+    ) {
         let scene = self.scene();
         let cam = &scene.camera;
-        let Some((pos, cos_cam)) = cam.project(&self.r.world_to_camera, si.p) else { return };
+        let Some(conn) = cam.connect(&self.r.world_to_camera, si.p, u_lens) else { return };
+        let pos = conn.film;
         let fr = self.r.filter.filter().radius();
         if !(pos.x > -fr && pos.y > -fr && pos.x < cam.width as f32 + fr && pos.y < cam.height as f32 + fr) {
             return;
         }
-        let to = self.r.cam_pos - si.p;
-        let dist2 = to.length_squared();
-        if !(dist2 > 0.0) || !(cos_cam > 0.0) {
-            return;
-        }
-        let dist = dist2.sqrt();
-        let dir = to / dist;
+        let (dir, dist2) = (conn.dir, conn.dist2);
         // Light tracing alone needs no densities: the BSDF value only.
         let light_trace = self.r.settings.mode == BidirMode::LightTrace;
         let (f, rev) = if light_trace {
@@ -552,15 +540,13 @@ impl Ctx<'_, '_> {
             return;
         }
         let cos_y = geo_cos(si, dir);
-        let image_dist = self.r.image_plane_dist / cos_cam;
-        let image_to_solid_angle = image_dist * image_dist / cos_cam;
         let w = if light_trace {
             1.0
         } else {
-            let camera_pdf_a = image_to_solid_angle * cos_y / dist2;
+            let camera_pdf_a = conn.factor * cos_y / dist2;
             mis::weight_camera_connect(&VertexMis::from(st), camera_pdf_a, rev, &self.c)
         };
-        let l = st.throughput * f * (w * image_to_solid_angle / (dist2 * self.c.light_paths));
+        let l = st.throughput * f * (w * conn.factor / (dist2 * self.c.light_paths));
         if !l.is_valid() {
             out.invalid += 1;
             return;
@@ -568,7 +554,7 @@ impl Ctx<'_, '_> {
         if l.is_black() {
             return;
         }
-        let tr = transmittance(scene, SegmentEnd::surface(si), SegmentEnd::point(self.r.cam_pos));
+        let tr = transmittance(scene, SegmentEnd::surface(si), SegmentEnd::point(conn.p));
         if tr.is_black() {
             return;
         }
@@ -591,30 +577,41 @@ impl Ctx<'_, '_> {
         let pos = Vec2::new(x as f32 + 0.5, y as f32 + 0.5) + offset;
         let lens = sampler.next_2d();
         let ray = cam.generate_ray(pos, lens);
-        let cos_cam = self.r.cam_forward.dot(ray.d);
-        if !(cos_cam > 0.0) || fw == 0.0 {
+        let Some((camera_pdf_w, finite)) = cam.ray_density(ray.d) else { return Color::BLACK };
+        if fw == 0.0 {
             return Color::BLACK;
         }
-        let image_dist = self.r.image_plane_dist / cos_cam;
-        let camera_pdf_w = image_dist * image_dist / cos_cam;
         let (d_vcm, d_vc, d_vm) = mis::camera_start(camera_pdf_w, &self.c);
-        // (The first segment's length always enters dVCM on the camera side: `new` marks the
-        // subpath as starting at a finite point.)
-        let mut state =
-            SubpathState { d_vcm, d_vc, d_vm, tmax: ray.tmax, ..SubpathState::new(ray.o, ray.d, Color::splat(fw)) };
+        // The first segment's length enters dVCM unless the camera's density is per area
+        // already (orthographic).
+        let mut state = SubpathState {
+            d_vcm,
+            d_vc,
+            d_vm,
+            tmax: ray.tmax,
+            is_finite_light: finite,
+            ..SubpathState::new(ray.o, ray.d, Color::splat(fw))
+        };
         let max = self.r.max_length;
         let settings =
             WalkSettings::new(TransportMode::Radiance, max, self.r.settings.rr_depth.max(1) as u32, mode.uses_mis());
         let (use_vc, use_vm) = (mode.uses_vc(), mode.uses_vm());
         let light_path = self.r.light_path(pixel as usize);
         let mut l = Color::BLACK;
+        // Lights at infinity, found when the walk leaves the scene (a separate sum: the two
+        // callbacks cannot share `l`).
+        let mut l_env = Color::BLACK;
         walk(
             scene,
             &settings,
             &self.c,
             &mut state,
             &mut sampler,
-            |_, _| {},
+            |seg, st| {
+                if seg.ending == SegmentEnding::Escaped {
+                    l_env += st.throughput * self.escaped(st);
+                }
+            },
             |v, st, sampler| {
                 let Vertex::Surface(SurfaceVertex { si, bsdf }) = *v;
                 if let Some(light_index) = scene.shapes[si.shape as usize].light {
@@ -646,6 +643,6 @@ impl Ctx<'_, '_> {
                 Visit::Continue
             },
         );
-        l
+        l + l_env
     }
 }

@@ -48,6 +48,43 @@ impl EmissionRecord {
     pub fn is_delta(&self) -> bool {
         self.delta_pos || self.delta_dir
     }
+
+    /// p_emit: the density of the emitted ray, position × direction × pmf (report eq. 31's
+    /// p₀ · p→).
+    #[inline]
+    pub fn emission_pdf_w(&self) -> f32 {
+        self.pdf_pos * self.pdf_dir * self.pmf
+    }
+
+    /// p_direct: the density with which next-event estimation in the bidirectional family
+    /// ([`super::LightStrategy::Area`]) picks the same light point, × pmf. Finite lights: the
+    /// area density of the point (1 for a delta position, by the report's convention).
+    /// Lights at infinity have no area measure: the solid-angle density of the direction
+    /// (SmallVCM's background light "lies about the pdf being in area measure"; 1 for a
+    /// directional light), and the first segment's length then stays out of dVCM
+    /// ([`super::mis::on_hit`]).
+    #[inline]
+    pub fn direct_pdf_a(&self) -> f32 {
+        if self.is_finite {
+            self.pdf_pos * self.pmf
+        } else {
+            self.pdf_dir * self.pmf
+        }
+    }
+}
+
+/// What a camera subpath's MIS weight needs when it leaves the scene along `dir` and finds the
+/// light at infinity `light` (report eq. 43's quantities for a background light, as SmallVCM's
+/// `BackgroundLight::GetRadiance`): (p_direct, p_emit), both × pmf: the solid-angle density
+/// with which next-event estimation chooses `dir` (the direction towards the light), and the
+/// density of the light emitting the ray back along −`dir` from the scene's disk.
+#[inline]
+pub fn escaped_pdfs(scene: &Scene, light: usize, dir: Vec3) -> (f32, f32) {
+    let l = &scene.lights[light];
+    let pmf = scene.light_sampler.pmf(light);
+    let pdf_li = l.pdf_li(&scene.shapes, Vec3::ZERO, Vec3::ZERO, Vec3::ZERO, dir);
+    let pdf_emit = super::nee::emission_pdf(scene, l, -dir, 1.0, -dir, pdf_li);
+    (pdf_li * pmf, pdf_emit * pmf)
 }
 
 /// Chooses a light by power (one 1D sample) and a ray leaving it (a 2D sample for the position,

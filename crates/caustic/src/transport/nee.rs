@@ -32,8 +32,8 @@ pub enum LightStrategy {
     /// angle); every light kind. The path tracer, SPPM, the photon mapper.
     Native,
     /// Area lights uniformly by area (density 1/A whatever the receiver), point and spot lights
-    /// at their position; lights at infinity give no sample (the bidirectional family, which
-    /// rejects scenes with them).
+    /// at their position, lights at infinity as `Native` (their emission samples directions
+    /// with the same density): the bidirectional family.
     Area,
 }
 
@@ -131,33 +131,47 @@ pub fn sample_light(
 ) -> Option<NeeSample> {
     let light = &scene.lights[light_index];
     match strategy {
-        LightStrategy::Native => {
-            let ls = light.sample_li(&scene.shapes, p, u)?;
-            if !(ls.pdf > 0.0) || ls.radiance.is_black() {
-                return None;
-            }
-            let cos_light = if ls.n == Vec3::ZERO { 1.0 } else { ls.n.dot(-ls.wi).abs() };
-            Some(NeeSample {
-                light: light_index,
-                pmf,
-                p: ls.p,
-                n: ls.n,
-                wi: ls.wi,
-                dist: ls.dist,
-                radiance: ls.radiance,
-                pdf_dir: ls.pdf,
-                pdf_emit: emission_pdf(scene, light, ls.n, cos_light, -ls.wi, ls.pdf),
-                cos_light,
-                is_delta: ls.is_delta,
-                is_finite: ls.dist.is_finite(),
-            })
-        }
+        LightStrategy::Native => sample_light_native(scene, light, light_index, pmf, p, u),
         LightStrategy::Area => sample_light_area(scene, light, light_index, pmf, p, u),
     }
 }
 
+/// [`Light::sample_li`] as a [`NeeSample`].
+#[inline]
+fn sample_light_native(
+    scene: &Scene,
+    light: &Light,
+    light_index: usize,
+    pmf: f32,
+    p: Vec3,
+    u: Vec2,
+) -> Option<NeeSample> {
+    let ls = light.sample_li(&scene.shapes, p, u)?;
+    if !(ls.pdf > 0.0) || ls.radiance.is_black() {
+        return None;
+    }
+    let cos_light = if ls.n == Vec3::ZERO { 1.0 } else { ls.n.dot(-ls.wi).abs() };
+    Some(NeeSample {
+        light: light_index,
+        pmf,
+        p: ls.p,
+        n: ls.n,
+        wi: ls.wi,
+        dist: ls.dist,
+        radiance: ls.radiance,
+        pdf_dir: ls.pdf,
+        pdf_emit: emission_pdf(scene, light, ls.n, cos_light, -ls.wi, ls.pdf),
+        cos_light,
+        is_delta: ls.is_delta,
+        is_finite: ls.dist.is_finite(),
+    })
+}
+
 /// SmallVCM's `Illuminate` for our lights (area lights uniformly by area; point and spot
-/// lights with the report's convention for `pdf_dir`, [`NeeSample::radiance`]).
+/// lights with the report's convention for `pdf_dir`, [`NeeSample::radiance`]; lights at
+/// infinity by their own sampling, the density their emission samples directions with:
+/// uniform for `constant`, by luminance for `envmap`, 1 for `directional`, with cos_light = 1
+/// as SmallVCM's background and directional lights).
 #[inline]
 fn sample_light_area(
     scene: &Scene,
@@ -240,7 +254,9 @@ fn sample_light_area(
                 is_finite: true,
             }
         }
-        _ => return None,
+        Light::Directional(_) | Light::Constant(_) | Light::Envmap(_) => {
+            return sample_light_native(scene, light, light_index, pmf, p, u)
+        }
     };
     if s.radiance.is_black() || !(s.pdf_dir > 0.0) {
         return None;

@@ -7,6 +7,7 @@ use super::{BidirMode, Ctx, LightVertex, MergeRecord};
 use crate::bsdf::{Bsdf, TransportMode};
 use crate::geometry::SurfaceInteraction;
 use crate::math::{prefetch, Color, Sampler, INV_PI};
+use crate::transport::emission::escaped_pdfs;
 use crate::transport::mis::{self, VertexMis};
 use crate::transport::{geo_cos, next_event, transmittance, LightStrategy, SegmentEnd, SubpathState};
 
@@ -33,6 +34,38 @@ impl Ctx<'_, '_> {
         let direct_pdf_a = pdf_pos * pmf;
         let emission_pdf_w = pdf_pos * geo_cos(si, st.dir) * INV_PI * pmf;
         le * mis::weight_hit_light(st, direct_pdf_a, emission_pdf_w, &self.c)
+    }
+
+    /// s = 0 for the lights at infinity: the camera walk left the scene along `st.dir` (the
+    /// quantities are those after the last scattering: no distance, no cosine at the light;
+    /// SmallVCM's background light, report eq. 43 with p_direct the direction's solid-angle
+    /// density). Directional lights cannot be hit.
+    pub(super) fn escaped(&self, st: &SubpathState) -> Color {
+        let scene = self.scene();
+        let mode = self.r.settings.mode;
+        let mut sum = Color::BLACK;
+        for &li in &scene.infinite_lights {
+            let light = &scene.lights[li as usize];
+            if light.is_delta() {
+                continue;
+            }
+            let le = light.radiance_infinite(st.dir);
+            if le.is_black() {
+                continue;
+            }
+            if st.path_length == 1 {
+                sum += le;
+            } else if mode.uses_vm() && !mode.uses_vc() {
+                // Merging-only modes: paths with a non-delta vertex are the merges'.
+                if st.specular_path {
+                    sum += le;
+                }
+            } else {
+                let (direct_pdf_a, emission_pdf_w) = escaped_pdfs(scene, li as usize, st.dir);
+                sum += le * mis::weight_hit_light(st, direct_pdf_a, emission_pdf_w, &self.c);
+            }
+        }
+        sum
     }
 
     /// s = 1: next-event estimation from a camera vertex (report eqs. 39–40).
