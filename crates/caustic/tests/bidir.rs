@@ -15,7 +15,7 @@
 //!    tracer's.
 //! 3. **Convergence** of vcm, bpm and ppm on `cornell_caustic` to the committed Mitsuba 3
 //!    reference: the RMSE falls with the iterations, and the final 8×8-block error is small.
-//! 4. **Every light and camera**: each mode renders scenes with area, point, directional,
+//! 4. **Every light and camera** (with `tests/bidir_lights.rs`): each mode renders scenes with area, point, directional,
 //!    constant and envmap emitters through perspective, thin-lens and orthographic sensors;
 //!    the glass scenes of `scenes/reference/` (a directional, a constant and an envmap
 //!    emitter) and a thin lens and an orthographic sensor pass the agreement tests of 1.,
@@ -35,7 +35,8 @@
 //! written to `target/bidir-failures/`, and the first failing pixels are printed.
 //!
 //! Runtime: about 30 s on 2 cores (release), most of it the 2 × 4 × 8 agreement renders, plus
-//! ~15 s for the point-light test.
+//! ~15 s for the point-light test, ~70 s for the agreement tests of issue 14 §6 (five scenes,
+//! 8–21 s each on a busy machine) and ~12 s for the merging modes with lights at infinity.
 //!
 //! `BIDIR_TEST_SEED=N` changes the base seed (to check that the thresholds have margin).
 
@@ -47,11 +48,10 @@ use caustic::image_io;
 use caustic::integrator::vcm::BidirRenderer;
 use caustic::integrator::{BidirMode, BidirSettings, IntegratorSettings};
 use caustic::math::Color;
-use caustic::scene::xml::{load_str, LoadOptions};
+use caustic::scene::xml::LoadOptions;
 use caustic::scene::Scene;
 use common::{block_error, render_bidir, render_path, repo, Iterations};
 use glam::Vec2;
-use std::path::Path;
 use std::time::Instant;
 
 const Z_CRIT: f64 = 3.290_527; // two-sided α = 1e-3
@@ -617,76 +617,6 @@ fn merging_modes_converge_on_cornell_caustic() {
         }
     }
     assert!(failures.is_empty(), "merging modes do not converge:\n{}", failures.join("\n"));
-}
-
-/// A small scene for the acceptance test: a diffuse floor under `emitter`, seen by `sensor`.
-fn small_scene(sensor: &str, emitter: &str) -> Result<Scene, String> {
-    let xml = format!(
-        r#"<scene version="3.0.0">
-    <sensor type="{sensor}">
-        <float name="fov" value="40"/>
-        <float name="aperture_radius" value="0.05"/>
-        <float name="focus_distance" value="4"/>
-        <transform name="to_world"><lookat origin="0, 0, 4" target="0, 0, 0" up="0, 1, 0"/></transform>
-        <film type="hdrfilm"><integer name="width" value="8"/><integer name="height" value="8"/></film>
-    </sensor>
-    <shape type="rectangle"><bsdf type="diffuse"/></shape>
-    {emitter}
-</scene>"#
-    );
-    // The perspective sensor has no aperture: leave those two parameters out for it; the
-    // orthographic one has no field of view either.
-    let xml = if sensor != "thinlens" {
-        xml.lines()
-            .filter(|l| !l.contains("aperture_radius") && !l.contains("focus_distance"))
-            .filter(|l| sensor != "orthographic" || !l.contains("\"fov\""))
-            .collect::<Vec<_>>()
-            .join("\n")
-    } else {
-        xml
-    };
-    load_str(&xml, "small_scene.xml", Path::new("."), &LoadOptions::default())
-        .map(|l| l.scene)
-        .map_err(|e| e.to_string())
-}
-
-const AREA_LIGHT: &str = r#"<shape type="rectangle">
-        <transform name="to_world"><scale value="0.2"/><rotate x="1" angle="180"/><translate z="1"/></transform>
-        <emitter type="area"><rgb name="radiance" value="10"/></emitter>
-    </shape>"#;
-
-/// Every light and sensor caustic has renders with every mode of the family (issue 14 §6):
-/// the renderer accepts the scene, and one iteration gives a finite image with light in it
-/// (the light tracer's too: the floor is lit and seen directly).
-#[test]
-fn bidir_takes_every_light_and_camera() {
-    let modes = [BidirMode::LightTrace, BidirMode::Bdpt, BidirMode::Vcm, BidirMode::Bpm, BidirMode::Ppm];
-    let sky = repo().join("scenes/textures/sky.exr");
-    let envmap = format!(r#"<emitter type="envmap"><string name="filename" value="{}"/></emitter>"#, sky.display());
-    let emitters = [
-        AREA_LIGHT.to_string(),
-        r#"<emitter type="point"><point name="position" value="0, 0, 1"/></emitter>"#.to_string(),
-        r#"<emitter type="directional"><vector name="direction" value="0.2, 0, -1"/></emitter>"#.to_string(),
-        r#"<emitter type="constant"><rgb name="radiance" value="1"/></emitter>"#.to_string(),
-        envmap,
-    ];
-    for sensor in ["perspective", "thinlens", "orthographic"] {
-        for emitter in &emitters {
-            let scene = small_scene(sensor, emitter).unwrap_or_else(|e| panic!("{sensor}, {emitter}: {e}"));
-            for mode in modes {
-                let what = format!("{}: {sensor}, {emitter}", mode.name());
-                let mut r =
-                    BidirRenderer::new(&scene, BidirSettings { radius_factor: 0.05, ..BidirSettings::new(mode) })
-                        .unwrap_or_else(|e| panic!("{what}: {e}"));
-                for _ in 0..4 {
-                    r.iteration(base_seed());
-                }
-                let img = r.film().image();
-                assert!(img.iter().all(|c| c.is_valid()), "{what}: invalid pixels");
-                assert!(img.iter().any(|c| !c.is_black()), "{what}: black image");
-            }
-        }
-    }
 }
 
 /// Iterations per render (K = 8 renders each) in [`point_light_caustic_agrees_without_pt`].

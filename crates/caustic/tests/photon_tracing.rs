@@ -126,6 +126,67 @@ fn emitted_flux_equals_light_power() {
     assert!(maps.warnings.is_empty(), "{:?}", maps.warnings);
 }
 
+/// Lights at infinity deliver their irradiance (issue 14 §6: the photon mapper and the
+/// progressive family emit from the disk covering the scene's bounding sphere): a black
+/// two-sided floor of area A under a constant sky of radiance L absorbs 2πL·A (each side sees
+/// a hemisphere), and under the envmap A·∫ L(ω)|cos θ| dω (the map integrated numerically
+/// here, independent of its sampling distribution), to 1 %.
+#[test]
+fn infinite_lights_deliver_their_irradiance() {
+    let sky = caustic::image_io::read_image(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/textures/sky.exr"),
+        true,
+    )
+    .unwrap();
+    let envmap = caustic::light::Envmap::new(std::sync::Arc::new(sky), 1.0, Transform::default());
+    // ∫ L(ω)|n·ω| dω over the sphere on a fine (θ, φ) grid, n = +z (either side's half).
+    let (nt, np) = (400, 800);
+    let mut expected_env = [0f64; 3];
+    for i in 0..nt {
+        let theta = (i as f64 + 0.5) / nt as f64 * std::f64::consts::PI;
+        for j in 0..np {
+            let phi = (j as f64 + 0.5) / np as f64 * 2.0 * std::f64::consts::PI;
+            let d = Vec3::new((theta.sin() * phi.cos()) as f32, (theta.sin() * phi.sin()) as f32, theta.cos() as f32);
+            let l = envmap.radiance(d);
+            let w = theta.cos().abs()
+                * theta.sin()
+                * (std::f64::consts::PI / nt as f64)
+                * (2.0 * std::f64::consts::PI / np as f64);
+            for c in 0..3 {
+                expected_env[c] += l[c] as f64 * w;
+            }
+        }
+    }
+    let area = 4.0; // floor(1.0): [−1, 1]²
+    let l_const = Color::new(0.7, 0.5, 0.3);
+    let cases = [
+        (
+            "constant",
+            Light::Constant(caustic::light::ConstantLight {
+                radiance: l_const,
+                scene_center: Vec3::ZERO,
+                scene_radius: 1.0,
+            }),
+            l_const * (2.0 * PI * area),
+        ),
+        (
+            "envmap",
+            Light::Envmap(envmap.clone()),
+            Color::new(expected_env[0] as f32, expected_env[1] as f32, expected_env[2] as f32) * area,
+        ),
+    ];
+    for (name, light, expected) in cases {
+        // Every hit is absorbed, on either side.
+        let scene = scene(vec![floor(1.0, 0)], vec![diffuse(0.0)], vec![light]);
+        let maps = trace_photons(&scene, &settings(200_000, 0), 0, None, None);
+        let a = maps.stats.absorbed_flux;
+        for i in 0..3 {
+            assert!(rel(a[i], expected[i]) < 0.01, "{name}: absorbed {a:?} vs expected {expected:?}");
+        }
+        assert_identity(&maps);
+    }
+}
+
 /// A point light at the centre of a closed diffuse sphere of albedo ρ.
 fn furnace(rho: f32) -> (Scene, Color) {
     let sphere =
