@@ -37,3 +37,8 @@ done
 python3 bench/mitsuba_compare.py reference scenes/reference/instances.xml --out "$out" --spp 512 --runs 64 -D res=32 --protocol mitsuba
 # Spheres whose to_world rotates (and mirrors) them: (u, v) turn with the sphere.
 python3 bench/mitsuba_compare.py reference scenes/reference/sphere_uv.xml --out "$out" --spp 512 --runs 64 -D res=32 --protocol mitsuba
+# Issue 14 section 6: a thin lens (the path tracer and the bidirectional family's lens
+# connection), and Mitsuba's light tracer on the directional light's glass scene (its path
+# tracer misses the caustic; tests/bidir.rs judges the bidirectional family by this one).
+python3 bench/mitsuba_compare.py reference scenes/reference/glass_thinlens.xml --out "$out" --spp 512 --runs 64 -D res=32 --protocol mitsuba
+python3 bench/mitsuba_compare.py reference scenes/reference/glass_directional_ptracer.xml --out "$out/bidir" --spp 512 --runs 64 -D res=32 --protocol mitsuba
