@@ -14,6 +14,25 @@ use caustic::texture::{Bitmap, Texture};
 use glam::{Vec2, Vec3};
 use std::sync::Arc;
 
+#[path = "bsdf_mitsuba/table.rs"]
+#[allow(dead_code)]
+mod table;
+
+/// A BSDF given as Mitsuba XML, loaded through the scene loader.
+fn xml_bsdf(xml: &str) -> Bsdf {
+    let scene = format!(r#"<scene version="3.0.0"><shape type="rectangle">{xml}</shape></scene>"#);
+    match caustic::scene::xml::load_str(&scene, "bsdf.xml", std::path::Path::new("."), &Default::default()) {
+        Ok(l) => l.scene.bsdfs[l.scene.shapes[0].bsdf as usize].clone(),
+        Err(e) => panic!("{xml}: {e}"),
+    }
+}
+
+/// A BSDF of `bsdf_mitsuba/table.rs` by name.
+fn table_bsdf(name: &str) -> Bsdf {
+    let Some((_, xml)) = table::BSDFS.iter().find(|(n, _)| *n == name) else { panic!("no BSDF '{name}'") };
+    xml_bsdf(xml)
+}
+
 /// A hit with geometric normal `ng`, shading normal `ns` and world-space `wi`.
 fn interaction_world(ng: Vec3, ns: Vec3, wi_world: Vec3) -> SurfaceInteraction {
     let sh_frame = Frame::from_normal_tangent(ns, Vec3::X);
@@ -101,6 +120,13 @@ fn non_refractive_bsdfs_are_reciprocal_in_both_modes() {
         ("roughdielectric reflection", rough_dielectric(MicrofacetType::Beckmann, 0.3, 1.5), true),
         ("twosided", Bsdf::TwoSided(TwoSided::single(Bsdf::Diffuse(Diffuse::new(rgb())))), true),
         ("mask", Bsdf::Mask(Mask::new(c(0.4), Bsdf::Plastic(Plastic::new(1.5, 1.0, rgb(), c(1.0), false)))), false),
+        ("principled flat sheen", table_bsdf("principled flat sheen"), false),
+        ("principled metal", table_bsdf("principled metal"), false),
+        ("principled clearcoat rates", table_bsdf("principled clearcoat rates"), false),
+        // Reflection half of a transmissive principled (both directions outside).
+        ("principled documentation example", table_bsdf("principled documentation example"), false),
+        ("principledthin all lobes", table_bsdf("principledthin all lobes"), true),
+        ("blendbsdf diffuse conductor", table_bsdf("blendbsdf diffuse conductor"), false),
     ];
     let mut s = Sampler::new(21, 0, 0, 0);
     let mut failures = Vec::new();
@@ -141,8 +167,16 @@ fn non_refractive_bsdfs_are_reciprocal_in_both_modes() {
 #[test]
 fn rough_refraction_satisfies_the_adjoint_relation() {
     let mut s = Sampler::new(22, 0, 0, 0);
-    for kind in [MicrofacetType::Beckmann, MicrofacetType::Ggx] {
-        let bsdf = rough_dielectric(kind, 0.4, 1.5);
+    // principled: only the transmission lobe (no diffuse base, no metal), η = 1.5.
+    let principled = xml_bsdf(
+        r#"<bsdf type="principled"><float name="spec_trans" value="1"/><float name="eta" value="1.5"/>
+           <float name="roughness" value="0.63"/></bsdf>"#,
+    );
+    for (kind, bsdf) in [
+        (MicrofacetType::Beckmann, rough_dielectric(MicrofacetType::Beckmann, 0.4, 1.5)),
+        (MicrofacetType::Ggx, rough_dielectric(MicrofacetType::Ggx, 0.4, 1.5)),
+        (MicrofacetType::Ggx, principled),
+    ] {
         // Absolute floor: in the far tails (wi·h ≈ 0, values ~1e-6) f32 cancellation in the
         // half vector costs a few percent of a negligible value.
         let close_abs = |a: Color, b: Color| {
@@ -387,6 +421,21 @@ fn every_variant() -> Vec<Bsdf> {
             normals.clone(),
             Bsdf::RoughPlastic(RoughPlastic::new(kind, c(0.2), 1.5, 1.0, rgb(), c(1.0), true)),
         )));
+    }
+    v.extend(table::BSDFS.iter().map(|(_, xml)| xml_bsdf(xml)));
+    for xml in [
+        r#"<bsdf type="principled"><float name="roughness" value="0"/><float name="spec_trans" value="1"/>
+           <float name="eta" value="1"/><rgb name="base_color" value="0"/></bsdf>"#,
+        r#"<bsdf type="principled"><float name="roughness" value="1"/><float name="metallic" value="1"/>
+           <float name="anisotropic" value="1"/><float name="clearcoat" value="1"/>
+           <float name="clearcoat_gloss" value="1"/><float name="specular" value="0"/></bsdf>"#,
+        r#"<bsdf type="principledthin"><float name="roughness" value="0"/><float name="spec_trans" value="1"/>
+           <float name="eta" value="0.4"/><float name="diff_trans" value="2"/></bsdf>"#,
+        r#"<bsdf type="principledthin"><float name="spec_trans" value="0.5"/><float name="eta" value="1"/>
+           <float name="sheen" value="1"/><float name="sheen_tint" value="1"/><rgb name="base_color" value="0"/></bsdf>"#,
+        r#"<bsdf type="blendbsdf"><float name="weight" value="1"/><bsdf type="null"/><bsdf type="dielectric"/></bsdf>"#,
+    ] {
+        v.push(xml_bsdf(xml));
     }
     v
 }

@@ -28,6 +28,8 @@ fn dir(theta_deg: f32, phi_deg: f32) -> Vec3 {
 struct Case {
     name: String,
     bsdf: fn(f32, f32) -> Bsdf,
+    /// A BSDF given as Mitsuba XML instead (loaded through the scene loader; `bsdf` unused).
+    xml: Option<&'static str>,
     params: (f32, f32),
     wi: Vec3,
     mode: TransportMode,
@@ -36,8 +38,49 @@ struct Case {
 }
 
 fn case(name: &str, bsdf: fn(f32, f32) -> Bsdf, params: (f32, f32), wi: Vec3, bins: (usize, usize)) -> Case {
-    Case { name: name.to_string(), bsdf, params, wi, mode: TransportMode::Radiance, bins, samples: 100_000 }
+    Case { name: name.to_string(), bsdf, params, wi, mode: TransportMode::Radiance, bins, samples: 100_000, xml: None }
 }
+
+/// A case for a BSDF given as Mitsuba XML.
+fn xml_case(name: &str, xml: &'static str, wi: Vec3, bins: (usize, usize)) -> Case {
+    Case { xml: Some(xml), ..case(name, diffuse, (0.0, 0.0), wi, bins) }
+}
+
+/// The BSDF of a one-rectangle scene whose shape has the given `<bsdf>`.
+fn load_bsdf(xml: &str) -> Bsdf {
+    let scene = format!(r#"<scene version="3.0.0"><shape type="rectangle">{xml}</shape></scene>"#);
+    match caustic::scene::xml::load_str(&scene, "bsdf.xml", std::path::Path::new("."), &Default::default()) {
+        Ok(l) => l.scene.bsdfs[l.scene.shapes[0].bsdf as usize].clone(),
+        Err(e) => panic!("{xml}: {e}"),
+    }
+}
+
+/// Every lobe of `principled` (Mitsuba's documentation example, with a base colour).
+const PRINCIPLED_ALL: &str = r#"<bsdf type="principled"> <rgb name="base_color" value="0.8, 0.5, 0.3"/>
+    <float name="metallic" value="0.3"/> <float name="specular" value="0.6"/> <float name="roughness" value="0.4"/>
+    <float name="spec_tint" value="0.4"/> <float name="anisotropic" value="0.5"/> <float name="sheen" value="0.3"/>
+    <float name="sheen_tint" value="0.2"/> <float name="clearcoat" value="0.6"/> <float name="clearcoat_gloss" value="0.3"/>
+    <float name="spec_trans" value="0.4"/> <float name="flatness" value="0.5"/> </bsdf>"#;
+const PRINCIPLED_GLASS: &str = r#"<bsdf type="principled"> <rgb name="base_color" value="0.9, 0.8, 0.7"/>
+    <float name="spec_trans" value="0.9"/> <float name="eta" value="1.33"/> <float name="roughness" value="0.5"/> </bsdf>"#;
+const PRINCIPLED_METAL: &str = r#"<bsdf type="principled"> <rgb name="base_color" value="0.95, 0.64, 0.54"/>
+    <float name="metallic" value="1"/> <float name="roughness" value="0.45"/> <float name="anisotropic" value="0.8"/> </bsdf>"#;
+const PRINCIPLED_CLEARCOAT: &str = r#"<bsdf type="principled"> <float name="clearcoat" value="1"/>
+    <float name="clearcoat_gloss" value="0.2"/> <float name="roughness" value="0.6"/>
+    <float name="diffuse_reflectance_sampling_rate" value="0.5"/> <float name="main_specular_sampling_rate" value="2"/>
+    <float name="clearcoat_sampling_rate" value="3"/> </bsdf>"#;
+const PRINCIPLED_THIN: &str = r#"<bsdf type="principledthin"> <rgb name="base_color" value="0.7, 0.4, 0.2"/>
+    <float name="spec_trans" value="0.6"/> <float name="diff_trans" value="0.8"/> <float name="eta" value="1.3"/>
+    <float name="roughness" value="0.45"/> <float name="spec_tint" value="0.5"/> <float name="sheen" value="0.4"/>
+    <float name="anisotropic" value="0.4"/> </bsdf>"#;
+const PRINCIPLED_THIN_SPECULAR: &str = r#"<bsdf type="principledthin"> <float name="spec_trans" value="1"/>
+    <float name="roughness" value="0.5"/> <float name="eta" value="1.6"/> </bsdf>"#;
+const BLEND: &str = r#"<bsdf type="blendbsdf"> <float name="weight" value="0.3"/>
+    <bsdf type="diffuse"><rgb name="reflectance" value="0.2, 0.5, 0.8"/></bsdf>
+    <bsdf type="roughconductor"><string name="distribution" value="ggx"/><float name="alpha" value="0.2"/></bsdf> </bsdf>"#;
+const BLEND_TRANSMISSIVE: &str = r#"<bsdf type="blendbsdf"> <float name="weight" value="0.6"/>
+    <bsdf type="principled"><float name="roughness" value="0.5"/><float name="spec_trans" value="0.3"/></bsdf>
+    <bsdf type="roughdielectric"><float name="alpha" value="0.3"/></bsdf> </bsdf>"#;
 
 fn constant(v: f32) -> Texture {
     Texture::constant(v)
@@ -179,11 +222,41 @@ fn all_cases() -> Vec<Case> {
     v.push(case("twosided diffuse (back)", two_sided_diffuse, (0.0, 0.0), dir(130.0, 80.0), (10, 20)));
     v.push(case("mask roughconductor", mask_conductor, (0.6, 0.3), dir(35.0, 0.0), coarse));
     v.push(case("normalmap roughconductor", normal_map_conductor, (0.3, 0.0), dir(30.0, 160.0), coarse));
+    // From outside, from inside (transmission on), from inside beyond the critical angle.
+    // (The rough transmission's support ends where wi + η·wo turns horizontal, with the density
+    // non-zero there; angles are chosen so that no bin holds only a sliver of it, which the
+    // 6×6 quadrature of a bin could miss.)
+    for theta in [30.0, 75.0, 140.0, 110.0] {
+        v.push(xml_case("principled all lobes", PRINCIPLED_ALL, dir(theta, 70.0), coarse));
+    }
+    for theta in [30.0, 60.0, 140.0, 110.0] {
+        v.push(xml_case("principled glass", PRINCIPLED_GLASS, dir(theta, -40.0), coarse));
+    }
+    for theta in [20.0, 70.0] {
+        v.push(xml_case("principled metal", PRINCIPLED_METAL, dir(theta, 100.0), coarse));
+        v.push(xml_case("principled clearcoat", PRINCIPLED_CLEARCOAT, dir(theta, 10.0), fine));
+    }
+    // Both sides; not beyond ~70°, where the reflection lobe's peak at the horizon is finer
+    // than the bins' quadrature (sampling and pdf agree there by direct integration).
+    for theta in [35.0, 65.0, 150.0] {
+        v.push(xml_case("principledthin", PRINCIPLED_THIN, dir(theta, 200.0), coarse));
+        v.push(xml_case("principledthin specular", PRINCIPLED_THIN_SPECULAR, dir(theta, 20.0), coarse));
+    }
+    v.push(xml_case("blendbsdf", BLEND, dir(40.0, 30.0), coarse));
+    for theta in [40.0, 150.0] {
+        v.push(xml_case("blendbsdf transmissive", BLEND_TRANSMISSIVE, dir(theta, 30.0), coarse));
+    }
+    let mut c = xml_case("principled glass", PRINCIPLED_GLASS, dir(150.0, 45.0), coarse);
+    c.mode = TransportMode::Importance;
+    v.push(c);
     v
 }
 
 fn run(c: &Case) -> ChiSquareResult {
-    let bsdf = (c.bsdf)(c.params.0, c.params.1);
+    let bsdf = match c.xml {
+        Some(xml) => load_bsdf(xml),
+        None => (c.bsdf)(c.params.0, c.params.1),
+    };
     let si = interaction(c.wi.normalize());
     let mode = c.mode;
     chi2_sphere(
@@ -251,6 +324,12 @@ fn phong_lobes() {
 fn plastics() {
     check_family("plastic");
     check_family("roughplastic");
+}
+
+#[test]
+fn principled_family() {
+    check_family("principled");
+    check_family("blendbsdf");
 }
 
 /// Power check: the same harness rejects a pdf that is only slightly wrong (roughness off by

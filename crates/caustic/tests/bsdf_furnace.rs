@@ -14,6 +14,20 @@ use caustic::texture::{Bitmap, Texture};
 use glam::Vec3;
 use std::sync::Arc;
 
+#[path = "bsdf_mitsuba/table.rs"]
+#[allow(dead_code)]
+mod table;
+
+/// A BSDF of `bsdf_mitsuba/table.rs` by name, loaded through the scene loader.
+fn table_bsdf(name: &str) -> Bsdf {
+    let Some((_, xml)) = table::BSDFS.iter().find(|(n, _)| *n == name) else { panic!("no BSDF '{name}'") };
+    let scene = format!(r#"<scene version="3.0.0"><shape type="rectangle">{xml}</shape></scene>"#);
+    match caustic::scene::xml::load_str(&scene, "bsdf.xml", std::path::Path::new("."), &Default::default()) {
+        Ok(l) => l.scene.bsdfs[l.scene.shapes[0].bsdf as usize].clone(),
+        Err(e) => panic!("{xml}: {e}"),
+    }
+}
+
 const SAMPLES: usize = 100_000;
 
 fn interaction(wi: Vec3) -> SurfaceInteraction {
@@ -157,6 +171,62 @@ fn albedo_matches_mitsuba() {
     }
 }
 
+/// Albedo (mean sample weight) of the principled family against Mitsuba 3.9.1's own
+/// (`scalar_rgb`, importance mode, 1e5 samples of `bsdf.sample`, its standard error last),
+/// wi in the xz plane at the given polar angle; the BSDFs are those of `bsdf_mitsuba/table.rs`.
+/// These BSDFs are not energy conserving (Disney's retro-reflection and sheen), so the
+/// reference is Mitsuba's value, not 1.
+#[test]
+fn principled_albedo_matches_mitsuba() {
+    let cases = [
+        ("principled documentation example", 30.0, 0.5760821, 4.60e-04),
+        ("principled documentation example", 140.0, 0.1071872, 5.59e-05),
+        ("principled glass", 45.0, 0.8864189, 6.99e-04),
+        ("principled glass", 150.0, 0.7997609, 2.26e-04),
+        ("principled metal", 60.0, 0.6466795, 4.99e-04),
+        ("principled clearcoat rates", 20.0, 0.4240272, 1.16e-03),
+        ("principled flat sheen", 70.0, 0.6527450, 7.94e-04),
+        ("principledthin all lobes", 40.0, 0.4354032, 9.47e-04),
+        ("principledthin all lobes", 120.0, 0.4489264, 8.54e-04),
+        ("principledthin specular", 60.0, 0.5517172, 5.41e-04),
+        ("blendbsdf principled roughdielectric", 50.0, 0.8393414, 9.08e-04),
+    ];
+    let mut failures = Vec::new();
+    for (name, theta, reference, reference_se) in cases {
+        let bsdf = table_bsdf(name);
+        let (mean, se) = albedo(&bsdf, TransportMode::Importance, dir(theta, 0.0), 13);
+        let tol = 4.0 * (se * se + reference_se * reference_se).sqrt() + 1e-4;
+        if (mean - reference).abs() > tol {
+            failures.push(format!("{name} at {theta}°: {mean} ± {se}, Mitsuba {reference} ± {reference_se}"));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// `null` passes everything straight through with weight 1 (and is no scattering event);
+/// `blendbsdf` of two lossless BSDFs is lossless.
+#[test]
+fn null_and_blend_of_lossless_bsdfs_have_unit_albedo() {
+    let null = table_bsdf("null");
+    let si = interaction(dir(35.0, 20.0));
+    let bs = null.sample(TransportMode::Radiance, &si, 0.3, glam::Vec2::new(0.2, 0.9)).expect("pass-through");
+    assert_eq!(bs.wo, -si.wi);
+    assert_eq!(bs.weight, Color::WHITE);
+    assert!(bs.flags.contains(BsdfFlags::NULL));
+    assert!(null.eval(TransportMode::Radiance, &si, Vec3::Z).is_black());
+    let blend = Bsdf::BlendBsdf(BlendBsdf::new(
+        Texture::constant(0.35),
+        Bsdf::Diffuse(Diffuse::new(white())),
+        Bsdf::Dielectric(Dielectric::new(1.5, 1.0, white(), white())),
+    ));
+    for mode in [TransportMode::Importance, TransportMode::Radiance] {
+        for wi in [dir(10.0, 0.0), dir(60.0, 40.0)] {
+            let (mean, se) = albedo(&blend, mode, wi, 5);
+            assert!((mean - 1.0).abs() < 4.0 * se + 1e-4, "{mode:?} {wi}: {mean} ± {se}");
+        }
+    }
+}
+
 /// Plastic with a white base: the coating reflects F, the rest enters and (after internal
 /// scattering with F̄_int) leaves again, so the albedo is 1 up to the accuracy of the
 /// diffuse-Fresnel fit (< 1 %).
@@ -246,6 +316,11 @@ fn non_delta_bsdfs() -> Vec<(&'static str, Bsdf)> {
                 Bsdf::RoughConductor(RoughConductor::new(MicrofacetType::Ggx, c(0.3), c(0.3), au.0, au.1, c(1.0))),
             )),
         ),
+        ("principled documentation example", table_bsdf("principled documentation example")),
+        ("principled glass", table_bsdf("principled glass")),
+        ("principled clearcoat rates", table_bsdf("principled clearcoat rates")),
+        ("principledthin all lobes", table_bsdf("principledthin all lobes")),
+        ("blendbsdf principled roughdielectric", table_bsdf("blendbsdf principled roughdielectric")),
         (
             "normalmap",
             Bsdf::NormalMap(NormalMap::new(
@@ -295,7 +370,16 @@ fn sample_weight_and_pdf_agree_with_eval_and_pdf() {
                 if bad > 0 {
                     failures.push(format!("{name} {mode:?} wi {wi}: {bad} of {checked} disagree, e.g. {example}"));
                 }
-                let one_sided = !matches!(name, "roughdielectric beckmann" | "roughdielectric ggx aniso" | "twosided");
+                let one_sided = !matches!(
+                    name,
+                    "roughdielectric beckmann"
+                        | "roughdielectric ggx aniso"
+                        | "twosided"
+                        | "principled documentation example"
+                        | "principled glass"
+                        | "principledthin all lobes"
+                        | "blendbsdf principled roughdielectric"
+                );
                 if !(one_sided && wi.z < 0.0) && checked < SAMPLES / 40 {
                     failures.push(format!("{name} {mode:?} wi {wi}: only {checked} samples"));
                 }

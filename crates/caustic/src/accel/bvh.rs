@@ -181,9 +181,9 @@ fn min_slab(slab: Vec4, acc: Vec4) -> Vec4 {
 }
 
 impl Bvh {
-    pub fn build(shapes: &[Shape]) -> Bvh {
+    pub fn build(shapes: &[Shape], visible: &(impl Fn(usize) -> bool + Sync)) -> Bvh {
         let mut refs = Vec::new();
-        for (s, shape) in shapes.iter().enumerate() {
+        for (s, shape) in shapes.iter().enumerate().filter(|(s, _)| visible(*s)) {
             refs.extend((0..shape.primitive_count() as u32).map(|prim| PrimRef { shape: s as u32, prim }));
         }
         let mut prims: Vec<BuildPrim> = refs
@@ -502,7 +502,7 @@ mod tests {
     #[test]
     fn small_scenes_give_each_wall_of_a_room_its_own_leaf() {
         let shapes = walls();
-        let bvh = Bvh::build(&shapes);
+        let bvh = Bvh::build(&shapes, &|_| true);
         assert_eq!(bvh.blocks.len(), 5, "{bvh:?}");
         for block in &bvh.blocks {
             let lanes: Vec<u32> = (0..4).filter(|&l| !block.v[0][0][l].is_nan()).map(|l| block.shape[l]).collect();

@@ -47,8 +47,15 @@ pub struct Accel {
 impl Accel {
     /// Builds the BVH (in parallel on the rayon pool for large scenes).
     pub fn build(shapes: &[Shape]) -> Accel {
-        let bounds = shapes.iter().fold(Aabb::EMPTY, |b, s| b.union(&s.bounds()));
-        Accel { bvh: Bvh::build(shapes), bounds }
+        Accel::build_visible(shapes, |_| true)
+    }
+
+    /// Builds the BVH over the shapes `visible(index)` accepts only (the others can never be
+    /// hit; shape indices stay those of `shapes`). The bounds are the visible shapes' bounds.
+    pub fn build_visible(shapes: &[Shape], visible: impl Fn(usize) -> bool + Sync) -> Accel {
+        let bounds =
+            shapes.iter().enumerate().filter(|(i, _)| visible(*i)).fold(Aabb::EMPTY, |b, (_, s)| b.union(&s.bounds()));
+        Accel { bvh: Bvh::build(shapes, &visible), bounds }
     }
 
     pub fn bounds(&self) -> Aabb {

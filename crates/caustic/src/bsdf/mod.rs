@@ -19,8 +19,9 @@
 //! Each variant lives in its own file with a Mitsuba-style parameter table; formulas follow
 //! Mitsuba 3 (checked value by value against Mitsuba 3.9.1 in `mitsuba_reference.rs`). The
 //! variants work in the local shading frame (`eval`, `pdf`, `sample` with local directions);
-//! the adapters (`twosided`, `mask`, `normalmap`) call their nested BSDF's local functions.
+//! the adapters (`twosided`, `mask`, `normalmap`, `blendbsdf`) call their nested BSDF's local functions.
 
+pub mod blend_bsdf;
 pub mod conductor;
 pub mod dielectric;
 pub mod diffuse;
@@ -30,22 +31,30 @@ pub mod microfacet;
 #[cfg(test)]
 mod mitsuba_reference;
 pub mod normal_map;
+pub mod null;
 pub mod phong;
 pub mod plastic;
+pub mod principled;
+pub mod principled_helpers;
+pub mod principled_thin;
 pub mod rough_conductor;
 pub mod rough_dielectric;
 pub mod rough_plastic;
 pub mod thin_dielectric;
 pub mod two_sided;
 
+pub use blend_bsdf::BlendBsdf;
 pub use conductor::{named_conductor, Conductor};
 pub use dielectric::Dielectric;
 pub use diffuse::Diffuse;
 pub use mask::Mask;
 pub use microfacet::MicrofacetType;
 pub use normal_map::NormalMap;
+pub use null::Null;
 pub use phong::Phong;
 pub use plastic::Plastic;
+pub use principled::{Principled, PrincipledIor};
+pub use principled_thin::PrincipledThin;
 pub use rough_conductor::RoughConductor;
 pub use rough_dielectric::RoughDielectric;
 pub use rough_plastic::RoughPlastic;
@@ -155,6 +164,10 @@ pub enum Bsdf {
     TwoSided(TwoSided),
     Mask(Mask),
     NormalMap(NormalMap),
+    Principled(Principled),
+    PrincipledThin(PrincipledThin),
+    BlendBsdf(BlendBsdf),
+    Null(Null),
 }
 
 /// Static dispatch over every variant.
@@ -173,6 +186,10 @@ macro_rules! dispatch {
             Bsdf::TwoSided($b) => $e,
             Bsdf::Mask($b) => $e,
             Bsdf::NormalMap($b) => $e,
+            Bsdf::Principled($b) => $e,
+            Bsdf::PrincipledThin($b) => $e,
+            Bsdf::BlendBsdf($b) => $e,
+            Bsdf::Null($b) => $e,
         }
     };
 }
@@ -195,6 +212,11 @@ impl Bsdf {
             Bsdf::TwoSided(b) => b.front.roughness().max(b.back.roughness()),
             Bsdf::Mask(b) => b.nested.roughness(),
             Bsdf::NormalMap(b) => b.nested.roughness(),
+            Bsdf::Principled(b) => b.roughness(),
+            Bsdf::PrincipledThin(b) => b.roughness(),
+            Bsdf::BlendBsdf(b) => b.nested[0].roughness().max(b.nested[1].roughness()),
+            // Not a scattering event (and never hit: see `null`).
+            Bsdf::Null(_) => 0.0,
         }
     }
 

@@ -61,7 +61,13 @@ impl Scene {
                 return Err(SceneError::invalid(format!("shape '{}' refers to a missing BSDF", s.name)));
             }
         }
-        let accel = Accel::build(&shapes);
+        // A shape with the `null` BSDF and no emitter is invisible: left out of the accelerator,
+        // no ray of any estimator (camera, light, photon, shadow, connection) meets it
+        // (`bsdf::null`). One with an emitter stays, and its pass-through is a delta vertex.
+        let accel = Accel::build_visible(&shapes, |i| {
+            let s = &shapes[i];
+            !(matches!(bsdfs[s.bsdf as usize], Bsdf::Null(_)) && s.light.is_none())
+        });
         let bounds = accel.bounds();
         let (center, radius) = if bounds.is_empty() { (Vec3::ZERO, 1.0) } else { bounds.bounding_sphere() };
         let radius = radius.max(1e-3);

@@ -13,20 +13,26 @@
 //! | twosided        | one nested BSDF (both sides) or two (front, back) |
 //! | mask            | opacity (0.5), one nested BSDF |
 //! | normalmap       | normalmap (bitmap texture, raw), one nested BSDF |
+//! | principled      | base_color (0.5), roughness (0.5), anisotropic, metallic, spec_trans, spec_tint, sheen, sheen_tint, flatness, clearcoat (all 0, off unless given), clearcoat_gloss (0), eta or specular (0.5), diffuse_reflectance_ / main_specular_ / clearcoat_sampling_rate (1) |
+//! | principledthin  | base_color, roughness, anisotropic, spec_trans, spec_tint, sheen, sheen_tint, flatness, diff_trans (0..2), eta (1.5, texture), four sampling rates (1) |
+//! | blendbsdf       | weight (float/texture, required), two nested BSDFs |
+//! | null            | — (an invisible surface) |
 
 use super::build::Builder;
 use super::tree::{Kind, Params, Value};
 use super::values::{ior_by_name, IOR_TABLE};
+use crate::bsdf::principled_helpers::LobeWeight;
 use crate::bsdf::{
-    named_conductor, Bsdf, Conductor, Dielectric, Diffuse, Mask, MicrofacetType, NormalMap, Phong, Plastic,
-    RoughConductor, RoughDielectric, RoughPlastic, ThinDielectric, TwoSided,
+    named_conductor, BlendBsdf, Bsdf, Conductor, Dielectric, Diffuse, Mask, MicrofacetType, NormalMap, Null, Phong,
+    Plastic, Principled, PrincipledIor, PrincipledThin, RoughConductor, RoughDielectric, RoughPlastic, ThinDielectric,
+    TwoSided,
 };
 use crate::math::Color;
 use crate::scene::SceneError;
 use crate::texture::Texture;
 
-const BSDF_TYPES: &str =
-    "diffuse, dielectric, thindielectric, conductor, roughconductor, roughdielectric, plastic, roughplastic, phong, twosided, mask, normalmap";
+const BSDF_TYPES: &str = "diffuse, dielectric, thindielectric, conductor, roughconductor, roughdielectric, plastic, \
+     roughplastic, phong, twosided, mask, normalmap, principled, principledthin, blendbsdf, null";
 
 impl Builder<'_> {
     /// Index into the scene's BSDF list of the BSDF object `o` (built once, shared).
@@ -161,10 +167,99 @@ impl Builder<'_> {
                 let nested = self.one_nested_bsdf(&p)?;
                 Bsdf::NormalMap(NormalMap::new(bitmap, nested))
             }
+            "principled" => Bsdf::Principled(self.principled(&p)?),
+            "principledthin" => Bsdf::PrincipledThin(self.principled_thin(&p)?),
+            "blendbsdf" => {
+                if !p.has("weight") {
+                    return Err(obj.loc.error("<bsdf type=\"blendbsdf\"> needs a 'weight' (<float> or <texture>)"));
+                }
+                let weight = self.texture_param(&p, "weight", 0.5)?;
+                let nested = p.nested(Kind::Bsdf);
+                let [(a, _), (b, _)] = nested.as_slice() else {
+                    return Err(obj.loc.error(format!(
+                        "<bsdf type=\"blendbsdf\"> needs exactly two nested BSDFs, got {}",
+                        nested.len()
+                    )));
+                };
+                let (a, b) = (*a, *b);
+                Bsdf::BlendBsdf(BlendBsdf::new(weight, self.bsdf_value(a)?, self.bsdf_value(b)?))
+            }
+            "null" => Bsdf::Null(Null),
             other => return Err(obj.loc.error(format!("unknown bsdf type '{other}' (supported: {BSDF_TYPES})"))),
         };
         p.finish()?;
         Ok(b)
+    }
+
+    /// A lobe weight of the principled BSDFs: off (`None`) unless given, and given as anything
+    /// but the float 0 (Mitsuba's `get_flag`).
+    fn lobe_weight(&mut self, p: &Params, name: &'static str) -> Result<LobeWeight, SceneError> {
+        match p.get(name).map(|q| &q.value) {
+            None => Ok(None),
+            Some(Value::Float(f)) if *f == 0.0 => Ok(None),
+            Some(_) => Ok(Some(self.texture_param(p, name, 0.0)?)),
+        }
+    }
+
+    /// A sampling rate of the principled BSDFs: a finite float ≥ 0.
+    fn sampling_rate(&self, p: &Params, name: &'static str) -> Result<f32, SceneError> {
+        let v = p.float(name, 1.0)?;
+        if !(v >= 0.0 && v.is_finite()) {
+            let loc = p.get(name).map(|q| &q.loc).unwrap_or(p.loc());
+            return Err(loc.error(format!("parameter '{name}' of {} is {v}; expected a finite value >= 0", p.what())));
+        }
+        Ok(v)
+    }
+
+    fn principled(&mut self, p: &Params) -> Result<Principled, SceneError> {
+        let spec_trans = self.lobe_weight(p, "spec_trans")?;
+        let ior = match (p.has("eta"), p.has("specular")) {
+            (true, true) => {
+                return Err(p.loc().error(format!("{}: give either eta or specular, not both", p.what())));
+            }
+            (true, false) => PrincipledIor::Eta(positive(p, "eta", 1.5)?),
+            (false, _) => PrincipledIor::Specular(p.float("specular", 0.5)?),
+        };
+        let eta = Principled::relative_ior(ior, spec_trans.is_some());
+        if !(eta > 0.0 && eta.is_finite()) {
+            return Err(p.loc().error(format!("{}: the relative IOR is {eta}; expected a positive value", p.what())));
+        }
+        Ok(Principled {
+            base_color: self.texture_param(p, "base_color", 0.5)?,
+            roughness: self.texture_param(p, "roughness", 0.5)?,
+            anisotropic: self.lobe_weight(p, "anisotropic")?,
+            metallic: self.lobe_weight(p, "metallic")?,
+            spec_trans,
+            spec_tint: self.lobe_weight(p, "spec_tint")?,
+            sheen: self.lobe_weight(p, "sheen")?,
+            sheen_tint: self.lobe_weight(p, "sheen_tint")?,
+            flatness: self.lobe_weight(p, "flatness")?,
+            clearcoat: self.lobe_weight(p, "clearcoat")?,
+            clearcoat_gloss: self.texture_param(p, "clearcoat_gloss", 0.0)?,
+            eta,
+            diffuse_reflectance_sampling_rate: self.sampling_rate(p, "diffuse_reflectance_sampling_rate")?,
+            main_specular_sampling_rate: self.sampling_rate(p, "main_specular_sampling_rate")?,
+            clearcoat_sampling_rate: self.sampling_rate(p, "clearcoat_sampling_rate")?,
+        })
+    }
+
+    fn principled_thin(&mut self, p: &Params) -> Result<PrincipledThin, SceneError> {
+        Ok(PrincipledThin {
+            base_color: self.texture_param(p, "base_color", 0.5)?,
+            roughness: self.texture_param(p, "roughness", 0.5)?,
+            anisotropic: self.lobe_weight(p, "anisotropic")?,
+            spec_trans: self.lobe_weight(p, "spec_trans")?,
+            spec_tint: self.lobe_weight(p, "spec_tint")?,
+            sheen: self.lobe_weight(p, "sheen")?,
+            sheen_tint: self.lobe_weight(p, "sheen_tint")?,
+            flatness: self.lobe_weight(p, "flatness")?,
+            diff_trans: self.lobe_weight(p, "diff_trans")?,
+            eta: self.texture_param(p, "eta", 1.5)?,
+            diffuse_reflectance_sampling_rate: self.sampling_rate(p, "diffuse_reflectance_sampling_rate")?,
+            specular_reflectance_sampling_rate: self.sampling_rate(p, "specular_reflectance_sampling_rate")?,
+            specular_transmittance_sampling_rate: self.sampling_rate(p, "specular_transmittance_sampling_rate")?,
+            diffuse_transmittance_sampling_rate: self.sampling_rate(p, "diffuse_transmittance_sampling_rate")?,
+        })
     }
 
     fn one_nested_bsdf(&mut self, p: &Params) -> Result<Bsdf, SceneError> {
@@ -234,6 +329,16 @@ fn ior(p: &Params, name: &'static str, default: f32) -> Result<f32, SceneError> 
     };
     if !(v > 0.0 && v.is_finite()) {
         return Err(q.loc.error(format!("{name} is {v}; expected a positive index of refraction")));
+    }
+    Ok(v)
+}
+
+/// A positive finite float parameter.
+fn positive(p: &Params, name: &'static str, default: f32) -> Result<f32, SceneError> {
+    let v = p.float(name, default)?;
+    if !(v > 0.0 && v.is_finite()) {
+        let loc = p.get(name).map(|q| &q.loc).unwrap_or(p.loc());
+        return Err(loc.error(format!("parameter '{name}' of {} is {v}; expected a finite value > 0", p.what())));
     }
     Ok(v)
 }
