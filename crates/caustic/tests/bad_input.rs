@@ -225,6 +225,27 @@ fn inline_bad_input_never_panics() {
         ("<scene version=\"3.0.0\"><alias id=\"none\" as=\"x\"/></scene>", "unknown id 'none'"),
         ("<scene version=\"3.0.0\"><include filename=\"nothing_here.xml\"/></scene>", "nothing_here.xml"),
         ("<bsdf type=\"diffuse\"/>", "root element must be <scene"),
+        (
+            "<scene version=\"3.0.0\"><shape type=\"sphere\"><bsdf type=\"principled\"><float name=\"eta\" value=\"1.4\"/><float name=\"specular\" value=\"0.5\"/></bsdf></shape></scene>",
+            "either eta or specular",
+        ),
+        (
+            "<scene version=\"3.0.0\"><shape type=\"sphere\"><bsdf type=\"principled\"><float name=\"main_specular_sampling_rate\" value=\"-1\"/></bsdf></shape></scene>",
+            "main_specular_sampling_rate",
+        ),
+        (
+            "<scene version=\"3.0.0\"><shape type=\"sphere\"><bsdf type=\"principledthin\"><float name=\"clearcoat\" value=\"1\"/></bsdf></shape></scene>",
+            "clearcoat",
+        ),
+        (
+            "<scene version=\"3.0.0\"><shape type=\"sphere\"><bsdf type=\"blendbsdf\"><float name=\"weight\" value=\"0.5\"/><bsdf type=\"diffuse\"/></bsdf></shape></scene>",
+            "exactly two nested BSDFs",
+        ),
+        (
+            "<scene version=\"3.0.0\"><shape type=\"sphere\"><bsdf type=\"blendbsdf\"><bsdf type=\"diffuse\"/><bsdf type=\"diffuse\"/></bsdf></shape></scene>",
+            "needs a 'weight'",
+        ),
+        ("<scene version=\"3.0.0\"><shape type=\"sphere\"><bsdf type=\"null\"><float name=\"opacity\" value=\"1\"/></bsdf></shape></scene>", "opacity"),
         ("<scene version=\"three\"/>", "unsupported scene version"),
     ];
     let deep =

@@ -4,6 +4,7 @@
 //! of [`super::tracer`], which emits through [`ProjectionMap`] when the caustic map is traced.
 
 use super::tracer::is_specular;
+use crate::bsdf::Bsdf;
 use crate::geometry::Ray;
 use crate::light::Light;
 use crate::math::{warp, Color, Distribution1D, Frame, PI};
@@ -122,13 +123,19 @@ pub struct ProjectionMap {
 }
 
 impl ProjectionMap {
-    /// Targets: the bounding spheres of the shapes whose BSDF [`is_specular`].
+    /// Targets: the bounding spheres of the shapes whose BSDF [`is_specular`] (not `null`
+    /// shapes: light passes them unchanged, they focus nothing).
     pub fn new(scene: &Scene, specular_threshold: f32) -> ProjectionMap {
         let targets: Vec<Target> = scene
             .shapes
             .iter()
             .enumerate()
-            .filter(|(_, s)| scene.bsdfs.get(s.bsdf as usize).is_some_and(|b| is_specular(b, specular_threshold)))
+            .filter(|(_, s)| {
+                scene
+                    .bsdfs
+                    .get(s.bsdf as usize)
+                    .is_some_and(|b| !matches!(b, Bsdf::Null(_)) && is_specular(b, specular_threshold))
+            })
             .filter_map(|(i, s)| {
                 // A sphere is its own bounding sphere (its box's would be √3 times larger and
                 // waste 2/3 of the photons); other shapes use their box's bounding sphere.
