@@ -83,6 +83,13 @@ BSDFS = [
         <bsdf type="roughdielectric"><float name="alpha" value="0.25"/></bsdf>
     </bsdf>"""),
     ("null", '<bsdf type="null"/>'),
+    # Issue 14 saw rough plastic differ from Mitsuba by a few tenths of a percent in places:
+    # more directions (grazing ones, where the transmittance table is interpolated).
+    ("roughplastic beckmann", """<bsdf type="roughplastic"> <float name="alpha" value="0.2"/>
+        <rgb name="diffuse_reflectance" value="0.3, 0.5, 0.7"/> <float name="int_ior" value="1.5"/> </bsdf>"""),
+    ("roughplastic ggx nonlinear", """<bsdf type="roughplastic"> <string name="distribution" value="ggx"/>
+        <float name="alpha" value="0.35"/> <rgb name="diffuse_reflectance" value="0.8, 0.5, 0.1"/>
+        <boolean name="nonlinear" value="true"/> </bsdf>"""),
 ]
 
 
@@ -104,6 +111,8 @@ PAIRS = [
     ([0.5, 0.1, -0.7], [-0.45, -0.1, -0.8]),
     ([0.2, 0.1, -0.9], [0.3, 0.2, 0.9]),
     ([0.9, 0.0, -0.3], [-0.9, 0.05, -0.35]),
+    ([0.99, 0.0, 0.03], [-0.2, 0.3, 0.9]),
+    ([0.3, 0.1, 0.9], [0.98, -0.1, 0.012]),
 ]
 
 

@@ -360,8 +360,10 @@ fn renders_agree_with_mitsuba3_references() {
         .unwrap_or_default();
     metas.sort();
     assert!(metas.len() >= 4, "expected at least 4 committed references in {}", dir.display());
+    // CAUSTIC_REFERENCE_FILTER=name: only the references whose file name contains `name`.
+    let filter = std::env::var("CAUSTIC_REFERENCE_FILTER").unwrap_or_default();
     let mut failures = Vec::new();
-    for m in &metas {
+    for m in metas.iter().filter(|m| m.to_string_lossy().contains(filter.as_str())) {
         match check_reference(m, Estimator::Path) {
             Ok(s) => eprintln!("{s}"),
             Err(s) => {
