@@ -42,3 +42,11 @@ python3 bench/mitsuba_compare.py reference scenes/reference/sphere_uv.xml --out 
 # tracer misses the caustic; tests/bidir.rs judges the bidirectional family by this one).
 python3 bench/mitsuba_compare.py reference scenes/reference/glass_thinlens.xml --out "$out" --spp 512 --runs 64 -D res=32 --protocol mitsuba
 python3 bench/mitsuba_compare.py reference scenes/reference/glass_directional_ptracer.xml --out "$out/bidir" --spp 512 --runs 64 -D res=32 --protocol mitsuba
+# principledthin + blendbsdf + null (issue 14 section 5): judged by the protocol. The eval/pdf
+# table of these BSDFs and of principled against Mitsuba is written by
+# bench/mitsuba_bsdf_reference.py (tests/bsdf_mitsuba/table.rs). scenes/reference/principled.xml
+# has no committed reference yet: at the test's seed 99.5 % of its pixel-channels pass (the
+# protocol asks 99.75 %), with the image mean within 0.03 % (not attributed yet).
+for s in principled_thin; do
+    python3 bench/mitsuba_compare.py reference "scenes/reference/$s.xml" --out "$out" --spp 512 --runs 64 -D res=32 --protocol mitsuba
+done

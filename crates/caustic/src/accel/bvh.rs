@@ -200,15 +200,11 @@ fn min_slab(slab: Vec4, acc: Vec4) -> Vec4 {
 }
 
 impl Bvh {
+    /// The BVH over every primitive of `shapes` (tests; the accelerator lists its shapes).
+    #[cfg(test)]
     pub fn build(shapes: &[Shape]) -> Bvh {
-        Bvh::build_over(shapes, 0..shapes.len() as u32, &[])
-    }
-
-    /// The BVH over the primitives of `shapes[range]` and over `instances` (one primitive
-    /// each, its world box).
-    pub fn build_over(shapes: &[Shape], range: std::ops::Range<u32>, instances: &[Instance]) -> Bvh {
-        let list: Vec<u32> = range.collect();
-        Bvh::build_list(shapes, &list, instances)
+        let all: Vec<u32> = (0..shapes.len() as u32).collect();
+        Bvh::build_list(shapes, &all, &[])
     }
 
     /// The BVH over the primitives of the listed shapes and over `instances`.

@@ -56,21 +56,28 @@ pub struct Accel {
 impl Accel {
     /// Builds the BVH (in parallel on the rayon pool for large scenes).
     pub fn build(shapes: &[Shape]) -> Accel {
-        Accel::build_instanced(shapes, &Instancing::default())
+        Accel::build_instanced(shapes, &Instancing::default(), |_| true)
+    }
+
+    /// Builds the BVH over the shapes `visible(index)` accepts only (the others can never be
+    /// hit; shape indices stay those of `shapes`). The bounds are the visible shapes' bounds.
+    pub fn build_visible(shapes: &[Shape], visible: impl Fn(usize) -> bool + Sync) -> Accel {
+        Accel::build_instanced(shapes, &Instancing::default(), visible)
     }
 
     /// Builds a two-level BVH: one BVH per group (over its range of `shapes`, in group space)
     /// and the top-level BVH over the other shapes and the instances. Group ranges must be
     /// disjoint and inside `shapes`; instances must name existing groups (the scene loader
-    /// builds them so; a violation is a bug, not an input error).
-    pub fn build_instanced(shapes: &[Shape], instancing: &Instancing) -> Accel {
+    /// builds them so; a violation is a bug, not an input error). Shapes `visible` rejects
+    /// (null surfaces) are left out of every level.
+    pub fn build_instanced(shapes: &[Shape], instancing: &Instancing, visible: impl Fn(usize) -> bool + Sync) -> Accel {
         let groups: Vec<Group> = instancing
             .groups
             .iter()
             .map(|r| {
-                let bounds =
-                    shapes[r.start as usize..r.end as usize].iter().fold(Aabb::EMPTY, |b, s| b.union(&s.bounds()));
-                Group { shapes: r.clone(), bvh: Bvh::build_over(shapes, r.clone(), &[]), bounds }
+                let list: Vec<u32> = r.clone().filter(|&i| visible(i as usize)).collect();
+                let bounds = list.iter().fold(Aabb::EMPTY, |b, &i| b.union(&shapes[i as usize].bounds()));
+                Group { shapes: r.clone(), bvh: Bvh::build_list(shapes, &list, &[]), bounds }
             })
             .collect();
         let instances: Vec<Instance> =
@@ -83,7 +90,7 @@ impl Accel {
         let mut top = Vec::new();
         let mut bounds = Aabb::EMPTY;
         for (i, s) in shapes.iter().enumerate() {
-            if !in_group[i] {
+            if !in_group[i] && visible(i) {
                 top.push(i as u32);
                 bounds = bounds.union(&s.bounds());
             }
@@ -91,8 +98,7 @@ impl Accel {
         for inst in &instances {
             bounds = bounds.union(&inst.bounds);
         }
-        let bvh =
-            if instancing.groups.is_empty() { Bvh::build(shapes) } else { Bvh::build_list(shapes, &top, &instances) };
+        let bvh = Bvh::build_list(shapes, &top, &instances);
         Accel { bvh, bounds, groups, instances }
     }
 
