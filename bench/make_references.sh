@@ -32,3 +32,9 @@ done
 for s in plugins plugins_ortho; do
     python3 bench/mitsuba_compare.py reference "scenes/reference/$s.xml" --out "$out" --spp 512 --runs 64 -D res=32 --protocol mitsuba
 done
+# Spectra reduced to RGB as Mitsuba's RGB variants do (sampled and uniform emitted spectra, a
+# sampled reflectance, a conductor's eta and k from .spd files through <path>), the projector
+# emitter and the textured spot (issue 14 section 5): judged by the protocol.
+for s in spectra projector spot_texture; do
+    python3 bench/mitsuba_compare.py reference "scenes/reference/$s.xml" --out "$out" --spp 512 --runs 64 -D res=32 --protocol mitsuba
+done

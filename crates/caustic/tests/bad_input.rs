@@ -74,9 +74,19 @@ const CASES: &[(&str, &str, &[&str])] = &[
     ("nan_transform.xml", "nan_transform.xml:4: <translate>", &["NaN or infinite", "in <transform name=\"to_world\">"]),
     ("singular_transform.xml", "singular_transform.xml:4: <scale>", &["scale (1, 0, 1) gives a singular transform"]),
     (
-        "spectrum_file.xml",
-        "spectrum_file.xml:4: <spectrum name=\"reflectance\">",
-        &["spectra from files are not supported"],
+        "missing_spectrum_file.xml",
+        "missing_spectrum_file.xml:4: <spectrum name=\"reflectance\">",
+        &["cannot read spectrum file", "data.spd", "parameter 'reflectance' of <bsdf type=\"diffuse\">"],
+    ),
+    (
+        "bad_spectrum_file.xml",
+        "bad_spectrum_file.xml:4: <spectrum name=\"eta\">",
+        &["bad_spectrum.spd", "wavelengths must increase (500 after 600)"],
+    ),
+    (
+        "blackbody.xml",
+        "blackbody.xml:4: <spectrum name=\"radiance\" type=\"blackbody\">",
+        &["only evaluated by Mitsuba 3's spectral variants", "value=\"wavelength:value, ...\""],
     ),
     (
         "duplicate_id.xml",

@@ -3,6 +3,7 @@
 //!   (area lights get the hit point and normal by intersecting the shape along the direction);
 //! * chi-square of `Light::sample_emission` directions (and positions for an area light);
 //! * E[emission weight] = `Light::power` = the analytic flux, for every light kind;
+//! * the projector and the textured spot: irradiance in closed form, ∫ pdf dω = 1;
 //! * next-event estimation of irradiance against closed forms (disk, rectangle, sphere);
 //! * power-proportional light selection.
 //!
@@ -12,7 +13,9 @@
 //! its p-values were checked to be uniform over 50 seeds per test. About two seconds in release.
 
 use caustic::geometry::Ray;
-use caustic::light::{AreaLight, ConstantLight, DirectionalLight, Envmap, Light, LightSampler, PointLight, SpotLight};
+use caustic::light::{
+    AreaLight, ConstantLight, DirectionalLight, Envmap, Light, LightSampler, PointLight, Projector, SpotLight,
+};
 use caustic::math::chi2::{chi2_plane, chi2_sphere, pearson, sidak_alpha, ChiSquareResult};
 use caustic::math::{warp, Color, Frame, Sampler, Transform, PI};
 use caustic::shape::{Disk, Geometry, Shape, Sphere, TriangleMesh};
@@ -21,7 +24,7 @@ use glam::{Vec2, Vec3};
 use std::sync::Arc;
 
 /// Number of chi-square tests in this file that must pass.
-const PASSING_TESTS: usize = 12;
+const PASSING_TESTS: usize = 13;
 const SAMPLES: usize = 100_000;
 /// Tolerance of the Monte Carlo mean tests, in standard errors.
 const Z_MAX: f64 = 4.5;
@@ -651,4 +654,134 @@ fn power_sampler_probabilities_are_proportional_to_power() {
     let uniform = LightSampler::uniform(4);
     assert!((0..4).all(|i| (uniform.pmf(i) - 0.25).abs() < 1e-7));
     assert!(LightSampler::power(&[], &[]).sample(0.5).is_none());
+}
+
+// ---------------------------------------------------------------------------------------------
+// Projector and textured spot (Mitsuba 3's `projector`, `spot` with `texture`)
+
+/// A projector 2 units above the origin looking down -y, 50° horizontal field of view, with
+/// the 4 × 3 texture (aspect 4:3) scaled by 1.5.
+fn projector(irradiance: Texture) -> Projector {
+    let to_world = Transform::look_at(Vec3::new(0.3, 2.0, -0.2), Vec3::new(0.3, 0.0, -0.2), Vec3::Z).unwrap();
+    Projector::new(&to_world, irradiance, 1.5, 50.0)
+}
+
+/// Irradiance on the plane one unit in front of the projector is π · scale · E(uv) (Mitsuba's
+/// normalisation), at every uv; outside the frustum it is 0.
+#[test]
+fn projector_irradiance_on_its_image_plane() {
+    let tex = small_texture();
+    let p = projector(tex.clone());
+    let light = Light::Projector(p.clone());
+    let (tx, ty) = (p.tan_half.x, p.tan_half.y);
+    assert!((tx - 25f32.to_radians().tan()).abs() < 1e-6 && (ty - tx * 0.75).abs() < 1e-6);
+    // Local frame of look_at(up = +z): x = up × (-y)... take it from the transform itself.
+    let to_world = Transform::look_at(Vec3::new(0.3, 2.0, -0.2), Vec3::new(0.3, 0.0, -0.2), Vec3::Z).unwrap();
+    for (u, v) in [(0.5f32, 0.5f32), (0.1, 0.2), (0.9, 0.7), (0.3, 0.95)] {
+        let local = Vec3::new((1.0 - 2.0 * u) * tx, (1.0 - 2.0 * v) * ty, 1.0);
+        let x = to_world.point(local);
+        let ls = light.sample_li(&[], x, Vec2::ZERO).expect("inside the frustum");
+        let cos_surface = ls.wi.dot(p.axis.normalize() * -1.0).abs();
+        let e = ls.radiance * cos_surface;
+        let want = tex.eval(Vec2::new(u, v)) * (PI * 1.5);
+        for k in 0..3 {
+            assert!((e[k] - want[k]).abs() <= 1e-4 * want[k].max(1.0), "uv ({u}, {v}): {e:?} vs {want:?}");
+        }
+    }
+    assert!(light.sample_li(&[], to_world.point(Vec3::new(2.0 * tx, 0.0, 1.0)), Vec2::ZERO).is_none());
+    assert!(light.sample_li(&[], to_world.point(Vec3::new(0.0, 0.0, -1.0)), Vec2::ZERO).is_none());
+}
+
+/// The uv of a projector's emission samples follow the texel density (chi-square over 8 × 6
+/// bins aligned with the 4 × 3 texels), the sample's `pdf_dir` is `pdf_emission_direction`,
+/// and that density integrates to 1 over the sphere.
+#[test]
+fn projector_emission_follows_its_density() {
+    let p = projector(small_texture());
+    let light = Light::Projector(p.clone());
+    let to_world = Transform::look_at(Vec3::new(0.3, 2.0, -0.2), Vec3::new(0.3, 0.0, -0.2), Vec3::Z).unwrap();
+    let uv_of = |d: Vec3| {
+        let l = to_world.inv.transform_vector3(d);
+        Vec2::new(0.5 - 0.5 * l.x / (l.z * p.tan_half.x), 0.5 - 0.5 * l.y / (l.z * p.tan_half.y))
+    };
+    // pdf over uv: pdf_dir · area · cos³θ.
+    let area = 4.0 * p.tan_half.x * p.tan_half.y;
+    let pdf_uv = |uv: Vec2| {
+        let local = Vec3::new((1.0 - 2.0 * uv.x) * p.tan_half.x, (1.0 - 2.0 * uv.y) * p.tan_half.y, 1.0);
+        let d = to_world.vector(local).normalize();
+        let c = d.dot(p.axis);
+        (light.pdf_emission_direction(d) * area * c * c * c) as f64
+    };
+    let r = chi2_plane(
+        Vec2::ZERO,
+        Vec2::ONE,
+        12,
+        SAMPLES,
+        30,
+        |s| {
+            let es = light.sample_emission(&[], s.next_2d(), s.next_2d())?;
+            let pdf = light.pdf_emission_direction(es.ray.d);
+            assert!((es.pdf_dir - pdf).abs() <= 1e-3 * pdf, "{} vs {pdf}", es.pdf_dir);
+            Some(uv_of(es.ray.d))
+        },
+        pdf_uv,
+    );
+    assert_passes("projector emission uv", &r);
+    // ∫ pdf dω over the local hemisphere z > 0 (the frustum lies inside it), by quadrature in
+    // (cos θ, φ) around the axis.
+    let frame = Frame::from_normal(p.axis);
+    let (nz, nphi) = (800, 800);
+    let mut total = 0.0f64;
+    for i in 0..nz {
+        let z = (i as f64 + 0.5) / nz as f64;
+        let st = (1.0 - z * z).sqrt();
+        for j in 0..nphi {
+            let phi = (j as f64 + 0.5) / nphi as f64 * 2.0 * std::f64::consts::PI;
+            let d = frame.to_world(Vec3::new((st * phi.cos()) as f32, (st * phi.sin()) as f32, z as f32));
+            total += light.pdf_emission_direction(d) as f64;
+        }
+    }
+    total *= 2.0 * std::f64::consts::PI / (nz * nphi) as f64;
+    assert!((total - 1.0).abs() < 5e-3, "∫ pdf dω = {total}");
+}
+
+#[test]
+fn projector_and_textured_spot_emission_weights_average_to_their_power() {
+    let pi = PI as f64;
+    let tex = small_texture();
+    let p = projector(tex.clone());
+    let area = 4.0 * (p.tan_half.x * p.tan_half.y) as f64;
+    let exact = pi * 1.5 * area * tex.mean().average() as f64;
+    check_power("projector (bitmap)", &Light::Projector(p), &[], exact, 31);
+    let c = projector(Texture::constant(2.0));
+    let exact = pi * 1.5 * 4.0 * (c.tan_half.x * c.tan_half.y) as f64 * 2.0;
+    check_power("projector (constant)", &Light::Projector(c), &[], exact, 32);
+    // The textured spot's power is a quadrature of its intensity; the mean weight must agree.
+    let spot = spot().with_texture(tex);
+    let light = Light::Spot(spot);
+    let power = light.power(&[]).average() as f64;
+    assert_mean("textured spot: E[weight]", mean_weight(&light, &[], 33), power);
+}
+
+/// A textured spot's intensity: intensity × falloff × texture(uv), uv = ½ + ½ (x, y)/(z tan c)
+/// in the light's local frame (Mitsuba's `direction_to_uv`); on the axis uv = (½, ½).
+#[test]
+fn spot_texture_is_looked_up_in_the_cone() {
+    let to_world = Transform::look_at(Vec3::new(1.0, 2.0, 3.0), Vec3::new(0.0, 0.5, 0.0), Vec3::Y).unwrap();
+    let tex = small_texture();
+    let spot = SpotLight::new(&to_world, Color::new(3.0, 2.0, 1.0), 60.0, 25.0).with_texture(tex.clone());
+    let axis = to_world.vector(Vec3::Z).normalize();
+    let on_axis = spot.intensity_towards(axis);
+    assert_eq!(on_axis, Color::new(3.0, 2.0, 1.0) * tex.eval(Vec2::splat(0.5)));
+    // A direction 20° off the axis towards local +x: uv.x = ½ + ½ tan 20° / tan 60°, uv.y = ½.
+    let t = 20f32.to_radians();
+    let d = to_world.vector(Vec3::new(t.sin(), 0.0, t.cos())).normalize();
+    let uv = Vec2::new(0.5 + 0.5 * t.tan() / 60f32.to_radians().tan(), 0.5);
+    let want = Color::new(3.0, 2.0, 1.0) * tex.eval(uv);
+    let got = spot.intensity_towards(d);
+    for k in 0..3 {
+        assert!((got[k] - want[k]).abs() < 1e-4 * want[k].max(1.0), "{got:?} vs {want:?}");
+    }
+    // Outside the cone: black.
+    assert!(spot.intensity_towards(-axis).is_black());
 }

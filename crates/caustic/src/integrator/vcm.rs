@@ -226,7 +226,7 @@ impl<'a> BidirRenderer<'a> {
         }
         for l in &scene.lights {
             let kind = match l {
-                Light::Area(_) | Light::Point(_) | Light::Spot(_) => continue,
+                Light::Area(_) | Light::Point(_) | Light::Spot(_) | Light::Projector(_) => continue,
                 Light::Directional(_) => "directional",
                 Light::Constant(_) => "constant",
                 Light::Envmap(_) => "envmap",

@@ -5,6 +5,7 @@
 //! | `filename` | string    | —        | radiance image in lat-long format            |
 //! | `scale`    | float     | 1.0      | multiplies the radiance                      |
 //! | `to_world` | transform | identity | rotates the emitter frame (a rotation only)  |
+//! | `mis_compensation` | bool | false | Mitsuba's sampling-only option (Karlík et al. 2019); accepted with a warning, the map is sampled without it |
 //!
 //! Conventions, as in mitsuba3 `src/emitters/envmap.cpp`:
 //! * Local frame with +y up: φ = 2πu, θ = πv and d = (sin φ sin θ, cos θ, −cos φ sin θ), so

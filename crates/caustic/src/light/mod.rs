@@ -7,13 +7,17 @@
 //! * [`Light::power`], the total emitted flux (for light selection proportional to power).
 
 pub mod envmap;
+pub mod projector;
 pub mod sampler;
+pub mod spot;
 
 pub use envmap::Envmap;
+pub use projector::Projector;
 pub use sampler::LightSampler;
+pub use spot::SpotLight;
 
 use crate::geometry::Ray;
-use crate::math::{warp, Color, Frame, Transform, INV_4PI, PI};
+use crate::math::{warp, Color, Frame, INV_4PI, PI};
 use crate::shape::Shape;
 use crate::texture::Texture;
 use glam::{Vec2, Vec3};
@@ -65,19 +69,6 @@ pub struct PointLight {
     pub intensity: Color,
 }
 
-/// Mitsuba's `spot`: emits along +z of `to_world`, full intensity inside `beam_width`, linear
-/// falloff in angle to zero at `cutoff_angle`.
-#[derive(Clone, Debug)]
-pub struct SpotLight {
-    pub position: Vec3,
-    pub frame: Frame,
-    pub intensity: Color,
-    pub cutoff_angle: f32,
-    pub beam_width: f32,
-    pub cos_cutoff: f32,
-    pub cos_beam: f32,
-}
-
 #[derive(Clone, Debug)]
 pub struct DirectionalLight {
     /// Direction the light travels (unit).
@@ -102,41 +93,7 @@ pub enum Light {
     Directional(DirectionalLight),
     Constant(ConstantLight),
     Envmap(Envmap),
-}
-
-impl SpotLight {
-    pub fn new(to_world: &Transform, intensity: Color, cutoff_deg: f32, beam_deg: f32) -> SpotLight {
-        let position = to_world.point(Vec3::ZERO);
-        let fwd = to_world.vector(Vec3::Z).normalize();
-        let cutoff_angle = cutoff_deg.to_radians();
-        let beam_width = beam_deg.to_radians().min(cutoff_angle);
-        SpotLight {
-            position,
-            frame: Frame::from_normal(fwd),
-            intensity,
-            cutoff_angle,
-            beam_width,
-            cos_cutoff: cutoff_angle.cos(),
-            cos_beam: beam_width.cos(),
-        }
-    }
-
-    #[inline]
-    pub fn falloff(&self, local_dir: Vec3) -> f32 {
-        let c = local_dir.z;
-        if c <= self.cos_cutoff {
-            return 0.0;
-        }
-        if c >= self.cos_beam {
-            return 1.0;
-        }
-        let w = self.cutoff_angle - self.beam_width;
-        if w <= 0.0 {
-            1.0
-        } else {
-            ((self.cutoff_angle - c.clamp(-1.0, 1.0).acos()) / w).clamp(0.0, 1.0)
-        }
-    }
+    Projector(Projector),
 }
 
 /// Ray for an infinitely distant light: origin on a disk of the scene's bounding radius,
@@ -175,7 +132,42 @@ impl Light {
     /// True when the light cannot be hit by a ray (delta position or direction).
     #[inline]
     pub fn is_delta(&self) -> bool {
-        matches!(self, Light::Point(_) | Light::Spot(_) | Light::Directional(_))
+        matches!(self, Light::Point(_) | Light::Spot(_) | Light::Projector(_) | Light::Directional(_))
+    }
+
+    /// The position of a light at a point (point, spot, projector), None for the others.
+    #[inline]
+    pub fn delta_position(&self) -> Option<Vec3> {
+        match self {
+            Light::Point(l) => Some(l.position),
+            Light::Spot(l) => Some(l.position),
+            Light::Projector(l) => Some(l.position),
+            _ => None,
+        }
+    }
+
+    /// Radiant intensity of a light at a point along the world direction `d` (unit, away
+    /// from the light); black for the other lights.
+    #[inline]
+    pub fn intensity_towards(&self, d: Vec3) -> Color {
+        match self {
+            Light::Point(l) => l.intensity,
+            Light::Spot(l) => l.intensity_towards(d),
+            Light::Projector(l) => l.intensity_towards(d),
+            _ => Color::BLACK,
+        }
+    }
+
+    /// Solid-angle density with which [`Light::sample_emission`] of a light at a point emits
+    /// along `d`; 0 for the other lights.
+    #[inline]
+    pub fn pdf_emission_direction(&self, d: Vec3) -> f32 {
+        match self {
+            Light::Point(_) => warp::uniform_sphere_pdf(),
+            Light::Spot(l) => warp::uniform_cone_pdf(l.frame.to_local(d), l.cos_cutoff),
+            Light::Projector(l) => l.pdf_direction(d),
+            _ => 0.0,
+        }
     }
 
     /// Samples a direction towards the light from `ref_p`.
@@ -217,8 +209,7 @@ impl Light {
                 }
                 let dist = d2.sqrt();
                 let wi = to / dist;
-                let f = l.falloff(l.frame.to_local(-wi));
-                if f <= 0.0 {
+                if l.falloff(l.frame.to_local(-wi)) <= 0.0 {
                     return None;
                 }
                 Some(LightSample {
@@ -226,7 +217,29 @@ impl Light {
                     dist,
                     p: l.position,
                     n: Vec3::ZERO,
-                    radiance: l.intensity * (f / d2),
+                    radiance: l.emitted(-wi, d2),
+                    pdf: 1.0,
+                    is_delta: true,
+                })
+            }
+            Light::Projector(l) => {
+                let to = l.position - ref_p;
+                let d2 = to.length_squared();
+                if !(d2 > 0.0) {
+                    return None;
+                }
+                let dist = d2.sqrt();
+                let wi = to / dist;
+                let intensity = l.intensity_towards(-wi);
+                if intensity.is_black() {
+                    return None;
+                }
+                Some(LightSample {
+                    wi,
+                    dist,
+                    p: l.position,
+                    n: Vec3::ZERO,
+                    radiance: intensity / d2,
                     pdf: 1.0,
                     is_delta: true,
                 })
@@ -338,12 +351,11 @@ impl Light {
                 if !(pdf_dir > 0.0) {
                     return None;
                 }
-                let f = l.falloff(local);
                 let d = l.frame.to_world(local);
                 Some(EmissionSample {
                     ray: Ray::new(l.position, d),
                     n: Vec3::ZERO,
-                    weight: l.intensity * (f / pdf_dir),
+                    weight: l.emitted(d, pdf_dir),
                     pdf_pos: 1.0,
                     pdf_dir,
                     delta_pos: true,
@@ -381,6 +393,7 @@ impl Light {
                 })
             }
             Light::Envmap(l) => l.sample_emission(u_pos, u_dir),
+            Light::Projector(l) => l.sample_emission(u_dir),
         }
     }
 
@@ -389,17 +402,8 @@ impl Light {
         match self {
             Light::Area(l) => l.radiance.mean() * (PI * shapes[l.shape as usize].surface_area()),
             Light::Point(l) => l.intensity * (4.0 * PI),
-            Light::Spot(l) => {
-                // ∫ falloff dω: full cone to beam width plus the linear ramp (numerically).
-                let n = 256;
-                let mut sum = 0.0f32;
-                for i in 0..n {
-                    let theta = (i as f32 + 0.5) / n as f32 * l.cutoff_angle;
-                    let f = l.falloff(Vec3::new(theta.sin(), 0.0, theta.cos()));
-                    sum += f * theta.sin() * (l.cutoff_angle / n as f32);
-                }
-                l.intensity * (2.0 * PI * sum)
-            }
+            Light::Spot(l) => l.power(),
+            Light::Projector(l) => l.power(),
             Light::Directional(l) => l.irradiance * (PI * l.scene_radius * l.scene_radius),
             Light::Constant(l) => l.radiance * (4.0 * PI * PI * l.scene_radius * l.scene_radius),
             Light::Envmap(l) => l.power(),

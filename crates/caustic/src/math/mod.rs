@@ -5,6 +5,7 @@ pub mod color;
 pub mod distribution;
 pub mod frame;
 pub mod rng;
+pub mod spectrum;
 pub mod transform;
 pub mod warp;
 
@@ -13,6 +14,7 @@ pub use distribution::{Distribution1D, Distribution2D};
 pub use frame::Frame;
 pub use glam::{Mat3, Mat4, Vec2, Vec3, Vec4};
 pub use rng::Sampler;
+pub use spectrum::{Spectrum, SpectrumRole};
 pub use transform::Transform;
 
 pub const PI: f32 = std::f32::consts::PI;

@@ -178,6 +178,10 @@ impl ProjectionMap {
                     EmissionPoint { p: l.position, n: None, own_shape: None, spot: Some((l.frame.n, l.cutoff_angle)) };
                 self.targets.iter().any(|t| e.weight(t, &Cone::towards(e.p, t)) > 0.0)
             }
+            Light::Projector(l) => {
+                let e = EmissionPoint { p: l.position, n: None, own_shape: None, spot: None };
+                self.targets.iter().any(|t| e.weight(t, &Cone::towards(e.p, t)) > 0.0)
+            }
         }
     }
 
@@ -262,11 +266,20 @@ impl ProjectionMap {
                 let e =
                     EmissionPoint { p: l.position, n: None, own_shape: None, spot: Some((l.frame.n, l.cutoff_angle)) };
                 let (d, pdf) = self.sample_direction(&e, u_sel, u_dir)?;
-                let f = l.falloff(l.frame.to_local(d));
-                if !(f > 0.0) {
+                if !(l.falloff(l.frame.to_local(d)) > 0.0) {
                     return None;
                 }
-                Some((Ray::new(l.position, d), l.intensity * (f / pdf)))
+                Some((Ray::new(l.position, d), l.emitted(d, pdf)))
+            }
+            Light::Projector(l) => {
+                // The cones towards the targets cover them; the frustum only zeroes intensity.
+                let e = EmissionPoint { p: l.position, n: None, own_shape: None, spot: None };
+                let (d, pdf) = self.sample_direction(&e, u_sel, u_dir)?;
+                let intensity = l.intensity_towards(d);
+                if intensity.is_black() {
+                    return None;
+                }
+                Some((Ray::new(l.position, d), intensity / pdf))
             }
             Light::Area(l) => {
                 let shape = scene.shapes.get(l.shape as usize)?;

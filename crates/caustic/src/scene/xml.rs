@@ -28,7 +28,7 @@ mod tree;
 mod values;
 
 pub use tree::Loc;
-pub use values::{ior_by_name, sampled_spectrum_to_rgb};
+pub use values::ior_by_name;
 
 use crate::scene::params::PluginSpec;
 use crate::scene::{Scene, SceneError};

@@ -198,14 +198,10 @@ fn sample_light_area(
                 is_finite: true,
             }
         }
-        Light::Point(_) | Light::Spot(_) => {
+        Light::Point(_) | Light::Spot(_) | Light::Projector(_) => {
             // Delta positions: the report's convention puts 1/d² into pdf_dir and returns the
             // intensity.
-            let position = match light {
-                Light::Point(pl) => pl.position,
-                Light::Spot(sl) => sl.position,
-                _ => return None,
-            };
+            let position = light.delta_position()?;
             let to = position - p;
             let dist2 = to.length_squared();
             if !(dist2 > 0.0) {
@@ -213,18 +209,11 @@ fn sample_light_area(
             }
             let dist = dist2.sqrt();
             let wi = to / dist;
-            let (radiance, pdf_emit) = match light {
-                Light::Spot(sl) => {
-                    let local = sl.frame.to_local(-wi);
-                    let f = sl.falloff(local);
-                    if !(f > 0.0) {
-                        return None;
-                    }
-                    (sl.intensity * f, warp::uniform_cone_pdf(local, sl.cos_cutoff))
-                }
-                Light::Point(pl) => (pl.intensity, warp::uniform_sphere_pdf()),
-                _ => return None,
-            };
+            let radiance = light.intensity_towards(-wi);
+            if radiance.is_black() {
+                return None;
+            }
+            let pdf_emit = light.pdf_emission_direction(-wi);
             NeeSample {
                 light: light_index,
                 pmf,
@@ -263,8 +252,7 @@ pub fn emission_pdf(scene: &Scene, light: &Light, n: Vec3, cos_light: f32, d: Ve
                 0.0
             }
         }
-        Light::Point(_) => warp::uniform_sphere_pdf(),
-        Light::Spot(sl) => warp::uniform_cone_pdf(sl.frame.to_local(d), sl.cos_cutoff),
+        Light::Point(_) | Light::Spot(_) | Light::Projector(_) => light.pdf_emission_direction(d),
         Light::Directional(l) => disk(l.scene_radius),
         Light::Constant(l) => disk(l.scene_radius) * warp::uniform_sphere_pdf(),
         // The map's emission origin is on the disk of the scene's bounding sphere.

@@ -245,7 +245,7 @@ fn conductor_ior(p: &Params) -> Result<(Color, Color), SceneError> {
         if material != "none" {
             return Err(p.loc().error(format!("{}: give either (eta, k) or material, not both", p.what())));
         }
-        return Ok((p.color("eta", Color::BLACK)?, p.color("k", Color::WHITE)?));
+        return Ok((p.unbounded_color("eta", Color::BLACK)?, p.unbounded_color("k", Color::WHITE)?));
     }
     named_conductor(material).ok_or_else(|| {
         let loc = p.get("material").map(|q| &q.loc).unwrap_or(p.loc());

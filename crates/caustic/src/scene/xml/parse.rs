@@ -4,8 +4,7 @@
 //! `<transform>` operations (each new operation is left-multiplied, as in Mitsuba).
 
 use super::tree::{Kind, Loc, Object, Prop, Tree, Value};
-use super::values::sampled_spectrum_to_rgb;
-use crate::math::{Color, Frame, Transform};
+use crate::math::{Color, Frame, Spectrum, Transform};
 use crate::scene::SceneError;
 use glam::{Mat4, Vec3};
 use roxmltree::{Document, Node};
@@ -335,6 +334,10 @@ impl Parser {
                 self.fixups.push(RefFixup { object: parent, prop, id, loc });
                 Ok(())
             }
+            "spectrum" if node.attribute("type").is_some() => {
+                let (name, value) = self.spectrum_object(ctx, parent, node, &loc)?;
+                self.add_prop(parent, Some(name), value, loc).map(|_| ())
+            }
             "integer" | "float" | "boolean" | "string" | "rgb" | "spectrum" | "point" | "vector" | "transform" => {
                 let (name, value) = self.parse_property(ctx, parent, node, &loc)?;
                 self.add_prop(parent, Some(name), value, loc).map(|_| ())
@@ -392,28 +395,104 @@ impl Parser {
         Ok((index, a.get("name").cloned()))
     }
 
-    fn include(&mut self, ctx: &Ctx, parent: usize, name: &str, loc: &Loc) -> Result<(), SceneError> {
-        let path = {
-            let p = Path::new(name);
-            if p.is_absolute() {
-                p.to_path_buf()
-            } else {
-                // This file's directory first, then the <path> search paths, then the main
-                // scene's directory.
-                let local = ctx.dir.join(p);
-                if local.exists() {
-                    local
-                } else {
-                    self.tree
-                        .search_paths
-                        .iter()
-                        .chain(std::iter::once(&self.main_dir))
-                        .map(|d| d.join(p))
-                        .find(|c| c.exists())
-                        .unwrap_or(local)
-                }
+    /// A file named in this document: this file's directory first, then the `<path>` search
+    /// paths, then the main scene's directory (as Mitsuba's file resolver); a name found
+    /// nowhere resolves against this file's directory (the error then names that path).
+    fn resolve_file(&self, ctx: &Ctx, name: &str) -> PathBuf {
+        let p = Path::new(name);
+        if p.is_absolute() {
+            return p.to_path_buf();
+        }
+        let local = ctx.dir.join(p);
+        if local.exists() {
+            return local;
+        }
+        self.tree
+            .search_paths
+            .iter()
+            .chain(std::iter::once(&self.main_dir))
+            .map(|d| d.join(p))
+            .find(|c| c.exists())
+            .unwrap_or(local)
+    }
+
+    /// `<spectrum filename="….spd">`: reads the file (a text file of `wavelength value` lines).
+    fn spectrum_file(&mut self, ctx: &Ctx, name: &str) -> Result<Spectrum, String> {
+        let path = self.resolve_file(ctx, name);
+        let text = std::fs::read_to_string(&path)
+            .map_err(|e| format!("cannot read spectrum file '{}': {e}", path.display()))?;
+        let s = Spectrum::parse_spd(&text).map_err(|e| format!("spectrum file '{}': {e}", path.display()))?;
+        if !self.includes.contains(&path) {
+            self.includes.push(path);
+        }
+        Ok(s)
+    }
+
+    /// `<spectrum type="…" name="…">` (a spectrum plugin, which Mitsuba makes a texture): the
+    /// ones Mitsuba 3's RGB variants can evaluate, `uniform` (`value`) and `srgb` (`color`),
+    /// become constant colours; `blackbody`, `regular` and `irregular` only work in Mitsuba's
+    /// spectral variants, which caustic (an RGB renderer) does not have.
+    fn spectrum_object(
+        &mut self,
+        ctx: &Ctx,
+        parent: usize,
+        node: Node,
+        loc: &Loc,
+    ) -> Result<(String, Value), SceneError> {
+        let a = self.attrs(ctx, node, loc, &["name", "type"])?;
+        let name = a.get("name").ok_or_else(|| loc.error("<spectrum type=...> needs a name attribute here"))?.clone();
+        let ty = a.get("type").cloned().unwrap_or_default();
+        let expected: &[(&str, &str)] = match ty.as_str() {
+            "uniform" => &[("value", "float")],
+            "srgb" => &[("color", "rgb")],
+            "blackbody" | "regular" | "irregular" => {
+                return Err(loc.error(format!(
+                    "the '{ty}' spectrum is only evaluated by Mitsuba 3's spectral variants (its RGB variants \
+                     refuse it when rendering) and caustic renders in RGB; give the spectrum as \
+                     <spectrum name=\"{name}\" value=\"wavelength:value, ...\"/> instead"
+                )))
+            }
+            other => {
+                return Err(loc.error(format!(
+                    "unknown spectrum type '{other}' (supported in RGB rendering: uniform, srgb; or give value=\"...\" or filename=\"...\" without a type)"
+                )))
             }
         };
+        let mut value = None;
+        for child in node.children().filter(|c| c.is_element()) {
+            let tag = child.tag_name().name();
+            let cloc = self.loc(ctx, child, Self::describe(child));
+            let (pname, v) = self.parse_property(ctx, parent, child, &cloc)?;
+            match expected.iter().find(|(n, _)| *n == pname) {
+                Some((_, t)) if *t == tag || (tag == "integer" && *t == "float") => value = Some(v),
+                Some((n, t)) => {
+                    return Err(
+                        cloc.error(format!("parameter '{n}' of <spectrum type=\"{ty}\"> expects <{t}>, got <{tag}>"))
+                    )
+                }
+                None => {
+                    let names: Vec<&str> = expected.iter().map(|(n, _)| *n).collect();
+                    return Err(cloc.error(format!(
+                        "unknown parameter '{pname}' of <spectrum type=\"{ty}\"> (known parameters: {})",
+                        names.join(", ")
+                    )));
+                }
+            }
+        }
+        let c = match value {
+            Some(Value::Float(f)) => Color::splat(f as f32),
+            Some(Value::Integer(i)) => Color::splat(i as f32),
+            Some(Value::Rgb(c)) => c,
+            _ => {
+                return Err(loc
+                    .error(format!("<spectrum type=\"{ty}\"> needs a <{}> named '{}'", expected[0].1, expected[0].0)))
+            }
+        };
+        Ok((name, Value::Rgb(c)))
+    }
+
+    fn include(&mut self, ctx: &Ctx, parent: usize, name: &str, loc: &Loc) -> Result<(), SceneError> {
+        let path = self.resolve_file(ctx, name);
         let canonical = std::fs::canonicalize(&path)
             .map_err(|e| loc.error(format!("cannot read included file '{}': {e}", path.display())))?;
         if let Some(i) = self.include_stack.iter().position(|p| *p == canonical) {
@@ -459,8 +538,13 @@ impl Parser {
             return Ok((name.clone(), Value::Transform(self.parse_transform(ctx, node, loc)?)));
         }
         no_children(node, loc)?;
-        if tag == "spectrum" && a.contains_key("filename") {
-            return Err(bad("spectra from files are not supported; give value=\"...\" instead".into()));
+        if tag == "spectrum" {
+            let s = match (a.get("value"), a.get("filename")) {
+                (Some(v), None) => Spectrum::parse(v),
+                (None, Some(f)) => self.spectrum_file(ctx, f),
+                _ => Err("<spectrum> needs either a value or a filename attribute (but not both)".to_string()),
+            };
+            return Ok((name.clone(), Value::Spectrum(s.map_err(bad)?)));
         }
         let value = |a: &HashMap<String, String>| -> Result<String, SceneError> {
             a.get("value").cloned().ok_or_else(|| loc.error(format!("<{tag} name=\"{name}\"> needs a value attribute")))
@@ -496,10 +580,6 @@ impl Parser {
                     [r, g, b] => Value::Rgb(Color::new(*r as f32, *g as f32, *b as f32)),
                     _ => return Err(bad(format!("expected 1 or 3 numbers, got {}", v.len()))),
                 }
-            }
-            "spectrum" => {
-                let s = value(&a)?;
-                Value::Spectrum(parse_spectrum(&s).map_err(bad)?)
             }
             _ => {
                 // point / vector
@@ -690,33 +770,4 @@ fn vec3_attrs(a: &HashMap<String, String>, default: f64, allow_single: bool) -> 
     };
     finite(&v, "the vector")?;
     Ok(Vec3::new(v[0] as f32, v[1] as f32, v[2] as f32))
-}
-
-/// `<spectrum value=...>`: one number (a grey value) or "wavelength:value" pairs.
-fn parse_spectrum(s: &str) -> Result<Color, String> {
-    if !s.contains(':') {
-        let v = numbers(s).map_err(|e| format!("expected a number or wavelength:value pairs, got '{s}': {e}"))?;
-        finite(&v, "the spectrum")?;
-        return match v.as_slice() {
-            [g] => Ok(Color::splat(*g as f32)),
-            _ => Err(format!("expected a single value or wavelength:value pairs, got '{s}'")),
-        };
-    }
-    let mut pairs = Vec::new();
-    for item in s.split(',').map(str::trim).filter(|t| !t.is_empty()) {
-        let (w, v) = item.split_once(':').ok_or_else(|| format!("expected wavelength:value, got '{item}'"))?;
-        let w: f64 = w.trim().parse().map_err(|_| format!("bad wavelength '{}'", w.trim()))?;
-        let v: f64 = v.trim().parse().map_err(|_| format!("bad value '{}'", v.trim()))?;
-        finite(&[w, v], "the spectrum")?;
-        if let Some(&(prev, _)) = pairs.last() {
-            if w <= prev {
-                return Err(format!("wavelengths must increase ({w} after {prev})"));
-            }
-        }
-        pairs.push((w, v));
-    }
-    if pairs.is_empty() {
-        return Err("empty spectrum".into());
-    }
-    Ok(sampled_spectrum_to_rgb(&pairs))
 }

@@ -3,7 +3,7 @@
 use super::build::Builder;
 use super::tree::{Kind, Params};
 use crate::light::{AreaLight, Light};
-use crate::math::{Mat3, Transform};
+use crate::math::{Mat3, SpectrumRole, Transform};
 use crate::scene::mesh_io::{read_obj, read_ply, MeshData};
 use crate::scene::SceneError;
 use crate::shape::{Cylinder, Disk, Geometry, Shape, Sphere, TriangleMesh};
@@ -202,7 +202,7 @@ impl<'t> Builder<'t> {
             )));
         }
         let p = Params::new(self.tree, e);
-        let radiance = self.texture_param(&p, "radiance", 1.0)?;
+        let radiance = self.texture_param_as(&p, "radiance", 1.0, SpectrumRole::Emission)?;
         self.sampling_weight(&p)?;
         p.finish()?;
         Ok(radiance)

@@ -3,7 +3,7 @@
 use super::build::Builder;
 use super::tree::{Kind, Loc, Params, Value};
 use crate::image_io::read_image;
-use crate::math::Color;
+use crate::math::SpectrumRole;
 use crate::scene::SceneError;
 use crate::texture::{Bitmap, Checkerboard, Texture};
 use std::path::Path;
@@ -11,20 +11,34 @@ use std::sync::Arc;
 
 impl<'t> Builder<'t> {
     /// A spectrum-or-texture parameter: a number, `<rgb>`, `<spectrum>` or nested/referenced
-    /// `<texture>`; `default` when absent.
+    /// `<texture>`; `default` when absent. A spectrum is reduced to RGB as a reflectance
+    /// (Mitsuba's `get_texture`).
     pub(super) fn texture_param(
         &mut self,
         p: &Params,
         name: &'static str,
         default: f32,
     ) -> Result<Texture, SceneError> {
+        self.texture_param_as(p, name, default, SpectrumRole::Reflectance)
+    }
+
+    /// [`Builder::texture_param`] with the spectrum reduced for `role`: an emitter's radiance
+    /// is [`SpectrumRole::Emission`] (Mitsuba's `get_emissive_texture`), a roughness or an
+    /// index of refraction [`SpectrumRole::Unbounded`] (`get_unbounded_texture`).
+    pub(super) fn texture_param_as(
+        &mut self,
+        p: &Params,
+        name: &'static str,
+        default: f32,
+        role: SpectrumRole,
+    ) -> Result<Texture, SceneError> {
         let Some(prop) = p.get(name) else { return Ok(Texture::constant(default)) };
-        let c = match prop.value {
-            Value::Float(f) => Color::splat(f as f32),
-            Value::Integer(i) => Color::splat(i as f32),
-            Value::Rgb(c) | Value::Spectrum(c) => c,
-            Value::Object(o) if self.tree.objects[o].kind == Kind::Texture => return self.texture_object(o),
-            _ => return Err(p.type_error(prop, "a <float>, <rgb>, <spectrum> or <texture>")),
+        let c = match prop.value.color(role) {
+            Some(c) => c,
+            None => match prop.value {
+                Value::Object(o) if self.tree.objects[o].kind == Kind::Texture => return self.texture_object(o),
+                _ => return Err(p.type_error(prop, "a <float>, <rgb>, <spectrum> or <texture>")),
+            },
         };
         p.check_color(prop, c)?;
         Ok(Texture::Constant(c))

@@ -3,7 +3,7 @@
 //! line and element. [`Params`] reads an object's properties for the typed build phase and
 //! reports every property that no builder read.
 
-use crate::math::{Color, Transform};
+use crate::math::{Color, Spectrum, SpectrumRole, Transform};
 use crate::scene::SceneError;
 use glam::Vec3;
 use std::cell::{Cell, RefCell};
@@ -110,7 +110,9 @@ pub enum Value {
     Boolean(bool),
     String(String),
     Rgb(Color),
-    Spectrum(Color),
+    /// A `<spectrum>` as written; reduced to RGB by whoever reads it ([`Value::color`]), as
+    /// Mitsuba's RGB variants reduce it when a plugin asks for a texture.
+    Spectrum(Spectrum),
     Point(Vec3),
     Vector(Vec3),
     Transform(Transform),
@@ -119,6 +121,19 @@ pub enum Value {
 }
 
 impl Value {
+    /// The colour of a number, `<rgb>` or `<spectrum>` read as `role` (None for other values).
+    /// Numbers and `<rgb>` are taken as written whatever the role (Mitsuba's `srgb` plugin in
+    /// RGB variants); a spectrum is converted by [`Spectrum::to_rgb`].
+    pub fn color(&self, role: SpectrumRole) -> Option<Color> {
+        Some(match self {
+            Value::Float(f) => Color::splat(*f as f32),
+            Value::Integer(i) => Color::splat(*i as f32),
+            Value::Rgb(c) => *c,
+            Value::Spectrum(s) => s.to_rgb(role),
+            _ => return None,
+        })
+    }
+
     /// The element that writes this kind of value, for messages.
     pub fn tag(&self, tree: &Tree) -> String {
         match self {
@@ -296,22 +311,34 @@ impl<'t> Params<'t> {
             .ok_or_else(|| self.loc().error(format!("{} needs a <string name=\"{name}\"> parameter", self.what())))
     }
 
-    /// A colour: `<rgb>`, `<spectrum>`, `<float>` or `<integer>`; must be finite and ≥ 0.
-    pub fn color_opt(&self, name: &'static str) -> Result<Option<Color>, SceneError> {
+    /// A colour: `<rgb>`, `<spectrum>`, `<float>` or `<integer>`, finite and ≥ 0, with a
+    /// spectrum reduced to RGB for `role`: a reflectance is [`SpectrumRole::Reflectance`], emitted quantities (`radiance`,
+    /// `intensity`, `irradiance`) are [`SpectrumRole::Emission`], physical constants such as
+    /// a conductor's `eta` and `k` are [`SpectrumRole::Unbounded`].
+    pub fn color_as_opt(&self, name: &'static str, role: SpectrumRole) -> Result<Option<Color>, SceneError> {
         let Some(p) = self.get(name) else { return Ok(None) };
-        let c = match p.value {
-            Value::Rgb(c) | Value::Spectrum(c) => c,
-            Value::Float(f) => Color::splat(f as f32),
-            Value::Integer(i) => Color::splat(i as f32),
-            Value::Object(_) => {
+        let c = match p.value.color(role) {
+            Some(c) => c,
+            None if matches!(p.value, Value::Object(_)) => {
                 return Err(
                     self.type_error(p, "a colour (<rgb>, <spectrum> or <float>; textures are not supported here)")
                 )
             }
-            _ => return Err(self.type_error(p, "a colour (<rgb>, <spectrum> or <float>)")),
+            None => return Err(self.type_error(p, "a colour (<rgb>, <spectrum> or <float>)")),
         };
         self.check_color(p, c)?;
         Ok(Some(c))
+    }
+
+    /// An emitted quantity (`radiance`, `intensity`, `irradiance`): Mitsuba's
+    /// `get_emissive_texture` for a constant.
+    pub fn emission(&self, name: &'static str, default: Color) -> Result<Color, SceneError> {
+        Ok(self.color_as_opt(name, SpectrumRole::Emission)?.unwrap_or(default))
+    }
+
+    /// A physical quantity that may exceed 1 (Mitsuba's `get_unbounded_texture` for a constant).
+    pub fn unbounded_color(&self, name: &'static str, default: Color) -> Result<Color, SceneError> {
+        Ok(self.color_as_opt(name, SpectrumRole::Unbounded)?.unwrap_or(default))
     }
 
     pub fn check_color(&self, p: &Prop, c: Color) -> Result<(), SceneError> {
@@ -326,10 +353,6 @@ impl<'t> Params<'t> {
             )));
         }
         Ok(())
-    }
-
-    pub fn color(&self, name: &'static str, default: Color) -> Result<Color, SceneError> {
-        Ok(self.color_opt(name)?.unwrap_or(default))
     }
 
     /// A `<point>` or `<vector>` (either is accepted).
