@@ -47,6 +47,9 @@ python3 bench/mitsuba_compare.py reference scenes/reference/glass_directional_pt
 # bench/mitsuba_bsdf_reference.py (tests/bsdf_mitsuba/table.rs). scenes/reference/principled.xml
 # has no committed reference yet: at the test's seed 99.5 % of its pixel-channels pass (the
 # protocol asks 99.75 %), with the image mean within 0.03 % (not attributed yet).
-for s in principled_thin; do
+# Spectra reduced to RGB as Mitsuba's RGB variants do (sampled and uniform emitted spectra, a
+# sampled reflectance, a conductor's eta and k from .spd files through <path>), the projector
+# emitter and the textured spot (issue 14 section 5): judged by the protocol.
+for s in principled_thin spectra projector spot_texture; do
     python3 bench/mitsuba_compare.py reference "scenes/reference/$s.xml" --out "$out" --spp 512 --runs 64 -D res=32 --protocol mitsuba
 done

@@ -6,6 +6,7 @@ pub mod distribution;
 pub mod frame;
 pub mod rng;
 pub mod sequence;
+pub mod spectrum;
 pub mod transform;
 pub mod warp;
 
@@ -15,6 +16,7 @@ pub use frame::Frame;
 pub use glam::{Mat3, Mat4, Vec2, Vec3, Vec4};
 pub use rng::Sampler;
 pub use sequence::{SamplePattern, SamplerKind, SamplerSpec};
+pub use spectrum::{Spectrum, SpectrumRole};
 pub use transform::Transform;
 
 pub const PI: f32 = std::f32::consts::PI;
