@@ -32,3 +32,12 @@ done
 for s in plugins plugins_ortho; do
     python3 bench/mitsuba_compare.py reference "scenes/reference/$s.xml" --out "$out" --spp 512 --runs 64 -D res=32 --protocol mitsuba
 done
+# Textures, film and meshes of issue 14 section 5: bitmap filter/wrap/to_uv/format and BMP/TGA/HDR
+# files, mesh_attribute (vertex and face attributes of a PLY written by Mitsuba), the film's
+# crop window, and .serialized meshes (versions 3 and 4, shape_index, face_normals, flip_normals).
+for s in bitmap crop_window serialized; do
+    python3 bench/mitsuba_compare.py reference "scenes/reference/$s.xml" --out "$out" --spp 512 --runs 64 -D res=32 --protocol mitsuba
+done
+for a in vertex_color face_color face_weight; do
+    python3 bench/mitsuba_compare.py reference scenes/reference/mesh_attribute.xml --name "mesh_attribute_$a" --out "$out" --spp 512 --runs 64 -D res=32 -D "attr=$a" --protocol mitsuba
+done

@@ -253,7 +253,8 @@ class MitsubaRenderer:
         self.scene = mi.load_file(str(xml))
         self.load_s = time.perf_counter() - t0
         film = self.scene.sensors()[0].film()
-        self.width, self.height = (int(v) for v in film.size())
+        # The image is the film's crop window (the whole film without one).
+        self.width, self.height = (int(v) for v in film.crop_size())
         self.warmup_s = 0.0
 
     def render(self, spp: int, seed: int):

@@ -127,7 +127,11 @@ const CASES: &[(&str, &str, &[&str])] = &[
     ),
     ("zero_area_light.xml", "zero_area_light.xml:4: <emitter type=\"area\">", &["zero surface area"]),
     ("zero_film.xml", "zero_film.xml:4: <integer name=\"width\">", &["film width is 0; expected at least 1"]),
-    ("crop_window.xml", "crop_window.xml:4: <integer name=\"crop_width\">", &["crop windows are not supported yet"]),
+    (
+        "crop_outside.xml",
+        "crop_outside.xml:3: <film type=\"hdrfilm\">",
+        &["invalid crop window: crop_offset (20, 0) + crop size (16, 32) exceeds the film (32x32)"],
+    ),
 ];
 
 #[test]
@@ -223,6 +227,12 @@ fn inline_bad_input_never_panics() {
         ("<scene version=\"3.0.0\"><shape type=\"sphere\"><bsdf type=\"diffuse\"/><bsdf type=\"diffuse\"/></shape></scene>", "at most one nested <bsdf>"),
         ("<scene version=\"3.0.0\"><shape type=\"sphere\"><texture type=\"bitmap\"><string name=\"filename\" value=\"x.png\"/></texture></shape></scene>", "unexpected nested <texture>"),
         ("<scene version=\"3.0.0\"><alias id=\"none\" as=\"x\"/></scene>", "unknown id 'none'"),
+        ("<scene version=\"3.0.0\"><shape type=\"sphere\"><bsdf type=\"diffuse\"><texture type=\"mesh_attribute\" name=\"reflectance\"><string name=\"name\" value=\"color\"/></texture></bsdf></shape></scene>", "must start with 'vertex_' or 'face_'"),
+        ("<scene version=\"3.0.0\"><shape type=\"sphere\"><bsdf type=\"diffuse\"><texture type=\"mesh_attribute\" name=\"reflectance\"><string name=\"name\" value=\"vertex_colour\"/></texture></bsdf></shape></scene>", "no mesh in the scene has the attribute 'vertex_colour' (no mesh has attributes)"),
+        ("<scene version=\"3.0.0\"><shape type=\"sphere\"><emitter type=\"area\"><texture type=\"mesh_attribute\" name=\"radiance\"><string name=\"name\" value=\"face_x\"/></texture></emitter></shape></scene>", "emitter's radiance is not supported"),
+        ("<scene version=\"3.0.0\"><shape type=\"sphere\"><bsdf type=\"diffuse\"><texture type=\"bitmap\" name=\"reflectance\"><string name=\"filename\" value=\"x.png\"/><string name=\"wrap_mode\" value=\"wrap\"/></texture></bsdf></shape></scene>", "unknown wrap_mode 'wrap' (expected 'repeat', 'mirror', 'clamp')"),
+        ("<scene version=\"3.0.0\"><shape type=\"sphere\"><bsdf type=\"diffuse\"><texture type=\"bitmap\" name=\"reflectance\"><string name=\"filename\" value=\"x.png\"/><string name=\"format\" value=\"half\"/></texture></bsdf></shape></scene>", "unknown format 'half'"),
+        ("<scene version=\"3.0.0\"><shape type=\"serialized\"><string name=\"filename\" value=\"none.serialized\"/></shape></scene>", "none.serialized"),
         ("<scene version=\"3.0.0\"><include filename=\"nothing_here.xml\"/></scene>", "nothing_here.xml"),
         ("<bsdf type=\"diffuse\"/>", "root element must be <scene"),
         ("<scene version=\"three\"/>", "unsupported scene version"),

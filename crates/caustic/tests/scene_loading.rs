@@ -431,7 +431,15 @@ fn bitmap_textures_and_normal_maps() {
         }
         b => panic!("{b:?}"),
     }
-    assert!(l.warnings.iter().any(|w| w.contains("nearest")), "{:?}", l.warnings);
+    // filter_type nearest is honoured (it used to be a warning and bilinear).
+    assert!(!l.warnings.iter().any(|w| w.contains("nearest")), "{:?}", l.warnings);
+    match &l.scene.bsdfs[2] {
+        Bsdf::RoughPlastic(r) => {
+            let caustic::texture::Texture::Bitmap(b) = &r.alpha else { panic!() };
+            assert_eq!(b.sampling.filter, caustic::texture::bitmap::FilterType::Nearest);
+        }
+        b => panic!("{b:?}"),
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -720,4 +728,21 @@ fn orthographic_cylinder_and_checkerboard_load() {
     let persp = xml.replace(r#"type="orthographic""#, r#"type="perspective""#);
     let e = load_str(&persp, "t.xml", Path::new("."), &LoadOptions::default()).unwrap_err().to_string();
     assert!(e.contains("scale"), "{e}");
+}
+
+/// Mitsuba 3's `rawconstant` texture: a float or a vector, as it is (here as a diffuse
+/// reflectance and as a constant normal map, as Mitsuba's test_normalmap_identity scene uses it).
+#[test]
+fn rawconstant_textures_load() {
+    let xml = scene(
+        r#"<bsdf type="diffuse"><texture type="rawconstant" name="reflectance"><float name="value" value="0.25"/></texture></bsdf>
+        <bsdf type="normalmap"><texture name="normalmap" type="rawconstant"><vector name="value" value="0.5, 0.5, 1"/></texture>
+            <bsdf type="diffuse"/></bsdf>"#,
+    );
+    let l = load(&xml, Path::new("."));
+    match &l.scene.bsdfs[0] {
+        Bsdf::Diffuse(d) => assert_eq!(d.reflectance.eval(glam::Vec2::new(0.3, 0.9)), caustic::Color::splat(0.25)),
+        b => panic!("{b:?}"),
+    }
+    assert!(l.scene.bsdfs.len() >= 2, "the diffuse and the normal map");
 }

@@ -29,7 +29,7 @@ impl Diffuse {
         if si.wi.z <= 0.0 || wo.z <= 0.0 {
             return Color::BLACK;
         }
-        self.reflectance.eval(si.uv) * (INV_PI * wo.z)
+        self.reflectance.eval(si) * (INV_PI * wo.z)
     }
 
     #[inline]
@@ -63,13 +63,7 @@ impl Diffuse {
         if pdf <= 0.0 {
             return None;
         }
-        Some(LocalSample {
-            wo,
-            pdf,
-            weight: self.reflectance.eval(si.uv),
-            eta: 1.0,
-            flags: BsdfFlags::DIFFUSE_REFLECTION,
-        })
+        Some(LocalSample { wo, pdf, weight: self.reflectance.eval(si), eta: 1.0, flags: BsdfFlags::DIFFUSE_REFLECTION })
     }
 }
 

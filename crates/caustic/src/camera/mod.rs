@@ -40,8 +40,14 @@ pub struct Camera {
     /// Thin-lens parameters (aperture 0 = pinhole).
     pub aperture_radius: f32,
     pub focus_distance: f32,
+    /// The rendered image: the film's crop window (the whole film without one). Every pixel
+    /// loop runs over these; film positions are relative to the window's top-left corner.
     pub width: u32,
     pub height: u32,
+    /// The crop window's top-left corner on the whole film (Mitsuba's `crop_offset_x/y`).
+    pub crop_offset: (u32, u32),
+    /// The whole film (`width`, `height` of `<film>`), which the field of view spans.
+    pub full_size: (u32, u32),
 }
 
 impl Camera {
@@ -97,7 +103,25 @@ impl Camera {
             focus_distance,
             width,
             height,
+            crop_offset: (0, 0),
+            full_size: (width, height),
         }
+    }
+
+    /// The same camera rendering only the window of `size` pixels at `offset` of its film
+    /// (Mitsuba's film crop window; the caller checks that it lies inside the film).
+    pub fn with_crop(mut self, offset: (u32, u32), size: (u32, u32)) -> Camera {
+        self.crop_offset = offset;
+        self.width = size.0;
+        self.height = size.1;
+        self
+    }
+
+    /// The key of pixel (x, y) of the image for per-pixel random sequences: its index on the
+    /// whole film, so that a crop window renders its pixels as the whole film does.
+    #[inline]
+    pub fn pixel_key(&self, x: u32, y: u32) -> u32 {
+        (y + self.crop_offset.1) * self.full_size.0 + x + self.crop_offset.0
     }
 
     /// Mitsuba 3's `orthographic` sensor (module documentation); `to_world` may scale.
@@ -112,10 +136,11 @@ impl Camera {
     /// the lens sample `lens` in [0,1)^2.
     #[inline]
     pub fn generate_ray(&self, film: Vec2, lens: Vec2) -> Ray {
-        let x = film.x / self.width as f32;
-        let y = film.y / self.height as f32;
+        let (fw, fh) = (self.full_size.0 as f32, self.full_size.1 as f32);
+        let x = (film.x + self.crop_offset.0 as f32) / fw;
+        let y = (film.y + self.crop_offset.1 as f32) / fh;
         if self.projection == Projection::Orthographic {
-            let aspect = self.width as f32 / self.height as f32;
+            let aspect = fw / fh;
             let o = self.to_world.point(Vec3::new(1.0 - 2.0 * x, (1.0 - 2.0 * y) / aspect, self.near_clip));
             let dir = self.to_world.vector(Vec3::Z).normalize();
             let len = self.far_clip - self.near_clip;
@@ -168,11 +193,11 @@ impl Camera {
     /// `1/(A cos³θ)`), the conversion every light-path connection to the camera uses.
     #[inline]
     pub fn image_plane_dist(&self) -> f32 {
-        self.width as f32 / (2.0 * self.tan_half.x)
+        self.full_size.0 as f32 / (2.0 * self.tan_half.x)
     }
 
     /// Projects the world point `p` through the pinhole: the film position (pixels, (0,0) the
-    /// top-left corner, as [`Camera::generate_ray`] takes it) and the cosine between the
+    /// top-left corner of the crop window, as [`Camera::generate_ray`] takes it) and the cosine between the
     /// viewing direction and the ray to `p`. `None` behind the camera. The position may lie
     /// outside the image (callers decide how far outside they accept: a reconstruction
     /// filter reaches past the edge).
@@ -184,7 +209,10 @@ impl Camera {
         }
         let sx = q.x / (q.z * self.tan_half.x);
         let sy = q.y / (q.z * self.tan_half.y);
-        let film = Vec2::new(0.5 * (1.0 - sx) * self.width as f32, 0.5 * (1.0 - sy) * self.height as f32);
+        let film = Vec2::new(
+            0.5 * (1.0 - sx) * self.full_size.0 as f32 - self.crop_offset.0 as f32,
+            0.5 * (1.0 - sy) * self.full_size.1 as f32 - self.crop_offset.1 as f32,
+        );
         let len = q.length();
         if !film.is_finite() || !(len > 0.0) {
             return None;
@@ -214,6 +242,35 @@ mod tests {
         assert!((a.o - Vec3::new(-2.0, 1.0, 4.5)).length() < 1e-5, "{}", a.o);
         assert!((b.o - Vec3::new(2.0, -1.0, 4.5)).length() < 1e-5, "{}", b.o);
         assert!((a.tmax - 99.5).abs() < 1e-3);
+    }
+
+    /// A crop window's rays are the whole film's rays through the same film positions, and
+    /// `project` and `pixel_key` agree with the whole film's.
+    #[test]
+    fn crop_window_is_a_window_of_the_whole_film() {
+        let to_world = Transform::look_at(Vec3::new(0.3, -4.0, 0.2), Vec3::new(0.0, 1.0, -0.1), Vec3::Z).unwrap();
+        for ortho in [false, true] {
+            let full = if ortho {
+                Camera::orthographic(to_world, 40, 30, 0.1, 100.0)
+            } else {
+                Camera::new(to_world, 50.0, FovAxis::X, 40, 30, 0.1, 100.0, 0.0, 1.0)
+            };
+            let crop = full.clone().with_crop((7, 11), (13, 5));
+            assert_eq!((crop.width, crop.height), (13, 5));
+            let film = Vec2::new(2.25, 3.5);
+            let (a, b) =
+                (crop.generate_ray(film, Vec2::ZERO), full.generate_ray(film + Vec2::new(7.0, 11.0), Vec2::ZERO));
+            assert!((a.o - b.o).length() < 1e-5 && (a.d - b.d).length() < 1e-6, "ortho {ortho}");
+            assert_eq!(crop.pixel_key(2, 3), full.pixel_key(9, 14));
+            assert_eq!(crop.image_plane_dist(), full.image_plane_dist());
+            if !ortho {
+                let w2c = full.to_world.inverse();
+                let p = b.o + b.d * 3.0;
+                let (fc, _) = crop.project(&w2c, p).unwrap();
+                let (ff, _) = full.project(&w2c, p).unwrap();
+                assert!((fc + Vec2::new(7.0, 11.0) - ff).length() < 1e-3 && (fc - film).length() < 1e-3);
+            }
+        }
     }
 
     /// `project` inverts `generate_ray` for a pinhole (film position and cos θ), for every fov

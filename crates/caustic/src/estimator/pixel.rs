@@ -84,7 +84,6 @@ impl<I: Deref<Target = Integrator>> Estimator for PixelEstimator<'_, I> {
 
     fn render_batch(&mut self, count: u32, stop: Option<&AtomicBool>) -> u32 {
         let (scene, integrator) = (self.scene, &*self.integrator);
-        let w = scene.camera.width;
         let s0 = self.first.saturating_add(self.done);
         let seed = self.seed;
         let invalid = AtomicU64::new(0);
@@ -98,7 +97,7 @@ impl<I: Deref<Target = Integrator>> Estimator for PixelEstimator<'_, I> {
             let mut bad = 0u64;
             for y in y0..y0 + th {
                 for x in x0..x0 + tw {
-                    let pixel = y * w + x;
+                    let pixel = scene.camera.pixel_key(x, y);
                     for s in s0..s0.saturating_add(count) {
                         let mut sampler = Sampler::new(seed, 0, pixel, s);
                         let pos = Vec2::new(x as f32, y as f32) + sampler.next_2d();

@@ -1,16 +1,17 @@
 //! Image input/output: EXR (linear float), PFM, PNG (sRGB with exposure), and reading
-//! EXR/HDR/PNG/JPEG into linear bitmaps. Writes are atomic (temp file + rename), so an
+//! EXR/HDR/PNG/JPEG/BMP/TGA into linear bitmaps. Writes are atomic (temp file + rename), so an
 //! interrupted write never leaves a truncated image behind.
 
 use crate::math::color::{linear_to_srgb, srgb_to_linear};
 use crate::math::Color;
+use crate::texture::bitmap::SourceDepth;
 use crate::texture::Bitmap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
 #[derive(Debug, thiserror::Error)]
 pub enum ImageError {
-    #[error("{path}: unsupported image format (expected .exr, .pfm, .png{read})", read = if *.reading { ", .hdr, .jpg" } else { "" })]
+    #[error("{path}: unsupported image format (expected .exr, .pfm, .png{read})", read = if *.reading { ", .hdr, .jpg, .bmp, .tga" } else { "" })]
     UnsupportedFormat { path: PathBuf, reading: bool },
     #[error("{path}: {message}")]
     Io { path: PathBuf, message: String },
@@ -99,23 +100,34 @@ pub fn write_png(path: &Path, width: u32, height: u32, data: &[Color], exposure:
     })
 }
 
-/// Reads an image as linear RGB. 8-bit formats are sRGB-decoded unless `raw`.
+/// Reads an image as linear RGB. 8/16-bit formats are sRGB-decoded unless `raw`.
 pub fn read_image(path: &Path, raw: bool) -> Result<Bitmap, ImageError> {
+    read_image_with_depth(path, raw).map(|(b, _)| b)
+}
+
+/// [`read_image`], and the bit depth the file stored (for `bitmap`'s `format`).
+pub fn read_image_with_depth(path: &Path, raw: bool) -> Result<(Bitmap, SourceDepth), ImageError> {
     let ext = extension(path);
-    let bitmap = match ext.as_str() {
-        "exr" => read_exr(path)?,
-        "pfm" => read_pfm(path)?,
-        "hdr" | "png" | "jpg" | "jpeg" => {
-            let img = image::open(path).map_err(|e| io_err(path, e))?;
+    let (bitmap, depth) = match ext.as_str() {
+        "exr" => (read_exr(path)?, SourceDepth::Float),
+        "pfm" => (read_pfm(path)?, SourceDepth::Float),
+        "hdr" | "png" | "jpg" | "jpeg" | "bmp" | "tga" => {
+            let img = if ext == "hdr" { read_rgbe(path)? } else { image::open(path).map_err(|e| io_err(path, e))? };
             let is_float = ext == "hdr" || matches!(img.color(), image::ColorType::Rgb32F | image::ColorType::Rgba32F);
             let is_16 = matches!(
                 img.color(),
                 image::ColorType::L16 | image::ColorType::La16 | image::ColorType::Rgb16 | image::ColorType::Rgba16
             );
+            let depth = if is_float {
+                SourceDepth::Float
+            } else if is_16 {
+                SourceDepth::U16
+            } else {
+                SourceDepth::U8
+            };
             let rgb = img.to_rgb32f();
             let (w, h) = (rgb.width() as usize, rgb.height() as usize);
             let decode = !is_float && !raw;
-            let _ = is_16;
             let data = rgb
                 .pixels()
                 .map(|p| {
@@ -127,14 +139,26 @@ pub fn read_image(path: &Path, raw: bool) -> Result<Bitmap, ImageError> {
                     }
                 })
                 .collect();
-            Bitmap::new(w, h, data)
+            (Bitmap::new(w, h, data), depth)
         }
         _ => return Err(ImageError::UnsupportedFormat { path: path.to_path_buf(), reading: true }),
     };
     if bitmap.width == 0 || bitmap.height == 0 {
         return Err(ImageError::Empty { path: path.to_path_buf(), width: bitmap.width, height: bitmap.height });
     }
-    Ok(bitmap)
+    Ok((bitmap, depth))
+}
+
+/// Radiance RGBE. The format's first line is `#?` and a program name: Mitsuba writes
+/// `#?RGBE`, the image crate accepts only `#?RADIANCE`, so the name is replaced.
+fn read_rgbe(path: &Path) -> Result<image::DynamicImage, ImageError> {
+    let mut bytes = std::fs::read(path).map_err(|e| io_err(path, e))?;
+    if bytes.starts_with(b"#?") && !bytes.starts_with(b"#?RADIANCE") {
+        if let Some(end) = bytes.iter().position(|&b| b == b'\n') {
+            bytes.splice(2..end, b"RADIANCE".iter().copied());
+        }
+    }
+    image::load_from_memory_with_format(&bytes, image::ImageFormat::Hdr).map_err(|e| io_err(path, e))
 }
 
 fn read_exr(path: &Path) -> Result<Bitmap, ImageError> {

@@ -547,7 +547,7 @@ impl PhotonMapper {
                     if e.is_some() {
                         self.count(|c| c.cache_served += 1);
                     }
-                    e.map(|e| d.reflectance.eval(si.uv) * e * INV_PI)
+                    e.map(|e| d.reflectance.eval(si) * e * INV_PI)
                 } else {
                     // Seen from behind: a one-sided diffuse surface reflects nothing.
                     Some(Color::BLACK)

@@ -4,6 +4,8 @@
 //! Readers return object-space [`MeshData`]; [`crate::shape::TriangleMesh::new`] then
 //! applies `to_world`, checks indices and finite positions, and drops degenerate triangles.
 
+use crate::math::color::srgb_to_linear;
+use crate::texture::mesh_attribute::MeshAttribute;
 use glam::{Vec2, Vec3};
 use std::path::{Path, PathBuf};
 
@@ -17,6 +19,9 @@ pub struct MeshData {
     pub indices: Vec<[u32; 3]>,
     /// Faces with fewer than three vertices, which were skipped.
     pub skipped_faces: usize,
+    /// PLY vertex attributes (one entry per position) and face attributes (one entry per
+    /// triangle of `indices`), named as Mitsuba 3 names them (`vertex_color`, `face_weight`).
+    pub attributes: Vec<MeshAttribute>,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -154,8 +159,10 @@ struct Element {
 
 /// Reads a PLY mesh: `vertex` with x y z (float or double), optional nx ny nz and texture
 /// coordinates (u v, s t, texture_u texture_v or texture_s texture_t); `face` with a
-/// `vertex_indices` (or `vertex_index`) list, polygons fan-triangulated. Other elements and
-/// properties are skipped.
+/// `vertex_indices` (or `vertex_index`) list, polygons fan-triangulated (a face attribute
+/// holds for each of its polygon's triangles). Other vertex and face properties become mesh
+/// attributes as Mitsuba 3's `ply` plugin groups them (see [`group_attributes`]); other
+/// elements are skipped.
 pub fn read_ply(path: &Path) -> Result<MeshData, MeshIoError> {
     let bytes = std::fs::read(path).map_err(|e| err(path, format!("cannot read PLY file: {e}")))?;
     parse_ply(&bytes, path)
@@ -299,6 +306,98 @@ impl Reader<'_> {
     }
 }
 
+/// Mitsuba 3's grouping of the remaining properties of an element into attributes
+/// (`find_other_fields` in its src/shapes/ply.h): `r g b` (or `red green blue`) anywhere
+/// make `{kind}_color`; then runs of consecutive `{prefix}_{c}` properties whose one-letter
+/// postfixes follow one of x y z w, r g b a, 0 1 2 3, 1 2 3 4 make `{kind}_{prefix}`
+/// (`{kind}_{prefix}_color` for r g b a), kept when they have 1 or 3 components (others are
+/// ignored, as Mitsuba does with a warning). Returns each attribute's name and the indices of
+/// its properties in `names`. The alpha of `r g b a` is dropped: caustic's attributes have 1
+/// or 3 components (Mitsuba keeps a 4-component colour, which its textures cannot evaluate).
+pub fn group_attributes(kind: &str, names: &[&str]) -> Vec<(String, Vec<usize>)> {
+    let mut out = Vec::new();
+    let find = |n: &str| names.iter().position(|x| *x == n);
+    let mut used = vec![false; names.len()];
+    let rgb = match (find("r"), find("g"), find("b")) {
+        (Some(r), Some(g), Some(b)) => Some([r, g, b]),
+        _ => match (find("red"), find("green"), find("blue")) {
+            (Some(r), Some(g), Some(b)) => Some([r, g, b]),
+            _ => None,
+        },
+    };
+    if let Some(c) = rgb {
+        out.push((format!("{kind}color"), c.to_vec()));
+    }
+    for n in ["r", "g", "b", "a", "red", "green", "blue", "alpha"] {
+        if let Some(i) = find(n) {
+            used[i] = true;
+        }
+    }
+    const POSTFIXES: [&[u8; 4]; 4] = [b"xr01", b"yg12", b"zb23", b"wa34"];
+    let mut seen_prefixes: Vec<String> = Vec::new();
+    let mut i = 0;
+    while i < names.len() {
+        let Some((prefix, post)) = names[i].rsplit_once('_').filter(|(_, p)| p.len() == 1 && !used[i]) else {
+            i += 1;
+            continue;
+        };
+        let post = post.as_bytes()[0];
+        let Some(category) = POSTFIXES[0].iter().position(|&c| c == post) else {
+            i += 1;
+            continue;
+        };
+        if seen_prefixes.iter().any(|p| p == prefix) {
+            i += 1;
+            continue;
+        }
+        let mut run = vec![i];
+        let mut j = i + 1;
+        while j < names.len() && run.len() < 4 {
+            match names[j].rsplit_once('_') {
+                Some((p2, q)) if p2 == prefix && q.as_bytes() == [POSTFIXES[run.len()][category]] => run.push(j),
+                _ => break,
+            }
+            j += 1;
+        }
+        seen_prefixes.push(prefix.to_string());
+        if run.len() == 1 || run.len() == 3 {
+            let color = if category == 1 { "_color" } else { "" };
+            out.push((format!("{kind}{prefix}{color}"), run));
+        }
+        i = j;
+    }
+    out
+}
+
+/// An attribute value as Mitsuba 3.9.1 reads it: floats and `uchar` as they are (its
+/// converter leaves 8-bit unsigned values unnormalised, 0–255, and warns that colours are
+/// expected in [0, 1]); the other integer types normalised by the type's largest value and
+/// sRGB-decoded (measured with its `ply` plugin: char 100 → 0.5827, ushort 32768 → 0.2140).
+fn attribute_value(v: f64, ty: Scalar) -> f32 {
+    let max = match ty {
+        Scalar::F32 | Scalar::F64 | Scalar::U8 => return v as f32,
+        Scalar::I8 => i8::MAX as f64,
+        Scalar::I16 => i16::MAX as f64,
+        Scalar::U16 => u16::MAX as f64,
+        Scalar::I32 => i32::MAX as f64,
+        Scalar::U32 => u32::MAX as f64,
+    };
+    srgb_to_linear((v / max) as f32)
+}
+
+/// The attribute groups of the scalar properties `props` (index into the element's
+/// properties, name, type) not otherwise used, as (attribute, property indices, types).
+fn element_attributes(kind: &str, props: &[(usize, &str, Scalar)]) -> Vec<(MeshAttribute, Vec<(usize, Scalar)>)> {
+    let names: Vec<&str> = props.iter().map(|p| p.1).collect();
+    group_attributes(kind, &names)
+        .into_iter()
+        .map(|(name, idx)| {
+            let fields = idx.iter().map(|&k| (props[k].0, props[k].2)).collect::<Vec<_>>();
+            (MeshAttribute { name, dim: fields.len(), values: Vec::new() }, fields)
+        })
+        .collect()
+}
+
 /// Where a vertex property goes: 0..3 position, 3..6 normal, 6..8 texture coordinate.
 fn vertex_slot(name: &str) -> Option<usize> {
     Some(match name {
@@ -382,13 +481,28 @@ fn read_vertices(r: &mut Reader, el: &Element, out: &mut MeshData) -> Result<(),
     if has_uv {
         out.uvs.reserve(el.count);
     }
+    let others: Vec<(usize, &str, Scalar)> = el
+        .properties
+        .iter()
+        .enumerate()
+        .filter_map(|(i, p)| match (p, slots[i].0) {
+            (Property::Scalar { name, ty }, None) => Some((i, name.as_str(), *ty)),
+            _ => None,
+        })
+        .collect();
+    let mut attributes = element_attributes("vertex_", &others);
+    let mut values = vec![0.0f64; el.properties.len()];
     let mut v = [0.0f64; 8];
     for _ in 0..el.count {
-        for &(slot, ty) in &slots {
+        for (k, &(slot, ty)) in slots.iter().enumerate() {
             let x = r.read(ty)?;
+            values[k] = x;
             if let Some(s) = slot {
                 v[s] = x;
             }
+        }
+        for (a, fields) in attributes.iter_mut() {
+            a.values.extend(fields.iter().map(|&(k, ty)| attribute_value(values[k], ty)));
         }
         out.positions.push(Vec3::new(v[0] as f32, v[1] as f32, v[2] as f32));
         if has_n {
@@ -398,6 +512,7 @@ fn read_vertices(r: &mut Reader, el: &Element, out: &mut MeshData) -> Result<(),
             out.uvs.push(Vec2::new(v[6] as f32, v[7] as f32));
         }
     }
+    out.attributes.extend(attributes.into_iter().map(|(a, _)| a));
     Ok(())
 }
 
@@ -413,12 +528,24 @@ fn read_faces(r: &mut Reader, el: &Element, out: &mut MeshData) -> Result<(), St
         }
     }
     out.indices.reserve(el.count);
+    let others: Vec<(usize, &str, Scalar)> = el
+        .properties
+        .iter()
+        .enumerate()
+        .filter_map(|(i, p)| match p {
+            Property::Scalar { name, ty } => Some((i, name.as_str(), *ty)),
+            Property::List { .. } => None,
+        })
+        .collect();
+    let mut attributes = element_attributes("face_", &others);
+    let mut values = vec![0.0f64; el.properties.len()];
     let mut poly: Vec<u32> = Vec::with_capacity(16);
     for f in 0..el.count {
+        let triangles_before = out.indices.len();
         for (i, p) in el.properties.iter().enumerate() {
             match p {
                 Property::Scalar { ty, .. } => {
-                    r.read(*ty)?;
+                    values[i] = r.read(*ty)?;
                 }
                 Property::List { count, item, .. } => {
                     let n = r.read(*count)?;
@@ -449,7 +576,13 @@ fn read_faces(r: &mut Reader, el: &Element, out: &mut MeshData) -> Result<(), St
                 }
             }
         }
+        for _ in triangles_before..out.indices.len() {
+            for (a, fields) in attributes.iter_mut() {
+                a.values.extend(fields.iter().map(|&(k, ty)| attribute_value(values[k], ty)));
+            }
+        }
     }
+    out.attributes.extend(attributes.into_iter().map(|(a, _)| a));
     Ok(())
 }
 
@@ -525,6 +658,32 @@ mod tests {
             assert_eq!(m.indices, vec![[0, 1, 2]]);
             assert!(m.normals.is_empty() && m.uvs.is_empty());
         }
+    }
+
+    /// Attribute names, grouping and values as Mitsuba 3.9.1's `ply` plugin reads this file
+    /// (`mi.load_dict({'type': 'ply', ...}).attribute_buffer(name)`).
+    #[test]
+    fn ply_attributes_are_grouped_and_read_as_mitsuba() {
+        let text = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n\
+            property uchar red\nproperty uchar green\nproperty uchar blue\nproperty ushort temp_0\nproperty char c_x\n\
+            element face 2\nproperty list uchar int vertex_indices\nproperty uchar quality_x\nproperty uchar quality_y\n\
+            property uchar quality_z\nproperty float w_1\nproperty float uv_0\nproperty float uv_1\nend_header\n\
+            0 0 0 255 128 0 65535 100\n1 0 0 10 20 30 0 0\n0 1 0 0 0 255 32768 -127\n\
+            3 0 1 2 51 102 204 0.25 7 8\n4 0 1 2 0 1 2 3 0.5 7 8\n";
+        let m = parse_ply(text.as_bytes(), p()).unwrap();
+        let names: Vec<&str> = m.attributes.iter().map(|a| a.name.as_str()).collect();
+        // uv_0 uv_1 has two components: ignored, as Mitsuba does.
+        assert_eq!(names, ["vertex_color", "vertex_temp", "vertex_c", "face_quality", "face_w"]);
+        let get = |n: &str| &m.attributes.iter().find(|a| a.name == n).unwrap().values;
+        assert_eq!(get("vertex_color"), &[255., 128., 0., 10., 20., 30., 0., 0., 255.]);
+        let t = get("vertex_temp");
+        assert!((t[0] - 1.0).abs() < 1e-6 && t[1] == 0.0 && (t[2] - 0.214_048).abs() < 1e-5, "{t:?}");
+        assert!((get("vertex_c")[0] - 0.582_693).abs() < 1e-5, "{:?}", get("vertex_c"));
+        // The quad is two triangles, each with the quad's attributes.
+        assert_eq!(get("face_quality"), &[51., 102., 204., 0., 1., 2., 0., 1., 2.]);
+        assert_eq!(get("face_w"), &[0.25, 0.5, 0.5]);
+        assert_eq!(group_attributes("vertex_", &["n_r", "n_g", "n_b", "q_0", "q_1", "q_2", "q_3"]).len(), 1);
+        assert_eq!(group_attributes("vertex_", &["n_r", "n_g", "n_b"])[0].0, "vertex_n_color");
     }
 
     #[test]

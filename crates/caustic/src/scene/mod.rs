@@ -7,6 +7,7 @@ pub mod builtin;
 pub mod error;
 pub mod mesh_io;
 pub mod params;
+pub mod serialized;
 pub mod xml;
 
 pub use error::SceneError;

@@ -2,7 +2,9 @@
 
 use crate::geometry::{Aabb, Ray, SurfaceInteraction};
 use crate::math::{warp, Distribution1D, Frame, Transform};
+use crate::texture::mesh_attribute::MeshAttribute;
 use glam::{Vec2, Vec3};
+use std::sync::Arc;
 
 use super::PositionSample;
 
@@ -22,6 +24,9 @@ pub struct TriangleMesh {
     /// roots and a division in one dependency chain, the largest part of building the
     /// interaction). Empty otherwise.
     face_frames: Vec<FaceFrame>,
+    /// Vertex and face attributes (PLY properties, for the `mesh_attribute` texture); face
+    /// attributes hold one entry per triangle of `indices`.
+    pub attributes: Vec<Arc<MeshAttribute>>,
 }
 
 /// Flat meshes with at most this many triangles keep their face frames (60 bytes each, at most
@@ -42,9 +47,25 @@ struct FaceFrame {
 /// Errors from [`TriangleMesh::new`]; the loader adds file and element context.
 #[derive(Debug, Clone, PartialEq)]
 pub enum MeshError {
-    IndexOutOfRange { triangle: usize, index: u32, vertex_count: usize },
-    NonFiniteVertex { vertex: usize },
-    AttributeCount { what: &'static str, got: usize, expected: usize },
+    IndexOutOfRange {
+        triangle: usize,
+        index: u32,
+        vertex_count: usize,
+    },
+    NonFiniteVertex {
+        vertex: usize,
+    },
+    AttributeCount {
+        what: &'static str,
+        got: usize,
+        expected: usize,
+    },
+    /// A named vertex or face attribute with the wrong number of values.
+    NamedAttributeCount {
+        name: String,
+        got: usize,
+        expected: usize,
+    },
 }
 
 impl std::fmt::Display for MeshError {
@@ -58,6 +79,9 @@ impl std::fmt::Display for MeshError {
             MeshError::AttributeCount { what, got, expected } => {
                 write!(f, "mesh has {got} {what} but {expected} vertices")
             }
+            MeshError::NamedAttributeCount { name, got, expected } => {
+                write!(f, "attribute '{name}' has {got} values; expected {expected}")
+            }
         }
     }
 }
@@ -66,6 +90,8 @@ impl std::fmt::Display for MeshError {
 pub struct MeshBuild {
     pub mesh: TriangleMesh,
     pub degenerate_dropped: usize,
+    /// For each triangle kept, its index among the triangles given (for face attributes).
+    pub kept: Vec<u32>,
 }
 
 impl TriangleMesh {
@@ -103,12 +129,14 @@ impl TriangleMesh {
         }
         let positions: Vec<Vec3> = positions.into_iter().map(|p| to_world.point(p)).collect();
         let mut kept = Vec::with_capacity(indices.len());
+        let mut kept_index = Vec::with_capacity(indices.len());
         let mut areas = Vec::with_capacity(indices.len());
-        for tri in indices {
+        for (i, tri) in indices.into_iter().enumerate() {
             let [a, b, c] = tri.map(|i| positions[i as usize]);
             let area = 0.5 * (b - a).cross(c - a).length();
             if area > 0.0 && area.is_finite() {
                 kept.push(tri);
+                kept_index.push(i as u32);
                 areas.push(area);
             }
         }
@@ -142,11 +170,47 @@ impl TriangleMesh {
             flip_normals,
             area: area as f32,
             face_frames: Vec::new(),
+            attributes: Vec::new(),
         };
         if mesh.normals.is_empty() && mesh.indices.len() <= FACE_FRAME_LIMIT {
             mesh.face_frames = (0..mesh.indices.len()).map(|prim| mesh.face_frame(prim)).collect();
         }
-        Ok(MeshBuild { mesh, degenerate_dropped })
+        Ok(MeshBuild { mesh, degenerate_dropped, kept: kept_index })
+    }
+
+    /// Adds vertex and face attributes (face attributes with one entry per triangle given to
+    /// [`TriangleMesh::new`], `faces_given` of them; `kept` is its [`MeshBuild::kept`]).
+    /// Wrong value counts are errors.
+    pub fn with_attributes(
+        mut self,
+        attributes: Vec<MeshAttribute>,
+        kept: &[u32],
+        faces_given: usize,
+    ) -> Result<TriangleMesh, MeshError> {
+        for mut a in attributes {
+            let dim = a.dim.max(1);
+            if a.is_vertex() {
+                let expected = self.positions.len() * dim;
+                if a.values.len() != expected {
+                    return Err(MeshError::NamedAttributeCount { name: a.name, got: a.values.len(), expected });
+                }
+            } else {
+                let expected = faces_given * dim;
+                if a.values.len() != expected {
+                    return Err(MeshError::NamedAttributeCount { name: a.name, got: a.values.len(), expected });
+                }
+                if kept.len() * dim != a.values.len() {
+                    a.values = kept.iter().flat_map(|&k| a.values[k as usize * dim..][..dim].to_vec()).collect();
+                }
+            }
+            self.attributes.push(Arc::new(a));
+        }
+        Ok(self)
+    }
+
+    /// The attribute called `name`, if the mesh has it.
+    pub fn attribute(&self, name: &str) -> Option<&Arc<MeshAttribute>> {
+        self.attributes.iter().find(|a| a.name == name)
     }
 
     /// Mitsuba's `rectangle`: [-1,1]^2 in the xy-plane, facing +z.
@@ -201,6 +265,7 @@ impl TriangleMesh {
             area_distribution: Distribution1D::new(&[]),
             area: 0.0,
             face_frames: Vec::new(),
+            attributes: Vec::new(),
         }
     }
 

@@ -4,7 +4,7 @@
 //! and 0.2. Mitsuba 3.9's scalar lookup (`eval_1`, used for roughness and opacity) swaps the
 //! two colours; caustic's does the same, so that scenes render as they do there.
 
-use super::Texture;
+use super::{TexPoint, Texture};
 use crate::math::Color;
 use glam::Vec2;
 
@@ -26,20 +26,22 @@ impl Checkerboard {
     }
 
     #[inline]
-    pub fn eval(&self, uv: Vec2) -> Color {
-        if self.same_side(uv) {
-            self.color0.eval(uv)
+    pub fn eval(&self, at: impl Into<TexPoint>) -> Color {
+        let at = at.into();
+        if self.same_side(at.uv) {
+            self.color0.eval(at)
         } else {
-            self.color1.eval(uv)
+            self.color1.eval(at)
         }
     }
 
     #[inline]
-    pub fn eval_1(&self, uv: Vec2) -> f32 {
-        if self.same_side(uv) {
-            self.color1.eval_1(uv)
+    pub fn eval_1(&self, at: impl Into<TexPoint>) -> f32 {
+        let at = at.into();
+        if self.same_side(at.uv) {
+            self.color1.eval_1(at)
         } else {
-            self.color0.eval_1(uv)
+            self.color0.eval_1(at)
         }
     }
 }

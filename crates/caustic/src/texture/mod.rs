@@ -1,19 +1,23 @@
-//! Textures: constant values, bitmaps and Mitsuba's checkerboard. Closed enum, static dispatch.
+//! Textures: constant values, bitmaps, Mitsuba's checkerboard and mesh attributes. Closed
+//! enum, static dispatch. A lookup takes a [`TexPoint`]: the uv coordinates (a `Vec2` converts)
+//! or a whole surface hit (`&SurfaceInteraction` converts), which mesh attributes need.
 
 use crate::math::Color;
-use glam::Vec2;
 use std::sync::Arc;
 
 pub mod bitmap;
 pub mod checkerboard;
+pub mod mesh_attribute;
 pub use bitmap::Bitmap;
 pub use checkerboard::Checkerboard;
+pub use mesh_attribute::{MeshAttributeTexture, TexPoint};
 
 #[derive(Clone, Debug)]
 pub enum Texture {
     Constant(Color),
     Bitmap(Arc<Bitmap>),
     Checkerboard(Arc<Checkerboard>),
+    MeshAttribute(Arc<MeshAttributeTexture>),
 }
 
 impl Texture {
@@ -23,22 +27,26 @@ impl Texture {
     }
 
     #[inline]
-    pub fn eval(&self, uv: Vec2) -> Color {
+    pub fn eval(&self, at: impl Into<TexPoint>) -> Color {
+        let at = at.into();
         match self {
             Texture::Constant(c) => *c,
-            Texture::Bitmap(b) => b.eval(uv),
-            Texture::Checkerboard(c) => c.eval(uv),
+            Texture::Bitmap(b) => b.eval(at.uv),
+            Texture::Checkerboard(c) => c.eval(at),
+            Texture::MeshAttribute(m) => m.eval(at.mesh),
         }
     }
 
     /// Scalar lookup, e.g. for roughness or opacity. As in Mitsuba 3: the channel average of a
     /// constant, the luminance of a bitmap texel (both give v for grey values v).
     #[inline]
-    pub fn eval_1(&self, uv: Vec2) -> f32 {
+    pub fn eval_1(&self, at: impl Into<TexPoint>) -> f32 {
+        let at = at.into();
         match self {
             Texture::Constant(c) => c.average(),
-            Texture::Bitmap(b) => b.eval(uv).luminance(),
-            Texture::Checkerboard(c) => c.eval_1(uv),
+            Texture::Bitmap(b) => b.eval(at.uv).luminance(),
+            Texture::Checkerboard(c) => c.eval_1(at),
+            Texture::MeshAttribute(m) => m.eval_1(at.mesh),
         }
     }
 
@@ -49,6 +57,7 @@ impl Texture {
             Texture::Constant(c) => c.average(),
             Texture::Bitmap(b) => b.mean().luminance(),
             Texture::Checkerboard(c) => 0.5 * (c.color0.mean_1() + c.color1.mean_1()),
+            Texture::MeshAttribute(m) => m.mean().luminance(),
         }
     }
 
@@ -58,6 +67,7 @@ impl Texture {
             Texture::Constant(c) => c.max_component(),
             Texture::Bitmap(b) => b.max_value(),
             Texture::Checkerboard(c) => c.color0.max_value().max(c.color1.max_value()),
+            Texture::MeshAttribute(m) => m.max_value(),
         }
     }
 
@@ -67,10 +77,24 @@ impl Texture {
             Texture::Constant(c) => *c,
             Texture::Bitmap(b) => b.mean(),
             Texture::Checkerboard(c) => (c.color0.mean() + c.color1.mean()) * 0.5,
+            Texture::MeshAttribute(m) => m.mean(),
         }
     }
 
     pub fn is_constant(&self) -> bool {
         matches!(self, Texture::Constant(_))
+    }
+
+    /// The mesh-attribute textures inside this one (itself, or a checkerboard's colours).
+    pub fn mesh_attributes(&self) -> Vec<Arc<MeshAttributeTexture>> {
+        match self {
+            Texture::MeshAttribute(m) => vec![m.clone()],
+            Texture::Checkerboard(c) => {
+                let mut v = c.color0.mesh_attributes();
+                v.extend(c.color1.mesh_attributes());
+                v
+            }
+            _ => Vec::new(),
+        }
     }
 }

@@ -13,7 +13,8 @@ use crate::light::Light;
 use crate::scene::params::PluginSpec;
 use crate::scene::{SceneError, SceneParts};
 use crate::shape::Shape;
-use crate::texture::{Bitmap, Texture};
+use crate::texture::bitmap::SourceDepth;
+use crate::texture::{Bitmap, MeshAttributeTexture, Texture};
 use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -30,7 +31,7 @@ pub(super) struct Builder<'t> {
     pub(super) default_bsdf: Option<u32>,
     pub(super) black_bsdf: Option<u32>,
     pub(super) textures: HashMap<usize, Texture>,
-    pub(super) bitmaps: HashMap<(PathBuf, bool), Arc<Bitmap>>,
+    pub(super) bitmaps: HashMap<(PathBuf, bool), (Arc<Bitmap>, SourceDepth)>,
     pub(super) groups: HashMap<usize, Arc<Vec<Template>>>,
     /// Objects being built, to report reference cycles instead of recursing forever.
     pub(super) stack: Vec<usize>,
@@ -39,6 +40,8 @@ pub(super) struct Builder<'t> {
     pub(super) files: Vec<PathBuf>,
     /// The shape each area emitter object is attached to.
     pub(super) emitter_owner: HashMap<usize, usize>,
+    /// The `mesh_attribute` textures made, and where, to bind once the shapes are built.
+    pub(super) mesh_attribute_textures: Vec<(Arc<MeshAttributeTexture>, Loc)>,
 }
 
 /// What the builder makes of a document: the world, and how the file asks to render it.
@@ -80,6 +83,7 @@ impl<'t> Builder<'t> {
             degenerate_warned: HashSet::new(),
             files: Vec::new(),
             emitter_owner: HashMap::new(),
+            mesh_attribute_textures: Vec::new(),
         }
     }
 }
@@ -171,6 +175,7 @@ impl<'t> Builder<'t> {
             Some(s) => s,
             None => self.default_sensor(),
         };
+        self.bind_mesh_attributes()?;
         if self.bsdfs.is_empty() {
             // Scene::new requires every shape's BSDF to exist; keep the list non-empty.
             self.default_bsdf();

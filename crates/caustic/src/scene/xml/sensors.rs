@@ -41,9 +41,13 @@ impl<'t> Builder<'t> {
             let loc = p.get("to_world").map(|q| &q.loc).unwrap_or(&obj.loc);
             return Err(loc.error("scale factors in the camera-to-world transform are not allowed (as in Mitsuba)"));
         }
-        let (width, height, filter) = match p.nested_one(Kind::Film)? {
+        let (width, height, filter, crop) = match p.nested_one(Kind::Film)? {
             Some((f, _)) => self.film(f)?,
-            None => (768, 576, Filter::Gaussian { stddev: 0.5 }),
+            None => (768, 576, Filter::Gaussian { stddev: 0.5 }, None),
+        };
+        let crop_to = |c: Camera| match crop {
+            Some((offset, size)) => c.with_crop(offset, size),
+            None => c,
         };
         let (spp, seed) = match p.nested_one(Kind::Sampler)? {
             Some((s, _)) => self.sampler(s)?,
@@ -57,7 +61,7 @@ impl<'t> Builder<'t> {
             }
             self.shutter_and_srf(&p)?;
             p.finish()?;
-            let camera = Camera::orthographic(to_world, width, height, near, far);
+            let camera = crop_to(Camera::orthographic(to_world, width, height, near, far));
             return Ok(SensorParts { camera, filter, spp, seed });
         }
         let (fov, axis) = match (p.has("fov"), p.has("focal_length")) {
@@ -124,7 +128,7 @@ impl<'t> Builder<'t> {
         self.shutter_and_srf(&p)?;
         let _ = aspect;
         p.finish()?;
-        let camera = Camera::new(to_world, fov, axis, width, height, near, far, aperture, focus);
+        let camera = crop_to(Camera::new(to_world, fov, axis, width, height, near, far, aperture, focus));
         Ok(SensorParts { camera, filter, spp, seed })
     }
 
@@ -183,7 +187,15 @@ impl<'t> Builder<'t> {
         SensorParts { camera, filter: Filter::Gaussian { stddev: 0.5 }, spp: 4, seed: 0 }
     }
 
-    pub(super) fn film(&mut self, o: usize) -> Result<(u32, u32, Filter), SceneError> {
+    /// `<film type="hdrfilm">`: width, height, the crop window (`crop_offset_x/y`, 0, and
+    /// `crop_width/height`, the film size, as Mitsuba 3, which also rejects a window past the
+    /// film's edge): the image is the window, rendered as
+    /// that part of the whole film) and the reconstruction filter.
+    #[allow(clippy::type_complexity)]
+    pub(super) fn film(
+        &mut self,
+        o: usize,
+    ) -> Result<(u32, u32, Filter, Option<((u32, u32), (u32, u32))>), SceneError> {
         let obj = &self.tree.objects[o];
         if obj.ty != "hdrfilm" {
             return Err(obj.loc.error(format!("unknown film type '{}' (supported: hdrfilm)", obj.ty)));
@@ -202,12 +214,17 @@ impl<'t> Builder<'t> {
                 .loc
                 .error(format!("film {width}x{height} is too large (at most {MAX_FILM_PIXELS} pixels)")));
         }
-        for k in ["crop_offset_x", "crop_offset_y", "crop_width", "crop_height"] {
-            let k: &'static str = k;
-            if let Some(q) = p.get(k) {
-                return Err(q.loc.error(format!("{k}: crop windows are not supported yet")));
-            }
+        let ox = p.int_in("crop_offset_x", 0, 0, width - 1)?;
+        let oy = p.int_in("crop_offset_y", 0, 0, height - 1)?;
+        let cw = p.int_in("crop_width", width, 1, width)?;
+        let ch = p.int_in("crop_height", height, 1, height)?;
+        if ox + cw > width || oy + ch > height {
+            return Err(obj.loc.error(format!(
+                "invalid crop window: crop_offset ({ox}, {oy}) + crop size ({cw}, {ch}) exceeds the film ({width}x{height})"
+            )));
         }
+        let crop = (ox, oy, cw, ch) != (0, 0, width, height);
+        let crop = crop.then_some(((ox as u32, oy as u32), (cw as u32, ch as u32)));
         self.ignored_format(&p, "file_format", &["openexr", "exr"])?;
         self.ignored_format(&p, "pixel_format", &["rgb", "rgba"])?;
         self.ignored_format(&p, "component_format", &["float16", "float32"])?;
@@ -222,7 +239,7 @@ impl<'t> Builder<'t> {
             None => Filter::Gaussian { stddev: 0.5 },
         };
         p.finish()?;
-        Ok((width as u32, height as u32, filter))
+        Ok((width as u32, height as u32, filter, crop))
     }
 
     /// Film output settings caustic does not use: silent for the usual values, else a warning.

@@ -5,6 +5,7 @@ use super::tree::{Kind, Params};
 use crate::light::{AreaLight, Light};
 use crate::math::{Mat3, Transform};
 use crate::scene::mesh_io::{read_obj, read_ply, MeshData};
+use crate::scene::serialized::read_serialized;
 use crate::scene::SceneError;
 use crate::shape::{Cylinder, Disk, Geometry, Shape, Sphere, TriangleMesh};
 use crate::texture::Texture;
@@ -115,7 +116,7 @@ impl<'t> Builder<'t> {
         let to_world = p.transform("to_world")?;
         let flip_normals = p.bool("flip_normals", false)?;
         let geom = match obj.ty.as_str() {
-            "obj" | "ply" => {
+            "obj" | "ply" | "serialized" => {
                 let (file, floc) = p.string_required("filename")?;
                 let face_normals = p.bool("face_normals", false)?;
                 let path = floc.resolve(file, &self.search_dirs());
@@ -123,6 +124,9 @@ impl<'t> Builder<'t> {
                 let data = if obj.ty == "obj" {
                     let flip_tex = p.bool("flip_tex_coords", true)?;
                     read_obj(&path, flip_tex)
+                } else if obj.ty == "serialized" {
+                    let index = p.int_in("shape_index", 0, 0, u32::MAX as i64)?;
+                    read_serialized(&path, index as usize)
                 } else {
                     read_ply(&path)
                 }
@@ -160,7 +164,7 @@ impl<'t> Builder<'t> {
             "shapegroup" => return Err(obj.loc.error("a shapegroup can only appear at the top level of the scene")),
             other => {
                 return Err(obj.loc.error(format!(
-                    "unknown shape type '{other}' (supported: obj, ply, rectangle, disk, sphere, cylinder, cube, shapegroup, instance)"
+                    "unknown shape type '{other}' (supported: obj, ply, serialized, rectangle, disk, sphere, cylinder, cube, shapegroup, instance)"
                 )))
             }
         };
@@ -203,6 +207,10 @@ impl<'t> Builder<'t> {
         }
         let p = Params::new(self.tree, e);
         let radiance = self.texture_param(&p, "radiance", 1.0)?;
+        if !radiance.mesh_attributes().is_empty() {
+            let l = p.get("radiance").map(|q| &q.loc).unwrap_or(&obj.loc);
+            return Err(l.error("a mesh_attribute texture as an emitter's radiance is not supported yet"));
+        }
         self.sampling_weight(&p)?;
         p.finish()?;
         Ok(radiance)
@@ -213,6 +221,7 @@ impl<'t> Builder<'t> {
         let geometry = match t.geom {
             Geom::Mesh { data, face_normals } => {
                 let data = Arc::try_unwrap(data).unwrap_or_else(|a| (*a).clone());
+                let faces_given = data.indices.len();
                 let build = TriangleMesh::new(
                     data.positions,
                     data.normals,
@@ -237,7 +246,11 @@ impl<'t> Builder<'t> {
                         format!("dropped {} degenerate (zero-area) triangles", build.degenerate_dropped),
                     );
                 }
-                Geometry::Mesh(build.mesh)
+                let mesh = build
+                    .mesh
+                    .with_attributes(data.attributes, &build.kept, faces_given)
+                    .map_err(|e| obj.loc.error(format!("invalid mesh: {e}")))?;
+                Geometry::Mesh(mesh)
             }
             Geom::Rectangle => Geometry::Mesh(TriangleMesh::rectangle(&t.to_world, t.flip_normals)),
             Geom::Cube => Geometry::Mesh(TriangleMesh::cube(&t.to_world, t.flip_normals)),

@@ -2,10 +2,13 @@
 
 use super::build::Builder;
 use super::tree::{Kind, Loc, Params, Value};
-use crate::image_io::read_image;
+use crate::image_io::read_image_with_depth;
 use crate::math::Color;
 use crate::scene::SceneError;
-use crate::texture::{Bitmap, Checkerboard, Texture};
+use crate::shape::Geometry;
+use crate::texture::bitmap::{FilterType, Sampling, SourceDepth, StorageFormat, WrapMode};
+use crate::texture::mesh_attribute::BoundAttribute;
+use crate::texture::{Bitmap, Checkerboard, MeshAttributeTexture, Texture};
 use std::path::Path;
 use std::sync::Arc;
 
@@ -39,6 +42,10 @@ impl<'t> Builder<'t> {
             let t = self.checkerboard(o);
             self.leave();
             t?
+        } else if self.tree.objects[o].ty == "mesh_attribute" {
+            self.mesh_attribute(o)?
+        } else if self.tree.objects[o].ty == "rawconstant" {
+            Texture::Constant(self.rawconstant(o)?)
         } else {
             Texture::Bitmap(self.bitmap_texture(o)?)
         };
@@ -58,54 +65,158 @@ impl<'t> Builder<'t> {
         Ok(Texture::Checkerboard(Arc::new(Checkerboard { color0, color1, to_uv })))
     }
 
-    /// A `<texture type="bitmap">` as a bitmap (also for normal maps).
+    /// Mitsuba 3's `rawconstant` (src/spectra/rawconstant.cpp): `value`, a float or a
+    /// `<vector>`, returned as it is (no colour conversion; finite values, negative allowed).
+    fn rawconstant(&mut self, o: usize) -> Result<Color, SceneError> {
+        let p = Params::new(self.tree, o);
+        let obj = &self.tree.objects[o];
+        let prop = p.get("value").ok_or_else(|| obj.loc.error("rawconstant needs a value (<float> or <vector>)"))?;
+        let c = match prop.value {
+            Value::Float(f) => Color::splat(f as f32),
+            Value::Integer(i) => Color::splat(i as f32),
+            Value::Vector(v) | Value::Point(v) => Color::new(v.x, v.y, v.z),
+            _ => return Err(p.type_error(prop, "a <float> or <vector>")),
+        };
+        if ![c.r, c.g, c.b].iter().all(|v| v.is_finite()) {
+            return Err(prop.loc.error("rawconstant value must be finite"));
+        }
+        p.finish()?;
+        Ok(c)
+    }
+
+    /// `<texture type="mesh_attribute">`: name ("vertex_…" or "face_…") and scale (1); bound to
+    /// the shapes' attributes when the scene is complete ([`Builder::bind_mesh_attributes`]).
+    fn mesh_attribute(&mut self, o: usize) -> Result<Texture, SceneError> {
+        let p = Params::new(self.tree, o);
+        let (name, nloc) = p.string_required("name")?;
+        if !name.starts_with("vertex_") && !name.starts_with("face_") {
+            return Err(
+                nloc.error(format!("invalid mesh attribute name '{name}': it must start with 'vertex_' or 'face_'"))
+            );
+        }
+        let scale = p.float("scale", 1.0)?;
+        if !scale.is_finite() {
+            return Err(p.get("scale").map(|q| &q.loc).unwrap_or(p.loc()).error("scale must be finite"));
+        }
+        p.finish()?;
+        let t = Arc::new(MeshAttributeTexture::new(name.to_string(), scale));
+        self.mesh_attribute_textures.push((t.clone(), nloc.clone()));
+        Ok(Texture::MeshAttribute(t))
+    }
+
+    /// Gives every `mesh_attribute` texture the attribute of each shape that has it; a
+    /// texture whose attribute no mesh of the scene has is an error (a misspelt name).
+    pub(super) fn bind_mesh_attributes(&mut self) -> Result<(), SceneError> {
+        for (t, loc) in std::mem::take(&mut self.mesh_attribute_textures) {
+            let mut any = false;
+            let per_shape = self
+                .shapes
+                .iter()
+                .map(|s| match &s.geometry {
+                    Geometry::Mesh(m) => m.attribute(&t.name).map(|a| {
+                        any = true;
+                        BoundAttribute {
+                            attribute: a.clone(),
+                            indices: Arc::new(m.indices.clone()),
+                            positions: Arc::new(m.positions.clone()),
+                        }
+                    }),
+                    _ => None,
+                })
+                .collect();
+            if !any {
+                let mut names: Vec<&str> = self
+                    .shapes
+                    .iter()
+                    .filter_map(|s| match &s.geometry {
+                        Geometry::Mesh(m) => Some(m.attributes.iter().map(|a| a.name.as_str())),
+                        _ => None,
+                    })
+                    .flatten()
+                    .collect();
+                names.sort();
+                names.dedup();
+                let have = if names.is_empty() {
+                    "no mesh has attributes".to_string()
+                } else {
+                    format!("attributes present: {}", names.join(", "))
+                };
+                return Err(loc.error(format!("no mesh in the scene has the attribute '{}' ({have})", t.name)));
+            }
+            t.bind(per_shape);
+        }
+        Ok(())
+    }
+
+    /// A `<texture type="bitmap">` as a bitmap (also for normal maps); parameters in
+    /// `texture/bitmap.rs`.
     pub(super) fn bitmap_texture(&mut self, o: usize) -> Result<Arc<Bitmap>, SceneError> {
         let obj = &self.tree.objects[o];
+        if obj.ty == "rawconstant" {
+            // A constant as a 1×1 bitmap: the same value at every uv (e.g. a constant normal map).
+            return Ok(Arc::new(Bitmap::new(1, 1, vec![self.rawconstant(o)?])));
+        }
         if obj.ty != "bitmap" {
-            return Err(obj.loc.error(format!("unknown texture type '{}' (supported: bitmap, checkerboard)", obj.ty)));
+            return Err(obj.loc.error(format!(
+                "unknown texture type '{}' (supported: bitmap, checkerboard, mesh_attribute, rawconstant)",
+                obj.ty
+            )));
         }
         let p = Params::new(self.tree, o);
         let (file, floc) = p.string_required("filename")?;
         let raw = p.bool("raw", false)?;
-        match p.string("filter_type", "bilinear")? {
-            "bilinear" => {}
-            "nearest" => self.warn(&obj.loc, "filter_type 'nearest' is not supported; using bilinear filtering"),
-            other => {
-                return Err(p
-                    .get("filter_type")
-                    .map(|q| &q.loc)
-                    .unwrap_or(&obj.loc)
-                    .error(format!("unknown filter_type '{other}' (expected bilinear or nearest)")))
-            }
-        }
-        match p.string("wrap_mode", "repeat")? {
-            "repeat" => {}
-            m @ ("mirror" | "clamp") => self.warn(&obj.loc, format!("wrap_mode '{m}' is not supported; using repeat")),
-            other => {
-                return Err(p
-                    .get("wrap_mode")
-                    .map(|q| &q.loc)
-                    .unwrap_or(&obj.loc)
-                    .error(format!("unknown wrap_mode '{other}' (expected repeat, mirror or clamp)")))
-            }
-        }
-        if let Some(q) = p.get("to_uv") {
-            return Err(q.loc.error("to_uv on bitmap textures is not supported yet"));
-        }
+        let choice = |name: &'static str, default: &'static str, options: &[&str]| -> Result<usize, SceneError> {
+            let v = p.string(name, default)?;
+            options.iter().position(|o| *o == v).ok_or_else(|| {
+                p.get(name).map(|q| &q.loc).unwrap_or(&obj.loc).error(format!(
+                    "unknown {name} '{v}' (expected {})",
+                    options.iter().map(|o| format!("'{o}'")).collect::<Vec<_>>().join(", ")
+                ))
+            })
+        };
+        let filter =
+            [FilterType::Bilinear, FilterType::Nearest][choice("filter_type", "bilinear", &["bilinear", "nearest"])?];
+        let wrap = [WrapMode::Repeat, WrapMode::Mirror, WrapMode::Clamp]
+            [choice("wrap_mode", "repeat", &["repeat", "mirror", "clamp"])?];
+        let format = [
+            StorageFormat::Auto,
+            StorageFormat::Variant,
+            StorageFormat::Float16,
+            StorageFormat::Float16,
+            StorageFormat::UInt8,
+        ][choice("format", "auto", &["auto", "variant", "float16", "fp16", "uint8"])?];
+        // Mitsuba's CUDA hardware interpolation switch: nothing to switch here.
+        p.bool("accel", true)?;
+        let m = p.transform("to_uv")?.m;
         p.finish()?;
+        let to_uv = [m.x_axis.x, m.y_axis.x, m.w_axis.x, m.x_axis.y, m.y_axis.y, m.w_axis.y];
         let path = floc.resolve(file, &self.search_dirs());
         self.note_file(&path);
-        self.load_bitmap(&path, raw, floc)
+        let (base, depth) = self.load_bitmap_with_depth(&path, raw, floc)?;
+        let srgb = !raw && depth != SourceDepth::Float;
+        let stored = Bitmap::clone(&base).stored_as(format, depth, srgb);
+        Ok(Arc::new(stored.with_sampling(Sampling { filter, wrap, to_uv })))
     }
 
     pub(super) fn load_bitmap(&mut self, path: &Path, raw: bool, loc: &Loc) -> Result<Arc<Bitmap>, SceneError> {
+        self.load_bitmap_with_depth(path, raw, loc).map(|(b, _)| b)
+    }
+
+    /// An image file as linear texels (cached per file and `raw`), and the depth it stored.
+    fn load_bitmap_with_depth(
+        &mut self,
+        path: &Path,
+        raw: bool,
+        loc: &Loc,
+    ) -> Result<(Arc<Bitmap>, SourceDepth), SceneError> {
         let key = (path.to_path_buf(), raw);
         if let Some(b) = self.bitmaps.get(&key) {
             return Ok(b.clone());
         }
-        let b = Arc::new(read_image(path, raw).map_err(|e| loc.error(format!("cannot load image: {e}")))?);
-        self.bitmaps.insert(key, b.clone());
-        Ok(b)
+        let (b, depth) = read_image_with_depth(path, raw).map_err(|e| loc.error(format!("cannot load image: {e}")))?;
+        let entry = (Arc::new(b), depth);
+        self.bitmaps.insert(key, entry.clone());
+        Ok(entry)
     }
 
     // -----------------------------------------------------------------------------------------
