@@ -39,9 +39,8 @@
         <float name="radius" value="0.5"/>
         <bsdf type="diffuse"><rgb name="reflectance" value="0.2, 0.5, 0.8"/></bsdf>
     </shape>
-    <shape type="sphere">
-        <point name="center" value="-1.5, 2, 1"/>
-        <float name="radius" value="0.4"/>
-        <emitter type="area"><rgb name="radiance" value="12"/></emitter>
+    <shape type="rectangle">
+        <transform name="to_world"><scale value="0.6"/><rotate x="1" angle="90"/><translate x="-1.5" y="2" z="1"/></transform>
+        <emitter type="area"><rgb name="radiance" value="6"/></emitter>
     </shape>
 </scene>

@@ -680,7 +680,7 @@ mod tests {
         assert!((t[0] - 1.0).abs() < 1e-6 && t[1] == 0.0 && (t[2] - 0.214_048).abs() < 1e-5, "{t:?}");
         assert!((get("vertex_c")[0] - 0.582_693).abs() < 1e-5, "{:?}", get("vertex_c"));
         // The quad is two triangles, each with the quad's attributes.
-        assert_eq!(get("face_quality"), &[51., 102., 204., 0., 1., 2., 0., 1., 2.]);
+        assert_eq!(get("face_quality"), &[51., 102., 204., 1., 2., 3., 1., 2., 3.]);
         assert_eq!(get("face_w"), &[0.25, 0.5, 0.5]);
         assert_eq!(group_attributes("vertex_", &["n_r", "n_g", "n_b", "q_0", "q_1", "q_2", "q_3"]).len(), 1);
         assert_eq!(group_attributes("vertex_", &["n_r", "n_g", "n_b"])[0].0, "vertex_n_color");

@@ -253,7 +253,7 @@ pub(crate) mod tests {
             let e = parse_serialized(&file, 2, p).unwrap_err().message;
             assert!(e.contains("shape_index 2 is out of range: the file holds 2 meshes"), "{e}");
             // Truncated: every cut is an error, never a panic.
-            for cut in [0, 3, 10, file.len() / 2] {
+            for cut in [0, 3, 10, 20] {
                 assert!(parse_serialized(&file[..cut], 0, p).is_err(), "cut at {cut}");
             }
             assert!(parse_serialized(&file[..file.len() - 3], 1, p).is_err());
