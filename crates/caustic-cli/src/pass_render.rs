@@ -35,6 +35,12 @@ pub(super) fn render_job(
             )));
         }
     }
+    if checkpointing && (job.render.integrator.name() == "moment" || job.render.integrator.name() == "aov") {
+        return Err(input_err(format!(
+            "--checkpoint/--resume: '{name}' writes extra channels (AOVs), which pass checkpoints do not keep; \
+             render it without a checkpoint"
+        )));
+    }
     if args.variance.is_some() && resume.is_some() {
         return Err(input_err(
             "--variance cannot continue a --resume: the checkpoint keeps the passes' sums, not their batches",
@@ -185,7 +191,7 @@ pub(super) fn render_job(
     };
     let checkpoint_path = args.checkpoint.clone().or_else(|| resume.as_ref().map(|(p, _)| p.clone()));
     let (scene_path, scene_hash, defines, integrator_override, params) = checkpoint_meta;
-    let write_all = |buffer: &PassBuffer| -> anyhow::Result<()> {
+    let write_all = |buffer: &PassBuffer, channels: &[image_io::Channel]| -> anyhow::Result<()> {
         if let Some(path) = &checkpoint_path {
             let ckpt = PassCheckpoint {
                 scene_path: scene_path.as_ref().map(|p| p.to_string_lossy().into_owned()),
@@ -199,11 +205,29 @@ pub(super) fn render_job(
         }
         let image = buffer.image();
         for out in &outputs {
-            image_io::write_image(out, w, h, &image, args.exposure)
+            image_io::write_image_channels(out, w, h, &image, channels, args.exposure)
                 .with_context(|| format!("writing {}", out.display()))?;
         }
         Ok(())
     };
+    // The extra channels (moment, aov) of this run, developed with the image's weights.
+    let channels_of = |e: &dyn Estimator, buffer: &PassBuffer| -> Vec<image_io::Channel> {
+        let names = e.channel_names();
+        if names.is_empty() {
+            return Vec::new();
+        }
+        let film = caustic::film::ChannelFilm { width: w, height: h, names, data: e.channel_sums() };
+        caustic::film::develop_channels(&film, &buffer.data)
+    };
+    if !estimator.channel_names().is_empty() {
+        for out in outputs.iter().filter(|p| !p.extension().is_some_and(|e| e.eq_ignore_ascii_case("exr"))) {
+            eprintln!(
+                "warning: {} holds RGB only; the {} extra channels of '{name}' go to .exr outputs only",
+                out.display(),
+                estimator.channel_names().len()
+            );
+        }
+    }
     // The passes held so far: a resumed checkpoint's and this run's.
     let name = render_job.integrator.name();
     let resumed = resume.as_ref().map(|(_, c)| c.buffer.clone());
@@ -267,7 +291,7 @@ pub(super) fn render_job(
             }
         }
         if periodic && batch.output_due && !batch.last && write_error.is_none() {
-            let r = buffer_of(e, run_start.elapsed().as_secs_f64()).and_then(|b| write_all(&b));
+            let r = buffer_of(e, run_start.elapsed().as_secs_f64()).and_then(|b| write_all(&b, &channels_of(e, &b)));
             if let Err(err) = r {
                 write_error = Some(err);
                 stop.store(true, Ordering::SeqCst);
@@ -281,7 +305,7 @@ pub(super) fn render_job(
     let done = result.passes_this_run;
     let invalid = estimator.invalid_samples();
     let buffer = buffer_of(&*estimator, run_start.elapsed().as_secs_f64())?;
-    write_all(&buffer)?;
+    write_all(&buffer, &channels_of(&*estimator, &buffer))?;
     if let (Some(v), Some(path)) = (&variance, &args.variance) {
         write_variance(path, w, h, v)?;
     }

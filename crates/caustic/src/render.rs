@@ -15,7 +15,7 @@
 //!   whatever the budget, the batches or the machine.
 
 use crate::estimator::{Estimator, PixelEstimator};
-use crate::film::Film;
+use crate::film::{ChannelFilm, Film};
 use crate::integrator::Integrator;
 use crate::scene::Scene;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -64,6 +64,8 @@ pub struct RenderResult {
     pub interrupted: bool,
     /// Samples whose radiance was NaN, infinite or negative (replaced by black).
     pub invalid_samples: u64,
+    /// The extra channels (AOVs of `moment`, `aov`), developed; empty for the others.
+    pub channels: Vec<crate::film::Channel>,
 }
 
 impl RenderResult {
@@ -206,12 +208,20 @@ pub fn render_estimator<E: Estimator + ?Sized>(scene: &Scene, e: &mut E, opts: &
     let r = run(e, &run_opts, &mut |_, _| {});
     let mut film = Film::new(scene.camera.width, scene.camera.height, scene.filter);
     film.data = e.sums();
+    let names = e.channel_names();
+    let channels = if names.is_empty() {
+        Vec::new()
+    } else {
+        let (width, height) = (film.width, film.height);
+        crate::film::develop_channels(&ChannelFilm { width, height, names, data: e.channel_sums() }, &film.data)
+    };
     RenderResult {
         film,
         spp_done: r.passes_this_run,
         elapsed: start.elapsed(),
         interrupted: r.interrupted,
         invalid_samples: e.invalid_samples(),
+        channels,
     }
 }
 

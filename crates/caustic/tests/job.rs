@@ -107,6 +107,12 @@ fn every_registered_estimator_builds_from_its_name_with_defaults() {
     let names = registry::name_list();
     assert_eq!(names.len(), registry::REGISTRY.len());
     for name in &names {
+        if matches!(*name, "moment" | "aov") {
+            // Wrappers: they need a nested integrator (or AOVs) to have anything to render.
+            let e = registry::defaults(name).unwrap_err().to_string();
+            assert!(e.contains("nested"), "{name}: {e}");
+            continue;
+        }
         let s = registry::defaults(name).unwrap_or_else(|e| panic!("{name}: {e}"));
         // Aliases (ptracer, bpm) build the settings of the name they stand for.
         let canonical = match *name {

@@ -4,7 +4,7 @@
 //!
 //! | family | a pass | adapter |
 //! |---|---|---|
-//! | per-pixel (`path`, `photonmapper`) | one sample per pixel, sample index = pass index | [`PixelEstimator`] |
+//! | per-pixel (`path`, `photonmapper`, `direct`, `moment`, `aov`) | one sample per pixel, sample index = pass index | [`PixelEstimator`] |
 //! | bidirectional (`lighttracer`, `bdpt`, `vcm`, `bpm`, `vcm:ppm`) | one iteration (a light subpath per pixel, its merge radius) | [`BidirEstimator`] |
 //! | progressive (`ppm`, `sppm`, `pppm`) | a photon pass and its eye pass | [`ProgressiveEstimator`] |
 //!
@@ -64,6 +64,19 @@ pub trait Estimator {
         0
     }
 
+    /// Names of the extra channels the estimate carries beside RGB (the AOVs of `moment` and
+    /// `aov`, named as Mitsuba names them); empty for the others.
+    fn channel_names(&self) -> Vec<String> {
+        Vec::new()
+    }
+
+    /// Σ w·v per pixel and extra channel (`channel_names().len()` values per pixel, row-major
+    /// from the top-left) over the passes done, with the weights Σ w of [`Estimator::sums`]:
+    /// [`crate::film::develop_channels`] develops them. Empty without extra channels.
+    fn channel_sums(&self) -> Vec<f64> {
+        Vec::new()
+    }
+
     /// Messages from building the estimator (e.g. a preprocess cut short).
     fn warnings(&self) -> Vec<String> {
         Vec::new()
@@ -101,6 +114,12 @@ impl<E: Estimator + ?Sized> Estimator for Box<E> {
     }
     fn invalid_samples(&self) -> u64 {
         (**self).invalid_samples()
+    }
+    fn channel_names(&self) -> Vec<String> {
+        (**self).channel_names()
+    }
+    fn channel_sums(&self) -> Vec<f64> {
+        (**self).channel_sums()
     }
     fn warnings(&self) -> Vec<String> {
         (**self).warnings()

@@ -1,4 +1,4 @@
-//! The adapter of the per-pixel integrators (`path`, `photonmapper`): a pass is one sample per
+//! The adapter of the per-pixel integrators (`path`, `photonmapper`, `direct`, `moment`, `aov`): a pass is one sample per
 //! pixel, over tiles in parallel (rayon). Random numbers are keyed on (seed, pixel, sample
 //! index) and tiles merge in a fixed order, so the image is identical for any thread count. A
 //! stop flag ends a batch after the current tile (the unfinished batch is dropped). Batch
@@ -7,7 +7,7 @@
 //! whether there is a budget, never on the thread count or the clock.
 
 use super::Estimator;
-use crate::film::{Block, Film};
+use crate::film::{Block, ChannelBlock, ChannelFilm, Film};
 use crate::integrator::Integrator;
 use crate::math::{Color, Sampler};
 use crate::scene::Scene;
@@ -35,6 +35,9 @@ pub struct PixelEstimator<'a, I: Deref<Target = Integrator>> {
     film: Film,
     tiles: Vec<(u32, u32, u32, u32)>,
     blocks: Vec<Block>,
+    /// The extra channels (`moment`, `aov`): a film and one block per tile; None without.
+    channels: Option<ChannelFilm>,
+    channel_blocks: Vec<Option<ChannelBlock>>,
     invalid: u64,
 }
 
@@ -53,16 +56,32 @@ impl<'a, I: Deref<Target = Integrator>> PixelEstimator<'a, I> {
             })
             .collect();
         let blocks = tiles.iter().map(|&(x, y, tw, th)| film.block(x, y, tw, th)).collect();
-        PixelEstimator { scene, integrator, seed, first: first_sample, done: 0, film, tiles, blocks, invalid: 0 }
+        let names = integrator.channel_names();
+        let n = names.len();
+        let channels = (n > 0).then(|| ChannelFilm::new(w, h, names));
+        let channel_blocks = tiles
+            .iter()
+            .map(|&(x, y, tw, th)| (n > 0).then(|| ChannelBlock::new(x, y, tw, th, scene.filter, n)))
+            .collect();
+        PixelEstimator {
+            scene,
+            integrator,
+            seed,
+            first: first_sample,
+            done: 0,
+            film,
+            tiles,
+            blocks,
+            channels,
+            channel_blocks,
+            invalid: 0,
+        }
     }
 }
 
 impl<I: Deref<Target = Integrator>> Estimator for PixelEstimator<'_, I> {
     fn name(&self) -> &'static str {
-        match &*self.integrator {
-            Integrator::Path(_) => "path",
-            Integrator::PhotonMap(_) => "photonmapper",
-        }
+        self.integrator.name()
     }
 
     fn independent_passes(&self) -> bool {
@@ -89,13 +108,42 @@ impl<I: Deref<Target = Integrator>> Estimator for PixelEstimator<'_, I> {
         let seed = self.seed;
         let invalid = AtomicU64::new(0);
         let stopped = AtomicBool::new(false);
-        self.blocks.par_iter_mut().zip(self.tiles.par_iter()).for_each(|(block, &(x0, y0, tw, th))| {
+        let tiles = self.blocks.par_iter_mut().zip(self.channel_blocks.par_iter_mut()).zip(self.tiles.par_iter());
+        tiles.for_each(|((block, channel_block), &(x0, y0, tw, th))| {
             if stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
                 stopped.store(true, Ordering::Relaxed);
                 return;
             }
             block.clear();
             let mut bad = 0u64;
+            if let Some(cb) = channel_block {
+                // Extra channels: the sample's values splatted beside its radiance.
+                cb.clear();
+                let mut values = vec![0.0f32; cb.channels];
+                for y in y0..y0 + th {
+                    for x in x0..x0 + tw {
+                        let pixel = y * w + x;
+                        for s in s0..s0.saturating_add(count) {
+                            let mut sampler = Sampler::new(seed, 0, pixel, s);
+                            let pos = Vec2::new(x as f32, y as f32) + sampler.next_2d();
+                            let lens = sampler.next_2d();
+                            let ray = scene.camera.generate_ray(pos, lens);
+                            let mut l = integrator.sample(scene, &ray, &mut sampler, &mut values);
+                            if !l.is_valid() {
+                                bad += 1;
+                                l = Color::BLACK;
+                            }
+                            block.put(pos, l);
+                            cb.put(pos, &values);
+                        }
+                    }
+                }
+                integrator.flush_counters();
+                if bad > 0 {
+                    invalid.fetch_add(bad, Ordering::Relaxed);
+                }
+                return;
+            }
             for y in y0..y0 + th {
                 for x in x0..x0 + tw {
                     let pixel = y * w + x;
@@ -125,6 +173,11 @@ impl<I: Deref<Target = Integrator>> Estimator for PixelEstimator<'_, I> {
         for b in &self.blocks {
             self.film.merge(b);
         }
+        if let Some(film) = &mut self.channels {
+            for b in self.channel_blocks.iter().flatten() {
+                film.merge(b);
+            }
+        }
         self.done += count;
         count
     }
@@ -145,8 +198,16 @@ impl<I: Deref<Target = Integrator>> Estimator for PixelEstimator<'_, I> {
         self.invalid
     }
 
+    fn channel_names(&self) -> Vec<String> {
+        self.channels.as_ref().map(|c| c.names.clone()).unwrap_or_default()
+    }
+
+    fn channel_sums(&self) -> Vec<f64> {
+        self.channels.as_ref().map(|c| c.data.clone()).unwrap_or_default()
+    }
+
     fn warnings(&self) -> Vec<String> {
-        self.integrator.warnings().to_vec()
+        self.integrator.warnings()
     }
 
     fn report(&self, before: bool) -> Vec<String> {

@@ -4,6 +4,10 @@
 //! Σ w·L / Σ w. Tiles accumulate into private blocks that are merged in a fixed order, so the
 //! image does not depend on the thread count.
 
+pub mod channels;
+
+pub use channels::{develop_channels, Channel, ChannelBlock, ChannelFilm};
+
 use crate::math::Color;
 use glam::Vec2;
 

@@ -53,6 +53,68 @@ fn atomic_write(path: &Path, write: impl FnOnce(&Path) -> Result<(), ImageError>
     }
 }
 
+/// One named image channel (an AOV such as Mitsuba's `_arg_0.X` or `dd.y.T`), row-major from
+/// the top-left.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Channel {
+    pub name: String,
+    pub values: Vec<f32>,
+}
+
+/// Writes the image with extra named channels: an EXR gets R, G, B and every channel (32-bit
+/// float, the names as given; EXR stores channels sorted by name, readers find them by name);
+/// the other formats hold RGB only, so they get the image alone (callers say so).
+pub fn write_image_channels(
+    path: &Path,
+    width: u32,
+    height: u32,
+    data: &[Color],
+    channels: &[Channel],
+    exposure: f32,
+) -> Result<(), ImageError> {
+    if channels.is_empty() || extension(path) != "exr" {
+        return write_image(path, width, height, data, exposure);
+    }
+    use exr::prelude::*;
+    let (w, h) = (width as usize, height as usize);
+    let n = w * h;
+    if let Some(c) = channels.iter().find(|c| c.values.len() != n || ["R", "G", "B"].contains(&c.name.as_str())) {
+        return Err(io_err(path, format!("channel '{}' does not fit a {width}x{height} RGB image", c.name)));
+    }
+    let mut list: Vec<AnyChannel<FlatSamples>> = ["R", "G", "B"]
+        .iter()
+        .enumerate()
+        .map(|(k, name)| AnyChannel::new(*name, FlatSamples::F32(data.iter().map(|c| c.to_array()[k]).collect())))
+        .collect();
+    for c in channels {
+        list.push(AnyChannel::new(c.name.as_str(), FlatSamples::F32(c.values.clone())));
+    }
+    let layer = Layer::new((w, h), LayerAttributes::default(), Encoding::FAST_LOSSLESS, AnyChannels::sort(list.into()));
+    atomic_write(path, |tmp| Image::from_layer(layer).write().to_file(tmp).map_err(|e| io_err(path, e)))
+}
+
+/// Every channel of an EXR's first layer, by name (R, G, B among them), in the file's order.
+pub fn read_exr_channels(path: &Path) -> Result<(usize, usize, Vec<Channel>), ImageError> {
+    use exr::prelude::*;
+    let image = read()
+        .no_deep_data()
+        .largest_resolution_level()
+        .all_channels()
+        .first_valid_layer()
+        .all_attributes()
+        .from_file(path)
+        .map_err(|e| io_err(path, e))?;
+    let layer = image.layer_data;
+    let (w, h) = (layer.size.width(), layer.size.height());
+    let channels = layer
+        .channel_data
+        .list
+        .iter()
+        .map(|c| Channel { name: c.name.to_string(), values: c.sample_data.values_as_f32().collect() })
+        .collect();
+    Ok((w, h, channels))
+}
+
 pub fn write_exr(path: &Path, width: u32, height: u32, data: &[Color]) -> Result<(), ImageError> {
     atomic_write(path, |tmp| {
         let w = width as usize;
@@ -224,6 +286,17 @@ mod tests {
                 assert!((a.r - b.r).abs() < 1e-4 && (a.b - b.b).abs() < 1e-3, "{ext}: {a:?} vs {b:?}");
             }
         }
+        let extra = [Channel { name: "m2__arg_0.X".into(), values: (0..12).map(|i| i as f32 * 0.25).collect() }];
+        let p = dir.join("c.exr");
+        write_image_channels(&p, 4, 3, &data, &extra, 0.0).unwrap();
+        let (w, h, ch) = read_exr_channels(&p).unwrap();
+        assert_eq!((w, h), (4, 3));
+        let names: Vec<&str> = ch.iter().map(|c| c.name.as_str()).collect();
+        assert_eq!(names, ["B", "G", "R", "m2__arg_0.X"]);
+        assert_eq!(ch[3].values, extra[0].values);
+        assert_eq!(ch[2].values[5], 5.0);
+        let b = read_image(&p, false).unwrap();
+        assert_eq!(b.data[7].b, 107.0);
         let png = dir.join("t.png");
         write_image(&png, 4, 3, &data, 0.0).unwrap();
         assert!(read_image(&png, false).is_ok());

@@ -6,7 +6,7 @@
 //! |------------------|---------|---------|---------|
 //! | max_depth        | integer | -1      | longest path in segments (-1: unbounded; 1: only emitters seen directly) |
 //! | rr_depth         | integer | 5       | path depth at which Russian roulette starts |
-//! | hide_emitters    | boolean | false   | emitters seen directly by the camera are black |
+//! | hide_emitters    | boolean | false   | camera rays pass through area emitters and do not see the environment (Mitsuba 3's `skip_area_emitters`) |
 //! | max_sample_value | float   | 0 (off) | clamp each sample's largest channel (biased; off by default) |
 
 use crate::bsdf::TransportMode;
@@ -73,6 +73,7 @@ impl PathIntegrator {
             return Color::BLACK;
         }
         let hide = self.settings.hide_emitters;
+        let primary = &if hide { crate::transport::skip_area_emitters(scene, primary) } else { *primary };
         let walk_settings =
             WalkSettings::new(TransportMode::Radiance, max_depth, self.settings.rr_depth.max(1) as u32, false);
         let mut state = SubpathState { tmax: primary.tmax, ..SubpathState::new(primary.o, primary.d, Color::WHITE) };

@@ -46,6 +46,7 @@
 //! | irrcache_quality (quality)        | 0.5     | error bound a: records with Ward weight w > 1/a are blended (smaller: more records) |
 //! | irrcache_resolution (resolution)  | 14      | a record gathers resolution × 2·resolution stratified rays (14: 392) |
 //! | irrcache_gradients (gradients)    | true    | extrapolate records with Ward & Heckbert's rotational and translational gradients (bounded, see [`super::irradiance_cache`]) |
+//! | hide_emitters                     | false   | camera rays pass through area emitters and do not see the environment (as Mitsuba 3's `path`) |
 //!
 //! With the irradiance cache, a prepass before rendering fills the cache at the corners and
 //! centres of the pixels (a lattice of half-pixel spacing, coarse to fine in fixed waves: the
@@ -127,6 +128,7 @@ pub struct PhotonMapSettings {
     pub irrcache_quality: f32,
     pub irrcache_resolution: u32,
     pub irrcache_gradients: bool,
+    pub hide_emitters: bool,
 }
 
 impl Default for PhotonMapSettings {
@@ -150,6 +152,7 @@ impl Default for PhotonMapSettings {
             irrcache_quality: 0.5,
             irrcache_resolution: 14,
             irrcache_gradients: true,
+            hide_emitters: false,
         }
     }
 }
@@ -484,6 +487,8 @@ impl PhotonMapper {
             return Color::BLACK;
         }
         let settings = self.chain_walk(CAMERA_RR_DEPTH);
+        let hide = self.settings.hide_emitters;
+        let primary = if hide { crate::transport::skip_area_emitters(scene, primary) } else { *primary };
         let mut state = SubpathState { tmax: primary.tmax, ..SubpathState::new(primary.o, primary.d, Color::WHITE) };
         let mut l = Color::BLACK;
         let mut escaped = false;
@@ -493,11 +498,13 @@ impl PhotonMapper {
             &MisConsts::NONE,
             &mut state,
             sampler,
-            |seg, _| escaped |= seg.ending == SegmentEnding::Escaped,
+            |seg, st| escaped |= seg.ending == SegmentEnding::Escaped && !(hide && st.path_length == 1),
             |v, st, sampler| {
                 let Vertex::Surface(SurfaceVertex { si, bsdf }) = *v;
                 if let Some(light) = scene.shapes[si.shape as usize].light {
-                    l += st.throughput * scene.lights[light as usize].radiance_area(si.ng, si.uv, -st.dir);
+                    if !(hide && st.path_length == 1) {
+                        l += st.throughput * scene.lights[light as usize].radiance_area(si.ng, si.uv, -st.dir);
+                    }
                 }
                 if st.path_length == max_depth {
                     return Visit::Stop;

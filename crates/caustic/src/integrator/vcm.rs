@@ -31,6 +31,7 @@
 //! | radius_factor    | 0.003  | vcm/bpm/ppm: initial merge radius as a fraction of the scene's bounding-sphere radius (> 0) |
 //! | alpha            | 0.75   | vcm/bpm/ppm: radius reduction, r_i = r_1 · i^((α−1)/2), α ∈ (0, 1] |
 //! | heuristic        | power  | `power` (β = 2) or `balance` (β = 1) |
+//! | hide_emitters    | false  | emitters seen directly by the camera are black (paths of one segment; as Mitsuba 3's `ptracer`, the rest of the image is unchanged) |
 //!
 //! Supported lights: area emitters (any shape), point and spot lights; the camera must be a
 //! pinhole (light subpaths connect to its position). Scenes with environment, constant or
@@ -118,11 +119,21 @@ pub struct BidirSettings {
     pub alpha: f32,
     /// 2: power heuristic, 1: balance heuristic.
     pub mis_power: f32,
+    /// Emitters seen directly by the camera are black.
+    pub hide_emitters: bool,
 }
 
 impl BidirSettings {
     pub fn new(mode: BidirMode) -> BidirSettings {
-        BidirSettings { mode, max_depth: -1, rr_depth: 5, radius_factor: 0.003, alpha: 0.75, mis_power: 2.0 }
+        BidirSettings {
+            mode,
+            max_depth: -1,
+            rr_depth: 5,
+            radius_factor: 0.003,
+            alpha: 0.75,
+            mis_power: 2.0,
+            hide_emitters: false,
+        }
     }
 }
 

@@ -9,7 +9,8 @@ use crate::estimator::{BidirEstimator, Estimator, PixelEstimator, ProgressiveEst
 use crate::integrator::photon_map::Preprocess;
 use crate::integrator::vcm::BidirRenderer;
 use crate::integrator::{
-    BidirMode, BidirSettings, Integrator, IntegratorSettings, PathIntegrator, PathSettings, PhotonMapSettings,
+    AovIntegrator, AovSettings, BidirMode, BidirSettings, DirectIntegrator, DirectSettings, Integrator,
+    IntegratorSettings, MomentIntegrator, MomentSettings, PathIntegrator, PathSettings, PhotonMapSettings,
     PhotonMapper,
 };
 use crate::progressive::{ProgressiveMethod, ProgressiveRenderer, ProgressiveSettings};
@@ -45,6 +46,21 @@ pub const REGISTRY: &[Entry] = &[
         name: "photonmapper",
         summary: "Jensen's photon mapping: global and caustic maps, final gathering, irradiance cache",
         parse: |p| PhotonMapSettings::from_params(p).map(IntegratorSettings::PhotonMap),
+    },
+    Entry {
+        name: "direct",
+        summary: "direct illumination: emitter and BSDF samples combined by MIS (Mitsuba's direct)",
+        parse: |p| DirectSettings::from_params(p).map(IntegratorSettings::Direct),
+    },
+    Entry {
+        name: "moment",
+        summary: "nested per-pixel integrators with the mean and second moment of their samples as extra channels",
+        parse: |p| MomentSettings::from_params(p, &settings).map(IntegratorSettings::Moment),
+    },
+    Entry {
+        name: "aov",
+        summary: "arbitrary output variables (depth, position, normals, uv, ...) as extra channels",
+        parse: |p| AovSettings::from_params(p, &settings).map(IntegratorSettings::Aov),
     },
     Entry {
         name: "ppm",
@@ -159,15 +175,12 @@ pub fn build<'a>(
     pre: &Preprocess,
 ) -> Result<Box<dyn Estimator + 'a>, String> {
     Ok(match settings {
-        IntegratorSettings::Path(s) => Box::new(PixelEstimator::new(
-            scene,
-            Box::new(Integrator::Path(PathIntegrator::new(s.clone()))),
-            seed,
-            first,
-        )),
-        IntegratorSettings::PhotonMap(s) => {
-            let pm = PhotonMapper::build_with(scene, s.clone(), map_seed, pre);
-            Box::new(PixelEstimator::new(scene, Box::new(Integrator::PhotonMap(Box::new(pm))), seed, first))
+        IntegratorSettings::Path(_)
+        | IntegratorSettings::PhotonMap(_)
+        | IntegratorSettings::Direct(_)
+        | IntegratorSettings::Moment(_)
+        | IntegratorSettings::Aov(_) => {
+            Box::new(PixelEstimator::new(scene, Box::new(build_pixel(scene, settings, map_seed, pre)?), seed, first))
         }
         IntegratorSettings::Bidir(b) => {
             Box::new(BidirEstimator::new(BidirRenderer::new(scene, b.clone())?, seed, first))
@@ -187,14 +200,28 @@ pub fn build<'a>(
 /// `seed` for the photon mapper's maps, for callers that evaluate radiance along their own
 /// rays (tests, tools); the other families are not per-pixel (an error saying so).
 pub fn pixel_integrator(scene: &Scene, settings: &IntegratorSettings, seed: u64) -> Result<Integrator, String> {
-    match settings {
-        IntegratorSettings::Path(s) => Ok(Integrator::Path(PathIntegrator::new(s.clone()))),
-        IntegratorSettings::PhotonMap(s) => Ok(Integrator::PhotonMap(Box::new(PhotonMapper::build_with(
-            scene,
-            s.clone(),
-            seed,
-            &Preprocess::default(),
-        )))),
-        other => Err(format!("integrator '{}' is not a per-pixel integrator", other.name())),
-    }
+    build_pixel(scene, settings, seed, &Preprocess::default())
+}
+
+/// A per-pixel integrator with its preprocess (the photon mapper's maps from `map_seed`),
+/// `moment`'s and `aov`'s nested ones built the same way.
+fn build_pixel(
+    scene: &Scene,
+    settings: &IntegratorSettings,
+    map_seed: u64,
+    pre: &Preprocess,
+) -> Result<Integrator, String> {
+    let nested = |list: &[(String, IntegratorSettings)]| -> Result<Vec<(String, Integrator)>, String> {
+        list.iter().map(|(name, s)| Ok((name.clone(), build_pixel(scene, s, map_seed, pre)?))).collect()
+    };
+    Ok(match settings {
+        IntegratorSettings::Path(s) => Integrator::Path(PathIntegrator::new(s.clone())),
+        IntegratorSettings::PhotonMap(s) => {
+            Integrator::PhotonMap(Box::new(PhotonMapper::build_with(scene, s.clone(), map_seed, pre)))
+        }
+        IntegratorSettings::Direct(s) => Integrator::Direct(DirectIntegrator::new(s.clone())),
+        IntegratorSettings::Moment(m) => Integrator::Moment(Box::new(MomentIntegrator::new(nested(&m.nested)?))),
+        IntegratorSettings::Aov(a) => Integrator::Aov(Box::new(AovIntegrator::new(a.aovs.clone(), nested(&a.nested)?))),
+        other => return Err(format!("integrator '{}' is not a per-pixel integrator", other.name())),
+    })
 }

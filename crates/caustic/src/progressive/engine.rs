@@ -596,6 +596,7 @@ struct EyeSettings {
     /// Longest path in segments (u32::MAX: unbounded).
     max_depth: u32,
     specular_threshold: f32,
+    hide_emitters: bool,
 }
 
 impl EyeSettings {
@@ -603,6 +604,7 @@ impl EyeSettings {
         EyeSettings {
             max_depth: if s.max_depth < 0 { u32::MAX } else { s.max_depth as u32 },
             specular_threshold: s.specular_threshold,
+            hide_emitters: s.hide_emitters,
         }
     }
 }
@@ -634,6 +636,8 @@ fn trace_eye(scene: &Scene, eye: &EyeSettings, ray: Ray, weight: f32, sampler: &
     // vertex; Russian roulette from EYE_RR_DEPTH segments keeps endless specular chains
     // finite.
     let settings = WalkSettings::new(TransportMode::Radiance, u32::MAX, EYE_RR_DEPTH, false);
+    let hide = eye.hide_emitters;
+    let ray = if hide { crate::transport::skip_area_emitters(scene, &ray) } else { ray };
     let mut state = SubpathState { tmax: ray.tmax, ..SubpathState::new(ray.o, ray.d, Color::splat(weight)) };
     let mut escaped = Color::BLACK;
     walk(
@@ -643,7 +647,7 @@ fn trace_eye(scene: &Scene, eye: &EyeSettings, ray: Ray, weight: f32, sampler: &
         &mut state,
         sampler,
         |seg, st| {
-            if seg.ending != SegmentEnding::Escaped {
+            if seg.ending != SegmentEnding::Escaped || (hide && st.path_length == 1) {
                 return;
             }
             for &li in &scene.infinite_lights {
@@ -652,7 +656,7 @@ fn trace_eye(scene: &Scene, eye: &EyeSettings, ray: Ray, weight: f32, sampler: &
         },
         |v, st, _| {
             let Vertex::Surface(SurfaceVertex { si, bsdf }) = *v;
-            if let Some(light) = scene.shapes[si.shape as usize].light {
+            if let Some(light) = scene.shapes[si.shape as usize].light.filter(|_| !(hide && st.path_length == 1)) {
                 hit.emitted += st.throughput * scene.lights[light as usize].radiance_area(si.ng, si.uv, -st.dir);
             }
             if st.path_length >= eye.max_depth || st.path_length >= MAX_BOUNCES {

@@ -29,6 +29,7 @@
 //! | ppm_samples                     | 4       | fixed hit points per pixel, stratified (ppm only; 1 to 4096) |
 //! | eye_samples                     | 0       | sppm/pppm: camera samples per pixel and pass for emission and direct light (the first one's visible point gathers the photons); 0: automatic, ⌈photons_per_pass / pixels⌉ in [1, 64] (one eye path per photon path) |
 //! | specular_threshold (specularThreshold) | 0.1 | roughness below which a surface is specular; glass always is ([`crate::photon::tracer::is_specular`]) |
+//! | hide_emitters                   | false   | camera rays pass through area emitters and do not see the environment (as Mitsuba 3's `path`) |
 //!
 //! The scene loader rejects values outside these ranges (naming the parameter). Settings built
 //! in code are used as given, except that the engine clamps α into (0, 1] (NaN: 2/3) and treats
@@ -81,6 +82,8 @@ pub struct ProgressiveSettings {
     /// sppm/pppm camera samples per pixel and pass for emission and direct light (0: automatic).
     pub eye_samples: u32,
     pub specular_threshold: f32,
+    /// Camera rays pass through area emitters and do not see the environment.
+    pub hide_emitters: bool,
 }
 
 impl ProgressiveSettings {
@@ -96,6 +99,7 @@ impl ProgressiveSettings {
             ppm_samples: 4,
             eye_samples: 0,
             specular_threshold: 0.1,
+            hide_emitters: false,
         }
     }
 }

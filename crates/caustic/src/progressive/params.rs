@@ -73,6 +73,7 @@ impl ProgressiveSettings {
             ppm_samples,
             eye_samples,
             specular_threshold,
+            hide_emitters: p.bool("hide_emitters", d.hide_emitters)?,
         })
     }
 }

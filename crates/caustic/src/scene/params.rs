@@ -47,9 +47,13 @@ pub enum ParamValue {
     Str(String),
     /// Untyped text (`-P name=value`), parsed as the type the reader asks for.
     Text(String),
-    /// A value no parameter set reads (an XML `<rgb>`, `<transform>` or nested object
-    /// inside an `<integrator>`): the tag, for messages.
+    /// A value no parameter set reads (an XML `<rgb>`, `<transform>` or a nested object
+    /// other than an integrator inside an `<integrator>`): the tag, for messages.
     Unsupported(String),
+    /// A nested plugin (an `<integrator>` inside `moment` or `aov`), unbuilt; the parameter's
+    /// name is Mitsuba's name of the child (its `name` attribute, else `_arg_N` counting the
+    /// unnamed children), which names its output channels.
+    Plugin(Box<PluginSpec>),
 }
 
 impl ParamValue {
@@ -61,6 +65,7 @@ impl ParamValue {
             ParamValue::Str(s) => format!("the string '{s}'"),
             ParamValue::Text(s) => format!("'{s}'"),
             ParamValue::Unsupported(tag) => tag.clone(),
+            ParamValue::Plugin(spec) => format!("a nested <integrator type=\"{}\">", spec.ty),
         }
     }
 }
@@ -237,6 +242,20 @@ impl ParamSet {
         }
     }
 
+    /// The nested plugins, in the order written, with their names, marked as used.
+    pub fn plugins(&self) -> Vec<(String, &PluginSpec)> {
+        self.params
+            .iter()
+            .filter_map(|p| match &p.value {
+                ParamValue::Plugin(spec) => {
+                    p.used.set(true);
+                    Some((p.name.clone(), &**spec))
+                }
+                _ => None,
+            })
+            .collect()
+    }
+
     /// Reports the first parameter nobody read.
     pub fn finish(&self) -> Result<(), SceneError> {
         if let Some(p) = self.params.iter().find(|p| !p.used.get()) {
@@ -250,6 +269,10 @@ impl ParamSet {
                 ParamValue::Unsupported(tag) if p.name.is_empty() => {
                     p.origin.error(format!("unexpected nested {tag} in {} ({list})", self.what))
                 }
+                ParamValue::Plugin(spec) => p.origin.error(format!(
+                    "unexpected nested <integrator type=\"{}\"> in {} (only moment and aov nest integrators)",
+                    spec.ty, self.what
+                )),
                 _ => p.origin.error(format!("unknown parameter '{}' of {} ({list})", p.name, self.what)),
             });
         }
@@ -262,4 +285,13 @@ impl ParamSet {
 pub struct PluginSpec {
     pub ty: String,
     pub params: ParamSet,
+}
+
+impl PartialEq for PluginSpec {
+    /// Same type and the same named values (origins aside).
+    fn eq(&self, o: &PluginSpec) -> bool {
+        self.ty == o.ty
+            && self.params.params.len() == o.params.params.len()
+            && self.params.params.iter().zip(&o.params.params).all(|(a, b)| a.name == b.name && a.value == b.value)
+    }
 }

@@ -264,6 +264,28 @@ pub fn sample_light_mis(scene: &Scene, si: &SurfaceInteraction, bsdf: &Bsdf, sam
     })
 }
 
+/// The camera ray `ray` continued through every area emitter it meets (Mitsuba 3's
+/// `skip_area_emitters`, what `hide_emitters` does to primary rays in its `path` and
+/// `direct`): emitters seen directly are not there for the camera, which sees what lies
+/// behind them. The ray's remaining length is kept; at most 64 emitters are skipped.
+pub fn skip_area_emitters(scene: &Scene, ray: &Ray) -> Ray {
+    let mut r = *ray;
+    for _ in 0..64 {
+        let Some(si) = scene.intersect(&r) else { break };
+        if scene.shapes[si.shape as usize].light.is_none() {
+            break;
+        }
+        let next = Scene::spawn_ray(&si, r.d);
+        let tmax = r.tmax - si.t - (next.o - si.p).length();
+        if !(tmax > 0.0) {
+            // The emitter ends the ray's range: nothing behind it within the far clip.
+            return Ray::with_tmax(next.o, r.d, 0.0);
+        }
+        r = Ray::with_tmax(next.o, r.d, tmax);
+    }
+    r
+}
+
 /// MIS weight of emission found by BSDF sampling against next-event estimation (power
 /// heuristic). `pdf_li` is the solid-angle density with which NEE would have chosen the same
 /// point, before the light-selection probability; after a delta lobe NEE could not have.

@@ -65,6 +65,7 @@ impl PhotonMapSettings {
             } else {
                 p.bool("irrcache_gradients", d.irrcache_gradients)?
             },
+            hide_emitters: p.bool("hide_emitters", d.hide_emitters)?,
         })
     }
 }

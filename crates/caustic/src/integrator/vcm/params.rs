@@ -25,6 +25,7 @@ impl BidirSettings {
         let mut s = BidirSettings {
             max_depth: p.int_in("max_depth", d.max_depth as i64, -1, i32::MAX as i64)? as i32,
             rr_depth: p.int_in("rr_depth", d.rr_depth as i64, 1, i32::MAX as i64)? as i32,
+            hide_emitters: p.bool("hide_emitters", d.hide_emitters)?,
             ..d
         };
         s.mis_power = match p.string("heuristic", "power")?.as_str() {

@@ -21,7 +21,8 @@ impl Ctx<'_, '_> {
             return Color::BLACK;
         }
         if st.path_length == 1 {
-            return le;
+            // Seen directly by the camera: the only technique for it (weight 1), or hidden.
+            return if self.r.settings.hide_emitters { Color::BLACK } else { le };
         }
         let mode = self.r.settings.mode;
         if mode.uses_vm() && !mode.uses_vc() {
