@@ -32,3 +32,8 @@ done
 for s in plugins plugins_ortho; do
     python3 bench/mitsuba_compare.py reference "scenes/reference/$s.xml" --out "$out" --spp 512 --runs 64 -D res=32 --protocol mitsuba
 done
+# Mitsuba 3's `direct` integrator (issue 14 section 5): default sample split and 1 emitter + 3
+# BSDF samples (emitter_samples stays 1: Mitsuba 3.9 weights delta lights 1 per emitter sample,
+# caustic 1/emitter_samples, so they differ above 1 on the point light).
+python3 bench/mitsuba_compare.py reference scenes/reference/direct.xml --out "$out" --spp 512 --runs 64 -D res=32 --protocol mitsuba
+python3 bench/mitsuba_compare.py reference scenes/reference/direct.xml --out "$out" --spp 512 --runs 64 -D res=32 --protocol mitsuba --name direct_bs3 -D bs=3

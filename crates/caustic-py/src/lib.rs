@@ -360,6 +360,12 @@ fn render<'py>(
     info.set_item("keyboard_interrupt", keyboard)?;
     info.set_item("invalid_samples", r.invalid_samples)?;
     info.set_item("samples_per_second", r.samples_per_second())?;
+    // The extra channels of `moment` and `aov` (Mitsuba's names), each an (H, W) float32 array.
+    let channels = PyDict::new(py);
+    for c in &r.channels {
+        channels.set_item(&c.name, PyArray1::from_vec(py, c.values.clone()).reshape([h as usize, w as usize])?)?;
+    }
+    info.set_item("channels", channels)?;
     Ok((img, info))
 }
 

@@ -84,6 +84,10 @@ fn every_integrator_on_every_shipped_scene_renders_the_blessed_image() {
     for scene in shipped_scenes() {
         let rel = scene.strip_prefix(repo()).unwrap_or(&scene).to_string_lossy().replace('\\', "/");
         for name in caustic::job::registry::name_list() {
+            if matches!(name, "moment" | "aov") {
+                // Wrappers: their image is a nested integrator's (tests/integrator_wrappers.rs).
+                continue;
+            }
             let value = match render_hash(&scene, name) {
                 Ok(h) => format!("{h:016x}"),
                 Err(e) if e.starts_with("not loaded") => {

@@ -127,7 +127,8 @@ def render(
     progress -- ``progress(done, total, seconds)`` called from this thread as passes finish
         (``total`` is None under a time budget without spp); returning False stops the render.
     return_info -- also return a dict: spp, seconds, interrupted, keyboard_interrupt,
-        invalid_samples, samples_per_second.
+        invalid_samples, samples_per_second, and channels: the extra channels of the ``moment``
+        and ``aov`` integrators as {Mitsuba's name: float32 array (H, W)} (empty for the others).
     """
     _non_negative(spp=spp, seed=seed, threads=threads)
     img, info = _caustic.render(scene, integrator, time, spp, seed, threads, progress, params or None)
