@@ -800,3 +800,39 @@ fn variance_image_matches_the_spread_of_independent_renders() {
     let pv = caustic::image_io::read_image(&v2, false).unwrap();
     assert!(pv.data.iter().all(|c| c.is_valid()) && pv.mean().average() > 0.0, "pppm variance {:?}", pv.mean());
 }
+
+/// `moment` and `aov` write their channels into the EXR beside R, G, B (Mitsuba's names), a
+/// PNG output gets the image with a warning, and checkpoints refuse them.
+#[test]
+fn moment_and_aov_channels_go_into_the_exr() {
+    let dir = tmpdir("channels");
+    let scene = dir.join("m.xml");
+    std::fs::write(
+        &scene,
+        r#"<scene version="3.0.0">
+             <integrator type="moment"><integrator type="aov" name="a"><string name="aovs" value="d:depth"/>
+               <integrator type="path"/></integrator></integrator>
+             <sensor type="perspective"><transform name="to_world"><lookat origin="0,0,5" target="0,0,0" up="0,1,0"/></transform>
+               <film type="hdrfilm"><integer name="width" value="8"/><integer name="height" value="6"/></film></sensor>
+             <shape type="sphere"><bsdf type="diffuse"/></shape><emitter type="constant"/></scene>"#,
+    )
+    .unwrap();
+    let (exr, png) = (dir.join("m.exr"), dir.join("m.png"));
+    let out = bin().args(["render", "--spp", "4", "-o"]).arg(&exr).arg("-o").arg(&png).arg(&scene).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("RGB only"));
+    let (w, h, channels) = caustic::image_io::read_exr_channels(&exr).unwrap();
+    assert_eq!((w, h), (8, 6));
+    let mut names: Vec<&str> = channels.iter().map(|c| c.name.as_str()).collect();
+    names.sort();
+    let mut want = vec!["R", "G", "B"];
+    let first = ["a._arg_0.R", "a._arg_0.G", "a._arg_0.B", "a._arg_0.A", "a.d.T", "a.X", "a.Y", "a.Z"];
+    let squares: Vec<String> = first.iter().map(|n| format!("m2_{n}")).collect();
+    want.extend(first);
+    want.extend(squares.iter().map(String::as_str));
+    want.sort();
+    assert_eq!(names, want);
+    let out =
+        bin().args(["render", "--spp", "4", "--checkpoint"]).arg(dir.join("c.ckpt")).arg(&scene).output().unwrap();
+    assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
+}
