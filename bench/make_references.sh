@@ -66,3 +66,8 @@ python3 bench/mitsuba_compare.py reference scenes/reference/crop_window.xml --ou
 for a in vertex_color face_color face_weight; do
     python3 bench/mitsuba_compare.py reference scenes/reference/mesh_attribute.xml --name "mesh_attribute_$a" --out "$out" --spp 512 --runs 64 -D res=32 -D "attr=$a" --protocol mitsuba
 done
+# Mitsuba 3's `direct` integrator (issue 14 section 5): default sample split and 1 emitter + 3
+# BSDF samples (emitter_samples stays 1: Mitsuba 3.9 weights delta lights 1 per emitter sample,
+# caustic 1/emitter_samples, so they differ above 1 on the point light).
+python3 bench/mitsuba_compare.py reference scenes/reference/direct.xml --out "$out" --spp 512 --runs 64 -D res=32 --protocol mitsuba
+python3 bench/mitsuba_compare.py reference scenes/reference/direct.xml --out "$out" --spp 512 --runs 64 -D res=32 --protocol mitsuba --name direct_bs3 -D bs=3

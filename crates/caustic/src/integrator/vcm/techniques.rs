@@ -22,7 +22,8 @@ impl Ctx<'_, '_> {
             return Color::BLACK;
         }
         if st.path_length == 1 {
-            return le;
+            // Seen directly by the camera: the only technique for it (weight 1), or hidden.
+            return if self.r.settings.hide_emitters { Color::BLACK } else { le };
         }
         let mode = self.r.settings.mode;
         if mode.uses_vm() && !mode.uses_vc() {
@@ -54,7 +55,10 @@ impl Ctx<'_, '_> {
                 continue;
             }
             if st.path_length == 1 {
-                sum += le;
+                // The background seen directly by the camera: hidden as Mitsuba 3 hides it.
+                if !self.r.settings.hide_emitters {
+                    sum += le;
+                }
             } else if mode.uses_vm() && !mode.uses_vc() {
                 // Merging-only modes: paths with a non-delta vertex are the merges'.
                 if st.specular_path {
