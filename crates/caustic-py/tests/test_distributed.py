@@ -136,8 +136,9 @@ def test_scene_problems_surface_on_the_driver_before_any_task(tmp_path):
     )
     with pytest.raises(ValueError, match="absolute path"):
         cd.render(str(scene), passes=2)
-    # The bidirectional family's unsupported lights are a SceneError on the driver.
-    env = tmp_path / "env.xml"
-    env.write_text('<scene version="3.0.0"><shape type="sphere"/><emitter type="constant"/></scene>')
-    with pytest.raises(caustic.SceneError, match="constant"):
-        cd.render(str(env), "vcm", passes=2)
+    # A scene the loader refuses is a SceneError on the driver, naming what is wrong. (This
+    # used to be a constant emitter under vcm, which the bidirectional family now takes.)
+    bad = tmp_path / "bad.xml"
+    bad.write_text('<scene version="3.0.0"><shape type="sphere"/><emitter type="skylight"/></scene>')
+    with pytest.raises(caustic.SceneError, match="skylight"):
+        cd.render(str(bad), "vcm", passes=2)

@@ -127,34 +127,14 @@ impl<I: Deref<Target = Integrator>> Estimator for PixelEstimator<'_, I> {
             }
             block.clear();
             let mut bad = 0u64;
-            if let Some(cb) = channel_block {
-                // Extra channels: the sample's values splatted beside its radiance.
-                cb.clear();
-                let mut values = vec![0.0f32; cb.channels];
-                for y in y0..y0 + th {
-                    for x in x0..x0 + tw {
-                        let pixel = scene.camera.pixel_key(x, y);
-                        for s in s0..s0.saturating_add(count) {
-                            let mut sampler = Sampler::for_pixel(&pattern, seed, pixel, s);
-                            let pos = Vec2::new(x as f32, y as f32) + sampler.next_2d();
-                            let lens = sampler.next_2d();
-                            let ray = scene.camera.generate_ray(pos, lens);
-                            let mut l = integrator.sample(scene, &ray, &mut sampler, &mut values);
-                            if !l.is_valid() {
-                                bad += 1;
-                                l = Color::BLACK;
-                            }
-                            block.put(pos, l);
-                            cb.put(pos, &values);
-                        }
-                    }
+            // Extra channels (moment, aov): the sample's values splatted beside its radiance.
+            let mut values = match channel_block {
+                Some(cb) => {
+                    cb.clear();
+                    vec![0.0f32; cb.channels]
                 }
-                integrator.flush_counters();
-                if bad > 0 {
-                    invalid.fetch_add(bad, Ordering::Relaxed);
-                }
-                return;
-            }
+                None => Vec::new(),
+            };
             for y in y0..y0 + th {
                 for x in x0..x0 + tw {
                     let pixel = scene.camera.pixel_key(x, y);
@@ -163,12 +143,15 @@ impl<I: Deref<Target = Integrator>> Estimator for PixelEstimator<'_, I> {
                         let pos = Vec2::new(x as f32, y as f32) + sampler.next_2d();
                         let lens = sampler.next_2d();
                         let ray = scene.camera.generate_ray(pos, lens);
-                        let mut l = integrator.li(scene, &ray, &mut sampler);
+                        let mut l = integrator.sample(scene, &ray, &mut sampler, &mut values);
                         if !l.is_valid() {
                             bad += 1;
                             l = Color::BLACK;
                         }
                         block.put(pos, l);
+                        if let Some(cb) = channel_block.as_mut() {
+                            cb.put(pos, &values);
+                        }
                     }
                 }
             }
