@@ -184,66 +184,14 @@ impl Light {
                 let radiance = l.radiance.eval(ds.uv);
                 Some(LightSample { wi: ds.d, dist: ds.dist, p: ds.p, n: ds.n, radiance, pdf: ds.pdf, is_delta: false })
             }
-            Light::Point(l) => {
-                let to = l.position - ref_p;
-                let d2 = to.length_squared();
-                if !(d2 > 0.0) {
-                    return None;
-                }
-                let dist = d2.sqrt();
-                Some(LightSample {
-                    wi: to / dist,
-                    dist,
-                    p: l.position,
-                    n: Vec3::ZERO,
-                    radiance: l.intensity / d2,
-                    pdf: 1.0,
-                    is_delta: true,
-                })
-            }
-            Light::Spot(l) => {
-                let to = l.position - ref_p;
-                let d2 = to.length_squared();
-                if !(d2 > 0.0) {
-                    return None;
-                }
-                let dist = d2.sqrt();
-                let wi = to / dist;
-                if l.falloff(l.frame.to_local(-wi)) <= 0.0 {
-                    return None;
-                }
-                Some(LightSample {
-                    wi,
-                    dist,
-                    p: l.position,
-                    n: Vec3::ZERO,
-                    radiance: l.emitted(-wi, d2),
-                    pdf: 1.0,
-                    is_delta: true,
-                })
-            }
-            Light::Projector(l) => {
-                let to = l.position - ref_p;
-                let d2 = to.length_squared();
-                if !(d2 > 0.0) {
-                    return None;
-                }
-                let dist = d2.sqrt();
-                let wi = to / dist;
+            Light::Point(l) => delta_point_sample(l.position, ref_p, |_, d2| Some(l.intensity / d2)),
+            Light::Spot(l) => delta_point_sample(l.position, ref_p, |wi, d2| {
+                (l.falloff(l.frame.to_local(-wi)) > 0.0).then(|| l.emitted(-wi, d2))
+            }),
+            Light::Projector(l) => delta_point_sample(l.position, ref_p, |wi, d2| {
                 let intensity = l.intensity_towards(-wi);
-                if intensity.is_black() {
-                    return None;
-                }
-                Some(LightSample {
-                    wi,
-                    dist,
-                    p: l.position,
-                    n: Vec3::ZERO,
-                    radiance: intensity / d2,
-                    pdf: 1.0,
-                    is_delta: true,
-                })
-            }
+                (!intensity.is_black()).then(|| intensity / d2)
+            }),
             Light::Directional(l) => Some(LightSample {
                 wi: -l.direction,
                 dist: f32::INFINITY,
@@ -409,4 +357,24 @@ impl Light {
             Light::Envmap(l) => l.power(),
         }
     }
+}
+
+/// The sample of a light at the point `position` (point, spot, projector) seen from `ref_p`:
+/// the direction and distance to it, and the radiance `radiance(wi, d²)` gives (None: nothing
+/// reaches `ref_p`, e.g. outside a spot's cone).
+#[inline]
+fn delta_point_sample(
+    position: Vec3,
+    ref_p: Vec3,
+    radiance: impl FnOnce(Vec3, f32) -> Option<Color>,
+) -> Option<LightSample> {
+    let to = position - ref_p;
+    let d2 = to.length_squared();
+    if !(d2 > 0.0) {
+        return None;
+    }
+    let dist = d2.sqrt();
+    let wi = to / dist;
+    let radiance = radiance(wi, d2)?;
+    Some(LightSample { wi, dist, p: position, n: Vec3::ZERO, radiance, pdf: 1.0, is_delta: true })
 }
