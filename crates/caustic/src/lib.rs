@@ -18,6 +18,7 @@ pub mod integrator;
 pub mod job;
 pub mod light;
 pub mod math;
+pub mod medium;
 pub mod passes;
 pub mod photon;
 pub mod progressive;
