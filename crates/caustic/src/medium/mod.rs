@@ -17,8 +17,7 @@
 //! majorant grid, `majorant.rs`), `volume.rs` (the `constvolume` and `gridvolume` textures of
 //! Mitsuba 3, `.vol` files), `phase.rs` (isotropic and Henyey–Greenstein).
 
-use crate::math::{Color, Sampler};
-use glam::Vec3;
+use crate::math::Color;
 
 /// What free-flight sampling along a segment gave.
 #[derive(Clone, Copy, Debug)]
