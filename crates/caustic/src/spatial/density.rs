@@ -10,6 +10,21 @@
 //! | `Cone{k}`  | (1 − d/(k r)) / ((1 − 2/(3k)) π r²), k ≥ 1 (Jensen 2001, ch. 7)           |
 //! | `Gaussian` | α [1 − (1 − e^(−β d²/r²)) / (1 − e^(−β))] / r², β = 1.953              |
 //!
+//! The volumetric estimates (issue 17) need the same kernels over other dimensions: over the
+//! ball of radius r (point–point, the volume radiance estimate of Jensen & Christensen 1998:
+//! [`Kernel::weight_3d`]) and over the segment [−r, r] (beam × beam, Jarosz et al. 2011:
+//! [`Kernel::weight_1d`]); the point × beam estimate (the beam radiance estimate of Jarosz et
+//! al. 2008) is the disc kernel [`Kernel::weight`]. Each is normalised over its own domain:
+//!
+//! | kernel     | 1D: ∫ over [−r, r]                       | 3D: ∫ over the ball                       |
+//! |------------|------------------------------------------|--------------------------------------------|
+//! | `Constant` | 1 / (2r)                                 | 3 / (4π r³)                                 |
+//! | `Cone{k}`  | (1 − d/(kr)) / (2r (1 − 1/(2k)))         | (1 − d/(kr)) / (4π r³ (1/3 − 1/(4k)))       |
+//! | `Gaussian` | α₁ g(d²/r²) / r, α₁ = 0.929152           | α₃ g(d²/r²) / r³, α₃ = 0.962584             |
+//!
+//! with g(u) = 1 − (1 − e^(−βu)) / (1 − e^(−β)) and α₁, α₃ the reciprocals of ∫ g over the
+//! unit segment and ball (computed by the midpoint rule to 1e-9 and checked by the tests).
+//!
 //! Gaussian (Pavicic 1990, as used by Jensen 2001, ch. 7): ∫ over the disc of
 //! [1 − (1 − e^(−βu))/(1 − e^(−β))] with u = d²/r² gives π r² (1 − 1/(1 − e^(−β)) + 1/β), so
 //! the exact normalisation is α = 1/(π (1 − 1/(1 − e^(−β)) + 1/β)) = 0.918012; Jensen's rounded
@@ -24,6 +39,10 @@ pub const GAUSSIAN_BETA: f32 = 1.953;
 const GAUSSIAN_ONE_MINUS_EXP_BETA: f32 = 0.858_152_1;
 /// Exact α for [`GAUSSIAN_BETA`]: 1/(π (1 − 1/(1 − e^(−β)) + 1/β)).
 pub const GAUSSIAN_ALPHA: f32 = 0.918_012_2;
+/// 1 / ∫ over [−1, 1] of the Gaussian shape g(x²).
+pub const GAUSSIAN_ALPHA_1D: f32 = 0.929_152_04;
+/// 1 / ∫ over the unit ball of the Gaussian shape g(|x|²).
+pub const GAUSSIAN_ALPHA_3D: f32 = 0.962_584_4;
 
 /// A density-estimation kernel over the disc of radius r around the query point.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -55,10 +74,54 @@ impl Kernel {
             }
             Kernel::Gaussian => {
                 let u = d2 / r2;
-                GAUSSIAN_ALPHA * (1.0 - (1.0 - (-GAUSSIAN_BETA * u).exp()) / GAUSSIAN_ONE_MINUS_EXP_BETA) / r2
+                GAUSSIAN_ALPHA * gaussian_shape(u) / r2
             }
         }
     }
+
+    /// Weight at distance `d` (any sign) from the centre of the segment [−r, r], normalised to
+    /// integrate to 1 over it (beam × beam estimates); 0 outside it or when `r` is not positive.
+    #[inline]
+    pub fn weight_1d(&self, d: f32, r: f32) -> f32 {
+        let d = d.abs();
+        if !(r > 0.0) || !(d <= r) {
+            return 0.0;
+        }
+        match *self {
+            Kernel::Constant => 0.5 / r,
+            Kernel::Cone { k } => {
+                let k = k.max(1.0);
+                (1.0 - d / (k * r)) / (2.0 * r * (1.0 - 0.5 / k))
+            }
+            Kernel::Gaussian => GAUSSIAN_ALPHA_1D * gaussian_shape(d * d / (r * r)) / r,
+        }
+    }
+
+    /// Weight at squared distance `d2` from the centre of the ball of squared radius `r2`,
+    /// normalised to integrate to 1 over the ball (the volume radiance estimate, ΔV = 4/3 π r³);
+    /// 0 outside it or when `r2` is not positive.
+    #[inline]
+    pub fn weight_3d(&self, d2: f32, r2: f32) -> f32 {
+        if !(r2 > 0.0) || !(d2 <= r2) {
+            return 0.0;
+        }
+        let r3 = r2 * r2.sqrt();
+        match *self {
+            Kernel::Constant => 0.75 * INV_PI / r3,
+            Kernel::Cone { k } => {
+                let k = k.max(1.0);
+                // ∫ 4π d² (1 − d/(kr)) dd over [0, r] = 4π r³ (1/3 − 1/(4k)).
+                (1.0 - (d2 / r2).sqrt() / k) * 0.25 * INV_PI / ((1.0 / 3.0 - 0.25 / k) * r3)
+            }
+            Kernel::Gaussian => GAUSSIAN_ALPHA_3D * gaussian_shape(d2 / r2) / r3,
+        }
+    }
+}
+
+/// Pavicic's Gaussian shape g(u) = 1 − (1 − e^(−βu)) / (1 − e^(−β)), u = d²/r² ∈ [0, 1].
+#[inline]
+fn gaussian_shape(u: f32) -> f32 {
+    1.0 - (1.0 - (-GAUSSIAN_BETA * u).exp()) / GAUSSIAN_ONE_MINUS_EXP_BETA
 }
 
 #[cfg(test)]
@@ -94,6 +157,32 @@ mod tests {
         // k below 1 is clamped to 1 (otherwise the weight would turn negative inside the disc).
         assert_eq!(Kernel::Cone { k: 0.5 }.weight(0.25, 1.0), Kernel::Cone { k: 1.0 }.weight(0.25, 1.0));
         assert_eq!(Kernel::Cone { k: f32::NAN }.weight(0.25, 1.0), Kernel::Cone { k: 1.0 }.weight(0.25, 1.0));
+    }
+
+    const KERNELS: [Kernel; 5] =
+        [Kernel::Constant, Kernel::Cone { k: 1.0 }, Kernel::Cone { k: 1.1 }, Kernel::Cone { k: 3.0 }, Kernel::Gaussian];
+
+    #[test]
+    fn kernels_integrate_to_one_over_the_segment_and_the_ball() {
+        let steps = 200_000;
+        for kernel in KERNELS {
+            for r in [0.01f32, 1.0, 37.0] {
+                let h = r as f64 / steps as f64;
+                let (mut i1, mut i3) = (0.0f64, 0.0f64);
+                for i in 0..steps {
+                    let d = (i as f64 + 0.5) * h;
+                    i1 += 2.0 * kernel.weight_1d(d as f32, r) as f64 * h;
+                    i3 += kernel.weight_3d((d * d) as f32, r * r) as f64 * 4.0 * std::f64::consts::PI * d * d * h;
+                }
+                assert!((i1 - 1.0).abs() < 1e-3, "{kernel:?}, r = {r}: 1D ∫w = {i1}");
+                assert!((i3 - 1.0).abs() < 1e-3, "{kernel:?}, r = {r}: 3D ∫w = {i3}");
+            }
+            assert_eq!(kernel.weight_1d(1.01, 1.0), 0.0);
+            assert_eq!(kernel.weight_1d(-0.5, 1.0), kernel.weight_1d(0.5, 1.0));
+            assert_eq!(kernel.weight_1d(0.0, 0.0), 0.0);
+            assert_eq!(kernel.weight_3d(1.01, 1.0), 0.0);
+            assert_eq!(kernel.weight_3d(0.0, f32::NAN), 0.0);
+        }
     }
 
     #[test]
