@@ -40,7 +40,7 @@ const GAUSSIAN_ONE_MINUS_EXP_BETA: f32 = 0.858_152_1;
 /// Exact α for [`GAUSSIAN_BETA`]: 1/(π (1 − 1/(1 − e^(−β)) + 1/β)).
 pub const GAUSSIAN_ALPHA: f32 = 0.918_012_2;
 /// 1 / ∫ over [−1, 1] of the Gaussian shape g(x²).
-pub const GAUSSIAN_ALPHA_1D: f32 = 0.929_152_04;
+pub const GAUSSIAN_ALPHA_1D: f32 = 0.929_152;
 /// 1 / ∫ over the unit ball of the Gaussian shape g(|x|²).
 pub const GAUSSIAN_ALPHA_3D: f32 = 0.962_584_4;
 
