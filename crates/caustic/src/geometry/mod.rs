@@ -1,6 +1,7 @@
 //! Rays, bounds and surface interactions.
 
 pub mod bounds;
+pub mod differential;
 pub mod interaction;
 pub mod ray;
 

@@ -32,6 +32,7 @@
 //! to 1.669 and does not vanish at d = r, so it is not used.
 
 use crate::math::INV_PI;
+use glam::Vec3;
 
 /// Gaussian kernel β (Jensen 2001, ch. 7).
 pub const GAUSSIAN_BETA: f32 = 1.953;
@@ -118,6 +119,54 @@ impl Kernel {
     }
 }
 
+/// The footprint of a photon differential (issue 18; Schjøth et al. 2007, §4): the ellipse
+/// {p + α a + β b : α² + β² ≤ 1} spanned by the two position derivatives `a` and `b` (scaled
+/// by the estimator's footprint scale), with a kernel over the unit disc in (α, β).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EllipseFootprint {
+    pub a: Vec3,
+    pub b: Vec3,
+    /// The inverse of the Gram matrix [a·a a·b; a·b b·b] (so that (α, β) = G⁻¹ (a·v, b·v)),
+    /// and 1 / |a × b|, the area factor.
+    g_inv: [f32; 3],
+    inv_area: f32,
+}
+
+impl EllipseFootprint {
+    /// `None` for a degenerate footprint (parallel or zero derivatives).
+    pub fn new(a: Vec3, b: Vec3) -> Option<EllipseFootprint> {
+        let (aa, ab, bb) = (a.dot(a), a.dot(b), b.dot(b));
+        let det = aa * bb - ab * ab;
+        if !(det > 1e-30 * (aa * bb).max(1e-30)) || !det.is_finite() {
+            return None;
+        }
+        let cross = a.cross(b).length();
+        Some(EllipseFootprint { a, b, g_inv: [bb / det, -ab / det, aa / det], inv_area: 1.0 / cross })
+    }
+
+    /// The ellipse's coordinates (α, β) of the offset `v` from its centre (projected onto its
+    /// plane).
+    #[inline]
+    pub fn coordinates(&self, v: Vec3) -> (f32, f32) {
+        let (av, bv) = (self.a.dot(v), self.b.dot(v));
+        (self.g_inv[0] * av + self.g_inv[1] * bv, self.g_inv[1] * av + self.g_inv[2] * bv)
+    }
+
+    /// Weight at the offset `v` (in the ellipse's plane), normalised so that it integrates to 1
+    /// over the ellipse: the disc kernel at (α, β) on the unit disc, divided by the ellipse's
+    /// area factor |a × b|.
+    #[inline]
+    pub fn weight(&self, kernel: Kernel, v: Vec3) -> f32 {
+        let (al, be) = self.coordinates(v);
+        kernel.weight(al * al + be * be, 1.0) * self.inv_area
+    }
+
+    /// Largest extent from the centre (for bounding boxes): |a| + |b| bounds every point.
+    pub fn bounding_radius(&self) -> f32 {
+        self.a.length() + self.b.length()
+    }
+}
+
 /// Pavicic's Gaussian shape g(u) = 1 − (1 − e^(−βu)) / (1 − e^(−β)), u = d²/r² ∈ [0, 1].
 #[inline]
 fn gaussian_shape(u: f32) -> f32 {
@@ -183,6 +232,36 @@ mod tests {
             assert_eq!(kernel.weight_3d(1.01, 1.0), 0.0);
             assert_eq!(kernel.weight_3d(0.0, f32::NAN), 0.0);
         }
+    }
+
+    /// ∫ over the footprint's plane of its weight is 1, for round, stretched and sheared
+    /// ellipses (midpoint rule over a grid covering the ellipse).
+    #[test]
+    fn elliptical_footprints_integrate_to_one() {
+        let u = Vec3::new(1.0, 0.0, 0.0);
+        let w = Vec3::new(0.0, 0.6, 0.8);
+        for (a, b) in [(u * 0.1, w * 0.1), (u * 0.3, w * 0.02), (u * 0.2, (u * 0.15 + w * 0.05))] {
+            let f = EllipseFootprint::new(a, b).unwrap();
+            let ext = f.bounding_radius();
+            for kernel in [Kernel::Constant, Kernel::Cone { k: 1.1 }, Kernel::Gaussian] {
+                let steps = 1200;
+                let h = 2.0 * ext / steps as f32;
+                let mut sum = 0.0f64;
+                for i in 0..steps {
+                    for j in 0..steps {
+                        let v = u * (-ext + (i as f32 + 0.5) * h) + w * (-ext + (j as f32 + 0.5) * h);
+                        sum += f.weight(kernel, v) as f64;
+                    }
+                }
+                let integral = sum * (h * h) as f64;
+                assert!((integral - 1.0).abs() < 5e-3, "{kernel:?} a {a:?} b {b:?}: {integral}");
+            }
+            // The centre and a point just outside along a.
+            assert!(f.weight(Kernel::Constant, Vec3::ZERO) > 0.0);
+            assert_eq!(f.weight(Kernel::Constant, a * 1.01), 0.0);
+        }
+        assert!(EllipseFootprint::new(u, u * 2.0).is_none());
+        assert!(EllipseFootprint::new(Vec3::ZERO, u).is_none());
     }
 
     #[test]
