@@ -46,6 +46,7 @@ fn main() {
         SamplerKind::Multijitter,
         SamplerKind::Orthogonal,
         SamplerKind::LowDiscrepancy,
+        SamplerKind::Sobol,
     ];
     println!("| scene | spp | {} |", kinds.map(|k| k.name()).join(" | "));
     println!("|---|---|{}", "---|".repeat(kinds.len()));

@@ -11,8 +11,13 @@ use caustic::math::{SamplePattern, Sampler, SamplerKind, SamplerSpec};
 use glam::Vec2;
 use rayon::prelude::*;
 
-const PATTERNED: [SamplerKind; 4] =
-    [SamplerKind::Stratified, SamplerKind::Multijitter, SamplerKind::Orthogonal, SamplerKind::LowDiscrepancy];
+const PATTERNED: [SamplerKind; 5] = [
+    SamplerKind::Stratified,
+    SamplerKind::Multijitter,
+    SamplerKind::Orthogonal,
+    SamplerKind::LowDiscrepancy,
+    SamplerKind::Sobol,
+];
 
 fn pattern(kind: SamplerKind, spp: u32) -> SamplePattern {
     SamplerSpec { kind, jitter: true }.pattern(spp)
@@ -88,16 +93,20 @@ fn two_dimensional_strata_hold_in_every_dimension() {
             let cells = d.iter().map(|(_, b)| ((b[dim].x * rx as f32) as usize, (b[dim].y * ry as f32) as usize));
             assert!(one_per_cell(cells, rx, ry), "multijitter n {spp}, 2D dimension {dim}");
         }
-        // ldsampler: a (0, 2)-net, every elementary interval of volume 1/n holds one sample.
-        let p = pattern(SamplerKind::LowDiscrepancy, spp);
-        let n = p.count as usize;
-        let bits = n.trailing_zeros();
-        let d = draws(&p, 3, 1, 6);
-        for dim in 0..6 {
-            for bx in 0..=bits {
-                let (nx, ny) = (1usize << bx, 1usize << (bits - bx));
-                let cells = d.iter().map(|(_, b)| ((b[dim].x * nx as f32) as usize, (b[dim].y * ny as f32) as usize));
-                assert!(one_per_cell(cells, nx, ny), "ldsampler n {n}, dimension {dim}, {nx}x{ny} intervals");
+        // ldsampler and sobol: (0, 2)-nets, every elementary interval of volume 1/n holds one
+        // sample (sobol's Owen scrambling keeps the net).
+        for kind in [SamplerKind::LowDiscrepancy, SamplerKind::Sobol] {
+            let p = pattern(kind, spp);
+            let n = p.count as usize;
+            let bits = n.trailing_zeros();
+            let d = draws(&p, 3, 1, 6);
+            for dim in 0..6 {
+                for bx in 0..=bits {
+                    let (nx, ny) = (1usize << bx, 1usize << (bits - bx));
+                    let cells =
+                        d.iter().map(|(_, b)| ((b[dim].x * nx as f32) as usize, (b[dim].y * ny as f32) as usize));
+                    assert!(one_per_cell(cells, nx, ny), "{kind:?} n {n}, dimension {dim}, {nx}x{ny} intervals");
+                }
             }
         }
     }
@@ -111,6 +120,45 @@ fn two_dimensional_strata_hold_in_every_dimension() {
                 let cells = d.iter().map(|(a, _)| ((a[j] * m as f32) as usize, (a[k] * m as f32) as usize));
                 assert!(one_per_cell(cells, m, m), "orthogonal p {m}: dimensions {j} and {k}");
             }
+        }
+    }
+}
+
+/// Pearson's correlation coefficient of pairs.
+fn correlation(pairs: &[(f64, f64)]) -> f64 {
+    let n = pairs.len() as f64;
+    let (mx, my) = (pairs.iter().map(|p| p.0).sum::<f64>() / n, pairs.iter().map(|p| p.1).sum::<f64>() / n);
+    let (mut sxy, mut sxx, mut syy) = (0.0, 0.0, 0.0);
+    for &(x, y) in pairs {
+        sxy += (x - mx) * (y - my);
+        sxx += (x - mx) * (x - mx);
+        syy += (y - my) * (y - my);
+    }
+    sxy / (sxx * syy).sqrt()
+}
+
+/// The offsets of a sample inside its strata (x·n mod 1) must be independent from one
+/// dimension to another. Mitsuba 3's ldsampler XOR-scrambles every dimension of a pixel with
+/// the same word, so those offsets are equal in all dimensions (correlation 1), and a product
+/// of per-bounce factors gets a variance orders of magnitude above independent sampling.
+#[test]
+fn offsets_inside_strata_are_uncorrelated_across_dimensions() {
+    for kind in PATTERNED {
+        let p = pattern(kind, 16);
+        let n = p.count as f64;
+        let frac = |v: f32| (v as f64 * n).fract();
+        let (mut one, mut two) = (Vec::new(), Vec::new());
+        for pixel in 0..2000 {
+            for (a, b) in draws(&p, pixel, 0, 4) {
+                one.push((frac(a[0]), frac(a[3])));
+                two.push((frac(b[1].x), frac(b[2].x)));
+                two.push((frac(b[1].y), frac(b[3].y)));
+            }
+        }
+        // 32 000 pairs: the standard error of r is about 0.006.
+        for (what, pairs) in [("1D", &one), ("2D", &two)] {
+            let r = correlation(pairs);
+            assert!(r.abs() < 0.05, "{kind:?}: {what} offsets inside strata correlate across dimensions, r = {r}");
         }
     }
 }

@@ -777,6 +777,7 @@ fn samplers_load_with_mitsubas_names_and_rounding() {
         ("multijitter", r#"<boolean name="jitter" value="false"/>"#, 10, SamplerKind::Multijitter, 12, false),
         ("orthogonal", r#"<integer name="strength" value="2"/>"#, 10, SamplerKind::Orthogonal, 25, true),
         ("ldsampler", "", 64, SamplerKind::LowDiscrepancy, 64, true),
+        ("sobol", "", 48, SamplerKind::Sobol, 64, true),
         ("independent", "", 10, SamplerKind::Independent, 10, true),
     ];
     for (ty, extra, spp, kind, rounded, jitter) in cases {

@@ -10,6 +10,7 @@
 //! | `multijitter`    | + `jitter` (true)            | correlated multi-jittered (Kensler 2013)     |
 //! | `orthogonal`     | + `jitter` (true), `strength` (2) | Bose orthogonal arrays, n = p² (p prime), Jarosz et al. 2019 |
 //! | `ldsampler`      | `sample_count`, `seed`       | (0, 2)-sequence, shuffled and XOR-scrambled per dimension (Kollig & Keller 2002) |
+//! | `sobol` (caustic's; not in Mitsuba 3) | `sample_count`, `seed` | the same (0, 2)-sequence, shuffled and Owen-scrambled per dimension (pbrt-v4's `PaddedSobolSampler` with its Owen scrambler) |
 //!
 //! Each dimension (one `next_1d` or `next_2d` call) gets its own shuffle of the pixel's n
 //! samples, as in Mitsuba 3 ("padding" the dimensions: Kollig & Keller 2002), so the strata
@@ -26,6 +27,8 @@ pub enum SamplerKind {
     Multijitter,
     Orthogonal,
     LowDiscrepancy,
+    /// Padded Sobol with Owen scrambling (caustic's extension, pbrt-v4's `paddedsobol`).
+    Sobol,
 }
 
 impl SamplerKind {
@@ -37,6 +40,7 @@ impl SamplerKind {
             SamplerKind::Multijitter => "multijitter",
             SamplerKind::Orthogonal => "orthogonal",
             SamplerKind::LowDiscrepancy => "ldsampler",
+            SamplerKind::Sobol => "sobol",
         }
     }
 }
@@ -115,6 +119,8 @@ impl SamplePattern {
                 }
                 (r * r, r, r)
             }
+            // Any power of two: every prefix of 2^k points of a (0, 2)-sequence is a net.
+            SamplerKind::Sobol => (spp.next_power_of_two(), 1, 1),
         };
         SamplePattern { kind: spec.kind, jitter: spec.jitter, count, res_x, res_y }
     }
@@ -225,6 +231,37 @@ pub fn sobol_2(mut i: u32, mut scramble: u32) -> f32 {
     unit(scramble)
 }
 
+/// Nested uniform (Owen) scrambling of the bits of a base-2 fraction `v` (most significant
+/// bit first), by the hash-based scrambler of Burley 2020 ("Practical hash-based Owen
+/// scrambling", after Laine & Karras 2011) in pbrt-v4's constants: each bit is flipped by a
+/// hash of the bits above it, so every elementary interval keeps its point count (the net
+/// property survives) while the points inside move at random, unlike XOR's rigid shift.
+#[inline]
+pub fn owen_scramble(v: u32, seed: u32) -> u32 {
+    let mut v = v.reverse_bits();
+    v ^= v.wrapping_mul(0x3d20_adea);
+    v = v.wrapping_add(seed);
+    v = v.wrapping_mul((seed >> 16) | 1);
+    v ^= v.wrapping_mul(0x0552_6c56);
+    v ^= v.wrapping_mul(0x53a2_2864);
+    v.reverse_bits()
+}
+
+/// The bits of the second Sobol dimension of `i` (unscrambled).
+#[inline]
+fn sobol_2_bits(mut i: u32) -> u32 {
+    let mut v = 1u32 << 31;
+    let mut x = 0u32;
+    while i != 0 {
+        if i & 1 != 0 {
+            x ^= v;
+        }
+        i >>= 1;
+        v ^= v >> 1;
+    }
+    x
+}
+
 /// The state of one pixel's sequence: its pattern, sample index within the block, the next
 /// dimension and the sequence seed (pixel, block and the scene's seed hashed together).
 #[derive(Clone, Copy, Debug)]
@@ -256,8 +293,14 @@ impl Sequence {
             }
             SamplerKind::Orthogonal => self.bose(d, jitter),
             SamplerKind::LowDiscrepancy => {
-                let i = permute_pow2(self.index, n, self.dim_seed(d));
-                radical_inverse_2(i, tea(self.seed, 0x48bc_48eb).0)
+                let h = self.dim_seed(d);
+                let i = permute_pow2(self.index, n, h);
+                radical_inverse_2(i, tea(h, 0x48bc_48eb).0)
+            }
+            SamplerKind::Sobol => {
+                let h = self.dim_seed(d);
+                let i = permute_pow2(self.index, n, h);
+                unit(owen_scramble(i.reverse_bits(), tea(h, 0x48bc_48eb).0))
             }
         }
     }
@@ -298,9 +341,21 @@ impl Sequence {
                     clamp_unit((y as f32 + (sx as f32 + jy) / rx as f32) / ry as f32),
                 )
             }
+            SamplerKind::Sobol => {
+                let h = self.dim_seed(d);
+                let i = permute_pow2(self.index, n, h);
+                let (sx, sy) = tea(h, 0x98bc_51ab);
+                (unit(owen_scramble(i.reverse_bits(), sx)), unit(owen_scramble(sobol_2_bits(i), sy)))
+            }
             _ => {
-                let i = permute_pow2(self.index, n, self.dim_seed(d));
-                let (sx, sy) = tea(self.seed, 0x98bc_51ab);
+                // The XOR scramble is drawn per dimension. Mitsuba 3's ldsampler draws it once
+                // per pixel sequence: every dimension's n values then share the same offsets
+                // inside their strata (a point's low bits), only shuffled, which correlates all
+                // dimensions of a sample — a product of per-bounce factors then has a variance
+                // ~10⁶ times the independent sampler's (tests/samplers.rs).
+                let h = self.dim_seed(d);
+                let i = permute_pow2(self.index, n, h);
+                let (sx, sy) = tea(h, 0x98bc_51ab);
                 (radical_inverse_2(i, sx), sobol_2(i, sy))
             }
         }
@@ -403,5 +458,34 @@ mod tests {
                 assert!(cells.iter().all(|&c| c == 1), "{bx}x{by}: {cells:?}");
             }
         }
+    }
+
+    #[test]
+    fn owen_scrambled_pair_stays_a_net_and_scrambling_moves_points_within_cells() {
+        for seed in [1u32, 0xdead_beef, 0x1234_5678] {
+            // The scramble is a bijection on the top bits: distinct inputs stay distinct.
+            let mut seen: Vec<u32> = (0..256u32).map(|i| owen_scramble(i << 24, seed) >> 24).collect();
+            seen.sort_unstable();
+            seen.dedup();
+            assert_eq!(seen.len(), 256);
+            for (bx, by) in [(0u32, 6u32), (1, 5), (2, 4), (3, 3), (4, 2), (5, 1), (6, 0)] {
+                let mut cells = vec![0; 64];
+                for i in 0..64u32 {
+                    let x = unit(owen_scramble(i.reverse_bits(), seed));
+                    let y = unit(owen_scramble(sobol_2_bits(i), seed ^ 0x9e37_79b9));
+                    let cx = (x * (1 << bx) as f32) as usize;
+                    let cy = (y * (1 << by) as f32) as usize;
+                    cells[cx * (1 << by) + cy] += 1;
+                }
+                assert!(cells.iter().all(|&c| c == 1), "seed {seed:#x}, {bx}x{by}: {cells:?}");
+            }
+        }
+        // Unlike an XOR scramble, Owen scrambling changes the points' offsets inside their
+        // strata from one seed to another non-uniformly: the 1D gaps of 16 points vary.
+        let mut xs: Vec<f32> = (0..16u32).map(|i| unit(owen_scramble(i.reverse_bits(), 77))).collect();
+        xs.sort_by(f32::total_cmp);
+        let gaps: Vec<f32> = xs.windows(2).map(|w| w[1] - w[0]).collect();
+        let spread = gaps.iter().cloned().fold(0.0f32, f32::max) - gaps.iter().cloned().fold(1.0f32, f32::min);
+        assert!(spread > 1e-3, "Owen scrambling left a rigid lattice: {gaps:?}");
     }
 }

@@ -298,9 +298,10 @@ impl<'t> Builder<'t> {
             "multijitter" => SamplerKind::Multijitter,
             "orthogonal" => SamplerKind::Orthogonal,
             "ldsampler" => SamplerKind::LowDiscrepancy,
+            "sobol" => SamplerKind::Sobol,
             other => {
                 return Err(obj.loc.error(format!(
-                    "unknown sampler type '{other}' (supported: independent, stratified, multijitter, orthogonal, ldsampler)"
+                    "unknown sampler type '{other}' (supported: independent, stratified, multijitter, orthogonal, ldsampler, sobol)"
                 )))
             }
         };
