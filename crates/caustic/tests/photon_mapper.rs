@@ -287,3 +287,52 @@ fn bounded_max_depth_bounds_the_photon_mappers_paths() {
         assert!((ratio - 1.0).abs() < 0.02, "max_depth {max_depth}: photon mapper / path tracer = {ratio:.4}");
     }
 }
+
+/// Gather rays that end on `diffuse` surfaces read the global map's irradiance precomputed at
+/// every fourth photon (Christensen 1999) instead of running a 40-photon estimate: the images
+/// must keep their block means. The glossy Cornell box at 32², the same photon maps (same
+/// seed) with and without, 8×8 block means away from the light: within 1 % (the first version,
+/// whose estimates used the photons that also gave the positions, was 2 % dark on the ceiling,
+/// lit by indirect light only; with the photon itself counted, 1–6 % bright), and the image mean
+/// within 0.5 %.
+#[test]
+fn precomputed_irradiance_keeps_the_block_means() {
+    let run = |precomputed: bool| {
+        let settings = PhotonMapSettings {
+            global_photons: 100_000,
+            caustic_photons: 50_000,
+            precomputed_irradiance: precomputed,
+            ..Default::default()
+        };
+        let scene = load("cornell_glossy.xml", 32, settings);
+        let integrator = scene.integrator();
+        render(&scene, &integrator, &RenderOptions::new(64, 5)).film.image()
+    };
+    let (with, without) = (run(true), run(false));
+    let (a, b) = (masked(&with, &without), masked(&without, &without));
+    let err = block_error(&a, &b, 32, 32);
+    let (m, r) = (mean(&a).average(), mean(&b).average());
+    let mut worst = 0.0f64;
+    for by in 0..4 {
+        for bx in 0..4 {
+            let block = |im: &[Color]| {
+                let mut s = 0.0f64;
+                for y in 8 * by..8 * by + 8 {
+                    for x in 8 * bx..8 * bx + 8 {
+                        s += im[y * 32 + x].average() as f64;
+                    }
+                }
+                s
+            };
+            worst = worst.max((block(&a) / block(&b) - 1.0).abs());
+        }
+    }
+    eprintln!(
+        "precomputed irradiance vs 40-photon estimates: image mean {:+.3}%, mean block error {:.2}%, worst 8x8 block {:.2}%",
+        100.0 * (m / r - 1.0),
+        100.0 * err,
+        100.0 * worst
+    );
+    assert!((m / r - 1.0).abs() < 0.005, "image mean {m} vs {r}");
+    assert!(worst < 0.01, "worst 8x8 block mean differs by {:.2}%", 100.0 * worst);
+}

@@ -6,7 +6,16 @@
 //! * caustics, by a radiance estimate in the caustic map at x,
 //! * indirect light, by **final gathering**: `gather_samples` BSDF-sampled rays (on glossy
 //!   surfaces `glossy_samples`) that follow specular chains to the next non-specular surface y,
-//!   where the global map's radiance estimate stands for all light leaving y.
+//!   where the global map's radiance estimate stands for all light leaving y; on a `diffuse`
+//!   y that is the irradiance precomputed at the nearest of every fourth photon (Christensen
+//!   1999, [`crate::photon::precomputed`]; `precomputed_irradiance`), one neighbour instead of
+//!   `gather_lookup_size`.
+//!
+//! Rough surfaces followed as specular (glass of any roughness, anything below
+//! `specular_threshold`) take one light sample on the camera path, MIS-weighted (power
+//! heuristic) against the walk's BSDF sample reaching an emitter, as the path tracer does:
+//! with BSDF sampling alone a small light's highlight in rough glass was a cloud of fireflies
+//! (the glossy Cornell box at 32 spp: relative MSE 1.9e-3 → 1.1e-3, bench/RESULTS.md).
 //!
 //! A gather ray that reaches an emitter, directly or through specular surfaces, or escapes to
 //! an environment adds nothing: that light is direct (NEE) or a caustic (caustic map) at x, so
@@ -46,6 +55,7 @@
 //! | irrcache_quality (quality)        | 0.5     | error bound a: records with Ward weight w > 1/a are blended (smaller: more records) |
 //! | irrcache_resolution (resolution)  | 14      | a record gathers resolution × 2·resolution stratified rays (14: 392) |
 //! | irrcache_gradients (gradients)    | true    | extrapolate records with Ward & Heckbert's rotational and translational gradients (bounded, see [`super::irradiance_cache`]) |
+//! | precomputed_irradiance            | true    | gather rays ending on a `diffuse` surface use the global map's irradiance precomputed at every 4th photon, nearest one (Christensen 1999; [`crate::photon::precomputed`]) instead of a `gather_lookup_size` estimate |
 //! | hide_emitters                     | false   | camera rays pass through area emitters and do not see the environment (as Mitsuba 3's `path`) |
 //!
 //! With the irradiance cache, a prepass before rendering fills the cache at the corners and
@@ -100,10 +110,13 @@ use super::irradiance_cache::{CacheProgress, IrradianceCache};
 use crate::bsdf::{Bsdf, BsdfFlags, TransportMode};
 use crate::geometry::{Ray, SurfaceInteraction};
 use crate::math::{Color, Sampler, INV_PI};
+use crate::photon::precomputed::{nearest_irradiance, precompute_irradiance, PRECOMPUTED_STRIDE};
 use crate::photon::tracer::{is_specular, trace_photons, PhotonTraceSettings, TraceProgress};
 use crate::photon::{radiance_estimate, EstimateSettings, KdTree, Kernel, KnnHeap, Photon};
 use crate::scene::Scene;
-use crate::transport::{walk, MisConsts, SegmentEnding, SubpathState, SurfaceVertex, Vertex, Visit};
+use crate::transport::{
+    emission_mis_weight, sample_light_mis, walk, MisConsts, SegmentEnding, SubpathState, SurfaceVertex, Vertex, Visit,
+};
 use std::cell::RefCell;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -128,6 +141,7 @@ pub struct PhotonMapSettings {
     pub irrcache_quality: f32,
     pub irrcache_resolution: u32,
     pub irrcache_gradients: bool,
+    pub precomputed_irradiance: bool,
     pub hide_emitters: bool,
 }
 
@@ -152,6 +166,7 @@ impl Default for PhotonMapSettings {
             irrcache_quality: 0.5,
             irrcache_resolution: 14,
             irrcache_gradients: true,
+            precomputed_irradiance: true,
             hide_emitters: false,
         }
     }
@@ -221,6 +236,12 @@ pub struct PhotonMapper {
     pub settings: PhotonMapSettings,
     global: KdTree<Photon>,
     caustic: KdTree<Photon>,
+    /// The global map's irradiance at every [`PRECOMPUTED_STRIDE`]-th photon
+    /// (`precomputed_irradiance`), for gather rays ending on `diffuse` surfaces.
+    precomputed: Option<KdTree<Photon>>,
+    /// The photon-depth limit the precomputed irradiance holds (that of gather hits at depth
+    /// 2; `u32::MAX` with unbounded `max_depth`): it serves only queries with this limit.
+    precomputed_depth: u32,
     global_r2: f32,
     caustic_r2: f32,
     /// π r² of the near-hit rule (r: the global map's largest lookup radius).
@@ -241,6 +262,7 @@ pub struct PhotonMapper {
 
 thread_local! {
     static KNN: RefCell<KnnHeap> = RefCell::new(KnnHeap::new(1));
+    static NEAREST: RefCell<KnnHeap> = RefCell::new(KnnHeap::new(1));
     static GATHER_BUF: RefCell<Vec<(Color, f32)>> = const { RefCell::new(Vec::new()) };
     /// This thread's [`WorkCounts`] not yet flushed, and the mapper they belong to (its
     /// address): counting costs no atomic per sample.
@@ -299,13 +321,28 @@ impl PhotonMapper {
         };
         let maps = trace_photons(scene, &trace, 0, control.stop, control.trace_progress);
         let r = scene.radius;
+        let global = KdTree::build(maps.global);
+        let estimate = EstimateSettings { kernel: settings.kernel, ..EstimateSettings::default() };
+        let global_r2 = (settings.global_lookup_radius * r).powi(2);
+        // Gather rays from the camera's first hits end at depth 2: their photon-depth limit.
+        let precomputed_depth = match settings.max_depth {
+            m if m < 0 => u32::MAX,
+            m => (m as u32).saturating_sub(2),
+        };
+        let precomputed = (settings.precomputed_irradiance && !settings.direct_visualization && !global.is_empty())
+            .then(|| {
+                let k = settings.gather_lookup_size;
+                precompute_irradiance(&global, PRECOMPUTED_STRIDE, k, global_r2, &estimate, precomputed_depth)
+            });
         let mut mapper = PhotonMapper {
-            global: KdTree::build(maps.global),
+            global,
+            precomputed,
+            precomputed_depth,
             caustic: KdTree::build(maps.caustic),
-            global_r2: (settings.global_lookup_radius * r).powi(2),
+            global_r2,
             caustic_r2: (settings.caustic_lookup_radius * r).powi(2),
             near_area: std::f32::consts::PI * (settings.global_lookup_radius * r).powi(2),
-            estimate: EstimateSettings { kernel: settings.kernel, ..EstimateSettings::default() },
+            estimate,
             warnings: maps.warnings,
             interrupted: maps.interrupted,
             irradiance_cache: None,
@@ -442,6 +479,29 @@ impl PhotonMapper {
         }
         // Query normal on the viewer's side (photon normals face where the photon came from).
         let n = if si.wi.z >= 0.0 { si.ns() } else { -si.ns() };
+        if let Bsdf::Diffuse(d) = bsdf {
+            // Lambertian: f = ρ/π for photons arriving above the surface, zero seen from
+            // behind; summed once instead of evaluating the BSDF per photon.
+            if si.wi.z <= 0.0 {
+                return Color::BLACK;
+            }
+            let e = KNN.with(|cell| {
+                let mut found = cell.borrow_mut();
+                if found.k() != k {
+                    found.set_k(k);
+                }
+                let est = &self.estimate;
+                map.k_nearest_where(si.p, r2, &mut found, |p| est.accepts(p, n) && p.depth() <= max_photon_depth);
+                radiance_estimate(map, &found, n, est, |p| {
+                    if si.to_local(p.direction()).z > 1e-4 {
+                        p.flux()
+                    } else {
+                        Color::BLACK
+                    }
+                })
+            });
+            return d.reflectance.eval(si) * e * INV_PI;
+        }
         KNN.with(|cell| {
             let mut found = cell.borrow_mut();
             if found.k() != k {
@@ -474,9 +534,33 @@ impl PhotonMapper {
         })
     }
 
+    /// The global map's radiance estimate at a gather ray's end `si` (k =
+    /// `gather_lookup_size`): on a `diffuse` surface, where the photon-depth limit is the one
+    /// precomputed (gather hits two segments from the camera, or any with unbounded
+    /// `max_depth`), from the nearest precomputed irradiance (Christensen 1999;
+    /// [`crate::photon::precomputed`]), otherwise the k-nearest estimate.
+    pub(super) fn gather_estimate(&self, si: &SurfaceInteraction, bsdf: &Bsdf, max_photon_depth: u32) -> Color {
+        if let (Some(pre), Bsdf::Diffuse(d), true) =
+            (&self.precomputed, bsdf, max_photon_depth == self.precomputed_depth)
+        {
+            if si.wi.z <= 0.0 {
+                return Color::BLACK;
+            }
+            let e = NEAREST.with(|cell| {
+                nearest_irradiance(pre, &mut cell.borrow_mut(), si.p, si.ns(), self.global_r2, &self.estimate)
+            });
+            if let Some(e) = e {
+                return d.reflectance.eval(si) * e * INV_PI;
+            }
+        }
+        let k = self.settings.gather_lookup_size;
+        self.estimate_k(&self.global, self.global_r2, si, bsdf, k, max_photon_depth)
+    }
+
     /// Radiance along `primary`: the shared random walk ([`crate::transport::walk`], radiance
     /// transport) through specular surfaces, adding the emission it meets (NEE at a later
-    /// vertex cannot find it), to the first non-specular hit x, where
+    /// vertex cannot find it; after a rough specular vertex MIS-weighted against that vertex's
+    /// light sample), to the first non-specular hit x, where
     /// `first_hit` splits the light leaving x. Long specular chains are ended by
     /// Russian roulette after `CAMERA_RR_DEPTH` (16) segments
     /// ([`crate::transport::Roulette::Plain`]).
@@ -501,15 +585,31 @@ impl PhotonMapper {
             |seg, st| escaped |= seg.ending == SegmentEnding::Escaped && !(hide && st.path_length == 1),
             |v, st, sampler| {
                 let Vertex::Surface(SurfaceVertex { si, bsdf }) = *v;
-                if let Some(light) = scene.shapes[si.shape as usize].light {
+                if let Some(light_index) = scene.shapes[si.shape as usize].light {
                     if !(hide && st.path_length == 1) {
-                        l += st.throughput * scene.lights[light as usize].radiance_area(si.ng, si.uv, -st.dir);
+                        let light = &scene.lights[light_index as usize];
+                        let le = light.radiance_area(si.ng, si.uv, -st.dir);
+                        if !le.is_black() {
+                            // MIS against the light sample of the previous (rough specular)
+                            // vertex; 1 after the camera or a delta lobe.
+                            let pdf_light = || light.pdf_li(&scene.shapes, st.last_p, si.p, si.ng, st.dir);
+                            l += st.throughput
+                                * le
+                                * emission_mis_weight(scene, light_index, st.last_delta, st.last_pdf, pdf_light);
+                        }
                     }
                 }
                 if st.path_length == max_depth {
                     return Visit::Stop;
                 }
                 if is_specular(bsdf, self.settings.specular_threshold) {
+                    // A rough surface followed as specular (rough glass, roughness below the
+                    // threshold): the light it reflects or refracts towards the camera by a
+                    // light sample with MIS against the walk's BSDF sample, as the path tracer
+                    // does; BSDF sampling alone makes fireflies of a small light's highlight.
+                    if bsdf.flags().has_smooth() {
+                        l += st.throughput * sample_light_mis(scene, si, bsdf, sampler);
+                    }
                     return Visit::Continue;
                 }
                 l += st.throughput * self.first_hit(scene, si, bsdf, sampler, st.path_length);
@@ -517,9 +617,17 @@ impl PhotonMapper {
             },
         );
         if escaped {
-            // Seen directly or through specular surfaces only: NEE could not have found it.
+            // Seen directly or through specular surfaces only: MIS-weighted against the light
+            // sample of the last rough specular vertex (1 after the camera or a delta lobe).
             for &li in &scene.infinite_lights {
-                l += state.throughput * scene.lights[li as usize].radiance_infinite(state.dir);
+                let light = &scene.lights[li as usize];
+                let le = light.radiance_infinite(state.dir);
+                if le.is_black() {
+                    continue;
+                }
+                let pdf_light = || light.pdf_li(&scene.shapes, state.last_p, state.dir, state.dir, state.dir);
+                l +=
+                    state.throughput * le * emission_mis_weight(scene, li, state.last_delta, state.last_pdf, pdf_light);
             }
         }
         l

@@ -26,6 +26,7 @@
 //! ```
 
 pub mod estimate;
+pub mod precomputed;
 pub mod projection;
 pub mod record;
 pub mod tracer;

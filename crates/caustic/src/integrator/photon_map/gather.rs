@@ -150,9 +150,8 @@ impl PhotonMapper {
                         origin = si.p;
                         return Visit::Continue;
                     }
-                    let k = self.settings.gather_lookup_size;
                     let limit = self.photon_depth_limit(depth);
-                    let estimate = self.estimate_k(&self.global, self.global_r2, si, bsdf, k, limit);
+                    let estimate = self.gather_estimate(si, bsdf, limit);
                     result = Some(near + emitted + throughput * estimate);
                     return Visit::Stop;
                 }

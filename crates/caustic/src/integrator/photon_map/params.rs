@@ -65,6 +65,7 @@ impl PhotonMapSettings {
             } else {
                 p.bool("irrcache_gradients", d.irrcache_gradients)?
             },
+            precomputed_irradiance: p.bool("precomputed_irradiance", d.precomputed_irradiance)?,
             hide_emitters: p.bool("hide_emitters", d.hide_emitters)?,
         })
     }
