@@ -38,3 +38,56 @@ pub struct MediumSample {
     pub pdf_forward: f32,
     pub pdf_reverse: f32,
 }
+
+pub mod homogeneous;
+pub mod phase;
+
+pub use homogeneous::{ChannelPdf, Homogeneous};
+pub use phase::{PhaseFunction, PhaseSample};
+
+use crate::math::Sampler;
+use glam::Vec3;
+
+/// A medium of the scene (`Scene::media`): its phase function and its density (closed set,
+/// static dispatch: the heterogeneous medium is one more [`MediumKind`] variant and one more arm
+/// in each method below).
+#[derive(Clone, Debug)]
+pub struct Medium {
+    /// The `id` from the scene file, or a generated name (for messages).
+    pub name: String,
+    pub phase: PhaseFunction,
+    pub kind: MediumKind,
+    /// Next-event estimation at scattering vertices in this medium (Mitsuba 3's
+    /// `sample_emitters`, default true).
+    pub sample_emitters: bool,
+}
+
+#[derive(Clone, Debug)]
+pub enum MediumKind {
+    Homogeneous(Homogeneous),
+}
+
+impl Medium {
+    /// Free-flight sampling along the ray `o + t·d`, `t ∈ [0, tmax)` (`d` a unit vector;
+    /// `tmax` may be infinite): see [`MediumSample`].
+    #[inline]
+    pub fn sample_interaction(&self, _o: Vec3, _d: Vec3, tmax: f32, sampler: &mut Sampler) -> MediumSample {
+        match &self.kind {
+            MediumKind::Homogeneous(h) => h.sample_interaction(tmax, sampler),
+        }
+    }
+
+    /// Transmittance of the segment `o + t·d`, `t ∈ [0, tmax)` (closed form here; an unbiased
+    /// estimate for heterogeneous media, which take samples).
+    #[inline]
+    pub fn transmittance(&self, _o: Vec3, _d: Vec3, tmax: f32, _sampler: &mut Sampler) -> Color {
+        match &self.kind {
+            MediumKind::Homogeneous(h) => h.transmittance(tmax),
+        }
+    }
+
+    /// True for media whose transmittance is exact and needs no samples.
+    pub fn is_homogeneous(&self) -> bool {
+        matches!(self.kind, MediumKind::Homogeneous(_))
+    }
+}

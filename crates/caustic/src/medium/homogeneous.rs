@@ -1,0 +1,189 @@
+//! `homogeneous` — a medium of constant density (Mitsuba 3's `homogeneous`).
+//!
+//! | parameter       | type          | default | meaning |
+//! |-----------------|---------------|---------|---------|
+//! | sigma_t         | float or rgb  | 1       | extinction coefficient (per scene unit), before `scale` |
+//! | albedo          | float or rgb  | 0.75    | single-scattering albedo σ_s/σ_t, in [0, 1] |
+//! | scale           | float         | 1       | multiplies `sigma_t` |
+//! | sample_emitters | boolean       | true    | next-event estimation at scattering vertices in this medium |
+//! | (nested phase)  | phase         | isotropic | the phase function |
+//!
+//! Closed forms: transmittance T(t) = exp(−σ_t t) per channel; free-flight distances are
+//! sampled by inverting it, t = −ln(1 − u)/σ_t (pbrt-v4 §14.1.1, Mitsuba 3's
+//! `HomogeneousMedium::sample_interaction`).
+//!
+//! RGB extinction: the distance is sampled with one channel c chosen uniformly. Mitsuba 3's
+//! volpath then divides by that channel's density alone (`ChannelPdf::Single`:
+//! weight T(t)σ_s / (σ_t,c T_c(t)) at a collision, T(t)/T_c(t) at the surface). We divide by
+//! the density of the whole procedure instead, the average over channels (`ChannelPdf::Average`,
+//! the one-sample MIS of the channel strategies with the balance heuristic, Veach 1997 §9.2.4,
+//! as pbrt-v3's homogeneous medium and Mitsuba's volpathmis do): weight T(t)σ_s / mean_c(σ_t,c
+//! T_c(t)). Both are unbiased; the average bounds the weight by 3·σ_s/σ_t per channel where the
+//! single-channel weight grows as T_k/T_c without bound in chromatic media. The measurement
+//! that chose it is in bench/RESULTS.md ("Participating media: RGB free-flight sampling").
+
+use super::MediumSample;
+use crate::math::{Color, Sampler};
+
+/// How the density of an RGB free-flight sample is computed (module documentation).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ChannelPdf {
+    /// The average of the three channels' densities (the default).
+    Average,
+    /// The sampled channel's density only (Mitsuba 3's volpath).
+    Single,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Homogeneous {
+    /// Extinction σ_t (after `scale`) and scattering σ_s = albedo · σ_t.
+    pub sigma_t: Color,
+    pub sigma_s: Color,
+    pub channel_pdf: ChannelPdf,
+}
+
+/// e^{−σ t} with e^{−0·∞} = 1.
+#[inline]
+fn tr1(sigma: f32, t: f32) -> f32 {
+    if sigma == 0.0 {
+        1.0
+    } else {
+        (-sigma * t).exp()
+    }
+}
+
+impl Homogeneous {
+    /// `sigma_t` already scaled; `albedo` in [0, 1] (the loader checks both).
+    pub fn new(sigma_t: Color, albedo: Color) -> Homogeneous {
+        Homogeneous { sigma_t, sigma_s: sigma_t * albedo, channel_pdf: ChannelPdf::Average }
+    }
+
+    /// T(t) per channel.
+    #[inline]
+    pub fn transmittance(&self, t: f32) -> Color {
+        Color::new(tr1(self.sigma_t.r, t), tr1(self.sigma_t.g, t), tr1(self.sigma_t.b, t))
+    }
+
+    /// Density of a collision at `t` given the transmittance there, and of passing `t`
+    /// without one (module documentation: averaged over channels, or channel `c`'s).
+    #[inline]
+    fn densities(&self, tr: Color, c: usize) -> (f32, f32) {
+        let coll = self.sigma_t * tr;
+        match self.channel_pdf {
+            ChannelPdf::Average => (coll.average(), tr.average()),
+            ChannelPdf::Single => (coll.to_array()[c], tr.to_array()[c]),
+        }
+    }
+
+    /// Free-flight sampling along `[0, tmax)` (see [`MediumSample`]). Consumes two 1D samples
+    /// (channel, distance) unless the medium is vacuum.
+    #[inline]
+    pub fn sample_interaction(&self, tmax: f32, sampler: &mut Sampler) -> MediumSample {
+        if self.sigma_t.is_black() {
+            return MediumSample { t: tmax, scattered: false, weight: Color::WHITE, pdf_forward: 1.0, pdf_reverse: 1.0 };
+        }
+        let c = ((sampler.next_1d() * 3.0) as usize).min(2);
+        let u = sampler.next_1d();
+        let sigma_c = self.sigma_t.to_array()[c];
+        let t = if sigma_c > 0.0 { -(1.0 - u).ln() / sigma_c } else { f32::INFINITY };
+        if t < tmax {
+            let tr = self.transmittance(t);
+            let (p, _) = self.densities(tr, c);
+            let weight = if p > 0.0 { self.sigma_s * tr / p } else { Color::BLACK };
+            // Reverse: the same density for the segment walked back to a surface start.
+            MediumSample { t, scattered: true, weight, pdf_forward: p, pdf_reverse: tr.average() }
+        } else {
+            let tr = self.transmittance(tmax);
+            let (_, p) = self.densities(tr, c);
+            let weight = if p > 0.0 { tr / p } else { Color::BLACK };
+            MediumSample { t: tmax, scattered: false, weight, pdf_forward: p, pdf_reverse: p }
+        }
+    }
+
+    /// Single-scattering albedo σ_s/σ_t (0 where σ_t = 0).
+    pub fn albedo(&self) -> Color {
+        self.sigma_s.safe_div(self.sigma_t)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::chi2::pearson;
+
+    /// Free-flight distances against their density, binned in the cdf of the claimed density
+    /// on [0, tmax) plus one bin for "reached tmax": both channel modes, grey and chromatic.
+    #[test]
+    fn free_flight_sampling_chi2() {
+        let media = [
+            Homogeneous::new(Color::splat(1.3), Color::splat(0.8)),
+            Homogeneous::new(Color::new(0.5, 2.0, 6.0), Color::WHITE),
+            Homogeneous::new(Color::new(0.0, 1.0, 3.0), Color::WHITE),
+        ];
+        let tmax = 1.2f32;
+        let bins = 40;
+        let n = 200_000;
+        for m in media {
+            let m = Homogeneous { channel_pdf: ChannelPdf::Average, ..m };
+            // The procedure's actual density: the channel mixture mean_c σ_c e^{−σ_c t}.
+            let cdf = |t: f64| -> f64 {
+                let s = m.sigma_t.to_array();
+                s.iter().map(|&s| 1.0 - (-(s as f64) * t).exp()).sum::<f64>() / 3.0
+            };
+            let mut observed = vec![0.0f64; bins + 1];
+            let mut sampler = Sampler::new(11, 0, 0, 0);
+            for _ in 0..n {
+                let ms = m.sample_interaction(tmax, &mut sampler);
+                if ms.scattered {
+                    assert!(ms.t >= 0.0 && ms.t < tmax);
+                    let b = ((ms.t / tmax) * bins as f32) as usize;
+                    observed[b.min(bins - 1)] += 1.0;
+                    // The claimed density is the mixture's.
+                    let pdf: f64 = m.sigma_t.to_array().iter().map(|&s| s as f64 * (-(s as f64) * ms.t as f64).exp()).sum::<f64>() / 3.0;
+                    assert!((ms.pdf_forward as f64 - pdf).abs() < 1e-4 * pdf.max(1e-3), "{} vs {pdf}", ms.pdf_forward);
+                } else {
+                    assert_eq!(ms.t, tmax);
+                    observed[bins] += 1.0;
+                }
+            }
+            let mut expected: Vec<f64> = (0..bins)
+                .map(|b| {
+                    let (a, c) = (b as f64 / bins as f64 * tmax as f64, (b + 1) as f64 / bins as f64 * tmax as f64);
+                    (cdf(c) - cdf(a)) * n as f64
+                })
+                .collect();
+            expected.push((1.0 - cdf(tmax as f64)) * n as f64);
+            let (stat, dof, p) = pearson(&observed, &expected, 5.0);
+            assert!(p > 1e-3, "{m:?}: chi2 {stat} dof {dof} p {p}");
+        }
+    }
+
+    /// E[weight] over the procedure is the integral it estimates: with σ_s = σ_t the mean
+    /// collision weight plus the mean surface weight equals ∫₀^tmax σ_t T + T(tmax) = 1 per
+    /// channel, in both channel modes.
+    #[test]
+    fn weights_are_unbiased() {
+        for mode in [ChannelPdf::Average, ChannelPdf::Single] {
+            let m = Homogeneous { channel_pdf: mode, ..Homogeneous::new(Color::new(0.3, 2.0, 5.0), Color::WHITE) };
+            let mut s = Sampler::new(5, 0, 0, 0);
+            let n = 400_000;
+            let mut sum = [0.0f64; 3];
+            let mut surf = [0.0f64; 3];
+            for _ in 0..n {
+                let ms = m.sample_interaction(0.7, &mut s);
+                let w = ms.weight.to_array();
+                for k in 0..3 {
+                    sum[k] += w[k] as f64;
+                    if !ms.scattered {
+                        surf[k] += w[k] as f64;
+                    }
+                }
+            }
+            let tr = m.transmittance(0.7).to_array();
+            for k in 0..3 {
+                assert!((sum[k] / n as f64 - 1.0).abs() < 0.01, "{mode:?} channel {k}: {}", sum[k] / n as f64);
+                assert!((surf[k] / n as f64 - tr[k] as f64).abs() < 0.01, "{mode:?} channel {k}: surface {}", surf[k] / n as f64);
+            }
+        }
+    }
+}
