@@ -49,6 +49,8 @@ fn furnace_scene(max_depth: i32) -> (Scene, IntegratorSettings) {
         camera: camera(Vec3::new(0.1, 0.2, 0.3), Vec3::new(1.0, 0.0, 0.0), 16),
         filter: Filter::Box,
         instancing: Default::default(),
+        media: Vec::new(),
+        camera_medium: None,
     })
     .unwrap();
     (scene, path(max_depth))
@@ -90,6 +92,8 @@ fn diffuse_plane_under_constant_sky_reflects_albedo() {
         camera: camera(Vec3::new(0.0, 0.0, 2.0), Vec3::new(0.0, 0.0, 0.0), 8),
         filter: Filter::Box,
         instancing: Default::default(),
+        media: Vec::new(),
+        camera_medium: None,
     })
     .unwrap();
     let m = mean(&render_scene(&(scene, path(-1)), 256));

@@ -27,6 +27,8 @@ fn scene(shapes: Vec<Shape>, bsdfs: Vec<Bsdf>, lights: Vec<Light>) -> Scene {
         camera: Camera::new(t, 40.0, FovAxis::X, 8, 8, 0.01, 1e4, 0.0, 1.0),
         filter: Filter::Box,
         instancing: Default::default(),
+        media: Vec::new(),
+        camera_medium: None,
     })
     .unwrap()
 }

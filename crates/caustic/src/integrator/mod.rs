@@ -8,6 +8,7 @@ pub mod moment;
 pub mod path;
 pub mod photon_map;
 pub mod vcm;
+pub mod volpath;
 
 pub use aov::{AovIntegrator, AovKind, AovSettings};
 pub use direct::{DirectIntegrator, DirectSettings};
@@ -50,7 +51,7 @@ impl Default for IntegratorSettings {
 impl IntegratorSettings {
     pub fn name(&self) -> &'static str {
         match self {
-            IntegratorSettings::Path(_) => "path",
+            IntegratorSettings::Path(s) => s.name(),
             IntegratorSettings::PhotonMap(_) => "photonmapper",
             IntegratorSettings::Direct(_) => "direct",
             IntegratorSettings::Moment(_) => "moment",
@@ -124,7 +125,7 @@ impl Integrator {
     /// The registry name.
     pub fn name(&self) -> &'static str {
         match self {
-            Integrator::Path(_) => "path",
+            Integrator::Path(p) => p.settings.name(),
             Integrator::PhotonMap(_) => "photonmapper",
             Integrator::Direct(_) => "direct",
             Integrator::Moment(_) => "moment",

@@ -8,6 +8,10 @@
 //! | rr_depth         | integer | 5       | path depth at which Russian roulette starts |
 //! | hide_emitters    | boolean | false   | camera rays pass through area emitters and do not see the environment (Mitsuba 3's `skip_area_emitters`) |
 //! | max_sample_value | float   | 0 (off) | clamp each sample's largest channel (biased; off by default) |
+//!
+//! The same settings with `volumetric` set are `volpath` ([`super::volpath`]), which also
+//! renders `path` on a scene with participating media (Mitsuba 3's `path` ignores media; we
+//! warn and render them: `crate::job`).
 
 use crate::bsdf::TransportMode;
 use crate::geometry::Ray;
@@ -26,6 +30,8 @@ pub struct PathSettings {
     pub hide_emitters: bool,
     /// 0 disables clamping.
     pub max_sample_value: f32,
+    /// `volpath`: participating media ([`super::volpath`]).
+    pub volumetric: bool,
 }
 
 impl PathSettings {
@@ -44,13 +50,25 @@ impl PathSettings {
             rr_depth: p.int_in("rr_depth", d.rr_depth as i64, 1, i32::MAX as i64)? as i32,
             hide_emitters: p.bool("hide_emitters", d.hide_emitters)?,
             max_sample_value,
+            volumetric: false,
         })
+    }
+}
+
+impl PathSettings {
+    /// The registry name: `volpath` when volumetric, else `path`.
+    pub fn name(&self) -> &'static str {
+        if self.volumetric {
+            "volpath"
+        } else {
+            "path"
+        }
     }
 }
 
 impl Default for PathSettings {
     fn default() -> Self {
-        PathSettings { max_depth: -1, rr_depth: 5, hide_emitters: false, max_sample_value: 0.0 }
+        PathSettings { max_depth: -1, rr_depth: 5, hide_emitters: false, max_sample_value: 0.0, volumetric: false }
     }
 }
 
@@ -68,6 +86,9 @@ impl PathIntegrator {
     /// radiance transport, no bidirectional MIS quantities) with emission found by the walk
     /// and next-event estimation at every vertex with a smooth lobe, combined by MIS.
     pub fn li(&self, scene: &Scene, primary: &Ray, sampler: &mut Sampler) -> Color {
+        if self.settings.volumetric || scene.has_media() {
+            return super::volpath::li(&self.settings, scene, primary, sampler);
+        }
         let max_depth = if self.settings.max_depth < 0 { u32::MAX } else { self.settings.max_depth as u32 };
         if max_depth == 0 {
             return Color::BLACK;
@@ -104,7 +125,8 @@ impl PathIntegrator {
                 }
             },
             |v, st, sampler| {
-                let Vertex::Surface(SurfaceVertex { si, bsdf }) = *v;
+                // Scenes with media take the volumetric estimator above.
+                let Vertex::Surface(SurfaceVertex { si, bsdf }) = *v else { return Visit::Stop };
                 // Emission at the hit point, MIS-weighted against light sampling.
                 if let Some(light_index) = scene.shapes[si.shape as usize].light {
                     if !(st.path_length == 1 && hide) {
@@ -127,13 +149,18 @@ impl PathIntegrator {
                 Visit::Continue
             },
         );
-        let mut l = l + l_env;
-        if self.settings.max_sample_value > 0.0 {
-            let m = l.max_component();
-            if m > self.settings.max_sample_value {
-                l *= self.settings.max_sample_value / m;
-            }
-        }
-        l
+        clamp_sample(l + l_env, self.settings.max_sample_value)
     }
+}
+
+/// `max_sample_value`: the sample scaled so that its largest channel is at most `max` (0: off).
+#[inline]
+pub(super) fn clamp_sample(mut l: Color, max: f32) -> Color {
+    if max > 0.0 {
+        let m = l.max_component();
+        if m > max {
+            l *= max / m;
+        }
+    }
+    l
 }

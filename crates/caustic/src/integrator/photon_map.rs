@@ -500,7 +500,8 @@ impl PhotonMapper {
             sampler,
             |seg, st| escaped |= seg.ending == SegmentEnding::Escaped && !(hide && st.path_length == 1),
             |v, st, sampler| {
-                let Vertex::Surface(SurfaceVertex { si, bsdf }) = *v;
+                // This estimator refuses scenes with media (`job::registry::check_media`).
+                let Vertex::Surface(SurfaceVertex { si, bsdf }) = *v else { return Visit::Stop };
                 if let Some(light) = scene.shapes[si.shape as usize].light {
                     if !(hide && st.path_length == 1) {
                         l += st.throughput * scene.lights[light as usize].radiance_area(si.ng, si.uv, -st.dir);

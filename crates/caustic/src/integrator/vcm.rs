@@ -478,7 +478,8 @@ impl Ctx<'_, '_> {
             &mut sampler,
             |_, _| {},
             |v, st, sampler| {
-                let Vertex::Surface(SurfaceVertex { si, bsdf }) = *v;
+                // This estimator refuses scenes with media (`job::registry::check_media`).
+                let Vertex::Surface(SurfaceVertex { si, bsdf }) = *v else { return Visit::Stop };
                 if bsdf.flags().has_smooth() {
                     if store {
                         out.vertices.push(LightVertex {
@@ -624,7 +625,8 @@ impl Ctx<'_, '_> {
                 }
             },
             |v, st, sampler| {
-                let Vertex::Surface(SurfaceVertex { si, bsdf }) = *v;
+                // This estimator refuses scenes with media (`job::registry::check_media`).
+                let Vertex::Surface(SurfaceVertex { si, bsdf }) = *v else { return Visit::Stop };
                 if let Some(light_index) = scene.shapes[si.shape as usize].light {
                     l += st.throughput * self.emission(si, light_index, st);
                 }

@@ -124,6 +124,8 @@ impl Loaded {
         let integrator = integrator_settings(&spec, ov)?;
         let mut warnings = l.warnings;
         warnings.extend(registry::sampler_warning(&integrator, l.sampler));
+        let requested = ov.integrator.as_deref().unwrap_or(&spec.ty);
+        warnings.extend(registry::integrator_warnings(&l.scene, requested, &integrator));
         Ok(Loaded {
             scene: l.scene,
             job: RenderJob { integrator, spp: l.spp, seed: l.seed, sampler: l.sampler },

@@ -44,6 +44,20 @@ pub const REGISTRY: &[Entry] = &[
         parse: |p| PathSettings::from_params(p).map(IntegratorSettings::Path),
     },
     Entry {
+        name: "volpath",
+        summary: "volumetric path tracing: participating media, NEE through media, MIS (Mitsuba's volpath)",
+        parse: |p| {
+            PathSettings::from_params(p).map(|s| IntegratorSettings::Path(PathSettings { volumetric: true, ..s }))
+        },
+    },
+    Entry {
+        name: "volpathmis",
+        summary: "accepted as volpath, with a warning (no separate spectral-MIS estimator)",
+        parse: |p| {
+            PathSettings::from_params(p).map(|s| IntegratorSettings::Path(PathSettings { volumetric: true, ..s }))
+        },
+    },
+    Entry {
         name: "photonmapper",
         summary: "Jensen's photon mapping: global and caustic maps, final gathering, irradiance cache",
         parse: |p| PhotonMapSettings::from_params(p).map(IntegratorSettings::PhotonMap),
@@ -155,10 +169,60 @@ pub fn check_pass_independent(settings: &IntegratorSettings) -> Result<(), Strin
 /// The checks building the estimator would make, without its preprocess (a caller probing a
 /// job learns of unsupported lights or cameras here).
 pub fn check(scene: &Scene, settings: &IntegratorSettings) -> Result<(), String> {
+    check_media(scene, settings)?;
     if let IntegratorSettings::Bidir(b) = settings {
         BidirRenderer::new(scene, b.clone())?;
     }
     Ok(())
+}
+
+/// Ok when the estimator of `settings` renders the scene's participating media (or the scene
+/// has none): `path`/`volpath` (and `moment`/`aov` nesting only those). The others refuse,
+/// naming themselves, rather than render the media as vacuum: media in the bidirectional
+/// family come with UPBP, volume photon maps with the next issue, and Mitsuba 3's `direct`
+/// ignores media.
+pub fn check_media(scene: &Scene, settings: &IntegratorSettings) -> Result<(), String> {
+    if !scene.has_media() {
+        return Ok(());
+    }
+    match settings {
+        IntegratorSettings::Path(_) => Ok(()),
+        IntegratorSettings::Moment(m) => m.nested.iter().try_for_each(|(_, s)| check_media(scene, s)),
+        IntegratorSettings::Aov(a) => a.nested.iter().try_for_each(|(_, s)| check_media(scene, s)),
+        other => {
+            let names: Vec<&str> = scene.media.iter().map(|m| m.name.as_str()).collect();
+            Err(format!(
+                "integrator '{}' does not support participating media, and the scene has {} ({}); render it with 'volpath'",
+                other.name(),
+                if names.len() == 1 { "a medium".to_string() } else { format!("{} media", names.len()) },
+                names.join(", ")
+            ))
+        }
+    }
+}
+
+/// Warnings about the integrator a scene asks for: `volpathmis` is rendered as `volpath`;
+/// `path` on a scene with media is rendered as `volpath` (Mitsuba 3's `path` ignores media).
+pub fn integrator_warnings(scene: &Scene, requested: &str, settings: &IntegratorSettings) -> Vec<String> {
+    let mut w = Vec::new();
+    if requested == "volpathmis" {
+        w.push(
+            "integrator 'volpathmis' is rendered by 'volpath' (caustic has no separate spectral-MIS volumetric path tracer; its homogeneous media already average the free-flight density over channels); benchmarks report it as volpath".to_string(),
+        );
+    }
+    let path_on_media = |s: &IntegratorSettings| matches!(s, IntegratorSettings::Path(p) if !p.volumetric);
+    let nested_path = match settings {
+        IntegratorSettings::Moment(m) => m.nested.iter().any(|(_, s)| path_on_media(s)),
+        IntegratorSettings::Aov(a) => a.nested.iter().any(|(_, s)| path_on_media(s)),
+        s => path_on_media(s),
+    };
+    if scene.has_media() && nested_path {
+        w.push(format!(
+            "integrator 'path' ignores participating media in Mitsuba 3; this scene has {} media, so caustic renders them with 'volpath' (null boundaries then count no bounce); ask for 'volpath' to silence this",
+            scene.media.len()
+        ));
+    }
+    w
 }
 
 /// Builds the estimator of `settings` for passes `first`, `first + 1`, … — running its
@@ -178,6 +242,7 @@ pub fn build<'a>(
     first: u32,
     pre: &Preprocess,
 ) -> Result<Box<dyn Estimator + 'a>, String> {
+    check_media(scene, settings)?;
     Ok(match settings {
         IntegratorSettings::Path(_)
         | IntegratorSettings::PhotonMap(_)

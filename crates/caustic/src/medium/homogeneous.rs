@@ -12,26 +12,46 @@
 //! sampled by inverting it, t = −ln(1 − u)/σ_t (pbrt-v4 §14.1.1, Mitsuba 3's
 //! `HomogeneousMedium::sample_interaction`).
 //!
-//! RGB extinction: the distance is sampled with one channel c chosen uniformly. Mitsuba 3's
-//! volpath then divides by that channel's density alone (`ChannelPdf::Single`:
-//! weight T(t)σ_s / (σ_t,c T_c(t)) at a collision, T(t)/T_c(t) at the surface). We divide by
-//! the density of the whole procedure instead, the average over channels (`ChannelPdf::Average`,
-//! the one-sample MIS of the channel strategies with the balance heuristic, Veach 1997 §9.2.4,
-//! as pbrt-v3's homogeneous medium and Mitsuba's volpathmis do): weight T(t)σ_s / mean_c(σ_t,c
-//! T_c(t)). Both are unbiased; the average bounds the weight by 3·σ_s/σ_t per channel where the
-//! single-channel weight grows as T_k/T_c without bound in chromatic media. The measurement
-//! that chose it is in bench/RESULTS.md ("Participating media: RGB free-flight sampling").
+//! RGB extinction (spectrally varying σ_t): the distance is sampled with one channel's
+//! extinction. How the sample is weighted is [`ChannelPdf`]:
+//! * `Path` (the default): single-sample spectral MIS over whole paths (the balance heuristic
+//!   over the three channels' path densities, Veach 1997 §9.2.4; pbrt-v4's `r_u` rescaled
+//!   path probabilities, §14.1.4; Mitsuba 3's volpathmis): one channel per path, and the walk
+//!   keeps the ratio of every channel's path density to the chosen one's
+//!   (`transport::SubpathState::spectral_pdf`). Throughput weights stay bounded by 3 · albedo
+//!   per scattering in every channel;
+//! * `Segment`: the same one segment at a time (the channel drawn anew per segment, the
+//!   sample divided by the average of the channels' densities for that segment);
+//! * `Single`: Mitsuba 3 volpath's estimator, the sample divided by the chosen channel's
+//!   density alone: T(t)σ_s / (σ_t,c T_c(t)) at a collision, T(t)/T_c(t) at the surface,
+//!   unbounded as T_k/T_c in chromatic media.
+//!
+//! All three are unbiased. The measurement that chose `Path` is in bench/RESULTS.md
+//! ("Participating media: RGB free-flight sampling").
 
 use super::MediumSample;
 use crate::math::{Color, Sampler};
 
-/// How the density of an RGB free-flight sample is computed (module documentation).
+/// How an RGB free-flight sample is weighted (module documentation).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ChannelPdf {
-    /// The average of the three channels' densities (the default).
-    Average,
+    /// Spectral MIS over whole paths (the default; the walk's `spectral_pdf`).
+    Path,
+    /// Spectral MIS per segment: the average of the three channels' densities.
+    Segment,
     /// The sampled channel's density only (Mitsuba 3's volpath).
     Single,
+}
+
+/// A free-flight sample drawn with one channel's extinction, for spectral MIS over paths:
+/// the sample's value (σ_s·T at a collision, T at the end) and its density under each
+/// channel's strategy (σ_t,k T_k at a collision, T_k at the end).
+#[derive(Clone, Copy, Debug)]
+pub struct ChannelSample {
+    pub t: f32,
+    pub scattered: bool,
+    pub value: Color,
+    pub pdf: Color,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -55,7 +75,7 @@ fn tr1(sigma: f32, t: f32) -> f32 {
 impl Homogeneous {
     /// `sigma_t` already scaled; `albedo` in [0, 1] (the loader checks both).
     pub fn new(sigma_t: Color, albedo: Color) -> Homogeneous {
-        Homogeneous { sigma_t, sigma_s: sigma_t * albedo, channel_pdf: ChannelPdf::Average }
+        Homogeneous { sigma_t, sigma_s: sigma_t * albedo, channel_pdf: ChannelPdf::Path }
     }
 
     /// T(t) per channel.
@@ -70,7 +90,7 @@ impl Homogeneous {
     fn densities(&self, tr: Color, c: usize) -> (f32, f32) {
         let coll = self.sigma_t * tr;
         match self.channel_pdf {
-            ChannelPdf::Average => (coll.average(), tr.average()),
+            ChannelPdf::Path | ChannelPdf::Segment => (coll.average(), tr.average()),
             ChannelPdf::Single => (coll.to_array()[c], tr.to_array()[c]),
         }
     }
@@ -80,7 +100,13 @@ impl Homogeneous {
     #[inline]
     pub fn sample_interaction(&self, tmax: f32, sampler: &mut Sampler) -> MediumSample {
         if self.sigma_t.is_black() {
-            return MediumSample { t: tmax, scattered: false, weight: Color::WHITE, pdf_forward: 1.0, pdf_reverse: 1.0 };
+            return MediumSample {
+                t: tmax,
+                scattered: false,
+                weight: Color::WHITE,
+                pdf_forward: 1.0,
+                pdf_reverse: 1.0,
+            };
         }
         let c = ((sampler.next_1d() * 3.0) as usize).min(2);
         let u = sampler.next_1d();
@@ -97,6 +123,25 @@ impl Homogeneous {
             let (_, p) = self.densities(tr, c);
             let weight = if p > 0.0 { tr / p } else { Color::BLACK };
             MediumSample { t: tmax, scattered: false, weight, pdf_forward: p, pdf_reverse: p }
+        }
+    }
+
+    /// Free-flight sampling along `[0, tmax)` with channel `channel`'s extinction (see
+    /// [`ChannelSample`]). Consumes one 1D sample unless the medium is vacuum.
+    #[inline]
+    pub fn sample_channel(&self, tmax: f32, channel: usize, sampler: &mut Sampler) -> ChannelSample {
+        if self.sigma_t.is_black() {
+            return ChannelSample { t: tmax, scattered: false, value: Color::WHITE, pdf: Color::WHITE };
+        }
+        let sigma_c = self.sigma_t.to_array()[channel.min(2)];
+        let u = sampler.next_1d();
+        let t = if sigma_c > 0.0 { -(1.0 - u).ln() / sigma_c } else { f32::INFINITY };
+        if t < tmax {
+            let tr = self.transmittance(t);
+            ChannelSample { t, scattered: true, value: self.sigma_s * tr, pdf: self.sigma_t * tr }
+        } else {
+            let tr = self.transmittance(tmax);
+            ChannelSample { t: tmax, scattered: false, value: tr, pdf: tr }
         }
     }
 
@@ -124,7 +169,7 @@ mod tests {
         let bins = 40;
         let n = 200_000;
         for m in media {
-            let m = Homogeneous { channel_pdf: ChannelPdf::Average, ..m };
+            let m = Homogeneous { channel_pdf: ChannelPdf::Segment, ..m };
             // The procedure's actual density: the channel mixture mean_c σ_c e^{−σ_c t}.
             let cdf = |t: f64| -> f64 {
                 let s = m.sigma_t.to_array();
@@ -139,7 +184,9 @@ mod tests {
                     let b = ((ms.t / tmax) * bins as f32) as usize;
                     observed[b.min(bins - 1)] += 1.0;
                     // The claimed density is the mixture's.
-                    let pdf: f64 = m.sigma_t.to_array().iter().map(|&s| s as f64 * (-(s as f64) * ms.t as f64).exp()).sum::<f64>() / 3.0;
+                    let pdf: f64 =
+                        m.sigma_t.to_array().iter().map(|&s| s as f64 * (-(s as f64) * ms.t as f64).exp()).sum::<f64>()
+                            / 3.0;
                     assert!((ms.pdf_forward as f64 - pdf).abs() < 1e-4 * pdf.max(1e-3), "{} vs {pdf}", ms.pdf_forward);
                 } else {
                     assert_eq!(ms.t, tmax);
@@ -163,7 +210,7 @@ mod tests {
     /// channel, in both channel modes.
     #[test]
     fn weights_are_unbiased() {
-        for mode in [ChannelPdf::Average, ChannelPdf::Single] {
+        for mode in [ChannelPdf::Segment, ChannelPdf::Single] {
             let m = Homogeneous { channel_pdf: mode, ..Homogeneous::new(Color::new(0.3, 2.0, 5.0), Color::WHITE) };
             let mut s = Sampler::new(5, 0, 0, 0);
             let n = 400_000;
@@ -182,7 +229,11 @@ mod tests {
             let tr = m.transmittance(0.7).to_array();
             for k in 0..3 {
                 assert!((sum[k] / n as f64 - 1.0).abs() < 0.01, "{mode:?} channel {k}: {}", sum[k] / n as f64);
-                assert!((surf[k] / n as f64 - tr[k] as f64).abs() < 0.01, "{mode:?} channel {k}: surface {}", surf[k] / n as f64);
+                assert!(
+                    (surf[k] / n as f64 - tr[k] as f64).abs() < 0.01,
+                    "{mode:?} channel {k}: surface {}",
+                    surf[k] / n as f64
+                );
             }
         }
     }

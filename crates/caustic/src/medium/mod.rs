@@ -42,7 +42,7 @@ pub struct MediumSample {
 pub mod homogeneous;
 pub mod phase;
 
-pub use homogeneous::{ChannelPdf, Homogeneous};
+pub use homogeneous::{ChannelPdf, ChannelSample, Homogeneous};
 pub use phase::{PhaseFunction, PhaseSample};
 
 use crate::math::Sampler;
@@ -74,6 +74,27 @@ impl Medium {
     pub fn sample_interaction(&self, _o: Vec3, _d: Vec3, tmax: f32, sampler: &mut Sampler) -> MediumSample {
         match &self.kind {
             MediumKind::Homogeneous(h) => h.sample_interaction(tmax, sampler),
+        }
+    }
+
+    /// Free-flight sampling with the distance drawn by channel `channel`'s extinction, for
+    /// spectral MIS over whole paths (`ChannelPdf::Path`; the walk keeps the channel per path
+    /// and the ratios of the channels' path densities). `None` when the medium does not offer
+    /// it: the walk then takes [`Medium::sample_interaction`]'s weight.
+    #[inline]
+    pub fn sample_interaction_channel(
+        &self,
+        _o: Vec3,
+        _d: Vec3,
+        tmax: f32,
+        channel: usize,
+        sampler: &mut Sampler,
+    ) -> Option<ChannelSample> {
+        match &self.kind {
+            MediumKind::Homogeneous(h) if h.channel_pdf == ChannelPdf::Path => {
+                Some(h.sample_channel(tmax, channel, sampler))
+            }
+            MediumKind::Homogeneous(_) => None,
         }
     }
 

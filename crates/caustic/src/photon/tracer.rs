@@ -576,7 +576,14 @@ fn trace_path(
         &mut sampler,
         |_, _| {},
         |v, st, _| {
-            let Vertex::Surface(SurfaceVertex { si, bsdf }) = *v;
+            // Photons scatter in media (the walk samples the phase function); none is stored there
+            // yet (volume photon maps: the next issue).
+            // A medium scattering is no specular bounce: what follows is not a caustic.
+            let Vertex::Surface(SurfaceVertex { si, bsdf }) = *v else {
+                only_specular = false;
+                (prev_depth, prev_specular) = (st.path_length, false);
+                return if needs.global { Visit::Continue } else { Visit::Stop };
+            };
             hits += 1;
             let depth = st.path_length;
             if depth > prev_depth && prev_specular {

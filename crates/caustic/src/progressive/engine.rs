@@ -655,7 +655,8 @@ fn trace_eye(scene: &Scene, eye: &EyeSettings, ray: Ray, weight: f32, sampler: &
             }
         },
         |v, st, _| {
-            let Vertex::Surface(SurfaceVertex { si, bsdf }) = *v;
+            // This estimator refuses scenes with media (`job::registry::check_media`).
+            let Vertex::Surface(SurfaceVertex { si, bsdf }) = *v else { return Visit::Stop };
             if let Some(light) = scene.shapes[si.shape as usize].light.filter(|_| !(hide && st.path_length == 1)) {
                 hit.emitted += st.throughput * scene.lights[light as usize].radiance_area(si.ng, si.uv, -st.dir);
             }

@@ -18,6 +18,7 @@ use crate::camera::Camera;
 use crate::film::Filter;
 use crate::geometry::{offset_ray_origin, Aabb, Ray, SurfaceInteraction};
 use crate::light::{Light, LightSampler};
+use crate::medium::Medium;
 use crate::shape::Shape;
 use glam::Vec3;
 
@@ -31,6 +32,10 @@ pub struct SceneParts {
     pub filter: Filter,
     /// Shape groups (ranges of `shapes`, in group space) and their instances.
     pub instancing: Instancing,
+    /// Participating media (shapes' `interior`/`exterior` and `camera_medium` index them).
+    pub media: Vec<Medium>,
+    /// The medium the camera sits in.
+    pub camera_medium: Option<u32>,
 }
 
 #[derive(Debug)]
@@ -48,11 +53,15 @@ pub struct Scene {
     pub bounds: Aabb,
     pub center: Vec3,
     pub radius: f32,
+    /// Participating media ([`crate::medium`]); empty for a scene without.
+    pub media: Vec<Medium>,
+    /// The medium camera rays start in.
+    pub camera_medium: Option<u32>,
 }
 
 impl Scene {
     pub fn new(parts: SceneParts) -> Result<Scene, SceneError> {
-        let SceneParts { shapes, bsdfs, mut lights, camera, filter, instancing } = parts;
+        let SceneParts { shapes, bsdfs, mut lights, camera, filter, instancing, media, camera_medium } = parts;
         if camera.width == 0 || camera.height == 0 {
             return Err(SceneError::invalid(format!(
                 "film is {}x{}; width and height must be at least 1",
@@ -63,13 +72,20 @@ impl Scene {
             if s.bsdf as usize >= bsdfs.len() {
                 return Err(SceneError::invalid(format!("shape '{}' refers to a missing BSDF", s.name)));
             }
+            if s.interior.into_iter().chain(s.exterior).any(|m| m as usize >= media.len()) {
+                return Err(SceneError::invalid(format!("shape '{}' refers to a missing medium", s.name)));
+            }
         }
-        // A shape with the `null` BSDF and no emitter is invisible: left out of the accelerator,
-        // no ray of any estimator (camera, light, photon, shadow, connection) meets it
-        // (`bsdf::null`). One with an emitter stays, and its pass-through is a delta vertex.
+        if camera_medium.is_some_and(|m| m as usize >= media.len()) {
+            return Err(SceneError::invalid("the camera refers to a missing medium"));
+        }
+        // A shape with the `null` BSDF, no emitter and no medium is invisible: left out of the
+        // accelerator, no ray of any estimator (camera, light, photon, shadow, connection) meets
+        // it (`bsdf::null`). One with an emitter stays, and its pass-through is a delta vertex;
+        // one that bounds a medium stays, an index-matched boundary where the medium changes.
         let accel = Accel::build_instanced(&shapes, &instancing, |i| {
             let s = &shapes[i];
-            !(matches!(bsdfs[s.bsdf as usize], Bsdf::Null(_)) && s.light.is_none())
+            !(matches!(bsdfs[s.bsdf as usize], Bsdf::Null(_)) && s.light.is_none() && !s.is_medium_transition())
         });
         let bounds = accel.bounds();
         let (center, radius) = if bounds.is_empty() { (Vec3::ZERO, 1.0) } else { bounds.bounding_sphere() };
@@ -92,6 +108,8 @@ impl Scene {
             bounds,
             center,
             radius,
+            media,
+            camera_medium,
         })
     }
 
@@ -167,6 +185,12 @@ impl Scene {
         } else {
             self.occluded(p, ng, ls.wi, f32::INFINITY)
         }
+    }
+
+    /// True when the scene has participating media.
+    #[inline]
+    pub fn has_media(&self) -> bool {
+        !self.media.is_empty()
     }
 
     /// Spawns a ray leaving the surface point in direction `d`.

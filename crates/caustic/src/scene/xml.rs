@@ -12,7 +12,8 @@
 //! `diffuse dielectric thindielectric conductor roughconductor roughdielectric plastic
 //! roughplastic twosided mask normalmap principled principledthin blendbsdf null`; textures `bitmap`; emitters `area point spot
 //! directional constant envmap`; sensors `perspective thinlens`; film `hdrfilm`; rfilters
-//! `box gaussian tent`; samplers `independent stratified multijitter orthogonal ldsampler`. The `<integrator>` element is handed out
+//! `box gaussian tent`; samplers `independent stratified multijitter orthogonal ldsampler`; media `homogeneous`
+//! (shapes' `interior`/`exterior`, the sensor's medium) with phase functions `isotropic hg`. The `<integrator>` element is handed out
 //! unbuilt ([`Loaded::integrator`], a format-neutral [`PluginSpec`]): the estimators sit
 //! above the scene, and `crate::job` builds their settings from it with the registry.
 
@@ -20,6 +21,7 @@ mod bsdfs;
 mod build;
 mod emitters;
 mod integrators;
+mod media;
 mod parse;
 mod sensors;
 mod shapes;

@@ -60,11 +60,37 @@ pub struct Shape {
     pub light: Option<u32>,
     /// The `id` from the scene file, or a generated name (for messages).
     pub name: String,
+    /// Indices into `Scene::media` of the media inside and outside the shape (the inside is
+    /// the side opposite the winding normal, as Mitsuba 3's `target_medium`); a shape with
+    /// neither does not change the medium a ray travels in.
+    pub interior: Option<u32>,
+    pub exterior: Option<u32>,
 }
 
 impl Shape {
     pub fn new(geometry: Geometry, bsdf: u32, name: impl Into<String>) -> Shape {
-        Shape { geometry, bsdf, light: None, name: name.into() }
+        Shape { geometry, bsdf, light: None, name: name.into(), interior: None, exterior: None }
+    }
+
+    /// True when the shape bounds a medium on either side (Mitsuba 3's
+    /// `is_medium_transition`).
+    #[inline]
+    pub fn is_medium_transition(&self) -> bool {
+        self.interior.is_some() || self.exterior.is_some()
+    }
+
+    /// The medium a ray leaving the surface in direction `d` travels in: exterior on the side
+    /// of the winding normal `n_winding`, interior on the other (Mitsuba 3's `target_medium`);
+    /// `current` when the shape bounds no medium.
+    #[inline]
+    pub fn target_medium(&self, n_winding: Vec3, d: Vec3, current: Option<u32>) -> Option<u32> {
+        if !self.is_medium_transition() {
+            current
+        } else if n_winding.dot(d) > 0.0 {
+            self.exterior
+        } else {
+            self.interior
+        }
     }
 
     #[inline]

@@ -29,32 +29,36 @@
 //! Russian roulette is not part of the MIS densities (weights of all techniques for a path
 //! still sum to one, which is all unbiasedness needs); it only adds variance where it fires.
 //!
-//! **The walk's shape, and where media go** (no medium exists yet; the shape is there so that
-//! adding them changes the walk's body, not its callers' structure):
+//! **Media** (issue 16; the shape the architecture issue prepared):
 //! * every traced segment is reported to `on_segment` as a [`Segment`]: origin, direction,
 //!   the distance to the next surface, the sampled collision distance, how it ended
-//!   ([`SegmentEnding`]), the medium it crossed ([`SubpathState::medium`], `None` = vacuum, the
-//!   only value today) and the throughput carried along it. A ray that leaves the scene is the
-//!   segment that ended [`SegmentEnding::Escaped`] (what `on_miss` used to be). Light subpaths
-//!   will leave photon beams from these segments (Jarosz et al. 2011, "A comprehensive theory
-//!   of volumetric radiance estimation using photon points and beams");
-//! * with media the walk samples a collision distance in the segment's medium (delta /
-//!   ratio tracking against a majorant); a collision before the surface ends the segment in
-//!   the medium (a new `SegmentEnding::Medium`), the throughput takes the distance-sampling
-//!   weight, and the vertex handed to `on_vertex` is a medium vertex (a new
-//!   `Vertex::Medium`, with the phase function in place of the BSDF). Today every segment
-//!   reaches the next surface (`t_collision == t_surface`) and every vertex is
-//!   [`Vertex::Surface`]; the callers destructure it with an irrefutable `let`, which the
-//!   medium variant will turn into a compile error at each estimator that must decide what a
-//!   medium vertex means for it;
+//!   ([`SegmentEnding`]), the medium it crossed ([`SubpathState::medium`], `None` = vacuum) and
+//!   the throughput at its start (the state handed beside it already carries the segment's
+//!   free-flight weight, what arrives at its end). A ray that leaves the scene is the segment
+//!   that ended [`SegmentEnding::Escaped`]. Light subpaths will leave photon beams from these
+//!   segments (Jarosz et al. 2011, "A comprehensive theory of volumetric radiance estimation
+//!   using photon points and beams");
+//! * in a medium the walk samples a collision distance along the segment
+//!   ([`crate::medium::Medium::sample_interaction`]); a collision before the surface ends the
+//!   segment in the medium ([`SegmentEnding::Medium`]), the throughput takes the
+//!   distance-sampling weight (T·σ_s/p; absorption is folded into it), and the vertex handed
+//!   to `on_vertex` is a [`Vertex::Medium`], where the phase function is sampled in place of a
+//!   BSDF (exactly: weight 1). A segment that reaches the surface takes T/P;
+//! * the medium changes at surfaces that bound media by the winding of the surface and the
+//!   new direction (`Shape::target_medium`: exterior on the side of the winding normal, as
+//!   Mitsuba 3's `SurfaceInteraction::target_medium`); index-matched boundaries (the `null`
+//!   BSDF) are crossed without a vertex when `WalkSettings::null_is_vertex` is off (volpath and
+//!   photons: they count no depth and keep the last real vertex's density for emission MIS,
+//!   as Mitsuba 3's volpath keeps `last_scatter_direction_pdf`);
 //! * the MIS quantities take, per segment, a distance-sampling density factor besides the
 //!   solid-angle densities and the cosines ([`mis::DistanceDensity`]: the forward density of
-//!   the segment's end, σ_t·T at a medium collision or T through a medium to a surface, and
-//!   the reverse one of its start; 1 and 1 in vacuum, so multiplying by them changes no bit
-//!   today). The volumetric MIS follows Křivánek et al. 2014 ("Unifying points, beams, and
-//!   paths in volumetric light transport simulation"); a medium vertex's "cosine" is 1;
-//! * visibility between vertices is a transmittance ([`visibility`]), so connections and
-//!   next-event estimation through media need no change in the estimators.
+//!   the segment's end, and the reverse one of its start; 1 and 1 in vacuum). The volumetric
+//!   MIS follows Křivánek et al. 2014 ("Unifying points, beams, and paths in volumetric light
+//!   transport simulation"); a medium vertex's "cosine" is 1. The bidirectional estimators
+//!   refuse scenes with media until that is done (`job::registry::check_media`);
+//! * visibility between vertices is a transmittance ([`visibility`]: the `_in` forms take the
+//!   start medium and a sampler), next-event estimation from medium vertices and from
+//!   medium-boundary surfaces is [`nee::next_event_in`].
 
 pub mod emission;
 pub mod mis;
@@ -63,12 +67,15 @@ pub mod visibility;
 
 pub use emission::{sample_emission, EmissionRecord};
 pub use mis::MisConsts;
-pub use nee::{next_event, LightStrategy, NeeSample};
-pub use visibility::{transmittance, transmittance_to_infinity, SegmentEnd};
+pub use nee::{next_event, next_event_in, LightStrategy, NeeOrigin, NeeSample};
+pub use visibility::{
+    transmittance, transmittance_in, transmittance_to_infinity, transmittance_to_infinity_in, SegmentEnd,
+};
 
 use crate::bsdf::{Bsdf, BsdfFlags, TransportMode};
 use crate::geometry::{Ray, SurfaceInteraction};
 use crate::math::{Color, Sampler};
+use crate::medium::{Medium, PhaseFunction};
 use crate::scene::Scene;
 use glam::Vec3;
 
@@ -105,9 +112,16 @@ pub struct SubpathState {
     pub eta_scale: f32,
     /// Far end of the next segment (a camera's far clip for the first ray; then ∞).
     pub tmax: f32,
-    /// The medium the next segment travels in (`None`: vacuum, the only value until media
-    /// exist).
+    /// The medium the next segment travels in (`None`: vacuum); camera paths start in
+    /// `Scene::camera_medium`.
     pub medium: Option<u32>,
+    /// Spectral MIS over the path in chromatic media (`medium::ChannelPdf::Path`): the
+    /// channel whose extinction samples free flights (chosen at the first medium segment;
+    /// `u8::MAX` before), and every channel's path density relative to their average
+    /// (WHITE until a chromatic medium is crossed). The throughput is already the one-sample
+    /// MIS estimate f / mean_c(p_c); this is what carries it to the next segment.
+    pub channel: u8,
+    pub spectral_pdf: Color,
 }
 
 impl SubpathState {
@@ -131,15 +145,30 @@ impl SubpathState {
             eta_scale: 1.0,
             tmax: f32::INFINITY,
             medium: None,
+            channel: u8::MAX,
+            spectral_pdf: Color::WHITE,
         }
     }
 }
 
-/// A scattering vertex of a walk, as its callback sees it: a surface vertex today; with media
-/// also a medium vertex (module documentation).
+/// A scattering vertex of a walk, as its callback sees it: on a surface, or in a medium
+/// (module documentation).
 #[derive(Clone, Copy, Debug)]
 pub enum Vertex<'a> {
     Surface(SurfaceVertex<'a>),
+    Medium(MediumVertex<'a>),
+}
+
+/// A real collision in a medium: the point, the direction back along the arriving segment
+/// (Mitsuba's `mi.wi`), the medium (index into `Scene::media` and the medium) and its phase
+/// function.
+#[derive(Clone, Copy, Debug)]
+pub struct MediumVertex<'a> {
+    pub p: Vec3,
+    pub wi: Vec3,
+    pub medium_index: u32,
+    pub medium: &'a Medium,
+    pub phase: &'a PhaseFunction,
 }
 
 /// A vertex on a surface: the hit and the BSDF there.
@@ -154,6 +183,9 @@ pub struct SurfaceVertex<'a> {
 pub enum SegmentEnding {
     /// At the next surface (a [`Vertex::Surface`] follows).
     Surface,
+    /// At a real collision in the segment's medium before the surface (a [`Vertex::Medium`]
+    /// follows).
+    Medium,
     /// Nothing within the segment's reach: the ray left the scene (or passed the camera's far
     /// clip); the walk ends [`WalkEnd::Escaped`].
     Escaped,
@@ -169,12 +201,13 @@ pub struct Segment {
     /// Distance to the next surface along the ray (infinite when it escapes).
     pub t_surface: f32,
     /// The sampled collision distance in the segment's medium: equal to `t_surface` when the
-    /// segment reaches the surface (always, today: no media).
+    /// segment reaches the surface or escapes.
     pub t_collision: f32,
     pub ending: SegmentEnding,
-    /// The medium the segment crosses (`None`: vacuum, the only value today).
+    /// The medium the segment crosses (`None`: vacuum).
     pub medium: Option<u32>,
-    /// The throughput carried along the segment (before the weight of anything at its end).
+    /// The throughput at the segment's start (before its free-flight weight and the weight of
+    /// anything at its end).
     pub throughput: Color,
 }
 
@@ -331,35 +364,93 @@ pub fn walk(
 ) -> WalkEnd {
     loop {
         let ray = Ray::with_tmax(state.origin, state.dir, state.tmax);
-        // Media: a collision distance sampled in `state.medium` before the surface would end
-        // the segment in the medium here (module documentation).
-        let segment = |t_surface: f32, ending: SegmentEnding, state: &SubpathState| Segment {
+        let hit = scene.intersect(&ray);
+        let t_surface = hit.as_ref().map_or(f32::INFINITY, |si| si.t);
+        let start_throughput = state.throughput;
+        let segment = |t_collision: f32, ending: SegmentEnding, state: &SubpathState| Segment {
             origin: state.origin,
             dir: state.dir,
             t_surface,
-            t_collision: t_surface,
+            t_collision,
             ending,
             medium: state.medium,
-            throughput: state.throughput,
+            throughput: start_throughput,
         };
-        let Some(si) = scene.intersect(&ray) else {
+        let mut distance = mis::DistanceDensity::VACUUM;
+        if let Some(m) = state.medium {
+            let medium = &scene.media[m as usize];
+            let reach = hit.as_ref().map_or(state.tmax, |si| si.t);
+            let ms = sample_medium(medium, state, reach, sampler);
+            distance = mis::DistanceDensity { fwd: ms.pdf_forward, rev: ms.pdf_reverse };
+            if ms.scattered {
+                on_segment(&segment(ms.t, SegmentEnding::Medium, state), state);
+                if state.throughput.is_black() || !state.throughput.is_valid() {
+                    return WalkEnd::Absorbed;
+                }
+                let p = state.origin + state.dir * ms.t;
+                if settings.mis {
+                    mis::on_hit(state, ms.t * ms.t, 1.0, distance, mis);
+                }
+                let wi = -state.dir;
+                let vertex = Vertex::Medium(MediumVertex { p, wi, medium_index: m, medium, phase: &medium.phase });
+                if on_vertex(&vertex, state, sampler) == Visit::Stop {
+                    return WalkEnd::Stopped;
+                }
+                if state.path_length >= settings.max_scatter_length {
+                    return WalkEnd::MaxLength;
+                }
+                let ps = medium.phase.sample(wi, sampler.next_2d());
+                if !(ps.pdf > 0.0) {
+                    return WalkEnd::Absorbed;
+                }
+                if settings.mis {
+                    // Phase functions are symmetric: the reverse density is the forward one.
+                    mis::on_scatter(state, 1.0, ps.pdf, ps.pdf, false, mis);
+                }
+                let before = state.throughput;
+                state.throughput *= ps.weight;
+                state.last_p = p;
+                state.last_pdf = ps.pdf;
+                // No next-event estimation in this medium: emission found by phase sampling
+                // takes the whole weight, as after a delta lobe (Mitsuba 3's volpath puts such
+                // vertices into its `specular_chain`).
+                state.last_delta = !medium.sample_emitters;
+                state.specular_path = false;
+                state.origin = p;
+                state.dir = ps.wo;
+                state.tmax = f32::INFINITY;
+                state.path_length += 1;
+                if !roulette(settings, state, before, sampler) {
+                    return WalkEnd::Absorbed;
+                }
+                continue;
+            }
+        }
+        let Some(si) = hit else {
             on_segment(&segment(f32::INFINITY, SegmentEnding::Escaped, state), state);
             return WalkEnd::Escaped;
         };
         on_segment(&segment(si.t, SegmentEnding::Surface, state), state);
+        if state.medium.is_some() && (state.throughput.is_black() || !state.throughput.is_valid()) {
+            return WalkEnd::Absorbed;
+        }
         if settings.mis {
             let cos_in = geo_cos(&si, state.dir);
             if !(cos_in > 0.0) {
                 return WalkEnd::Absorbed;
             }
-            mis::on_hit(state, si.t * si.t, cos_in, mis::DistanceDensity::VACUUM, mis);
+            mis::on_hit(state, si.t * si.t, cos_in, distance, mis);
         }
-        let bsdf = &scene.bsdfs[scene.shapes[si.shape as usize].bsdf as usize];
+        let shape = &scene.shapes[si.shape as usize];
+        let bsdf = &scene.bsdfs[shape.bsdf as usize];
         let vertex = Vertex::Surface(SurfaceVertex { si: &si, bsdf });
         if on_vertex(&vertex, state, sampler) == Visit::Stop {
             return WalkEnd::Stopped;
         }
-        if state.path_length >= settings.max_scatter_length {
+        // An index-matched boundary that is no vertex is crossed even at the last depth
+        // (Mitsuba 3's volpath: a null crossing does not count).
+        let pass_through = !settings.null_is_vertex && scene.has_media() && matches!(bsdf, Bsdf::Null(_));
+        if state.path_length >= settings.max_scatter_length && !pass_through {
             return WalkEnd::MaxLength;
         }
         let u1 = sampler.next_1d();
@@ -368,9 +459,10 @@ pub fn walk(
             return WalkEnd::Absorbed;
         };
         let delta = bs.flags.intersects(BsdfFlags::DELTA);
-        let vertex = settings.null_is_vertex || !bs.flags.contains(BsdfFlags::NULL);
+        let null = bs.flags.contains(BsdfFlags::NULL);
+        let vertex = settings.null_is_vertex || !null;
         if settings.mis {
-            if bs.flags.contains(BsdfFlags::NULL) {
+            if null {
                 // A pass-through (mask) is not a scattering event, but the hit update above
                 // already counted it: the MIS quantities treat it as a delta vertex.
                 mis::on_scatter(state, geo_cos(&si, bs.wo), 0.0, 0.0, true, mis);
@@ -387,33 +479,90 @@ pub fn walk(
         if settings.mode == TransportMode::Radiance && bs.flags.intersects(BsdfFlags::TRANSMISSION) {
             state.eta_scale *= bs.eta * bs.eta;
         }
-        state.last_p = si.p;
-        state.last_pdf = bs.pdf;
-        state.last_delta = delta;
+        // (Without media a pass-through keeps today's bookkeeping: image hashes unchanged.)
+        if vertex || !scene.has_media() {
+            state.last_p = si.p;
+            state.last_pdf = bs.pdf;
+            state.last_delta = delta;
+        }
         if !delta {
             state.specular_path = false;
         }
+        state.medium = shape.target_medium(si.winding_normal(), bs.wo, state.medium);
         state.origin = Scene::spawn_ray(&si, bs.wo).o;
         state.dir = bs.wo;
         state.tmax = f32::INFINITY;
         if vertex {
             state.path_length += 1;
-            if state.path_length > settings.rr_depth {
-                let q = match settings.roulette {
-                    Roulette::Throughput => {
-                        (state.throughput.max_component() / state.rr_reference * state.eta_scale).min(0.95)
-                    }
-                    Roulette::Albedo => (state.throughput.max_component() / before.max_component()).min(1.0),
-                    Roulette::Plain => (state.throughput.max_component() / state.rr_reference).min(0.95),
-                };
-                if !(sampler.next_1d() < q) {
-                    return WalkEnd::Absorbed;
-                }
-                state.throughput /= q;
+            if !roulette(settings, state, before, sampler) {
+                return WalkEnd::Absorbed;
             }
         }
         if state.throughput.is_black() || !state.throughput.is_valid() {
             return WalkEnd::Absorbed;
         }
     }
+}
+
+/// Free-flight sampling of the state's next segment in `medium` up to `reach`, with the
+/// segment's weight multiplied into the throughput: spectral MIS over the path where the
+/// medium offers it (`SubpathState::spectral_pdf`: with r the channels' path densities
+/// relative to their mean and p this segment's, the throughput takes f · mean(r) / mean(r·p)
+/// and r becomes r·p / mean(r·p)), else the medium's own weight. The sample's `weight` is
+/// then already in the throughput.
+#[inline]
+fn sample_medium(
+    medium: &Medium,
+    state: &mut SubpathState,
+    reach: f32,
+    sampler: &mut Sampler,
+) -> crate::medium::MediumSample {
+    if state.channel == u8::MAX {
+        state.channel = ((sampler.next_1d() * 3.0) as u8).min(2);
+    }
+    match medium.sample_interaction_channel(state.origin, state.dir, reach, state.channel as usize, sampler) {
+        Some(cs) => {
+            let r = state.spectral_pdf * cs.pdf;
+            let mean = r.average();
+            if mean > 0.0 {
+                state.throughput *= cs.value * (state.spectral_pdf.average() / mean);
+                state.spectral_pdf = r / mean;
+            } else {
+                state.throughput = Color::BLACK;
+            }
+            crate::medium::MediumSample {
+                t: cs.t,
+                scattered: cs.scattered,
+                // Already in the throughput.
+                weight: Color::WHITE,
+                pdf_forward: cs.pdf.average(),
+                pdf_reverse: cs.pdf.average(),
+            }
+        }
+        None => {
+            let ms = medium.sample_interaction(state.origin, state.dir, reach, sampler);
+            state.throughput *= ms.weight;
+            ms
+        }
+    }
+}
+
+/// Russian roulette after a scattering (`before`: the throughput before it) once
+/// `path_length > rr_depth`: false when the path ends, else the throughput is divided by the
+/// survival probability.
+#[inline]
+fn roulette(settings: &WalkSettings, state: &mut SubpathState, before: Color, sampler: &mut Sampler) -> bool {
+    if state.path_length <= settings.rr_depth {
+        return true;
+    }
+    let q = match settings.roulette {
+        Roulette::Throughput => (state.throughput.max_component() / state.rr_reference * state.eta_scale).min(0.95),
+        Roulette::Albedo => (state.throughput.max_component() / before.max_component()).min(1.0),
+        Roulette::Plain => (state.throughput.max_component() / state.rr_reference).min(0.95),
+    };
+    if !(sampler.next_1d() < q) {
+        return false;
+    }
+    state.throughput /= q;
+    true
 }

@@ -12,13 +12,17 @@
 //! * the bidirectional family's s = 1 technique: the weight of Georgiev 2012's technical
 //!   report, eqs. 39–40, from `pdf_dir`, `pdf_emit`, `cos_light`, `is_delta` and `pmf`.
 //!
+//! From a medium vertex ([`NeeOrigin::Medium`]) the receiver is a point without a normal and
+//! the shadow ray starts in the vertex's medium; from a surface that bounds a medium it starts
+//! in the medium on the light's side ([`next_event_in`]).
+//!
 //! How the point on the light is chosen is the estimator's [`LightStrategy`]: the light's own
 //! sampling (spheres by solid angle, environment maps by luminance) for the unidirectional
 //! estimators, or uniformly by area for the bidirectional family, whose MIS weights need a
 //! density of the light point that does not depend on the receiver (a light subpath's first
 //! vertex, report eq. 31).
 
-use super::visibility::{transmittance, transmittance_to_infinity, SegmentEnd};
+use super::visibility::{transmittance_in, transmittance_to_infinity_in, SegmentEnd};
 use crate::geometry::SurfaceInteraction;
 use crate::light::Light;
 use crate::math::{warp, Color, Sampler, INV_PI, PI};
@@ -84,11 +88,38 @@ impl NeeSample {
 /// the density; it returns black to skip the sample), and returns that contribution times the
 /// transmittance of the segment to the light (black when it is blocked; no shadow ray for a
 /// black contribution). Consumes one 1D and one 2D sample whether or not the scene has lights,
-/// so that sample streams stay aligned.
+/// so that sample streams stay aligned. The receiver is taken to be in vacuum (no medium
+/// before a medium boundary): [`next_event_in`] is the medium-aware form.
 #[inline]
 pub fn next_event(
     scene: &Scene,
     si: &SurfaceInteraction,
+    strategy: LightStrategy,
+    sampler: &mut Sampler,
+    contribution: impl FnOnce(&NeeSample) -> Color,
+) -> Color {
+    next_event_in(scene, NeeOrigin::Surface(si), None, strategy, sampler, contribution)
+}
+
+/// Where next-event estimation starts: a surface vertex, or a scattering vertex in a medium (a
+/// point with no normal).
+#[derive(Clone, Copy, Debug)]
+pub enum NeeOrigin<'a> {
+    Surface(&'a SurfaceInteraction),
+    Medium(Vec3),
+}
+
+/// [`next_event`] from a surface or medium vertex, with `medium` the medium the walk is in at
+/// the vertex. The shadow ray's transmittance is [`transmittance_in`]: through media and
+/// index-matched boundaries. At a surface that bounds a medium the shadow ray starts in the
+/// medium on the side it leaves towards the light (`Shape::target_medium` of the light's
+/// direction), not in the medium the walk arrived in: Mitsuba 3 issue #538 (a surface's NEE
+/// ignoring the medium on its far side, or attenuating a light outside by the medium inside).
+#[inline]
+pub fn next_event_in(
+    scene: &Scene,
+    origin: NeeOrigin,
+    medium: Option<u32>,
     strategy: LightStrategy,
     sampler: &mut Sampler,
     contribution: impl FnOnce(&NeeSample) -> Color,
@@ -98,18 +129,27 @@ pub fn next_event(
     let Some((light, pmf, _)) = scene.light_sampler.sample(u_light) else {
         return Color::BLACK;
     };
-    let Some(s) = sample_light(scene, light, pmf, si.p, strategy, u) else {
+    let p = match origin {
+        NeeOrigin::Surface(si) => si.p,
+        NeeOrigin::Medium(p) => p,
+    };
+    let Some(s) = sample_light(scene, light, pmf, p, strategy, u) else {
         return Color::BLACK;
     };
     let c = contribution(&s);
     if c.is_black() {
         return Color::BLACK;
     }
-    let from = SegmentEnd::surface(si);
+    let (from, medium) = match origin {
+        NeeOrigin::Surface(si) => {
+            (SegmentEnd::surface(si), scene.shapes[si.shape as usize].target_medium(si.winding_normal(), s.wi, medium))
+        }
+        NeeOrigin::Medium(p) => (SegmentEnd::point(p), medium),
+    };
     let tr = if s.is_finite {
-        transmittance(scene, from, SegmentEnd { p: s.p, n: s.n })
+        transmittance_in(scene, from, SegmentEnd { p: s.p, n: s.n }, medium, sampler)
     } else {
-        transmittance_to_infinity(scene, from, s.wi)
+        transmittance_to_infinity_in(scene, from, s.wi, medium, sampler)
     };
     if tr.is_black() {
         return Color::BLACK;

@@ -2,26 +2,32 @@
 //! vertices (shadow rays of next-event estimation, connections of the bidirectional family,
 //! light vertices connected to the camera).
 //!
-//! Today the world has only surfaces, so a segment is either clear ([`Color::WHITE`]) or blocked
-//! ([`Color::BLACK`]), answered by the acceleration structure's any-hit query
-//! ([`Scene::occluded_to`], [`Scene::occluded`]). With participating media the same calls
-//! return the real transmittance T(x ↔ y): the segment is then traced surface to surface
-//! through the media it crosses, index-matched boundaries are passed, an opaque surface still
-//! blocks it, and each medium's part is estimated by ratio tracking (Novák, Selle, Jarosz
-//! 2014, "Residual ratio tracking for estimating attenuation in participating media", §3):
-//! T = Π (1 − σ_t(x_i)/σ̄) over the tentative collisions x_i of a majorant σ̄. Ratio tracking is
-//! unbiased for any majorant and never returns zero inside a medium, which next-event
-//! estimation and the MIS weights of the bidirectional family need. That version will also take
-//! the medium the segment starts in and a sampler; the callers already multiply their
-//! contribution by the returned colour (exact for WHITE) and skip black segments, so only this
-//! file changes.
+//! Two forms:
+//! * [`transmittance`] / [`transmittance_to_infinity`]: surfaces only, a segment is clear
+//!   ([`Color::WHITE`]) or blocked ([`Color::BLACK`]) by the acceleration structure's any-hit
+//!   query ([`Scene::occluded_to`], [`Scene::occluded`]). The estimators that refuse scenes
+//!   with media (the bidirectional and photon-mapping families, `job::registry::check_media`)
+//!   use these.
+//! * [`transmittance_in`] / [`transmittance_to_infinity_in`]: the real transmittance T(x ↔ y)
+//!   through participating media, given the medium the segment starts in and a sampler. The
+//!   segment is traced surface to surface: index-matched boundaries (the `null` BSDF) are
+//!   passed and change the medium by their winding (Mitsuba 3's `target_medium`), any other
+//!   surface blocks it, and each medium's part multiplies in that medium's
+//!   [`crate::medium::Medium::transmittance`]: the closed form exp(−σ_t d) for homogeneous
+//!   media, ratio tracking for heterogeneous ones (Novák, Selle, Jarosz 2014, "Residual ratio
+//!   tracking for estimating attenuation in participating media", §3: T = Π (1 − σ_t(x_i)/σ̄)
+//!   over the tentative collisions x_i of a majorant σ̄, unbiased and never zero inside a
+//!   medium). Mitsuba 3's volpath estimates it by delta tracking in its shadow rays (a 0/1
+//!   estimate for homogeneous media too); the closed form has no variance. In a scene without
+//!   media these are the surfaces-only form, bit for bit and without samples.
 //!
 //! Both ends are moved off their own surfaces towards each other ([`Scene::occluded_to`]): the
 //! normals are the ends' geometric normals, zero for an end on no surface (a point or spot light,
 //! the pinhole camera).
 
-use crate::geometry::SurfaceInteraction;
-use crate::math::Color;
+use crate::bsdf::Bsdf;
+use crate::geometry::{offset_ray_origin, Ray, SurfaceInteraction};
+use crate::math::{Color, Sampler};
 use crate::scene::Scene;
 use glam::Vec3;
 
@@ -67,4 +73,81 @@ pub fn transmittance_to_infinity(scene: &Scene, from: SegmentEnd, d: Vec3) -> Co
     } else {
         Color::WHITE
     }
+}
+
+/// Transmittance of the segment between `from` and `to` through the media it crosses, starting
+/// in `medium` (module documentation).
+#[inline]
+pub fn transmittance_in(
+    scene: &Scene,
+    from: SegmentEnd,
+    to: SegmentEnd,
+    medium: Option<u32>,
+    sampler: &mut Sampler,
+) -> Color {
+    if !scene.has_media() {
+        return transmittance(scene, from, to);
+    }
+    // The ends moved off their surfaces towards each other, as `Scene::occluded_to`.
+    let o = offset_ray_origin(from.p, from.n, to.p - from.p);
+    let target = if to.n == Vec3::ZERO { to.p } else { offset_ray_origin(to.p, to.n, from.p - to.p) };
+    let v = target - o;
+    let len = v.length();
+    if !(len > 0.0) || !len.is_finite() {
+        return Color::WHITE;
+    }
+    trace(scene, o, v / len, len * (1.0 - 1e-4), medium, sampler)
+}
+
+/// Transmittance from `from` along the unit direction `d` out of the scene, starting in
+/// `medium` (zero in the channels of a medium that reaches infinity with σ_t > 0).
+#[inline]
+pub fn transmittance_to_infinity_in(
+    scene: &Scene,
+    from: SegmentEnd,
+    d: Vec3,
+    medium: Option<u32>,
+    sampler: &mut Sampler,
+) -> Color {
+    if !scene.has_media() {
+        return transmittance_to_infinity(scene, from, d);
+    }
+    trace(scene, offset_ray_origin(from.p, from.n, d), d, f32::INFINITY, medium, sampler)
+}
+
+/// Most boundaries one shadow ray crosses (a guard against a ray caught in coplanar surfaces).
+const MAX_CROSSINGS: usize = 256;
+
+fn trace(
+    scene: &Scene,
+    mut o: Vec3,
+    d: Vec3,
+    mut remaining: f32,
+    mut medium: Option<u32>,
+    sampler: &mut Sampler,
+) -> Color {
+    let mut tr = Color::WHITE;
+    for _ in 0..MAX_CROSSINGS {
+        let hit = scene.intersect(&Ray::with_tmax(o, d, remaining));
+        let seg = hit.as_ref().map_or(remaining, |si| si.t);
+        if let Some(m) = medium {
+            tr *= scene.media[m as usize].transmittance(o, d, seg, sampler);
+            if tr.is_black() {
+                return Color::BLACK;
+            }
+        }
+        let Some(si) = hit else { return tr };
+        let shape = &scene.shapes[si.shape as usize];
+        if !matches!(scene.bsdfs[shape.bsdf as usize], Bsdf::Null(_)) {
+            return Color::BLACK;
+        }
+        medium = shape.target_medium(si.winding_normal(), d, medium);
+        let next = offset_ray_origin(si.p, si.ng, d);
+        remaining -= si.t + (next - si.p).length();
+        if !(remaining > 0.0) {
+            return tr;
+        }
+        o = next;
+    }
+    Color::BLACK
 }

@@ -184,7 +184,8 @@ impl PhotonMapper {
             sampler,
             |_, _| {},
             |v, st, _| {
-                let Vertex::Surface(SurfaceVertex { si, bsdf }) = *v;
+                // This estimator refuses scenes with media (`job::registry::check_media`).
+                let Vertex::Surface(SurfaceVertex { si, bsdf }) = *v else { return Visit::Stop };
                 let depth = st.path_length;
                 if !within(depth) {
                     return Visit::Stop;

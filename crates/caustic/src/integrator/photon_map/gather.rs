@@ -115,7 +115,8 @@ impl PhotonMapper {
             sampler,
             |seg, _| escaped |= seg.ending == SegmentEnding::Escaped,
             |v, st, sampler| {
-                let Vertex::Surface(SurfaceVertex { si, bsdf }) = *v;
+                // This estimator refuses scenes with media (`job::registry::check_media`).
+                let Vertex::Surface(SurfaceVertex { si, bsdf }) = *v else { return Visit::Stop };
                 if beyond(st) {
                     return Visit::Stop;
                 }

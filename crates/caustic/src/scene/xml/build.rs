@@ -12,6 +12,7 @@ use crate::accel::Instancing;
 use crate::bsdf::{Bsdf, Diffuse};
 use crate::light::Light;
 use crate::math::SamplerSpec;
+use crate::medium::Medium;
 use crate::scene::params::PluginSpec;
 use crate::scene::{SceneError, SceneParts};
 use crate::shape::Shape;
@@ -47,6 +48,9 @@ pub(super) struct Builder<'t> {
     pub(super) emitter_owner: HashMap<usize, usize>,
     /// The `mesh_attribute` textures made, and where, to bind once the shapes are built.
     pub(super) mesh_attribute_textures: Vec<(Arc<MeshAttributeTexture>, Loc)>,
+    /// The media built (`Scene::media`) and the object each came from.
+    pub(super) media: Vec<Medium>,
+    pub(super) medium_index: HashMap<usize, u32>,
 }
 
 /// What the builder makes of a document: the world, and how the file asks to render it.
@@ -92,6 +96,8 @@ impl<'t> Builder<'t> {
             files: Vec::new(),
             emitter_owner: HashMap::new(),
             mesh_attribute_textures: Vec::new(),
+            media: Vec::new(),
+            medium_index: HashMap::new(),
         }
     }
 }
@@ -154,7 +160,14 @@ impl<'t> Builder<'t> {
                 }
                 // An area emitter, film, sampler or filter declared at the top level with an
                 // id is built where it is referenced (Mitsuba allows any object there).
-                Kind::Emitter | Kind::Film | Kind::Sampler | Kind::Rfilter if self.declaration(o) => {}
+                Kind::Emitter | Kind::Film | Kind::Sampler | Kind::Rfilter | Kind::Medium | Kind::Phase
+                    if self.declaration(o) => {}
+                Kind::Medium | Kind::Phase => {
+                    return Err(obj.loc.error(format!(
+                        "a top-level <{}> needs an id (a shape's interior/exterior or the sensor refers to it with <ref id=…/>)",
+                        obj.kind.tag()
+                    )))
+                }
                 Kind::Emitter => self.top_level_emitter(o)?,
                 Kind::Sensor => {
                     let s = self.sensor(o)?;
@@ -195,6 +208,8 @@ impl<'t> Builder<'t> {
             camera: sensor.camera,
             filter: sensor.filter,
             instancing: std::mem::take(&mut self.instancing),
+            media: std::mem::take(&mut self.media),
+            camera_medium: sensor.medium,
         };
         Ok((parts, integrator.map(|(s, _)| s), sensor.spp, sensor.seed, sensor.sampler))
     }

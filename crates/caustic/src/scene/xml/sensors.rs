@@ -19,6 +19,8 @@ pub(super) struct SensorParts {
     pub(super) spp: u32,
     pub(super) seed: u64,
     pub(super) sampler: SamplerSpec,
+    /// The medium the sensor sits in (a nested or referenced `<medium>`).
+    pub(super) medium: Option<u32>,
 }
 
 impl<'t> Builder<'t> {
@@ -61,9 +63,10 @@ impl<'t> Builder<'t> {
                 return Err(obj.loc.error("the orthographic sensor's to_world is singular"));
             }
             self.shutter_and_srf(&p)?;
-            p.finish()?;
+            let medium = self.sensor_medium(&p)?;
             let camera = crop_to(Camera::orthographic(to_world, width, height, near, far));
-            return Ok(SensorParts { camera, filter, spp, seed, sampler });
+            p.finish()?;
+            return Ok(SensorParts { camera, filter, spp, seed, sampler, medium });
         }
         let (fov, axis) = match (p.has("fov"), p.has("focal_length")) {
             (true, true) => return Err(obj.loc.error("give either fov or focal_length, not both")),
@@ -128,9 +131,10 @@ impl<'t> Builder<'t> {
         }
         self.shutter_and_srf(&p)?;
         let _ = aspect;
-        p.finish()?;
+        let medium = self.sensor_medium(&p)?;
         let camera = crop_to(Camera::new(to_world, fov, axis, width, height, near, far, aperture, focus));
-        Ok(SensorParts { camera, filter, spp, seed, sampler })
+        p.finish()?;
+        Ok(SensorParts { camera, filter, spp, seed, sampler, medium })
     }
 
     /// `near_clip` (0.01) and `far_clip` (10⁴), checked.
@@ -191,6 +195,7 @@ impl<'t> Builder<'t> {
             spp: 4,
             seed: 0,
             sampler: SamplerSpec::INDEPENDENT,
+            medium: None,
         }
     }
 

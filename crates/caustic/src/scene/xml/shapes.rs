@@ -35,6 +35,9 @@ pub(super) struct Template {
     pub(super) emitter: Option<(Texture, usize)>,
     pub(super) name: String,
     pub(super) object: usize,
+    /// `Scene::media` indices of the `interior` and `exterior` media.
+    pub(super) interior: Option<u32>,
+    pub(super) exterior: Option<u32>,
 }
 
 impl<'t> Builder<'t> {
@@ -209,8 +212,9 @@ impl<'t> Builder<'t> {
             None if emitter.is_some() => self.black_bsdf(),
             None => self.default_bsdf(),
         };
+        let (interior, exterior) = self.shape_media(&p)?;
         p.finish()?;
-        out.push(Template { geom, to_world, flip_normals, bsdf, emitter, name, object: o });
+        out.push(Template { geom, to_world, flip_normals, bsdf, emitter, name, object: o, interior, exterior });
         Ok(())
     }
 
@@ -302,6 +306,8 @@ impl<'t> Builder<'t> {
         };
         let index = self.shapes.len() as u32;
         let mut shape = Shape::new(geometry, t.bsdf, t.name);
+        shape.interior = t.interior;
+        shape.exterior = t.exterior;
         if let Some((radiance, e)) = t.emitter {
             let area = shape.surface_area();
             if !(area > 0.0) || !area.is_finite() {

@@ -67,6 +67,8 @@ pub enum Kind {
     Sampler,
     Rfilter,
     Integrator,
+    Medium,
+    Phase,
 }
 
 impl Kind {
@@ -82,6 +84,8 @@ impl Kind {
             "sampler" => Kind::Sampler,
             "rfilter" => Kind::Rfilter,
             "integrator" => Kind::Integrator,
+            "medium" => Kind::Medium,
+            "phase" => Kind::Phase,
             _ => return None,
         })
     }
@@ -98,6 +102,8 @@ impl Kind {
             Kind::Sampler => "sampler",
             Kind::Rfilter => "rfilter",
             Kind::Integrator => "integrator",
+            Kind::Medium => "medium",
+            Kind::Phase => "phase",
         }
     }
 }
