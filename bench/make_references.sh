@@ -71,3 +71,10 @@ done
 # caustic 1/emitter_samples, so they differ above 1 on the point light).
 python3 bench/mitsuba_compare.py reference scenes/reference/direct.xml --out "$out" --spp 512 --runs 64 -D res=32 --protocol mitsuba
 python3 bench/mitsuba_compare.py reference scenes/reference/direct.xml --out "$out" --spp 512 --runs 64 -D res=32 --protocol mitsuba --name direct_bs3 -D bs=3
+# Participating media (issue 16): Mitsuba 3 volpath, 64 runs x 256 spp (16384 samples per
+# pixel, 8.4x the protocol's 1953). media_spot_rough is judged by the z-test only (its json:
+# "protocol": "z-test"; bench/RESULTS.md).
+for s in media_fog_area media_glass_hg media_emitter_inside media_camera_fog; do
+    python3 bench/mitsuba_compare.py reference "scenes/reference/$s.xml" --out "$out" --spp 256 --runs 64 -D res=32 --protocol mitsuba
+done
+python3 bench/mitsuba_compare.py reference scenes/reference/media_spot_rough.xml --out "$out" --spp 256 --runs 64 -D res=32
