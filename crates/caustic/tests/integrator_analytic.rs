@@ -41,6 +41,8 @@ fn furnace_scene(max_depth: i32) -> (Scene, IntegratorSettings) {
         bsdf: 0,
         light: Some(0),
         name: "furnace".into(),
+        interior: None,
+        exterior: None,
     };
     let scene = Scene::new(SceneParts {
         shapes: vec![sphere],
