@@ -233,7 +233,12 @@ fn inline_bad_input_never_panics() {
         ("<scene version=\"3.0.0\"><emitter type=\"spot\"><float name=\"cutoff_angle\" value=\"120\"/></emitter></scene>", "cutoff_angle"),
         ("<scene version=\"3.0.0\"><shape type=\"sphere\">text</shape></scene>", "unexpected text"),
         ("<scene version=\"3.0.0\"><scene version=\"3.0.0\"/></scene>", "cannot be nested"),
-        ("<scene version=\"3.0.0\"><medium type=\"homogeneous\"/></scene>", "not supported yet"),
+        ("<scene version=\"3.0.0\"><medium type=\"homogeneous\"/></scene>", "needs an id"),
+        (
+            "<scene version=\"3.0.0\"><medium type=\"heterogeneous\" id=\"m\"/><shape type=\"sphere\"><ref name=\"interior\" id=\"m\"/></shape></scene>",
+            "not supported yet",
+        ),
+        ("<scene version=\"3.0.0\"><shape type=\"sphere\"><ref name=\"interior\" id=\"fog\"/></shape></scene>", "fog"),
         ("<scene version=\"3.0.0\"><shape type=\"sphere\"><bsdf type=\"diffuse\"/><bsdf type=\"diffuse\"/></shape></scene>", "at most one nested <bsdf>"),
         ("<scene version=\"3.0.0\"><shape type=\"sphere\"><texture type=\"bitmap\"><string name=\"filename\" value=\"x.png\"/></texture></shape></scene>", "unexpected nested <texture>"),
         ("<scene version=\"3.0.0\"><alias id=\"none\" as=\"x\"/></scene>", "unknown id 'none'"),

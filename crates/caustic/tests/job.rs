@@ -114,10 +114,11 @@ fn every_registered_estimator_builds_from_its_name_with_defaults() {
             continue;
         }
         let s = registry::defaults(name).unwrap_or_else(|e| panic!("{name}: {e}"));
-        // Aliases (ptracer, bpm) build the settings of the name they stand for.
+        // Aliases (ptracer, bpm, volpathmis) build the settings of the name they stand for.
         let canonical = match *name {
             "ptracer" => "lighttracer",
             "bpm" => "vcm:bpm",
+            "volpathmis" => "volpath",
             n => n,
         };
         assert_eq!(s.name(), canonical);

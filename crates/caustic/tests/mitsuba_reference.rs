@@ -9,6 +9,10 @@
 //! can resolve). On failure, the z image is written to
 //! `target/reference-failures/`.
 //!
+//! The media references (`media_*`, issue 16) are Mitsuba 3's `volpath` on the scenes of
+//! `scenes/reference/media_*.xml`, rendered by caustic's `volpath` (`"protocol"` in each json
+//! says how it is judged).
+//!
 //! BDPT (`integrator/vcm.rs`) is compared with the references of `cornell_caustic` and
 //! `cornell_glossy` by the same test: one camera sample per pixel per iteration, so the
 //! iterations are independent samples and give its per-pixel variance (floored as the path

@@ -6,13 +6,15 @@
 //! |-----------|------|---------|---------|
 //! | (none)    |      |         |         |
 //!
-//! With no participating media yet, a shape with this BSDF (and no emitter) is left out of the
+//! A shape with this BSDF, no emitter and no medium (`interior`/`exterior`) is left out of the
 //! scene's accelerator altogether ([`crate::scene::Scene::new`]): camera paths, light paths,
 //! photons, shadow rays and bidirectional connections all pass it without a vertex, so it
 //! counts no bounce and blocks no shadow ray (as Mitsuba 3's `volpath` treats a null surface;
 //! Mitsuba's plain `path` counts it as a bounce and lets it block shadow rays, which gives the
 //! same image when the depth is not limited). The BSDF itself still answers as a pass-through
-//! for code that meets it directly (tests, a future medium boundary).
+//! for code that meets it directly. One that bounds a medium stays in the accelerator as an
+//! index-matched boundary: the medium-aware walk crosses it (without a vertex for `volpath` and
+//! photons) and shadow rays pass it (`transport::visibility::transmittance_in`).
 
 use super::{BsdfFlags, LocalSample, TransportMode};
 use crate::geometry::SurfaceInteraction;
