@@ -45,7 +45,7 @@
     <!-- A small area light above the fog. -->
     <shape type="sphere">
         <point name="center" x="0" y="3.3" z="0"/>
-        <float name="radius" value="0.08"/>
-        <emitter type="area"><rgb name="radiance" value="400"/></emitter>
+        <float name="radius" value="0.2"/>
+        <emitter type="area"><rgb name="radiance" value="64"/></emitter>
     </shape>
 </scene>
