@@ -584,7 +584,8 @@ impl PhotonMapper {
             sampler,
             |seg, st| escaped |= seg.ending == SegmentEnding::Escaped && !(hide && st.path_length == 1),
             |v, st, sampler| {
-                let Vertex::Surface(SurfaceVertex { si, bsdf }) = *v;
+                // This estimator refuses scenes with media (`job::registry::check_media`).
+                let Vertex::Surface(SurfaceVertex { si, bsdf }) = *v else { return Visit::Stop };
                 if let Some(light_index) = scene.shapes[si.shape as usize].light {
                     if !(hide && st.path_length == 1) {
                         let light = &scene.lights[light_index as usize];
