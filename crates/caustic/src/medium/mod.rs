@@ -38,3 +38,7 @@ pub struct MediumSample {
     pub pdf_forward: f32,
     pub pdf_reverse: f32,
 }
+
+pub mod heterogeneous;
+pub mod majorant;
+pub mod volume;
