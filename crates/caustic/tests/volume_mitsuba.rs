@@ -31,7 +31,8 @@ fn gridvolume_lookups_match_mitsuba() {
             Transform::IDENTITY
         } else {
             let v: Vec<f32> = f[4].split(',').map(num).collect();
-            Transform::translate(Vec3::new(v[3], v[4], v[5])).after(&Transform::scale(Vec3::new(v[0], v[1], v[2])).unwrap())
+            Transform::translate(Vec3::new(v[3], v[4], v[5]))
+                .after(&Transform::scale(Vec3::new(v[0], v[1], v[2])).unwrap())
         };
         let grid = VolumeGrid::read(&dir.join(f[0])).unwrap();
         let vol = Volume::grid(grid, filter, wrap, &to_world, f[3] == "1", None).unwrap();

@@ -57,8 +57,8 @@ const MAJORANT_SLACK: f32 = 1e-4;
 
 #[derive(Clone, Debug)]
 pub struct Heterogeneous {
-    sigma_t: Volume,
-    albedo: Volume,
+    sigma_t: Arc<Volume>,
+    albedo: Arc<Volume>,
     scale: f32,
     majorant: MajorantGrid,
     /// World bounding box of the `sigma_t` domain.
@@ -74,7 +74,7 @@ pub struct Heterogeneous {
 impl Heterogeneous {
     /// A medium of `scale · sigma_t` and `albedo`; the caller has checked the values
     /// (σ_t ≥ 0, albedo in [0, 1], scale finite and ≥ 0).
-    pub fn new(sigma_t: Volume, albedo: Volume, scale: f32) -> Heterogeneous {
+    pub fn new(sigma_t: Arc<Volume>, albedo: Arc<Volume>, scale: f32) -> Heterogeneous {
         let majorant = MajorantGrid::new(&sigma_t, scale);
         let m = sigma_t.to_local().matrix3;
         let aligned = m.x_axis.y == 0.0
@@ -348,7 +348,7 @@ mod tests {
     fn ramp(a: f32, b: f32, scale: f32) -> Heterogeneous {
         let n = 32;
         let st = grid_volume([n, 4, 4], 1, |p| Color::splat(a + b * p.x));
-        Heterogeneous::new(st, Volume::constant(Color::splat(0.8), &Transform::IDENTITY), scale)
+        Heterogeneous::new(Arc::new(st), Arc::new(Volume::constant(Color::splat(0.8), &Transform::IDENTITY)), scale)
     }
 
     /// ∫₀^x σ_t along +x from x = x0 on the ramp; the ramp is exact for
@@ -382,7 +382,7 @@ mod tests {
         // density σ_t exp(−σ_t t), weight = albedo at a collision, 1 at the end.
         let st = grid_volume([8, 8, 8], 1, |_| Color::splat(1.25));
         let albedo = Volume::constant(Color::splat(0.6), &Transform::IDENTITY);
-        let m = Heterogeneous::new(st, albedo, 2.0);
+        let m = Heterogeneous::new(Arc::new(st), Arc::new(albedo), 2.0);
         let sigma = 2.5f64;
         let o = Vec3::new(0.0, 0.3, 0.6);
         let d = Vec3::new(1.0, 0.2, 0.1).normalize();
@@ -455,7 +455,11 @@ mod tests {
         // weights; the per-channel mean of the end weight is each channel's transmittance.
         let f = |p: Vec3| Color::new(1.0, 4.0, 0.2) * (0.5 + 3.0 * p.x);
         let st = grid_volume([32, 2, 2], 3, f);
-        let m = Heterogeneous::new(st, Volume::constant(Color::new(0.9, 0.5, 0.7), &Transform::IDENTITY), 1.0);
+        let m = Heterogeneous::new(
+            Arc::new(st),
+            Arc::new(Volume::constant(Color::new(0.9, 0.5, 0.7), &Transform::IDENTITY)),
+            1.0,
+        );
         let o = Vec3::new(0.2, 0.5, 0.5);
         let mut s = Sampler::new(5, 0, 0, 0);
         let runs = 60_000;
@@ -530,7 +534,8 @@ mod tests {
     #[test]
     fn outside_the_domain_the_ray_is_free() {
         let st = Volume::constant(Color::splat(5.0), &Transform::IDENTITY);
-        let m = Heterogeneous::new(st, Volume::constant(Color::splat(0.5), &Transform::IDENTITY), 1.0);
+        let m =
+            Heterogeneous::new(Arc::new(st), Arc::new(Volume::constant(Color::splat(0.5), &Transform::IDENTITY)), 1.0);
         let mut s = Sampler::new(1, 0, 0, 0);
         // Passes beside the unit cube.
         let ms = m.sample_interaction(Vec3::new(-1.0, 2.0, 0.5), Vec3::X, 10.0, &mut s);
@@ -547,7 +552,8 @@ mod tests {
     fn rotated_volume_uses_the_world_box_with_one_majorant() {
         let to_world = Transform::rotate(Vec3::Z, 30.0).unwrap();
         let st = Volume::constant(Color::splat(2.0), &to_world);
-        let m = Heterogeneous::new(st, Volume::constant(Color::splat(0.5), &Transform::IDENTITY), 1.0);
+        let m =
+            Heterogeneous::new(Arc::new(st), Arc::new(Volume::constant(Color::splat(0.5), &Transform::IDENTITY)), 1.0);
         let (lo, hi) = m.bounds();
         let mut s = Sampler::new(2, 0, 0, 0);
         let o = Vec3::new(lo.x - 1.0, 0.5 * (lo.y + hi.y), 0.5);

@@ -26,6 +26,7 @@ mod shapes;
 mod textures;
 mod tree;
 mod values;
+mod volumes;
 
 pub use tree::Loc;
 pub use values::ior_by_name;

@@ -12,6 +12,7 @@ use crate::accel::Instancing;
 use crate::bsdf::{Bsdf, Diffuse};
 use crate::light::Light;
 use crate::math::SamplerSpec;
+use crate::medium::volume::Volume;
 use crate::scene::params::PluginSpec;
 use crate::scene::{SceneError, SceneParts};
 use crate::shape::Shape;
@@ -47,6 +48,8 @@ pub(super) struct Builder<'t> {
     pub(super) emitter_owner: HashMap<usize, usize>,
     /// The `mesh_attribute` textures made, and where, to bind once the shapes are built.
     pub(super) mesh_attribute_textures: Vec<(Arc<MeshAttributeTexture>, Loc)>,
+    /// `<volume>` objects built (a grid file is read once however often it is referenced).
+    pub(super) volumes: HashMap<usize, Arc<Volume>>,
 }
 
 /// What the builder makes of a document: the world, and how the file asks to render it.
@@ -70,7 +73,7 @@ pub(super) fn build(tree: &Tree, main_dir: &Path, warnings: Vec<String>) -> Resu
 }
 
 impl<'t> Builder<'t> {
-    fn new(tree: &'t Tree, main_dir: &Path, warnings: Vec<String>) -> Builder<'t> {
+    pub(super) fn new(tree: &'t Tree, main_dir: &Path, warnings: Vec<String>) -> Builder<'t> {
         Builder {
             tree,
             main_dir: main_dir.to_path_buf(),
@@ -92,6 +95,7 @@ impl<'t> Builder<'t> {
             files: Vec::new(),
             emitter_owner: HashMap::new(),
             mesh_attribute_textures: Vec::new(),
+            volumes: HashMap::new(),
         }
     }
 }
@@ -151,6 +155,10 @@ impl<'t> Builder<'t> {
                 }
                 Kind::Texture => {
                     self.texture_object(o)?;
+                }
+                // Built (and checked) here; media use it where they reference it.
+                Kind::Volume => {
+                    self.volume_object(o)?;
                 }
                 // An area emitter, film, sampler or filter declared at the top level with an
                 // id is built where it is referenced (Mitsuba allows any object there).

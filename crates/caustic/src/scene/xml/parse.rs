@@ -345,9 +345,7 @@ impl Parser {
             "scene" => {
                 Err(loc.error("<scene> cannot be nested; use <include filename=\"...\"/> to merge another file"))
             }
-            "medium" | "phase" | "volume" => {
-                Err(loc.error(format!("<{tag}> (participating media) is not supported yet")))
-            }
+            "medium" | "phase" => Err(loc.error(format!("<{tag}> (participating media) is not supported yet"))),
             _ => {
                 let Some(kind) = Kind::from_tag(tag) else {
                     let hint = if tag.chars().any(|c| c.is_ascii_uppercase()) {
@@ -356,7 +354,7 @@ impl Parser {
                         ""
                     };
                     return Err(loc.error(format!(
-                        "unknown element <{tag}> in {}{hint}; expected an object (shape, bsdf, texture, emitter, sensor, film, sampler, rfilter, integrator), a property (integer, float, boolean, string, rgb, spectrum, point, vector, transform), ref, default, include, path or alias",
+                        "unknown element <{tag}> in {}{hint}; expected an object (shape, bsdf, texture, emitter, sensor, film, sampler, rfilter, integrator, volume), a property (integer, float, boolean, string, rgb, spectrum, point, vector, transform), ref, default, include, path or alias",
                         self.parent_what(parent)
                     )));
                 };

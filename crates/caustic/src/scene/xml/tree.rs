@@ -67,6 +67,7 @@ pub enum Kind {
     Sampler,
     Rfilter,
     Integrator,
+    Volume,
 }
 
 impl Kind {
@@ -82,6 +83,7 @@ impl Kind {
             "sampler" => Kind::Sampler,
             "rfilter" => Kind::Rfilter,
             "integrator" => Kind::Integrator,
+            "volume" => Kind::Volume,
             _ => return None,
         })
     }
@@ -98,6 +100,7 @@ impl Kind {
             Kind::Sampler => "sampler",
             Kind::Rfilter => "rfilter",
             Kind::Integrator => "integrator",
+            Kind::Volume => "volume",
         }
     }
 }
