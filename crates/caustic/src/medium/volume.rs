@@ -241,6 +241,9 @@ impl GridVolume {
     /// The value at a local point (unit cube), Dr.Jit's `tex_eval`.
     #[inline]
     pub fn eval_local(&self, p: Vec3) -> Color {
+        if self.channels == 1 {
+            return Color::splat(self.eval_local_1(p));
+        }
         let w = self.wrap;
         let [rx, ry, rz] = self.res;
         match self.filter {
@@ -261,6 +264,33 @@ impl GridVolume {
                 let c0 = lx(y0, z0) * (1.0 - t.y) + lx(y1, z0) * t.y;
                 let c1 = lx(y0, z1) * (1.0 - t.y) + lx(y1, z1) * t.y;
                 c0 * (1.0 - t.z) + c1 * t.z
+            }
+        }
+    }
+
+    /// [`GridVolume::eval_local`] of a one-channel grid, in scalar arithmetic.
+    #[inline]
+    fn eval_local_1(&self, p: Vec3) -> f32 {
+        let w = self.wrap;
+        let [rx, ry, rz] = self.res;
+        let at = |x: i32, y: i32, z: i32| self.data[(z as usize * ry as usize + y as usize) * rx as usize + x as usize];
+        match self.filter {
+            FilterType::Nearest => {
+                let q = p * self.res_f;
+                at(w.wrap(q.x.floor() as i32, rx), w.wrap(q.y.floor() as i32, ry), w.wrap(q.z.floor() as i32, rz))
+            }
+            FilterType::Trilinear => {
+                let q = p * self.res_f - Vec3::splat(0.5);
+                let f = q.floor();
+                let t = q - f;
+                let (x, y, z) = (f.x as i32, f.y as i32, f.z as i32);
+                let (x0, x1) = (w.wrap(x, rx), w.wrap(x + 1, rx));
+                let (y0, y1) = (w.wrap(y, ry), w.wrap(y + 1, ry));
+                let (z0, z1) = (w.wrap(z, rz), w.wrap(z + 1, rz));
+                let lx = |y: i32, z: i32| at(x0, y, z) + (at(x1, y, z) - at(x0, y, z)) * t.x;
+                let c0 = lx(y0, z0) + (lx(y1, z0) - lx(y0, z0)) * t.y;
+                let c1 = lx(y0, z1) + (lx(y1, z1) - lx(y0, z1)) * t.y;
+                c0 + (c1 - c0) * t.z
             }
         }
     }

@@ -15,6 +15,7 @@ use crate::scene::SceneError;
 use std::sync::Arc;
 
 /// What a volume parameter must hold.
+#[cfg_attr(not(test), allow(dead_code))] // until the medium loader calls heterogeneous_medium
 #[derive(Clone, Copy, PartialEq, Eq)]
 enum Range {
     /// An extinction: finite, ≥ 0.
@@ -29,6 +30,7 @@ impl<'t> Builder<'t> {
     /// `constvolume`, Mitsuba's `get_volume`) or a nested/referenced `<volume>`. The medium
     /// loader reads what every medium takes (`phase`, `sample_emitters`) and calls
     /// [`Params::finish`].
+    #[cfg_attr(not(test), allow(dead_code))] // the medium loader (issue 16 merge) calls it
     pub(super) fn heterogeneous_medium(&mut self, p: &Params) -> Result<Heterogeneous, SceneError> {
         let sigma_t = self.volume_param(p, "sigma_t", 1.0, Range::NonNegative)?;
         let albedo = self.volume_param(p, "albedo", 0.75, Range::Unit)?;
@@ -44,6 +46,7 @@ impl<'t> Builder<'t> {
     }
 
     /// A volume parameter of a medium, checked against `range`.
+    #[cfg_attr(not(test), allow(dead_code))]
     fn volume_param(
         &mut self,
         p: &Params,
