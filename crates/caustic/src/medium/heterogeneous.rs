@@ -379,43 +379,48 @@ mod tests {
     #[test]
     fn constant_grid_equals_the_homogeneous_closed_form() {
         // σ_t = 2.5 everywhere in the unit cube, albedo 0.6: T(t) = exp(−σ_t t), free-flight
-        // density σ_t exp(−σ_t t), weight = albedo at a collision, 1 at the end.
+        // density σ_t exp(−σ_t t), weight = albedo at a collision, 1 at the end. With the
+        // tight majorant every tentative collision is real; with a loose one (×1.7) null
+        // collisions happen too.
         let st = grid_volume([8, 8, 8], 1, |_| Color::splat(1.25));
         let albedo = Volume::constant(Color::splat(0.6), &Transform::IDENTITY);
-        let m = Heterogeneous::new(Arc::new(st), Arc::new(albedo), 2.0);
-        let sigma = 2.5f64;
-        let o = Vec3::new(0.0, 0.3, 0.6);
-        let d = Vec3::new(1.0, 0.2, 0.1).normalize();
-        let tmax = 0.9f32;
-        let mut s = Sampler::new(3, 0, 0, 0);
-        let runs = 20_000;
-        let tr: Vec<f64> = (0..runs).map(|_| m.transmittance(o, d, tmax, &mut s).r as f64).collect();
-        let (mt, et) = mean_and_err(&tr);
-        let exact = (-sigma * tmax as f64).exp();
-        assert!((mt - exact).abs() < 4.0 * et + 1e-6, "ratio tracking {mt} ± {et}, exact {exact}");
-        // Free-flight distances: histogram against the truncated exponential.
-        let bins = 20;
-        let mut hist = vec![0.0f64; bins + 1];
-        for _ in 0..runs {
-            let ms = m.sample_interaction(o, d, tmax, &mut s);
-            if ms.scattered {
-                assert!((ms.weight.r - 0.6).abs() < 1e-5);
-                hist[((ms.t / tmax) * bins as f32).min(bins as f32 - 1.0) as usize] += 1.0;
-            } else {
-                assert_eq!(ms.t, tmax);
-                assert!((ms.weight.r - 1.0).abs() < 1e-6);
-                hist[bins] += 1.0;
+        let tight = Heterogeneous::new(Arc::new(st), Arc::new(albedo), 2.0);
+        for loose in [1.0, 1.7] {
+            let m = tight.clone().with_majorant(tight.majorant_grid().clone().scaled(loose));
+            let sigma = 2.5f64;
+            let o = Vec3::new(0.0, 0.3, 0.6);
+            let d = Vec3::new(1.0, 0.2, 0.1).normalize();
+            let tmax = 0.9f32;
+            let mut s = Sampler::new(3, 0, 0, 0);
+            let runs = 20_000;
+            let tr: Vec<f64> = (0..runs).map(|_| m.transmittance(o, d, tmax, &mut s).r as f64).collect();
+            let (mt, et) = mean_and_err(&tr);
+            let exact = (-sigma * tmax as f64).exp();
+            assert!((mt - exact).abs() < 4.0 * et + 1e-6, "×{loose}: ratio tracking {mt} ± {et}, exact {exact}");
+            // Free-flight distances: histogram against the truncated exponential.
+            let bins = 20;
+            let mut hist = vec![0.0f64; bins + 1];
+            for _ in 0..runs {
+                let ms = m.sample_interaction(o, d, tmax, &mut s);
+                if ms.scattered {
+                    assert!((ms.weight.r - 0.6).abs() < 1e-5);
+                    hist[((ms.t / tmax) * bins as f32).min(bins as f32 - 1.0) as usize] += 1.0;
+                } else {
+                    assert_eq!(ms.t, tmax);
+                    assert!((ms.weight.r - 1.0).abs() < 1e-6);
+                    hist[bins] += 1.0;
+                }
             }
+            let mut expected = vec![0.0f64; bins + 1];
+            for (i, e) in expected.iter_mut().enumerate().take(bins) {
+                let t0 = i as f64 / bins as f64 * tmax as f64;
+                let t1 = (i + 1) as f64 / bins as f64 * tmax as f64;
+                *e = runs as f64 * ((-sigma * t0).exp() - (-sigma * t1).exp());
+            }
+            expected[bins] = runs as f64 * exact;
+            let (_, _, p) = chi2::pearson(&hist, &expected, 5.0);
+            assert!(p > 0.001, "×{loose}: free-flight distances against exp(−σt): p = {p}");
         }
-        let mut expected = vec![0.0f64; bins + 1];
-        for (i, e) in expected.iter_mut().enumerate().take(bins) {
-            let t0 = i as f64 / bins as f64 * tmax as f64;
-            let t1 = (i + 1) as f64 / bins as f64 * tmax as f64;
-            *e = runs as f64 * ((-sigma * t0).exp() - (-sigma * t1).exp());
-        }
-        expected[bins] = runs as f64 * exact;
-        let (_, _, p) = chi2::pearson(&hist, &expected, 5.0);
-        assert!(p > 0.001, "free-flight distances against exp(−σt): p = {p}");
     }
 
     #[test]
