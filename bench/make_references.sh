@@ -71,3 +71,7 @@ done
 # caustic 1/emitter_samples, so they differ above 1 on the point light).
 python3 bench/mitsuba_compare.py reference scenes/reference/direct.xml --out "$out" --spp 512 --runs 64 -D res=32 --protocol mitsuba
 python3 bench/mitsuba_compare.py reference scenes/reference/direct.xml --out "$out" --spp 512 --runs 64 -D res=32 --protocol mitsuba --name direct_bs3 -D bs=3
+# Issue 16: a heterogeneous .vol cloud (scenes/reference/volumes/cloud.vol, from
+# bench/make_vol_cloud.py) under Mitsuba 3's volpath; judged by the protocol once the media
+# walk renders it.
+python3 bench/mitsuba_compare.py reference scenes/reference/hetero_cloud.xml --out "$out" --spp 512 --runs 64 -D res=32 --protocol mitsuba
