@@ -34,8 +34,9 @@
 //! MIS densities ([`MediumSample::pdf_forward`], `pdf_reverse`): delta tracking's density is
 //! not available in closed form, so the sample carries the deterministic stand-in
 //! `T̄(0, t) · σ̄_t` with `T̄ = exp(−∫ μ̄)` the majorant transmittance of the segment walked
-//! and `σ̄_t` the channel mean of the extinction at the collision (forward: at `t`; reverse:
-//! at the segment origin), `T̄(0, tmax)` when the segment end is reached. Being a fixed
+//! and `σ̄_t` the channel mean of the extinction at the collision; the reverse density is
+//! `T̄(0, t)` (the homogeneous medium's convention: no density factor at the segment start),
+//! and both are `T̄(0, tmax)` when the segment end is reached. Being a fixed
 //! function of the path's geometry it keeps any MIS built from it unbiased.
 //!
 //! A majorant below the density makes delta tracking biased (its real-collision probability
@@ -224,14 +225,7 @@ impl Heterogeneous {
                     let p = o + d * t;
                     weight *= self.albedo.eval(p) * st * (1.0 / mean);
                     let tr = (-tau).exp();
-                    let mean_o = self.sigma_t(o).average();
-                    return MediumSample {
-                        t,
-                        scattered: true,
-                        weight,
-                        pdf_forward: tr * mean,
-                        pdf_reverse: tr * mean_o,
-                    };
+                    return MediumSample { t, scattered: true, weight, pdf_forward: tr * mean, pdf_reverse: tr };
                 }
                 let sn = (Color::splat(mu) - st).max(Color::BLACK);
                 weight *= sn * (1.0 / (mu - mean));

@@ -13,6 +13,7 @@ use crate::bsdf::{Bsdf, Diffuse};
 use crate::light::Light;
 use crate::math::SamplerSpec;
 use crate::medium::volume::Volume;
+use crate::medium::Medium;
 use crate::scene::params::PluginSpec;
 use crate::scene::{SceneError, SceneParts};
 use crate::shape::Shape;
@@ -50,6 +51,9 @@ pub(super) struct Builder<'t> {
     pub(super) mesh_attribute_textures: Vec<(Arc<MeshAttributeTexture>, Loc)>,
     /// `<volume>` objects built (a grid file is read once however often it is referenced).
     pub(super) volumes: HashMap<usize, Arc<Volume>>,
+    /// The media built (`Scene::media`) and the object each came from.
+    pub(super) media: Vec<Medium>,
+    pub(super) medium_index: HashMap<usize, u32>,
 }
 
 /// What the builder makes of a document: the world, and how the file asks to render it.
@@ -96,6 +100,8 @@ impl<'t> Builder<'t> {
             emitter_owner: HashMap::new(),
             mesh_attribute_textures: Vec::new(),
             volumes: HashMap::new(),
+            media: Vec::new(),
+            medium_index: HashMap::new(),
         }
     }
 }
@@ -162,7 +168,14 @@ impl<'t> Builder<'t> {
                 }
                 // An area emitter, film, sampler or filter declared at the top level with an
                 // id is built where it is referenced (Mitsuba allows any object there).
-                Kind::Emitter | Kind::Film | Kind::Sampler | Kind::Rfilter if self.declaration(o) => {}
+                Kind::Emitter | Kind::Film | Kind::Sampler | Kind::Rfilter | Kind::Medium | Kind::Phase
+                    if self.declaration(o) => {}
+                Kind::Medium | Kind::Phase => {
+                    return Err(obj.loc.error(format!(
+                        "a top-level <{}> needs an id (a shape's interior/exterior or the sensor refers to it with <ref id=…/>)",
+                        obj.kind.tag()
+                    )))
+                }
                 Kind::Emitter => self.top_level_emitter(o)?,
                 Kind::Sensor => {
                     let s = self.sensor(o)?;
@@ -203,6 +216,8 @@ impl<'t> Builder<'t> {
             camera: sensor.camera,
             filter: sensor.filter,
             instancing: std::mem::take(&mut self.instancing),
+            media: std::mem::take(&mut self.media),
+            camera_medium: sensor.medium,
         };
         Ok((parts, integrator.map(|(s, _)| s), sensor.spp, sensor.seed, sensor.sampler))
     }

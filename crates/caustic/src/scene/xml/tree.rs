@@ -68,6 +68,8 @@ pub enum Kind {
     Rfilter,
     Integrator,
     Volume,
+    Medium,
+    Phase,
 }
 
 impl Kind {
@@ -84,6 +86,8 @@ impl Kind {
             "rfilter" => Kind::Rfilter,
             "integrator" => Kind::Integrator,
             "volume" => Kind::Volume,
+            "medium" => Kind::Medium,
+            "phase" => Kind::Phase,
             _ => return None,
         })
     }
@@ -101,6 +105,8 @@ impl Kind {
             Kind::Rfilter => "rfilter",
             Kind::Integrator => "integrator",
             Kind::Volume => "volume",
+            Kind::Medium => "medium",
+            Kind::Phase => "phase",
         }
     }
 }
