@@ -39,9 +39,13 @@ pub struct MediumSample {
     pub pdf_reverse: f32,
 }
 
+pub mod heterogeneous;
 pub mod homogeneous;
+pub mod majorant;
 pub mod phase;
+pub mod volume;
 
+pub use heterogeneous::Heterogeneous;
 pub use homogeneous::{ChannelPdf, ChannelSample, Homogeneous};
 pub use phase::{PhaseFunction, PhaseSample};
 
@@ -65,15 +69,17 @@ pub struct Medium {
 #[derive(Clone, Debug)]
 pub enum MediumKind {
     Homogeneous(Homogeneous),
+    Heterogeneous(Heterogeneous),
 }
 
 impl Medium {
     /// Free-flight sampling along the ray `o + t·d`, `t ∈ [0, tmax)` (`d` a unit vector;
     /// `tmax` may be infinite): see [`MediumSample`].
     #[inline]
-    pub fn sample_interaction(&self, _o: Vec3, _d: Vec3, tmax: f32, sampler: &mut Sampler) -> MediumSample {
+    pub fn sample_interaction(&self, o: Vec3, d: Vec3, tmax: f32, sampler: &mut Sampler) -> MediumSample {
         match &self.kind {
             MediumKind::Homogeneous(h) => h.sample_interaction(tmax, sampler),
+            MediumKind::Heterogeneous(h) => h.sample_interaction(o, d, tmax, sampler),
         }
     }
 
@@ -94,16 +100,17 @@ impl Medium {
             MediumKind::Homogeneous(h) if h.channel_pdf == ChannelPdf::Path => {
                 Some(h.sample_channel(tmax, channel, sampler))
             }
-            MediumKind::Homogeneous(_) => None,
+            MediumKind::Homogeneous(_) | MediumKind::Heterogeneous(_) => None,
         }
     }
 
     /// Transmittance of the segment `o + t·d`, `t ∈ [0, tmax)` (closed form here; an unbiased
     /// estimate for heterogeneous media, which take samples).
     #[inline]
-    pub fn transmittance(&self, _o: Vec3, _d: Vec3, tmax: f32, _sampler: &mut Sampler) -> Color {
+    pub fn transmittance(&self, o: Vec3, d: Vec3, tmax: f32, sampler: &mut Sampler) -> Color {
         match &self.kind {
             MediumKind::Homogeneous(h) => h.transmittance(tmax),
+            MediumKind::Heterogeneous(h) => h.transmittance(o, d, tmax, sampler),
         }
     }
 

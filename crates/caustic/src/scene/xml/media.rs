@@ -55,13 +55,9 @@ impl<'t> Builder<'t> {
                 }
                 MediumKind::Homogeneous(Homogeneous::new(sigma_t, albedo))
             }
-            "heterogeneous" => {
-                return Err(obj
-                    .loc
-                    .error("<medium type=\"heterogeneous\"> is not supported yet (supported: homogeneous)"))
-            }
+            "heterogeneous" => MediumKind::Heterogeneous(self.heterogeneous_medium(&p)?),
             other => {
-                return Err(obj.loc.error(format!("unknown medium type '{other}' (supported: homogeneous)")));
+                return Err(obj.loc.error(format!("unknown medium type '{other}' (supported: homogeneous, heterogeneous)")));
             }
         };
         let sample_emitters = p.bool("sample_emitters", true)?;

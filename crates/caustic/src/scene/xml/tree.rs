@@ -67,6 +67,7 @@ pub enum Kind {
     Sampler,
     Rfilter,
     Integrator,
+    Volume,
     Medium,
     Phase,
 }
@@ -84,6 +85,7 @@ impl Kind {
             "sampler" => Kind::Sampler,
             "rfilter" => Kind::Rfilter,
             "integrator" => Kind::Integrator,
+            "volume" => Kind::Volume,
             "medium" => Kind::Medium,
             "phase" => Kind::Phase,
             _ => return None,
@@ -102,6 +104,7 @@ impl Kind {
             Kind::Sampler => "sampler",
             Kind::Rfilter => "rfilter",
             Kind::Integrator => "integrator",
+            Kind::Volume => "volume",
             Kind::Medium => "medium",
             Kind::Phase => "phase",
         }
