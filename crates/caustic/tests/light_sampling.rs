@@ -658,6 +658,63 @@ fn power_sampler_probabilities_are_proportional_to_power() {
     assert!(LightSampler::power(&[], &[]).sample(0.5).is_none());
 }
 
+/// Next-event selection (pbrt-v4's BVHLightSampler rule): each light at infinity with power by
+/// count, the finite lights as one more slot shared by power; zero power is never chosen. On
+/// Mitsuba's `spot_direct` scene (a 0.1 sky and a spot of intensity 5) power alone gave the
+/// sky 0.993; here the sky gets 1/2.
+#[test]
+fn next_event_sampler_gives_infinite_lights_a_share_by_count() {
+    let shapes = emitter(Geometry::Disk(Disk::new(disk_to_world(), false)));
+    let sky = |r: f32| {
+        Light::Constant(ConstantLight { radiance: Color::splat(r), scene_center: Vec3::ZERO, scene_radius: 10.0 })
+    };
+    let lights = vec![
+        area(Texture::constant(2.0)),
+        sky(0.1),
+        Light::Point(PointLight { position: Vec3::ZERO, intensity: Color::splat(1.0) }),
+        Light::Point(PointLight { position: Vec3::ONE, intensity: Color::BLACK }),
+        Light::Spot(spot()),
+        envmap_light(),
+        sky(0.0),
+    ];
+    let powers: Vec<f64> = lights.iter().map(|l| l.power(&shapes).average() as f64).collect();
+    let finite: f64 = [0, 2, 3, 4].iter().map(|&i| powers[i]).sum();
+    // Two infinite lights with power (sky, envmap) + the finite lights' slot.
+    let mut expected_pmf = vec![0.0f64; lights.len()];
+    for i in [0, 2, 4] {
+        expected_pmf[i] = powers[i] / finite / 3.0;
+    }
+    expected_pmf[1] = 1.0 / 3.0;
+    expected_pmf[5] = 1.0 / 3.0;
+    let sampler = LightSampler::next_event(&lights, &shapes);
+    for (i, p) in expected_pmf.iter().enumerate() {
+        assert_close(&format!("pmf of light {i}"), sampler.pmf(i) as f64 + 1e-12, p + 1e-12, 1e-5);
+    }
+    let mut rng = Sampler::new(41, 0, 0, 0);
+    let mut observed = vec![0.0f64; lights.len()];
+    for _ in 0..SAMPLES {
+        let (i, p, _) = sampler.sample(rng.next_1d()).expect("lights with power");
+        assert!((p - sampler.pmf(i)).abs() < 1e-6);
+        observed[i] += 1.0;
+    }
+    assert_eq!(observed[3] + observed[6], 0.0, "a light without power was chosen");
+    let expected: Vec<f64> = expected_pmf.iter().map(|p| p * SAMPLES as f64).collect();
+    let (stat, dof, p_value) = pearson(&observed, &expected, 5.0);
+    assert!(p_value >= alpha(), "selection: statistic {stat} dof {dof} p {p_value}");
+
+    // Only finite lights: power-proportional, as emission; only infinite lights: by count.
+    let only_finite = [lights[0].clone(), lights[2].clone()];
+    let (a, b) = (LightSampler::next_event(&only_finite, &shapes), LightSampler::power(&only_finite, &shapes));
+    assert!((a.pmf(0) - b.pmf(0)).abs() < 1e-6 && (a.pmf(1) - b.pmf(1)).abs() < 1e-6);
+    let only_infinite = [sky(0.1), envmap_light()];
+    let s = LightSampler::next_event(&only_infinite, &shapes);
+    assert!((s.pmf(0) - 0.5).abs() < 1e-6 && (s.pmf(1) - 0.5).abs() < 1e-6);
+    // Mitsuba's spot_direct lights: the sky no longer takes 99 % of the samples.
+    let spot_scene = [sky(0.1), Light::Spot(spot())];
+    assert!((LightSampler::next_event(&spot_scene, &shapes).pmf(1) - 0.5).abs() < 1e-6);
+    assert!(LightSampler::next_event(&[], &[]).sample(0.5).is_none());
+}
+
 // ---------------------------------------------------------------------------------------------
 // Projector and textured spot (Mitsuba 3's `projector`, `spot` with `texture`)
 

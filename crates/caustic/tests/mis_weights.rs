@@ -41,7 +41,11 @@ struct Path {
     light_p: Vec3,
     light_n: Vec3,
     light_pdf_pos: f32,
-    light_pmf: f32,
+    /// The light's selection probabilities: by next-event estimation (`Scene::light_sampler`)
+    /// and by emission (`Scene::emission_sampler`); they differ where lights at infinity and
+    /// finite lights meet.
+    nee_pmf: f32,
+    emission_pmf: f32,
     /// Set for a light at infinity (constant, envmap, directional).
     infinite: Option<Infinite>,
 }
@@ -127,7 +131,8 @@ fn random_path(scene: &Scene, k: usize, sampler: &mut Sampler) -> Option<Path> {
             light_p,
             light_n: -ls.wi,
             light_pdf_pos: 0.0,
-            light_pmf: pmf,
+            nee_pmf: pmf,
+            emission_pmf: scene.emission_sampler.pmf(li),
             infinite: Some(infinite),
         });
     }
@@ -144,7 +149,8 @@ fn random_path(scene: &Scene, k: usize, sampler: &mut Sampler) -> Option<Path> {
         light_p: ps.p,
         light_n: ps.n,
         light_pdf_pos: ps.pdf,
-        light_pmf: pmf,
+        nee_pmf: pmf,
+        emission_pmf: scene.emission_sampler.pmf(li),
         infinite: None,
     })
 }
@@ -195,15 +201,15 @@ fn weight_sum(scene: &Scene, path: &Path, c: &MisConsts, use_vc: bool, use_vm: b
     }
 
     // Light subpath states at x_{k-1} .. x_1 (ls[i] = state at x_i after the hit update).
-    let pmf = path.light_pmf;
+    let (pmf, emit_pmf) = (path.nee_pmf, path.emission_pmf);
     // Lights at infinity as `EmissionRecord::direct_pdf_a` and SmallVCM's background light:
     // p_direct is the direction's solid-angle density, cos_light = 1.
     let (cos_light, emission_pdf_w, direct_pdf_a, delta_light) = match path.infinite {
         None => {
             let cos_light = path.light_n.dot(dir(k, k - 1)).abs();
-            (cos_light, path.light_pdf_pos * cos_light * INV_PI * pmf, path.light_pdf_pos * pmf, false)
+            (cos_light, path.light_pdf_pos * cos_light * INV_PI * emit_pmf, path.light_pdf_pos * pmf, false)
         }
-        Some(inf) => (1.0, inf.pdf_emit * pmf, inf.pdf_dir * pmf, inf.delta),
+        Some(inf) => (1.0, inf.pdf_emit * emit_pmf, inf.pdf_dir * pmf, inf.delta),
     };
     let mut ls = vec![state0(); k + 1];
     let mut st = state0();
@@ -228,7 +234,7 @@ fn weight_sum(scene: &Scene, path: &Path, c: &MisConsts, use_vc: bool, use_vm: b
     if use_vc {
         match path.infinite {
             None => {
-                let emission_at_hit = path.light_pdf_pos * path.light_n.dot(dir(k - 1, k)).abs() * INV_PI * pmf;
+                let emission_at_hit = path.light_pdf_pos * path.light_n.dot(dir(k - 1, k)).abs() * INV_PI * emit_pmf;
                 sum += mis::weight_hit_light(&cs[k], direct_pdf_a, emission_at_hit, c) as f64;
             }
             // A camera path cannot find a directional light.
@@ -248,9 +254,17 @@ fn weight_sum(scene: &Scene, path: &Path, c: &MisConsts, use_vc: bool, use_vm: b
             None => (path.light_pdf_pos * d2(k - 1, k) / cos_light, path.light_pdf_pos * cos_light * INV_PI),
             Some(inf) => (inf.pdf_dir, inf.pdf_emit),
         };
-        sum +=
-            mis::weight_nee(&cs[k - 1], f, r, direct_pdf_w * pmf, e * pmf, geo_cos(&si, wi), cos_light, delta_light, c)
-                as f64;
+        sum += mis::weight_nee(
+            &cs[k - 1],
+            f,
+            r,
+            direct_pdf_w * pmf,
+            e * emit_pmf,
+            geo_cos(&si, wi),
+            cos_light,
+            delta_light,
+            c,
+        ) as f64;
     }
     // s ≥ 2, t ≥ 2: camera vertex x_{t-1} joined to light vertex x_t.
     if use_vc {
@@ -325,8 +339,10 @@ fn check(scene_name: &str, use_vc: bool, use_vm: bool, power: f32) {
 }
 
 /// Scenes with area lights, and the lights at infinity of issue 14 §6 (constant, envmap,
-/// directional: SmallVCM's background and directional lights, no area measure at the light).
-const SCENES: [&str; 5] = [
+/// directional: SmallVCM's background and directional lights, no area measure at the light),
+/// and an area light beside a constant sky (next-event and emission selection differ).
+const SCENES: [&str; 6] = [
+    "reference/principled.xml",
     "cornell_glossy.xml",
     "cornell_caustic.xml",
     "reference/glass_constant.xml",

@@ -15,7 +15,7 @@
 //! | `seed`               | 0         | with the pass number, the key of every path's random numbers |
 //! | `projection_maps`    | true      | emit caustic-map photons only towards specular shapes ([`ProjectionMap`]) |
 //!
-//! **Emission.** A light is chosen in proportion to power (`Scene::light_sampler`), then
+//! **Emission.** A light is chosen in proportion to power (`Scene::emission_sampler`), then
 //! [`Light::sample_emission`] gives a ray and the weight Le·|cos θ|/(pdf_pos·pdf_dir); the path
 //! starts with flux Φ₀ = weight / pmf. For a diffuse area light that is Le·A·π (origin uniform
 //! on the area, cosine-weighted direction), for a point light 4π·I, for a directional light
@@ -379,7 +379,7 @@ pub fn trace_photons(
     let mut warnings = Vec::new();
     let mut global = MapFill::new("global", settings.global_photons, settings.max_emitted_factor);
     let mut caustic = MapFill::new("caustic", settings.caustic_photons, settings.max_emitted_factor);
-    if scene.light_sampler.sample(0.5).is_none() && !(global.done && caustic.done) {
+    if scene.emission_sampler.sample(0.5).is_none() && !(global.done && caustic.done) {
         warnings.push("photon tracing: the scene has no light with positive power; the photon maps are empty".into());
         global.done = true;
         caustic.done = true;

@@ -40,8 +40,12 @@ pub struct Scene {
     pub lights: Vec<Light>,
     /// Indices of infinite lights (evaluated when a ray escapes).
     pub infinite_lights: Vec<u32>,
-    /// Power-proportional light selection.
+    /// Light selection of next-event estimation (infinite lights by count, finite ones by
+    /// power: [`LightSampler::next_event`]); every MIS density standing for a next-event
+    /// sample uses it.
     pub light_sampler: LightSampler,
+    /// Light selection of emission (photons, light subpaths): by power.
+    pub emission_sampler: LightSampler,
     pub accel: Accel,
     pub camera: Camera,
     pub filter: Filter,
@@ -79,13 +83,15 @@ impl Scene {
         }
         let infinite_lights =
             lights.iter().enumerate().filter(|(_, l)| l.is_infinite()).map(|(i, _)| i as u32).collect();
-        let light_sampler = LightSampler::power(&lights, &shapes);
+        let light_sampler = LightSampler::next_event(&lights, &shapes);
+        let emission_sampler = LightSampler::power(&lights, &shapes);
         Ok(Scene {
             shapes,
             bsdfs,
             lights,
             infinite_lights,
             light_sampler,
+            emission_sampler,
             accel,
             camera,
             filter,
@@ -116,6 +122,7 @@ impl Scene {
             let n = m.normal(si.sh_frame.n).normalize();
             si.sh_frame = crate::math::Frame::from_normal_tangent(n, m.vector(si.sh_frame.s));
             si.dp_du = m.vector(si.dp_du);
+            si.dp_dv = m.vector(si.dp_dv);
             si.wi = si.sh_frame.to_local(-ray.d);
             si
         };

@@ -2,7 +2,7 @@
 //! ([`crate::photon::tracer`], its unprojected stream), the light subpaths of the
 //! bidirectional family (light tracing, BDPT, VCM and its BPM / PPM modes).
 //!
-//! [`sample_emission`] chooses a light in proportion to power, a ray leaving it
+//! [`sample_emission`] chooses a light in proportion to power (`Scene::emission_sampler`), a ray leaving it
 //! ([`crate::light::Light::sample_emission`]) and returns an [`EmissionRecord`]: the ray, the
 //! flux its path starts with, and the densities the bidirectional MIS quantities start from
 //! (Georgiev 2012's technical report, eqs. 31–33). What a light subpath does with them is the
@@ -18,9 +18,13 @@ use glam::Vec3;
 /// A ray leaving a light, chosen with the light.
 #[derive(Clone, Copy, Debug)]
 pub struct EmissionRecord {
-    /// Index of the light in `Scene::lights` and the probability of having chosen it.
+    /// Index of the light in `Scene::lights` and the probability of having chosen it
+    /// (`Scene::emission_sampler`).
     pub light: usize,
     pub pmf: f32,
+    /// The probability that next-event estimation chooses the same light
+    /// (`Scene::light_sampler`): p_direct's selection factor.
+    pub nee_pmf: f32,
     /// The first segment (its origin already offset off an area light's surface).
     pub ray: Ray,
     /// Normal at the origin (zero for point and spot lights; the direction of travel for
@@ -57,7 +61,8 @@ impl EmissionRecord {
     }
 
     /// p_direct: the density with which next-event estimation in the bidirectional family
-    /// ([`super::LightStrategy::Area`]) picks the same light point, × pmf. Finite lights: the
+    /// ([`super::LightStrategy::Area`]) picks the same light point, × its selection
+    /// probability (`nee_pmf`, not the emission `pmf`). Finite lights: the
     /// area density of the point (1 for a delta position, by the report's convention).
     /// Lights at infinity have no area measure: the solid-angle density of the direction
     /// (SmallVCM's background light "lies about the pdf being in area measure"; 1 for a
@@ -66,25 +71,25 @@ impl EmissionRecord {
     #[inline]
     pub fn direct_pdf_a(&self) -> f32 {
         if self.is_finite {
-            self.pdf_pos * self.pmf
+            self.pdf_pos * self.nee_pmf
         } else {
-            self.pdf_dir * self.pmf
+            self.pdf_dir * self.nee_pmf
         }
     }
 }
 
 /// What a camera subpath's MIS weight needs when it leaves the scene along `dir` and finds the
 /// light at infinity `light` (report eq. 43's quantities for a background light, as SmallVCM's
-/// `BackgroundLight::GetRadiance`): (p_direct, p_emit), both × pmf: the solid-angle density
-/// with which next-event estimation chooses `dir` (the direction towards the light), and the
-/// density of the light emitting the ray back along −`dir` from the scene's disk.
+/// `BackgroundLight::GetRadiance`): (p_direct, p_emit), each × its own selection probability:
+/// the solid-angle density with which next-event estimation chooses `dir` (the direction
+/// towards the light) × `Scene::light_sampler`'s pmf, and the density of the light emitting
+/// the ray back along −`dir` from the scene's disk × `Scene::emission_sampler`'s.
 #[inline]
 pub fn escaped_pdfs(scene: &Scene, light: usize, dir: Vec3) -> (f32, f32) {
     let l = &scene.lights[light];
-    let pmf = scene.light_sampler.pmf(light);
     let pdf_li = l.pdf_li(&scene.shapes, Vec3::ZERO, Vec3::ZERO, Vec3::ZERO, dir);
     let pdf_emit = super::nee::emission_pdf(scene, l, -dir, 1.0, -dir, pdf_li);
-    (pdf_li * pmf, pdf_emit * pmf)
+    (pdf_li * scene.light_sampler.pmf(light), pdf_emit * scene.emission_sampler.pmf(light))
 }
 
 /// Chooses a light by power (one 1D sample) and a ray leaving it (a 2D sample for the position,
@@ -93,7 +98,7 @@ pub fn escaped_pdfs(scene: &Scene, light: usize, dir: Vec3) -> (f32, f32) {
 /// carries nothing).
 #[inline]
 pub fn sample_emission(scene: &Scene, sampler: &mut Sampler) -> Option<EmissionRecord> {
-    let (light, pmf, _) = scene.light_sampler.sample(sampler.next_1d())?;
+    let (light, pmf, _) = scene.emission_sampler.sample(sampler.next_1d())?;
     let u_pos = sampler.next_2d();
     let u_dir = sampler.next_2d();
     let l = &scene.lights[light];
@@ -108,6 +113,7 @@ pub fn sample_emission(scene: &Scene, sampler: &mut Sampler) -> Option<EmissionR
     Some(EmissionRecord {
         light,
         pmf,
+        nee_pmf: scene.light_sampler.pmf(light),
         ray: es.ray,
         n: es.n,
         flux,

@@ -1,4 +1,5 @@
-//! Next-event estimation, once for every estimator: choose a light by power, a point on it
+//! Next-event estimation, once for every estimator: choose a light (`Scene::light_sampler`:
+//! lights at infinity by count, finite lights by power, [`crate::light::LightSampler`]), a point on it
 //! seen from the receiver, weigh the sample with the estimator's own rule and test the segment's
 //! visibility ([`super::visibility`]).
 //!
@@ -40,9 +41,13 @@ pub enum LightStrategy {
 /// One light sample of next-event estimation, as seen from the receiver.
 #[derive(Clone, Copy, Debug)]
 pub struct NeeSample {
-    /// Index of the light in `Scene::lights` and the probability of having chosen it.
+    /// Index of the light in `Scene::lights` and the probability of having chosen it
+    /// (`Scene::light_sampler`).
     pub light: usize,
     pub pmf: f32,
+    /// The probability that emission chooses the same light (`Scene::emission_sampler`):
+    /// `pdf_emit`'s selection factor.
+    pub emission_pmf: f32,
     /// The point on the light and its geometric normal (zero for point and spot lights and
     /// lights at infinity).
     pub p: Vec3,
@@ -79,7 +84,7 @@ impl NeeSample {
     }
 }
 
-/// Next-event estimation at `si`: chooses a light by power and a point on it by `strategy`,
+/// Next-event estimation at `si`: chooses a light (`Scene::light_sampler`) and a point on it by `strategy`,
 /// calls `contribution` with the sample (the estimator's BSDF value, weight and division by
 /// the density; it returns black to skip the sample), and returns that contribution times the
 /// transmittance of the segment to the light (black when it is blocked; no shadow ray for a
@@ -154,6 +159,7 @@ fn sample_light_native(
     Some(NeeSample {
         light: light_index,
         pmf,
+        emission_pmf: scene.emission_sampler.pmf(light_index),
         p: ls.p,
         n: ls.n,
         wi: ls.wi,
@@ -200,6 +206,7 @@ fn sample_light_area(
             NeeSample {
                 light: light_index,
                 pmf,
+                emission_pmf: scene.emission_sampler.pmf(light_index),
                 p: ps.p,
                 n: ps.n,
                 wi,
@@ -231,6 +238,7 @@ fn sample_light_area(
             NeeSample {
                 light: light_index,
                 pmf,
+                emission_pmf: scene.emission_sampler.pmf(light_index),
                 p: position,
                 n: Vec3::ZERO,
                 wi,

@@ -30,10 +30,10 @@ impl Ctx<'_, '_> {
             // Merging-only modes: paths with a non-delta vertex are the merges'.
             return if st.specular_path { le } else { Color::BLACK };
         }
-        let pmf = scene.light_sampler.pmf(light_index as usize);
+        // p_direct with next-event selection, p_emit with emission selection.
         let pdf_pos = scene.shapes[si.shape as usize].pdf_position();
-        let direct_pdf_a = pdf_pos * pmf;
-        let emission_pdf_w = pdf_pos * geo_cos(si, st.dir) * INV_PI * pmf;
+        let direct_pdf_a = pdf_pos * scene.light_sampler.pmf(light_index as usize);
+        let emission_pdf_w = pdf_pos * geo_cos(si, st.dir) * INV_PI * scene.emission_sampler.pmf(light_index as usize);
         le * mis::weight_hit_light(st, direct_pdf_a, emission_pdf_w, &self.c)
     }
 
@@ -86,7 +86,7 @@ impl Ctx<'_, '_> {
                 fwd,
                 rev,
                 ls.pdf_dir * ls.pmf,
-                ls.pdf_emit * ls.pmf,
+                ls.pdf_emit * ls.emission_pmf,
                 cos_cam,
                 ls.cos_light,
                 ls.is_delta,
