@@ -71,3 +71,7 @@ done
 # caustic 1/emitter_samples, so they differ above 1 on the point light).
 python3 bench/mitsuba_compare.py reference scenes/reference/direct.xml --out "$out" --spp 512 --runs 64 -D res=32 --protocol mitsuba
 python3 bench/mitsuba_compare.py reference scenes/reference/direct.xml --out "$out" --spp 512 --runs 64 -D res=32 --protocol mitsuba --name direct_bs3 -D bs=3
+# Mitsuba 3's `bumpmap` (issue 14 section 5): a bitmap's bilinear gradient on a rotated sphere,
+# a rectangle mesh and a disk with a to_uv, and a nearest-filtered one (zero gradient); judged
+# by the protocol. Its height texture comes from scenes/reference/textures/make_textures.py.
+python3 bench/mitsuba_compare.py reference scenes/reference/bumpmap.xml --out "$out" --spp 512 --runs 64 -D res=32 --protocol mitsuba

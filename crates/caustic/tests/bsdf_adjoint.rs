@@ -44,6 +44,7 @@ fn interaction_world(ng: Vec3, ns: Vec3, wi_world: Vec3) -> SurfaceInteraction {
         sh_frame,
         uv: Vec2::splat(0.5),
         dp_du: Vec3::X,
+        dp_dv: Vec3::Y,
         wi: sh_frame.to_local(wi_world),
         shape: 0,
         prim: 0,

@@ -375,13 +375,16 @@ fn renders_agree_with_mitsuba3_references() {
     assert!(failures.is_empty(), "reference mismatches:\n{}", failures.join("\n"));
 }
 
-/// BDPT against the references of the two Cornell boxes and of the projector and textured spot
-/// (emitted from and connected to by the light subpaths; 512 iterations each, a few seconds).
+/// BDPT against the references of the two Cornell boxes, of the projector and textured spot
+/// (emitted from and connected to by the light subpaths) and of the bump maps (an area light
+/// beside a constant sky: next-event selection by count, emission by power, so the MIS weights
+/// must take each density with its own selection probability); 512 iterations each, a few
+/// seconds.
 #[test]
 fn bdpt_agrees_with_mitsuba3_references() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/reference");
     let mut failures = Vec::new();
-    for name in ["cornell_caustic", "cornell_glossy", "projector", "spot_texture"] {
+    for name in ["cornell_caustic", "cornell_glossy", "projector", "spot_texture", "bumpmap"] {
         match check_reference(&dir.join(format!("{name}.json")), Estimator::Bdpt { iterations: 512 }) {
             Ok(s) => eprintln!("{s}"),
             Err(s) => {

@@ -23,3 +23,10 @@ mi.Bitmap(lin.astype(np.float32)).write('ramp.hdr')
 for f in ['ramp.png', 'ramp.bmp', 'ramp.tga', 'ramp.hdr']:
     m = np.array(mi.Bitmap(f).convert(mi.Bitmap.PixelFormat.RGB, mi.Struct.Type.Float32, False))
     print(f, m[0, 0], m[3, 5], m.shape)
+# bumps.png: 16x16 8-bit grey heights for the bumpmap reference (load with raw=true)
+hb = np.zeros((16, 16, 1), np.uint8)
+for y in range(16):
+    for x in range(16):
+        hb[y, x, 0] = int(round(255 * (0.5 + 0.35 * np.sin(2 * np.pi * x / 5) * np.cos(2 * np.pi * y / 4) + 0.15 * ((x * 7 + y * 3) % 5 == 0))))
+mi.Bitmap(hb, mi.Bitmap.PixelFormat.Y).write('bumps.png')
+print('bumps.png', np.array(mi.Bitmap('bumps.png'))[3, 5])

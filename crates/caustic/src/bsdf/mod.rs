@@ -22,6 +22,7 @@
 //! the adapters (`twosided`, `mask`, `normalmap`, `blendbsdf`) call their nested BSDF's local functions.
 
 pub mod blend_bsdf;
+pub mod bump_map;
 pub mod conductor;
 pub mod dielectric;
 pub mod diffuse;
@@ -44,6 +45,7 @@ pub mod thin_dielectric;
 pub mod two_sided;
 
 pub use blend_bsdf::BlendBsdf;
+pub use bump_map::BumpMap;
 pub use conductor::{named_conductor, Conductor};
 pub use dielectric::Dielectric;
 pub use diffuse::Diffuse;
@@ -164,6 +166,7 @@ pub enum Bsdf {
     TwoSided(TwoSided),
     Mask(Mask),
     NormalMap(NormalMap),
+    BumpMap(BumpMap),
     Principled(Principled),
     PrincipledThin(PrincipledThin),
     BlendBsdf(BlendBsdf),
@@ -186,6 +189,7 @@ macro_rules! dispatch {
             Bsdf::TwoSided($b) => $e,
             Bsdf::Mask($b) => $e,
             Bsdf::NormalMap($b) => $e,
+            Bsdf::BumpMap($b) => $e,
             Bsdf::Principled($b) => $e,
             Bsdf::PrincipledThin($b) => $e,
             Bsdf::BlendBsdf($b) => $e,
@@ -212,6 +216,7 @@ impl Bsdf {
             Bsdf::TwoSided(b) => b.front.roughness().max(b.back.roughness()),
             Bsdf::Mask(b) => b.nested.roughness(),
             Bsdf::NormalMap(b) => b.nested.roughness(),
+            Bsdf::BumpMap(b) => b.nested.roughness(),
             Bsdf::Principled(b) => b.roughness(),
             Bsdf::PrincipledThin(b) => b.roughness(),
             Bsdf::BlendBsdf(b) => b.nested[0].roughness().max(b.nested[1].roughness()),

@@ -63,68 +63,115 @@ impl NormalMap {
         (perturbed, frame)
     }
 
-    /// Conty Estevez et al. 2019, eq. 3: G = 2 / (1 + √(1 + α² tan²θo)), α² = min(tan²θn / 8, 1).
-    #[inline]
-    fn shadow_terminator(n: Vec3, wo: Vec3) -> f32 {
-        let tan2 = |v: Vec3| (1.0 - v.z * v.z).max(0.0) / (v.z * v.z);
-        let alpha2 = (0.125 * tan2(n)).min(1.0);
-        let g = 2.0 / (1.0 + (1.0 + alpha2 * tan2(wo)).sqrt());
-        if g.is_finite() {
-            g
-        } else {
-            0.0
-        }
-    }
-
-    /// Extra importance-mode factor that turns the wrapper's shading-normal correction for ns
-    /// into the one for the perturbed normal (Veach 1997, eq. 5.19).
-    #[inline]
-    fn adjoint_ratio(mode: TransportMode, wi: Vec3, wo: Vec3, wi_p: Vec3, wo_p: Vec3) -> f32 {
-        match mode {
-            TransportMode::Radiance => 1.0,
-            TransportMode::Importance => {
-                let den = wi.z.abs() * wo_p.z.abs();
-                if den > 0.0 {
-                    wi_p.z.abs() * wo.z.abs() / den
-                } else {
-                    0.0
-                }
-            }
-        }
-    }
-
     #[inline]
     pub fn eval(&self, mode: TransportMode, si: &SurfaceInteraction, wo: Vec3) -> Color {
         let (psi, frame) = self.perturb(si);
-        let wo_p = frame.to_local(wo);
-        if wo.z * wo_p.z <= 0.0 {
-            return Color::BLACK;
-        }
-        let f = self.nested.eval_local(mode, &psi, wo_p);
-        f * (Self::shadow_terminator(frame.n, wo) * Self::adjoint_ratio(mode, si.wi, wo, psi.wi, wo_p))
+        eval_in_frame(&self.nested, mode, si, &psi, &frame, wo, true)
     }
 
     #[inline]
     pub fn pdf(&self, mode: TransportMode, si: &SurfaceInteraction, wo: Vec3) -> f32 {
         let (psi, frame) = self.perturb(si);
-        let wo_p = frame.to_local(wo);
-        if wo.z * wo_p.z <= 0.0 {
-            return 0.0;
-        }
-        self.nested.pdf_local(mode, &psi, wo_p)
+        pdf_in_frame(&self.nested, mode, &psi, &frame, wo)
     }
 
     #[inline]
     pub fn sample(&self, mode: TransportMode, si: &SurfaceInteraction, u1: f32, u2: Vec2) -> Option<LocalSample> {
         let (psi, frame) = self.perturb(si);
-        let mut ls = self.nested.sample_local(mode, &psi, u1, u2)?;
-        let wo_p = ls.wo;
-        let wo = frame.to_world(wo_p);
-        if wo.z * wo_p.z <= 0.0 {
-            return None;
+        sample_in_frame(&self.nested, mode, si, &psi, &frame, u1, u2, true)
+    }
+}
+
+/// The nested BSDF's value for `wo` (local to `si`'s shading frame) in the perturbed `frame`
+/// (local coordinates of `si.sh_frame`; `psi` is the interaction in that frame), with the
+/// shadow-terminator term when `shadowing` (Mitsuba's `use_shadowing_function`): what
+/// `normalmap` and `bumpmap` share.
+#[inline]
+pub(super) fn eval_in_frame(
+    nested: &Bsdf,
+    mode: TransportMode,
+    si: &SurfaceInteraction,
+    psi: &SurfaceInteraction,
+    frame: &Frame,
+    wo: Vec3,
+    shadowing: bool,
+) -> Color {
+    let wo_p = frame.to_local(wo);
+    if wo.z * wo_p.z <= 0.0 {
+        return Color::BLACK;
+    }
+    let f = nested.eval_local(mode, psi, wo_p);
+    let g = if shadowing { shadow_terminator(frame.n, wo) } else { 1.0 };
+    f * (g * adjoint_ratio(mode, si.wi, wo, psi.wi, wo_p))
+}
+
+/// [`eval_in_frame`]'s density.
+#[inline]
+pub(super) fn pdf_in_frame(
+    nested: &Bsdf,
+    mode: TransportMode,
+    psi: &SurfaceInteraction,
+    frame: &Frame,
+    wo: Vec3,
+) -> f32 {
+    let wo_p = frame.to_local(wo);
+    if wo.z * wo_p.z <= 0.0 {
+        return 0.0;
+    }
+    nested.pdf_local(mode, psi, wo_p)
+}
+
+/// [`eval_in_frame`]'s sampling.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub(super) fn sample_in_frame(
+    nested: &Bsdf,
+    mode: TransportMode,
+    si: &SurfaceInteraction,
+    psi: &SurfaceInteraction,
+    frame: &Frame,
+    u1: f32,
+    u2: Vec2,
+    shadowing: bool,
+) -> Option<LocalSample> {
+    let mut ls = nested.sample_local(mode, psi, u1, u2)?;
+    let wo_p = ls.wo;
+    let wo = frame.to_world(wo_p);
+    if wo.z * wo_p.z <= 0.0 {
+        return None;
+    }
+    let g = if shadowing { shadow_terminator(frame.n, wo) } else { 1.0 };
+    ls.weight *= g * adjoint_ratio(mode, si.wi, wo, psi.wi, wo_p);
+    ls.wo = wo;
+    Some(ls)
+}
+
+/// Conty Estevez et al. 2019, eq. 3: G = 2 / (1 + √(1 + α² tan²θo)), α² = min(tan²θn / 8, 1).
+#[inline]
+fn shadow_terminator(n: Vec3, wo: Vec3) -> f32 {
+    let tan2 = |v: Vec3| (1.0 - v.z * v.z).max(0.0) / (v.z * v.z);
+    let alpha2 = (0.125 * tan2(n)).min(1.0);
+    let g = 2.0 / (1.0 + (1.0 + alpha2 * tan2(wo)).sqrt());
+    if g.is_finite() {
+        g
+    } else {
+        0.0
+    }
+}
+
+/// Extra importance-mode factor that turns the wrapper's shading-normal correction for ns
+/// into the one for the perturbed normal (Veach 1997, eq. 5.19).
+#[inline]
+fn adjoint_ratio(mode: TransportMode, wi: Vec3, wo: Vec3, wi_p: Vec3, wo_p: Vec3) -> f32 {
+    match mode {
+        TransportMode::Radiance => 1.0,
+        TransportMode::Importance => {
+            let den = wi.z.abs() * wo_p.z.abs();
+            if den > 0.0 {
+                wi_p.z.abs() * wo.z.abs() / den
+            } else {
+                0.0
+            }
         }
-        ls.weight *= Self::shadow_terminator(frame.n, wo) * Self::adjoint_ratio(mode, si.wi, wo, psi.wi, wo_p);
-        ls.wo = wo;
-        Some(ls)
     }
 }

@@ -23,6 +23,8 @@ pub struct SurfaceInteraction {
     pub uv: Vec2,
     /// dp/du tangent (for normal maps and anisotropic BSDFs); may be zero.
     pub dp_du: Vec3,
+    /// dp/dv (for bump maps), with Mitsuba 3's parameterisation and magnitudes; may be zero.
+    pub dp_dv: Vec3,
     /// Direction towards the ray's origin, in the shading frame (Mitsuba's `si.wi`).
     pub wi: Vec3,
     /// Index of the shape in `Scene::shapes`.
@@ -36,7 +38,7 @@ impl SurfaceInteraction {
     /// `n`, the shading frame's tangent along `dp_du`; `wi`, `shape` and `prim` are filled in
     /// by [`crate::shape::Shape::interaction`].
     #[inline]
-    pub fn analytic(p: Vec3, t: f32, n: Vec3, dp_du: Vec3, uv: Vec2) -> SurfaceInteraction {
+    pub fn analytic(p: Vec3, t: f32, n: Vec3, dp_du: Vec3, dp_dv: Vec3, uv: Vec2) -> SurfaceInteraction {
         SurfaceInteraction {
             p,
             t,
@@ -44,6 +46,7 @@ impl SurfaceInteraction {
             sh_frame: Frame::from_normal_tangent(n, dp_du),
             uv,
             dp_du,
+            dp_dv,
             winding_flipped: false,
             wi: Vec3::Z,
             shape: 0,
@@ -62,6 +65,7 @@ impl SurfaceInteraction {
             sh_frame: Frame { s: Vec3::X, t: Vec3::Y, n: Vec3::Z },
             uv: Vec2::splat(0.5),
             dp_du: Vec3::X,
+            dp_dv: Vec3::Y,
             wi,
             shape: 0,
             prim: 0,

@@ -166,6 +166,7 @@ impl AovIntegrator {
                     let bsdf = &scene.bsdfs[scene.shapes[si.shape as usize].bsdf as usize];
                     let n = match bsdf {
                         Bsdf::NormalMap(nm) => si.to_world(nm.perturb(si).1.n),
+                        Bsdf::BumpMap(bm) => si.to_world(bm.perturb(si).1.n),
                         _ => si.sh_frame.n,
                     };
                     v3(out, n)

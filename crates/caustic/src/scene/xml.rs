@@ -10,7 +10,7 @@
 //!
 //! Supported plugins: shapes `obj ply rectangle disk sphere cube shapegroup instance`; BSDFs
 //! `diffuse dielectric thindielectric conductor roughconductor roughdielectric plastic
-//! roughplastic twosided mask normalmap principled principledthin blendbsdf null`; textures `bitmap`; emitters `area point spot
+//! roughplastic twosided mask normalmap bumpmap principled principledthin blendbsdf null`; textures `bitmap`; emitters `area point spot
 //! directional constant envmap`; sensors `perspective thinlens`; film `hdrfilm`; rfilters
 //! `box gaussian tent`; samplers `independent stratified multijitter orthogonal ldsampler`. The `<integrator>` element is handed out
 //! unbuilt ([`Loaded::integrator`], a format-neutral [`PluginSpec`]): the estimators sit

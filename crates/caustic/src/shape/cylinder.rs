@@ -102,7 +102,7 @@ impl Cylinder {
         if phi < 0.0 {
             phi += 2.0 * PI;
         }
-        SurfaceInteraction::analytic(p, t, n, dp_du, Vec2::new(phi / (2.0 * PI), local.z.clamp(0.0, 1.0)))
+        SurfaceInteraction::analytic(p, t, n, dp_du, dp_dv, Vec2::new(phi / (2.0 * PI), local.z.clamp(0.0, 1.0)))
     }
 
     /// Uniform in area (the local parametrisation is area-uniform up to `to_world`'s scale,

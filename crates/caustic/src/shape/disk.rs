@@ -64,8 +64,11 @@ impl Disk {
         if phi < 0.0 {
             phi += 2.0 * PI;
         }
-        let dp_du = self.to_world.vector(Vec3::new(x, y, 0.0).normalize_or(Vec3::X));
-        SurfaceInteraction::analytic(p, t, self.normal, dp_du, Vec2::new(r, phi / (2.0 * PI)))
+        // Mitsuba 3's disk: u = r, v = φ/2π.
+        let radial = Vec3::new(x, y, 0.0).normalize_or(Vec3::X);
+        let dp_du = self.to_world.vector(radial);
+        let dp_dv = self.to_world.vector(Vec3::new(-radial.y, radial.x, 0.0) * (2.0 * PI * r));
+        SurfaceInteraction::analytic(p, t, self.normal, dp_du, dp_dv, Vec2::new(r, phi / (2.0 * PI)))
     }
 
     pub fn sample_position(&self, u: Vec2) -> PositionSample {

@@ -42,6 +42,7 @@ struct FaceFrame {
     /// Shading frame: the geometric normal and the dp/du tangent.
     frame: Frame,
     dp_du: Vec3,
+    dp_dv: Vec3,
 }
 
 /// Errors from [`TriangleMesh::new`]; the loader adds file and element context.
@@ -278,28 +279,29 @@ impl TriangleMesh {
         let e1 = p1 - p0;
         let e2 = p2 - p0;
         let mut ng = e1.cross(e2).normalize();
-        let dp_du = self.dp_du(tri, e1, e2);
+        let (dp_du, dp_dv) = self.dp_duv(tri, e1, e2);
         if self.flip_normals {
             ng = -ng;
         }
-        FaceFrame { ng, frame: Frame::from_normal_tangent(ng, dp_du), dp_du }
+        FaceFrame { ng, frame: Frame::from_normal_tangent(ng, dp_du), dp_du, dp_dv }
     }
 
-    /// dp/du of a triangle with edges `e1`, `e2` from its texture coordinates (`e1` without
-    /// them, or when they are degenerate).
+    /// dp/du and dp/dv of a triangle with edges `e1`, `e2` from its texture coordinates
+    /// (Mitsuba 3's `to_uv_basis`); the barycentric parameterisation (`e1`, `e2`) without them,
+    /// or when they are degenerate (where Mitsuba's are zero).
     #[inline]
-    fn dp_du(&self, tri: [u32; 3], e1: Vec3, e2: Vec3) -> Vec3 {
+    fn dp_duv(&self, tri: [u32; 3], e1: Vec3, e2: Vec3) -> (Vec3, Vec3) {
         if self.uvs.is_empty() {
-            return e1;
+            return (e1, e2);
         }
         let [t0, t1, t2] = tri.map(|i| self.uvs[i as usize]);
         let d1 = t1 - t0;
         let d2 = t2 - t0;
         let det = d1.x * d2.y - d1.y * d2.x;
         if det.abs() > 1e-12 {
-            (e1 * d2.y - e2 * d1.y) / det
+            ((e1 * d2.y - e2 * d1.y) / det, (e2 * d1.x - e1 * d2.x) / det)
         } else {
-            e1
+            (e1, e2)
         }
     }
 
@@ -348,7 +350,7 @@ impl TriangleMesh {
             let [t0, t1, t2] = tri.map(|i| self.uvs[i as usize]);
             t0 * b0 + t1 * b1 + t2 * b2
         };
-        let si = |ng: Vec3, winding_flipped: bool, sh_frame: Frame, dp_du: Vec3| SurfaceInteraction {
+        let si = |ng: Vec3, winding_flipped: bool, sh_frame: Frame, dp_du: Vec3, dp_dv: Vec3| SurfaceInteraction {
             p,
             t,
             ng,
@@ -356,6 +358,7 @@ impl TriangleMesh {
             sh_frame,
             uv,
             dp_du,
+            dp_dv,
             wi: Vec3::Z,
             shape: 0,
             prim,
@@ -363,12 +366,12 @@ impl TriangleMesh {
         if self.normals.is_empty() {
             let f = self.face_frames.get(prim as usize).copied().unwrap_or_else(|| self.face_frame(prim as usize));
             // Flat: the shading normal is the face normal, so the winding is never flipped.
-            return si(f.ng, false, f.frame, f.dp_du);
+            return si(f.ng, false, f.frame, f.dp_du, f.dp_dv);
         }
         let e1 = p1 - p0;
         let e2 = p2 - p0;
         let mut ng = e1.cross(e2).normalize();
-        let dp_du = self.dp_du(tri, e1, e2);
+        let (dp_du, dp_dv) = self.dp_duv(tri, e1, e2);
         let [n0, n1, n2] = tri.map(|i| self.normals[i as usize]);
         let n = n0 * b0 + n1 * b1 + n2 * b2;
         let l = n.length();
@@ -383,7 +386,7 @@ impl TriangleMesh {
         if winding_flipped {
             ng = -ng;
         }
-        si(ng, winding_flipped, Frame::from_normal_tangent(ns, dp_du), dp_du)
+        si(ng, winding_flipped, Frame::from_normal_tangent(ns, dp_du), dp_du, dp_dv)
     }
 
     pub fn sample_position(&self, u: Vec2) -> PositionSample {

@@ -22,14 +22,18 @@ impl Sphere {
         Sphere { center, radius, flip_normals, rotation: None }
     }
 
-    /// (u, v) and dp/du of the point with outward unit normal `n` (world space).
+    /// (u, v), dp/du and dp/dv (world space, Mitsuba 3's magnitudes: 2π·radius and
+    /// π·radius factors) of the point with outward unit normal `n` (world space).
     #[inline]
-    fn uv(&self, n: Vec3) -> (Vec2, Vec3) {
+    fn uv(&self, n: Vec3) -> (Vec2, Vec3, Vec3) {
         match &self.rotation {
-            None => sphere_uv(n),
+            None => {
+                let (uv, du, dv) = sphere_uv(n);
+                (uv, du * self.radius, dv * self.radius)
+            }
             Some(r) => {
-                let (uv, dp_du) = sphere_uv(r.transpose() * n);
-                (uv, *r * dp_du)
+                let (uv, du, dv) = sphere_uv(r.transpose() * n);
+                (uv, *r * du * self.radius, *r * dv * self.radius)
             }
         }
     }
@@ -77,11 +81,11 @@ impl Sphere {
         let mut n = (hit - self.center).normalize();
         // Re-project onto the surface for accuracy.
         let p = self.center + n * self.radius;
-        let (uv, dp_du) = self.uv(n);
+        let (uv, dp_du, dp_dv) = self.uv(n);
         if self.flip_normals {
             n = -n;
         }
-        SurfaceInteraction::analytic(p, t, n, dp_du, uv)
+        SurfaceInteraction::analytic(p, t, n, dp_du, dp_dv, uv)
     }
 
     pub fn sample_position(&self, u: Vec2) -> PositionSample {
@@ -147,16 +151,21 @@ impl Sphere {
     }
 }
 
-/// Mitsuba's sphere parameterisation: u = φ/2π, v = θ/π.
-fn sphere_uv(n: Vec3) -> (Vec2, Vec3) {
+/// Mitsuba's sphere parameterisation: u = φ/2π, v = θ/π, with dp/du and dp/dv of the unit
+/// sphere (Mitsuba's `sphere.cpp`: dp/du = 2π(−y, x, 0), dp/dv = π(z cos φ, z sin φ, −r_xy),
+/// (π, 0, 0) at the poles; dp/du falls back to 2π·x̂ there, where Mitsuba's is zero, so that
+/// the shading frame keeps a tangent).
+fn sphere_uv(n: Vec3) -> (Vec2, Vec3, Vec3) {
     let mut phi = n.y.atan2(n.x);
     if phi < 0.0 {
         phi += 2.0 * PI;
     }
     let theta = n.z.clamp(-1.0, 1.0).acos();
+    let rd = (n.x * n.x + n.y * n.y).sqrt();
     let dp_du = Vec3::new(-n.y, n.x, 0.0) * (2.0 * PI);
-    let dp_du = if dp_du.length_squared() > 0.0 { dp_du } else { Vec3::X };
-    (Vec2::new(phi / (2.0 * PI), theta / PI), dp_du)
+    let dp_du = if dp_du.length_squared() > 0.0 { dp_du } else { Vec3::X * (2.0 * PI) };
+    let dp_dv = if rd > 0.0 { Vec3::new(n.z * n.x / rd, n.z * n.y / rd, -rd) * PI } else { Vec3::X * PI };
+    (Vec2::new(phi / (2.0 * PI), theta / PI), dp_du, dp_dv)
 }
 
 #[cfg(test)]

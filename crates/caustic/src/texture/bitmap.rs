@@ -185,6 +185,37 @@ impl Bitmap {
         a * (1.0 - fy) + b * fy
     }
 
+    /// Gradient (∂/∂u, ∂/∂v) of the scalar lookup (the texel luminance, as
+    /// [`crate::texture::Texture::eval_1`]) at `uv`: Mitsuba 3's `BitmapTexture::eval_1_grad`,
+    /// the derivative of the bilinear interpolant of the four texels around `uv` (with the wrap
+    /// mode), zero for the `nearest` filter. As Mitsuba, the chain rule through `to_uv` is its
+    /// transpose times the resolution, (W·(m₀₀ ∂x + m₁₀ ∂y), H·(m₀₁ ∂x + m₁₁ ∂y)) — exact for
+    /// diagonal transforms and square images.
+    #[inline]
+    pub fn eval_1_grad(&self, uv: Vec2) -> Vec2 {
+        if self.data.is_empty() || self.width == 0 || self.height == 0 || self.data.len() < self.width * self.height {
+            return Vec2::ZERO;
+        }
+        if self.sampling.filter == FilterType::Nearest {
+            return Vec2::ZERO;
+        }
+        let m = &self.sampling.to_uv;
+        let (u, v) = (m[0] * uv.x + m[1] * uv.y + m[2], m[3] * uv.x + m[4] * uv.y + m[5]);
+        let (x, y) = (u * self.width as f32 - 0.5, v * self.height as f32 - 0.5);
+        if !x.is_finite() || !y.is_finite() {
+            return Vec2::ZERO;
+        }
+        let (x0, y0) = (x.floor(), y.floor());
+        let (w1x, w1y) = (x - x0, y - y0);
+        let (w0x, w0y) = (1.0 - w1x, 1.0 - w1y);
+        let (xi, yi) = (x0 as i64, y0 as i64);
+        let f = |dx: i64, dy: i64| self.texel(xi + dx, yi + dy).luminance();
+        let (f00, f10, f01, f11) = (f(0, 0), f(1, 0), f(0, 1), f(1, 1));
+        let dfx = w0y * (f10 - f00) + w1y * (f11 - f01);
+        let dfy = w0x * (f01 - f00) + w1x * (f11 - f10);
+        Vec2::new(self.width as f32 * (m[0] * dfx + m[3] * dfy), self.height as f32 * (m[1] * dfx + m[4] * dfy))
+    }
+
     pub fn max_value(&self) -> f32 {
         self.max
     }

@@ -50,6 +50,19 @@ impl Texture {
         }
     }
 
+    /// Gradient (∂/∂u, ∂/∂v) of [`Texture::eval_1`] (Mitsuba 3's `eval_1_grad`, for bump
+    /// maps): the bilinear interpolant's for bitmaps, zero for constants and for checkerboards
+    /// (piecewise constant; Mitsuba's checkerboard has no gradient and fails). Mesh attributes
+    /// have none in Mitsuba either: zero here, and the loader refuses them as bump maps.
+    #[inline]
+    pub fn eval_1_grad(&self, at: impl Into<TexPoint>) -> glam::Vec2 {
+        let at = at.into();
+        match self {
+            Texture::Constant(_) | Texture::Checkerboard(_) | Texture::MeshAttribute(_) => glam::Vec2::ZERO,
+            Texture::Bitmap(b) => b.eval_1_grad(at.uv),
+        }
+    }
+
     /// Scalar mean over the texture domain, consistent with [`Texture::eval_1`] (Mitsuba 3's
     /// `Texture::mean`, used e.g. for the plastic lobe-selection weights).
     pub fn mean_1(&self) -> f32 {

@@ -23,16 +23,16 @@ use super::tree::{Kind, Params, Value};
 use super::values::{ior_by_name, IOR_TABLE};
 use crate::bsdf::principled_helpers::LobeWeight;
 use crate::bsdf::{
-    named_conductor, BlendBsdf, Bsdf, Conductor, Dielectric, Diffuse, Mask, MicrofacetType, NormalMap, Null, Phong,
-    Plastic, Principled, PrincipledIor, PrincipledThin, RoughConductor, RoughDielectric, RoughPlastic, ThinDielectric,
-    TwoSided,
+    named_conductor, BlendBsdf, Bsdf, BumpMap, Conductor, Dielectric, Diffuse, Mask, MicrofacetType, NormalMap, Null,
+    Phong, Plastic, Principled, PrincipledIor, PrincipledThin, RoughConductor, RoughDielectric, RoughPlastic,
+    ThinDielectric, TwoSided,
 };
 use crate::math::Color;
 use crate::scene::SceneError;
 use crate::texture::Texture;
 
 const BSDF_TYPES: &str = "diffuse, dielectric, thindielectric, conductor, roughconductor, roughdielectric, plastic, \
-     roughplastic, phong, twosided, mask, normalmap, principled, principledthin, blendbsdf, null";
+     roughplastic, phong, twosided, mask, normalmap, bumpmap, principled, principledthin, blendbsdf, null";
 
 impl Builder<'_> {
     /// Index into the scene's BSDF list of the BSDF object `o` (built once, shared).
@@ -166,6 +166,31 @@ impl Builder<'_> {
                 }
                 let nested = self.one_nested_bsdf(&p)?;
                 Bsdf::NormalMap(NormalMap::new(bitmap, nested))
+            }
+            "bumpmap" => {
+                // Mitsuba 3: exactly one nested texture (any name) and one nested BSDF.
+                let textures = p.nested(Kind::Texture);
+                let [(t, _)] = textures.as_slice() else {
+                    return Err(obj.loc.error(format!(
+                        "<bsdf type=\"bumpmap\"> needs exactly one nested <texture> (the height), got {}",
+                        textures.len()
+                    )));
+                };
+                let t = *t;
+                let height = self.texture_object(t)?;
+                if matches!(height, Texture::MeshAttribute(_)) {
+                    return Err(obj.loc.error(
+                        "<bsdf type=\"bumpmap\">: a mesh_attribute texture has no gradient (as in Mitsuba 3); use a bitmap",
+                    ));
+                }
+                let scale = p.float("scale", 1.0)?;
+                let flip_invalid_normals = p.bool("flip_invalid_normals", true)?;
+                let use_shadowing_function = p.bool("use_shadowing_function", true)?;
+                let nested = self.one_nested_bsdf(&p)?;
+                let mut b = BumpMap::new(height, scale, nested);
+                b.flip_invalid_normals = flip_invalid_normals;
+                b.use_shadowing_function = use_shadowing_function;
+                Bsdf::BumpMap(b)
             }
             "principled" => Bsdf::Principled(self.principled(&p)?),
             "principledthin" => Bsdf::PrincipledThin(self.principled_thin(&p)?),
