@@ -194,6 +194,21 @@ pub(super) fn render_job(
         }
     };
     let checkpoint_path = args.checkpoint.clone().or_else(|| resume.as_ref().map(|(p, _)| p.clone()));
+    // The film's pixel and component formats (Mitsuba's hdrfilm); alpha is the camera rays'
+    // coverage, traced once (at most 64 rays per pixel).
+    let film_format = scene.camera.film_format;
+    let alpha = film_format.pixel.has_alpha().then(|| {
+        let n = if spp == u32::MAX { 64 } else { total.clamp(1, 64) };
+        caustic::render::coverage_alpha(&scene, n, seed, render_job.integrator.hides_emitters())
+    });
+    if film_format != caustic::film::FilmFormat::default() && !args.quiet {
+        for out in outputs.iter().filter(|o| !o.extension().is_some_and(|e| e.eq_ignore_ascii_case("exr"))) {
+            eprintln!(
+                "caustic: warning: {} holds RGB only: the film's pixel_format/component_format apply to .exr outputs",
+                out.display()
+            );
+        }
+    }
     let (scene_path, scene_hash, defines, integrator_override, params) = checkpoint_meta;
     let write_all = |buffer: &PassBuffer, channels: &[image_io::Channel]| -> anyhow::Result<()> {
         if let Some(path) = &checkpoint_path {
@@ -209,7 +224,7 @@ pub(super) fn render_job(
         }
         let image = buffer.image();
         for out in &outputs {
-            image_io::write_image_channels(out, w, h, &image, channels, args.exposure)
+            image_io::write_image_formatted(out, w, h, &image, alpha.as_deref(), channels, film_format, args.exposure)
                 .with_context(|| format!("writing {}", out.display()))?;
         }
         Ok(())

@@ -231,6 +231,50 @@ pub fn render(scene: &Scene, integrator: &Integrator, opts: &RenderOptions) -> R
     let mut e = PixelEstimator::new(scene, integrator, opts.seed, opts.first_sample);
     render_estimator(scene, &mut e, opts)
 }
+
+/// Mitsuba 3's film alpha (`pixel_format` `rgba`, `luminance_alpha`, `xyza`;
+/// [`crate::film::format`]): per pixel, the film-filtered fraction of camera rays that are
+/// valid — that hit a surface, or every ray when the scene has an environment (`constant`,
+/// `envmap`) and the integrator does not hide emitters (Mitsuba's `valid_ray`). Traced apart
+/// from the render, `samples_per_pixel` rays per pixel (uniform positions in the pixel, lens
+/// samples for the thin lens, keyed on (seed, pixel, sample)), splatted through the scene's
+/// filter as the image is, so its expectation is the one Mitsuba's samples estimate.
+pub fn coverage_alpha(scene: &Scene, samples_per_pixel: u32, seed: u64, hides_emitters: bool) -> Vec<f32> {
+    use crate::light::Light;
+    use crate::math::{Color, Sampler};
+    use glam::Vec2;
+    use rayon::prelude::*;
+    let cam = &scene.camera;
+    let (w, h) = (cam.width, cam.height);
+    let environment =
+        !hides_emitters && scene.lights.iter().any(|l| matches!(l, Light::Constant(_) | Light::Envmap(_)));
+    if environment {
+        return vec![1.0; (w * h) as usize];
+    }
+    let n = samples_per_pixel.max(1);
+    let rows: Vec<crate::film::Block> = (0..h)
+        .into_par_iter()
+        .map(|y| {
+            let mut block = crate::film::Block::new(0, y, w, 1, scene.filter);
+            for x in 0..w {
+                for i in 0..n {
+                    let mut s = Sampler::new(seed ^ 0xA1FA, 0, cam.pixel_key(x, y), i);
+                    let pos = Vec2::new(x as f32, y as f32) + s.next_2d();
+                    let ray = cam.generate_ray(pos, s.next_2d());
+                    let valid = if scene.intersect(&ray).is_some() { 1.0 } else { 0.0 };
+                    block.put(pos, Color::splat(valid));
+                }
+            }
+            block
+        })
+        .collect();
+    let mut film = Film::new(w, h, scene.filter);
+    for b in &rows {
+        film.merge(b);
+    }
+    film.image().iter().map(|c| c.r.clamp(0.0, 1.0)).collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -52,6 +52,8 @@ pub struct Camera {
     pub crop_offset: (u32, u32),
     /// The whole film (`width`, `height` of `<film>`), which the field of view spans.
     pub full_size: (u32, u32),
+    /// What the film writes (`pixel_format`, `component_format`).
+    pub film_format: crate::film::FilmFormat,
 }
 
 impl Camera {
@@ -109,6 +111,7 @@ impl Camera {
             height,
             crop_offset: (0, 0),
             full_size: (width, height),
+            film_format: crate::film::FilmFormat::default(),
         }
     }
 
@@ -118,6 +121,12 @@ impl Camera {
         self.crop_offset = offset;
         self.width = size.0;
         self.height = size.1;
+        self
+    }
+
+    /// The same camera writing its film in `format`.
+    pub fn with_film_format(mut self, format: crate::film::FilmFormat) -> Camera {
+        self.film_format = format;
         self
     }
 

@@ -94,6 +94,74 @@ pub fn write_image_channels(
     atomic_write(path, |tmp| Image::from_layer(layer).write().to_file(tmp).map_err(|e| io_err(path, e)))
 }
 
+/// [`write_image_channels`] in the film's output format ([`crate::film::format`]): an EXR
+/// gets the pixel format's colour channels (R G B, Y, or X Y Z), `A` from `alpha` when the
+/// format has alpha (an error without it), then the extra channels, all stored as the
+/// component format says (half or 32-bit float). Other file types get the RGB image alone
+/// (callers say so). The default format (RGB, float32) writes what
+/// [`write_image_channels`] writes.
+#[allow(clippy::too_many_arguments)]
+pub fn write_image_formatted(
+    path: &Path,
+    width: u32,
+    height: u32,
+    data: &[Color],
+    alpha: Option<&[f32]>,
+    channels: &[Channel],
+    format: crate::film::FilmFormat,
+    exposure: f32,
+) -> Result<(), ImageError> {
+    use crate::film::{ComponentFormat, PixelFormat};
+    if format == crate::film::FilmFormat::default() || extension(path) != "exr" {
+        return write_image_channels(path, width, height, data, channels, exposure);
+    }
+    use exr::prelude::*;
+    let (w, h) = (width as usize, height as usize);
+    let n = w * h;
+    if data.len() != n {
+        return Err(io_err(path, format!("the image does not fit {width}x{height}")));
+    }
+    let mut planes: Vec<(String, Vec<f32>)> = match format.pixel {
+        PixelFormat::Rgb | PixelFormat::Rgba => ["R", "G", "B"]
+            .iter()
+            .enumerate()
+            .map(|(k, name)| (name.to_string(), data.iter().map(|c| c.to_array()[k]).collect()))
+            .collect(),
+        PixelFormat::Luminance | PixelFormat::LuminanceAlpha => {
+            vec![("Y".to_string(), data.iter().map(|c| c.luminance()).collect())]
+        }
+        PixelFormat::Xyz | PixelFormat::Xyza => ["X", "Y", "Z"]
+            .iter()
+            .enumerate()
+            .map(|(k, name)| (name.to_string(), data.iter().map(|c| crate::film::format::srgb_to_xyz(*c)[k]).collect()))
+            .collect(),
+    };
+    if format.pixel.has_alpha() {
+        match alpha {
+            Some(a) if a.len() == n => planes.push(("A".to_string(), a.to_vec())),
+            _ => return Err(io_err(path, "the pixel format has alpha but no alpha channel was given")),
+        }
+    }
+    for c in channels {
+        if c.values.len() != n || planes.iter().any(|(name, _)| *name == c.name) {
+            return Err(io_err(path, format!("channel '{}' does not fit a {width}x{height} image", c.name)));
+        }
+        planes.push((c.name.clone(), c.values.clone()));
+    }
+    let list: Vec<AnyChannel<FlatSamples>> = planes
+        .into_iter()
+        .map(|(name, v)| {
+            let samples = match format.component {
+                ComponentFormat::Float32 => FlatSamples::F32(v),
+                ComponentFormat::Float16 => FlatSamples::F16(v.into_iter().map(half::f16::from_f32).collect()),
+            };
+            AnyChannel::new(name.as_str(), samples)
+        })
+        .collect();
+    let layer = Layer::new((w, h), LayerAttributes::default(), Encoding::FAST_LOSSLESS, AnyChannels::sort(list.into()));
+    atomic_write(path, |tmp| Image::from_layer(layer).write().to_file(tmp).map_err(|e| io_err(path, e)))
+}
+
 /// Every channel of an EXR's first layer, by name (R, G, B among them), in the file's order.
 pub fn read_exr_channels(path: &Path) -> Result<(usize, usize, Vec<Channel>), ImageError> {
     use exr::prelude::*;

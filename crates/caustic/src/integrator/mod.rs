@@ -60,6 +60,20 @@ impl IntegratorSettings {
         }
     }
 
+    /// True when camera rays do not see emitters (`hide_emitters`; `moment` and `aov` give
+    /// their first nested integrator's, false without one).
+    pub fn hides_emitters(&self) -> bool {
+        match self {
+            IntegratorSettings::Path(s) => s.hide_emitters,
+            IntegratorSettings::PhotonMap(s) => s.hide_emitters,
+            IntegratorSettings::Direct(s) => s.hide_emitters,
+            IntegratorSettings::Moment(m) => m.nested.first().is_some_and(|n| n.1.hides_emitters()),
+            IntegratorSettings::Aov(a) => a.nested.first().is_some_and(|n| n.1.hides_emitters()),
+            IntegratorSettings::Progressive(s) => s.hide_emitters,
+            IntegratorSettings::Bidir(s) => s.hide_emitters,
+        }
+    }
+
     /// True for the progressive family (rendered by [`crate::progressive`], not [`Integrator`]).
     pub fn is_progressive(&self) -> bool {
         matches!(self, IntegratorSettings::Progressive(_))

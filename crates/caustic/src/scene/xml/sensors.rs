@@ -3,7 +3,7 @@
 use super::build::Builder;
 use super::tree::{Kind, Params};
 use crate::camera::{Camera, FovAxis};
-use crate::film::Filter;
+use crate::film::{ComponentFormat, FilmFormat, Filter, PixelFormat};
 use crate::geometry::Aabb;
 use crate::math::{Mat3, SamplerKind, SamplerSpec, Transform};
 use crate::scene::SceneError;
@@ -42,13 +42,16 @@ impl<'t> Builder<'t> {
             let loc = p.get("to_world").map(|q| &q.loc).unwrap_or(&obj.loc);
             return Err(loc.error("scale factors in the camera-to-world transform are not allowed (as in Mitsuba)"));
         }
-        let (width, height, filter, crop) = match p.nested_one(Kind::Film)? {
+        let (width, height, filter, crop, format) = match p.nested_one(Kind::Film)? {
             Some((f, _)) => self.film(f)?,
-            None => (768, 576, Filter::Gaussian { stddev: 0.5 }, None),
+            None => (768, 576, Filter::Gaussian { stddev: 0.5 }, None, FilmFormat::default()),
         };
-        let crop_to = |c: Camera| match crop {
-            Some((offset, size)) => c.with_crop(offset, size),
-            None => c,
+        let crop_to = |c: Camera| {
+            let c = c.with_film_format(format);
+            match crop {
+                Some((offset, size)) => c.with_crop(offset, size),
+                None => c,
+            }
         };
         let (spp, seed, sampler) = match p.nested_one(Kind::Sampler)? {
             Some((s, _)) => self.sampler(s)?,
@@ -197,12 +200,13 @@ impl<'t> Builder<'t> {
     /// `<film type="hdrfilm">`: width, height, the crop window (`crop_offset_x/y`, 0, and
     /// `crop_width/height`, the film size, as Mitsuba 3, which also rejects a window past the
     /// film's edge): the image is the window, rendered as
-    /// that part of the whole film) and the reconstruction filter.
+    /// that part of the whole film), the reconstruction filter and the output format
+    /// (`pixel_format`, `component_format`: [`crate::film::format`]).
     #[allow(clippy::type_complexity)]
     pub(super) fn film(
         &mut self,
         o: usize,
-    ) -> Result<(u32, u32, Filter, Option<((u32, u32), (u32, u32))>), SceneError> {
+    ) -> Result<(u32, u32, Filter, Option<((u32, u32), (u32, u32))>, FilmFormat), SceneError> {
         let obj = &self.tree.objects[o];
         if obj.ty != "hdrfilm" {
             return Err(obj.loc.error(format!("unknown film type '{}' (supported: hdrfilm)", obj.ty)));
@@ -233,20 +237,42 @@ impl<'t> Builder<'t> {
         let crop = (ox, oy, cw, ch) != (0, 0, width, height);
         let crop = crop.then_some(((ox as u32, oy as u32), (cw as u32, ch as u32)));
         self.ignored_format(&p, "file_format", &["openexr", "exr"])?;
-        self.ignored_format(&p, "pixel_format", &["rgb", "rgba"])?;
-        self.ignored_format(&p, "component_format", &["float16", "float32"])?;
-        for k in ["sample_border", "compensate"] {
-            let k: &'static str = k;
-            if p.bool(k, false)? {
-                self.warn(&obj.loc, format!("{k} is not supported; ignored"));
-            }
+        let mut format = FilmFormat::default();
+        if let Some((v, l)) = p.string_opt("pixel_format")? {
+            format.pixel = PixelFormat::parse(v).ok_or_else(|| {
+                l.error(format!("unknown pixel_format '{v}' (expected one of {})", PixelFormat::NAMES))
+            })?;
+        }
+        if let Some((v, l)) = p.string_opt("component_format")? {
+            format.component = ComponentFormat::parse(v).ok_or_else(|| {
+                l.error(if v.eq_ignore_ascii_case("uint32") {
+                    format!("component_format '{v}' is not supported (expected float16 or float32)")
+                } else {
+                    format!("unknown component_format '{v}' (expected float16 or float32)")
+                })
+            })?;
         }
         let filter = match p.nested_one(Kind::Rfilter)? {
             Some((f, _)) => self.rfilter(f)?,
             None => Filter::Gaussian { stddev: 0.5 },
         };
+        // Mitsuba's sample_border: samples in a border of ⌈radius − 0.5⌉ pixels around the film
+        // (or crop window) reach the edge pixels through the filter. None for the box filter.
+        if p.bool("sample_border", false)? && filter.radius() > 0.5 {
+            let border = (filter.radius() - 0.5).ceil();
+            self.warn(
+                p.get("sample_border").map(|q| &q.loc).unwrap_or(&obj.loc),
+                format!(
+                    "sample_border is not supported: camera samples stay inside the image, so the {border} pixel(s) \
+                     along each edge average only the part of their filter footprint inside it (Mitsuba's default)"
+                ),
+            );
+        }
+        if p.bool("compensate", false)? {
+            self.warn(&obj.loc, "compensate is not supported; ignored");
+        }
         p.finish()?;
-        Ok((width as u32, height as u32, filter, crop))
+        Ok((width as u32, height as u32, filter, crop, format))
     }
 
     /// Film output settings caustic does not use: silent for the usual values, else a warning.
