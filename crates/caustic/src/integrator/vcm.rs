@@ -60,10 +60,11 @@ mod techniques;
 use crate::bsdf::{Bsdf, TransportMode};
 use crate::film::{Film, FilterSampler};
 use crate::geometry::SurfaceInteraction;
+use crate::light::Light;
 use crate::math::{Color, Sampler, Transform};
 use crate::scene::Scene;
 use crate::spatial::HashGrid;
-use crate::transport::emission::sample_emission;
+use crate::transport::emission::{sample_emission, EmissionRecord};
 use crate::transport::mis::{self, VertexMis};
 use crate::transport::{
     geo_cos, transmittance, walk, MisConsts, SegmentEnd, SegmentEnding, SubpathState, SurfaceVertex, Vertex, Visit,
@@ -77,7 +78,8 @@ use std::sync::atomic::{AtomicU64, Ordering};
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum BidirMode {
     /// Light subpaths connected to the camera only (`lighttracer`, `ptracer`): no camera
-    /// subpaths, so emitters seen directly or through delta surfaces stay black.
+    /// subpaths. Area emitters seen directly come from connecting each emission point to the
+    /// camera (Mitsuba's `ptracer`); emitters seen through delta surfaces stay black.
     LightTrace,
     /// All connections, no merging (`bdpt`).
     Bdpt,
@@ -427,6 +429,8 @@ impl<'a> BidirRenderer<'a> {
 
 /// Keys the light subpaths' random streams apart from the camera subpaths'.
 const LIGHT_STREAM: u64 = 0x4C49_4748_5450_4154;
+/// Keys the lens sample of the light tracer's emitter-to-camera connection (t = 0).
+const EMITTER_LENS_STREAM: u64 = 0x454D_4954_4C45_4E53;
 
 /// The per-iteration context the subpath tracers share (read-only).
 struct Ctx<'r, 's> {
@@ -446,6 +450,9 @@ impl Ctx<'_, '_> {
         let mode = self.r.settings.mode;
         let mut sampler = Sampler::new(seed ^ LIGHT_STREAM, it, path, 0);
         let Some(e) = sample_emission(scene, &mut sampler) else { return };
+        if mode == BidirMode::LightTrace && !self.r.settings.hide_emitters {
+            self.connect_emitter_to_camera(&e, seed, it, path, out);
+        }
         // Area lights: NEE picks the point uniformly by area (density pdf_pos); delta
         // positions: 1 by convention (the report's); lights at infinity: the direction's
         // solid-angle density, and cos_light = 1 (SmallVCM's background light).
@@ -569,7 +576,57 @@ impl Ctx<'_, '_> {
         if tr.is_black() {
             return;
         }
-        let l = l * tr;
+        self.splat(pos, l * tr, out);
+    }
+
+    /// t = 0 of the light tracer: the emission point of an area light seen by the camera
+    /// (Mitsuba 3's `ptracer`, `sample_visible_emitters`; the light tracer has no camera path
+    /// to find emitters). The point was chosen with density pmf · pdf_pos, and a diffuse
+    /// emitter's radiance there is Φ₀ · pmf · pdf_pos · pdf_dir / cos θ (the emission
+    /// record's flux, [`crate::transport::emission::EmissionRecord`]), so the splat is
+    /// Le · cos θ_cam · We / (pmf · pdf_pos · d²). Delta lights and lights at infinity are not
+    /// seen this way. A thin lens's point comes from a stream of its own, so the light
+    /// subpath's random numbers stay those of the walk.
+    fn connect_emitter_to_camera(&self, e: &EmissionRecord, seed: u64, it: u32, path: u32, out: &mut LightChunk) {
+        let scene = self.scene();
+        if !matches!(scene.lights[e.light], Light::Area(_)) || e.is_delta() || !(e.cos_light > 0.0) {
+            return;
+        }
+        let cam = &scene.camera;
+        let u_lens = if cam.needs_lens_sample() {
+            Sampler::new(seed ^ LIGHT_STREAM ^ EMITTER_LENS_STREAM, it, path, 0).next_2d()
+        } else {
+            Vec2::ZERO
+        };
+        let p = e.ray.o;
+        let Some(conn) = cam.connect(&self.r.world_to_camera, p, u_lens) else { return };
+        let pos = conn.film;
+        let fr = self.r.filter.filter().radius();
+        if !(pos.x > -fr && pos.y > -fr && pos.x < cam.width as f32 + fr && pos.y < cam.height as f32 + fr) {
+            return;
+        }
+        let cos_cam = e.n.dot(conn.dir);
+        if !(cos_cam > 0.0) {
+            return; // the back of a one-sided emitter
+        }
+        let l = e.flux * (e.pdf_dir * cos_cam / e.cos_light * conn.factor / (conn.dist2 * self.c.light_paths));
+        if !l.is_valid() {
+            out.invalid += 1;
+            return;
+        }
+        if l.is_black() {
+            return;
+        }
+        let tr = transmittance(scene, SegmentEnd { p, n: e.n }, SegmentEnd::point(conn.p));
+        if tr.is_black() {
+            return;
+        }
+        self.splat(pos, l * tr, out);
+    }
+
+    /// Adds a light-traced contribution at film position `pos` to the bands it reaches.
+    fn splat(&self, pos: Vec2, l: Color, out: &mut LightChunk) {
+        let fr = self.r.filter.filter().radius();
         let b0 = ((pos.y - 0.5 - fr).ceil().max(0.0) as usize) / SPLAT_BAND;
         let b1 = ((pos.y - 0.5 + fr).floor().max(0.0) as usize) / SPLAT_BAND;
         for b in b0..=b1.min(out.splats.len().saturating_sub(1)) {
