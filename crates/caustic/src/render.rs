@@ -233,7 +233,7 @@ pub fn render(scene: &Scene, integrator: &Integrator, opts: &RenderOptions) -> R
 }
 
 /// Mitsuba 3's film alpha (`pixel_format` `rgba`, `luminance_alpha`, `xyza`;
-/// [`crate::film::format`]): per pixel, the film-filtered fraction of camera rays that are
+/// [`crate::image_io::format`]): per pixel, the film-filtered fraction of camera rays that are
 /// valid — that hit a surface, or every ray when the scene has an environment (`constant`,
 /// `envmap`) and the integrator does not hide emitters (Mitsuba's `valid_ray`). Traced apart
 /// from the render, `samples_per_pixel` rays per pixel (uniform positions in the pixel, lens

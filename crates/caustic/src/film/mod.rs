@@ -5,10 +5,9 @@
 //! image does not depend on the thread count.
 
 pub mod channels;
-pub mod format;
 
+pub use crate::image_io::format::{ComponentFormat, FilmFormat, PixelFormat};
 pub use channels::{develop_channels, Channel, ChannelBlock, ChannelFilm};
-pub use format::{ComponentFormat, FilmFormat, PixelFormat};
 
 use crate::math::Color;
 use glam::Vec2;

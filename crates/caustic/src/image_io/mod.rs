@@ -2,6 +2,8 @@
 //! EXR/HDR/PNG/JPEG/BMP/TGA into linear bitmaps. Writes are atomic (temp file + rename), so an
 //! interrupted write never leaves a truncated image behind.
 
+pub mod format;
+
 use crate::math::color::{linear_to_srgb, srgb_to_linear};
 use crate::math::Color;
 use crate::texture::bitmap::SourceDepth;
@@ -94,7 +96,7 @@ pub fn write_image_channels(
     atomic_write(path, |tmp| Image::from_layer(layer).write().to_file(tmp).map_err(|e| io_err(path, e)))
 }
 
-/// [`write_image_channels`] in the film's output format ([`crate::film::format`]): an EXR
+/// [`write_image_channels`] in the film's output format ([`format`]): an EXR
 /// gets the pixel format's colour channels (R G B, Y, or X Y Z), `A` from `alpha` when the
 /// format has alpha (an error without it), then the extra channels, all stored as the
 /// component format says (half or 32-bit float). Other file types get the RGB image alone
@@ -108,11 +110,11 @@ pub fn write_image_formatted(
     data: &[Color],
     alpha: Option<&[f32]>,
     channels: &[Channel],
-    format: crate::film::FilmFormat,
+    format: format::FilmFormat,
     exposure: f32,
 ) -> Result<(), ImageError> {
-    use crate::film::{ComponentFormat, PixelFormat};
-    if format == crate::film::FilmFormat::default() || extension(path) != "exr" {
+    use format::{ComponentFormat, PixelFormat};
+    if format == format::FilmFormat::default() || extension(path) != "exr" {
         return write_image_channels(path, width, height, data, channels, exposure);
     }
     use exr::prelude::*;
@@ -133,7 +135,7 @@ pub fn write_image_formatted(
         PixelFormat::Xyz | PixelFormat::Xyza => ["X", "Y", "Z"]
             .iter()
             .enumerate()
-            .map(|(k, name)| (name.to_string(), data.iter().map(|c| crate::film::format::srgb_to_xyz(*c)[k]).collect()))
+            .map(|(k, name)| (name.to_string(), data.iter().map(|c| format::srgb_to_xyz(*c)[k]).collect()))
             .collect(),
     };
     if format.pixel.has_alpha() {

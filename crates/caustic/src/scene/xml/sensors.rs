@@ -201,7 +201,7 @@ impl<'t> Builder<'t> {
     /// `crop_width/height`, the film size, as Mitsuba 3, which also rejects a window past the
     /// film's edge): the image is the window, rendered as
     /// that part of the whole film), the reconstruction filter and the output format
-    /// (`pixel_format`, `component_format`: [`crate::film::format`]).
+    /// (`pixel_format`, `component_format`: [`crate::image_io::format`]).
     #[allow(clippy::type_complexity)]
     pub(super) fn film(
         &mut self,
