@@ -82,3 +82,7 @@ for s in media_fog_area media_glass_hg media_emitter_inside media_camera_fog; do
     python3 bench/mitsuba_compare.py reference "scenes/reference/$s.xml" --out "$out" --spp 256 --runs 64 -D res=32 --protocol mitsuba
 done
 python3 bench/mitsuba_compare.py reference scenes/reference/media_spot_rough.xml --out "$out" --spp 256 --runs 64 -D res=32
+# Mitsuba 3's `bumpmap` (issue 14 section 5): a bitmap's bilinear gradient on a rotated sphere,
+# a rectangle mesh and a disk with a to_uv, and a nearest-filtered one (zero gradient); judged
+# by the protocol. Its height texture comes from scenes/reference/textures/make_textures.py.
+python3 bench/mitsuba_compare.py reference scenes/reference/bumpmap.xml --out "$out" --spp 512 --runs 64 -D res=32 --protocol mitsuba

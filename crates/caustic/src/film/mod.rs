@@ -6,6 +6,7 @@
 
 pub mod channels;
 
+pub use crate::image_io::format::{ComponentFormat, FilmFormat, PixelFormat};
 pub use channels::{develop_channels, Channel, ChannelBlock, ChannelFilm};
 
 use crate::math::Color;
