@@ -57,7 +57,9 @@ impl<'t> Builder<'t> {
             }
             "heterogeneous" => MediumKind::Heterogeneous(self.heterogeneous_medium(&p)?),
             other => {
-                return Err(obj.loc.error(format!("unknown medium type '{other}' (supported: homogeneous, heterogeneous)")));
+                return Err(obj
+                    .loc
+                    .error(format!("unknown medium type '{other}' (supported: homogeneous, heterogeneous)")));
             }
         };
         let sample_emitters = p.bool("sample_emitters", true)?;
