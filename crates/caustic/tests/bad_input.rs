@@ -235,8 +235,8 @@ fn inline_bad_input_never_panics() {
         ("<scene version=\"3.0.0\"><scene version=\"3.0.0\"/></scene>", "cannot be nested"),
         ("<scene version=\"3.0.0\"><medium type=\"homogeneous\"/></scene>", "needs an id"),
         (
-            "<scene version=\"3.0.0\"><medium type=\"heterogeneous\" id=\"m\"/><shape type=\"sphere\"><ref name=\"interior\" id=\"m\"/></shape></scene>",
-            "not supported yet",
+            "<scene version=\"3.0.0\"><medium type=\"heterogeneous\" id=\"m\"><volume type=\"gridvolume\" name=\"sigma_t\"><string name=\"filename\" value=\"missing.vol\"/></volume></medium><shape type=\"sphere\"><ref name=\"interior\" id=\"m\"/></shape></scene>",
+            "missing.vol",
         ),
         ("<scene version=\"3.0.0\"><shape type=\"sphere\"><ref name=\"interior\" id=\"fog\"/></shape></scene>", "fog"),
         ("<scene version=\"3.0.0\"><shape type=\"sphere\"><bsdf type=\"diffuse\"/><bsdf type=\"diffuse\"/></shape></scene>", "at most one nested <bsdf>"),
