@@ -254,7 +254,12 @@ fn bad_media_input_is_an_error() {
             "(-1, 1)",
         ),
         (shape(r#"<medium type="homogeneous" id="m"><phase type="rayleigh"/></medium>"#), "unknown phase function"),
-        (shape(r#"<medium type="heterogeneous" id="m"/>"#), "heterogeneous"),
+        (
+            shape(
+                r#"<medium type="heterogeneous" id="m"><volume type="constvolume" name="albedo"><float name="value" value="1.5"/></volume></medium>"#,
+            ),
+            "albedo",
+        ),
         (shape(r#"<medium type="fancy" id="m"/>"#), "unknown medium type"),
         (shape(r#"<medium type="homogeneous" id="m"><float name="sigmat" value="1"/></medium>"#), "sigmat"),
         (shape(r#"<medium type="homogeneous" id="m"><float name="scale" value="-2"/></medium>"#), "scale"),

@@ -29,7 +29,6 @@
 //! Storage: the voxels as f32 (4 B per voxel channel; the data of the file, nothing else).
 
 use crate::math::{Color, Transform};
-use crate::scene::SceneError;
 use glam::{Affine3A, Mat4, Vec3};
 use std::path::Path;
 
@@ -82,13 +81,11 @@ pub struct VolumeGrid {
 const HEADER_BYTES: usize = 48;
 
 impl VolumeGrid {
-    /// Reads a `.vol` file; every failure names the file and what is wrong.
-    pub fn read(path: &Path) -> Result<VolumeGrid, SceneError> {
-        let bytes = std::fs::read(path).map_err(|e| SceneError::File {
-            file: path.to_path_buf(),
-            message: format!("cannot read volume grid: {e}"),
-        })?;
-        VolumeGrid::parse(&bytes).map_err(|message| SceneError::File { file: path.to_path_buf(), message })
+    /// Reads a `.vol` file; every failure names the file and what is wrong (a message the
+    /// loader places at its element: this layer sits below the scene and its error type).
+    pub fn read(path: &Path) -> Result<VolumeGrid, String> {
+        let bytes = std::fs::read(path).map_err(|e| format!("{}: cannot read volume grid: {e}", path.display()))?;
+        VolumeGrid::parse(&bytes).map_err(|message| format!("{}: {message}", path.display()))
     }
 
     /// Parses the bytes of a `.vol` file; the error says what is wrong.
