@@ -19,8 +19,8 @@ use crate::math::{Color, Sampler};
 use crate::scene::params::ParamSet;
 use crate::scene::{Scene, SceneError};
 use crate::transport::{
-    emission_mis_weight, sample_light_mis, walk, MisConsts, SegmentEnding, SubpathState, SurfaceVertex, Vertex, Visit,
-    WalkSettings,
+    area_emission_mis, escaped_emission_mis, sample_light_mis, walk, MisConsts, SegmentEnding, SubpathState,
+    SurfaceVertex, Vertex, Visit, WalkSettings,
 };
 
 #[derive(Clone, Debug, PartialEq)]
@@ -113,31 +113,14 @@ impl PathIntegrator {
                 if st.path_length == 1 && hide {
                     return;
                 }
-                for &li in &scene.infinite_lights {
-                    let light = &scene.lights[li as usize];
-                    let le = light.radiance_infinite(st.dir);
-                    if le.is_black() {
-                        continue;
-                    }
-                    let pdf_light = || light.pdf_li(&scene.shapes, st.last_p, st.dir, st.dir, st.dir);
-                    let w = emission_mis_weight(scene, li, st.last_delta, st.last_pdf, pdf_light);
-                    l_env += st.throughput * le * w;
-                }
+                l_env += escaped_emission_mis(scene, st);
             },
             |v, st, sampler| {
                 // Scenes with media take the volumetric estimator above.
                 let Vertex::Surface(SurfaceVertex { si, bsdf }) = *v else { return Visit::Stop };
                 // Emission at the hit point, MIS-weighted against light sampling.
-                if let Some(light_index) = scene.shapes[si.shape as usize].light {
-                    if !(st.path_length == 1 && hide) {
-                        let light = &scene.lights[light_index as usize];
-                        let le = light.radiance_area(si.ng, si.uv, -st.dir);
-                        if !le.is_black() {
-                            let pdf_light = || light.pdf_li(&scene.shapes, st.last_p, si.p, si.ng, st.dir);
-                            let w = emission_mis_weight(scene, light_index, st.last_delta, st.last_pdf, pdf_light);
-                            l += st.throughput * le * w;
-                        }
-                    }
+                if !(st.path_length == 1 && hide) {
+                    l += area_emission_mis(scene, si, st);
                 }
                 if st.path_length >= max_depth {
                     return Visit::Stop;

@@ -115,7 +115,8 @@ use crate::photon::tracer::{is_specular, trace_photons, PhotonTraceSettings, Tra
 use crate::photon::{radiance_estimate, EstimateSettings, KdTree, Kernel, KnnHeap, Photon};
 use crate::scene::Scene;
 use crate::transport::{
-    emission_mis_weight, sample_light_mis, walk, MisConsts, SegmentEnding, SubpathState, SurfaceVertex, Vertex, Visit,
+    emission_mis_weight, escaped_emission_mis, sample_light_mis, walk, MisConsts, SegmentEnding, SubpathState,
+    SurfaceVertex, Vertex, Visit,
 };
 use std::cell::RefCell;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -620,16 +621,7 @@ impl PhotonMapper {
         if escaped {
             // Seen directly or through specular surfaces only: MIS-weighted against the light
             // sample of the last rough specular vertex (1 after the camera or a delta lobe).
-            for &li in &scene.infinite_lights {
-                let light = &scene.lights[li as usize];
-                let le = light.radiance_infinite(state.dir);
-                if le.is_black() {
-                    continue;
-                }
-                let pdf_light = || light.pdf_li(&scene.shapes, state.last_p, state.dir, state.dir, state.dir);
-                l +=
-                    state.throughput * le * emission_mis_weight(scene, li, state.last_delta, state.last_pdf, pdf_light);
-            }
+            l += escaped_emission_mis(scene, &state);
         }
         l
     }

@@ -29,8 +29,8 @@ use crate::geometry::Ray;
 use crate::math::{power_heuristic, Color, Sampler};
 use crate::scene::Scene;
 use crate::transport::{
-    emission_mis_weight, next_event_in, walk, LightStrategy, MediumVertex, MisConsts, NeeOrigin, Roulette,
-    SegmentEnding, SubpathState, SurfaceVertex, Vertex, Visit, WalkSettings,
+    area_emission_mis, escaped_emission_mis, next_event_in, sample_light_mis_in, walk, LightStrategy, MediumVertex,
+    MisConsts, NeeOrigin, Roulette, SegmentEnding, SubpathState, SurfaceVertex, Vertex, Visit, WalkSettings,
 };
 
 /// Radiance along the camera ray `primary` (module documentation).
@@ -72,29 +72,12 @@ pub fn li(settings: &PathSettings, scene: &Scene, primary: &Ray, sampler: &mut S
             if seg.ending != SegmentEnding::Escaped || (st.path_length == 1 && hide) {
                 return;
             }
-            for &li in &scene.infinite_lights {
-                let light = &scene.lights[li as usize];
-                let le = light.radiance_infinite(st.dir);
-                if le.is_black() {
-                    continue;
-                }
-                let pdf_light = || light.pdf_li(&scene.shapes, st.last_p, st.dir, st.dir, st.dir);
-                let w = emission_mis_weight(scene, li, st.last_delta, st.last_pdf, pdf_light);
-                l_env += st.throughput * le * w;
-            }
+            l_env += escaped_emission_mis(scene, st);
         },
         |v, st, sampler| match *v {
             Vertex::Surface(SurfaceVertex { si, bsdf }) => {
-                if let Some(light_index) = scene.shapes[si.shape as usize].light {
-                    if !(st.path_length == 1 && hide) {
-                        let light = &scene.lights[light_index as usize];
-                        let le = light.radiance_area(si.ng, si.uv, -st.dir);
-                        if !le.is_black() {
-                            let pdf_light = || light.pdf_li(&scene.shapes, st.last_p, si.p, si.ng, st.dir);
-                            let w = emission_mis_weight(scene, light_index, st.last_delta, st.last_pdf, pdf_light);
-                            l += st.throughput * le * w;
-                        }
-                    }
+                if !(st.path_length == 1 && hide) {
+                    l += area_emission_mis(scene, si, st);
                 }
                 if matches!(bsdf, Bsdf::Null(_)) {
                     // An index-matched boundary: crossed, whatever the depth.
@@ -104,27 +87,7 @@ pub fn li(settings: &PathSettings, scene: &Scene, primary: &Ray, sampler: &mut S
                     return Visit::Stop;
                 }
                 if bsdf.flags().has_smooth() {
-                    l += st.throughput
-                        * next_event_in(
-                            scene,
-                            NeeOrigin::Surface(si),
-                            st.medium,
-                            LightStrategy::Native,
-                            sampler,
-                            |ls| {
-                                let f = bsdf.eval(TransportMode::Radiance, si, ls.wi);
-                                if f.is_black() {
-                                    return Color::BLACK;
-                                }
-                                let pdf_light = ls.pdf();
-                                let w = if ls.is_delta {
-                                    1.0
-                                } else {
-                                    power_heuristic(pdf_light, bsdf.pdf(TransportMode::Radiance, si, ls.wi))
-                                };
-                                f * ls.radiance * (w / pdf_light)
-                            },
-                        );
+                    l += st.throughput * sample_light_mis_in(scene, si, st.medium, bsdf, sampler);
                 }
                 Visit::Continue
             }

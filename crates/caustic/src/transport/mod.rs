@@ -282,7 +282,20 @@ pub enum WalkEnd {
 /// whether or not the scene has lights.
 #[inline]
 pub fn sample_light_mis(scene: &Scene, si: &SurfaceInteraction, bsdf: &Bsdf, sampler: &mut Sampler) -> Color {
-    next_event(scene, si, LightStrategy::Native, sampler, |ls| {
+    sample_light_mis_in(scene, si, None, bsdf, sampler)
+}
+
+/// [`sample_light_mis`] from a surface vertex lying in (or bounding) `medium`: the shadow ray
+/// takes the transmittance of the media it crosses ([`nee::next_event_in`]).
+#[inline]
+pub fn sample_light_mis_in(
+    scene: &Scene,
+    si: &SurfaceInteraction,
+    medium: Option<u32>,
+    bsdf: &Bsdf,
+    sampler: &mut Sampler,
+) -> Color {
+    nee::next_event_in(scene, nee::NeeOrigin::Surface(si), medium, LightStrategy::Native, sampler, |ls| {
         let f = bsdf.eval(TransportMode::Radiance, si, ls.wi);
         if f.is_black() {
             return Color::BLACK;
@@ -295,6 +308,40 @@ pub fn sample_light_mis(scene: &Scene, si: &SurfaceInteraction, bsdf: &Bsdf, sam
         };
         f * ls.radiance * (w / pdf_light)
     })
+}
+
+/// Radiance of the infinite lights along the escaped direction of `state` (its last segment
+/// left the scene), MIS-weighted against the light sample of the vertex it left (1 after the
+/// camera or a delta lobe), times the path's throughput: what the unidirectional estimators
+/// add when a camera path escapes.
+#[inline]
+pub fn escaped_emission_mis(scene: &Scene, state: &SubpathState) -> Color {
+    let mut l = Color::BLACK;
+    for &li in &scene.infinite_lights {
+        let light = &scene.lights[li as usize];
+        let le = light.radiance_infinite(state.dir);
+        if le.is_black() {
+            continue;
+        }
+        let pdf_light = || light.pdf_li(&scene.shapes, state.last_p, state.dir, state.dir, state.dir);
+        l += state.throughput * le * emission_mis_weight(scene, li, state.last_delta, state.last_pdf, pdf_light);
+    }
+    l
+}
+
+/// Radiance emitted by the area light at `si` (if its shape is one) towards the walk's
+/// previous vertex, MIS-weighted against next-event estimation there, times the path's
+/// throughput.
+#[inline]
+pub fn area_emission_mis(scene: &Scene, si: &SurfaceInteraction, state: &SubpathState) -> Color {
+    let Some(light_index) = scene.shapes[si.shape as usize].light else { return Color::BLACK };
+    let light = &scene.lights[light_index as usize];
+    let le = light.radiance_area(si.ng, si.uv, -state.dir);
+    if le.is_black() {
+        return Color::BLACK;
+    }
+    let pdf_light = || light.pdf_li(&scene.shapes, state.last_p, si.p, si.ng, state.dir);
+    state.throughput * le * emission_mis_weight(scene, light_index, state.last_delta, state.last_pdf, pdf_light)
 }
 
 /// The camera ray `ray` continued through every area emitter it meets (Mitsuba 3's
