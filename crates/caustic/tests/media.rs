@@ -344,3 +344,44 @@ fn chromatic_medium_channel_sampling() {
         }
     }
 }
+
+/// Light paths start in the medium their light sits in (`Scene::medium_at`, `light_media`,
+/// `EmissionRecord::medium`): a point light inside a fog sphere starts there, one outside in
+/// vacuum, whatever surfaces without media lie between; a point no boundary encloses lies in
+/// the camera's medium when that medium has no boundary (it fills the scene).
+#[test]
+fn light_paths_start_in_their_lights_medium() {
+    let body = r#"<medium type="homogeneous" id="fog"><float name="sigma_t" value="0.5"/></medium>
+        <shape type="sphere"><float name="radius" value="1"/><bsdf type="null"/><ref name="interior" id="fog"/></shape>
+        <shape type="sphere"><float name="radius" value="0.2"/><point name="center" value="0.2,0.6,0"/><bsdf type="diffuse"/></shape>
+        <shape type="rectangle"><transform name="to_world"><translate y="3"/></transform><bsdf type="diffuse"/></shape>
+        <emitter type="point"><point name="position" value="0,0,0"/></emitter>
+        <emitter type="point"><point name="position" value="0,2,0"/></emitter>"#;
+    let l = load_xml(&scene("volpath", "", body)).unwrap();
+    assert_eq!(l.scene.light_media, vec![Some(0), None]);
+    assert_eq!(l.scene.medium_at(Vec3::new(0.0, -0.5, 0.3)), Some(0));
+    assert_eq!(l.scene.medium_at(Vec3::new(0.0, -1.5, 0.3)), None);
+    // Every emitted ray of the inner light carries the fog, of the outer one vacuum.
+    for i in 0..64 {
+        let mut s = Sampler::new(3, 0, i, 0);
+        let e = caustic::transport::sample_emission(&l.scene, &mut s).unwrap();
+        assert_eq!(e.medium, if e.light == 0 { Some(0) } else { None });
+    }
+    // The camera in a medium without a boundary: it fills the scene outside the sphere.
+    let body = r#"<medium type="homogeneous" id="haze"><float name="sigma_t" value="0.1"/></medium>
+        <shape type="rectangle"><bsdf type="diffuse"/></shape>
+        <emitter type="point"><point name="position" value="0,1,0"/></emitter>"#;
+    let l = load_xml(&scene("volpath", r#"<ref id="haze"/>"#, body)).unwrap();
+    assert_eq!(l.scene.outer_medium, Some(0));
+    assert_eq!(l.scene.light_media, vec![Some(0)]);
+    // An area light on a fog boundary emits into the side its rays leave by.
+    let body = r#"<medium type="homogeneous" id="fog"><float name="sigma_t" value="0.5"/></medium>
+        <shape type="sphere"><float name="radius" value="1"/><bsdf type="null"/><ref name="interior" id="fog"/></shape>
+        <shape type="sphere"><float name="radius" value="0.3"/><emitter type="area"/><bsdf type="diffuse"/></shape>"#;
+    let l = load_xml(&scene("volpath", "", body)).unwrap();
+    for i in 0..64 {
+        let mut s = Sampler::new(5, 0, i, 0);
+        let e = caustic::transport::sample_emission(&l.scene, &mut s).unwrap();
+        assert_eq!(e.medium, Some(0), "emitted ray {i} from {:?}", e.ray.o);
+    }
+}

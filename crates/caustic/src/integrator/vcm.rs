@@ -463,6 +463,7 @@ impl Ctx<'_, '_> {
             d_vc,
             d_vm,
             is_finite_light: e.is_finite,
+            medium: e.medium,
             ..SubpathState::new(e.ray.o, e.ray.d, e.flux)
         };
         let max = self.r.max_length;

@@ -76,7 +76,7 @@ use crate::math::{capacity_with_headroom, Color, Sampler};
 use crate::photon::projection::ProjectionMap;
 use crate::photon::record::Photon;
 use crate::scene::Scene;
-use crate::transport::emission::sample_emission;
+use crate::transport::emission::{emission_medium, sample_emission};
 use crate::transport::{walk, MisConsts, Roulette, SubpathState, SurfaceVertex, Vertex, Visit, WalkEnd, WalkSettings};
 
 use rayon::prelude::*;
@@ -520,12 +520,12 @@ fn trace_path(
     let stream = if matches!(emission, Emission::Projected(_)) { PROJECTED_KEY_BIT } else { 0 };
     let mut sampler = Sampler::new(settings.seed, pass, index as u32, (index >> 32) as u32 | stream);
     // An emitted path with zero flux returns here (it still counts as emitted).
-    let (ray, flux) = match emission {
+    let (ray, flux, medium) = match emission {
         Emission::Unprojected => {
             let Some(e) = sample_emission(scene, &mut sampler) else {
                 return;
             };
-            (e.ray, e.flux)
+            (e.ray, e.flux, e.medium)
         }
         Emission::Projected(map) => {
             let (light_index, pmf, _) = map.lights.sample_discrete(sampler.next_1d());
@@ -541,7 +541,7 @@ fn trace_path(
             let Some((ray, weight)) = map.sample_emission(scene, light, u_pos, u_sel, u_dir) else {
                 return;
             };
-            (ray, weight / pmf)
+            (ray, weight / pmf, emission_medium(scene, light_index, &ray))
         }
     };
     if !flux.is_valid() || flux.is_black() {
@@ -561,7 +561,7 @@ fn trace_path(
         roulette: Roulette::Albedo,
         null_is_vertex: false,
     };
-    let mut state = SubpathState { tmax: ray.tmax, ..SubpathState::new(ray.o, ray.d, flux) };
+    let mut state = SubpathState { tmax: ray.tmax, medium, ..SubpathState::new(ray.o, ray.d, flux) };
     // Caustic state: every scattering so far was specular, and how many there were. A
     // scattering happened between two vertices when the depth grew (not at a pass-through).
     let mut only_specular = true;

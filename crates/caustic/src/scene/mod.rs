@@ -61,7 +61,20 @@ pub struct Scene {
     pub media: Vec<Medium>,
     /// The medium camera rays start in.
     pub camera_medium: Option<u32>,
+    /// Per light: the medium a light path leaving it starts in, for lights with one position
+    /// (point, spot, projector: [`Scene::medium_at`] of the position, found once); `None` for
+    /// the others (area lights find theirs per emitted ray, lights at infinity start outside
+    /// every shape: in vacuum).
+    pub light_media: Vec<Option<u32>>,
+    /// The medium of points no medium boundary encloses: the camera's medium when the camera
+    /// sits in a medium without a boundary around it (Mitsuba 3 lets a sensor reference a
+    /// medium that fills the scene), else vacuum.
+    pub outer_medium: Option<u32>,
 }
+
+/// At most this many surfaces are crossed by a [`Scene::medium_at`] probe before it gives up
+/// (and answers the outer medium).
+const MEDIUM_PROBE_MAX_CROSSINGS: u32 = 256;
 
 impl Scene {
     pub fn new(parts: SceneParts) -> Result<Scene, SceneError> {
@@ -116,7 +129,56 @@ impl Scene {
             radius,
             media,
             camera_medium,
-        })
+            light_media: Vec::new(),
+            outer_medium: None,
+        }
+        .with_light_media())
+    }
+
+    /// Fills `outer_medium` and `light_media` (a probe ray each; nothing without media).
+    fn with_light_media(mut self) -> Scene {
+        if self.media.is_empty() {
+            self.light_media = vec![None; self.lights.len()];
+            return self;
+        }
+        let cam = self.camera.position();
+        self.outer_medium = match self.probe_boundary(cam) {
+            None => self.camera_medium,
+            Some(_) => None,
+        };
+        self.light_media = self.lights.iter().map(|l| l.position().and_then(|p| self.medium_at(p))).collect();
+        self
+    }
+
+    /// The medium the point `p` lies in (`None`: vacuum), as the walk would see it arriving
+    /// there: the first surface that bounds a medium along a probe ray from `p` decides, by
+    /// its winding and the probe's direction (`Shape::target_medium` of the direction back
+    /// towards `p`); surfaces that bound no medium are crossed. A point no boundary encloses
+    /// lies in [`Scene::outer_medium`]. Used where a light path starts at a point that no
+    /// scene element names the medium of (Mitsuba 3 needs none there: its volpath never
+    /// starts a path at an emitter).
+    pub fn medium_at(&self, p: Vec3) -> Option<u32> {
+        if self.media.is_empty() {
+            return None;
+        }
+        self.probe_boundary(p).unwrap_or(self.outer_medium)
+    }
+
+    /// `Some(medium on p's side)` of the first medium boundary along the probe ray, `None`
+    /// when the probe leaves the scene (or crosses too many surfaces) without meeting one.
+    fn probe_boundary(&self, p: Vec3) -> Option<Option<u32>> {
+        // An irrational direction: a probe along an axis would graze axis-aligned walls.
+        let d = Vec3::new(0.284_268, 0.913_327, 0.291_502).normalize();
+        let mut ray = Ray::new(p, d);
+        for _ in 0..MEDIUM_PROBE_MAX_CROSSINGS {
+            let si = self.intersect(&ray)?;
+            let shape = &self.shapes[si.shape as usize];
+            if shape.is_medium_transition() {
+                return Some(shape.target_medium(si.winding_normal(), -d, None));
+            }
+            ray = Ray::new(offset_ray_origin(si.p, si.ng, d), d);
+        }
+        None
     }
 
     /// Closest hit along the ray.

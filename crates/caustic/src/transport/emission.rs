@@ -44,6 +44,10 @@ pub struct EmissionRecord {
     pub delta_dir: bool,
     /// The light has a position (the first segment's length enters the MIS quantities).
     pub is_finite: bool,
+    /// The medium the first segment travels in (`Scene::light_media` for lights with one
+    /// position, `Scene::medium_at` of the offset origin for area lights, vacuum for lights
+    /// at infinity): a light path's [`super::SubpathState::medium`].
+    pub medium: Option<u32>,
 }
 
 impl EmissionRecord {
@@ -123,5 +127,23 @@ pub fn sample_emission(scene: &Scene, sampler: &mut Sampler) -> Option<EmissionR
         delta_pos: es.delta_pos,
         delta_dir: es.delta_dir,
         is_finite: !l.is_infinite(),
+        medium: emission_medium(scene, light, &es.ray),
     })
+}
+
+/// The medium a light path from `light` starting with `ray` travels in first (see
+/// [`EmissionRecord::medium`]); shared with the caustic map's projected emission.
+#[inline]
+pub fn emission_medium(scene: &Scene, light: usize, ray: &Ray) -> Option<u32> {
+    if scene.media.is_empty() {
+        return None;
+    }
+    let l = &scene.lights[light];
+    if l.is_infinite() {
+        None
+    } else if l.position().is_some() {
+        scene.light_media[light]
+    } else {
+        scene.medium_at(ray.o)
+    }
 }

@@ -65,7 +65,7 @@ pub mod mis;
 pub mod nee;
 pub mod visibility;
 
-pub use emission::{sample_emission, EmissionRecord};
+pub use emission::{emission_medium, sample_emission, EmissionRecord};
 pub use mis::MisConsts;
 pub use nee::{next_event, next_event_in, LightStrategy, NeeOrigin, NeeSample};
 pub use visibility::{
