@@ -454,7 +454,10 @@ pub fn walk(
                     // Phase functions are symmetric: the reverse density is the forward one.
                     mis::on_scatter(state, 1.0, ps.pdf, ps.pdf, false, mis);
                 }
-                let before = state.throughput;
+                // Jensen's albedo roulette judges the whole collision: the free flight's
+                // weight (σ_s/σ_t for a grey homogeneous medium, absorption folded in) and the
+                // phase sample's (1), so a surviving photon keeps its flux in media too.
+                let before = start_throughput;
                 state.throughput *= ps.weight;
                 state.last_p = p;
                 state.last_pdf = ps.pdf;
