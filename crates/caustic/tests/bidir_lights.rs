@@ -149,3 +149,48 @@ fn bidir_takes_every_light_and_camera() {
         }
     }
 }
+
+/// Mean and standard error of the image mean over `runs` independent renders of `iterations`
+/// iterations each.
+fn image_mean(scene: &Scene, mode: BidirMode, runs: u64, iterations: u32) -> (f64, f64) {
+    let means: Vec<f64> = (0..runs)
+        .map(|k| {
+            let mut r = BidirRenderer::new(scene, BidirSettings { max_depth: 2, ..BidirSettings::new(mode) }).unwrap();
+            for _ in 0..iterations {
+                r.iteration(base_seed() ^ (k + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15));
+            }
+            let img = r.film().image();
+            img.iter().map(|c| c.average() as f64).sum::<f64>() / img.len() as f64
+        })
+        .collect();
+    let n = means.len() as f64;
+    let m = means.iter().sum::<f64>() / n;
+    let var = means.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1.0);
+    (m, (var / n).sqrt())
+}
+
+/// BDPT's camera rays start on the near-clip plane, but their density is the pinhole's (or the
+/// lens point's): the first hit's area density must count the distance from there, as the
+/// light tracer's connections to the camera do, or next-event estimation and light tracing
+/// weigh the same path with densities that disagree and the weights no longer sum to one.
+/// With the near plane at 1.5 of the 4 to the floor and a spot light (whose narrow cone
+/// gives light tracing a large share of direct light) BDPT was 33 % too bright; it must
+/// agree with the light tracer (weight 1, no densities), for a pinhole and a thin lens.
+/// (Found as a 0.2 % excess with Mitsuba's default near_clip 0.01, `spot_texture`.)
+#[test]
+fn bdpt_measures_the_first_segment_from_the_pinhole() {
+    let spot = r#"<emitter type="spot"><rgb name="intensity" value="20"/><float name="cutoff_angle" value="25"/>
+        <transform name="to_world"><lookat origin="0.5, 0.3, 2" target="0, 0, 0" up="0, 1, 0"/></transform></emitter>"#;
+    for sensor in ["perspective", "thinlens"] {
+        let scene = small_scene(sensor, spot).unwrap();
+        let mut scene = scene;
+        scene.camera.near_clip = 1.5;
+        let (bdpt, se_b) = image_mean(&scene, BidirMode::Bdpt, 16, 48);
+        let (lt, se_l) = image_mean(&scene, BidirMode::LightTrace, 16, 48);
+        let z = (bdpt - lt) / (se_b * se_b + se_l * se_l).sqrt();
+        assert!(
+            z.abs() < 4.0,
+            "{sensor}: BDPT image mean {bdpt:.5} ± {se_b:.5}, light tracer {lt:.5} ± {se_l:.5} (z = {z:.2})"
+        );
+    }
+}

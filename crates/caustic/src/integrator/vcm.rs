@@ -660,6 +660,9 @@ impl Ctx<'_, '_> {
             d_vm,
             tmax: ray.tmax,
             is_finite_light: finite,
+            // The ray starts on the near-clip plane; its density is the pinhole's (or the lens
+            // point's), so the first hit's area conversion counts from there.
+            start_offset: if finite { cam.near_clip / cam.forward().dot(ray.d) } else { 0.0 },
             ..SubpathState::new(ray.o, ray.d, Color::splat(fw))
         };
         let max = self.r.max_length;

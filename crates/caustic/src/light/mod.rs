@@ -106,17 +106,6 @@ fn infinite_emission_origin(center: Vec3, radius: f32, d: Vec3, u: Vec2) -> Vec3
 }
 
 impl Light {
-    /// The one point a light with a delta position emits from (point, spot, projector).
-    #[inline]
-    pub fn position(&self) -> Option<Vec3> {
-        match self {
-            Light::Point(l) => Some(l.position),
-            Light::Spot(l) => Some(l.position),
-            Light::Projector(l) => Some(l.position),
-            _ => None,
-        }
-    }
-
     /// Called once the scene bounds are known.
     pub fn set_scene_bounds(&mut self, center: Vec3, radius: f32) {
         let radius = radius.max(1e-4);

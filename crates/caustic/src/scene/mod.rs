@@ -146,7 +146,7 @@ impl Scene {
             None => self.camera_medium,
             Some(_) => None,
         };
-        self.light_media = self.lights.iter().map(|l| l.position().and_then(|p| self.medium_at(p))).collect();
+        self.light_media = self.lights.iter().map(|l| l.delta_position().and_then(|p| self.medium_at(p))).collect();
         self
     }
 

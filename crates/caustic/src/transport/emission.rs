@@ -141,7 +141,7 @@ pub fn emission_medium(scene: &Scene, light: usize, ray: &Ray) -> Option<u32> {
     let l = &scene.lights[light];
     if l.is_infinite() {
         None
-    } else if l.position().is_some() {
+    } else if l.delta_position().is_some() {
         scene.light_media[light]
     } else {
         scene.medium_at(ray.o)

@@ -122,6 +122,12 @@ pub struct SubpathState {
     /// MIS estimate f / mean_c(p_c); this is what carries it to the next segment.
     pub channel: u8,
     pub spectral_pdf: Color,
+    /// How far the subpath's true start lies behind `origin` along `dir`: a camera ray starts
+    /// on the near-clip plane, but the MIS quantities convert its density to the first hit's
+    /// area measure over the distance from the pinhole or lens point, as the light
+    /// subpaths' connections to the camera measure it (`Camera::connect`). 0 once the
+    /// first segment is traced, and for every other subpath.
+    pub start_offset: f32,
 }
 
 impl SubpathState {
@@ -147,6 +153,7 @@ impl SubpathState {
             medium: None,
             channel: u8::MAX,
             spectral_pdf: Color::WHITE,
+            start_offset: 0.0,
         }
     }
 }
@@ -436,7 +443,8 @@ pub fn walk(
                 }
                 let p = state.origin + state.dir * ms.t;
                 if settings.mis {
-                    mis::on_hit(state, ms.t * ms.t, 1.0, distance, mis);
+                    let t = ms.t + state.start_offset;
+                    mis::on_hit(state, t * t, 1.0, distance, mis);
                 }
                 let wi = -state.dir;
                 let vertex = Vertex::Medium(MediumVertex { p, wi, medium_index: m, medium, phase: &medium.phase });
@@ -467,6 +475,7 @@ pub fn walk(
                 state.last_delta = !medium.sample_emitters;
                 state.specular_path = false;
                 state.origin = p;
+                state.start_offset = 0.0;
                 state.dir = ps.wo;
                 state.tmax = f32::INFINITY;
                 state.path_length += 1;
@@ -489,7 +498,8 @@ pub fn walk(
             if !(cos_in > 0.0) {
                 return WalkEnd::Absorbed;
             }
-            mis::on_hit(state, si.t * si.t, cos_in, distance, mis);
+            let t = si.t + state.start_offset;
+            mis::on_hit(state, t * t, cos_in, distance, mis);
         }
         let shape = &scene.shapes[si.shape as usize];
         let bsdf = &scene.bsdfs[shape.bsdf as usize];
@@ -540,6 +550,7 @@ pub fn walk(
         }
         state.medium = shape.target_medium(si.winding_normal(), bs.wo, state.medium);
         state.origin = Scene::spawn_ray(&si, bs.wo).o;
+        state.start_offset = 0.0;
         state.dir = bs.wo;
         state.tmax = f32::INFINITY;
         if vertex {
