@@ -35,12 +35,6 @@ pub(super) fn render_job(
             )));
         }
     }
-    if checkpointing && (job.render.integrator.name() == "moment" || job.render.integrator.name() == "aov") {
-        return Err(input_err(format!(
-            "--checkpoint/--resume: '{name}' writes extra channels (AOVs), which pass checkpoints do not keep; \
-             render it without a checkpoint"
-        )));
-    }
     if args.variance.is_some() && resume.is_some() {
         return Err(input_err(
             "--variance cannot continue a --resume: the checkpoint keeps the passes' sums, not their batches",
@@ -229,15 +223,6 @@ pub(super) fn render_job(
         }
         Ok(())
     };
-    // The extra channels (moment, aov) of this run, developed with the image's weights.
-    let channels_of = |e: &dyn Estimator, buffer: &PassBuffer| -> Vec<image_io::Channel> {
-        let names = e.channel_names();
-        if names.is_empty() {
-            return Vec::new();
-        }
-        let film = caustic::film::ChannelFilm { width: w, height: h, names, data: e.channel_sums() };
-        caustic::film::develop_channels(&film, &buffer.data)
-    };
     if !estimator.channel_names().is_empty() {
         for out in outputs.iter().filter(|p| !p.extension().is_some_and(|e| e.eq_ignore_ascii_case("exr"))) {
             eprintln!(
@@ -251,13 +236,7 @@ pub(super) fn render_job(
     let name = render_job.integrator.name();
     let resumed = resume.as_ref().map(|(_, c)| c.buffer.clone());
     let buffer_of = |e: &dyn Estimator, secs: f64| -> anyhow::Result<PassBuffer> {
-        let mut part = PassBuffer::empty(name, seed, w, h);
-        if e.passes_done() > 0 {
-            part.ranges.push((first, first + e.passes_done()));
-            part.data = e.sums();
-        }
-        part.invalid_samples = e.invalid_samples();
-        part.render_secs = secs;
+        let part = PassBuffer::of_estimator(name, seed, (w, h), first, e, secs);
         match &resumed {
             Some(r) => {
                 let mut all = r.clone();
@@ -310,7 +289,7 @@ pub(super) fn render_job(
             }
         }
         if periodic && batch.output_due && !batch.last && write_error.is_none() {
-            let r = buffer_of(e, run_start.elapsed().as_secs_f64()).and_then(|b| write_all(&b, &channels_of(e, &b)));
+            let r = buffer_of(e, run_start.elapsed().as_secs_f64()).and_then(|b| write_all(&b, &b.channels()));
             if let Err(err) = r {
                 write_error = Some(err);
                 stop.store(true, Ordering::SeqCst);
@@ -324,7 +303,7 @@ pub(super) fn render_job(
     let done = result.passes_this_run;
     let invalid = estimator.invalid_samples();
     let buffer = buffer_of(&*estimator, run_start.elapsed().as_secs_f64())?;
-    write_all(&buffer, &channels_of(&*estimator, &buffer))?;
+    write_all(&buffer, &buffer.channels())?;
     if let (Some(v), Some(path)) = (&variance, &args.variance) {
         write_variance(path, w, h, v)?;
     }

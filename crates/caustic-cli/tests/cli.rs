@@ -802,7 +802,7 @@ fn variance_image_matches_the_spread_of_independent_renders() {
 }
 
 /// `moment` and `aov` write their channels into the EXR beside R, G, B (Mitsuba's names), a
-/// PNG output gets the image with a warning, and checkpoints refuse them.
+/// PNG output gets the image with a warning, and checkpoints keep them.
 #[test]
 fn moment_and_aov_channels_go_into_the_exr() {
     let dir = tmpdir("channels");
@@ -832,7 +832,22 @@ fn moment_and_aov_channels_go_into_the_exr() {
     want.extend(squares.iter().map(String::as_str));
     want.sort();
     assert_eq!(names, want);
-    let out =
-        bin().args(["render", "--spp", "4", "--checkpoint"]).arg(dir.join("c.ckpt")).arg(&scene).output().unwrap();
-    assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
+    // A checkpoint keeps the channels: 2 spp, resumed to 4, gives the 4 spp render's channels
+    // (up to f64 summation order), and a resume from another seed's checkpoint differs.
+    let (ckpt, resumed) = (dir.join("c.ckpt"), dir.join("r.exr"));
+    run_ok(
+        bin().args(["render", "--quiet", "--spp", "2", "--checkpoint"]).arg(&ckpt).arg("-o").arg(&resumed).arg(&scene),
+    );
+    run_ok(bin().args(["render", "--quiet", "--spp", "4", "--resume"]).arg(&ckpt).arg("-o").arg(&resumed));
+    let (_, _, again) = caustic::image_io::read_exr_channels(&resumed).unwrap();
+    let by_name = |cs: &[caustic::image_io::Channel], n: &str| cs.iter().find(|c| c.name == n).unwrap().values.clone();
+    for n in &names {
+        let (a, b) = (by_name(&channels, n), by_name(&again, n));
+        let worst = a.iter().zip(&b).map(|(x, y)| (x - y).abs() / x.abs().max(1e-3)).fold(0.0, f32::max);
+        assert!(worst < 1e-5, "channel {n}: resumed render differs by {worst}");
+    }
+    run_ok(bin().args(["render", "--quiet", "--spp", "2", "--seed", "9", "--checkpoint"]).arg(&ckpt).arg(&scene));
+    run_ok(bin().args(["render", "--quiet", "--spp", "4", "--resume"]).arg(&ckpt).arg("-o").arg(&resumed));
+    let (_, _, other) = caustic::image_io::read_exr_channels(&resumed).unwrap();
+    assert!(by_name(&channels, "m2_a._arg_0.R") != by_name(&other, "m2_a._arg_0.R"));
 }

@@ -407,6 +407,27 @@ impl PyPassBuffer {
     fn image<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<f32>>> {
         image_array(py, self.buf.width, self.buf.height, &self.buf.image())
     }
+
+    /// The extra channels (the AOVs of `moment` and `aov`) developed: a dict from each
+    /// channel's name to an (H, W) float32 array; empty for the other integrators.
+    fn channels<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
+        let d = pyo3::types::PyDict::new(py);
+        for c in self.buf.channels() {
+            let a = PyArray1::from_vec(py, c.values).reshape([self.buf.height as usize, self.buf.width as usize])?;
+            d.set_item(c.name, a)?;
+        }
+        Ok(d)
+    }
+
+    /// Writes the estimate to `path` (.exr, .pfm or .png by extension), with the extra
+    /// channels beside RGB in an .exr (as `caustic render` writes them).
+    #[pyo3(signature = (path, exposure=0.0))]
+    fn write(&self, py: Python<'_>, path: PathBuf, exposure: f32) -> PyResult<()> {
+        let (image, channels) = (self.buf.image(), self.buf.channels());
+        let (w, h) = (self.buf.width, self.buf.height);
+        py.allow_threads(|| caustic::image_io::write_image_channels(&path, w, h, &image, &channels, exposure))
+            .map_err(|e| PyOSError::new_err(e.to_string()))
+    }
     /// The sums (Σ w·r, Σ w·g, Σ w·b, Σ w) as a float64 (H, W, 4) array (a copy).
     #[getter]
     fn data<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<f64>>> {

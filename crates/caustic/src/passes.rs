@@ -44,6 +44,11 @@ pub struct PassBuffer {
     pub invalid_samples: u64,
     /// Render seconds summed over the passes (over processes, once merged).
     pub render_secs: f64,
+    /// The extra channels' names (the AOVs of `moment` and `aov`; empty for the others) and
+    /// their weighted sums, `channel_names.len()` values per pixel in the order of `data`
+    /// ([`crate::film::ChannelFilm`]'s layout); developed with `data`'s weights.
+    pub channel_names: Vec<String>,
+    pub channel_sums: Vec<f64>,
 }
 
 /// Per-pixel variance of a render's estimate from independent batches of its passes (the
@@ -136,7 +141,45 @@ impl PassBuffer {
             data: vec![[0.0; 4]; width as usize * height as usize],
             invalid_samples: 0,
             render_secs: 0.0,
+            channel_names: Vec::new(),
+            channel_sums: Vec::new(),
         }
+    }
+
+    /// The buffer of the passes `first ..` that the estimator `e` rendered in `render_secs`:
+    /// its sums, extra channels and invalid-sample count (empty when it rendered none).
+    pub fn of_estimator(
+        integrator: &str,
+        seed: u64,
+        (width, height): (u32, u32),
+        first: u32,
+        e: &dyn crate::estimator::Estimator,
+        render_secs: f64,
+    ) -> PassBuffer {
+        let mut b = PassBuffer::empty(integrator, seed, width, height);
+        if e.passes_done() > 0 {
+            b.ranges.push((first, first + e.passes_done()));
+            b.data = e.sums();
+            b.channel_names = e.channel_names();
+            b.channel_sums = e.channel_sums();
+        }
+        b.invalid_samples = e.invalid_samples();
+        b.render_secs = render_secs;
+        b
+    }
+
+    /// The extra channels developed (each sum over the pixel's weight), empty without.
+    pub fn channels(&self) -> Vec<crate::film::Channel> {
+        if self.channel_names.is_empty() {
+            return Vec::new();
+        }
+        let film = crate::film::ChannelFilm {
+            width: self.width,
+            height: self.height,
+            names: self.channel_names.clone(),
+            data: self.channel_sums.clone(),
+        };
+        crate::film::develop_channels(&film, &self.data)
     }
 
     /// Number of passes held.
@@ -157,6 +200,14 @@ impl PassBuffer {
             return Err(format!(
                 "cannot merge a {}x{} buffer into a {}x{} one",
                 other.width, other.height, self.width, self.height
+            ));
+        }
+        // A buffer without passes takes the other's channels; two with passes must agree.
+        let adopt_channels = self.ranges.is_empty() && self.channel_names.is_empty();
+        if !adopt_channels && !other.ranges.is_empty() && other.channel_names != self.channel_names {
+            return Err(format!(
+                "cannot merge passes with extra channels {:?} into a render with {:?}",
+                other.channel_names, self.channel_names
             ));
         }
         let mut ranges: Vec<(u32, u32)> = self.ranges.iter().chain(&other.ranges).copied().collect();
@@ -181,6 +232,14 @@ impl PassBuffer {
         for (d, s) in self.data.iter_mut().zip(&other.data) {
             for k in 0..4 {
                 d[k] += s[k];
+            }
+        }
+        if adopt_channels {
+            self.channel_names = other.channel_names.clone();
+            self.channel_sums = other.channel_sums.clone();
+        } else {
+            for (d, s) in self.channel_sums.iter_mut().zip(&other.channel_sums) {
+                *d += s;
             }
         }
         self.invalid_samples += other.invalid_samples;
@@ -212,6 +271,17 @@ impl PassBuffer {
         }
         for d in &self.data {
             for v in d {
+                out.extend_from_slice(&v.to_le_bytes());
+            }
+        }
+        // Extra channels, only when there are some (buffers without read as before).
+        if !self.channel_names.is_empty() {
+            out.extend_from_slice(&(self.channel_names.len() as u32).to_le_bytes());
+            for n in &self.channel_names {
+                out.extend_from_slice(&(n.len() as u32).to_le_bytes());
+                out.extend_from_slice(n.as_bytes());
+            }
+            for v in &self.channel_sums {
                 out.extend_from_slice(&v.to_le_bytes());
             }
         }
@@ -248,7 +318,7 @@ impl PassBuffer {
         }
         let pixels = width as usize * height as usize;
         let need = pixels.checked_mul(32).ok_or_else(|| format!("pass buffer claims {width}x{height} pixels"))?;
-        if r.remaining() != need {
+        if r.remaining() < need {
             return Err(format!(
                 "pass buffer of {width}x{height} pixels needs {need} data bytes, has {}",
                 r.remaining()
@@ -265,7 +335,44 @@ impl PassBuffer {
             }
             data.push(d);
         }
-        Ok(PassBuffer { integrator, seed, width, height, ranges, data, invalid_samples, render_secs })
+        let (mut channel_names, mut channel_sums) = (Vec::new(), Vec::new());
+        if r.remaining() > 0 {
+            let n = r.u32("extra channel count")? as usize;
+            if n == 0 || n > r.remaining() / 4 {
+                return Err(format!("pass buffer claims {n} extra channels"));
+            }
+            for _ in 0..n {
+                channel_names.push(r.string("extra channel name")?);
+            }
+            let values = pixels.checked_mul(n).ok_or("pass buffer's extra channels overflow")?;
+            if r.remaining() != values * 8 {
+                return Err(format!(
+                    "pass buffer's {n} extra channels of {width}x{height} pixels need {} bytes, have {}",
+                    values * 8,
+                    r.remaining()
+                ));
+            }
+            channel_sums.reserve(values);
+            for _ in 0..values {
+                let v = r.f64("extra channel sums")?;
+                if !v.is_finite() {
+                    return Err("pass buffer holds a non-finite value".into());
+                }
+                channel_sums.push(v);
+            }
+        }
+        Ok(PassBuffer {
+            integrator,
+            seed,
+            width,
+            height,
+            ranges,
+            data,
+            invalid_samples,
+            render_secs,
+            channel_names,
+            channel_sums,
+        })
     }
 }
 

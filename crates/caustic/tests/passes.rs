@@ -187,3 +187,40 @@ fn loader_lists_the_files_a_scene_reads() {
     assert_eq!(l.files, vec![tmp.join("part.xml"), tmp.join("meshes/tri.obj")]);
     std::fs::remove_dir_all(&tmp).ok();
 }
+
+/// The extra channels of `moment` and `aov` travel with the passes (checkpoints, Ray): batches
+/// rendered apart and merged give the one-process render's channels, they survive the byte
+/// encoding, and a buffer with other channels does not merge.
+#[test]
+fn extra_channels_merge_and_round_trip() {
+    let xml = DEFAULT_SCENE_XML
+        .replace("<integrator type=\"path\">", "<integrator type=\"moment\"><integrator type=\"path\">")
+        .replacen("</integrator>", "</integrator></integrator>", 1);
+    let opts = LoadOptions { defaults: vec![("res".into(), "12".into())] };
+    let l = load_str(&xml, DEFAULT_SCENE_NAME, Path::new("."), &opts, &Overrides::default()).unwrap();
+    assert_eq!(l.job.integrator.name(), "moment");
+    let whole = render_passes(&l.scene, &l.job, 0, 5, None, None).unwrap();
+    assert!(!whole.channel_names.is_empty(), "moment renders extra channels");
+    assert_eq!(whole.channel_sums.len(), whole.channel_names.len() * 144);
+    let parts = merged(&l, &[(0, 2), (2, 1), (3, 2)]);
+    assert_eq!(parts.channel_names, whole.channel_names);
+    let (a, b) = (whole.channels(), parts.channels());
+    for (ca, cb) in a.iter().zip(&b) {
+        for (x, y) in ca.values.iter().zip(&cb.values) {
+            assert!((x - y).abs() <= 1e-6 * x.abs().max(y.abs()).max(1e-3), "channel {}: {x} vs {y}", ca.name);
+        }
+    }
+    // Dropping a batch changes the channels (the comparison can fail).
+    let short = merged(&l, &[(0, 2), (2, 1)]);
+    assert!(short.channels().iter().zip(&a).any(|(s, w)| s.values != w.values));
+    // Bytes round-trip, channels included; a truncated channel block is an error.
+    let bytes = parts.to_bytes();
+    assert_eq!(PassBuffer::from_bytes(&bytes).unwrap(), parts);
+    assert!(PassBuffer::from_bytes(&bytes[..bytes.len() - 8]).unwrap_err().contains("extra channels"));
+    // A plain path buffer with passes does not merge into one with channels.
+    let plain = default_scene(12, Some("path"));
+    let mut p = render_passes(&plain.scene, &plain.job, 5, 1, None, None).unwrap();
+    p.integrator = parts.integrator.clone();
+    let mut acc = parts.clone();
+    assert!(acc.merge(&p).unwrap_err().contains("extra channels"));
+}

@@ -243,9 +243,9 @@ def render(
 
     def write_outputs():
         if output:
-            img = acc.image()
+            # The buffer writes its extra channels (moment, aov) beside RGB in .exr outputs.
             for o in output:
-                caustic.write(o, img)
+                acc.write(o)
 
     def submit(i: int):
         nonlocal submitted

@@ -52,7 +52,7 @@ pub fn render_passes(
         return Err(format!("passes {first}..{first}+{count} exceed the pass index range"));
     }
     let (w, h) = (scene.camera.width, scene.camera.height);
-    let mut buf = PassBuffer::empty(job.integrator.name(), job.seed, w, h);
+    let buf = PassBuffer::empty(job.integrator.name(), job.seed, w, h);
     if count == 0 {
         // Nothing to render, but the same checks as a render.
         registry::check(scene, &job.integrator)?;
@@ -64,12 +64,5 @@ pub fn render_passes(
     let mut e = registry::build(scene, &job.integrator, pattern, job.seed, job.seed, first, &Preprocess::default())?;
     let opts = RunOptions { until: Some(count), stop, progress, ..Default::default() };
     render::run(&mut e, &opts, &mut |_, _| {});
-    let done = e.passes_done();
-    if done > 0 {
-        buf.ranges.push((first, first + done));
-        buf.data = e.sums();
-    }
-    buf.invalid_samples = e.invalid_samples();
-    buf.render_secs = start.elapsed().as_secs_f64();
-    Ok(buf)
+    Ok(PassBuffer::of_estimator(job.integrator.name(), job.seed, (w, h), first, &*e, start.elapsed().as_secs_f64()))
 }
