@@ -187,6 +187,27 @@ def test_pass_buffers_merge_pickle_and_refuse_overlaps():
     np.testing.assert_array_equal(whole.image(), caustic.render(s, spp=6))
 
 
+def test_pass_buffers_carry_moment_channels_and_write_them(tmp_path):
+    xml = """<scene version="3.0.0">
+      <integrator type="moment"><integrator type="path"/></integrator>
+      <sensor type="perspective"><transform name="to_world"><lookat origin="0,0,5" target="0,0,0" up="0,1,0"/></transform>
+        <film type="hdrfilm"><integer name="width" value="8"/><integer name="height" value="6"/></film></sensor>
+      <shape type="sphere"><bsdf type="diffuse"/></shape><emitter type="constant"/></scene>"""
+    s = caustic.load_string(xml)
+    whole = caustic.render_passes(s, 0, 4)
+    m = caustic.merge([caustic.render_passes(s, 2, 2), caustic.render_passes(s, 0, 2)])
+    ch, cm = whole.channels(), m.channels()
+    assert sorted(ch) == sorted(cm) and any(k.startswith("m2_") for k in ch)
+    for k in ch:
+        assert ch[k].shape == (6, 8)
+        np.testing.assert_allclose(cm[k], ch[k], rtol=1e-6, atol=1e-9)
+    out = tmp_path / "m.exr"
+    m.write(out)
+    assert out.stat().st_size > 0
+    # A buffer without channels has none.
+    assert caustic.render_passes(small(), 0, 1).channels() == {}
+
+
 def _batch(args):
     first, count, integrator, params = args
     import caustic as c
