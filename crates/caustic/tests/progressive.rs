@@ -351,6 +351,37 @@ fn radii_follow_their_schedules() {
     assert!(radii.iter().all(|&r| r > 0.0 && r <= r0 as f32));
 }
 
+/// Footprint radii (issue 18): sppm and pppm with per-visible-point initial radii from the
+/// camera path's ray differentials still converge to the reference, pppm's first pass
+/// gathers with exactly r₀(x) = scale · footprint (in bounds, varying over the image: the
+/// walls seen through the glass sphere are magnified), and the renders stay identical for
+/// any thread count.
+#[test]
+fn footprint_radii_converge_and_stay_deterministic() {
+    let scene = load("cornell_caustic.xml");
+    let reference = reference("cornell_caustic");
+    for method in [ProgressiveMethod::Sppm, ProgressiveMethod::Pppm] {
+        let s = ProgressiveSettings { footprint_scale: 0.5, ..settings(method, 5000, 0.05, scene_max_depth(&scene)) };
+        let c = converge(&scene, &reference, s.clone(), &CHECKPOINTS);
+        assert_converges(&format!("{} cornell_caustic, footprint radii", method.name()), &c);
+        let one = without_time(run_on(&scene, &s, 2, 1));
+        let two = without_time(run_on(&scene, &s, 2, 2));
+        assert!(one == two, "{}: 1 and 2 threads differ", method.name());
+    }
+    let s = ProgressiveSettings { footprint_scale: 0.5, ..settings(ProgressiveMethod::Pppm, 100, 0.05, 16) };
+    let st = run_on(&scene, &s, 1, 1);
+    let (lo, hi) = (1e-4 * scene.radius as f64, 0.05 * scene.radius as f64);
+    let radii: Vec<f64> = st.r2.iter().map(|r2| r2.sqrt()).collect();
+    assert!(radii.iter().all(|&r| r >= lo * 0.999 && r <= hi * 1.001), "radii outside the scene-relative bounds");
+    // Pixel (12, 10) sees the back wall (z = −1, 4.9 from the camera) nearly head-on: its
+    // footprint is one pixel there, 2 · 4.9 · tan(39.3°/2) / 32.
+    let wall = radii[10 * 32 + 12];
+    let expected = 0.5 * 2.0 * 4.9 * (0.5 * 39.3f64.to_radians()).tan() / 32.0;
+    assert!((wall - expected).abs() < 0.1 * expected, "r {wall} vs {expected}");
+    let (min, max) = radii.iter().fold((f64::MAX, 0.0f64), |(a, b), &r| (a.min(r), b.max(r)));
+    assert!(max > 1.5 * min, "radii do not vary over the image: {min}..{max}");
+}
+
 /// Runs `passes` passes on `threads` threads.
 fn run_on(scene: &Scene, settings: &ProgressiveSettings, passes: u32, threads: usize) -> ProgressiveState {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();

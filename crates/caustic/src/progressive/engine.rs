@@ -33,6 +33,20 @@
 //! * pppm (Knaus & Zwicker 2011, eq. 15 and §4.2): pass i (1-based) adds
 //!   ld_i + Φ_i/(π r_i²) to `ld`, L = ld/passes, and r²_{i+1} = r²_i·(i + α)/(i + 1).
 //!
+//! **Footprint radii** (issue 18, `footprint_scale` > 0). The camera ray of the visible point
+//! carries its pixel's ray differential through the specular chain ([`super::footprint`]);
+//! at x the pixel footprint w(x) gives r₀(x) = `footprint_scale` · w(x) within scene-relative
+//! bounds. ppm/sppm: a slot takes r₀ of its current visible point times the pass schedule
+//! √s_i, s_i = Π_{j=1}^{i−1} (j + α)/(j + 1) ≈ i^(α−1) (pass i, 1-based), for every pass until
+//! its first photons arrive; from then on Hachisuka's rule above shrinks it (its R² → 0 is
+//! what makes the estimate consistent, whatever R₀). pppm: pass i gathers with
+//! r_i(x)² = r₀(x)² · r_i²/r₁², the global sequence's shrink applied to each visible point's
+//! own radius, so every pass is a kernel estimate with a radius fixed before its photons are
+//! traced, and r_i(x) → 0 at the rate Knaus & Zwicker need. A caustic focused by glass is
+//! then gathered at the pixel's own size instead of the scene's global radius (the blur of
+//! the focused spot), and the walls seen through a magnifying ball get a radius as large as
+//! their magnified pixel.
+//!
 //! **Random numbers.** Eye paths are keyed (seed, pass, pixel, [`EYE_KEY`] | sample), ppm's
 //! per-pass NEE (seed, pass, slot, [`NEE_KEY`]) and photon path j (seed, pass, j, 0)
 //! ([`trace_photon_pass`]): the streams never overlap, and `pass` is the 0-based pass index.
@@ -41,9 +55,11 @@
 //! points are owned by the renderer and reused every pass; a pass allocates nothing once they
 //! have reached their peak size.
 
+use super::footprint::{camera_differential, initial_radius_from_footprint, pixel_footprint, scatter, surface_frame};
 use super::{ProgressiveMethod, ProgressiveSettings};
 use crate::bsdf::{Bsdf, BsdfFlags, TransportMode};
 use crate::film::FilterSampler;
+use crate::geometry::differential::{RayDifferential, SurfaceFrame};
 use crate::geometry::{Ray, SurfaceInteraction};
 use crate::math::{Color, Sampler};
 use crate::photon::record::MAX_STORED_DEPTH;
@@ -180,6 +196,9 @@ struct VisiblePoint {
     beta: Color,
     /// Eye segments up to x (1: seen directly).
     depth: u32,
+    /// The camera path's pixel footprint at x (world units, [`super::footprint`]); 0 when the
+    /// eye path carried no differential.
+    footprint: f32,
 }
 
 /// What an eye path found: the emission on its way and its visible point, if any.
@@ -479,8 +498,10 @@ impl<'s> ProgressiveRenderer<'s> {
                 // keeps the strata).
                 let (offset, weight) = filter.sample(stratified(s, k, sampler.next_2d()));
                 let lens = sampler.next_2d();
-                let ray = scene.camera.generate_ray(Vec2::new(x as f32 + 0.5, y as f32 + 0.5) + offset, lens);
-                *hit = trace_eye(scene, eye, ray, weight, &mut sampler);
+                let pos = Vec2::new(x as f32 + 0.5, y as f32 + 0.5) + offset;
+                let ray = scene.camera.generate_ray(pos, lens);
+                let rd = eye.footprints.then(|| camera_differential(&scene.camera, pos, lens));
+                *hit = trace_eye(scene, eye, ray, rd, weight, &mut sampler);
             }
         });
         self.fixed_ready = true;
@@ -501,6 +522,24 @@ impl<'s> ProgressiveRenderer<'s> {
         let filter = &self.filter;
         let eye_samples = eye_samples(&self.settings, self.state.width, self.state.height);
         let lookup = Lookup { photons, grid, max_depth: eye.max_depth };
+        // Footprint radii (issue 18, module documentation): r₀(x) from the camera path's
+        // pixel footprint, times the pass schedule's factor √(Π_{j<i} (j + α)/(j + 1)).
+        let schedule2 = if eye.footprints { pass_schedule2(alpha, pass) } else { 1.0 };
+        let (fp_scale, scene_radius) = (self.settings.footprint_scale, scene.radius);
+        let global_r2 = (initial_radius(scene, &self.settings) as f64).powi(2);
+        let footprint_r2 = |vp: &VisiblePoint, r2: f64, n: f64| -> f64 {
+            if !eye.footprints || vp.footprint <= 0.0 {
+                return r2;
+            }
+            let r0 = initial_radius_from_footprint(vp.footprint, fp_scale, scene_radius) as f64;
+            match method {
+                // pppm: every pass, r_i(x)² = r₀(x)² · r_i²/r₁² of the global sequence.
+                ProgressiveMethod::Pppm => r0 * r0 * (pass_r2 / global_r2),
+                // ppm/sppm: until the first photons arrive; then the statistics' own rule.
+                _ if n == 0.0 => r0 * r0 * schedule2,
+                _ => r2,
+            }
+        };
         let st = &mut self.state;
         (st.ld.par_chunks_mut(k), st.tau.par_chunks_mut(k), st.n.par_chunks_mut(k), st.r2.par_chunks_mut(k))
             .into_par_iter()
@@ -508,7 +547,7 @@ impl<'s> ProgressiveRenderer<'s> {
             .for_each(|(pixel, (ld, tau, n, r2))| {
                 for s in 0..k {
                     let slot = pixel * k + s;
-                    let slot_r2 = if method == ProgressiveMethod::Pppm { pass_r2 } else { r2[s] };
+                    let mut slot_r2 = if method == ProgressiveMethod::Pppm { pass_r2 } else { r2[s] };
                     let mut ld_pass = Color::BLACK;
                     let (mut phi, mut m) = (Color::BLACK, 0u32);
                     match method {
@@ -518,6 +557,7 @@ impl<'s> ProgressiveRenderer<'s> {
                             ld_pass = hit.emitted;
                             if let Some(vp) = &hit.point {
                                 ld_pass += vp.beta * direct_light(scene, &vp.si, &mut sampler);
+                                slot_r2 = footprint_r2(vp, slot_r2, n[s]);
                                 let (sum, count) = lookup.gather(scene, vp, slot_r2);
                                 phi = vp.beta * sum;
                                 m = count;
@@ -534,11 +574,14 @@ impl<'s> ProgressiveRenderer<'s> {
                                 let pos = Vec2::new(x as f32 + 0.5, y as f32 + 0.5) + offset;
                                 let lens = sampler.next_2d();
                                 let ray = scene.camera.generate_ray(pos, lens);
-                                let hit = trace_eye(scene, eye, ray, weight, &mut sampler);
+                                let rd =
+                                    (j == 0 && eye.footprints).then(|| camera_differential(&scene.camera, pos, lens));
+                                let hit = trace_eye(scene, eye, ray, rd, weight, &mut sampler);
                                 let mut l = hit.emitted;
                                 if let Some(vp) = &hit.point {
                                     l += vp.beta * direct_light(scene, &vp.si, &mut sampler);
                                     if j == 0 {
+                                        slot_r2 = footprint_r2(vp, slot_r2, n[s]);
                                         let (sum, count) = lookup.gather(scene, vp, slot_r2);
                                         phi = vp.beta * sum;
                                         m = count;
@@ -561,12 +604,14 @@ impl<'s> ProgressiveRenderer<'s> {
                             for c in 0..3 {
                                 ld[s][c] += ld_pass[c] as f64 + phi[c] as f64 * density;
                             }
-                            r2[s] = pass_r2;
+                            r2[s] = slot_r2;
                         }
                         ProgressiveMethod::Ppm | ProgressiveMethod::Sppm => {
                             for c in 0..3 {
                                 ld[s][c] += ld_pass[c] as f64;
                             }
+                            // The footprint radius of a slot that has not received photons yet.
+                            r2[s] = slot_r2;
                             let mut scale = 1.0;
                             if m > 0 {
                                 // Hachisuka et al. 2008, eqs. 7–11: N' = N + αM,
@@ -590,6 +635,12 @@ impl<'s> ProgressiveRenderer<'s> {
     }
 }
 
+/// Π_{j=1}^{pass} (j + α)/(j + 1): the factor by which pppm's radius² has shrunk before pass
+/// `pass` (0-based), Knaus & Zwicker 2011, eq. 15 — ≈ pass^(α−1).
+fn pass_schedule2(alpha: f64, pass: u32) -> f64 {
+    (1..=pass).fold(1.0, |f, j| f * (j as f64 + alpha) / (j as f64 + 1.0))
+}
+
 /// What the eye side needs from the settings.
 #[derive(Clone, Copy, Debug)]
 struct EyeSettings {
@@ -597,6 +648,8 @@ struct EyeSettings {
     max_depth: u32,
     specular_threshold: f32,
     hide_emitters: bool,
+    /// Camera rays carry ray differentials to their visible point (`footprint_scale` > 0).
+    footprints: bool,
 }
 
 impl EyeSettings {
@@ -605,6 +658,7 @@ impl EyeSettings {
             max_depth: if s.max_depth < 0 { u32::MAX } else { s.max_depth as u32 },
             specular_threshold: s.specular_threshold,
             hide_emitters: s.hide_emitters,
+            footprints: s.footprint_scale > 0.0 && s.footprint_scale.is_finite(),
         }
     }
 }
@@ -627,7 +681,16 @@ fn stratified(s: usize, k: usize, u: Vec2) -> Vec2 {
 /// Follows a camera ray through specular surfaces to its visible point, adding the emission it
 /// meets (which next-event estimation at a later vertex cannot find).
 /// `weight` is the filter-sampling weight of the camera sample ([`FilterSampler::sample`]).
-fn trace_eye(scene: &Scene, eye: &EyeSettings, ray: Ray, weight: f32, sampler: &mut Sampler) -> EyeHit {
+/// `rd`: the camera ray's differential, carried through the specular chain to the visible
+/// point's footprint ([`super::footprint`]).
+fn trace_eye(
+    scene: &Scene,
+    eye: &EyeSettings,
+    ray: Ray,
+    mut rd: Option<RayDifferential>,
+    weight: f32,
+    sampler: &mut Sampler,
+) -> EyeHit {
     let mut hit = EyeHit::default();
     if eye.max_depth == 0 {
         return hit;
@@ -640,6 +703,9 @@ fn trace_eye(scene: &Scene, eye: &EyeSettings, ray: Ray, weight: f32, sampler: &
     let ray = if hide { crate::transport::skip_area_emitters(scene, &ray) } else { ray };
     let mut state = SubpathState { tmax: ray.tmax, ..SubpathState::new(ray.o, ray.d, Color::splat(weight)) };
     let mut escaped = Color::BLACK;
+    // The specular vertex the differential was last transferred to, scattered lazily once the
+    // walk has chosen the next direction (`st.dir` at the next vertex).
+    let mut pending: Option<(SurfaceFrame, SurfaceInteraction)> = None;
     walk(
         scene,
         &settings,
@@ -657,6 +723,16 @@ fn trace_eye(scene: &Scene, eye: &EyeSettings, ray: Ray, weight: f32, sampler: &
         |v, st, _| {
             // This estimator refuses scenes with media (`job::registry::check_media`).
             let Vertex::Surface(SurfaceVertex { si, bsdf }) = *v else { return Visit::Stop };
+            if let Some(r) = rd.as_mut() {
+                if let Some((frame, prev)) = pending.take() {
+                    let prev_bsdf = &scene.bsdfs[scene.shapes[prev.shape as usize].bsdf as usize];
+                    *r = scatter(r, &frame, prev_bsdf, &prev, st.dir);
+                }
+                // Transfer to this hit: the distance along the differential's own ray.
+                let t = (si.p - r.o).dot(r.d);
+                *r = r.transfer(t, si.ng);
+                r.o = si.p;
+            }
             if let Some(light) = scene.shapes[si.shape as usize].light.filter(|_| !(hide && st.path_length == 1)) {
                 hit.emitted += st.throughput * scene.lights[light as usize].radiance_area(si.ng, si.uv, -st.dir);
             }
@@ -664,8 +740,14 @@ fn trace_eye(scene: &Scene, eye: &EyeSettings, ray: Ray, weight: f32, sampler: &
                 return Visit::Stop;
             }
             if !is_specular(bsdf, eye.specular_threshold) {
-                hit.point = Some(VisiblePoint { si: *si, beta: st.throughput, depth: st.path_length });
+                let footprint = rd.as_ref().map_or(0.0, pixel_footprint);
+                let footprint = if footprint.is_finite() { footprint } else { 0.0 };
+                hit.point = Some(VisiblePoint { si: *si, beta: st.throughput, depth: st.path_length, footprint });
                 return Visit::Stop;
+            }
+            if let Some(r) = &rd {
+                let shape = &scene.shapes[si.shape as usize];
+                pending = Some((surface_frame(shape, si, r.do_dx, r.do_dy), *si));
             }
             Visit::Continue
         },
@@ -782,6 +864,61 @@ mod tests {
             }
             assert!(hits.iter().all(|&h| h == 1), "k {k}: strata overlap or leave gaps");
         }
+    }
+
+    /// The footprint carried through glass (ray differentials, `super::footprint`) equals the
+    /// finite difference of real eye paths through neighbouring film positions: the whole chain
+    /// of transfer, refraction and the sphere's normal derivatives at every pixel of a glass
+    /// ball, and the direct view of the walls.
+    #[test]
+    fn eye_footprints_match_finite_differences_through_glass() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/glass_ball_focus.xml");
+        let opts = crate::scene::xml::LoadOptions { defaults: vec![("res".into(), "64".into())] };
+        let loaded = crate::job::load_file(&path, &opts, &crate::job::Overrides::default()).unwrap();
+        let scene = &loaded.scene;
+        let settings =
+            ProgressiveSettings { footprint_scale: 1.0, ..ProgressiveSettings::new(ProgressiveMethod::Sppm) };
+        let eye = EyeSettings::new(&settings);
+        let eps = 1e-2f32;
+        let (mut judged, mut agree, mut through_glass) = (0, 0, 0);
+        for y in 0..64u32 {
+            for x in 0..64u32 {
+                let pos = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
+                let lens = Vec2::splat(0.5);
+                let trace = |pos: Vec2| {
+                    // The same random numbers for the three paths: the same lobes at the glass.
+                    let mut sampler = Sampler::new(1, 0, y * 64 + x, EYE_KEY);
+                    let rd = camera_differential(&scene.camera, pos, lens);
+                    trace_eye(scene, &eye, scene.camera.generate_ray(pos, lens), Some(rd), 1.0, &mut sampler).point
+                };
+                let (Some(a), Some(bx), Some(by)) =
+                    (trace(pos), trace(pos + Vec2::X * eps), trace(pos + Vec2::Y * eps))
+                else {
+                    continue;
+                };
+                if a.depth != bx.depth || a.depth != by.depth || a.si.shape != bx.si.shape || a.si.shape != by.si.shape
+                {
+                    continue;
+                }
+                let fd = ((bx.si.p - a.si.p) / eps).cross((by.si.p - a.si.p) / eps).length().sqrt();
+                judged += 1;
+                through_glass += (a.depth > 1) as u32;
+                if (a.footprint - fd).abs() <= 0.05 * fd {
+                    agree += 1;
+                }
+            }
+        }
+        assert!(through_glass > 60, "only {through_glass} pixels seen through the ball");
+        assert!(agree as f64 >= 0.95 * judged as f64, "{agree} of {judged} footprints agree with finite differences");
+    }
+
+    #[test]
+    fn pass_schedule_follows_the_pppm_recurrence() {
+        assert_eq!(pass_schedule2(0.5, 0), 1.0);
+        assert!((pass_schedule2(0.5, 1) - 0.75).abs() < 1e-12);
+        // ≈ C · i^(α−1) for large i.
+        let (a, b) = (pass_schedule2(0.5, 1000), pass_schedule2(0.5, 4000));
+        assert!(((a / b) - 2.0).abs() < 0.01, "{}", a / b);
     }
 
     #[test]

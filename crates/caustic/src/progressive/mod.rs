@@ -30,6 +30,7 @@
 //! | eye_samples                     | 0       | sppm/pppm: camera samples per pixel and pass for emission and direct light (the first one's visible point gathers the photons); 0: automatic, ⌈photons_per_pass / pixels⌉ in [1, 64] (one eye path per photon path) |
 //! | specular_threshold (specularThreshold) | 0.1 | roughness below which a surface is specular; glass always is ([`crate::photon::tracer::is_specular`]) |
 //! | hide_emitters                   | false   | camera rays pass through area emitters and do not see the environment (as Mitsuba 3's `path`) |
+//! | footprint_scale                 | 0       | > 0: each visible point's initial radius is this many pixel footprints of its camera path (ray differentials through the specular chain, [`footprint`]), within [10⁻⁴, 0.05] × scene radius, shrinking with the pass schedule; 0: one global `initial_radius` |
 //!
 //! The scene loader rejects values outside these ranges (naming the parameter). Settings built
 //! in code are used as given, except that the engine clamps α into (0, 1] (NaN: 2/3) and treats
@@ -42,6 +43,7 @@
 
 pub mod checkpoint;
 pub mod engine;
+pub mod footprint;
 mod params;
 
 pub use checkpoint::{CheckpointMeta, CHECKPOINT_VERSION};
@@ -84,6 +86,9 @@ pub struct ProgressiveSettings {
     pub specular_threshold: f32,
     /// Camera rays pass through area emitters and do not see the environment.
     pub hide_emitters: bool,
+    /// > 0: per-visible-point initial radius = this × the camera path's pixel footprint
+    /// ([`footprint`]); 0: the global `initial_radius`.
+    pub footprint_scale: f32,
 }
 
 impl ProgressiveSettings {
@@ -100,6 +105,7 @@ impl ProgressiveSettings {
             eye_samples: 0,
             specular_threshold: 0.1,
             hide_emitters: false,
+            footprint_scale: 0.0,
         }
     }
 }

@@ -41,6 +41,10 @@ impl ProgressiveSettings {
         if !(specular_threshold >= 0.0) || !specular_threshold.is_finite() {
             return Err(error(n, specular_threshold, "a finite value ≥ 0"));
         }
+        let (footprint_scale, n) = float("footprint_scale", None, d.footprint_scale)?;
+        if !(footprint_scale >= 0.0) || !footprint_scale.is_finite() {
+            return Err(error(n, footprint_scale, "a finite value ≥ 0 (0: one global initial radius)"));
+        }
         let passes_name = name("passes", Some("maxPasses"));
         let passes = p.int(passes_name, d.passes)?;
         if passes < -1 || passes == 0 {
@@ -74,6 +78,7 @@ impl ProgressiveSettings {
             eye_samples,
             specular_threshold,
             hide_emitters: p.bool("hide_emitters", d.hide_emitters)?,
+            footprint_scale,
         })
     }
 }

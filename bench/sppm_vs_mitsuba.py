@@ -1,0 +1,182 @@
+#!/usr/bin/env python3
+"""Equal time, caustic's progressive integrators against Mitsuba 3's `path` (issue 18).
+
+Usage
+-----
+  python3 bench/sppm_vs_mitsuba.py --scene scenes/glass_ball_focus.xml [--res 256] [--time 60]
+      [--ref-spp 4096] [--threads 2] [--run LABEL:INTEGRATOR[:KEY=VALUE,...]] ... [--json out.json]
+
+Run with a Python that has mitsuba and numpy (e.g. `/work/main/bench/.venv/bin/python`) and
+DRJIT_LIBLLVM_PATH pointing at a libLLVM >= 16 (see /work/shared/PEERS.md).
+
+* Reference: Mitsuba 3 `path` (llvm_ad_rgb), two parts of --ref-spp and --ref-spp-b samples
+  per pixel with different seeds, averaged by spp and cached under target/sppm_mitsuba/;
+  relMSE(a, b)/((na + nb)(1/na + 1/nb)) estimates the reference's own relative MSE (printed).
+* Peer: Mitsuba 3 `path` (llvm_ad_rgb) for --time seconds of rendering after a JIT warm-up
+  (the warm-up is not counted, in Mitsuba's favour): batches of spp with fresh seeds until the
+  budget is spent, averaged.
+* caustic: each --run is `caustic render --time T --integrator I -P k=v ...` (whole process
+  timed from outside).
+
+Metrics: relative MSE (mean over pixels and channels of (x - ref)^2 / (ref^2 + 1e-2), as
+bench/equal_time.py), the ratio to Mitsuba's, the image mean ratio, and the share of each run's
+squared relative error in the two 32x32 blocks where it is largest (the caustic's blocks on
+glass_ball_focus) with those blocks named.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import common  # noqa: E402
+from equal_time import read_pfm, rel_mse  # noqa: E402
+
+REF_SEEDS = (7_000_001, 8_000_001)
+
+
+def mitsuba(threads: int):
+    import drjit as dr
+    import mitsuba as mi
+
+    mi.set_variant("llvm_ad_rgb")
+    mi.set_log_level(mi.LogLevel.Warn)
+    dr.set_thread_count(threads)
+    return mi
+
+
+def render_mitsuba(mi, scene, spp: int, seed: int, batch: int = 64):
+    import numpy as np
+
+    acc, done = None, 0
+    while done < spp:
+        n = min(batch, spp - done)
+        img = np.array(mi.render(scene, spp=n, seed=seed + done))[..., :3].astype(np.float64) * n
+        acc = img if acc is None else acc + img
+        done += n
+    return acc / spp
+
+
+def render_mitsuba_for(mi, scene, seconds: float, batch: int, seed: int):
+    import numpy as np
+
+    acc, spp = None, 0
+    t0 = time.perf_counter()
+    while time.perf_counter() - t0 < seconds:
+        img = np.array(mi.render(scene, spp=batch, seed=seed + spp))[..., :3].astype(np.float64)
+        acc = img * batch if acc is None else acc + img * batch
+        spp += batch
+    return acc / spp, spp, time.perf_counter() - t0
+
+
+def block_shares(img, ref, block: int = 32):
+    """(share of the squared relative error per block, (row, col)) sorted, largest first."""
+    err = (((img - ref) ** 2) / (ref ** 2 + 1e-2)).sum(2)
+    h, w = err.shape
+    total = err.sum()
+    out = []
+    for by in range(0, h, block):
+        for bx in range(0, w, block):
+            out.append((float(err[by:by + block, bx:bx + block].sum() / total), (by // block, bx // block)))
+    return sorted(out, reverse=True)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--scene", required=True)
+    ap.add_argument("--res", type=int, default=256)
+    ap.add_argument("--time", type=float, default=60.0)
+    ap.add_argument("--ref-spp", type=int, default=4096)
+    ap.add_argument("--ref-spp-b", type=int, help="spp of the reference's second part (default --ref-spp)")
+    ap.add_argument("--ref-pfm", nargs=2, help="two reference parts as PFM (e.g. bench/equal_time.py's "
+                    "cached path-traced halves) instead of Mitsuba's; --ref-spp/--ref-spp-b give their spp")
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--mitsuba-batch", type=int, default=16)
+    ap.add_argument("--run", action="append", default=[], help="LABEL:INTEGRATOR[:k=v,k=v]")
+    ap.add_argument("--no-mitsuba", action="store_true", help="skip the Mitsuba equal-time render")
+    ap.add_argument("--references-only", action="store_true")
+    ap.add_argument("--caustic")
+    ap.add_argument("--json")
+    args = ap.parse_args()
+    import numpy as np
+
+    work = common.REPO_ROOT / "target" / "sppm_mitsuba"
+    work.mkdir(parents=True, exist_ok=True)
+    name = Path(args.scene).stem
+    mi = mitsuba(args.threads)
+    scene = mi.load_file(str(args.scene), res=args.res)
+    halves = []
+    counts = (args.ref_spp, args.ref_spp_b or args.ref_spp)
+    for k, (seed, spp) in enumerate(zip(REF_SEEDS, counts)):
+        p = work / f"{name}_{args.res}_mref{k}_{spp}.npy"
+        if args.ref_pfm:
+            halves.append(read_pfm(Path(args.ref_pfm[k])))
+            continue
+        if not p.exists():
+            common.log(f"{name}: Mitsuba reference part {k}, {spp} spp -> {common.rel(p)}")
+            t0 = time.perf_counter()
+            np.save(p, render_mitsuba(mi, scene, spp, seed))
+            common.log(f"  {time.perf_counter() - t0:.0f} s")
+        halves.append(np.load(p))
+    # The spp-weighted mean; its relative MSE is relMSE(a, b) / ((na + nb)(1/na + 1/nb)).
+    na, nb = counts
+    ref = (na * halves[0] + nb * halves[1]) / (na + nb)
+    ref_noise = rel_mse(halves[0], halves[1]) / ((na + nb) * (1 / na + 1 / nb))
+    common.log(f"{name}: reference noise relMSE ~{ref_noise:.3e}, mean {ref.mean():.5f}")
+    if args.references_only:
+        return 0
+    rows = []
+    load0 = os.getloadavg()[0]
+    if not args.no_mitsuba:
+        mi.render(scene, spp=args.mitsuba_batch, seed=1)  # JIT warm-up, not timed
+        img, spp, wall = render_mitsuba_for(mi, scene, args.time, args.mitsuba_batch, 11)
+        rows.append({"label": "mitsuba path (llvm_ad_rgb)", "spp": spp, "wall_s": wall, "img": img})
+    binary = common.ensure_caustic_binary(args.caustic)
+    for spec in args.run:
+        parts = spec.split(":")
+        label, integ = parts[0], parts[1]
+        params = parts[2].split(",") if len(parts) > 2 and parts[2] else []
+        out = work / f"{name}_{args.res}_{label}.pfm"
+        cmd = [str(binary), "render", args.scene, "-D", f"res={args.res}", "--time", str(args.time),
+               "--integrator", integ, "--seed", "7", "--quiet", "-o", str(out), "--threads", str(args.threads)]
+        for kv in params:
+            cmd += ["-P", kv]
+        t0 = time.perf_counter()
+        proc = subprocess.run(cmd, stderr=subprocess.PIPE, text=True)
+        wall = time.perf_counter() - t0
+        if proc.returncode != 0:
+            raise SystemExit(f"{' '.join(cmd)} failed:\n{proc.stderr[-2000:]}")
+        final = common.parse_final_line(proc.stderr) or {}
+        rows.append({"label": label, "spp": final.get("passes") or final.get("spp"), "wall_s": wall,
+                     "img": read_pfm(out)})
+    load1 = os.getloadavg()[0]
+    base = None
+    print(f"{name} {args.res}x{args.res}, {args.time:.0f} s, {args.threads} threads, load {load0:.1f} -> {load1:.1f}; "
+          f"reference noise relMSE {ref_noise:.2e}")
+    print("| run | spp/passes | wall | relative MSE | / Mitsuba | mean / ref | top-2 32x32 blocks' share of the error |")
+    print("|---|---|---|---|---|---|---|")
+    out_rows = []
+    for r in rows:
+        e = rel_mse(r["img"], ref)
+        if base is None:
+            base = e
+        shares = block_shares(r["img"], ref)
+        top = f"{100 * (shares[0][0] + shares[1][0]):.0f} % {shares[0][1]} {shares[1][1]}"
+        mean_ratio = float(r["img"].mean() / ref.mean())
+        print(f"| {r['label']} | {r['spp']} | {r['wall_s']:.1f} s | {e:.3e} | {e / base:.3f} | {mean_ratio:.4f} | {top} |")
+        out_rows.append({"label": r["label"], "spp": r["spp"], "wall_s": r["wall_s"], "rel_mse": e,
+                         "ratio": e / base, "mean_ratio": mean_ratio, "top_blocks": shares[:4]})
+    if args.json:
+        Path(args.json).write_text(json.dumps({"scene": name, "load": [load0, load1], "ref_noise": ref_noise,
+                                               "rows": out_rows}, indent=2) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
