@@ -86,7 +86,7 @@ pub struct ProgressiveSettings {
     pub specular_threshold: f32,
     /// Camera rays pass through area emitters and do not see the environment.
     pub hide_emitters: bool,
-    /// > 0: per-visible-point initial radius = this × the camera path's pixel footprint
+    /// Positive: per-visible-point initial radius = this × the camera path's pixel footprint
     /// ([`footprint`]); 0: the global `initial_radius`.
     pub footprint_scale: f32,
 }
