@@ -880,7 +880,8 @@ mod tests {
             ProgressiveSettings { footprint_scale: 1.0, ..ProgressiveSettings::new(ProgressiveMethod::Sppm) };
         let eye = EyeSettings::new(&settings);
         let eps = 1e-2f32;
-        let (mut judged, mut agree, mut through_glass) = (0, 0, 0);
+        // [seen directly, seen through the ball]: (judged, agreeing).
+        let mut counts = [(0u32, 0u32); 2];
         for y in 0..64u32 {
             for x in 0..64u32 {
                 let pos = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
@@ -901,15 +902,18 @@ mod tests {
                     continue;
                 }
                 let fd = ((bx.si.p - a.si.p) / eps).cross((by.si.p - a.si.p) / eps).length().sqrt();
-                judged += 1;
-                through_glass += (a.depth > 1) as u32;
-                if (a.footprint - fd).abs() <= 0.05 * fd {
-                    agree += 1;
-                }
+                let c = &mut counts[(a.depth > 1) as usize];
+                c.0 += 1;
+                c.1 += ((a.footprint - fd).abs() <= 0.05 * fd) as u32;
             }
         }
-        assert!(through_glass > 60, "only {through_glass} pixels seen through the ball");
-        assert!(agree as f64 >= 0.95 * judged as f64, "{agree} of {judged} footprints agree with finite differences");
+        assert!(counts[1].0 > 60, "only {} pixels seen through the ball", counts[1].0);
+        for (what, (judged, agree)) in ["directly", "through the ball"].iter().zip(counts) {
+            assert!(
+                agree as f64 >= 0.95 * judged as f64,
+                "{what}: {agree} of {judged} footprints agree with finite differences"
+            );
+        }
     }
 
     #[test]
