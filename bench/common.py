@@ -216,14 +216,19 @@ class Render:
 def render_caustic(binary: str | os.PathLike, scene: str | None, res: int, seconds: float, integrator: str,
                    seed: int, out: str | os.PathLike, threads: int | None = None) -> Render:
     """Runs `caustic render` for a `seconds` budget (whole process timed from outside).
+    `integrator` may carry parameters: `photonmapper:volume_estimate=raymarch,step_size=0.05`
+    (each passed as `-P NAME=VALUE`).
 
     Does not raise on failure: look at .returncode, or call .check().
     """
+    integrator, _, params = integrator.partition(":")
     cmd = [str(binary), "render"]
     if scene:
         cmd.append(str(scene))
     cmd += ["-D", f"res={res}", "--time", str(seconds), "--integrator", integrator, "--seed", str(seed),
             "--quiet", "-o", str(out)]
+    for p in filter(None, params.split(",")):
+        cmd += ["-P", p]
     if threads:
         cmd += ["--threads", str(threads)]
     t0 = time.perf_counter()

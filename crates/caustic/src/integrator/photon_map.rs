@@ -57,6 +57,17 @@
 //! | irrcache_gradients (gradients)    | true    | extrapolate records with Ward & Heckbert's rotational and translational gradients (bounded, see [`super::irradiance_cache`]) |
 //! | precomputed_irradiance            | true    | gather rays ending on a `diffuse` surface use the global map's irradiance precomputed at every 4th photon, nearest one (Christensen 1999; [`crate::photon::precomputed`]) instead of a `gather_lookup_size` estimate |
 //! | hide_emitters                     | false   | camera rays pass through area emitters and do not see the environment (as Mitsuba 3's `path`) |
+//! | volume_photons (volumePhotons)    | 250 000 | photons in the volume map (scenes with media; [`volume`]) |
+//! | volume_lookup_size (volumeLookupSize) | 120 | k of the volume radiance estimate, and of the BRE's per-photon radii |
+//! | volume_lookup_radius (volumeLookupRadius) | 0.05 | largest volume lookup radius and BRE photon radius, relative to the scene's bounding-sphere radius |
+//! | volume_estimate                   | bre     | multiple scattering along camera segments in media: `bre` (beam radiance estimate, Jarosz et al. 2008) or `raymarch` (volume radiance estimate at every step, Jensen & Christensen 1998) |
+//! | step_size (stepSize)              | 0 (auto) | ray-marching step in world units for single scattering (and `raymarch`'s lookups); 0: the scene radius / 64 |
+//!
+//! **Media** ([`volume`]): in a scene with participating media the camera path goes through
+//! media with their transmittance, single scattering along its segments is ray-marched with
+//! NEE, multiple scattering comes from the volume photon map (BRE or ray marching), and the
+//! first non-specular surface takes NEE, the caustic map and the global map (no final gather,
+//! no irradiance cache there).
 //!
 //! With the irradiance cache, a prepass before rendering fills the cache at the corners and
 //! centres of the pixels (a lattice of half-pixel spacing, coarse to fine in fixed waves: the
@@ -103,8 +114,10 @@
 mod cache_prepass;
 mod gather;
 mod params;
+mod volume;
 
 pub use cache_prepass::{IRRCACHE_R_MIN_PIXELS, IRRCACHE_R_MIN_WIDTH};
+pub use volume::{VolumeEstimate, VolumeMap};
 
 use super::irradiance_cache::{CacheProgress, IrradianceCache};
 use crate::bsdf::{Bsdf, BsdfFlags, TransportMode};
@@ -144,6 +157,15 @@ pub struct PhotonMapSettings {
     pub irrcache_gradients: bool,
     pub precomputed_irradiance: bool,
     pub hide_emitters: bool,
+    /// Photons in the volume map (scenes with media; [`volume`]).
+    pub volume_photons: usize,
+    /// k of the volume radiance estimate and of the BRE's photon radii.
+    pub volume_lookup_size: usize,
+    /// Largest volume lookup radius (and BRE photon radius), relative to the scene radius.
+    pub volume_lookup_radius: f32,
+    pub volume_estimate: VolumeEstimate,
+    /// Ray-marching step in world units (0: the scene radius / 64).
+    pub step_size: f32,
 }
 
 impl Default for PhotonMapSettings {
@@ -169,6 +191,11 @@ impl Default for PhotonMapSettings {
             irrcache_gradients: true,
             precomputed_irradiance: true,
             hide_emitters: false,
+            volume_photons: 250_000,
+            volume_lookup_size: 120,
+            volume_lookup_radius: 0.05,
+            volume_estimate: VolumeEstimate::Bre,
+            step_size: 0.0,
         }
     }
 }
@@ -259,6 +286,8 @@ pub struct PhotonMapper {
     deep_caches: Vec<IrradianceCache>,
     /// [`WorkCounts`] flushed from the rendering threads ([`PhotonMapper::flush_counters`]).
     work: std::sync::Mutex<WorkCounts>,
+    /// The volume photon map (empty without media).
+    volume: VolumeMap,
 }
 
 thread_local! {
@@ -298,10 +327,12 @@ impl PhotonMapper {
     /// [`PhotonMapper::build`] with every control of the preprocess ([`Preprocess`]).
     pub fn build_with(scene: &Scene, settings: PhotonMapSettings, seed: u64, control: &Preprocess) -> PhotonMapper {
         let started = Instant::now();
+        let media = scene.has_media();
         let trace = PhotonTraceSettings {
             global_photons: if settings.direct_visualization
                 || settings.gather_samples > 0
                 || settings.glossy_samples > 0
+                || media
             {
                 settings.global_photons
             } else {
@@ -318,6 +349,7 @@ impl PhotonMapper {
             specular_threshold: settings.specular_threshold,
             seed,
             time_limit: control.time_limit.map(|t| t.mul_f64(TRACE_SHARE)),
+            volume_photons: settings.volume_photons,
             ..PhotonTraceSettings::default()
         };
         let maps = trace_photons(scene, &trace, 0, control.stop, control.trace_progress);
@@ -330,11 +362,21 @@ impl PhotonMapper {
             m if m < 0 => u32::MAX,
             m => (m as u32).saturating_sub(2),
         };
-        let precomputed = (settings.precomputed_irradiance && !settings.direct_visualization && !global.is_empty())
-            .then(|| {
-                let k = settings.gather_lookup_size;
-                precompute_irradiance(&global, PRECOMPUTED_STRIDE, k, global_r2, &estimate, precomputed_depth)
-            });
+        let volume = VolumeMap::build(
+            maps.volume,
+            settings.volume_lookup_size,
+            settings.volume_lookup_radius * r,
+            settings.volume_estimate == VolumeEstimate::Bre,
+        );
+        // In media the camera path takes no gather rays ([`volume`]): no cache, no
+        // precomputed irradiance.
+        let precomputed =
+            (settings.precomputed_irradiance && !settings.direct_visualization && !global.is_empty() && !media).then(
+                || {
+                    let k = settings.gather_lookup_size;
+                    precompute_irradiance(&global, PRECOMPUTED_STRIDE, k, global_r2, &estimate, precomputed_depth)
+                },
+            );
         let mut mapper = PhotonMapper {
             global,
             precomputed,
@@ -349,10 +391,11 @@ impl PhotonMapper {
             irradiance_cache: None,
             deep_caches: Vec::new(),
             work: Default::default(),
+            volume,
             settings,
         };
         let s = &mapper.settings;
-        if s.irradiance_cache && !s.direct_visualization && s.max_depth != 1 {
+        if s.irradiance_cache && !s.direct_visualization && s.max_depth != 1 && !media {
             let stop = || {
                 control.stop.is_some_and(|s| s.load(Ordering::Relaxed))
                     || control.time_limit.is_some_and(|t| started.elapsed() >= t)
@@ -418,6 +461,11 @@ impl PhotonMapper {
 
     pub fn caustic_map(&self) -> &KdTree<Photon> {
         &self.caustic
+    }
+
+    /// The volume photon map (empty in scenes without media).
+    pub fn volume_map(&self) -> &VolumeMap {
+        &self.volume
     }
 
     /// `max_depth` as a segment count (u32::MAX when unbounded).
@@ -571,6 +619,9 @@ impl PhotonMapper {
         if max_depth == 0 {
             return Color::BLACK;
         }
+        if scene.has_media() {
+            return self.li_media(scene, primary, sampler);
+        }
         let settings = self.chain_walk(CAMERA_RR_DEPTH);
         let hide = self.settings.hide_emitters;
         let primary = if hide { crate::transport::skip_area_emitters(scene, primary) } else { *primary };
@@ -585,7 +636,7 @@ impl PhotonMapper {
             sampler,
             |seg, st| escaped |= seg.ending == SegmentEnding::Escaped && !(hide && st.path_length == 1),
             |v, st, sampler| {
-                // This estimator refuses scenes with media (`job::registry::check_media`).
+                // Scenes with media take `li_media`.
                 let Vertex::Surface(SurfaceVertex { si, bsdf }) = *v else { return Visit::Stop };
                 if let Some(light_index) = scene.shapes[si.shape as usize].light {
                     if !(hide && st.path_length == 1) {

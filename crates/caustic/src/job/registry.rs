@@ -177,16 +177,16 @@ pub fn check(scene: &Scene, settings: &IntegratorSettings) -> Result<(), String>
 }
 
 /// Ok when the estimator of `settings` renders the scene's participating media (or the scene
-/// has none): `path`/`volpath` (and `moment`/`aov` nesting only those). The others refuse,
-/// naming themselves, rather than render the media as vacuum: media in the bidirectional
-/// family come with UPBP, volume photon maps with the next issue, and Mitsuba 3's `direct`
-/// ignores media.
+/// has none): `path`/`volpath` and `photonmapper` (volume photon map; and `moment`/`aov`
+/// nesting only those). The others refuse, naming themselves, rather than render the media as
+/// vacuum: media in the bidirectional family come with UPBP, and Mitsuba 3's `direct` ignores
+/// media.
 pub fn check_media(scene: &Scene, settings: &IntegratorSettings) -> Result<(), String> {
     if !scene.has_media() {
         return Ok(());
     }
     match settings {
-        IntegratorSettings::Path(_) => Ok(()),
+        IntegratorSettings::Path(_) | IntegratorSettings::PhotonMap(_) => Ok(()),
         IntegratorSettings::Moment(m) => m.nested.iter().try_for_each(|(_, s)| check_media(scene, s)),
         IntegratorSettings::Aov(a) => a.nested.iter().try_for_each(|(_, s)| check_media(scene, s)),
         other => {

@@ -66,6 +66,21 @@
 //! term can be negative where roulette boosts a survivor; in expectation it is the flux the
 //! surfaces absorb. Sums are kept in f64 so the identity holds to rounding.
 //!
+//! **Media** (issues 16 and 17). Photons travel the shared walk through media: free flights
+//! by the medium's sampling (the throughput takes T·σ_s/p at a collision and T/P at a surface,
+//! so a photon map behind fog holds the attenuated flux in expectation), phase-function
+//! sampling at collisions, Jensen's albedo roulette judging each collision's weight. In a
+//! scene with media a third map fills from the unprojected stream, the **volume map**
+//! (`volume_photons`): a photon (the same 24-byte [`Photon`], normal = direction) at every
+//! medium collision except a path's first vertex (depth 1: single scattering, which the photon
+//! mapper takes by NEE along camera rays; otherwise direct light would count twice). Light
+//! that reached the medium through glass is never direct: its photons are stored. There too
+//! the global map leaves out direct photons (depth 1; NEE at surfaces) and the caustic
+//! paths' photons (LS+D, which the caustic map holds), so the photon mapper adds both maps.
+//! The accounting then splits the absorbed flux: `absorbed_media_flux` is what free flights
+//! and medium collisions took (Φ_in − Φ_out there, with roulette's losses and gains at the
+//! collision where it fired), the rest of `absorbed_flux` what surfaces took.
+//!
 //! **Progressive passes.** [`trace_photon_pass`] traces exactly N paths of the unprojected
 //! stream into one reused buffer, stores no photon at the first hit from the light (the
 //! progressive integrators take direct light from next-event estimation) and divides fluxes
@@ -77,7 +92,9 @@ use crate::photon::projection::ProjectionMap;
 use crate::photon::record::Photon;
 use crate::scene::Scene;
 use crate::transport::emission::{emission_medium, sample_emission};
-use crate::transport::{walk, MisConsts, Roulette, SubpathState, SurfaceVertex, Vertex, Visit, WalkEnd, WalkSettings};
+use crate::transport::{
+    walk, MisConsts, Roulette, SegmentEnding, SubpathState, SurfaceVertex, Vertex, Visit, WalkEnd, WalkSettings,
+};
 
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -106,6 +123,8 @@ pub struct PhotonTraceSettings {
     pub seed: u64,
     /// Emit caustic-map photons only towards specular shapes ([`ProjectionMap`]).
     pub projection_maps: bool,
+    /// Photons wanted in the volume map (0: none; module documentation, "Media").
+    pub volume_photons: usize,
 }
 
 impl Default for PhotonTraceSettings {
@@ -121,6 +140,7 @@ impl Default for PhotonTraceSettings {
             time_limit: None,
             seed: 0,
             projection_maps: true,
+            volume_photons: 0,
         }
     }
 }
@@ -143,7 +163,10 @@ pub fn is_specular(bsdf: &Bsdf, specular_threshold: f32) -> bool {
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct TraceStats {
     pub emitted_flux: Color,
+    /// Everything absorbed: at surfaces and in media.
     pub absorbed_flux: Color,
+    /// The part of `absorbed_flux` absorbed in media (free flights and medium collisions).
+    pub absorbed_media_flux: Color,
     pub escaped_flux: Color,
     /// Flux of paths cut by `max_depth`, [`MAX_BOUNCES`] or the caustic-only early end.
     pub truncated_flux: Color,
@@ -151,6 +174,9 @@ pub struct TraceStats {
     pub stored_flux_global: Color,
     /// Flux a caustic map would hold had it taken every traced path.
     pub stored_flux_caustic: Color,
+    /// Flux a volume map would hold had it taken every traced path (medium collisions at
+    /// depth ≥ 2).
+    pub stored_flux_volume: Color,
     /// Photon paths traced (including those emitted after both maps were full in the last batch).
     pub paths: u64,
     /// Path segments traced (rays cast).
@@ -173,10 +199,15 @@ pub struct TraceProgress {
 pub struct PhotonMaps {
     pub global: Vec<Photon>,
     pub caustic: Vec<Photon>,
+    /// Photons at medium collisions of depth ≥ 2 (module documentation, "Media"); their
+    /// normal is their direction.
+    pub volume: Vec<Photon>,
     /// Paths emitted for the global map (the N of Φp = Φ/N).
     pub global_emitted: u64,
     /// Paths emitted for the caustic map.
     pub caustic_emitted: u64,
+    /// Paths emitted for the volume map.
+    pub volume_emitted: u64,
     /// Accounting of the unprojected stream (every path when projection maps are off).
     pub stats: TraceStats,
     /// Accounting of the projected caustic stream (zero when it did not run). Its emitted
@@ -215,10 +246,12 @@ impl Flux64 {
 struct StatSums {
     emitted: Flux64,
     absorbed: Flux64,
+    absorbed_media: Flux64,
     escaped: Flux64,
     truncated: Flux64,
     stored_global: Flux64,
     stored_caustic: Flux64,
+    stored_volume: Flux64,
     segments: u64,
 }
 
@@ -226,10 +259,12 @@ impl StatSums {
     fn merge(&mut self, o: &StatSums) {
         self.emitted.merge(&o.emitted);
         self.absorbed.merge(&o.absorbed);
+        self.absorbed_media.merge(&o.absorbed_media);
         self.escaped.merge(&o.escaped);
         self.truncated.merge(&o.truncated);
         self.stored_global.merge(&o.stored_global);
         self.stored_caustic.merge(&o.stored_caustic);
+        self.stored_volume.merge(&o.stored_volume);
         self.segments += o.segments;
     }
 
@@ -237,10 +272,12 @@ impl StatSums {
         TraceStats {
             emitted_flux: self.emitted.per(paths),
             absorbed_flux: self.absorbed.per(paths),
+            absorbed_media_flux: self.absorbed_media.per(paths),
             escaped_flux: self.escaped.per(paths),
             truncated_flux: self.truncated.per(paths),
             stored_flux_global: self.stored_global.per(paths),
             stored_flux_caustic: self.stored_caustic.per(paths),
+            stored_flux_volume: self.stored_volume.per(paths),
             paths,
             segments: self.segments,
         }
@@ -252,8 +289,9 @@ impl StatSums {
 struct ChunkBuffer {
     global: Vec<Photon>,
     caustic: Vec<Photon>,
-    /// Per path: end offsets of its photons in `global` and `caustic`.
-    path_ends: Vec<(u32, u32)>,
+    volume: Vec<Photon>,
+    /// Per path: end offsets of its photons in `global`, `caustic` and `volume`.
+    path_ends: Vec<(u32, u32, u32)>,
     stats: StatSums,
 }
 
@@ -262,8 +300,12 @@ impl ChunkBuffer {
     /// batch's count) gets [`capacity_with_headroom`], so that the next batches' counts, which
     /// scatter around the same mean, fit without growing it again. A buffer that did not grow
     /// is left alone: its capacity depends on the first batches, not on the largest count so far.
-    fn keep_headroom(&mut self, capacities_before: (usize, usize)) {
-        for (v, before) in [(&mut self.global, capacities_before.0), (&mut self.caustic, capacities_before.1)] {
+    fn keep_headroom(&mut self, capacities_before: (usize, usize, usize)) {
+        for (v, before) in [
+            (&mut self.global, capacities_before.0),
+            (&mut self.caustic, capacities_before.1),
+            (&mut self.volume, capacities_before.2),
+        ] {
             if v.capacity() > before {
                 let want = capacity_with_headroom(v.len());
                 if want > v.capacity() {
@@ -276,6 +318,7 @@ impl ChunkBuffer {
     fn clear(&mut self) {
         self.global.clear();
         self.caustic.clear();
+        self.volume.clear();
         self.path_ends.clear();
         self.stats = StatSums::default();
     }
@@ -289,6 +332,10 @@ struct Needs {
     /// Store photons at the first hit from the light too (false for progressive passes, whose
     /// direct light comes from next-event estimation).
     direct: bool,
+    volume: bool,
+    /// The global map leaves out the caustic paths' photons (LS+D: the caustic map holds
+    /// them), so that an estimate may add both maps (the photon mapper in media scenes).
+    global_excludes_caustic: bool,
 }
 
 /// Per-map fill state.
@@ -379,11 +426,17 @@ pub fn trace_photons(
     let mut warnings = Vec::new();
     let mut global = MapFill::new("global", settings.global_photons, settings.max_emitted_factor);
     let mut caustic = MapFill::new("caustic", settings.caustic_photons, settings.max_emitted_factor);
-    if scene.emission_sampler.sample(0.5).is_none() && !(global.done && caustic.done) {
+    let volume_wanted = if scene.has_media() { settings.volume_photons } else { 0 };
+    let mut volume = MapFill::new("volume", volume_wanted, settings.max_emitted_factor);
+    if scene.emission_sampler.sample(0.5).is_none() && !(global.done && caustic.done && volume.done) {
         warnings.push("photon tracing: the scene has no light with positive power; the photon maps are empty".into());
         global.done = true;
         caustic.done = true;
+        volume.done = true;
     }
+    // In media the photon mapper adds the global and the caustic map at a surface and takes
+    // direct light by NEE: the global map then holds neither (module documentation, "Media").
+    let media = scene.has_media();
     let projection = if settings.projection_maps && !caustic.done {
         let map = ProjectionMap::new(scene, settings.specular_threshold);
         if map.is_empty() {
@@ -408,7 +461,7 @@ pub fn trace_photons(
     let mut projected_paths: u64 = 0;
     let mut interrupted = false;
 
-    while !(global.done && caustic.done) {
+    while !(global.done && caustic.done && volume.done) {
         if stop.is_some_and(|s| s.load(Ordering::Relaxed)) || settings.time_limit.is_some_and(|t| start.elapsed() >= t)
         {
             interrupted = true;
@@ -417,20 +470,27 @@ pub fn trace_photons(
         // The unprojected stream fills the global map, and the caustic map too when projection
         // is off; the projected stream fills only the caustic map.
         let projected = projection.as_ref().filter(|_| !caustic.done);
-        let needs = Needs { global: !global.done, caustic: !caustic.done && projection.is_none(), direct: true };
-        if needs.global || needs.caustic {
+        let needs = Needs {
+            global: !global.done,
+            caustic: !caustic.done && projection.is_none(),
+            direct: !media,
+            volume: !volume.done,
+            global_excludes_caustic: media,
+        };
+        if needs.global || needs.caustic || needs.volume {
             trace_batch(scene, settings, pass, paths, batch, needs, Emission::Unprojected, &mut buffers);
             // Merge in path order: deterministic whatever the scheduling.
             for buf in &buffers {
                 sums.merge(&buf.stats);
-                let (mut g0, mut c0) = (0usize, 0usize);
-                for &(g1, c1) in &buf.path_ends {
-                    let (g1, c1) = (g1 as usize, c1 as usize);
+                let (mut g0, mut c0, mut v0) = (0usize, 0usize, 0usize);
+                for &(g1, c1, v1) in &buf.path_ends {
+                    let (g1, c1, v1) = (g1 as usize, c1 as usize, v1 as usize);
                     global.take_path(&buf.global[g0..g1], &mut warnings);
                     if projection.is_none() {
                         caustic.take_path(&buf.caustic[c0..c1], &mut warnings);
                     }
-                    (g0, c0) = (g1, c1);
+                    volume.take_path(&buf.volume[v0..v1], &mut warnings);
+                    (g0, c0, v0) = (g1, c1, v1);
                 }
             }
             paths += batch as u64;
@@ -439,13 +499,14 @@ pub fn trace_photons(
             if projected_buffers.is_empty() {
                 projected_buffers = (0..chunks).map(|_| ChunkBuffer::default()).collect();
             }
-            let needs = Needs { global: false, caustic: true, direct: true };
+            let needs =
+                Needs { global: false, caustic: true, direct: true, volume: false, global_excludes_caustic: false };
             let emission = Emission::Projected(map);
             trace_batch(scene, settings, pass, projected_paths, batch, needs, emission, &mut projected_buffers);
             for buf in &projected_buffers {
                 projected_sums.merge(&buf.stats);
                 let mut c0 = 0usize;
-                for &(_, c1) in &buf.path_ends {
+                for &(_, c1, _) in &buf.path_ends {
                     caustic.take_path(&buf.caustic[c0..c1 as usize], &mut warnings);
                     c0 = c1 as usize;
                 }
@@ -468,11 +529,14 @@ pub fn trace_photons(
     let projected_stats = projected_sums.stats(projected_paths);
     let (global, global_emitted) = global.finish();
     let (caustic, caustic_emitted) = caustic.finish();
+    let (volume, volume_emitted) = volume.finish();
     PhotonMaps {
         global,
         caustic,
+        volume,
         global_emitted,
         caustic_emitted,
+        volume_emitted,
         stats,
         projected_stats,
         interrupted,
@@ -498,10 +562,10 @@ fn trace_batch(
         let begin = (c * CHUNK_PATHS).min(batch);
         let end = ((c + 1) * CHUNK_PATHS).min(batch);
         buf.path_ends.reserve_exact(end - begin);
-        let capacities = (buf.global.capacity(), buf.caustic.capacity());
+        let capacities = (buf.global.capacity(), buf.caustic.capacity(), buf.volume.capacity());
         for i in begin..end {
             trace_path(scene, settings, pass, first + i as u64, needs, emission, buf);
-            buf.path_ends.push((buf.global.len() as u32, buf.caustic.len() as u32));
+            buf.path_ends.push((buf.global.len() as u32, buf.caustic.len() as u32, buf.volume.len() as u32));
         }
         buf.keep_headroom(capacities);
     });
@@ -567,25 +631,57 @@ fn trace_path(
     let mut only_specular = true;
     let mut specular_bounces = 0u32;
     let (mut prev_depth, mut prev_specular) = (1u32, false);
-    let mut hits = 0u32;
+    let mut vertices = 0u32;
+    // Flux accounting per event (module documentation): the flux that arrived at the last
+    // vertex, and whether that vertex was in a medium.
+    let mut arrived: Option<(Color, bool)> = None;
+    let (mut absorbed_surfaces, mut absorbed_media) = (Flux64::default(), Flux64::default());
     let end = walk(
         scene,
         &walk_settings,
         &MisConsts::NONE,
         &mut state,
         &mut sampler,
-        |_, _| {},
+        |seg, st| {
+            // What the last vertex took (scattering weight and roulette), then what this
+            // segment's free flight took (transmittance, absorption at a collision).
+            if let Some((a, in_medium)) = arrived {
+                let taken = a - seg.throughput;
+                if in_medium {
+                    absorbed_media.add(taken);
+                } else {
+                    absorbed_surfaces.add(taken);
+                }
+            }
+            if seg.medium.is_some() {
+                absorbed_media.add(seg.throughput - st.throughput);
+            }
+            arrived = Some((st.throughput, seg.ending == SegmentEnding::Medium));
+        },
         |v, st, _| {
-            // Photons scatter in media (the walk samples the phase function); none is stored there
-            // yet (volume photon maps: the next issue).
-            // A medium scattering is no specular bounce: what follows is not a caustic.
-            let Vertex::Surface(SurfaceVertex { si, bsdf }) = *v else {
-                only_specular = false;
-                (prev_depth, prev_specular) = (st.path_length, false);
-                return if needs.global { Visit::Continue } else { Visit::Stop };
-            };
-            hits += 1;
+            vertices += 1;
             let depth = st.path_length;
+            let (si, bsdf) = match *v {
+                Vertex::Surface(SurfaceVertex { si, bsdf }) => (si, bsdf),
+                Vertex::Medium(mv) => {
+                    // A volume photon at every collision but the first vertex after emission
+                    // (depth 1: single scattering, which the photon mapper takes by NEE
+                    // along its camera rays). A medium scattering is no specular bounce:
+                    // what follows is not a caustic.
+                    if depth > 1 {
+                        if needs.volume {
+                            buf.volume.push(Photon::new(mv.p, mv.wi, mv.wi, st.throughput, depth));
+                        }
+                        buf.stats.stored_volume.add(st.throughput);
+                    }
+                    only_specular = false;
+                    (prev_depth, prev_specular) = (depth, false);
+                    if !(needs.global || needs.volume) || depth >= max_depth || vertices >= MAX_BOUNCES {
+                        return Visit::Stop;
+                    }
+                    return Visit::Continue;
+                }
+            };
             if depth > prev_depth && prev_specular {
                 specular_bounces += 1;
             }
@@ -593,44 +689,51 @@ fn trace_path(
             let flux = st.throughput;
             if !specular {
                 let wi = -st.dir;
-                if needs.global && (needs.direct || depth > 1) {
+                let caustic_path = only_specular && specular_bounces > 0;
+                if needs.global && (needs.direct || depth > 1) && !(needs.global_excludes_caustic && caustic_path) {
                     buf.global.push(Photon::new(si.p, wi, si.ns(), flux, depth));
                 }
                 buf.stats.stored_global.add(flux);
-                if only_specular && specular_bounces > 0 {
+                if caustic_path {
                     if needs.caustic {
                         buf.caustic.push(Photon::new(si.p, wi, si.ns(), flux, depth));
                     }
                     buf.stats.stored_caustic.add(flux);
                 }
                 only_specular = false;
-                if !needs.global {
+                if !(needs.global || needs.volume) {
                     // Only the caustic map is filling and this path can add nothing more to it.
                     return Visit::Stop;
                 }
             }
-            if depth >= max_depth || hits >= MAX_BOUNCES {
+            if depth >= max_depth || vertices >= MAX_BOUNCES {
                 return Visit::Stop;
             }
             (prev_depth, prev_specular) = (depth, specular);
             Visit::Continue
         },
     );
-    // Flux bookkeeping: what is left at the end escaped or was cut off; the rest was absorbed.
+    // Flux bookkeeping: what is left at the end escaped or was cut off; what the last vertex
+    // held when the walk ended there was absorbed there.
     let stats = &mut buf.stats;
-    stats.segments += hits as u64 + (end == WalkEnd::Escaped) as u64;
+    stats.segments += vertices as u64 + (end == WalkEnd::Escaped) as u64;
     let left = state.throughput;
     match end {
-        WalkEnd::Escaped => {
-            stats.escaped.add(left);
-            stats.absorbed.add(flux - left);
+        WalkEnd::Escaped => stats.escaped.add(left),
+        WalkEnd::Stopped | WalkEnd::MaxLength => stats.truncated.add(left),
+        WalkEnd::Absorbed => {
+            if let Some((a, in_medium)) = arrived {
+                if in_medium {
+                    absorbed_media.add(a);
+                } else {
+                    absorbed_surfaces.add(a);
+                }
+            }
         }
-        WalkEnd::Stopped | WalkEnd::MaxLength => {
-            stats.truncated.add(left);
-            stats.absorbed.add(flux - left);
-        }
-        WalkEnd::Absorbed => stats.absorbed.add(flux),
     }
+    stats.absorbed.merge(&absorbed_surfaces);
+    stats.absorbed.merge(&absorbed_media);
+    stats.absorbed_media.merge(&absorbed_media);
 }
 
 /// Settings of [`trace_photon_pass`]: one pass of a progressive photon mapper.
@@ -681,7 +784,7 @@ impl PhotonPassBuffers {
                 .iter()
                 .map(|c| {
                     (c.global.capacity() + c.caustic.capacity()) * std::mem::size_of::<Photon>()
-                        + c.path_ends.capacity() * std::mem::size_of::<(u32, u32)>()
+                        + c.path_ends.capacity() * std::mem::size_of::<(u32, u32, u32)>()
                 })
                 .sum::<usize>()
     }
@@ -725,7 +828,7 @@ pub fn trace_photon_pass(
     if buffers.chunks.len() < chunks {
         buffers.chunks.resize_with(chunks, ChunkBuffer::default);
     }
-    let needs = Needs { global: true, caustic: false, direct: false };
+    let needs = Needs { global: true, caustic: false, direct: false, volume: false, global_excludes_caustic: false };
     let mut sums = StatSums::default();
     let mut done = 0usize;
     while done < paths {

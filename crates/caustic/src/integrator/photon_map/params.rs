@@ -40,6 +40,13 @@ impl PhotonMapSettings {
             let name = if p.has("quality") { "quality" } else { "irrcache_quality" };
             return Err(p.error(format!("{name} is {irrcache_quality}; expected a finite value > 0")));
         }
+        let volume_estimate = match p.string("volume_estimate", "bre")?.as_str() {
+            "bre" => super::VolumeEstimate::Bre,
+            "raymarch" => super::VolumeEstimate::RayMarch,
+            other => {
+                return Err(p.error(format!("unknown volume_estimate '{other}' (expected raymarch or bre)")));
+            }
+        };
         let max = u32::MAX as i64;
         Ok(PhotonMapSettings {
             global_photons: int("global_photons", "globalPhotons", d.global_photons as i64, 0, max)? as usize,
@@ -67,6 +74,12 @@ impl PhotonMapSettings {
             },
             precomputed_irradiance: p.bool("precomputed_irradiance", d.precomputed_irradiance)?,
             hide_emitters: p.bool("hide_emitters", d.hide_emitters)?,
+            volume_photons: int("volume_photons", "volumePhotons", d.volume_photons as i64, 0, max)? as usize,
+            volume_lookup_size: int("volume_lookup_size", "volumeLookupSize", d.volume_lookup_size as i64, 1, 4096)?
+                as usize,
+            volume_lookup_radius: float("volume_lookup_radius", "volumeLookupRadius", d.volume_lookup_radius)?,
+            volume_estimate,
+            step_size: float("step_size", "stepSize", d.step_size)?,
         })
     }
 }
