@@ -217,7 +217,7 @@ fn estimators_without_media_refuse() {
     let body = r#"<medium type="homogeneous" id="fog"><float name="sigma_t" value="0.1"/></medium>
         <shape type="sphere"><bsdf type="null"/><ref name="interior" id="fog"/></shape>
         <emitter type="constant"/>"#;
-    for integrator in ["bdpt", "vcm", "lighttracer", "photonmapper", "sppm", "direct"] {
+    for integrator in ["bdpt", "vcm", "photonmapper", "sppm", "direct"] {
         let l = load_xml(&scene(integrator, "", body)).unwrap();
         let e = registry::check(&l.scene, &l.job.integrator).expect_err(integrator);
         assert!(e.contains(integrator) && e.contains("participating media") && e.contains("fog"), "{e}");
@@ -384,4 +384,109 @@ fn light_paths_start_in_their_lights_medium() {
         let e = caustic::transport::sample_emission(&l.scene, &mut s).unwrap();
         assert_eq!(e.medium, Some(0), "emitted ray {i} from {:?}", e.ray.o);
     }
+}
+
+/// The light tracer (`ptracer`) through media against volpath: z-tests of 4×4-pixel block
+/// means (every block and channel within the Šidák-corrected two-sided α = 1 % over the 48
+/// tests, |z| < 3.49, and the whole-image mean within 4 standard errors) of two independent
+/// renders (1024 volpath samples per pixel, 2048 light-tracing iterations, box filter, 16²):
+/// * fog in a null box below an area light, a diffuse floor and a rough-plastic sphere,
+///   camera outside (surface and medium vertices' camera connections through the fog and its
+///   null boundary; the emitter seen through the fog: `connect_emitter_to_camera`);
+/// * a point light and a spot light inside a fog sphere (null boundary), an HG phase function
+///   (g = 0.4), a diffuse floor and a back wall. Each light hides behind a small diffuse
+///   sphere: fog seen right beside a point light gives next-event estimation from camera rays
+///   an infinite variance (radiance ∝ 1/b at distance b from the light; Mitsuba's volpath and
+///   caustic's alike, checked at 16 384 spp), which no z-test can judge.
+///
+/// Blocks, not pixels: a medium vertex near a point light or an area light (volpath's NEE)
+/// or near the camera (the light tracer's connection) has a 1/d² weight with an infinite
+/// variance even when no such point is in view; per-pixel z-tests of 1024 samples then fail a
+/// few percent of pixels where both estimators agree at 8192 spp with Mitsuba's volpath
+/// (image means 0.112/0.113/0.113).
+#[test]
+fn light_tracer_agrees_with_volpath_in_fog() {
+    use caustic::integrator::{BidirMode, BidirSettings};
+    const RES: u32 = 16;
+    const BLOCK: usize = 4;
+    const Z_BLOCK: f64 = 3.49; // Šidák: 1 − (1 − 0.01)^(1/48), two-sided
+    let film = format!(
+        r#"<film type="hdrfilm"><integer name="width" value="{RES}"/><integer name="height" value="{RES}"/><rfilter type="box"/></film>"#
+    );
+    let camera = format!(
+        r#"<sensor type="perspective"><float name="fov" value="45"/>
+        <transform name="to_world"><lookat origin="0,0.2,-3.5" target="0,-0.2,0" up="0,1,0"/></transform>{film}</sensor>"#
+    );
+    let floor = r#"<shape type="rectangle"><transform name="to_world"><scale value="2"/><rotate x="1" angle="-90"/><translate y="-1"/></transform>
+            <bsdf type="diffuse"><rgb name="reflectance" value="0.7,0.5,0.3"/></bsdf></shape>"#;
+    let fog_area = format!(
+        r#"{camera}
+        <medium type="homogeneous" id="fog"><rgb name="sigma_t" value="0.6,0.9,1.2"/><float name="albedo" value="0.8"/></medium>
+        <shape type="cube"><transform name="to_world"><scale x="1.3" y="1.1" z="1.3"/><translate y="-0.2"/></transform><bsdf type="null"/><ref name="interior" id="fog"/></shape>
+        {floor}
+        <shape type="sphere"><float name="radius" value="0.35"/><point name="center" value="0.3,-0.6,0.2"/>
+            <bsdf type="roughplastic"><float name="alpha" value="0.3"/></bsdf></shape>
+        <shape type="rectangle"><transform name="to_world"><scale value="0.3"/><rotate x="1" angle="90"/><translate y="1.3"/></transform>
+            <emitter type="area"><rgb name="radiance" value="12"/></emitter></shape>"#
+    );
+    let fog_point = format!(
+        r#"<medium type="homogeneous" id="haze"><float name="sigma_t" value="0.4"/><float name="albedo" value="0.9"/>
+            <phase type="hg"><float name="g" value="0.4"/></phase></medium>
+        <shape type="sphere"><float name="radius" value="1.2"/><bsdf type="null"/><ref name="interior" id="haze"/></shape>
+        {camera}
+        {floor}
+        <shape type="rectangle"><transform name="to_world"><scale value="2"/><translate z="1.5"/></transform><bsdf type="diffuse"/></shape>
+        <shape type="sphere"><float name="radius" value="0.15"/><point name="center" value="-0.458,0.2,-0.297"/><bsdf type="diffuse"/></shape>
+        <shape type="sphere"><float name="radius" value="0.15"/><point name="center" value="0.545,0.563,-0.593"/><bsdf type="diffuse"/></shape>
+        <emitter type="point"><point name="position" value="-0.5,0.2,0"/><rgb name="intensity" value="2"/></emitter>
+        <emitter type="spot"><transform name="to_world"><lookat origin="0.6,0.6,-0.3" target="0.3,-1,0.5"/></transform>
+            <rgb name="intensity" value="6"/><float name="cutoff_angle" value="25"/></emitter>"#
+    );
+    // Per-iteration means of BLOCK × BLOCK pixel blocks.
+    let blocks = |its: &common::Iterations| -> common::Iterations {
+        let (r, nb) = (RES as usize, RES as usize / BLOCK);
+        its.iter()
+            .map(|img| {
+                let mut out = vec![[0f32; 3]; nb * nb];
+                for (p, v) in img.iter().enumerate() {
+                    let b = (p / r / BLOCK) * nb + (p % r) / BLOCK;
+                    for c in 0..3 {
+                        out[b][c] += v[c] / (BLOCK * BLOCK) as f32;
+                    }
+                }
+                out
+            })
+            .collect()
+    };
+    let mut failures = Vec::new();
+    for (name, body) in [("fog with an area light", fog_area), ("point and spot light in fog", fog_point)] {
+        let path_xml = format!(r#"<scene version="3.0.0"><integrator type="volpath"/>{body}</scene>"#);
+        let lt_xml = format!(r#"<scene version="3.0.0"><integrator type="ptracer"/>{body}</scene>"#);
+        let (pt, lt) = (load_xml(&path_xml).unwrap(), load_xml(&lt_xml).unwrap());
+        registry::check(&lt.scene, &lt.job.integrator).unwrap();
+        let a = blocks(&common::render_path(&pt.scene, &pt.job.integrator, 1024, 21));
+        let b = blocks(&common::render_bidir(&lt.scene, &BidirSettings::new(BidirMode::LightTrace), 2048, 22));
+        let ((ma, va), (mb, vb)) = (common::pixel_moments(&a), common::pixel_moments(&b));
+        let mut worst = (0, 0.0f64);
+        for k in 0..ma.len() {
+            for c in 0..3 {
+                let z = ((ma[k][c] - mb[k][c]) / (va[k][c] + vb[k][c]).max(1e-14).sqrt()).abs();
+                if z > worst.1 {
+                    worst = (k, z);
+                }
+            }
+        }
+        let image_z = common::z_test(&a, &b).image_z;
+        let ok = worst.1 < Z_BLOCK && image_z.abs() < 4.0;
+        let k = worst.0;
+        let line = format!(
+            "{name}: worst block {k} |z| {:.2} ({:.4?} vs {:.4?}), image z {image_z:.2}",
+            worst.1, ma[k], mb[k]
+        );
+        eprintln!("{line}");
+        if !ok {
+            failures.push(line);
+        }
+    }
+    assert!(failures.is_empty(), "{failures:#?}");
 }

@@ -45,6 +45,12 @@
 //! the pinhole, to a point on a thin lens, or along the view direction to an orthographic
 //! sensor ([`crate::camera::Camera::connect`]). Emitters seen directly (camera paths of one
 //! segment) have weight 1; the light tracer, which has no camera paths, leaves them black.
+//!
+//! Media (issue 16): the light tracer walks through them (light subpaths start in their
+//! light's medium; collisions are [`Vertex::Medium`]s connected to the camera with the phase
+//! function in place of the BSDF; every camera connection, emission points' included, takes
+//! the transmittance through media and null boundaries, which count no depth as in volpath).
+//! BDPT, VCM and its modes refuse media until UPBP (`job::registry::check_media`).
 
 //! Memory: the light vertices of one iteration (≈ 140 B each, a few per pixel; connecting
 //! modes) and their 48-byte merge records (three times: per chunk, concatenated, and in the
@@ -67,8 +73,8 @@ use crate::spatial::HashGrid;
 use crate::transport::emission::{sample_emission, EmissionRecord};
 use crate::transport::mis::{self, VertexMis};
 use crate::transport::{
-    geo_cos, transmittance, walk, MisConsts, SegmentEnd, SegmentEnding, SubpathState, SurfaceVertex, Vertex, Visit,
-    WalkSettings,
+    geo_cos, transmittance, transmittance_in, walk, MediumVertex, MisConsts, SegmentEnd, SegmentEnding, SubpathState,
+    SurfaceVertex, Vertex, Visit, WalkSettings,
 };
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
@@ -431,6 +437,8 @@ impl<'a> BidirRenderer<'a> {
 const LIGHT_STREAM: u64 = 0x4C49_4748_5450_4154;
 /// Keys the lens sample of the light tracer's emitter-to-camera connection (t = 0).
 const EMITTER_LENS_STREAM: u64 = 0x454D_4954_4C45_4E53;
+/// Keys the ratio tracking of that connection's transmittance (heterogeneous media only).
+const EMITTER_TR_STREAM: u64 = 0x454D_4954_5452_414E;
 
 /// The per-iteration context the subpath tracers share (read-only).
 struct Ctx<'r, 's> {
@@ -469,12 +477,15 @@ impl Ctx<'_, '_> {
         let max = self.r.max_length;
         // A vertex at length L connects to the camera for a path of L + 1 segments; light
         // tracing and PPM (every technique has weight 1) need no MIS quantities.
-        let settings = WalkSettings::new(
+        let mut settings = WalkSettings::new(
             TransportMode::Importance,
             max.saturating_sub(1),
             self.r.settings.rr_depth.max(1) as u32,
             mode.uses_mis(),
         );
+        // Through media (the light tracer only: the others refuse them) index-matched
+        // boundaries count no depth, as in volpath; without media the walk is unchanged.
+        settings.null_is_vertex = !scene.has_media();
         let (store, merge) = (mode.uses_vc(), mode.uses_vm());
         let to_camera = mode.uses_vc() || mode == BidirMode::LightTrace;
         let lens = scene.camera.needs_lens_sample();
@@ -486,8 +497,23 @@ impl Ctx<'_, '_> {
             &mut sampler,
             |_, _| {},
             |v, st, sampler| {
-                // This estimator refuses scenes with media (`job::registry::check_media`).
-                let Vertex::Surface(SurfaceVertex { si, bsdf }) = *v else { return Visit::Stop };
+                let (si, bsdf) = match *v {
+                    Vertex::Surface(SurfaceVertex { si, bsdf }) => (si, bsdf),
+                    Vertex::Medium(mv) => {
+                        // Only the light tracer meets media (the others refuse them:
+                        // `job::registry::check_media`): a collision connects to the camera
+                        // with the phase function in place of the BSDF.
+                        if to_camera && st.path_length < max {
+                            let u_lens = if lens { sampler.next_2d() } else { Vec2::ZERO };
+                            self.connect_medium_to_camera(&mv, st, u_lens, sampler, out);
+                        }
+                        return if st.path_length + 2 > max { Visit::Stop } else { Visit::Continue };
+                    }
+                };
+                if !settings.null_is_vertex && matches!(bsdf, Bsdf::Null(_)) {
+                    // An index-matched boundary: crossed without a vertex or a depth.
+                    return Visit::Continue;
+                }
                 if bsdf.flags().has_smooth() {
                     if store {
                         out.vertices.push(LightVertex {
@@ -514,7 +540,7 @@ impl Ctx<'_, '_> {
                         // A thin lens's connection samples a lens point (the pinhole's
                         // streams stay as they were).
                         let u_lens = if lens { sampler.next_2d() } else { Vec2::ZERO };
-                        self.connect_to_camera(si, bsdf, st, u_lens, out);
+                        self.connect_to_camera(si, bsdf, st, u_lens, sampler, out);
                     }
                 }
                 if st.path_length + 2 > max {
@@ -531,12 +557,16 @@ impl Ctx<'_, '_> {
     /// [`crate::camera::Camera::connect`]) and splats the contribution (report eq. 46 for the
     /// weight; the camera's importance per unit pixel area is `factor / dist2`, d_image²/cos³θ
     /// over the squared distance for a pinhole, [`crate::camera::Camera::image_plane_dist`]).
+    /// The connection's transmittance is taken through media and index-matched boundaries
+    /// ([`transmittance_in`], from the medium on the camera's side of the surface:
+    /// `Shape::target_medium`); `sampler` serves the ratio tracking of heterogeneous media.
     fn connect_to_camera(
         &self,
         si: &SurfaceInteraction,
         bsdf: &Bsdf,
         st: &SubpathState,
         u_lens: Vec2,
+        sampler: &mut Sampler,
         out: &mut LightChunk,
     ) {
         let scene = self.scene();
@@ -574,7 +604,46 @@ impl Ctx<'_, '_> {
         if l.is_black() {
             return;
         }
-        let tr = transmittance(scene, SegmentEnd::surface(si), SegmentEnd::point(conn.p));
+        let medium = scene.shapes[si.shape as usize].target_medium(si.winding_normal(), dir, st.medium);
+        let tr = transmittance_in(scene, SegmentEnd::surface(si), SegmentEnd::point(conn.p), medium, sampler);
+        if tr.is_black() {
+            return;
+        }
+        self.splat(pos, l * tr, out);
+    }
+
+    /// t = 1 from a collision in a medium (the light tracer through media): as
+    /// [`Ctx::connect_to_camera`] with the phase function's value p(ω_i, ω_cam) in place of
+    /// the BSDF's (a medium vertex has no cosine: the free-flight weight T·σ_s/p is already in
+    /// the throughput), times the transmittance to the camera through the media and null
+    /// boundaries between.
+    fn connect_medium_to_camera(
+        &self,
+        mv: &MediumVertex,
+        st: &SubpathState,
+        u_lens: Vec2,
+        sampler: &mut Sampler,
+        out: &mut LightChunk,
+    ) {
+        let scene = self.scene();
+        let cam = &scene.camera;
+        let Some(conn) = cam.connect(&self.r.world_to_camera, mv.p, u_lens) else { return };
+        let pos = conn.film;
+        let fr = self.r.filter.filter().radius();
+        if !(pos.x > -fr && pos.y > -fr && pos.x < cam.width as f32 + fr && pos.y < cam.height as f32 + fr) {
+            return;
+        }
+        let f = mv.phase.eval(mv.wi, conn.dir);
+        let l = st.throughput * (f * conn.factor / (conn.dist2 * self.c.light_paths));
+        if !l.is_valid() {
+            out.invalid += 1;
+            return;
+        }
+        if l.is_black() {
+            return;
+        }
+        let tr =
+            transmittance_in(scene, SegmentEnd::point(mv.p), SegmentEnd::point(conn.p), Some(mv.medium_index), sampler);
         if tr.is_black() {
             return;
         }
@@ -619,7 +688,14 @@ impl Ctx<'_, '_> {
         if l.is_black() {
             return;
         }
-        let tr = transmittance(scene, SegmentEnd { p, n: e.n }, SegmentEnd::point(conn.p));
+        // Through the medium the emitted ray leaves into (the emitter's front side, the
+        // camera's side too), with a stream of its own for ratio tracking.
+        let tr = if scene.has_media() {
+            let mut tr_sampler = Sampler::new(seed ^ LIGHT_STREAM ^ EMITTER_TR_STREAM, it, path, 0);
+            transmittance_in(scene, SegmentEnd { p, n: e.n }, SegmentEnd::point(conn.p), e.medium, &mut tr_sampler)
+        } else {
+            transmittance(scene, SegmentEnd { p, n: e.n }, SegmentEnd::point(conn.p))
+        };
         if tr.is_black() {
             return;
         }

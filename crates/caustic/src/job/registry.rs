@@ -177,9 +177,10 @@ pub fn check(scene: &Scene, settings: &IntegratorSettings) -> Result<(), String>
 }
 
 /// Ok when the estimator of `settings` renders the scene's participating media (or the scene
-/// has none): `path`/`volpath` (and `moment`/`aov` nesting only those). The others refuse,
-/// naming themselves, rather than render the media as vacuum: media in the bidirectional
-/// family come with UPBP, volume photon maps with the next issue, and Mitsuba 3's `direct`
+/// has none): `path`/`volpath`, the light tracer (`lighttracer`/`ptracer`), and `moment`/`aov`
+/// nesting only those. The others refuse,
+/// naming themselves, rather than render the media as vacuum: media in BDPT and VCM
+/// come with UPBP, volume photon maps with the next issue, and Mitsuba 3's `direct`
 /// ignores media.
 pub fn check_media(scene: &Scene, settings: &IntegratorSettings) -> Result<(), String> {
     if !scene.has_media() {
@@ -187,6 +188,7 @@ pub fn check_media(scene: &Scene, settings: &IntegratorSettings) -> Result<(), S
     }
     match settings {
         IntegratorSettings::Path(_) => Ok(()),
+        IntegratorSettings::Bidir(b) if b.mode == BidirMode::LightTrace => Ok(()),
         IntegratorSettings::Moment(m) => m.nested.iter().try_for_each(|(_, s)| check_media(scene, s)),
         IntegratorSettings::Aov(a) => a.nested.iter().try_for_each(|(_, s)| check_media(scene, s)),
         other => {
