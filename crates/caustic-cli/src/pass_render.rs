@@ -339,6 +339,9 @@ pub(super) fn render_job(
     if invalid > 0 {
         eprintln!("warning: {invalid} samples were NaN/Inf/negative and were replaced by black");
     }
+    for w in scene.medium_warnings() {
+        eprintln!("warning: {w}");
+    }
     let resumed =
         if first > 0 { format!(" (resumed after {first}: {} in all)", buffer.passes()) } else { String::new() };
     eprintln!(

@@ -114,7 +114,7 @@ fn furnace_albedo_one_medium() {
             "volpath",
             "",
             &format!(
-                r#"<medium type="homogeneous" id="m"><rgb name="sigma_t" value="2, 0.5, 4"/><float name="albedo" value="1"/>{phase}</medium>
+                r#"<medium type="homogeneous" id="m"><rgb name="sigma_t" value="0.5, 0.125, 1"/><float name="scale" value="4"/><float name="albedo" value="1"/>{phase}</medium>
                    <shape type="sphere"><float name="radius" value="1"/>{bsdf}<ref name="interior" id="m"/></shape>
                    <emitter type="constant"><rgb name="radiance" value="1"/></emitter>"#
             ),
@@ -173,7 +173,7 @@ fn transmittance_through_media_and_null_boundaries() {
     let xml = scene(
         "volpath",
         "",
-        r#"<medium type="homogeneous" id="m"><rgb name="sigma_t" value="0.5, 1, 2"/></medium>
+        r#"<medium type="homogeneous" id="m"><rgb name="sigma_t" value="0.25, 0.5, 1"/><float name="scale" value="2"/></medium>
            <shape type="sphere"><float name="radius" value="1"/><bsdf type="null"/><ref name="interior" id="m"/></shape>
            <shape type="rectangle"><transform name="to_world"><translate z="5"/></transform></shape>"#,
     );
@@ -243,6 +243,13 @@ fn bad_media_input_is_an_error() {
         (shape(r#"<medium type="homogeneous" id="m"><float name="sigma_t" value="-1"/></medium>"#), "sigma_t"),
         (shape(r#"<medium type="homogeneous" id="m"><float name="sigma_t" value="nan"/></medium>"#), "sigma_t"),
         (shape(r#"<medium type="homogeneous" id="m"><rgb name="albedo" value="0.5, 1.2, 0.5"/></medium>"#), "albedo"),
+        // Mitsuba 3 reads an <rgb> extinction as a bounded reflectance in both medium types.
+        (shape(r#"<medium type="homogeneous" id="m"><rgb name="sigma_t" value="1, 2, 3"/></medium>"#), "'scale'"),
+        (shape(r#"<medium type="heterogeneous" id="m"><rgb name="sigma_t" value="1, 2, 3"/></medium>"#), "'scale'"),
+        (
+            shape(r#"<medium type="homogeneous" id="m"><rgb name="sigma_t" value="0.5, -0.1, 0.5"/></medium>"#),
+            "sigma_t",
+        ),
         (
             shape(r#"<medium type="homogeneous" id="m"><phase type="hg"><float name="g" value="1"/></phase></medium>"#),
             "(-1, 1)",
@@ -286,7 +293,7 @@ fn bad_media_input_is_an_error() {
     let xml = scene(
         "volpath",
         r#"<medium type="homogeneous" name="m"><float name="sigma_t" value="0.2"/></medium>"#,
-        r#"<shape type="sphere"><bsdf type="dielectric"/><medium type="homogeneous" name="interior"><rgb name="sigma_t" value="1, 2, 3"/><float name="scale" value="2"/></medium></shape>"#,
+        r#"<shape type="sphere"><bsdf type="dielectric"/><medium type="homogeneous" name="interior"><rgb name="sigma_t" value="0.25, 0.5, 0.75"/><float name="scale" value="8"/></medium></shape>"#,
     );
     let l = load_xml(&xml).unwrap();
     assert_eq!(l.scene.media.len(), 2);
@@ -315,7 +322,7 @@ fn chromatic_medium_channel_sampling() {
             "volpath",
             "",
             &format!(
-                r#"<medium type="homogeneous" id="m"><rgb name="sigma_t" value="12.02, 22, 22"/>
+                r#"<medium type="homogeneous" id="m"><rgb name="sigma_t" value="0.546363636, 1, 1"/><float name="scale" value="22"/>
                      <rgb name="albedo" value="0.998336, 0.909091, 0.909091"/></medium>
                    <shape type="sphere"><float name="radius" value="1"/>{bsdf}<ref name="interior" id="m"/></shape>
                    <emitter type="constant"><rgb name="radiance" value="1"/></emitter>"#
@@ -421,7 +428,7 @@ fn light_tracer_agrees_with_volpath_in_fog() {
             <bsdf type="diffuse"><rgb name="reflectance" value="0.7,0.5,0.3"/></bsdf></shape>"#;
     let fog_area = format!(
         r#"{camera}
-        <medium type="homogeneous" id="fog"><rgb name="sigma_t" value="0.6,0.9,1.2"/><float name="albedo" value="0.8"/></medium>
+        <medium type="homogeneous" id="fog"><rgb name="sigma_t" value="0.5,0.75,1"/><float name="scale" value="1.2"/><float name="albedo" value="0.8"/></medium>
         <shape type="cube"><transform name="to_world"><scale x="1.3" y="1.1" z="1.3"/><translate y="-0.2"/></transform><bsdf type="null"/><ref name="interior" id="fog"/></shape>
         {floor}
         <shape type="sphere"><float name="radius" value="0.35"/><point name="center" value="0.3,-0.6,0.2"/>
@@ -489,4 +496,42 @@ fn light_tracer_agrees_with_volpath_in_fog() {
         }
     }
     assert!(failures.is_empty(), "{failures:#?}");
+}
+
+/// A majorant found below the density during a render is reported after it
+/// (`Scene::medium_warnings`, printed by the CLI), naming the medium; a correct majorant
+/// gives no warning.
+#[test]
+fn majorant_violations_are_reported() {
+    use caustic::medium::MediumKind;
+    let grid = common::repo().join("crates/caustic/tests/volume_mitsuba/grid1.vol");
+    let body = format!(
+        r#"<medium type="heterogeneous" id="smoke"><volume type="gridvolume" name="sigma_t"><string name="filename" value="{}"/></volume>
+             <float name="scale" value="4"/></medium>
+           <shape type="cube"><bsdf type="null"/><ref name="interior" id="smoke"/></shape>
+           <emitter type="constant"/>"#,
+        grid.display()
+    );
+    let mut l = load_xml(&scene("volpath", "", &body)).unwrap();
+    let through = |l: &common::Loaded| {
+        let mut s = Sampler::new(1, 0, 0, 0);
+        for i in 0..200 {
+            let y = -0.9 + 1.8 * (i as f32 / 200.0);
+            transmittance_in(
+                &l.scene,
+                SegmentEnd::point(Vec3::new(-3.0, y, 0.1)),
+                SegmentEnd::point(Vec3::new(3.0, y, 0.1)),
+                None,
+                &mut s,
+            );
+        }
+    };
+    through(&l);
+    assert!(l.scene.medium_warnings().is_empty(), "{:?}", l.scene.medium_warnings());
+    let MediumKind::Heterogeneous(h) = &l.scene.media[0].kind else { panic!("not heterogeneous") };
+    let low = h.clone().with_majorant(h.majorant_grid().clone().scaled(0.25));
+    l.scene.media[0].kind = MediumKind::Heterogeneous(low);
+    through(&l);
+    let w = l.scene.medium_warnings();
+    assert!(w.len() == 1 && w[0].contains("'smoke'") && w[0].contains("majorant"), "{w:?}");
 }

@@ -199,6 +199,28 @@ macro_rules! dispatch {
 }
 
 impl Bsdf {
+    /// What a shadow ray keeps passing straight through this surface (Mitsuba 3's
+    /// `eval_null_transmission`, which its volpath's shadow rays multiply in): 1 for `null`,
+    /// 1 − opacity for `mask`, (1 − R')·specular_transmittance for `thindielectric`; `None`
+    /// for every other BSDF (the surface blocks). Used by the medium-aware visibility only.
+    #[inline]
+    pub fn null_transmission(&self, si: &SurfaceInteraction) -> Option<Color> {
+        match self {
+            Bsdf::Null(_) => Some(Color::WHITE),
+            Bsdf::Mask(m) => Some(Color::splat(1.0 - m.opacity_at(si.uv))),
+            Bsdf::ThinDielectric(t) => Some(t.specular_transmittance.eval(si.uv) * (1.0 - t.reflectance(si.wi.z))),
+            _ => None,
+        }
+    }
+
+    /// Whether a sampled lobe of this BSDF passes straight through as Mitsuba 3 flags `Null`
+    /// (a mask's pass-through, a thin dielectric's transmission): volpath counts no depth for
+    /// it and keeps the last real vertex's density for emission MIS.
+    #[inline]
+    pub fn is_null_lobe(&self, flags: BsdfFlags) -> bool {
+        flags.contains(BsdfFlags::NULL)
+            || (matches!(self, Bsdf::ThinDielectric(_)) && flags.contains(BsdfFlags::DELTA_TRANSMISSION))
+    }
     /// Roughness for "specular or not" decisions (e.g. where photon mapping stores photons):
     /// the largest roughness among the BSDF's lobes — 0 for delta lobes, the (largest)
     /// microfacet alpha for glossy ones, infinity for diffuse ones. Plastics have a diffuse

@@ -510,10 +510,6 @@ impl Ctx<'_, '_> {
                         return if st.path_length + 2 > max { Visit::Stop } else { Visit::Continue };
                     }
                 };
-                if !settings.null_is_vertex && matches!(bsdf, Bsdf::Null(_)) {
-                    // An index-matched boundary: crossed without a vertex or a depth.
-                    return Visit::Continue;
-                }
                 if bsdf.flags().has_smooth() {
                     if store {
                         out.vertices.push(LightVertex {
@@ -543,7 +539,11 @@ impl Ctx<'_, '_> {
                         self.connect_to_camera(si, bsdf, st, u_lens, sampler, out);
                     }
                 }
-                if st.path_length + 2 > max {
+                if !settings.null_is_vertex && bsdf.null_transmission(si).is_some() {
+                    // Media: a boundary Mitsuba's volpath may cross without a depth (null,
+                    // mask, thin dielectric); the walk ends the path if it scatters instead.
+                    Visit::Continue
+                } else if st.path_length + 2 > max {
                     Visit::Stop
                 } else {
                     Visit::Continue

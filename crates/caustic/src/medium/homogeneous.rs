@@ -2,8 +2,8 @@
 //!
 //! | parameter       | type          | default | meaning |
 //! |-----------------|---------------|---------|---------|
-//! | sigma_t         | float or rgb  | 1       | extinction coefficient (per scene unit), before `scale` |
-//! | albedo          | float or rgb  | 0.75    | single-scattering albedo σ_s/σ_t, in [0, 1] |
+//! | sigma_t         | float, rgb or constvolume | 1 | extinction coefficient (per scene unit), before `scale`; an `<rgb>` must lie in [0, 1] (Mitsuba 3 reads it as a bounded reflectance: larger extinctions through `scale`) |
+//! | albedo          | float, rgb or constvolume | 0.75 | single-scattering albedo σ_s/σ_t, in [0, 1] |
 //! | scale           | float         | 1       | multiplies `sigma_t` |
 //! | sample_emitters | boolean       | true    | next-event estimation at scattering vertices in this medium |
 //! | (nested phase)  | phase         | isotropic | the phase function |

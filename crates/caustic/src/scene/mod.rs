@@ -262,6 +262,24 @@ impl Scene {
         !self.media.is_empty()
     }
 
+    /// Warnings about the media after a render: one per heterogeneous medium in which a
+    /// density lookup exceeded its majorant (delta and ratio tracking are then biased:
+    /// darker in the medium's denser parts), naming the medium and the count. The CLI
+    /// prints them after the render.
+    pub fn medium_warnings(&self) -> Vec<String> {
+        self.media
+            .iter()
+            .filter_map(|m| match &m.kind {
+                crate::medium::MediumKind::Heterogeneous(h) if h.majorant_violations() > 0 => Some(format!(
+                    "medium '{}': {} density lookups exceeded the majorant grid (free-flight sampling and transmittance are biased there); the volume's 'max_value' is below its data or the grid misses a peak",
+                    m.name,
+                    h.majorant_violations()
+                )),
+                _ => None,
+            })
+            .collect()
+    }
+
     /// Spawns a ray leaving the surface point in direction `d`.
     #[inline]
     pub fn spawn_ray(si: &SurfaceInteraction, d: Vec3) -> Ray {

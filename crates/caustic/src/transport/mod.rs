@@ -498,9 +498,14 @@ pub fn walk(
             return WalkEnd::Stopped;
         }
         // An index-matched boundary that is no vertex is crossed even at the last depth
-        // (Mitsuba 3's volpath: a null crossing does not count).
-        let pass_through = !settings.null_is_vertex && scene.has_media() && matches!(bsdf, Bsdf::Null(_));
-        if state.path_length >= settings.max_scatter_length && !pass_through {
+        // (Mitsuba 3's volpath: a null crossing does not count). In scenes with media the
+        // lobes Mitsuba flags `Null` (a mask's pass-through, a thin dielectric's
+        // transmission) are such crossings too ([`Bsdf::is_null_lobe`]); visibility passes
+        // them with their weight ([`Bsdf::null_transmission`]).
+        let media_null = !settings.null_is_vertex && scene.has_media();
+        let pass_through = media_null && matches!(bsdf, Bsdf::Null(_));
+        let last = state.path_length >= settings.max_scatter_length;
+        if last && !pass_through && !(media_null && bsdf.null_transmission(&si).is_some()) {
             return WalkEnd::MaxLength;
         }
         let u1 = sampler.next_1d();
@@ -509,7 +514,10 @@ pub fn walk(
             return WalkEnd::Absorbed;
         };
         let delta = bs.flags.intersects(BsdfFlags::DELTA);
-        let null = bs.flags.contains(BsdfFlags::NULL);
+        let null = if media_null { bsdf.is_null_lobe(bs.flags) } else { bs.flags.contains(BsdfFlags::NULL) };
+        if last && !null {
+            return WalkEnd::MaxLength;
+        }
         let vertex = settings.null_is_vertex || !null;
         if settings.mis {
             if null {

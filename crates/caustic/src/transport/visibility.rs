@@ -25,7 +25,6 @@
 //! normals are the ends' geometric normals, zero for an end on no surface (a point or spot light,
 //! the pinhole camera).
 
-use crate::bsdf::Bsdf;
 use crate::geometry::{offset_ray_origin, Ray, SurfaceInteraction};
 use crate::math::{Color, Sampler};
 use crate::scene::Scene;
@@ -138,8 +137,16 @@ fn trace(
         }
         let Some(si) = hit else { return tr };
         let shape = &scene.shapes[si.shape as usize];
-        if !matches!(scene.bsdfs[shape.bsdf as usize], Bsdf::Null(_)) {
-            return Color::BLACK;
+        // Index-matched boundaries pass; masks and thin dielectrics pass with what they let
+        // through (Mitsuba 3's volpath: `eval_null_transmission`); anything else blocks.
+        match scene.bsdfs[shape.bsdf as usize].null_transmission(&si) {
+            Some(t) => {
+                tr *= t;
+                if tr.is_black() {
+                    return Color::BLACK;
+                }
+            }
+            None => return Color::BLACK,
         }
         medium = shape.target_medium(si.winding_normal(), d, medium);
         let next = offset_ray_origin(si.p, si.ng, d);

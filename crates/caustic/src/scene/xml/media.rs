@@ -5,7 +5,9 @@
 
 use super::build::Builder;
 use super::tree::{Kind, Params, Value};
-use crate::math::SpectrumRole;
+use super::volumes::Range;
+use crate::math::Color;
+use crate::medium::volume::VolumeData;
 use crate::medium::{Homogeneous, Medium, MediumKind, PhaseFunction};
 use crate::scene::SceneError;
 
@@ -32,16 +34,11 @@ impl<'t> Builder<'t> {
         let name = obj.id.clone().unwrap_or_else(|| format!("{} (line {})", obj.ty, obj.loc.line));
         let kind = match obj.ty.as_str() {
             "homogeneous" => {
-                let sigma_t = p.unbounded_color("sigma_t", crate::math::Color::splat(1.0))?;
-                let albedo =
-                    p.color_as_opt("albedo", SpectrumRole::Reflectance)?.unwrap_or(crate::math::Color::splat(0.75));
-                if albedo.max_component() > 1.0 {
-                    let l = p.get("albedo").map(|q| &q.loc).unwrap_or(&obj.loc);
-                    return Err(l.error(format!(
-                        "albedo is ({}, {}, {}); expected values in [0, 1] (the fraction of extinction that scatters)",
-                        albedo.r, albedo.g, albedo.b
-                    )));
-                }
+                // Mitsuba 3's homogeneous.cpp reads both with `get_volume`, as the heterogeneous
+                // medium does: an <rgb> is a bounded reflectance there (values in [0, 1],
+                // larger extinctions through `scale` or a constvolume).
+                let sigma_t = self.homogeneous_param(&p, "sigma_t", 1.0, Range::NonNegative)?;
+                let albedo = self.homogeneous_param(&p, "albedo", 0.75, Range::Unit)?;
                 let scale = p.float("scale", 1.0)?;
                 if !(scale >= 0.0) || !scale.is_finite() {
                     let l = p.get("scale").map(|q| &q.loc).unwrap_or(&obj.loc);
@@ -69,6 +66,28 @@ impl<'t> Builder<'t> {
         };
         p.finish()?;
         Ok(Medium { name, phase, kind, sample_emitters })
+    }
+
+    /// A constant parameter of a homogeneous medium ([`Builder::volume_param`]: the checks of
+    /// the heterogeneous medium's volumes); a grid volume is an error naming the element.
+    fn homogeneous_param(
+        &mut self,
+        p: &Params,
+        name: &'static str,
+        default: f32,
+        range: Range,
+    ) -> Result<Color, SceneError> {
+        let vol = self.volume_param(p, name, default, range)?;
+        match &vol.data {
+            VolumeData::Const(c) => Ok(c.value),
+            VolumeData::Grid(_) => {
+                let l = p.get(name).map(|q| &q.loc).unwrap_or(p.loc());
+                Err(l.error(format!(
+                    "parameter '{name}' of {} is a grid volume; a homogeneous medium takes a constant (use <medium type=\"heterogeneous\">)",
+                    p.what()
+                )))
+            }
+        }
     }
 
     /// `<phase type="isotropic">` or `<phase type="hg">` (`g` in (−1, 1), default 0.8).

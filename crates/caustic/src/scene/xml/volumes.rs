@@ -17,7 +17,7 @@ use std::sync::Arc;
 /// What a volume parameter must hold.
 #[cfg_attr(not(test), allow(dead_code))] // until the medium loader calls heterogeneous_medium
 #[derive(Clone, Copy, PartialEq, Eq)]
-enum Range {
+pub(super) enum Range {
     /// An extinction: finite, ≥ 0.
     NonNegative,
     /// An albedo: in [0, 1].
@@ -45,9 +45,10 @@ impl<'t> Builder<'t> {
         Ok(Heterogeneous::new(sigma_t, albedo, scale))
     }
 
-    /// A volume parameter of a medium, checked against `range`.
-    #[cfg_attr(not(test), allow(dead_code))]
-    fn volume_param(
+    /// A volume parameter of a medium, checked against `range` (Mitsuba 3's `get_volume`, for
+    /// both medium types: a float, a bounded `<rgb>`/`<spectrum>` as a `constvolume`, or a
+    /// `<volume>`).
+    pub(super) fn volume_param(
         &mut self,
         p: &Params,
         name: &'static str,
@@ -68,7 +69,7 @@ impl<'t> Builder<'t> {
             Value::Rgb(c) if c.max_component() > 1.0 || c.min_component() < 0.0 => {
                 // Mitsuba 3 reads an <rgb> here as a reflectance (get_texture, bounded).
                 return Err(prop.loc.error(format!(
-                    "parameter '{name}' of {} is the <rgb> ({}, {}, {}): Mitsuba 3 reads an <rgb> here as a reflectance, in [0, 1]; write larger values as <volume type=\"constvolume\"><rgb name=\"value\" value=\"…\"/></volume>",
+                    "parameter '{name}' of {} is the <rgb> ({}, {}, {}): Mitsuba 3 reads an <rgb> here as a reflectance, in [0, 1]; write larger values with the medium's 'scale' or as <volume type=\"constvolume\"><rgb name=\"value\" value=\"…\"/></volume>",
                     p.what(),
                     c.r,
                     c.g,
