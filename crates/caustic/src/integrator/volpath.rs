@@ -84,7 +84,10 @@ pub fn li(settings: &PathSettings, scene: &Scene, primary: &Ray, sampler: &mut S
                     return Visit::Continue;
                 }
                 if st.path_length >= max_depth {
-                    return Visit::Stop;
+                    // A thin dielectric's transmission or a mask's pass-through counts no depth
+                    // (Mitsuba flags it `Null`): the walk crosses it and ends the path only if
+                    // the sampled lobe scatters.
+                    return if bsdf.null_transmission(si).is_some() { Visit::Continue } else { Visit::Stop };
                 }
                 if bsdf.flags().has_smooth() {
                     l += st.throughput * sample_light_mis_in(scene, si, st.medium, bsdf, sampler);
