@@ -114,7 +114,7 @@ fn furnace_albedo_one_medium() {
             "volpath",
             "",
             &format!(
-                r#"<medium type="homogeneous" id="m"><rgb name="sigma_t" value="2, 0.5, 4"/><float name="albedo" value="1"/>{phase}</medium>
+                r#"<medium type="homogeneous" id="m"><rgb name="sigma_t" value="0.5, 0.125, 1"/><float name="scale" value="4"/><float name="albedo" value="1"/>{phase}</medium>
                    <shape type="sphere"><float name="radius" value="1"/>{bsdf}<ref name="interior" id="m"/></shape>
                    <emitter type="constant"><rgb name="radiance" value="1"/></emitter>"#
             ),
@@ -173,7 +173,7 @@ fn transmittance_through_media_and_null_boundaries() {
     let xml = scene(
         "volpath",
         "",
-        r#"<medium type="homogeneous" id="m"><rgb name="sigma_t" value="0.5, 1, 2"/></medium>
+        r#"<medium type="homogeneous" id="m"><rgb name="sigma_t" value="0.25, 0.5, 1"/><float name="scale" value="2"/></medium>
            <shape type="sphere"><float name="radius" value="1"/><bsdf type="null"/><ref name="interior" id="m"/></shape>
            <shape type="rectangle"><transform name="to_world"><translate z="5"/></transform></shape>"#,
     );
@@ -217,7 +217,7 @@ fn estimators_without_media_refuse() {
     let body = r#"<medium type="homogeneous" id="fog"><float name="sigma_t" value="0.1"/></medium>
         <shape type="sphere"><bsdf type="null"/><ref name="interior" id="fog"/></shape>
         <emitter type="constant"/>"#;
-    for integrator in ["bdpt", "vcm", "lighttracer", "sppm", "direct"] {
+    for integrator in ["bdpt", "vcm", "sppm", "direct"] {
         let l = load_xml(&scene(integrator, "", body)).unwrap();
         let e = registry::check(&l.scene, &l.job.integrator).expect_err(integrator);
         assert!(e.contains(integrator) && e.contains("participating media") && e.contains("fog"), "{e}");
@@ -246,6 +246,13 @@ fn bad_media_input_is_an_error() {
         (shape(r#"<medium type="homogeneous" id="m"><float name="sigma_t" value="-1"/></medium>"#), "sigma_t"),
         (shape(r#"<medium type="homogeneous" id="m"><float name="sigma_t" value="nan"/></medium>"#), "sigma_t"),
         (shape(r#"<medium type="homogeneous" id="m"><rgb name="albedo" value="0.5, 1.2, 0.5"/></medium>"#), "albedo"),
+        // Mitsuba 3 reads an <rgb> extinction as a bounded reflectance in both medium types.
+        (shape(r#"<medium type="homogeneous" id="m"><rgb name="sigma_t" value="1, 2, 3"/></medium>"#), "'scale'"),
+        (shape(r#"<medium type="heterogeneous" id="m"><rgb name="sigma_t" value="1, 2, 3"/></medium>"#), "'scale'"),
+        (
+            shape(r#"<medium type="homogeneous" id="m"><rgb name="sigma_t" value="0.5, -0.1, 0.5"/></medium>"#),
+            "sigma_t",
+        ),
         (
             shape(r#"<medium type="homogeneous" id="m"><phase type="hg"><float name="g" value="1"/></phase></medium>"#),
             "(-1, 1)",
@@ -289,7 +296,7 @@ fn bad_media_input_is_an_error() {
     let xml = scene(
         "volpath",
         r#"<medium type="homogeneous" name="m"><float name="sigma_t" value="0.2"/></medium>"#,
-        r#"<shape type="sphere"><bsdf type="dielectric"/><medium type="homogeneous" name="interior"><rgb name="sigma_t" value="1, 2, 3"/><float name="scale" value="2"/></medium></shape>"#,
+        r#"<shape type="sphere"><bsdf type="dielectric"/><medium type="homogeneous" name="interior"><rgb name="sigma_t" value="0.25, 0.5, 0.75"/><float name="scale" value="8"/></medium></shape>"#,
     );
     let l = load_xml(&xml).unwrap();
     assert_eq!(l.scene.media.len(), 2);
@@ -318,7 +325,7 @@ fn chromatic_medium_channel_sampling() {
             "volpath",
             "",
             &format!(
-                r#"<medium type="homogeneous" id="m"><rgb name="sigma_t" value="12.02, 22, 22"/>
+                r#"<medium type="homogeneous" id="m"><rgb name="sigma_t" value="0.546363636, 1, 1"/><float name="scale" value="22"/>
                      <rgb name="albedo" value="0.998336, 0.909091, 0.909091"/></medium>
                    <shape type="sphere"><float name="radius" value="1"/>{bsdf}<ref name="interior" id="m"/></shape>
                    <emitter type="constant"><rgb name="radiance" value="1"/></emitter>"#
@@ -387,4 +394,147 @@ fn light_paths_start_in_their_lights_medium() {
         let e = caustic::transport::sample_emission(&l.scene, &mut s).unwrap();
         assert_eq!(e.medium, Some(0), "emitted ray {i} from {:?}", e.ray.o);
     }
+}
+
+/// The light tracer (`ptracer`) through media against volpath: z-tests of 4×4-pixel block
+/// means (every block and channel within the Šidák-corrected two-sided α = 1 % over the 48
+/// tests, |z| < 3.49, and the whole-image mean within 4 standard errors) of two independent
+/// renders (1024 volpath samples per pixel, 2048 light-tracing iterations, box filter, 16²):
+/// * fog in a null box below an area light, a diffuse floor and a rough-plastic sphere,
+///   camera outside (surface and medium vertices' camera connections through the fog and its
+///   null boundary; the emitter seen through the fog: `connect_emitter_to_camera`);
+/// * a point light and a spot light inside a fog sphere (null boundary), an HG phase function
+///   (g = 0.4), a diffuse floor and a back wall. Each light hides behind a small diffuse
+///   sphere: fog seen right beside a point light gives next-event estimation from camera rays
+///   an infinite variance (radiance ∝ 1/b at distance b from the light; Mitsuba's volpath and
+///   caustic's alike, checked at 16 384 spp), which no z-test can judge.
+///
+/// Blocks, not pixels: a medium vertex near a point light or an area light (volpath's NEE)
+/// or near the camera (the light tracer's connection) has a 1/d² weight with an infinite
+/// variance even when no such point is in view; per-pixel z-tests of 1024 samples then fail a
+/// few percent of pixels where both estimators agree at 8192 spp with Mitsuba's volpath
+/// (image means 0.112/0.113/0.113).
+#[test]
+fn light_tracer_agrees_with_volpath_in_fog() {
+    use caustic::integrator::{BidirMode, BidirSettings};
+    const RES: u32 = 16;
+    const BLOCK: usize = 4;
+    const Z_BLOCK: f64 = 3.49; // Šidák: 1 − (1 − 0.01)^(1/48), two-sided
+    let film = format!(
+        r#"<film type="hdrfilm"><integer name="width" value="{RES}"/><integer name="height" value="{RES}"/><rfilter type="box"/></film>"#
+    );
+    let camera = format!(
+        r#"<sensor type="perspective"><float name="fov" value="45"/>
+        <transform name="to_world"><lookat origin="0,0.2,-3.5" target="0,-0.2,0" up="0,1,0"/></transform>{film}</sensor>"#
+    );
+    let floor = r#"<shape type="rectangle"><transform name="to_world"><scale value="2"/><rotate x="1" angle="-90"/><translate y="-1"/></transform>
+            <bsdf type="diffuse"><rgb name="reflectance" value="0.7,0.5,0.3"/></bsdf></shape>"#;
+    let fog_area = format!(
+        r#"{camera}
+        <medium type="homogeneous" id="fog"><rgb name="sigma_t" value="0.5,0.75,1"/><float name="scale" value="1.2"/><float name="albedo" value="0.8"/></medium>
+        <shape type="cube"><transform name="to_world"><scale x="1.3" y="1.1" z="1.3"/><translate y="-0.2"/></transform><bsdf type="null"/><ref name="interior" id="fog"/></shape>
+        {floor}
+        <shape type="sphere"><float name="radius" value="0.35"/><point name="center" value="0.3,-0.6,0.2"/>
+            <bsdf type="roughplastic"><float name="alpha" value="0.3"/></bsdf></shape>
+        <shape type="rectangle"><transform name="to_world"><scale value="0.3"/><rotate x="1" angle="90"/><translate y="1.3"/></transform>
+            <emitter type="area"><rgb name="radiance" value="12"/></emitter></shape>"#
+    );
+    let fog_point = format!(
+        r#"<medium type="homogeneous" id="haze"><float name="sigma_t" value="0.4"/><float name="albedo" value="0.9"/>
+            <phase type="hg"><float name="g" value="0.4"/></phase></medium>
+        <shape type="sphere"><float name="radius" value="1.2"/><bsdf type="null"/><ref name="interior" id="haze"/></shape>
+        {camera}
+        {floor}
+        <shape type="rectangle"><transform name="to_world"><scale value="2"/><translate z="1.5"/></transform><bsdf type="diffuse"/></shape>
+        <shape type="sphere"><float name="radius" value="0.15"/><point name="center" value="-0.458,0.2,-0.297"/><bsdf type="diffuse"/></shape>
+        <shape type="sphere"><float name="radius" value="0.15"/><point name="center" value="0.545,0.563,-0.593"/><bsdf type="diffuse"/></shape>
+        <emitter type="point"><point name="position" value="-0.5,0.2,0"/><rgb name="intensity" value="2"/></emitter>
+        <emitter type="spot"><transform name="to_world"><lookat origin="0.6,0.6,-0.3" target="0.3,-1,0.5"/></transform>
+            <rgb name="intensity" value="6"/><float name="cutoff_angle" value="25"/></emitter>"#
+    );
+    // Per-iteration means of BLOCK × BLOCK pixel blocks.
+    let blocks = |its: &common::Iterations| -> common::Iterations {
+        let (r, nb) = (RES as usize, RES as usize / BLOCK);
+        its.iter()
+            .map(|img| {
+                let mut out = vec![[0f32; 3]; nb * nb];
+                for (p, v) in img.iter().enumerate() {
+                    let b = (p / r / BLOCK) * nb + (p % r) / BLOCK;
+                    for c in 0..3 {
+                        out[b][c] += v[c] / (BLOCK * BLOCK) as f32;
+                    }
+                }
+                out
+            })
+            .collect()
+    };
+    let mut failures = Vec::new();
+    for (name, body) in [("fog with an area light", fog_area), ("point and spot light in fog", fog_point)] {
+        let path_xml = format!(r#"<scene version="3.0.0"><integrator type="volpath"/>{body}</scene>"#);
+        let lt_xml = format!(r#"<scene version="3.0.0"><integrator type="ptracer"/>{body}</scene>"#);
+        let (pt, lt) = (load_xml(&path_xml).unwrap(), load_xml(&lt_xml).unwrap());
+        registry::check(&lt.scene, &lt.job.integrator).unwrap();
+        let a = blocks(&common::render_path(&pt.scene, &pt.job.integrator, 1024, 21));
+        let b = blocks(&common::render_bidir(&lt.scene, &BidirSettings::new(BidirMode::LightTrace), 2048, 22));
+        let ((ma, va), (mb, vb)) = (common::pixel_moments(&a), common::pixel_moments(&b));
+        let mut worst = (0, 0.0f64);
+        for k in 0..ma.len() {
+            for c in 0..3 {
+                let z = ((ma[k][c] - mb[k][c]) / (va[k][c] + vb[k][c]).max(1e-14).sqrt()).abs();
+                if z > worst.1 {
+                    worst = (k, z);
+                }
+            }
+        }
+        let image_z = common::z_test(&a, &b).image_z;
+        let ok = worst.1 < Z_BLOCK && image_z.abs() < 4.0;
+        let k = worst.0;
+        let line = format!(
+            "{name}: worst block {k} |z| {:.2} ({:.4?} vs {:.4?}), image z {image_z:.2}",
+            worst.1, ma[k], mb[k]
+        );
+        eprintln!("{line}");
+        if !ok {
+            failures.push(line);
+        }
+    }
+    assert!(failures.is_empty(), "{failures:#?}");
+}
+
+/// A majorant found below the density during a render is reported after it
+/// (`Scene::medium_warnings`, printed by the CLI), naming the medium; a correct majorant
+/// gives no warning.
+#[test]
+fn majorant_violations_are_reported() {
+    use caustic::medium::MediumKind;
+    let grid = common::repo().join("crates/caustic/tests/volume_mitsuba/grid1.vol");
+    let body = format!(
+        r#"<medium type="heterogeneous" id="smoke"><volume type="gridvolume" name="sigma_t"><string name="filename" value="{}"/></volume>
+             <float name="scale" value="4"/></medium>
+           <shape type="cube"><bsdf type="null"/><ref name="interior" id="smoke"/></shape>
+           <emitter type="constant"/>"#,
+        grid.display()
+    );
+    let mut l = load_xml(&scene("volpath", "", &body)).unwrap();
+    let through = |l: &common::Loaded| {
+        let mut s = Sampler::new(1, 0, 0, 0);
+        for i in 0..200 {
+            let y = -0.9 + 1.8 * (i as f32 / 200.0);
+            transmittance_in(
+                &l.scene,
+                SegmentEnd::point(Vec3::new(-3.0, y, 0.1)),
+                SegmentEnd::point(Vec3::new(3.0, y, 0.1)),
+                None,
+                &mut s,
+            );
+        }
+    };
+    through(&l);
+    assert!(l.scene.medium_warnings().is_empty(), "{:?}", l.scene.medium_warnings());
+    let MediumKind::Heterogeneous(h) = &l.scene.media[0].kind else { panic!("not heterogeneous") };
+    let low = h.clone().with_majorant(h.majorant_grid().clone().scaled(0.25));
+    l.scene.media[0].kind = MediumKind::Heterogeneous(low);
+    through(&l);
+    let w = l.scene.medium_warnings();
+    assert!(w.len() == 1 && w[0].contains("'smoke'") && w[0].contains("majorant"), "{w:?}");
 }
