@@ -7,6 +7,7 @@
 //! | per-pixel (`path`, `photonmapper`, `direct`, `moment`, `aov`) | one sample per pixel, sample index = pass index | [`PixelEstimator`] |
 //! | bidirectional (`lighttracer`, `bdpt`, `vcm`, `bpm`, `vcm:ppm`) | one iteration (a light subpath per pixel, its merge radius) | [`BidirEstimator`] |
 //! | progressive (`ppm`, `sppm`, `pppm`) | a photon pass and its eye pass | [`ProgressiveEstimator`] |
+//! | progressive photon beams (`ppb`) | a light pass (beams, surface photons) and one camera sample per pixel | [`PpbEstimator`] |
 //!
 //! Everything else — passes until a count, a time budget or a stop flag, progress, when the
 //! image is handed out, the pass-buffer sums that checkpoints and distributed renders merge —
@@ -16,10 +17,12 @@
 
 mod bidir;
 mod pixel;
+mod ppb;
 mod progressive;
 
 pub use bidir::BidirEstimator;
 pub use pixel::{samples_per_pass, PixelEstimator, TILE_SIZE};
+pub use ppb::PpbEstimator;
 pub use progressive::ProgressiveEstimator;
 
 use std::sync::atomic::AtomicBool;

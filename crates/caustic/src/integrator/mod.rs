@@ -7,6 +7,7 @@ pub mod irradiance_cache;
 pub mod moment;
 pub mod path;
 pub mod photon_map;
+pub mod ppb;
 pub mod vcm;
 pub mod volpath;
 
@@ -15,6 +16,7 @@ pub use direct::{DirectIntegrator, DirectSettings};
 pub use moment::{MomentIntegrator, MomentSettings};
 pub use path::{PathIntegrator, PathSettings};
 pub use photon_map::{PhotonMapSettings, PhotonMapper};
+pub use ppb::PpbSettings;
 pub use vcm::{BidirMode, BidirSettings};
 
 use crate::geometry::Ray;
@@ -40,6 +42,8 @@ pub enum IntegratorSettings {
     /// `lighttracer`/`ptracer`, `bdpt`, `vcm` (modes vcm, bpm, ppm): rendered iteration by
     /// iteration by [`vcm::BidirRenderer`], not by [`Integrator`].
     Bidir(BidirSettings),
+    /// `ppb`: progressive photon beams, rendered pass by pass by [`ppb::PpbRenderer`].
+    Ppb(PpbSettings),
 }
 
 impl Default for IntegratorSettings {
@@ -58,6 +62,7 @@ impl IntegratorSettings {
             IntegratorSettings::Aov(_) => "aov",
             IntegratorSettings::Progressive(p) => p.method.name(),
             IntegratorSettings::Bidir(b) => b.mode.name(),
+            IntegratorSettings::Ppb(_) => "ppb",
         }
     }
 
@@ -72,6 +77,7 @@ impl IntegratorSettings {
             IntegratorSettings::Aov(a) => a.nested.first().is_some_and(|n| n.1.hides_emitters()),
             IntegratorSettings::Progressive(s) => s.hide_emitters,
             IntegratorSettings::Bidir(s) => s.hide_emitters,
+            IntegratorSettings::Ppb(s) => s.hide_emitters,
         }
     }
 
@@ -83,7 +89,7 @@ impl IntegratorSettings {
     /// True for the integrators rendered sample by sample along camera rays ([`Integrator`]):
     /// those `moment` and `aov` can nest.
     pub fn is_per_pixel(&self) -> bool {
-        !matches!(self, IntegratorSettings::Progressive(_) | IntegratorSettings::Bidir(_))
+        !matches!(self, IntegratorSettings::Progressive(_) | IntegratorSettings::Bidir(_) | IntegratorSettings::Ppb(_))
     }
 
     /// (max_depth, rr_depth): every integrator has both but `direct` (max_depth 2, since it
@@ -98,6 +104,7 @@ impl IntegratorSettings {
             IntegratorSettings::PhotonMap(s) => (s.max_depth, s.rr_depth),
             IntegratorSettings::Progressive(s) => (s.max_depth, s.rr_depth),
             IntegratorSettings::Bidir(s) => (s.max_depth, s.rr_depth),
+            IntegratorSettings::Ppb(s) => (s.max_depth, s.rr_depth),
         }
     }
 
@@ -120,6 +127,7 @@ impl IntegratorSettings {
             IntegratorSettings::PhotonMap(s) => (s.max_depth, s.rr_depth) = (max_depth, rr_depth),
             IntegratorSettings::Progressive(s) => (s.max_depth, s.rr_depth) = (max_depth, rr_depth),
             IntegratorSettings::Bidir(s) => (s.max_depth, s.rr_depth) = (max_depth, rr_depth),
+            IntegratorSettings::Ppb(s) => (s.max_depth, s.rr_depth) = (max_depth, rr_depth),
         }
         self
     }

@@ -5,8 +5,9 @@
 //! settings struct with `from_params`, an `Estimator` implementation and its arm in
 //! [`build`].
 
-use crate::estimator::{BidirEstimator, Estimator, PixelEstimator, ProgressiveEstimator};
+use crate::estimator::{BidirEstimator, Estimator, PixelEstimator, PpbEstimator, ProgressiveEstimator};
 use crate::integrator::photon_map::Preprocess;
+use crate::integrator::ppb::{PpbRenderer, PpbSettings};
 use crate::integrator::vcm::BidirRenderer;
 use crate::integrator::{
     AovIntegrator, AovSettings, BidirMode, BidirSettings, DirectIntegrator, DirectSettings, Integrator,
@@ -91,6 +92,11 @@ pub const REGISTRY: &[Entry] = &[
         name: "pppm",
         summary: "probabilistic progressive photon mapping (independent passes)",
         parse: progressive!(ProgressiveMethod::Pppm),
+    },
+    Entry {
+        name: "ppb",
+        summary: "progressive photon beams: beam × beam estimates in homogeneous media, photons and NEE on surfaces",
+        parse: |p| PpbSettings::from_params(p).map(IntegratorSettings::Ppb),
     },
     Entry {
         name: "lighttracer",
@@ -187,6 +193,7 @@ pub fn check_media(scene: &Scene, settings: &IntegratorSettings) -> Result<(), S
     }
     match settings {
         IntegratorSettings::Path(_) => Ok(()),
+        IntegratorSettings::Ppb(p) => crate::integrator::ppb::check_scene(scene, p),
         IntegratorSettings::Moment(m) => m.nested.iter().try_for_each(|(_, s)| check_media(scene, s)),
         IntegratorSettings::Aov(a) => a.nested.iter().try_for_each(|(_, s)| check_media(scene, s)),
         other => {
@@ -255,6 +262,7 @@ pub fn build<'a>(
         IntegratorSettings::Bidir(b) => {
             Box::new(BidirEstimator::new(BidirRenderer::new(scene, b.clone())?, seed, first))
         }
+        IntegratorSettings::Ppb(p) => Box::new(PpbEstimator::new(PpbRenderer::new(scene, p.clone())?, seed, first)),
         IntegratorSettings::Progressive(p) => {
             let r = if first == 0 {
                 ProgressiveRenderer::new(scene, p.clone(), seed)
