@@ -60,6 +60,10 @@ fn render_hash(scene: &Path, integrator: &str) -> Result<u64, String> {
             p.photons_per_pass = 10_000;
             IntegratorSettings::Progressive(p)
         }
+        IntegratorSettings::Ppb(mut p) => {
+            p.photons_per_pass = 2_000;
+            IntegratorSettings::Ppb(p)
+        }
         other => other,
     };
     job.seed = SEED;
