@@ -5,8 +5,9 @@
 //! settings struct with `from_params`, an `Estimator` implementation and its arm in
 //! [`build`].
 
-use crate::estimator::{BidirEstimator, Estimator, PixelEstimator, ProgressiveEstimator};
+use crate::estimator::{BidirEstimator, Estimator, PixelEstimator, PpbEstimator, ProgressiveEstimator};
 use crate::integrator::photon_map::Preprocess;
+use crate::integrator::ppb::{PpbRenderer, PpbSettings};
 use crate::integrator::vcm::BidirRenderer;
 use crate::integrator::{
     AovIntegrator, AovSettings, BidirMode, BidirSettings, DirectIntegrator, DirectSettings, Integrator,
@@ -91,6 +92,11 @@ pub const REGISTRY: &[Entry] = &[
         name: "pppm",
         summary: "probabilistic progressive photon mapping (independent passes)",
         parse: progressive!(ProgressiveMethod::Pppm),
+    },
+    Entry {
+        name: "ppb",
+        summary: "progressive photon beams: beam × beam estimates in homogeneous media, photons and NEE on surfaces",
+        parse: |p| PpbSettings::from_params(p).map(IntegratorSettings::Ppb),
     },
     Entry {
         name: "lighttracer",
@@ -178,7 +184,7 @@ pub fn check(scene: &Scene, settings: &IntegratorSettings) -> Result<(), String>
 
 /// Ok when the estimator of `settings` renders the scene's participating media (or the scene
 /// has none): `path`/`volpath`, `photonmapper` (volume photon map), the light tracer
-/// (`lighttracer`/`ptracer`), and `moment`/`aov` nesting only those. The others refuse,
+/// (`lighttracer`/`ptracer`), `ppb` (homogeneous media), and `moment`/`aov` nesting only those. The others refuse,
 /// naming themselves, rather than render the media as vacuum: media in BDPT and VCM come with
 /// UPBP, and Mitsuba 3's `direct` ignores media.
 pub fn check_media(scene: &Scene, settings: &IntegratorSettings) -> Result<(), String> {
@@ -188,6 +194,7 @@ pub fn check_media(scene: &Scene, settings: &IntegratorSettings) -> Result<(), S
     match settings {
         IntegratorSettings::Path(_) | IntegratorSettings::PhotonMap(_) => Ok(()),
         IntegratorSettings::Bidir(b) if b.mode == BidirMode::LightTrace => Ok(()),
+        IntegratorSettings::Ppb(p) => crate::integrator::ppb::check_scene(scene, p),
         IntegratorSettings::Moment(m) => m.nested.iter().try_for_each(|(_, s)| check_media(scene, s)),
         IntegratorSettings::Aov(a) => a.nested.iter().try_for_each(|(_, s)| check_media(scene, s)),
         other => {
@@ -256,6 +263,7 @@ pub fn build<'a>(
         IntegratorSettings::Bidir(b) => {
             Box::new(BidirEstimator::new(BidirRenderer::new(scene, b.clone())?, seed, first))
         }
+        IntegratorSettings::Ppb(p) => Box::new(PpbEstimator::new(PpbRenderer::new(scene, p.clone())?, seed, first)),
         IntegratorSettings::Progressive(p) => {
             let r = if first == 0 {
                 ProgressiveRenderer::new(scene, p.clone(), seed)
