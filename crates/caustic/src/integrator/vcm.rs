@@ -552,6 +552,16 @@ impl Ctx<'_, '_> {
         );
     }
 
+    /// The camera's connection to the world point `p` (`u_lens` picks a thin lens's point),
+    /// when its film position lies within the reconstruction filter's reach of the image.
+    #[inline]
+    fn camera_connection(&self, p: Vec3, u_lens: Vec2) -> Option<crate::camera::CameraConnection> {
+        let cam = &self.scene().camera;
+        let conn = cam.connect(&self.r.world_to_camera, p, u_lens)?;
+        let (pos, fr) = (conn.film, self.r.filter.filter().radius());
+        (pos.x > -fr && pos.y > -fr && pos.x < cam.width as f32 + fr && pos.y < cam.height as f32 + fr).then_some(conn)
+    }
+
     /// t = 1: connects a light vertex to the camera (the pinhole, a point on the thin lens
     /// picked by `u_lens`, or its projection on an orthographic sensor:
     /// [`crate::camera::Camera::connect`]) and splats the contribution (report eq. 46 for the
@@ -570,13 +580,8 @@ impl Ctx<'_, '_> {
         out: &mut LightChunk,
     ) {
         let scene = self.scene();
-        let cam = &scene.camera;
-        let Some(conn) = cam.connect(&self.r.world_to_camera, si.p, u_lens) else { return };
+        let Some(conn) = self.camera_connection(si.p, u_lens) else { return };
         let pos = conn.film;
-        let fr = self.r.filter.filter().radius();
-        if !(pos.x > -fr && pos.y > -fr && pos.x < cam.width as f32 + fr && pos.y < cam.height as f32 + fr) {
-            return;
-        }
         let (dir, dist2) = (conn.dir, conn.dist2);
         // Light tracing alone needs no densities: the BSDF value only.
         let light_trace = self.r.settings.mode == BidirMode::LightTrace;
@@ -626,13 +631,8 @@ impl Ctx<'_, '_> {
         out: &mut LightChunk,
     ) {
         let scene = self.scene();
-        let cam = &scene.camera;
-        let Some(conn) = cam.connect(&self.r.world_to_camera, mv.p, u_lens) else { return };
+        let Some(conn) = self.camera_connection(mv.p, u_lens) else { return };
         let pos = conn.film;
-        let fr = self.r.filter.filter().radius();
-        if !(pos.x > -fr && pos.y > -fr && pos.x < cam.width as f32 + fr && pos.y < cam.height as f32 + fr) {
-            return;
-        }
         let f = mv.phase.eval(mv.wi, conn.dir);
         let l = st.throughput * (f * conn.factor / (conn.dist2 * self.c.light_paths));
         if !l.is_valid() {
@@ -670,12 +670,8 @@ impl Ctx<'_, '_> {
             Vec2::ZERO
         };
         let p = e.ray.o;
-        let Some(conn) = cam.connect(&self.r.world_to_camera, p, u_lens) else { return };
+        let Some(conn) = self.camera_connection(p, u_lens) else { return };
         let pos = conn.film;
-        let fr = self.r.filter.filter().radius();
-        if !(pos.x > -fr && pos.y > -fr && pos.x < cam.width as f32 + fr && pos.y < cam.height as f32 + fr) {
-            return;
-        }
         let cos_cam = e.n.dot(conn.dir);
         if !(cos_cam > 0.0) {
             return; // the back of a one-sided emitter
