@@ -192,13 +192,7 @@ impl Heterogeneous {
     /// (module docs for the weights and densities).
     pub fn sample_interaction(&self, o: Vec3, d: Vec3, tmax: f32, sampler: &mut Sampler) -> MediumSample {
         let Some((ta, tb)) = self.clip(o, d, tmax) else {
-            return MediumSample {
-                t: tmax,
-                scattered: false,
-                weight: Color::WHITE,
-                pdf_forward: 1.0,
-                pdf_reverse: 1.0,
-            };
+            return MediumSample::passed(tmax);
         };
         let (ol, dl) = (self.local().transform_point3(o), self.local().transform_vector3(d));
         let mut weight = Color::WHITE;

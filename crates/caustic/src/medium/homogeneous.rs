@@ -100,13 +100,7 @@ impl Homogeneous {
     #[inline]
     pub fn sample_interaction(&self, tmax: f32, sampler: &mut Sampler) -> MediumSample {
         if self.sigma_t.is_black() {
-            return MediumSample {
-                t: tmax,
-                scattered: false,
-                weight: Color::WHITE,
-                pdf_forward: 1.0,
-                pdf_reverse: 1.0,
-            };
+            return MediumSample::passed(tmax);
         }
         let c = ((sampler.next_1d() * 3.0) as usize).min(2);
         let u = sampler.next_1d();

@@ -39,6 +39,15 @@ pub struct MediumSample {
     pub pdf_reverse: f32,
 }
 
+impl MediumSample {
+    /// A segment that crosses no extinction (vacuum, or outside a grid's bounds): it reaches
+    /// `tmax` with weight 1 and densities 1.
+    #[inline]
+    pub fn passed(tmax: f32) -> MediumSample {
+        MediumSample { t: tmax, scattered: false, weight: Color::WHITE, pdf_forward: 1.0, pdf_reverse: 1.0 }
+    }
+}
+
 pub mod heterogeneous;
 pub mod homogeneous;
 pub mod majorant;

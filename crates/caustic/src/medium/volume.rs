@@ -250,19 +250,25 @@ impl GridVolume {
                 self.fetch(w.wrap(x, rx), w.wrap(y, ry), w.wrap(z, rz))
             }
             FilterType::Trilinear => {
-                let q = p * self.res_f - Vec3::splat(0.5);
-                let f = q.floor();
-                let t = q - f;
-                let (x, y, z) = (f.x as i32, f.y as i32, f.z as i32);
-                let (x0, x1) = (w.wrap(x, rx), w.wrap(x + 1, rx));
-                let (y0, y1) = (w.wrap(y, ry), w.wrap(y + 1, ry));
-                let (z0, z1) = (w.wrap(z, rz), w.wrap(z + 1, rz));
+                let ([x0, x1, y0, y1, z0, z1], t) = self.trilinear_taps(p);
                 let lx = |y: i32, z: i32| self.fetch(x0, y, z) * (1.0 - t.x) + self.fetch(x1, y, z) * t.x;
                 let c0 = lx(y0, z0) * (1.0 - t.y) + lx(y1, z0) * t.y;
                 let c1 = lx(y0, z1) * (1.0 - t.y) + lx(y1, z1) * t.y;
                 c0 * (1.0 - t.z) + c1 * t.z
             }
         }
+    }
+
+    /// The eight taps of a trilinear lookup at the local point `p` (voxel centres at
+    /// (i + ½)/res, each index wrapped): x0, x1, y0, y1, z0, z1 and the fractions.
+    #[inline]
+    fn trilinear_taps(&self, p: Vec3) -> ([i32; 6], Vec3) {
+        let (w, [rx, ry, rz]) = (self.wrap, self.res);
+        let q = p * self.res_f - Vec3::splat(0.5);
+        let f = q.floor();
+        let t = q - f;
+        let (x, y, z) = (f.x as i32, f.y as i32, f.z as i32);
+        ([w.wrap(x, rx), w.wrap(x + 1, rx), w.wrap(y, ry), w.wrap(y + 1, ry), w.wrap(z, rz), w.wrap(z + 1, rz)], t)
     }
 
     /// [`GridVolume::eval_local`] of a one-channel grid, in scalar arithmetic.
@@ -277,13 +283,7 @@ impl GridVolume {
                 at(w.wrap(q.x.floor() as i32, rx), w.wrap(q.y.floor() as i32, ry), w.wrap(q.z.floor() as i32, rz))
             }
             FilterType::Trilinear => {
-                let q = p * self.res_f - Vec3::splat(0.5);
-                let f = q.floor();
-                let t = q - f;
-                let (x, y, z) = (f.x as i32, f.y as i32, f.z as i32);
-                let (x0, x1) = (w.wrap(x, rx), w.wrap(x + 1, rx));
-                let (y0, y1) = (w.wrap(y, ry), w.wrap(y + 1, ry));
-                let (z0, z1) = (w.wrap(z, rz), w.wrap(z + 1, rz));
+                let ([x0, x1, y0, y1, z0, z1], t) = self.trilinear_taps(p);
                 let lx = |y: i32, z: i32| at(x0, y, z) + (at(x1, y, z) - at(x0, y, z)) * t.x;
                 let c0 = lx(y0, z0) + (lx(y1, z0) - lx(y0, z0)) * t.y;
                 let c1 = lx(y0, z1) + (lx(y1, z1) - lx(y0, z1)) * t.y;
