@@ -53,6 +53,9 @@ python3 bench/mitsuba_compare.py reference scenes/reference/glass_directional_pt
 for s in principled_thin spectra projector spot_texture; do
     python3 bench/mitsuba_compare.py reference "scenes/reference/$s.xml" --out "$out" --spp 512 --runs 64 -D res=32 --protocol mitsuba
 done
+# Next-event selection at the receiver (light::bounds): five finite lights of four kinds and a
+# sky; Mitsuba chooses uniformly, caustic by importance, and the protocol judges the mean.
+python3 bench/mitsuba_compare.py reference scenes/reference/many_lights.xml --out "$out" --spp 512 --runs 64 -D res=32 --protocol mitsuba
 # Textures, film and meshes of issue 14 section 5: bitmap filter/wrap/to_uv/format and BMP/TGA/HDR
 # files, mesh_attribute (vertex and face attributes of a PLY written by Mitsuba), the film's
 # crop window, and .serialized meshes (versions 3 and 4, shape_index, face_normals, flip_normals).

@@ -5,7 +5,7 @@
 //! * E[emission weight] = `Light::power` = the analytic flux, for every light kind;
 //! * the projector and the textured spot: irradiance in closed form, ∫ pdf dω = 1;
 //! * next-event estimation of irradiance against closed forms (disk, rectangle, sphere);
-//! * power-proportional light selection.
+//! * power-proportional light selection, and next-event selection at a receiver.
 //!
 //! Chi-square tests share a family-wise significance of 1 % (Šidák); mean tests accept
 //! |mean − exact| < 4.5 standard errors. Area-light and envmap directions use `chi2_cap` below,
@@ -14,7 +14,7 @@
 
 use caustic::geometry::Ray;
 use caustic::light::{
-    AreaLight, ConstantLight, DirectionalLight, Envmap, Light, LightSampler, PointLight, Projector, SpotLight,
+    AreaLight, ConstantLight, DirectionalLight, Envmap, Light, LightSampler, PointLight, Projector, Receiver, SpotLight,
 };
 use caustic::math::chi2::{chi2_plane, chi2_sphere, pearson, sidak_alpha, ChiSquareResult};
 use caustic::math::{warp, Color, Frame, Sampler, Transform, PI};
@@ -24,7 +24,7 @@ use glam::{Vec2, Vec3};
 use std::sync::Arc;
 
 /// Number of chi-square tests in this file that must pass.
-const PASSING_TESTS: usize = 13;
+const PASSING_TESTS: usize = 17;
 const SAMPLES: usize = 100_000;
 /// Tolerance of the Monte Carlo mean tests, in standard errors.
 const Z_MAX: f64 = 4.5;
@@ -713,6 +713,68 @@ fn next_event_sampler_gives_infinite_lights_a_share_by_count() {
     let spot_scene = [sky(0.1), Light::Spot(spot())];
     assert!((LightSampler::next_event(&spot_scene, &shapes).pmf(1) - 0.5).abs() < 1e-6);
     assert!(LightSampler::next_event(&[], &[]).sample(0.5).is_none());
+}
+
+/// Next-event selection at a receiver (`LightSampler::sample_at`, pbrt-v4's light bounds):
+/// the lights at infinity keep their share by count, the finite lights' share is split by
+/// importance at the receiver; sampling frequencies follow `pmf_at` (chi-square), the pmfs sum
+/// to one, zero power is never chosen, a spot does not get receivers outside its cone, and a
+/// nearer light gets more. With one finite light it is `sample`, bit for bit.
+#[test]
+fn next_event_sampler_weighs_finite_lights_at_the_receiver() {
+    let shapes = emitter(Geometry::Disk(Disk::new(disk_to_world(), false)));
+    let sky = |r: f32| {
+        Light::Constant(ConstantLight { radiance: Color::splat(r), scene_center: Vec3::ZERO, scene_radius: 10.0 })
+    };
+    let lights = vec![
+        area(Texture::constant(2.0)),
+        sky(0.1),
+        Light::Point(PointLight { position: Vec3::new(0.0, -3.0, 0.0), intensity: Color::splat(1.0) }),
+        Light::Point(PointLight { position: Vec3::ONE, intensity: Color::BLACK }),
+        Light::Spot(spot()),
+        envmap_light(),
+    ];
+    let sampler = LightSampler::next_event(&lights, &shapes);
+    let receivers = [
+        Receiver { p: Vec3::new(0.0, 0.0, 0.0), n: Vec3::Z, one_sided: true },
+        Receiver { p: Vec3::new(0.2, -2.5, 0.1), n: -Vec3::Y, one_sided: true },
+        Receiver { p: Vec3::new(0.5, 0.5, 1.0), n: Vec3::X, one_sided: false },
+        Receiver::point(Vec3::new(-1.0, 4.0, -2.0)),
+    ];
+    for (k, r) in receivers.iter().enumerate() {
+        let pmf: Vec<f64> = (0..lights.len()).map(|i| sampler.pmf_at(r, i) as f64).collect();
+        assert_close(&format!("receiver {k}: pmfs sum"), pmf.iter().sum(), 1.0, 1e-5);
+        for i in [1, 5] {
+            assert_close(&format!("receiver {k}: infinite light {i}"), pmf[i], 1.0 / 3.0, 1e-5);
+        }
+        assert_eq!(pmf[3], 0.0, "receiver {k}: a light without power has a pmf");
+        let mut rng = Sampler::new(43, k as u32, 0, 0);
+        let mut observed = vec![0.0f64; lights.len()];
+        for _ in 0..SAMPLES {
+            let (i, p, ur) = sampler.sample_at(r, rng.next_1d()).expect("lights with power");
+            assert!((p - sampler.pmf_at(r, i)).abs() < 1e-6 && (0.0..1.0).contains(&ur));
+            observed[i] += 1.0;
+        }
+        let expected: Vec<f64> = pmf.iter().map(|p| p * SAMPLES as f64).collect();
+        let (stat, dof, p_value) = pearson(&observed, &expected, 5.0);
+        assert!(p_value >= alpha(), "receiver {k}: statistic {stat} dof {dof} p {p_value}");
+    }
+    // The point light below: its share grows as the receiver comes near it.
+    let near = Receiver { p: Vec3::new(0.0, -2.5, 0.0), n: -Vec3::Y, one_sided: true };
+    let far = Receiver { p: Vec3::new(0.0, 1.0, 0.0), n: -Vec3::Y, one_sided: true };
+    assert!(sampler.pmf_at(&near, 2) > 0.3 && sampler.pmf_at(&near, 2) > 3.0 * sampler.pmf_at(&far, 2));
+    // The spot (at (1, 2, 3), 60° cone towards (0, 0.5, 0)): nothing behind it.
+    let behind = Receiver::point(Vec3::new(2.0, 3.5, 6.0));
+    assert_eq!(sampler.pmf_at(&behind, 4), 0.0);
+    assert!(sampler.pmf_at(&Receiver::point(Vec3::new(0.0, 0.5, 0.0)), 4) > 0.0);
+    // One finite light: the receiver changes nothing.
+    let one = [sky(0.1), Light::Spot(spot())];
+    let s = LightSampler::next_event(&one, &shapes);
+    let mut rng = Sampler::new(44, 0, 0, 0);
+    for _ in 0..1000 {
+        let u = rng.next_1d();
+        assert_eq!(s.sample_at(&behind, u), s.sample(u));
+    }
 }
 
 // ---------------------------------------------------------------------------------------------

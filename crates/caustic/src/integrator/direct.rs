@@ -120,6 +120,7 @@ impl DirectIntegrator {
         }
         // BSDF sampling.
         let weight_bsdf = 1.0 / s.bsdf_samples.max(1) as f32;
+        let receiver = scene.receiver(&si);
         for _ in 0..s.bsdf_samples {
             let u1 = sampler.next_1d();
             let u2 = sampler.next_2d();
@@ -130,7 +131,7 @@ impl DirectIntegrator {
                 if delta {
                     0.0
                 } else {
-                    scene.light_sampler.pmf(light as usize) * pdf_li
+                    scene.light_sampler.pmf_at(&receiver, light as usize) * pdf_li
                 }
             };
             match scene.intersect(&next) {

@@ -648,7 +648,14 @@ impl PhotonMapper {
                             let pdf_light = || light.pdf_li(&scene.shapes, st.last_p, si.p, si.ng, st.dir);
                             l += st.throughput
                                 * le
-                                * emission_mis_weight(scene, light_index, st.last_delta, st.last_pdf, pdf_light);
+                                * emission_mis_weight(
+                                    scene,
+                                    light_index,
+                                    &st.last_receiver(),
+                                    st.last_delta,
+                                    st.last_pdf,
+                                    pdf_light,
+                                );
                         }
                     }
                 }

@@ -6,11 +6,13 @@
 //!   number of samples and by the light selection probability);
 //! * [`Light::power`], the total emitted flux (for light selection proportional to power).
 
+pub mod bounds;
 pub mod envmap;
 pub mod projector;
 pub mod sampler;
 pub mod spot;
 
+pub use bounds::Receiver;
 pub use envmap::Envmap;
 pub use projector::Projector;
 pub use sampler::LightSampler;

@@ -764,6 +764,7 @@ fn direct_light(scene: &Scene, si: &SurfaceInteraction, sampler: &mut Sampler) -
     // Light sample.
     let mut l = crate::transport::sample_light_mis(scene, si, bsdf, sampler);
     // BSDF sample: emission it reaches directly, weighted against the light sample.
+    let receiver = scene.receiver(si);
     if let Some(bs) = bsdf.sample(TransportMode::Radiance, si, sampler.next_1d(), sampler.next_2d()) {
         let ray = Scene::spawn_ray(si, bs.wo);
         let delta = bs.flags.intersects(BsdfFlags::DELTA);
@@ -776,7 +777,7 @@ fn direct_light(scene: &Scene, si: &SurfaceInteraction, sampler: &mut Sampler) -
                         continue;
                     }
                     let pdf_li = || light.pdf_li(&scene.shapes, si.p, ray.d, ray.d, ray.d);
-                    l += bs.weight * le * emission_mis_weight(scene, li, delta, bs.pdf, pdf_li);
+                    l += bs.weight * le * emission_mis_weight(scene, li, &receiver, delta, bs.pdf, pdf_li);
                 }
             }
             Some(hit) => {
@@ -785,7 +786,7 @@ fn direct_light(scene: &Scene, si: &SurfaceInteraction, sampler: &mut Sampler) -
                     let le = light.radiance_area(hit.ng, hit.uv, -ray.d);
                     if !le.is_black() {
                         let pdf_li = || light.pdf_li(&scene.shapes, si.p, hit.p, hit.ng, ray.d);
-                        l += bs.weight * le * emission_mis_weight(scene, li, delta, bs.pdf, pdf_li);
+                        l += bs.weight * le * emission_mis_weight(scene, li, &receiver, delta, bs.pdf, pdf_li);
                     }
                 }
             }

@@ -256,6 +256,19 @@ impl Scene {
         }
     }
 
+    /// The surface vertex `si` as light selection sees it ([`crate::light::Receiver`]): its
+    /// geometric normal turned to the side the path arrived from, one-sided when its BSDF
+    /// only reflects.
+    #[inline]
+    pub fn receiver(&self, si: &SurfaceInteraction) -> crate::light::Receiver {
+        let towards_prev = si.sh_frame.to_world(si.wi);
+        let n = if si.ng.dot(towards_prev) < 0.0 { -si.ng } else { si.ng };
+        let one_sided = !self.bsdfs[self.shapes[si.shape as usize].bsdf as usize]
+            .flags()
+            .intersects(crate::bsdf::BsdfFlags::TRANSMISSION);
+        crate::light::Receiver { p: si.p, n, one_sided }
+    }
+
     /// True when the scene has participating media.
     #[inline]
     pub fn has_media(&self) -> bool {

@@ -25,6 +25,12 @@ impl Disk {
         Disk { to_world, flip_normals, normal, area }
     }
 
+    /// The unit normal on the emitting side (after `flip_normals`).
+    #[inline]
+    pub fn normal(&self) -> Vec3 {
+        self.normal
+    }
+
     pub fn bounds(&self) -> Aabb {
         let mut b = Aabb::EMPTY;
         for (x, y) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {

@@ -74,6 +74,7 @@ pub use visibility::{
 
 use crate::bsdf::{Bsdf, BsdfFlags, TransportMode};
 use crate::geometry::{Ray, SurfaceInteraction};
+use crate::light::Receiver;
 use crate::math::{Color, Sampler};
 use crate::medium::{Medium, PhaseFunction};
 use crate::scene::Scene;
@@ -107,6 +108,11 @@ pub struct SubpathState {
     /// and whether that lobe was delta: what the path tracer's emission MIS needs.
     pub last_pdf: f32,
     pub last_delta: bool,
+    /// How light selection saw `last_p` ([`crate::light::Receiver`]: its oriented geometric
+    /// normal, zero in a medium or at the camera, and whether its BSDF only reflects): the
+    /// unidirectional estimators' emission MIS asks for the selection probability there.
+    pub last_n: Vec3,
+    pub last_one_sided: bool,
     /// Radiance transport: Π η² over refractions (Russian roulette divides it out, as
     /// Mitsuba 3 does); 1 for importance transport.
     pub eta_scale: f32,
@@ -131,6 +137,28 @@ pub struct SubpathState {
 }
 
 impl SubpathState {
+    /// The previous vertex as light selection sees it.
+    #[inline]
+    pub fn last_receiver(&self) -> Receiver {
+        Receiver { p: self.last_p, n: self.last_n, one_sided: self.last_one_sided }
+    }
+
+    /// Records the surface vertex `si` as the one the next segment leaves.
+    #[inline]
+    pub fn set_last_surface(&mut self, scene: &Scene, si: &SurfaceInteraction) {
+        let r = scene.receiver(si);
+        self.last_p = r.p;
+        self.last_n = r.n;
+        self.last_one_sided = r.one_sided;
+    }
+
+    /// Records the medium vertex at `p` as the one the next segment leaves.
+    #[inline]
+    pub fn set_last_point(&mut self, p: Vec3) {
+        self.last_p = p;
+        self.last_n = Vec3::ZERO;
+        self.last_one_sided = false;
+    }
     /// A subpath about to trace its first segment from `origin` along `dir`, with zero MIS
     /// quantities (callers set them with [`mis::light_start`] / [`mis::camera_start`]).
     pub fn new(origin: Vec3, dir: Vec3, throughput: Color) -> SubpathState {
@@ -148,6 +176,8 @@ impl SubpathState {
             last_p: origin,
             last_pdf: 1.0,
             last_delta: true,
+            last_n: Vec3::ZERO,
+            last_one_sided: false,
             eta_scale: 1.0,
             tmax: f32::INFINITY,
             medium: None,
@@ -331,7 +361,9 @@ pub fn escaped_emission_mis(scene: &Scene, state: &SubpathState) -> Color {
             continue;
         }
         let pdf_light = || light.pdf_li(&scene.shapes, state.last_p, state.dir, state.dir, state.dir);
-        l += state.throughput * le * emission_mis_weight(scene, li, state.last_delta, state.last_pdf, pdf_light);
+        l += state.throughput
+            * le
+            * emission_mis_weight(scene, li, &state.last_receiver(), state.last_delta, state.last_pdf, pdf_light);
     }
     l
 }
@@ -348,7 +380,9 @@ pub fn area_emission_mis(scene: &Scene, si: &SurfaceInteraction, state: &Subpath
         return Color::BLACK;
     }
     let pdf_light = || light.pdf_li(&scene.shapes, state.last_p, si.p, si.ng, state.dir);
-    state.throughput * le * emission_mis_weight(scene, light_index, state.last_delta, state.last_pdf, pdf_light)
+    state.throughput
+        * le
+        * emission_mis_weight(scene, light_index, &state.last_receiver(), state.last_delta, state.last_pdf, pdf_light)
 }
 
 /// The camera ray `ray` continued through every area emitter it meets (Mitsuba 3's
@@ -375,11 +409,13 @@ pub fn skip_area_emitters(scene: &Scene, ray: &Ray) -> Ray {
 
 /// MIS weight of emission found by BSDF sampling against next-event estimation (power
 /// heuristic). `pdf_li` is the solid-angle density with which NEE would have chosen the same
-/// point, before the light-selection probability; after a delta lobe NEE could not have.
+/// point, before the light-selection probability (that of choosing `light` at `prev`, the
+/// vertex whose NEE it would have been); after a delta lobe NEE could not have.
 #[inline]
 pub fn emission_mis_weight(
     scene: &Scene,
     light: u32,
+    prev: &Receiver,
     prev_delta: bool,
     prev_pdf: f32,
     pdf_li: impl FnOnce() -> f32,
@@ -387,7 +423,7 @@ pub fn emission_mis_weight(
     if prev_delta {
         1.0
     } else {
-        crate::math::power_heuristic(prev_pdf, scene.light_sampler.pmf(light as usize) * pdf_li())
+        crate::math::power_heuristic(prev_pdf, scene.light_sampler.pmf_at(prev, light as usize) * pdf_li())
     }
 }
 
@@ -467,7 +503,7 @@ pub fn walk(
                 // phase sample's (1), so a surviving photon keeps its flux in media too.
                 let before = start_throughput;
                 state.throughput *= ps.weight;
-                state.last_p = p;
+                state.set_last_point(p);
                 state.last_pdf = ps.pdf;
                 // No next-event estimation in this medium: emission found by phase sampling
                 // takes the whole weight, as after a delta lobe (Mitsuba 3's volpath puts such
@@ -549,7 +585,7 @@ pub fn walk(
         }
         // (Without media a pass-through keeps today's bookkeeping: image hashes unchanged.)
         if vertex || !scene.has_media() {
-            state.last_p = si.p;
+            state.set_last_surface(scene, &si);
             state.last_pdf = bs.pdf;
             state.last_delta = delta;
         }

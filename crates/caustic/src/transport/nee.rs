@@ -1,5 +1,6 @@
 //! Next-event estimation, once for every estimator: choose a light (`Scene::light_sampler`:
-//! lights at infinity by count, finite lights by power, [`crate::light::LightSampler`]), a point on it
+//! lights at infinity by count, finite lights by power, or for the unidirectional estimators
+//! by their importance at the receiver, [`crate::light::LightSampler`]), a point on it
 //! seen from the receiver, weigh the sample with the estimator's own rule and test the segment's
 //! visibility ([`super::visibility`]).
 //!
@@ -25,7 +26,7 @@
 
 use super::visibility::{transmittance_in, transmittance_to_infinity_in, SegmentEnd};
 use crate::geometry::SurfaceInteraction;
-use crate::light::Light;
+use crate::light::{Light, Receiver};
 use crate::math::{warp, Color, Sampler, INV_PI, PI};
 use crate::scene::Scene;
 use glam::{Vec2, Vec3};
@@ -131,12 +132,24 @@ pub fn next_event_in(
 ) -> Color {
     let u_light = sampler.next_1d();
     let u = sampler.next_2d();
-    let Some((light, pmf, _)) = scene.light_sampler.sample(u_light) else {
-        return Color::BLACK;
-    };
     let p = match origin {
         NeeOrigin::Surface(si) => si.p,
         NeeOrigin::Medium(p) => p,
+    };
+    // The unidirectional estimators choose the light by its importance at the receiver; the
+    // bidirectional family by the receiver-free rule its MIS weights assume.
+    let chosen = match strategy {
+        LightStrategy::Native => {
+            let receiver = match origin {
+                NeeOrigin::Surface(si) => scene.receiver(si),
+                NeeOrigin::Medium(p) => Receiver::point(p),
+            };
+            scene.light_sampler.sample_at(&receiver, u_light)
+        }
+        LightStrategy::Area => scene.light_sampler.sample(u_light),
+    };
+    let Some((light, pmf, _)) = chosen else {
+        return Color::BLACK;
     };
     let Some(s) = sample_light(scene, light, pmf, p, strategy, u) else {
         return Color::BLACK;

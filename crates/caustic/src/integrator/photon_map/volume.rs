@@ -381,7 +381,7 @@ impl PhotonMapper {
                 break;
             };
             st.throughput *= bs.weight;
-            st.last_p = si.p;
+            st.set_last_surface(scene, &si);
             st.last_pdf = bs.pdf;
             st.last_delta = bs.flags.intersects(BsdfFlags::DELTA);
             st.medium = shape.target_medium(si.winding_normal(), bs.wo, st.medium);
