@@ -48,6 +48,10 @@ struct Path {
     emission_pmf: f32,
     /// Set for a light at infinity (constant, envmap, directional).
     infinite: Option<Infinite>,
+    /// Set for a light at a point (point, spot): the densities the bidirectional family's
+    /// next-event sample gives it (`LightStrategy::Area`: `pdf_dir` = d², the report's
+    /// convention, and the emission density of the reverse ray), before the pmfs.
+    point: Option<(f32, f32)>,
 }
 
 /// The end of a path on a light at infinity, with the densities the renderer's next-event
@@ -134,6 +138,26 @@ fn random_path(scene: &Scene, k: usize, sampler: &mut Sampler) -> Option<Path> {
             nee_pmf: pmf,
             emission_pmf: scene.emission_sampler.pmf(li),
             infinite: Some(infinite),
+            point: None,
+        });
+    }
+    if matches!(scene.lights[li], Light::Point(_) | Light::Spot(_)) {
+        let ls = sample_light(scene, li, pmf, last.si.p, LightStrategy::Area, sampler.next_2d())?;
+        let bsdf = &scene.bsdfs[scene.shapes[last.si.shape as usize].bsdf as usize];
+        let pdf = bsdf.pdf(TransportMode::Radiance, &last.si, ls.wi);
+        if !ls.is_delta || pdf.is_nan() || pdf <= 0.0 {
+            return None;
+        }
+        return Some(Path {
+            cam: cam.position(),
+            verts,
+            light_p: ls.p,
+            light_n: Vec3::ZERO,
+            light_pdf_pos: 1.0,
+            nee_pmf: pmf,
+            emission_pmf: scene.emission_sampler.pmf(li),
+            infinite: None,
+            point: Some((ls.pdf_dir, ls.pdf_emit)),
         });
     }
     let Light::Area(a) = &scene.lights[li] else { return None };
@@ -152,6 +176,7 @@ fn random_path(scene: &Scene, k: usize, sampler: &mut Sampler) -> Option<Path> {
         nee_pmf: pmf,
         emission_pmf: scene.emission_sampler.pmf(li),
         infinite: None,
+        point: None,
     })
 }
 
@@ -187,7 +212,13 @@ fn weight_sum(scene: &Scene, path: &Path, c: &MisConsts, use_vc: bool, use_vm: b
             cs[k] = st;
             break;
         }
-        let cos_in = if i < k { geo_cos(&si_of(i), dir(i - 1, i)) } else { path.light_n.dot(dir(i - 1, i)).abs() };
+        let cos_in = if i < k {
+            geo_cos(&si_of(i), dir(i - 1, i))
+        } else if path.point.is_some() {
+            1.0 // never used: a camera path cannot hit a point
+        } else {
+            path.light_n.dot(dir(i - 1, i)).abs()
+        };
         mis::on_hit(&mut st, d2(i - 1, i), cos_in, mis::DistanceDensity::VACUUM, c);
         cs[i] = st;
         if i == k {
@@ -205,6 +236,11 @@ fn weight_sum(scene: &Scene, path: &Path, c: &MisConsts, use_vc: bool, use_vm: b
     // Lights at infinity as `EmissionRecord::direct_pdf_a` and SmallVCM's background light:
     // p_direct is the direction's solid-angle density, cos_light = 1.
     let (cos_light, emission_pdf_w, direct_pdf_a, delta_light) = match path.infinite {
+        // A light at a point: position density 1 (delta), emission over directions.
+        None if path.point.is_some() => {
+            let (_, pdf_emit) = path.point.unwrap();
+            (1.0, pdf_emit * emit_pmf, pmf, true)
+        }
         None => {
             let cos_light = path.light_n.dot(dir(k, k - 1)).abs();
             (cos_light, path.light_pdf_pos * cos_light * INV_PI * emit_pmf, path.light_pdf_pos * pmf, false)
@@ -233,6 +269,8 @@ fn weight_sum(scene: &Scene, path: &Path, c: &MisConsts, use_vc: bool, use_vm: b
     // the path is specular; this test covers the modes with connections).
     if use_vc {
         match path.infinite {
+            // Nothing hits a point.
+            None if path.point.is_some() => {}
             None => {
                 let emission_at_hit = path.light_pdf_pos * path.light_n.dot(dir(k - 1, k)).abs() * INV_PI * emit_pmf;
                 sum += mis::weight_hit_light(&cs[k], direct_pdf_a, emission_at_hit, c) as f64;
@@ -251,6 +289,7 @@ fn weight_sum(scene: &Scene, path: &Path, c: &MisConsts, use_vc: bool, use_vm: b
         let wi = dir(k - 1, k);
         let (f, r) = bsdf_of(k - 1).pdfs(TransportMode::Radiance, &si, wi);
         let (direct_pdf_w, e) = match path.infinite {
+            None if path.point.is_some() => path.point.unwrap(),
             None => (path.light_pdf_pos * d2(k - 1, k) / cos_light, path.light_pdf_pos * cos_light * INV_PI),
             Some(inf) => (inf.pdf_dir, inf.pdf_emit),
         };
@@ -340,8 +379,11 @@ fn check(scene_name: &str, use_vc: bool, use_vm: bool, power: f32) {
 
 /// Scenes with area lights, and the lights at infinity of issue 14 §6 (constant, envmap,
 /// directional: SmallVCM's background and directional lights, no area measure at the light),
-/// and an area light beside a constant sky (next-event and emission selection differ).
-const SCENES: [&str; 6] = [
+/// an area light beside a constant sky (next-event and emission selection differ), and the
+/// delta lights at a point (point, spot: no emission hit, position density 1).
+const SCENES: [&str; 8] = [
+    "reference/glass_point.xml",
+    "reference/glass_spot.xml",
     "reference/principled.xml",
     "cornell_glossy.xml",
     "cornell_caustic.xml",
