@@ -658,6 +658,11 @@ fn power_sampler_probabilities_are_proportional_to_power() {
     assert!(LightSampler::power(&[], &[]).sample(0.5).is_none());
 }
 
+/// A constant sky of radiance `r` around a scene of radius 10.
+fn sky(r: f32) -> Light {
+    Light::Constant(ConstantLight { radiance: Color::splat(r), scene_center: Vec3::ZERO, scene_radius: 10.0 })
+}
+
 /// Next-event selection (pbrt-v4's BVHLightSampler rule): each light at infinity with power by
 /// count, the finite lights as one more slot shared by power; zero power is never chosen. On
 /// Mitsuba's `spot_direct` scene (a 0.1 sky and a spot of intensity 5) power alone gave the
@@ -665,9 +670,6 @@ fn power_sampler_probabilities_are_proportional_to_power() {
 #[test]
 fn next_event_sampler_gives_infinite_lights_a_share_by_count() {
     let shapes = emitter(Geometry::Disk(Disk::new(disk_to_world(), false)));
-    let sky = |r: f32| {
-        Light::Constant(ConstantLight { radiance: Color::splat(r), scene_center: Vec3::ZERO, scene_radius: 10.0 })
-    };
     let lights = vec![
         area(Texture::constant(2.0)),
         sky(0.1),
@@ -723,9 +725,7 @@ fn next_event_sampler_gives_infinite_lights_a_share_by_count() {
 #[test]
 fn next_event_sampler_weighs_finite_lights_at_the_receiver() {
     let shapes = emitter(Geometry::Disk(Disk::new(disk_to_world(), false)));
-    let sky = |r: f32| {
-        Light::Constant(ConstantLight { radiance: Color::splat(r), scene_center: Vec3::ZERO, scene_radius: 10.0 })
-    };
+    // The lights of the test above, the point light moved below the disk.
     let lights = vec![
         area(Texture::constant(2.0)),
         sky(0.1),
