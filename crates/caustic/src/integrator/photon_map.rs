@@ -49,6 +49,10 @@
 //! | max_depth (maxDepth)              | -1      | longest camera path in segments (-1: unbounded) |
 //! | rr_depth (rrDepth)                | 5       | Russian roulette for photon paths starts at this depth |
 //! | kernel                            | cone    | `constant`, `cone` (k = 1.1) or `gaussian` |
+//! | caustic_kernel                    | knn     | the caustic map's estimate: `knn` (k = `lookup_size` nearest within `caustic_lookup_radius`, with `kernel`) or `differential` (photon differentials: every photon's own elliptical Epanechnikov kernel, [`crate::photon::differential`]) |
+//! | differential_scale                | 16      | `differential`: factor on every photon's footprint (larger: smoother, more bias); at 1 each footprint is the photon's exact share of the light's rays, which overlaps about one other photon (as noisy as k = 1); 16 was best on glass_ball_focus at 25 k and 250 k photons (bench/RESULTS.md) |
+//! | differential_min_radius           | 0.0001  | `differential`: smallest footprint semi-axis, relative to the scene's bounding-sphere radius |
+//! | differential_max_radius           | 0.025   | `differential`: largest footprint semi-axis, relative to the scene radius (a photon whose footprint is not finite gets it) |
 //! | specular_threshold                | 0.1     | roughness below which a surface is specular; glass (transmission without a diffuse lobe) always is ([`crate::photon::tracer::is_specular`]) |
 //! | direct_visualization              | false   | show the global map's estimate at the first non-specular hit |
 //! | irradiance_cache                  | true    | cache the final gather's irradiance at `diffuse` surfaces ([`super::irradiance_cache`]) |
@@ -123,10 +127,12 @@ use super::irradiance_cache::{CacheProgress, IrradianceCache};
 use crate::bsdf::{Bsdf, BsdfFlags, TransportMode};
 use crate::geometry::{Ray, SurfaceInteraction};
 use crate::math::{Color, Sampler, INV_PI};
+use crate::photon::differential::FootprintPhoton;
 use crate::photon::precomputed::{nearest_irradiance, precompute_irradiance, PRECOMPUTED_STRIDE};
 use crate::photon::tracer::{is_specular, trace_photons, PhotonTraceSettings, TraceProgress};
 use crate::photon::{radiance_estimate, EstimateSettings, KdTree, Kernel, KnnHeap, Photon};
 use crate::scene::Scene;
+use crate::spatial::footprint_bvh::FootprintBvh;
 use crate::transport::{
     emission_mis_weight, escaped_emission_mis, sample_light_mis, walk, MisConsts, SegmentEnding, SubpathState,
     SurfaceVertex, Vertex, Visit,
@@ -166,6 +172,23 @@ pub struct PhotonMapSettings {
     pub volume_estimate: VolumeEstimate,
     /// Ray-marching step in world units (0: the scene radius / 64).
     pub step_size: f32,
+    /// The caustic map's radiance estimate.
+    pub caustic_kernel: CausticKernel,
+    /// `differential`: factor on every photon's footprint.
+    pub differential_scale: f32,
+    /// `differential`: bounds of the footprint's semi-axes, relative to the scene radius.
+    pub differential_min_radius: f32,
+    pub differential_max_radius: f32,
+}
+
+/// The caustic map's radiance estimate (`caustic_kernel`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CausticKernel {
+    /// k nearest photons within `caustic_lookup_radius`, with `kernel` (Jensen 2001).
+    Knn,
+    /// Photon differentials (Schjøth et al. 2007): each photon's own elliptical kernel
+    /// ([`crate::photon::differential`]).
+    Differential,
 }
 
 impl Default for PhotonMapSettings {
@@ -196,6 +219,10 @@ impl Default for PhotonMapSettings {
             volume_lookup_radius: 0.05,
             volume_estimate: VolumeEstimate::Bre,
             step_size: 0.0,
+            caustic_kernel: CausticKernel::Knn,
+            differential_scale: 16.0,
+            differential_min_radius: 1e-4,
+            differential_max_radius: 0.025,
         }
     }
 }
@@ -264,6 +291,9 @@ pub struct PhotonMapper {
     pub settings: PhotonMapSettings,
     global: KdTree<Photon>,
     caustic: KdTree<Photon>,
+    /// With `caustic_kernel = differential`: the caustic photons with their bounded
+    /// footprints, for the per-photon kernel estimate.
+    caustic_footprints: Option<FootprintBvh<FootprintPhoton>>,
     /// The global map's irradiance at every [`PRECOMPUTED_STRIDE`]-th photon
     /// (`precomputed_irradiance`), for gather rays ending on `diffuse` surfaces.
     precomputed: Option<KdTree<Photon>>,
@@ -350,10 +380,26 @@ impl PhotonMapper {
             seed,
             time_limit: control.time_limit.map(|t| t.mul_f64(TRACE_SHARE)),
             volume_photons: settings.volume_photons,
+            photon_differentials: settings.caustic_kernel == CausticKernel::Differential,
             ..PhotonTraceSettings::default()
         };
-        let maps = trace_photons(scene, &trace, 0, control.stop, control.trace_progress);
+        let mut maps = trace_photons(scene, &trace, 0, control.stop, control.trace_progress);
         let r = scene.radius;
+        let caustic_footprints = (settings.caustic_kernel == CausticKernel::Differential).then(|| {
+            let (lo, hi) = (settings.differential_min_radius * r, settings.differential_max_radius * r);
+            let mut footprints = std::mem::take(&mut maps.caustic_footprints);
+            for f in footprints.iter_mut() {
+                f.scale_and_bound(settings.differential_scale, lo, hi);
+            }
+            FootprintBvh::build(footprints)
+        });
+        if caustic_footprints.is_some() && media {
+            maps.warnings.push(
+                "photonmapper: caustic_kernel = differential is not implemented for scenes with media; \
+                 their surfaces take the k-nearest caustic estimate"
+                    .into(),
+            );
+        }
         let global = KdTree::build(maps.global);
         let estimate = EstimateSettings { kernel: settings.kernel, ..EstimateSettings::default() };
         let global_r2 = (settings.global_lookup_radius * r).powi(2);
@@ -382,6 +428,7 @@ impl PhotonMapper {
             precomputed,
             precomputed_depth,
             caustic: KdTree::build(maps.caustic),
+            caustic_footprints,
             global_r2,
             caustic_r2: (settings.caustic_lookup_radius * r).powi(2),
             near_area: std::f32::consts::PI * (settings.global_lookup_radius * r).powi(2),
@@ -461,6 +508,71 @@ impl PhotonMapper {
 
     pub fn caustic_map(&self) -> &KdTree<Photon> {
         &self.caustic
+    }
+
+    /// The caustic photons with their footprints (`caustic_kernel = differential`).
+    pub fn caustic_footprints(&self) -> Option<&FootprintBvh<FootprintPhoton>> {
+        self.caustic_footprints.as_ref()
+    }
+
+    /// The caustic map's radiance estimate at `si` towards `si.wi` (`caustic_kernel`), from
+    /// photons of depth ≤ `max_photon_depth`.
+    pub fn caustic_estimate(&self, si: &SurfaceInteraction, bsdf: &Bsdf, max_photon_depth: u32) -> Color {
+        match &self.caustic_footprints {
+            None => self.estimate(&self.caustic, self.caustic_r2, si, bsdf, max_photon_depth),
+            Some(bvh) => self.differential_estimate(bvh, si, bsdf, max_photon_depth),
+        }
+    }
+
+    /// Photon differentials' estimate (Schjøth et al. 2007): L = Σ f · Φᵢ · Kᵢ(x) over every
+    /// photon whose footprint covers x, each with its own elliptical kernel
+    /// ([`FootprintPhoton::kernel`], ∫ Kᵢ dA = 1). The same normal and depth filters as the
+    /// k-nearest estimate; no minimum photon count (a lone photon's footprint is its own).
+    fn differential_estimate(
+        &self,
+        bvh: &FootprintBvh<FootprintPhoton>,
+        si: &SurfaceInteraction,
+        bsdf: &Bsdf,
+        max_photon_depth: u32,
+    ) -> Color {
+        if max_photon_depth == 0 || bvh.is_empty() {
+            return Color::BLACK;
+        }
+        let n = if si.wi.z >= 0.0 { si.ns() } else { -si.ns() };
+        let est = &self.estimate;
+        if let Bsdf::Diffuse(d) = bsdf {
+            if si.wi.z <= 0.0 {
+                return Color::BLACK;
+            }
+            let mut e = Color::BLACK;
+            bvh.for_each_covering(si.p, |fp| {
+                let p = &fp.photon;
+                if est.accepts(p, n) && p.depth() <= max_photon_depth && si.to_local(p.direction()).z > 1e-4 {
+                    let w = fp.kernel(si.p);
+                    if w > 0.0 {
+                        e += p.flux() * w;
+                    }
+                }
+            });
+            return d.reflectance.eval(si) * e * INV_PI;
+        }
+        // Transmissive surfaces take photons of either side (as the k-nearest estimate).
+        let both_sides = bsdf.flags().intersects(BsdfFlags::TRANSMISSION);
+        let mut l = Color::BLACK;
+        bvh.for_each_covering(si.p, |fp| {
+            let p = &fp.photon;
+            let side = if both_sides { p.normal().dot(n).abs() > est.normal_cos_min } else { est.accepts(p, n) };
+            if !side || p.depth() > max_photon_depth {
+                return;
+            }
+            let w = fp.kernel(si.p);
+            let wo = p.direction();
+            let cos = si.to_local(wo).z.abs();
+            if w > 0.0 && cos > 1e-4 {
+                l += bsdf.eval(TransportMode::Radiance, si, wo) * p.flux() * (w / cos);
+            }
+        });
+        l
     }
 
     /// The volume photon map (empty in scenes without media).
@@ -697,7 +809,7 @@ impl PhotonMapper {
         let light_samples = self.settings.direct_samples.max(1);
         self.count(|c| c.light_samples += light_samples as u64);
         let mut lx = self.direct(scene, si, bsdf, sampler, light_samples);
-        lx += self.estimate(&self.caustic, self.caustic_r2, si, bsdf, limit);
+        lx += self.caustic_estimate(si, bsdf, limit);
         let cached = match (self.cache_for(depth), bsdf) {
             (Some(cache), Bsdf::Diffuse(d)) => {
                 if si.wi.z > 0.0 {

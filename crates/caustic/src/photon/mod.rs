@@ -25,6 +25,7 @@
 //! assert!(l.r > 0.0);
 //! ```
 
+pub mod differential;
 pub mod estimate;
 pub mod precomputed;
 pub mod projection;

@@ -3,6 +3,7 @@
 //! spheres subtend from the emission point, and weighted by the mixture's density. Moved out
 //! of [`super::tracer`], which emits through [`ProjectionMap`] when the caustic map is traced.
 
+use super::differential::EmissionSpread;
 use super::tracer::is_specular;
 use crate::bsdf::Bsdf;
 use crate::geometry::Ray;
@@ -254,7 +255,8 @@ impl ProjectionMap {
     }
 
     /// Samples a projected emission ray of light `light_index`: (ray, Φ₀ before light selection,
-    /// i.e. Le·|cos|/(pdf_pos·pdf_dir)). `None` is a path of zero flux.
+    /// i.e. Le·|cos|/(pdf_pos·pdf_dir), and the densities for photon differentials). `None` is a
+    /// path of zero flux.
     pub(super) fn sample_emission(
         &self,
         scene: &Scene,
@@ -262,12 +264,12 @@ impl ProjectionMap {
         u_pos: Vec2,
         u_sel: f32,
         u_dir: Vec2,
-    ) -> Option<(Ray, Color)> {
+    ) -> Option<(Ray, Color, EmissionSpread)> {
         match light {
             Light::Point(l) => {
                 let e = EmissionPoint { p: l.position, n: None, own_shape: None, spot: None };
                 let (d, pdf) = self.sample_direction(&e, u_sel, u_dir)?;
-                Some((Ray::new(l.position, d), l.intensity / pdf))
+                Some((Ray::new(l.position, d), l.intensity / pdf, point_spread(pdf)))
             }
             Light::Spot(l) => {
                 let e =
@@ -276,7 +278,7 @@ impl ProjectionMap {
                 if !(l.falloff(l.frame.to_local(d)) > 0.0) {
                     return None;
                 }
-                Some((Ray::new(l.position, d), l.emitted(d, pdf)))
+                Some((Ray::new(l.position, d), l.emitted(d, pdf), point_spread(pdf)))
             }
             Light::Projector(l) => {
                 // The cones towards the targets cover them; the frustum only zeroes intensity.
@@ -286,7 +288,7 @@ impl ProjectionMap {
                 if intensity.is_black() {
                     return None;
                 }
-                Some((Ray::new(l.position, d), intensity / pdf))
+                Some((Ray::new(l.position, d), intensity / pdf, point_spread(pdf)))
             }
             Light::Area(l) => {
                 let shape = scene.shapes.get(l.shape as usize)?;
@@ -301,7 +303,8 @@ impl ProjectionMap {
                     return None; // back side of a one-sided emitter: weight 0
                 }
                 let o = crate::geometry::offset_ray_origin(ps.p, ps.n, d);
-                Some((Ray::new(o, d), l.radiance.eval(ps.uv) * (cos / (ps.pdf * pdf))))
+                let spread = EmissionSpread { n: ps.n, pdf_pos: Some(ps.pdf), pdf_dir: Some(pdf) };
+                Some((Ray::new(o, d), l.radiance.eval(ps.uv) * (cos / (ps.pdf * pdf)), spread))
             }
             Light::Directional(l) => {
                 let d = l.direction;
@@ -334,14 +337,25 @@ impl ProjectionMap {
                 let pdf_pos = count as f32 / total;
                 // Same plane as the unprojected origin (light::infinite_emission_origin).
                 let o = l.scene_center - d * l.scene_radius + frame.s * x.x + frame.t * x.y;
-                Some((Ray::new(o, d), l.irradiance / pdf_pos))
+                let spread = EmissionSpread { n: d, pdf_pos: Some(pdf_pos), pdf_dir: None };
+                Some((Ray::new(o, d), l.irradiance / pdf_pos, spread))
             }
             Light::Constant(_) | Light::Envmap(_) => {
                 let es = light.sample_emission(&scene.shapes, u_pos, u_dir)?;
-                Some((es.ray, es.weight))
+                let spread = EmissionSpread {
+                    n: es.n,
+                    pdf_pos: (!es.delta_pos).then_some(es.pdf_pos),
+                    pdf_dir: (!es.delta_dir).then_some(es.pdf_dir),
+                };
+                Some((es.ray, es.weight, spread))
             }
         }
     }
+}
+
+/// A light with one position: only the direction spreads.
+fn point_spread(pdf_dir: f32) -> EmissionSpread {
+    EmissionSpread { n: Vec3::ZERO, pdf_pos: None, pdf_dir: Some(pdf_dir) }
 }
 
 #[cfg(test)]

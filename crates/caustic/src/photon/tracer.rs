@@ -14,6 +14,7 @@
 //! | `time_limit`         | none      | stop after the batch during which this much time has elapsed |
 //! | `seed`               | 0         | with the pass number, the key of every path's random numbers |
 //! | `projection_maps`    | true      | emit caustic-map photons only towards specular shapes ([`ProjectionMap`]) |
+//! | `photon_differentials` | false   | caustic photons carry photon differentials and are also stored with their elliptical footprint ([`PhotonMaps::caustic_footprints`], [`super::differential`]) |
 //!
 //! **Emission.** A light is chosen in proportion to power (`Scene::emission_sampler`), then
 //! [`Light::sample_emission`] gives a ray and the weight Le·|cos θ|/(pdf_pos·pdf_dir); the path
@@ -86,7 +87,9 @@
 //! progressive integrators take direct light from next-event estimation) and divides fluxes
 //! by N.
 
+use super::differential::{Ellipse, EmissionSpread, FootprintPhoton, PhotonDifferential};
 use crate::bsdf::{Bsdf, BsdfFlags, TransportMode};
+use crate::geometry::SurfaceInteraction;
 use crate::math::{capacity_with_headroom, Color, Sampler};
 use crate::photon::projection::ProjectionMap;
 use crate::photon::record::Photon;
@@ -125,6 +128,8 @@ pub struct PhotonTraceSettings {
     pub projection_maps: bool,
     /// Photons wanted in the volume map (0: none; module documentation, "Media").
     pub volume_photons: usize,
+    /// Trace photon differentials for the caustic map ([`super::differential`]).
+    pub photon_differentials: bool,
 }
 
 impl Default for PhotonTraceSettings {
@@ -141,6 +146,7 @@ impl Default for PhotonTraceSettings {
             seed: 0,
             projection_maps: true,
             volume_photons: 0,
+            photon_differentials: false,
         }
     }
 }
@@ -199,6 +205,9 @@ pub struct TraceProgress {
 pub struct PhotonMaps {
     pub global: Vec<Photon>,
     pub caustic: Vec<Photon>,
+    /// With `photon_differentials`: the caustic photons again, in the same order, each with
+    /// its footprint (semi-axes already scaled to the map's emission count, unbounded).
+    pub caustic_footprints: Vec<FootprintPhoton>,
     /// Photons at medium collisions of depth ≥ 2 (module documentation, "Media"); their
     /// normal is their direction.
     pub volume: Vec<Photon>,
@@ -289,6 +298,8 @@ impl StatSums {
 struct ChunkBuffer {
     global: Vec<Photon>,
     caustic: Vec<Photon>,
+    /// With photon differentials: `caustic` with footprints (same length).
+    caustic_footprints: Vec<FootprintPhoton>,
     volume: Vec<Photon>,
     /// Per path: end offsets of its photons in `global`, `caustic` and `volume`.
     path_ends: Vec<(u32, u32, u32)>,
@@ -318,6 +329,7 @@ impl ChunkBuffer {
     fn clear(&mut self) {
         self.global.clear();
         self.caustic.clear();
+        self.caustic_footprints.clear();
         self.volume.clear();
         self.path_ends.clear();
         self.stats = StatSums::default();
@@ -344,6 +356,8 @@ struct MapFill {
     wanted: usize,
     cap: u64,
     photons: Vec<Photon>,
+    /// The photons with footprints (photon differentials; empty otherwise).
+    footprints: Vec<FootprintPhoton>,
     emitted: u64,
     done: bool,
 }
@@ -354,16 +368,17 @@ impl MapFill {
         // The last path may overshoot `wanted` by a few photons: room for them up front, so a
         // full map is never reallocated (a copy would briefly double its memory).
         let photons = Vec::with_capacity(if wanted == 0 { 0 } else { wanted + MAP_SLACK });
-        MapFill { name, wanted, cap, photons, emitted: 0, done: wanted == 0 }
+        MapFill { name, wanted, cap, photons, footprints: Vec::new(), emitted: 0, done: wanted == 0 }
     }
 
     /// Takes one path's photons (whole paths only) and counts the path as emitted.
     #[inline]
-    fn take_path(&mut self, photons: &[Photon], warnings: &mut Vec<String>) {
+    fn take_path(&mut self, photons: &[Photon], footprints: &[FootprintPhoton], warnings: &mut Vec<String>) {
         if self.done {
             return;
         }
         self.emitted += 1;
+        self.footprints.extend_from_slice(footprints);
         if self.photons.len() + photons.len() > self.photons.capacity() {
             // Only the last path crosses `wanted`: grow by what it needs (no doubling of a
             // full map's memory).
@@ -387,14 +402,25 @@ impl MapFill {
     }
 
     /// Divides every photon's flux by the emission count (see the module documentation).
-    fn finish(mut self) -> (Vec<Photon>, u64) {
+    fn finish(self) -> (Vec<Photon>, u64) {
+        self.finish_with_footprints().0
+    }
+
+    /// [`MapFill::finish`], and the footprints with the same fluxes and their semi-axes scaled
+    /// from the shares of one emitted path to those of `emitted` ([`super::differential`]).
+    fn finish_with_footprints(mut self) -> ((Vec<Photon>, u64), Vec<FootprintPhoton>) {
         if self.emitted > 0 {
             let s = (1.0 / self.emitted as f64) as f32;
             for p in self.photons.iter_mut() {
                 *p = Photon::new(p.position, p.direction(), p.normal(), p.flux() * s, p.depth());
             }
+            let r = (1.0 / (self.emitted as f64).sqrt()) as f32;
+            for (f, p) in self.footprints.iter_mut().zip(&self.photons) {
+                f.photon = *p;
+                f.scale_and_bound(r, 0.0, f32::INFINITY);
+            }
         }
-        (self.photons, self.emitted)
+        ((self.photons, self.emitted), self.footprints)
     }
 }
 
@@ -485,11 +511,12 @@ pub fn trace_photons(
                 let (mut g0, mut c0, mut v0) = (0usize, 0usize, 0usize);
                 for &(g1, c1, v1) in &buf.path_ends {
                     let (g1, c1, v1) = (g1 as usize, c1 as usize, v1 as usize);
-                    global.take_path(&buf.global[g0..g1], &mut warnings);
+                    global.take_path(&buf.global[g0..g1], &[], &mut warnings);
                     if projection.is_none() {
-                        caustic.take_path(&buf.caustic[c0..c1], &mut warnings);
+                        let fp = buf.caustic_footprints.get(c0..c1).unwrap_or(&[]);
+                        caustic.take_path(&buf.caustic[c0..c1], fp, &mut warnings);
                     }
-                    volume.take_path(&buf.volume[v0..v1], &mut warnings);
+                    volume.take_path(&buf.volume[v0..v1], &[], &mut warnings);
                     (g0, c0, v0) = (g1, c1, v1);
                 }
             }
@@ -507,7 +534,8 @@ pub fn trace_photons(
                 projected_sums.merge(&buf.stats);
                 let mut c0 = 0usize;
                 for &(_, c1, _) in &buf.path_ends {
-                    caustic.take_path(&buf.caustic[c0..c1 as usize], &mut warnings);
+                    let fp = buf.caustic_footprints.get(c0..c1 as usize).unwrap_or(&[]);
+                    caustic.take_path(&buf.caustic[c0..c1 as usize], fp, &mut warnings);
                     c0 = c1 as usize;
                 }
             }
@@ -528,11 +556,12 @@ pub fn trace_photons(
     let stats = sums.stats(paths);
     let projected_stats = projected_sums.stats(projected_paths);
     let (global, global_emitted) = global.finish();
-    let (caustic, caustic_emitted) = caustic.finish();
+    let ((caustic, caustic_emitted), caustic_footprints) = caustic.finish_with_footprints();
     let (volume, volume_emitted) = volume.finish();
     PhotonMaps {
         global,
         caustic,
+        caustic_footprints,
         volume,
         global_emitted,
         caustic_emitted,
@@ -584,12 +613,17 @@ fn trace_path(
     let stream = if matches!(emission, Emission::Projected(_)) { PROJECTED_KEY_BIT } else { 0 };
     let mut sampler = Sampler::new(settings.seed, pass, index as u32, (index >> 32) as u32 | stream);
     // An emitted path with zero flux returns here (it still counts as emitted).
-    let (ray, flux, medium) = match emission {
+    let (ray, flux, medium, spread) = match emission {
         Emission::Unprojected => {
             let Some(e) = sample_emission(scene, &mut sampler) else {
                 return;
             };
-            (e.ray, e.flux, e.medium)
+            let spread = EmissionSpread {
+                n: e.n,
+                pdf_pos: (!e.delta_pos).then_some(e.pdf_pos),
+                pdf_dir: (!e.delta_dir).then_some(e.pdf_dir),
+            };
+            (e.ray, e.flux, e.medium, spread)
         }
         Emission::Projected(map) => {
             let (light_index, pmf, _) = map.lights.sample_discrete(sampler.next_1d());
@@ -602,10 +636,10 @@ fn trace_path(
             let Some(light) = scene.lights.get(light_index) else {
                 return;
             };
-            let Some((ray, weight)) = map.sample_emission(scene, light, u_pos, u_sel, u_dir) else {
+            let Some((ray, weight, spread)) = map.sample_emission(scene, light, u_pos, u_sel, u_dir) else {
                 return;
             };
-            (ray, weight / pmf, emission_medium(scene, light_index, &ray))
+            (ray, weight / pmf, emission_medium(scene, light_index, &ray), spread)
         }
     };
     if !flux.is_valid() || flux.is_black() {
@@ -632,6 +666,12 @@ fn trace_path(
     let mut specular_bounces = 0u32;
     let (mut prev_depth, mut prev_specular) = (1u32, false);
     let mut vertices = 0u32;
+    // Photon differentials of a possible caustic path ([`super::differential`]), and the last
+    // specular vertex, whose scattering is applied once the next vertex shows its outgoing
+    // direction.
+    let mut differential = (settings.photon_differentials && needs.caustic)
+        .then(|| PhotonDifferential::from_emission(ray.o, ray.d, &spread));
+    let mut pending: Option<SurfaceInteraction> = None;
     // Flux accounting per event (module documentation): the flux that arrived at the last
     // vertex, and whether that vertex was in a medium.
     let mut arrived: Option<(Color, bool)> = None;
@@ -675,6 +715,7 @@ fn trace_path(
                         buf.stats.stored_volume.add(st.throughput);
                     }
                     only_specular = false;
+                    differential = None;
                     (prev_depth, prev_specular) = (depth, false);
                     if !(needs.global || needs.volume) || depth >= max_depth || vertices >= MAX_BOUNCES {
                         return Visit::Stop;
@@ -684,6 +725,16 @@ fn trace_path(
             };
             if depth > prev_depth && prev_specular {
                 specular_bounces += 1;
+            }
+            if let Some(df) = differential.as_mut() {
+                if let Some(psi) = pending.take() {
+                    // A scattering happened there (not a pass-through): out along `st.dir`.
+                    if depth > prev_depth {
+                        let shape = &scene.shapes[psi.shape as usize];
+                        df.scatter(shape, &psi, &scene.bsdfs[shape.bsdf as usize], st.dir);
+                    }
+                }
+                df.transfer(si.p, si.ng);
             }
             let specular = is_specular(bsdf, settings.specular_threshold);
             let flux = st.throughput;
@@ -696,11 +747,19 @@ fn trace_path(
                 buf.stats.stored_global.add(flux);
                 if caustic_path {
                     if needs.caustic {
-                        buf.caustic.push(Photon::new(si.p, wi, si.ns(), flux, depth));
+                        let photon = Photon::new(si.p, wi, si.ns(), flux, depth);
+                        buf.caustic.push(photon);
+                        if let Some(df) = &differential {
+                            // A footprint that is not finite is bounded later (the largest).
+                            let inf = Ellipse { major: si.dp_du, a: f32::INFINITY, b: f32::INFINITY };
+                            let e = df.footprint(si.ng).unwrap_or(inf);
+                            buf.caustic_footprints.push(FootprintPhoton::new(photon, &e));
+                        }
                     }
                     buf.stats.stored_caustic.add(flux);
                 }
                 only_specular = false;
+                differential = None;
                 if !(needs.global || needs.volume) {
                     // Only the caustic map is filling and this path can add nothing more to it.
                     return Visit::Stop;
@@ -708,6 +767,9 @@ fn trace_path(
             }
             if depth >= max_depth || vertices >= MAX_BOUNCES {
                 return Visit::Stop;
+            }
+            if specular && differential.is_some() {
+                pending = Some(*si);
             }
             (prev_depth, prev_specular) = (depth, specular);
             Visit::Continue
@@ -883,7 +945,15 @@ mod tests {
     #[test]
     fn rescaling_keeps_photons_and_divides_flux() {
         let p = Photon::new(glam::Vec3::ONE, glam::Vec3::Y, glam::Vec3::Y, Color::new(3.0, 2.0, 1.0), 2);
-        let fill = MapFill { name: "global", wanted: 1, cap: 10, photons: vec![p], emitted: 4, done: true };
+        let fill = MapFill {
+            name: "global",
+            wanted: 1,
+            cap: 10,
+            photons: vec![p],
+            footprints: Vec::new(),
+            emitted: 4,
+            done: true,
+        };
         let (photons, emitted) = fill.finish();
         assert_eq!(emitted, 4);
         let q = photons[0];

@@ -145,7 +145,7 @@ impl PhotonMapper {
                         }
                         near += throughput * self.direct(scene, si, bsdf, sampler, 1);
                         let limit = self.photon_depth_limit(depth);
-                        near += throughput * self.estimate(&self.caustic, self.caustic_r2, si, bsdf, limit);
+                        near += throughput * self.caustic_estimate(si, bsdf, limit);
                         // The walk samples the BSDF (no sample: the chain ends with `near`).
                         after_near = true;
                         origin = si.p;

@@ -47,6 +47,27 @@ impl PhotonMapSettings {
                 return Err(p.error(format!("unknown volume_estimate '{other}' (expected raymarch or bre)")));
             }
         };
+        let caustic_kernel = match p.string("caustic_kernel", "knn")?.as_str() {
+            "knn" => super::CausticKernel::Knn,
+            "differential" => super::CausticKernel::Differential,
+            other => {
+                return Err(p.error(format!("unknown caustic_kernel '{other}' (expected knn or differential)")));
+            }
+        };
+        let differential_scale = float("differential_scale", "differential_scale", d.differential_scale)?;
+        if !(differential_scale > 0.0) {
+            return Err(p.error(format!("differential_scale is {differential_scale}; expected a finite value > 0")));
+        }
+        let differential_min_radius =
+            float("differential_min_radius", "differential_min_radius", d.differential_min_radius)?;
+        let differential_max_radius =
+            float("differential_max_radius", "differential_max_radius", d.differential_max_radius)?;
+        if !(differential_max_radius > 0.0 && differential_min_radius <= differential_max_radius) {
+            return Err(p.error(format!(
+                "differential_min_radius {differential_min_radius} and differential_max_radius \
+                 {differential_max_radius}: expected 0 ≤ min ≤ max and max > 0"
+            )));
+        }
         let max = u32::MAX as i64;
         Ok(PhotonMapSettings {
             global_photons: int("global_photons", "globalPhotons", d.global_photons as i64, 0, max)? as usize,
@@ -80,6 +101,10 @@ impl PhotonMapSettings {
             volume_lookup_radius: float("volume_lookup_radius", "volumeLookupRadius", d.volume_lookup_radius)?,
             volume_estimate,
             step_size: float("step_size", "stepSize", d.step_size)?,
+            caustic_kernel,
+            differential_scale,
+            differential_min_radius,
+            differential_max_radius,
         })
     }
 }
