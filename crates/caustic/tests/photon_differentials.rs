@@ -182,6 +182,8 @@ fn caustic_only(kernel: CausticKernel, min_radius: f32) -> PhotonMapSettings {
         glossy_samples: 0,
         irradiance_cache: false,
         caustic_kernel: kernel,
+        // Below the default 16: fewer overlapping footprints per query keep the test fast.
+        differential_scale: 4.0,
         differential_min_radius: min_radius,
         ..Default::default()
     }
