@@ -1,7 +1,7 @@
 //! Checkpoint files: a progressive render's full state plus what is needed to rebuild the job
 //! (scene file, defines, settings), written atomically.
 //!
-//! Format (version 3: version 2 and `footprint_scale`; version 2: version 1 and the `hide_emitters` byte), every number little-endian, floats as raw IEEE bits so that a resume
+//! Format (version 4: version 3 and the `estimate` byte; version 3: version 2 and `footprint_scale`; version 2: version 1 and the `hide_emitters` byte), every number little-endian, floats as raw IEEE bits so that a resume
 //! continues from exactly the same numbers:
 //!
 //! | bytes | content |
@@ -9,7 +9,7 @@
 //! | 8 | magic `CAUSTCKP` |
 //! | 4 | version (u32) |
 //! | 8 | total file length in bytes, checksum included (u64) |
-//! | … | meta: scene path (option string), scene hash (u64), defines (u32 count, string pairs), integrator override (option string), settings (method u8, photons_per_pass u64, initial_radius f32, alpha f32, max_depth i32, rr_depth i32, passes i64, ppm_samples u32, eye_samples u32, specular_threshold f32, hide_emitters u8, footprint_scale f32) |
+//! | … | meta: scene path (option string), scene hash (u64), defines (u32 count, string pairs), integrator override (option string), settings (method u8, photons_per_pass u64, initial_radius f32, alpha f32, max_depth i32, rr_depth i32, passes i64, ppm_samples u32, eye_samples u32, specular_threshold f32, hide_emitters u8, footprint_scale f32, estimate u8: 0 gather, 1 splat) |
 //! | … | state: method u8, width u32, height u32, slots_per_pixel u32, seed u64, passes u32, photons_emitted u64, elapsed_secs f64, radius2 f64, then `ld`, `tau` (u64 count, count × 3 f64), `n`, `r2` (u64 count, count f64) |
 //! | 8 | FNV-1a 64 of every byte before it |
 //!
@@ -18,11 +18,11 @@
 //! none (pppm keeps only `ld`).
 
 use super::engine::ProgressiveState;
-use super::{ProgressiveMethod, ProgressiveSettings};
+use super::{PhotonEstimate, ProgressiveMethod, ProgressiveSettings};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-pub const CHECKPOINT_VERSION: u32 = 3;
+pub const CHECKPOINT_VERSION: u32 = 4;
 
 const MAGIC: &[u8; 8] = b"CAUSTCKP";
 /// Magic, version and total length.
@@ -156,6 +156,7 @@ fn encode(s: &mut impl Sink, meta: &CheckpointMeta, st: &ProgressiveState, total
     s.put(&p.specular_threshold.to_bits().to_le_bytes())?;
     s.put(&[p.hide_emitters as u8])?;
     s.put(&p.footprint_scale.to_bits().to_le_bytes())?;
+    s.put(&[(p.estimate == PhotonEstimate::Splat) as u8])?;
 
     s.put(&[method_code(st.method)])?;
     s.put(&st.width.to_le_bytes())?;
@@ -387,7 +388,8 @@ pub fn decode(bytes: &[u8], path: &Path) -> Result<(CheckpointMeta, ProgressiveS
     let mut r = Reader::new(bytes, MAGIC.len(), path.display());
     let version = r.u32("version")?;
     // Version 1 is version 2 without the hide_emitters byte (it was always off then), version
-    // 2 is version 3 without footprint_scale (always 0 then).
+    // 2 is version 3 without footprint_scale (always 0 then), version 3 is version 4 without
+    // the estimate byte (always gather then).
     if !(1..=CHECKPOINT_VERSION).contains(&version) {
         return Err(format!(
             "{file}: unsupported checkpoint version {version} (this caustic reads versions 1 to {CHECKPOINT_VERSION})"
@@ -442,6 +444,11 @@ pub fn decode(bytes: &[u8], path: &Path) -> Result<(CheckpointMeta, ProgressiveS
         specular_threshold: r.f32("specular_threshold")?,
         hide_emitters: version >= 2 && r.u8("hide_emitters")? != 0,
         footprint_scale: if version >= 3 { r.f32("footprint_scale")? } else { 0.0 },
+        estimate: match if version >= 4 { r.u8("estimate")? } else { 0 } {
+            0 => PhotonEstimate::Gather,
+            1 => PhotonEstimate::Splat,
+            v => return Err(format!("{file}: unknown estimate code {v} (expected 0 gather or 1 splat)")),
+        },
     };
 
     let method = r.method("state method")?;

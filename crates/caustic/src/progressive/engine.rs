@@ -26,6 +26,14 @@
 //! `integrator::photon_map`). Each slot is gathered by one thread in the grid's fixed order, so
 //! a pass is bit-identical for any thread count.
 //!
+//! **Splat** (`estimate = splat`, [`super::splat`]): the same sums the other way round. Each
+//! slot's visible point and radius are found first (the first camera sample's eye path, kept
+//! with its sampler so that its direct light continues exactly as in the fused loop; ppm's
+//! fixed points), the photons (in trace order, no photon grid) are splatted into a grid over
+//! the visible points with the same kernel ([`Receiver`], shared with the gather), and the
+//! fused loop then takes each slot's Σ and M from the splat. M, the radii and the eye side are
+//! bit-identical to the gather's; Φ differs by the order of its f32 sum.
+//!
 //! **Updates** (photon fluxes are already divided by the paths of their pass):
 //! * ppm / sppm (Hachisuka et al. 2008, eqs. 6–11; Hachisuka & Jensen 2009, §4):
 //!   if M > 0: N' = N + αM, R'² = R²·N'/(N + M), τ' = (τ + Φ)·R'²/R²;
@@ -56,7 +64,8 @@
 //! have reached their peak size.
 
 use super::footprint::{camera_differential, initial_radius_from_footprint, pixel_footprint, scatter, surface_frame};
-use super::{ProgressiveMethod, ProgressiveSettings};
+use super::splat::SplatBuffers;
+use super::{PhotonEstimate, ProgressiveMethod, ProgressiveSettings};
 use crate::bsdf::{Bsdf, BsdfFlags, TransportMode};
 use crate::film::FilterSampler;
 use crate::geometry::differential::{RayDifferential, SurfaceFrame};
@@ -69,7 +78,7 @@ use crate::scene::Scene;
 use crate::spatial::HashGrid;
 use crate::transport::emission_mis_weight;
 use crate::transport::{walk, MisConsts, SegmentEnding, SubpathState, SurfaceVertex, Vertex, Visit, WalkSettings};
-use glam::Vec2;
+use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
@@ -201,6 +210,19 @@ struct VisiblePoint {
     footprint: f32,
 }
 
+/// `estimate = splat`: one slot's eye side, found before the photons are splatted.
+#[derive(Clone, Debug)]
+struct EyeSlot {
+    /// sppm/pppm: the first camera sample's eye path (ppm: unused, its hit points are fixed).
+    hit: EyeHit,
+    /// sppm/pppm: that sample's sampler after `trace_eye`, which its direct light continues.
+    sampler: Sampler,
+    /// The slot's radius² for this pass.
+    r2: f64,
+    /// The slot's visible point in the splat's point list (`u32::MAX`: none).
+    point: u32,
+}
+
 /// What an eye path found: the emission on its way and its visible point, if any.
 #[derive(Clone, Copy, Debug, Default)]
 struct EyeHit {
@@ -225,6 +247,11 @@ pub struct ProgressiveRenderer<'s> {
     photon_buffers: PhotonPassBuffers,
     /// Camera samples are drawn from the film's filter (a per-pixel estimator cannot splat).
     filter: FilterSampler,
+    /// `estimate = splat`: the slots' eye side, the visible points' kernels and the splat's
+    /// grid and sums ([`super::splat`]), reused every pass.
+    eye_slots: Vec<EyeSlot>,
+    receivers: Vec<Receiver>,
+    splat: SplatBuffers,
 }
 
 /// α as used by the engine: values outside (0, 1] are clamped into it, NaN becomes 2/3 (the
@@ -333,6 +360,9 @@ impl<'s> ProgressiveRenderer<'s> {
             sorted: Vec::new(),
             grid: HashGrid::new(),
             photon_buffers: PhotonPassBuffers::new(),
+            eye_slots: Vec::new(),
+            receivers: Vec::new(),
+            splat: SplatBuffers::default(),
         }
     }
 
@@ -411,13 +441,17 @@ impl<'s> ProgressiveRenderer<'s> {
         };
         trace_photon_pass(scene, &photon_settings, pass, &mut self.photons, &mut self.photon_buffers, stop)?;
 
-        let cell = (2.0 * self.mean_active_radius()) as f32;
-        self.grid.build_from(&self.photons, |p| p.position, cell.max(1e-6 * scene.radius));
-        // Keep the sorted copy's capacity in step with the photon buffer's (which grows by
-        // 1/8 when a pass stores more than ever before), so it reallocates as rarely.
-        self.sorted.clear();
-        self.sorted.reserve(self.photons.capacity());
-        self.grid.gather(&self.photons, &mut self.sorted);
+        if self.settings.estimate == PhotonEstimate::Gather {
+            let cell = (2.0 * self.mean_active_radius()) as f32;
+            self.grid.build_from(&self.photons, |p| p.position, cell.max(1e-6 * scene.radius));
+            // Keep the sorted copy's capacity in step with the photon buffer's (which grows by
+            // 1/8 when a pass stores more than ever before), so it reallocates as rarely.
+            self.sorted.clear();
+            self.sorted.reserve(self.photons.capacity());
+            self.grid.gather(&self.photons, &mut self.sorted);
+        } else {
+            self.eye_and_splat(&eye, pass);
+        }
 
         self.update(&eye, pass);
 
@@ -460,6 +494,9 @@ impl<'s> ProgressiveRenderer<'s> {
             + self.grid.memory_bytes()
             + self.photon_buffers.memory_bytes()
             + self.fixed.capacity() * std::mem::size_of::<EyeHit>()
+            + self.eye_slots.capacity() * std::mem::size_of::<EyeSlot>()
+            + self.receivers.capacity() * std::mem::size_of::<Receiver>()
+            + self.splat.memory_bytes()
     }
 
     /// Mean radius of the slots that have received photons (all slots when none has; pppm:
@@ -507,37 +544,162 @@ impl<'s> ProgressiveRenderer<'s> {
         self.fixed_ready = true;
     }
 
-    /// The eye pass (sppm, pppm) or the fixed points' NEE (ppm), the gather and the update,
-    /// fused per pixel: each slot is computed by one thread in a fixed order.
+    /// `estimate = splat`, before [`Self::update`]: each slot's visible point and radius for
+    /// this pass, then the photons splatted into them ([`super::splat`]).
+    fn eye_and_splat(&mut self, eye: &EyeSettings, pass: u32) {
+        self.collect_visible_points(eye, pass);
+        self.splat_photons();
+    }
+
+    /// Each slot's visible point and radius for this pass (sppm/pppm: its first camera
+    /// sample, kept with its sampler so that the update continues it exactly as the gather
+    /// does; ppm: the fixed hit point), and the list of visible points with their radii and
+    /// kernels that the splat reads.
+    fn collect_visible_points(&mut self, eye: &EyeSettings, pass: u32) {
+        let scene = self.scene;
+        let method = self.state.method;
+        let (w, seed) = (self.state.width, self.state.seed);
+        let k = self.state.slots_per_pixel.max(1) as usize;
+        let radius = SlotRadius::new(scene, &self.settings, &self.state, eye, pass);
+        let n_slots = self.state.slots();
+        if self.eye_slots.len() != n_slots {
+            let blank = EyeSlot { hit: EyeHit::default(), sampler: Sampler::new(0, 0, 0, 0), r2: 0.0, point: u32::MAX };
+            self.eye_slots.resize(n_slots, blank);
+        }
+        let (fixed, filter, st) = (&self.fixed[..], &self.filter, &self.state);
+        self.eye_slots.par_chunks_mut(k).enumerate().for_each(|(pixel, slots)| {
+            for (s, e) in slots.iter_mut().enumerate() {
+                let slot = pixel * k + s;
+                let base = if method == ProgressiveMethod::Pppm { radius.pass_r2 } else { st.r2[slot] };
+                let vp = match method {
+                    ProgressiveMethod::Ppm => fixed[slot].point,
+                    ProgressiveMethod::Sppm | ProgressiveMethod::Pppm => {
+                        let (hit, sampler) = trace_camera_sample(scene, eye, filter, seed, pass, w, pixel, 0);
+                        (e.hit, e.sampler) = (hit, sampler);
+                        hit.point
+                    }
+                };
+                e.r2 = vp.as_ref().map_or(base, |vp| radius.r2(vp, base, st.n[slot]));
+            }
+        });
+        let (points, receivers) = (&mut self.splat.points, &mut self.receivers);
+        points.clear();
+        receivers.clear();
+        for (slot, e) in self.eye_slots.iter_mut().enumerate() {
+            let vp = if method == ProgressiveMethod::Ppm { &fixed[slot].point } else { &e.hit.point };
+            e.point = u32::MAX;
+            if let Some(vp) = vp {
+                e.point = points.len() as u32;
+                // The radius the gather queries with.
+                points.push((vp.si.p, (e.r2 as f32).sqrt()));
+                receivers.push(Receiver::new(scene, vp, eye.max_depth));
+            }
+        }
+    }
+
+    /// Splats the pass's photons into the visible points [`Self::collect_visible_points`]
+    /// listed: `splat.sums`/`splat.counts` per point.
+    fn splat_photons(&mut self) {
+        let scene = self.scene;
+        self.splat.grid.build(&self.splat.points);
+        let receivers = &self.receivers[..];
+        self.splat.splat(&self.photons, |i, p| {
+            let r = &receivers[i as usize];
+            r.contribution(&scene.bsdfs[r.bsdf as usize], p)
+        });
+    }
+
+    /// Benchmarks (`benches/photon_splat.rs`, issue 18): traces the photons and the visible
+    /// points of the next pass without running it (the state is unchanged), so that
+    /// [`Self::estimate_prepared`] can time the gather and the splat on the same photons and
+    /// visible points.
+    pub fn prepare_estimate(&mut self) {
+        let eye = EyeSettings::new(&self.settings);
+        let pass = self.state.passes;
+        if self.state.method == ProgressiveMethod::Ppm && !self.fixed_ready {
+            self.trace_fixed_points(&eye);
+        }
+        let photon_settings = PhotonPassSettings {
+            paths: self.settings.photons_per_pass,
+            max_depth: if self.settings.max_depth < 0 { -1 } else { (self.settings.max_depth - 1).max(0) },
+            rr_depth: self.settings.rr_depth.max(1),
+            specular_threshold: self.settings.specular_threshold,
+            seed: self.state.seed,
+            batch_paths: BATCH_PATHS,
+        };
+        trace_photon_pass(self.scene, &photon_settings, pass, &mut self.photons, &mut self.photon_buffers, None);
+        self.collect_visible_points(&eye, pass);
+    }
+
+    /// The photon estimate of every visible point [`Self::prepare_estimate`] traced, by
+    /// `estimate` (gather: build the photon grid and query it at each point; splat: build the
+    /// visible-point grid and splat each photon), whole, as a pass runs it. Returns
+    /// (Σ M over the points, Σ of the flux sums' channel means): equal for both up to the
+    /// flux sums' rounding.
+    pub fn estimate_prepared(&mut self, estimate: PhotonEstimate) -> (u64, f64) {
+        match estimate {
+            PhotonEstimate::Splat => {
+                self.splat_photons();
+                let m = self.splat.counts.iter().map(|&m| m as u64).sum();
+                (m, self.splat.sums.iter().map(|c| c.average() as f64).sum())
+            }
+            PhotonEstimate::Gather => {
+                let scene = self.scene;
+                let cell = (2.0 * self.mean_active_radius()) as f32;
+                self.grid.build_from(&self.photons, |p| p.position, cell.max(1e-6 * scene.radius));
+                self.sorted.clear();
+                self.sorted.reserve(self.photons.capacity());
+                self.grid.gather(&self.photons, &mut self.sorted);
+                let eye = EyeSettings::new(&self.settings);
+                let lookup = Lookup { photons: &self.sorted, grid: &self.grid, max_depth: eye.max_depth };
+                let (method, fixed) = (self.state.method, &self.fixed[..]);
+                self.eye_slots
+                    .par_iter()
+                    .enumerate()
+                    .map(|(slot, e)| {
+                        let vp = if method == ProgressiveMethod::Ppm { &fixed[slot].point } else { &e.hit.point };
+                        match vp {
+                            Some(vp) => {
+                                let (sum, m) = lookup.gather(scene, vp, e.r2);
+                                (m as u64, sum.average() as f64)
+                            }
+                            None => (0, 0.0),
+                        }
+                    })
+                    .reduce(|| (0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1))
+            }
+        }
+    }
+
+    /// The eye pass (sppm, pppm) or the fixed points' NEE (ppm), the photon estimate (the
+    /// gather, or the sums [`Self::eye_and_splat`] left) and the update, fused per pixel: each
+    /// slot is computed by one thread in a fixed order.
     fn update(&mut self, eye: &EyeSettings, pass: u32) {
         let scene = self.scene;
         let method = self.state.method;
         let (w, seed) = (self.state.width, self.state.seed);
         let k = self.state.slots_per_pixel.max(1) as usize;
         let alpha = effective_alpha(self.settings.alpha);
-        let pass_r2 = self.state.radius2;
+        let radius = SlotRadius::new(scene, &self.settings, &self.state, eye, pass);
+        let pass_r2 = radius.pass_r2;
         let photons = &self.sorted[..];
         let grid = &self.grid;
         let fixed = &self.fixed[..];
         let filter = &self.filter;
         let eye_samples = eye_samples(&self.settings, self.state.width, self.state.height);
         let lookup = Lookup { photons, grid, max_depth: eye.max_depth };
-        // Footprint radii (issue 18, module documentation): r₀(x) from the camera path's
-        // pixel footprint, times the pass schedule's factor √(Π_{j<i} (j + α)/(j + 1)).
-        let schedule2 = if eye.footprints { pass_schedule2(alpha, pass) } else { 1.0 };
-        let (fp_scale, scene_radius) = (self.settings.footprint_scale, scene.radius);
-        let global_r2 = (initial_radius(scene, &self.settings) as f64).powi(2);
-        let footprint_r2 = |vp: &VisiblePoint, r2: f64, n: f64| -> f64 {
-            if !eye.footprints || vp.footprint <= 0.0 {
-                return r2;
-            }
-            let r0 = initial_radius_from_footprint(vp.footprint, fp_scale, scene_radius) as f64;
-            match method {
-                // pppm: every pass, r_i(x)² = r₀(x)² · r_i²/r₁² of the global sequence.
-                ProgressiveMethod::Pppm => r0 * r0 * (pass_r2 / global_r2),
-                // ppm/sppm: until the first photons arrive; then the statistics' own rule.
-                _ if n == 0.0 => r0 * r0 * schedule2,
-                _ => r2,
+        // splat: the slots' eye side and photon sums of this pass; gather: none.
+        let splatted = self.settings.estimate == PhotonEstimate::Splat;
+        let eye_slots = if splatted { &self.eye_slots[..] } else { &[] };
+        let (splat_sums, splat_counts) = (&self.splat.sums[..], &self.splat.counts[..]);
+        let estimate = |slot: usize, vp: &VisiblePoint, r2: f64| -> (Color, u32) {
+            match eye_slots.get(slot) {
+                Some(e) => {
+                    debug_assert_eq!(e.r2, r2);
+                    let i = e.point as usize;
+                    (splat_sums.get(i).copied().unwrap_or(Color::BLACK), splat_counts.get(i).copied().unwrap_or(0))
+                }
+                None => lookup.gather(scene, vp, r2),
             }
         };
         let st = &mut self.state;
@@ -557,8 +719,8 @@ impl<'s> ProgressiveRenderer<'s> {
                             ld_pass = hit.emitted;
                             if let Some(vp) = &hit.point {
                                 ld_pass += vp.beta * direct_light(scene, &vp.si, &mut sampler);
-                                slot_r2 = footprint_r2(vp, slot_r2, n[s]);
-                                let (sum, count) = lookup.gather(scene, vp, slot_r2);
+                                slot_r2 = radius.r2(vp, slot_r2, n[s]);
+                                let (sum, count) = estimate(slot, vp, slot_r2);
                                 phi = vp.beta * sum;
                                 m = count;
                             }
@@ -567,22 +729,17 @@ impl<'s> ProgressiveRenderer<'s> {
                             // `eye_samples` camera samples for emission + direct light (their
                             // mean is an unbiased pass estimate of that part); the first one's
                             // visible point also gathers the photons.
-                            let (x, y) = (pixel as u32 % w, pixel as u32 / w);
                             for j in 0..eye_samples {
-                                let mut sampler = Sampler::new(seed, pass, pixel as u32, EYE_KEY | j);
-                                let (offset, weight) = filter.sample(sampler.next_2d());
-                                let pos = Vec2::new(x as f32 + 0.5, y as f32 + 0.5) + offset;
-                                let lens = sampler.next_2d();
-                                let ray = scene.camera.generate_ray(pos, lens);
-                                let rd =
-                                    (j == 0 && eye.footprints).then(|| camera_differential(&scene.camera, pos, lens));
-                                let hit = trace_eye(scene, eye, ray, rd, weight, &mut sampler);
+                                let (hit, mut sampler) = match eye_slots.get(slot) {
+                                    Some(e) if j == 0 => (e.hit, e.sampler.clone()),
+                                    _ => trace_camera_sample(scene, eye, filter, seed, pass, w, pixel, j),
+                                };
                                 let mut l = hit.emitted;
                                 if let Some(vp) = &hit.point {
                                     l += vp.beta * direct_light(scene, &vp.si, &mut sampler);
                                     if j == 0 {
-                                        slot_r2 = footprint_r2(vp, slot_r2, n[s]);
-                                        let (sum, count) = lookup.gather(scene, vp, slot_r2);
+                                        slot_r2 = radius.r2(vp, slot_r2, n[s]);
+                                        let (sum, count) = estimate(slot, vp, slot_r2);
                                         phi = vp.beta * sum;
                                         m = count;
                                     }
@@ -794,6 +951,139 @@ fn direct_light(scene: &Scene, si: &SurfaceInteraction, sampler: &mut Sampler) -
     l
 }
 
+/// Each slot's radius for a pass: the state's, or with footprint radii (issue 18, module
+/// documentation) r₀(x) from the camera path's pixel footprint, times the pass schedule's
+/// factor √(Π_{j<i} (j + α)/(j + 1)).
+struct SlotRadius {
+    method: ProgressiveMethod,
+    footprints: bool,
+    /// pppm: the global radius² of this pass.
+    pass_r2: f64,
+    global_r2: f64,
+    schedule2: f64,
+    footprint_scale: f32,
+    scene_radius: f32,
+}
+
+impl SlotRadius {
+    fn new(
+        scene: &Scene,
+        settings: &ProgressiveSettings,
+        state: &ProgressiveState,
+        eye: &EyeSettings,
+        pass: u32,
+    ) -> SlotRadius {
+        let alpha = effective_alpha(settings.alpha);
+        SlotRadius {
+            method: state.method,
+            footprints: eye.footprints,
+            pass_r2: state.radius2,
+            global_r2: (initial_radius(scene, settings) as f64).powi(2),
+            schedule2: if eye.footprints { pass_schedule2(alpha, pass) } else { 1.0 },
+            footprint_scale: settings.footprint_scale,
+            scene_radius: scene.radius,
+        }
+    }
+
+    /// The radius² visible point `vp` gathers with, given the slot's `r2` (pppm: the pass's)
+    /// and photon count `n`.
+    fn r2(&self, vp: &VisiblePoint, r2: f64, n: f64) -> f64 {
+        if !self.footprints || vp.footprint <= 0.0 {
+            return r2;
+        }
+        let r0 = initial_radius_from_footprint(vp.footprint, self.footprint_scale, self.scene_radius) as f64;
+        match self.method {
+            // pppm: every pass, r_i(x)² = r₀(x)² · r_i²/r₁² of the global sequence.
+            ProgressiveMethod::Pppm => r0 * r0 * (self.pass_r2 / self.global_r2),
+            // ppm/sppm: until the first photons arrive; then the statistics' own rule.
+            _ if n == 0.0 => r0 * r0 * self.schedule2,
+            _ => r2,
+        }
+    }
+}
+
+/// Camera sample `j` of `pixel` in pass `pass` (sppm, pppm): a film position from the
+/// filter, a lens sample, and its eye path; the sampler is returned for the direct light
+/// that continues it. Only sample 0 carries a ray differential (its visible point is the
+/// one that meets the photons).
+#[allow(clippy::too_many_arguments)]
+fn trace_camera_sample(
+    scene: &Scene,
+    eye: &EyeSettings,
+    filter: &FilterSampler,
+    seed: u64,
+    pass: u32,
+    width: u32,
+    pixel: usize,
+    j: u32,
+) -> (EyeHit, Sampler) {
+    let (x, y) = (pixel as u32 % width, pixel as u32 / width);
+    let mut sampler = Sampler::new(seed, pass, pixel as u32, EYE_KEY | j);
+    let (offset, weight) = filter.sample(sampler.next_2d());
+    let pos = Vec2::new(x as f32 + 0.5, y as f32 + 0.5) + offset;
+    let lens = sampler.next_2d();
+    let ray = scene.camera.generate_ray(pos, lens);
+    let rd = (j == 0 && eye.footprints).then(|| camera_differential(&scene.camera, pos, lens));
+    let hit = trace_eye(scene, eye, ray, rd, weight, &mut sampler);
+    (hit, sampler)
+}
+
+/// The photon kernel at one visible point, the one function the gather and the splat share:
+/// which photons count (path short enough for `max_depth`, normal agreeing with the point's)
+/// and what each adds, f_r(x, ω_o, ω_p) Φ_p.
+#[derive(Clone, Copy, Debug)]
+struct Receiver {
+    si: SurfaceInteraction,
+    /// Index of the point's BSDF in `scene.bsdfs`.
+    bsdf: u32,
+    /// Query normal on the viewer's side (photon normals face where the photon came from).
+    n: Vec3,
+    /// On a transmissive surface light arrives from both sides.
+    two_sided: bool,
+    /// Eye segments + photon segments ≤ max_depth; a stored depth saturates at 63.
+    depth_limit: u32,
+    check_depth: bool,
+    cos_min: f32,
+}
+
+impl Receiver {
+    fn new(scene: &Scene, vp: &VisiblePoint, max_depth: u32) -> Receiver {
+        let si = vp.si;
+        let bsdf = scene.shapes[si.shape as usize].bsdf;
+        let depth_limit = max_depth.saturating_sub(vp.depth);
+        Receiver {
+            si,
+            bsdf,
+            n: if si.wi.z >= 0.0 { si.ns() } else { -si.ns() },
+            two_sided: scene.bsdfs[bsdf as usize].flags().intersects(BsdfFlags::TRANSMISSION),
+            depth_limit,
+            check_depth: depth_limit < MAX_STORED_DEPTH,
+            cos_min: EstimateSettings::default().normal_cos_min,
+        }
+    }
+
+    /// `None` when the photon does not count here (not in M); else its contribution (zero at
+    /// grazing incidence). `bsdf` is `scene.bsdfs[self.bsdf]`.
+    #[inline(always)]
+    fn contribution(&self, bsdf: &Bsdf, p: &Photon) -> Option<Color> {
+        if self.check_depth && p.depth() > self.depth_limit {
+            return None;
+        }
+        let c = p.normal().dot(self.n);
+        if !((if self.two_sided { c.abs() } else { c }) > self.cos_min) {
+            return None;
+        }
+        let wp = p.direction();
+        let cos = self.si.to_local(wp).z.abs();
+        if cos > 1e-4 {
+            // Jensen 2001, eq. 7.6: f_r without the cosine that eval includes.
+            Some(bsdf.eval(TransportMode::Radiance, &self.si, wp) * p.flux() / cos)
+        } else {
+            Some(Color::BLACK)
+        }
+    }
+}
+
 /// The photons of a pass and their grid.
 struct Lookup<'a> {
     photons: &'a [Photon],
@@ -805,33 +1095,15 @@ impl Lookup<'_> {
     /// Σ f_r(x, ω_o, ω_p) Φ_p over the photons within √r2 of the visible point that belong to
     /// its surface, and their number M (without the throughput β).
     fn gather(&self, scene: &Scene, vp: &VisiblePoint, r2: f64) -> (Color, u32) {
-        let si = &vp.si;
-        let bsdf: &Bsdf = &scene.bsdfs[scene.shapes[si.shape as usize].bsdf as usize];
-        // Eye segments + photon segments ≤ max_depth; a stored depth saturates at 63.
-        let depth_limit = self.max_depth.saturating_sub(vp.depth);
-        let check_depth = depth_limit < MAX_STORED_DEPTH;
-        // Query normal on the viewer's side (photon normals face where the photon came from).
-        let n = if si.wi.z >= 0.0 { si.ns() } else { -si.ns() };
-        // On a transmissive surface light arrives from both sides.
-        let two_sided = bsdf.flags().intersects(BsdfFlags::TRANSMISSION);
-        let cos_min = EstimateSettings::default().normal_cos_min;
+        let receiver = Receiver::new(scene, vp, self.max_depth);
+        let bsdf: &Bsdf = &scene.bsdfs[receiver.bsdf as usize];
         let (mut sum, mut m) = (Color::BLACK, 0u32);
         // Slots index `photons` (sorted into the grid's order), visited in a fixed order.
-        self.grid.for_each_slot_within(si.p, (r2 as f32).sqrt(), |i, _d2| {
+        self.grid.for_each_slot_within(vp.si.p, (r2 as f32).sqrt(), |i, _d2| {
             let Some(p) = self.photons.get(i as usize) else { return };
-            if check_depth && p.depth() > depth_limit {
-                return;
-            }
-            let c = p.normal().dot(n);
-            if !((if two_sided { c.abs() } else { c }) > cos_min) {
-                return;
-            }
-            m += 1;
-            let wp = p.direction();
-            let cos = si.to_local(wp).z.abs();
-            if cos > 1e-4 {
-                // Jensen 2001, eq. 7.6: f_r without the cosine that eval includes.
-                sum += bsdf.eval(TransportMode::Radiance, si, wp) * p.flux() / cos;
+            if let Some(c) = receiver.contribution(bsdf, p) {
+                m += 1;
+                sum += c;
             }
         });
         (sum, m)

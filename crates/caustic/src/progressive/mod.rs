@@ -13,7 +13,9 @@
 //!   estimate) at the global radius r²_{i+1} = r²_i·(i + α)/(i + 1); passes are averaged.
 //!
 //! The photons of a pass are looked up around each visible point in a [`HashGrid`] in a fixed
-//! order, so a pass — and a resumed render — is identical for any thread count. Photons are
+//! order, so a pass — and a resumed render — is identical for any thread count; with
+//! `estimate = splat` each photon is instead splatted into the visible points that cover it
+//! ([`splat`]: the same photons per point and the same image up to float summation order). Photons are
 //! stored at every non-specular hit except the first one from a light (direct light is NEE's),
 //! and a photon counts only if the whole path (eye segments + photon segments) fits in
 //! `max_depth`, as for the path tracer. Details and equations: [`engine`].
@@ -30,6 +32,7 @@
 //! | eye_samples                     | 0       | sppm/pppm: camera samples per pixel and pass for emission and direct light (the first one's visible point gathers the photons); 0: automatic, ⌈photons_per_pass / pixels⌉ in [1, 64] (one eye path per photon path) |
 //! | specular_threshold (specularThreshold) | 0.1 | roughness below which a surface is specular; glass always is ([`crate::photon::tracer::is_specular`]) |
 //! | hide_emitters                   | false   | camera rays pass through area emitters and do not see the environment (as Mitsuba 3's `path`) |
+//! | estimate                        | gather  | how the photons reach the visible points: `gather` (each visible point looks up the photons within its radius in a grid over the photons) or `splat` (each photon adds itself to the visible points whose radius covers it, a grid over the visible points, [`splat`]); the same photons, radii and kernel, so the same image to float summation order |
 //! | footprint_scale                 | 0       | > 0: each visible point's initial radius is this many pixel footprints of its camera path (ray differentials through the specular chain, [`footprint`]), within [10⁻⁴, 0.05] × scene radius, shrinking with the pass schedule; 0: one global `initial_radius` |
 //!
 //! The scene loader rejects values outside these ranges (naming the parameter). Settings built
@@ -45,6 +48,7 @@ pub mod checkpoint;
 pub mod engine;
 pub mod footprint;
 mod params;
+pub mod splat;
 
 pub use checkpoint::{CheckpointMeta, CHECKPOINT_VERSION};
 pub use engine::{PassStats, ProgressiveRenderer, ProgressiveState};
@@ -63,6 +67,25 @@ impl ProgressiveMethod {
             ProgressiveMethod::Ppm => "ppm",
             ProgressiveMethod::Sppm => "sppm",
             ProgressiveMethod::Pppm => "pppm",
+        }
+    }
+}
+
+/// How a pass's photons reach the visible points (`estimate`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PhotonEstimate {
+    /// Each visible point gathers the photons within its radius (a grid over photons).
+    Gather,
+    /// Each photon splats into the visible points whose radius covers it (a grid over visible
+    /// points, [`splat`]).
+    Splat,
+}
+
+impl PhotonEstimate {
+    pub fn name(self) -> &'static str {
+        match self {
+            PhotonEstimate::Gather => "gather",
+            PhotonEstimate::Splat => "splat",
         }
     }
 }
@@ -89,6 +112,8 @@ pub struct ProgressiveSettings {
     /// Positive: per-visible-point initial radius = this × the camera path's pixel footprint
     /// ([`footprint`]); 0: the global `initial_radius`.
     pub footprint_scale: f32,
+    /// Gather (default) or splat the photons ([`PhotonEstimate`]).
+    pub estimate: PhotonEstimate,
 }
 
 impl ProgressiveSettings {
@@ -106,6 +131,7 @@ impl ProgressiveSettings {
             specular_threshold: 0.1,
             hide_emitters: false,
             footprint_scale: 0.0,
+            estimate: PhotonEstimate::Gather,
         }
     }
 }

@@ -1,7 +1,7 @@
 //! The progressive family's parameter parser: the table in [`crate::progressive`],
 //! snake_case or the camelCase names listed there.
 
-use super::{ProgressiveMethod, ProgressiveSettings};
+use super::{PhotonEstimate, ProgressiveMethod, ProgressiveSettings};
 use crate::scene::params::ParamSet;
 use crate::scene::SceneError;
 
@@ -45,6 +45,16 @@ impl ProgressiveSettings {
         if !(footprint_scale >= 0.0) || !footprint_scale.is_finite() {
             return Err(error(n, footprint_scale, "a finite value ≥ 0 (0: one global initial radius)"));
         }
+        let estimate = match p.string("estimate", d.estimate.name())?.as_str() {
+            "gather" => PhotonEstimate::Gather,
+            "splat" => PhotonEstimate::Splat,
+            other => {
+                return Err(p.error_at(
+                    "estimate",
+                    format!("parameter 'estimate' of {} is '{other}'; expected gather or splat", p.what()),
+                ))
+            }
+        };
         let passes_name = name("passes", Some("maxPasses"));
         let passes = p.int(passes_name, d.passes)?;
         if passes < -1 || passes == 0 {
@@ -79,6 +89,7 @@ impl ProgressiveSettings {
             specular_threshold,
             hide_emitters: p.bool("hide_emitters", d.hide_emitters)?,
             footprint_scale,
+            estimate,
         })
     }
 }
