@@ -217,7 +217,7 @@ fn estimators_without_media_refuse() {
     let body = r#"<medium type="homogeneous" id="fog"><float name="sigma_t" value="0.1"/></medium>
         <shape type="sphere"><bsdf type="null"/><ref name="interior" id="fog"/></shape>
         <emitter type="constant"/>"#;
-    for integrator in ["bdpt", "vcm", "sppm", "direct"] {
+    for integrator in ["bdpt", "vcm", "ppm", "direct"] {
         let l = load_xml(&scene(integrator, "", body)).unwrap();
         let e = registry::check(&l.scene, &l.job.integrator).expect_err(integrator);
         assert!(e.contains(integrator) && e.contains("participating media") && e.contains("fog"), "{e}");
@@ -229,9 +229,12 @@ fn estimators_without_media_refuse() {
         assert!(l.warnings.iter().any(|w| w.contains(warning)), "{integrator}: {:?}", l.warnings);
         registry::check(&l.scene, &l.job.integrator).unwrap();
     }
-    // photonmapper renders media (volume photon map, issue 17).
-    let l = load_xml(&scene("photonmapper", "", body)).unwrap();
-    registry::check(&l.scene, &l.job.integrator).unwrap();
+    // photonmapper (volume photon map), sppm and pppm (volume photons per pass) render media
+    // (issue 17).
+    for integrator in ["photonmapper", "sppm", "pppm"] {
+        let l = load_xml(&scene(integrator, "", body)).unwrap();
+        registry::check(&l.scene, &l.job.integrator).unwrap();
+    }
     // Without media nothing changes.
     let l = load_xml(&scene("bdpt", "", "<emitter type=\"constant\"/>")).unwrap();
     registry::check(&l.scene, &l.job.integrator).unwrap();

@@ -184,7 +184,8 @@ pub fn check(scene: &Scene, settings: &IntegratorSettings) -> Result<(), String>
 
 /// Ok when the estimator of `settings` renders the scene's participating media (or the scene
 /// has none): `path`/`volpath`, `photonmapper` (volume photon map), the light tracer
-/// (`lighttracer`/`ptracer`), `ppb` (homogeneous media), and `moment`/`aov` nesting only those. The others refuse,
+/// (`lighttracer`/`ptracer`), `ppb` (homogeneous media), `sppm`/`pppm` (volume photons,
+/// `progressive::volume`), and `moment`/`aov` nesting only those. The others refuse,
 /// naming themselves, rather than render the media as vacuum: media in BDPT and VCM come with
 /// UPBP, and Mitsuba 3's `direct` ignores media.
 pub fn check_media(scene: &Scene, settings: &IntegratorSettings) -> Result<(), String> {
@@ -195,6 +196,8 @@ pub fn check_media(scene: &Scene, settings: &IntegratorSettings) -> Result<(), S
         IntegratorSettings::Path(_) | IntegratorSettings::PhotonMap(_) => Ok(()),
         IntegratorSettings::Bidir(b) if b.mode == BidirMode::LightTrace => Ok(()),
         IntegratorSettings::Ppb(p) => crate::integrator::ppb::check_scene(scene, p),
+        // sppm/pppm: the progressive point estimate in media (`progressive::volume`).
+        IntegratorSettings::Progressive(p) if p.method != ProgressiveMethod::Ppm => Ok(()),
         IntegratorSettings::Moment(m) => m.nested.iter().try_for_each(|(_, s)| check_media(scene, s)),
         IntegratorSettings::Aov(a) => a.nested.iter().try_for_each(|(_, s)| check_media(scene, s)),
         other => {

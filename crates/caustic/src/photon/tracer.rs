@@ -783,7 +783,7 @@ impl PhotonPassBuffers {
                 .chunks
                 .iter()
                 .map(|c| {
-                    (c.global.capacity() + c.caustic.capacity()) * std::mem::size_of::<Photon>()
+                    (c.global.capacity() + c.caustic.capacity() + c.volume.capacity()) * std::mem::size_of::<Photon>()
                         + c.path_ends.capacity() * std::mem::size_of::<(u32, u32, u32)>()
                 })
                 .sum::<usize>()
@@ -810,7 +810,26 @@ pub fn trace_photon_pass(
     buffers: &mut PhotonPassBuffers,
     stop: Option<&AtomicBool>,
 ) -> Option<TraceStats> {
+    trace_photon_pass_with_volume(scene, settings, pass, out, None, buffers, stop)
+}
+
+/// [`trace_photon_pass`] that also fills `volume` (cleared first, allocation reused) with the
+/// pass's volume photons: one at every medium collision but a path's first vertex (module
+/// documentation, "Media"), fluxes divided by `settings.paths` as the surface photons'. With
+/// `volume` = `None` it is [`trace_photon_pass`].
+pub fn trace_photon_pass_with_volume(
+    scene: &Scene,
+    settings: &PhotonPassSettings,
+    pass: u32,
+    out: &mut Vec<Photon>,
+    mut volume: Option<&mut Vec<Photon>>,
+    buffers: &mut PhotonPassBuffers,
+    stop: Option<&AtomicBool>,
+) -> Option<TraceStats> {
     out.clear();
+    if let Some(v) = volume.as_deref_mut() {
+        v.clear();
+    }
     let trace = PhotonTraceSettings {
         global_photons: settings.paths,
         caustic_photons: 0,
@@ -828,7 +847,8 @@ pub fn trace_photon_pass(
     if buffers.chunks.len() < chunks {
         buffers.chunks.resize_with(chunks, ChunkBuffer::default);
     }
-    let needs = Needs { global: true, caustic: false, direct: false, volume: false, global_excludes_caustic: false };
+    let needs =
+        Needs { global: true, caustic: false, direct: false, volume: volume.is_some(), global_excludes_caustic: false };
     let mut sums = StatSums::default();
     let mut done = 0usize;
     while done < paths {
@@ -844,6 +864,15 @@ pub fn trace_photon_pass(
             // `out` again, and growth never doubles it.
             out.reserve_exact(capacity_with_headroom(want) - out.len());
         }
+        if let Some(v) = volume.as_deref_mut() {
+            let want = v.len() + used.iter().map(|b| b.volume.len()).sum::<usize>();
+            if want > v.capacity() {
+                v.reserve_exact(capacity_with_headroom(want) - v.len());
+            }
+            for buf in used.iter() {
+                v.extend_from_slice(&buf.volume);
+            }
+        }
         for buf in used.iter() {
             sums.merge(&buf.stats);
             out.extend_from_slice(&buf.global);
@@ -852,7 +881,7 @@ pub fn trace_photon_pass(
     }
     if paths > 0 {
         let s = (1.0 / paths as f64) as f32;
-        for p in out.iter_mut() {
+        for p in out.iter_mut().chain(volume.into_iter().flat_map(|v| v.iter_mut())) {
             p.set_flux(p.flux() * s);
         }
     }

@@ -56,6 +56,7 @@
 //! have reached their peak size.
 
 use super::footprint::{camera_differential, initial_radius_from_footprint, pixel_footprint, scatter, surface_frame};
+use super::volume::{self, VolumePass};
 use super::{ProgressiveMethod, ProgressiveSettings};
 use crate::bsdf::{Bsdf, BsdfFlags, TransportMode};
 use crate::film::FilterSampler;
@@ -63,7 +64,9 @@ use crate::geometry::differential::{RayDifferential, SurfaceFrame};
 use crate::geometry::{Ray, SurfaceInteraction};
 use crate::math::{Color, Sampler};
 use crate::photon::record::MAX_STORED_DEPTH;
-use crate::photon::tracer::{is_specular, trace_photon_pass, PhotonPassBuffers, PhotonPassSettings, MAX_BOUNCES};
+use crate::photon::tracer::{
+    is_specular, trace_photon_pass_with_volume, PhotonPassBuffers, PhotonPassSettings, MAX_BOUNCES,
+};
 use crate::photon::{EstimateSettings, Photon};
 use crate::scene::Scene;
 use crate::spatial::HashGrid;
@@ -186,26 +189,26 @@ pub const NEE_KEY: u32 = 1 << 29;
 const BATCH_PATHS: usize = 65_536;
 /// Eye paths longer than this many segments continue by Russian roulette (keeps endless
 /// specular chains finite without bias), as in `integrator::photon_map`.
-const EYE_RR_DEPTH: u32 = 16;
+pub(super) const EYE_RR_DEPTH: u32 = 16;
 
 /// A visible point: the first non-specular hit of an eye path.
 #[derive(Clone, Copy, Debug)]
-struct VisiblePoint {
-    si: SurfaceInteraction,
+pub(super) struct VisiblePoint {
+    pub(super) si: SurfaceInteraction,
     /// Throughput of the eye path up to x (importance × specular weights).
-    beta: Color,
+    pub(super) beta: Color,
     /// Eye segments up to x (1: seen directly).
-    depth: u32,
+    pub(super) depth: u32,
     /// The camera path's pixel footprint at x (world units, [`super::footprint`]); 0 when the
     /// eye path carried no differential.
-    footprint: f32,
+    pub(super) footprint: f32,
 }
 
 /// What an eye path found: the emission on its way and its visible point, if any.
 #[derive(Clone, Copy, Debug, Default)]
-struct EyeHit {
-    emitted: Color,
-    point: Option<VisiblePoint>,
+pub(super) struct EyeHit {
+    pub(super) emitted: Color,
+    pub(super) point: Option<VisiblePoint>,
 }
 
 /// Runs passes of one progressive method on a scene, holding the state and the per-pass
@@ -225,6 +228,8 @@ pub struct ProgressiveRenderer<'s> {
     photon_buffers: PhotonPassBuffers,
     /// Camera samples are drawn from the film's filter (a per-pixel estimator cannot splat).
     filter: FilterSampler,
+    /// Scenes with media: the pass's volume photons and their BVH ([`super::volume`]).
+    volume: Option<VolumePass>,
 }
 
 /// α as used by the engine: values outside (0, 1] are clamped into it, NaN becomes 2/3 (the
@@ -333,6 +338,7 @@ impl<'s> ProgressiveRenderer<'s> {
             sorted: Vec::new(),
             grid: HashGrid::new(),
             photon_buffers: PhotonPassBuffers::new(),
+            volume: scene.has_media().then(VolumePass::default),
         }
     }
 
@@ -409,7 +415,22 @@ impl<'s> ProgressiveRenderer<'s> {
             seed: self.state.seed,
             batch_paths: BATCH_PATHS,
         };
-        trace_photon_pass(scene, &photon_settings, pass, &mut self.photons, &mut self.photon_buffers, stop)?;
+        let volume = self.volume.as_mut().map(|v| &mut v.photons);
+        trace_photon_pass_with_volume(
+            scene,
+            &photon_settings,
+            pass,
+            &mut self.photons,
+            volume,
+            &mut self.photon_buffers,
+            stop,
+        )?;
+        if let Some(v) = self.volume.as_mut() {
+            // The volume radius follows the global schedule (d = 2, [`super::volume`]).
+            let alpha = effective_alpha(self.settings.alpha);
+            let r2 = (initial_radius(scene, &self.settings) as f64).powi(2) * pass_schedule2(alpha, pass);
+            v.build(r2.sqrt() as f32);
+        }
 
         let cell = (2.0 * self.mean_active_radius()) as f32;
         self.grid.build_from(&self.photons, |p| p.position, cell.max(1e-6 * scene.radius));
@@ -460,6 +481,7 @@ impl<'s> ProgressiveRenderer<'s> {
             + self.grid.memory_bytes()
             + self.photon_buffers.memory_bytes()
             + self.fixed.capacity() * std::mem::size_of::<EyeHit>()
+            + self.volume.as_ref().map_or(0, VolumePass::memory_bytes)
     }
 
     /// Mean radius of the slots that have received photons (all slots when none has; pppm:
@@ -520,6 +542,7 @@ impl<'s> ProgressiveRenderer<'s> {
         let grid = &self.grid;
         let fixed = &self.fixed[..];
         let filter = &self.filter;
+        let media = self.volume.as_ref();
         let eye_samples = eye_samples(&self.settings, self.state.width, self.state.height);
         let lookup = Lookup { photons, grid, max_depth: eye.max_depth };
         // Footprint radii (issue 18, module documentation): r₀(x) from the camera path's
@@ -549,6 +572,7 @@ impl<'s> ProgressiveRenderer<'s> {
                     let slot = pixel * k + s;
                     let mut slot_r2 = if method == ProgressiveMethod::Pppm { pass_r2 } else { r2[s] };
                     let mut ld_pass = Color::BLACK;
+                    let mut ld_volume = Color::BLACK;
                     let (mut phi, mut m) = (Color::BLACK, 0u32);
                     match method {
                         ProgressiveMethod::Ppm => {
@@ -576,10 +600,19 @@ impl<'s> ProgressiveRenderer<'s> {
                                 let ray = scene.camera.generate_ray(pos, lens);
                                 let rd =
                                     (j == 0 && eye.footprints).then(|| camera_differential(&scene.camera, pos, lens));
-                                let hit = trace_eye(scene, eye, ray, rd, weight, &mut sampler);
+                                // Scenes with media: [`super::volume`] (direct light included).
+                                let (hit, v) = match media {
+                                    Some(vp) => volume::trace_eye(scene, eye, ray, weight, &mut sampler, vp, j == 0),
+                                    None => (trace_eye(scene, eye, ray, rd, weight, &mut sampler), Color::BLACK),
+                                };
+                                if v.is_valid() {
+                                    ld_volume += v;
+                                }
                                 let mut l = hit.emitted;
-                                if let Some(vp) = &hit.point {
+                                if let Some(vp) = hit.point.as_ref().filter(|_| media.is_none()) {
                                     l += vp.beta * direct_light(scene, &vp.si, &mut sampler);
+                                }
+                                if let Some(vp) = &hit.point {
                                     if j == 0 {
                                         slot_r2 = footprint_r2(vp, slot_r2, n[s]);
                                         let (sum, count) = lookup.gather(scene, vp, slot_r2);
@@ -592,6 +625,10 @@ impl<'s> ProgressiveRenderer<'s> {
                                 }
                             }
                             ld_pass /= eye_samples as f32;
+                            if media.is_some() {
+                                // The volume photons' estimate of the first eye sample.
+                                ld_pass += ld_volume;
+                            }
                         }
                     }
                     // NaN, infinite or negative contributions never reach the state.
@@ -643,11 +680,11 @@ fn pass_schedule2(alpha: f64, pass: u32) -> f64 {
 
 /// What the eye side needs from the settings.
 #[derive(Clone, Copy, Debug)]
-struct EyeSettings {
+pub(super) struct EyeSettings {
     /// Longest path in segments (u32::MAX: unbounded).
-    max_depth: u32,
-    specular_threshold: f32,
-    hide_emitters: bool,
+    pub(super) max_depth: u32,
+    pub(super) specular_threshold: f32,
+    pub(super) hide_emitters: bool,
     /// Camera rays carry ray differentials to their visible point (`footprint_scale` > 0).
     footprints: bool,
 }
@@ -721,7 +758,8 @@ fn trace_eye(
             }
         },
         |v, st, _| {
-            // This estimator refuses scenes with media (`job::registry::check_media`).
+            // Scenes with media take `super::volume::trace_eye`; ppm refuses them
+            // (`job::registry::check_media`).
             let Vertex::Surface(SurfaceVertex { si, bsdf }) = *v else { return Visit::Stop };
             if let Some(r) = rd.as_mut() {
                 if let Some((frame, prev)) = pending.take() {

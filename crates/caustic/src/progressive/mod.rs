@@ -12,6 +12,10 @@
 //! * **pppm** — every pass independent: a plain photon-map render (NEE + fixed-radius photon
 //!   estimate) at the global radius r²_{i+1} = r²_i·(i + α)/(i + 1); passes are averaged.
 //!
+//! In scenes with media, sppm and pppm take the camera path through media and add the pass's
+//! volume photons along it (the progressive point estimate in media, [`volume`]); ppm refuses
+//! them.
+//!
 //! The photons of a pass are looked up around each visible point in a [`HashGrid`] in a fixed
 //! order, so a pass — and a resumed render — is identical for any thread count. Photons are
 //! stored at every non-specular hit except the first one from a light (direct light is NEE's),
@@ -45,6 +49,7 @@ pub mod checkpoint;
 pub mod engine;
 pub mod footprint;
 mod params;
+pub mod volume;
 
 pub use checkpoint::{CheckpointMeta, CHECKPOINT_VERSION};
 pub use engine::{PassStats, ProgressiveRenderer, ProgressiveState};

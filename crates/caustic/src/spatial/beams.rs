@@ -61,13 +61,22 @@ impl BoundsBvh {
     /// Builds the hierarchy over `bounds` (primitive `i` has box `bounds[i]`; empty boxes are
     /// left out, so no query ever reports them).
     pub fn build(bounds: &[Aabb]) -> BoundsBvh {
-        let mut order: Vec<u32> = (0..bounds.len() as u32).filter(|&i| !bounds[i as usize].is_empty()).collect();
-        let mut nodes = Vec::with_capacity(2 * order.len() / MAX_LEAF + 1);
-        if !order.is_empty() {
-            let n = order.len();
-            build_node(bounds, &mut order, 0, n, 0, &mut nodes);
+        let mut bvh = BoundsBvh::default();
+        bvh.rebuild(bounds);
+        bvh
+    }
+
+    /// [`BoundsBvh::build`] into this hierarchy's buffers (reused: a per-pass rebuild
+    /// allocates only when a pass holds more primitives than any before it).
+    pub fn rebuild(&mut self, bounds: &[Aabb]) {
+        self.order.clear();
+        self.order.extend((0..bounds.len() as u32).filter(|&i| !bounds[i as usize].is_empty()));
+        self.nodes.clear();
+        self.nodes.reserve(2 * self.order.len() / MAX_LEAF + 1);
+        if !self.order.is_empty() {
+            let n = self.order.len();
+            build_node(bounds, &mut self.order, 0, n, 0, &mut self.nodes);
         }
-        BoundsBvh { nodes, order }
     }
 
     /// Number of primitives held.

@@ -231,7 +231,7 @@ fn sigma_s(medium: &Medium, p: Vec3) -> Color {
 
 /// Where the ray `o + t d` leaves the scene's bounding sphere (0 outside it): the end of a
 /// medium segment that escapes.
-fn exit_distance(scene: &Scene, o: Vec3, d: Vec3) -> f32 {
+pub(crate) fn exit_distance(scene: &Scene, o: Vec3, d: Vec3) -> f32 {
     let oc = o - scene.center;
     let b = oc.dot(d);
     let c = oc.length_squared() - scene.radius * scene.radius;
@@ -240,6 +240,52 @@ fn exit_distance(scene: &Scene, o: Vec3, d: Vec3) -> f32 {
         return 0.0;
     }
     (-b + disc.sqrt()).max(0.0)
+}
+
+/// Ray marching along `o + t d`, t ∈ [0, t_end), in medium `m` (module documentation):
+/// n = ⌈t_end / `step`⌉ steps (at most [`MAX_STEPS`]) with one jittered offset, at each point
+/// x_i the single scattering σ_s L_ss by a light sample (with `nee`) plus `at(x_i)`, weighted
+/// by T(0, t_i) (the product of the steps' transmittances) and the step length. An unbiased
+/// (stratified) estimate of ∫ T(0, t) [σ_s L_ss + at](x_t) dt when `at` is a point function.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn march(
+    scene: &Scene,
+    m: u32,
+    o: Vec3,
+    d: Vec3,
+    t_end: f32,
+    step: f32,
+    nee: bool,
+    sampler: &mut Sampler,
+    mut at: impl FnMut(Vec3) -> Color,
+) -> Color {
+    let medium = &scene.media[m as usize];
+    let wi = -d;
+    let mut sum = Color::BLACK;
+    let n = ((t_end / step).ceil() as u32).clamp(1, MAX_STEPS);
+    let dt = t_end / n as f32;
+    let u = sampler.next_1d();
+    let mut tr = Color::WHITE;
+    let mut t_prev = 0.0f32;
+    for i in 0..n {
+        let t = (i as f32 + u) * dt;
+        tr *= medium.transmittance(o + d * t_prev, d, t - t_prev, sampler);
+        t_prev = t;
+        if tr.is_black() {
+            break;
+        }
+        let x = o + d * t;
+        let mut lx = Color::BLACK;
+        if nee {
+            let ss = next_event_in(scene, NeeOrigin::Medium(x), Some(m), LightStrategy::Native, sampler, |ls| {
+                ls.radiance * (medium.phase.eval(wi, ls.wi) / ls.pdf())
+            });
+            lx += sigma_s(medium, x) * ss;
+        }
+        lx += at(x);
+        sum += tr * lx * dt;
+    }
+    sum
 }
 
 impl PhotonMapper {
@@ -277,32 +323,13 @@ impl PhotonMapper {
         let march_photons = estimate == VolumeEstimate::RayMarch && limit >= 2 && !self.volume.is_empty();
         let mut sum = Color::BLACK;
         if nee || march_photons {
-            let n = ((t_end / self.step_size(scene)).ceil() as u32).clamp(1, MAX_STEPS);
-            let dt = t_end / n as f32;
-            let u = sampler.next_1d();
-            let mut tr = Color::WHITE;
-            let mut t_prev = 0.0f32;
-            for i in 0..n {
-                let t = (i as f32 + u) * dt;
-                tr *= medium.transmittance(o + d * t_prev, d, t - t_prev, sampler);
-                t_prev = t;
-                if tr.is_black() {
-                    break;
-                }
-                let x = o + d * t;
-                let mut lx = Color::BLACK;
-                if nee {
-                    let ss =
-                        next_event_in(scene, NeeOrigin::Medium(x), Some(m), LightStrategy::Native, sampler, |ls| {
-                            ls.radiance * (medium.phase.eval(wi, ls.wi) / ls.pdf())
-                        });
-                    lx += sigma_s(medium, x) * ss;
-                }
+            sum += march(scene, m, o, d, t_end, self.step_size(scene), nee, sampler, |x| {
                 if march_photons {
-                    lx += self.volume.radiance_estimate(kernel, medium, x, wi, limit);
+                    self.volume.radiance_estimate(kernel, medium, x, wi, limit)
+                } else {
+                    Color::BLACK
                 }
-                sum += tr * lx * dt;
-            }
+            });
         }
         if estimate == VolumeEstimate::Bre {
             sum += self.volume.beam_radiance_estimate(kernel, medium, o, d, t_end, limit, sampler);
