@@ -47,10 +47,13 @@
 //!
 //! **Memory.** A beam is 32 bytes ([`Beam`]). The BVH holds pieces of the beams
 //! `piece_factor` beam radii long (a long beam's single box would meet most queries: 8× slower
-//! on fog_caustic); each piece costs 4 bytes of index, 4 of order and its share of the nodes. A
-//! million beams with a BVH over whole beams (`piece_factor` 0) take 54 MiB (56.8 bytes a
-//! beam); with the default pieces about 141 bytes a beam at fog_caustic's 256² radius
-//! (`tests::a_million_beams_fit_in_64_mib`). Building the BVH needs 24 bytes of boxes per
+//! on fog_caustic); each piece costs its 4-byte code in the BVH's order (beam index and piece
+//! number, no index array besides) and its share of the 32-byte nodes. The pieces are kept
+//! within [`BEAM_BYTES_BUDGET`] (64 MiB, beams included; 64 MiB per million above a million
+//! beams): where the default pieces would exceed it, they are lengthened until the beams fit,
+//! so a million beams fit in 64 MiB at any `piece_factor` (`tests::a_million_beams_fit_in_64_mib`: whole beams 52.9 B a
+//! beam, default pieces capped to ≈ 63 B); below the budget (every pass of the defaults) the
+//! pieces are the `piece_factor` ones. Building the BVH needs 28 bytes of boxes and codes per
 //! piece besides, freed after the build.
 //!
 //! | parameter (`<integrator type="ppb">`) | default | meaning |
@@ -371,32 +374,58 @@ type LightChunk = (Vec<(u32, Beam)>, Vec<SurfacePhoton>);
 #[derive(Default)]
 struct MediumBeams {
     beams: Vec<Beam>,
-    pieces: Vec<u32>,
     piece_length: f32,
+    /// Over the pieces; each primitive is stored as its piece code (beam index << PIECE_BITS
+    /// | piece number, [`BoundsBvh::remap`]).
     bvh: BoundsBvh,
 }
 
+/// Bytes a BVH piece is budgeted at: 4 of code in the BVH's order and its share of the
+/// 32-byte nodes (0.53–0.7 nodes a piece at ≤ 4 per leaf, measured); the build checks the
+/// bytes it reached and lengthens the pieces again if they still exceed the budget.
+const PIECE_BYTES: usize = 28;
+
 impl MediumBeams {
     /// Cuts the beams into pieces `piece_factor · r_beam` long (at most [`MAX_PIECES`] a beam;
-    /// 0: whole beams) and builds the hierarchy over their boxes widened by `r_beam`.
+    /// 0: whole beams) and builds the hierarchy over their boxes widened by `r_beam`. Where the
+    /// pieces would take the beams past [`BEAM_BYTES_BUDGET`] per million beams, the pieces are
+    /// lengthened until they fit (whole beams at the least).
     fn build(&mut self, r_beam: f32, piece_factor: f32) {
         let piece_length = if piece_factor > 0.0 { piece_factor * r_beam } else { f32::INFINITY };
         let longest = self.beams.iter().map(|b| b.length()).fold(0.0f32, f32::max);
         self.piece_length = piece_length.max(longest / MAX_PIECES as f32).max(1e-6);
-        self.beams.shrink_to_fit();
-        self.pieces.clear();
-        let mut bounds = Vec::with_capacity(self.beams.len());
-        for (i, b) in self.beams.iter().enumerate() {
-            let k_max = self.pieces_of(b);
-            let (o, d) = (b.origin(), b.dir());
-            for k in 0..k_max {
-                let (s0, s1) = self.piece_range(b, k, k_max);
-                self.pieces.push(((i as u32) << PIECE_BITS) | k);
-                bounds.push(beam_bounds(o + d * s0, d, s1 - s0, r_beam));
-            }
+        let n = self.beams.len();
+        let budget = beam_budget(n);
+        let budget_pieces = (budget - (n * std::mem::size_of::<Beam>()) as f64) / PIECE_BYTES as f64;
+        let count = |m: &MediumBeams| m.beams.iter().map(|b| m.pieces_of(b) as u64).sum::<u64>();
+        let mut pieces = count(self);
+        while pieces as f64 > budget_pieces.max(n as f64) && pieces > n as u64 && self.piece_length.is_finite() {
+            self.piece_length *= 1.25;
+            pieces = count(self);
         }
-        self.pieces.shrink_to_fit();
-        self.bvh = BoundsBvh::build(&bounds);
+        self.beams.shrink_to_fit();
+        loop {
+            let mut bounds = Vec::with_capacity(pieces as usize);
+            let mut codes = Vec::with_capacity(pieces as usize);
+            for (i, b) in self.beams.iter().enumerate() {
+                let k_max = self.pieces_of(b);
+                let (o, d) = (b.origin(), b.dir());
+                for k in 0..k_max {
+                    let (s0, s1) = self.piece_range(b, k, k_max);
+                    codes.push(((i as u32) << PIECE_BITS) | k);
+                    bounds.push(beam_bounds(o + d * s0, d, s1 - s0, r_beam));
+                }
+            }
+            self.bvh = BoundsBvh::build(&bounds);
+            self.bvh.remap(|i| codes[i as usize]);
+            // The estimate of the nodes' share was low: longer pieces, until the beams fit.
+            let over = self.memory_bytes() as f64 > budget;
+            if !(over && pieces > n as u64 && self.piece_length.is_finite()) {
+                break;
+            }
+            self.piece_length *= 1.25;
+            pieces = count(self);
+        }
     }
 
     #[inline]
@@ -414,11 +443,20 @@ impl MediumBeams {
 
     /// Bytes held: beams, pieces and the hierarchy.
     fn memory_bytes(&self) -> usize {
-        self.beams.capacity() * std::mem::size_of::<Beam>() + self.pieces.capacity() * 4 + self.bvh.memory_bytes()
+        self.beams.capacity() * std::mem::size_of::<Beam>() + self.bvh.memory_bytes()
     }
 }
 
 const PIECE_BITS: u32 = 6;
+/// The beams of a medium with their BVH are held within this many bytes, or this many per
+/// million beams above a million (64 MiB: issue 17's memory target), [`MediumBeams::build`].
+pub const BEAM_BYTES_BUDGET: usize = 64 << 20;
+
+/// Bytes the beams of one medium and their BVH may take: [`BEAM_BYTES_BUDGET`] up to a
+/// million beams, that per million above.
+fn beam_budget(beams: usize) -> f64 {
+    BEAM_BYTES_BUDGET as f64 * (beams as f64 / 1e6).max(1.0)
+}
 const MAX_PIECES: u32 = 1 << PIECE_BITS;
 
 /// What one light pass left.
@@ -752,7 +790,7 @@ impl Eye<'_, '_> {
         let scale = r.settings.kernel_scale;
         let mut sum = Color::BLACK;
         mb.bvh.for_each_on_segment(o, d, t_max, |i| {
-            let piece = mb.pieces[i as usize];
+            let piece = i;
             let b = &mb.beams[(piece >> PIECE_BITS) as usize];
             if b.depth() > max_light_depth {
                 return;
@@ -859,13 +897,24 @@ mod tests {
         let bytes = m.memory_bytes();
         println!("1M whole beams: {:.1} MiB ({:.1} bytes a beam)", bytes as f64 / (1 << 20) as f64, bytes as f64 / 1e6);
         assert!(bytes <= 64 << 20, "{bytes} bytes");
+        // The default pieces (16 radii: 3.1 a beam here) would take ≈ 100 bytes a beam; the
+        // budget lengthens them.
+        m.build(0.03, PpbSettings::default().piece_factor);
+        let bytes = m.memory_bytes();
+        println!(
+            "1M beams, default pieces: {:.1} MiB ({:.1} bytes a beam, {:.2} pieces a beam, pieces {:.1} radii long)",
+            bytes as f64 / (1 << 20) as f64,
+            bytes as f64 / 1e6,
+            m.bvh.len() as f64 / 1e6,
+            m.piece_length / 0.03
+        );
+        assert!(bytes <= 64 << 20, "{bytes} bytes");
+        assert!(m.bvh.len() > 1_100_000, "the budget left {} pieces", m.bvh.len());
+        // Under the budget (100 000 beams: ≈ 10 MiB) the pieces are the default ones.
         let mut m = beams(100_000);
         m.build(0.03, PpbSettings::default().piece_factor);
-        println!(
-            "default pieces: {:.1} bytes a beam, {:.2} pieces a beam",
-            m.memory_bytes() as f64 / 1e5,
-            m.pieces.len() as f64 / 1e5
-        );
+        println!("100 000 beams, default pieces: {:.1} bytes a beam", m.memory_bytes() as f64 / 1e5);
+        assert!((m.piece_length - 16.0 * 0.03).abs() < 1e-6, "{}", m.piece_length);
     }
 
     #[test]

@@ -63,7 +63,18 @@ impl BoundsBvh {
     pub fn build(bounds: &[Aabb]) -> BoundsBvh {
         let mut bvh = BoundsBvh::default();
         bvh.rebuild(bounds);
+        bvh.nodes.shrink_to_fit();
+        bvh.order.shrink_to_fit();
         bvh
+    }
+
+    /// Replaces every stored primitive index `i` by `code(i)`: queries then hand `code(i)` to
+    /// their callback (a caller's own 32-bit key for the primitive, so that it needs no index
+    /// array of its own).
+    pub fn remap(&mut self, mut code: impl FnMut(u32) -> u32) {
+        for i in &mut self.order {
+            *i = code(*i);
+        }
     }
 
     /// [`BoundsBvh::build`] into this hierarchy's buffers (reused: a per-pass rebuild
@@ -88,9 +99,9 @@ impl BoundsBvh {
         self.order.is_empty()
     }
 
-    /// Bytes held by the hierarchy (nodes and the primitive order).
+    /// Bytes held by the hierarchy (nodes and the primitive order, their capacity).
     pub fn memory_bytes(&self) -> usize {
-        self.nodes.len() * std::mem::size_of::<Node>() + self.order.len() * 4
+        self.nodes.capacity() * std::mem::size_of::<Node>() + self.order.capacity() * 4
     }
 
     /// Calls `f` with every primitive whose box the segment `o + t d, t ∈ [0, t_max]` meets,
