@@ -58,7 +58,7 @@
 //!
 //! | parameter (`<integrator type="ppb">`) | default | meaning |
 //! |---|---|---|
-//! | photons_per_pass (photonCount) | 5 000 | light subpaths per pass (≥ 1) |
+//! | photons_per_pass (photonCount) | 1 000 | light subpaths per pass (≥ 1; measured best of 500–20 000 on fog_caustic, bench/RESULTS.md) |
 //! | beam_radius                 | 0      | initial beam radius r_1 (world units, ≥ 0); 0: automatic, 1.5 · scene radius / max(width, height) |
 //! | initial_radius (initialRadius) | 0   | initial radius of the surface estimate (≥ 0); 0: automatic, 5 · scene radius / max(width, height) (pppm's) |
 //! | alpha                       | 2/3    | radius reduction α ∈ (0, 1) |
@@ -130,7 +130,7 @@ pub struct PpbSettings {
 impl Default for PpbSettings {
     fn default() -> Self {
         PpbSettings {
-            photons_per_pass: 5_000,
+            photons_per_pass: 1_000,
             beam_radius: 0.0,
             initial_radius: 0.0,
             alpha: 2.0 / 3.0,
