@@ -57,7 +57,7 @@
 //!
 //! **Random numbers.** Eye paths are keyed (seed, pass, pixel, [`EYE_KEY`] | sample), ppm's
 //! per-pass NEE (seed, pass, slot, [`NEE_KEY`]) and photon path j (seed, pass, j, 0)
-//! ([`trace_photon_pass`]): the streams never overlap, and `pass` is the 0-based pass index.
+//! ([`crate::photon::tracer::trace_photon_pass`]): the streams never overlap, and `pass` is the 0-based pass index.
 //!
 //! **Memory.** The photon buffer, the tracer's chunk buffers, the grid and (ppm) the fixed hit
 //! points are owned by the renderer and reused every pass; a pass allocates nothing once they
@@ -65,6 +65,7 @@
 
 use super::footprint::{camera_differential, initial_radius_from_footprint, pixel_footprint, scatter, surface_frame};
 use super::splat::SplatBuffers;
+use super::volume::{self, VolumePass};
 use super::{PhotonEstimate, ProgressiveMethod, ProgressiveSettings};
 use crate::bsdf::{Bsdf, BsdfFlags, TransportMode};
 use crate::film::FilterSampler;
@@ -72,7 +73,9 @@ use crate::geometry::differential::{RayDifferential, SurfaceFrame};
 use crate::geometry::{Ray, SurfaceInteraction};
 use crate::math::{Color, Sampler};
 use crate::photon::record::MAX_STORED_DEPTH;
-use crate::photon::tracer::{is_specular, trace_photon_pass, PhotonPassBuffers, PhotonPassSettings, MAX_BOUNCES};
+use crate::photon::tracer::{
+    is_specular, trace_photon_pass_with_volume, PhotonPassBuffers, PhotonPassSettings, MAX_BOUNCES,
+};
 use crate::photon::{EstimateSettings, Photon};
 use crate::scene::Scene;
 use crate::spatial::HashGrid;
@@ -195,19 +198,19 @@ pub const NEE_KEY: u32 = 1 << 29;
 const BATCH_PATHS: usize = 65_536;
 /// Eye paths longer than this many segments continue by Russian roulette (keeps endless
 /// specular chains finite without bias), as in `integrator::photon_map`.
-const EYE_RR_DEPTH: u32 = 16;
+pub(super) const EYE_RR_DEPTH: u32 = 16;
 
 /// A visible point: the first non-specular hit of an eye path.
 #[derive(Clone, Copy, Debug)]
-struct VisiblePoint {
-    si: SurfaceInteraction,
+pub(super) struct VisiblePoint {
+    pub(super) si: SurfaceInteraction,
     /// Throughput of the eye path up to x (importance × specular weights).
-    beta: Color,
+    pub(super) beta: Color,
     /// Eye segments up to x (1: seen directly).
-    depth: u32,
+    pub(super) depth: u32,
     /// The camera path's pixel footprint at x (world units, [`super::footprint`]); 0 when the
     /// eye path carried no differential.
-    footprint: f32,
+    pub(super) footprint: f32,
 }
 
 /// `estimate = splat`: one slot's eye side, found before the photons are splatted.
@@ -225,9 +228,9 @@ struct EyeSlot {
 
 /// What an eye path found: the emission on its way and its visible point, if any.
 #[derive(Clone, Copy, Debug, Default)]
-struct EyeHit {
-    emitted: Color,
-    point: Option<VisiblePoint>,
+pub(super) struct EyeHit {
+    pub(super) emitted: Color,
+    pub(super) point: Option<VisiblePoint>,
 }
 
 /// Runs passes of one progressive method on a scene, holding the state and the per-pass
@@ -252,6 +255,8 @@ pub struct ProgressiveRenderer<'s> {
     eye_slots: Vec<EyeSlot>,
     receivers: Vec<Receiver>,
     splat: SplatBuffers,
+    /// Scenes with media: the pass's volume photons and their BVH ([`super::volume`]).
+    volume: Option<VolumePass>,
 }
 
 /// α as used by the engine: values outside (0, 1] are clamped into it, NaN becomes 2/3 (the
@@ -363,6 +368,7 @@ impl<'s> ProgressiveRenderer<'s> {
             eye_slots: Vec::new(),
             receivers: Vec::new(),
             splat: SplatBuffers::default(),
+            volume: scene.has_media().then(VolumePass::default),
         }
     }
 
@@ -431,15 +437,23 @@ impl<'s> ProgressiveRenderer<'s> {
         }
 
         // Photon pass. Photon paths get one segment less than max_depth: the eye path has ≥ 1.
-        let photon_settings = PhotonPassSettings {
-            paths: self.settings.photons_per_pass,
-            max_depth: if self.settings.max_depth < 0 { -1 } else { (self.settings.max_depth - 1).max(0) },
-            rr_depth: self.settings.rr_depth.max(1),
-            specular_threshold: self.settings.specular_threshold,
-            seed: self.state.seed,
-            batch_paths: BATCH_PATHS,
-        };
-        trace_photon_pass(scene, &photon_settings, pass, &mut self.photons, &mut self.photon_buffers, stop)?;
+        let photon_settings = self.photon_pass_settings();
+        let volume = self.volume.as_mut().map(|v| &mut v.photons);
+        trace_photon_pass_with_volume(
+            scene,
+            &photon_settings,
+            pass,
+            &mut self.photons,
+            volume,
+            &mut self.photon_buffers,
+            stop,
+        )?;
+        if let Some(v) = self.volume.as_mut() {
+            // The volume radius follows the global schedule (d = 2, [`super::volume`]).
+            let alpha = effective_alpha(self.settings.alpha);
+            let r2 = (initial_radius(scene, &self.settings) as f64).powi(2) * pass_schedule2(alpha, pass);
+            v.build(r2.sqrt() as f32);
+        }
 
         if self.settings.estimate == PhotonEstimate::Gather {
             let cell = (2.0 * self.mean_active_radius()) as f32;
@@ -497,6 +511,7 @@ impl<'s> ProgressiveRenderer<'s> {
             + self.eye_slots.capacity() * std::mem::size_of::<EyeSlot>()
             + self.receivers.capacity() * std::mem::size_of::<Receiver>()
             + self.splat.memory_bytes()
+            + self.volume.as_ref().map_or(0, VolumePass::memory_bytes)
     }
 
     /// Mean radius of the slots that have received photons (all slots when none has; pppm:
@@ -619,16 +634,30 @@ impl<'s> ProgressiveRenderer<'s> {
         if self.state.method == ProgressiveMethod::Ppm && !self.fixed_ready {
             self.trace_fixed_points(&eye);
         }
-        let photon_settings = PhotonPassSettings {
+        let photon_settings = self.photon_pass_settings();
+        // Without a stop flag the pass always completes; the benchmark's scenes have no media.
+        let _ = trace_photon_pass_with_volume(
+            self.scene,
+            &photon_settings,
+            pass,
+            &mut self.photons,
+            None,
+            &mut self.photon_buffers,
+            None,
+        );
+        self.collect_visible_points(&eye, pass);
+    }
+
+    /// The photon tracer's settings of every pass.
+    fn photon_pass_settings(&self) -> PhotonPassSettings {
+        PhotonPassSettings {
             paths: self.settings.photons_per_pass,
             max_depth: if self.settings.max_depth < 0 { -1 } else { (self.settings.max_depth - 1).max(0) },
             rr_depth: self.settings.rr_depth.max(1),
             specular_threshold: self.settings.specular_threshold,
             seed: self.state.seed,
             batch_paths: BATCH_PATHS,
-        };
-        trace_photon_pass(self.scene, &photon_settings, pass, &mut self.photons, &mut self.photon_buffers, None);
-        self.collect_visible_points(&eye, pass);
+        }
     }
 
     /// The photon estimate of every visible point [`Self::prepare_estimate`] traced, by
@@ -686,6 +715,7 @@ impl<'s> ProgressiveRenderer<'s> {
         let grid = &self.grid;
         let fixed = &self.fixed[..];
         let filter = &self.filter;
+        let media = self.volume.as_ref();
         let eye_samples = eye_samples(&self.settings, self.state.width, self.state.height);
         let lookup = Lookup { photons, grid, max_depth: eye.max_depth };
         // splat: the slots' eye side and photon sums of this pass; gather: none.
@@ -711,6 +741,7 @@ impl<'s> ProgressiveRenderer<'s> {
                     let slot = pixel * k + s;
                     let mut slot_r2 = if method == ProgressiveMethod::Pppm { pass_r2 } else { r2[s] };
                     let mut ld_pass = Color::BLACK;
+                    let mut ld_volume = Color::BLACK;
                     let (mut phi, mut m) = (Color::BLACK, 0u32);
                     match method {
                         ProgressiveMethod::Ppm => {
@@ -730,13 +761,26 @@ impl<'s> ProgressiveRenderer<'s> {
                             // mean is an unbiased pass estimate of that part); the first one's
                             // visible point also gathers the photons.
                             for j in 0..eye_samples {
-                                let (hit, mut sampler) = match eye_slots.get(slot) {
-                                    Some(e) if j == 0 => (e.hit, e.sampler.clone()),
+                                // Scenes with media: [`super::volume`] (direct light included;
+                                // `estimate = splat` is refused there, `job::registry`).
+                                let (hit, mut sampler) = match (media, eye_slots.get(slot)) {
+                                    (Some(vp), _) => {
+                                        let (hit, sampler, v) = trace_camera_sample_in_media(
+                                            scene, eye, filter, seed, pass, w, pixel, j, vp,
+                                        );
+                                        if v.is_valid() {
+                                            ld_volume += v;
+                                        }
+                                        (hit, sampler)
+                                    }
+                                    (None, Some(e)) if j == 0 => (e.hit, e.sampler.clone()),
                                     _ => trace_camera_sample(scene, eye, filter, seed, pass, w, pixel, j),
                                 };
                                 let mut l = hit.emitted;
-                                if let Some(vp) = &hit.point {
+                                if let Some(vp) = hit.point.as_ref().filter(|_| media.is_none()) {
                                     l += vp.beta * direct_light(scene, &vp.si, &mut sampler);
+                                }
+                                if let Some(vp) = &hit.point {
                                     if j == 0 {
                                         slot_r2 = radius.r2(vp, slot_r2, n[s]);
                                         let (sum, count) = estimate(slot, vp, slot_r2);
@@ -749,6 +793,10 @@ impl<'s> ProgressiveRenderer<'s> {
                                 }
                             }
                             ld_pass /= eye_samples as f32;
+                            if media.is_some() {
+                                // The volume photons' estimate of the first eye sample.
+                                ld_pass += ld_volume;
+                            }
                         }
                     }
                     // NaN, infinite or negative contributions never reach the state.
@@ -800,11 +848,11 @@ fn pass_schedule2(alpha: f64, pass: u32) -> f64 {
 
 /// What the eye side needs from the settings.
 #[derive(Clone, Copy, Debug)]
-struct EyeSettings {
+pub(super) struct EyeSettings {
     /// Longest path in segments (u32::MAX: unbounded).
-    max_depth: u32,
-    specular_threshold: f32,
-    hide_emitters: bool,
+    pub(super) max_depth: u32,
+    pub(super) specular_threshold: f32,
+    pub(super) hide_emitters: bool,
     /// Camera rays carry ray differentials to their visible point (`footprint_scale` > 0).
     footprints: bool,
 }
@@ -878,7 +926,8 @@ fn trace_eye(
             }
         },
         |v, st, _| {
-            // This estimator refuses scenes with media (`job::registry::check_media`).
+            // Scenes with media take `super::volume::trace_eye`; ppm refuses them
+            // (`job::registry::check_media`).
             let Vertex::Surface(SurfaceVertex { si, bsdf }) = *v else { return Visit::Stop };
             if let Some(r) = rd.as_mut() {
                 if let Some((frame, prev)) = pending.take() {
@@ -1027,6 +1076,30 @@ fn trace_camera_sample(
     let rd = (j == 0 && eye.footprints).then(|| camera_differential(&scene.camera, pos, lens));
     let hit = trace_eye(scene, eye, ray, rd, weight, &mut sampler);
     (hit, sampler)
+}
+
+/// [`trace_camera_sample`] in a scene with media ([`volume::trace_eye`]): the visible point,
+/// the sampler after it, and the volume estimate along the camera path.
+#[allow(clippy::too_many_arguments)]
+fn trace_camera_sample_in_media(
+    scene: &Scene,
+    eye: &EyeSettings,
+    filter: &FilterSampler,
+    seed: u64,
+    pass: u32,
+    width: u32,
+    pixel: usize,
+    j: u32,
+    media: &VolumePass,
+) -> (EyeHit, Sampler, Color) {
+    let (x, y) = (pixel as u32 % width, pixel as u32 / width);
+    let mut sampler = Sampler::new(seed, pass, pixel as u32, EYE_KEY | j);
+    let (offset, weight) = filter.sample(sampler.next_2d());
+    let pos = Vec2::new(x as f32 + 0.5, y as f32 + 0.5) + offset;
+    let lens = sampler.next_2d();
+    let ray = scene.camera.generate_ray(pos, lens);
+    let (hit, v) = volume::trace_eye(scene, eye, ray, weight, &mut sampler, media, j == 0);
+    (hit, sampler, v)
 }
 
 /// The photon kernel at one visible point, the one function the gather and the splat share:

@@ -61,13 +61,33 @@ impl BoundsBvh {
     /// Builds the hierarchy over `bounds` (primitive `i` has box `bounds[i]`; empty boxes are
     /// left out, so no query ever reports them).
     pub fn build(bounds: &[Aabb]) -> BoundsBvh {
-        let mut order: Vec<u32> = (0..bounds.len() as u32).filter(|&i| !bounds[i as usize].is_empty()).collect();
-        let mut nodes = Vec::with_capacity(2 * order.len() / MAX_LEAF + 1);
-        if !order.is_empty() {
-            let n = order.len();
-            build_node(bounds, &mut order, 0, n, 0, &mut nodes);
+        let mut bvh = BoundsBvh::default();
+        bvh.rebuild(bounds);
+        bvh.nodes.shrink_to_fit();
+        bvh.order.shrink_to_fit();
+        bvh
+    }
+
+    /// Replaces every stored primitive index `i` by `code(i)`: queries then hand `code(i)` to
+    /// their callback (a caller's own 32-bit key for the primitive, so that it needs no index
+    /// array of its own).
+    pub fn remap(&mut self, mut code: impl FnMut(u32) -> u32) {
+        for i in &mut self.order {
+            *i = code(*i);
         }
-        BoundsBvh { nodes, order }
+    }
+
+    /// [`BoundsBvh::build`] into this hierarchy's buffers (reused: a per-pass rebuild
+    /// allocates only when a pass holds more primitives than any before it).
+    pub fn rebuild(&mut self, bounds: &[Aabb]) {
+        self.order.clear();
+        self.order.extend((0..bounds.len() as u32).filter(|&i| !bounds[i as usize].is_empty()));
+        self.nodes.clear();
+        self.nodes.reserve(2 * self.order.len() / MAX_LEAF + 1);
+        if !self.order.is_empty() {
+            let n = self.order.len();
+            build_node(bounds, &mut self.order, 0, n, 0, &mut self.nodes);
+        }
     }
 
     /// Number of primitives held.
@@ -79,9 +99,9 @@ impl BoundsBvh {
         self.order.is_empty()
     }
 
-    /// Bytes held by the hierarchy (nodes and the primitive order).
+    /// Bytes held by the hierarchy (nodes and the primitive order, their capacity).
     pub fn memory_bytes(&self) -> usize {
-        self.nodes.len() * std::mem::size_of::<Node>() + self.order.len() * 4
+        self.nodes.capacity() * std::mem::size_of::<Node>() + self.order.capacity() * 4
     }
 
     /// Calls `f` with every primitive whose box the segment `o + t d, t ∈ [0, t_max]` meets,
