@@ -137,7 +137,14 @@ fn hit_derivatives_match_mitsuba() {
         let xml = format!(r#"<scene version="3.0.0">{shape}</scene>"#);
         let scene = load_str(&xml, name, std::path::Path::new("."), &LoadOptions::default()).expect("scene").scene;
         for &(_, d, t, du, dv, uv) in expected.iter().filter(|e| e.0 == name) {
-            let si = scene.intersect(&Ray::new(Vec3::new(0.0, 0.0, 3.0), Vec3::from(d).normalize())).expect("a hit");
+            let ray = Ray::new(Vec3::new(0.0, 0.0, 3.0), Vec3::from(d).normalize());
+            let si = scene.intersect_with_uv(&ray).expect("a hit");
+            // Untextured: the plain query leaves the sphere's uv out and nothing else.
+            let plain = scene.intersect(&ray).expect("a hit");
+            assert_eq!(
+                (plain.t, plain.dp_du, plain.dp_dv, plain.sh_frame.s),
+                (si.t, si.dp_du, si.dp_dv, si.sh_frame.s)
+            );
             let close = |a: Vec3, b: [f32; 3]| (a - Vec3::from(b)).length() < 2e-4 * Vec3::from(b).length().max(1.0);
             assert!((si.t - t).abs() < 1e-4, "{name}: t {} vs {t}", si.t);
             assert!(close(si.dp_du, du), "{name}: dp_du {:?} vs {du:?}", si.dp_du);

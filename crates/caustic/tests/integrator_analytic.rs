@@ -43,6 +43,7 @@ fn furnace_scene(max_depth: i32) -> (Scene, IntegratorSettings) {
         name: "furnace".into(),
         interior: None,
         exterior: None,
+        uv_needed: true,
     };
     let scene = Scene::new(SceneParts {
         shapes: vec![sphere],

@@ -112,7 +112,7 @@ fn hit(shape: &Shape, o: Vec3, d: Vec3) -> Option<(Vec3, Vec3)> {
         }
     }
     let (t, prim, u, v) = best?;
-    let si = shape.interaction(&ray, t, prim, u, v, 0);
+    let si = shape.interaction(&ray, t, prim, u, v, 0, true);
     Some((si.p, si.ng))
 }
 

@@ -199,6 +199,21 @@ macro_rules! dispatch {
 }
 
 impl Bsdf {
+    /// Whether evaluating or sampling this BSDF reads the hit's uv (a texture that is not a
+    /// constant): where not, [`crate::scene::Scene::new`] lets spheres skip computing it.
+    /// Conservative: every BSDF not listed here answers yes.
+    pub fn reads_uv(&self) -> bool {
+        match self {
+            Bsdf::Null(_) => false,
+            Bsdf::Diffuse(d) => d.reflectance.reads_uv(),
+            Bsdf::Dielectric(d) => d.specular_reflectance.reads_uv() || d.specular_transmittance.reads_uv(),
+            Bsdf::ThinDielectric(d) => d.specular_reflectance.reads_uv() || d.specular_transmittance.reads_uv(),
+            Bsdf::Conductor(c) => c.specular_reflectance.reads_uv(),
+            Bsdf::TwoSided(t) => t.front.reads_uv() || t.back.reads_uv(),
+            _ => true,
+        }
+    }
+
     /// What a shadow ray keeps passing straight through this surface (Mitsuba 3's
     /// `eval_null_transmission`, which its volpath's shadow rays multiply in): 1 for `null`,
     /// 1 − opacity for `mask`, (1 − R')·specular_transmittance for `thindielectric`; `None`
@@ -211,6 +226,12 @@ impl Bsdf {
             Bsdf::ThinDielectric(t) => Some(t.specular_transmittance.eval(si.uv) * (1.0 - t.reflectance(si.wi.z))),
             _ => None,
         }
+    }
+
+    /// Whether [`Bsdf::null_transmission`] is `Some` (the BSDFs a shadow ray may pass).
+    #[inline]
+    pub fn has_null_transmission(&self) -> bool {
+        matches!(self, Bsdf::Null(_) | Bsdf::Mask(_) | Bsdf::ThinDielectric(_))
     }
 
     /// Whether a sampled lobe of this BSDF passes straight through as Mitsuba 3 flags `Null`

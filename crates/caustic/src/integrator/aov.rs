@@ -130,7 +130,7 @@ impl AovIntegrator {
     /// Writes the channels (as many as [`Self::channel_names`]) for the camera ray `ray`;
     /// returns the first nested integrator's radiance (black without one).
     pub fn sample(&self, scene: &Scene, ray: &Ray, sampler: &mut Sampler, channels: &mut [f32]) -> Color {
-        let hit = scene.intersect(ray);
+        let hit = scene.intersect_with_uv(ray);
         let start = sampler.clone();
         let mut result = Color::BLACK;
         let mut at = 0;

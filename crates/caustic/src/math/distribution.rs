@@ -1,4 +1,9 @@
 //! Piecewise-constant 1D and 2D distributions (for light selection and environment maps).
+//!
+//! Inverting the CDF is a binary search; a guide table (Chen & Wu's "cutpoint" method, as in
+//! Devroye, *Non-Uniform Random Variate Generation*, §III.2.4) over K = 2^k equal slices of
+//! [0, 1) narrows it to the bins a slice can reach, usually one or two, with the same answer
+//! as the full search (see [`Distribution1D::find_interval`]).
 
 use glam::Vec2;
 
@@ -7,7 +12,15 @@ pub struct Distribution1D {
     func: Vec<f32>,
     cdf: Vec<f32>,
     integral: f32,
+    /// Guide table: `guide[j]` = the number of CDF entries ≤ j/K for the K = `guide.len() − 1`
+    /// slices of [0, 1) (K a power of two); empty when the CDF is not monotone (then every
+    /// lookup searches the whole CDF).
+    guide: Vec<u32>,
 }
+
+/// At most this many guide-table slices (4 KiB per distribution; an envmap has one
+/// distribution per row).
+const MAX_GUIDE_SLICES: usize = 1024;
 
 impl Distribution1D {
     /// Builds from non-negative weights. All-zero (or empty) input gives a uniform distribution
@@ -36,7 +49,8 @@ impl Distribution1D {
             }
         }
         cdf[n] = 1.0;
-        Distribution1D { func, cdf, integral }
+        let guide = guide_table(&cdf);
+        Distribution1D { func, cdf, integral, guide }
     }
 
     #[inline]
@@ -53,11 +67,21 @@ impl Distribution1D {
         self.integral
     }
 
+    /// Largest i with cdf[i] <= u, clamped to [0, n-1]. With the guide table: for u in slice
+    /// j = ⌊u·K⌋ (exact: K is a power of two), j/K ≤ u < (j+1)/K, so by monotonicity the count
+    /// of entries ≤ u lies in [guide[j], guide[j+1]], and the entries from guide[j] on that
+    /// are ≤ u are the ones the full search counts: the same index, bit for bit.
     #[inline]
     fn find_interval(&self, u: f32) -> usize {
-        // Largest i with cdf[i] <= u, clamped to [0, n-1].
         let n = self.func.len();
-        let idx = self.cdf.partition_point(|&c| c <= u);
+        let slices = self.guide.len().saturating_sub(1);
+        let idx = if slices > 0 && (0.0..1.0).contains(&u) {
+            let j = ((u * slices as f32) as usize).min(slices - 1);
+            let (lo, hi) = (self.guide[j] as usize, self.guide[j + 1] as usize);
+            lo + self.cdf[lo..hi].partition_point(|&c| c <= u)
+        } else {
+            self.cdf.partition_point(|&c| c <= u)
+        };
         idx.saturating_sub(1).min(n - 1)
     }
 
@@ -102,6 +126,25 @@ impl Distribution1D {
     pub fn pdf_continuous(&self, x: f32) -> f32 {
         self.pdf_continuous_index(bin_of(x, self.func.len()))
     }
+}
+
+/// The guide table of a CDF (see [`Distribution1D::find_interval`]); empty for a CDF that is
+/// not monotone, whose binary search has no single answer to reproduce.
+fn guide_table(cdf: &[f32]) -> Vec<u32> {
+    if cdf.windows(2).any(|w| !(w[0] <= w[1])) || cdf.len() > u32::MAX as usize {
+        return Vec::new();
+    }
+    let slices = (cdf.len() - 1).next_power_of_two().min(MAX_GUIDE_SLICES);
+    let mut guide = Vec::with_capacity(slices + 1);
+    let mut count = 0;
+    for j in 0..=slices {
+        let edge = j as f32 / slices as f32; // exact: slices is a power of two
+        while count < cdf.len() && cdf[count] <= edge {
+            count += 1;
+        }
+        guide.push(count as u32);
+    }
+    guide
 }
 
 /// Bin of `x` among `n` equal bins of [0,1), decided exactly (an f32 times n is exact in f64).
@@ -181,6 +224,45 @@ mod tests {
         assert_eq!(d.sample_discrete(0.1).0, 0);
         assert_eq!(d.sample_discrete(0.3).0, 2);
         assert_eq!(d.sample_discrete(0.9999).0, 2);
+    }
+    /// The guide table gives the full binary search's bin for every u: random u, the slice
+    /// edges and their f32 neighbours, the CDF entries and theirs, on distributions with
+    /// zero runs, one dominant bin, n = 1 and n above the slice cap.
+    #[test]
+    fn guided_search_matches_the_full_search() {
+        let mut rng = crate::math::Sampler::new(11, 0, 0, 0);
+        let mut cases: Vec<Vec<f32>> = vec![
+            vec![1.0],
+            vec![0.0, 0.0, 5.0, 0.0, 1e-30, 0.0, 2.0],
+            (0..3000).map(|i| if i % 7 == 0 { 0.0 } else { (i % 13) as f32 }).collect(),
+            (0..64).map(|i| if i == 40 { 1e6 } else { 1e-3 }).collect(),
+        ];
+        cases.push((0..100).map(|_| rng.next_1d().powi(8)).collect());
+        let step = |x: f32, up: bool| {
+            if up {
+                f32::from_bits(x.to_bits() + 1)
+            } else {
+                f32::from_bits(x.to_bits().saturating_sub(1))
+            }
+        };
+        for w in &cases {
+            let d = Distribution1D::new(w);
+            assert!(!d.guide.is_empty(), "a monotone CDF gets a guide table");
+            let full = |u: f32| d.cdf.partition_point(|&c| c <= u).saturating_sub(1).min(d.func.len() - 1);
+            let mut us: Vec<f32> = (0..20_000).map(|_| rng.next_1d()).collect();
+            let slices = d.guide.len() - 1;
+            for j in 0..=slices {
+                let e = j as f32 / slices as f32;
+                us.extend([e, step(e, true), step(e, false)]);
+            }
+            for &c in &d.cdf {
+                us.extend([c, step(c, true), step(c, false)]);
+            }
+            us.extend([0.0, 0.99999994, 1.0, 1.5, -0.25, f32::NAN]);
+            for u in us {
+                assert_eq!(d.find_interval(u), full(u), "u = {u:e}, n = {}", w.len());
+            }
+        }
     }
     #[test]
     fn two_d_pdf_integrates_to_one() {

@@ -12,7 +12,7 @@ pub mod xml;
 
 pub use error::SceneError;
 
-use crate::accel::{Accel, Instancing, NO_INSTANCE};
+use crate::accel::{Accel, Hit, Instancing, NO_INSTANCE};
 use crate::bsdf::Bsdf;
 use crate::camera::Camera;
 use crate::film::Filter;
@@ -78,7 +78,7 @@ const MEDIUM_PROBE_MAX_CROSSINGS: u32 = 256;
 
 impl Scene {
     pub fn new(parts: SceneParts) -> Result<Scene, SceneError> {
-        let SceneParts { shapes, bsdfs, mut lights, camera, filter, instancing, media, camera_medium } = parts;
+        let SceneParts { mut shapes, bsdfs, mut lights, camera, filter, instancing, media, camera_medium } = parts;
         if camera.width == 0 || camera.height == 0 {
             return Err(SceneError::invalid(format!(
                 "film is {}x{}; width and height must be at least 1",
@@ -95,6 +95,15 @@ impl Scene {
         }
         if camera_medium.is_some_and(|m| m as usize >= media.len()) {
             return Err(SceneError::invalid("the camera refers to a missing medium"));
+        }
+        for s in shapes.iter_mut() {
+            // Only BSDFs (their textures) and area emitters (their radiance) read a hit's uv.
+            let light_reads_uv = match s.light.map(|l| lights.get(l as usize)) {
+                None => false,
+                Some(Some(Light::Area(a))) => a.radiance.reads_uv(),
+                Some(_) => true,
+            };
+            s.uv_needed = s.uv_needed && (bsdfs[s.bsdf as usize].reads_uv() || light_reads_uv);
         }
         // A shape with the `null` BSDF, no emitter and no medium is invisible: left out of the
         // accelerator, no ray of any estimator (camera, light, photon, shadow, connection) meets
@@ -181,13 +190,47 @@ impl Scene {
         None
     }
 
-    /// Closest hit along the ray.
+    /// Closest hit along the ray. Its `uv` is filled in for shapes whose BSDF or emitter reads
+    /// it ([`Shape::uv_needed`]); [`Scene::intersect_with_uv`] fills it in everywhere.
     #[inline]
     pub fn intersect(&self, ray: &Ray) -> Option<SurfaceInteraction> {
+        self.closest_hit_with(ray, false)
+    }
+
+    /// Closest hit along the ray with its `uv` on every shape (for output that shows it, such
+    /// as the `aov` integrator's `uv` channel).
+    pub fn intersect_with_uv(&self, ray: &Ray) -> Option<SurfaceInteraction> {
+        self.closest_hit_with(ray, true)
+    }
+
+    /// The closest hit's distance, shape and primitive only, without its
+    /// [`SurfaceInteraction`]: for callers that may not need the interaction (a free flight
+    /// in a medium mostly ends before the surface), which then build it with
+    /// [`Scene::hit_interaction`]. `scene.intersect(ray)` is
+    /// `scene.closest_hit(ray).and_then(|h| scene.hit_interaction(ray, &h))`.
+    #[inline]
+    pub fn closest_hit(&self, ray: &Ray) -> Option<Hit> {
+        self.accel.intersect(&self.shapes, ray)
+    }
+
+    /// The interaction of the hit `hit` of [`Scene::closest_hit`] along the same ray (`None`
+    /// where it is not finite: degenerate geometry, which [`Scene::intersect`] treats as a miss).
+    #[inline]
+    pub fn hit_interaction(&self, ray: &Ray, hit: &Hit) -> Option<SurfaceInteraction> {
+        self.interaction_at(ray, hit, false)
+    }
+
+    #[inline]
+    fn closest_hit_with(&self, ray: &Ray, with_uv: bool) -> Option<SurfaceInteraction> {
         let hit = self.accel.intersect(&self.shapes, ray)?;
+        self.interaction_at(ray, &hit, with_uv)
+    }
+
+    #[inline]
+    fn interaction_at(&self, ray: &Ray, hit: &Hit, with_uv: bool) -> Option<SurfaceInteraction> {
         let shape = &self.shapes[hit.shape as usize];
         let si = if hit.instance == NO_INSTANCE {
-            shape.interaction(ray, hit.t, hit.prim, hit.u, hit.v, hit.shape)
+            shape.interaction(ray, hit.t, hit.prim, hit.u, hit.v, hit.shape, with_uv)
         } else {
             // A group's shape, hit in group space: build the interaction there and carry it
             // to world space (points and tangents by to_world, normals by its inverse
@@ -195,7 +238,7 @@ impl Scene {
             let inst = self.accel.instance(hit.instance);
             let (local, s) = inst.to_group(ray)?;
             let m = &inst.to_world;
-            let mut si = shape.interaction(&local, hit.t * s, hit.prim, hit.u, hit.v, hit.shape);
+            let mut si = shape.interaction(&local, hit.t * s, hit.prim, hit.u, hit.v, hit.shape, with_uv);
             si.p = m.point(si.p);
             si.t = hit.t;
             si.ng = m.normal(si.ng).normalize();

@@ -65,11 +65,17 @@ pub struct Shape {
     /// neither does not change the medium a ray travels in.
     pub interior: Option<u32>,
     pub exterior: Option<u32>,
+    /// Whether hits and samples on the shape need their (u, v): true unless
+    /// [`crate::scene::Scene::new`] finds that neither the shape's BSDF nor its emitter reads
+    /// them. Where false, spheres leave `uv` zero (their atan2 and acos are a large part of a
+    /// hit's cost); the other shapes compute it anyway. [`crate::scene::Scene::intersect_with_uv`]
+    /// computes it regardless.
+    pub uv_needed: bool,
 }
 
 impl Shape {
     pub fn new(geometry: Geometry, bsdf: u32, name: impl Into<String>) -> Shape {
-        Shape { geometry, bsdf, light: None, name: name.into(), interior: None, exterior: None }
+        Shape { geometry, bsdf, light: None, name: name.into(), interior: None, exterior: None, uv_needed: true }
     }
 
     /// True when the shape bounds a medium on either side (Mitsuba 3's
@@ -131,12 +137,23 @@ impl Shape {
         }
     }
 
-    /// Full interaction for a hit found by the accelerator.
+    /// Full interaction for a hit found by the accelerator; (u, v) may be left zero where
+    /// neither `with_uv` nor [`Shape::uv_needed`] asks for it.
     #[inline]
-    pub fn interaction(&self, ray: &Ray, t: f32, prim: u32, u: f32, v: f32, shape_index: u32) -> SurfaceInteraction {
+    #[allow(clippy::too_many_arguments)]
+    pub fn interaction(
+        &self,
+        ray: &Ray,
+        t: f32,
+        prim: u32,
+        u: f32,
+        v: f32,
+        shape_index: u32,
+        with_uv: bool,
+    ) -> SurfaceInteraction {
         let mut si = match &self.geometry {
             Geometry::Mesh(m) => m.interaction(ray, t, prim, u, v),
-            Geometry::Sphere(s) => s.interaction(ray, t, u, v),
+            Geometry::Sphere(s) => s.interaction(ray, t, u, v, with_uv || self.uv_needed),
             Geometry::Disk(d) => d.interaction(ray, t, u, v),
             Geometry::Cylinder(c) => c.interaction(ray, t, u, v),
         };
@@ -160,7 +177,7 @@ impl Shape {
     pub fn sample_position(&self, u: Vec2) -> PositionSample {
         match &self.geometry {
             Geometry::Mesh(m) => m.sample_position(u),
-            Geometry::Sphere(s) => s.sample_position(u),
+            Geometry::Sphere(s) => s.sample_position(u, self.uv_needed),
             Geometry::Disk(d) => d.sample_position(u),
             Geometry::Cylinder(c) => c.sample_position(u),
         }
@@ -181,7 +198,7 @@ impl Shape {
     #[inline]
     pub fn sample_direction(&self, ref_p: Vec3, u: Vec2) -> Option<DirectionSample> {
         if let Geometry::Sphere(s) = &self.geometry {
-            if let Some(ds) = s.sample_direction(ref_p, u) {
+            if let Some(ds) = s.sample_direction(ref_p, u, self.uv_needed) {
                 return Some(ds);
             }
         }

@@ -22,19 +22,39 @@ impl Sphere {
         Sphere { center, radius, flip_normals, rotation: None }
     }
 
-    /// (u, v), dp/du and dp/dv (world space, Mitsuba 3's magnitudes: 2π·radius and
-    /// π·radius factors) of the point with outward unit normal `n` (world space).
+    /// dp/du and dp/dv (world space, Mitsuba 3's magnitudes: 2π·radius and π·radius factors)
+    /// of the point with outward unit normal `n` (world space).
     #[inline]
-    fn uv(&self, n: Vec3) -> (Vec2, Vec3, Vec3) {
+    fn tangents(&self, n: Vec3) -> (Vec3, Vec3) {
         match &self.rotation {
             None => {
-                let (uv, du, dv) = sphere_uv(n);
-                (uv, du * self.radius, dv * self.radius)
+                let (du, dv) = sphere_tangents(n);
+                (du * self.radius, dv * self.radius)
             }
             Some(r) => {
-                let (uv, du, dv) = sphere_uv(r.transpose() * n);
-                (uv, *r * du * self.radius, *r * dv * self.radius)
+                let (du, dv) = sphere_tangents(r.transpose() * n);
+                (*r * du * self.radius, *r * dv * self.radius)
             }
+        }
+    }
+
+    /// (u, v) of the point with outward unit normal `n` (world space).
+    #[inline]
+    fn uv(&self, n: Vec3) -> Vec2 {
+        match &self.rotation {
+            None => sphere_uv(n),
+            Some(r) => sphere_uv(r.transpose() * n),
+        }
+    }
+
+    /// [`Sphere::uv`] where `with_uv`, else zero: the atan2 and acos are a large part of a
+    /// hit's cost, and most hits (media boundaries, untextured glass) never read it.
+    #[inline]
+    fn uv_if(&self, n: Vec3, with_uv: bool) -> Vec2 {
+        if with_uv {
+            self.uv(n)
+        } else {
+            Vec2::ZERO
         }
     }
 
@@ -76,23 +96,27 @@ impl Sphere {
         Some((t, 0.0, 0.0))
     }
 
-    pub fn interaction(&self, ray: &Ray, t: f32, _u: f32, _v: f32) -> SurfaceInteraction {
+    /// The hit at `t`; its `uv` is zero unless `with_uv` (the tangents and the shading frame,
+    /// which do not need it, are always computed).
+    pub fn interaction(&self, ray: &Ray, t: f32, _u: f32, _v: f32, with_uv: bool) -> SurfaceInteraction {
         let hit = ray.at(t);
         let mut n = (hit - self.center).normalize();
         // Re-project onto the surface for accuracy.
         let p = self.center + n * self.radius;
-        let (uv, dp_du, dp_dv) = self.uv(n);
+        let (dp_du, dp_dv) = self.tangents(n);
+        let uv = self.uv_if(n, with_uv);
         if self.flip_normals {
             n = -n;
         }
         SurfaceInteraction::analytic(p, t, n, dp_du, dp_dv, uv)
     }
 
-    pub fn sample_position(&self, u: Vec2) -> PositionSample {
+    /// Uniform point on the sphere; `uv` zero unless `with_uv`.
+    pub fn sample_position(&self, u: Vec2, with_uv: bool) -> PositionSample {
         let d = warp::square_to_uniform_sphere(u);
         let p = self.center + d * self.radius;
         let n = if self.flip_normals { -d } else { d };
-        PositionSample { p, n, uv: self.uv(d).0, pdf: 1.0 / self.surface_area() }
+        PositionSample { p, n, uv: self.uv_if(d, with_uv), pdf: 1.0 / self.surface_area() }
     }
 
     /// Cone of directions the sphere subtends from `ref_p`: (distance to the centre, sin²θmax,
@@ -118,8 +142,8 @@ impl Sphere {
     /// Samples the cone of directions subtended by the sphere uniformly; `None` from inside.
     /// The point on the sphere comes from the angle it makes at the centre (pbrt-v4's
     /// `Sphere::Sample`, after Shirley & Wang), not from a ray–sphere intersection, whose
-    /// discriminant cancels at the silhouette.
-    pub fn sample_direction(&self, ref_p: Vec3, u: Vec2) -> Option<DirectionSample> {
+    /// discriminant cancels at the silhouette. `uv` is zero unless `with_uv`.
+    pub fn sample_direction(&self, ref_p: Vec3, u: Vec2, with_uv: bool) -> Option<DirectionSample> {
         let (dc, sin2_max, one_minus_cos_max) = self.cone(ref_p)?;
         // 1 − cos θ uniform in [0, 1 − cos θmax]; sin²θ = (1 − cos θ)(1 + cos θ) without cancellation.
         let one_minus_cos = u.x * one_minus_cos_max;
@@ -141,7 +165,7 @@ impl Sphere {
         let d = to / dist;
         let n = if self.flip_normals { -outward } else { outward };
         let pdf = 1.0 / (2.0 * PI * one_minus_cos_max);
-        Some(DirectionSample { p, n, uv: self.uv(outward).0, d, dist, pdf })
+        Some(DirectionSample { p, n, uv: self.uv_if(outward, with_uv), d, dist, pdf })
     }
 
     /// Cone pdf when `ref_p` is outside (matches [`Sphere::sample_direction`]).
@@ -151,21 +175,26 @@ impl Sphere {
     }
 }
 
-/// Mitsuba's sphere parameterisation: u = φ/2π, v = θ/π, with dp/du and dp/dv of the unit
-/// sphere (Mitsuba's `sphere.cpp`: dp/du = 2π(−y, x, 0), dp/dv = π(z cos φ, z sin φ, −r_xy),
-/// (π, 0, 0) at the poles; dp/du falls back to 2π·x̂ there, where Mitsuba's is zero, so that
-/// the shading frame keeps a tangent).
-fn sphere_uv(n: Vec3) -> (Vec2, Vec3, Vec3) {
+/// Mitsuba's sphere parameterisation: u = φ/2π, v = θ/π (Mitsuba's `sphere.cpp`), of the
+/// unit sphere's point `n`.
+fn sphere_uv(n: Vec3) -> Vec2 {
     let mut phi = n.y.atan2(n.x);
     if phi < 0.0 {
         phi += 2.0 * PI;
     }
     let theta = n.z.clamp(-1.0, 1.0).acos();
+    Vec2::new(phi / (2.0 * PI), theta / PI)
+}
+
+/// dp/du and dp/dv of the unit sphere at `n` (Mitsuba's `sphere.cpp`: dp/du = 2π(−y, x, 0),
+/// dp/dv = π(z cos φ, z sin φ, −r_xy), (π, 0, 0) at the poles; dp/du falls back to 2π·x̂
+/// there, where Mitsuba's is zero, so that the shading frame keeps a tangent).
+fn sphere_tangents(n: Vec3) -> (Vec3, Vec3) {
     let rd = (n.x * n.x + n.y * n.y).sqrt();
     let dp_du = Vec3::new(-n.y, n.x, 0.0) * (2.0 * PI);
     let dp_du = if dp_du.length_squared() > 0.0 { dp_du } else { Vec3::X * (2.0 * PI) };
     let dp_dv = if rd > 0.0 { Vec3::new(n.z * n.x / rd, n.z * n.y / rd, -rd) * PI } else { Vec3::X * PI };
-    (Vec2::new(phi / (2.0 * PI), theta / PI), dp_du, dp_dv)
+    (dp_du, dp_dv)
 }
 
 #[cfg(test)]
@@ -185,7 +214,7 @@ mod tests {
         let s = Sphere { center: Vec3::new(1.0, 2.0, 5.0), radius: 0.7, flip_normals: false, rotation: None };
         let mut rng = crate::math::Sampler::new(1, 0, 0, 0);
         for _ in 0..1000 {
-            let ds = s.sample_direction(Vec3::ZERO, rng.next_2d()).unwrap();
+            let ds = s.sample_direction(Vec3::ZERO, rng.next_2d(), true).unwrap();
             assert!(((ds.p - s.center).length() - 0.7).abs() < 1e-4);
             assert!(ds.n.dot(-ds.d) >= -1e-4, "sampled point must be on the visible side");
         }

@@ -74,6 +74,12 @@ impl Texture {
         }
     }
 
+    /// Whether a lookup depends on the point's uv (everything but a constant; a mesh
+    /// attribute reads the mesh point instead, but says yes to stay on the safe side).
+    pub fn reads_uv(&self) -> bool {
+        !matches!(self, Texture::Constant(_))
+    }
+
     /// Largest value over the texture (for albedo bounds, light power, specular thresholds).
     pub fn max_value(&self) -> f32 {
         match self {

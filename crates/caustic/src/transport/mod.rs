@@ -418,8 +418,14 @@ pub fn walk(
 ) -> WalkEnd {
     loop {
         let ray = Ray::with_tmax(state.origin, state.dir, state.tmax);
-        let hit = scene.intersect(&ray);
-        let t_surface = hit.as_ref().map_or(f32::INFINITY, |si| si.t);
+        // In a medium the surface interaction waits until the free flight reaches the surface
+        // (most end before it); elsewhere it is built at once, as `Scene::intersect` does.
+        let closest = scene.closest_hit(&ray);
+        let mut hit = if state.medium.is_none() { closest.and_then(|h| scene.hit_interaction(&ray, &h)) } else { None };
+        let t_surface = match state.medium {
+            None => hit.as_ref().map_or(f32::INFINITY, |si| si.t),
+            Some(_) => closest.map_or(f32::INFINITY, |h| h.t),
+        };
         let start_throughput = state.throughput;
         let segment = |t_collision: f32, ending: SegmentEnding, state: &SubpathState| Segment {
             origin: state.origin,
@@ -433,7 +439,7 @@ pub fn walk(
         let mut distance = mis::DistanceDensity::VACUUM;
         if let Some(m) = state.medium {
             let medium = &scene.media[m as usize];
-            let reach = hit.as_ref().map_or(state.tmax, |si| si.t);
+            let reach = closest.map_or(state.tmax, |h| h.t);
             let ms = sample_medium(medium, state, reach, sampler);
             distance = mis::DistanceDensity { fwd: ms.pdf_forward, rev: ms.pdf_reverse };
             if ms.scattered {
@@ -484,6 +490,7 @@ pub fn walk(
                 }
                 continue;
             }
+            hit = closest.and_then(|h| scene.hit_interaction(&ray, &h));
         }
         let Some(si) = hit else {
             on_segment(&segment(f32::INFINITY, SegmentEnding::Escaped, state), state);

@@ -127,19 +127,27 @@ fn trace(
 ) -> Color {
     let mut tr = Color::WHITE;
     for _ in 0..MAX_CROSSINGS {
-        let hit = scene.intersect(&Ray::with_tmax(o, d, remaining));
-        let seg = hit.as_ref().map_or(remaining, |si| si.t);
+        let ray = Ray::with_tmax(o, d, remaining);
+        let hit = scene.closest_hit(&ray);
+        let seg = hit.as_ref().map_or(remaining, |h| h.t);
         if let Some(m) = medium {
             tr *= scene.media[m as usize].transmittance(o, d, seg, sampler);
             if tr.is_black() {
                 return Color::BLACK;
             }
         }
-        let Some(si) = hit else { return tr };
-        let shape = &scene.shapes[si.shape as usize];
+        let Some(hit) = hit else { return tr };
+        let shape = &scene.shapes[hit.shape as usize];
+        let bsdf = &scene.bsdfs[shape.bsdf as usize];
+        if !bsdf.has_null_transmission() {
+            return Color::BLACK; // blocked: no interaction needed
+        }
+        // A passable hit whose interaction is not finite (degenerate geometry) ends the
+        // segment there, unblocked.
+        let Some(si) = scene.hit_interaction(&ray, &hit) else { return tr };
         // Index-matched boundaries pass; masks and thin dielectrics pass with what they let
         // through (Mitsuba 3's volpath: `eval_null_transmission`); anything else blocks.
-        match scene.bsdfs[shape.bsdf as usize].null_transmission(&si) {
+        match bsdf.null_transmission(&si) {
             Some(t) => {
                 tr *= t;
                 if tr.is_black() {
