@@ -153,3 +153,41 @@ fn hit_derivatives_match_mitsuba() {
         }
     }
 }
+
+/// Spheres skip their uv only where nothing reads it: a textured BSDF or a textured emitter
+/// gets it from the plain query (and on emitter samples), an untextured sphere gets it from
+/// `intersect_with_uv` only.
+#[test]
+fn sphere_uv_is_computed_where_a_texture_reads_it() {
+    use caustic::geometry::Ray;
+    use caustic::scene::xml::{load_str, LoadOptions};
+    let checker = r#"<texture type="checkerboard" name="reflectance"/>"#;
+    let cases = [
+        (format!(r#"<bsdf type="diffuse">{checker}</bsdf>"#), true),
+        (
+            format!(
+                r#"<bsdf type="dielectric"/><emitter type="area"><texture type="checkerboard" name="radiance"/></emitter>"#
+            ),
+            true,
+        ),
+        (
+            r#"<bsdf type="dielectric"/><emitter type="area"><rgb name="radiance" value="1"/></emitter>"#.to_string(),
+            false,
+        ),
+        (r#"<bsdf type="diffuse"/>"#.to_string(), false),
+    ];
+    for (inner, textured) in cases {
+        let xml = format!(
+            r#"<scene version="3.0.0"><shape type="sphere"><float name="radius" value="0.7"/>{inner}</shape></scene>"#
+        );
+        let scene = load_str(&xml, "uv", std::path::Path::new("."), &LoadOptions::default()).expect("scene").scene;
+        let ray = Ray::new(Vec3::new(0.1, 0.2, 3.0), -Vec3::Z);
+        let full = scene.intersect_with_uv(&ray).expect("a hit");
+        assert!(full.uv.length() > 0.1, "{inner}: {:?}", full.uv);
+        let plain = scene.intersect(&ray).expect("a hit");
+        assert_eq!(plain.uv == full.uv, textured, "{inner}: {:?} vs {:?}", plain.uv, full.uv);
+        assert_eq!(scene.shapes[0].uv_needed, textured, "{inner}");
+        let ds = scene.shapes[0].sample_direction(Vec3::new(0.0, 0.0, 3.0), Vec2::new(0.3, 0.6)).expect("a sample");
+        assert_eq!(ds.uv != Vec2::ZERO, textured, "{inner}: sample uv {:?}", ds.uv);
+    }
+}
