@@ -165,9 +165,8 @@ fn sphere_uv_is_computed_where_a_texture_reads_it() {
     let cases = [
         (format!(r#"<bsdf type="diffuse">{checker}</bsdf>"#), true),
         (
-            format!(
-                r#"<bsdf type="dielectric"/><emitter type="area"><texture type="checkerboard" name="radiance"/></emitter>"#
-            ),
+            r#"<bsdf type="dielectric"/><emitter type="area"><texture type="checkerboard" name="radiance"/></emitter>"#
+                .to_string(),
             true,
         ),
         (
