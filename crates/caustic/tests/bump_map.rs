@@ -137,12 +137,56 @@ fn hit_derivatives_match_mitsuba() {
         let xml = format!(r#"<scene version="3.0.0">{shape}</scene>"#);
         let scene = load_str(&xml, name, std::path::Path::new("."), &LoadOptions::default()).expect("scene").scene;
         for &(_, d, t, du, dv, uv) in expected.iter().filter(|e| e.0 == name) {
-            let si = scene.intersect(&Ray::new(Vec3::new(0.0, 0.0, 3.0), Vec3::from(d).normalize())).expect("a hit");
+            let ray = Ray::new(Vec3::new(0.0, 0.0, 3.0), Vec3::from(d).normalize());
+            let si = scene.intersect_with_uv(&ray).expect("a hit");
+            // Untextured: the plain query leaves the sphere's uv out and nothing else.
+            let plain = scene.intersect(&ray).expect("a hit");
+            assert_eq!(
+                (plain.t, plain.dp_du, plain.dp_dv, plain.sh_frame.s),
+                (si.t, si.dp_du, si.dp_dv, si.sh_frame.s)
+            );
             let close = |a: Vec3, b: [f32; 3]| (a - Vec3::from(b)).length() < 2e-4 * Vec3::from(b).length().max(1.0);
             assert!((si.t - t).abs() < 1e-4, "{name}: t {} vs {t}", si.t);
             assert!(close(si.dp_du, du), "{name}: dp_du {:?} vs {du:?}", si.dp_du);
             assert!(close(si.dp_dv, dv), "{name}: dp_dv {:?} vs {dv:?}", si.dp_dv);
             assert!((si.uv - Vec2::from(uv)).length() < 1e-4, "{name}: uv {:?} vs {uv:?}", si.uv);
         }
+    }
+}
+
+/// Spheres skip their uv only where nothing reads it: a textured BSDF or a textured emitter
+/// gets it from the plain query (and on emitter samples), an untextured sphere gets it from
+/// `intersect_with_uv` only.
+#[test]
+fn sphere_uv_is_computed_where_a_texture_reads_it() {
+    use caustic::geometry::Ray;
+    use caustic::scene::xml::{load_str, LoadOptions};
+    let checker = r#"<texture type="checkerboard" name="reflectance"/>"#;
+    let cases = [
+        (format!(r#"<bsdf type="diffuse">{checker}</bsdf>"#), true),
+        (
+            r#"<bsdf type="dielectric"/><emitter type="area"><texture type="checkerboard" name="radiance"/></emitter>"#
+                .to_string(),
+            true,
+        ),
+        (
+            r#"<bsdf type="dielectric"/><emitter type="area"><rgb name="radiance" value="1"/></emitter>"#.to_string(),
+            false,
+        ),
+        (r#"<bsdf type="diffuse"/>"#.to_string(), false),
+    ];
+    for (inner, textured) in cases {
+        let xml = format!(
+            r#"<scene version="3.0.0"><shape type="sphere"><float name="radius" value="0.7"/>{inner}</shape></scene>"#
+        );
+        let scene = load_str(&xml, "uv", std::path::Path::new("."), &LoadOptions::default()).expect("scene").scene;
+        let ray = Ray::new(Vec3::new(0.1, 0.2, 3.0), -Vec3::Z);
+        let full = scene.intersect_with_uv(&ray).expect("a hit");
+        assert!(full.uv.length() > 0.1, "{inner}: {:?}", full.uv);
+        let plain = scene.intersect(&ray).expect("a hit");
+        assert_eq!(plain.uv == full.uv, textured, "{inner}: {:?} vs {:?}", plain.uv, full.uv);
+        assert_eq!(scene.shapes[0].uv_needed, textured, "{inner}");
+        let ds = scene.shapes[0].sample_direction(Vec3::new(0.0, 0.0, 3.0), Vec2::new(0.3, 0.6)).expect("a sample");
+        assert_eq!(ds.uv != Vec2::ZERO, textured, "{inner}: sample uv {:?}", ds.uv);
     }
 }
