@@ -121,7 +121,6 @@ mod params;
 mod volume;
 
 pub use cache_prepass::{IRRCACHE_R_MIN_PIXELS, IRRCACHE_R_MIN_WIDTH};
-pub(crate) use volume::{exit_distance, march};
 pub use volume::{VolumeEstimate, VolumeMap};
 
 use super::irradiance_cache::{CacheProgress, IrradianceCache};

@@ -60,9 +60,9 @@ use crate::bsdf::Bsdf;
 use crate::geometry::differential::RayDifferential;
 use crate::geometry::SurfaceInteraction;
 use crate::math::{Frame, PI};
-use crate::progressive::footprint::{scatter, surface_frame};
 use crate::shape::Shape;
 use crate::spatial::footprint_bvh::Footprint;
+use crate::transport::differential::{scatter, surface_frame};
 use glam::Vec3;
 
 /// How an emitted ray was sampled: what its share of the light's rays is.

@@ -46,13 +46,13 @@
 use super::engine::{EyeHit, EyeSettings, VisiblePoint, EYE_RR_DEPTH};
 use crate::bsdf::{Bsdf, BsdfFlags, TransportMode};
 use crate::geometry::{Aabb, Ray};
-use crate::integrator::photon_map::{exit_distance, march};
 use crate::math::{Color, Sampler};
 use crate::medium::Medium;
 use crate::photon::tracer::{is_specular, MAX_BOUNCES};
 use crate::photon::Photon;
 use crate::scene::Scene;
 use crate::spatial::beams::{point_on_segment, sphere_bounds, BoundsBvh};
+use crate::transport::march::{exit_distance, march};
 use crate::transport::{
     area_emission_mis, escaped_emission_mis, next_event_in, sample_light_mis_in, LightStrategy, NeeOrigin, SubpathState,
 };

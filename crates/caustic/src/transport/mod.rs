@@ -60,7 +60,9 @@
 //!   start medium and a sampler), next-event estimation from medium vertices and from
 //!   medium-boundary surfaces is [`nee::next_event_in`].
 
+pub mod differential;
 pub mod emission;
+pub mod march;
 pub mod mis;
 pub mod nee;
 pub mod visibility;
