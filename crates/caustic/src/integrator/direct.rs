@@ -97,7 +97,7 @@ impl DirectIntegrator {
         };
         if !s.hide_emitters {
             if let Some(light) = scene.shapes[si.shape as usize].light {
-                result += scene.lights[light as usize].radiance_area(si.ng, si.uv, -ray.d);
+                result += scene.lights[light as usize].radiance_area(si.ng, &si, -ray.d);
             }
         }
         let bsdf = &scene.bsdfs[scene.shapes[si.shape as usize].bsdf as usize];
@@ -138,7 +138,7 @@ impl DirectIntegrator {
                 Some(hit) => {
                     let Some(light) = scene.shapes[hit.shape as usize].light else { continue };
                     let l = &scene.lights[light as usize];
-                    let le = l.radiance_area(hit.ng, hit.uv, -bs.wo);
+                    let le = l.radiance_area(hit.ng, &hit, -bs.wo);
                     if le.is_black() {
                         continue;
                     }

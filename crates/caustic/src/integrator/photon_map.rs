@@ -754,7 +754,7 @@ impl PhotonMapper {
                 if let Some(light_index) = scene.shapes[si.shape as usize].light {
                     if !(hide && st.path_length == 1) {
                         let light = &scene.lights[light_index as usize];
-                        let le = light.radiance_area(si.ng, si.uv, -st.dir);
+                        let le = light.radiance_area(si.ng, si, -st.dir);
                         if !le.is_black() {
                             // MIS against the light sample of the previous (rough specular)
                             // vertex; 1 after the camera or a delta lobe.

@@ -733,7 +733,7 @@ impl Eye<'_, '_> {
             };
             let shape = &scene.shapes[si.shape as usize];
             if let Some(light) = shape.light.filter(|_| !(hide && c == 0)) {
-                l += beta * scene.lights[light as usize].radiance_area(si.ng, si.uv, -d);
+                l += beta * scene.lights[light as usize].radiance_area(si.ng, &si, -d);
             }
             let bsdf = &scene.bsdfs[shape.bsdf as usize];
             if matches!(bsdf, Bsdf::Null(_)) {

@@ -21,7 +21,7 @@ pub use spot::SpotLight;
 use crate::geometry::Ray;
 use crate::math::{warp, Color, Frame, INV_4PI, PI};
 use crate::shape::Shape;
-use crate::texture::Texture;
+use crate::texture::{TexPoint, Texture};
 use glam::{Vec2, Vec3};
 
 /// Result of sampling a light from a reference point.
@@ -183,7 +183,7 @@ impl Light {
                 if ds.n.dot(-ds.d) <= 0.0 {
                     return None;
                 }
-                let radiance = l.radiance.eval(ds.uv);
+                let radiance = l.radiance.eval(ds.tex_point(l.shape));
                 Some(LightSample { wi: ds.d, dist: ds.dist, p: ds.p, n: ds.n, radiance, pdf: ds.pdf, is_delta: false })
             }
             Light::Point(l) => delta_point_sample(l.position, ref_p, |_, d2| Some(l.intensity / d2)),
@@ -236,12 +236,13 @@ impl Light {
         }
     }
 
-    /// Radiance emitted by an area light at a surface point with normal `n` and uv, towards
-    /// the direction `w` (pointing away from the light).
+    /// Radiance emitted by an area light at a surface point with normal `n`, looked up at `at`
+    /// (a hit, or a sample's [`crate::shape::PositionSample::tex_point`]: uv and, for
+    /// `mesh_attribute`, the triangle), towards the direction `w` (pointing away from the light).
     #[inline]
-    pub fn radiance_area(&self, n: Vec3, uv: Vec2, w: Vec3) -> Color {
+    pub fn radiance_area(&self, n: Vec3, at: impl Into<TexPoint>, w: Vec3) -> Color {
         match self {
-            Light::Area(l) if n.dot(w) > 0.0 => l.radiance.eval(uv),
+            Light::Area(l) if n.dot(w) > 0.0 => l.radiance.eval(at),
             _ => Color::BLACK,
         }
     }
@@ -269,7 +270,7 @@ impl Light {
                 }
                 let frame = Frame::from_normal(ps.n);
                 let d = frame.to_world(local);
-                let le = l.radiance.eval(ps.uv);
+                let le = l.radiance.eval(ps.tex_point(l.shape));
                 // Le cosθ / (pdf_pos · cosθ/π) = Le · π · A
                 let weight = le * (local.z / (ps.pdf * pdf_dir));
                 let o = crate::geometry::offset_ray_origin(ps.p, ps.n, d);

@@ -304,7 +304,7 @@ impl ProjectionMap {
                 }
                 let o = crate::geometry::offset_ray_origin(ps.p, ps.n, d);
                 let spread = EmissionSpread { n: ps.n, pdf_pos: Some(ps.pdf), pdf_dir: Some(pdf) };
-                Some((Ray::new(o, d), l.radiance.eval(ps.uv) * (cos / (ps.pdf * pdf)), spread))
+                Some((Ray::new(o, d), l.radiance.eval(ps.tex_point(l.shape)) * (cos / (ps.pdf * pdf)), spread))
             }
             Light::Directional(l) => {
                 let d = l.direction;

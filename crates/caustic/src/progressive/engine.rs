@@ -940,7 +940,7 @@ fn trace_eye(
                 r.o = si.p;
             }
             if let Some(light) = scene.shapes[si.shape as usize].light.filter(|_| !(hide && st.path_length == 1)) {
-                hit.emitted += st.throughput * scene.lights[light as usize].radiance_area(si.ng, si.uv, -st.dir);
+                hit.emitted += st.throughput * scene.lights[light as usize].radiance_area(si.ng, si, -st.dir);
             }
             if st.path_length >= eye.max_depth || st.path_length >= MAX_BOUNCES {
                 return Visit::Stop;
@@ -989,7 +989,7 @@ fn direct_light(scene: &Scene, si: &SurfaceInteraction, sampler: &mut Sampler) -
             Some(hit) => {
                 if let Some(li) = scene.shapes[hit.shape as usize].light {
                     let light = &scene.lights[li as usize];
-                    let le = light.radiance_area(hit.ng, hit.uv, -ray.d);
+                    let le = light.radiance_area(hit.ng, &hit, -ray.d);
                     if !le.is_black() {
                         let pdf_li = || light.pdf_li(&scene.shapes, si.p, hit.p, hit.ng, ray.d);
                         l += bs.weight * le * emission_mis_weight(scene, li, &receiver, delta, bs.pdf, pdf_li);

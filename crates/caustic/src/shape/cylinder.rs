@@ -114,7 +114,7 @@ impl Cylinder {
         if self.flip_normals {
             n = -n;
         }
-        PositionSample { p, n, uv: Vec2::new(u.y, u.x), pdf: 1.0 / self.area }
+        PositionSample { p, n, uv: Vec2::new(u.y, u.x), pdf: 1.0 / self.area, prim: 0 }
     }
 }
 

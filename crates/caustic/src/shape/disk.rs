@@ -84,6 +84,6 @@ impl Disk {
         if phi < 0.0 {
             phi += 2.0 * PI;
         }
-        PositionSample { p, n: self.normal, uv: Vec2::new(d.length(), phi / (2.0 * PI)), pdf: 1.0 / self.area }
+        PositionSample { p, n: self.normal, uv: Vec2::new(d.length(), phi / (2.0 * PI)), pdf: 1.0 / self.area, prim: 0 }
     }
 }

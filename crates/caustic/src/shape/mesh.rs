@@ -415,7 +415,7 @@ impl TriangleMesh {
             let [t0, t1, t2] = tri.map(|i| self.uvs[i as usize]);
             t0 * b0 + t1 * b.x + t2 * b.y
         };
-        PositionSample { p, n, uv, pdf: if self.area > 0.0 { 1.0 / self.area } else { 0.0 } }
+        PositionSample { p, n, uv, pdf: if self.area > 0.0 { 1.0 / self.area } else { 0.0 }, prim: prim as u32 }
     }
 }
 

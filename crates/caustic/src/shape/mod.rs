@@ -15,6 +15,7 @@ pub use mesh::TriangleMesh;
 pub use sphere::Sphere;
 
 use crate::geometry::{Aabb, Ray, SurfaceInteraction};
+use crate::texture::mesh_attribute::{MeshPoint, TexPoint};
 use glam::{Vec2, Vec3};
 
 /// A point sampled on a shape's surface.
@@ -27,6 +28,18 @@ pub struct PositionSample {
     pub uv: Vec2,
     /// Density with respect to surface area.
     pub pdf: f32,
+    /// The triangle sampled (meshes; 0 for the other shapes): what a `mesh_attribute`
+    /// texture looks up.
+    pub prim: u32,
+}
+
+impl PositionSample {
+    /// Where textures look the sample up on shape `shape` (uv, and the mesh point for
+    /// `mesh_attribute`).
+    #[inline]
+    pub fn tex_point(&self, shape: u32) -> TexPoint {
+        TexPoint { uv: self.uv, mesh: Some(MeshPoint { shape, prim: self.prim, p: self.p }) }
+    }
 }
 
 /// A point sampled on a shape as seen from a reference point.
@@ -40,6 +53,16 @@ pub struct DirectionSample {
     pub dist: f32,
     /// Density with respect to solid angle at the reference point.
     pub pdf: f32,
+    /// The triangle sampled (meshes; 0 for the other shapes).
+    pub prim: u32,
+}
+
+impl DirectionSample {
+    /// Where textures look the sample up on shape `shape`.
+    #[inline]
+    pub fn tex_point(&self, shape: u32) -> TexPoint {
+        TexPoint { uv: self.uv, mesh: Some(MeshPoint { shape, prim: self.prim, p: self.p }) }
+    }
 }
 
 #[derive(Clone, Debug)]
@@ -218,7 +241,7 @@ impl Shape {
         if !pdf.is_finite() {
             return None;
         }
-        Some(DirectionSample { p: ps.p, n: ps.n, uv: ps.uv, d, dist, pdf })
+        Some(DirectionSample { p: ps.p, n: ps.n, uv: ps.uv, d, dist, pdf, prim: ps.prim })
     }
 
     /// Solid-angle density of [`Shape::sample_direction`] for the point `p` with geometric

@@ -116,7 +116,7 @@ impl Sphere {
         let d = warp::square_to_uniform_sphere(u);
         let p = self.center + d * self.radius;
         let n = if self.flip_normals { -d } else { d };
-        PositionSample { p, n, uv: self.uv_if(d, with_uv), pdf: 1.0 / self.surface_area() }
+        PositionSample { p, n, uv: self.uv_if(d, with_uv), pdf: 1.0 / self.surface_area(), prim: 0 }
     }
 
     /// Cone of directions the sphere subtends from `ref_p`: (distance to the centre, sin²θmax,
@@ -165,7 +165,7 @@ impl Sphere {
         let d = to / dist;
         let n = if self.flip_normals { -outward } else { outward };
         let pdf = 1.0 / (2.0 * PI * one_minus_cos_max);
-        Some(DirectionSample { p, n, uv: self.uv_if(outward, with_uv), d, dist, pdf })
+        Some(DirectionSample { p, n, uv: self.uv_if(outward, with_uv), d, dist, pdf, prim: 0 })
     }
 
     /// Cone pdf when `ref_p` is outside (matches [`Sphere::sample_direction`]).

@@ -17,7 +17,12 @@
 //! built, the loader gives it each shape's attribute of that name ([`MeshAttributeTexture::bind`]).
 //! A shape without the attribute evaluates to 0, as in Mitsuba 3's JIT variants; the loader
 //! rejects a texture whose attribute no shape of the scene has. Lookups that carry no hit
-//! (uv only, e.g. an emitter's radiance) evaluate to 0.
+//! (uv only) evaluate to 0; an area emitter's radiance is looked up at the hit, and at the
+//! triangle of each position sampled on it (`PositionSample::tex_point`) for next-event
+//! estimation and emission. Mitsuba 3.9 builds the surface interaction of a sampled emitter
+//! point with `prim_index` 0 (`SurfaceInteraction(const PositionSample3f&)`), so its
+//! next-event estimate of a mesh_attribute emitter reads triangle 0's attribute; caustic reads
+//! the sampled triangle's, which agrees with what BSDF sampling finds.
 
 use crate::math::Color;
 use glam::{Vec2, Vec3};

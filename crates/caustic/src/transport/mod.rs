@@ -375,7 +375,7 @@ pub fn escaped_emission_mis(scene: &Scene, state: &SubpathState) -> Color {
 pub fn area_emission_mis(scene: &Scene, si: &SurfaceInteraction, state: &SubpathState) -> Color {
     let Some(light_index) = scene.shapes[si.shape as usize].light else { return Color::BLACK };
     let light = &scene.lights[light_index as usize];
-    let le = light.radiance_area(si.ng, si.uv, -state.dir);
+    let le = light.radiance_area(si.ng, si, -state.dir);
     if le.is_black() {
         return Color::BLACK;
     }

@@ -255,7 +255,7 @@ fn sample_light_area(
             if !(cos_light > 0.0) {
                 return None;
             }
-            let radiance = light.radiance_area(ps.n, ps.uv, -wi);
+            let radiance = light.radiance_area(ps.n, ps.tex_point(a.shape), -wi);
             NeeSample {
                 light: light_index,
                 pmf,

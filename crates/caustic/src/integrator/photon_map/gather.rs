@@ -131,7 +131,7 @@ impl PhotonMapper {
                 let throughput = st.throughput;
                 let emitted = match scene.shapes[si.shape as usize].light {
                     Some(light) if delta_start => {
-                        throughput * scene.lights[light as usize].radiance_area(si.ng, si.uv, -st.dir)
+                        throughput * scene.lights[light as usize].radiance_area(si.ng, si, -st.dir)
                     }
                     _ => Color::BLACK,
                 };

@@ -17,7 +17,7 @@ impl Ctx<'_, '_> {
     pub(super) fn emission(&self, si: &SurfaceInteraction, light_index: u32, st: &SubpathState) -> Color {
         let scene = self.scene();
         let light = &scene.lights[light_index as usize];
-        let le = light.radiance_area(si.ng, si.uv, -st.dir);
+        let le = light.radiance_area(si.ng, si, -st.dir);
         if le.is_black() {
             return Color::BLACK;
         }

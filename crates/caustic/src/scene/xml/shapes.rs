@@ -228,10 +228,6 @@ impl<'t> Builder<'t> {
         }
         let p = Params::new(self.tree, e);
         let radiance = self.texture_param_as(&p, "radiance", 1.0, SpectrumRole::Emission)?;
-        if !radiance.mesh_attributes().is_empty() {
-            let l = p.get("radiance").map(|q| &q.loc).unwrap_or(&obj.loc);
-            return Err(l.error("a mesh_attribute texture as an emitter's radiance is not supported yet"));
-        }
         self.sampling_weight(&p)?;
         p.finish()?;
         Ok(radiance)
