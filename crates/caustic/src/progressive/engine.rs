@@ -589,7 +589,7 @@ impl<'s> ProgressiveRenderer<'s> {
                 let vp = match method {
                     ProgressiveMethod::Ppm => fixed[slot].point,
                     ProgressiveMethod::Sppm | ProgressiveMethod::Pppm => {
-                        let (hit, sampler) = trace_camera_sample(scene, eye, filter, seed, pass, w, pixel, 0);
+                        let (hit, sampler, _) = trace_camera_sample(scene, eye, filter, seed, pass, w, pixel, 0, None);
                         (e.hit, e.sampler) = (hit, sampler);
                         hit.point
                     }
@@ -763,19 +763,13 @@ impl<'s> ProgressiveRenderer<'s> {
                             for j in 0..eye_samples {
                                 // Scenes with media: [`super::volume`] (direct light included;
                                 // `estimate = splat` is refused there, `job::registry`).
-                                let (hit, mut sampler) = match (media, eye_slots.get(slot)) {
-                                    (Some(vp), _) => {
-                                        let (hit, sampler, v) = trace_camera_sample_in_media(
-                                            scene, eye, filter, seed, pass, w, pixel, j, vp,
-                                        );
-                                        if v.is_valid() {
-                                            ld_volume += v;
-                                        }
-                                        (hit, sampler)
-                                    }
-                                    (None, Some(e)) if j == 0 => (e.hit, e.sampler.clone()),
-                                    _ => trace_camera_sample(scene, eye, filter, seed, pass, w, pixel, j),
+                                let (hit, mut sampler, v) = match eye_slots.get(slot) {
+                                    Some(e) if j == 0 && media.is_none() => (e.hit, e.sampler.clone(), Color::BLACK),
+                                    _ => trace_camera_sample(scene, eye, filter, seed, pass, w, pixel, j, media),
                                 };
+                                if v.is_valid() {
+                                    ld_volume += v;
+                                }
                                 let mut l = hit.emitted;
                                 if let Some(vp) = hit.point.as_ref().filter(|_| media.is_none()) {
                                     l += vp.beta * direct_light(scene, &vp.si, &mut sampler);
@@ -1055,7 +1049,8 @@ impl SlotRadius {
 /// Camera sample `j` of `pixel` in pass `pass` (sppm, pppm): a film position from the
 /// filter, a lens sample, and its eye path; the sampler is returned for the direct light
 /// that continues it. Only sample 0 carries a ray differential (its visible point is the
-/// one that meets the photons).
+/// one that meets the photons). In a scene with media ([`volume::trace_eye`]) the eye path
+/// walks through them and the third value is the volume estimate along it (black without).
 #[allow(clippy::too_many_arguments)]
 fn trace_camera_sample(
     scene: &Scene,
@@ -1066,31 +1061,7 @@ fn trace_camera_sample(
     width: u32,
     pixel: usize,
     j: u32,
-) -> (EyeHit, Sampler) {
-    let (x, y) = (pixel as u32 % width, pixel as u32 / width);
-    let mut sampler = Sampler::new(seed, pass, pixel as u32, EYE_KEY | j);
-    let (offset, weight) = filter.sample(sampler.next_2d());
-    let pos = Vec2::new(x as f32 + 0.5, y as f32 + 0.5) + offset;
-    let lens = sampler.next_2d();
-    let ray = scene.camera.generate_ray(pos, lens);
-    let rd = (j == 0 && eye.footprints).then(|| camera_differential(&scene.camera, pos, lens));
-    let hit = trace_eye(scene, eye, ray, rd, weight, &mut sampler);
-    (hit, sampler)
-}
-
-/// [`trace_camera_sample`] in a scene with media ([`volume::trace_eye`]): the visible point,
-/// the sampler after it, and the volume estimate along the camera path.
-#[allow(clippy::too_many_arguments)]
-fn trace_camera_sample_in_media(
-    scene: &Scene,
-    eye: &EyeSettings,
-    filter: &FilterSampler,
-    seed: u64,
-    pass: u32,
-    width: u32,
-    pixel: usize,
-    j: u32,
-    media: &VolumePass,
+    media: Option<&VolumePass>,
 ) -> (EyeHit, Sampler, Color) {
     let (x, y) = (pixel as u32 % width, pixel as u32 / width);
     let mut sampler = Sampler::new(seed, pass, pixel as u32, EYE_KEY | j);
@@ -1098,7 +1069,13 @@ fn trace_camera_sample_in_media(
     let pos = Vec2::new(x as f32 + 0.5, y as f32 + 0.5) + offset;
     let lens = sampler.next_2d();
     let ray = scene.camera.generate_ray(pos, lens);
-    let (hit, v) = volume::trace_eye(scene, eye, ray, weight, &mut sampler, media, j == 0);
+    let (hit, v) = match media {
+        Some(vp) => volume::trace_eye(scene, eye, ray, weight, &mut sampler, vp, j == 0),
+        None => {
+            let rd = (j == 0 && eye.footprints).then(|| camera_differential(&scene.camera, pos, lens));
+            (trace_eye(scene, eye, ray, rd, weight, &mut sampler), Color::BLACK)
+        }
+    };
     (hit, sampler, v)
 }
 
