@@ -63,7 +63,10 @@ pub fn initial_radius_from_footprint(footprint: f32, scale: f32, scene_radius: f
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::bsdf::Bsdf;
     use crate::geometry::differential::sphere_frame;
+    use crate::geometry::SurfaceInteraction;
+    use glam::Vec3;
 
     /// A ray family through a glass ball: the footprint the differential predicts on a plane
     /// behind the ball equals the finite difference of real refracted rays.
