@@ -44,7 +44,7 @@
 //! reused from pass to pass.
 
 use super::engine::{EyeHit, EyeSettings, VisiblePoint, EYE_RR_DEPTH};
-use crate::bsdf::{Bsdf, BsdfFlags, TransportMode};
+use crate::bsdf::{Bsdf, TransportMode};
 use crate::geometry::{Aabb, Ray};
 use crate::math::{Color, Sampler};
 use crate::medium::Medium;
@@ -222,23 +222,7 @@ pub(super) fn trace_eye(
         let Some(bs) = bsdf.sample(TransportMode::Radiance, &si, sampler.next_1d(), sampler.next_2d()) else {
             break;
         };
-        st.throughput *= bs.weight;
-        st.last_p = si.p;
-        st.last_pdf = bs.pdf;
-        st.last_delta = bs.flags.intersects(BsdfFlags::DELTA);
-        st.medium = shape.target_medium(si.winding_normal(), bs.wo, st.medium);
-        st.origin = Scene::spawn_ray(&si, bs.wo).o;
-        st.dir = bs.wo;
-        st.tmax = f32::INFINITY;
-        st.path_length += 1;
-        if st.path_length > EYE_RR_DEPTH {
-            let q = st.throughput.max_component().min(0.95);
-            if !(sampler.next_1d() < q) {
-                break;
-            }
-            st.throughput /= q;
-        }
-        if st.throughput.is_black() || !st.throughput.is_valid() {
+        if !st.follow(scene, &si, shape, &bs, EYE_RR_DEPTH, sampler) {
             break;
         }
     }

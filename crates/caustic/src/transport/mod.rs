@@ -154,6 +154,40 @@ impl SubpathState {
         self.last_one_sided = r.one_sided;
     }
 
+    /// Continues a camera path along the BSDF sample `bs` taken at `si` on `shape` (the
+    /// photon-mapping family's camera paths through specular vertices in media): the
+    /// throughput, the vertex the emission MIS refers to, the medium on the far side and the
+    /// next ray; then Russian roulette once the path is longer than `rr_depth` (survival
+    /// min(max throughput, 0.95)). False when the path ends.
+    #[inline]
+    pub fn follow(
+        &mut self,
+        scene: &Scene,
+        si: &SurfaceInteraction,
+        shape: &crate::shape::Shape,
+        bs: &crate::bsdf::BsdfSample,
+        rr_depth: u32,
+        sampler: &mut Sampler,
+    ) -> bool {
+        self.throughput *= bs.weight;
+        self.set_last_surface(scene, si);
+        self.last_pdf = bs.pdf;
+        self.last_delta = bs.flags.intersects(BsdfFlags::DELTA);
+        self.medium = shape.target_medium(si.winding_normal(), bs.wo, self.medium);
+        self.origin = Scene::spawn_ray(si, bs.wo).o;
+        self.dir = bs.wo;
+        self.tmax = f32::INFINITY;
+        self.path_length += 1;
+        if self.path_length > rr_depth {
+            let q = self.throughput.max_component().min(0.95);
+            if !(sampler.next_1d() < q) {
+                return false;
+            }
+            self.throughput /= q;
+        }
+        !self.throughput.is_black() && self.throughput.is_valid()
+    }
+
     /// Records the medium vertex at `p` as the one the next segment leaves.
     #[inline]
     pub fn set_last_point(&mut self, p: Vec3) {

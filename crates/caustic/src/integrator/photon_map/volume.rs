@@ -45,7 +45,7 @@
 //! vertex), and null boundaries count no depth (Mitsuba 3's volpath).
 
 use super::{PhotonMapper, CAMERA_RR_DEPTH};
-use crate::bsdf::{Bsdf, BsdfFlags, TransportMode};
+use crate::bsdf::{Bsdf, TransportMode};
 use crate::geometry::{Ray, SurfaceInteraction};
 use crate::math::{Color, Sampler};
 use crate::medium::Medium;
@@ -337,23 +337,7 @@ impl PhotonMapper {
             let Some(bs) = bsdf.sample(TransportMode::Radiance, &si, sampler.next_1d(), sampler.next_2d()) else {
                 break;
             };
-            st.throughput *= bs.weight;
-            st.set_last_surface(scene, &si);
-            st.last_pdf = bs.pdf;
-            st.last_delta = bs.flags.intersects(BsdfFlags::DELTA);
-            st.medium = shape.target_medium(si.winding_normal(), bs.wo, st.medium);
-            st.origin = Scene::spawn_ray(&si, bs.wo).o;
-            st.dir = bs.wo;
-            st.tmax = f32::INFINITY;
-            st.path_length += 1;
-            if st.path_length > CAMERA_RR_DEPTH {
-                let q = st.throughput.max_component().min(0.95);
-                if !(sampler.next_1d() < q) {
-                    break;
-                }
-                st.throughput /= q;
-            }
-            if st.throughput.is_black() || !st.throughput.is_valid() {
+            if !st.follow(scene, &si, shape, &bs, CAMERA_RR_DEPTH, sampler) {
                 break;
             }
         }
