@@ -188,11 +188,7 @@ pub(super) fn trace_eye(
         let bsdf = &scene.bsdfs[shape.bsdf as usize];
         if matches!(bsdf, Bsdf::Null(_)) {
             // An index-matched boundary: crossed without a vertex (no depth).
-            st.medium = shape.target_medium(si.winding_normal(), st.dir, st.medium);
-            let next = Scene::spawn_ray(&si, st.dir);
-            st.tmax = if st.tmax.is_finite() { st.tmax - si.t - (next.o - si.p).length() } else { f32::INFINITY };
-            st.origin = next.o;
-            if !(st.tmax > 0.0) {
+            if !st.cross_null(&si, shape) {
                 break;
             }
             continue;

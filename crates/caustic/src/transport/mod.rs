@@ -188,6 +188,18 @@ impl SubpathState {
         !self.throughput.is_black() && self.throughput.is_valid()
     }
 
+    /// Crosses the index-matched boundary `si` of `shape` without a vertex (no depth, no
+    /// MIS change): the medium on the far side and the rest of the segment's range. False
+    /// when no range is left (a far clip ends behind the boundary).
+    #[inline]
+    pub fn cross_null(&mut self, si: &SurfaceInteraction, shape: &crate::shape::Shape) -> bool {
+        self.medium = shape.target_medium(si.winding_normal(), self.dir, self.medium);
+        let next = Scene::spawn_ray(si, self.dir);
+        self.tmax = if self.tmax.is_finite() { self.tmax - si.t - (next.o - si.p).length() } else { f32::INFINITY };
+        self.origin = next.o;
+        self.tmax > 0.0
+    }
+
     /// Records the medium vertex at `p` as the one the next segment leaves.
     #[inline]
     pub fn set_last_point(&mut self, p: Vec3) {
