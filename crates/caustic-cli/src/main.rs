@@ -74,8 +74,7 @@ struct RenderArgs {
     /// Samples per pixel (overrides the scene's sampler `sample_count`).
     #[arg(long)]
     spp: Option<u32>,
-    /// Time budget in seconds: the render stops after the pass in which the budget runs out
-    /// (without --spp it renders until the budget is used up).
+    /// Time budget in seconds for the whole process (without --spp it renders until the budget is used up): per-pixel integrators stop at it after the tiles in flight and keep the finished tiles of the unfinished pass in the image; the progressive and bidirectional ones start no pass that would end after it
     #[arg(long, value_name = "SECONDS")]
     time: Option<f64>,
     /// Worker threads (default: all cores).

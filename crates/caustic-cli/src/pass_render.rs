@@ -258,6 +258,7 @@ pub(super) fn render_job(
         (Some(_), n) => (n.div_ceil(VARIANCE_BATCHES).min(n / 2).max(1), None),
     };
     let mut previous_sums: Vec<[f64; 4]> = vec![[0.0; 4]; w as usize * h as usize];
+    let mut previous_passes = estimator.passes_done();
     let mut last_batch = Instant::now();
     let mut write_error: Option<anyhow::Error> = None;
     // --checkpoint-every: the checkpoint and the images after every N passes or T seconds
@@ -285,6 +286,7 @@ pub(super) fn render_job(
                     .collect();
                 v.add_batch(&delta);
                 previous_sums = sums;
+                previous_passes = e.passes_done();
                 last_batch = Instant::now();
             }
         }
@@ -301,6 +303,19 @@ pub(super) fn render_job(
         return Err(e);
     }
     let done = result.passes_this_run;
+    if let Some(v) = &mut variance {
+        // The passes after the last closed batch, when the budget or Ctrl-C cut the batch
+        // that would have closed it (its partial tiles stay out: they are no pass).
+        if estimator.passes_done() > previous_passes {
+            let delta: Vec<[f64; 4]> = estimator
+                .sums()
+                .iter()
+                .zip(&previous_sums)
+                .map(|(a, b)| [a[0] - b[0], a[1] - b[1], a[2] - b[2], a[3] - b[3]])
+                .collect();
+            v.add_batch(&delta);
+        }
+    }
     let invalid = estimator.invalid_samples();
     let buffer = buffer_of(&*estimator, run_start.elapsed().as_secs_f64())?;
     write_all(&buffer, &buffer.channels())?;
@@ -321,8 +336,27 @@ pub(super) fn render_job(
     for w in scene.medium_warnings() {
         eprintln!("warning: {w}");
     }
-    let resumed =
+    let mut resumed =
         if first > 0 { format!(" (resumed after {first}: {} in all)", buffer.passes()) } else { String::new() };
+    if let Some(t) = args.time {
+        let wall = load_start.elapsed().as_secs_f64();
+        if done == 1 && first == 0 && wall > 1.05 * t {
+            eprintln!(
+                "warning: one pass takes longer than what the --time {t} s budget left for it: the first pass ran whole, so the render took {wall:.1} s"
+            );
+        }
+    }
+    if let Some((_, partial)) = &buffer.partial {
+        // A batch cut by the budget or Ctrl-C: its finished tiles are in the image.
+        let covered = partial.iter().filter(|s| s[3] > 0.0).count() as f64 / pixels.max(1.0);
+        resumed.push_str(&format!(" + a partial pass over {:.0} % of the pixels", 100.0 * covered));
+        if buffer.passes() == 0 && covered < 1.0 {
+            eprintln!(
+                "warning: the render ended before one pass covered the image: {:.0} % of the pixels have no sample (give a longer --time)",
+                100.0 * (1.0 - covered)
+            );
+        }
+    }
     eprintln!(
         "caustic: {status}: {done} spp{resumed} in {:.2}s ({:.3} M samples/s), wrote {}{}",
         elapsed.as_secs_f64(),

@@ -209,6 +209,36 @@ fn photon_mapper_holds_its_time_budget_preprocess_included() {
     assert!(stderr.contains("time budget reached"), "{stderr}");
 }
 
+/// Issue 14, section 3, in media: a ray-marched pass of the volumetric caustic costs about a
+/// second at 64², so a budget of 3 s used to end only after the first batch of several passes
+/// (twice the budget and more). The driver now cuts the pass at the deadline and keeps its
+/// finished tiles (`crates/caustic/tests/time_budget.rs` checks what is kept, exactly).
+/// Loose wall-clock bounds on both sides, as above.
+#[test]
+fn photon_mapper_holds_its_time_budget_in_media() {
+    let dir = tmpdir("pm_budget_media");
+    let out_img = dir.join("fog.pfm");
+    let scene = repo().join("scenes/fog_caustic.xml");
+    let budget = 3.0;
+    let start = std::time::Instant::now();
+    let out = bin()
+        .arg("render")
+        .arg(&scene)
+        .args(["--integrator", "photonmapper", "-P", "volume_estimate=raymarch", "--time", "3", "-D", "res=64"])
+        .args(["--threads", "2", "-o"])
+        .arg(&out_img)
+        .output()
+        .unwrap();
+    let wall = start.elapsed().as_secs_f64();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    eprintln!("{stderr}\nwall {wall:.2} s for a {budget} s budget");
+    assert!(wall <= 1.3 * budget, "a {budget} s budget took {wall:.2} s: {stderr}");
+    assert!(wall >= 0.8 * budget, "a {budget} s budget was left unused ({wall:.2} s): {stderr}");
+    let img = caustic::image_io::read_image(&out_img, false).unwrap();
+    assert!(img.mean().average() > 0.0);
+}
+
 // ---- progressive integrators (ppm, sppm, pppm): passes, checkpoints, resume ----
 
 /// The default scene with `<integrator type=METHOD>` and few photons per pass, so that a pass

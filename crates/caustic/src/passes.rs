@@ -49,6 +49,11 @@ pub struct PassBuffer {
     /// ([`crate::film::ChannelFilm`]'s layout); developed with `data`'s weights.
     pub channel_names: Vec<String>,
     pub channel_sums: Vec<f64>,
+    /// A batch cut short by a time budget or a stop request: the global index of its first
+    /// pass and the sums of the tiles it finished ([`crate::estimator::Estimator::partial_sums`]).
+    /// The image includes it; the encoding ([`PassBuffer::to_bytes`], so checkpoints) leaves it
+    /// out, since it belongs to no complete pass: a resumed render renders that pass whole.
+    pub partial: Option<(u32, Vec<[f64; 4]>)>,
 }
 
 /// Per-pixel variance of a render's estimate from independent batches of its passes (the
@@ -143,6 +148,7 @@ impl PassBuffer {
             render_secs: 0.0,
             channel_names: Vec::new(),
             channel_sums: Vec::new(),
+            partial: None,
         }
     }
 
@@ -163,6 +169,7 @@ impl PassBuffer {
             b.channel_names = e.channel_names();
             b.channel_sums = e.channel_sums();
         }
+        b.partial = e.partial_sums().map(|p| (first + e.passes_done(), p));
         b.invalid_samples = e.invalid_samples();
         b.render_secs = render_secs;
         b
@@ -229,6 +236,21 @@ impl PassBuffer {
             }
         }
         self.ranges = merged;
+        // A partial batch stays only while no complete pass holds its samples (and two of the
+        // same pass would be the same samples twice: the other's is dropped).
+        let held = |pass: u32, ranges: &[(u32, u32)]| ranges.iter().any(|&(a, b)| (a..b).contains(&pass));
+        if self.partial.as_ref().is_some_and(|(p, _)| held(*p, &self.ranges)) {
+            self.partial = None;
+        }
+        if let Some((p, sums)) = &other.partial {
+            if !held(*p, &self.ranges) {
+                match &mut self.partial {
+                    None => self.partial = Some((*p, sums.clone())),
+                    Some((q, mine)) if q != p => crate::render::add_sums(mine, sums),
+                    Some(_) => {}
+                }
+            }
+        }
         for (d, s) in self.data.iter_mut().zip(&other.data) {
             for k in 0..4 {
                 d[k] += s[k];
@@ -249,7 +271,14 @@ impl PassBuffer {
 
     /// The estimate: Σ w·L / Σ w per pixel (black where no weight), never NaN or Inf.
     pub fn image(&self) -> Vec<Color> {
-        crate::film::develop(&self.data)
+        match &self.partial {
+            None => crate::film::develop(&self.data),
+            Some((_, partial)) => {
+                let mut all = self.data.clone();
+                crate::render::add_sums(&mut all, partial);
+                crate::film::develop(&all)
+            }
+        }
     }
 
     /// A self-describing little-endian encoding (for shipping between processes).
@@ -372,6 +401,7 @@ impl PassBuffer {
             render_secs,
             channel_names,
             channel_sums,
+            partial: None,
         })
     }
 }

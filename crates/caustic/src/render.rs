@@ -3,16 +3,25 @@
 //! progress after every batch, and hands the estimate out (to be written, checkpointed) after
 //! passes 1, 2, 4, 8, … and as an [`OutputSchedule`] asks, and always after the last batch.
 //!
-//! * **Budget** — held by prediction: a batch starts only if the longest batch so far fits in
-//!   what is left of the budget (the first batch always runs). Estimators with cheap passes
-//!   cut their batches short under a budget ([`crate::estimator::Estimator::batch_size`]), so
-//!   what is left unused at the end stays a small fraction of it.
+//! * **Budget** — counted from the call. Estimators that cut a batch at a deadline (the
+//!   per-pixel ones, [`crate::estimator::Estimator::cuts_at_deadline`]) hold it to the tile:
+//!   the first batch is one pass, later ones as many passes as fit in what is left by the
+//!   costliest pass so far, and the deadline ends the last one after the tiles in flight,
+//!   whose samples stay in the image as a partial batch (so a pass that costs a large share of
+//!   the budget — ray marching in media — neither overruns it nor leaves it unused). The first
+//!   pass of an empty image is never cut by the deadline (only by the stop flag): a budget
+//!   shorter than one pass still gives every pixel a sample, and overruns by what is left of
+//!   that pass. The others
+//!   hold it by prediction: a batch starts only if the longest batch so far fits in what is
+//!   left (the first batch always runs), with short batches under a budget
+//!   ([`crate::estimator::Estimator::batch_size`]).
 //! * **Stop flag** (Ctrl-C, a progress callback, a failed write) — read between batches and
 //!   by the per-pixel estimators between tiles: the batch in flight is dropped or, where a
 //!   pass cannot be cut (a photon pass), finished. Everything completed is kept.
-//! * **Determinism** — batch sizes depend on the job, never on the clock or the thread count,
-//!   and pass `i`'s random numbers on (seed, i) only: the image of N passes is the same
-//!   whatever the budget, the batches or the machine.
+//! * **Determinism** — pass `i`'s random numbers depend on (seed, i) only, so the image of N
+//!   complete passes is the same whatever the budget, the batches or the machine (batch sizes
+//!   depend on the job, or under a budget also on the clock; never on the thread count). A
+//!   partial batch adds samples of the next pass in the tiles it finished.
 
 use crate::estimator::{Estimator, PixelEstimator};
 use crate::film::{ChannelFilm, Film};
@@ -40,8 +49,8 @@ pub struct RenderOptions<'a> {
     /// are drawn, so batches rendered apart with the same seed add up to one render
     /// ([`crate::passes`]). 0 for an ordinary render.
     pub first_sample: u32,
-    /// Render no longer than this: no batch starts that would, by the longest batch so far,
-    /// end after it (at least one batch is rendered).
+    /// Render no longer than this (see the module documentation: per-pixel estimators stop
+    /// at it after the tiles in flight, the others start no batch that would end after it).
     pub time_limit: Option<Duration>,
     /// Set from another thread (e.g. Ctrl-C) to stop after the current tile or pass.
     pub stop: Option<&'a AtomicBool>,
@@ -142,7 +151,12 @@ pub fn run<E: Estimator + ?Sized>(e: &mut E, opts: &RunOptions, on_batch: &mut d
     let stopped = || opts.stop.is_some_and(|s| s.load(Ordering::SeqCst));
     let total = opts.until.unwrap_or(u32::MAX);
     let begin = e.passes_done();
+    // Estimators that cut a batch at a deadline hold the budget to the tile; the others by
+    // prediction from the longest batch so far.
+    let cuts = e.cuts_at_deadline();
+    let deadline = opts.time_limit.map(|limit| start + limit);
     let mut longest = Duration::ZERO;
+    let mut per_pass = Duration::ZERO;
     let mut last_output = start;
     let mut interrupted = false;
     loop {
@@ -154,24 +168,35 @@ pub fn run<E: Estimator + ?Sized>(e: &mut E, opts: &RunOptions, on_batch: &mut d
             interrupted = true;
             break;
         }
-        // Budget held by prediction: the next batch costs at most about the longest so far.
-        if let Some(limit) = opts.time_limit {
-            if done > begin && start.elapsed() + longest > limit {
+        let left = opts.time_limit.map(|limit| limit.saturating_sub(start.elapsed()));
+        if let Some(left) = left {
+            // The first pass of an empty image always runs whole (an image every pixel of
+            // which has a sample, even where one pass costs more than the budget).
+            let spent = if cuts { done > 0 && left.is_zero() } else { done > begin && longest > left };
+            if spent {
                 interrupted = true;
                 break;
             }
         }
         let mut n = e.batch_size(total - begin, opts.time_limit.is_some()).clamp(1, total - done);
+        if let (true, Some(left)) = (cuts, left) {
+            // Batches that fit what is left by the cost of a pass so far (one pass to start
+            // with): the deadline then cuts at most the last pass.
+            n = if per_pass.is_zero() { 1 } else { n.min((left.as_secs_f64() / per_pass.as_secs_f64()) as u32).max(1) };
+        }
         if opts.align > 0 {
             n = n.min(opts.align - done % opts.align);
         }
         let batch_start = Instant::now();
-        let got = e.render_batch(n, opts.stop);
+        let got =
+            if cuts && done > 0 { e.render_batch_until(n, opts.stop, deadline) } else { e.render_batch(n, opts.stop) };
         if got == 0 {
             interrupted = true;
             break;
         }
-        longest = longest.max(batch_start.elapsed());
+        let took = batch_start.elapsed();
+        longest = longest.max(took);
+        per_pass = per_pass.max(took / got);
         let now = e.passes_done();
         if let Some(p) = opts.progress {
             p(Progress {
@@ -180,7 +205,14 @@ pub fn run<E: Estimator + ?Sized>(e: &mut E, opts: &RunOptions, on_batch: &mut d
                 elapsed: start.elapsed(),
             });
         }
-        let out_of_time = opts.time_limit.is_some_and(|limit| start.elapsed() + longest > limit);
+        let out_of_time = opts.time_limit.is_some_and(|limit| {
+            let elapsed = start.elapsed();
+            if cuts {
+                elapsed >= limit
+            } else {
+                elapsed + longest > limit
+            }
+        });
         let last = now >= total || stopped() || out_of_time || got < n;
         let output_due = last || opts.schedule.due_in(done, now, last_output.elapsed());
         on_batch(e, &Batch { passes: now, passes_this_run: now - begin, output_due, last });
@@ -208,6 +240,9 @@ pub fn render_estimator<E: Estimator + ?Sized>(scene: &Scene, e: &mut E, opts: &
     let r = run(e, &run_opts, &mut |_, _| {});
     let mut film = Film::new(scene.camera.width, scene.camera.height, scene.filter);
     film.data = e.sums();
+    if let Some(partial) = e.partial_sums() {
+        add_sums(&mut film.data, &partial);
+    }
     let names = e.channel_names();
     let channels = if names.is_empty() {
         Vec::new()
@@ -222,6 +257,15 @@ pub fn render_estimator<E: Estimator + ?Sized>(scene: &Scene, e: &mut E, opts: &
         interrupted: r.interrupted,
         invalid_samples: e.invalid_samples(),
         channels,
+    }
+}
+
+/// Adds per-pixel sums (a partial batch onto the complete passes' sums).
+pub fn add_sums(data: &mut [[f64; 4]], other: &[[f64; 4]]) {
+    for (a, b) in data.iter_mut().zip(other) {
+        for c in 0..4 {
+            a[c] += b[c];
+        }
     }
 }
 

@@ -26,6 +26,7 @@ pub use ppb::PpbEstimator;
 pub use progressive::ProgressiveEstimator;
 
 use std::sync::atomic::AtomicBool;
+use std::time::Instant;
 
 /// A renderer of passes. Pass `i`'s random numbers depend on the seed and `i` only, never on
 /// the thread count or the batch sizes, so a render is the same image however it is cut.
@@ -50,6 +51,34 @@ pub trait Estimator {
     /// Renders up to `count` further passes. A set `stop` may end the batch early; passes
     /// left unfinished are dropped. Returns the passes completed.
     fn render_batch(&mut self, count: u32, stop: Option<&AtomicBool>) -> u32;
+
+    /// True when [`Estimator::render_batch_until`] honours its deadline: the batch is cut
+    /// between tiles when it passes, and what the finished tiles drew is kept as a partial
+    /// batch ([`Estimator::partial_sums`]). The driver then holds a time budget to the tile
+    /// instead of by prediction. False (the default) for estimators whose passes cannot be cut
+    /// (a photon pass, a light-subpath iteration).
+    fn cuts_at_deadline(&self) -> bool {
+        false
+    }
+
+    /// [`Estimator::render_batch`] that, where [`Estimator::cuts_at_deadline`], also ends at
+    /// `deadline` (and at a set `stop`) after the tiles in flight, keeping the finished tiles'
+    /// samples in [`Estimator::partial_sums`]. Returns the passes completed over the whole
+    /// image (0 when cut). The default ignores the deadline.
+    fn render_batch_until(&mut self, count: u32, stop: Option<&AtomicBool>, deadline: Option<Instant>) -> u32 {
+        let _ = deadline;
+        self.render_batch(count, stop)
+    }
+
+    /// The samples of the last batch if it was cut short (by the deadline or the stop flag)
+    /// after some of its tiles finished: (Σ w·r, Σ w·g, Σ w·b, Σ w) per pixel as
+    /// [`Estimator::sums`]. They belong to no complete pass, so checkpoints and batch-variance
+    /// estimates leave them out while the image includes them (an interrupted render keeps
+    /// what it computed; a resumed one renders that pass again, whole). None otherwise; a new
+    /// batch clears it.
+    fn partial_sums(&self) -> Option<Vec<[f64; 4]>> {
+        None
+    }
 
     /// Index of the first pass the sums hold (passes before it were rendered elsewhere).
     fn first_pass(&self) -> u32;
@@ -105,6 +134,15 @@ impl<E: Estimator + ?Sized> Estimator for Box<E> {
     }
     fn render_batch(&mut self, count: u32, stop: Option<&AtomicBool>) -> u32 {
         (**self).render_batch(count, stop)
+    }
+    fn cuts_at_deadline(&self) -> bool {
+        (**self).cuts_at_deadline()
+    }
+    fn render_batch_until(&mut self, count: u32, stop: Option<&AtomicBool>, deadline: Option<Instant>) -> u32 {
+        (**self).render_batch_until(count, stop, deadline)
+    }
+    fn partial_sums(&self) -> Option<Vec<[f64; 4]>> {
+        (**self).partial_sums()
     }
     fn first_pass(&self) -> u32 {
         (**self).first_pass()

@@ -1,7 +1,10 @@
 //! The adapter of the per-pixel integrators (`path`, `photonmapper`, `direct`, `moment`, `aov`): a pass is one sample per
 //! pixel, over tiles in parallel (rayon). Random numbers are keyed on (seed, pixel, sample
 //! index) and tiles merge in a fixed order, so the image is identical for any thread count. A
-//! stop flag ends a batch after the current tile (the unfinished batch is dropped). Batch
+//! stop flag or the driver's deadline (a time budget) ends a batch after the tiles in flight;
+//! the finished tiles' samples are kept as a partial batch ([`Estimator::partial_sums`]: in
+//! the image, not in checkpoints), except with extra channels (`moment`, `aov`), whose
+//! unfinished batch is dropped. Batch
 //! sizes — about a million samples, a sixteenth of that under a time budget, fewer for
 //! expensive estimators — depend on the image size, the requested passes, the integrator and
 //! whether there is a budget, never on the thread count or the clock.
@@ -15,6 +18,7 @@ use glam::Vec2;
 use rayon::prelude::*;
 use std::ops::Deref;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::time::Instant;
 
 pub const TILE_SIZE: u32 = 16;
 
@@ -39,6 +43,10 @@ pub struct PixelEstimator<'a, I: Deref<Target = Integrator>> {
     /// The extra channels (`moment`, `aov`): a film and one block per tile; None without.
     channels: Option<ChannelFilm>,
     channel_blocks: Vec<Option<ChannelBlock>>,
+    /// Per tile: whether the batch in flight finished it.
+    tile_done: Vec<bool>,
+    /// The finished tiles of the last batch, when it was cut short.
+    partial: Option<Film>,
     invalid: u64,
 }
 
@@ -72,10 +80,12 @@ impl<'a, I: Deref<Target = Integrator>> PixelEstimator<'a, I> {
             first: first_sample,
             done: 0,
             film,
+            tile_done: vec![false; tiles.len()],
             tiles,
             blocks,
             channels,
             channel_blocks,
+            partial: None,
             invalid: 0,
         }
     }
@@ -113,19 +123,33 @@ impl<I: Deref<Target = Integrator>> Estimator for PixelEstimator<'_, I> {
     }
 
     fn render_batch(&mut self, count: u32, stop: Option<&AtomicBool>) -> u32 {
+        self.render_batch_until(count, stop, None)
+    }
+
+    fn cuts_at_deadline(&self) -> bool {
+        true
+    }
+
+    fn render_batch_until(&mut self, count: u32, stop: Option<&AtomicBool>, deadline: Option<Instant>) -> u32 {
         let (scene, integrator) = (self.scene, &*self.integrator);
         let s0 = self.first.saturating_add(self.done);
         let seed = self.seed;
         let pattern = self.pattern;
         let invalid = AtomicU64::new(0);
-        let stopped = AtomicBool::new(false);
-        let tiles = self.blocks.par_iter_mut().zip(self.channel_blocks.par_iter_mut()).zip(self.tiles.par_iter());
-        tiles.for_each(|((block, channel_block), &(x0, y0, tw, th))| {
-            if stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
-                stopped.store(true, Ordering::Relaxed);
+        self.partial = None;
+        let tiles = self
+            .blocks
+            .par_iter_mut()
+            .zip(self.channel_blocks.par_iter_mut())
+            .zip(self.tile_done.par_iter_mut())
+            .zip(self.tiles.par_iter());
+        tiles.for_each(|(((block, channel_block), done), &(x0, y0, tw, th))| {
+            block.clear();
+            *done = false;
+            // Read before every tile: a cut batch ends after the tiles in flight.
+            if stop.is_some_and(|s| s.load(Ordering::Relaxed)) || deadline.is_some_and(|d| Instant::now() >= d) {
                 return;
             }
-            block.clear();
             let mut bad = 0u64;
             // Extra channels (moment, aov): the sample's values splatted beside its radiance.
             let mut values = match channel_block {
@@ -159,9 +183,20 @@ impl<I: Deref<Target = Integrator>> Estimator for PixelEstimator<'_, I> {
             if bad > 0 {
                 invalid.fetch_add(bad, Ordering::Relaxed);
             }
+            *done = true;
         });
         self.invalid += invalid.load(Ordering::Relaxed);
-        if stopped.load(Ordering::Relaxed) {
+        if self.tile_done.iter().any(|d| !d) {
+            // Cut short: the finished tiles become the partial batch (not with extra
+            // channels, whose weights would then disagree with the image's).
+            if self.channels.is_none() && self.tile_done.iter().any(|&d| d) {
+                let (w, h) = (self.scene.camera.width, self.scene.camera.height);
+                let mut partial = Film::new(w, h, self.scene.filter);
+                for (b, _) in self.blocks.iter().zip(&self.tile_done).filter(|(_, &d)| d) {
+                    partial.merge(b);
+                }
+                self.partial = Some(partial);
+            }
             return 0;
         }
         for b in &self.blocks {
@@ -174,6 +209,10 @@ impl<I: Deref<Target = Integrator>> Estimator for PixelEstimator<'_, I> {
         }
         self.done += count;
         count
+    }
+
+    fn partial_sums(&self) -> Option<Vec<[f64; 4]>> {
+        self.partial.as_ref().map(|f| f.data.clone())
     }
 
     fn first_pass(&self) -> u32 {

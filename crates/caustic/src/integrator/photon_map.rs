@@ -105,8 +105,9 @@
 //!   specular chains, and relaxed lookups cover the other branches). Record radii are at
 //!   least [`IRRCACHE_R_MIN_PIXELS`] pixel footprints at 64² and proportionally more at larger
 //!   images, so the record count (the prepass's cost) does not grow with the resolution;
-//! * [`crate::render::render`] holds the rest of the budget by prediction (no pass starts that
-//!   the longest pass so far says would end after it).
+//! * [`crate::render::run`] holds the rest of the budget to the tile: batches sized by the
+//!   costliest pass so far, the last one cut at the deadline, its finished tiles kept in the
+//!   image (`tests/time_budget.rs`).
 //!
 //! [`PhotonMapper::work`] counts what the samples did (tests bound it per camera sample).
 //!
