@@ -182,31 +182,39 @@ fn photon_mapper_runs_within_a_time_budget() {
     assert!(img.mean().average() > 0.01);
 }
 
-/// Issue 14, section 3: a photon-mapper budget holds for the whole process, preprocess
-/// included (the preprocess gets at most a quarter of it; no render pass starts that would
-/// end after it). A wall-clock test on shared machines, so only a loose bound (1.3x) is
-/// asserted; `work_per_camera_sample_is_small_and_cache_records_are_reused` in
-/// crates/caustic/tests/photon_mapper.rs is the exact one.
-#[test]
-fn photon_mapper_holds_its_time_budget_preprocess_included() {
-    let dir = tmpdir("pm_budget");
-    let out_img = dir.join("pm.pfm");
-    let scene = repo().join("scenes/cornell_caustic.xml");
+/// Renders `scene` with `args` and a 3 s `--time` budget into a fresh directory; returns the
+/// wall time of the whole process (asserted within 1.3× the budget), stderr and the image.
+fn render_in_budget(name: &str, scene: &str, args: &[&str]) -> (f64, String, caustic::texture::Bitmap) {
+    let dir = tmpdir(name);
+    let out_img = dir.join("out.pfm");
     let budget = 3.0;
     let start = std::time::Instant::now();
     let out = bin()
         .arg("render")
-        .arg(&scene)
-        .args(["--integrator", "photonmapper", "--time", "3", "-D", "res=48", "-o"])
+        .arg(repo().join(scene))
+        .args(args)
+        .args(["--time", "3", "-o"])
         .arg(&out_img)
         .output()
         .unwrap();
     let wall = start.elapsed().as_secs_f64();
-    let stderr = String::from_utf8_lossy(&out.stderr);
+    let stderr = String::from_utf8_lossy(&out.stderr).to_string();
     assert!(out.status.success(), "{stderr}");
     eprintln!("{stderr}\nwall {wall:.2} s for a {budget} s budget");
     assert!(wall <= 1.3 * budget, "a {budget} s budget took {wall:.2} s: {stderr}");
     assert!(stderr.contains("time budget reached"), "{stderr}");
+    (wall, stderr, caustic::image_io::read_image(&out_img, false).unwrap())
+}
+
+/// Issue 14, section 3: a photon-mapper budget holds for the whole process, preprocess
+/// included (the preprocess gets at most a quarter of it; the driver cuts the last pass at the
+/// deadline). A wall-clock test on shared machines, so only a loose bound (1.3x) is
+/// asserted; `work_per_camera_sample_is_small_and_cache_records_are_reused` in
+/// crates/caustic/tests/photon_mapper.rs and crates/caustic/tests/time_budget.rs are the
+/// exact ones.
+#[test]
+fn photon_mapper_holds_its_time_budget_preprocess_included() {
+    render_in_budget("pm_budget", "scenes/cornell_caustic.xml", &["--integrator", "photonmapper", "-D", "res=48"]);
 }
 
 /// Issue 14, section 3, in media: a ray-marched pass of the volumetric caustic costs about a
@@ -216,26 +224,9 @@ fn photon_mapper_holds_its_time_budget_preprocess_included() {
 /// Loose wall-clock bounds on both sides, as above.
 #[test]
 fn photon_mapper_holds_its_time_budget_in_media() {
-    let dir = tmpdir("pm_budget_media");
-    let out_img = dir.join("fog.pfm");
-    let scene = repo().join("scenes/fog_caustic.xml");
-    let budget = 3.0;
-    let start = std::time::Instant::now();
-    let out = bin()
-        .arg("render")
-        .arg(&scene)
-        .args(["--integrator", "photonmapper", "-P", "volume_estimate=raymarch", "--time", "3", "-D", "res=64"])
-        .args(["--threads", "2", "-o"])
-        .arg(&out_img)
-        .output()
-        .unwrap();
-    let wall = start.elapsed().as_secs_f64();
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "{stderr}");
-    eprintln!("{stderr}\nwall {wall:.2} s for a {budget} s budget");
-    assert!(wall <= 1.3 * budget, "a {budget} s budget took {wall:.2} s: {stderr}");
-    assert!(wall >= 0.8 * budget, "a {budget} s budget was left unused ({wall:.2} s): {stderr}");
-    let img = caustic::image_io::read_image(&out_img, false).unwrap();
+    let args = ["--integrator", "photonmapper", "-P", "volume_estimate=raymarch", "-D", "res=64", "--threads", "2"];
+    let (wall, stderr, img) = render_in_budget("pm_budget_media", "scenes/fog_caustic.xml", &args);
+    assert!(wall >= 0.8 * 3.0, "a 3 s budget was left unused ({wall:.2} s): {stderr}");
     assert!(img.mean().average() > 0.0);
 }
 
