@@ -20,7 +20,7 @@
 //!   ([`super::normal_map`]); flipping, the shadow term (Conty Estevez et al. 2019, eq. 3) and
 //!   the side checks are `normalmap`'s ([`super::normal_map::eval_in_frame`]).
 
-use super::normal_map::{eval_in_frame, pdf_in_frame, sample_in_frame};
+use super::normal_map::{eval_in_frame, pdf_in_frame, perturbed_frame, sample_in_frame};
 use super::{Bsdf, BsdfFlags, LocalSample, TransportMode};
 use crate::geometry::SurfaceInteraction;
 use crate::math::{Color, Frame};
@@ -65,12 +65,7 @@ impl BumpMap {
             n = Vec3::new(-n.x, -n.y, n.z);
         }
         let s_base = Vec3::new(du.x, du.y, 0.0).try_normalize().unwrap_or(Vec3::X);
-        let s = (s_base - n * n.dot(s_base)).try_normalize().unwrap_or_else(|| Frame::from_normal(n).s);
-        let frame = Frame { s, t: n.cross(s), n };
-        let mut perturbed = *si;
-        perturbed.wi = frame.to_local(si.wi);
-        perturbed.sh_frame = Frame { s: si.to_world(frame.s), t: si.to_world(frame.t), n: si.to_world(frame.n) };
-        (perturbed, frame)
+        perturbed_frame(si, n, s_base, || Frame::from_normal(n).s)
     }
 
     #[inline]

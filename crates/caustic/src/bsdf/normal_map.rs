@@ -55,12 +55,7 @@ impl NormalMap {
             n = Vec3::new(-n.x, -n.y, n.z);
         }
         let n = n.try_normalize().unwrap_or(Vec3::Z);
-        let s = (s_base - n * n.dot(s_base)).try_normalize().unwrap_or(Vec3::Y);
-        let frame = Frame { s, t: n.cross(s), n };
-        let mut perturbed = *si;
-        perturbed.wi = frame.to_local(si.wi);
-        perturbed.sh_frame = Frame { s: si.to_world(frame.s), t: si.to_world(frame.t), n: si.to_world(frame.n) };
-        (perturbed, frame)
+        perturbed_frame(si, n, s_base, || Vec3::Y)
     }
 
     #[inline]
@@ -80,6 +75,24 @@ impl NormalMap {
         let (psi, frame) = self.perturb(si);
         sample_in_frame(&self.nested, mode, si, &psi, &frame, u1, u2, true)
     }
+}
+
+/// The perturbed shading frame of a normal or bump map: normal `n` (unit, local to `si`'s
+/// shading frame), tangent `s_base` made orthogonal to it by Gram–Schmidt (`fallback` where
+/// they are parallel); and `si` with that frame and `wi` in it.
+#[inline]
+pub(super) fn perturbed_frame(
+    si: &SurfaceInteraction,
+    n: Vec3,
+    s_base: Vec3,
+    fallback: impl FnOnce() -> Vec3,
+) -> (SurfaceInteraction, Frame) {
+    let s = (s_base - n * n.dot(s_base)).try_normalize().unwrap_or_else(fallback);
+    let frame = Frame { s, t: n.cross(s), n };
+    let mut perturbed = *si;
+    perturbed.wi = frame.to_local(si.wi);
+    perturbed.sh_frame = Frame { s: si.to_world(frame.s), t: si.to_world(frame.t), n: si.to_world(frame.n) };
+    (perturbed, frame)
 }
 
 /// The nested BSDF's value for `wo` (local to `si`'s shading frame) in the perturbed `frame`
