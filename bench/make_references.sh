@@ -44,13 +44,13 @@ python3 bench/mitsuba_compare.py reference scenes/reference/glass_thinlens.xml -
 python3 bench/mitsuba_compare.py reference scenes/reference/glass_directional_ptracer.xml --out "$out/bidir" --spp 512 --runs 64 -D res=32 --protocol mitsuba
 # principledthin + blendbsdf + null (issue 14 section 5): judged by the protocol. The eval/pdf
 # table of these BSDFs and of principled against Mitsuba is written by
-# bench/mitsuba_bsdf_reference.py (tests/bsdf_mitsuba/table.rs). scenes/reference/principled.xml
-# has no committed reference yet: at the test's seed 99.5 % of its pixel-channels pass (the
-# protocol asks 99.75 %), with the image mean within 0.03 % (not attributed yet).
+# bench/mitsuba_bsdf_reference.py (tests/bsdf_mitsuba/table.rs). scenes/reference/principled.xml:
+# principled, every lobe, textured base_color and metallic (it passed 99.5 % while next-event
+# selection went by power, a variance difference: bench/RESULTS.md).
 # Spectra reduced to RGB as Mitsuba's RGB variants do (sampled and uniform emitted spectra, a
 # sampled reflectance, a conductor's eta and k from .spd files through <path>), the projector
 # emitter and the textured spot (issue 14 section 5): judged by the protocol.
-for s in principled_thin spectra projector spot_texture; do
+for s in principled principled_thin spectra projector spot_texture; do
     python3 bench/mitsuba_compare.py reference "scenes/reference/$s.xml" --out "$out" --spp 512 --runs 64 -D res=32 --protocol mitsuba
 done
 # Next-event selection at the receiver (light::bounds): five finite lights of four kinds and a

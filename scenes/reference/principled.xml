@@ -4,9 +4,8 @@
      a rough principled glass sphere, an anisotropic half-metal sphere and Mitsuba's
      documentation example (all lobes at once), on a clear-coated floor before a "flat"
      (fake-subsurface) wall. A large light and a rough glass keep the path tracer's caustics
-     from heavy tails that a per-pixel z-test misreads. Written for Mitsuba 3. Not yet a
-     committed reference: Mitsuba's protocol passes 99.5 % of pixel-channels (99.75 % asked);
-     a few wall pixels above the spheres differ at the test's seed (bench/make_references.sh). -->
+     from heavy tails that a per-pixel z-test misreads. Written for Mitsuba 3 (its reference:
+     tests/reference/principled.json, bench/make_references.sh). -->
 <scene version="3.0.0">
     <default name="spp" value="64"/>
     <default name="res" value="32"/>

@@ -64,3 +64,40 @@ fn eval_and_pdf_match_mitsuba() {
     assert!(checked > 200 && nonzero > 100, "{checked} checked, {nonzero} non-zero");
     assert!(failures.is_empty(), "{} mismatches:\n{}", failures.len(), failures.join("\n"));
 }
+
+/// `principled` with spec_trans = 1 and a sheen: the diffuse base's weight is 0, the sheen's
+/// is not. Mitsuba 3.9.1's `llvm_ad_rgb` (the variant of the render references) keeps the
+/// sheen there; its `scalar_rgb` (the table above) drops it, because its `eval` nests the
+/// sheen under the diffuse lobe's branch (`bsdf::principled`'s module documentation). Values
+/// from both variants at the table's front-side reflection pairs, radiance mode; caustic
+/// follows llvm_ad_rgb.
+#[test]
+fn principled_sheen_without_diffuse_base_matches_mitsuba_llvm() {
+    let bsdf = load_bsdf(
+        r#"<bsdf type="principled"><float name="spec_trans" value="1"/><float name="sheen" value="0.8"/>
+           <float name="roughness" value="0.6"/></bsdf>"#,
+    );
+    // (wi, wo, llvm_ad_rgb eval (grey), scalar_rgb eval, pdf (both)).
+    type Case = ([f32; 3], [f32; 3], f32, f32, f32);
+    #[rustfmt::skip]
+    let cases: [Case; 6] = [
+        ([0.3, 0.2, 0.9], [-0.4, -0.1, 0.8], 0.0237991, 0.0237954, 0.0239985),
+        ([0.7, 0.0, 0.3], [-0.6, 0.2, 0.5], 0.0544825, 0.0430157, 0.0451406),
+        ([0.1, -0.5, 0.6], [0.2, 0.6, 0.4], 0.0153843, 0.0140087, 0.0150639),
+        ([0.5, 0.1, 0.86], [-0.48, -0.12, 0.87], 0.0289564, 0.028925, 0.0292251),
+        ([0.99, 0.0, 0.03], [-0.2, 0.3, 0.9], 0.0159389, 0.0115146, 0.0115741),
+        ([0.3, 0.1, 0.9], [0.98, -0.1, 0.012], 6.59681e-05, 6.35843e-05, 0.000971873),
+    ];
+    let close = |a: f32, b: f32| (a - b).abs() <= 2e-3 * b.abs().max(a.abs()) + 1e-7;
+    for (wi, wo, llvm, scalar, pdf) in cases {
+        let (wi, wo) = (Vec3::from(wi).normalize(), Vec3::from(wo).normalize());
+        let si = SurfaceInteraction::with_local_frame(wi);
+        let f = bsdf.eval(TransportMode::Radiance, &si, wo);
+        let p = bsdf.pdf(TransportMode::Radiance, &si, wo);
+        assert!(
+            close(f.r, llvm) && close(f.g, llvm) && close(f.b, llvm),
+            "wi {wi} wo {wo}: {f:?}, llvm_ad_rgb {llvm}, scalar_rgb {scalar}"
+        );
+        assert!(close(p, pdf), "wi {wi} wo {wo}: pdf {p}, Mitsuba {pdf}");
+    }
+}

@@ -227,6 +227,14 @@ fn check_reference(meta_path: &Path, estimator: Estimator) -> Result<String, Str
         }
     };
     let n = mean.len();
+    // CAUSTIC_REFERENCE_DUMP=dir: caustic's per-pixel mean and variance of the mean, to tell a
+    // bias from a variance difference against the reference (bench/RESULTS.md, principled).
+    if let Ok(d) = std::env::var("CAUSTIC_REFERENCE_DUMP") {
+        let d = Path::new(&d);
+        let _ = std::fs::create_dir_all(d);
+        let _ = image_io::write_image(&d.join(format!("{stem}.mean.exr")), meta.width, meta.height, &mean, 0.0);
+        let _ = image_io::write_image(&d.join(format!("{stem}.var.exr")), meta.width, meta.height, &var, 0.0);
+    }
     // Mitsuba 3's render-test protocol (src/render/tests/test_render.py), for the path tracer
     // on references that ask for it: per pixel-channel z = |x − ref|·√(spp / max(var, 10⁻⁴))
     // with var the reference's per-sample variance, Šidák-corrected α = 1 % over all
@@ -367,7 +375,8 @@ fn renders_agree_with_mitsuba3_references() {
     // CAUSTIC_REFERENCE_FILTER=name: only the references whose file name contains `name`.
     let filter = std::env::var("CAUSTIC_REFERENCE_FILTER").unwrap_or_default();
     let mut failures = Vec::new();
-    for m in metas.iter().filter(|m| m.to_string_lossy().contains(filter.as_str())) {
+    // (The file name only: the checkout's path may contain the filter too.)
+    for m in metas.iter().filter(|m| m.file_name().is_some_and(|f| f.to_string_lossy().contains(filter.as_str()))) {
         match check_reference(m, Estimator::Path) {
             Ok(s) => eprintln!("{s}"),
             Err(s) => {

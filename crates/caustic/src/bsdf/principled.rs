@@ -27,6 +27,13 @@
 //! is D·F·G·|cos θo|/4 without the 1/(4 cos θi cos θo) of a microfacet BRDF. One deliberate
 //! difference: from the back side without transmission (`bsdf` weight 0) Mitsuba's `sample`
 //! draws nothing while its `pdf` is not 0; here `pdf` is 0 there too (eval is 0 in both).
+//!
+//! Where Mitsuba's variants disagree, caustic follows the vectorised ones (`llvm_ad_rgb`, which
+//! renders the references of `tests/mitsuba_reference.rs`): Mitsuba's `eval` nests the sheen
+//! under `if (any_or<true>(diffuse_active))`, so `scalar_rgb` drops the sheen wherever the
+//! diffuse base's weight (1 − metallic)(1 − spec_trans) is 0 — at spec_trans = 1 exactly, a
+//! jump, since the sheen's own weight is sheen·(1 − metallic) — while `llvm_ad_rgb` evaluates
+//! it under its own mask `sheen_active` (front side, reflection, metallic < 1).
 
 use super::fresnel::{fresnel_dielectric, reflect_about, refract_about};
 use super::microfacet::{Microfacet, MicrofacetType};
@@ -266,18 +273,21 @@ impl Principled {
                 f_diff + f_retro
             };
             value += base_color * (w.brdf * cos_o.abs() * INV_PI * lobe);
-            let sheen = weight_at(&self.sheen, uv);
-            if self.sheen.is_some() && sheen > 0.0 && 1.0 - w.metallic > 0.0 {
-                let fd = schlick_weight(cos_theta_d.abs());
-                let c_sheen = if self.sheen_tint.is_some() {
-                    let sheen_tint = weight_at(&self.sheen_tint, uv);
-                    let c_tint = tint_color(base_color, base_color.luminance());
-                    Color::WHITE * (1.0 - sheen_tint) + c_tint * sheen_tint
-                } else {
-                    Color::WHITE
-                };
-                value += c_sheen * (sheen * (1.0 - w.metallic) * fd * cos_o.abs());
-            }
+        }
+        // Sheen has its own mask (Mitsuba's `sheen_active`), not the diffuse base's: it is on
+        // where the base is off too (spec_trans = 1), as Mitsuba's vectorised variants
+        // evaluate it (module documentation).
+        let sheen = weight_at(&self.sheen, uv);
+        if self.sheen.is_some() && sheen > 0.0 && reflect && front_side && 1.0 - w.metallic > 0.0 {
+            let fd = schlick_weight(wh.dot(wo).abs());
+            let c_sheen = if self.sheen_tint.is_some() {
+                let sheen_tint = weight_at(&self.sheen_tint, uv);
+                let c_tint = tint_color(base_color, base_color.luminance());
+                Color::WHITE * (1.0 - sheen_tint) + c_tint * sheen_tint
+            } else {
+                Color::WHITE
+            };
+            value += c_sheen * (sheen * (1.0 - w.metallic) * fd * cos_o.abs());
         }
         value
     }
