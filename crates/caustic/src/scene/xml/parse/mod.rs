@@ -2,11 +2,16 @@
 //! from the command line win), `<include>` (relative to the including file, with cycle
 //! detection), `<ref>`, `<alias>`, `id=` on any object, typed property elements and
 //! `<transform>` operations (each new operation is left-multiplied, as in Mitsuba).
+//!
+//! This file walks the document (objects, includes, `<default>`s, `<ref>`/`<alias>`
+//! resolution); typed property elements and spectra are read in [`property`], `<transform>`
+//! operations in [`transform`].
+
+mod property;
+mod transform;
 
 use super::tree::{Kind, Loc, Object, Prop, Tree, Value};
-use crate::math::{Color, Frame, Spectrum, Transform};
 use crate::scene::SceneError;
-use glam::{Mat4, Vec3};
 use roxmltree::{Document, Node};
 use std::cell::Cell;
 use std::collections::{HashMap, HashSet};
@@ -91,22 +96,6 @@ pub fn parse(text: &str, file: &Path, dir: &Path, defaults: &[(String, String)])
         }
     }
     Ok(Parsed { tree: p.tree, warnings: p.warnings, includes: p.includes })
-}
-
-/// Splits "1, 2 3" into numbers.
-fn numbers(s: &str) -> Result<Vec<f64>, String> {
-    s.split(|c: char| c == ',' || c.is_whitespace())
-        .filter(|t| !t.is_empty())
-        .map(|t| t.parse::<f64>().map_err(|_| format!("'{t}' is not a number")))
-        .collect()
-}
-
-fn finite(v: &[f64], what: &str) -> Result<(), String> {
-    if v.iter().all(|x| x.is_finite() && (*x as f32).is_finite()) {
-        Ok(())
-    } else {
-        Err(format!("{what} contains a NaN or infinite value"))
-    }
 }
 
 impl Parser {
@@ -413,81 +402,6 @@ impl Parser {
             .unwrap_or(local)
     }
 
-    /// `<spectrum filename="….spd">`: reads the file (a text file of `wavelength value` lines).
-    fn spectrum_file(&mut self, ctx: &Ctx, name: &str) -> Result<Spectrum, String> {
-        let path = self.resolve_file(ctx, name);
-        let text = std::fs::read_to_string(&path)
-            .map_err(|e| format!("cannot read spectrum file '{}': {e}", path.display()))?;
-        let s = Spectrum::parse_spd(&text).map_err(|e| format!("spectrum file '{}': {e}", path.display()))?;
-        if !self.includes.contains(&path) {
-            self.includes.push(path);
-        }
-        Ok(s)
-    }
-
-    /// `<spectrum type="…" name="…">` (a spectrum plugin, which Mitsuba makes a texture): the
-    /// ones Mitsuba 3's RGB variants can evaluate, `uniform` (`value`) and `srgb` (`color`),
-    /// become constant colours; `blackbody`, `regular` and `irregular` only work in Mitsuba's
-    /// spectral variants, which caustic (an RGB renderer) does not have.
-    fn spectrum_object(
-        &mut self,
-        ctx: &Ctx,
-        parent: usize,
-        node: Node,
-        loc: &Loc,
-    ) -> Result<(String, Value), SceneError> {
-        let a = self.attrs(ctx, node, loc, &["name", "type"])?;
-        let name = a.get("name").ok_or_else(|| loc.error("<spectrum type=...> needs a name attribute here"))?.clone();
-        let ty = a.get("type").cloned().unwrap_or_default();
-        let expected: &[(&str, &str)] = match ty.as_str() {
-            "uniform" => &[("value", "float")],
-            "srgb" => &[("color", "rgb")],
-            "blackbody" | "regular" | "irregular" => {
-                return Err(loc.error(format!(
-                    "the '{ty}' spectrum is only evaluated by Mitsuba 3's spectral variants (its RGB variants \
-                     refuse it when rendering) and caustic renders in RGB; give the spectrum as \
-                     <spectrum name=\"{name}\" value=\"wavelength:value, ...\"/> instead"
-                )))
-            }
-            other => {
-                return Err(loc.error(format!(
-                    "unknown spectrum type '{other}' (supported in RGB rendering: uniform, srgb; or give value=\"...\" or filename=\"...\" without a type)"
-                )))
-            }
-        };
-        let mut value = None;
-        for child in node.children().filter(|c| c.is_element()) {
-            let tag = child.tag_name().name();
-            let cloc = self.loc(ctx, child, Self::describe(child));
-            let (pname, v) = self.parse_property(ctx, parent, child, &cloc)?;
-            match expected.iter().find(|(n, _)| *n == pname) {
-                Some((_, t)) if *t == tag || (tag == "integer" && *t == "float") => value = Some(v),
-                Some((n, t)) => {
-                    return Err(
-                        cloc.error(format!("parameter '{n}' of <spectrum type=\"{ty}\"> expects <{t}>, got <{tag}>"))
-                    )
-                }
-                None => {
-                    let names: Vec<&str> = expected.iter().map(|(n, _)| *n).collect();
-                    return Err(cloc.error(format!(
-                        "unknown parameter '{pname}' of <spectrum type=\"{ty}\"> (known parameters: {})",
-                        names.join(", ")
-                    )));
-                }
-            }
-        }
-        let c = match value {
-            Some(Value::Float(f)) => Color::splat(f as f32),
-            Some(Value::Integer(i)) => Color::splat(i as f32),
-            Some(Value::Rgb(c)) => c,
-            _ => {
-                return Err(loc
-                    .error(format!("<spectrum type=\"{ty}\"> needs a <{}> named '{}'", expected[0].1, expected[0].0)))
-            }
-        };
-        Ok((name, Value::Rgb(c)))
-    }
-
     fn include(&mut self, ctx: &Ctx, parent: usize, name: &str, loc: &Loc) -> Result<(), SceneError> {
         let path = self.resolve_file(ctx, name);
         let canonical = std::fs::canonicalize(&path)
@@ -510,196 +424,6 @@ impl Parser {
         let r = self.parse_document(&text, Arc::new(path), Arc::new(dir), Some(parent));
         self.include_stack.pop();
         r
-    }
-
-    /// Parses a property element into (name, value).
-    fn parse_property(
-        &mut self,
-        ctx: &Ctx,
-        parent: usize,
-        node: Node,
-        loc: &Loc,
-    ) -> Result<(String, Value), SceneError> {
-        let tag = node.tag_name().name();
-        let allowed: &[&str] = match tag {
-            "point" | "vector" => &["name", "value", "x", "y", "z"],
-            "spectrum" => &["name", "value", "filename"],
-            "transform" => &["name"],
-            _ => &["name", "value"],
-        };
-        let a = self.attrs(ctx, node, loc, allowed)?;
-        let name = a.get("name").ok_or_else(|| loc.error(format!("<{tag}> needs a name attribute")))?.clone();
-        let in_parent = self.parent_what(parent);
-        let bad = |msg: String| loc.error(format!("{msg} (parameter '{name}' of {in_parent})"));
-        if tag == "transform" {
-            return Ok((name.clone(), Value::Transform(self.parse_transform(ctx, node, loc)?)));
-        }
-        no_children(node, loc)?;
-        if tag == "spectrum" {
-            let s = match (a.get("value"), a.get("filename")) {
-                (Some(v), None) => Spectrum::parse(v),
-                (None, Some(f)) => self.spectrum_file(ctx, f),
-                _ => Err("<spectrum> needs either a value or a filename attribute (but not both)".to_string()),
-            };
-            return Ok((name.clone(), Value::Spectrum(s.map_err(bad)?)));
-        }
-        let value = |a: &HashMap<String, String>| -> Result<String, SceneError> {
-            a.get("value").cloned().ok_or_else(|| loc.error(format!("<{tag} name=\"{name}\"> needs a value attribute")))
-        };
-        let v = match tag {
-            "integer" => {
-                let s = value(&a)?;
-                Value::Integer(s.trim().parse::<i64>().map_err(|_| bad(format!("expected an integer, got '{s}'")))?)
-            }
-            "float" => {
-                let s = value(&a)?;
-                let f = s.trim().parse::<f64>().map_err(|_| bad(format!("expected a float, got '{s}'")))?;
-                if !f.is_finite() || !(f as f32).is_finite() {
-                    return Err(bad(format!("expected a finite float, got '{s}'")));
-                }
-                Value::Float(f)
-            }
-            "boolean" => {
-                let s = value(&a)?;
-                match s.trim().to_ascii_lowercase().as_str() {
-                    "true" => Value::Boolean(true),
-                    "false" => Value::Boolean(false),
-                    _ => return Err(bad(format!("expected a boolean (true or false), got '{s}'"))),
-                }
-            }
-            "string" => Value::String(value(&a)?),
-            "rgb" => {
-                let s = value(&a)?;
-                let v = numbers(&s).map_err(|e| bad(format!("expected 1 or 3 numbers, got '{s}': {e}")))?;
-                finite(&v, "the colour").map_err(bad)?;
-                match v.as_slice() {
-                    [g] => Value::Rgb(Color::splat(*g as f32)),
-                    [r, g, b] => Value::Rgb(Color::new(*r as f32, *g as f32, *b as f32)),
-                    _ => return Err(bad(format!("expected 1 or 3 numbers, got {}", v.len()))),
-                }
-            }
-            _ => {
-                // point / vector
-                let v = if let Some(s) = a.get("value") {
-                    if a.contains_key("x") || a.contains_key("y") || a.contains_key("z") {
-                        return Err(bad("give either value=\"x, y, z\" or x/y/z attributes, not both".into()));
-                    }
-                    let v = numbers(s).map_err(|e| bad(format!("expected 3 numbers, got '{s}': {e}")))?;
-                    match v.as_slice() {
-                        [x, y, z] => [*x, *y, *z],
-                        [x] => [*x; 3],
-                        _ => return Err(bad(format!("expected 3 numbers, got {}", v.len()))),
-                    }
-                } else {
-                    let mut v = [0.0; 3];
-                    for (i, k) in ["x", "y", "z"].iter().enumerate() {
-                        if let Some(s) = a.get(*k) {
-                            v[i] = s
-                                .trim()
-                                .parse::<f64>()
-                                .map_err(|_| bad(format!("expected a number for {k}, got '{s}'")))?;
-                        }
-                    }
-                    v
-                };
-                finite(&v, "the vector").map_err(bad)?;
-                let v = Vec3::new(v[0] as f32, v[1] as f32, v[2] as f32);
-                if tag == "point" {
-                    Value::Point(v)
-                } else {
-                    Value::Vector(v)
-                }
-            }
-        };
-        Ok((name, v))
-    }
-
-    fn parse_transform(&mut self, ctx: &Ctx, node: Node, loc: &Loc) -> Result<Transform, SceneError> {
-        let mut m = Transform::IDENTITY;
-        for child in node.children() {
-            if child.is_text() && child.text().is_some_and(|t| !t.trim().is_empty()) {
-                return Err(loc.error("unexpected text inside <transform>"));
-            }
-            if !child.is_element() {
-                continue;
-            }
-            let op_tag = child.tag_name().name();
-            let op_loc = self.loc(ctx, child, op_tag.to_string());
-            let bad = |msg: String| op_loc.error(format!("{msg} (in <{}>)", loc.element));
-            no_children(child, &op_loc)?;
-            let op = match op_tag {
-                "translate" => {
-                    let a = self.attrs(ctx, child, &op_loc, &["value", "x", "y", "z"])?;
-                    Transform::translate(vec3_attrs(&a, 0.0, false).map_err(bad)?)
-                }
-                "scale" => {
-                    let a = self.attrs(ctx, child, &op_loc, &["value", "x", "y", "z"])?;
-                    let v = vec3_attrs(&a, 1.0, true).map_err(bad)?;
-                    Transform::scale(v).ok_or_else(|| bad(format!("scale ({}, {}, {}) gives a singular transform", v.x, v.y, v.z)))?
-                }
-                "rotate" => {
-                    let a = self.attrs(ctx, child, &op_loc, &["value", "x", "y", "z", "angle"])?;
-                    let angle_s = a.get("angle").ok_or_else(|| bad("<rotate> needs an angle attribute (degrees)".into()))?;
-                    let angle = angle_s.trim().parse::<f64>().map_err(|_| bad(format!("expected a float angle, got '{angle_s}'")))?;
-                    finite(&[angle], "the angle").map_err(bad)?;
-                    let mut b = a.clone();
-                    b.remove("angle");
-                    let axis = vec3_attrs(&b, 0.0, false).map_err(bad)?;
-                    Transform::rotate(axis, angle as f32).ok_or_else(|| bad("the rotation axis is zero".into()))?
-                }
-                "matrix" => {
-                    let a = self.attrs(ctx, child, &op_loc, &["value"])?;
-                    let s = a.get("value").ok_or_else(|| bad("<matrix> needs a value attribute".into()))?;
-                    let v = numbers(s).map_err(|e| bad(format!("expected 16 or 9 numbers: {e}")))?;
-                    finite(&v, "the matrix").map_err(bad)?;
-                    let f: Vec<f32> = v.iter().map(|&x| x as f32).collect();
-                    // Row-major in the file; glam is column-major.
-                    let mat = match f.len() {
-                        16 => Mat4::from_cols_array(&[
-                            f[0], f[4], f[8], f[12], f[1], f[5], f[9], f[13], f[2], f[6], f[10], f[14], f[3], f[7], f[11], f[15],
-                        ]),
-                        9 => Mat4::from_cols_array(&[
-                            f[0], f[3], f[6], 0.0, f[1], f[4], f[7], 0.0, f[2], f[5], f[8], 0.0, 0.0, 0.0, 0.0, 1.0,
-                        ]),
-                        n => return Err(bad(format!("expected 16 or 9 numbers, got {n}"))),
-                    };
-                    Transform::from_matrix(mat).ok_or_else(|| bad("the matrix is singular".into()))?
-                }
-                "lookat" => {
-                    let a = self.attrs(ctx, child, &op_loc, &["origin", "target", "up"])?;
-                    let get = |k: &str| -> Result<Option<Vec3>, SceneError> {
-                        let Some(s) = a.get(k) else { return Ok(None) };
-                        let v = numbers(s).map_err(|e| bad(format!("{k}: expected 3 numbers: {e}")))?;
-                        finite(&v, k).map_err(bad)?;
-                        match v.as_slice() {
-                            [x, y, z] => Ok(Some(Vec3::new(*x as f32, *y as f32, *z as f32))),
-                            _ => Err(bad(format!("{k}: expected 3 numbers, got {}", v.len()))),
-                        }
-                    };
-                    let origin = get("origin")?.ok_or_else(|| bad("<lookat> needs origin".into()))?;
-                    let target = get("target")?.ok_or_else(|| bad("<lookat> needs target".into()))?;
-                    let dir = target - origin;
-                    if dir.length() == 0.0 {
-                        return Err(bad("origin and target coincide".into()));
-                    }
-                    // Without `up`, any vector perpendicular to the view direction (as Mitsuba).
-                    let up = get("up")?.unwrap_or_else(|| Frame::from_normal(dir.normalize()).s);
-                    Transform::look_at(origin, target, up).ok_or_else(|| bad("up is parallel to the view direction".into()))?
-                }
-                _ => {
-                    return Err(op_loc.error(format!(
-                        "unknown transform operation <{op_tag}> in <{}>; expected translate, rotate, scale, matrix or lookat",
-                        loc.element
-                    )))
-                }
-            };
-            // Mitsuba: each new operation is applied after the previous ones.
-            m = op.after(&m);
-        }
-        if !m.m.is_finite() || !m.inv.is_finite() {
-            return Err(loc.error("the transform is singular or not finite"));
-        }
-        Ok(m)
     }
 
     /// Resolves aliases and references once every id is known (forward references work).
@@ -736,35 +460,4 @@ fn no_children(node: Node, loc: &Loc) -> Result<(), SceneError> {
         }
     }
     Ok(())
-}
-
-/// `value="x, y, z"` (or a single number when `allow_single`) or x/y/z attributes.
-fn vec3_attrs(a: &HashMap<String, String>, default: f64, allow_single: bool) -> Result<Vec3, String> {
-    let v = if let Some(s) = a.get("value") {
-        if a.contains_key("x") || a.contains_key("y") || a.contains_key("z") {
-            return Err("give either value or x/y/z, not both".into());
-        }
-        let v = numbers(s)?;
-        match v.as_slice() {
-            [x, y, z] => [*x, *y, *z],
-            [x] if allow_single => [*x; 3],
-            _ => {
-                return Err(format!(
-                    "expected {} numbers in value, got {}",
-                    if allow_single { "1 or 3" } else { "3" },
-                    v.len()
-                ))
-            }
-        }
-    } else {
-        let mut v = [default; 3];
-        for (i, k) in ["x", "y", "z"].iter().enumerate() {
-            if let Some(s) = a.get(*k) {
-                v[i] = s.trim().parse::<f64>().map_err(|_| format!("expected a number for {k}, got '{s}'"))?;
-            }
-        }
-        v
-    };
-    finite(&v, "the vector")?;
-    Ok(Vec3::new(v[0] as f32, v[1] as f32, v[2] as f32))
 }
