@@ -80,8 +80,10 @@ python3 bench/mitsuba_compare.py reference scenes/reference/direct.xml --out "$o
 python3 bench/mitsuba_compare.py reference scenes/reference/hetero_cloud.xml --out "$out" --spp 512 --runs 64 -D res=32 --protocol mitsuba
 # Participating media (issue 16): Mitsuba 3 volpath, 64 runs x 256 spp (16384 samples per
 # pixel, 8.4x the protocol's 1953). media_spot_rough is judged by the z-test only (its json:
-# "protocol": "z-test"; bench/RESULTS.md).
-for s in media_fog_area media_glass_hg media_emitter_inside media_camera_fog; do
+# "protocol": "z-test"; Mitsuba's own 1953-spp renders fail the protocol against this reference
+# as often as caustic's do, bench/RESULTS.md). media_lowpoly_glass: a smooth-shaded low-poly
+# dielectric (scenes/reference/meshes/lowpoly_sphere.obj) with a medium inside.
+for s in media_fog_area media_glass_hg media_emitter_inside media_camera_fog media_lowpoly_glass; do
     python3 bench/mitsuba_compare.py reference "scenes/reference/$s.xml" --out "$out" --spp 256 --runs 64 -D res=32 --protocol mitsuba
 done
 python3 bench/mitsuba_compare.py reference scenes/reference/media_spot_rough.xml --out "$out" --spp 256 --runs 64 -D res=32

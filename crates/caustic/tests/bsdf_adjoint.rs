@@ -3,8 +3,8 @@
 //!     f_importance(wi→wo) = f_radiance(wo→wi) of rough refraction;
 //! (b) the η² rule: radiance is scaled by (η_i/η_t)² when it crosses an interface, importance
 //!     (flux) is not — checked on a smooth slab and on a rough interface;
-//! (c) the shading-normal correction of importance transport and the rejection of directions
-//!     on inconsistent sides of the geometric and shading surfaces;
+//! (c) the shading-normal correction of importance transport, and directions on other sides of
+//!     the geometric and shading surfaces kept (Mitsuba 3; `bsdf::shading_correction`);
 //! (d) no NaN/Inf from eval/pdf/sample for degenerate inputs.
 
 use caustic::bsdf::*;
@@ -316,11 +316,6 @@ fn importance_mode_applies_the_shading_normal_correction() {
             let wo = uniform_sphere(&mut s);
             let rad = bsdf.eval(TransportMode::Radiance, &si, wo);
             let imp = bsdf.eval(TransportMode::Importance, &si, wo);
-            if wo.dot(ng) * wo.dot(ns) <= 0.0 {
-                assert!(rad.is_black() && imp.is_black(), "inconsistent side not rejected: {wo}");
-                assert_eq!(bsdf.pdf(TransportMode::Radiance, &si, wo), 0.0);
-                continue;
-            }
             let factor = (wi.dot(ns).abs() * wo.dot(ng).abs() / (wi.dot(ng).abs() * wo.dot(ns).abs()))
                 .min(SHADING_CORRECTION_MAX);
             assert!(close_color(imp, rad * factor, 1e-4), "wo {wo}: {imp:?} vs {rad:?} × {factor}");
@@ -329,14 +324,12 @@ fn importance_mode_applies_the_shading_normal_correction() {
             }
         }
         assert!(checked > 500);
-        // The same factor on sampled weights, and sampled directions are never on
-        // inconsistent sides.
+        // The same factor on sampled weights.
         for _ in 0..2000 {
             let (u1, u2) = (s.next_1d(), s.next_2d());
             let a = bsdf.sample(TransportMode::Radiance, &si, u1, u2);
             let b = bsdf.sample(TransportMode::Importance, &si, u1, u2);
             let (Some(a), Some(b)) = (a, b) else { continue };
-            assert!(a.wo.dot(ng) * a.wo.dot(ns) > 0.0);
             let factor = (wi.dot(ns).abs() * a.wo.dot(ng).abs() / (wi.dot(ng).abs() * a.wo.dot(ns).abs()))
                 .min(SHADING_CORRECTION_MAX);
             assert!(close_color(b.weight, a.weight * factor, 1e-4));
@@ -344,37 +337,30 @@ fn importance_mode_applies_the_shading_normal_correction() {
     }
 }
 
+/// Directions on other sides of the geometric and the shading surface are kept, as Mitsuba 3
+/// keeps them (its BSDFs work in the shading frame only): Veach's consistency check, which
+/// dropped them, darkened smooth-shaded meshes along their rims
+/// (`tests/reference/media_lowpoly_glass.json`).
 #[test]
-fn inconsistent_sides_are_rejected() {
+fn inconsistent_sides_are_kept() {
     let ng = Vec3::Z;
     let ns = dir(20.0, 0.0);
     let bsdf = Bsdf::Diffuse(Diffuse::new(rgb()));
-    // Above ng but below ns: wo·ng > 0, wo·ns < 0.
-    let wo_bad = dir(80.0, 180.0);
-    assert!(wo_bad.dot(ng) > 0.0 && wo_bad.dot(ns) < 0.0);
+    // Below ng but above ns: wo·ng < 0, wo·ns > 0.
+    let wo_across = dir(95.0, 0.0);
+    assert!(wo_across.dot(ng) < 0.0 && wo_across.dot(ns) > 0.0);
     let si = interaction_world(ng, ns, dir(30.0, 0.0));
     for mode in MODES {
-        assert!(bsdf.eval(mode, &si, wo_bad).is_black());
-        assert_eq!(bsdf.pdf(mode, &si, wo_bad), 0.0);
+        assert!(!bsdf.eval(mode, &si, wo_across).is_black(), "{mode:?}");
+        assert!(bsdf.pdf(mode, &si, wo_across) > 0.0, "{mode:?}");
     }
-    // wi itself on inconsistent sides: nothing is evaluated or sampled.
-    let si_bad = interaction_world(ng, ns, wo_bad);
+    // wi itself below ng but above ns: evaluated and sampled in the shading frame.
+    let si_across = interaction_world(ng, ns, wo_across);
     let mut s = Sampler::new(4, 0, 0, 0);
     for mode in MODES {
-        assert!(bsdf.eval(mode, &si_bad, dir(10.0, 0.0)).is_black());
-        for _ in 0..100 {
-            assert!(bsdf.sample(mode, &si_bad, s.next_1d(), s.next_2d()).is_none());
-        }
-    }
-    // Refraction through a tilted shading normal: transmitted directions lie below both.
-    let glass = rough_dielectric(MicrofacetType::Ggx, 0.3, 1.5);
-    let si = interaction_world(ng, ns, dir(60.0, 180.0));
-    for mode in MODES {
-        for _ in 0..2000 {
-            if let Some(bs) = glass.sample(mode, &si, s.next_1d(), s.next_2d()) {
-                assert!(bs.wo.dot(ng) * bs.wo.dot(ns) > 0.0, "{:?}", bs.wo);
-            }
-        }
+        assert!(!bsdf.eval(mode, &si_across, dir(10.0, 0.0)).is_black(), "{mode:?}");
+        let sampled = (0..100).filter(|_| bsdf.sample(mode, &si_across, s.next_1d(), s.next_2d()).is_some()).count();
+        assert_eq!(sampled, 100, "{mode:?}");
     }
 }
 

@@ -440,27 +440,29 @@ fn clean_pdf(p: f32) -> f32 {
 pub const SHADING_CORRECTION_MAX: f32 = 10.0;
 
 /// Shading-normal handling shared by every BSDF (Veach 1997, §5.3).
-/// * Both directions must lie on consistent sides of the geometric and the shading surface;
-///   otherwise the sample is discarded (prevents light leaks through shading normals). `ng`
-///   is on the shading normal's side (the mesh faces it there, pbrt-v4's `FaceForward`), so
-///   a mesh wound against its vertex normals is not rejected wholesale.
+/// * No pair is rejected for lying on other sides of the geometric and the shading surface:
+///   BSDFs work in the shading frame, and the walk's next medium follows the geometric side
+///   of the new direction (`Shape::target_medium`), as in Mitsuba 3 (`path`, `volpath`: no such
+///   check) and pbrt-v4. Veach's consistency check (discard such pairs, against light leaks)
+///   removed light Mitsuba keeps: smooth-shaded meshes came out darker along their facets'
+///   rims (dielectrics most, whose rim paths all go through such pairs): mitsuba-data's
+///   `homo_dielectric_envmap` −0.36 % in the image mean, z = −7.3, now −0.005 %, z = −0.1
+///   (`tests/reference/media_lowpoly_glass.json`, bench/RESULTS.md). Both transport modes
+///   follow the same rule, so the techniques of the bidirectional estimators still sample one
+///   integrand.
 /// * For importance transport the adjoint BSDF needs the factor
 ///   |wi·ns| |wo·ng| / (|wi·ng| |wo·ns|) (Veach 1997, eq. 5.19), clamped to
 ///   [`SHADING_CORRECTION_MAX`] (see there for the bias).
 ///
-/// Returns `None` when the pair must be rejected.
+/// Returns `None` where that factor is undefined (importance transport with a direction in the
+/// geometric tangent plane or in the shading one).
 #[inline]
 pub fn shading_correction(mode: TransportMode, si: &SurfaceInteraction, wo: Vec3, wo_local: Vec3) -> Option<f32> {
-    let wi = si.to_world(si.wi);
-    let wi_ng = wi.dot(si.ng);
-    let wo_ng = wo.dot(si.ng);
-    if wi_ng * si.wi.z <= 0.0 || wo_ng * wo_local.z <= 0.0 {
-        return None;
-    }
     match mode {
         TransportMode::Radiance => Some(1.0),
         TransportMode::Importance => {
-            let num = si.wi.z.abs() * wo_ng.abs();
+            let wi_ng = si.to_world(si.wi).dot(si.ng);
+            let num = si.wi.z.abs() * wo.dot(si.ng).abs();
             let den = wi_ng.abs() * wo_local.z.abs();
             if den > 0.0 {
                 Some((num / den).min(SHADING_CORRECTION_MAX))
@@ -475,6 +477,31 @@ pub fn shading_correction(mode: TransportMode, si: &SurfaceInteraction, wo: Vec3
 mod tests {
     use super::*;
     use crate::math::Frame;
+
+    /// A pair on other sides of the geometric and the shading surface is kept (Mitsuba 3):
+    /// under a shading normal tilted by 0.3 rad, a diffuse BSDF lit from just below the
+    /// geometric tangent plane (but above the shading one) evaluates to (ρ/π)·cos θs in both
+    /// transport modes, and its sample towards there has weight ρ. (The consistency check
+    /// that dropped such pairs darkened smooth-shaded meshes along their rims.)
+    #[test]
+    fn pairs_across_the_geometric_surface_are_kept() {
+        let ns = Vec3::new(0.3f32.sin(), 0.0, 0.3f32.cos());
+        let mut si = SurfaceInteraction::with_local_frame(Vec3::Z);
+        si.sh_frame = Frame::from_normal_tangent(ns, Vec3::X);
+        si.wi = si.to_local(Vec3::new(0.0, 0.6, 0.8));
+        // Below the geometric surface (z < 0), above the shading one.
+        let wo = Vec3::new(1.0, 0.0, -0.1).normalize();
+        let wo_local = si.to_local(wo);
+        assert!(wo.dot(si.ng) < 0.0 && wo_local.z > 0.0);
+        let bsdf = Bsdf::Diffuse(Diffuse::new(crate::texture::Texture::constant(0.5)));
+        for mode in [TransportMode::Radiance, TransportMode::Importance] {
+            let corr = shading_correction(mode, &si, wo, wo_local).expect("kept");
+            let f = bsdf.eval(mode, &si, wo);
+            let expected = 0.5 / std::f32::consts::PI * wo_local.z * corr;
+            assert!((f.r - expected).abs() <= 1e-5 * expected, "{mode:?}: {f:?} vs {expected}");
+            assert!(bsdf.pdf(mode, &si, wo) > 0.0, "{mode:?}");
+        }
+    }
 
     /// The importance-mode factor stays within [`SHADING_CORRECTION_MAX`] for directions
     /// grazing the geometric surface under a tilted shading normal (unbounded before: 1/cos),
