@@ -10,6 +10,11 @@
 //! uniformly on the light (visibility plays no part in MIS). Paths through delta vertices
 //! (glass, the plastic coat) are kept: techniques that would join the subpaths at a delta
 //! vertex cannot sample the path and are left out of the sum.
+//!
+//! Per-vertex merge radii (issue 18, `transport::mis`'s module documentation): with an
+//! independent radius at every interior vertex, used by every technique for that vertex, the
+//! weights still sum to one; when one side keeps the global η (the light subpath's
+//! recursion, or a merge that changes only its kernel), they do not.
 
 mod common;
 
@@ -184,9 +189,39 @@ fn state0() -> SubpathState {
     SubpathState::new(Vec3::ZERO, Vec3::Z, caustic::math::Color::WHITE)
 }
 
+/// Per-vertex merge radii for [`weight_sum_radii`], and the mistakes the tests show to break
+/// the partition.
+#[derive(Clone, Copy, PartialEq)]
+enum Radii<'a> {
+    /// One radius per iteration (the functions the renderer uses then).
+    Global,
+    /// radii[i] at vertex x_i (i = 1 … k−1), used by every technique.
+    Own(&'a [f32]),
+    /// As `Own`, but the light subpath's recursion keeps the global η.
+    LightSideGlobal(&'a [f32]),
+    /// As `Own`, but a merge changes only its kernel: its weight keeps the global η.
+    MergeWeightGlobal(&'a [f32]),
+}
+
 /// Sum of the weights of every technique able to sample `path`.
 fn weight_sum(scene: &Scene, path: &Path, c: &MisConsts, use_vc: bool, use_vm: bool) -> f64 {
+    weight_sum_radii(scene, path, c, use_vc, use_vm, Radii::Global)
+}
+
+/// [`weight_sum`] with the merge radii of `radii`.
+fn weight_sum_radii(scene: &Scene, path: &Path, c: &MisConsts, use_vc: bool, use_vm: bool, radii: Radii) -> f64 {
     let k = path.verts.len() + 1; // segments
+    // The constants of a merge at x_i, as the camera side and as the light side see them.
+    let own = |r: &[f32], i: usize| if i >= 1 && i < k { c.with_merge_radius(r[i]) } else { *c };
+    let cam_c = |i: usize| match radii {
+        Radii::Global => *c,
+        Radii::Own(r) | Radii::LightSideGlobal(r) | Radii::MergeWeightGlobal(r) => own(r, i),
+    };
+    let light_c = |i: usize| match radii {
+        Radii::Global | Radii::LightSideGlobal(_) => *c,
+        Radii::Own(r) | Radii::MergeWeightGlobal(r) => own(r, i),
+    };
+    let per_vertex = radii != Radii::Global;
                                   // Positions x0 .. xk.
     let mut x = vec![path.cam];
     x.extend(path.verts.iter().map(|v| v.si.p));
@@ -227,7 +262,11 @@ fn weight_sum(scene: &Scene, path: &Path, c: &MisConsts, use_vc: bool, use_vm: b
         let si = with_wi(&si_of(i), x[i - 1]);
         let wo = dir(i, i + 1);
         let (f, r) = if delta_of(i) { (0.0, 0.0) } else { bsdf_of(i).pdfs(TransportMode::Radiance, &si, wo) };
-        mis::on_scatter(&mut st, geo_cos(&si, wo), f, r, delta_of(i), c);
+        if per_vertex {
+            mis::on_scatter_at(&mut st, geo_cos(&si, wo), f, r, delta_of(i), &cam_c(i), c);
+        } else {
+            mis::on_scatter(&mut st, geo_cos(&si, wo), f, r, delta_of(i), c);
+        }
         st.path_length += 1;
     }
 
@@ -260,7 +299,11 @@ fn weight_sum(scene: &Scene, path: &Path, c: &MisConsts, use_vc: bool, use_vm: b
         let si = with_wi(&si_of(i), x[i + 1]);
         let wo = dir(i, i - 1);
         let (f, r) = if delta_of(i) { (0.0, 0.0) } else { bsdf_of(i).pdfs(TransportMode::Importance, &si, wo) };
-        mis::on_scatter(&mut st, geo_cos(&si, wo), f, r, delta_of(i), c);
+        if per_vertex {
+            mis::on_scatter_at(&mut st, geo_cos(&si, wo), f, r, delta_of(i), &light_c(i), c);
+        } else {
+            mis::on_scatter(&mut st, geo_cos(&si, wo), f, r, delta_of(i), c);
+        }
         st.path_length += 1;
     }
 
@@ -302,7 +345,7 @@ fn weight_sum(scene: &Scene, path: &Path, c: &MisConsts, use_vc: bool, use_vm: b
             geo_cos(&si, wi),
             cos_light,
             delta_light,
-            c,
+            &cam_c(k - 1),
         ) as f64;
     }
     // s ≥ 2, t ≥ 2: camera vertex x_{t-1} joined to light vertex x_t.
@@ -320,7 +363,12 @@ fn weight_sum(scene: &Scene, path: &Path, c: &MisConsts, use_vc: bool, use_vm: b
             let dist2 = d2(ci, li);
             let cam_a = mis::pdf_w_to_a(cf, dist2, geo_cos(&lsi, dcl));
             let light_a = mis::pdf_w_to_a(lf, dist2, geo_cos(&csi, dcl));
-            sum += mis::weight_connect(&cs[ci], &VertexMis::from(&ls[li]), cam_a, cr, light_a, lr, c) as f64;
+            let lm = VertexMis::from(&ls[li]);
+            sum += if per_vertex {
+                mis::weight_connect_at(&cs[ci], &lm, cam_a, cr, light_a, lr, &cam_c(ci), &light_c(li))
+            } else {
+                mis::weight_connect(&cs[ci], &lm, cam_a, cr, light_a, lr, c)
+            } as f64;
         }
     }
     // t = 1: light vertex x1 to the camera.
@@ -329,7 +377,7 @@ fn weight_sum(scene: &Scene, path: &Path, c: &MisConsts, use_vc: bool, use_vm: b
         let dc = dir(1, 0);
         let (_, r) = bsdf_of(1).pdfs(TransportMode::Importance, &lsi, dc);
         let camera_pdf_a = camera_pdf_w * geo_cos(&lsi, dc) / d2(0, 1);
-        sum += mis::weight_camera_connect(&VertexMis::from(&ls[1]), camera_pdf_a, r, c) as f64;
+        sum += mis::weight_camera_connect(&VertexMis::from(&ls[1]), camera_pdf_a, r, &light_c(1)) as f64;
     }
     // Merging at each interior non-delta vertex x_i (camera subpath up to x_i, light subpath
     // up to x_i).
@@ -341,13 +389,28 @@ fn weight_sum(scene: &Scene, path: &Path, c: &MisConsts, use_vc: bool, use_vm: b
             let csi = with_wi(&si_of(i), x[i - 1]);
             let w_light = dir(i, i + 1);
             let (f, r) = bsdf_of(i).pdfs(TransportMode::Radiance, &csi, w_light);
-            sum += mis::weight_merge(&cs[i], &VertexMis::from(&ls[i]), f, r, c) as f64;
+            let lm = VertexMis::from(&ls[i]);
+            sum += match radii {
+                Radii::Global => mis::weight_merge(&cs[i], &lm, f, r, c),
+                Radii::MergeWeightGlobal(_) => mis::weight_merge(&cs[i], &lm, f, r, c),
+                _ => mis::weight_merge_at(&cs[i], &lm, f, r, &cam_c(i), c),
+            } as f64;
         }
     }
     sum
 }
 
 fn check(scene_name: &str, use_vc: bool, use_vm: bool, power: f32) {
+    check_radii(scene_name, use_vc, use_vm, power, false);
+}
+
+/// Random merge radii, independent per vertex: 0.01 × scene radius × e^u, u uniform in
+/// [−1.5, 1.5] (a factor of 20 between the extremes), `k + 1` of them (index = vertex).
+fn random_radii(scene: &Scene, k: usize, sampler: &mut Sampler) -> Vec<f32> {
+    (0..=k).map(|_| 0.01 * scene.radius * (3.0 * sampler.next_1d() - 1.5).exp()).collect()
+}
+
+fn check_radii(scene_name: &str, use_vc: bool, use_vm: bool, power: f32, per_vertex: bool) {
     let scene = load(scene_name);
     let n_light = (scene.camera.width * scene.camera.height) as f32;
     let radius = 0.01 * scene.radius;
@@ -362,13 +425,19 @@ fn check(scene_name: &str, use_vc: bool, use_vm: bool, power: f32) {
             continue;
         }
         let Some(path) = random_path(&scene, k, &mut sampler) else { continue };
-        let sum = weight_sum(&scene, &path, &c, use_vc, use_vm);
+        let radii = random_radii(&scene, k, &mut sampler);
+        let sum = if per_vertex {
+            weight_sum_radii(&scene, &path, &c, use_vc, use_vm, Radii::Own(&radii))
+        } else {
+            weight_sum(&scene, &path, &c, use_vc, use_vm)
+        };
         if !sum.is_finite() {
             panic!("{scene_name}: weights are not finite for a path of {k} segments");
         }
         assert!(
             (sum - 1.0).abs() < 2e-3,
-            "{scene_name} (vc {use_vc}, vm {use_vm}, β {power}): weights of a {k}-segment path sum to {sum}"
+            "{scene_name} (vc {use_vc}, vm {use_vm}, β {power}, per-vertex radii {per_vertex}): weights of a \
+             {k}-segment path sum to {sum}"
         );
         checked[k] += 1;
     }
@@ -427,4 +496,88 @@ fn a_missing_term_breaks_the_partition() {
     }
     // 5× the tolerance of the checks above (the run is seeded, so the margin is fixed).
     assert!(worst > 1e-2, "an inconsistent weight went unnoticed (max |sum − 1| = {worst})");
+}
+
+/// Whether the light subpath can sample every vertex of `path` towards the camera (a one-sided
+/// BSDF can give a camera-sampled direction zero density the other way). Merging-only
+/// weights have no connection term to absorb such a path (0 · ∞ in dVCM · vc_weight), so
+/// the BPM check leaves them out; the renderer's walk never makes them (it stops there).
+fn light_can_sample(scene: &Scene, path: &Path) -> bool {
+    let k = path.verts.len() + 1;
+    let mut x = vec![path.cam];
+    x.extend(path.verts.iter().map(|v| v.si.p));
+    x.push(path.light_p);
+    (2..k).all(|i| {
+        let v = &path.verts[i - 1];
+        if v.delta {
+            return true;
+        }
+        let bsdf = &scene.bsdfs[scene.shapes[v.si.shape as usize].bsdf as usize];
+        let si = with_wi(&v.si, x[i + 1]);
+        let (f, _) = bsdf.pdfs(TransportMode::Importance, &si, (x[i - 1] - x[i]).normalize());
+        f > 0.0
+    })
+}
+
+/// Issue 18: every interior vertex with a merge radius of its own (`transport::mis`'s module
+/// documentation), used by every technique for that vertex: VCM (connections and merging)
+/// and BPM (merging only, whose dVM runs without the connection terms) still form a
+/// partition of unity.
+#[test]
+fn vcm_weights_sum_to_one_with_per_vertex_radii() {
+    for scene in SCENES {
+        check_radii(scene, true, true, 2.0, true);
+        check_radii(scene, true, true, 1.0, true);
+    }
+}
+
+/// Merging only: the techniques are the merges (weights of paths that connections alone can
+/// sample are not checked here; the sum is over the merges of paths with ≥ 1 non-delta
+/// interior vertex), so the sum must be one on its own.
+#[test]
+fn bpm_weights_sum_to_one_with_per_vertex_radii() {
+    for scene in ["cornell_glossy.xml", "cornell_caustic.xml", "reference/glass_envmap.xml"] {
+        let scene = load(scene);
+        let n_light = (scene.camera.width * scene.camera.height) as f32;
+        let c = MisConsts::new(2.0, false, true, 0.01 * scene.radius, n_light);
+        let mut sampler = Sampler::new(13, 0, 0, 0);
+        let mut n = 0;
+        while n < 400 {
+            let k = 3 + n % 4;
+            let Some(path) = random_path(&scene, k, &mut sampler) else { continue };
+            if path.verts.iter().all(|v| v.delta) || !light_can_sample(&scene, &path) {
+                continue;
+            }
+            let radii = random_radii(&scene, k, &mut sampler);
+            let sum = weight_sum_radii(&scene, &path, &c, false, true, Radii::Own(&radii));
+            assert!((sum - 1.0).abs() < 2e-3, "bpm: merge weights of a {k}-segment path sum to {sum}");
+            n += 1;
+        }
+    }
+}
+
+/// The per-vertex test can fail: with the same radii, a light subpath whose recursion keeps
+/// the global η, or a merge that changes only its kernel radius and weighs with the global
+/// η (the first thing one would write), breaks the partition.
+#[test]
+fn a_global_eta_on_one_side_breaks_the_partition() {
+    let scene = load("cornell_glossy.xml");
+    let n_light = (scene.camera.width * scene.camera.height) as f32;
+    let c = MisConsts::new(2.0, true, true, 0.01 * scene.radius, n_light);
+    let mut sampler = Sampler::new(17, 0, 0, 0);
+    let (mut worst_light, mut worst_merge, mut worst_own) = (0.0f64, 0.0f64, 0.0f64);
+    let mut n = 0;
+    while n < 300 {
+        let Some(path) = random_path(&scene, 4, &mut sampler) else { continue };
+        let radii = random_radii(&scene, 4, &mut sampler);
+        let dev = |r: Radii| (weight_sum_radii(&scene, &path, &c, true, true, r) - 1.0).abs();
+        worst_light = worst_light.max(dev(Radii::LightSideGlobal(&radii)));
+        worst_merge = worst_merge.max(dev(Radii::MergeWeightGlobal(&radii)));
+        worst_own = worst_own.max(dev(Radii::Own(&radii)));
+        n += 1;
+    }
+    eprintln!("max |sum − 1|: own radii {worst_own:.2e}, light side global {worst_light:.2e}, merge weight global {worst_merge:.2e}");
+    assert!(worst_own < 2e-3, "the consistent weights do not sum to one ({worst_own})");
+    assert!(worst_light > 1e-2, "a light side with the global η went unnoticed ({worst_light})");
+    assert!(worst_merge > 1e-2, "a merge weighed with the global η went unnoticed ({worst_merge})");
 }

@@ -30,8 +30,22 @@
 //! | rr_depth         | 5      | subpaths start Russian roulette after this many segments (≥ 1) |
 //! | radius_factor    | 0.003  | vcm/bpm/ppm: initial merge radius as a fraction of the scene's bounding-sphere radius (> 0) |
 //! | alpha            | 0.75   | vcm/bpm/ppm: radius reduction, r_i = r_1 · i^((α−1)/2), α ∈ (0, 1] |
+//! | footprint_scale  | 0      | vcm/bpm/ppm: > 0: the camera path's first vertex after its delta chain merges with radius `footprint_scale` × its pixel footprint (ray differentials, within [10⁻⁴, 0.05] × scene radius) × i^((α−1)/2), every other vertex with r_i; 0: r_i everywhere |
 //! | heuristic        | power  | `power` (β = 2) or `balance` (β = 1) |
 //! | hide_emitters    | false  | emitters seen directly by the camera are black (paths of one segment; as Mitsuba 3's `ptracer`, the rest of the image is unchanged) |
+//!
+//! **Footprint radii** (issue 18, `footprint_scale` > 0). The camera ray carries its pixel's
+//! ray differential through the delta chain ([`crate::progressive::footprint`], as SPPM's
+//! visible points); at the first vertex x_m whose earlier scatterings were all delta (the
+//! visible point) the merge radius is r_m = clamp(s · w(x_m)) · i^((α−1)/2) instead of r_i.
+//! Its merges gather within r_m and are normalised by 1/(π r_m² N_L), and every MIS weight
+//! takes η_m = π r_m² N_L for that vertex: the camera side's NEE, connections and merges
+//! there, the scattering that leaves it ([`SubpathState::merge_radius`],
+//! [`mis::on_scatter_at`]), and a light vertex connected to the camera (t = 1), which is
+//! that vertex for the path it makes, with the footprint of the camera ray through its film
+//! position. Why only x_m can have a radius of its own with exact weights is derived in
+//! [`crate::transport::mis`]. A light vertex merged with x_m takes r_m (the kernel and its
+//! weight use the same radius). Off, every number is as before.
 //!
 //! Every light and sensor is supported (issue 14 §6). Area lights are sampled uniformly by
 //! area in next-event estimation (the path tracer samples spheres by solid angle): every
@@ -72,8 +86,9 @@ use crate::scene::Scene;
 use crate::spatial::HashGrid;
 use crate::transport::emission::{sample_emission, EmissionRecord};
 use crate::transport::mis::{self, VertexMis};
+use crate::progressive::footprint::EyeDifferential;
 use crate::transport::{
-    geo_cos, transmittance, transmittance_in, walk, MediumVertex, MisConsts, SegmentEnd, SegmentEnding, SubpathState,
+    geo_cos, transmittance, transmittance_in, walk, walk_mut, MediumVertex, MisConsts, SegmentEnd, SegmentEnding, SubpathState,
     SurfaceVertex, Vertex, Visit, WalkSettings,
 };
 use glam::{Vec2, Vec3};
@@ -136,6 +151,9 @@ pub struct BidirSettings {
     pub mis_power: f32,
     /// Emitters seen directly by the camera are black.
     pub hide_emitters: bool,
+    /// > 0: footprint merge radii at the end of the camera's delta chain (module
+    /// documentation); 0: off.
+    pub footprint_scale: f32,
 }
 
 impl BidirSettings {
@@ -148,6 +166,7 @@ impl BidirSettings {
             alpha: 0.75,
             mis_power: 2.0,
             hide_emitters: false,
+            footprint_scale: 0.0,
         }
     }
 }
@@ -269,6 +288,27 @@ impl<'a> BidirRenderer<'a> {
         (self.base_radius * ((i + 1) as f32).powf(0.5 * (a - 1.0))).max(1e-7)
     }
 
+    /// Whether camera paths carry ray differentials for footprint radii.
+    fn footprints(&self) -> bool {
+        self.settings.footprint_scale > 0.0 && self.settings.mode.uses_vm()
+    }
+
+    /// The merge radius of iteration `i` (0-based) at a vertex with pixel footprint `w`
+    /// (module documentation): clamp(s · w) · (i + 1)^((α − 1)/2); 0 (the iteration's
+    /// radius) where the footprint is unknown.
+    pub fn footprint_radius(&self, w: f32, i: u32) -> f32 {
+        if !(w > 0.0) {
+            return 0.0;
+        }
+        let a = self.settings.alpha.clamp(1e-3, 1.0);
+        let r0 = crate::progressive::footprint::initial_radius_from_footprint(
+            w,
+            self.settings.footprint_scale,
+            self.scene.radius,
+        );
+        (r0 * ((i + 1) as f32).powf(0.5 * (a - 1.0))).max(1e-7)
+    }
+
     /// Makes iteration `first` (0-based) the next one, with its sampler streams and merge
     /// radius, and clears the accumulated image: batches of iterations rendered apart add up
     /// to one render ([`crate::passes`]).
@@ -308,7 +348,7 @@ impl<'a> BidirRenderer<'a> {
         let mut chunks = std::mem::take(&mut self.chunks);
         chunks.resize_with(n_chunks, LightChunk::default);
         {
-            let ctx = Ctx { r: self, c, radius };
+            let ctx = Ctx { r: self, c, radius, it };
             chunks.par_iter_mut().enumerate().for_each(|(ci, chunk)| {
                 chunk.vertices.clear();
                 chunk.ends.clear();
@@ -361,7 +401,7 @@ impl<'a> BidirRenderer<'a> {
             let mut camera = std::mem::take(&mut self.camera);
             let invalid = AtomicU64::new(0);
             {
-                let ctx = Ctx { r: self, c, radius };
+                let ctx = Ctx { r: self, c, radius, it };
                 // Bands of TILE rows in parallel, each traced in TILE × TILE tiles: neighbouring
                 // camera vertices merge with the same light vertices, which a tile finds in
                 // cache (a row of 512 pixels had evicted them before the next row came back).
@@ -445,6 +485,8 @@ struct Ctx<'r, 's> {
     r: &'r BidirRenderer<'s>,
     c: MisConsts,
     radius: f32,
+    /// The iteration (0-based: the footprint radii's schedule).
+    it: u32,
 }
 
 impl Ctx<'_, '_> {
@@ -599,7 +641,20 @@ impl Ctx<'_, '_> {
             1.0
         } else {
             let camera_pdf_a = conn.factor * cos_y / dist2;
-            mis::weight_camera_connect(&VertexMis::from(st), camera_pdf_a, rev, &self.c)
+            // With footprint radii this vertex is the camera path's first for the path it
+            // makes: its merge takes the footprint of the camera ray through `pos`.
+            let r1 = if self.r.footprints() {
+                let w = crate::progressive::footprint::direct_footprint(&scene.camera, pos, u_lens, si);
+                self.r.footprint_radius(w, self.it)
+            } else {
+                0.0
+            };
+            if r1 > 0.0 {
+                let c1 = self.c.with_merge_radius(r1);
+                mis::weight_camera_connect(&VertexMis::from(st), camera_pdf_a, rev, &c1)
+            } else {
+                mis::weight_camera_connect(&VertexMis::from(st), camera_pdf_a, rev, &self.c)
+            }
         };
         let l = st.throughput * f * (w * conn.factor / (dist2 * self.c.light_paths));
         if !l.is_valid() {
@@ -742,11 +797,13 @@ impl Ctx<'_, '_> {
             WalkSettings::new(TransportMode::Radiance, max, self.r.settings.rr_depth.max(1) as u32, mode.uses_mis());
         let (use_vc, use_vm) = (mode.uses_vc(), mode.uses_vm());
         let light_path = self.r.light_path(pixel as usize);
+        // Footprint radii: the ray differential along the delta chain (module documentation).
+        let mut eye = self.r.footprints().then(|| EyeDifferential::new(cam, pos, lens));
         let mut l = Color::BLACK;
         // Lights at infinity, found when the walk leaves the scene (a separate sum: the two
         // callbacks cannot share `l`).
         let mut l_env = Color::BLACK;
-        walk(
+        walk_mut(
             scene,
             &settings,
             &self.c,
@@ -760,6 +817,18 @@ impl Ctx<'_, '_> {
             |v, st, sampler| {
                 // This estimator refuses scenes with media (`job::registry::check_media`).
                 let Vertex::Surface(SurfaceVertex { si, bsdf }) = *v else { return Visit::Stop };
+                // The vertex's own merge radius and MIS constants (footprint radii at the end
+                // of the delta chain), else the iteration's.
+                let mut own: Option<(f32, MisConsts)> = None;
+                if let Some(e) = eye.as_mut().filter(|_| st.specular_path) {
+                    let w = e.at_vertex(scene, si, st.dir);
+                    let r = if bsdf.flags().has_smooth() { self.r.footprint_radius(w, self.it) } else { 0.0 };
+                    if r > 0.0 {
+                        own = Some((r, self.c.with_merge_radius(r)));
+                        st.merge_radius = r;
+                    }
+                    e.leave_specular(scene, si);
+                }
                 if let Some(light_index) = scene.shapes[si.shape as usize].light {
                     l += st.throughput * self.emission(si, light_index, st);
                 }
@@ -769,19 +838,20 @@ impl Ctx<'_, '_> {
                 if !bsdf.flags().has_smooth() {
                     return Visit::Continue;
                 }
+                let own_c = own.as_ref().map(|o| &o.1);
                 if use_vc {
                     if st.path_length < max {
-                        l += st.throughput * self.nee(si, bsdf, st, sampler);
+                        l += st.throughput * self.nee(si, bsdf, st, sampler, own_c);
                     }
                     for lv in light_path {
                         if lv.path_length + 1 + st.path_length > max {
                             break;
                         }
-                        l += st.throughput * lv.throughput * self.connect(si, bsdf, st, lv);
+                        l += st.throughput * lv.throughput * self.connect(si, bsdf, st, lv, own_c);
                     }
                 }
                 if use_vm {
-                    l += st.throughput * self.merge(si, bsdf, st);
+                    l += st.throughput * self.merge(si, bsdf, st, own);
                     if mode == BidirMode::Ppm {
                         return Visit::Stop;
                     }

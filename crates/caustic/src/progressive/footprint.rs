@@ -22,8 +22,10 @@
 //! about the half vector of the sampled directions, which is exact for smooth ones.
 
 use crate::camera::Camera;
-use crate::geometry::differential::RayDifferential;
-use glam::Vec2;
+use crate::geometry::differential::{RayDifferential, SurfaceFrame};
+use crate::geometry::SurfaceInteraction;
+use crate::scene::Scene;
+use glam::{Vec2, Vec3};
 
 /// The differential's transport through a specular vertex, shared with photon differentials
 /// (`photon::differential`), lives in the transport layer.
@@ -46,6 +48,62 @@ pub fn camera_differential(camera: &Camera, film: Vec2, lens: Vec2) -> RayDiffer
 /// The pixel footprint √|dp/dx × dp/dy| of a differential transferred to a surface.
 pub fn pixel_footprint(rd: &RayDifferential) -> f32 {
     rd.do_dx.cross(rd.do_dy).length().sqrt()
+}
+
+/// A camera ray's differential carried along the delta chain of an eye path, for a walk's
+/// vertex callback (the bidirectional family's footprint radii, `integrator::vcm`; the
+/// progressive engine's `trace_eye` does the same inline): [`EyeDifferential::at_vertex`]
+/// first scatters it at the previous specular vertex by the direction the walk chose there,
+/// then transfers it to the hit; [`EyeDifferential::leave_specular`] remembers a specular
+/// vertex's frame for that scattering.
+#[derive(Clone, Copy, Debug)]
+pub struct EyeDifferential {
+    rd: RayDifferential,
+    pending: Option<(SurfaceFrame, SurfaceInteraction)>,
+}
+
+impl EyeDifferential {
+    /// The differential of the camera ray through `film` with lens sample `lens`.
+    pub fn new(camera: &Camera, film: Vec2, lens: Vec2) -> EyeDifferential {
+        EyeDifferential { rd: camera_differential(camera, film, lens), pending: None }
+    }
+
+    /// Brings the differential to `si`, reached along `dir`, and returns the pixel footprint
+    /// there (0 when it is not finite).
+    pub fn at_vertex(&mut self, scene: &Scene, si: &SurfaceInteraction, dir: Vec3) -> f32 {
+        if let Some((frame, prev)) = self.pending.take() {
+            let prev_bsdf = &scene.bsdfs[scene.shapes[prev.shape as usize].bsdf as usize];
+            self.rd = scatter(&self.rd, &frame, prev_bsdf, &prev, dir);
+        }
+        self.transfer_to(si)
+    }
+
+    /// The transfer to `si` along the differential's own ray, and the footprint there.
+    fn transfer_to(&mut self, si: &SurfaceInteraction) -> f32 {
+        let t = (si.p - self.rd.o).dot(self.rd.d);
+        self.rd = self.rd.transfer(t, si.ng);
+        self.rd.o = si.p;
+        let w = pixel_footprint(&self.rd);
+        if w.is_finite() {
+            w
+        } else {
+            0.0
+        }
+    }
+
+    /// The path leaves `si` by a specular scattering (its direction comes with the next
+    /// [`EyeDifferential::at_vertex`]).
+    pub fn leave_specular(&mut self, scene: &Scene, si: &SurfaceInteraction) {
+        let shape = &scene.shapes[si.shape as usize];
+        self.pending = Some((surface_frame(shape, si, self.rd.do_dx, self.rd.do_dy), *si));
+    }
+}
+
+/// The pixel footprint at `si` of the camera ray through `film` (lens sample `lens`) that
+/// reaches it directly: what [`EyeDifferential::at_vertex`] gives at a camera path's first
+/// vertex, for a light subpath's vertex connected to the camera.
+pub fn direct_footprint(camera: &Camera, film: Vec2, lens: Vec2, si: &SurfaceInteraction) -> f32 {
+    EyeDifferential::new(camera, film, lens).transfer_to(si)
 }
 
 /// r₀(x) = scale · footprint, clamped to the scene-relative bounds (module documentation);

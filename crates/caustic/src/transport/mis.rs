@@ -6,6 +6,51 @@
 //!
 //! Notation: p→ / p← are forward / reverse solid-angle BSDF densities, "A" marks densities
 //! converted to area measure, N_L the light subpaths per iteration.
+//!
+//! # Per-vertex merge radii (issue 18)
+//!
+//! With one radius per iteration every merge has η_VCM = π r² N_L (eq. 11) and SmallVCM's
+//! dVM is dVC / η (with connections on: both recursions agree once dVM starts at dVC·η⁻¹).
+//! When the merge at vertex x_j has its own radius r_j, η_j = π r_j² N_L, the techniques'
+//! densities of a path x_0 (camera) … x_k (light) become (VC_j: camera subpath x_0..x_j
+//! joined to the light subpath x_{j+1}..x_k; VM_j: merged at x_j)
+//!
+//! p(VM_j) = η_j · p_L(x_j) · p(VC_j),  p(VC_{j−1}) / p(VC_j) = p_L(x_j) / p_E(x_j),
+//!
+//! (p_E, p_L the area densities with which the camera and the light subpath sample x_j), so
+//! a technique's weight needs η_j of *every* interior vertex, each taken as the merge at x_j
+//! would take it, from either subpath. Which quantities depend on η (β the heuristic's power,
+//! every term below raised to it as the code does):
+//! * dVC carries Σ over merges at vertices already passed: at the scatter at x_j the term
+//!   `vm_weight` is mis(η_j) of that vertex ([`on_scatter_at`], `here`).
+//! * dVM is kept normalised to the iteration's global η_g (so that nothing needs the radius of
+//!   the *next* vertex, which is not known at the scatter): dVM = dVC / mis(η_g). Its "+1"
+//!   (the merge at x_j relative to a merge with η_g) becomes ρ_j = mis(η_j / η_g); its
+//!   dVCM·vc_weight term keeps 1/mis(η_g).
+//! * At the technique's own vertex x_i: NEE and the camera side of a connection use
+//!   mis(η_i) of the camera vertex, the light side of a connection mis(η_{i+1}) of the light
+//!   vertex, a connection to the camera mis(η_1) of the light vertex ([`weight_connect_at`],
+//!   [`weight_camera_connect`] with [`MisConsts::with_merge_radius`]); a merge at x_i uses
+//!   1/mis(η_i) for both dVCM terms and rescales both dVMs by mis(η_g / η_i)
+//!   ([`weight_merge_at`]), and its kernel is 1/(π r_i² N_L).
+//!
+//! `tests/mis_weights.rs` checks that with an independent random radius at every vertex the
+//! weights still sum to one, and that they do not when one side keeps the global η.
+//!
+//! Which radii can be per-vertex *exactly*: η_j must be the same number for every technique,
+//! whichever subpath sampled x_j. A light subpath cannot know a radius that depends on the
+//! camera path up to x_j (a ray differential's footprint does). The bidirectional family
+//! therefore gives its own radius r_fp(x) = clamp(s · w(x)) · i^((α−1)/2) only to the vertex
+//! where every earlier scattering of the camera side was delta, x_m (the visible point of
+//! SPPM; `integrator::vcm`), with w(x) the pixel footprint of the camera's ray differential
+//! carried through that delta chain, and the global radius to every other vertex. That rule
+//! is known to both sides: for any technique that joins at a non-delta x_i (i ≥ 1), every
+//! vertex beyond x_i follows a non-delta scattering and takes r_g; the camera subpath knows
+//! whether it is still in its delta chain; and the one light-side vertex that can be x_m is
+//! x_1 of a connection to the camera (t = 1), whose footprint is the camera differential at
+//! its film position. This is the camera-side radius of SPPM as pbrt-v4's `SPPMIntegrator`
+//! takes it per visible point, extended with the MIS bookkeeping VCM needs; Mitsuba 3 has
+//! no VCM, and SmallVCM one radius per iteration.
 
 use super::SubpathState;
 
@@ -20,16 +65,20 @@ pub struct MisConsts {
     pub vc_weight: f32,
     /// N_L.
     pub light_paths: f32,
+    /// Whether connections / merging are on (what [`MisConsts::with_merge_radius`] keeps).
+    pub use_vc: bool,
+    pub use_vm: bool,
 }
 
 impl MisConsts {
     /// For walks that carry no bidirectional MIS quantities (`WalkSettings::mis == false`).
-    pub const NONE: MisConsts = MisConsts { power: 2.0, vm_weight: 0.0, vc_weight: 0.0, light_paths: 1.0 };
+    pub const NONE: MisConsts =
+        MisConsts { power: 2.0, vm_weight: 0.0, vc_weight: 0.0, light_paths: 1.0, use_vc: false, use_vm: false };
 
     /// `merge_radius` and N_L give η_VCM = π r² N_L (eq. 11 / report eq. 20).
     pub fn new(power: f32, use_vc: bool, use_vm: bool, merge_radius: f32, light_paths: f32) -> MisConsts {
         let eta = std::f32::consts::PI * merge_radius * merge_radius * light_paths;
-        let mut c = MisConsts { power, vm_weight: 0.0, vc_weight: 0.0, light_paths };
+        let mut c = MisConsts { power, vm_weight: 0.0, vc_weight: 0.0, light_paths, use_vc, use_vm };
         if use_vm {
             c.vm_weight = c.mis(eta);
         }
@@ -37,6 +86,12 @@ impl MisConsts {
             c.vc_weight = c.mis(1.0 / eta);
         }
         c
+    }
+
+    /// The constants of a merge with radius `r` instead of the iteration's (a vertex with its
+    /// own radius, module documentation): vm_weight = mis(π r² N_L), vc_weight its inverse.
+    pub fn with_merge_radius(&self, r: f32) -> MisConsts {
+        MisConsts::new(self.power, self.use_vc, self.use_vm, r, self.light_paths)
     }
 
     /// The heuristic's power: x^β.
@@ -131,6 +186,34 @@ pub fn on_scatter(state: &mut SubpathState, cos_out: f32, pdf_fwd: f32, pdf_rev:
     }
 }
 
+/// [`on_scatter`] at a vertex with its own merge radius (module documentation): `here` holds
+/// mis(η_j) of this vertex ([`MisConsts::with_merge_radius`]), `c` the iteration's. dVC' =
+/// cos_o/p→ · (dVC·p← + dVCM + mis(η_j)); dVM (normalised to η_g) gets ρ_j = mis(η_j/η_g)
+/// in place of 1. With `here` = `c` this is [`on_scatter`] to the bit.
+#[inline]
+pub fn on_scatter_at(
+    state: &mut SubpathState,
+    cos_out: f32,
+    pdf_fwd: f32,
+    pdf_rev: f32,
+    specular: bool,
+    here: &MisConsts,
+    c: &MisConsts,
+) {
+    if specular {
+        on_scatter(state, cos_out, pdf_fwd, pdf_rev, true, c);
+        return;
+    }
+    let rho = if c.vm_weight > 0.0 { here.vm_weight / c.vm_weight } else { 1.0 };
+    let f = c.mis(cos_out / pdf_fwd);
+    let rev = c.mis(pdf_rev);
+    let d_vc = f * (state.d_vc * rev + state.d_vcm + here.vm_weight);
+    let d_vm = f * (state.d_vm * rev + state.d_vcm * c.vc_weight + rho);
+    state.d_vc = d_vc;
+    state.d_vm = d_vm;
+    state.d_vcm = c.mis(1.0 / pdf_fwd);
+}
+
 /// Weight of a camera subpath that hits an emitter (s = 0; eq. 41 of the report's light
 /// side mirrored): 1 / (1 + mis(p_direct,A)·dVCM + mis(p_emit,W)·dVC). Densities include the
 /// light-selection pmf.
@@ -182,6 +265,26 @@ pub fn weight_connect(
     1.0 / (w_light + 1.0 + w_camera)
 }
 
+/// [`weight_connect`] with a merge radius of its own at each end (module documentation):
+/// `cam_c` is the camera vertex's, `light_c` the light vertex's ([`MisConsts::with_merge_radius`]).
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub fn weight_connect_at(
+    cam: &SubpathState,
+    light: &VertexMis,
+    cam_pdf_a: f32,
+    cam_rev: f32,
+    light_pdf_a: f32,
+    light_rev: f32,
+    cam_c: &MisConsts,
+    light_c: &MisConsts,
+) -> f32 {
+    let c = cam_c;
+    let w_light = c.mis(cam_pdf_a) * (light_c.vm_weight + light.d_vcm + light.d_vc * c.mis(light_rev));
+    let w_camera = c.mis(light_pdf_a) * (cam_c.vm_weight + cam.d_vcm + cam.d_vc * c.mis(cam_rev));
+    1.0 / (w_light + 1.0 + w_camera)
+}
+
 /// Weight of connecting a light vertex to the camera (t = 1; eq. 46 mirrored):
 /// 1 / (1 + mis(p_camera,A / N_L) · (vm_weight + dVCM_L + dVC_L · mis(p←_L))).
 #[inline]
@@ -198,6 +301,25 @@ pub fn weight_camera_connect(light: &VertexMis, camera_pdf_a: f32, light_rev: f3
 pub fn weight_merge(cam: &SubpathState, light: &VertexMis, cam_fwd: f32, cam_rev: f32, c: &MisConsts) -> f32 {
     let w_light = light.d_vcm * c.vc_weight + light.d_vm * c.mis(cam_fwd);
     let w_camera = cam.d_vcm * c.vc_weight + cam.d_vm * c.mis(cam_rev);
+    1.0 / (w_light + 1.0 + w_camera)
+}
+
+/// [`weight_merge`] at a camera vertex with its own radius (module documentation): `here`
+/// holds the vertex's mis(η_i) ([`MisConsts::with_merge_radius`]), `c` the iteration's, to
+/// which both subpaths' dVM are normalised: light side dVCM_L/mis(η_i) +
+/// dVM_L·mis(p→_E)·mis(η_g/η_i), camera side dVCM_E/mis(η_i) + dVM_E·mis(p←_E)·mis(η_g/η_i).
+#[inline]
+pub fn weight_merge_at(
+    cam: &SubpathState,
+    light: &VertexMis,
+    cam_fwd: f32,
+    cam_rev: f32,
+    here: &MisConsts,
+    c: &MisConsts,
+) -> f32 {
+    let s = c.vm_weight / here.vm_weight;
+    let w_light = light.d_vcm * here.vc_weight + light.d_vm * c.mis(cam_fwd) * s;
+    let w_camera = cam.d_vcm * here.vc_weight + cam.d_vm * c.mis(cam_rev) * s;
     1.0 / (w_light + 1.0 + w_camera)
 }
 

@@ -136,6 +136,10 @@ pub struct SubpathState {
     /// subpaths' connections to the camera measure it (`Camera::connect`). 0 once the
     /// first segment is traced, and for every other subpath.
     pub start_offset: f32,
+    /// A merge radius of the current vertex's own (issue 18, [`mis`]'s per-vertex radii): set
+    /// by the walk's `on_vertex` callback ([`walk_mut`]); the scattering there then takes its
+    /// mis(η) ([`mis::on_scatter_at`]) and clears it. 0: the iteration's radius.
+    pub merge_radius: f32,
 }
 
 impl SubpathState {
@@ -232,6 +236,7 @@ impl SubpathState {
             channel: u8::MAX,
             spectral_pdf: Color::WHITE,
             start_offset: 0.0,
+            merge_radius: 0.0,
         }
     }
 }
@@ -497,8 +502,23 @@ pub fn walk(
     mis: &MisConsts,
     state: &mut SubpathState,
     sampler: &mut Sampler,
-    mut on_segment: impl FnMut(&Segment, &SubpathState),
+    on_segment: impl FnMut(&Segment, &SubpathState),
     mut on_vertex: impl FnMut(&Vertex, &SubpathState, &mut Sampler) -> Visit,
+) -> WalkEnd {
+    walk_mut(scene, settings, mis, state, sampler, on_segment, |v, st, s| on_vertex(v, st, s))
+}
+
+/// [`walk`] whose `on_vertex` may change the state: the bidirectional family sets
+/// [`SubpathState::merge_radius`] at a vertex with a merge radius of its own.
+#[inline]
+pub fn walk_mut(
+    scene: &Scene,
+    settings: &WalkSettings,
+    mis: &MisConsts,
+    state: &mut SubpathState,
+    sampler: &mut Sampler,
+    mut on_segment: impl FnMut(&Segment, &SubpathState),
+    mut on_vertex: impl FnMut(&Vertex, &mut SubpathState, &mut Sampler) -> Visit,
 ) -> WalkEnd {
     loop {
         let ray = Ray::with_tmax(state.origin, state.dir, state.tmax);
@@ -630,7 +650,13 @@ pub fn walk(
                 if !delta && !(fwd > 0.0) {
                     return WalkEnd::Absorbed;
                 }
-                mis::on_scatter(state, geo_cos(&si, bs.wo), fwd, rev, delta, mis);
+                if state.merge_radius > 0.0 {
+                    let here = mis.with_merge_radius(state.merge_radius);
+                    mis::on_scatter_at(state, geo_cos(&si, bs.wo), fwd, rev, delta, &here, mis);
+                    state.merge_radius = 0.0;
+                } else {
+                    mis::on_scatter(state, geo_cos(&si, bs.wo), fwd, rev, delta, mis);
+                }
             }
         }
         let before = state.throughput;

@@ -50,8 +50,16 @@ impl BidirSettings {
                     format!("parameter 'alpha' of {} is {alpha}; expected a value in (0, 1]", p.what()),
                 ));
             }
+            let fs = p.float("footprint_scale", d.footprint_scale)?;
+            if !(fs >= 0.0) || !fs.is_finite() {
+                return Err(p.error_at(
+                    "footprint_scale",
+                    format!("parameter 'footprint_scale' of {} is {fs}; expected a finite value ≥ 0", p.what()),
+                ));
+            }
             s.radius_factor = rf;
             s.alpha = alpha;
+            s.footprint_scale = fs;
         }
         Ok(s)
     }

@@ -8,7 +8,7 @@ use crate::bsdf::{Bsdf, TransportMode};
 use crate::geometry::SurfaceInteraction;
 use crate::math::{prefetch, Color, Sampler, INV_PI};
 use crate::transport::emission::escaped_pdfs;
-use crate::transport::mis::{self, VertexMis};
+use crate::transport::mis::{self, MisConsts, VertexMis};
 use crate::transport::{geo_cos, next_event, transmittance, LightStrategy, SegmentEnd, SubpathState};
 
 impl Ctx<'_, '_> {
@@ -73,7 +73,16 @@ impl Ctx<'_, '_> {
     }
 
     /// s = 1: next-event estimation from a camera vertex (report eqs. 39–40).
-    pub(super) fn nee(&self, si: &SurfaceInteraction, bsdf: &Bsdf, st: &SubpathState, sampler: &mut Sampler) -> Color {
+    /// `own`: the camera vertex's MIS constants when it has a merge radius of its own.
+    pub(super) fn nee(
+        &self,
+        si: &SurfaceInteraction,
+        bsdf: &Bsdf,
+        st: &SubpathState,
+        sampler: &mut Sampler,
+        own: Option<&MisConsts>,
+    ) -> Color {
+        let c = own.unwrap_or(&self.c);
         // Area lights uniformly by area: the density light subpaths start with (eq. 31).
         next_event(self.scene(), si, LightStrategy::Area, sampler, |ls| {
             let (f, fwd, rev) = bsdf.eval_pdfs(TransportMode::Radiance, si, ls.wi);
@@ -90,15 +99,23 @@ impl Ctx<'_, '_> {
                 cos_cam,
                 ls.cos_light,
                 ls.is_delta,
-                &self.c,
+                c,
             );
             f * ls.radiance * (w / (ls.pmf * ls.pdf_dir))
         })
     }
 
     /// s ≥ 2, t ≥ 2: connects the camera vertex to a light vertex (report eq. 40); the
-    /// caller multiplies by both throughputs.
-    pub(super) fn connect(&self, si: &SurfaceInteraction, bsdf: &Bsdf, st: &SubpathState, lv: &LightVertex) -> Color {
+    /// caller multiplies by both throughputs. `own`: the camera vertex's MIS constants when
+    /// it has a merge radius of its own (the light vertex's is the iteration's).
+    pub(super) fn connect(
+        &self,
+        si: &SurfaceInteraction,
+        bsdf: &Bsdf,
+        st: &SubpathState,
+        lv: &LightVertex,
+        own: Option<&MisConsts>,
+    ) -> Color {
         let scene = self.scene();
         let to = lv.si.p - si.p;
         let dist2 = to.length_squared();
@@ -120,7 +137,10 @@ impl Ctx<'_, '_> {
         let cos_light = geo_cos(&lv.si, dir);
         let cam_pdf_a = mis::pdf_w_to_a(cam_fwd, dist2, cos_light);
         let light_pdf_a = mis::pdf_w_to_a(light_fwd, dist2, cos_cam);
-        let w = mis::weight_connect(st, &lv.mis, cam_pdf_a, cam_rev, light_pdf_a, light_rev, &self.c);
+        let w = match own {
+            None => mis::weight_connect(st, &lv.mis, cam_pdf_a, cam_rev, light_pdf_a, light_rev, &self.c),
+            Some(oc) => mis::weight_connect_at(st, &lv.mis, cam_pdf_a, cam_rev, light_pdf_a, light_rev, oc, &self.c),
+        };
         let c = f_cam * f_light * (w / dist2);
         if c.is_black() {
             return Color::BLACK;
@@ -133,15 +153,24 @@ impl Ctx<'_, '_> {
     }
 
     /// Vertex merging (report eqs. 42–43) with the light vertices within the radius,
-    /// normalised by 1/(π r² N_L); the caller multiplies by the camera throughput.
-    pub(super) fn merge(&self, si: &SurfaceInteraction, bsdf: &Bsdf, st: &SubpathState) -> Color {
+    /// normalised by 1/(π r² N_L); the caller multiplies by the camera throughput. `own`: the
+    /// camera vertex's radius and MIS constants when it has a radius of its own (footprint
+    /// radii: the light vertices take it, [`mis::weight_merge_at`]).
+    pub(super) fn merge(
+        &self,
+        si: &SurfaceInteraction,
+        bsdf: &Bsdf,
+        st: &SubpathState,
+        own: Option<(f32, MisConsts)>,
+    ) -> Color {
+        let radius = own.map_or(self.radius, |o| o.0);
         let mode = self.r.settings.mode;
         let max = self.r.max_length;
         let mut sum = Color::BLACK;
         let records = &self.r.merge_slotted;
         // Each non-empty bucket's first records are asked for while its positions are tested.
         let prefetch = |slot: usize| prefetch_record(records, slot);
-        self.r.grid.for_each_slot_within_hinted(si.p, self.radius, prefetch, |slot, _| {
+        self.r.grid.for_each_slot_within_hinted(si.p, radius, prefetch, |slot, _| {
             let lv = &records[slot as usize];
             if lv.path_length + st.path_length > max {
                 return;
@@ -153,7 +182,11 @@ impl Ctx<'_, '_> {
             } else {
                 let (f, fwd, rev) = bsdf.eval_pdfs(TransportMode::Radiance, si, w_light);
                 let lm = VertexMis { d_vcm: lv.d_vcm, d_vc: 0.0, d_vm: lv.d_vm };
-                (f, mis::weight_merge(st, &lm, fwd, rev, &self.c))
+                let w = match &own {
+                    None => mis::weight_merge(st, &lm, fwd, rev, &self.c),
+                    Some((_, oc)) => mis::weight_merge_at(st, &lm, fwd, rev, oc, &self.c),
+                };
+                (f, w)
             };
             if f.is_black() {
                 return;
@@ -164,7 +197,7 @@ impl Ctx<'_, '_> {
             }
             sum += f * lv.throughput * (w / cos_sh);
         });
-        let eta = std::f32::consts::PI * self.radius * self.radius * self.c.light_paths;
+        let eta = std::f32::consts::PI * radius * radius * self.c.light_paths;
         sum / eta
     }
 }
