@@ -23,6 +23,9 @@
 //! 5. **A point light behind glass** (`scenes/vcm/cornell_point.xml`), where the path tracer
 //!    cannot render the caustics: BDPT against VCM and the light tracer, and evidence that
 //!    the path tracer misses light there (`point_light_caustic_agrees_without_pt`).
+//! 6. **Footprint merge radii** (issue 18): VCM with per-vertex radii agrees with BDPT, and vcm
+//!    and bpm with them converge (`footprint_radii_agree_and_converge_on_cornell_caustic`,
+//!    ~35 s on 2 idle cores).
 //!
 //! Variances of the means: every iteration (one camera sample per pixel plus that
 //! iteration's light-tracing splats) is an independent sample of a pixel, so the variance of
@@ -579,44 +582,106 @@ fn merging_modes_converge_on_cornell_caustic() {
     // The light's own pixels are left out: their error is the coverage noise of the light's
     // edge (box filter), the same for every estimator.
     let mask: Vec<bool> = footprints(&scene).sees_light.iter().map(|&l| !l).collect();
-    let masked = |img: &[Color]| -> Vec<Color> {
-        img.iter().zip(&mask).map(|(&c, &m)| if m { c } else { Color::BLACK }).collect()
-    };
-    let refd = masked(&reference);
+    let refd: Vec<Color> = reference.iter().zip(&mask).map(|(&c, &m)| if m { c } else { Color::BLACK }).collect();
     let radius_factor = 0.02;
     let mut failures = Vec::new();
     for (mode, last) in [(BidirMode::Vcm, 256), (BidirMode::Bpm, 1024), (BidirMode::Ppm, 1024)] {
-        let checkpoints: Vec<u32> = (1..).map(|k| 4u32.pow(k)).take_while(|&c| c <= last).collect();
-        let start = Instant::now();
         let settings = BidirSettings { radius_factor, ..bidir(&scene, mode) };
-        let mut r = BidirRenderer::new(&scene, settings).unwrap();
-        let mut points = Vec::new();
-        let mut img = Vec::new();
-        for &c in &checkpoints {
-            while r.iterations < c {
-                r.iteration(base_seed() ^ 0xC0_4E46);
-            }
-            img = masked(&r.film().image());
-            points.push((c, rmse(&img, &refd, &mask)));
-        }
-        let slope = log_slope(&points);
-        let err = block_error(&img, &refd, RES, RES);
-        let pts: Vec<String> = points.iter().map(|(p, e)| format!("{p}: {e:.4}")).collect();
-        let line = format!(
-            "{}: RMSE {} | slope {slope:.3} | block error {:.2}% | {:.1} s",
-            mode.name(),
-            pts.join(", "),
-            100.0 * err,
-            start.elapsed().as_secs_f64()
-        );
-        eprintln!("{line}");
-        // (NaN fails too.)
-        let converged = slope <= -0.2 && err < 0.03;
-        if !converged {
+        if let Err(line) = converges(&scene, settings, last, &mask, &refd) {
             failures.push(line);
         }
     }
     assert!(failures.is_empty(), "merging modes do not converge:\n{}", failures.join("\n"));
+}
+
+/// The RMSE against `refd` on `mask` at 4, 16, 64, … ≤ `last` iterations: its log-log slope
+/// must be ≤ −0.2 and the final 8×8-block error below 3 % ([`merging_modes_converge_on_cornell_caustic`]).
+fn converges(
+    scene: &common::Loaded,
+    settings: BidirSettings,
+    last: u32,
+    mask: &[bool],
+    refd: &[Color],
+) -> Result<String, String> {
+    let masked = |img: &[Color]| -> Vec<Color> {
+        img.iter().zip(mask).map(|(&c, &m)| if m { c } else { Color::BLACK }).collect()
+    };
+    let checkpoints: Vec<u32> = (1..).map(|k| 4u32.pow(k)).take_while(|&c| c <= last).collect();
+    let start = Instant::now();
+    let footprints = settings.footprint_scale > 0.0;
+    let mode = settings.mode;
+    let mut r = BidirRenderer::new(scene, settings).unwrap();
+    let mut points = Vec::new();
+    let mut img = Vec::new();
+    for &c in &checkpoints {
+        while r.iterations < c {
+            r.iteration(base_seed() ^ 0xC0_4E46);
+        }
+        img = masked(&r.film().image());
+        points.push((c, rmse(&img, refd, mask)));
+    }
+    let slope = log_slope(&points);
+    let err = block_error(&img, refd, RES, RES);
+    let pts: Vec<String> = points.iter().map(|(p, e)| format!("{p}: {e:.4}")).collect();
+    let line = format!(
+        "{}{}: RMSE {} | slope {slope:.3} | block error {:.2}% | {:.1} s",
+        mode.name(),
+        if footprints { " (footprint radii)" } else { "" },
+        pts.join(", "),
+        100.0 * err,
+        start.elapsed().as_secs_f64()
+    );
+    eprintln!("{line}");
+    // (NaN fails too.)
+    if slope <= -0.2 && err < 0.03 {
+        Ok(line)
+    } else {
+        Err(line)
+    }
+}
+
+/// Footprint merge radii (issue 18, `footprint_scale`; the per-vertex MIS of
+/// `transport::mis`): on `cornell_caustic` (32², box filter), whose glass sphere gives the
+/// walls seen through it radii from ray differentials through two refractions,
+/// * VCM with `footprint_scale` 0.5 (about half a pixel's footprint, r ≈ 0.03 on the back
+///   wall, the radius the test above gives globally) agrees with BDPT by the z-test of
+///   [`compare`] (8 renders × 64 iterations each), and
+/// * vcm and bpm with those radii converge to the Mitsuba 3 reference as the radii shrink
+///   ([`converges`]: RMSE slope ≤ −0.2, final block error < 3 %).
+///
+/// A merge weighed with the global η while gathering within its own radius (the kernel
+/// changed, not the MIS) fails the z-test.
+#[test]
+fn footprint_radii_agree_and_converge_on_cornell_caustic() {
+    let scene = load("cornell_caustic.xml");
+    let fp = footprints(&scene);
+    let light_or_delta: Vec<bool> = fp.sees_light.iter().zip(&fp.sees_delta).map(|(&l, &d)| l || d).collect();
+    let unlit: Vec<bool> = fp.sees_light.iter().map(|&l| !l).collect();
+    let all = vec![true; RES * RES];
+    let scale = 0.5;
+    let mut bdpt = render_k(&scene, &Method::Bidir(bidir(&scene, BidirMode::Bdpt)), 64, 2);
+    bdpt.per_sample_floor = Some(reference_per_sample("cornell_caustic", Some(&light_or_delta)));
+    let settings = BidirSettings { footprint_scale: scale, ..bidir(&scene, BidirMode::Vcm) };
+    let mut vcm = render_k(&scene, &Method::Bidir(settings), 64, 6);
+    vcm.per_sample_floor = bdpt.per_sample_floor.clone();
+    for r in [&bdpt, &vcm] {
+        eprintln!("cornell_caustic: {} {} × {} iterations in {:.2} s", r.label, RENDERS, r.renders[0].len(), r.seconds);
+    }
+    let agreement = compare("cornell_caustic.footprint", &bdpt, &vcm, &all, &unlit);
+    eprintln!("{}{}", if agreement.ok { "" } else { "FAILED " }, agreement.summary);
+    let mut failures = Vec::new();
+    if !agreement.ok {
+        failures.push(agreement.summary);
+    }
+    let reference = common::mitsuba_reference("cornell_caustic").mean;
+    let refd: Vec<Color> = reference.iter().zip(&unlit).map(|(&c, &m)| if m { c } else { Color::BLACK }).collect();
+    for (mode, last) in [(BidirMode::Vcm, 256), (BidirMode::Bpm, 1024)] {
+        let settings = BidirSettings { footprint_scale: scale, ..bidir(&scene, mode) };
+        if let Err(line) = converges(&scene, settings, last, &unlit, &refd) {
+            failures.push(line);
+        }
+    }
+    assert!(failures.is_empty(), "footprint radii:\n{}", failures.join("\n"));
 }
 
 /// Iterations per render (K = 8 renders each) in [`point_light_caustic_agrees_without_pt`].

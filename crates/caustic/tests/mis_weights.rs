@@ -211,7 +211,7 @@ fn weight_sum(scene: &Scene, path: &Path, c: &MisConsts, use_vc: bool, use_vm: b
 /// [`weight_sum`] with the merge radii of `radii`.
 fn weight_sum_radii(scene: &Scene, path: &Path, c: &MisConsts, use_vc: bool, use_vm: bool, radii: Radii) -> f64 {
     let k = path.verts.len() + 1; // segments
-    // The constants of a merge at x_i, as the camera side and as the light side see them.
+                                  // The constants of a merge at x_i, as the camera side and as the light side see them.
     let own = |r: &[f32], i: usize| if i >= 1 && i < k { c.with_merge_radius(r[i]) } else { *c };
     let cam_c = |i: usize| match radii {
         Radii::Global => *c,
@@ -222,7 +222,7 @@ fn weight_sum_radii(scene: &Scene, path: &Path, c: &MisConsts, use_vc: bool, use
         Radii::Own(r) | Radii::MergeWeightGlobal(r) => own(r, i),
     };
     let per_vertex = radii != Radii::Global;
-                                  // Positions x0 .. xk.
+    // Positions x0 .. xk.
     let mut x = vec![path.cam];
     x.extend(path.verts.iter().map(|v| v.si.p));
     x.push(path.light_p);

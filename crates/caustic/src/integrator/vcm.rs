@@ -82,14 +82,14 @@ use crate::film::{Film, FilterSampler};
 use crate::geometry::SurfaceInteraction;
 use crate::light::Light;
 use crate::math::{Color, Sampler, Transform};
+use crate::progressive::footprint::EyeDifferential;
 use crate::scene::Scene;
 use crate::spatial::HashGrid;
 use crate::transport::emission::{sample_emission, EmissionRecord};
 use crate::transport::mis::{self, VertexMis};
-use crate::progressive::footprint::EyeDifferential;
 use crate::transport::{
-    geo_cos, transmittance, transmittance_in, walk, walk_mut, MediumVertex, MisConsts, SegmentEnd, SegmentEnding, SubpathState,
-    SurfaceVertex, Vertex, Visit, WalkSettings,
+    geo_cos, transmittance, transmittance_in, walk, walk_mut, MediumVertex, MisConsts, SegmentEnd, SegmentEnding,
+    SubpathState, SurfaceVertex, Vertex, Visit, WalkSettings,
 };
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
