@@ -151,7 +151,7 @@ pub struct BidirSettings {
     pub mis_power: f32,
     /// Emitters seen directly by the camera are black.
     pub hide_emitters: bool,
-    /// > 0: footprint merge radii at the end of the camera's delta chain (module
+    /// Footprint merge radii at the end of the camera's delta chain when positive (module
     /// documentation); 0: off.
     pub footprint_scale: f32,
 }
