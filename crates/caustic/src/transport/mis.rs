@@ -48,9 +48,10 @@
 //! vertex beyond x_i follows a non-delta scattering and takes r_g; the camera subpath knows
 //! whether it is still in its delta chain; and the one light-side vertex that can be x_m is
 //! x_1 of a connection to the camera (t = 1), whose footprint is the camera differential at
-//! its film position. This is the camera-side radius of SPPM as pbrt-v4's `SPPMIntegrator`
-//! takes it per visible point, extended with the MIS bookkeeping VCM needs; Mitsuba 3 has
-//! no VCM, and SmallVCM one radius per iteration.
+//! its film position. x_m is SPPM's visible point, where pbrt-v4's `SPPMIntegrator` keeps
+//! its per-pixel radius (`SPPMPixel::radius`) and Mitsuba 0.6's `sppm` its per-gather-point
+//! radius; neither renderer has VCM (Mitsuba 3 has neither), and SmallVCM's `VertexCM` has
+//! one radius per iteration, so the MIS bookkeeping above is this crate's own.
 
 use super::SubpathState;
 
