@@ -8,10 +8,14 @@
 //!   perpendicular light). The beam field is uniform, so the estimate is unbiased at every
 //!   radius (checked at three), long and short beams alike; the estimate with a kernel off by
 //!   π/4 is not.
-//! * [`volumetric_caustic_agrees_with_volpath`]: `scenes/fog_caustic.xml` at 8² (box filter)
-//!   against a volpath render of 8192 samples per pixel: the squared bias (noise removed)
-//!   at three fixed beam radii and its slope are printed; at the smallest radius the pixels
-//!   and the image mean agree with volpath; with the kernel off by π/4 the image mean does not.
+//! * [`ppb_converges_with_the_beam_radius_in_dense_fog`]: a dense fog box over a floor, with
+//!   and without a glass sphere (a volumetric caustic), against volpath as the radius halves:
+//!   the image mean's error falls first order in r (the kernel's support cut at the medium's
+//!   boundary), slope ≥ 0.7 per halving; with the kernel off by π/4 the caustic scene fails.
+//! * [`volumetric_caustic_agrees_with_volpath`]: `scenes/fog_caustic.xml` at 8² (box filter,
+//!   thin fog): pixels and image mean agree with volpath at r = 0.4 and 0.1 (the bias is
+//!   below the noise there); with the kernel off by π/4 the image mean does not.
+//! * [`ppb_bias_sweep`] (ignored, slow): the table of bench/RESULTS.md.
 
 mod common;
 
@@ -162,49 +166,182 @@ fn squared_bias(a: &common::Iterations, b: &common::Iterations) -> (f64, f64) {
     (s, noise.sqrt())
 }
 
+/// ppb at a fixed beam radius (α = 1, the surface radius equal to it) on `l`: the relative
+/// error of the image mean against `volpath`, its standard error, and the pixel z-test.
+fn mean_error(
+    l: &common::Loaded,
+    volpath: &common::Iterations,
+    r: f32,
+    max_depth: i32,
+    kernel_scale: f32,
+    passes: u32,
+    seed: u64,
+) -> (f64, f64, common::ZTest) {
+    let s = PpbSettings {
+        photons_per_pass: 4000,
+        beam_radius: r,
+        initial_radius: r,
+        alpha: 1.0,
+        max_depth,
+        kernel_scale,
+        ..PpbSettings::default()
+    };
+    let z = common::z_test(&ppb_moments(&l.scene, &s, passes, seed), volpath);
+    let rel = z.means.0 / z.means.1 - 1.0;
+    let se = (z.means.0 - z.means.1).abs() / z.image_z.abs().max(1e-9) / z.means.1;
+    (rel, se, z)
+}
+
+/// ppb against volpath as the radius halves, on the dense fog box over a floor (σ_t 1.5) and
+/// the same box with a glass sphere (a volumetric caustic). The beam × beam kernel is
+/// symmetric, so inside the fog its bias is O(r²); where the kernel's support leaves the
+/// medium (beams and query segments within r of the fog's boundary, cut there) it loses a
+/// share of order r: first order, the image mean's error halving with r (measured 0.8–1.0
+/// per halving, `ppb_bias_sweep`), and the test asks for ≥ 0.7 over two halvings, the last
+/// error within 6 % (measured −3.2 % and −4.9 % at r = 0.1). With the kernel off by π/4 the
+/// error is ≈ −20 % at every radius: the final-error check fails.
+#[test]
+fn ppb_converges_with_the_beam_radius_in_dense_fog() {
+    for (name, glass) in [("fog box + floor", false), ("volumetric caustic in dense fog", true)] {
+        let l = fog_floor(8, glass);
+        let volpath = common::render_path(&l.scene, &l.job.integrator, 8192, 5);
+        let mut errors = Vec::new();
+        for (i, r) in [0.4f32, 0.2, 0.1].into_iter().enumerate() {
+            let (e, se, z) = mean_error(&l, &volpath, r, -1, 1.0, 100, 51 + i as u64);
+            eprintln!(
+                "{name}: r {r}: image mean {:+.2} % ± {:.2} %, pixels passing {:.3}",
+                100.0 * e,
+                100.0 * se,
+                z.pass_fraction
+            );
+            errors.push((e, se));
+        }
+        let slope = (errors[0].0.abs() / errors[2].0.abs().max(1e-9)).log2() / 2.0;
+        eprintln!("{name}: slope {slope:.2} per halving of r (first order: 1)");
+        let (last, se) = errors[2];
+        assert!(last.abs() < 0.06 + 3.0 * se, "{name}: error {last} at r = 0.1");
+        assert!(slope >= 0.7, "{name}: slope {slope:.2} ({errors:?})");
+        if glass {
+            let (e, se, _) = mean_error(&l, &volpath, 0.1, -1, std::f32::consts::FRAC_PI_4, 100, 61);
+            eprintln!("{name}: kernel × π/4: {:+.2} % ± {:.2} %", 100.0 * e, 100.0 * se);
+            assert!(e.abs() > 0.06 + 3.0 * se, "a broken kernel normalisation passed: {e}");
+        }
+    }
+}
+
+/// scenes/fog_caustic.xml at 8² (thin fog, σ_t 0.12): the beams carry a small share of the
+/// image, and their bias is below the comparison's noise (0.7 % of the mean) at every radius
+/// of `ppb_bias_sweep` (0.4 to 0.025): ppb agrees with volpath pixel by pixel and in the mean
+/// at r = 0.4 and 0.1, and with the kernel off by π/4 it does not.
 #[test]
 fn volumetric_caustic_agrees_with_volpath() {
     let mut l = common::load(&common::repo().join("scenes/fog_caustic.xml"), &[("res", "8".to_string())]);
     l.scene.filter = caustic::film::Filter::Box;
     let volpath = common::render_path(&l.scene, &l.job.integrator, 8192, 5);
-    let mut results = Vec::new();
-    for (i, r) in [0.4f32, 0.2, 0.05].into_iter().enumerate() {
-        let s = PpbSettings {
-            photons_per_pass: 4000,
-            beam_radius: r,
-            initial_radius: 0.1,
-            alpha: 1.0,
-            max_depth: 12,
-            ..PpbSettings::default()
-        };
-        let ppb = ppb_moments(&l.scene, &s, 120, 21 + i as u64);
-        let (b2, b2_se) = squared_bias(&ppb, &volpath);
-        let z = common::z_test(&ppb, &volpath);
-        println!(
-            "r {r}: squared bias {b2:.3e} ± {b2_se:.3e}, pixel pass fraction {:.3}, means {:.5} / {:.5} (z {:.2})",
-            z.pass_fraction, z.means.0, z.means.1, z.image_z
+    for (i, r) in [0.4f32, 0.1].into_iter().enumerate() {
+        let (e, se, z) = mean_error(&l, &volpath, r, 12, 1.0, 120, 21 + i as u64);
+        eprintln!(
+            "fog_caustic: r {r}: {:+.2} % ± {:.2} %, pixels passing {:.3}",
+            100.0 * e,
+            100.0 * se,
+            z.pass_fraction
         );
-        results.push((r, b2, b2_se, z));
+        assert!(z.pass_fraction >= 0.95, "r {r}: pixels agreeing with volpath: {}", z.pass_fraction);
+        assert!(z.image_z.abs() < 4.0, "r {r}: image mean z {}", z.image_z);
     }
-    // The measured bias falls with r: the squared bias (noise removed) at the largest radius
-    // above that at the smallest, whose renders agree with volpath pixel by pixel and in the
-    // image mean.
-    let slope = (results[0].1.max(1e-12) / results[2].1.max(1e-12)).ln() / (results[0].0 / results[2].0).ln() as f64;
-    println!("squared bias slope against r (0.4 → 0.05): {slope:.2}");
-    let small = &results[2].3;
-    assert!(small.pass_fraction >= 0.95, "pixels agreeing with volpath: {}", small.pass_fraction);
-    assert!(small.image_z.abs() < 4.0, "image mean z {}", small.image_z);
-    // A broken kernel normalisation (π/4) leaves the volumetric caustic visibly off.
-    let broken = PpbSettings {
-        photons_per_pass: 4000,
-        beam_radius: 0.05,
-        initial_radius: 0.1,
-        alpha: 1.0,
-        max_depth: 12,
-        kernel_scale: std::f32::consts::FRAC_PI_4,
-        ..PpbSettings::default()
-    };
-    let z = common::z_test(&ppb_moments(&l.scene, &broken, 120, 23), &volpath);
-    println!("broken kernel: pass fraction {:.3}, image z {:.2}", z.pass_fraction, z.image_z);
+    let (e, se, z) = mean_error(&l, &volpath, 0.1, 12, std::f32::consts::FRAC_PI_4, 120, 23);
+    eprintln!("broken kernel: {:+.2} % ± {:.2} %, image z {:.2}", 100.0 * e, 100.0 * se, z.image_z);
     assert!(z.image_z.abs() > 4.0, "a broken kernel normalisation passed: image z {}", z.image_z);
+}
+
+/// The fog box of `tests/progressive_volume.rs` (σ_t 1.5, albedo 0.9, HG 0.3) over a diffuse
+/// floor, under a small area light, with a glass sphere in the fog (a volumetric caustic in
+/// dense fog) or without.
+fn fog_floor(res: u32, glass: bool) -> common::Loaded {
+    let sphere = if glass {
+        r#"<shape type="sphere"><float name="radius" value="0.45"/><point name="center" x="0" y="0.2" z="0"/>
+            <bsdf type="dielectric"><float name="int_ior" value="1.5"/></bsdf><ref name="exterior" id="fog"/></shape>"#
+    } else {
+        ""
+    };
+    let xml = format!(
+        r#"<scene version="3.0.0"><integrator type="volpath"/>
+        <sensor type="perspective"><float name="fov" value="40"/>
+            <transform name="to_world"><lookat origin="0,0,-4.5" target="0,0,0" up="0,1,0"/></transform>
+            <film type="hdrfilm"><integer name="width" value="{res}"/><integer name="height" value="{res}"/></film></sensor>
+        <medium type="homogeneous" id="fog"><float name="sigma_t" value="1.5"/><float name="albedo" value="0.9"/>
+            <phase type="hg"><float name="g" value="0.3"/></phase></medium>
+        <shape type="cube"><bsdf type="null"/><ref name="interior" id="fog"/></shape>
+        {sphere}
+        <shape type="rectangle"><transform name="to_world"><scale value="3"/><rotate x="1" angle="-90"/><translate y="-1.01"/></transform>
+            <bsdf type="diffuse"><rgb name="reflectance" value="0.5"/></bsdf></shape>
+        <shape type="rectangle"><transform name="to_world"><scale value="0.3"/><rotate x="1" angle="90"/><translate y="1.8"/></transform>
+            <emitter type="area"><rgb name="radiance" value="30"/></emitter></shape></scene>"#
+    );
+    let mut l = load_xml(&xml).unwrap();
+    l.scene.filter = caustic::film::Filter::Box;
+    l
+}
+
+fn env<T: std::str::FromStr>(name: &str, default: T) -> T {
+    std::env::var(name).ok().and_then(|v| v.parse().ok()).unwrap_or(default)
+}
+
+/// The bias of ppb against volpath as the beam radius halves (α = 1: fixed radii), on
+/// fog_caustic and the fog box over a floor, 8²: the image mean's relative error and the
+/// per-pixel squared bias (noise removed) per radius, with the surface radius held at
+/// `PPB_SWEEP_RS` (0: equal to the beam radius). Slow: `cargo test --release -p caustic
+/// --test ppb -- --ignored ppb_bias_sweep --nocapture` (env: PPB_SWEEP_PASSES, PPB_SWEEP_RS,
+/// PPB_SWEEP_SCENE = caustic | floor | glass | both, PPB_SWEEP_SPP, PPB_SWEEP_SHORT = 1).
+#[test]
+#[ignore]
+fn ppb_bias_sweep() {
+    let passes: u32 = env("PPB_SWEEP_PASSES", 200);
+    let rs: f32 = env("PPB_SWEEP_RS", 0.0);
+    let spp: u32 = env("PPB_SWEEP_SPP", 16384);
+    let which: String = env("PPB_SWEEP_SCENE", "both".to_string());
+    let beam_type = if env("PPB_SWEEP_SHORT", 0u32) == 1 { BeamType::Short } else { BeamType::Long };
+    let mut scenes = Vec::new();
+    if which == "caustic" || which == "both" {
+        let mut l = common::load(&common::repo().join("scenes/fog_caustic.xml"), &[("res", "8".to_string())]);
+        l.scene.filter = caustic::film::Filter::Box;
+        scenes.push(("fog_caustic", l, 12));
+    }
+    if which == "floor" || which == "both" {
+        scenes.push(("fog box + floor", fog_floor(8, false), -1));
+    }
+    if which == "glass" || which == "both" {
+        scenes.push(("fog box + floor + glass sphere", fog_floor(8, true), -1));
+    }
+    // max_depth as the scene's volpath (fog_caustic: 12; the fog boxes: unbounded).
+    for (name, l, max_depth) in &scenes {
+        let t = std::time::Instant::now();
+        let volpath = common::render_path(&l.scene, &l.job.integrator, spp, 5);
+        let z = common::z_test(&volpath, &volpath);
+        eprintln!("{name}: volpath {spp} spp, mean {:.5} ({:.1} s)", z.means.0, t.elapsed().as_secs_f64());
+        for (i, r) in [0.4f32, 0.2, 0.1, 0.05, 0.025].into_iter().enumerate() {
+            let t = std::time::Instant::now();
+            let s = PpbSettings {
+                photons_per_pass: 4000,
+                beam_radius: r,
+                initial_radius: if rs > 0.0 { rs } else { r },
+                alpha: 1.0,
+                beam_type,
+                max_depth: *max_depth,
+                ..PpbSettings::default()
+            };
+            let ppb = ppb_moments(&l.scene, &s, passes, 31 + i as u64);
+            let (b2, b2_se) = squared_bias(&ppb, &volpath);
+            let z = common::z_test(&ppb, &volpath);
+            let rel = z.means.0 / z.means.1 - 1.0;
+            let rel_se = (z.means.0 - z.means.1).abs() / z.image_z.abs().max(1e-9) / z.means.1;
+            eprintln!(
+                "{name}: r {r:.3}: mean {:+.2} % ± {:.2} %, squared bias {b2:.3e} ± {b2_se:.3e}, pixels passing {:.3} ({:.1} s)",
+                100.0 * rel,
+                100.0 * rel_se,
+                z.pass_fraction,
+                t.elapsed().as_secs_f64()
+            );
+        }
+    }
 }

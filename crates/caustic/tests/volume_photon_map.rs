@@ -33,22 +33,70 @@ fn clear_medium() -> Medium {
 fn bre_counts_photons_between_origin_and_segment_end() {
     let medium = clear_medium();
     let mut s = Sampler::new(1, 2, 3, 4);
-    let map = |p: Vec3| VolumeMap::build(vec![Photon::new(p, Vec3::Y, Vec3::Y, Color::WHITE, 2)], 1, 0.5, true);
+    let map = |p: Vec3| VolumeMap::build(vec![Photon::in_medium(p, Vec3::Y, Color::WHITE, 2, 0)], 1, 0.5, true);
     let (o, d) = (Vec3::ZERO, Vec3::Z);
     let k = Kernel::Constant;
     let along = map(Vec3::new(0.1, 0.0, 2.0));
     assert_eq!(along.radius(0), Some(0.5), "one photon: the radius is the cap");
-    let inside = along.beam_radiance_estimate(k, &medium, o, d, 4.0, u32::MAX, &mut s);
+    let inside = along.beam_radiance_estimate(k, 0, &medium, o, d, 4.0, u32::MAX, &mut s);
     let expect = k.weight(0.01, 0.25) * std::f32::consts::FRAC_1_PI / 4.0;
     assert!((inside.r - expect).abs() < 1e-5 * expect, "{inside:?} vs {expect}");
     // Behind the origin (its sphere reaches over it), beyond the end (also reaching over it),
     // beside the segment.
     for p in [Vec3::new(0.0, 0.0, -0.2), Vec3::new(0.0, 0.0, 4.3), Vec3::new(0.6, 0.0, 2.0)] {
-        let e = map(p).beam_radiance_estimate(k, &medium, o, d, 4.0, u32::MAX, &mut s);
+        let e = map(p).beam_radiance_estimate(k, 0, &medium, o, d, 4.0, u32::MAX, &mut s);
         assert!(e.is_black(), "{p}: {e:?}");
     }
     // The depth limit excludes photons deeper than it.
-    assert!(along.beam_radiance_estimate(k, &medium, o, d, 4.0, 1, &mut s).is_black());
+    assert!(along.beam_radiance_estimate(k, 0, &medium, o, d, 4.0, 1, &mut s).is_black());
+    // A query in another medium does not see it.
+    assert!(along.beam_radiance_estimate(k, 1, &medium, o, d, 4.0, u32::MAX, &mut s).is_black());
+}
+
+/// Media tags: a dense cloud of medium 1 (z < 0) beside a sparse one of medium 0 (z > 0),
+/// 100× less flux per volume. Queries in medium 0 just beside the boundary: tagged, both
+/// estimates give medium 0's density; untagged (the photons of every medium), the dense
+/// photons leak in (the k-NN sphere shrinks onto them): many times too bright.
+#[test]
+fn volume_estimates_gather_the_query_medium_only() {
+    let mut s = Sampler::new(4, 0, 0, 0);
+    let n = 100_000;
+    let photons: Vec<Photon> = (0..2 * n)
+        .map(|i| {
+            let dense = i < n;
+            let v = Vec3::new(s.next_1d(), s.next_1d(), s.next_1d());
+            // Medium 1 fills [0,1]² × [−1, 0] with n photons of flux 100/n; medium 0 the unit
+            // cube above with n photons of flux 1/n.
+            let (p, flux, m) = if dense { (v - Vec3::Z, 100.0, 1) } else { (v, 1.0, 0) };
+            Photon::in_medium(p, Vec3::Y, Color::splat(flux / n as f32), 2, m)
+        })
+        .collect();
+    let medium = clear_medium();
+    let four_pi = 4.0 * std::f64::consts::PI;
+    let k = Kernel::Constant;
+    for tags in [true, false] {
+        let march = VolumeMap::build_with(photons.clone(), 50, 0.2, false, tags);
+        let bre = VolumeMap::build_with(photons.clone(), 50, 0.2, true, tags);
+        let (mut sum, mut sum_bre) = (0.0f64, 0.0f64);
+        let queries = 200;
+        for i in 0..queries {
+            let mut q = Sampler::new(5, 0, i, 0);
+            // 0.02 above the boundary, away from the other faces.
+            let x = Vec3::new(0.3 + 0.4 * q.next_1d(), 0.3 + 0.4 * q.next_1d(), 0.02);
+            sum += march.radiance_estimate(k, 0, &medium, x, Vec3::X, u32::MAX).r as f64;
+            let o = Vec3::new(0.3, x.y, x.z);
+            sum_bre += bre.beam_radiance_estimate(k, 0, &medium, o, Vec3::X, 0.4, u32::MAX, &mut q).r as f64 / 0.4;
+        }
+        let (mean, mean_bre) = (sum / queries as f64 * four_pi, sum_bre / queries as f64 * four_pi);
+        eprintln!("medium tags {tags}: volume radiance estimate {mean:.3}, BRE {mean_bre:.3} (medium 0's density: 1)");
+        if tags {
+            // The kernels reach below the boundary, where medium 0 has no photons: low by up
+            // to half at 0.02 from it (first order in r).
+            assert!(mean > 0.5 && mean < 1.05 && mean_bre > 0.5 && mean_bre < 1.05, "{mean} {mean_bre}");
+        } else {
+            assert!(mean > 3.0 && mean_bre > 3.0, "untagged: {mean} {mean_bre}");
+        }
+    }
 }
 
 /// A uniform cloud of photons of total flux 1 in the unit cube: both estimates give the flux
@@ -62,7 +110,7 @@ fn volume_estimates_of_a_uniform_cloud() {
     let photons: Vec<Photon> = (0..n)
         .map(|_| {
             let p = Vec3::new(s.next_1d(), s.next_1d(), s.next_1d());
-            Photon::new(p, Vec3::Y, Vec3::Y, Color::splat(1.0 / n as f32), 2)
+            Photon::in_medium(p, Vec3::Y, Color::splat(1.0 / n as f32), 2, 0)
         })
         .collect();
     let medium = clear_medium();
@@ -79,10 +127,10 @@ fn volume_estimates_of_a_uniform_cloud() {
         for i in 0..queries {
             let mut q = Sampler::new(3, 0, i, 0);
             let x = Vec3::new(0.3, 0.3, 0.3) + 0.4 * Vec3::new(q.next_1d(), q.next_1d(), q.next_1d());
-            sum += march.radiance_estimate(kernel, &medium, x, Vec3::X, u32::MAX).r as f64;
+            sum += march.radiance_estimate(kernel, 0, &medium, x, Vec3::X, u32::MAX).r as f64;
             // A segment of length 0.4 along x inside the cube, away from its faces.
             let o = Vec3::new(0.3, x.y, x.z);
-            sum_bre += bre.beam_radiance_estimate(kernel, &medium, o, Vec3::X, 0.4, u32::MAX, &mut q).r as f64 / 0.4;
+            sum_bre += bre.beam_radiance_estimate(kernel, 0, &medium, o, Vec3::X, 0.4, u32::MAX, &mut q).r as f64 / 0.4;
         }
         let mean = sum / queries as f64 * four_pi;
         let mean_bre = sum_bre / queries as f64 * four_pi;

@@ -170,6 +170,9 @@ pub struct PhotonMapSettings {
     /// Largest volume lookup radius (and BRE photon radius), relative to the scene radius.
     pub volume_lookup_radius: f32,
     pub volume_estimate: VolumeEstimate,
+    /// Volume estimates gather only the photons of the query's medium (true; the loader has
+    /// no name for it: tests turn it off to measure the leak across media, [`volume`]).
+    pub volume_medium_tags: bool,
     /// Ray-marching step in world units (0: the scene radius / 64).
     pub step_size: f32,
     /// The caustic map's radiance estimate.
@@ -218,6 +221,7 @@ impl Default for PhotonMapSettings {
             volume_lookup_size: 120,
             volume_lookup_radius: 0.05,
             volume_estimate: VolumeEstimate::Bre,
+            volume_medium_tags: true,
             step_size: 0.0,
             caustic_kernel: CausticKernel::Knn,
             differential_scale: 16.0,
@@ -408,11 +412,12 @@ impl PhotonMapper {
             m if m < 0 => u32::MAX,
             m => (m as u32).saturating_sub(2),
         };
-        let volume = VolumeMap::build(
+        let volume = VolumeMap::build_with(
             maps.volume,
             settings.volume_lookup_size,
             settings.volume_lookup_radius * r,
             settings.volume_estimate == VolumeEstimate::Bre,
+            settings.volume_medium_tags,
         );
         // In media the camera path takes no gather rays ([`volume`]): no cache, no
         // precomputed irradiance.

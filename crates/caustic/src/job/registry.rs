@@ -192,6 +192,17 @@ pub fn check_media(scene: &Scene, settings: &IntegratorSettings) -> Result<(), S
     if !scene.has_media() {
         return Ok(());
     }
+    // Volume photons record their medium in 16 bits (`photon::record::MAX_MEDIUM_TAG`).
+    let tags = crate::photon::record::MAX_MEDIUM_TAG as usize + 1;
+    if matches!(settings, IntegratorSettings::PhotonMap(_) | IntegratorSettings::Progressive(_))
+        && scene.media.len() > tags
+    {
+        return Err(format!(
+            "integrator '{}' tags each volume photon with its medium in 16 bits; the scene has {} media (at most {tags})",
+            settings.name(),
+            scene.media.len()
+        ));
+    }
     match settings {
         IntegratorSettings::Path(_) | IntegratorSettings::PhotonMap(_) => Ok(()),
         IntegratorSettings::Bidir(b) if b.mode == BidirMode::LightTrace => Ok(()),

@@ -6,7 +6,7 @@
 //! | 0..12  | `position`      | 3 × f32                                                          |
 //! | 12..18 | flux mantissas  | 3 × u16 sharing one exponent ("RGB16E8")                         |
 //! | 18..20 | direction `wi`  | octahedral, 2 × snorm8 (Cigolle et al. 2014, "oct16")            |
-//! | 20..22 | normal          | octahedral, 2 × snorm8                                           |
+//! | 20..22 | normal          | octahedral, 2 × snorm8; a volume photon's medium index instead   |
 //! | 22     | flux exponent   | biased shared exponent, 0 = black                                |
 //! | 23     | flags           | bits 0–1: kd-tree split axis; bits 2–7: depth (saturates at 63)  |
 //!
@@ -18,6 +18,10 @@
 //!   and still fit the 24 bytes that alignment gives a 21-byte record anyway.
 //! * directions: at most 0.65° from the encoded unit vector (the encoder picks the best of the
 //!   four neighbouring grid points, as Cigolle et al. 2014 suggest); ±x, ±y, ±z are exact.
+//!
+//! **Volume photons** ([`Photon::in_medium`]) have no normal: the slot holds the index of the
+//! medium the photon scattered in (u16, [`MAX_MEDIUM_TAG`]), so that a volume estimate gathers
+//! only the photons of its query's medium ([`Photon::medium`]); the record stays 24 bytes.
 
 use crate::math::Color;
 use glam::{Vec2, Vec3};
@@ -48,6 +52,10 @@ pub const PHOTON_BYTES: usize = std::mem::size_of::<Photon>();
 
 const AXIS_MASK: u8 = 0b11;
 const DEPTH_SHIFT: u32 = 2;
+/// Largest medium index a volume photon records (scenes with more media are refused by the
+/// integrators that store volume photons, `job::registry::check_media`).
+pub const MAX_MEDIUM_TAG: u32 = u16::MAX as u32;
+
 /// Largest depth a photon can record; larger depths are stored as this value.
 pub const MAX_STORED_DEPTH: u32 = 63;
 
@@ -69,6 +77,30 @@ impl Photon {
             flux_exponent,
             flags: (depth.min(MAX_STORED_DEPTH) as u8) << DEPTH_SHIFT,
         }
+    }
+
+    /// A volume photon: scattered at `position` in medium `medium` (the scene's index, at
+    /// most [`MAX_MEDIUM_TAG`]), arriving from `wi` with `flux`. Its normal slot holds the
+    /// medium index ([`Photon::medium`]); [`Photon::normal`] means nothing for it.
+    #[inline]
+    pub fn in_medium(position: Vec3, wi: Vec3, flux: Color, depth: u32, medium: u32) -> Photon {
+        debug_assert!(medium <= MAX_MEDIUM_TAG, "medium index {medium} beyond the photon's tag");
+        let (flux_mantissa, flux_exponent) = encode_rgb16e8(flux);
+        Photon {
+            position,
+            flux_mantissa,
+            direction: encode_octahedral(wi),
+            normal: medium.min(MAX_MEDIUM_TAG) as u16,
+            flux_exponent,
+            flags: (depth.min(MAX_STORED_DEPTH) as u8) << DEPTH_SHIFT,
+        }
+    }
+
+    /// The medium index of a volume photon ([`Photon::in_medium`]; for a surface photon the
+    /// raw bits of its normal).
+    #[inline]
+    pub fn medium(&self) -> u32 {
+        self.normal as u32
     }
 
     /// The photon's flux (power), decoded.
@@ -353,5 +385,21 @@ mod tests {
         let deep = Photon::new(Vec3::ZERO, wi, n, Color::WHITE, 1000);
         assert_eq!(deep.depth(), MAX_STORED_DEPTH);
         assert_eq!(deep.split_axis(), 0);
+    }
+
+    /// A volume photon keeps its medium tag through the kd-tree's split flags and flux
+    /// rescaling, and its direction, depth and flux as a surface photon does.
+    #[test]
+    fn volume_photon_keeps_its_medium() {
+        let wi = Vec3::new(-0.2, 0.9, 0.1).normalize();
+        for m in [0u32, 1, 7, 300, MAX_MEDIUM_TAG] {
+            let mut p = Photon::in_medium(Vec3::ONE, wi, Color::new(0.5, 0.25, 0.125), 5, m);
+            assert_eq!((p.medium(), p.depth(), p.flux()), (m, 5, Color::new(0.5, 0.25, 0.125)));
+            assert!(p.direction().dot(wi) > 0.9999);
+            p.set_split_axis(1);
+            p.set_flux(Color::splat(3.0));
+            assert_eq!((p.medium(), p.depth(), p.split_axis(), p.flux()), (m, 5, 1, Color::splat(3.0)));
+        }
+        assert_eq!(PHOTON_BYTES, 24);
     }
 }

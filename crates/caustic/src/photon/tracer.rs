@@ -72,7 +72,8 @@
 //! so a photon map behind fog holds the attenuated flux in expectation), phase-function
 //! sampling at collisions, Jensen's albedo roulette judging each collision's weight. In a
 //! scene with media a third map fills from the unprojected stream, the **volume map**
-//! (`volume_photons`): a photon (the same 24-byte [`Photon`], normal = direction) at every
+//! (`volume_photons`): a photon (the same 24-byte [`Photon`], its normal slot holding the index
+//! of its medium, [`Photon::in_medium`]) at every
 //! medium collision except a path's first vertex (depth 1: single scattering, which the photon
 //! mapper takes by NEE along camera rays; otherwise direct light would count twice). Light
 //! that reached the medium through glass is never direct: its photons are stored. There too
@@ -412,7 +413,8 @@ impl MapFill {
         if self.emitted > 0 {
             let s = (1.0 / self.emitted as f64) as f32;
             for p in self.photons.iter_mut() {
-                *p = Photon::new(p.position, p.direction(), p.normal(), p.flux() * s, p.depth());
+                // The flux only: a volume photon's normal slot holds its medium.
+                p.set_flux(p.flux() * s);
             }
             let r = (1.0 / (self.emitted as f64).sqrt()) as f32;
             for (f, p) in self.footprints.iter_mut().zip(&self.photons) {
@@ -710,7 +712,7 @@ fn trace_path(
                     // what follows is not a caustic.
                     if depth > 1 {
                         if needs.volume {
-                            buf.volume.push(Photon::new(mv.p, mv.wi, mv.wi, st.throughput, depth));
+                            buf.volume.push(Photon::in_medium(mv.p, mv.wi, st.throughput, depth, mv.medium_index));
                         }
                         buf.stats.stored_volume.add(st.throughput);
                     }

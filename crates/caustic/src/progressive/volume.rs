@@ -33,8 +33,10 @@
 //! therefore checkpoint and resume unchanged, and pppm's passes stay independent (rendered
 //! apart and merged, [`crate::passes`]). ppm (fixed hit points) refuses media.
 //!
-//! Photons of any medium within reach are gathered with the segment's phase function (a bias
-//! at medium boundaries that vanishes with the radius). Depth: a camera segment reached in d
+//! Only the photons of the segment's medium are gathered (each volume photon records its
+//! medium, [`Photon::in_medium`]), with that medium's phase function: photons of a dense
+//! medium beside thin fog would otherwise add their density to the fog's estimate near the
+//! boundary (`tests/volume_medium_tags.rs`). Depth: a camera segment reached in d
 //! segments counts volume photons of at most `max_depth` − d segments and single scattering
 //! only where d < `max_depth`; footprint radii (`footprint_scale`) are not carried through
 //! media (the visible point takes the global radius).
@@ -97,9 +99,19 @@ impl VolumePass {
         self.photons.is_empty()
     }
 
-    /// The fixed-radius beam radiance estimate along `o + t d`, t ∈ [0, t_end), in `medium`,
-    /// over the photons of at most `limit` segments (module documentation).
-    fn estimate(&self, medium: &Medium, o: Vec3, d: Vec3, t_end: f32, limit: u32, sampler: &mut Sampler) -> Color {
+    /// The fixed-radius beam radiance estimate along `o + t d`, t ∈ [0, t_end), in medium `m`
+    /// (`medium`), over its photons of at most `limit` segments (module documentation).
+    #[allow(clippy::too_many_arguments)]
+    fn estimate(
+        &self,
+        m: u32,
+        medium: &Medium,
+        o: Vec3,
+        d: Vec3,
+        t_end: f32,
+        limit: u32,
+        sampler: &mut Sampler,
+    ) -> Color {
         if self.bvh.is_empty() || limit < 2 || !(self.radius > 0.0) {
             return Color::BLACK;
         }
@@ -110,7 +122,7 @@ impl VolumePass {
         let mut sum = Color::BLACK;
         self.bvh.for_each_on_segment(o, d, t_end, |i| {
             let p = &self.photons[i as usize];
-            if p.depth() > limit {
+            if p.depth() > limit || p.medium() != m {
                 return;
             }
             let Some(hit) = point_on_segment(p.position, r, o, d, t_end) else { return };
@@ -166,7 +178,7 @@ pub(super) fn trace_eye(
                 }
                 if gather {
                     let limit = max_depth.saturating_sub(depth);
-                    vol += st.throughput * volume.estimate(medium, st.origin, st.dir, t_end, limit, sampler);
+                    vol += st.throughput * volume.estimate(m, medium, st.origin, st.dir, t_end, limit, sampler);
                 }
             }
             let reach = if isect.is_some() || st.tmax.is_finite() { t_end } else { f32::INFINITY };
@@ -223,4 +235,32 @@ pub(super) fn trace_eye(
         }
     }
     (hit, vol)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::medium::{Homogeneous, MediumKind, PhaseFunction};
+
+    /// A query segment gathers the photons of its own medium only: two photons at the same
+    /// distance from the segment, one tagged with the query's medium, one with another.
+    #[test]
+    fn the_estimate_gathers_its_medium_only() {
+        let medium = Medium {
+            name: "clear".into(),
+            phase: PhaseFunction::Isotropic,
+            kind: MediumKind::Homogeneous(Homogeneous::new(Color::BLACK, Color::BLACK)),
+            sample_emitters: true,
+        };
+        let mut pass = VolumePass::default();
+        pass.photons.push(Photon::in_medium(Vec3::new(0.05, 0.0, 1.0), Vec3::Y, Color::WHITE, 2, 0));
+        pass.photons.push(Photon::in_medium(Vec3::new(-0.05, 0.0, 2.0), Vec3::Y, Color::splat(3.0), 2, 1));
+        pass.build(0.1);
+        let mut s = Sampler::new(1, 2, 3, 4);
+        let one = std::f32::consts::FRAC_1_PI / 0.01 / (4.0 * std::f32::consts::PI);
+        for (m, flux) in [(0u32, 1.0f32), (1, 3.0), (2, 0.0)] {
+            let e = pass.estimate(m, &medium, Vec3::ZERO, Vec3::Z, 4.0, u32::MAX, &mut s);
+            assert!((e.r - flux * one).abs() <= 1e-4 * one, "medium {m}: {e:?}, expected {}", flux * one);
+        }
+    }
 }

@@ -100,6 +100,7 @@ impl PhotonMapSettings {
                 as usize,
             volume_lookup_radius: float("volume_lookup_radius", "volumeLookupRadius", d.volume_lookup_radius)?,
             volume_estimate,
+            volume_medium_tags: d.volume_medium_tags,
             step_size: float("step_size", "stepSize", d.step_size)?,
             caustic_kernel,
             differential_scale,

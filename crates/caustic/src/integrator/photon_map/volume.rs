@@ -38,8 +38,16 @@
 //!       the 3D estimate along the ray with the transmittance taken at the foot of the
 //!       perpendicular, one query per segment instead of one per step.
 //!
-//! Both estimates take the phase function of the segment's medium and photons of any
-//! medium within reach (a bias at medium boundaries that vanishes with the radius).
+//! **Media tags.** Every volume photon records the medium it scattered in
+//! ([`Photon::in_medium`], in the record's normal slot: still 24 bytes), and both estimates
+//! gather only the photons of the segment's medium, with that medium's phase function: the
+//! k nearest photons of that medium, and BRE radii from the k nearest of the photon's own
+//! medium. Untagged, a query in thin fog beside a dense medium would take the dense medium's
+//! photons (their σ_s and fluence) with the fog's phase function: a bias of the density
+//! contrast at every boundary between media (the k-NN search, reaching for the dense
+//! photons, also shrinks its sphere onto them), `tests/volume_medium_tags.rs`. What is left at a
+//! boundary is the kernel's reach out of its medium (fewer photons of that medium there), as
+//! at the fog's outer boundary: first order in r.
 //! Depth: a camera segment reached in d segments counts photons of at most `max_depth` − d
 //! segments, single scattering only where d < `max_depth` (as volpath's NEE at a medium
 //! vertex), and null boundaries count no depth (Mitsuba 3's volpath).
@@ -88,8 +96,8 @@ thread_local! {
 }
 
 /// The volume photon map: a kd-tree of [`Photon`] records (24 bytes: position, flux, the
-/// direction `wi`; the normal slot repeats it), and for the BRE each photon's radius and a
-/// BVH over the photon spheres.
+/// direction `wi`, the medium index in the normal slot), and for the BRE each photon's radius
+/// and a BVH over the photon spheres.
 #[derive(Debug, Default)]
 pub struct VolumeMap {
     map: KdTree<Photon>,
@@ -99,12 +107,21 @@ pub struct VolumeMap {
     /// Largest squared lookup radius.
     r2_max: f32,
     k: usize,
+    /// Gather only the query medium's photons (false: every photon, the leak that
+    /// `tests/volume_medium_tags.rs` measures).
+    medium_tags: bool,
 }
 
 impl VolumeMap {
     /// The map of `photons`; with `bre`, every photon's radius is its distance to the k-th
-    /// nearest other photon (at most `r_max`) and the spheres go into the BVH.
+    /// nearest other photon of its medium (at most `r_max`) and the spheres go into the BVH.
     pub fn build(photons: Vec<Photon>, k: usize, r_max: f32, bre: bool) -> VolumeMap {
+        VolumeMap::build_with(photons, k, r_max, bre, true)
+    }
+
+    /// [`VolumeMap::build`]; with `medium_tags` false the estimates and radii take the photons
+    /// of every medium (tests measure that bias with it).
+    pub fn build_with(photons: Vec<Photon>, k: usize, r_max: f32, bre: bool, medium_tags: bool) -> VolumeMap {
         let map = KdTree::build(photons);
         let r2_max = r_max * r_max;
         let (radii, bvh) = if bre && !map.is_empty() {
@@ -115,7 +132,8 @@ impl VolumeMap {
                 .map_init(
                     || KnnHeap::new(k + 1),
                     |found, p| {
-                        map.k_nearest(p.position, r2_max, found);
+                        let m = p.medium();
+                        map.k_nearest_where(p.position, r2_max, found, |q| !medium_tags || q.medium() == m);
                         found.search_radius2().sqrt()
                     },
                 )
@@ -126,7 +144,7 @@ impl VolumeMap {
         } else {
             (Vec::new(), BoundsBvh::default())
         };
-        VolumeMap { map, radii, bvh, r2_max, k }
+        VolumeMap { map, radii, bvh, r2_max, k, medium_tags }
     }
 
     pub fn len(&self) -> usize {
@@ -151,9 +169,19 @@ impl VolumeMap {
         self.map.memory_bytes() + self.radii.len() * 4 + self.bvh.memory_bytes()
     }
 
-    /// The volume radiance estimate at `x` towards `wo_camera` (−the ray direction):
-    /// σ_s ∫ p L over the photons of depth ≤ `limit` (module documentation).
-    pub fn radiance_estimate(&self, kernel: Kernel, medium: &Medium, x: Vec3, wi: Vec3, limit: u32) -> Color {
+    /// The volume radiance estimate at `x` in medium `m` (`medium`, the scene's medium `m`)
+    /// towards `wi` (−the ray direction): σ_s ∫ p L over the photons of medium `m` and depth ≤
+    /// `limit` (module documentation).
+    #[allow(clippy::too_many_arguments)]
+    pub fn radiance_estimate(
+        &self,
+        kernel: Kernel,
+        m: u32,
+        medium: &Medium,
+        x: Vec3,
+        wi: Vec3,
+        limit: u32,
+    ) -> Color {
         if self.map.is_empty() || limit < 2 {
             return Color::BLACK;
         }
@@ -162,7 +190,8 @@ impl VolumeMap {
             if found.k() != self.k {
                 found.set_k(self.k);
             }
-            self.map.k_nearest_where(x, self.r2_max, &mut found, |p| p.depth() <= limit);
+            let tags = self.medium_tags;
+            self.map.k_nearest_where(x, self.r2_max, &mut found, |p| p.depth() <= limit && (!tags || p.medium() == m));
             let r2 = found.search_radius2();
             // The k − 1 rule: the k-th photon lies on the sphere's boundary.
             let skip = if found.is_full() { found.farthest_slot() } else { None };
@@ -182,11 +211,13 @@ impl VolumeMap {
         })
     }
 
-    /// The beam radiance estimate along `o + t d`, t ∈ [0, t_end) (module documentation).
+    /// The beam radiance estimate along `o + t d`, t ∈ [0, t_end), in medium `m` (`medium`):
+    /// the photons of medium `m` (module documentation).
     #[allow(clippy::too_many_arguments)]
     pub fn beam_radiance_estimate(
         &self,
         kernel: Kernel,
+        m: u32,
         medium: &Medium,
         o: Vec3,
         d: Vec3,
@@ -202,7 +233,7 @@ impl VolumeMap {
         let mut sum = Color::BLACK;
         self.bvh.for_each_on_segment(o, d, t_end, |i| {
             let p = &photons[i as usize];
-            if p.depth() > limit {
+            if p.depth() > limit || (self.medium_tags && p.medium() != m) {
                 return;
             }
             let r = self.radii[i as usize];
@@ -255,14 +286,14 @@ impl PhotonMapper {
         if nee || march_photons {
             sum += march(scene, m, o, d, t_end, self.step_size(scene), nee, sampler, |x| {
                 if march_photons {
-                    self.volume.radiance_estimate(kernel, medium, x, wi, limit)
+                    self.volume.radiance_estimate(kernel, m, medium, x, wi, limit)
                 } else {
                     Color::BLACK
                 }
             });
         }
         if estimate == VolumeEstimate::Bre {
-            sum += self.volume.beam_radiance_estimate(kernel, medium, o, d, t_end, limit, sampler);
+            sum += self.volume.beam_radiance_estimate(kernel, m, medium, o, d, t_end, limit, sampler);
         }
         sum
     }
