@@ -37,6 +37,13 @@
 //! the mean with the passes (Knaus & Zwicker 2011's analysis, which Jarosz, Nowrouzezahrai,
 //! Thomas et al. 2011 §4 carry to beams).
 //!
+//! **Bias.** The beam × beam kernel is symmetric, so inside a smooth beam field its bias is
+//! O(r²); where its support leaves the medium (beams and query segments within r of a medium's
+//! boundary are cut there) it loses a share of order r, which dominates: measured first order
+//! (0.8–1.0 per halving of r on dense fog, `tests/ppb.rs`, bench/RESULTS.md). The 1/sin θ
+//! factor is unbiased but heavy-tailed towards parallel pairs (skipped below
+//! [`crate::spatial::beams::MIN_SIN_THETA`]).
+//!
 //! Depth as volpath counts it: a path of k real scatterings (camera specular vertices, the
 //! query point or surface vertex, the light subpath's scatterings before the beam or photon)
 //! counts when k < `max_depth` (the beam and photon records keep their light-side count).
@@ -59,7 +66,7 @@
 //! | parameter (`<integrator type="ppb">`) | default | meaning |
 //! |---|---|---|
 //! | photons_per_pass (photonCount) | 1 000 | light subpaths per pass (≥ 1; measured best of 500–20 000 on fog_caustic, bench/RESULTS.md) |
-//! | beam_radius                 | 0      | initial beam radius r_1 (world units, ≥ 0); 0: automatic, 1.5 · scene radius / max(width, height) |
+//! | beam_radius                 | 0      | initial beam radius r_1 (world units, ≥ 0); 0: automatic, 1.5 · scene radius / max(width, height) (equal-time sweep 0.25–4× on fog_caustic: flat from 0.25× to 2×, bench/RESULTS.md) |
 //! | initial_radius (initialRadius) | 0   | initial radius of the surface estimate (≥ 0); 0: automatic, 5 · scene radius / max(width, height) (pppm's) |
 //! | alpha                       | 2/3    | radius reduction α ∈ (0, 1) |
 //! | beam_type                   | long   | `long` (to the surface, transmittance in the estimate) or `short` (to the sampled collision) |

@@ -173,15 +173,7 @@ impl VolumeMap {
     /// towards `wi` (−the ray direction): σ_s ∫ p L over the photons of medium `m` and depth ≤
     /// `limit` (module documentation).
     #[allow(clippy::too_many_arguments)]
-    pub fn radiance_estimate(
-        &self,
-        kernel: Kernel,
-        m: u32,
-        medium: &Medium,
-        x: Vec3,
-        wi: Vec3,
-        limit: u32,
-    ) -> Color {
+    pub fn radiance_estimate(&self, kernel: Kernel, m: u32, medium: &Medium, x: Vec3, wi: Vec3, limit: u32) -> Color {
         if self.map.is_empty() || limit < 2 {
             return Color::BLACK;
         }
