@@ -1,6 +1,9 @@
 """caustic against Mitsuba 3's own render tests (mitsuba-data, tests/scenes), by their protocol.
 
-    bench/.venv/bin/python bench/mitsuba_data_tests.py MITSUBA_DATA/tests/scenes [CAUSTIC_BINARY]
+    bench/.venv/bin/python bench/mitsuba_data_tests.py MITSUBA_DATA/tests/scenes [CAUSTIC_BINARY [PATTERN...]]
+
+PATTERNs (substrings of the scene file's path, e.g. `participating_media` or
+`homo_dielectric`) select scenes; without them every scene runs.
 
 For every test_*.xml with an RGB reference (refs/*_ref_rgb.exr and its _var), renders caustic
 at Mitsuba's budget (2e6 samples / pixels, seed 0) and applies Mitsuba's test: per pixel and
@@ -15,9 +18,12 @@ mi.set_variant('scalar_rgb')
 root = sys.argv[1]
 caustic = sys.argv[2] if len(sys.argv) > 2 else os.path.join(os.path.dirname(__file__), '..', 'target', 'release', 'caustic')
 caustic = os.path.abspath(caustic)
+patterns = sys.argv[3:]
 def xyz(bmp):
     return np.array(bmp.convert(mi.Bitmap.PixelFormat.XYZ, mi.Struct.Type.Float32, False), copy=True)
 for f in sorted(glob.glob(root + '/**/test_*.xml', recursive=True)):
+    if patterns and not any(p in f for p in patterns):
+        continue
     d, b = os.path.dirname(f), os.path.basename(f)
     stem = os.path.splitext(b)[0].rsplit('_', 1)[0]
     ref = os.path.join(d, 'refs', stem + '_ref_rgb.exr')

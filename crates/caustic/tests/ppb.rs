@@ -130,27 +130,6 @@ fn ppb_refuses_heterogeneous_media_and_chromatic_short_beams() {
     let _ = Kernel::Constant;
 }
 
-/// Per-pixel means and variances of the mean of a ppb render (passes as samples).
-fn ppb_moments(scene: &caustic::scene::Scene, settings: &PpbSettings, passes: u32, seed: u64) -> common::Iterations {
-    let mut r = PpbRenderer::new(scene, settings.clone()).unwrap();
-    let pixels = (scene.camera.width * scene.camera.height) as usize;
-    let mut prev = vec![[0.0f64; 3]; pixels];
-    (0..passes)
-        .map(|_| {
-            r.pass(seed);
-            r.sums()
-                .iter()
-                .zip(prev.iter_mut())
-                .map(|(s, p)| {
-                    let v = [(s[0] - p[0]) as f32, (s[1] - p[1]) as f32, (s[2] - p[2]) as f32];
-                    *p = [s[0], s[1], s[2]];
-                    v
-                })
-                .collect()
-        })
-        .collect()
-}
-
 /// Σ over pixels of (a − b)² − (var_a + var_b): the squared bias between two renders with
 /// the noise taken out, and its standard error (from the noise terms' size).
 fn squared_bias(a: &common::Iterations, b: &common::Iterations) -> (f64, f64) {
@@ -186,7 +165,7 @@ fn mean_error(
         kernel_scale,
         ..PpbSettings::default()
     };
-    let z = common::z_test(&ppb_moments(&l.scene, &s, passes, seed), volpath);
+    let z = common::z_test(&common::render_ppb(&l.scene, &s, passes, seed), volpath);
     let rel = z.means.0 / z.means.1 - 1.0;
     let se = (z.means.0 - z.means.1).abs() / z.image_z.abs().max(1e-9) / z.means.1;
     (rel, se, z)
@@ -203,7 +182,7 @@ fn mean_error(
 #[test]
 fn ppb_converges_with_the_beam_radius_in_dense_fog() {
     for (name, glass) in [("fog box + floor", false), ("volumetric caustic in dense fog", true)] {
-        let l = fog_floor(8, glass);
+        let l = common::fog_floor(8, glass);
         let volpath = common::render_path(&l.scene, &l.job.integrator, 8192, 5);
         let mut errors = Vec::new();
         for (i, r) in [0.4f32, 0.2, 0.1].into_iter().enumerate() {
@@ -254,35 +233,6 @@ fn volumetric_caustic_agrees_with_volpath() {
     assert!(z.image_z.abs() > 4.0, "a broken kernel normalisation passed: image z {}", z.image_z);
 }
 
-/// The fog box of `tests/progressive_volume.rs` (σ_t 1.5, albedo 0.9, HG 0.3) over a diffuse
-/// floor, under a small area light, with a glass sphere in the fog (a volumetric caustic in
-/// dense fog) or without.
-fn fog_floor(res: u32, glass: bool) -> common::Loaded {
-    let sphere = if glass {
-        r#"<shape type="sphere"><float name="radius" value="0.45"/><point name="center" x="0" y="0.2" z="0"/>
-            <bsdf type="dielectric"><float name="int_ior" value="1.5"/></bsdf><ref name="exterior" id="fog"/></shape>"#
-    } else {
-        ""
-    };
-    let xml = format!(
-        r#"<scene version="3.0.0"><integrator type="volpath"/>
-        <sensor type="perspective"><float name="fov" value="40"/>
-            <transform name="to_world"><lookat origin="0,0,-4.5" target="0,0,0" up="0,1,0"/></transform>
-            <film type="hdrfilm"><integer name="width" value="{res}"/><integer name="height" value="{res}"/></film></sensor>
-        <medium type="homogeneous" id="fog"><float name="sigma_t" value="1.5"/><float name="albedo" value="0.9"/>
-            <phase type="hg"><float name="g" value="0.3"/></phase></medium>
-        <shape type="cube"><bsdf type="null"/><ref name="interior" id="fog"/></shape>
-        {sphere}
-        <shape type="rectangle"><transform name="to_world"><scale value="3"/><rotate x="1" angle="-90"/><translate y="-1.01"/></transform>
-            <bsdf type="diffuse"><rgb name="reflectance" value="0.5"/></bsdf></shape>
-        <shape type="rectangle"><transform name="to_world"><scale value="0.3"/><rotate x="1" angle="90"/><translate y="1.8"/></transform>
-            <emitter type="area"><rgb name="radiance" value="30"/></emitter></shape></scene>"#
-    );
-    let mut l = load_xml(&xml).unwrap();
-    l.scene.filter = caustic::film::Filter::Box;
-    l
-}
-
 fn env<T: std::str::FromStr>(name: &str, default: T) -> T {
     std::env::var(name).ok().and_then(|v| v.parse().ok()).unwrap_or(default)
 }
@@ -308,10 +258,10 @@ fn ppb_bias_sweep() {
         scenes.push(("fog_caustic", l, 12));
     }
     if which == "floor" || which == "both" {
-        scenes.push(("fog box + floor", fog_floor(8, false), -1));
+        scenes.push(("fog box + floor", common::fog_floor(8, false), -1));
     }
     if which == "glass" || which == "both" {
-        scenes.push(("fog box + floor + glass sphere", fog_floor(8, true), -1));
+        scenes.push(("fog box + floor + glass sphere", common::fog_floor(8, true), -1));
     }
     // max_depth as the scene's volpath (fog_caustic: 12; the fog boxes: unbounded).
     for (name, l, max_depth) in &scenes {
@@ -330,7 +280,7 @@ fn ppb_bias_sweep() {
                 max_depth: *max_depth,
                 ..PpbSettings::default()
             };
-            let ppb = ppb_moments(&l.scene, &s, passes, 31 + i as u64);
+            let ppb = common::render_ppb(&l.scene, &s, passes, 31 + i as u64);
             let (b2, b2_se) = squared_bias(&ppb, &volpath);
             let z = common::z_test(&ppb, &volpath);
             let rel = z.means.0 / z.means.1 - 1.0;

@@ -5,43 +5,11 @@
 
 mod common;
 
-use caustic::film::Filter;
 use caustic::integrator::IntegratorSettings;
 use caustic::math::Sampler;
 use caustic::progressive::{ProgressiveMethod, ProgressiveRenderer, ProgressiveSettings};
-use common::load_xml;
 use glam::Vec2;
 use rayon::prelude::*;
-
-/// A fog box (null cube, side 2; σ_t 1.5, albedo 0.9, HG 0.3) under a small area light, a
-/// diffuse floor just below it (surface photons, direct light through fog), optionally a glass
-/// sphere inside the fog (a volumetric caustic).
-fn scene(glass: bool) -> common::Loaded {
-    let sphere = if glass {
-        r#"<shape type="sphere"><float name="radius" value="0.45"/><point name="center" x="0" y="0.2" z="0"/>
-            <bsdf type="dielectric"><float name="int_ior" value="1.5"/></bsdf><ref name="exterior" id="fog"/></shape>"#
-    } else {
-        ""
-    };
-    let xml = format!(
-        r#"<scene version="3.0.0"><integrator type="volpath"/>
-        <sensor type="perspective"><float name="fov" value="40"/>
-            <transform name="to_world"><lookat origin="0,0,-4.5" target="0,0,0" up="0,1,0"/></transform>
-            <film type="hdrfilm"><integer name="width" value="8"/><integer name="height" value="8"/></film></sensor>
-        <medium type="homogeneous" id="fog"><float name="sigma_t" value="1.5"/><float name="albedo" value="0.9"/>
-            <phase type="hg"><float name="g" value="0.3"/></phase></medium>
-        <shape type="cube"><bsdf type="null"/><ref name="interior" id="fog"/></shape>
-        {sphere}
-        <shape type="rectangle"><transform name="to_world"><scale value="3"/><rotate x="1" angle="-90"/><translate y="-1.01"/></transform>
-            <bsdf type="diffuse"><rgb name="reflectance" value="0.5"/></bsdf></shape>
-        <shape type="rectangle"><transform name="to_world"><scale value="0.3"/><rotate x="1" angle="90"/><translate y="1.8"/></transform>
-            <emitter type="area"><rgb name="radiance" value="30"/></emitter></shape></scene>"#
-    );
-    let mut l = load_xml(&xml).unwrap();
-    // Whole-image means: the box filter keeps every sample in its pixel.
-    l.scene.filter = Filter::Box;
-    l
-}
 
 /// volpath's image mean (channel average) and its standard error.
 fn volpath_mean(l: &common::Loaded, spp: u32) -> (f64, f64) {
@@ -102,7 +70,7 @@ fn progressive_mean(l: &common::Loaded, settings: ProgressiveSettings, passes: u
 /// (the bias is the kernel reaching out of the fog at its boundary, first order in r), and
 /// ends within 2 % + 3 standard errors; sppm at the smallest radius agrees too.
 fn converges(glass: bool, what: &str) {
-    let l = scene(glass);
+    let l = common::fog_floor(8, glass);
     let (reference, se_ref) = volpath_mean(&l, 4096);
     let radii = [0.4f32, 0.2, 0.1];
     let mut errs = Vec::new();
@@ -146,7 +114,7 @@ fn pppm_and_sppm_agree_with_volpath_in_a_volumetric_caustic() {
 /// sum to the render of passes 0–3, and a render is the same for any thread count.
 #[test]
 fn pppm_passes_in_media_are_independent() {
-    let l = scene(true);
+    let l = common::fog_floor(8, true);
     let s = settings(ProgressiveMethod::Pppm, 0.2, 2.0 / 3.0);
     let mut whole = ProgressiveRenderer::new(&l.scene, s.clone(), 9);
     for _ in 0..4 {

@@ -14,7 +14,7 @@ mod common;
 
 use caustic::film::Filter;
 use caustic::integrator::photon_map::VolumeEstimate;
-use caustic::integrator::ppb::{PpbRenderer, PpbSettings};
+use caustic::integrator::ppb::PpbSettings;
 use caustic::integrator::{IntegratorSettings, PhotonMapSettings};
 use caustic::math::Sampler;
 use caustic::progressive::{ProgressiveMethod, ProgressiveRenderer, ProgressiveSettings};
@@ -218,22 +218,7 @@ fn pppm(l: &common::Loaded, radius: f32, passes: u32) -> Iterations {
 
 fn ppb(l: &common::Loaded, radius: f32, passes: u32) -> Iterations {
     let s = PpbSettings { photons_per_pass: 4000, beam_radius: radius, alpha: 1.0, ..PpbSettings::default() };
-    let mut r = PpbRenderer::new(&l.scene, s).unwrap();
-    let mut prev = vec![[0.0f64; 3]; (RES * RES) as usize];
-    (0..passes)
-        .map(|_| {
-            r.pass(3);
-            r.sums()
-                .iter()
-                .zip(prev.iter_mut())
-                .map(|(s, p)| {
-                    let v = [(s[0] - p[0]) as f32, (s[1] - p[1]) as f32, (s[2] - p[2]) as f32];
-                    *p = [s[0], s[1], s[2]];
-                    v
-                })
-                .collect()
-        })
-        .collect()
+    common::render_ppb(&l.scene, &s, passes, 3)
 }
 
 #[test]

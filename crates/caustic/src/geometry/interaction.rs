@@ -10,8 +10,9 @@ pub struct SurfaceInteraction {
     pub t: f32,
     /// Geometric normal, on the side of the shading normal (pbrt-v4's `FaceForward(n, ns)`), not
     /// flipped to face the ray. For a mesh whose winding disagrees with its vertex normals this
-    /// is the negated face normal (see `winding_flipped`); BSDFs, light-leak checks and
-    /// one-sided emitters use this side, so a mesh renders the same whichever way it is wound.
+    /// is the negated face normal (see `winding_flipped`); the adjoint shading correction, ray
+    /// offsets and one-sided emitters use this side, so a mesh renders the same whichever way it
+    /// is wound.
     pub ng: Vec3,
     /// True when `ng` is the negation of the winding normal (the face normal the triangle's
     /// vertex order gives, after `flip_normals`): the shape's orientation, which says which

@@ -2,6 +2,7 @@
 #![allow(dead_code)] // each test binary uses a subset
 
 use caustic::film::Filter;
+use caustic::integrator::ppb::{PpbRenderer, PpbSettings};
 use caustic::integrator::vcm::BidirRenderer;
 use caustic::integrator::{BidirSettings, Integrator, IntegratorSettings, PhotonMapSettings};
 use caustic::job::{self, Overrides, RenderJob};
@@ -252,4 +253,55 @@ pub fn z_test(a: &Iterations, b: &Iterations) -> ZTest {
 pub fn load_with(path: &Path, opts: &LoadOptions) -> Loaded {
     let l = job::load_file(path, opts, &Overrides::default()).unwrap_or_else(|e| panic!("{e}"));
     Loaded { scene: l.scene, job: l.job }
+}
+
+/// The fog box of the media tests (a null cube of side 2; σ_t 1.5, albedo 0.9, HG 0.3) over a
+/// diffuse floor just below it (surface photons, direct light through fog), under a small area
+/// light, with a glass sphere in the fog (a volumetric caustic in dense fog) or without; `res`²
+/// pixels, box filter (every sample stays in its pixel, for whole-image means).
+pub fn fog_floor(res: u32, glass: bool) -> Loaded {
+    let sphere = if glass {
+        r#"<shape type="sphere"><float name="radius" value="0.45"/><point name="center" x="0" y="0.2" z="0"/>
+            <bsdf type="dielectric"><float name="int_ior" value="1.5"/></bsdf><ref name="exterior" id="fog"/></shape>"#
+    } else {
+        ""
+    };
+    let xml = format!(
+        r#"<scene version="3.0.0"><integrator type="volpath"/>
+        <sensor type="perspective"><float name="fov" value="40"/>
+            <transform name="to_world"><lookat origin="0,0,-4.5" target="0,0,0" up="0,1,0"/></transform>
+            <film type="hdrfilm"><integer name="width" value="{res}"/><integer name="height" value="{res}"/></film></sensor>
+        <medium type="homogeneous" id="fog"><float name="sigma_t" value="1.5"/><float name="albedo" value="0.9"/>
+            <phase type="hg"><float name="g" value="0.3"/></phase></medium>
+        <shape type="cube"><bsdf type="null"/><ref name="interior" id="fog"/></shape>
+        {sphere}
+        <shape type="rectangle"><transform name="to_world"><scale value="3"/><rotate x="1" angle="-90"/><translate y="-1.01"/></transform>
+            <bsdf type="diffuse"><rgb name="reflectance" value="0.5"/></bsdf></shape>
+        <shape type="rectangle"><transform name="to_world"><scale value="0.3"/><rotate x="1" angle="90"/><translate y="1.8"/></transform>
+            <emitter type="area"><rgb name="radiance" value="30"/></emitter></shape></scene>"#
+    );
+    let mut l = load_xml(&xml).unwrap();
+    l.scene.filter = Filter::Box;
+    l
+}
+
+/// A ppb render with its passes as samples (each pass: the change of the renderer's sums).
+pub fn render_ppb(scene: &Scene, settings: &PpbSettings, passes: u32, seed: u64) -> Iterations {
+    let mut r = PpbRenderer::new(scene, settings.clone()).unwrap();
+    let pixels = (scene.camera.width * scene.camera.height) as usize;
+    let mut prev = vec![[0.0f64; 3]; pixels];
+    (0..passes)
+        .map(|_| {
+            r.pass(seed);
+            r.sums()
+                .iter()
+                .zip(prev.iter_mut())
+                .map(|(s, p)| {
+                    let v = [(s[0] - p[0]) as f32, (s[1] - p[1]) as f32, (s[2] - p[2]) as f32];
+                    *p = [s[0], s[1], s[2]];
+                    v
+                })
+                .collect()
+        })
+        .collect()
 }
