@@ -19,7 +19,7 @@
 
 mod common;
 
-use caustic::integrator::ppb::{BeamType, PpbRenderer, PpbSettings};
+use caustic::integrator::ppb::{BeamType, PpbRenderer, PpbSettings, SingleScatter};
 use caustic::integrator::IntegratorSettings;
 use caustic::math::Color;
 use caustic::spatial::Kernel;
@@ -78,6 +78,9 @@ fn slab_settings(r: f32, beam_type: BeamType) -> PpbSettings {
         alpha: 1.0,
         beam_type,
         max_depth: 2,
+        // Every beam: at max_depth 2 the image is single scattering, which `nee` leaves out
+        // of the beams.
+        single_scatter: SingleScatter::Beams,
         ..PpbSettings::default()
     }
 }
@@ -106,6 +109,13 @@ fn single_scattering_slab_converges_with_the_beam_radius() {
     let broken = PpbSettings { kernel_scale: std::f32::consts::FRAC_PI_4, ..slab_settings(0.05, BeamType::Long) };
     let (m, se) = render(&l.scene, &broken, 400, 43);
     assert!((m - truth).abs() > 4.0 * se + 0.01 * truth, "a broken kernel normalisation passed: {m} ± {se}");
+    // Single scattering by NEE at an equiangular distance (the default): the same closed form,
+    // with no radius and less noise than the beams at r = 0.05 with the same passes.
+    let nee = PpbSettings { single_scatter: SingleScatter::Nee, ..slab_settings(0.05, BeamType::Long) };
+    let (m, se) = render(&l.scene, &nee, 400, 47);
+    println!("nee: {m:.5} ± {se:.5} (truth {truth:.5}); beams at r 0.05: ± {:.5}", errors[2].2);
+    assert!((m - truth).abs() < 4.0 * se + 0.005 * truth, "nee single scattering: {m} ± {se}, truth {truth}");
+    assert!(se < errors[2].2, "nee single scattering noisier than the beams: {se} vs {}", errors[2].2);
 }
 
 #[test]
@@ -147,16 +157,19 @@ fn squared_bias(a: &common::Iterations, b: &common::Iterations) -> (f64, f64) {
 
 /// ppb at a fixed beam radius (α = 1, the surface radius equal to it) on `l`: the relative
 /// error of the image mean against `volpath`, its standard error, and the pixel z-test.
+#[allow(clippy::too_many_arguments)]
 fn mean_error(
     l: &common::Loaded,
     volpath: &common::Iterations,
     r: f32,
     max_depth: i32,
     kernel_scale: f32,
+    single_scatter: SingleScatter,
     passes: u32,
     seed: u64,
 ) -> (f64, f64, common::ZTest) {
     let s = PpbSettings {
+        single_scatter,
         photons_per_pass: 4000,
         beam_radius: r,
         initial_radius: r,
@@ -186,7 +199,7 @@ fn ppb_converges_with_the_beam_radius_in_dense_fog() {
         let volpath = common::render_path(&l.scene, &l.job.integrator, 8192, 5);
         let mut errors = Vec::new();
         for (i, r) in [0.4f32, 0.2, 0.1].into_iter().enumerate() {
-            let (e, se, z) = mean_error(&l, &volpath, r, -1, 1.0, 100, 51 + i as u64);
+            let (e, se, z) = mean_error(&l, &volpath, r, -1, 1.0, SingleScatter::Beams, 100, 51 + i as u64);
             eprintln!(
                 "{name}: r {r}: image mean {:+.2} % ± {:.2} %, pixels passing {:.3}",
                 100.0 * e,
@@ -200,8 +213,19 @@ fn ppb_converges_with_the_beam_radius_in_dense_fog() {
         let (last, se) = errors[2];
         assert!(last.abs() < 0.06 + 3.0 * se, "{name}: error {last} at r = 0.1");
         assert!(slope >= 0.7, "{name}: slope {slope:.2} ({errors:?})");
+        // With single scattering by NEE (the default) the beams keep the multiple scattering
+        // and the caustic: agreement at the smallest radius.
+        let (e, se, z) = mean_error(&l, &volpath, 0.1, -1, 1.0, SingleScatter::Nee, 100, 57);
+        eprintln!(
+            "{name}: nee single scattering, r 0.1: {:+.2} % ± {:.2} %, pixels passing {:.3}",
+            100.0 * e,
+            100.0 * se,
+            z.pass_fraction
+        );
+        assert!(e.abs() < 0.06 + 3.0 * se, "{name}: nee single scattering: error {e} at r = 0.1");
         if glass {
-            let (e, se, _) = mean_error(&l, &volpath, 0.1, -1, std::f32::consts::FRAC_PI_4, 100, 61);
+            let (e, se, _) =
+                mean_error(&l, &volpath, 0.1, -1, std::f32::consts::FRAC_PI_4, SingleScatter::Beams, 100, 61);
             eprintln!("{name}: kernel × π/4: {:+.2} % ± {:.2} %", 100.0 * e, 100.0 * se);
             assert!(e.abs() > 0.06 + 3.0 * se, "a broken kernel normalisation passed: {e}");
         }
@@ -217,10 +241,19 @@ fn volumetric_caustic_agrees_with_volpath() {
     let mut l = common::load(&common::repo().join("scenes/fog_caustic.xml"), &[("res", "8".to_string())]);
     l.scene.filter = caustic::film::Filter::Box;
     let volpath = common::render_path(&l.scene, &l.job.integrator, 8192, 5);
-    for (i, r) in [0.4f32, 0.1].into_iter().enumerate() {
-        let (e, se, z) = mean_error(&l, &volpath, r, 12, 1.0, 120, 21 + i as u64);
+    for (i, (r, single)) in [
+        (0.4f32, SingleScatter::Beams),
+        (0.1, SingleScatter::Beams),
+        (0.4, SingleScatter::Nee),
+        (0.1, SingleScatter::Nee),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let (e, se, z) = mean_error(&l, &volpath, r, 12, 1.0, single, 120, 21 + i as u64);
         eprintln!(
-            "fog_caustic: r {r}: {:+.2} % ± {:.2} %, pixels passing {:.3}",
+            "fog_caustic: r {r}, {}: {:+.2} % ± {:.2} %, pixels passing {:.3}",
+            single.name(),
             100.0 * e,
             100.0 * se,
             z.pass_fraction
@@ -228,7 +261,7 @@ fn volumetric_caustic_agrees_with_volpath() {
         assert!(z.pass_fraction >= 0.95, "r {r}: pixels agreeing with volpath: {}", z.pass_fraction);
         assert!(z.image_z.abs() < 4.0, "r {r}: image mean z {}", z.image_z);
     }
-    let (e, se, z) = mean_error(&l, &volpath, 0.1, 12, std::f32::consts::FRAC_PI_4, 120, 23);
+    let (e, se, z) = mean_error(&l, &volpath, 0.1, 12, std::f32::consts::FRAC_PI_4, SingleScatter::Beams, 120, 23);
     eprintln!("broken kernel: {:+.2} % ± {:.2} %, image z {:.2}", 100.0 * e, 100.0 * se, z.image_z);
     assert!(z.image_z.abs() > 4.0, "a broken kernel normalisation passed: image z {}", z.image_z);
 }
@@ -242,7 +275,8 @@ fn env<T: std::str::FromStr>(name: &str, default: T) -> T {
 /// per-pixel squared bias (noise removed) per radius, with the surface radius held at
 /// `PPB_SWEEP_RS` (0: equal to the beam radius). Slow: `cargo test --release -p caustic
 /// --test ppb -- --ignored ppb_bias_sweep --nocapture` (env: PPB_SWEEP_PASSES, PPB_SWEEP_RS,
-/// PPB_SWEEP_SCENE = caustic | floor | glass | both, PPB_SWEEP_SPP, PPB_SWEEP_SHORT = 1).
+/// PPB_SWEEP_SCENE = caustic | floor | glass | both, PPB_SWEEP_SPP, PPB_SWEEP_SHORT = 1, PPB_SWEEP_NEE = 1: single
+/// scattering by NEE).
 #[test]
 #[ignore]
 fn ppb_bias_sweep() {
@@ -278,6 +312,7 @@ fn ppb_bias_sweep() {
                 alpha: 1.0,
                 beam_type,
                 max_depth: *max_depth,
+                single_scatter: if env("PPB_SWEEP_NEE", 0u32) == 1 { SingleScatter::Nee } else { SingleScatter::Beams },
                 ..PpbSettings::default()
             };
             let ppb = common::render_ppb(&l.scene, &s, passes, 31 + i as u64);
@@ -294,4 +329,29 @@ fn ppb_bias_sweep() {
             );
         }
     }
+}
+
+/// `single_scattering` from the scene file: `nee` (the default) or `beams`; anything else is an
+/// error naming the parameter and the values it takes.
+#[test]
+fn single_scattering_parameter_is_read_and_checked() {
+    let with = |v: &str| {
+        SLAB.replace(
+            r#"<integrator type="volpath"><integer name="max_depth" value="2"/></integrator>"#,
+            &format!(r#"<integrator type="ppb"><string name="single_scattering" value="{v}"/></integrator>"#),
+        )
+    };
+    for (v, want) in [("nee", SingleScatter::Nee), ("beams", SingleScatter::Beams)] {
+        let l = load_xml(&with(v)).unwrap();
+        let IntegratorSettings::Ppb(s) = &l.job.integrator else { panic!("not ppb: {:?}", l.job.integrator) };
+        assert_eq!(s.single_scatter, want);
+    }
+    let default = SLAB.replace(
+        r#"<integrator type="volpath"><integer name="max_depth" value="2"/></integrator>"#,
+        r#"<integrator type="ppb"/>"#,
+    );
+    let IntegratorSettings::Ppb(s) = load_xml(&default).unwrap().job.integrator else { panic!("not ppb") };
+    assert_eq!(s.single_scatter, SingleScatter::Nee);
+    let e = load_xml(&with("both")).err().expect("single_scattering = both must be refused");
+    assert!(e.contains("single_scattering") && e.contains("'nee' or 'beams'"), "{e}");
 }

@@ -27,7 +27,14 @@
 //!    u the distance between the two lines at their closest points (t_q on the query, t_b on
 //!    the beam; both must lie on their segments, [`beam_on_segment`]), θ the angle between
 //!    them, k_r the 1D kernel normalised over [−r, r] ([`Kernel::weight_1d`]), f the phase
-//!    function for the camera direction and the beam's. At the first non-specular surface:
+//!    function for the camera direction and the beam's. With `single_scattering = nee` (the
+//!    default) the beams straight from a light (no vertex before them: light that reaches
+//!    the medium through null boundaries only) are left out, and each query segment adds
+//!    single scattering by next-event estimation at one distance sampled equiangularly
+//!    towards a light point (Kulla & Fajardo 2012; [`single_scatter`]) — the split the
+//!    surfaces make, whose photons start after the first scattering. Light focused by glass
+//!    (the volumetric caustic) and multiple scattering stay with the beams, which NEE cannot
+//!    reach. At the first non-specular surface:
 //!    next-event estimation (through media and null boundaries, no MIS: the camera path ends
 //!    there) plus the surface photon estimate Σ f_r Φ_p / (π r_s²) (as pppm's).
 //! 3. *Radii* (SmallUPBP's schedules, the kernel's dimension d in the exponent):
@@ -70,6 +77,7 @@
 //! | initial_radius (initialRadius) | 0   | initial radius of the surface estimate (≥ 0); 0: automatic, 5 · scene radius / max(width, height) (pppm's) |
 //! | alpha                       | 2/3    | radius reduction α ∈ (0, 1) |
 //! | beam_type                   | long   | `long` (to the surface, transmittance in the estimate) or `short` (to the sampled collision) |
+//! | single_scattering           | nee    | `nee`: single scattering from the lights by next-event estimation at one equiangular distance per query segment, the beams straight from a light left out; `beams`: every beam (bench/RESULTS.md) |
 //! | max_depth (maxDepth)        | -1     | longest path in real scatterings + 1, as volpath (-1: unbounded) |
 //! | rr_depth (rrDepth)          | 5      | light subpaths start Russian roulette at this depth (≥ 1) |
 //! | specular_threshold          | 0.1    | roughness below which a surface is specular for the camera path |
@@ -87,6 +95,7 @@ use crate::scene::params::ParamSet;
 use crate::scene::{Scene, SceneError};
 use crate::spatial::beams::{beam_bounds, beam_on_segment, BoundsBvh};
 use crate::spatial::{HashGrid, Kernel};
+use crate::transport::march::single_scatter;
 use crate::transport::{
     next_event_in, sample_emission, walk, LightStrategy, MisConsts, NeeOrigin, Roulette, SubpathState, Vertex, Visit,
     WalkSettings,
@@ -110,6 +119,26 @@ impl BeamType {
     }
 }
 
+/// How `ppb` estimates single scattering from the lights (module documentation).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SingleScatter {
+    /// Next-event estimation at one equiangular distance sample per query segment
+    /// ([`crate::transport::march::single_scatter`]); the beams straight from a light are
+    /// left out of the beam estimate.
+    Nee,
+    /// Every beam, those straight from a light included (Jarosz et al.'s estimator alone).
+    Beams,
+}
+
+impl SingleScatter {
+    pub fn name(self) -> &'static str {
+        match self {
+            SingleScatter::Nee => "nee",
+            SingleScatter::Beams => "beams",
+        }
+    }
+}
+
 /// The settings of `ppb`; the table in the module documentation lists them with defaults.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PpbSettings {
@@ -120,6 +149,7 @@ pub struct PpbSettings {
     pub initial_radius: f32,
     pub alpha: f32,
     pub beam_type: BeamType,
+    pub single_scatter: SingleScatter,
     pub max_depth: i32,
     pub rr_depth: i32,
     pub specular_threshold: f32,
@@ -142,6 +172,7 @@ impl Default for PpbSettings {
             initial_radius: 0.0,
             alpha: 2.0 / 3.0,
             beam_type: BeamType::Long,
+            single_scatter: SingleScatter::Nee,
             max_depth: -1,
             rr_depth: 5,
             specular_threshold: 0.1,
@@ -189,6 +220,16 @@ impl PpbSettings {
                 ))
             }
         };
+        let single_scatter = match p.string("single_scattering", d.single_scatter.name())?.as_str() {
+            "nee" => SingleScatter::Nee,
+            "beams" => SingleScatter::Beams,
+            other => {
+                return Err(p.error_at(
+                    "single_scattering",
+                    format!("parameter 'single_scattering' of {} is '{other}'; expected 'nee' or 'beams'", p.what()),
+                ))
+            }
+        };
         let specular_threshold = p.float("specular_threshold", d.specular_threshold)?;
         if !(specular_threshold >= 0.0) || !specular_threshold.is_finite() {
             return Err(p.error_at(
@@ -205,6 +246,7 @@ impl PpbSettings {
             initial_radius,
             alpha,
             beam_type,
+            single_scatter,
             max_depth: p.int_in(name("max_depth", "maxDepth"), d.max_depth as i64, -1, i32::MAX as i64)? as i32,
             rr_depth: p.int_in(name("rr_depth", "rrDepth"), d.rr_depth as i64, 1, i32::MAX as i64)? as i32,
             specular_threshold,
@@ -724,6 +766,9 @@ impl Eye<'_, '_> {
                 // A query beam only where a beam may still count (≥ 1 scattering of room).
                 if c + 1 < max_depth {
                     l += beta * self.beam_estimate(m, o, d, t_query, max_depth - c - 2);
+                    if r.settings.single_scatter == SingleScatter::Nee {
+                        l += beta * single_scatter(scene, m, o, d, t_query, sampler);
+                    }
                 }
                 beta *= h.transmittance(t_surface);
                 if beta.is_black() {
@@ -792,6 +837,8 @@ impl Eye<'_, '_> {
         let MediumKind::Homogeneous(h) = &medium.kind else { return Color::BLACK };
         let Some(mb) = self.light.media.get(m as usize) else { return Color::BLACK };
         let long = r.settings.beam_type == BeamType::Long;
+        // Beams straight from a light are single scattering, which NEE counts instead.
+        let min_light_depth = u32::from(r.settings.single_scatter == SingleScatter::Nee);
         let radius = self.r_beam;
         let kernel = r.settings.kernel;
         let scale = r.settings.kernel_scale;
@@ -799,7 +846,7 @@ impl Eye<'_, '_> {
         mb.bvh.for_each_on_segment(o, d, t_max, |i| {
             let piece = i;
             let b = &mb.beams[(piece >> PIECE_BITS) as usize];
-            if b.depth() > max_light_depth {
+            if b.depth() > max_light_depth || b.depth() < min_light_depth {
                 return;
             }
             let bd = b.dir();
