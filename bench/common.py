@@ -156,7 +156,8 @@ def ensure_caustic_binary(path: str | os.PathLike | None, build: bool = True) ->
 PROGRESSIVE_INTEGRATORS = ("ppm", "sppm", "pppm")
 
 _FINAL_SPP = re.compile(
-    r"^caustic: (?P<status>[^:\n]+): (?P<spp>\d+) spp in (?P<elapsed>[0-9.]+)s "
+    r"^caustic: (?P<status>[^:\n]+): (?P<spp>\d+) spp"
+    r"(?: \+ a partial pass over (?P<partial>[0-9.]+) % of the pixels)? in (?P<elapsed>[0-9.]+)s "
     r"\((?P<msps>[0-9.eE+-]+|inf|NaN) M samples/s\)",
     re.M,
 )
@@ -184,6 +185,8 @@ def parse_final_line(stderr: str) -> dict | None:
         "status": d["status"],
         "elapsed_s": float(d["elapsed"]),
         "spp": None if progressive else int(d["spp"]),
+        # A time budget that cut a pass: the share of the pixels it finished (None otherwise).
+        "partial_pass": float(d["partial"]) if not progressive and d.get("partial") else None,
         "msamples_per_s": None if progressive else float(d["msps"]),
         "passes": int(d["passes"]) if progressive else None,
         "photons": d["photons"] if progressive else None,

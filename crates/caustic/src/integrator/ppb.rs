@@ -72,9 +72,9 @@
 //!
 //! | parameter (`<integrator type="ppb">`) | default | meaning |
 //! |---|---|---|
-//! | photons_per_pass (photonCount) | 1 000 | light subpaths per pass (≥ 1; measured best of 500–20 000 on fog_caustic, bench/RESULTS.md) |
+//! | photons_per_pass (photonCount) | 4 000 | light subpaths per pass (≥ 1; the best of 1 000–16 000 on fog_caustic at 256²/60 s, bench/RESULTS.md) |
 //! | beam_radius                 | 0      | initial beam radius r_1 (world units, ≥ 0); 0: automatic, 1.5 · scene radius / max(width, height) (equal-time sweep 0.25–4× on fog_caustic: flat from 0.25× to 2×, bench/RESULTS.md) |
-//! | initial_radius (initialRadius) | 0   | initial radius of the surface estimate (≥ 0); 0: automatic, 5 · scene radius / max(width, height) (pppm's) |
+//! | initial_radius (initialRadius) | 0   | initial radius of the surface estimate (≥ 0); 0: automatic, 12 · scene radius / max(width, height) (pppm's factor is 5, with 25× ppb's photons per pass; 12 measured best of 5–17 on fog_caustic at 256²/60 s) |
 //! | alpha                       | 2/3    | radius reduction α ∈ (0, 1) |
 //! | beam_type                   | long   | `long` (to the surface, transmittance in the estimate) or `short` (to the sampled collision) |
 //! | single_scattering           | nee    | `nee`: single scattering from the lights by next-event estimation at one equiangular distance per query segment, the beams straight from a light left out; `beams`: every beam (bench/RESULTS.md) |
@@ -167,7 +167,7 @@ pub struct PpbSettings {
 impl Default for PpbSettings {
     fn default() -> Self {
         PpbSettings {
-            photons_per_pass: 1_000,
+            photons_per_pass: 4_000,
             beam_radius: 0.0,
             initial_radius: 0.0,
             alpha: 2.0 / 3.0,
@@ -283,7 +283,7 @@ impl PpbSettings {
         if self.initial_radius > 0.0 {
             self.initial_radius
         } else {
-            5.0 * scene.radius / scene.camera.width.max(scene.camera.height).max(1) as f32
+            12.0 * scene.radius / scene.camera.width.max(scene.camera.height).max(1) as f32
         }
     }
 
@@ -697,6 +697,9 @@ impl<'s> PpbRenderer<'s> {
         };
         let mut state = SubpathState { medium: rec.medium, ..SubpathState::new(rec.ray.o, rec.ray.d, flux) };
         let long = self.settings.beam_type == BeamType::Long;
+        // With single scattering by NEE the beams straight from a light are never gathered:
+        // they are not stored either (a smaller BVH, faster queries).
+        let min_depth = u32::from(self.settings.single_scatter == SingleScatter::Nee);
         let cap = self.cap;
         let threshold = self.settings.specular_threshold;
         walk(
@@ -708,7 +711,7 @@ impl<'s> PpbRenderer<'s> {
             |seg, st| {
                 let Some(m) = seg.medium else { return };
                 let len = if long { seg.t_surface } else { seg.t_collision }.min(cap);
-                if len > 0.0 && seg.throughput.is_valid() && !seg.throughput.is_black() {
+                if len > 0.0 && st.path_length > min_depth && seg.throughput.is_valid() && !seg.throughput.is_black() {
                     beams.push((m, Beam::new(seg.origin, seg.dir, len, seg.throughput, st.path_length - 1)));
                 }
             },
