@@ -17,11 +17,13 @@ Metrics (issue 14, section 3), over every pixel (the light's own pixels included
   out; blocks with fewer than half their pixels left are skipped);
 * spp reached and the budget actually used (wall time of the process / budget).
 
-The reference of a scene is caustic's own path tracer, two renders of --reference-spp samples
-per pixel each with different seeds, averaged and cached under target/equal_time/ (delete them to
-re-render). Their difference measures the reference's own noise: the relative MSE of the
-average against the truth is about relMSE(a, b) / 4, printed beside every table so that it can
-be checked against the 10 % of the smallest error it judges.
+The reference of a scene is caustic's own path tracer, --reference-parts renders (default two)
+of --reference-spp samples per pixel each with different seeds, averaged and cached under
+target/equal_time/ (delete them to re-render; more parts add to the cached ones). Their spread
+measures the reference's own noise: the relative MSE of the average of K parts against the
+truth is about the mean pairwise relMSE(a, b) / (2 K), printed beside every table (and as the
+last column, each error's multiple of it) so that it can be checked against the 10 % of the
+smallest error it judges.
 """
 
 from __future__ import annotations
@@ -34,7 +36,8 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import common  # noqa: E402
 
-REF_SEEDS = (1_000_003, 2_000_003)
+# Seeds of the reference's parts, in order (`--reference-parts K` takes the first K).
+REF_SEEDS = (1_000_003, 2_000_003, 3_000_017, 4_000_037, 5_000_011, 6_000_011, 7_000_003, 8_000_009)
 
 
 def read_pfm(path: Path):
@@ -121,7 +124,8 @@ def main() -> int:
     ap.add_argument("--res", type=int, default=256)
     ap.add_argument("--times", type=float, nargs="+", default=[60.0])
     ap.add_argument("--integrators", nargs="+", default=["path", "photonmapper"])
-    ap.add_argument("--reference-spp", type=int, default=2048, help="samples per pixel of each of the two halves")
+    ap.add_argument("--reference-spp", type=int, default=2048, help="samples per pixel of each part of the reference")
+    ap.add_argument("--reference-parts", type=int, default=2, help=f"renders averaged into the reference (2 to {len(REF_SEEDS)})")
     ap.add_argument("--references-only", action="store_true")
     ap.add_argument("--threads", type=int)
     ap.add_argument("--json")
@@ -132,6 +136,8 @@ def main() -> int:
     binary = common.ensure_caustic_binary(args.caustic)
     if binary is None:
         raise SystemExit("caustic binary not found")
+    if not 2 <= args.reference_parts <= len(REF_SEEDS):
+        raise SystemExit(f"--reference-parts must lie in [2, {len(REF_SEEDS)}]")
     work = common.REPO_ROOT / "target" / "equal_time"
     work.mkdir(parents=True, exist_ok=True)
     rows = []
@@ -139,14 +145,16 @@ def main() -> int:
     for scene in args.scenes:
         name = Path(scene).stem
         halves = []
-        for k, seed in enumerate(REF_SEEDS):
+        for k, seed in enumerate(REF_SEEDS[:args.reference_parts]):
             p = work / f"{name}_{args.res}_ref{k}_{args.reference_spp}.pfm"
             if not p.exists():
                 common.log(f"{name}: path-traced reference half {k}, {args.reference_spp} spp -> {common.rel(p)}")
                 run_spp(binary, scene, args.res, args.reference_spp, seed, p, args.threads)
             halves.append(read_pfm(p))
-        ref = 0.5 * (halves[0] + halves[1])
-        ref_noise = rel_mse(halves[0], halves[1]) / 4.0
+        parts = len(halves)
+        ref = sum(halves) / parts
+        pairs = [rel_mse(a, b) for i, a in enumerate(halves) for b in halves[i + 1:]]
+        ref_noise = sum(pairs) / len(pairs) / (2.0 * parts)
         if args.references_only:
             common.log(f"{name}: reference relMSE noise about {ref_noise:.3e}")
             continue
@@ -169,8 +177,8 @@ def main() -> int:
                            f"relMSE {row['rel_mse']:.3e} RMSE {row['rmse']:.4f}")
         lines = [f"{name} ({args.res}x{args.res}); reference noise relMSE ~{ref_noise:.2e}",
                  "| budget | integrator | spp | wall (budget used) | relative MSE | RMSE | worst 32x32 block mean |"
-                 " relMSE / path |",
-                 "|---|---|---|---|---|---|---|---|"]
+                 " relMSE / path | relMSE / reference noise |",
+                 "|---|---|---|---|---|---|---|---|---|"]
         for seconds in args.times:
             r = [x for x in scene_rows if x["budget_s"] == seconds]
             base = next((x for x in r if x["integrator"] == "path"), r[0])
@@ -178,7 +186,7 @@ def main() -> int:
                 wb = f"{100 * x['worst_block_mean_err']:.2f} % ({x['blocks']})" if x["blocks"] else "-"
                 lines.append(f"| {seconds:.0f} s | {x['integrator']} | {x['spp']} | {x['wall_s']:.1f} s "
                              f"({100 * x['budget_used']:.1f} %) | {x['rel_mse']:.3e} | {x['rmse']:.4f} | {wb} | "
-                             f"{x['rel_mse'] / base['rel_mse']:.3f} |")
+                             f"{x['rel_mse'] / base['rel_mse']:.3f} | {x['rel_mse'] / ref_noise:.1f} |")
         tables.append("\n".join(lines))
     print("\n\n".join(tables))
     if args.json:
