@@ -261,9 +261,8 @@ pub fn weight_connect(
     light_rev: f32,
     c: &MisConsts,
 ) -> f32 {
-    let w_light = c.mis(cam_pdf_a) * (c.vm_weight + light.d_vcm + light.d_vc * c.mis(light_rev));
-    let w_camera = c.mis(light_pdf_a) * (c.vm_weight + cam.d_vcm + cam.d_vc * c.mis(cam_rev));
-    1.0 / (w_light + 1.0 + w_camera)
+    // One radius at both ends: the same arithmetic, operation for operation.
+    weight_connect_at(cam, light, cam_pdf_a, cam_rev, light_pdf_a, light_rev, c, c)
 }
 
 /// [`weight_connect`] with a merge radius of its own at each end (module documentation):

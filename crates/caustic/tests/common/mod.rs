@@ -160,16 +160,7 @@ pub fn render_bidir(scene: &Scene, settings: &BidirSettings, iterations: u32, se
     (0..iterations)
         .map(|_| {
             r.iteration(seed);
-            let film = r.film();
-            film.data
-                .iter()
-                .zip(prev.iter_mut())
-                .map(|(d, p)| {
-                    let v = [(d[0] - p[0]) as f32, (d[1] - p[1]) as f32, (d[2] - p[2]) as f32];
-                    *p = [d[0], d[1], d[2]];
-                    v
-                })
-                .collect()
+            pass_delta(&r.film().data, &mut prev)
         })
         .collect()
 }
@@ -293,15 +284,20 @@ pub fn render_ppb(scene: &Scene, settings: &PpbSettings, passes: u32, seed: u64)
     (0..passes)
         .map(|_| {
             r.pass(seed);
-            r.sums()
-                .iter()
-                .zip(prev.iter_mut())
-                .map(|(s, p)| {
-                    let v = [(s[0] - p[0]) as f32, (s[1] - p[1]) as f32, (s[2] - p[2]) as f32];
-                    *p = [s[0], s[1], s[2]];
-                    v
-                })
-                .collect()
+            pass_delta(r.sums(), &mut prev)
+        })
+        .collect()
+}
+
+/// One pass as a sample: each pixel's running sums now minus `prev` (RGB), with `prev` moved
+/// on to the sums.
+pub fn pass_delta(sums: &[[f64; 4]], prev: &mut [[f64; 3]]) -> Vec<[f32; 3]> {
+    sums.iter()
+        .zip(prev.iter_mut())
+        .map(|(s, p)| {
+            let v = [(s[0] - p[0]) as f32, (s[1] - p[1]) as f32, (s[2] - p[2]) as f32];
+            *p = [s[0], s[1], s[2]];
+            v
         })
         .collect()
 }
