@@ -203,6 +203,10 @@ pub(super) fn progressive_command(
     };
     let resumed_from = resume.as_ref().map(|(p, _, s)| (p.clone(), s.passes));
     let scene = &job.scene;
+    // The checks every other entry point makes through `registry::build` (media support:
+    // ppm, `estimate = splat` and `kernel = differential` refuse scenes with media).
+    caustic::job::registry::check(scene, &caustic::integrator::IntegratorSettings::Progressive(settings.clone()))
+        .map_err(input_err)?;
     let renderer = match resume {
         Some((ckpt, _, state)) => ProgressiveRenderer::from_state(scene, settings.clone(), state)
             .map_err(|e| input_err(format!("{}: {e}", ckpt.display())))?,

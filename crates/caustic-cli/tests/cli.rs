@@ -315,6 +315,21 @@ fn progressive_flags_are_checked_before_rendering() {
         bin().args(["render", "--spp", "1", "-D", "res=16", "--checkpoint-every", "2"]),
         "--checkpoint-every needs --checkpoint FILE",
     );
+    // The media checks of the other entry points (`job::registry::check`): before this, the
+    // CLI's progressive driver rendered these.
+    let fog = repo().join("scenes/fog_caustic.xml");
+    let in_fog = |integrator: &str, param: &str| {
+        let mut c = bin();
+        c.arg("render").arg(&fog).args(["-D", "res=16", "--quiet", "--passes", "1", "--integrator", integrator]);
+        c.args(["-P", param, "-o"]).arg(&out);
+        c
+    };
+    run_input_error(
+        &mut in_fog("sppm", "estimate=splat"),
+        "with estimate = splat does not support participating media",
+    );
+    run_input_error(&mut in_fog("pppm", "kernel=differential"), "with kernel = differential does not support");
+    run_input_error(&mut in_fog("ppm", "alpha=0.7"), "integrator 'ppm' does not support participating media");
     assert!(!out.exists(), "an image was written");
     let help = bin().args(["render", "--help"]).output().unwrap();
     let help = String::from_utf8_lossy(&help.stdout);

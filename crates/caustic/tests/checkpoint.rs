@@ -35,6 +35,10 @@ fn hand_made(method: ProgressiveMethod, w: u32, h: u32, slots: u32) -> (Checkpoi
     settings.passes = 1_000_000_007;
     settings.ppm_samples = slots;
     settings.specular_threshold = f32::from_bits(0x3dcc_cccd);
+    settings.kernel = caustic::progressive::PhotonKernel::Differential;
+    settings.differential_scale = 2.5;
+    settings.differential_min_radius = f32::from_bits(0x3a03_126f);
+    settings.differential_max_radius = 0.03;
     let meta = CheckpointMeta {
         scene_path: Some("/scenes/ümlaut dir/cornell.xml".to_string()),
         scene_hash: 0xdead_beef_cafe_f00d,

@@ -1,13 +1,18 @@
 //! The progressive engine (ppm, sppm, pppm): convergence to Mitsuba 3's path-traced references
 //! (`tests/reference/`, 32×32, box filter), an analytic closed-box furnace, determinism across
-//! thread counts and resume, the photon pass, and the XML parameters.
+//! thread counts and resume, the photon pass, and the XML parameters; the same for photon
+//! differentials (`kernel = differential`, issue 18).
 
 use caustic::film::Filter;
 use caustic::image_io;
 use caustic::integrator::IntegratorSettings;
 use caustic::math::Color;
-use caustic::photon::tracer::{trace_photon_pass, PhotonPassBuffers, PhotonPassSettings};
-use caustic::progressive::{ProgressiveMethod, ProgressiveRenderer, ProgressiveSettings, ProgressiveState};
+use caustic::photon::tracer::{
+    trace_photon_pass, trace_photon_pass_into, PhotonPassBuffers, PhotonPassOutput, PhotonPassSettings,
+};
+use caustic::progressive::{
+    PhotonKernel, ProgressiveMethod, ProgressiveRenderer, ProgressiveSettings, ProgressiveState,
+};
 use caustic::scene::xml::{load_str, LoadOptions};
 use caustic::scene::Scene;
 use std::path::Path;
@@ -158,6 +163,24 @@ fn pppm_converges_on_cornell_caustic() {
     let s = settings(ProgressiveMethod::Pppm, 5000, 0.05, scene_max_depth(&scene));
     let c = converge(&scene, &reference("cornell_caustic"), s, &CHECKPOINTS);
     assert_converges("pppm cornell_caustic", &c);
+}
+
+/// Photon differentials (`kernel = differential`): the caustic photons' own elliptical kernels,
+/// shrinking with the pass schedule, converge to the reference as the constant kernel does
+/// (same criteria). The criteria catch a broken kernel: with every footprint kernel halved
+/// (a wrong normalisation) sppm's RMSE levels off at 0.027 after 256 passes (slope −0.17).
+#[test]
+fn sppm_and_pppm_converge_with_photon_differentials() {
+    let scene = load("cornell_caustic.xml");
+    let reference = reference("cornell_caustic");
+    for method in [ProgressiveMethod::Sppm, ProgressiveMethod::Pppm] {
+        let s = ProgressiveSettings {
+            kernel: PhotonKernel::Differential,
+            ..settings(method, 5000, 0.05, scene_max_depth(&scene))
+        };
+        let c = converge(&scene, &reference, s, &CHECKPOINTS);
+        assert_converges(&format!("{} cornell_caustic, kernel = differential", method.name()), &c);
+    }
 }
 
 /// ppm keeps its eye samples for the whole render, so its per-pixel error cannot fall below
@@ -403,8 +426,15 @@ fn without_time(mut s: ProgressiveState) -> ProgressiveState {
 #[test]
 fn passes_are_identical_for_any_thread_count_and_after_resume() {
     let scene = load("cornell_caustic.xml");
-    for method in [ProgressiveMethod::Sppm, ProgressiveMethod::Pppm, ProgressiveMethod::Ppm] {
-        let s = settings(method, 3000, 0.05, 16);
+    let differential = |m| ProgressiveSettings { kernel: PhotonKernel::Differential, ..settings(m, 3000, 0.05, 16) };
+    for s in [
+        settings(ProgressiveMethod::Sppm, 3000, 0.05, 16),
+        settings(ProgressiveMethod::Pppm, 3000, 0.05, 16),
+        settings(ProgressiveMethod::Ppm, 3000, 0.05, 16),
+        differential(ProgressiveMethod::Sppm),
+        differential(ProgressiveMethod::Pppm),
+    ] {
+        let method = s.method;
         let one = without_time(run_on(&scene, &s, 3, 1));
         let two = without_time(run_on(&scene, &s, 3, 2));
         assert!(one == two, "{}: 1 and 2 threads differ", method.name());
@@ -488,6 +518,55 @@ fn photon_pass_is_deterministic_and_leaves_direct_light_to_nee() {
     assert!(trace_photon_pass(&scene, &base, 9, &mut out, &mut buf, Some(&stop)).is_none());
 }
 
+/// With footprints the pass traces the same paths (photon differentials draw no random
+/// numbers) and splits the same photons: the caustic paths' photons (depth ≥ 2, all with a
+/// finite footprint on the box's flat walls) go to `footprints`, the rest stay in `surface`,
+/// fluxes and all, for any thread count.
+#[test]
+fn photon_pass_with_footprints_splits_the_same_photons() {
+    let scene = load("cornell_caustic.xml");
+    let s = PhotonPassSettings { paths: 20_000, max_depth: 15, seed: 3, ..PhotonPassSettings::default() };
+    let (mut plain, mut buf) = (Vec::new(), PhotonPassBuffers::new());
+    trace_photon_pass(&scene, &s, 4, &mut plain, &mut buf, None).unwrap();
+    let split = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| {
+            let (mut surface, mut footprints, mut buf) = (Vec::new(), Vec::new(), PhotonPassBuffers::new());
+            let out = PhotonPassOutput { surface: &mut surface, volume: None, footprints: Some(&mut footprints) };
+            trace_photon_pass_into(&scene, &s, 4, out, &mut buf, None).unwrap();
+            (surface, footprints)
+        })
+    };
+    let (surface, footprints) = split(1);
+    let (surface2, footprints2) = split(2);
+    assert!(surface == surface2 && footprints == footprints2, "thread counts differ");
+    assert!(footprints.len() > 50, "few caustic photons: {}", footprints.len());
+    assert_eq!(surface.len() + footprints.len(), plain.len());
+    let key = |p: &caustic::photon::Photon| format!("{:?}", (p.position, p.depth(), p.flux()));
+    let mut a: Vec<String> = plain.iter().map(key).collect();
+    let mut b: Vec<String> = surface.iter().chain(footprints.iter().map(|f| &f.photon)).map(key).collect();
+    a.sort();
+    b.sort();
+    assert!(a == b, "the split photons are not the plain pass's photons");
+    for f in &footprints {
+        let (ma, mi) = f.semi_axes();
+        assert!(f.photon.depth() >= 2 && ma.is_finite() && mi > 0.0 && ma >= mi, "{f:?}");
+    }
+}
+
+#[test]
+fn differential_kernel_is_refused_in_media() {
+    let fog = common::fog_floor(8, true);
+    let s = IntegratorSettings::Progressive(ProgressiveSettings {
+        kernel: PhotonKernel::Differential,
+        ..ProgressiveSettings::new(ProgressiveMethod::Sppm)
+    });
+    let e = caustic::job::registry::check_media(&fog.scene, &s).expect_err("media with kernel = differential");
+    assert!(e.contains("kernel = differential") && e.contains("kernel = constant"), "{e}");
+    let constant = IntegratorSettings::Progressive(ProgressiveSettings::new(ProgressiveMethod::Sppm));
+    assert!(caustic::job::registry::check_media(&fog.scene, &constant).is_ok());
+}
+
 fn parse_integrator(body: &str) -> Result<IntegratorSettings, String> {
     let xml = format!(
         r#"<scene version="3.0.0">{body}<sensor type="perspective"><film type="hdrfilm">
@@ -549,6 +628,27 @@ fn xml_parameters_parse_and_validate() {
         panic!("not progressive")
     };
     assert_eq!(p, ProgressiveSettings::new(ProgressiveMethod::Pppm));
+    let IntegratorSettings::Progressive(p) = parse_integrator(
+        r#"<integrator type="sppm"><string name="kernel" value="differential"/>
+            <float name="differential_scale" value="2"/><float name="differential_min_radius" value="0.001"/>
+            <float name="differential_max_radius" value="0.01"/></integrator>"#,
+    )
+    .unwrap() else {
+        panic!("not progressive")
+    };
+    assert_eq!(
+        (p.kernel, p.differential_scale, p.differential_min_radius, p.differential_max_radius),
+        (PhotonKernel::Differential, 2.0, 0.001, 0.01)
+    );
+    let e = parse_integrator(r#"<integrator type="pppm"><string name="kernel" value="cone"/></integrator>"#)
+        .expect_err("unknown kernel");
+    assert!(e.contains("'kernel'") && e.contains("constant or differential"), "{e}");
+    let e = parse_integrator(
+        r#"<integrator type="sppm"><float name="differential_min_radius" value="0.1"/>
+            <float name="differential_max_radius" value="0.01"/></integrator>"#,
+    )
+    .expect_err("max below min");
+    assert!(e.contains("'differential_max_radius'"), "{e}");
 
     for (ty, param, value, name) in [
         ("sppm", "float", "0", "alpha"),
@@ -566,6 +666,8 @@ fn xml_parameters_parse_and_validate() {
         ("sppm", "integer", "-2", "max_depth"),
         ("sppm", "integer", "0", "rr_depth"),
         ("sppm", "float", "-1", "specular_threshold"),
+        ("sppm", "float", "0", "differential_scale"),
+        ("pppm", "float", "-1", "differential_min_radius"),
         ("sppm", "integer", "4", "ppm_samples"), // ppm only
         ("pppm", "integer", "4", "lookup_size"), // unknown
     ] {

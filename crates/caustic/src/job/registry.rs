@@ -214,6 +214,11 @@ pub fn check_media(scene: &Scene, settings: &IntegratorSettings) -> Result<(), S
                     "integrator '{}' with estimate = splat does not support participating media yet (its volume photons are gathered); use estimate = gather",
                     p.method.name()
                 ))
+            } else if p.kernel == crate::progressive::PhotonKernel::Differential {
+                Err(format!(
+                    "integrator '{}' with kernel = differential does not support participating media yet (photon differentials are not traced through media); use kernel = constant",
+                    p.method.name()
+                ))
             } else {
                 Ok(())
             }

@@ -312,12 +312,8 @@ impl ChunkBuffer {
     /// batch's count) gets [`capacity_with_headroom`], so that the next batches' counts, which
     /// scatter around the same mean, fit without growing it again. A buffer that did not grow
     /// is left alone: its capacity depends on the first batches, not on the largest count so far.
-    fn keep_headroom(&mut self, capacities_before: (usize, usize, usize)) {
-        for (v, before) in [
-            (&mut self.global, capacities_before.0),
-            (&mut self.caustic, capacities_before.1),
-            (&mut self.volume, capacities_before.2),
-        ] {
+    fn keep_headroom(&mut self, capacities_before: [usize; 4]) {
+        fn headroom<T>(v: &mut Vec<T>, before: usize) {
             if v.capacity() > before {
                 let want = capacity_with_headroom(v.len());
                 if want > v.capacity() {
@@ -325,6 +321,14 @@ impl ChunkBuffer {
                 }
             }
         }
+        headroom(&mut self.global, capacities_before[0]);
+        headroom(&mut self.caustic, capacities_before[1]);
+        headroom(&mut self.volume, capacities_before[2]);
+        headroom(&mut self.caustic_footprints, capacities_before[3]);
+    }
+
+    fn capacities(&self) -> [usize; 4] {
+        [self.global.capacity(), self.caustic.capacity(), self.volume.capacity(), self.caustic_footprints.capacity()]
     }
 
     fn clear(&mut self) {
@@ -593,7 +597,7 @@ fn trace_batch(
         let begin = (c * CHUNK_PATHS).min(batch);
         let end = ((c + 1) * CHUNK_PATHS).min(batch);
         buf.path_ends.reserve_exact(end - begin);
-        let capacities = (buf.global.capacity(), buf.caustic.capacity(), buf.volume.capacity());
+        let capacities = buf.capacities();
         for i in begin..end {
             trace_path(scene, settings, pass, first + i as u64, needs, emission, buf);
             buf.path_ends.push((buf.global.len() as u32, buf.caustic.len() as u32, buf.volume.len() as u32));
@@ -848,6 +852,7 @@ impl PhotonPassBuffers {
                 .iter()
                 .map(|c| {
                     (c.global.capacity() + c.caustic.capacity() + c.volume.capacity()) * std::mem::size_of::<Photon>()
+                        + c.caustic_footprints.capacity() * std::mem::size_of::<FootprintPhoton>()
                         + c.path_ends.capacity() * std::mem::size_of::<(u32, u32, u32)>()
                 })
                 .sum::<usize>()
@@ -877,6 +882,22 @@ pub fn trace_photon_pass(
     trace_photon_pass_with_volume(scene, settings, pass, out, None, buffers, stop)
 }
 
+/// Where [`trace_photon_pass_into`] puts a pass's photons (each buffer cleared first, its
+/// allocation reused).
+pub struct PhotonPassOutput<'a> {
+    /// A photon at every non-specular hit but the first from the light (with `footprints`:
+    /// but the caustic paths' photons, which go there instead).
+    pub surface: &'a mut Vec<Photon>,
+    /// Scenes with media: a volume photon at every medium collision but a path's first vertex
+    /// (module documentation, "Media").
+    pub volume: Option<&'a mut Vec<Photon>>,
+    /// Photon differentials ([`super::differential`]): the photons of caustic paths (LS+D,
+    /// every scattering before them specular), each with its footprint ellipse for this
+    /// pass's `paths` (unbounded: the caller scales and bounds it). They are then not in
+    /// `surface`, so that the two estimates add up without counting a photon twice.
+    pub footprints: Option<&'a mut Vec<FootprintPhoton>>,
+}
+
 /// [`trace_photon_pass`] that also fills `volume` (cleared first, allocation reused) with the
 /// pass's volume photons: one at every medium collision but a path's first vertex (module
 /// documentation, "Media"), fluxes divided by `settings.paths` as the surface photons'. With
@@ -886,14 +907,35 @@ pub fn trace_photon_pass_with_volume(
     settings: &PhotonPassSettings,
     pass: u32,
     out: &mut Vec<Photon>,
-    mut volume: Option<&mut Vec<Photon>>,
+    volume: Option<&mut Vec<Photon>>,
     buffers: &mut PhotonPassBuffers,
     stop: Option<&AtomicBool>,
 ) -> Option<TraceStats> {
+    let out = PhotonPassOutput { surface: out, volume, footprints: None };
+    trace_photon_pass_into(scene, settings, pass, out, buffers, stop)
+}
+
+/// One photon pass into the buffers of `out` ([`PhotonPassOutput`]; [`trace_photon_pass`]
+/// for the rules, the keys and the normalisation: footprint photons' fluxes are divided by
+/// `settings.paths` too, and their footprints scaled from one path's share to
+/// 1/`settings.paths`, [`super::differential`]).
+pub fn trace_photon_pass_into(
+    scene: &Scene,
+    settings: &PhotonPassSettings,
+    pass: u32,
+    out: PhotonPassOutput<'_>,
+    buffers: &mut PhotonPassBuffers,
+    stop: Option<&AtomicBool>,
+) -> Option<TraceStats> {
+    let PhotonPassOutput { surface: out, mut volume, mut footprints } = out;
     out.clear();
     if let Some(v) = volume.as_deref_mut() {
         v.clear();
     }
+    if let Some(f) = footprints.as_deref_mut() {
+        f.clear();
+    }
+    let differentials = footprints.is_some();
     let trace = PhotonTraceSettings {
         global_photons: settings.paths,
         caustic_photons: 0,
@@ -903,6 +945,7 @@ pub fn trace_photon_pass_with_volume(
         seed: settings.seed,
         batch_paths: settings.batch_paths,
         projection_maps: false,
+        photon_differentials: differentials,
         ..PhotonTraceSettings::default()
     };
     let paths = settings.paths;
@@ -911,10 +954,23 @@ pub fn trace_photon_pass_with_volume(
     if buffers.chunks.len() < chunks {
         buffers.chunks.resize_with(chunks, ChunkBuffer::default);
     }
-    let needs =
-        Needs { global: true, caustic: false, direct: false, volume: volume.is_some(), global_excludes_caustic: false };
+    let needs = Needs {
+        global: true,
+        caustic: differentials,
+        direct: false,
+        volume: volume.is_some(),
+        global_excludes_caustic: differentials,
+    };
     let mut sums = StatSums::default();
     let mut done = 0usize;
+    // Grows `v` for `extra` more entries with headroom: photon counts vary from pass to pass,
+    // so later passes do not grow it again, and growth never doubles it.
+    fn reserve<T>(v: &mut Vec<T>, extra: usize) {
+        let want = v.len() + extra;
+        if want > v.capacity() {
+            v.reserve_exact(capacity_with_headroom(want) - v.len());
+        }
+    }
     while done < paths {
         if stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
             return None;
@@ -922,19 +978,17 @@ pub fn trace_photon_pass_with_volume(
         let n = batch.min(paths - done);
         let used = &mut buffers.chunks[..n.div_ceil(CHUNK_PATHS)];
         trace_batch(scene, &trace, pass, done as u64, n, needs, Emission::Unprojected, used);
-        let want = out.len() + used.iter().map(|b| b.global.len()).sum::<usize>();
-        if want > out.capacity() {
-            // Photon counts vary from pass to pass: with headroom, later passes do not grow
-            // `out` again, and growth never doubles it.
-            out.reserve_exact(capacity_with_headroom(want) - out.len());
-        }
+        reserve(out, used.iter().map(|b| b.global.len()).sum());
         if let Some(v) = volume.as_deref_mut() {
-            let want = v.len() + used.iter().map(|b| b.volume.len()).sum::<usize>();
-            if want > v.capacity() {
-                v.reserve_exact(capacity_with_headroom(want) - v.len());
-            }
+            reserve(v, used.iter().map(|b| b.volume.len()).sum());
             for buf in used.iter() {
                 v.extend_from_slice(&buf.volume);
+            }
+        }
+        if let Some(f) = footprints.as_deref_mut() {
+            reserve(f, used.iter().map(|b| b.caustic_footprints.len()).sum());
+            for buf in used.iter() {
+                f.extend_from_slice(&buf.caustic_footprints);
             }
         }
         for buf in used.iter() {
@@ -947,6 +1001,11 @@ pub fn trace_photon_pass_with_volume(
         let s = (1.0 / paths as f64) as f32;
         for p in out.iter_mut().chain(volume.into_iter().flat_map(|v| v.iter_mut())) {
             p.set_flux(p.flux() * s);
+        }
+        let r = (1.0 / (paths as f64).sqrt()) as f32;
+        for f in footprints.into_iter().flat_map(|f| f.iter_mut()) {
+            f.photon.set_flux(f.photon.flux() * s);
+            f.scale_and_bound(r, 0.0, f32::INFINITY);
         }
     }
     Some(sums.stats(paths as u64))

@@ -1,7 +1,7 @@
 //! Checkpoint files: a progressive render's full state plus what is needed to rebuild the job
 //! (scene file, defines, settings), written atomically.
 //!
-//! Format (version 4: version 3 and the `estimate` byte; version 3: version 2 and `footprint_scale`; version 2: version 1 and the `hide_emitters` byte), every number little-endian, floats as raw IEEE bits so that a resume
+//! Format (version 5: version 4 and the photon kernel: `kernel` u8 (0 constant, 1 differential), `differential_scale`, `differential_min_radius`, `differential_max_radius` (f32); version 4: version 3 and the `estimate` byte; version 3: version 2 and `footprint_scale`; version 2: version 1 and the `hide_emitters` byte), every number little-endian, floats as raw IEEE bits so that a resume
 //! continues from exactly the same numbers:
 //!
 //! | bytes | content |
@@ -9,7 +9,7 @@
 //! | 8 | magic `CAUSTCKP` |
 //! | 4 | version (u32) |
 //! | 8 | total file length in bytes, checksum included (u64) |
-//! | … | meta: scene path (option string), scene hash (u64), defines (u32 count, string pairs), integrator override (option string), settings (method u8, photons_per_pass u64, initial_radius f32, alpha f32, max_depth i32, rr_depth i32, passes i64, ppm_samples u32, eye_samples u32, specular_threshold f32, hide_emitters u8, footprint_scale f32, estimate u8: 0 gather, 1 splat) |
+//! | … | meta: scene path (option string), scene hash (u64), defines (u32 count, string pairs), integrator override (option string), settings (method u8, photons_per_pass u64, initial_radius f32, alpha f32, max_depth i32, rr_depth i32, passes i64, ppm_samples u32, eye_samples u32, specular_threshold f32, hide_emitters u8, footprint_scale f32, estimate u8: 0 gather, 1 splat, kernel u8, differential_scale f32, differential_min_radius f32, differential_max_radius f32) |
 //! | … | state: method u8, width u32, height u32, slots_per_pixel u32, seed u64, passes u32, photons_emitted u64, elapsed_secs f64, radius2 f64, then `ld`, `tau` (u64 count, count × 3 f64), `n`, `r2` (u64 count, count f64) |
 //! | 8 | FNV-1a 64 of every byte before it |
 //!
@@ -18,11 +18,11 @@
 //! none (pppm keeps only `ld`).
 
 use super::engine::ProgressiveState;
-use super::{PhotonEstimate, ProgressiveMethod, ProgressiveSettings};
+use super::{PhotonEstimate, PhotonKernel, ProgressiveMethod, ProgressiveSettings};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-pub const CHECKPOINT_VERSION: u32 = 4;
+pub const CHECKPOINT_VERSION: u32 = 5;
 
 const MAGIC: &[u8; 8] = b"CAUSTCKP";
 /// Magic, version and total length.
@@ -157,6 +157,10 @@ fn encode(s: &mut impl Sink, meta: &CheckpointMeta, st: &ProgressiveState, total
     s.put(&[p.hide_emitters as u8])?;
     s.put(&p.footprint_scale.to_bits().to_le_bytes())?;
     s.put(&[(p.estimate == PhotonEstimate::Splat) as u8])?;
+    s.put(&[(p.kernel == PhotonKernel::Differential) as u8])?;
+    for v in [p.differential_scale, p.differential_min_radius, p.differential_max_radius] {
+        s.put(&v.to_bits().to_le_bytes())?;
+    }
 
     s.put(&[method_code(st.method)])?;
     s.put(&st.width.to_le_bytes())?;
@@ -389,7 +393,8 @@ pub fn decode(bytes: &[u8], path: &Path) -> Result<(CheckpointMeta, ProgressiveS
     let version = r.u32("version")?;
     // Version 1 is version 2 without the hide_emitters byte (it was always off then), version
     // 2 is version 3 without footprint_scale (always 0 then), version 3 is version 4 without
-    // the estimate byte (always gather then).
+    // the estimate byte (always gather then), version 4 is version 5 without the kernel
+    // (always constant then).
     if !(1..=CHECKPOINT_VERSION).contains(&version) {
         return Err(format!(
             "{file}: unsupported checkpoint version {version} (this caustic reads versions 1 to {CHECKPOINT_VERSION})"
@@ -430,8 +435,10 @@ pub fn decode(bytes: &[u8], path: &Path) -> Result<(CheckpointMeta, ProgressiveS
         defines.push((k, v));
     }
     let integrator = r.opt_string("integrator override")?;
+    let settings_method = r.method("settings method")?;
+    let d = ProgressiveSettings::new(settings_method);
     let settings = ProgressiveSettings {
-        method: r.method("settings method")?,
+        method: settings_method,
         photons_per_pass: usize::try_from(r.u64("photons_per_pass")?)
             .map_err(|_| format!("{file}: photons_per_pass does not fit this machine's usize"))?,
         initial_radius: r.f32("initial_radius")?,
@@ -448,6 +455,22 @@ pub fn decode(bytes: &[u8], path: &Path) -> Result<(CheckpointMeta, ProgressiveS
             0 => PhotonEstimate::Gather,
             1 => PhotonEstimate::Splat,
             v => return Err(format!("{file}: unknown estimate code {v} (expected 0 gather or 1 splat)")),
+        },
+        kernel: match if version >= 5 { r.u8("kernel")? } else { 0 } {
+            0 => PhotonKernel::Constant,
+            1 => PhotonKernel::Differential,
+            v => return Err(format!("{file}: unknown kernel code {v} (expected 0 constant or 1 differential)")),
+        },
+        differential_scale: if version >= 5 { r.f32("differential_scale")? } else { d.differential_scale },
+        differential_min_radius: if version >= 5 {
+            r.f32("differential_min_radius")?
+        } else {
+            d.differential_min_radius
+        },
+        differential_max_radius: if version >= 5 {
+            r.f32("differential_max_radius")?
+        } else {
+            d.differential_max_radius
         },
     };
 

@@ -55,6 +55,24 @@
 //! the focused spot), and the walls seen through a magnifying ball get a radius as large as
 //! their magnified pixel.
 //!
+//! **Photon differentials** (issue 18, `kernel = differential`). The photon pass traces
+//! photon differentials for caustic paths (LS+D: every scattering before the photon
+//! specular, [`crate::photon::differential`]) and stores those photons apart, each with the
+//! elliptical footprint its share of the pass's `photons_per_pass` paths spans; every other
+//! photon stays in the grid with the constant kernel, so the two estimates add without
+//! counting a photon twice. Pass i (0-based) scales every footprint by
+//! `differential_scale` · √s_i and bounds its semi-axes to [`differential_min_radius`,
+//! `differential_max_radius`] · scene radius · √s_i, with s_i the pass schedule of the
+//! footprint radii above (≈ (i + 1)^(α−1)). Each visible point (the first camera sample's)
+//! adds β Σ f_r Φ_p K_p(x) over the footprints covering it ([`footprint_estimate`]: the
+//! constant kernel's photon filter, each photon's own Epanechnikov kernel, ∫ K dA = 1) to the
+//! pass's direct light, which every method averages over passes (`ld`). So each pass is a
+//! kernel estimate whose kernels were fixed before its photons were traced and shrink at the
+//! rate of Knaus & Zwicker's pppm radii: the average converges as pppm does, for sppm and ppm
+//! too (their per-pixel statistics then hold the other photons only). A photon focused by
+//! glass keeps the tiny footprint of its focus, where the radius of a visible point holds the
+//! blur of the scene-relative global radius.
+//!
 //! **Random numbers.** Eye paths are keyed (seed, pass, pixel, [`EYE_KEY`] | sample), ppm's
 //! per-pass NEE (seed, pass, slot, [`NEE_KEY`]) and photon path j (seed, pass, j, 0)
 //! ([`crate::photon::tracer::trace_photon_pass`]): the streams never overlap, and `pass` is the 0-based pass index.
@@ -66,18 +84,21 @@
 use super::footprint::{camera_differential, initial_radius_from_footprint, pixel_footprint, scatter, surface_frame};
 use super::splat::SplatBuffers;
 use super::volume::{self, VolumePass};
-use super::{PhotonEstimate, ProgressiveMethod, ProgressiveSettings};
+use super::{PhotonEstimate, PhotonKernel, ProgressiveMethod, ProgressiveSettings};
 use crate::bsdf::{Bsdf, BsdfFlags, TransportMode};
 use crate::film::FilterSampler;
 use crate::geometry::differential::{RayDifferential, SurfaceFrame};
 use crate::geometry::{Ray, SurfaceInteraction};
 use crate::math::{Color, Sampler};
+use crate::photon::differential::FootprintPhoton;
 use crate::photon::record::MAX_STORED_DEPTH;
 use crate::photon::tracer::{
-    is_specular, trace_photon_pass_with_volume, PhotonPassBuffers, PhotonPassSettings, MAX_BOUNCES,
+    is_specular, trace_photon_pass_into, trace_photon_pass_with_volume, PhotonPassBuffers, PhotonPassOutput,
+    PhotonPassSettings, MAX_BOUNCES,
 };
 use crate::photon::{EstimateSettings, Photon};
 use crate::scene::Scene;
+use crate::spatial::footprint_bvh::FootprintBvh;
 use crate::spatial::HashGrid;
 use crate::transport::emission_mis_weight;
 use crate::transport::{walk, MisConsts, SegmentEnding, SubpathState, SurfaceVertex, Vertex, Visit, WalkSettings};
@@ -257,6 +278,10 @@ pub struct ProgressiveRenderer<'s> {
     splat: SplatBuffers,
     /// Scenes with media: the pass's volume photons and their BVH ([`super::volume`]).
     volume: Option<VolumePass>,
+    /// `kernel = differential`: the pass's caustic photons with their footprints, and the
+    /// hierarchy over them (rebuilt every pass, allocations reused).
+    footprint_photons: Vec<FootprintPhoton>,
+    footprints: FootprintBvh<FootprintPhoton>,
 }
 
 /// α as used by the engine: values outside (0, 1] are clamped into it, NaN becomes 2/3 (the
@@ -369,6 +394,8 @@ impl<'s> ProgressiveRenderer<'s> {
             receivers: Vec::new(),
             splat: SplatBuffers::default(),
             volume: scene.has_media().then(VolumePass::default),
+            footprint_photons: Vec::new(),
+            footprints: FootprintBvh::build(Vec::new()),
         }
     }
 
@@ -438,16 +465,26 @@ impl<'s> ProgressiveRenderer<'s> {
 
         // Photon pass. Photon paths get one segment less than max_depth: the eye path has ≥ 1.
         let photon_settings = self.photon_pass_settings();
-        let volume = self.volume.as_mut().map(|v| &mut v.photons);
-        trace_photon_pass_with_volume(
-            scene,
-            &photon_settings,
-            pass,
-            &mut self.photons,
-            volume,
-            &mut self.photon_buffers,
-            stop,
-        )?;
+        let differential = self.settings.kernel == PhotonKernel::Differential;
+        let out = PhotonPassOutput {
+            surface: &mut self.photons,
+            volume: self.volume.as_mut().map(|v| &mut v.photons),
+            footprints: differential.then_some(&mut self.footprint_photons),
+        };
+        trace_photon_pass_into(scene, &photon_settings, pass, out, &mut self.photon_buffers, stop)?;
+        if differential {
+            // Footprints at the first pass: `differential_scale` × the photon's share, within
+            // the bounds; all three shrink with the pass schedule (module documentation).
+            let g = pass_schedule2(effective_alpha(self.settings.alpha), pass).sqrt() as f32;
+            let r = scene.radius;
+            let (lo, hi) =
+                (self.settings.differential_min_radius * r * g, self.settings.differential_max_radius * r * g);
+            let scale = self.settings.differential_scale * g;
+            for f in self.footprint_photons.iter_mut() {
+                f.scale_and_bound(scale, lo, hi);
+            }
+            self.footprints.rebuild_from(&self.footprint_photons);
+        }
         if let Some(v) = self.volume.as_mut() {
             // The volume radius follows the global schedule (d = 2, [`super::volume`]).
             let alpha = effective_alpha(self.settings.alpha);
@@ -512,6 +549,8 @@ impl<'s> ProgressiveRenderer<'s> {
             + self.receivers.capacity() * std::mem::size_of::<Receiver>()
             + self.splat.memory_bytes()
             + self.volume.as_ref().map_or(0, VolumePass::memory_bytes)
+            + self.footprint_photons.capacity() * std::mem::size_of::<FootprintPhoton>()
+            + self.footprints.memory_bytes()
     }
 
     /// Mean radius of the slots that have received photons (all slots when none has; pppm:
@@ -718,6 +757,14 @@ impl<'s> ProgressiveRenderer<'s> {
         let media = self.volume.as_ref();
         let eye_samples = eye_samples(&self.settings, self.state.width, self.state.height);
         let lookup = Lookup { photons, grid, max_depth: eye.max_depth };
+        let footprints = (self.settings.kernel == PhotonKernel::Differential).then_some(&self.footprints);
+        // The footprint photons' estimate at a visible point (β included), black without.
+        let differential = |vp: &VisiblePoint| -> Color {
+            match footprints {
+                Some(f) => vp.beta * footprint_estimate(scene, f, vp, eye.max_depth),
+                None => Color::BLACK,
+            }
+        };
         // splat: the slots' eye side and photon sums of this pass; gather: none.
         let splatted = self.settings.estimate == PhotonEstimate::Splat;
         let eye_slots = if splatted { &self.eye_slots[..] } else { &[] };
@@ -750,6 +797,7 @@ impl<'s> ProgressiveRenderer<'s> {
                             ld_pass = hit.emitted;
                             if let Some(vp) = &hit.point {
                                 ld_pass += vp.beta * direct_light(scene, &vp.si, &mut sampler);
+                                ld_pass += differential(vp);
                                 slot_r2 = radius.r2(vp, slot_r2, n[s]);
                                 let (sum, count) = estimate(slot, vp, slot_r2);
                                 phi = vp.beta * sum;
@@ -759,7 +807,8 @@ impl<'s> ProgressiveRenderer<'s> {
                         ProgressiveMethod::Sppm | ProgressiveMethod::Pppm => {
                             // `eye_samples` camera samples for emission + direct light (their
                             // mean is an unbiased pass estimate of that part); the first one's
-                            // visible point also gathers the photons.
+                            // visible point also gathers the photons (and the footprints').
+                            let mut ld_footprints = Color::BLACK;
                             for j in 0..eye_samples {
                                 // Scenes with media: [`super::volume`] (direct light included;
                                 // `estimate = splat` is refused there, `job::registry`).
@@ -776,6 +825,7 @@ impl<'s> ProgressiveRenderer<'s> {
                                 }
                                 if let Some(vp) = &hit.point {
                                     if j == 0 {
+                                        ld_footprints = differential(vp);
                                         slot_r2 = radius.r2(vp, slot_r2, n[s]);
                                         let (sum, count) = estimate(slot, vp, slot_r2);
                                         phi = vp.beta * sum;
@@ -787,6 +837,9 @@ impl<'s> ProgressiveRenderer<'s> {
                                 }
                             }
                             ld_pass /= eye_samples as f32;
+                            if ld_footprints.is_valid() {
+                                ld_pass += ld_footprints;
+                            }
                             if media.is_some() {
                                 // The volume photons' estimate of the first eye sample.
                                 ld_pass += ld_volume;
@@ -1159,6 +1212,28 @@ impl Lookup<'_> {
         });
         (sum, m)
     }
+}
+
+/// `kernel = differential`: Σ f_r(x, ω_o, ω_p) Φ_p K_p(x) over the footprint photons whose
+/// ellipse covers the visible point, with the constant kernel's photon filter ([`Receiver`]:
+/// depth, normal) and each photon's own kernel ([`FootprintPhoton::kernel`], ∫ K dA = 1);
+/// without the throughput β.
+fn footprint_estimate(scene: &Scene, bvh: &FootprintBvh<FootprintPhoton>, vp: &VisiblePoint, max_depth: u32) -> Color {
+    if bvh.is_empty() {
+        return Color::BLACK;
+    }
+    let receiver = Receiver::new(scene, vp, max_depth);
+    let bsdf: &Bsdf = &scene.bsdfs[receiver.bsdf as usize];
+    let mut sum = Color::BLACK;
+    bvh.for_each_covering(vp.si.p, |fp| {
+        let w = fp.kernel(vp.si.p);
+        if w > 0.0 {
+            if let Some(c) = receiver.contribution(bsdf, &fp.photon) {
+                sum += c * w;
+            }
+        }
+    });
+    sum
 }
 
 #[cfg(test)]

@@ -37,6 +37,10 @@
 //! | specular_threshold (specularThreshold) | 0.1 | roughness below which a surface is specular; glass always is ([`crate::photon::tracer::is_specular`]) |
 //! | hide_emitters                   | false   | camera rays pass through area emitters and do not see the environment (as Mitsuba 3's `path`) |
 //! | estimate                        | gather  | how the photons reach the visible points: `gather` (each visible point looks up the photons within its radius in a grid over the photons) or `splat` (each photon adds itself to the visible points whose radius covers it, a grid over the visible points, [`splat`]); the same photons, radii and kernel, so the same image to float summation order |
+//! | kernel                          | constant | `constant` (every photon within the radius, weight 1/(π r²)) or `differential`: the photons of caustic paths (LS+D) with photon differentials, each its own elliptical kernel over its footprint, shrinking with the pass schedule ([`engine`], "Photon differentials"); every other photon with the constant kernel. Not in scenes with media |
+//! | differential_scale              | 4       | `differential`: factor on every footprint at the first pass (1: each photon's exact share of the light's rays) |
+//! | differential_min_radius         | 0.0001  | `differential`: smallest footprint semi-axis at the first pass, relative to the scene's bounding-sphere radius |
+//! | differential_max_radius         | 0.05    | `differential`: largest footprint semi-axis at the first pass, relative to the scene radius (a footprint that is not finite gets it) |
 //! | footprint_scale                 | 0       | > 0: each visible point's initial radius is this many pixel footprints of its camera path (ray differentials through the specular chain, [`footprint`]), within [10⁻⁴, 0.05] × scene radius, shrinking with the pass schedule; 0: one global `initial_radius` |
 //!
 //! The scene loader rejects values outside these ranges (naming the parameter). Settings built
@@ -95,6 +99,27 @@ impl PhotonEstimate {
     }
 }
 
+/// The kernel the photons of a pass are estimated with at a visible point (`kernel`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PhotonKernel {
+    /// Every photon within the visible point's radius, each weighted 1/(π r²) (the constant
+    /// kernel of PPM, SPPM and PPPM).
+    Constant,
+    /// Photon differentials (Schjøth et al. 2007) for the caustic paths' photons (LS+D):
+    /// each its own elliptical kernel over its footprint, scaled by the pass schedule
+    /// ([`engine`], "Photon differentials"); every other photon with the constant kernel.
+    Differential,
+}
+
+impl PhotonKernel {
+    pub fn name(self) -> &'static str {
+        match self {
+            PhotonKernel::Constant => "constant",
+            PhotonKernel::Differential => "differential",
+        }
+    }
+}
+
 /// Settings of the progressive integrators; the table in the module documentation is the one
 /// place that lists them with their defaults.
 #[derive(Clone, Debug, PartialEq)]
@@ -119,6 +144,14 @@ pub struct ProgressiveSettings {
     pub footprint_scale: f32,
     /// Gather (default) or splat the photons ([`PhotonEstimate`]).
     pub estimate: PhotonEstimate,
+    /// Constant (default) or photon differentials ([`PhotonKernel`]).
+    pub kernel: PhotonKernel,
+    /// `differential`: factor on every footprint at the first pass.
+    pub differential_scale: f32,
+    /// `differential`: bounds of the footprints' semi-axes at the first pass, relative to the
+    /// scene radius.
+    pub differential_min_radius: f32,
+    pub differential_max_radius: f32,
 }
 
 impl ProgressiveSettings {
@@ -137,6 +170,10 @@ impl ProgressiveSettings {
             hide_emitters: false,
             footprint_scale: 0.0,
             estimate: PhotonEstimate::Gather,
+            kernel: PhotonKernel::Constant,
+            differential_scale: 4.0,
+            differential_min_radius: 1e-4,
+            differential_max_radius: 0.05,
         }
     }
 }

@@ -1,7 +1,7 @@
 //! The progressive family's parameter parser: the table in [`crate::progressive`],
 //! snake_case or the camelCase names listed there.
 
-use super::{PhotonEstimate, ProgressiveMethod, ProgressiveSettings};
+use super::{PhotonEstimate, PhotonKernel, ProgressiveMethod, ProgressiveSettings};
 use crate::scene::params::ParamSet;
 use crate::scene::SceneError;
 
@@ -55,6 +55,32 @@ impl ProgressiveSettings {
                 ))
             }
         };
+        let kernel = match p.string("kernel", d.kernel.name())?.as_str() {
+            "constant" => PhotonKernel::Constant,
+            "differential" => PhotonKernel::Differential,
+            other => {
+                return Err(p.error_at(
+                    "kernel",
+                    format!("parameter 'kernel' of {} is '{other}'; expected constant or differential", p.what()),
+                ))
+            }
+        };
+        let (differential_scale, n) = float("differential_scale", None, d.differential_scale)?;
+        if !(differential_scale > 0.0) || !differential_scale.is_finite() {
+            return Err(error(n, differential_scale, "a finite value > 0"));
+        }
+        let (differential_min_radius, n) = float("differential_min_radius", None, d.differential_min_radius)?;
+        if !(differential_min_radius > 0.0) || !differential_min_radius.is_finite() {
+            return Err(error(n, differential_min_radius, "a finite value > 0 (relative to the scene radius)"));
+        }
+        let (differential_max_radius, n) = float("differential_max_radius", None, d.differential_max_radius)?;
+        if !(differential_max_radius >= differential_min_radius) || !differential_max_radius.is_finite() {
+            return Err(error(
+                n,
+                differential_max_radius,
+                &format!("a finite value ≥ differential_min_radius ({differential_min_radius})"),
+            ));
+        }
         let passes_name = name("passes", Some("maxPasses"));
         let passes = p.int(passes_name, d.passes)?;
         if passes < -1 || passes == 0 {
@@ -90,6 +116,10 @@ impl ProgressiveSettings {
             hide_emitters: p.bool("hide_emitters", d.hide_emitters)?,
             footprint_scale,
             estimate,
+            kernel,
+            differential_scale,
+            differential_min_radius,
+            differential_max_radius,
         })
     }
 }

@@ -52,6 +52,22 @@ impl<T: Footprint> FootprintBvh<T> {
         FootprintBvh { items, nodes }
     }
 
+    /// Rebuilds the hierarchy over a copy of `items`, reusing this one's allocations (a
+    /// progressive pass rebuilds it every pass without allocating once it has reached its peak
+    /// size).
+    pub fn rebuild_from(&mut self, items: &[T])
+    where
+        T: Clone,
+    {
+        self.items.clear();
+        self.items.extend_from_slice(items);
+        self.nodes.clear();
+        self.nodes.reserve(items.len() / 2 + 1);
+        if !self.items.is_empty() {
+            build_node(&mut self.items, 0, &mut self.nodes, 0);
+        }
+    }
+
     pub fn len(&self) -> usize {
         self.items.len()
     }
@@ -183,5 +199,19 @@ mod tests {
         assert!(total > 100, "the test must exercise hits ({total})");
         let empty: FootprintBvh<Ball> = FootprintBvh::build(Vec::new());
         empty.for_each_covering(Vec3::ZERO, |_| panic!("empty"));
+        // A rebuild over other records is the hierarchy built afresh over them.
+        let mut again = bvh.clone();
+        again.rebuild_from(&balls[..700]);
+        let fresh = FootprintBvh::build(balls[..700].to_vec());
+        assert_eq!(again.items(), fresh.items());
+        for _ in 0..100 {
+            let x = Vec3::new(rng.next_1d(), rng.next_1d(), rng.next_1d() * 0.1);
+            let (mut a, mut b) = (Vec::new(), Vec::new());
+            again.for_each_covering(x, |r| a.push(r.2));
+            fresh.for_each_covering(x, |r| b.push(r.2));
+            assert_eq!(a, b);
+        }
+        again.rebuild_from(&[]);
+        again.for_each_covering(Vec3::ZERO, |_| panic!("empty after rebuild"));
     }
 }
