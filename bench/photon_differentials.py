@@ -3,6 +3,7 @@
 
   python3 bench/photon_differentials.py [--scene scenes/glass_ball_focus.xml] [--res 256]
       [--photons 250000] [--ref-factor 40] [--spp 4] [--threads 2] [--ks 15,30,60,120,250]
+      [--define ball_y=-0.7]
 
 The caustic alone is isolated exactly: every render is `photonmapper` with no final gather
 (gather_samples=0, glossy_samples=0, irradiance_cache=false), and the caustic image is the
@@ -30,6 +31,8 @@ from equal_time import read_pfm, rel_mse  # noqa: E402
 
 OUT = common.REPO_ROOT / "target" / "photon_differentials"
 BASE = "gather_samples=0,glossy_samples=0,irradiance_cache=false"
+# Scene parameters (`--define NAME=VALUE`), part of the renders' cache names.
+DEFINES: list[str] = []
 
 
 def render(binary, scene, res, spp, threads, seed, params: str, name: str):
@@ -40,6 +43,8 @@ def render(binary, scene, res, spp, threads, seed, params: str, name: str):
         return read_pfm(out), None
     cmd = [str(binary), "render", str(scene), "-D", f"res={res}", "--spp", str(spp), "--integrator",
            "photonmapper", "--seed", str(seed), "--threads", str(threads), "--quiet", "-o", str(out)]
+    for d in DEFINES:
+        cmd += ["-D", d]
     for p in filter(None, (BASE + "," + params).split(",")):
         cmd += ["-P", p]
     import time
@@ -94,12 +99,15 @@ def main() -> None:
     ap.add_argument("--ks", default="15,30,60,120,250")
     ap.add_argument("--scales", default="1,2,4,8,16")
     ap.add_argument("--binary")
+    ap.add_argument("--define", action="append", default=[], help="scene parameter NAME=VALUE (repeatable)")
     args = ap.parse_args()
+    DEFINES.extend(args.define)
     import numpy as np
 
     binary = common.ensure_caustic_binary(args.binary)
     OUT.mkdir(parents=True, exist_ok=True)
-    tag = f"{Path(args.scene).stem}_{args.res}_{args.spp}_{args.seed}"
+    tag = "_".join([Path(args.scene).stem, *(d.replace("=", "") for d in args.define), str(args.res), str(args.spp),
+                    str(args.seed)])
     common.log("renders under " + common.rel(OUT))
     run = lambda params, name: render(binary, args.scene, args.res, args.spp, args.threads, args.seed, params, f"{tag}_{name}")
     base, _ = run("caustic_photons=0", "none")

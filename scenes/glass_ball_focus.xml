@@ -10,6 +10,9 @@
     <default name="spp" value="64"/>
     <default name="res" value="256"/>
     <default name="max_depth" value="16"/>
+    <!-- The ball's height: at -0.47 the floor is at its focus; lower (e.g. -0.7) the floor cuts
+         the converging cone before the focus, a disc of light with a sharp rim. -->
+    <default name="ball_y" value="-0.47"/>
 
     <integrator type="path">
         <integer name="max_depth" value="$max_depth"/>
@@ -79,8 +82,8 @@
         <ref id="green"/>
     </shape>
 
-        <shape type="sphere" id="glass_ball">
-        <point name="center" x="0" y="-0.47" z="0"/>
+    <shape type="sphere" id="glass_ball">
+        <point name="center" x="0" y="$ball_y" z="0"/>
         <float name="radius" value="0.25"/>
         <ref id="glass"/>
     </shape>
