@@ -171,5 +171,5 @@ fn estimate_parses_and_rejects_unknown_values() {
     }
     let e = parse_integrator(r#"<integrator type="sppm"><string name="estimate" value="scatter"/></integrator>"#)
         .unwrap_err();
-    assert!(e.contains("estimate") && e.contains("scatter") && e.contains("gather or splat"), "{e}");
+    assert!(e.contains("estimate") && e.contains("scatter") && e.contains("'gather' or 'splat'"), "{e}");
 }

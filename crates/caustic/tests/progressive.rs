@@ -642,7 +642,7 @@ fn xml_parameters_parse_and_validate() {
     );
     let e = parse_integrator(r#"<integrator type="pppm"><string name="kernel" value="cone"/></integrator>"#)
         .expect_err("unknown kernel");
-    assert!(e.contains("'kernel'") && e.contains("constant or differential"), "{e}");
+    assert!(e.contains("'kernel'") && e.contains("'constant' or 'differential'"), "{e}");
     let e = parse_integrator(
         r#"<integrator type="sppm"><float name="differential_min_radius" value="0.1"/>
             <float name="differential_max_radius" value="0.01"/></integrator>"#,

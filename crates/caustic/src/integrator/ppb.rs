@@ -210,26 +210,13 @@ impl PpbSettings {
                 format!("parameter 'alpha' of {} is {alpha}; expected a value in (0, 1)", p.what()),
             ));
         }
-        let beam_type = match p.string("beam_type", "long")?.as_str() {
-            "long" => BeamType::Long,
-            "short" => BeamType::Short,
-            other => {
-                return Err(p.error_at(
-                    "beam_type",
-                    format!("parameter 'beam_type' of {} is '{other}'; expected 'long' or 'short'", p.what()),
-                ))
-            }
-        };
-        let single_scatter = match p.string("single_scattering", d.single_scatter.name())?.as_str() {
-            "nee" => SingleScatter::Nee,
-            "beams" => SingleScatter::Beams,
-            other => {
-                return Err(p.error_at(
-                    "single_scattering",
-                    format!("parameter 'single_scattering' of {} is '{other}'; expected 'nee' or 'beams'", p.what()),
-                ))
-            }
-        };
+        let beam_type =
+            p.choice("beam_type", BeamType::Long, &[("long", BeamType::Long), ("short", BeamType::Short)])?;
+        let single_scatter = p.choice(
+            "single_scattering",
+            d.single_scatter,
+            &[("nee", SingleScatter::Nee), ("beams", SingleScatter::Beams)],
+        )?;
         let specular_threshold = p.float("specular_threshold", d.specular_threshold)?;
         if !(specular_threshold >= 0.0) || !specular_threshold.is_finite() {
             return Err(p.error_at(

@@ -45,26 +45,13 @@ impl ProgressiveSettings {
         if !(footprint_scale >= 0.0) || !footprint_scale.is_finite() {
             return Err(error(n, footprint_scale, "a finite value ≥ 0 (0: one global initial radius)"));
         }
-        let estimate = match p.string("estimate", d.estimate.name())?.as_str() {
-            "gather" => PhotonEstimate::Gather,
-            "splat" => PhotonEstimate::Splat,
-            other => {
-                return Err(p.error_at(
-                    "estimate",
-                    format!("parameter 'estimate' of {} is '{other}'; expected gather or splat", p.what()),
-                ))
-            }
-        };
-        let kernel = match p.string("kernel", d.kernel.name())?.as_str() {
-            "constant" => PhotonKernel::Constant,
-            "differential" => PhotonKernel::Differential,
-            other => {
-                return Err(p.error_at(
-                    "kernel",
-                    format!("parameter 'kernel' of {} is '{other}'; expected constant or differential", p.what()),
-                ))
-            }
-        };
+        let estimate =
+            p.choice("estimate", d.estimate, &[("gather", PhotonEstimate::Gather), ("splat", PhotonEstimate::Splat)])?;
+        let kernel = p.choice(
+            "kernel",
+            d.kernel,
+            &[("constant", PhotonKernel::Constant), ("differential", PhotonKernel::Differential)],
+        )?;
         let (differential_scale, n) = float("differential_scale", None, d.differential_scale)?;
         if !(differential_scale > 0.0) || !differential_scale.is_finite() {
             return Err(error(n, differential_scale, "a finite value > 0"));

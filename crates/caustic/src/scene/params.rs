@@ -242,6 +242,26 @@ impl ParamSet {
         }
     }
 
+    /// A string parameter naming one of `options` (name, value): the value of the name given,
+    /// `default` when absent; any other name is an error that names the parameter and lists
+    /// the options, one wording for every such parameter.
+    pub fn choice<T: Copy>(&self, name: &'static str, default: T, options: &[(&str, T)]) -> Result<T, SceneError> {
+        if !self.has(name) {
+            return Ok(default);
+        }
+        let given = self.string(name, "")?;
+        if let Some((_, v)) = options.iter().find(|(n, _)| *n == given) {
+            return Ok(*v);
+        }
+        let names: Vec<String> = options.iter().map(|(n, _)| format!("'{n}'")).collect();
+        let expected = match names.split_last() {
+            Some((last, [])) => last.clone(),
+            Some((last, rest)) => format!("{} or {last}", rest.join(", ")),
+            None => "nothing".into(),
+        };
+        Err(self.error_at(name, format!("parameter '{name}' of {} is '{given}'; expected {expected}", self.what)))
+    }
+
     /// The nested plugins, in the order written, with their names, marked as used.
     pub fn plugins(&self) -> Vec<(String, &PluginSpec)> {
         self.params

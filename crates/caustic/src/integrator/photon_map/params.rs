@@ -27,33 +27,28 @@ impl PhotonMapSettings {
             }
             Ok(v)
         };
-        let kernel = match p.string("kernel", "cone")?.as_str() {
-            "constant" => Kernel::Constant,
-            "cone" => Kernel::Cone { k: 1.1 },
-            "gaussian" => Kernel::Gaussian,
-            other => {
-                return Err(p.error(format!("unknown kernel '{other}' (expected constant, cone or gaussian)")));
-            }
-        };
+        let cone = Kernel::Cone { k: 1.1 };
+        let kernel = p.choice(
+            "kernel",
+            cone,
+            &[("constant", Kernel::Constant), ("cone", cone), ("gaussian", Kernel::Gaussian)],
+        )?;
         let irrcache_quality = float("irrcache_quality", "quality", d.irrcache_quality)?;
         if !(irrcache_quality > 0.0) {
             let name = if p.has("quality") { "quality" } else { "irrcache_quality" };
             return Err(p.error(format!("{name} is {irrcache_quality}; expected a finite value > 0")));
         }
-        let volume_estimate = match p.string("volume_estimate", "bre")?.as_str() {
-            "bre" => super::VolumeEstimate::Bre,
-            "raymarch" => super::VolumeEstimate::RayMarch,
-            other => {
-                return Err(p.error(format!("unknown volume_estimate '{other}' (expected raymarch or bre)")));
-            }
-        };
-        let caustic_kernel = match p.string("caustic_kernel", "knn")?.as_str() {
-            "knn" => super::CausticKernel::Knn,
-            "differential" => super::CausticKernel::Differential,
-            other => {
-                return Err(p.error(format!("unknown caustic_kernel '{other}' (expected knn or differential)")));
-            }
-        };
+        use super::{CausticKernel, VolumeEstimate};
+        let volume_estimate = p.choice(
+            "volume_estimate",
+            VolumeEstimate::Bre,
+            &[("bre", VolumeEstimate::Bre), ("raymarch", VolumeEstimate::RayMarch)],
+        )?;
+        let caustic_kernel = p.choice(
+            "caustic_kernel",
+            CausticKernel::Knn,
+            &[("knn", CausticKernel::Knn), ("differential", CausticKernel::Differential)],
+        )?;
         let differential_scale = float("differential_scale", "differential_scale", d.differential_scale)?;
         if !(differential_scale > 0.0) {
             return Err(p.error(format!("differential_scale is {differential_scale}; expected a finite value > 0")));

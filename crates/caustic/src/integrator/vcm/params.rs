@@ -10,14 +10,11 @@ impl BidirSettings {
     /// (XML, `-P`, Python). `mode` is the type's mode; for `vcm` the `mode` parameter picks it.
     pub fn from_params(p: &ParamSet, mode: BidirMode, reads_mode: bool) -> Result<BidirSettings, SceneError> {
         let mode = if reads_mode {
-            match p.string("mode", "vcm")?.as_str() {
-                "vcm" => BidirMode::Vcm,
-                "bpm" => BidirMode::Bpm,
-                "ppm" => BidirMode::Ppm,
-                other => {
-                    return Err(p.error_at("mode", format!("unknown vcm mode '{other}' (expected vcm, bpm or ppm)")))
-                }
-            }
+            p.choice(
+                "mode",
+                BidirMode::Vcm,
+                &[("vcm", BidirMode::Vcm), ("bpm", BidirMode::Bpm), ("ppm", BidirMode::Ppm)],
+            )?
         } else {
             mode
         };
@@ -28,13 +25,7 @@ impl BidirSettings {
             hide_emitters: p.bool("hide_emitters", d.hide_emitters)?,
             ..d
         };
-        s.mis_power = match p.string("heuristic", "power")?.as_str() {
-            "power" => 2.0,
-            "balance" => 1.0,
-            other => {
-                return Err(p.error_at("heuristic", format!("unknown heuristic '{other}' (expected power or balance)")));
-            }
-        };
+        s.mis_power = p.choice("heuristic", 2.0, &[("power", 2.0), ("balance", 1.0)])?;
         if mode == BidirMode::Vcm || mode == BidirMode::Bpm || mode == BidirMode::Ppm {
             let rf = p.float("radius_factor", d.radius_factor)?;
             if !(rf > 0.0) || !rf.is_finite() {
