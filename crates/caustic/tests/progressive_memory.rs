@@ -66,13 +66,18 @@ static GLOBAL: Counting = Counting;
 
 /// The default scene at 8×8 pixels with `photons` photon paths per pass.
 fn tiny_scene(method: ProgressiveMethod, photons: u32) -> caustic::job::Loaded {
+    tiny_scene_with(method, photons, "")
+}
+
+/// [`tiny_scene`] with more integrator parameters (XML elements).
+fn tiny_scene_with(method: ProgressiveMethod, photons: u32, extra: &str) -> caustic::job::Loaded {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/cornell_caustic.xml");
     let xml = std::fs::read_to_string(&path).unwrap();
     let a = xml.find("<integrator").unwrap();
     let b = xml.find("</integrator>").unwrap() + "</integrator>".len();
     let ppm_samples = if method == ProgressiveMethod::Ppm { "<integer name=\"ppm_samples\" value=\"2\"/>" } else { "" };
     let xml = format!(
-        "{}<integrator type=\"{}\"><integer name=\"photons_per_pass\" value=\"{photons}\"/>{ppm_samples}</integrator>{}",
+        "{}<integrator type=\"{}\"><integer name=\"photons_per_pass\" value=\"{photons}\"/>{ppm_samples}{extra}</integrator>{}",
         &xml[..a],
         method.name(),
         &xml[b..]
@@ -108,10 +113,18 @@ fn peak_memory_does_not_grow_with_the_number_of_passes() {
     });
 
     let mut report = Vec::new();
-    for method in [ProgressiveMethod::Sppm, ProgressiveMethod::Ppm, ProgressiveMethod::Pppm] {
-        let scene = tiny_scene(method, 64);
+    // The three methods, and sppm with photon differentials (their footprint buffers and BVH).
+    let differential = r#"<string name="kernel" value="differential"/>"#;
+    for (method, extra) in [
+        (ProgressiveMethod::Sppm, ""),
+        (ProgressiveMethod::Ppm, ""),
+        (ProgressiveMethod::Pppm, ""),
+        (ProgressiveMethod::Sppm, differential),
+    ] {
+        let scene = tiny_scene_with(method, 64, extra);
         let settings = warm_settings(&scene);
         assert_eq!(settings.method, method);
+        let label = format!("{}{}", method.name(), if extra.is_empty() { "" } else { " (kernel = differential)" });
         // caustic's own buffers on the default pool: capacities from the settings alone.
         let mut pooled = ProgressiveEstimator::new(ProgressiveRenderer::new(&scene.scene, settings.clone(), 7), 0);
         run_to(&mut pooled, 10);
@@ -132,13 +145,13 @@ fn peak_memory_does_not_grow_with_the_number_of_passes() {
             (bytes10, bytes1000),
             (bytes10, bytes10),
             "{}: the renderer's buffers grew between pass 10 and pass 1000",
-            method.name()
+            label
         );
-        assert_eq!(bytes10, one_thread_bytes, "{}: the renderer's buffers depend on the thread count", method.name());
+        assert_eq!(bytes10, one_thread_bytes, "{}: the renderer's buffers depend on the thread count", label);
         let line = format!(
             "{}: heap before the passes {base} B; peak after pass 10 {peak10} B, after pass 1000 {peak1000} B \
              (+{} B); live after pass 10 {live10} B, after pass 1000 {live1000} B (+{} B)",
-            method.name(),
+            label,
             peak1000 as i64 - peak10 as i64,
             live1000 as i64 - live10 as i64
         );
@@ -150,7 +163,7 @@ fn peak_memory_does_not_grow_with_the_number_of_passes() {
         report.push(line);
         drop(renderer);
     }
-    assert_eq!(report.len(), 3);
+    assert_eq!(report.len(), 4);
 }
 
 fn warm_settings(scene: &caustic::job::Loaded) -> caustic::progressive::ProgressiveSettings {

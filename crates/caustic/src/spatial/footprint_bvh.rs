@@ -12,6 +12,7 @@
 //! stack (fixed, [`MAX_DEPTH`]) needs no allocation. About 0.5 nodes per record:
 //! 16 bytes per record on top of the records.
 
+use crate::math::capacity_with_headroom;
 use glam::Vec3;
 
 /// A record covering a ball.
@@ -53,16 +54,21 @@ impl<T: Footprint> FootprintBvh<T> {
     }
 
     /// Rebuilds the hierarchy over a copy of `items`, reusing this one's allocations (a
-    /// progressive pass rebuilds it every pass without allocating once it has reached its peak
-    /// size).
+    /// progressive pass rebuilds it every pass: grown with [`capacity_with_headroom`], the
+    /// buffers stop growing after the first passes whatever their counts' fluctuations).
     pub fn rebuild_from(&mut self, items: &[T])
     where
         T: Clone,
     {
-        self.items.clear();
+        fn room<U>(v: &mut Vec<U>, len: usize) {
+            v.clear();
+            if len > v.capacity() {
+                v.reserve_exact(capacity_with_headroom(len));
+            }
+        }
+        room(&mut self.items, items.len());
         self.items.extend_from_slice(items);
-        self.nodes.clear();
-        self.nodes.reserve(items.len() / 2 + 1);
+        room(&mut self.nodes, items.len() / 2 + 1);
         if !self.items.is_empty() {
             build_node(&mut self.items, 0, &mut self.nodes, 0);
         }
