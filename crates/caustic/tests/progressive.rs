@@ -554,6 +554,8 @@ fn photon_pass_with_footprints_splits_the_same_photons() {
     }
 }
 
+/// Photon differentials are not traced through media: sppm/pppm refuse `kernel = differential`
+/// and the photon mapper `caustic_kernel = differential` in a scene with media, by name.
 #[test]
 fn differential_kernel_is_refused_in_media() {
     let fog = common::fog_floor(8, true);
@@ -565,6 +567,18 @@ fn differential_kernel_is_refused_in_media() {
     assert!(e.contains("kernel = differential") && e.contains("kernel = constant"), "{e}");
     let constant = IntegratorSettings::Progressive(ProgressiveSettings::new(ProgressiveMethod::Sppm));
     assert!(caustic::job::registry::check_media(&fog.scene, &constant).is_ok());
+    // The photon mapper's caustic map alike.
+    let pm = |k| {
+        IntegratorSettings::PhotonMap(caustic::integrator::PhotonMapSettings {
+            caustic_kernel: k,
+            ..Default::default()
+        })
+    };
+    use caustic::integrator::photon_map::CausticKernel;
+    let e =
+        caustic::job::registry::check_media(&fog.scene, &pm(CausticKernel::Differential)).expect_err("photonmapper");
+    assert!(e.contains("caustic_kernel = differential") && e.contains("caustic_kernel = knn"), "{e}");
+    assert!(caustic::job::registry::check_media(&fog.scene, &pm(CausticKernel::Knn)).is_ok());
 }
 
 fn parse_integrator(body: &str) -> Result<IntegratorSettings, String> {

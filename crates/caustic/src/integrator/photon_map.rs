@@ -399,6 +399,8 @@ impl PhotonMapper {
             FootprintBvh::build(footprints)
         });
         if caustic_footprints.is_some() && media {
+            // The job layer refuses this (`job::registry::check_media`); a mapper built
+            // directly in code says what it does instead.
             maps.warnings.push(
                 "photonmapper: caustic_kernel = differential is not implemented for scenes with media; \
                  their surfaces take the k-nearest caustic estimate"

@@ -204,6 +204,11 @@ pub fn check_media(scene: &Scene, settings: &IntegratorSettings) -> Result<(), S
         ));
     }
     match settings {
+        IntegratorSettings::PhotonMap(p) if p.caustic_kernel == crate::integrator::photon_map::CausticKernel::Differential => {
+            Err("integrator 'photonmapper' with caustic_kernel = differential does not support participating media yet \
+                 (photon differentials are not traced through media); use caustic_kernel = knn"
+                .into())
+        }
         IntegratorSettings::Path(_) | IntegratorSettings::PhotonMap(_) => Ok(()),
         IntegratorSettings::Bidir(b) if b.mode == BidirMode::LightTrace => Ok(()),
         IntegratorSettings::Ppb(p) => crate::integrator::ppb::check_scene(scene, p),
