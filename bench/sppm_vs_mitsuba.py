@@ -87,6 +87,13 @@ def block_shares(img, ref, block: int = 32):
     return sorted(out, reverse=True)
 
 
+def block_rel_mse(img, ref, block: int = 32):
+    """Relative MSE of every block × block tile (rows, columns)."""
+    err = (((img - ref) ** 2) / (ref ** 2 + 1e-2)).mean(2)
+    h, w = err.shape
+    return err[: h - h % block, : w - w % block].reshape(h // block, block, w // block, block).mean(axis=(1, 3))
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--scene", required=True)
@@ -103,6 +110,9 @@ def main() -> int:
     ap.add_argument("--references-only", action="store_true")
     ap.add_argument("--caustic")
     ap.add_argument("--json")
+    ap.add_argument("--blocks-against", metavar="LABEL",
+                    help="also compare every run's 32x32-block relative MSE with this run's (issue 18: no block "
+                         "worse by more than 10 %%): the worst block ratio, and how many blocks are worse by > 10 %%")
     args = ap.parse_args()
     import numpy as np
 
@@ -172,6 +182,27 @@ def main() -> int:
         print(f"| {r['label']} | {r['spp']} | {r['wall_s']:.1f} s | {e:.3e} | {e / base:.3f} | {mean_ratio:.4f} | {top} |")
         out_rows.append({"label": r["label"], "spp": r["spp"], "wall_s": r["wall_s"], "rel_mse": e,
                          "ratio": e / base, "mean_ratio": mean_ratio, "top_blocks": shares[:4]})
+    if args.blocks_against:
+        base_row = next((r for r in rows if r["label"] == args.blocks_against), None)
+        if base_row is None:
+            raise SystemExit(f"--blocks-against: no run labelled {args.blocks_against!r}")
+        b0 = block_rel_mse(base_row["img"], ref)
+        # The reference's own noise per block (relMSE of the two parts, scaled as ref_noise).
+        noise = block_rel_mse(halves[0], halves[1]) / ((na + nb) * (1 / na + 1 / nb))
+        print(f"\n32x32 blocks against '{args.blocks_against}' (ratio of block relative MSE; 'corrected' takes "
+              f"the reference's per-block noise out of both)")
+        print("| run | worst block ratio (block) | blocks worse by > 10 % | worst corrected ratio | corrected > 10 % |")
+        print("|---|---|---|---|---|")
+        for r in rows:
+            if r is base_row:
+                continue
+            b = block_rel_mse(r["img"], ref)
+            ratio = b / np.maximum(b0, 1e-30)
+            corr = np.maximum(b - noise, 0) / np.maximum(b0 - noise, 1e-30)
+            i = np.unravel_index(int(np.argmax(ratio)), ratio.shape)
+            j = np.unravel_index(int(np.argmax(corr)), corr.shape)
+            print(f"| {r['label']} | {ratio[i]:.3f} {tuple(int(v) for v in i)} | {int((ratio > 1.1).sum())} of {ratio.size} | "
+                  f"{corr[j]:.3f} {tuple(int(v) for v in j)} | {int((corr > 1.1).sum())} |")
     if args.json:
         Path(args.json).write_text(json.dumps({"scene": name, "load": [load0, load1], "ref_noise": ref_noise,
                                                "rows": out_rows}, indent=2) + "\n")
