@@ -353,6 +353,9 @@ struct Needs {
     /// The global map leaves out the caustic paths' photons (LS+D: the caustic map holds
     /// them), so that an estimate may add both maps (the photon mapper in media scenes).
     global_excludes_caustic: bool,
+    /// With photon differentials: the caustic photons only with their footprints, not also
+    /// plain (a progressive pass uses the footprints alone).
+    footprints_only: bool,
 }
 
 /// Per-map fill state.
@@ -508,6 +511,7 @@ pub fn trace_photons(
             direct: !media,
             volume: !volume.done,
             global_excludes_caustic: media,
+            footprints_only: false,
         };
         if needs.global || needs.caustic || needs.volume {
             trace_batch(scene, settings, pass, paths, batch, needs, Emission::Unprojected, &mut buffers);
@@ -532,8 +536,14 @@ pub fn trace_photons(
             if projected_buffers.is_empty() {
                 projected_buffers = (0..chunks).map(|_| ChunkBuffer::default()).collect();
             }
-            let needs =
-                Needs { global: false, caustic: true, direct: true, volume: false, global_excludes_caustic: false };
+            let needs = Needs {
+                global: false,
+                caustic: true,
+                direct: true,
+                volume: false,
+                global_excludes_caustic: false,
+                footprints_only: false,
+            };
             let emission = Emission::Projected(map);
             trace_batch(scene, settings, pass, projected_paths, batch, needs, emission, &mut projected_buffers);
             for buf in &projected_buffers {
@@ -754,7 +764,9 @@ fn trace_path(
                 if caustic_path {
                     if needs.caustic {
                         let photon = Photon::new(si.p, wi, si.ns(), flux, depth);
-                        buf.caustic.push(photon);
+                        if !(needs.footprints_only && differential.is_some()) {
+                            buf.caustic.push(photon);
+                        }
                         if let Some(df) = &differential {
                             // A footprint that is not finite is bounded later (the largest).
                             let inf = Ellipse { major: si.dp_du, a: f32::INFINITY, b: f32::INFINITY };
@@ -960,6 +972,7 @@ pub fn trace_photon_pass_into(
         direct: false,
         volume: volume.is_some(),
         global_excludes_caustic: differentials,
+        footprints_only: true,
     };
     let mut sums = StatSums::default();
     let mut done = 0usize;
