@@ -553,13 +553,18 @@ impl PhotonMapper {
                 return Color::BLACK;
             }
             let mut e = Color::BLACK;
+            // The kernel first (most candidates of the covering query lie outside their
+            // ellipse), with the photon's normal decoded once for it and the normal test.
             bvh.for_each_covering(si.p, |fp| {
                 let p = &fp.photon;
-                if est.accepts(p, n) && p.depth() <= max_photon_depth && si.to_local(p.direction()).z > 1e-4 {
-                    let w = fp.kernel(si.p);
-                    if w > 0.0 {
-                        e += p.flux() * w;
-                    }
+                let pn = p.normal();
+                let w = fp.kernel_with(si.p, pn);
+                if w > 0.0
+                    && pn.dot(n) > est.normal_cos_min
+                    && p.depth() <= max_photon_depth
+                    && si.to_local(p.direction()).z > 1e-4
+                {
+                    e += p.flux() * w;
                 }
             });
             return d.reflectance.eval(si) * e * INV_PI;
@@ -569,14 +574,18 @@ impl PhotonMapper {
         let mut l = Color::BLACK;
         bvh.for_each_covering(si.p, |fp| {
             let p = &fp.photon;
-            let side = if both_sides { p.normal().dot(n).abs() > est.normal_cos_min } else { est.accepts(p, n) };
+            let pn = p.normal();
+            let w = fp.kernel_with(si.p, pn);
+            if !(w > 0.0) {
+                return;
+            }
+            let side = if both_sides { pn.dot(n).abs() > est.normal_cos_min } else { pn.dot(n) > est.normal_cos_min };
             if !side || p.depth() > max_photon_depth {
                 return;
             }
-            let w = fp.kernel(si.p);
             let wo = p.direction();
             let cos = si.to_local(wo).z.abs();
-            if w > 0.0 && cos > 1e-4 {
+            if cos > 1e-4 {
                 l += bsdf.eval(TransportMode::Radiance, si, wo) * p.flux() * (w / cos);
             }
         });

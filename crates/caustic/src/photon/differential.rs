@@ -218,7 +218,13 @@ impl FootprintPhoton {
     /// The footprint's axes: unit major and minor axis in the photon's tangent plane.
     #[inline]
     pub fn axes(&self) -> (Vec3, Vec3) {
-        let n = self.photon.normal();
+        self.axes_with(self.photon.normal())
+    }
+
+    /// [`FootprintPhoton::axes`] with the photon's normal `n` (`self.photon.normal()`) already
+    /// decoded.
+    #[inline]
+    fn axes_with(&self, n: Vec3) -> (Vec3, Vec3) {
         let m = decode_octahedral(self.major);
         let major = (m - n * m.dot(n)).normalize_or_zero();
         let major = if major == Vec3::ZERO { Frame::from_normal(n).s } else { major };
@@ -229,16 +235,23 @@ impl FootprintPhoton {
     /// ∫ K dA = 1 over the tangent plane; 0 outside the ellipse or farther than a from the plane.
     #[inline]
     pub fn kernel(&self, x: Vec3) -> f32 {
+        self.kernel_with(x, self.photon.normal())
+    }
+
+    /// [`FootprintPhoton::kernel`] with the photon's normal `n` (`self.photon.normal()`)
+    /// already decoded, as an estimate that also tests it has it: the same value, one decode
+    /// instead of three.
+    #[inline]
+    pub fn kernel_with(&self, x: Vec3, n: Vec3) -> f32 {
         let (a, b) = self.semi_axes();
         if !(b > 0.0) {
             return 0.0;
         }
         let v = x - self.photon.position;
-        let n = self.photon.normal();
         if v.dot(n).abs() > a {
             return 0.0;
         }
-        let (major, minor) = self.axes();
+        let (major, minor) = self.axes_with(n);
         let (u, w) = (v.dot(major) / a, v.dot(minor) / b);
         let r2 = u * u + w * w;
         if r2 >= 1.0 {

@@ -1226,6 +1226,7 @@ fn footprint_estimate(scene: &Scene, bvh: &FootprintBvh<FootprintPhoton>, vp: &V
     let bsdf: &Bsdf = &scene.bsdfs[receiver.bsdf as usize];
     let mut sum = Color::BLACK;
     bvh.for_each_covering(vp.si.p, |fp| {
+        // The kernel first: most candidates of the covering query lie outside their ellipse.
         let w = fp.kernel(vp.si.p);
         if w > 0.0 {
             if let Some(c) = receiver.contribution(bsdf, &fp.photon) {
