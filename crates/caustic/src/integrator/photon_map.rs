@@ -560,7 +560,7 @@ impl PhotonMapper {
                 let pn = p.normal();
                 let w = fp.kernel_with(si.p, pn);
                 if w > 0.0
-                    && pn.dot(n) > est.normal_cos_min
+                    && est.accepts_normal(pn, n)
                     && p.depth() <= max_photon_depth
                     && si.to_local(p.direction()).z > 1e-4
                 {
@@ -579,7 +579,7 @@ impl PhotonMapper {
             if !(w > 0.0) {
                 return;
             }
-            let side = if both_sides { pn.dot(n).abs() > est.normal_cos_min } else { pn.dot(n) > est.normal_cos_min };
+            let side = if both_sides { pn.dot(n).abs() > est.normal_cos_min } else { est.accepts_normal(pn, n) };
             if !side || p.depth() > max_photon_depth {
                 return;
             }

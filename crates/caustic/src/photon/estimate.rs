@@ -28,7 +28,13 @@ impl EstimateSettings {
     /// only counts such photons.
     #[inline]
     pub fn accepts(&self, photon: &Photon, normal: Vec3) -> bool {
-        photon.normal().dot(normal) > self.normal_cos_min
+        self.accepts_normal(photon.normal(), normal)
+    }
+
+    /// [`EstimateSettings::accepts`] with the photon's normal already decoded.
+    #[inline]
+    pub fn accepts_normal(&self, photon_normal: Vec3, normal: Vec3) -> bool {
+        photon_normal.dot(normal) > self.normal_cos_min
     }
 }
 

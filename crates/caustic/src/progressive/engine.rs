@@ -278,8 +278,9 @@ pub struct ProgressiveRenderer<'s> {
     splat: SplatBuffers,
     /// Scenes with media: the pass's volume photons and their BVH ([`super::volume`]).
     volume: Option<VolumePass>,
-    /// `kernel = differential`: the pass's caustic photons with their footprints, and the
-    /// hierarchy over them (rebuilt every pass, allocations reused).
+    /// `kernel = differential`: the tracer's buffer for the pass's caustic photons with their
+    /// footprints, and the hierarchy they are handed to (the two swap their allocations every
+    /// pass: no copy, nothing allocated once both have reached their peak size).
     footprint_photons: Vec<FootprintPhoton>,
     footprints: FootprintBvh<FootprintPhoton>,
 }
@@ -483,7 +484,7 @@ impl<'s> ProgressiveRenderer<'s> {
             for f in self.footprint_photons.iter_mut() {
                 f.scale_and_bound(scale, lo, hi);
             }
-            self.footprints.rebuild_from(&self.footprint_photons);
+            self.footprints.rebuild(&mut self.footprint_photons);
         }
         if let Some(v) = self.volume.as_mut() {
             // The volume radius follows the global schedule (d = 2, [`super::volume`]).

@@ -53,22 +53,18 @@ impl<T: Footprint> FootprintBvh<T> {
         FootprintBvh { items, nodes }
     }
 
-    /// Rebuilds the hierarchy over a copy of `items`, reusing this one's allocations (a
-    /// progressive pass rebuilds it every pass: grown with [`capacity_with_headroom`], the
-    /// buffers stop growing after the first passes whatever their counts' fluctuations).
-    pub fn rebuild_from(&mut self, items: &[T])
-    where
-        T: Clone,
-    {
-        fn room<U>(v: &mut Vec<U>, len: usize) {
-            v.clear();
-            if len > v.capacity() {
-                v.reserve_exact(capacity_with_headroom(len));
-            }
+    /// Rebuilds the hierarchy over `items`, taking them without a copy: `items` gets this
+    /// hierarchy's old record buffer back, emptied, so a progressive pass that refills it and
+    /// rebuilds every pass allocates nothing once both buffers have reached their peak size
+    /// (the node array grows with [`capacity_with_headroom`]).
+    pub fn rebuild(&mut self, items: &mut Vec<T>) {
+        std::mem::swap(&mut self.items, items);
+        items.clear();
+        self.nodes.clear();
+        let want = self.items.len() / 2 + 1;
+        if want > self.nodes.capacity() {
+            self.nodes.reserve_exact(capacity_with_headroom(want));
         }
-        room(&mut self.items, items.len());
-        self.items.extend_from_slice(items);
-        room(&mut self.nodes, items.len() / 2 + 1);
         if !self.items.is_empty() {
             build_node(&mut self.items, 0, &mut self.nodes, 0);
         }
@@ -207,7 +203,9 @@ mod tests {
         empty.for_each_covering(Vec3::ZERO, |_| panic!("empty"));
         // A rebuild over other records is the hierarchy built afresh over them.
         let mut again = bvh.clone();
-        again.rebuild_from(&balls[..700]);
+        let mut some = balls[..700].to_vec();
+        again.rebuild(&mut some);
+        assert!(some.is_empty(), "the old records come back emptied");
         let fresh = FootprintBvh::build(balls[..700].to_vec());
         assert_eq!(again.items(), fresh.items());
         for _ in 0..100 {
@@ -217,7 +215,7 @@ mod tests {
             fresh.for_each_covering(x, |r| b.push(r.2));
             assert_eq!(a, b);
         }
-        again.rebuild_from(&[]);
+        again.rebuild(&mut Vec::new());
         again.for_each_covering(Vec3::ZERO, |_| panic!("empty after rebuild"));
     }
 }
