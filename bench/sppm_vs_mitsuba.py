@@ -19,7 +19,7 @@ DRJIT_LIBLLVM_PATH pointing at a libLLVM >= 16 (see /work/shared/PEERS.md).
   timed from outside).
 
 Metrics: relative MSE (mean over pixels and channels of (x - ref)^2 / (ref^2 + 1e-2), as
-bench/equal_time.py), the ratio to Mitsuba's, the image mean ratio, and the share of each run's
+bench/equal_time.py), the ratio to Mitsuba's, RMSE, the image mean ratio, and the share of each run's
 squared relative error in the two 32x32 blocks where it is largest (the caustic's blocks on
 glass_ball_focus) with those blocks named.
 """
@@ -169,8 +169,8 @@ def main() -> int:
     base = None
     print(f"{name} {args.res}x{args.res}, {args.time:.0f} s, {args.threads} threads, load {load0:.1f} -> {load1:.1f}; "
           f"reference noise relMSE {ref_noise:.2e}")
-    print("| run | spp/passes | wall | relative MSE | / Mitsuba | mean / ref | top-2 32x32 blocks' share of the error |")
-    print("|---|---|---|---|---|---|---|")
+    print("| run | spp/passes | wall | relative MSE | / Mitsuba | RMSE | mean / ref | top-2 32x32 blocks' share of the error |")
+    print("|---|---|---|---|---|---|---|---|")
     out_rows = []
     for r in rows:
         e = rel_mse(r["img"], ref)
@@ -179,8 +179,10 @@ def main() -> int:
         shares = block_shares(r["img"], ref)
         top = f"{100 * (shares[0][0] + shares[1][0]):.0f} % {shares[0][1]} {shares[1][1]}"
         mean_ratio = float(r["img"].mean() / ref.mean())
-        print(f"| {r['label']} | {r['spp']} | {r['wall_s']:.1f} s | {e:.3e} | {e / base:.3f} | {mean_ratio:.4f} | {top} |")
-        out_rows.append({"label": r["label"], "spp": r["spp"], "wall_s": r["wall_s"], "rel_mse": e,
+        rmse = float(np.sqrt(((r["img"] - ref) ** 2).mean()))
+        print(f"| {r['label']} | {r['spp']} | {r['wall_s']:.1f} s | {e:.3e} | {e / base:.3f} | {rmse:.4f} | "
+              f"{mean_ratio:.4f} | {top} |")
+        out_rows.append({"label": r["label"], "spp": r["spp"], "wall_s": r["wall_s"], "rel_mse": e, "rmse": rmse,
                          "ratio": e / base, "mean_ratio": mean_ratio, "top_blocks": shares[:4]})
     if args.blocks_against:
         base_row = next((r for r in rows if r["label"] == args.blocks_against), None)
