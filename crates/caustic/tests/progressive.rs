@@ -183,6 +183,46 @@ fn sppm_and_pppm_converge_with_photon_differentials() {
     }
 }
 
+/// A surface rough enough for a BSDF to have a lobe but followed as specular (roughness below
+/// `specular_threshold`) shows a point light's highlight only through a light sample at that
+/// eye vertex: before the eye path took one (MIS against its BSDF sample, as the path tracer),
+/// sppm and pppm rendered this sphere black and Mitsuba's rough-dielectric test scene 8–21 %
+/// dark. The image means (the sphere's highlight) agree with the path tracer's, each from 8 192
+/// samples per pixel (the small highlight's coverage of its pixels is the noise: ≈ 1 %).
+#[test]
+fn rough_surfaces_followed_as_specular_show_point_light_highlights() {
+    let l = common::load_xml(
+        r#"<scene version="3.0.0"><integrator type="path"/>
+        <sensor type="perspective"><float name="fov" value="30"/>
+            <transform name="to_world"><lookat origin="0,0,-4" target="0,0,0" up="0,1,0"/></transform>
+            <film type="hdrfilm"><integer name="width" value="16"/><integer name="height" value="16"/></film></sensor>
+        <shape type="sphere"><bsdf type="roughconductor"><float name="alpha" value="0.08"/></bsdf></shape>
+        <emitter type="point"><point name="position" x="1" y="1" z="-3"/><rgb name="intensity" value="20"/></emitter>
+        </scene>"#,
+    )
+    .unwrap();
+    let mut l = l;
+    l.scene.filter = Filter::Box; // as render_path samples the pixel
+    let path = common::render_path(&l.scene, &l.job.integrator, 8192, 5);
+    let n = (path.len() * path[0].len() * 3) as f64;
+    let path_mean = path.iter().flatten().flatten().map(|&v| v as f64).sum::<f64>() / n;
+    assert!(path_mean > 1e-3, "the scene must show a highlight ({path_mean})");
+    for method in [ProgressiveMethod::Sppm, ProgressiveMethod::Pppm] {
+        let s = ProgressiveSettings { eye_samples: 32, ..settings(method, 1000, 0.05, -1) };
+        let mut r = ProgressiveRenderer::new(&l.scene, s, SEED);
+        for _ in 0..256 {
+            r.run_pass(None).unwrap();
+        }
+        let m = mean(&r.image());
+        let m = (m.r + m.g + m.b) as f64 / 3.0;
+        assert!(
+            (m / path_mean - 1.0).abs() < 0.03,
+            "{}: image mean {m} against the path tracer's {path_mean}",
+            method.name()
+        );
+    }
+}
+
 /// ppm keeps its eye samples for the whole render, so its per-pixel error cannot fall below
 /// their sampling error: on cornell_caustic a pixel whose 1 of `ppm_samples` rays sees the light
 /// reflected in the glass sphere stays wrong by ~60/ppm_samples, and the RMSE levels off after a

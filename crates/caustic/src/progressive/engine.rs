@@ -100,7 +100,7 @@ use crate::photon::{EstimateSettings, Photon};
 use crate::scene::Scene;
 use crate::spatial::footprint_bvh::FootprintBvh;
 use crate::spatial::HashGrid;
-use crate::transport::emission_mis_weight;
+use crate::transport::{area_emission_mis, emission_mis_weight, escaped_emission_mis, sample_light_mis};
 use crate::transport::{walk, MisConsts, SegmentEnding, SubpathState, SurfaceVertex, Vertex, Visit, WalkSettings};
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
@@ -955,7 +955,7 @@ fn trace_eye(
     let hide = eye.hide_emitters;
     let ray = if hide { crate::transport::skip_area_emitters(scene, &ray) } else { ray };
     let mut state = SubpathState { tmax: ray.tmax, ..SubpathState::new(ray.o, ray.d, Color::splat(weight)) };
-    let mut escaped = Color::BLACK;
+    let mut escaped = false;
     // The specular vertex the differential was last transferred to, scattered lazily once the
     // walk has chosen the next direction (`st.dir` at the next vertex).
     let mut pending: Option<(SurfaceFrame, SurfaceInteraction)> = None;
@@ -965,15 +965,8 @@ fn trace_eye(
         &MisConsts::NONE,
         &mut state,
         sampler,
-        |seg, st| {
-            if seg.ending != SegmentEnding::Escaped || (hide && st.path_length == 1) {
-                return;
-            }
-            for &li in &scene.infinite_lights {
-                escaped += st.throughput * scene.lights[li as usize].radiance_infinite(st.dir);
-            }
-        },
-        |v, st, _| {
+        |seg, st| escaped |= seg.ending == SegmentEnding::Escaped && !(hide && st.path_length == 1),
+        |v, st, sampler| {
             // Scenes with media take `super::volume::trace_eye`; ppm refuses them
             // (`job::registry::check_media`).
             let Vertex::Surface(SurfaceVertex { si, bsdf }) = *v else { return Visit::Stop };
@@ -987,8 +980,10 @@ fn trace_eye(
                 *r = r.transfer(t, si.ng);
                 r.o = si.p;
             }
-            if let Some(light) = scene.shapes[si.shape as usize].light.filter(|_| !(hide && st.path_length == 1)) {
-                hit.emitted += st.throughput * scene.lights[light as usize].radiance_area(si.ng, si, -st.dir);
+            if !(hide && st.path_length == 1) {
+                // MIS-weighted against the light sample of the previous (rough specular)
+                // vertex; 1 after the camera or a delta lobe.
+                hit.emitted += area_emission_mis(scene, si, st);
             }
             if st.path_length >= eye.max_depth || st.path_length >= MAX_BOUNCES {
                 return Visit::Stop;
@@ -999,6 +994,14 @@ fn trace_eye(
                 hit.point = Some(VisiblePoint { si: *si, beta: st.throughput, depth: st.path_length, footprint });
                 return Visit::Stop;
             }
+            if bsdf.flags().has_smooth() {
+                // A rough surface followed as specular (roughness below the threshold): the
+                // light it reflects or refracts towards the camera by a light sample with MIS
+                // against the walk's BSDF sample, as `photonmapper` and the path tracer do;
+                // without it a point light's highlight in such a surface is lost (no BSDF
+                // sample can hit a delta light).
+                hit.emitted += st.throughput * sample_light_mis(scene, si, bsdf, sampler);
+            }
             if let Some(r) = &rd {
                 let shape = &scene.shapes[si.shape as usize];
                 pending = Some((surface_frame(shape, si, r.do_dx, r.do_dy), *si));
@@ -1006,7 +1009,11 @@ fn trace_eye(
             Visit::Continue
         },
     );
-    hit.emitted += escaped;
+    if escaped {
+        // Seen directly or through specular surfaces only: MIS-weighted against the light
+        // sample of the last rough specular vertex.
+        hit.emitted += escaped_emission_mis(scene, &state);
+    }
     hit
 }
 
