@@ -3,7 +3,11 @@
 //!
 //! **Eye side.** A camera ray follows specular surfaces ([`is_specular`], the one rule) and
 //! collects the emission it meets on the way (area lights hit directly or through specular
-//! chains, infinite lights on escape: next-event estimation cannot find those). Its first
+//! chains, infinite lights on escape: next-event estimation cannot find those). At a rough
+//! surface followed as specular (roughness below the threshold) it also takes one light
+//! sample, MIS-weighted (power heuristic) against the walk's BSDF sample, whose emission hits
+//! are weighted alike: a point light's highlight in such a surface has no other path (ppm's
+//! fixed hit points keep theirs, as they keep the rest of their eye path). Its first
 //! non-specular hit within `max_depth` is the *visible point* x, with throughput β. At x,
 //! direct light comes from next-event estimation (one light sample and one BSDF sample, MIS
 //! with the power heuristic, as in [`crate::integrator::path`]); everything else from the
