@@ -254,18 +254,39 @@ fn pack(qx: f32, qy: f32) -> u16 {
 /// Encodes a direction (any length; zero or non-finite vectors encode +z) in 16 bits. The
 /// encoder tries the four grid points around the exact octahedral coordinates and keeps the
 /// one whose decoded direction is closest (the "precise" variant of Cigolle et al.).
+///
+/// The four candidates are decoded side by side, one SIMD lane each, with the operations of
+/// [`decode_octahedral`] in the same order (IEEE division, square root and reciprocal are
+/// exactly rounded in every lane), so the choice is bit-identical to decoding them one by one
+/// (test `lane_wise_encoding_is_the_scalar_encoding`) at a fraction of the cost: photon
+/// storage encodes two directions per photon and was 8–10 % of an sppm pass.
 pub fn encode_octahedral(v: Vec3) -> u16 {
+    use glam::Vec4;
     let v = if v.is_finite() && v.length_squared() > 0.0 { v.normalize() } else { Vec3::Z };
     let p = octahedral_wrap(v) * 127.0;
     let (x0, y0) = (p.x.floor().clamp(-127.0, 127.0), p.y.floor().clamp(-127.0, 127.0));
+    // Lanes: (0, 0), (1, 0), (0, 1), (1, 1) grid steps from (x0, y0).
+    let limit = Vec4::splat(127.0);
+    let qx = (Vec4::splat(x0) + Vec4::new(0.0, 1.0, 0.0, 1.0)).min(limit);
+    let qy = (Vec4::splat(y0) + Vec4::new(0.0, 0.0, 1.0, 1.0)).min(limit);
+    // octahedral_unwrap of (qx, qy) / 127, lane by lane.
+    let (px, py) = (qx / 127.0, qy / 127.0);
+    let (ax, ay) = (px.abs(), py.abs());
+    let z = Vec4::ONE - ax - ay;
+    let upper = z.cmpge(Vec4::ZERO);
+    let sign = |x: Vec4| Vec4::select(x.cmpge(Vec4::ZERO), Vec4::ONE, Vec4::NEG_ONE);
+    let ux = Vec4::select(upper, px, (Vec4::ONE - ay) * sign(px));
+    let uy = Vec4::select(upper, py, (Vec4::ONE - ax) * sign(py));
+    // normalize(): u · (1 / √(u·u)); then the cosine to v, both dots summed x, y, z in turn.
+    let inv = Vec4::ONE / Vec4::from_array((ux * ux + uy * uy + z * z).to_array().map(f32::sqrt));
+    let cos = (ux * inv) * v.x + (uy * inv) * v.y + (z * inv) * v.z;
+    let (qx, qy, cos) = (qx.to_array(), qy.to_array(), cos.to_array());
     let mut best = pack(x0, y0);
     let mut best_cos = f32::NEG_INFINITY;
-    for (dx, dy) in [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0)] {
-        let (qx, qy) = ((x0 + dx).min(127.0), (y0 + dy).min(127.0));
-        let c = octahedral_unwrap(Vec2::new(qx, qy) / 127.0).dot(v);
-        if c > best_cos {
-            best_cos = c;
-            best = pack(qx, qy);
+    for i in 0..4 {
+        if cos[i] > best_cos {
+            best_cos = cos[i];
+            best = pack(qx[i], qy[i]);
         }
     }
     best
@@ -281,6 +302,54 @@ pub fn decode_octahedral(e: u16) -> Vec3 {
 mod tests {
     use super::*;
     use crate::math::{warp, Sampler};
+
+    /// The encoder as first written, one candidate at a time.
+    fn encode_octahedral_scalar(v: Vec3) -> u16 {
+        let v = if v.is_finite() && v.length_squared() > 0.0 { v.normalize() } else { Vec3::Z };
+        let p = octahedral_wrap(v) * 127.0;
+        let (x0, y0) = (p.x.floor().clamp(-127.0, 127.0), p.y.floor().clamp(-127.0, 127.0));
+        let mut best = pack(x0, y0);
+        let mut best_cos = f32::NEG_INFINITY;
+        for (dx, dy) in [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0)] {
+            let (qx, qy) = ((x0 + dx).min(127.0), (y0 + dy).min(127.0));
+            let c = octahedral_unwrap(Vec2::new(qx, qy) / 127.0).dot(v);
+            if c > best_cos {
+                best_cos = c;
+                best = pack(qx, qy);
+            }
+        }
+        best
+    }
+
+    /// The SIMD encoder picks exactly the scalar one's code: for 2 M random directions, the
+    /// axes, the octants' diagonals, grid points, non-unit and degenerate vectors.
+    #[test]
+    fn lane_wise_encoding_is_the_scalar_encoding() {
+        let mut s = Sampler::new(11, 0, 0, 0);
+        let mut special = vec![Vec3::ZERO, Vec3::NAN, Vec3::INFINITY, Vec3::new(1e-30, 0.0, 0.0)];
+        for x in [-1.0f32, -0.5, 0.0, 0.5, 1.0] {
+            for y in [-1.0f32, -0.5, 0.0, 0.5, 1.0] {
+                for z in [-1.0f32, 0.0, 1.0] {
+                    special.push(Vec3::new(x, y, z));
+                }
+            }
+        }
+        for q in -127..=127 {
+            special.push(octahedral_unwrap(Vec2::new(q as f32 / 127.0, 0.3)));
+            special.push(octahedral_unwrap(Vec2::new(-0.7, q as f32 / 127.0)) * 3.0);
+        }
+        let random = (0..2_000_000).map(|i| {
+            let d = warp::square_to_uniform_sphere(s.next_2d());
+            if i % 7 == 0 {
+                d * 123.0
+            } else {
+                d
+            }
+        });
+        for v in special.into_iter().chain(random) {
+            assert_eq!(encode_octahedral(v), encode_octahedral_scalar(v), "{v:?}");
+        }
+    }
 
     #[test]
     fn photon_is_24_bytes_without_padding() {
