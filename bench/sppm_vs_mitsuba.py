@@ -109,6 +109,9 @@ def main() -> int:
     ap.add_argument("--no-mitsuba", action="store_true", help="skip the Mitsuba equal-time render")
     ap.add_argument("--references-only", action="store_true")
     ap.add_argument("--caustic")
+    ap.add_argument("--binary-for", action="append", default=[], metavar="LABEL=PATH",
+                    help="run LABEL with another caustic binary (e.g. a build of the previous commit, to "
+                         "compare both in one run)")
     ap.add_argument("--json")
     ap.add_argument("--blocks-against", metavar="LABEL",
                     help="also compare every run's 32x32-block relative MSE with this run's (issue 18: no block "
@@ -148,12 +151,13 @@ def main() -> int:
         img, spp, wall = render_mitsuba_for(mi, scene, args.time, args.mitsuba_batch, 11)
         rows.append({"label": "mitsuba path (llvm_ad_rgb)", "spp": spp, "wall_s": wall, "img": img})
     binary = common.ensure_caustic_binary(args.caustic)
+    binaries = dict(kv.split("=", 1) for kv in args.binary_for)
     for spec in args.run:
         parts = spec.split(":")
         label, integ = parts[0], parts[1]
         params = parts[2].split(",") if len(parts) > 2 and parts[2] else []
         out = work / f"{name}_{args.res}_{label}.pfm"
-        cmd = [str(binary), "render", args.scene, "-D", f"res={args.res}", "--time", str(args.time),
+        cmd = [str(binaries.get(label, binary)), "render", args.scene, "-D", f"res={args.res}", "--time", str(args.time),
                "--integrator", integ, "--seed", "7", "--quiet", "-o", str(out), "--threads", str(args.threads)]
         for kv in params:
             cmd += ["-P", kv]
@@ -169,8 +173,9 @@ def main() -> int:
     base = None
     print(f"{name} {args.res}x{args.res}, {args.time:.0f} s, {args.threads} threads, load {load0:.1f} -> {load1:.1f}; "
           f"reference noise relMSE {ref_noise:.2e}")
-    print("| run | spp/passes | wall | relative MSE | / Mitsuba | RMSE | mean / ref | top-2 32x32 blocks' share of the error |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("| run | spp/passes | wall | relative MSE | / Mitsuba | corrected | RMSE | mean / ref | top-2 32x32 blocks' "
+          "share of the error |")
+    print("|---|---|---|---|---|---|---|---|---|")
     out_rows = []
     for r in rows:
         e = rel_mse(r["img"], ref)
@@ -180,8 +185,10 @@ def main() -> int:
         top = f"{100 * (shares[0][0] + shares[1][0]):.0f} % {shares[0][1]} {shares[1][1]}"
         mean_ratio = float(r["img"].mean() / ref.mean())
         rmse = float(np.sqrt(((r["img"] - ref) ** 2).mean()))
-        print(f"| {r['label']} | {r['spp']} | {r['wall_s']:.1f} s | {e:.3e} | {e / base:.3f} | {rmse:.4f} | "
-              f"{mean_ratio:.4f} | {top} |")
+        # "corrected": the reference's own noise taken out of both errors.
+        corrected = (e - ref_noise) / (base - ref_noise) if base > ref_noise else float("nan")
+        print(f"| {r['label']} | {r['spp']} | {r['wall_s']:.1f} s | {e:.3e} | {e / base:.3f} | {corrected:.3f} | "
+              f"{rmse:.4f} | {mean_ratio:.4f} | {top} |")
         out_rows.append({"label": r["label"], "spp": r["spp"], "wall_s": r["wall_s"], "rel_mse": e, "rmse": rmse,
                          "ratio": e / base, "mean_ratio": mean_ratio, "top_blocks": shares[:4]})
     if args.blocks_against:

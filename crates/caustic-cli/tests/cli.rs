@@ -375,6 +375,7 @@ fn resume_refuses_a_changed_scene_and_foreign_files() {
         tau: vec![[0.0; 3]; 256],
         n: vec![0.0; 256],
         r2: vec![0.01; 256],
+        eye: vec![],
     };
     let ckpt = dir.join("hand.ckpt");
     checkpoint::write(&ckpt, &meta, &state).unwrap();

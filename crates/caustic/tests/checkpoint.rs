@@ -62,6 +62,12 @@ fn hand_made(method: ProgressiveMethod, w: u32, h: u32, slots: u32) -> (Checkpoi
         tau: if pppm { vec![] } else { (0..n).map(|i| [awkward(i + 1), awkward(i + 2), awkward(i + 3)]).collect() },
         n: if pppm { vec![] } else { (0..n).map(|i| awkward(i + 5)).collect() },
         r2: if pppm { vec![] } else { (0..n).map(|i| awkward(i + 6)).collect() },
+        // One entry per pixel where the camera samples are shared (sppm).
+        eye: if method != ProgressiveMethod::Sppm {
+            vec![]
+        } else {
+            (0..(w * h) as usize).map(|i| [awkward(i + 7), awkward(i + 8), awkward(i + 9), awkward(i + 10)]).collect()
+        },
     };
     (meta, state)
 }
@@ -84,6 +90,8 @@ fn assert_identical(a: &ProgressiveState, b: &ProgressiveState) {
     assert_eq!(bits3(&a.tau), bits3(&b.tau));
     assert_eq!(bits(&a.n), bits(&b.n));
     assert_eq!(bits(&a.r2), bits(&b.r2));
+    let bits4 = |v: &[[f64; 4]]| v.iter().flat_map(|c| c.map(f64::to_bits)).collect::<Vec<u64>>();
+    assert_eq!(bits4(&a.eye), bits4(&b.eye));
 }
 
 #[test]
@@ -186,9 +194,12 @@ fn arrays_inconsistent_with_the_resolution_are_refused() {
     let dir = tmpdir("lengths");
     let (meta, good) = hand_made(ProgressiveMethod::Sppm, 4, 3, 1);
     type Damage = fn(&mut ProgressiveState);
-    let cases: [(&str, Damage); 4] = [
+    let cases: [(&str, Damage); 5] = [
         ("ld has 11 entries", |s| {
             s.ld.pop();
+        }),
+        ("eye has 11 entries", |s| {
+            s.eye.pop();
         }),
         ("tau has 13 entries", |s| s.tau.push([0.0; 3])),
         ("r2 has 6 entries", |s| s.r2.truncate(6)),

@@ -223,6 +223,84 @@ fn rough_surfaces_followed_as_specular_show_point_light_highlights() {
     }
 }
 
+/// sppm with a Gaussian filter shares each camera sample's emission and direct light between
+/// the pixels its filter covers (`progressive::eye_film`). Direct light only (max_depth 2: no
+/// photon reaches the image), so the image must converge to the path tracer's, whose film
+/// splats the same filter, at every pixel — corners and edges too, where fewer pixels' samples
+/// overlap — and its per-pixel variance must be a fraction of that of each pixel keeping its
+/// own samples (a state without the shared film, as sppm renders begun before checkpoint
+/// version 6 go on). Fails with the unnormalised (Campbell) splat, whose variance is 40×
+/// higher, and without `film::BorderCorrection` (corner blocks 2–7 % dark: samples drawn
+/// outside the image, which Mitsuba's film never has).
+#[test]
+fn sppm_shares_camera_samples_between_the_pixels_of_a_gaussian_filter() {
+    let defaults = [("res", "24".to_string()), ("max_depth", "2".to_string())];
+    let l = common::load(&repo().join("scenes/cornell_caustic.xml"), &defaults);
+    assert!(matches!(l.scene.filter, Filter::Gaussian { .. }), "{:?}", l.scene.filter);
+    let path = l.render(&caustic::render::RenderOptions::new(8192, 3)).unwrap().film.image();
+    let s = ProgressiveSettings { eye_samples: 2, ..settings(ProgressiveMethod::Sppm, 1000, 0.05, 2) };
+    let passes = 256;
+    let run = |seed: u64, shared: bool| {
+        let mut r = ProgressiveRenderer::new(&l.scene, s.clone(), seed);
+        assert_eq!(r.state().eye.len(), 24 * 24);
+        if !shared {
+            let mut state = r.into_state();
+            state.eye.clear();
+            r = ProgressiveRenderer::from_state(&l.scene, s.clone(), state).unwrap();
+        }
+        for _ in 0..passes {
+            r.run_pass(None).unwrap();
+        }
+        r.image()
+    };
+    let (a, b) = (run(1, true), run(2, true));
+    let (fa, fb) = (run(1, false), run(2, false));
+    // Per-pixel variance of one render from two seeds: mean over the pixels of (a − b)²/2,
+    // relative to the pixel (+ 0.01, as relative MSE), the light's pixels and their
+    // neighbours left out (both estimators resolve its edge by sample coverage).
+    let masked = |img: &[Color]| mask_light(img, &path, 24, 24);
+    let var = |x: &[Color], y: &[Color]| {
+        let (x, y, p) = (masked(x), masked(y), masked(&path));
+        let mut sum = 0.0f64;
+        for ((x, y), p) in x.iter().zip(&y).zip(&p) {
+            for c in 0..3 {
+                sum += ((x[c] - y[c]) as f64).powi(2) / 2.0 / ((p[c] as f64).powi(2) + 1e-2);
+            }
+        }
+        sum / (3 * x.len()) as f64
+    };
+    let (v_shared, v_own) = (var(&a, &b), var(&fa, &fb));
+    assert!(v_shared < 0.5 * v_own, "shared camera samples: variance {v_shared:.3e}, per pixel {v_own:.3e}");
+    // Block means (4×4 pixels, the light's pixels masked) within 1 % of the path tracer's,
+    // corners and edges included; not the light's blocks (row 0, columns 1–4: little is left
+    // unmasked) nor the glass sphere's (3, 3) and (3, 4), where the light's image is a
+    // fraction of a pixel that both sides resolve by sample coverage (7 % apart at these
+    // counts; per pixel 42 %).
+    let skipped = [(1, 0), (2, 0), (3, 0), (4, 0), (3, 3), (3, 4)];
+    for (bx, by) in (0..6).flat_map(|y| (0..6).map(move |x| (x, y))).filter(|b| !skipped.contains(b)) {
+        let block = |img: &[Color]| {
+            let img = masked(img);
+            let mut s = 0.0f64;
+            for y in by * 4..by * 4 + 4 {
+                for x in bx * 4..bx * 4 + 4 {
+                    let c = img[y * 24 + x];
+                    s += (c.r + c.g + c.b) as f64;
+                }
+            }
+            s
+        };
+        let want = block(&path);
+        // (Each pixel's own samples are the noisier estimate: 2 %.)
+        for (label, x, y, tol) in [("shared", &a, &b, 0.01), ("per pixel", &fa, &fb, 0.02)] {
+            let got = 0.5 * (block(x) + block(y));
+            assert!(
+                (got / want - 1.0).abs() < tol,
+                "{label} camera samples, block ({bx}, {by}): sppm {got}, path tracer {want}"
+            );
+        }
+    }
+}
+
 /// ppm keeps its eye samples for the whole render, so its per-pixel error cannot fall below
 /// their sampling error: on cornell_caustic a pixel whose 1 of `ppm_samples` rays sees the light
 /// reflected in the glass sphere stays wrong by ~60/ppm_samples, and the RMSE levels off after a
@@ -489,6 +567,21 @@ fn passes_are_identical_for_any_thread_count_and_after_resume() {
         r.run_pass(None).unwrap();
         assert!(without_time(r.into_state()) == one, "{}: resumed render differs", method.name());
     }
+    // sppm with the Gaussian filter: camera samples splat across strips of rows
+    // (`progressive::eye_film`), still bit-identical for any thread count and after resume.
+    let mut gauss = load("cornell_caustic.xml");
+    gauss.filter = Filter::Gaussian { stddev: 0.5 };
+    let s = settings(ProgressiveMethod::Sppm, 3000, 0.05, 16);
+    let one = without_time(run_on(&gauss, &s, 3, 1));
+    assert_eq!(one.eye.len(), 32 * 32);
+    assert!(one.eye.iter().all(|e| e[3] > 0.0));
+    assert!(without_time(run_on(&gauss, &s, 3, 2)) == one, "gaussian sppm: 1 and 2 threads differ");
+    let mut r = ProgressiveRenderer::new(&gauss, s.clone(), SEED);
+    r.run_pass(None).unwrap();
+    r.run_pass(None).unwrap();
+    let mut r = ProgressiveRenderer::from_state(&gauss, s.clone(), r.into_state()).unwrap();
+    r.run_pass(None).unwrap();
+    assert!(without_time(r.into_state()) == one, "gaussian sppm: resumed render differs");
 }
 
 #[test]
@@ -527,6 +620,14 @@ fn from_state_rejects_mismatched_checkpoints() {
     let mut nan = state.clone();
     nan.r2[7] = f64::NAN;
     assert!(err(nan, &s).contains("radii"));
+    // A shared camera-sample film where the scene's box filter keeps samples in their pixel,
+    // or of the wrong size.
+    let sppm_state = ProgressiveRenderer::new(&scene, sppm.clone(), SEED).into_state();
+    assert!(sppm_state.eye.is_empty(), "box filter: nothing shared");
+    let shared = ProgressiveState { eye: vec![[0.0; 4]; 32 * 32], ..sppm_state.clone() };
+    assert!(err(shared, &sppm).contains("shared between pixels"));
+    let short = ProgressiveState { eye: vec![[0.0; 4]; 5], ..sppm_state };
+    assert!(err(short, &sppm).contains("'eye' has 5 entries"));
     assert!(ProgressiveRenderer::from_state(&scene, s, state).is_ok());
 }
 

@@ -181,6 +181,112 @@ impl FilterSampler {
         let (y, wy) = self.sample_1d(u.y);
         (Vec2::new(x, y), wx * wy)
     }
+
+    /// The density (per pixel unit) with which [`Self::sample_1d`] draws offset `x` along one
+    /// axis: the filter's own normalised shape for box and tent, the tabulated one for the
+    /// Gaussian.
+    #[inline]
+    fn pdf_1d(&self, x: f32) -> f32 {
+        match self.filter {
+            Filter::Box => {
+                if (-0.5..0.5).contains(&x) {
+                    1.0
+                } else {
+                    0.0
+                }
+            }
+            Filter::Tent { radius } => (1.0 - x.abs() / radius).max(0.0) / radius,
+            Filter::Gaussian { .. } => {
+                let r = self.filter.radius();
+                match &self.table {
+                    Some((dist, _)) if x.abs() <= r => dist.pdf_continuous((x + r) / (2.0 * r)) / (2.0 * r),
+                    Some(_) => 0.0,
+                    None => (x.abs() <= 0.5) as u32 as f32,
+                }
+            }
+        }
+    }
+
+    /// Σ over the pixel centres c of one axis (`0..n` pixels, centres at i + 0.5) of
+    /// [`Self::pdf_1d`]`(x − c)`.
+    #[inline]
+    fn density_1d(&self, x: f32, n: u32) -> f32 {
+        let r = self.filter.radius();
+        let lo = ((x - 0.5 - r).ceil() as i64).max(0);
+        let hi = ((x - 0.5 + r).floor() as i64).min(n as i64 - 1);
+        (lo..=hi).map(|i| self.pdf_1d(x - (i as f32 + 0.5))).sum()
+    }
+
+    /// How densely one camera sample in every pixel of a `width` × `height` image, each drawn
+    /// by [`Self::sample`] around its own pixel's centre, covers the film position `pos`:
+    /// λ(pos) = Σ_pixels p_pixel(pos) (samples per unit area). With it, any camera sample
+    /// can serve every pixel whose filter covers it: Σ_samples w_q(x) L(x) / (k λ(x)), with
+    /// w_q = [`Self::normalized_weight`] and k samples per pixel, is an unbiased estimate of
+    /// pixel q's filtered value ∫ w_q L (Campbell's theorem: E Σ g(x_s) = ∫ g k λ) — the
+    /// per-pixel estimator of filter importance sampling, but fed by the samples of all
+    /// neighbouring pixels, as Mitsuba's splatting film is. Separable, like the filter.
+    #[inline]
+    pub fn sample_density(&self, pos: Vec2, width: u32, height: u32) -> f32 {
+        self.density_1d(pos.x, width) * self.density_1d(pos.y, height)
+    }
+}
+
+/// Filter importance sampling at the image's border as Mitsuba's film measures it there.
+/// The film splats samples drawn inside the image only (`sample_border` off), so a pixel
+/// within the filter radius of an edge holds ∫_image w·L / ∫_image w; [`FilterSampler::sample`]
+/// draws offsets over the whole filter, part of them outside the image, and measures
+/// ∫ w·L / ∫ w over the plane instead (2–7 % off on the corner blocks of a 24² Cornell box).
+/// [`BorderCorrection::factor`] multiplies a sample's weight by 1_image(pos) / c(pixel), c
+/// the share of the pixel's filter inside the image (E[weight · 1_image] = c), so the
+/// estimate becomes Mitsuba's: 1 for pixels farther than the radius from every edge, 0 for
+/// a sample outside the image.
+#[derive(Clone, Debug)]
+pub struct BorderCorrection {
+    width: u32,
+    height: u32,
+    /// 1 / c per column and per row (the filter is separable).
+    inv_x: Vec<f32>,
+    inv_y: Vec<f32>,
+}
+
+impl BorderCorrection {
+    pub fn new(fs: &FilterSampler, width: u32, height: u32) -> BorderCorrection {
+        let filter = fs.filter();
+        let r = filter.radius();
+        let total = fs.integral_1d() as f64;
+        // 1 / (∫ w over the offsets that keep pixel i's samples in 0..n) · ∫ w.
+        let axis = |n: u32| -> Vec<f32> {
+            (0..n)
+                .map(|i| {
+                    let centre = i as f32 + 0.5;
+                    let (a, b) = ((-centre).max(-r), (n as f32 - centre).min(r));
+                    if filter == Filter::Box || (a <= -r && b >= r) || !(total > 0.0) {
+                        return 1.0;
+                    }
+                    let cells = 4096;
+                    let h = (b - a) as f64 / cells as f64;
+                    let inside: f64 =
+                        (0..cells).map(|k| filter.eval(a + ((k as f64 + 0.5) * h) as f32) as f64).sum::<f64>() * h;
+                    if inside > 0.0 {
+                        (total / inside) as f32
+                    } else {
+                        0.0
+                    }
+                })
+                .collect()
+        };
+        BorderCorrection { width, height, inv_x: axis(width), inv_y: axis(height) }
+    }
+
+    /// The factor for a sample of pixel (x, y) drawn at film position `pos`.
+    #[inline]
+    pub fn factor(&self, x: u32, y: u32, pos: Vec2) -> f32 {
+        let inside = pos.x >= 0.0 && pos.x < self.width as f32 && pos.y >= 0.0 && pos.y < self.height as f32;
+        match (inside, self.inv_x.get(x as usize), self.inv_y.get(y as usize)) {
+            (true, Some(fx), Some(fy)) => fx * fy,
+            _ => 0.0,
+        }
+    }
 }
 
 /// A rectangular accumulation block (a tile plus the filter's border).
@@ -449,6 +555,116 @@ mod tests {
             assert!((got0 - 1.0).abs() < 0.01, "{filter:?}: mean weight {got0}");
             assert!((got_x2 / want_x2 - 1.0).abs() < 0.01, "{filter:?}: E[x²] {got_x2} vs {want_x2}");
             assert!((got_xy / want_xy - 1.0).abs() < 0.01, "{filter:?}: E[|xy|] {got_xy} vs {want_xy}");
+        }
+    }
+
+    /// Camera samples drawn by [`FilterSampler::sample`] around every pixel of a small image
+    /// and splatted to every pixel their filter covers with weight w_q / (k λ)
+    /// ([`FilterSampler::sample_density`]) estimate each pixel's filtered value ∫ w_q L of a
+    /// non-constant signal without bias — corners and edges included, where λ sums fewer
+    /// pixels. Fails if λ counts pixels outside the image or only the sample's own pixel.
+    #[test]
+    fn samples_splatted_by_their_density_estimate_every_filtered_pixel() {
+        let signal = |p: Vec2| 1.0 + 0.5 * (0.9 * p.x).sin() + 0.02 * p.y * p.y;
+        let (w, h) = (7u32, 5u32);
+        for filter in [Filter::Gaussian { stddev: 0.5 }, Filter::Tent { radius: 1.0 }, Filter::Tent { radius: 1.6 }] {
+            let fs = FilterSampler::new(filter);
+            let r = filter.radius();
+            // Exact ∫ w_q L (midpoint rule over the support).
+            let n = 200;
+            let step = 2.0 * r / n as f32;
+            let exact: Vec<f64> = (0..w * h)
+                .map(|q| {
+                    let c = Vec2::new((q % w) as f32 + 0.5, (q / w) as f32 + 0.5);
+                    let mut s = 0.0f64;
+                    for i in 0..n {
+                        for j in 0..n {
+                            let o = Vec2::new(-r + (i as f32 + 0.5) * step, -r + (j as f32 + 0.5) * step);
+                            s += (fs.normalized_weight(o) * signal(c + o)) as f64 * (step * step) as f64;
+                        }
+                    }
+                    s
+                })
+                .collect();
+            let (k, rounds) = (2u32, 40_000u32);
+            let mut sum = vec![0.0f64; (w * h) as usize];
+            let mut rng = crate::math::Sampler::new(3, 0, 0, 0);
+            for _ in 0..rounds {
+                for p in 0..w * h {
+                    for _ in 0..k {
+                        let (o, weight) = fs.sample(rng.next_2d());
+                        let pos = Vec2::new((p % w) as f32 + 0.5, (p / w) as f32 + 0.5) + o;
+                        // The pixel's own weighted sample, as a renderer holds it: w·L.
+                        let l = weight * signal(pos);
+                        let scale = 1.0 / (weight * k as f32 * fs.sample_density(pos, w, h));
+                        if !scale.is_finite() {
+                            // weight 0 (the filter's rim): the sample carries nothing.
+                            continue;
+                        }
+                        fs.for_each_splat_pixel(pos, w as i32, (0, h as i32 - 1), |x, y, wq| {
+                            sum[(y as u32 * w + x as u32) as usize] += (l * wq * scale) as f64;
+                        });
+                    }
+                }
+            }
+            for q in 0..(w * h) as usize {
+                let got = sum[q] / rounds as f64;
+                assert!(
+                    (got / exact[q] - 1.0).abs() < 4e-3,
+                    "{filter:?}: pixel ({}, {}) estimates {got}, its filtered value is {}",
+                    q as u32 % w,
+                    q as u32 / w,
+                    exact[q]
+                );
+            }
+        }
+    }
+
+    /// Filter-sampled camera samples with the border factor measure each pixel as Mitsuba's
+    /// film does: ∫_image w·L / ∫_image w, at the corners and edges of a small image too;
+    /// without the factor the corner pixels are off by far more than the tolerance.
+    #[test]
+    fn border_correction_measures_the_pixels_mitsubas_film_holds() {
+        let signal = |p: Vec2| 0.2 + p.x * 0.3 + 0.05 * p.y * p.y;
+        let (w, h) = (6u32, 5u32);
+        for filter in [Filter::Gaussian { stddev: 0.5 }, Filter::Tent { radius: 1.5 }] {
+            let fs = FilterSampler::new(filter);
+            let border = BorderCorrection::new(&fs, w, h);
+            let r = filter.radius();
+            for (x, y) in [(0u32, 0u32), (5, 4), (2, 0), (0, 3), (3, 2)] {
+                let c = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
+                // Mitsuba's value: the filter-weighted mean of the signal over the image.
+                let (mut num, mut den) = (0.0f64, 0.0f64);
+                let n = 400;
+                let step = 2.0 * r / n as f32;
+                for i in 0..n {
+                    for j in 0..n {
+                        let o = Vec2::new(-r + (i as f32 + 0.5) * step, -r + (j as f32 + 0.5) * step);
+                        let p = c + o;
+                        if p.x < 0.0 || p.y < 0.0 || p.x >= w as f32 || p.y >= h as f32 {
+                            continue;
+                        }
+                        let wt = fs.normalized_weight(o) as f64;
+                        num += wt * signal(p) as f64;
+                        den += wt;
+                    }
+                }
+                let want = num / den;
+                let mut rng = crate::math::Sampler::new(9, x, y, 0);
+                let m = 400_000;
+                let (mut got, mut plain) = (0.0f64, 0.0f64);
+                for _ in 0..m {
+                    let (o, weight) = fs.sample(rng.next_2d());
+                    let p = c + o;
+                    got += (weight * border.factor(x, y, p) * signal(p)) as f64;
+                    plain += (weight * signal(p)) as f64;
+                }
+                let (got, plain) = (got / m as f64, plain / m as f64);
+                assert!((got / want - 1.0).abs() < 4e-3, "{filter:?} ({x}, {y}): {got} against {want}");
+                if x == 0 && y == 0 {
+                    assert!((plain / want - 1.0).abs() > 2e-2, "{filter:?}: the corner must need the factor");
+                }
+            }
         }
     }
 }

@@ -15,7 +15,11 @@
 //! sppm and pppm trace one camera ray per pixel and pass, its offset drawn from the film's
 //! reconstruction filter ([`FilterSampler`]: filter importance sampling as in pbrt-v4, so the
 //! per-pixel estimate is the same filtered pixel the path tracer's film splats — pbrt-v3's SPPM
-//! ignores the filter, which turns a Gaussian-filtered reference into a box-filtered one); ppm
+//! ignores the filter, which turns a Gaussian-filtered reference into a box-filtered one —
+//! with Mitsuba's border pixels, [`BorderCorrection`]). sppm with a filter wider than a
+//! pixel splats each camera sample's emission and direct light to every pixel its filter
+//! covers ([`super::eye_film`], Σ w·L / Σ w over all passes in the state's `eye`); only the
+//! first sample's visible point and its photons stay in the pixel. ppm
 //! traces `ppm_samples` stratified rays per pixel (warped by the same filter sampler)
 //! once, with pass key 0, and keeps those hit points (re-traced identically on resume), with a
 //! fresh NEE sample every pass.
@@ -85,12 +89,13 @@
 //! points are owned by the renderer and reused every pass; a pass allocates nothing once they
 //! have reached their peak size.
 
+use super::eye_film::{EyeFilm, FilmSample, STRIP_ROWS};
 use super::footprint::{camera_differential, initial_radius_from_footprint, pixel_footprint, scatter, surface_frame};
 use super::splat::SplatBuffers;
 use super::volume::{self, VolumePass};
 use super::{PhotonEstimate, PhotonKernel, ProgressiveMethod, ProgressiveSettings};
 use crate::bsdf::{Bsdf, BsdfFlags, TransportMode};
-use crate::film::FilterSampler;
+use crate::film::{BorderCorrection, FilterSampler};
 use crate::geometry::differential::{RayDifferential, SurfaceFrame};
 use crate::geometry::{Ray, SurfaceInteraction};
 use crate::math::{Color, Sampler};
@@ -141,6 +146,12 @@ pub struct ProgressiveState {
     /// ppm/sppm: the current radius² R² of each slot. pppm: the global radius² of the last
     /// pass (the initial one before the first pass), the same in every slot.
     pub r2: Vec<f64>,
+    /// sppm with a filter wider than a pixel: per pixel, Σ over passes of the camera
+    /// samples' emission and direct light splatted to it and of their weights,
+    /// (Σ w·L, Σ w) as a film holds them ([`super::eye_film`]); `ld` then holds the rest.
+    /// Empty where each pixel's camera samples stay in it (ppm, pppm, the box filter, sppm
+    /// renders begun before checkpoint version 6), whose `ld` holds them.
+    pub eye: Vec<[f64; 4]>,
 }
 
 impl ProgressiveState {
@@ -157,15 +168,26 @@ impl ProgressiveState {
         }
         let p = self.passes as f64;
         let ld = self.ld[slot];
+        let eye = self.eye_radiance(slot);
         match self.method {
-            ProgressiveMethod::Pppm => ld.map(|v| v / p),
+            ProgressiveMethod::Pppm => [0, 1, 2].map(|c| ld[c] / p + eye[c]),
             ProgressiveMethod::Ppm | ProgressiveMethod::Sppm => {
                 // L = ld/passes + τ/(passes·π·R²) (τ holds per-pass normalised flux).
                 let r2 = self.r2[slot];
                 let density = if r2 > 0.0 { 1.0 / (p * std::f64::consts::PI * r2) } else { 0.0 };
                 let tau = self.tau[slot];
-                [0, 1, 2].map(|c| ld[c] / p + tau[c] * density)
+                [0, 1, 2].map(|c| ld[c] / p + tau[c] * density + eye[c])
             }
+        }
+    }
+
+    /// The shared camera samples' estimate Σ w·L / Σ w at a slot (sppm has one slot per
+    /// pixel); black without [`Self::eye`].
+    #[inline]
+    pub fn eye_radiance(&self, slot: usize) -> [f64; 3] {
+        match self.eye.get(slot) {
+            Some(e) if e[3] > 0.0 => [e[0] / e[3], e[1] / e[3], e[2] / e[3]],
+            _ => [0.0; 3],
         }
     }
 
@@ -245,6 +267,8 @@ struct EyeSlot {
     hit: EyeHit,
     /// sppm/pppm: that sample's sampler after `trace_eye`, which its direct light continues.
     sampler: Sampler,
+    /// sppm/pppm: where that sample lies on the film, for [`EyeFilm`].
+    film: FilmSample,
     /// The slot's radius² for this pass.
     r2: f64,
     /// The slot's visible point in the splat's point list (`u32::MAX`: none).
@@ -274,7 +298,7 @@ pub struct ProgressiveRenderer<'s> {
     grid: HashGrid,
     photon_buffers: PhotonPassBuffers,
     /// Camera samples are drawn from the film's filter (a per-pixel estimator cannot splat).
-    filter: FilterSampler,
+    filter: PixelFilter,
     /// `estimate = splat`: the slots' eye side, the visible points' kernels and the splat's
     /// grid and sums ([`super::splat`]), reused every pass.
     eye_slots: Vec<EyeSlot>,
@@ -287,6 +311,42 @@ pub struct ProgressiveRenderer<'s> {
     /// pass: no copy, nothing allocated once both have reached their peak size).
     footprint_photons: Vec<FootprintPhoton>,
     footprints: FootprintBvh<FootprintPhoton>,
+    /// sppm with a filter wider than a pixel: the strips' buffers into which camera samples
+    /// splat their emission and direct light ([`super::eye_film`]).
+    eye_film: EyeFilm,
+}
+
+/// The film's filter as a pixel's camera samples draw it: filter importance sampling
+/// ([`FilterSampler`]) with Mitsuba's border pixels ([`BorderCorrection`]).
+#[derive(Clone, Debug)]
+struct PixelFilter {
+    sampler: FilterSampler,
+    border: BorderCorrection,
+}
+
+impl PixelFilter {
+    fn new(scene: &Scene) -> PixelFilter {
+        let sampler = FilterSampler::new(scene.filter);
+        let border = BorderCorrection::new(&sampler, scene.camera.width, scene.camera.height);
+        PixelFilter { sampler, border }
+    }
+
+    /// A sample of pixel (x, y): its film position and weight (0 outside the image).
+    #[inline]
+    fn sample(&self, x: u32, y: u32, u: Vec2) -> (Vec2, f32) {
+        let (offset, weight) = self.sampler.sample(u);
+        let pos = Vec2::new(x as f32 + 0.5, y as f32 + 0.5) + offset;
+        (pos, weight * self.border.factor(x, y, pos))
+    }
+}
+
+/// Whether a fresh render shares each camera sample's own estimate between the pixels whose
+/// filter covers it ([`super::eye_film`]): sppm with any filter but the box. Not pppm: its
+/// passes are independent so that batches rendered apart merge into exactly one render
+/// ([`crate::passes`]), and the shared estimate is a ratio over all passes, which does not
+/// split into batches. Not ppm: its hit points are fixed.
+fn shares_eye_samples(settings: &ProgressiveSettings, filter: crate::film::Filter) -> bool {
+    settings.method == ProgressiveMethod::Sppm && EyeFilm::shares(filter)
 }
 
 /// α as used by the engine: values outside (0, 1] are clamped into it, NaN becomes 2/3 (the
@@ -349,6 +409,11 @@ impl<'s> ProgressiveRenderer<'s> {
             tau: vec![[0.0; 3]; n],
             n: vec![0.0; n],
             r2: vec![radius2; n],
+            eye: if shares_eye_samples(&settings, scene.filter) {
+                vec![[0.0; 4]; width as usize * height as usize]
+            } else {
+                Vec::new()
+            },
         };
         ProgressiveRenderer::with_state(scene, settings, state)
     }
@@ -390,7 +455,7 @@ impl<'s> ProgressiveRenderer<'s> {
             state,
             fixed,
             fixed_ready: false,
-            filter: FilterSampler::new(scene.filter),
+            filter: PixelFilter::new(scene),
             photons: Vec::new(),
             sorted: Vec::new(),
             grid: HashGrid::new(),
@@ -401,6 +466,7 @@ impl<'s> ProgressiveRenderer<'s> {
             volume: scene.has_media().then(VolumePass::default),
             footprint_photons: Vec::new(),
             footprints: FootprintBvh::build(Vec::new()),
+            eye_film: EyeFilm::default(),
         }
     }
 
@@ -446,6 +512,24 @@ impl<'s> ProgressiveRenderer<'s> {
         }
         if !state.n.iter().all(|x| *x >= 0.0 && x.is_finite()) {
             return Err("the checkpoint's photon counts N are not all finite and ≥ 0".into());
+        }
+        if !state.eye.is_empty() {
+            if state.eye.len() != w as usize * h as usize {
+                return Err(format!(
+                    "the checkpoint's 'eye' has {} entries; expected {} (one per pixel) or none",
+                    state.eye.len(),
+                    w as usize * h as usize
+                ));
+            }
+            if !shares_eye_samples(&settings, scene.filter) {
+                return Err(format!(
+                    "the checkpoint's camera samples are shared between pixels, which '{}' with this scene's filter does not do",
+                    settings.method.name()
+                ));
+            }
+            if !state.eye.iter().all(|e| e.iter().all(|x| x.is_finite()) && e[3] >= 0.0) {
+                return Err("the checkpoint's shared camera-sample sums hold non-finite or negative weights".into());
+            }
         }
         if !state.r2.iter().all(|x| *x > 0.0 && x.is_finite()) {
             return Err("the checkpoint's radii are not all finite and > 0".into());
@@ -556,6 +640,7 @@ impl<'s> ProgressiveRenderer<'s> {
             + self.volume.as_ref().map_or(0, VolumePass::memory_bytes)
             + self.footprint_photons.capacity() * std::mem::size_of::<FootprintPhoton>()
             + self.footprints.memory_bytes()
+            + self.eye_film.memory_bytes()
     }
 
     /// Mean radius of the slots that have received photons (all slots when none has; pppm:
@@ -592,9 +677,13 @@ impl<'s> ProgressiveRenderer<'s> {
                 let mut sampler = Sampler::new(seed, 0, pixel as u32, EYE_KEY | s as u32);
                 // Stratified in the unit square, then warped by the filter's inverse CDF (which
                 // keeps the strata).
-                let (offset, weight) = filter.sample(stratified(s, k, sampler.next_2d()));
+                let (pos, weight) = filter.sample(x, y, stratified(s, k, sampler.next_2d()));
                 let lens = sampler.next_2d();
-                let pos = Vec2::new(x as f32 + 0.5, y as f32 + 0.5) + offset;
+                if weight == 0.0 {
+                    // Outside the image ([`BorderCorrection`]): no hit point.
+                    *hit = EyeHit::default();
+                    continue;
+                }
                 let ray = scene.camera.generate_ray(pos, lens);
                 let rd = eye.footprints.then(|| camera_differential(&scene.camera, pos, lens));
                 *hit = trace_eye(scene, eye, ray, rd, weight, &mut sampler);
@@ -622,7 +711,13 @@ impl<'s> ProgressiveRenderer<'s> {
         let radius = SlotRadius::new(scene, &self.settings, &self.state, eye, pass);
         let n_slots = self.state.slots();
         if self.eye_slots.len() != n_slots {
-            let blank = EyeSlot { hit: EyeHit::default(), sampler: Sampler::new(0, 0, 0, 0), r2: 0.0, point: u32::MAX };
+            let blank = EyeSlot {
+                hit: EyeHit::default(),
+                sampler: Sampler::new(0, 0, 0, 0),
+                film: FilmSample::default(),
+                r2: 0.0,
+                point: u32::MAX,
+            };
             self.eye_slots.resize(n_slots, blank);
         }
         let (fixed, filter, st) = (&self.fixed[..], &self.filter, &self.state);
@@ -633,8 +728,9 @@ impl<'s> ProgressiveRenderer<'s> {
                 let vp = match method {
                     ProgressiveMethod::Ppm => fixed[slot].point,
                     ProgressiveMethod::Sppm | ProgressiveMethod::Pppm => {
-                        let (hit, sampler, _) = trace_camera_sample(scene, eye, filter, seed, pass, w, pixel, 0, None);
-                        (e.hit, e.sampler) = (hit, sampler);
+                        let (hit, sampler, _, film) =
+                            trace_camera_sample(scene, eye, filter, seed, pass, w, pixel, 0, None);
+                        (e.hit, e.sampler, e.film) = (hit, sampler, film);
                         hit.point
                     }
                 };
@@ -784,111 +880,138 @@ impl<'s> ProgressiveRenderer<'s> {
                 None => lookup.gather(scene, vp, r2),
             }
         };
+        // sppm with a filter wider than a pixel: the camera samples' own part goes to the
+        // strips' buffers ([`super::eye_film`]) and from there into every pixel it serves.
+        let h = self.state.height;
+        let shared = !self.state.eye.is_empty();
+        let strips = self.eye_film.clear(filter.sampler.filter(), w, h, shared);
+        let strip_slots = STRIP_ROWS as usize * w as usize * k;
         let st = &mut self.state;
-        (st.ld.par_chunks_mut(k), st.tau.par_chunks_mut(k), st.n.par_chunks_mut(k), st.r2.par_chunks_mut(k))
+        (
+            st.ld.par_chunks_mut(strip_slots),
+            st.tau.par_chunks_mut(strip_slots),
+            st.n.par_chunks_mut(strip_slots),
+            st.r2.par_chunks_mut(strip_slots),
+            strips.par_iter_mut(),
+        )
             .into_par_iter()
             .enumerate()
-            .for_each(|(pixel, (ld, tau, n, r2))| {
-                for s in 0..k {
-                    let slot = pixel * k + s;
-                    let mut slot_r2 = if method == ProgressiveMethod::Pppm { pass_r2 } else { r2[s] };
-                    let mut ld_pass = Color::BLACK;
-                    let mut ld_volume = Color::BLACK;
-                    let (mut phi, mut m) = (Color::BLACK, 0u32);
-                    match method {
-                        ProgressiveMethod::Ppm => {
-                            let hit = &fixed[slot];
-                            let mut sampler = Sampler::new(seed, pass, slot as u32, NEE_KEY);
-                            ld_pass = hit.emitted;
-                            if let Some(vp) = &hit.point {
-                                ld_pass += vp.beta * direct_light(scene, &vp.si, &mut sampler);
-                                ld_pass += differential(vp);
-                                slot_r2 = radius.r2(vp, slot_r2, n[s]);
-                                let (sum, count) = estimate(slot, vp, slot_r2);
-                                phi = vp.beta * sum;
-                                m = count;
-                            }
-                        }
-                        ProgressiveMethod::Sppm | ProgressiveMethod::Pppm => {
-                            // `eye_samples` camera samples for emission + direct light (their
-                            // mean is an unbiased pass estimate of that part); the first one's
-                            // visible point also gathers the photons (and the footprints').
-                            let mut ld_footprints = Color::BLACK;
-                            for j in 0..eye_samples {
-                                // Scenes with media: [`super::volume`] (direct light included;
-                                // `estimate = splat` is refused there, `job::registry`).
-                                let (hit, mut sampler, v) = match eye_slots.get(slot) {
-                                    Some(e) if j == 0 && media.is_none() => (e.hit, e.sampler.clone(), Color::BLACK),
-                                    _ => trace_camera_sample(scene, eye, filter, seed, pass, w, pixel, j, media),
-                                };
-                                if v.is_valid() {
-                                    ld_volume += v;
-                                }
-                                let mut l = hit.emitted;
-                                if let Some(vp) = hit.point.as_ref().filter(|_| media.is_none()) {
-                                    l += vp.beta * direct_light(scene, &vp.si, &mut sampler);
-                                }
+            .for_each(|(strip_index, (ld, tau, n, r2, strip))| {
+                let first_pixel = strip_index * STRIP_ROWS as usize * w as usize;
+                for (i, (((ld, tau), n), r2)) in
+                    ld.chunks_mut(k).zip(tau.chunks_mut(k)).zip(n.chunks_mut(k)).zip(r2.chunks_mut(k)).enumerate()
+                {
+                    let pixel = first_pixel + i;
+                    for s in 0..k {
+                        let slot = pixel * k + s;
+                        let mut slot_r2 = if method == ProgressiveMethod::Pppm { pass_r2 } else { r2[s] };
+                        let mut ld_pass = Color::BLACK;
+                        let mut ld_volume = Color::BLACK;
+                        let (mut phi, mut m) = (Color::BLACK, 0u32);
+                        match method {
+                            ProgressiveMethod::Ppm => {
+                                let hit = &fixed[slot];
+                                let mut sampler = Sampler::new(seed, pass, slot as u32, NEE_KEY);
+                                ld_pass = hit.emitted;
                                 if let Some(vp) = &hit.point {
-                                    if j == 0 {
-                                        ld_footprints = differential(vp);
-                                        slot_r2 = radius.r2(vp, slot_r2, n[s]);
-                                        let (sum, count) = estimate(slot, vp, slot_r2);
-                                        phi = vp.beta * sum;
-                                        m = count;
+                                    ld_pass += vp.beta * direct_light(scene, &vp.si, &mut sampler);
+                                    ld_pass += differential(vp);
+                                    slot_r2 = radius.r2(vp, slot_r2, n[s]);
+                                    let (sum, count) = estimate(slot, vp, slot_r2);
+                                    phi = vp.beta * sum;
+                                    m = count;
+                                }
+                            }
+                            ProgressiveMethod::Sppm | ProgressiveMethod::Pppm => {
+                                // `eye_samples` camera samples for emission + direct light (their
+                                // mean is an unbiased pass estimate of that part); the first one's
+                                // visible point also gathers the photons (and the footprints').
+                                let mut ld_footprints = Color::BLACK;
+                                for j in 0..eye_samples {
+                                    // Scenes with media: [`super::volume`] (direct light included;
+                                    // `estimate = splat` is refused there, `job::registry`).
+                                    let (hit, mut sampler, v, film) = match eye_slots.get(slot) {
+                                        Some(e) if j == 0 && media.is_none() => {
+                                            (e.hit, e.sampler.clone(), Color::BLACK, e.film)
+                                        }
+                                        _ => trace_camera_sample(scene, eye, filter, seed, pass, w, pixel, j, media),
+                                    };
+                                    if v.is_valid() {
+                                        ld_volume += v;
+                                    }
+                                    let mut l = hit.emitted;
+                                    if let Some(vp) = hit.point.as_ref().filter(|_| media.is_none()) {
+                                        l += vp.beta * direct_light(scene, &vp.si, &mut sampler);
+                                    }
+                                    if let Some(vp) = &hit.point {
+                                        if j == 0 {
+                                            ld_footprints = differential(vp);
+                                            slot_r2 = radius.r2(vp, slot_r2, n[s]);
+                                            let (sum, count) = estimate(slot, vp, slot_r2);
+                                            phi = vp.beta * sum;
+                                            m = count;
+                                        }
+                                    }
+                                    if l.is_valid() {
+                                        if shared {
+                                            strip.splat(&filter.sampler, film, l, w, h);
+                                        } else {
+                                            ld_pass += l;
+                                        }
                                     }
                                 }
-                                if l.is_valid() {
-                                    ld_pass += l;
+                                ld_pass /= eye_samples as f32;
+                                if ld_footprints.is_valid() {
+                                    ld_pass += ld_footprints;
+                                }
+                                if media.is_some() {
+                                    // The volume photons' estimate of the first eye sample.
+                                    ld_pass += ld_volume;
                                 }
                             }
-                            ld_pass /= eye_samples as f32;
-                            if ld_footprints.is_valid() {
-                                ld_pass += ld_footprints;
-                            }
-                            if media.is_some() {
-                                // The volume photons' estimate of the first eye sample.
-                                ld_pass += ld_volume;
-                            }
                         }
-                    }
-                    // NaN, infinite or negative contributions never reach the state.
-                    let ld_pass = if ld_pass.is_valid() { ld_pass } else { Color::BLACK };
-                    let phi = if phi.is_valid() { phi } else { Color::BLACK };
-                    match method {
-                        ProgressiveMethod::Pppm => {
-                            // Knaus & Zwicker 2011, eq. 9 with a constant kernel: Φ/(π r_i²).
-                            let density = 1.0 / (std::f64::consts::PI * slot_r2);
-                            for c in 0..3 {
-                                ld[s][c] += ld_pass[c] as f64 + phi[c] as f64 * density;
-                            }
-                            r2[s] = slot_r2;
-                        }
-                        ProgressiveMethod::Ppm | ProgressiveMethod::Sppm => {
-                            for c in 0..3 {
-                                ld[s][c] += ld_pass[c] as f64;
-                            }
-                            // The footprint radius of a slot that has not received photons yet.
-                            r2[s] = slot_r2;
-                            let mut scale = 1.0;
-                            if m > 0 {
-                                // Hachisuka et al. 2008, eqs. 7–11: N' = N + αM,
-                                // R'² = R²·N'/(N + M), τ' = (τ + Φ)·R'²/R².
-                                let m = m as f64;
-                                let n_new = n[s] + alpha * m;
-                                let r2_new = r2[s] * n_new / (n[s] + m);
-                                if r2_new > 0.0 && r2_new.is_finite() {
-                                    scale = r2_new / r2[s];
-                                    n[s] = n_new;
-                                    r2[s] = r2_new;
+                        // NaN, infinite or negative contributions never reach the state.
+                        let ld_pass = if ld_pass.is_valid() { ld_pass } else { Color::BLACK };
+                        let phi = if phi.is_valid() { phi } else { Color::BLACK };
+                        match method {
+                            ProgressiveMethod::Pppm => {
+                                // Knaus & Zwicker 2011, eq. 9 with a constant kernel: Φ/(π r_i²).
+                                let density = 1.0 / (std::f64::consts::PI * slot_r2);
+                                for c in 0..3 {
+                                    ld[s][c] += ld_pass[c] as f64 + phi[c] as f64 * density;
                                 }
+                                r2[s] = slot_r2;
                             }
-                            for c in 0..3 {
-                                tau[s][c] = (tau[s][c] + phi[c] as f64) * scale;
+                            ProgressiveMethod::Ppm | ProgressiveMethod::Sppm => {
+                                for c in 0..3 {
+                                    ld[s][c] += ld_pass[c] as f64;
+                                }
+                                // The footprint radius of a slot that has not received photons yet.
+                                r2[s] = slot_r2;
+                                let mut scale = 1.0;
+                                if m > 0 {
+                                    // Hachisuka et al. 2008, eqs. 7–11: N' = N + αM,
+                                    // R'² = R²·N'/(N + M), τ' = (τ + Φ)·R'²/R².
+                                    let m = m as f64;
+                                    let n_new = n[s] + alpha * m;
+                                    let r2_new = r2[s] * n_new / (n[s] + m);
+                                    if r2_new > 0.0 && r2_new.is_finite() {
+                                        scale = r2_new / r2[s];
+                                        n[s] = n_new;
+                                        r2[s] = r2_new;
+                                    }
+                                }
+                                for c in 0..3 {
+                                    tau[s][c] = (tau[s][c] + phi[c] as f64) * scale;
+                                }
                             }
                         }
                     }
                 }
             });
+        if shared {
+            self.eye_film.add_to(&mut self.state.eye);
+        }
     }
 }
 
@@ -1120,19 +1243,22 @@ impl SlotRadius {
 fn trace_camera_sample(
     scene: &Scene,
     eye: &EyeSettings,
-    filter: &FilterSampler,
+    filter: &PixelFilter,
     seed: u64,
     pass: u32,
     width: u32,
     pixel: usize,
     j: u32,
     media: Option<&VolumePass>,
-) -> (EyeHit, Sampler, Color) {
+) -> (EyeHit, Sampler, Color, FilmSample) {
     let (x, y) = (pixel as u32 % width, pixel as u32 / width);
     let mut sampler = Sampler::new(seed, pass, pixel as u32, EYE_KEY | j);
-    let (offset, weight) = filter.sample(sampler.next_2d());
-    let pos = Vec2::new(x as f32 + 0.5, y as f32 + 0.5) + offset;
+    let (pos, weight) = filter.sample(x, y, sampler.next_2d());
     let lens = sampler.next_2d();
+    if weight == 0.0 {
+        // Outside the image ([`BorderCorrection`]): the sample measures nothing.
+        return (EyeHit::default(), sampler, Color::BLACK, FilmSample { pos, weight });
+    }
     let ray = scene.camera.generate_ray(pos, lens);
     let (hit, v) = match media {
         Some(vp) => volume::trace_eye(scene, eye, ray, weight, &mut sampler, vp, j == 0),
@@ -1141,7 +1267,7 @@ fn trace_camera_sample(
             (trace_eye(scene, eye, ray, rd, weight, &mut sampler), Color::BLACK)
         }
     };
-    (hit, sampler, v)
+    (hit, sampler, v, FilmSample { pos, weight })
 }
 
 /// The photon kernel at one visible point, the one function the gather and the splat share:

@@ -54,6 +54,7 @@
 
 pub mod checkpoint;
 pub mod engine;
+mod eye_film;
 pub mod footprint;
 mod params;
 pub mod splat;
