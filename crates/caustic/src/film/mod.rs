@@ -239,7 +239,9 @@ impl FilterSampler {
 /// [`BorderCorrection::factor`] multiplies a sample's weight by 1_image(pos) / c(pixel), c
 /// the share of the pixel's filter inside the image (E[weight · 1_image] = c), so the
 /// estimate becomes Mitsuba's: 1 for pixels farther than the radius from every edge, 0 for
-/// a sample outside the image.
+/// a sample outside the image. Light-tracing splats (always inside the image) take 1 / c
+/// ([`BorderCorrection::pixel_factor`]). Used by every estimator that samples the filter
+/// (the progressive family, the bidirectional family, ppb).
 #[derive(Clone, Debug)]
 pub struct BorderCorrection {
     width: u32,
@@ -276,6 +278,16 @@ impl BorderCorrection {
                 .collect()
         };
         BorderCorrection { width, height, inv_x: axis(width), inv_y: axis(height) }
+    }
+
+    /// 1 / c of pixel (x, y): the factor of a sample known to lie inside the image (a
+    /// light-tracing splat at the pixel, weighted by [`FilterSampler::normalized_weight`]).
+    #[inline]
+    pub fn pixel_factor(&self, x: u32, y: u32) -> f32 {
+        match (self.inv_x.get(x as usize), self.inv_y.get(y as usize)) {
+            (Some(fx), Some(fy)) => fx * fy,
+            _ => 0.0,
+        }
     }
 
     /// The factor for a sample of pixel (x, y) drawn at film position `pos`.

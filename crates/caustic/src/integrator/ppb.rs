@@ -85,7 +85,7 @@
 //! | hide_emitters               | false  | camera rays do not see emitters directly |
 
 use crate::bsdf::{Bsdf, BsdfFlags, TransportMode};
-use crate::film::FilterSampler;
+use crate::film::{BorderCorrection, FilterSampler};
 use crate::geometry::SurfaceInteraction;
 use crate::math::{Color, Sampler};
 use crate::medium::MediumKind;
@@ -522,6 +522,8 @@ pub struct PpbRenderer<'s> {
     next: u32,
     first: u32,
     filter: FilterSampler,
+    /// Mitsuba's border pixels for the filter-sampled camera rays.
+    border: BorderCorrection,
     /// Longest of the beams and query segments that escape in an unbounded medium.
     cap: f32,
     /// Beams stored over the passes done (for reports).
@@ -542,6 +544,7 @@ impl<'s> PpbRenderer<'s> {
             next: 0,
             first: 0,
             filter: FilterSampler::new(scene.filter),
+            border: BorderCorrection::new(&FilterSampler::new(scene.filter), scene.camera.width, scene.camera.height),
             cap,
             beams_stored: 0,
             beam_bytes: 0,
@@ -584,7 +587,7 @@ impl<'s> PpbRenderer<'s> {
         self.beam_bytes = light.media.iter().map(MediumBeams::memory_bytes).sum();
         let scene = self.scene;
         let w = scene.camera.width;
-        let filter = &self.filter;
+        let (filter, border) = (&self.filter, &self.border);
         let eye = Eye { renderer: self, light: &light, r_beam, r_surface };
         let images: Vec<Color> = (0..self.sums.len())
             .into_par_iter()
@@ -593,6 +596,11 @@ impl<'s> PpbRenderer<'s> {
                 let (offset, weight) = filter.sample(sampler.next_2d());
                 let (x, y) = (pixel as u32 % w, pixel as u32 / w);
                 let pos = Vec2::new(x as f32 + 0.5, y as f32 + 0.5) + offset;
+                let weight = weight * border.factor(x, y, pos);
+                if weight == 0.0 {
+                    // Outside the image (`film::BorderCorrection`): the sample measures nothing.
+                    return Color::BLACK;
+                }
                 let ray = scene.camera.generate_ray(pos, sampler.next_2d());
                 let l = eye.radiance(ray.o, ray.d, ray.tmax, weight, &mut sampler);
                 if l.is_valid() {

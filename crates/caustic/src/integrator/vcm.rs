@@ -78,7 +78,7 @@ mod params;
 mod techniques;
 
 use crate::bsdf::{Bsdf, TransportMode};
-use crate::film::{Film, FilterSampler};
+use crate::film::{BorderCorrection, Film, FilterSampler};
 use crate::geometry::SurfaceInteraction;
 use crate::light::Light;
 use crate::math::{Color, Sampler, Transform};
@@ -234,6 +234,8 @@ pub struct BidirRenderer<'a> {
     pub settings: BidirSettings,
     world_to_camera: Transform,
     filter: FilterSampler,
+    /// Mitsuba's border pixels for the filter-sampled camera paths and the splats.
+    border: BorderCorrection,
     max_length: u32,
     base_radius: f32,
     chunks: Vec<LightChunk>,
@@ -262,6 +264,7 @@ impl<'a> BidirRenderer<'a> {
             scene,
             world_to_camera: scene.camera.to_world.inverse(),
             filter: FilterSampler::new(scene.filter),
+            border: BorderCorrection::new(&FilterSampler::new(scene.filter), scene.camera.width, scene.camera.height),
             max_length,
             base_radius: settings.radius_factor * scene.radius,
             settings,
@@ -439,7 +442,7 @@ impl<'a> BidirRenderer<'a> {
         // Light-tracing splats: bands of rows in parallel, each in chunk order (the same
         // sums for any thread count).
         let (w, h) = (self.scene.camera.width as i32, self.scene.camera.height as i32);
-        let filter = &self.filter;
+        let (filter, border) = (&self.filter, &self.border);
         let chunks = &self.chunks;
         self.invalid_samples += chunks.iter().map(|c| c.invalid).sum::<u64>();
         let band_len = SPLAT_BAND * w as usize;
@@ -450,7 +453,7 @@ impl<'a> BidirRenderer<'a> {
                 let Some(splats) = chunk.splats.get(band) else { continue };
                 for &(pos, l) in splats {
                     filter.for_each_splat_pixel(pos, w, (row0, row1), |x, y, wgt| {
-                        let wgt = wgt as f64;
+                        let wgt = (wgt * border.pixel_factor(x as u32, y as u32)) as f64;
                         let a = &mut rows[((y - row0) * w + x) as usize];
                         a[0] += wgt * l.r as f64;
                         a[1] += wgt * l.g as f64;
@@ -772,6 +775,7 @@ impl Ctx<'_, '_> {
         let mut sampler = Sampler::new(seed, it, pixel, 0);
         let (offset, fw) = self.r.filter.sample(sampler.next_2d());
         let pos = Vec2::new(x as f32 + 0.5, y as f32 + 0.5) + offset;
+        let fw = fw * self.r.border.factor(x, y, pos);
         let lens = sampler.next_2d();
         let ray = cam.generate_ray(pos, lens);
         let Some((camera_pdf_w, finite)) = cam.ray_density(ray.d) else { return Color::BLACK };
