@@ -301,6 +301,33 @@ impl BorderCorrection {
     }
 }
 
+/// The film's filter as a pixel's camera samples draw it: filter importance sampling
+/// ([`FilterSampler`]) with Mitsuba's border pixels ([`BorderCorrection`]), for every
+/// estimator that samples the filter per pixel (the progressive family, the bidirectional
+/// family, ppb).
+#[derive(Clone, Debug)]
+pub struct PixelFilter {
+    pub sampler: FilterSampler,
+    pub border: BorderCorrection,
+}
+
+impl PixelFilter {
+    pub fn new(filter: Filter, width: u32, height: u32) -> PixelFilter {
+        let sampler = FilterSampler::new(filter);
+        let border = BorderCorrection::new(&sampler, width, height);
+        PixelFilter { sampler, border }
+    }
+
+    /// A sample of pixel (x, y) from the 2D sample `u`: its film position and weight (0
+    /// outside the image).
+    #[inline]
+    pub fn sample(&self, x: u32, y: u32, u: Vec2) -> (Vec2, f32) {
+        let (offset, weight) = self.sampler.sample(u);
+        let pos = Vec2::new(x as f32 + 0.5, y as f32 + 0.5) + offset;
+        (pos, weight * self.border.factor(x, y, pos))
+    }
+}
+
 /// A rectangular accumulation block (a tile plus the filter's border).
 #[derive(Clone, Debug)]
 pub struct Block {

@@ -85,7 +85,7 @@
 //! | hide_emitters               | false  | camera rays do not see emitters directly |
 
 use crate::bsdf::{Bsdf, BsdfFlags, TransportMode};
-use crate::film::{BorderCorrection, FilterSampler};
+use crate::film::PixelFilter;
 use crate::geometry::SurfaceInteraction;
 use crate::math::{Color, Sampler};
 use crate::medium::MediumKind;
@@ -100,7 +100,7 @@ use crate::transport::{
     next_event_in, sample_emission, walk, LightStrategy, MisConsts, NeeOrigin, Roulette, SubpathState, Vertex, Visit,
     WalkSettings,
 };
-use glam::{Vec2, Vec3};
+use glam::Vec3;
 use rayon::prelude::*;
 
 /// Short or long photon beams (module documentation).
@@ -521,9 +521,8 @@ pub struct PpbRenderer<'s> {
     /// Global 0-based index of the next pass, and of the first one held.
     next: u32,
     first: u32,
-    filter: FilterSampler,
-    /// Mitsuba's border pixels for the filter-sampled camera rays.
-    border: BorderCorrection,
+    /// The filter the camera rays sample, with Mitsuba's border pixels.
+    filter: PixelFilter,
     /// Longest of the beams and query segments that escape in an unbounded medium.
     cap: f32,
     /// Beams stored over the passes done (for reports).
@@ -543,8 +542,7 @@ impl<'s> PpbRenderer<'s> {
             sums: vec![[0.0; 4]; pixels],
             next: 0,
             first: 0,
-            filter: FilterSampler::new(scene.filter),
-            border: BorderCorrection::new(&FilterSampler::new(scene.filter), scene.camera.width, scene.camera.height),
+            filter: PixelFilter::new(scene.filter, scene.camera.width, scene.camera.height),
             cap,
             beams_stored: 0,
             beam_bytes: 0,
@@ -587,16 +585,14 @@ impl<'s> PpbRenderer<'s> {
         self.beam_bytes = light.media.iter().map(MediumBeams::memory_bytes).sum();
         let scene = self.scene;
         let w = scene.camera.width;
-        let (filter, border) = (&self.filter, &self.border);
+        let filter = &self.filter;
         let eye = Eye { renderer: self, light: &light, r_beam, r_surface };
         let images: Vec<Color> = (0..self.sums.len())
             .into_par_iter()
             .map(|pixel| {
                 let mut sampler = Sampler::new(seed, pass, pixel as u32, EYE_KEY);
-                let (offset, weight) = filter.sample(sampler.next_2d());
                 let (x, y) = (pixel as u32 % w, pixel as u32 / w);
-                let pos = Vec2::new(x as f32 + 0.5, y as f32 + 0.5) + offset;
-                let weight = weight * border.factor(x, y, pos);
+                let (pos, weight) = filter.sample(x, y, sampler.next_2d());
                 if weight == 0.0 {
                     // Outside the image (`film::BorderCorrection`): the sample measures nothing.
                     return Color::BLACK;

@@ -78,7 +78,7 @@ mod params;
 mod techniques;
 
 use crate::bsdf::{Bsdf, TransportMode};
-use crate::film::{BorderCorrection, Film, FilterSampler};
+use crate::film::{Film, PixelFilter};
 use crate::geometry::SurfaceInteraction;
 use crate::light::Light;
 use crate::math::{Color, Sampler, Transform};
@@ -233,9 +233,8 @@ pub struct BidirRenderer<'a> {
     scene: &'a Scene,
     pub settings: BidirSettings,
     world_to_camera: Transform,
-    filter: FilterSampler,
-    /// Mitsuba's border pixels for the filter-sampled camera paths and the splats.
-    border: BorderCorrection,
+    /// The filter the camera paths sample and the splats use, with Mitsuba's border pixels.
+    filter: PixelFilter,
     max_length: u32,
     base_radius: f32,
     chunks: Vec<LightChunk>,
@@ -263,8 +262,7 @@ impl<'a> BidirRenderer<'a> {
         Ok(BidirRenderer {
             scene,
             world_to_camera: scene.camera.to_world.inverse(),
-            filter: FilterSampler::new(scene.filter),
-            border: BorderCorrection::new(&FilterSampler::new(scene.filter), scene.camera.width, scene.camera.height),
+            filter: PixelFilter::new(scene.filter, scene.camera.width, scene.camera.height),
             max_length,
             base_radius: settings.radius_factor * scene.radius,
             settings,
@@ -442,7 +440,7 @@ impl<'a> BidirRenderer<'a> {
         // Light-tracing splats: bands of rows in parallel, each in chunk order (the same
         // sums for any thread count).
         let (w, h) = (self.scene.camera.width as i32, self.scene.camera.height as i32);
-        let (filter, border) = (&self.filter, &self.border);
+        let (filter, border) = (&self.filter.sampler, &self.filter.border);
         let chunks = &self.chunks;
         self.invalid_samples += chunks.iter().map(|c| c.invalid).sum::<u64>();
         let band_len = SPLAT_BAND * w as usize;
@@ -603,7 +601,7 @@ impl Ctx<'_, '_> {
     fn camera_connection(&self, p: Vec3, u_lens: Vec2) -> Option<crate::camera::CameraConnection> {
         let cam = &self.scene().camera;
         let conn = cam.connect(&self.r.world_to_camera, p, u_lens)?;
-        let (pos, fr) = (conn.film, self.r.filter.filter().radius());
+        let (pos, fr) = (conn.film, self.r.filter.sampler.filter().radius());
         (pos.x > -fr && pos.y > -fr && pos.x < cam.width as f32 + fr && pos.y < cam.height as f32 + fr).then_some(conn)
     }
 
@@ -758,7 +756,7 @@ impl Ctx<'_, '_> {
 
     /// Adds a light-traced contribution at film position `pos` to the bands it reaches.
     fn splat(&self, pos: Vec2, l: Color, out: &mut LightChunk) {
-        let fr = self.r.filter.filter().radius();
+        let fr = self.r.filter.sampler.filter().radius();
         let b0 = ((pos.y - 0.5 - fr).ceil().max(0.0) as usize) / SPLAT_BAND;
         let b1 = ((pos.y - 0.5 + fr).floor().max(0.0) as usize) / SPLAT_BAND;
         for b in b0..=b1.min(out.splats.len().saturating_sub(1)) {
@@ -773,9 +771,7 @@ impl Ctx<'_, '_> {
         let mode = self.r.settings.mode;
         let pixel = y * cam.width + x;
         let mut sampler = Sampler::new(seed, it, pixel, 0);
-        let (offset, fw) = self.r.filter.sample(sampler.next_2d());
-        let pos = Vec2::new(x as f32 + 0.5, y as f32 + 0.5) + offset;
-        let fw = fw * self.r.border.factor(x, y, pos);
+        let (pos, fw) = self.r.filter.sample(x, y, sampler.next_2d());
         let lens = sampler.next_2d();
         let ray = cam.generate_ray(pos, lens);
         let Some((camera_pdf_w, finite)) = cam.ray_density(ray.d) else { return Color::BLACK };

@@ -13,10 +13,10 @@
 //! with the power heuristic, as in [`crate::integrator::path`]); everything else from the
 //! photons of the pass: the photon pass stores no photon at the first hit from a light.
 //! sppm and pppm trace one camera ray per pixel and pass, its offset drawn from the film's
-//! reconstruction filter ([`FilterSampler`]: filter importance sampling as in pbrt-v4, so the
+//! reconstruction filter ([`crate::film::FilterSampler`]: filter importance sampling as in pbrt-v4, so the
 //! per-pixel estimate is the same filtered pixel the path tracer's film splats — pbrt-v3's SPPM
 //! ignores the filter, which turns a Gaussian-filtered reference into a box-filtered one —
-//! with Mitsuba's border pixels, [`BorderCorrection`]). sppm with a filter wider than a
+//! with Mitsuba's border pixels, [`crate::film::BorderCorrection`]). sppm with a filter wider than a
 //! pixel splats each camera sample's emission and direct light to every pixel its filter
 //! covers ([`super::eye_film`], Σ w·L / Σ w over all passes in the state's `eye`); only the
 //! first sample's visible point and its photons stay in the pixel. ppm
@@ -95,7 +95,7 @@ use super::splat::SplatBuffers;
 use super::volume::{self, VolumePass};
 use super::{PhotonEstimate, PhotonKernel, ProgressiveMethod, ProgressiveSettings};
 use crate::bsdf::{Bsdf, BsdfFlags, TransportMode};
-use crate::film::{BorderCorrection, FilterSampler};
+use crate::film::PixelFilter;
 use crate::geometry::differential::{RayDifferential, SurfaceFrame};
 use crate::geometry::{Ray, SurfaceInteraction};
 use crate::math::{Color, Sampler};
@@ -316,30 +316,6 @@ pub struct ProgressiveRenderer<'s> {
     eye_film: EyeFilm,
 }
 
-/// The film's filter as a pixel's camera samples draw it: filter importance sampling
-/// ([`FilterSampler`]) with Mitsuba's border pixels ([`BorderCorrection`]).
-#[derive(Clone, Debug)]
-struct PixelFilter {
-    sampler: FilterSampler,
-    border: BorderCorrection,
-}
-
-impl PixelFilter {
-    fn new(scene: &Scene) -> PixelFilter {
-        let sampler = FilterSampler::new(scene.filter);
-        let border = BorderCorrection::new(&sampler, scene.camera.width, scene.camera.height);
-        PixelFilter { sampler, border }
-    }
-
-    /// A sample of pixel (x, y): its film position and weight (0 outside the image).
-    #[inline]
-    fn sample(&self, x: u32, y: u32, u: Vec2) -> (Vec2, f32) {
-        let (offset, weight) = self.sampler.sample(u);
-        let pos = Vec2::new(x as f32 + 0.5, y as f32 + 0.5) + offset;
-        (pos, weight * self.border.factor(x, y, pos))
-    }
-}
-
 /// Whether a fresh render shares each camera sample's own estimate between the pixels whose
 /// filter covers it ([`super::eye_film`]): sppm with any filter but the box. Not pppm: its
 /// passes are independent so that batches rendered apart merge into exactly one render
@@ -455,7 +431,7 @@ impl<'s> ProgressiveRenderer<'s> {
             state,
             fixed,
             fixed_ready: false,
-            filter: PixelFilter::new(scene),
+            filter: PixelFilter::new(scene.filter, scene.camera.width, scene.camera.height),
             photons: Vec::new(),
             sorted: Vec::new(),
             grid: HashGrid::new(),
@@ -680,7 +656,7 @@ impl<'s> ProgressiveRenderer<'s> {
                 let (pos, weight) = filter.sample(x, y, stratified(s, k, sampler.next_2d()));
                 let lens = sampler.next_2d();
                 if weight == 0.0 {
-                    // Outside the image ([`BorderCorrection`]): no hit point.
+                    // Outside the image ([`crate::film::BorderCorrection`]): no hit point.
                     *hit = EyeHit::default();
                     continue;
                 }
@@ -1060,7 +1036,7 @@ fn stratified(s: usize, k: usize, u: Vec2) -> Vec2 {
 
 /// Follows a camera ray through specular surfaces to its visible point, adding the emission it
 /// meets (which next-event estimation at a later vertex cannot find).
-/// `weight` is the filter-sampling weight of the camera sample ([`FilterSampler::sample`]).
+/// `weight` is the filter-sampling weight of the camera sample ([`crate::film::FilterSampler::sample`]).
 /// `rd`: the camera ray's differential, carried through the specular chain to the visible
 /// point's footprint ([`super::footprint`]).
 fn trace_eye(
@@ -1256,7 +1232,7 @@ fn trace_camera_sample(
     let (pos, weight) = filter.sample(x, y, sampler.next_2d());
     let lens = sampler.next_2d();
     if weight == 0.0 {
-        // Outside the image ([`BorderCorrection`]): the sample measures nothing.
+        // Outside the image ([`crate::film::BorderCorrection`]): the sample measures nothing.
         return (EyeHit::default(), sampler, Color::BLACK, FilmSample { pos, weight });
     }
     let ray = scene.camera.generate_ray(pos, lens);
