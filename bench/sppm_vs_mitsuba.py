@@ -17,6 +17,9 @@ DRJIT_LIBLLVM_PATH pointing at a libLLVM >= 16 (see /work/shared/PEERS.md).
   budget is spent, averaged.
 * caustic: each --run is `caustic render --time T --integrator I -P k=v ...` (whole process
   timed from outside).
+* Every image is kept under target/sppm_mitsuba/ (caustic's as LABEL.pfm, Mitsuba's as
+  mitsuba_<time>s.npy); `--score LABEL=FILE ...` judges them again against a longer reference
+  without rendering.
 
 Metrics: relative MSE (mean over pixels and channels of (x - ref)^2 / (ref^2 + 1e-2), as
 bench/equal_time.py), the ratio to Mitsuba's, RMSE, the image mean ratio, and the share of each run's
@@ -112,6 +115,10 @@ def main() -> int:
     ap.add_argument("--binary-for", action="append", default=[], metavar="LABEL=PATH",
                     help="run LABEL with another caustic binary (e.g. a build of the previous commit, to "
                          "compare both in one run)")
+    ap.add_argument("--score", action="append", default=[], metavar="LABEL=FILE",
+                    help="score an image written by an earlier run (a caustic .pfm or the Mitsuba .npy this "
+                         "script keeps) against the reference, rendering nothing: the same run's images "
+                         "judged again by a quieter reference")
     ap.add_argument("--json")
     ap.add_argument("--blocks-against", metavar="LABEL",
                     help="also compare every run's 32x32-block relative MSE with this run's (issue 18: no block "
@@ -146,13 +153,19 @@ def main() -> int:
         return 0
     rows = []
     load0 = os.getloadavg()[0]
-    if not args.no_mitsuba:
+    for kv in args.score:
+        label, f = kv.split("=", 1)
+        img = np.load(f) if f.endswith(".npy") else read_pfm(Path(f))
+        rows.append({"label": label, "spp": None, "wall_s": float("nan"), "img": img})
+    if not args.no_mitsuba and not args.score:
         mi.render(scene, spp=args.mitsuba_batch, seed=1)  # JIT warm-up, not timed
         img, spp, wall = render_mitsuba_for(mi, scene, args.time, args.mitsuba_batch, 11)
         rows.append({"label": "mitsuba path (llvm_ad_rgb)", "spp": spp, "wall_s": wall, "img": img})
+        # Kept, so that a quieter reference can judge this run again (--score).
+        np.save(work / f"{name}_{args.res}_mitsuba_{args.time:.0f}s.npy", img)
     binary = common.ensure_caustic_binary(args.caustic)
     binaries = dict(kv.split("=", 1) for kv in args.binary_for)
-    for spec in args.run:
+    for spec in [] if args.score else args.run:
         parts = spec.split(":")
         label, integ = parts[0], parts[1]
         params = parts[2].split(",") if len(parts) > 2 and parts[2] else []

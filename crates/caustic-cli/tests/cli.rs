@@ -376,6 +376,7 @@ fn resume_refuses_a_changed_scene_and_foreign_files() {
         n: vec![0.0; 256],
         r2: vec![0.01; 256],
         eye: vec![],
+        eye_photons: vec![],
     };
     let ckpt = dir.join("hand.ckpt");
     checkpoint::write(&ckpt, &meta, &state).unwrap();

@@ -68,6 +68,13 @@ fn hand_made(method: ProgressiveMethod, w: u32, h: u32, slots: u32) -> (Checkpoi
         } else {
             (0..(w * h) as usize).map(|i| [awkward(i + 7), awkward(i + 8), awkward(i + 9), awkward(i + 10)]).collect()
         },
+        eye_photons: if method != ProgressiveMethod::Sppm {
+            vec![]
+        } else {
+            (0..(w * h) as usize)
+                .map(|i| [awkward(i + 11), awkward(i + 12), awkward(i + 13), awkward(i + 14)])
+                .collect()
+        },
     };
     (meta, state)
 }
@@ -92,6 +99,7 @@ fn assert_identical(a: &ProgressiveState, b: &ProgressiveState) {
     assert_eq!(bits(&a.r2), bits(&b.r2));
     let bits4 = |v: &[[f64; 4]]| v.iter().flat_map(|c| c.map(f64::to_bits)).collect::<Vec<u64>>();
     assert_eq!(bits4(&a.eye), bits4(&b.eye));
+    assert_eq!(bits4(&a.eye_photons), bits4(&b.eye_photons));
 }
 
 #[test]
@@ -194,13 +202,14 @@ fn arrays_inconsistent_with_the_resolution_are_refused() {
     let dir = tmpdir("lengths");
     let (meta, good) = hand_made(ProgressiveMethod::Sppm, 4, 3, 1);
     type Damage = fn(&mut ProgressiveState);
-    let cases: [(&str, Damage); 5] = [
+    let cases: [(&str, Damage); 6] = [
         ("ld has 11 entries", |s| {
             s.ld.pop();
         }),
         ("eye has 11 entries", |s| {
             s.eye.pop();
         }),
+        ("eye_photons has 13 entries", |s| s.eye_photons.push([0.0; 4])),
         ("tau has 13 entries", |s| s.tau.push([0.0; 3])),
         ("r2 has 6 entries", |s| s.r2.truncate(6)),
         ("ld has 12 entries, inconsistent with width · height · slots = 24", |s| s.slots_per_pixel = 2),

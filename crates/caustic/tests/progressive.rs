@@ -246,6 +246,7 @@ fn sppm_shares_camera_samples_between_the_pixels_of_a_gaussian_filter() {
         if !shared {
             let mut state = r.into_state();
             state.eye.clear();
+            state.eye_photons.clear();
             r = ProgressiveRenderer::from_state(&l.scene, s.clone(), state).unwrap();
         }
         for _ in 0..passes {
@@ -299,6 +300,91 @@ fn sppm_shares_camera_samples_between_the_pixels_of_a_gaussian_filter() {
             );
         }
     }
+}
+
+/// sppm with a Gaussian filter also shares each pass's photon estimate Φ_i/(π R_i²) at the
+/// first camera sample's visible point with the pixels its filter covers (the state's
+/// `eye_photons`): a pixel's τ_N/(π R_N²) is the sum of those per-pass estimates, so the
+/// shared film averages the same terms over about three pixels' visible points. Against the
+/// photons kept per pixel (a state without `eye_photons`, as sppm renders begun with checkpoint
+/// version 6 go on) on a 24² Cornell box with its caustic and indirect light, four seeds of
+/// each (a seed gives both the same photons and camera samples): the per-pixel variance must
+/// be well below (measured 0.33×), and the 8×8 block means must agree with each other within
+/// 1 % (measured 0.2 %) and with the path tracer's within 3 % (the radius's bias: 1.5 %). Fails if the photons are splatted
+/// without their samples' weights (blocks at the image's border off by the border share) or
+/// counted twice (τ still in the image: +20–40 % wherever photons land).
+#[test]
+fn sppm_shares_the_photon_estimate_between_the_pixels_of_a_gaussian_filter() {
+    let defaults = [("res", "24".to_string()), ("max_depth", "5".to_string())];
+    let l = common::load(&repo().join("scenes/cornell_caustic.xml"), &defaults);
+    assert!(matches!(l.scene.filter, Filter::Gaussian { .. }), "{:?}", l.scene.filter);
+    let path = l.render(&caustic::render::RenderOptions::new(8192, 3)).unwrap().film.image();
+    let s = ProgressiveSettings { eye_samples: 2, ..settings(ProgressiveMethod::Sppm, 4000, 0.05, 5) };
+    let passes = 256;
+    let run = |seed: u64, shared: bool| {
+        let mut r = ProgressiveRenderer::new(&l.scene, s.clone(), seed);
+        assert_eq!(r.state().eye_photons.len(), 24 * 24);
+        if !shared {
+            let mut state = r.into_state();
+            state.eye_photons.clear();
+            r = ProgressiveRenderer::from_state(&l.scene, s.clone(), state).unwrap();
+        }
+        for _ in 0..passes {
+            r.run_pass(None).unwrap();
+        }
+        if shared {
+            assert!(r.state().eye_photons.iter().all(|e| e[3] > 0.0), "every pixel has photon samples");
+        }
+        r.image()
+    };
+    // Four seeds each; the same seed gives both the same photons and camera samples.
+    let shared: Vec<Vec<Color>> = (1..=4).map(|seed| run(seed, true)).collect();
+    let own: Vec<Vec<Color>> = (1..=4).map(|seed| run(seed, false)).collect();
+    let masked = |img: &[Color]| mask_light(img, &path, 24, 24);
+    // Per-pixel variance of one render from pairs of seeds: mean over the pixels of
+    // (a − b)²/2 relative to the pixel (+ 0.01, as relative MSE).
+    let var = |r: &[Vec<Color>]| {
+        let p = masked(&path);
+        let mut sum = 0.0f64;
+        for pair in r.chunks(2) {
+            let (x, y) = (masked(&pair[0]), masked(&pair[1]));
+            for ((x, y), p) in x.iter().zip(&y).zip(&p) {
+                for c in 0..3 {
+                    sum += ((x[c] - y[c]) as f64).powi(2) / 2.0 / ((p[c] as f64).powi(2) + 1e-2);
+                }
+            }
+        }
+        sum / (3 * p.len() * r.len() / 2) as f64
+    };
+    let (v_shared, v_own) = (var(&shared), var(&own));
+    assert!(v_shared < 0.6 * v_own, "shared photons: variance {v_shared:.3e}, per pixel {v_own:.3e}");
+    // 8×8 block means over the four seeds, the light's pixels masked.
+    let block = |imgs: &[Vec<Color>], bx: usize, by: usize| {
+        let mut s = 0.0f64;
+        for img in imgs {
+            let img = masked(img);
+            for y in by * 8..by * 8 + 8 {
+                for x in bx * 8..bx * 8 + 8 {
+                    let c = img[y * 24 + x];
+                    s += (c.r + c.g + c.b) as f64;
+                }
+            }
+        }
+        s / imgs.len() as f64
+    };
+    let mut worst = (0.0f64, 0.0f64);
+    for (bx, by) in (0..3).flat_map(|y| (0..3).map(move |x| (x, y))) {
+        let (got, own, want) =
+            (block(&shared, bx, by), block(&own, bx, by), block(std::slice::from_ref(&path), bx, by));
+        eprintln!("block ({bx}, {by}): shared {:.4} own {:.4} (of the path tracer's)", got / want, own / want);
+        worst = (worst.0.max((got / own - 1.0).abs()), worst.1.max((got / want - 1.0).abs()));
+        assert!(
+            (got / own - 1.0).abs() < 0.01,
+            "block ({bx}, {by}): shared photons {got}, per pixel {own} (path tracer {want})"
+        );
+        assert!((got / want - 1.0).abs() < 0.03, "block ({bx}, {by}): shared photons {got}, path tracer {want}");
+    }
+    eprintln!("shared photons: variance {v_shared:.3e} (per pixel {v_own:.3e}); worst block {worst:?}");
 }
 
 /// ppm keeps its eye samples for the whole render, so its per-pixel error cannot fall below
@@ -573,8 +659,12 @@ fn passes_are_identical_for_any_thread_count_and_after_resume() {
     gauss.filter = Filter::Gaussian { stddev: 0.5 };
     let s = settings(ProgressiveMethod::Sppm, 3000, 0.05, 16);
     let one = without_time(run_on(&gauss, &s, 3, 1));
-    assert_eq!(one.eye.len(), 32 * 32);
-    assert!(one.eye.iter().all(|e| e[3] > 0.0));
+    assert_eq!((one.eye.len(), one.eye_photons.len()), (32 * 32, 32 * 32));
+    assert!(one.eye.iter().chain(&one.eye_photons).all(|e| e[3] > 0.0));
+    let mut short = one.clone();
+    short.eye_photons.pop();
+    let e = ProgressiveRenderer::from_state(&gauss, s.clone(), short).err().expect("an error");
+    assert!(e.contains("'eye_photons' has 1023 entries"), "{e}");
     assert!(without_time(run_on(&gauss, &s, 3, 2)) == one, "gaussian sppm: 1 and 2 threads differ");
     let mut r = ProgressiveRenderer::new(&gauss, s.clone(), SEED);
     r.run_pass(None).unwrap();

@@ -1,7 +1,7 @@
 //! Checkpoint files: a progressive render's full state plus what is needed to rebuild the job
 //! (scene file, defines, settings), written atomically.
 //!
-//! Format (version 6: version 5 and the camera samples' shared film `eye`; version 5: version 4 and the photon kernel: `kernel` u8 (0 constant, 1 differential), `differential_scale`, `differential_min_radius`, `differential_max_radius` (f32); version 4: version 3 and the `estimate` byte; version 3: version 2 and `footprint_scale`; version 2: version 1 and the `hide_emitters` byte), every number little-endian, floats as raw IEEE bits so that a resume
+//! Format (version 7: version 6 and the shared photon film `eye_photons`; version 6: version 5 and the camera samples' shared film `eye`; version 5: version 4 and the photon kernel: `kernel` u8 (0 constant, 1 differential), `differential_scale`, `differential_min_radius`, `differential_max_radius` (f32); version 4: version 3 and the `estimate` byte; version 3: version 2 and `footprint_scale`; version 2: version 1 and the `hide_emitters` byte), every number little-endian, floats as raw IEEE bits so that a resume
 //! continues from exactly the same numbers:
 //!
 //! | bytes | content |
@@ -10,20 +10,22 @@
 //! | 4 | version (u32) |
 //! | 8 | total file length in bytes, checksum included (u64) |
 //! | … | meta: scene path (option string), scene hash (u64), defines (u32 count, string pairs), integrator override (option string), settings (method u8, photons_per_pass u64, initial_radius f32, alpha f32, max_depth i32, rr_depth i32, passes i64, ppm_samples u32, eye_samples u32, specular_threshold f32, hide_emitters u8, footprint_scale f32, estimate u8: 0 gather, 1 splat, kernel u8, differential_scale f32, differential_min_radius f32, differential_max_radius f32) |
-//! | … | state: method u8, width u32, height u32, slots_per_pixel u32, seed u64, passes u32, photons_emitted u64, elapsed_secs f64, radius2 f64, then `ld`, `tau` (u64 count, count × 3 f64), `n`, `r2` (u64 count, count f64), `eye` (u64 count, count × 4 f64) |
+//! | … | state: method u8, width u32, height u32, slots_per_pixel u32, seed u64, passes u32, photons_emitted u64, elapsed_secs f64, radius2 f64, then `ld`, `tau` (u64 count, count × 3 f64), `n`, `r2` (u64 count, count f64), `eye`, `eye_photons` (u64 count, count × 4 f64) |
 //! | 8 | FNV-1a 64 of every byte before it |
 //!
 //! Strings are a u32 byte count and UTF-8 bytes; an option is a u8 (0 none, 1 some) and the
 //! value. `ld` has `width · height · slots_per_pixel` entries; `tau`, `n` and `r2` as many or
 //! none (pppm keeps only `ld`); `eye` `width · height` or none (checkpoints before version 6
-//! have none: such a render goes on with each pixel's camera samples kept in it, as it began).
+//! have none: such a render goes on with each pixel's camera samples kept in it, as it began);
+//! `eye_photons` as many as `eye` or none (version 6 has none: such a render goes on with each
+//! pixel's photons kept in it, as it began).
 
 use super::engine::ProgressiveState;
 use super::{PhotonEstimate, PhotonKernel, ProgressiveMethod, ProgressiveSettings};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-pub const CHECKPOINT_VERSION: u32 = 6;
+pub const CHECKPOINT_VERSION: u32 = 7;
 
 const MAGIC: &[u8; 8] = b"CAUSTCKP";
 /// Magic, version and total length.
@@ -186,10 +188,12 @@ fn encode(s: &mut impl Sink, meta: &CheckpointMeta, st: &ProgressiveState, total
             s.put(&v.to_bits().to_le_bytes())?;
         }
     }
-    s.put(&(st.eye.len() as u64).to_le_bytes())?;
-    for v in &st.eye {
-        for c in v {
-            s.put(&c.to_bits().to_le_bytes())?;
+    for film in [&st.eye, &st.eye_photons] {
+        s.put(&(film.len() as u64).to_le_bytes())?;
+        for v in film.iter() {
+            for c in v {
+                s.put(&c.to_bits().to_le_bytes())?;
+            }
         }
     }
     Ok(())
@@ -411,7 +415,8 @@ pub fn decode(bytes: &[u8], path: &Path) -> Result<(CheckpointMeta, ProgressiveS
     // 2 is version 3 without footprint_scale (always 0 then), version 3 is version 4 without
     // the estimate byte (always gather then), version 4 is version 5 without the kernel
     // (always constant then), version 5 is version 6 without the shared film `eye` (none
-    // then: each pixel's camera samples stayed in it).
+    // then: each pixel's camera samples stayed in it), version 6 is version 7 without
+    // `eye_photons` (none then: each pixel's photons stayed in it).
     if !(1..=CHECKPOINT_VERSION).contains(&version) {
         return Err(format!(
             "{file}: unsupported checkpoint version {version} (this caustic reads versions 1 to {CHECKPOINT_VERSION})"
@@ -518,6 +523,7 @@ pub fn decode(bytes: &[u8], path: &Path) -> Result<(CheckpointMeta, ProgressiveS
     let n = r.scalars("n", expected)?;
     let r2 = r.scalars("r2", expected)?;
     let eye = if version >= 6 { r.quads("eye", width as u64 * height as u64)? } else { Vec::new() };
+    let eye_photons = if version >= 7 { r.quads("eye_photons", width as u64 * height as u64)? } else { Vec::new() };
     if r.pos != body_end {
         return Err(format!("{file}: {} unexpected bytes after the state", body_end - r.pos));
     }
@@ -537,6 +543,7 @@ pub fn decode(bytes: &[u8], path: &Path) -> Result<(CheckpointMeta, ProgressiveS
         n,
         r2,
         eye,
+        eye_photons,
     };
     Ok((meta, state))
 }
@@ -585,6 +592,7 @@ mod tests {
             n: vec![],
             r2: vec![],
             eye: vec![[0.5, 1.5, 2.5, 4.0]; 2],
+            eye_photons: vec![[0.25, 0.5, 0.75, 2.0]; 2],
         };
         let mut c = Counter(0);
         encode(&mut c, &meta, &state, 0).unwrap();

@@ -18,8 +18,9 @@
 //! ignores the filter, which turns a Gaussian-filtered reference into a box-filtered one —
 //! with Mitsuba's border pixels, [`crate::film::BorderCorrection`]). sppm with a filter wider than a
 //! pixel splats each camera sample's emission and direct light to every pixel its filter
-//! covers ([`super::eye_film`], Σ w·L / Σ w over all passes in the state's `eye`); only the
-//! first sample's visible point and its photons stay in the pixel. ppm
+//! covers ([`super::eye_film`], Σ w·L / Σ w over all passes in the state's `eye`), and the
+//! first sample's photon estimate of the pass likewise (`eye_photons`); only the photon
+//! statistics N, R (and τ) of that visible point stay with the pixel. ppm
 //! traces `ppm_samples` stratified rays per pixel (warped by the same filter sampler)
 //! once, with pass key 0, and keeps those hit points (re-traced identically on resume), with a
 //! fresh NEE sample every pass.
@@ -45,7 +46,9 @@
 //! **Updates** (photon fluxes are already divided by the paths of their pass):
 //! * ppm / sppm (Hachisuka et al. 2008, eqs. 6–11; Hachisuka & Jensen 2009, §4):
 //!   if M > 0: N' = N + αM, R'² = R²·N'/(N + M), τ' = (τ + Φ)·R'²/R²;
-//!   L = ld/passes + τ/(passes·π·R²).
+//!   L = ld/passes + τ/(passes·π·R²). τ_N/R_N² = Σ_i Φ_i/R_i², so the photon term is the mean
+//!   of the per-pass estimates Φ_i/(π R_i²), which sppm with shared samples averages over
+//!   neighbouring pixels instead (`eye_photons`, [`super::eye_film`]).
 //! * pppm (Knaus & Zwicker 2011, eq. 15 and §4.2): pass i (1-based) adds
 //!   ld_i + Φ_i/(π r_i²) to `ld`, L = ld/passes, and r²_{i+1} = r²_i·(i + α)/(i + 1).
 //!
@@ -152,6 +155,13 @@ pub struct ProgressiveState {
     /// Empty where each pixel's camera samples stay in it (ppm, pppm, the box filter, sppm
     /// renders begun before checkpoint version 6), whose `ld` holds them.
     pub eye: Vec<[f64; 4]>,
+    /// sppm with a filter wider than a pixel (checkpoint version 7): per pixel, Σ over passes
+    /// of the first camera sample's photon estimate Φ_i/(π R_i²) (and the footprint photons')
+    /// splatted to it, and of those samples' weights ([`super::eye_film`]); the image then
+    /// takes the photons from here and `tau` only keeps the per-pixel statistic that drives
+    /// the radius. Empty where each pixel keeps its photons (with `eye` empty, and sppm
+    /// renders begun with checkpoint version 6).
+    pub eye_photons: Vec<[f64; 4]>,
 }
 
 impl ProgressiveState {
@@ -171,6 +181,12 @@ impl ProgressiveState {
         let eye = self.eye_radiance(slot);
         match self.method {
             ProgressiveMethod::Pppm => [0, 1, 2].map(|c| ld[c] / p + eye[c]),
+            ProgressiveMethod::Sppm if !self.eye_photons.is_empty() => {
+                // τ_N/(π R_N²) = Σ_i Φ_i/(π R_i²) (each update scales τ by R'²/R²): the sum of
+                // per-pass estimates, which the shared film averages over neighbouring pixels.
+                let photons = ratio(self.eye_photons.get(slot));
+                [0, 1, 2].map(|c| ld[c] / p + eye[c] + photons[c])
+            }
             ProgressiveMethod::Ppm | ProgressiveMethod::Sppm => {
                 // L = ld/passes + τ/(passes·π·R²) (τ holds per-pass normalised flux).
                 let r2 = self.r2[slot];
@@ -185,10 +201,7 @@ impl ProgressiveState {
     /// pixel); black without [`Self::eye`].
     #[inline]
     pub fn eye_radiance(&self, slot: usize) -> [f64; 3] {
-        match self.eye.get(slot) {
-            Some(e) if e[3] > 0.0 => [e[0] / e[3], e[1] / e[3], e[2] / e[3]],
-            _ => [0.0; 3],
-        }
+        ratio(self.eye.get(slot))
     }
 
     /// The current estimate, one colour per pixel (row-major, top row first).
@@ -221,6 +234,15 @@ impl ProgressiveState {
             return self.radius2.max(0.0).sqrt();
         }
         self.r2.iter().map(|r2| r2.max(0.0).sqrt()).sum::<f64>() / self.r2.len() as f64
+    }
+}
+
+/// A shared film's pixel (Σ w·L, Σ w) as L; black without samples.
+#[inline]
+fn ratio(e: Option<&[f64; 4]>) -> [f64; 3] {
+    match e {
+        Some(e) if e[3] > 0.0 => [e[0] / e[3], e[1] / e[3], e[2] / e[3]],
+        _ => [0.0; 3],
     }
 }
 
@@ -390,6 +412,11 @@ impl<'s> ProgressiveRenderer<'s> {
             } else {
                 Vec::new()
             },
+            eye_photons: if shares_eye_samples(&settings, scene.filter) {
+                vec![[0.0; 4]; width as usize * height as usize]
+            } else {
+                Vec::new()
+            },
         };
         ProgressiveRenderer::with_state(scene, settings, state)
     }
@@ -505,6 +532,18 @@ impl<'s> ProgressiveRenderer<'s> {
             }
             if !state.eye.iter().all(|e| e.iter().all(|x| x.is_finite()) && e[3] >= 0.0) {
                 return Err("the checkpoint's shared camera-sample sums hold non-finite or negative weights".into());
+            }
+        }
+        if !state.eye_photons.is_empty() {
+            if state.eye_photons.len() != state.eye.len() {
+                return Err(format!(
+                    "the checkpoint's 'eye_photons' has {} entries; expected {} (as 'eye') or none",
+                    state.eye_photons.len(),
+                    state.eye.len()
+                ));
+            }
+            if !state.eye_photons.iter().all(|e| e.iter().all(|x| x.is_finite()) && e[3] >= 0.0) {
+                return Err("the checkpoint's shared photon sums hold non-finite or negative weights".into());
             }
         }
         if !state.r2.iter().all(|x| *x > 0.0 && x.is_finite()) {
@@ -860,6 +899,7 @@ impl<'s> ProgressiveRenderer<'s> {
         // strips' buffers ([`super::eye_film`]) and from there into every pixel it serves.
         let h = self.state.height;
         let shared = !self.state.eye.is_empty();
+        let shared_photons = !self.state.eye_photons.is_empty();
         let strips = self.eye_film.clear(filter.sampler.filter(), w, h, shared);
         let strip_slots = STRIP_ROWS as usize * w as usize * k;
         let st = &mut self.state;
@@ -928,16 +968,30 @@ impl<'s> ProgressiveRenderer<'s> {
                                             m = count;
                                         }
                                     }
-                                    if l.is_valid() {
-                                        if shared {
-                                            strip.splat(&filter.sampler, film, l, w, h);
-                                        } else {
-                                            ld_pass += l;
-                                        }
+                                    if shared {
+                                        // The first sample also takes this pass's photon
+                                        // estimate at its visible point to every pixel its
+                                        // filter covers; one that found no visible point (or
+                                        // an invalid sum) brings zero and its weight, as it
+                                        // does to the pixel it belongs to.
+                                        let photons = (shared_photons && j == 0).then(|| {
+                                            let mut p = phi * (1.0 / (std::f64::consts::PI * slot_r2)) as f32;
+                                            if ld_footprints.is_valid() {
+                                                p += ld_footprints;
+                                            }
+                                            if p.is_valid() {
+                                                p
+                                            } else {
+                                                Color::BLACK
+                                            }
+                                        });
+                                        strip.splat(&filter.sampler, film, Some(l), photons, w, h);
+                                    } else if l.is_valid() {
+                                        ld_pass += l;
                                     }
                                 }
                                 ld_pass /= eye_samples as f32;
-                                if ld_footprints.is_valid() {
+                                if !shared_photons && ld_footprints.is_valid() {
                                     ld_pass += ld_footprints;
                                 }
                                 if media.is_some() {
@@ -986,7 +1040,8 @@ impl<'s> ProgressiveRenderer<'s> {
                 }
             });
         if shared {
-            self.eye_film.add_to(&mut self.state.eye);
+            let st = &mut self.state;
+            self.eye_film.add_to(&mut st.eye, &mut st.eye_photons);
         }
     }
 }

@@ -1,11 +1,11 @@
-//! The camera samples' own estimate (emission seen through specular chains, direct light at
-//! the visible point, single scattering in media) shared between neighbouring pixels, for
-//! sppm with a filter wider than a pixel.
+//! The camera samples' estimates (emission seen through specular chains, direct light at the
+//! visible point, and each pass's photon estimate there) shared between neighbouring pixels,
+//! for sppm with a filter wider than a pixel.
 //!
 //! Each pixel draws its camera samples around its centre by filter importance sampling
 //! ([`FilterSampler::sample`]), which a per-pixel estimator needs for its visible point: the
-//! photon statistics of a pixel belong to that pixel alone. The rest of a sample's value
-//! need not stay there: every sample also serves each pixel q whose filter covers it, as in
+//! photon statistics N and R of a pixel belong to that pixel alone. The values need not stay
+//! there: every sample also serves each pixel q whose filter covers it, as in
 //! Mitsuba's film, which splats each sample with weight w_q(x) and divides Σ w·L by Σ w.
 //! Here the samples are not spread uniformly (each was drawn around its own pixel), so the
 //! weight is w_q(x) / λ(x), λ the sum of all pixels' sampling densities at x
@@ -20,6 +20,16 @@
 //! bias falls as 1/passes. A ratio over all passes does not split into independent batches,
 //! so pppm, whose batches must merge into exactly one render ([`crate::passes`]), keeps each
 //! pixel's samples in it; ppm keeps its fixed hit points.
+//!
+//! The photons go the same way, into a film of their own beside it. SPPM's update
+//! τ' = (τ + Φ_i)·R'²/R² makes a pixel's τ_N/(π R_N²) the plain sum Σ_i Φ_i/(π R_i²) of its
+//! per-pass estimates (each taken with the radius of its pass), so each pass's estimate at
+//! the first camera sample's visible point is splatted with that sample's weight, and the
+//! pixel holds Σ w·Φ_i/(π R_i²) / Σ w over the first samples of all passes: the same filtered
+//! pixel, from about three pixels' visible points per pass. Neighbouring visible points of one
+//! pass share photons where the radius spans pixels, so the gain is smaller than for direct
+//! light (glass_ball_focus at 256², 300 passes: relative MSE −24 %; bench/RESULTS.md); the
+//! radius itself still shrinks by each pixel's own photon counts.
 //!
 //! The image is cut into strips of [`STRIP_ROWS`] rows. The thread that renders a strip
 //! splats into the strip's own buffer, which holds the strip and the rows its samples can
@@ -50,24 +60,54 @@ pub(super) struct FilmSample {
 pub(super) struct Strip {
     y0: i32,
     y1: i32,
-    /// (Σ w·r, Σ w·g, Σ w·b, Σ w) per pixel.
-    data: Vec<[f32; 4]>,
+    /// Per pixel (Σ w·r, Σ w·g, Σ w·b, Σ w) of the camera samples' emission and direct light,
+    /// then the same of the first samples' photon estimates: two films, each its own ratio
+    /// over the samples that carry that part.
+    data: Vec<[f32; 8]>,
 }
 
 impl Strip {
-    /// Splats one camera sample's value `l` (which carries the sample's filter weight) into
-    /// the pixels its filter covers: (w·L, w) with w = w_q / λ.
+    /// Splats one camera sample's values (each carrying the sample's filter weight) into the
+    /// pixels its filter covers: (w·L, w) with w = w_q / λ, `eye` into the first film and
+    /// `photons` into the second; `None` (or a value that is not valid) leaves that film alone.
     #[inline]
-    pub(super) fn splat(&mut self, filter: &FilterSampler, s: FilmSample, l: Color, width: u32, height: u32) {
+    pub(super) fn splat(
+        &mut self,
+        filter: &FilterSampler,
+        s: FilmSample,
+        eye: Option<Color>,
+        photons: Option<Color>,
+        width: u32,
+        height: u32,
+    ) {
         if !(s.weight > 0.0) {
             // The filter's rim: a weight of 0 carries nothing.
             return;
         }
-        let inv_density = 1.0 / filter.sample_density(s.pos, width, height);
-        let l = l * (1.0 / s.weight);
-        if !inv_density.is_finite() || !l.is_valid() {
+        let inv_weight = 1.0 / s.weight;
+        let eye = eye.map(|l| l * inv_weight).filter(Color::is_valid);
+        let photons = photons.map(|l| l * inv_weight).filter(Color::is_valid);
+        if eye.is_none() && photons.is_none() {
             return;
         }
+        let inv_density = 1.0 / filter.sample_density(s.pos, width, height);
+        if !inv_density.is_finite() {
+            return;
+        }
+        let add = |d: &mut [f32; 8], w: f32| {
+            if let Some(l) = eye {
+                d[0] += w * l.r;
+                d[1] += w * l.g;
+                d[2] += w * l.b;
+                d[3] += w;
+            }
+            if let Some(l) = photons {
+                d[4] += w * l.r;
+                d[5] += w * l.g;
+                d[6] += w * l.b;
+                d[7] += w;
+            }
+        };
         // The filter is separable: w_q = w(dx)·w(dy) / (∫w)², one weight per column and row
         // ([`FilterSampler::for_each_splat_pixel`] written out, each 1D weight once).
         let f = filter.filter();
@@ -83,12 +123,7 @@ impl Strip {
             // A filter wider than 15 pixels: each weight in full.
             let (first, data) = (self.y0, &mut self.data);
             filter.for_each_splat_pixel(s.pos, width as i32, (self.y0, self.y1), |x, y, wq| {
-                let w = wq * inv_density;
-                let d = &mut data[(y - first) as usize * width as usize + x as usize];
-                d[0] += w * l.r;
-                d[1] += w * l.g;
-                d[2] += w * l.b;
-                d[3] += w;
+                add(&mut data[(y - first) as usize * width as usize + x as usize], wq * inv_density);
             });
             return;
         }
@@ -103,11 +138,7 @@ impl Strip {
             }
             let row = &mut self.data[(y - self.y0) as usize * width as usize + x0 as usize..][..nx];
             for (d, &wxi) in row.iter_mut().zip(&wx[..nx]) {
-                let w = wxi * wy;
-                d[0] += w * l.r;
-                d[1] += w * l.g;
-                d[2] += w * l.b;
-                d[3] += w;
+                add(d, wxi * wy);
             }
         }
     }
@@ -147,41 +178,45 @@ impl EyeFilm {
                     let y0 = (s * STRIP_ROWS as i32 - b).max(0);
                     let y1 = ((s + 1) * STRIP_ROWS as i32 - 1 + b).min(height as i32 - 1);
                     let pixels = if shared { (y1 - y0 + 1).max(0) as usize * width as usize } else { 0 };
-                    Strip { y0, y1, data: vec![[0.0; 4]; pixels] }
+                    Strip { y0, y1, data: vec![[0.0; 8]; pixels] }
                 })
                 .collect();
             (self.width, self.height) = (width, height);
         } else {
             for s in &mut self.strips {
-                s.data.iter_mut().for_each(|c| *c = [0.0; 4]);
+                s.data.iter_mut().for_each(|c| *c = [0.0; 8]);
             }
         }
         &mut self.strips
     }
 
-    /// Adds the strips' splats into `eye` (one entry per pixel, row-major), each pixel's in
-    /// strip order.
-    pub(super) fn add_to(&self, eye: &mut [[f64; 4]]) {
+    /// Adds the strips' splats into `eye` and `photons` (one entry per pixel, row-major, or
+    /// empty: that film is not kept), each pixel's in strip order.
+    pub(super) fn add_to(&self, eye: &mut [[f64; 4]], photons: &mut [[f64; 4]]) {
         let w = self.width as usize;
         if w == 0 {
             return;
         }
         let strips = &self.strips[..];
-        eye.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
-            let y = y as i32;
-            for s in strips.iter().filter(|s| s.y0 <= y && y <= s.y1) {
-                let src = &s.data[(y - s.y0) as usize * w..][..w];
-                for (d, c) in row.iter_mut().zip(src) {
-                    for i in 0..4 {
-                        d[i] += c[i] as f64;
+        let add = |film: &mut [[f64; 4]], lanes: usize| {
+            film.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
+                let y = y as i32;
+                for s in strips.iter().filter(|s| s.y0 <= y && y <= s.y1) {
+                    let src = &s.data[(y - s.y0) as usize * w..][..w];
+                    for (d, c) in row.iter_mut().zip(src) {
+                        for i in 0..4 {
+                            d[i] += c[lanes + i] as f64;
+                        }
                     }
                 }
-            }
-        });
+            });
+        };
+        add(eye, 0);
+        add(photons, 4);
     }
 
     pub(super) fn memory_bytes(&self) -> usize {
         self.strips.capacity() * std::mem::size_of::<Strip>()
-            + self.strips.iter().map(|s| s.data.capacity() * std::mem::size_of::<[f32; 4]>()).sum::<usize>()
+            + self.strips.iter().map(|s| s.data.capacity() * std::mem::size_of::<[f32; 8]>()).sum::<usize>()
     }
 }
