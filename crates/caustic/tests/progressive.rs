@@ -223,6 +223,24 @@ fn rough_surfaces_followed_as_specular_show_point_light_highlights() {
     }
 }
 
+/// `passes` passes of a fresh render whose state `edit` may change first (e.g. take the shared
+/// films out, as a render resumed from an older checkpoint goes on).
+fn sppm_from_state(
+    scene: &Scene,
+    s: &ProgressiveSettings,
+    seed: u64,
+    passes: u32,
+    edit: impl FnOnce(&mut ProgressiveState),
+) -> ProgressiveState {
+    let mut state = ProgressiveRenderer::new(scene, s.clone(), seed).into_state();
+    edit(&mut state);
+    let mut r = ProgressiveRenderer::from_state(scene, s.clone(), state).unwrap();
+    for _ in 0..passes {
+        r.run_pass(None).unwrap();
+    }
+    r.into_state()
+}
+
 /// sppm with a Gaussian filter shares each camera sample's emission and direct light between
 /// the pixels its filter covers (`progressive::eye_film`). Direct light only (max_depth 2: no
 /// photon reaches the image), so the image must converge to the path tracer's, whose film
@@ -241,18 +259,14 @@ fn sppm_shares_camera_samples_between_the_pixels_of_a_gaussian_filter() {
     let s = ProgressiveSettings { eye_samples: 2, ..settings(ProgressiveMethod::Sppm, 1000, 0.05, 2) };
     let passes = 256;
     let run = |seed: u64, shared: bool| {
-        let mut r = ProgressiveRenderer::new(&l.scene, s.clone(), seed);
-        assert_eq!(r.state().eye.len(), 24 * 24);
-        if !shared {
-            let mut state = r.into_state();
-            state.eye.clear();
-            state.eye_photons.clear();
-            r = ProgressiveRenderer::from_state(&l.scene, s.clone(), state).unwrap();
-        }
-        for _ in 0..passes {
-            r.run_pass(None).unwrap();
-        }
-        r.image()
+        sppm_from_state(&l.scene, &s, seed, passes, |state| {
+            assert_eq!(state.eye.len(), 24 * 24);
+            if !shared {
+                state.eye.clear();
+                state.eye_photons.clear();
+            }
+        })
+        .image()
     };
     let (a, b) = (run(1, true), run(2, true));
     let (fa, fb) = (run(1, false), run(2, false));
@@ -322,20 +336,16 @@ fn sppm_shares_the_photon_estimate_between_the_pixels_of_a_gaussian_filter() {
     let s = ProgressiveSettings { eye_samples: 2, ..settings(ProgressiveMethod::Sppm, 4000, 0.05, 5) };
     let passes = 256;
     let run = |seed: u64, shared: bool| {
-        let mut r = ProgressiveRenderer::new(&l.scene, s.clone(), seed);
-        assert_eq!(r.state().eye_photons.len(), 24 * 24);
-        if !shared {
-            let mut state = r.into_state();
-            state.eye_photons.clear();
-            r = ProgressiveRenderer::from_state(&l.scene, s.clone(), state).unwrap();
-        }
-        for _ in 0..passes {
-            r.run_pass(None).unwrap();
-        }
+        let state = sppm_from_state(&l.scene, &s, seed, passes, |state| {
+            assert_eq!(state.eye_photons.len(), 24 * 24);
+            if !shared {
+                state.eye_photons.clear();
+            }
+        });
         if shared {
-            assert!(r.state().eye_photons.iter().all(|e| e[3] > 0.0), "every pixel has photon samples");
+            assert!(state.eye_photons.iter().all(|e| e[3] > 0.0), "every pixel has photon samples");
         }
-        r.image()
+        state.image()
     };
     // Four seeds each; the same seed gives both the same photons and camera samples.
     let shared: Vec<Vec<Color>> = (1..=4).map(|seed| run(seed, true)).collect();
