@@ -141,8 +141,9 @@ pub struct ProgressiveState {
     /// ppm/sppm: Σ over passes of direct light + emission seen through specular chains;
     /// pppm: Σ over passes of the whole pass estimate.
     pub ld: Vec<[f64; 3]>,
-    /// ppm/sppm: accumulated flux τ (per-pass normalised photon flux × BSDF × throughput).
-    /// pppm: unused (zeros).
+    /// ppm/sppm: accumulated flux τ (per-pass normalised photon flux × BSDF × throughput);
+    /// with `eye_photons` the image takes the photons from there and τ is the pixel's own
+    /// statistic only. pppm: unused (zeros).
     pub tau: Vec<[f64; 3]>,
     /// ppm/sppm: the photon count statistic N. pppm: unused (zeros).
     pub n: Vec<f64>,
