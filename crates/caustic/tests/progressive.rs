@@ -223,6 +223,34 @@ fn rough_surfaces_followed_as_specular_show_point_light_highlights() {
     }
 }
 
+/// cornell_caustic at 24² with `max_depth`, its Gaussian filter, and the path tracer's image
+/// of it at 8 192 spp (the same filtered pixels).
+fn gaussian_cornell_24(max_depth: u32) -> (common::Loaded, Vec<Color>) {
+    let defaults = [("res", "24".to_string()), ("max_depth", max_depth.to_string())];
+    let l = common::load(&repo().join("scenes/cornell_caustic.xml"), &defaults);
+    assert!(matches!(l.scene.filter, Filter::Gaussian { .. }), "{:?}", l.scene.filter);
+    let path = l.render(&caustic::render::RenderOptions::new(8192, 3)).unwrap().film.image();
+    (l, path)
+}
+
+/// Per-pixel variance of one render from pairs of renders with different seeds (`renders`
+/// taken two by two): the mean over pixels and channels of (a − b)²/2 relative to the path
+/// tracer's pixel (+ 0.01, as relative MSE), the light's pixels and their neighbours left out
+/// ([`mask_light`]: every estimator resolves its edge by sample coverage).
+fn pair_variance(renders: &[Vec<Color>], path: &[Color], w: usize, h: usize) -> f64 {
+    let p = mask_light(path, path, w, h);
+    let mut sum = 0.0f64;
+    for pair in renders.chunks_exact(2) {
+        let (x, y) = (mask_light(&pair[0], path, w, h), mask_light(&pair[1], path, w, h));
+        for ((x, y), p) in x.iter().zip(&y).zip(&p) {
+            for c in 0..3 {
+                sum += ((x[c] - y[c]) as f64).powi(2) / 2.0 / ((p[c] as f64).powi(2) + 1e-2);
+            }
+        }
+    }
+    sum / (3 * p.len() * (renders.len() / 2)) as f64
+}
+
 /// `passes` passes of a fresh render whose state `edit` may change first (e.g. take the shared
 /// films out, as a render resumed from an older checkpoint goes on).
 fn sppm_from_state(
@@ -252,10 +280,7 @@ fn sppm_from_state(
 /// outside the image, which Mitsuba's film never has).
 #[test]
 fn sppm_shares_camera_samples_between_the_pixels_of_a_gaussian_filter() {
-    let defaults = [("res", "24".to_string()), ("max_depth", "2".to_string())];
-    let l = common::load(&repo().join("scenes/cornell_caustic.xml"), &defaults);
-    assert!(matches!(l.scene.filter, Filter::Gaussian { .. }), "{:?}", l.scene.filter);
-    let path = l.render(&caustic::render::RenderOptions::new(8192, 3)).unwrap().film.image();
+    let (l, path) = gaussian_cornell_24(2);
     let s = ProgressiveSettings { eye_samples: 2, ..settings(ProgressiveMethod::Sppm, 1000, 0.05, 2) };
     let passes = 256;
     let run = |seed: u64, shared: bool| {
@@ -268,23 +293,10 @@ fn sppm_shares_camera_samples_between_the_pixels_of_a_gaussian_filter() {
         })
         .image()
     };
-    let (a, b) = (run(1, true), run(2, true));
-    let (fa, fb) = (run(1, false), run(2, false));
-    // Per-pixel variance of one render from two seeds: mean over the pixels of (a − b)²/2,
-    // relative to the pixel (+ 0.01, as relative MSE), the light's pixels and their
-    // neighbours left out (both estimators resolve its edge by sample coverage).
+    let shared = [run(1, true), run(2, true)];
+    let own = [run(1, false), run(2, false)];
     let masked = |img: &[Color]| mask_light(img, &path, 24, 24);
-    let var = |x: &[Color], y: &[Color]| {
-        let (x, y, p) = (masked(x), masked(y), masked(&path));
-        let mut sum = 0.0f64;
-        for ((x, y), p) in x.iter().zip(&y).zip(&p) {
-            for c in 0..3 {
-                sum += ((x[c] - y[c]) as f64).powi(2) / 2.0 / ((p[c] as f64).powi(2) + 1e-2);
-            }
-        }
-        sum / (3 * x.len()) as f64
-    };
-    let (v_shared, v_own) = (var(&a, &b), var(&fa, &fb));
+    let (v_shared, v_own) = (pair_variance(&shared, &path, 24, 24), pair_variance(&own, &path, 24, 24));
     assert!(v_shared < 0.5 * v_own, "shared camera samples: variance {v_shared:.3e}, per pixel {v_own:.3e}");
     // Block means (4×4 pixels, the light's pixels masked) within 1 % of the path tracer's,
     // corners and edges included; not the light's blocks (row 0, columns 1–4: little is left
@@ -306,7 +318,7 @@ fn sppm_shares_camera_samples_between_the_pixels_of_a_gaussian_filter() {
         };
         let want = block(&path);
         // (Each pixel's own samples are the noisier estimate: 2 %.)
-        for (label, x, y, tol) in [("shared", &a, &b, 0.01), ("per pixel", &fa, &fb, 0.02)] {
+        for (label, x, y, tol) in [("shared", &shared[0], &shared[1], 0.01), ("per pixel", &own[0], &own[1], 0.02)] {
             let got = 0.5 * (block(x) + block(y));
             assert!(
                 (got / want - 1.0).abs() < tol,
@@ -324,15 +336,13 @@ fn sppm_shares_camera_samples_between_the_pixels_of_a_gaussian_filter() {
 /// version 6 go on) on a 24² Cornell box with its caustic and indirect light, four seeds of
 /// each (a seed gives both the same photons and camera samples): the per-pixel variance must
 /// be well below (measured 0.33×), and the 8×8 block means must agree with each other within
-/// 1 % (measured 0.2 %) and with the path tracer's within 3 % (the radius's bias: 1.5 %). Fails if the photons are splatted
-/// without their samples' weights (blocks at the image's border off by the border share) or
-/// counted twice (τ still in the image: +20–40 % wherever photons land).
+/// 1 % (measured 0.2 %) and with the path tracer's within 3 % (the radius's bias: 1.5 %).
+/// Fails if the photons are splatted without their samples' weights (blocks at the image's
+/// border off by the border share) or counted twice (τ still in the image: +20–40 % wherever
+/// photons land).
 #[test]
 fn sppm_shares_the_photon_estimate_between_the_pixels_of_a_gaussian_filter() {
-    let defaults = [("res", "24".to_string()), ("max_depth", "5".to_string())];
-    let l = common::load(&repo().join("scenes/cornell_caustic.xml"), &defaults);
-    assert!(matches!(l.scene.filter, Filter::Gaussian { .. }), "{:?}", l.scene.filter);
-    let path = l.render(&caustic::render::RenderOptions::new(8192, 3)).unwrap().film.image();
+    let (l, path) = gaussian_cornell_24(5);
     let s = ProgressiveSettings { eye_samples: 2, ..settings(ProgressiveMethod::Sppm, 4000, 0.05, 5) };
     let passes = 256;
     let run = |seed: u64, shared: bool| {
@@ -351,22 +361,7 @@ fn sppm_shares_the_photon_estimate_between_the_pixels_of_a_gaussian_filter() {
     let shared: Vec<Vec<Color>> = (1..=4).map(|seed| run(seed, true)).collect();
     let own: Vec<Vec<Color>> = (1..=4).map(|seed| run(seed, false)).collect();
     let masked = |img: &[Color]| mask_light(img, &path, 24, 24);
-    // Per-pixel variance of one render from pairs of seeds: mean over the pixels of
-    // (a − b)²/2 relative to the pixel (+ 0.01, as relative MSE).
-    let var = |r: &[Vec<Color>]| {
-        let p = masked(&path);
-        let mut sum = 0.0f64;
-        for pair in r.chunks(2) {
-            let (x, y) = (masked(&pair[0]), masked(&pair[1]));
-            for ((x, y), p) in x.iter().zip(&y).zip(&p) {
-                for c in 0..3 {
-                    sum += ((x[c] - y[c]) as f64).powi(2) / 2.0 / ((p[c] as f64).powi(2) + 1e-2);
-                }
-            }
-        }
-        sum / (3 * p.len() * r.len() / 2) as f64
-    };
-    let (v_shared, v_own) = (var(&shared), var(&own));
+    let (v_shared, v_own) = (pair_variance(&shared, &path, 24, 24), pair_variance(&own, &path, 24, 24));
     assert!(v_shared < 0.6 * v_own, "shared photons: variance {v_shared:.3e}, per pixel {v_own:.3e}");
     // 8×8 block means over the four seeds, the light's pixels masked.
     let block = |imgs: &[Vec<Color>], bx: usize, by: usize| {
