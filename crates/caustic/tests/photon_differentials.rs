@@ -1,9 +1,11 @@
 //! Photon differentials (issue 18; `caustic::photon::differential`,
 //! `photonmapper`'s `caustic_kernel = differential`):
 //! 1. a parallel beam's differential reflected by a concave spherical mirror (radius R)
-//!    converges at the paraxial focal length R/2 and grows linearly after it, and one refracted
+//!    converges at the paraxial focal length R/2 and grows linearly after it, one refracted
 //!    through a glass ball (ball lens) converges at its back focal distance f − R,
-//!    f = n R / (2 (n − 1)), then grows with slope w₀ / f;
+//!    f = n R / (2 (n − 1)), then grows with slope w₀ / f, and one refracted through a thin
+//!    biconvex lens (a smooth-shaded mesh: the curvature comes from its vertex normals)
+//!    converges at the lensmaker's back focal distance;
 //! 2. the tracer carries the differentials through the glass: a floor at the ball's focal
 //!    plane receives far smaller footprints than one two focal lengths beyond it;
 //! 3. the differential estimate conserves the caustic map's flux on the floor (each kernel
@@ -55,7 +57,7 @@ fn beam(o: Vec3, w0: f32) -> PhotonDifferential {
 /// hit point.
 fn hit_and_scatter(scene: &Scene, df: &mut PhotonDifferential, d_out: impl Fn(Vec3, Vec3) -> Vec3) -> Vec3 {
     let (o, d) = df.ray();
-    let si = scene.intersect(&Ray::new(o + d * 1e-4, d)).expect("the ray hits the sphere");
+    let si = scene.intersect(&Ray::new(o + d * 1e-4, d)).expect("the ray hits the shape");
     df.transfer(si.p, si.ng);
     let shape = &scene.shapes[si.shape as usize];
     df.scatter(shape, &si, &scene.bsdfs[shape.bsdf as usize], d_out(d, si.ng));
@@ -102,6 +104,101 @@ fn glass_ball_focuses_at_its_back_focal_distance() {
     let bfd = f - r;
     let (w, t_min) = widths(&df, &[bfd, bfd + f, bfd + 2.0 * f], bfd + 2.0 * f);
     assert!((t_min - bfd).abs() < 0.01 * f, "narrowest at {t_min}, back focal distance {bfd}");
+    assert!(w[0] < 0.02 * w0, "width at the focus {} (w0 {w0})", w[0]);
+    assert!((w[1] / w0 - 1.0).abs() < 0.03, "{w:?}");
+    assert!((w[2] / w0 - 2.0).abs() < 0.05, "{w:?}");
+}
+
+/// Writes a closed biconvex lens as an OBJ with its exact vertex normals: two spherical caps of
+/// radius `r` (centres on the z axis) meeting at z = 0, `thickness` apart on the axis, each a
+/// polar grid of `rings` × `segments` (a fan at the pole).
+fn write_lens_obj(path: &std::path::Path, r: f32, thickness: f32, rings: usize, segments: usize) {
+    use std::fmt::Write;
+    let sag = thickness / 2.0;
+    let theta_max = ((r * r - (r - sag) * (r - sag)).sqrt() / r).asin();
+    let mut obj = String::new();
+    let mut base = 1;
+    for side in [1.0f32, -1.0] {
+        // Cap centre: the front (side +1, z > 0) curves about (0, 0, sag − r), the back about
+        // (0, 0, r − sag).
+        let c = Vec3::new(0.0, 0.0, side * (sag - r));
+        let vertex = |theta: f32, phi: f32| {
+            let n = Vec3::new(theta.sin() * phi.cos(), theta.sin() * phi.sin(), side * theta.cos());
+            (c + r * n, n)
+        };
+        let mut verts = vec![vertex(0.0, 0.0)];
+        for i in 1..=rings {
+            for j in 0..segments {
+                let theta = theta_max * i as f32 / rings as f32;
+                verts.push(vertex(theta, 2.0 * PI * j as f32 / segments as f32));
+            }
+        }
+        for (p, n) in &verts {
+            writeln!(obj, "v {} {} {}\nvn {} {} {}", p.x, p.y, p.z, n.x, n.y, n.z).unwrap();
+        }
+        let id = |i: usize, j: usize| if i == 0 { base } else { base + 1 + (i - 1) * segments + j % segments };
+        let mut face = |a: usize, b: usize, c: usize| {
+            // Counter-clockwise seen from outside: as listed on the front cap, reversed on the back.
+            let (b, c) = if side > 0.0 { (b, c) } else { (c, b) };
+            writeln!(obj, "f {a}//{a} {b}//{b} {c}//{c}").unwrap();
+        };
+        for j in 0..segments {
+            face(id(0, 0), id(1, j), id(1, j + 1));
+        }
+        for i in 1..rings {
+            for j in 0..segments {
+                face(id(i, j), id(i + 1, j), id(i + 1, j + 1));
+                face(id(i, j), id(i + 1, j + 1), id(i, j + 1));
+            }
+        }
+        base += verts.len();
+    }
+    std::fs::write(path, obj).unwrap();
+}
+
+#[test]
+fn thin_lens_focuses_at_the_lensmakers_back_focal_distance() {
+    // Biconvex, R1 = −R2 = r, centre thickness d. Thick-lens lensmaker's equation:
+    // 1/f = (n − 1) (2/r − (n − 1) d / (n r²)); back focal distance f (1 − (n − 1) d / (n r)).
+    // (The thin-lens f = r / (2 (n − 1)) = 1 is 0.8 % longer than this back focal distance: the
+    // test tells them apart.)
+    let (r, d, n) = (1.0f32, 0.05f32, 1.5f32);
+    let dir = std::env::temp_dir().join(format!("caustic_thin_lens_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let obj = dir.join("lens.obj");
+    write_lens_obj(&obj, r, d, 48, 96);
+    let l = common::load_xml(&format!(
+        r#"<scene version="3.0.0">
+            <sensor type="perspective"><film type="hdrfilm"><integer name="width" value="8"/><integer name="height" value="8"/></film></sensor>
+            <shape type="obj"><string name="filename" value="{}"/><bsdf type="dielectric"><float name="int_ior" value="{n}"/></bsdf></shape>
+            <emitter type="directional"><vector name="direction" x="0" y="0" z="-1"/><rgb name="irradiance" value="1"/></emitter>
+        </scene>"#,
+        obj.display()
+    ))
+    .unwrap();
+    std::fs::remove_dir_all(&dir).ok();
+    let f = 1.0 / ((n - 1.0) * (2.0 / r - (n - 1.0) * d / (n * r * r)));
+    let bfd = f * (1.0 - (n - 1.0) * d / (n * r));
+    let w0 = 1e-3;
+    // Paraxial: 1.4 % of the lens's radius off the axis, refracted about the shading normal
+    // (the interpolated vertex normal, as the renderer's BSDF frame).
+    let mut df = beam(Vec3::new(0.003, 0.0, 3.0), w0);
+    let (o, dd) = df.ray();
+    let si = l.scene.intersect(&Ray::new(o + dd * 1e-4, dd)).unwrap();
+    df.transfer(si.p, si.ng);
+    let shape = &l.scene.shapes[si.shape as usize];
+    df.scatter(shape, &si, &l.scene.bsdfs[shape.bsdf as usize], refract(dd, si.ns(), 1.0 / n));
+    let (o, dd) = df.ray();
+    let si = l.scene.intersect(&Ray::new(o + dd * 1e-4, dd)).unwrap();
+    df.transfer(si.p, si.ng);
+    df.scatter(shape, &si, &l.scene.bsdfs[shape.bsdf as usize], refract(dd, si.ns(), n));
+    // From the exit point (its sag at 0.003 off the axis is 4.5e-6: negligible).
+    let exit_z = si.p.z;
+    assert!((exit_z + d / 2.0).abs() < 1e-4, "exit at z = {exit_z}");
+    let (w, t_min) = widths(&df, &[bfd, bfd + f, bfd + 2.0 * f], bfd + 2.0 * f);
+    // Measured: 0.99277 against 0.99160 (the search grid's step is 7.5e-4); the thin lens's
+    // 1.0 would be 0.0084 away.
+    assert!((t_min - bfd).abs() < 0.003 * f, "narrowest at {t_min}, back focal distance {bfd} (thin lens: {})", r / (2.0 * (n - 1.0)));
     assert!(w[0] < 0.02 * w0, "width at the focus {} (w0 {w0})", w[0]);
     assert!((w[1] / w0 - 1.0).abs() < 0.03, "{w:?}");
     assert!((w[2] / w0 - 2.0).abs() < 0.05, "{w:?}");
