@@ -489,12 +489,14 @@ fn missing_sensor_gives_mitsubas_default_camera() {
     assert!(l.warnings.iter().any(|w| w.contains("Mitsuba 2")));
 }
 
+/// The shipped scenes and the benchmarks' own (`bench/scenes/`) load without warnings.
 #[test]
 fn shipped_scenes_load() {
     let dir = repo_root().join("scenes");
     let mut n = 0;
-    for entry in std::fs::read_dir(&dir).unwrap() {
-        let path = entry.unwrap().path();
+    let mut paths: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().path()).collect();
+    paths.extend(std::fs::read_dir(repo_root().join("bench/scenes")).unwrap().map(|e| e.unwrap().path()));
+    for path in paths {
         if path.extension().and_then(|e| e.to_str()) != Some("xml") {
             continue;
         }
@@ -509,7 +511,7 @@ fn shipped_scenes_load() {
         assert!(!l.scene.lights.is_empty(), "{}", path.display());
         n += 1;
     }
-    assert!(n >= 4, "only {n} scenes found in {}", dir.display());
+    assert!(n >= 5, "only {n} scenes found in {} and bench/scenes", dir.display());
 }
 
 /// Regenerates the small textures committed under `scenes/textures/` (deterministic):
