@@ -26,6 +26,8 @@ relMSE(A, B) bounds both references' noise and is printed. Measured against them
 * relative MSE, mean((x − ref)² / (ref² + 1e-2)) over the image (issue 18's measure),
 * the same over the caustic's edge pixels only (where the reference jumps by > 30 % to a
   neighbour, `edge_pixels`): the error a blurred edge makes,
+* light outside the edge (`edge_leak`): the share of the caustic's light in the two pixel rings
+  just outside the reference caustic — what a kernel's blur moves across the edge,
 * edge width: on the row and on the column through the reference caustic's peak, the 10–90 %
   rise distance in pixels of each of the four flanks (linear interpolation), averaged.
 Runs: the k-NN caustic at every k of `--ks` (the renderer's defaults: cone kernel,
@@ -119,6 +121,28 @@ def edge_pixels(ref):
         jump = np.abs(a - b) / (np.minimum(a, b) + 0.05) > 0.3
         edge |= jump | np.roll(jump, -1, axis)
     return edge & (lum > 0.01 * lum.max())
+
+
+def _dilate(m, k: int):
+    import numpy as np
+
+    for _ in range(k):
+        m = m | np.roll(m, 1, 0) | np.roll(m, -1, 0) | np.roll(m, 1, 1) | np.roll(m, -1, 1)
+    return m
+
+
+def edge_leak(img, ref) -> float:
+    """The share of the caustic's light that lies just outside its edge: the flux (luminance sum)
+    in the two 4-connected pixel rings outside the reference caustic (pixels above 5 % of its
+    peak), over the flux within four rings of it. A kernel that blurs the edge moves light from
+    inside to there; the reference's own value is what a sharp edge gives at this resolution."""
+    import numpy as np
+
+    r = ref.mean(axis=2)
+    inside = r > 0.05 * r.max()
+    near = _dilate(inside, 4)
+    lum = img.mean(axis=2)
+    return float(lum[_dilate(inside, 2) & ~inside].sum() / lum[near].sum())
 
 
 def variant_tag(params: str) -> str:
@@ -217,7 +241,7 @@ def main() -> None:
     edges_a, edges_b = edge_pixels(ref), edge_pixels(ref_b)
     def row(name, c, t):
         rows.append((name, rel_mse(c, ref), rel_mse(c, ref_b), edge_width(c, ref), c.mean() / ref.mean(), t,
-                     rel_mse(c[edges_a], ref[edges_a]), rel_mse(c[edges_b], ref_b[edges_b])))
+                     rel_mse(c[edges_a], ref[edges_a]), rel_mse(c[edges_b], ref_b[edges_b]), edge_leak(c, ref)))
     for k in [int(k) for k in args.ks.split(",")]:
         img, t = run(f"caustic_photons={n},lookup_size={k}", f"knn_{n}_{k}")
         row(f"k-NN, k = {k}", img - base, t)
@@ -235,12 +259,13 @@ def main() -> None:
           f"references: {n_ref} photons, A k-NN k = {rk} (edge width {edge_width(ref, ref):.2f} px), "
           f"B differential scale {rs:g} (edge width {edge_width(ref_b, ref):.2f} px)\n")
     print(f"edge pixels (the caustic's, where its reference jumps by > 30 % to a neighbour): "
-          f"{int(edges_a.sum())} in A, {int(edges_b.sum())} in B\n")
+          f"{int(edges_a.sum())} in A, {int(edges_b.sum())} in B; light within 2 pixels outside the edge "
+          f"(edge_leak): A {100 * edge_leak(ref, ref):.2f} %, B {100 * edge_leak(ref_b, ref):.2f} %\n")
     print("| caustic estimate | relative MSE vs A | vs B | edge pixels' relative MSE vs A | vs B "
-          "| edge width 10–90 % (px) | mean / A | render s |")
-    print("|---|---|---|---|---|---|---|---|")
-    for name, e, eb, w, m, t, ea, eab in rows:
-        print(f"| {name} | {e:.3e} | {eb:.3e} | {ea:.3e} | {eab:.3e} | {w:.2f} | {m:.4f} | "
+          "| light outside the edge | edge width 10–90 % (px) | mean / A | render s |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for name, e, eb, w, m, t, ea, eab, leak in rows:
+        print(f"| {name} | {e:.3e} | {eb:.3e} | {ea:.3e} | {eab:.3e} | {100 * leak:.2f} % | {w:.2f} | {m:.4f} | "
               f"{t and f'{t:.1f}' or 'cached'} |")
     for col, label in ((1, "A"), (2, "B")):
         best_knn = min(r[col] for r in rows if r[0].startswith("k-NN"))

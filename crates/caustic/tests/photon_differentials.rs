@@ -198,7 +198,11 @@ fn thin_lens_focuses_at_the_lensmakers_back_focal_distance() {
     let (w, t_min) = widths(&df, &[bfd, bfd + f, bfd + 2.0 * f], bfd + 2.0 * f);
     // Measured: 0.99277 against 0.99160 (the search grid's step is 7.5e-4); the thin lens's
     // 1.0 would be 0.0084 away.
-    assert!((t_min - bfd).abs() < 0.003 * f, "narrowest at {t_min}, back focal distance {bfd} (thin lens: {})", r / (2.0 * (n - 1.0)));
+    assert!(
+        (t_min - bfd).abs() < 0.003 * f,
+        "narrowest at {t_min}, back focal distance {bfd} (thin lens: {})",
+        r / (2.0 * (n - 1.0))
+    );
     assert!(w[0] < 0.02 * w0, "width at the focus {} (w0 {w0})", w[0]);
     assert!((w[1] / w0 - 1.0).abs() < 0.03, "{w:?}");
     assert!((w[2] / w0 - 2.0).abs() < 0.05, "{w:?}");
