@@ -69,16 +69,23 @@ def rmse(img, ref) -> float:
     return float(((img - ref) ** 2).mean() ** 0.5)
 
 
-def block_errors(img, ref, block: int = 32):
-    """Relative error of the mean of each block away from edges (module documentation)."""
+def edge_mask(lum):
+    """Pixels where the luminance image `lum` jumps by more than 30 % to a 4-neighbour (both
+    pixels of each such pair; +0.05 in the denominator keeps dark noise out)."""
     import numpy as np
 
-    lum = ref.mean(2)
     edge = np.zeros(lum.shape, bool)
     for axis in (0, 1):
         a, b = lum, np.roll(lum, 1, axis)
         jump = np.abs(a - b) / (np.minimum(a, b) + 0.05) > 0.3
         edge |= jump | np.roll(jump, -1, axis)
+    return edge
+
+
+def block_errors(img, ref, block: int = 32):
+    """Relative error of the mean of each block away from edges (module documentation)."""
+    lum = ref.mean(2)
+    edge = edge_mask(lum)
     for _ in range(2):
         edge = edge | np.roll(edge, 1, 0) | np.roll(edge, -1, 0) | np.roll(edge, 1, 1) | np.roll(edge, -1, 1)
     keep = ~edge

@@ -49,7 +49,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import common  # noqa: E402
-from equal_time import read_pfm, rel_mse  # noqa: E402
+from equal_time import edge_mask, read_pfm, rel_mse  # noqa: E402
 
 OUT = common.REPO_ROOT / "target" / "photon_differentials"
 BASE = "gather_samples=0,glossy_samples=0,irradiance_cache=false"
@@ -112,15 +112,8 @@ def edge_width(img, ref) -> float:
 def edge_pixels(ref):
     """The caustic's edge pixels: where the reference caustic (luminance) jumps by more than 30 %
     to a 4-neighbour, among pixels above 1 % of its peak (equal_time.block_errors' edge rule)."""
-    import numpy as np
-
     lum = ref.mean(axis=2)
-    edge = np.zeros(lum.shape, bool)
-    for axis in (0, 1):
-        a, b = lum, np.roll(lum, 1, axis)
-        jump = np.abs(a - b) / (np.minimum(a, b) + 0.05) > 0.3
-        edge |= jump | np.roll(jump, -1, axis)
-    return edge & (lum > 0.01 * lum.max())
+    return edge_mask(lum) & (lum > 0.01 * lum.max())
 
 
 def _dilate(m, k: int):
