@@ -53,14 +53,14 @@ fn beam(o: Vec3, w0: f32) -> PhotonDifferential {
     PhotonDifferential::from_emission(o, -Vec3::Z, &spread)
 }
 
-/// Transfers `df` to its next hit in `scene`, scatters it along `d_out(d, n)` and returns the
-/// hit point.
+/// Transfers `df` to its next hit in `scene`, scatters it along `d_out(d, ns)` (ns: the shading
+/// normal, the sphere's own or a mesh's interpolated vertex normal) and returns the hit point.
 fn hit_and_scatter(scene: &Scene, df: &mut PhotonDifferential, d_out: impl Fn(Vec3, Vec3) -> Vec3) -> Vec3 {
     let (o, d) = df.ray();
     let si = scene.intersect(&Ray::new(o + d * 1e-4, d)).expect("the ray hits the shape");
     df.transfer(si.p, si.ng);
     let shape = &scene.shapes[si.shape as usize];
-    df.scatter(shape, &si, &scene.bsdfs[shape.bsdf as usize], d_out(d, si.ng));
+    df.scatter(shape, &si, &scene.bsdfs[shape.bsdf as usize], d_out(d, si.ns()));
     si.p
 }
 
@@ -180,21 +180,12 @@ fn thin_lens_focuses_at_the_lensmakers_back_focal_distance() {
     let f = 1.0 / ((n - 1.0) * (2.0 / r - (n - 1.0) * d / (n * r * r)));
     let bfd = f * (1.0 - (n - 1.0) * d / (n * r));
     let w0 = 1e-3;
-    // Paraxial: 1.4 % of the lens's radius off the axis, refracted about the shading normal
-    // (the interpolated vertex normal, as the renderer's BSDF frame).
+    // Paraxial: 1.4 % of the lens's radius off the axis.
     let mut df = beam(Vec3::new(0.003, 0.0, 3.0), w0);
-    let (o, dd) = df.ray();
-    let si = l.scene.intersect(&Ray::new(o + dd * 1e-4, dd)).unwrap();
-    df.transfer(si.p, si.ng);
-    let shape = &l.scene.shapes[si.shape as usize];
-    df.scatter(shape, &si, &l.scene.bsdfs[shape.bsdf as usize], refract(dd, si.ns(), 1.0 / n));
-    let (o, dd) = df.ray();
-    let si = l.scene.intersect(&Ray::new(o + dd * 1e-4, dd)).unwrap();
-    df.transfer(si.p, si.ng);
-    df.scatter(shape, &si, &l.scene.bsdfs[shape.bsdf as usize], refract(dd, si.ns(), n));
+    hit_and_scatter(&l.scene, &mut df, |d, ns| refract(d, ns, 1.0 / n));
+    let exit = hit_and_scatter(&l.scene, &mut df, |d, ns| refract(d, ns, n));
     // From the exit point (its sag at 0.003 off the axis is 4.5e-6: negligible).
-    let exit_z = si.p.z;
-    assert!((exit_z + d / 2.0).abs() < 1e-4, "exit at z = {exit_z}");
+    assert!((exit.z + d / 2.0).abs() < 1e-4, "exit at z = {}", exit.z);
     let (w, t_min) = widths(&df, &[bfd, bfd + f, bfd + 2.0 * f], bfd + 2.0 * f);
     // Measured: 0.99277 against 0.99160 (the search grid's step is 7.5e-4); the thin lens's
     // 1.0 would be 0.0084 away.
