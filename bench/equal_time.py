@@ -82,13 +82,19 @@ def edge_mask(lum):
     return edge
 
 
+def dilate(mask, k: int):
+    """`mask` grown by k 4-connected pixel rings."""
+    import numpy as np
+
+    for _ in range(k):
+        mask = mask | np.roll(mask, 1, 0) | np.roll(mask, -1, 0) | np.roll(mask, 1, 1) | np.roll(mask, -1, 1)
+    return mask
+
+
 def block_errors(img, ref, block: int = 32):
     """Relative error of the mean of each block away from edges (module documentation)."""
     lum = ref.mean(2)
-    edge = edge_mask(lum)
-    for _ in range(2):
-        edge = edge | np.roll(edge, 1, 0) | np.roll(edge, -1, 0) | np.roll(edge, 1, 1) | np.roll(edge, -1, 1)
-    keep = ~edge
+    keep = ~dilate(edge_mask(lum), 2)
     h, w = lum.shape
     errs = []
     for y in range(0, h, block):

@@ -4,13 +4,14 @@
   python3 bench/photon_differentials.py [--scene scenes/glass_ball_focus.xml] [--res 256]
       [--photons 250000] [--ref-factor 40] [--ref-k 30] [--ref-scale 4] [--spp 4] [--threads 2]
       [--ks 15,30,60,120,250] [--knn-variants 'kernel=gaussian,caustic_lookup_radius=0.1;...']
-      [--scales 1,2,4,8,16] [--edge-res 1024] [--define ball_y=-0.7]
+      [--scales 1,2,4,8,16] [--diff-variants 'differential_max_radius=0.1'] [--edge-res 1024]
+      [--define ball_y=-0.7]
 
 Issue 18's measure (bench/RESULTS.md, "A point light focused by a glass ball"):
-  python3 bench/photon_differentials.py --scene bench/scenes/glass_ball_point.xml --spp 16
+  python3 bench/photon_differentials.py --scene bench/scenes/glass_ball_point.xml --spp 64
       --photons 25000 --ref-factor 2000 --ref-k 500 --ref-scale 16 --ks 8,15,30,60
       --knn-variants 'caustic_lookup_radius=0.1;kernel=gaussian,caustic_lookup_radius=0.1'
-      --scales 4,6,8,12 --edge-res 1024
+      --scales 4,6,8,12 --diff-variants differential_max_radius=0.1 --edge-res 1024
 
 The caustic alone is isolated exactly: every render is `photonmapper` with no final gather
 (gather_samples=0, glossy_samples=0, irradiance_cache=false), and the caustic image is the
@@ -49,7 +50,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import common  # noqa: E402
-from equal_time import edge_mask, read_pfm, rel_mse  # noqa: E402
+from equal_time import dilate, edge_mask, read_pfm, rel_mse  # noqa: E402
 
 OUT = common.REPO_ROOT / "target" / "photon_differentials"
 BASE = "gather_samples=0,glossy_samples=0,irradiance_cache=false"
@@ -116,26 +117,15 @@ def edge_pixels(ref):
     return edge_mask(lum) & (lum > 0.01 * lum.max())
 
 
-def _dilate(m, k: int):
-    import numpy as np
-
-    for _ in range(k):
-        m = m | np.roll(m, 1, 0) | np.roll(m, -1, 0) | np.roll(m, 1, 1) | np.roll(m, -1, 1)
-    return m
-
-
 def edge_leak(img, ref) -> float:
     """The share of the caustic's light that lies just outside its edge: the flux (luminance sum)
     in the two 4-connected pixel rings outside the reference caustic (pixels above 5 % of its
     peak), over the flux within four rings of it. A kernel that blurs the edge moves light from
     inside to there; the reference's own value is what a sharp edge gives at this resolution."""
-    import numpy as np
-
     r = ref.mean(axis=2)
     inside = r > 0.05 * r.max()
-    near = _dilate(inside, 4)
     lum = img.mean(axis=2)
-    return float(lum[_dilate(inside, 2) & ~inside].sum() / lum[near].sum())
+    return float(lum[dilate(inside, 2) & ~inside].sum() / lum[dilate(inside, 4)].sum())
 
 
 def variant_tag(params: str) -> str:
@@ -232,22 +222,24 @@ def main() -> None:
     rows = []
     n = args.photons
     edges_a, edges_b = edge_pixels(ref), edge_pixels(ref_b)
-    def row(name, c, t):
-        rows.append((name, rel_mse(c, ref), rel_mse(c, ref_b), edge_width(c, ref), c.mean() / ref.mean(), t,
-                     rel_mse(c[edges_a], ref[edges_a]), rel_mse(c[edges_b], ref_b[edges_b]), edge_leak(c, ref)))
+    # (label, integrator parameters, cache name) of every run at N photons.
+    runs = []
     for k in [int(k) for k in args.ks.split(",")]:
-        img, t = run(f"caustic_photons={n},lookup_size={k}", f"knn_{n}_{k}")
-        row(f"k-NN, k = {k}", img - base, t)
-        for v in filter(None, args.knn_variants.split(";")):
-            img, t = run(f"caustic_photons={n},lookup_size={k},{v}", f"knn_{n}_{k}_{variant_tag(v)}")
-            row(f"k-NN, k = {k}, {v}", img - base, t)
+        for v in [""] + [v for v in args.knn_variants.split(";") if v]:
+            runs.append((f"k-NN, k = {k}" + (f", {v}" if v else ""),
+                         f"caustic_photons={n},lookup_size={k}" + (f",{v}" if v else ""),
+                         f"knn_{n}_{k}" + (f"_{variant_tag(v)}" if v else "")))
     for s in [float(s) for s in args.scales.split(",")]:
-        img, t = run(f"caustic_photons={n},caustic_kernel=differential,differential_scale={s}", f"diff_{n}_{s}")
-        row(f"differential, scale {s:g}", img - base, t)
-        for v in filter(None, args.diff_variants.split(";")):
-            img, t = run(f"caustic_photons={n},caustic_kernel=differential,differential_scale={s},{v}",
-                         f"diff_{n}_{s}_{variant_tag(v)}")
-            row(f"differential, scale {s:g}, {v}", img - base, t)
+        for v in [""] + [v for v in args.diff_variants.split(";") if v]:
+            runs.append((f"differential, scale {s:g}" + (f", {v}" if v else ""),
+                         f"caustic_photons={n},caustic_kernel=differential,differential_scale={s}" + (f",{v}" if v else ""),
+                         f"diff_{n}_{s}" + (f"_{variant_tag(v)}" if v else "")))
+    for name, params, cname in runs:
+        img, t = run(params, cname)
+        c = img - base
+        rows.append((name, rel_mse(c, ref), rel_mse(c, ref_b), edge_width(c, ref), c.mean() / ref.mean(), t,
+                     rel_mse(c[edges_a], ref[edges_a]), rel_mse(c[edges_b], ref_b[edges_b]), edge_leak(c, ref),
+                     params, cname))
     print(f"\n{Path(args.scene).name}, {args.res}², {args.spp} spp, {n} caustic photons, seed {args.seed}; "
           f"references: {n_ref} photons, A k-NN k = {rk} (edge width {edge_width(ref, ref):.2f} px), "
           f"B differential scale {rs:g} (edge width {edge_width(ref_b, ref):.2f} px)\n")
@@ -257,7 +249,7 @@ def main() -> None:
     print("| caustic estimate | relative MSE vs A | vs B | edge pixels' relative MSE vs A | vs B "
           "| light outside the edge | edge width 10–90 % (px) | mean / A | render s |")
     print("|---|---|---|---|---|---|---|---|---|")
-    for name, e, eb, w, m, t, ea, eab, leak in rows:
+    for name, e, eb, w, m, t, ea, eab, leak, _, _ in rows:
         print(f"| {name} | {e:.3e} | {eb:.3e} | {ea:.3e} | {eab:.3e} | {100 * leak:.2f} % | {w:.2f} | {m:.4f} | "
               f"{t and f'{t:.1f}' or 'cached'} |")
     for col, label in ((1, "A"), (2, "B")):
@@ -296,7 +288,6 @@ def edges(args, binary, tag, ref, rows, run_spec) -> None:
     def width(img):
         l = img.mean(axis=2)
         return float(np.mean([w for y in rows_ for w in outer_edge_width(l[y], splits[y])]))
-    n = args.photons
     best = {}
     for r in rows:
         kind = "k-NN" if r[0].startswith("k-NN") else "differential"
@@ -314,15 +305,7 @@ def edges(args, binary, tag, ref, rows, run_spec) -> None:
     wb = width(crefb)
     print(f"| reference B ({n_ref} photons, differential scale {rs:g}) | {wb:.2f} | {wb / f:.2f} |")
     for kind, r in best.items():
-        name = r[0]
-        if kind == "k-NN":
-            k, _, v = name.split("k = ")[1].partition(", ")
-            params = f"caustic_photons={n},lookup_size={k}" + (f",{v}" if v else "")
-            cname = f"knn_{n}_{k}" + (f"_{variant_tag(v)}" if v else "")
-        else:
-            sc, _, v = name.split("scale ")[1].partition(", ")
-            params = f"caustic_photons={n},caustic_kernel=differential,differential_scale={float(sc):g}" + (f",{v}" if v else "")
-            cname = f"diff_{n}_{float(sc):g}" + (f"_{variant_tag(v)}" if v else "")
+        name, params, cname = r[0], r[-2], r[-1]
         c = crun(params, cname)[0] - cbase
         wc = width(c)
         print(f"| {name} (best by relative MSE) | {wc:.2f} | {wc / f:.2f} |")
