@@ -130,6 +130,10 @@ pub(super) fn render_job(
             trace_progress: Some(&trace_progress),
             cache_progress: Some(&cache_progress),
             time_limit: if checkpointing { None } else { time_limit.map(preprocess_budget) },
+            // A budget without --spp renders in rounds of independent maps
+            // (caustic::estimator::RoundsEstimator), except with a checkpoint (every resume
+            // rebuilds the same maps) or --variance (its batches assume shared maps).
+            render_budget: if checkpointing || args.variance.is_some() || spp != u32::MAX { None } else { time_limit },
         };
         let e = job::registry::build(&scene, &render_job.integrator, pattern, seed, seed, first, &pre)
             .map_err(|e| input_err(format!("{job_name}: {e}")))?;

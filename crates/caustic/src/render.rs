@@ -168,6 +168,7 @@ pub fn run<E: Estimator + ?Sized>(e: &mut E, opts: &RunOptions, on_batch: &mut d
             interrupted = true;
             break;
         }
+        e.before_batch(opts.stop);
         let left = opts.time_limit.map(|limit| limit.saturating_sub(start.elapsed()));
         if let Some(left) = left {
             // The first pass of an empty image always runs whole (an image every pixel of

@@ -295,3 +295,70 @@ fn irradiance_cache_on_shipped_scenes() {
         }
     }
 }
+
+/// A light panel 1 cm under the ceiling (the Cornell box's own arrangement) shades the strip
+/// of ceiling above it, which the camera sees through the gap as a row or two of pixels. Records
+/// beside the panel cannot see it (it lies within 10° of their tangent plane, and their radius
+/// is at least the smallest record radius, four pixel footprints at 256²): they covered the
+/// strip with the bright ceiling's irradiance (cornell_glossy 256²: the pixel row there +17 %).
+/// A record's reach is now bounded by the clearance along the lookup point's normal. The strip
+/// must match the per-sample final gather (no cache) within 30 %; before, it was 6–200× as
+/// bright.
+#[test]
+fn cache_does_not_leak_under_a_panel_close_to_the_ceiling() {
+    const RES: usize = 256;
+    let xml = format!(
+        r#"<scene version="3.0.0">
+    <integrator type="photonmapper"/>
+    <sensor type="perspective">
+        <float name="fov" value="40"/>
+        <transform name="to_world"><lookat origin="0, 0.6, 1.4" target="0, 1, 0.2" up="0, 1, 0"/></transform>
+        <film type="hdrfilm"><integer name="width" value="{RES}"/><integer name="height" value="{RES}"/><rfilter type="box"/></film>
+    </sensor>
+    <bsdf type="diffuse" id="white"><rgb name="reflectance" value="0.7"/></bsdf>
+    <shape type="rectangle"><transform name="to_world"><rotate x="1" angle="-90"/><translate y="-1"/></transform><ref id="white"/></shape>
+    <shape type="rectangle"><transform name="to_world"><rotate x="1" angle="90"/><translate y="1"/></transform><ref id="white"/></shape>
+    <shape type="rectangle"><transform name="to_world"><translate z="-1"/></transform><ref id="white"/></shape>
+    <shape type="rectangle"><transform name="to_world"><rotate y="1" angle="90"/><translate x="-1"/></transform><ref id="white"/></shape>
+    <shape type="rectangle"><transform name="to_world"><rotate y="1" angle="-90"/><translate x="1"/></transform><ref id="white"/></shape>
+    <shape type="rectangle">
+        <transform name="to_world"><scale value="0.4"/><rotate x="1" angle="90"/><translate y="0.99"/></transform>
+        <bsdf type="diffuse"><rgb name="reflectance" value="0"/></bsdf>
+        <emitter type="area"><rgb name="radiance" value="10"/></emitter>
+    </shape>
+</scene>"#
+    );
+    let mut scene = common::load_xml(&xml).unwrap();
+    // Pixels whose centre sees the ceiling above the panel.
+    let mut strip = Vec::new();
+    for y in 0..RES {
+        for x in 0..RES {
+            let ray =
+                scene.camera.generate_ray(glam::Vec2::new(x as f32 + 0.5, y as f32 + 0.5), glam::Vec2::splat(0.5));
+            if let Some(si) = scene.intersect(&ray) {
+                if si.p.y > 0.999 && si.p.x.abs() < 0.38 && si.p.z.abs() < 0.4 {
+                    strip.push(y * RES + x);
+                }
+            }
+        }
+    }
+    assert!(strip.len() > 100, "{} strip pixels", strip.len());
+    let mut mean_over = |cache: bool, spp: u32| {
+        let s = PhotonMapSettings {
+            global_photons: 50_000,
+            caustic_photons: 10_000,
+            gather_samples: if cache { 1 } else { 8 },
+            irradiance_cache: cache,
+            ..Default::default()
+        };
+        scene.job.integrator = IntegratorSettings::PhotonMap(s);
+        let integrator = scene.integrator();
+        let image = render(&scene, &integrator, &RenderOptions::new(spp, 7)).film.image();
+        strip.iter().map(|&i| image[i].average() as f64).sum::<f64>() / strip.len() as f64
+    };
+    let cached = mean_over(true, 8);
+    let gathered = mean_over(false, 4);
+    eprintln!("strip over the panel ({} pixels): cache {cached:.4}, per-sample gather {gathered:.4}", strip.len());
+    assert!(gathered > 0.0);
+    assert!((cached / gathered - 1.0).abs() < 0.3, "cache {cached} against the final gather {gathered}");
+}

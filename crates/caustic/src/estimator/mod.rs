@@ -19,11 +19,13 @@ mod bidir;
 mod pixel;
 mod ppb;
 mod progressive;
+mod rounds;
 
 pub use bidir::BidirEstimator;
 pub use pixel::{samples_per_pass, PixelEstimator, TILE_SIZE};
 pub use ppb::PpbEstimator;
 pub use progressive::ProgressiveEstimator;
+pub use rounds::{round_seed, RoundsEstimator, MAX_ROUNDS};
 
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
@@ -48,6 +50,13 @@ pub trait Estimator {
         1
     }
 
+    /// Called by the driver before every batch, outside the batch's timing: an estimator may
+    /// renew its state there (the photon mapper's rounds under a time budget,
+    /// [`RoundsEstimator`]); a set `stop` (the run's) may end that work early. The default
+    /// does nothing.
+    fn before_batch(&mut self, stop: Option<&AtomicBool>) {
+        let _ = stop;
+    }
     /// Renders up to `count` further passes. A set `stop` may end the batch early; passes
     /// left unfinished are dropped. Returns the passes completed.
     fn render_batch(&mut self, count: u32, stop: Option<&AtomicBool>) -> u32;
@@ -131,6 +140,9 @@ impl<E: Estimator + ?Sized> Estimator for Box<E> {
     }
     fn batch_size(&self, total: u32, budgeted: bool) -> u32 {
         (**self).batch_size(total, budgeted)
+    }
+    fn before_batch(&mut self, stop: Option<&AtomicBool>) {
+        (**self).before_batch(stop)
     }
     fn render_batch(&mut self, count: u32, stop: Option<&AtomicBool>) -> u32 {
         (**self).render_batch(count, stop)

@@ -21,6 +21,13 @@
 //! * Neighbour clamping (Křivánek et al. 2006): a new record gets R ≤ R_j + ‖x − x_j‖ for
 //!   every record j it overlaps, and they get R_j ≤ R + ‖x − x_j‖, so geometry one record
 //!   saw limits its neighbours too.
+//! * Clearance: a lookup point's own distance c to the nearest surface along its normal
+//!   (the caller traces it; ∞ beyond r_max) bounds every record's radius there, R_i → min(R_i,
+//!   c), and a record's own clearance bounds its R (also below r_min). An occluder parallel to
+//!   the surface and closer than r_min — a light panel 1 cm under a ceiling — is otherwise
+//!   seen by no record beside it (it lies within their 10° band, and r_min exceeds its
+//!   distance anyway), and they covered the strip it shades with the open ceiling's
+//!   irradiance; now that strip is served by records inside it or by per-sample gathers.
 //! * The gradients are bounded so that extrapolating within a record's reach changes E by at
 //!   most E: ‖∇_t E‖·R ≤ E and ‖∇_r E‖ ≤ E per channel. A clamp of R to r_min can leave a
 //!   steep gradient (a near wall) acting over a larger radius than it allows; unbounded, that
@@ -230,10 +237,11 @@ impl HemisphereGather {
     }
 }
 
-/// Ward et al. 1988, eq. 5: w_i(x, n) = 1 / (‖x − x_i‖/R_i + √(1 − n·n_i)). Returns 0 for
-/// records facing away or lying in front of x (Ward's d_i test).
+/// Ward et al. 1988, eq. 5: w_i(x, n) = 1 / (‖x − x_i‖/R_i + √(1 − n·n_i)), with R_i no
+/// larger than the lookup point's `clearance` (module documentation; `f32::INFINITY` for
+/// none). Returns 0 for records facing away or lying in front of x (Ward's d_i test).
 #[inline]
-pub fn weight(rec: &Record, p: Vec3, n: Vec3) -> f32 {
+pub fn weight(rec: &Record, p: Vec3, n: Vec3, clearance: f32) -> f32 {
     let cos = n.dot(rec.n);
     if !(cos > 0.0) {
         return 0.0;
@@ -243,7 +251,7 @@ pub fn weight(rec: &Record, p: Vec3, n: Vec3) -> f32 {
     if d.dot(n + rec.n) * 0.5 < -FRONT_TOLERANCE * rec.r {
         return 0.0;
     }
-    let denom = d.length() / rec.r + (1.0 - cos).max(0.0).sqrt();
+    let denom = d.length() / rec.r.min(clearance) + (1.0 - cos).max(0.0).sqrt();
     1.0 / denom.max(1e-6)
 }
 
@@ -385,7 +393,7 @@ impl IrradianceCache {
 
     /// Visits every record with w_i(p, n) > 1/(a·`relax`), with its weight.
     #[inline]
-    fn for_each_near(&self, p: Vec3, n: Vec3, relax: f32, mut f: impl FnMut(&Record, f32)) {
+    fn for_each_near(&self, p: Vec3, n: Vec3, clearance: f32, relax: f32, mut f: impl FnMut(&Record, f32)) {
         if self.records.is_empty() {
             return;
         }
@@ -393,39 +401,41 @@ impl IrradianceCache {
         let min_w = 1.0 / (self.quality * relax);
         for &i in cell {
             let rec = &self.records[i as usize];
-            let w = weight(rec, p, n);
+            let w = weight(rec, p, n, clearance);
             if w > min_w {
                 f(rec, w);
             }
         }
     }
 
-    /// True when some record has w > 1/a at (p, n).
-    pub fn covers(&self, p: Vec3, n: Vec3) -> bool {
+    /// True when some record has w > 1/a at (p, n) with the point's `clearance`.
+    pub fn covers(&self, p: Vec3, n: Vec3, clearance: f32) -> bool {
         let mut any = false;
-        self.for_each_near(p, n, 1.0, |_, _| any = true);
+        self.for_each_near(p, n, clearance, 1.0, |_, _| any = true);
         any
     }
 
     /// Ward & Heckbert 1992, eq. 6: E(x) = Σ w_i (E_i + (n_i × n)·∇_r E_i +
     /// (x − x_i)·∇_t E_i) / Σ w_i over records with w_i > 1/a; None where no record covers x.
-    pub fn irradiance(&self, p: Vec3, n: Vec3) -> Option<Color> {
-        self.blend(p, n, 1.0)
+    /// `clearance`: the point's own distance to geometry along its normal (module
+    /// documentation), `f32::INFINITY` for none.
+    pub fn irradiance(&self, p: Vec3, n: Vec3, clearance: f32) -> Option<Color> {
+        self.blend(p, n, clearance, 1.0)
     }
 
     /// [`IrradianceCache::irradiance`] with the error bound relaxed to a·[`RELAXED_FACTOR`],
     /// for points the fill did not reach (as Mitsuba 0.6 relaxes its quality for the final
     /// render after the overture pass): between two candidate sites, or seen through another
     /// branch of a specular chain than the fill followed.
-    pub fn irradiance_relaxed(&self, p: Vec3, n: Vec3) -> Option<Color> {
-        self.blend(p, n, RELAXED_FACTOR)
+    pub fn irradiance_relaxed(&self, p: Vec3, n: Vec3, clearance: f32) -> Option<Color> {
+        self.blend(p, n, clearance, RELAXED_FACTOR)
     }
 
     #[inline]
-    fn blend(&self, p: Vec3, n: Vec3, relax: f32) -> Option<Color> {
+    fn blend(&self, p: Vec3, n: Vec3, clearance: f32, relax: f32) -> Option<Color> {
         let mut sum = Color::BLACK;
         let mut wsum = 0.0f32;
-        self.for_each_near(p, n, relax, |rec, w| {
+        self.for_each_near(p, n, clearance, relax, |rec, w| {
             sum += extrapolate(rec, p, n, self.gradients) * w;
             wsum += w;
         });
@@ -433,7 +443,7 @@ impl IrradianceCache {
     }
 
     /// Fills the cache from `points` candidate sites in fixed-order waves (see the module
-    /// comment). `site(i)` returns candidate i's position, shading normal and whatever
+    /// comment). `site(i)` returns candidate i's position, shading normal, clearance and whatever
     /// `compute` needs (or None); `compute(i, &site)` its record. `rays_per_record` only
     /// feeds the [`IrradianceCache::gather_rays`] count. Results do not depend on the
     /// thread count. Before each wave `stop()` may end the fill (it then returns false);
@@ -449,7 +459,7 @@ impl IrradianceCache {
     ) -> bool
     where
         T: Send,
-        S: Fn(usize) -> Option<(Vec3, Vec3, T)> + Sync,
+        S: Fn(usize) -> Option<(Vec3, Vec3, f32, T)> + Sync,
         C: Fn(usize, &T) -> Option<Record> + Sync,
     {
         let started = Instant::now();
@@ -460,20 +470,20 @@ impl IrradianceCache {
             }
             let end = (start + WAVE_SIZE).min(points);
             let this = &*self;
-            let candidates: Vec<Option<Record>> = (start..end)
+            let candidates: Vec<Option<(Record, f32)>> = (start..end)
                 .into_par_iter()
                 .map(|i| {
-                    let (p, n, data) = site(i)?;
-                    if this.covers(p, n) {
+                    let (p, n, clearance, data) = site(i)?;
+                    if this.covers(p, n, clearance) {
                         return None;
                     }
-                    compute(i, &data)
+                    compute(i, &data).map(|rec| (rec, clearance))
                 })
                 .collect();
             let computed = candidates.iter().flatten().count();
             self.gather_rays += (computed * rays_per_record) as u64;
-            for mut rec in candidates.into_iter().flatten() {
-                if !self.covers(rec.p, rec.n) {
+            for (mut rec, clearance) in candidates.into_iter().flatten() {
+                if !self.covers(rec.p, rec.n, clearance) {
                     self.clamp_neighbors(&mut rec);
                     self.insert(rec);
                 }
@@ -504,15 +514,15 @@ mod tests {
     fn weight_follows_ward() {
         let rec = record_at(Vec3::ZERO, Vec3::Z, 0.5);
         // Distance term: 0.25 / 0.5 = 0.5 → w = 2.
-        assert!((weight(&rec, Vec3::new(0.25, 0.0, 0.0), Vec3::Z) - 2.0).abs() < 1e-5);
+        assert!((weight(&rec, Vec3::new(0.25, 0.0, 0.0), Vec3::Z, f32::INFINITY) - 2.0).abs() < 1e-5);
         // Normal term: n·n_i = 0.75 → √0.25 = 0.5 → w = 2.
         let n = Vec3::new((1.0f32 - 0.75 * 0.75).sqrt(), 0.0, 0.75);
-        assert!((weight(&rec, Vec3::ZERO, n) - 2.0).abs() < 1e-4);
+        assert!((weight(&rec, Vec3::ZERO, n, f32::INFINITY) - 2.0).abs() < 1e-4);
         // Facing away, or the record in front of x: rejected.
-        assert_eq!(weight(&rec, Vec3::ZERO, -Vec3::Z), 0.0);
-        assert_eq!(weight(&rec, Vec3::new(0.0, 0.0, -0.2), Vec3::Z), 0.0);
+        assert_eq!(weight(&rec, Vec3::ZERO, -Vec3::Z, f32::INFINITY), 0.0);
+        assert_eq!(weight(&rec, Vec3::new(0.0, 0.0, -0.2), Vec3::Z, f32::INFINITY), 0.0);
         // Behind x (x above the record) is fine.
-        assert!(weight(&rec, Vec3::new(0.0, 0.0, 0.2), Vec3::Z) > 0.0);
+        assert!(weight(&rec, Vec3::new(0.0, 0.0, 0.2), Vec3::Z, f32::INFINITY) > 0.0);
     }
 
     #[test]
@@ -526,12 +536,12 @@ mod tests {
         cache.insert(a);
         cache.insert(c);
         // At x = 0.1 only a (w = 5) qualifies; c has 0.5/0.5 = 1 → w = 1, not > 1.
-        let e = cache.irradiance(Vec3::new(0.1, 0.0, 0.0), Vec3::Z).unwrap();
+        let e = cache.irradiance(Vec3::new(0.1, 0.0, 0.0), Vec3::Z, f32::INFINITY).unwrap();
         assert!((e.r - 1.0).abs() < 1e-6, "{e:?}");
         // At x = 0.3 both have w = 0.5/0.3: the mean.
-        let e = cache.irradiance(Vec3::new(0.3, 0.0, 0.0), Vec3::Z).unwrap();
+        let e = cache.irradiance(Vec3::new(0.3, 0.0, 0.0), Vec3::Z, f32::INFINITY).unwrap();
         assert!((e.r - 2.0).abs() < 1e-4, "{e:?}");
-        assert!(cache.irradiance(Vec3::new(-0.9, 0.9, 0.0), Vec3::Z).is_none());
+        assert!(cache.irradiance(Vec3::new(-0.9, 0.9, 0.0), Vec3::Z, f32::INFINITY).is_none());
     }
 
     /// A plane z = 0 under an infinite ceiling at height h whose radiance is a + b·x:
@@ -675,7 +685,7 @@ mod tests {
         // Site 0 at x = 0 with R = 1; site 1 at x = 0.6, beyond site 0's reach a·R = 0.5, with
         // R = 0.05; site 2 at x = −0.7 with R = 1.
         let at = [(0.0f32, 1.0f32), (0.6, 0.05), (-0.7, 1.0)];
-        let site = |i: usize| Some((Vec3::new(at[i].0, 0.0, 0.0), Vec3::Z, i));
+        let site = |i: usize| Some((Vec3::new(at[i].0, 0.0, 0.0), Vec3::Z, f32::INFINITY, i));
         let compute = |_: usize, &i: &usize| Some(record_at(Vec3::new(at[i].0, 0.0, 0.0), Vec3::Z, at[i].1));
         assert!(cache.fill(3, 1, site, compute, || false, |_| {}));
         let r: Vec<f32> = cache.records().iter().map(|r| r.r).collect();
@@ -689,7 +699,7 @@ mod tests {
     fn fill_stops_between_waves_and_reports_progress() {
         let b = Aabb { min: Vec3::splat(-1.0), max: Vec3::splat(1.0) };
         let mut cache = IrradianceCache::new(b, 0.01, 1.0, false);
-        let site = |i: usize| Some((Vec3::new(i as f32 * 0.001 - 0.5, 0.0, 0.0), Vec3::Z, i));
+        let site = |i: usize| Some((Vec3::new(i as f32 * 0.001 - 0.5, 0.0, 0.0), Vec3::Z, f32::INFINITY, i));
         let compute =
             |_: usize, &i: &usize| Some(record_at(Vec3::new(i as f32 * 0.001 - 0.5, 0.0, 0.0), Vec3::Z, 1e-4));
         let waves = std::cell::Cell::new(0);
@@ -722,7 +732,7 @@ mod tests {
                 let site = |i: usize| {
                     let x = (i % 20) as f32 / 10.0 - 1.0;
                     let y = (i / 20) as f32 / 10.0 - 1.0;
-                    Some((Vec3::new(x, y, 0.0), Vec3::Z, Vec3::new(x, y, 0.0)))
+                    Some((Vec3::new(x, y, 0.0), Vec3::Z, f32::INFINITY, Vec3::new(x, y, 0.0)))
                 };
                 let compute = |i: usize, p: &Vec3| {
                     let mut rec = record_at(*p, Vec3::Z, 0.1 + 0.01 * (i % 7) as f32);

@@ -60,6 +60,7 @@
 //! | irrcache_resolution (resolution)  | 14      | a record gathers resolution × 2·resolution stratified rays (14: 392) |
 //! | irrcache_gradients (gradients)    | true    | extrapolate records with Ward & Heckbert's rotational and translational gradients (bounded, see [`super::irradiance_cache`]) |
 //! | precomputed_irradiance            | true    | gather rays ending on a `diffuse` surface use the global map's irradiance precomputed at every 4th photon, nearest one (Christensen 1999; [`crate::photon::precomputed`]) instead of a `gather_lookup_size` estimate |
+//! | precomputed_caustics              | true    | the caustic map's estimate at a camera path's first `diffuse` hit reads the caustic irradiance precomputed at every 4th caustic photon, nearest one, estimated from `lookup_size` of the others (as `precomputed_irradiance`), instead of a `lookup_size` estimate there; where no such point lies within `caustic_lookup_radius`, the estimate is made there. A quarter to a third of the photon mapper's time was these lookups (`caustic_kernel = knn` only) |
 //! | hide_emitters                     | false   | camera rays pass through area emitters and do not see the environment (as Mitsuba 3's `path`) |
 //! | volume_photons (volumePhotons)    | 250 000 | photons in the volume map (scenes with media; [`volume`]) |
 //! | volume_lookup_size (volumeLookupSize) | 120 | k of the volume radiance estimate, and of the BRE's per-photon radii |
@@ -91,11 +92,21 @@
 //!   photon tracing up to [`TRACE_SHARE`] of that share (it ends after the batch of 65 536
 //!   paths in which that runs out; the default maps take well under it), the cache prepass the
 //!   rest (it ends between two waves of 64 records); the render gets everything left;
-//! * the caustic map grows with the budget: at least `caustic_photons` × (preprocess budget /
-//!   [`CAUSTIC_PHOTONS_PREPROCESS_S`]) photons (1 M for a 60 s render with the defaults). Its
-//!   noise (each photon a dot of the lookup radius where they are sparse, e.g. light the glass
-//!   reflects onto the floor) is the same in every camera sample and does not average out;
-//!   only more photons reduce it, at a cost per photon far below a gather's;
+//! * the render goes in **rounds** ([`crate::estimator::RoundsEstimator`]): R independent
+//!   sets of photon maps and irradiance cache, each serving the samples of its R-th of the
+//!   budget, R = [`PREPROCESS_SHARE`] · budget / (the first preprocess's time), at most 16.
+//!   One set's noise (the cache's records, the precomputed irradiance, the caustic map's k
+//!   nearest photons) is the same in every sample and does not average out with samples; over
+//!   R sets it falls as 1/R (cornell_glossy 256², 60 s: relative MSE 3.3e-4 in one round,
+//!   1.7e-4 in 4–6 rounds, bench/RESULTS.md). Renders by spp, with a checkpoint or with
+//!   `--variance` keep one set (their passes must share it). This replaced growing the
+//!   caustic map with the budget (1 M photons at 60 s): a denser map made every lookup fill
+//!   its k and halved the sample rate, while its error per lookup stays ~1/k at any density;
+//! * where no record may serve (below), the per-sample gather; a record's reach is bounded by
+//!   the lookup point's clearance along its normal, so that a panel just under a ceiling
+//!   (a Cornell box's light, 1 cm down) does not get the bright ceiling's irradiance in the
+//!   strip it shades (cornell_glossy 256²: that pixel row was +17 %;
+//!   `tests/irradiance_cache.rs`);
 //! * per camera sample the work is small and fixed: one light sample, and one gather ray where
 //!   the cache does not serve (glossy points, rough plastic, a point no record covers), as a
 //!   path tracer spends it; many camera samples average these, and the classic 16 light
@@ -163,6 +174,7 @@ pub struct PhotonMapSettings {
     pub irrcache_resolution: u32,
     pub irrcache_gradients: bool,
     pub precomputed_irradiance: bool,
+    pub precomputed_caustics: bool,
     pub hide_emitters: bool,
     /// Photons in the volume map (scenes with media; [`volume`]).
     pub volume_photons: usize,
@@ -217,6 +229,7 @@ impl Default for PhotonMapSettings {
             irrcache_resolution: 14,
             irrcache_gradients: true,
             precomputed_irradiance: true,
+            precomputed_caustics: true,
             hide_emitters: false,
             volume_photons: 250_000,
             volume_lookup_size: 120,
@@ -246,6 +259,10 @@ pub struct Preprocess<'a> {
     /// batch in which [`TRACE_SHARE`] of it runs out, the cache prepass before the next wave
     /// once all of it has. A render's budget gives [`preprocess_budget`] of it here.
     pub time_limit: Option<Duration>,
+    /// The whole render's time budget from now, when the render may go in rounds of
+    /// independent maps ([`crate::estimator::RoundsEstimator`]; the job registry reads it,
+    /// the preprocess does not). None: one set of maps for every sample.
+    pub render_budget: Option<Duration>,
 }
 
 /// The largest share of a render's time budget the preprocess (photon tracing and the cache
@@ -254,10 +271,6 @@ pub const PREPROCESS_SHARE: f64 = 0.25;
 
 /// The largest share of the preprocess's budget photon tracing may use.
 pub const TRACE_SHARE: f64 = 0.4;
-
-/// Preprocess budget (seconds) up to which the caustic map holds `caustic_photons`; larger
-/// budgets trace proportionally more (module documentation).
-pub const CAUSTIC_PHOTONS_PREPROCESS_S: f64 = 3.75;
 
 /// The preprocess's budget within a render's time budget `total`.
 pub fn preprocess_budget(total: Duration) -> Duration {
@@ -281,7 +294,8 @@ pub struct WorkCounts {
 }
 
 impl WorkCounts {
-    fn add(&mut self, o: &WorkCounts) {
+    /// Adds `o`'s counts.
+    pub fn add(&mut self, o: &WorkCounts) {
         self.camera_samples += o.camera_samples;
         self.light_samples += o.light_samples;
         self.gather_rays += o.gather_rays;
@@ -302,6 +316,11 @@ pub struct PhotonMapper {
     /// The global map's irradiance at every [`PRECOMPUTED_STRIDE`]-th photon
     /// (`precomputed_irradiance`), for gather rays ending on `diffuse` surfaces.
     precomputed: Option<KdTree<Photon>>,
+    /// The caustic map's irradiance at every [`PRECOMPUTED_STRIDE`]-th caustic photon
+    /// (`precomputed_caustics`), for first hits on `diffuse` surfaces whose photon-depth limit
+    /// is [`PhotonMapper::precomputed_caustic_depth`].
+    precomputed_caustic: Option<KdTree<Photon>>,
+    precomputed_caustic_depth: u32,
     /// The photon-depth limit the precomputed irradiance holds (that of gather hits at depth
     /// 2; `u32::MAX` with unbounded `max_depth`): it serves only queries with this limit.
     precomputed_depth: u32,
@@ -355,7 +374,8 @@ impl PhotonMapper {
         progress: Option<&(dyn Fn(TraceProgress) + Sync)>,
         time_limit: Option<Duration>,
     ) -> PhotonMapper {
-        let control = Preprocess { stop, trace_progress: progress, cache_progress: None, time_limit };
+        let control =
+            Preprocess { stop, trace_progress: progress, cache_progress: None, time_limit, render_budget: None };
         PhotonMapper::build_with(scene, settings, seed, &control)
     }
 
@@ -373,13 +393,7 @@ impl PhotonMapper {
             } else {
                 0
             },
-            caustic_photons: if settings.direct_visualization {
-                0
-            } else {
-                let scale =
-                    control.time_limit.map_or(1.0, |t| (t.as_secs_f64() / CAUSTIC_PHOTONS_PREPROCESS_S).max(1.0));
-                (settings.caustic_photons as f64 * scale) as usize
-            },
+            caustic_photons: if settings.direct_visualization { 0 } else { settings.caustic_photons },
             rr_depth: settings.rr_depth.max(1),
             specular_threshold: settings.specular_threshold,
             seed,
@@ -431,14 +445,32 @@ impl PhotonMapper {
                     precompute_irradiance(&global, PRECOMPUTED_STRIDE, k, global_r2, &estimate, precomputed_depth)
                 },
             );
+        let caustic = KdTree::build(maps.caustic);
+        let caustic_r2 = (settings.caustic_lookup_radius * r).powi(2);
+        // First hits of camera paths are one segment from the camera.
+        let precomputed_caustic_depth = match settings.max_depth {
+            m if m < 0 => u32::MAX,
+            m => (m as u32).saturating_sub(1),
+        };
+        let precomputed_caustic = (settings.precomputed_caustics
+            && settings.caustic_kernel == CausticKernel::Knn
+            && !settings.direct_visualization
+            && !caustic.is_empty()
+            && !media)
+            .then(|| {
+                let k = settings.lookup_size;
+                precompute_irradiance(&caustic, PRECOMPUTED_STRIDE, k, caustic_r2, &estimate, precomputed_caustic_depth)
+            });
         let mut mapper = PhotonMapper {
             global,
             precomputed,
             precomputed_depth,
-            caustic: KdTree::build(maps.caustic),
+            precomputed_caustic,
+            precomputed_caustic_depth,
+            caustic,
             caustic_footprints,
             global_r2,
-            caustic_r2: (settings.caustic_lookup_radius * r).powi(2),
+            caustic_r2,
             near_area: std::f32::consts::PI * (settings.global_lookup_radius * r).powi(2),
             estimate,
             warnings: maps.warnings,
@@ -526,6 +558,19 @@ impl PhotonMapper {
     /// The caustic map's radiance estimate at `si` towards `si.wi` (`caustic_kernel`), from
     /// photons of depth ≤ `max_photon_depth`.
     pub fn caustic_estimate(&self, si: &SurfaceInteraction, bsdf: &Bsdf, max_photon_depth: u32) -> Color {
+        if let (Some(pre), Bsdf::Diffuse(d), true) =
+            (&self.precomputed_caustic, bsdf, max_photon_depth == self.precomputed_caustic_depth)
+        {
+            if si.wi.z <= 0.0 {
+                return Color::BLACK;
+            }
+            let e = NEAREST.with(|cell| {
+                nearest_irradiance(pre, &mut cell.borrow_mut(), si.p, si.ns(), self.caustic_r2, &self.estimate)
+            });
+            if let Some(e) = e {
+                return d.reflectance.eval(si) * e * INV_PI;
+            }
+        }
         match &self.caustic_footprints {
             None => self.estimate(&self.caustic, self.caustic_r2, si, bsdf, max_photon_depth),
             Some(bvh) => self.differential_estimate(bvh, si, bsdf, max_photon_depth),
@@ -838,7 +883,8 @@ impl PhotonMapper {
             (Some(cache), Bsdf::Diffuse(d)) => {
                 if si.wi.z > 0.0 {
                     let (p, n) = (si.p, si.ns());
-                    let e = cache.irradiance(p, n).or_else(|| cache.irradiance_relaxed(p, n));
+                    let c = cache_prepass::clearance(scene, si, cache_prepass::irrcache_r_max(scene));
+                    let e = cache.irradiance(p, n, c).or_else(|| cache.irradiance_relaxed(p, n, c));
                     if e.is_some() {
                         self.count(|c| c.cache_served += 1);
                     }
@@ -987,7 +1033,8 @@ mod tests {
                     },
                 )?;
                 let (p, n) = (si.p, si.ns());
-                let cached = cache.irradiance(p, n).or_else(|| cache.irradiance_relaxed(p, n))?;
+                let c = cache_prepass::clearance(&scene, &si, cache_prepass::irrcache_r_max(&scene));
+                let cached = cache.irradiance(p, n, c).or_else(|| cache.irradiance_relaxed(p, n, c))?;
                 Some((cached.average() as f64, dense.e.average() as f64))
             })
             .collect();

@@ -5,7 +5,9 @@
 //! settings struct with `from_params`, an `Estimator` implementation and its arm in
 //! [`build`].
 
-use crate::estimator::{BidirEstimator, Estimator, PixelEstimator, PpbEstimator, ProgressiveEstimator};
+use crate::estimator::{
+    BidirEstimator, Estimator, PixelEstimator, PpbEstimator, ProgressiveEstimator, RoundsEstimator,
+};
 use crate::integrator::photon_map::Preprocess;
 use crate::integrator::ppb::{PpbRenderer, PpbSettings};
 use crate::integrator::vcm::BidirRenderer;
@@ -285,6 +287,11 @@ pub fn build<'a>(
 ) -> Result<Box<dyn Estimator + 'a>, String> {
     check_media(scene, settings)?;
     Ok(match settings {
+        // A time budget renders in rounds of independent maps (`estimator::RoundsEstimator`).
+        IntegratorSettings::PhotonMap(s) if pre.render_budget.is_some() => {
+            let budget = pre.render_budget.unwrap_or_default();
+            Box::new(RoundsEstimator::new(scene, s.clone(), pattern, map_seed, seed, first, pre, budget))
+        }
         IntegratorSettings::Path(_)
         | IntegratorSettings::PhotonMap(_)
         | IntegratorSettings::Direct(_)

@@ -25,6 +25,8 @@ pub fn render_scene(scene: &Scene, job: &RenderJob, opts: &RenderOptions) -> Res
         trace_progress: None,
         cache_progress: None,
         time_limit: opts.time_limit.map(preprocess_budget),
+        // Only a whole render by its budget goes in rounds.
+        render_budget: if opts.spp == u32::MAX && opts.first_sample == 0 { opts.time_limit } else { None },
     };
     let spp = if opts.spp == u32::MAX { job.spp } else { opts.spp };
     let pattern = job.sampler.pattern(spp);

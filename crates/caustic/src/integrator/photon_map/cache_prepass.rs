@@ -25,6 +25,11 @@ pub const IRRCACHE_R_MIN_WIDTH: u32 = 64;
 /// ...and at most this fraction of the scene radius.
 const IRRCACHE_R_MAX: f32 = 0.2;
 
+/// The largest record radius in `scene`.
+pub(super) fn irrcache_r_max(scene: &Scene) -> f32 {
+    IRRCACHE_R_MAX * scene.radius
+}
+
 /// Sampler pass key of the irradiance-cache prepass (the render uses pass 0).
 pub(super) const IRRCACHE_PASS: u32 = 0x1CAC_4E00;
 
@@ -35,6 +40,22 @@ pub(super) struct Site {
     pub(super) footprint: f32,
     /// Camera segments up to `si`.
     pub(super) depth: u32,
+}
+
+/// The distance from `si` along its shading normal to the nearest surface, up to `r_max`
+/// (`f32::INFINITY` beyond): the irradiance cache's clearance of a point (module
+/// documentation of [`crate::integrator::irradiance_cache`]). A record's radius never
+/// exceeds the clearance of the point it serves or of its own site: an occluder parallel to
+/// the surface and closer than the smallest record radius (a light panel 1 cm under a
+/// ceiling) is otherwise invisible to records beside it, which covered the strip it shades.
+pub(super) fn clearance(scene: &Scene, si: &SurfaceInteraction, r_max: f32) -> f32 {
+    let n = si.ns();
+    let mut ray = Scene::spawn_ray(si, n);
+    ray.tmax = r_max;
+    match scene.closest_hit(&ray) {
+        Some(hit) if hit.t < r_max => hit.t,
+        _ => f32::INFINITY,
+    }
 }
 
 impl PhotonMapper {
@@ -57,7 +78,7 @@ impl PhotonMapper {
         mut progress: impl FnMut(CacheProgress),
     ) -> (Vec<IrradianceCache>, bool) {
         let s = &self.settings;
-        let r_max = IRRCACHE_R_MAX * scene.radius;
+        let r_max = irrcache_r_max(scene);
         let (w, h) = (scene.camera.width, scene.camera.height);
         let r_min_scale = (w.max(h) as f32 / IRRCACHE_R_MIN_WIDTH as f32).max(1.0);
         let step = 0.5 * r_min_scale;
@@ -99,13 +120,14 @@ impl PhotonMapper {
             let si = &site.si;
             let mut sampler = Sampler::new(seed, IRRCACHE_PASS, i as u32, 1);
             let mut jitter = Sampler::new(seed, IRRCACHE_PASS, i as u32, 2);
-            let r_min = IRRCACHE_R_MIN_PIXELS * site.footprint * r_min_scale;
+            let c = clearance(scene, si, r_max);
+            let r_min = (IRRCACHE_R_MIN_PIXELS * site.footprint * r_min_scale).min(c);
             GATHER_BUF.with(|buf| {
                 hemisphere.record(
                     si.p,
                     &si.sh_frame,
                     r_min,
-                    r_max,
+                    r_max.min(c),
                     &mut buf.borrow_mut(),
                     || jitter.next_2d(),
                     // Cosine-weighted directions: p(ω) = cos θ / π.
@@ -121,7 +143,8 @@ impl PhotonMapper {
             let mut cache = IrradianceCache::new(scene.bounds, r_max, s.irrcache_quality, s.irrcache_gradients);
             let site = |i: usize| {
                 let site = site_at(i)?;
-                (depth == 0 || site.depth == depth).then(|| (site.si.p, site.si.ns(), site))
+                (depth == 0 || site.depth == depth)
+                    .then(|| (site.si.p, site.si.ns(), clearance(scene, &site.si, r_max), site))
             };
             let complete = cache.fill(sites.len(), hemisphere.ray_count(), site, compute, &stop, &mut progress);
             caches.push(cache);

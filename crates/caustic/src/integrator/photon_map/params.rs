@@ -89,6 +89,7 @@ impl PhotonMapSettings {
                 p.bool("irrcache_gradients", d.irrcache_gradients)?
             },
             precomputed_irradiance: p.bool("precomputed_irradiance", d.precomputed_irradiance)?,
+            precomputed_caustics: p.bool("precomputed_caustics", d.precomputed_caustics)?,
             hide_emitters: p.bool("hide_emitters", d.hide_emitters)?,
             volume_photons: int("volume_photons", "volumePhotons", d.volume_photons as i64, 0, max)? as usize,
             volume_lookup_size: int("volume_lookup_size", "volumeLookupSize", d.volume_lookup_size as i64, 1, 4096)?
