@@ -373,3 +373,35 @@ fn slightly_wrong_phong_pdf_is_rejected() {
     );
     assert!(!r.passes(alpha), "{r:?}");
 }
+
+/// The photon mapper splits rough plastic into the coating's lobe (sampled alone,
+/// `sample_specular`) and the diffuse base (`diffuse_factor` times the transmittance-weighted
+/// irradiance its cache stores): the two terms must add up to `eval` at every direction, for
+/// both distributions and the nonlinear variant.
+#[test]
+fn rough_plastic_lobe_split_adds_up_to_eval() {
+    use caustic::bsdf::TransportMode;
+    let mut s = caustic::math::Sampler::new(5, 0, 0, 0);
+    for (name, make) in [("beckmann", rough_plastic_beckmann as fn(f32, f32) -> Bsdf), ("ggx", rough_plastic_ggx)] {
+        for alpha in [0.05, 0.1, 0.3] {
+            let Bsdf::RoughPlastic(rp) = make(alpha, 0.0) else { unreachable!() };
+            let mut checked = 0;
+            for _ in 0..2000 {
+                let u = s.next_2d();
+                let cos = 0.05 + 0.95 * u.x;
+                let phi = std::f32::consts::TAU * u.y;
+                let wi = Vec3::new((1.0 - cos * cos).sqrt() * phi.cos(), (1.0 - cos * cos).sqrt() * phi.sin(), cos);
+                let si = SurfaceInteraction::with_local_frame(wi);
+                let Some((wo, pdf, weight)) = rp.sample_specular(&si, s.next_2d()) else { continue };
+                let f = rp.eval(TransportMode::Radiance, &si, wo);
+                let split = weight * pdf + rp.diffuse_factor(&si) * (rp.transmittance_weight(wo.z) * wo.z);
+                for c in 0..3 {
+                    let (a, b) = (f[c] as f64, split[c] as f64);
+                    assert!((a - b).abs() <= 1e-4 * a.abs().max(1e-3), "{name} α={alpha}: eval {f:?}, split {split:?}");
+                }
+                checked += 1;
+            }
+            assert!(checked > 1500, "{name} α={alpha}: {checked} samples");
+        }
+    }
+}

@@ -167,6 +167,55 @@ impl RoughPlastic {
         }
     }
 
+    /// The diffuse lobe's factor on the transmittance-weighted irradiance E_T = ∫ T(θ) L cos θ
+    /// dω towards `si.wi` (local): L_diffuse = this · E_T, i.e. ρ / (1 − R_int [·ρ]) · T(θi) /
+    /// (π η²). Zero seen from below. The photon mapper's irradiance cache stores E_T for this
+    /// BSDF ([`RoughPlastic::transmittance_weight`]).
+    pub fn diffuse_factor(&self, si: &SurfaceInteraction) -> Color {
+        let cos_i = si.wi.z;
+        if cos_i <= 0.0 {
+            return Color::BLACK;
+        }
+        let rho = self.diffuse_reflectance.eval(si.uv);
+        let denom = if self.nonlinear {
+            Color::WHITE - rho * self.internal_reflectance
+        } else {
+            Color::splat(1.0 - self.internal_reflectance)
+        };
+        rho.safe_div(denom) * (INV_PI * self.inv_eta_2 * self.transmittance(cos_i))
+    }
+
+    /// T(θ) of light arriving at local cosine `cos_theta`: the weight of its radiance in E_T
+    /// ([`RoughPlastic::diffuse_factor`]).
+    #[inline]
+    pub fn transmittance_weight(&self, cos_theta: f32) -> f32 {
+        self.transmittance(cos_theta)
+    }
+
+    /// Samples the coating's reflection lobe alone (visible normals): the local direction and
+    /// f_specular · cos θo / p, with p the lobe's own density. Together with
+    /// [`RoughPlastic::diffuse_factor`] this splits `eval` into its two terms.
+    pub fn sample_specular(&self, si: &SurfaceInteraction, u2: Vec2) -> Option<(Vec3, f32, Color)> {
+        let wi = si.wi;
+        if wi.z <= 0.0 {
+            return None;
+        }
+        let distr = self.distribution_at(si.uv);
+        let (m, _) = distr.sample_visible(wi, u2);
+        let wo = reflect_about(wi, m);
+        if wo.z <= 0.0 {
+            return None;
+        }
+        let pdf = distr.d(m) * distr.smith_g1(wi, m) / (4.0 * wi.z);
+        if !positive_finite(pdf) {
+            return None;
+        }
+        let f = fresnel_dielectric(wi.dot(m), self.eta).r;
+        let spec = self.specular_reflectance.eval(si.uv) * (f * distr.d(m) * distr.g(wi, wo, m) / (4.0 * wi.z));
+        let weight = spec / pdf;
+        weight.is_valid().then_some((wo, pdf, weight))
+    }
+
     #[inline]
     pub fn sample(&self, mode: TransportMode, si: &SurfaceInteraction, u1: f32, u2: Vec2) -> Option<LocalSample> {
         let wi = si.wi;

@@ -92,6 +92,11 @@ pub struct Record {
     pub rot: [Vec3; 3],
     /// Translational gradient per channel: E(x) ≈ E + (x − x_i)·∇_t.
     pub trans: [Vec3; 3],
+    /// What the record's E weighs its light by: 0 for the plain irradiance of a `diffuse`
+    /// surface; otherwise a key of the BSDF whose weight it holds (the photon mapper's rough
+    /// plastic: E_T, each gather ray weighted by the coating's transmittance). Lookups use
+    /// records of their own key only.
+    pub key: u32,
 }
 
 /// The hemisphere gather behind one record (Ward & Heckbert 1992, §3).
@@ -233,7 +238,7 @@ impl HemisphereGather {
                 rot[c] *= e[c] / q;
             }
         }
-        Some(Record { p, n: frame.n, e, r, rot, trans })
+        Some(Record { p, n: frame.n, e, r, rot, trans, key: 0 })
     }
 }
 
@@ -241,9 +246,9 @@ impl HemisphereGather {
 /// larger than the lookup point's `clearance` (module documentation; `f32::INFINITY` for
 /// none). Returns 0 for records facing away or lying in front of x (Ward's d_i test).
 #[inline]
-pub fn weight(rec: &Record, p: Vec3, n: Vec3, clearance: f32) -> f32 {
+pub fn weight(rec: &Record, p: Vec3, n: Vec3, clearance: f32, key: u32) -> f32 {
     let cos = n.dot(rec.n);
-    if !(cos > 0.0) {
+    if !(cos > 0.0) || rec.key != key {
         return 0.0;
     }
     let d = p - rec.p;
@@ -274,6 +279,23 @@ fn extrapolate(rec: &Record, p: Vec3, n: Vec3, gradients: bool) -> Color {
     }
     // Extrapolation may overshoot; irradiance is never negative.
     e.max(Color::BLACK)
+}
+
+/// A lookup: position, unit normal (the record side), the point's clearance along its normal
+/// (`f32::INFINITY` for none) and the record key it wants ([`Record::key`]).
+#[derive(Clone, Copy, Debug)]
+pub struct Query {
+    pub p: Vec3,
+    pub n: Vec3,
+    pub clearance: f32,
+    pub key: u32,
+}
+
+impl Query {
+    /// A plain-irradiance lookup without clearance.
+    pub fn at(p: Vec3, n: Vec3) -> Query {
+        Query { p, n, clearance: f32::INFINITY, key: 0 }
+    }
 }
 
 #[derive(Debug)]
@@ -393,7 +415,8 @@ impl IrradianceCache {
 
     /// Visits every record with w_i(p, n) > 1/(a·`relax`), with its weight.
     #[inline]
-    fn for_each_near(&self, p: Vec3, n: Vec3, clearance: f32, relax: f32, mut f: impl FnMut(&Record, f32)) {
+    fn for_each_near(&self, q: Query, relax: f32, mut f: impl FnMut(&Record, f32)) {
+        let Query { p, n, clearance, key } = q;
         if self.records.is_empty() {
             return;
         }
@@ -401,7 +424,7 @@ impl IrradianceCache {
         let min_w = 1.0 / (self.quality * relax);
         for &i in cell {
             let rec = &self.records[i as usize];
-            let w = weight(rec, p, n, clearance);
+            let w = weight(rec, p, n, clearance, key);
             if w > min_w {
                 f(rec, w);
             }
@@ -409,9 +432,9 @@ impl IrradianceCache {
     }
 
     /// True when some record has w > 1/a at (p, n) with the point's `clearance`.
-    pub fn covers(&self, p: Vec3, n: Vec3, clearance: f32) -> bool {
+    pub fn covers(&self, q: Query) -> bool {
         let mut any = false;
-        self.for_each_near(p, n, clearance, 1.0, |_, _| any = true);
+        self.for_each_near(q, 1.0, |_, _| any = true);
         any
     }
 
@@ -419,24 +442,24 @@ impl IrradianceCache {
     /// (x − x_i)·∇_t E_i) / Σ w_i over records with w_i > 1/a; None where no record covers x.
     /// `clearance`: the point's own distance to geometry along its normal (module
     /// documentation), `f32::INFINITY` for none.
-    pub fn irradiance(&self, p: Vec3, n: Vec3, clearance: f32) -> Option<Color> {
-        self.blend(p, n, clearance, 1.0)
+    pub fn irradiance(&self, q: Query) -> Option<Color> {
+        self.blend(q, 1.0)
     }
 
     /// [`IrradianceCache::irradiance`] with the error bound relaxed to a·[`RELAXED_FACTOR`],
     /// for points the fill did not reach (as Mitsuba 0.6 relaxes its quality for the final
     /// render after the overture pass): between two candidate sites, or seen through another
     /// branch of a specular chain than the fill followed.
-    pub fn irradiance_relaxed(&self, p: Vec3, n: Vec3, clearance: f32) -> Option<Color> {
-        self.blend(p, n, clearance, RELAXED_FACTOR)
+    pub fn irradiance_relaxed(&self, q: Query) -> Option<Color> {
+        self.blend(q, RELAXED_FACTOR)
     }
 
     #[inline]
-    fn blend(&self, p: Vec3, n: Vec3, clearance: f32, relax: f32) -> Option<Color> {
+    fn blend(&self, q: Query, relax: f32) -> Option<Color> {
         let mut sum = Color::BLACK;
         let mut wsum = 0.0f32;
-        self.for_each_near(p, n, clearance, relax, |rec, w| {
-            sum += extrapolate(rec, p, n, self.gradients) * w;
+        self.for_each_near(q, relax, |rec, w| {
+            sum += extrapolate(rec, q.p, q.n, self.gradients) * w;
             wsum += w;
         });
         (wsum > 0.0).then(|| sum / wsum)
@@ -459,7 +482,7 @@ impl IrradianceCache {
     ) -> bool
     where
         T: Send,
-        S: Fn(usize) -> Option<(Vec3, Vec3, f32, T)> + Sync,
+        S: Fn(usize) -> Option<(Query, T)> + Sync,
         C: Fn(usize, &T) -> Option<Record> + Sync,
     {
         let started = Instant::now();
@@ -470,20 +493,20 @@ impl IrradianceCache {
             }
             let end = (start + WAVE_SIZE).min(points);
             let this = &*self;
-            let candidates: Vec<Option<(Record, f32)>> = (start..end)
+            let candidates: Vec<Option<(Record, Query)>> = (start..end)
                 .into_par_iter()
                 .map(|i| {
-                    let (p, n, clearance, data) = site(i)?;
-                    if this.covers(p, n, clearance) {
+                    let (q, data) = site(i)?;
+                    if this.covers(q) {
                         return None;
                     }
-                    compute(i, &data).map(|rec| (rec, clearance))
+                    compute(i, &data).map(|rec| (rec, q))
                 })
                 .collect();
             let computed = candidates.iter().flatten().count();
             self.gather_rays += (computed * rays_per_record) as u64;
-            for (mut rec, clearance) in candidates.into_iter().flatten() {
-                if !self.covers(rec.p, rec.n, clearance) {
+            for (mut rec, q) in candidates.into_iter().flatten() {
+                if !self.covers(q) {
                     self.clamp_neighbors(&mut rec);
                     self.insert(rec);
                 }
@@ -507,22 +530,22 @@ mod tests {
     use crate::math::Sampler;
 
     fn record_at(p: Vec3, n: Vec3, r: f32) -> Record {
-        Record { p, n, e: Color::WHITE, r, rot: [Vec3::ZERO; 3], trans: [Vec3::ZERO; 3] }
+        Record { p, n, e: Color::WHITE, r, rot: [Vec3::ZERO; 3], trans: [Vec3::ZERO; 3], key: 0 }
     }
 
     #[test]
     fn weight_follows_ward() {
         let rec = record_at(Vec3::ZERO, Vec3::Z, 0.5);
         // Distance term: 0.25 / 0.5 = 0.5 → w = 2.
-        assert!((weight(&rec, Vec3::new(0.25, 0.0, 0.0), Vec3::Z, f32::INFINITY) - 2.0).abs() < 1e-5);
+        assert!((weight(&rec, Vec3::new(0.25, 0.0, 0.0), Vec3::Z, f32::INFINITY, 0) - 2.0).abs() < 1e-5);
         // Normal term: n·n_i = 0.75 → √0.25 = 0.5 → w = 2.
         let n = Vec3::new((1.0f32 - 0.75 * 0.75).sqrt(), 0.0, 0.75);
-        assert!((weight(&rec, Vec3::ZERO, n, f32::INFINITY) - 2.0).abs() < 1e-4);
+        assert!((weight(&rec, Vec3::ZERO, n, f32::INFINITY, 0) - 2.0).abs() < 1e-4);
         // Facing away, or the record in front of x: rejected.
-        assert_eq!(weight(&rec, Vec3::ZERO, -Vec3::Z, f32::INFINITY), 0.0);
-        assert_eq!(weight(&rec, Vec3::new(0.0, 0.0, -0.2), Vec3::Z, f32::INFINITY), 0.0);
+        assert_eq!(weight(&rec, Vec3::ZERO, -Vec3::Z, f32::INFINITY, 0), 0.0);
+        assert_eq!(weight(&rec, Vec3::new(0.0, 0.0, -0.2), Vec3::Z, f32::INFINITY, 0), 0.0);
         // Behind x (x above the record) is fine.
-        assert!(weight(&rec, Vec3::new(0.0, 0.0, 0.2), Vec3::Z, f32::INFINITY) > 0.0);
+        assert!(weight(&rec, Vec3::new(0.0, 0.0, 0.2), Vec3::Z, f32::INFINITY, 0) > 0.0);
     }
 
     #[test]
@@ -536,12 +559,12 @@ mod tests {
         cache.insert(a);
         cache.insert(c);
         // At x = 0.1 only a (w = 5) qualifies; c has 0.5/0.5 = 1 → w = 1, not > 1.
-        let e = cache.irradiance(Vec3::new(0.1, 0.0, 0.0), Vec3::Z, f32::INFINITY).unwrap();
+        let e = cache.irradiance(Query::at(Vec3::new(0.1, 0.0, 0.0), Vec3::Z)).unwrap();
         assert!((e.r - 1.0).abs() < 1e-6, "{e:?}");
         // At x = 0.3 both have w = 0.5/0.3: the mean.
-        let e = cache.irradiance(Vec3::new(0.3, 0.0, 0.0), Vec3::Z, f32::INFINITY).unwrap();
+        let e = cache.irradiance(Query::at(Vec3::new(0.3, 0.0, 0.0), Vec3::Z)).unwrap();
         assert!((e.r - 2.0).abs() < 1e-4, "{e:?}");
-        assert!(cache.irradiance(Vec3::new(-0.9, 0.9, 0.0), Vec3::Z, f32::INFINITY).is_none());
+        assert!(cache.irradiance(Query::at(Vec3::new(-0.9, 0.9, 0.0), Vec3::Z)).is_none());
     }
 
     /// A plane z = 0 under an infinite ceiling at height h whose radiance is a + b·x:
@@ -685,7 +708,7 @@ mod tests {
         // Site 0 at x = 0 with R = 1; site 1 at x = 0.6, beyond site 0's reach a·R = 0.5, with
         // R = 0.05; site 2 at x = −0.7 with R = 1.
         let at = [(0.0f32, 1.0f32), (0.6, 0.05), (-0.7, 1.0)];
-        let site = |i: usize| Some((Vec3::new(at[i].0, 0.0, 0.0), Vec3::Z, f32::INFINITY, i));
+        let site = |i: usize| Some((Query::at(Vec3::new(at[i].0, 0.0, 0.0), Vec3::Z), i));
         let compute = |_: usize, &i: &usize| Some(record_at(Vec3::new(at[i].0, 0.0, 0.0), Vec3::Z, at[i].1));
         assert!(cache.fill(3, 1, site, compute, || false, |_| {}));
         let r: Vec<f32> = cache.records().iter().map(|r| r.r).collect();
@@ -699,7 +722,7 @@ mod tests {
     fn fill_stops_between_waves_and_reports_progress() {
         let b = Aabb { min: Vec3::splat(-1.0), max: Vec3::splat(1.0) };
         let mut cache = IrradianceCache::new(b, 0.01, 1.0, false);
-        let site = |i: usize| Some((Vec3::new(i as f32 * 0.001 - 0.5, 0.0, 0.0), Vec3::Z, f32::INFINITY, i));
+        let site = |i: usize| Some((Query::at(Vec3::new(i as f32 * 0.001 - 0.5, 0.0, 0.0), Vec3::Z), i));
         let compute =
             |_: usize, &i: &usize| Some(record_at(Vec3::new(i as f32 * 0.001 - 0.5, 0.0, 0.0), Vec3::Z, 1e-4));
         let waves = std::cell::Cell::new(0);
@@ -732,7 +755,7 @@ mod tests {
                 let site = |i: usize| {
                     let x = (i % 20) as f32 / 10.0 - 1.0;
                     let y = (i / 20) as f32 / 10.0 - 1.0;
-                    Some((Vec3::new(x, y, 0.0), Vec3::Z, f32::INFINITY, Vec3::new(x, y, 0.0)))
+                    Some((Query::at(Vec3::new(x, y, 0.0), Vec3::Z), Vec3::new(x, y, 0.0)))
                 };
                 let compute = |i: usize, p: &Vec3| {
                     let mut rec = record_at(*p, Vec3::Z, 0.1 + 0.01 * (i % 7) as f32);

@@ -5,7 +5,7 @@
 use super::{PhotonMapper, CAMERA_RR_DEPTH, GATHER_BUF};
 use crate::bsdf::Bsdf;
 use crate::geometry::{Ray, SurfaceInteraction};
-use crate::integrator::irradiance_cache::{CacheProgress, HemisphereGather, IrradianceCache};
+use crate::integrator::irradiance_cache::{CacheProgress, HemisphereGather, IrradianceCache, Query};
 use crate::math::{Color, Sampler, INV_PI};
 use crate::photon::tracer::is_specular;
 use crate::scene::Scene;
@@ -40,6 +40,21 @@ pub(super) struct Site {
     pub(super) footprint: f32,
     /// Camera segments up to `si`.
     pub(super) depth: u32,
+    /// The site's BSDF (`diffuse` or `roughplastic`).
+    pub(super) bsdf: Bsdf,
+}
+
+/// The irradiance-cache record key of a surface the cache serves ([`Record::key`]): 0 for
+/// `diffuse` (plain irradiance E), 1 + the shape's index for `roughplastic` (E_T, weighted by
+/// the coating's transmittance, which depends on the material); None for the others.
+///
+/// [`Record::key`]: crate::integrator::irradiance_cache::Record::key
+pub(super) fn cache_key(si: &SurfaceInteraction, bsdf: &Bsdf) -> Option<u32> {
+    match bsdf {
+        Bsdf::Diffuse(_) => Some(0),
+        Bsdf::RoughPlastic(_) => Some(1 + si.shape),
+        _ => None,
+    }
 }
 
 /// The distance from `si` along its shading normal to the nearest surface, up to `r_max`
@@ -122,29 +137,48 @@ impl PhotonMapper {
             let mut jitter = Sampler::new(seed, IRRCACHE_PASS, i as u32, 2);
             let c = clearance(scene, si, r_max);
             let r_min = (IRRCACHE_R_MIN_PIXELS * site.footprint * r_min_scale).min(c);
-            GATHER_BUF.with(|buf| {
-                hemisphere.record(
-                    si.p,
-                    &si.sh_frame,
-                    r_min,
-                    r_max.min(c),
-                    &mut buf.borrow_mut(),
-                    || jitter.next_2d(),
-                    // Cosine-weighted directions: p(ω) = cos θ / π.
-                    |d| {
-                        let pdf = si.sh_frame.to_local(d).z * INV_PI;
-                        self.gather_hit(scene, Scene::spawn_ray(si, d), &mut sampler, false, pdf, site.depth + 1)
-                    },
-                )
-            })
+            GATHER_BUF
+                .with(|buf| {
+                    hemisphere.record(
+                        si.p,
+                        &si.sh_frame,
+                        r_min,
+                        r_max.min(c),
+                        &mut buf.borrow_mut(),
+                        || jitter.next_2d(),
+                        // Cosine-weighted directions: p(ω) = cos θ / π.
+                        |d| {
+                            let cos = si.sh_frame.to_local(d).z;
+                            let pdf = cos * INV_PI;
+                            let (l, t) = self.gather_hit(
+                                scene,
+                                Scene::spawn_ray(si, d),
+                                &mut sampler,
+                                false,
+                                pdf,
+                                site.depth + 1,
+                            );
+                            // Rough plastic's records hold E_T: its diffuse base sees light through the coating.
+                            match &site.bsdf {
+                                Bsdf::RoughPlastic(rp) => (l * rp.transmittance_weight(cos), t),
+                                _ => (l, t),
+                            }
+                        },
+                    )
+                })
+                .map(|mut rec| {
+                    rec.key = cache_key(si, &site.bsdf).unwrap_or(0);
+                    rec
+                })
         };
         let mut caches = Vec::with_capacity(depths.len());
         for &depth in &depths {
             let mut cache = IrradianceCache::new(scene.bounds, r_max, s.irrcache_quality, s.irrcache_gradients);
             let site = |i: usize| {
                 let site = site_at(i)?;
-                (depth == 0 || site.depth == depth)
-                    .then(|| (site.si.p, site.si.ns(), clearance(scene, &site.si, r_max), site))
+                let key = cache_key(&site.si, &site.bsdf)?;
+                let q = Query { p: site.si.p, n: site.si.ns(), clearance: clearance(scene, &site.si, r_max), key };
+                (depth == 0 || site.depth == depth).then_some((q, site))
             };
             let complete = cache.fill(sites.len(), hemisphere.ray_count(), site, compute, &stop, &mut progress);
             caches.push(cache);
@@ -175,9 +209,9 @@ impl PhotonMapper {
         let ray = scene.camera.generate_ray(pos, lens);
         let next = scene.camera.generate_ray(pos + Vec2::X, lens);
         let pixel_angle = (next.d - ray.d).length();
-        let (si, length, depth) = self.first_cached_hit(scene, ray, sampler)?;
+        let (si, bsdf, length, depth) = self.first_cached_hit(scene, ray, sampler)?;
         let footprint = length * pixel_angle / si.wi.z.abs().max(0.05).sqrt();
-        Some(Site { si, footprint, depth })
+        Some(Site { si, footprint, depth, bsdf })
     }
 
     /// Follows a camera ray through specular surfaces as [`PhotonMapper::li`] does and
@@ -188,7 +222,7 @@ impl PhotonMapper {
         scene: &Scene,
         ray: Ray,
         sampler: &mut Sampler,
-    ) -> Option<(SurfaceInteraction, f32, u32)> {
+    ) -> Option<(SurfaceInteraction, Bsdf, f32, u32)> {
         let max_depth = self.max_depth();
         // Camera paths of at most CAMERA_RR_DEPTH segments: li's roulette starts after them.
         let within = |depth: u32| depth < max_depth && depth <= CAMERA_RR_DEPTH;
@@ -217,8 +251,8 @@ impl PhotonMapper {
                 if is_specular(bsdf, self.settings.specular_threshold) {
                     return Visit::Continue;
                 }
-                let served = matches!(bsdf, Bsdf::Diffuse(_)) && si.wi.z > 0.0 && self.cache_serves(depth);
-                found = served.then_some((*si, length, depth));
+                let served = cache_key(si, bsdf).is_some() && si.wi.z > 0.0 && self.cache_serves(depth);
+                found = served.then(|| (*si, bsdf.clone(), length, depth));
                 Visit::Stop
             },
         );
