@@ -60,7 +60,7 @@
 //! | irrcache_resolution (resolution)  | 14      | a record gathers resolution × 2·resolution stratified rays (14: 392) |
 //! | irrcache_gradients (gradients)    | true    | extrapolate records with Ward & Heckbert's rotational and translational gradients (bounded, see [`super::irradiance_cache`]) |
 //! | precomputed_irradiance            | true    | gather rays ending on a `diffuse` surface use the global map's irradiance precomputed at every 4th photon, nearest one (Christensen 1999; [`crate::photon::precomputed`]) instead of a `gather_lookup_size` estimate |
-//! | precomputed_caustics              | true    | the caustic map's estimate at a camera path's first `diffuse` hit reads the caustic irradiance precomputed at every 4th caustic photon, nearest one, estimated from `lookup_size` of the others (as `precomputed_irradiance`), instead of a `lookup_size` estimate there; where no such point lies within `caustic_lookup_radius`, the estimate is made there. A quarter to a third of the photon mapper's time was these lookups (`caustic_kernel = knn` only) |
+//! | precomputed_caustics              | false   | the caustic map's estimate at a camera path's first `diffuse` hit reads the caustic irradiance precomputed at every 4th caustic photon, nearest one, estimated from `lookup_size` of the others (as `precomputed_irradiance`), instead of a `lookup_size` estimate there; where no such point lies within `caustic_lookup_radius`, the estimate is made there (`caustic_kernel = knn` only). Faster (the glossy Cornell box: render −17 %, same error: its caustics on diffuse walls are faint) but biased in a focused caustic, whose steep density makes the nearest precomputed point lie on the dense side: cornell_caustic's caustic +2–4 % per 32×32 block, its relative MSE at 60 s 2.9e-3 against 1.1e-3 (bench/RESULTS.md). Off by default |
 //! | hide_emitters                     | false   | camera rays pass through area emitters and do not see the environment (as Mitsuba 3's `path`) |
 //! | volume_photons (volumePhotons)    | 250 000 | photons in the volume map (scenes with media; [`volume`]) |
 //! | volume_lookup_size (volumeLookupSize) | 120 | k of the volume radiance estimate, and of the BRE's per-photon radii |
@@ -236,7 +236,7 @@ impl Default for PhotonMapSettings {
             irrcache_resolution: 14,
             irrcache_gradients: true,
             precomputed_irradiance: true,
-            precomputed_caustics: true,
+            precomputed_caustics: false,
             hide_emitters: false,
             volume_photons: 250_000,
             volume_lookup_size: 120,
