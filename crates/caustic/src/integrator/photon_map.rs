@@ -565,17 +565,9 @@ impl PhotonMapper {
     /// The caustic map's radiance estimate at `si` towards `si.wi` (`caustic_kernel`), from
     /// photons of depth ≤ `max_photon_depth`.
     pub fn caustic_estimate(&self, si: &SurfaceInteraction, bsdf: &Bsdf, max_photon_depth: u32) -> Color {
-        if let (Some(pre), Bsdf::Diffuse(d), true) =
-            (&self.precomputed_caustic, bsdf, max_photon_depth == self.precomputed_caustic_depth)
-        {
-            if si.wi.z <= 0.0 {
-                return Color::BLACK;
-            }
-            let e = NEAREST.with(|cell| {
-                nearest_irradiance(pre, &mut cell.borrow_mut(), si.p, si.ns(), self.caustic_r2, &self.estimate)
-            });
-            if let Some(e) = e {
-                return d.reflectance.eval(si) * e * INV_PI;
+        if let (Some(pre), true) = (&self.precomputed_caustic, max_photon_depth == self.precomputed_caustic_depth) {
+            if let Some(l) = self.precomputed_radiance(pre, self.caustic_r2, si, bsdf) {
+                return l;
             }
         }
         match &self.caustic_footprints {
@@ -764,23 +756,34 @@ impl PhotonMapper {
         })
     }
 
+    /// ρ/π · E at a `diffuse` `si` from the precomputed irradiance `pre` nearest to it within
+    /// `r2` ([`crate::photon::precomputed`]); black seen from behind; None where it does not
+    /// serve (another BSDF, no precomputed point within reach): the k-nearest estimate then.
+    fn precomputed_radiance(
+        &self,
+        pre: &KdTree<Photon>,
+        r2: f32,
+        si: &SurfaceInteraction,
+        bsdf: &Bsdf,
+    ) -> Option<Color> {
+        let Bsdf::Diffuse(d) = bsdf else { return None };
+        if si.wi.z <= 0.0 {
+            return Some(Color::BLACK);
+        }
+        let e =
+            NEAREST.with(|cell| nearest_irradiance(pre, &mut cell.borrow_mut(), si.p, si.ns(), r2, &self.estimate))?;
+        Some(d.reflectance.eval(si) * e * INV_PI)
+    }
+
     /// The global map's radiance estimate at a gather ray's end `si` (k =
     /// `gather_lookup_size`): on a `diffuse` surface, where the photon-depth limit is the one
     /// precomputed (gather hits two segments from the camera, or any with unbounded
     /// `max_depth`), from the nearest precomputed irradiance (Christensen 1999;
     /// [`crate::photon::precomputed`]), otherwise the k-nearest estimate.
     pub(super) fn gather_estimate(&self, si: &SurfaceInteraction, bsdf: &Bsdf, max_photon_depth: u32) -> Color {
-        if let (Some(pre), Bsdf::Diffuse(d), true) =
-            (&self.precomputed, bsdf, max_photon_depth == self.precomputed_depth)
-        {
-            if si.wi.z <= 0.0 {
-                return Color::BLACK;
-            }
-            let e = NEAREST.with(|cell| {
-                nearest_irradiance(pre, &mut cell.borrow_mut(), si.p, si.ns(), self.global_r2, &self.estimate)
-            });
-            if let Some(e) = e {
-                return d.reflectance.eval(si) * e * INV_PI;
+        if let (Some(pre), true) = (&self.precomputed, max_photon_depth == self.precomputed_depth) {
+            if let Some(l) = self.precomputed_radiance(pre, self.global_r2, si, bsdf) {
+                return l;
             }
         }
         let k = self.settings.gather_lookup_size;
