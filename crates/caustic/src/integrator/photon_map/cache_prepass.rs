@@ -42,6 +42,8 @@ pub(super) struct Site {
     pub(super) depth: u32,
     /// The site's BSDF (`diffuse` or `roughplastic`).
     pub(super) bsdf: Bsdf,
+    /// Its [`clearance`] (traced once, for the coverage test and the record).
+    pub(super) clearance: f32,
 }
 
 /// The irradiance-cache record key of a surface the cache serves ([`Record::key`]): 0 for
@@ -135,7 +137,7 @@ impl PhotonMapper {
             let si = &site.si;
             let mut sampler = Sampler::new(seed, IRRCACHE_PASS, i as u32, 1);
             let mut jitter = Sampler::new(seed, IRRCACHE_PASS, i as u32, 2);
-            let c = clearance(scene, si, r_max);
+            let c = site.clearance;
             let r_min = (IRRCACHE_R_MIN_PIXELS * site.footprint * r_min_scale).min(c);
             GATHER_BUF
                 .with(|buf| {
@@ -177,7 +179,7 @@ impl PhotonMapper {
             let site = |i: usize| {
                 let site = site_at(i)?;
                 let key = cache_key(&site.si, &site.bsdf)?;
-                let q = Query { p: site.si.p, n: site.si.ns(), clearance: clearance(scene, &site.si, r_max), key };
+                let q = Query { p: site.si.p, n: site.si.ns(), clearance: site.clearance, key };
                 (depth == 0 || site.depth == depth).then_some((q, site))
             };
             let complete = cache.fill(sites.len(), hemisphere.ray_count(), site, compute, &stop, &mut progress);
@@ -211,7 +213,8 @@ impl PhotonMapper {
         let pixel_angle = (next.d - ray.d).length();
         let (si, bsdf, length, depth) = self.first_cached_hit(scene, ray, sampler)?;
         let footprint = length * pixel_angle / si.wi.z.abs().max(0.05).sqrt();
-        Some(Site { si, footprint, depth, bsdf })
+        let clearance = clearance(scene, &si, irrcache_r_max(scene));
+        Some(Site { si, footprint, depth, bsdf, clearance })
     }
 
     /// Follows a camera ray through specular surfaces as [`PhotonMapper::li`] does and
